@@ -1,0 +1,128 @@
+/*
+ * srstream.c -- the command-line tool: global options and the command table.
+ * Each command lives in tools/cmd_NAME.c as one function.
+ */
+#include "cli.h"
+
+#include <errno.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+cli_globals cli_g;
+
+int cmd_info(int argc, char **argv);
+
+static const cli_command commands[] = {
+    {"info", cmd_info, "counts, topology, block layout of a .srm/.srw file"},
+};
+static const size_t n_commands = sizeof commands / sizeof commands[0];
+
+static void print_help(FILE *out)
+{
+    fprintf(out,
+            "srstream %s -- lifted Butterfly wavelets for semi-regular triangle meshes\n\n"
+            "usage: srstream [-q|-v] [-f] COMMAND [ARGS...]\n"
+            "       srstream COMMAND --help\n\ncommands:\n",
+            SRS_VERSION_STRING);
+    for (size_t i = 0; i < n_commands; i++)
+        fprintf(out, "  %-10s %s\n", commands[i].name, commands[i].summary);
+    fprintf(out, "\nglobal options:\n"
+                 "  -q          quiet: errors only\n"
+                 "  -v          verbose\n"
+                 "  -f          overwrite existing output files\n"
+                 "  --version   print the version\n"
+                 "\nexit codes: 0 success, 1 failure (data or I/O), 2 usage error\n");
+}
+
+int cli_error(const char *cmd, srs_ctx *ctx)
+{
+    int code = ctx ? srs_ctx_error(ctx) : SRS_E_NOMEM;
+    const char *msg = ctx ? srs_ctx_message(ctx) : "";
+    fprintf(stderr, "srstream %s: %s%s%s\n", cmd, msg[0] ? msg : srs_error_string(code),
+            msg[0] ? "" : "", "");
+    return CLI_FAIL;
+}
+
+int cli_errorf(const char *cmd, const char *fmt, ...)
+{
+    va_list ap;
+    fprintf(stderr, "srstream %s: ", cmd);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fputc('\n', stderr);
+    return CLI_FAIL;
+}
+
+int cli_usage(const char *cmd, const char *fmt, ...)
+{
+    va_list ap;
+    fprintf(stderr, "srstream %s: ", cmd);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fprintf(stderr, "\ntry 'srstream %s --help'\n", cmd);
+    return CLI_USAGE;
+}
+
+int cli_parse_u64(const char *s, int as_bytes, uint64_t *out)
+{
+    char *end;
+    if (!s || !*s || *s == '-') return -1;
+    errno = 0;
+    unsigned long long v = strtoull(s, &end, 10);
+    if (errno || end == s) return -1;
+    uint64_t mul = 1, base = as_bytes ? 1024 : 1000;
+    if (*end) {
+        switch (*end) {
+        case 'k': case 'K': mul = base; break;
+        case 'm': case 'M': mul = base * base; break;
+        case 'g': case 'G': mul = base * base * base; break;
+        default: return -1;
+        }
+        end++;
+        if (as_bytes && (*end == 'i' || *end == 'B')) end++;
+        if (*end == 'B') end++;
+        if (*end) return -1;
+    }
+    if (mul > 1 && v > UINT64_MAX / mul) return -1;
+    *out = (uint64_t)v * mul;
+    return 0;
+}
+
+int cli_opt(int argc, char **argv, int *i, const char *name, const char **val)
+{
+    const char *a = argv[*i];
+    size_t n = strlen(name);
+    if (strncmp(a, name, n) != 0) return 0;
+    if (a[n] == '=') { *val = a + n + 1; return 1; }
+    if (a[n] != '\0') return 0;
+    if (*i + 1 >= argc) return -1;
+    *val = argv[++*i];
+    return 1;
+}
+
+srs_ctx *cli_ctx(void)
+{
+    return srs_ctx_create(NULL);
+}
+
+int main(int argc, char **argv)
+{
+    int i = 1;
+    for (; i < argc && argv[i][0] == '-' && argv[i][1]; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "-q")) cli_g.quiet = 1;
+        else if (!strcmp(a, "-v")) cli_g.verbose = 1;
+        else if (!strcmp(a, "-f")) cli_g.force = 1;
+        else if (!strcmp(a, "--version")) { printf("srstream %s\n", SRS_VERSION_STRING); return 0; }
+        else if (!strcmp(a, "-h") || !strcmp(a, "--help")) { print_help(stdout); return 0; }
+        else { fprintf(stderr, "srstream: unknown option '%s'\n", a); print_help(stderr); return CLI_USAGE; }
+    }
+    if (i >= argc) { print_help(stderr); return CLI_USAGE; }
+    for (size_t c = 0; c < n_commands; c++)
+        if (!strcmp(argv[i], commands[c].name)) return commands[c].run(argc - i, argv + i);
+    fprintf(stderr, "srstream: unknown command '%s' (see 'srstream --help')\n", argv[i]);
+    return CLI_USAGE;
+}
