@@ -22,7 +22,7 @@ LDLIBS_ALL   := -lzstd -lxxhash -lm -pthread $(LDLIBS)
 
 LIB_SRC  := $(sort $(wildcard src/*.c))
 LIB_OBJ  := $(LIB_SRC:src/%.c=$(B)/obj/%.o)
-CLI_SRC  := $(sort $(wildcard tools/srstream*.c tools/cmd_*.c))
+CLI_SRC  := $(sort $(wildcard tools/srstream*.c tools/cli_*.c tools/cmd_*.c))
 CLI_OBJ  := $(CLI_SRC:tools/%.c=$(B)/obj/tools/%.o)
 TEST_SRC := $(sort $(wildcard tests/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/%.c=$(B)/tests/%)

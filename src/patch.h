@@ -19,7 +19,9 @@ typedef struct {
     srs_gp gp;
 } srs_vref;
 
-/* One grid-point representation of flat id `id` of M^l. */
+/* One grid-point representation of flat id `id` of M^l: a base vertex as a
+ * corner of the face of its v_he, an edge point in the face of the edge's
+ * canonical half-edge. f = SRS_NONE if id >= srs_level_vertex_count. O(1). */
 srs_gp srs_gp_of_id(const srs_basemesh *m, unsigned l, uint64_t id);
 
 /* Returns the vertex reference (id and the given representation) of p. */
@@ -31,7 +33,8 @@ static inline srs_vref srs_vref_of(const srs_basemesh *m, unsigned l, srs_gp p)
 
 /*
  * The neighbours of vertex p in M^l, in counter-clockwise order.
- *  - Returns K, the raw valence (number of neighbours), or -1 if cap < K.
+ *  - Returns K, the raw valence (number of neighbours), or -1 if cap < K
+ *    or p is not a grid point of level l (f >= nf or u + v + w != 2^l).
  *  - Interior vertex (*boundary = 0): (p, out[i], out[(i+1) % K]) are the K
  *    faces around p, each counter-clockwise. If start_id is the id of a
  *    neighbour, the ring is rotated so that out[0].id == start_id.
@@ -51,5 +54,9 @@ int srs_ring(const srs_basemesh *m, unsigned l, srs_gp p, uint64_t start_id, srs
  * with the mesh on its other side), or if x, y are not adjacent in M^l.
  */
 int srs_apex(const srs_basemesh *m, unsigned l, srs_gp x, srs_gp y, srs_vref *z);
+
+/* The representation of p in the lowest-numbered face that contains it
+ * (p itself for an interior point). O(1) on edges, O(valence) at corners. */
+srs_gp srs_gp_canonical(const srs_basemesh *m, unsigned l, srs_gp p);
 
 #endif

@@ -56,4 +56,37 @@ int cli_opt(int argc, char **argv, int *i, const char *name, const char **val);
 /* Creates a context with the CLI's settings (threads, memory budget). */
 srs_ctx *cli_ctx(void);
 
+/* ---- outputs: "-" is stdout; files are written to a temporary file in the
+ * target directory and renamed into place by cli_out_commit, so a failure or
+ * Ctrl-C never leaves a partial file; an existing file needs -f. ---------- */
+typedef struct {
+    int fd;
+    int is_stdout;
+    char *path; /* final path (NULL for stdout) */
+    char *tmp;  /* temporary path while writing */
+} cli_out;
+
+/* Opens an output. binary outputs refuse a terminal on stdout. Prints the
+ * error itself; returns CLI_OK, CLI_FAIL or CLI_USAGE. */
+int cli_out_open(const char *cmd, const char *path, int binary, cli_out *o);
+/* Flushes and renames into place (stdout: nothing). Returns CLI_OK/CLI_FAIL. */
+int cli_out_commit(const char *cmd, cli_out *o);
+/* Removes the temporary file; safe after commit and on a zeroed cli_out. */
+void cli_out_abort(cli_out *o);
+
+/* ---- whole inputs in memory (text mesh formats): mapped when regular,
+ * read otherwise; "-" is stdin. ------------------------------------------ */
+typedef struct {
+    const void *data;
+    size_t len;
+    void *mapped; /* munmap on release */
+    void *heap;   /* free on release */
+} cli_buf;
+int cli_buf_load(const char *cmd, const char *path, cli_buf *b);
+void cli_buf_release(cli_buf *b);
+
+/* Opens a container ("-" = stdin, spooled); prints errors. */
+struct srs_file;
+int cli_file_open(const char *cmd, srs_ctx *ctx, const char *path, struct srs_file **f);
+
 #endif

@@ -12,9 +12,15 @@
 cli_globals cli_g;
 
 int cmd_info(int argc, char **argv);
+int cmd_import(int argc, char **argv);
+int cmd_export(int argc, char **argv);
+int cmd_gen(int argc, char **argv);
 
 static const cli_command commands[] = {
+    {"import", cmd_import, "flat OBJ/PLY/OFF mesh -> .srm (recovers the levels)"},
+    {"export", cmd_export, "one level of a .srm -> OBJ/PLY/OFF"},
     {"info", cmd_info, "counts, topology, block layout of a .srm/.srw file"},
+    {"gen", cmd_gen, "generate a deterministic semi-regular mesh (.srm)"},
 };
 static const size_t n_commands = sizeof commands / sizeof commands[0];
 

@@ -1,0 +1,106 @@
+/*
+ * butterfly.h -- the Butterfly prediction stencils of DESIGN §3.1: the odd
+ * vertices of level j >= 1 predicted from M^{j-1}. Nothing else (no update,
+ * no frames). See docs/TRANSFORM.md, section "Prediction".
+ *
+ * Canonical parent edge (frames and the update rely on it):
+ *  - The odd vertex on parent edge {x, y} of M^{j-1} gets (a0, a1) with the
+ *    faces (a0, a1, b0) and (a1, a0, b1) counter-clockwise, and wings
+ *    c0..c3 = apexes of the triangles across (a1, b0), (b0, a0), (a0, b1),
+ *    (b1, a1).
+ *  - Interior edge: a0 is the endpoint with the SMALLER level-(j-1) flat id.
+ *  - Boundary edge: (a0, a1) runs counter-clockwise in the only face of the
+ *    edge, so that face is (a0, a1, b0); b1 = UINT64_MAX.
+ *  Both rules depend only on M^{j-1} (a decoder can derive them).
+ *
+ * Rules (exactly as OpenMesh 9's ModifiedButterflyT; "valence" = the raw
+ * neighbour count K, boundary vertices included):
+ *  - boundary edge: 9/16 (a0 + a1) - 1/16 (p0 + p1), p0 / p1 the boundary
+ *    neighbours of a0 / a1 other than a1 / a0;
+ *  - interior edge, (K0 == 6 and K1 == 6) or (a0 boundary and K1 == 6) or
+ *    (a1 boundary and K0 == 6) or (both boundary): the 8-point stencil, a
+ *    missing wing across (x, y) of face (x, y, z) replaced by x + y - z;
+ *  - otherwise the K-rule 3/4 v + sum_i s_i v_i of each interior endpoint of
+ *    valence != 6 (v_0 = the other endpoint), averaged over the (one or two)
+ *    contributing endpoints.
+ */
+#ifndef SRS_BUTTERFLY_H
+#define SRS_BUTTERFLY_H
+
+#include "patch.h"
+
+/* Symmetric 8-point weights a (a0, a1), b (b0, b1), c (wings); the classical
+ * ones are SRS_BFLY_CLASSICAL. Affine invariance needs 2a + 2b + 4c = 1. */
+typedef struct {
+    double a, b, c;
+} srs_bfly_weights;
+
+#define SRS_BFLY_CLASSICAL ((srs_bfly_weights){0.5, 0.125, -0.0625})
+
+typedef struct {
+    /* interior parent edge, both endpoints interior of valence 6 (then all
+     * eight points exist): the only stencils that take non-classical weights */
+    int optimizable;
+    /* the 8-point rule applies and all eight points exist (optimizable, or a
+     * boundary endpoint without a missing wing): pt[] is filled */
+    int regular;
+    /* if regular: level-(j-1) flat ids a0, a1, b0, b1, c0, c1, c2, c3 */
+    uint64_t pt[8];
+    /* if not optimizable: the classical stencil as n (id, weight) pairs
+     * (ids may repeat); id and w point into the workspace and are valid until
+     * its next use. Empty (n = 0) when optimizable. */
+    unsigned n;
+    uint64_t *id;
+    double *w;
+    /* parent edge and apexes (level-(j-1) flat ids), canonical as above;
+     * b1 = UINT64_MAX on a boundary edge */
+    uint64_t a0, a1, b0, b1;
+} srs_stencil;
+
+/* Per-thread scratch space for srs_butterfly_stencil: sized once for the
+ * base mesh's maximum valence so that no stencil allocates. */
+typedef struct srs_bfly_ws srs_bfly_ws;
+
+/* NULL (with an error on ctx) if out of memory. */
+srs_bfly_ws *srs_bfly_ws_create(srs_ctx *ctx, const srs_basemesh *m);
+void srs_bfly_ws_free(srs_ctx *ctx, srs_bfly_ws *ws);
+
+/* The K-rule weights s_0..s_{K-1} of an extraordinary vertex of valence K
+ * (centre weight 3/4): K = 3, K = 4 tables, K >= 5 the cosine formula (also
+ * at K = 6, which the stencils never use). Returns 0, or -1 if K < 3. */
+int srs_butterfly_krule(unsigned K, double *s);
+
+/*
+ * The stencil of odd vertex `odd` (a grid point of level j >= 1 with two odd
+ * coordinates, any face representation). Returns SRS_OK, or SRS_E_ARG if j is
+ * 0 or too large, or odd is not an odd point of level j, or the workspace was
+ * made for another base mesh (a valence exceeds its capacity).
+ */
+int srs_butterfly_stencil(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
+                          srs_stencil *st);
+
+/* Prediction of one stencil: optimizable stencils with *wt, the others
+ * classically. coarse = flat M^{j-1} positions (xyz per vertex). All regular
+ * stencils are summed in one fixed order, a (a0 + a1) + b (b0 + b1) +
+ * c ((c0 + c1) + (c2 + c3)), so srs_butterfly_subdivide is bitwise equal. */
+void srs_butterfly_eval(const srs_stencil *st, const srs_bfly_weights *wt, const double *coarse,
+                        double out[3]);
+
+/*
+ * One level of Butterfly subdivision: writes into `fine` (flat M^j, xyz) every
+ * vertex OWNED by the faces [face_begin, face_end):
+ *  - the interior grid points of the face;
+ *  - the points of the base edges whose canonical half-edge lies in the face;
+ *  - the base vertices b whose v_he[b] lies in the face.
+ * Even vertices are copied from `coarse` (flat M^{j-1}); odd ones predicted,
+ * optimizable stencils with *wt, the others classically. Every vertex of M^j
+ * has exactly one owner, so disjoint face ranges may run in parallel threads
+ * (each call allocates its own workspace). Interior stencils are computed by
+ * row arithmetic; only those near patch borders go through srs_ring.
+ * Fails with SRS_E_ARG (j == 0, j > max_levels, bad range) or SRS_E_NOMEM.
+ */
+int srs_butterfly_subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j,
+                            const srs_bfly_weights *wt, const double *coarse, double *fine,
+                            uint32_t face_begin, uint32_t face_end);
+
+#endif

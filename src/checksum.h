@@ -1,0 +1,22 @@
+/*
+ * checksum.h -- XXH3-64 (seed 0), the checksum of every .srm/.srw section and
+ * block (docs/FORMAT.md), one-shot and streaming.
+ */
+#ifndef SRS_CHECKSUM_H
+#define SRS_CHECKSUM_H
+
+#include "core.h"
+
+/* XXH3-64 with seed 0 of n bytes at p (p may be NULL when n == 0). */
+uint64_t srs_checksum(const void *p, size_t n);
+
+/* Streaming XXH3-64: equal to srs_checksum of the concatenated updates. */
+typedef struct srs_hasher srs_hasher;
+/* NULL (and SRS_E_NOMEM on ctx) when out of memory. Starts reset. */
+srs_hasher *srs_hasher_create(srs_ctx *ctx);
+void srs_hasher_reset(srs_hasher *h);
+void srs_hasher_update(srs_hasher *h, const void *p, size_t n);
+uint64_t srs_hasher_digest(const srs_hasher *h);
+void srs_hasher_free(srs_ctx *ctx, srs_hasher *h);
+
+#endif

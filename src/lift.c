@@ -1,0 +1,600 @@
+/*
+ * lift.c -- one level of the lifted Butterfly transform (see lift.h).
+ *
+ * Every step is a pass over the base faces; a face handles the vertices it
+ * owns (butterfly.h): its interior grid points, the points of the base edges
+ * whose canonical half-edge it holds, and the base vertices b with v_he[b] in
+ * it. Hot loops work on patch interiors with row arithmetic on the flat
+ * layout; only points on base edges and corners go through patch.c.
+ */
+#include "lift.h"
+
+#if __has_include("frame.h") /* TEMP until frame.h lands */
+#include "frame.h"
+#include "patchorder.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <string.h>
+
+/* ---- parameters --------------------------------------------------------- */
+
+srs_lift_params srs_lift_classical(void)
+{
+    srs_lift_params p;
+    p.scheme = SRS_SCHEME_CLASSICAL;
+    p.alpha_n = SRS_BFLY_CLASSICAL;
+    p.alpha_t = SRS_BFLY_CLASSICAL;
+    p.gamma = 0.75;
+    return p;
+}
+
+void srs_lift_params_pack(const srs_lift_params *p, double out[SRS_LIFT_NPARAMS])
+{
+    out[0] = p->scheme;
+    out[1] = p->alpha_n.a;
+    out[2] = p->alpha_n.b;
+    out[3] = p->alpha_n.c;
+    out[4] = p->alpha_t.a;
+    out[5] = p->alpha_t.b;
+    out[6] = p->alpha_t.c;
+    out[7] = p->gamma;
+}
+
+static int same_weights(const srs_bfly_weights *x, const srs_bfly_weights *y)
+{
+    return x->a == y->a && x->b == y->b && x->c == y->c;
+}
+
+int srs_lift_params_unpack(srs_ctx *ctx, unsigned level, const double *in, unsigned n,
+                           srs_lift_params *p)
+{
+    if (n < SRS_LIFT_NPARAMS)
+        return srs_fail(ctx, SRS_E_FORMAT, "level %u: %u scheme parameters, %d expected", level, n,
+                        SRS_LIFT_NPARAMS);
+    for (unsigned i = 0; i < SRS_LIFT_NPARAMS; i++)
+        if (!isfinite(in[i]))
+            return srs_fail(ctx, SRS_E_FORMAT, "level %u: scheme parameter %u is not finite",
+                            level, i);
+    if (in[0] != SRS_SCHEME_CLASSICAL && in[0] != SRS_SCHEME_OPTIMIZED)
+        return srs_fail(ctx, SRS_E_FORMAT, "level %u: unknown scheme id %g", level, in[0]);
+    p->scheme = (int)in[0];
+    p->alpha_n = (srs_bfly_weights){in[1], in[2], in[3]};
+    p->alpha_t = (srs_bfly_weights){in[4], in[5], in[6]};
+    p->gamma = in[7];
+    srs_lift_params c = srs_lift_classical();
+    if (p->scheme == SRS_SCHEME_CLASSICAL &&
+        (!same_weights(&p->alpha_n, &c.alpha_n) || !same_weights(&p->alpha_t, &c.alpha_t) ||
+         p->gamma != c.gamma))
+        return srs_fail(ctx, SRS_E_FORMAT,
+                        "level %u: classical scheme with non-classical weights", level);
+    return SRS_OK;
+}
+
+int srs_lift_plain(const srs_lift_params *p)
+{
+    return same_weights(&p->alpha_n, &p->alpha_t);
+}
+
+/* ---- threads ------------------------------------------------------------ */
+
+typedef struct {
+    srs_ctx ctx; /* private copy: errors of concurrent tasks do not race */
+    srs_face_task fn;
+    void *arg;
+    uint32_t f0, f1;
+    int rc;
+} par_job;
+
+static void *par_main(void *p)
+{
+    par_job *jb = p;
+    jb->rc = jb->fn(&jb->ctx, jb->arg, jb->f0, jb->f1);
+    return NULL;
+}
+
+#define PAR_MAX_THREADS 256
+
+int srs_parallel_faces(srs_ctx *ctx, uint32_t nf, srs_face_task fn, void *arg)
+{
+    uint32_t t = ctx->threads < 1 ? 1 : (uint32_t)ctx->threads;
+    if (t > PAR_MAX_THREADS) t = PAR_MAX_THREADS;
+    if (t > nf) t = nf ? nf : 1;
+    if (t == 1) return fn(ctx, arg, 0, nf);
+    par_job *jobs = srs_calloc(ctx, t, sizeof *jobs);
+    pthread_t *tid = srs_calloc(ctx, t, sizeof *tid);
+    if (!jobs || !tid) {
+        srs_free(ctx, jobs);
+        srs_free(ctx, tid);
+        return SRS_E_NOMEM;
+    }
+    uint32_t started = 1;
+    for (uint32_t i = 0; i < t; i++) {
+        jobs[i].ctx = *ctx;
+        jobs[i].fn = fn;
+        jobs[i].arg = arg;
+        jobs[i].f0 = (uint32_t)((uint64_t)nf * i / t);
+        jobs[i].f1 = (uint32_t)((uint64_t)nf * (i + 1) / t);
+    }
+    for (uint32_t i = 1; i < t; i++, started++)
+        if (pthread_create(&tid[i], NULL, par_main, &jobs[i])) break;
+    int rc = SRS_OK;
+    if (started < t) {
+        /* run what could not be started here, keeping the same ranges */
+        for (uint32_t i = started; i < t; i++) par_main(&jobs[i]);
+    }
+    par_main(&jobs[0]);
+    for (uint32_t i = 1; i < started; i++) pthread_join(tid[i], NULL);
+    for (uint32_t i = 0; i < t && !rc; i++)
+        if (jobs[i].rc) {
+            rc = jobs[i].rc;
+            srs_fail(ctx, rc, "%s", jobs[i].ctx.msg);
+        }
+    srs_free(ctx, jobs);
+    srs_free(ctx, tid);
+    return rc;
+}
+
+/* ---- flat-layout arithmetic of one level -------------------------------- */
+
+typedef struct {
+    const srs_basemesh *m;
+    unsigned l;
+    uint32_t n;    /* segments per base edge */
+    uint64_t int0; /* first interior id */
+    uint64_t icnt; /* interior points per patch */
+} lvl;
+
+static lvl lvl_make(const srs_basemesh *m, unsigned l)
+{
+    lvl L;
+    L.m = m;
+    L.l = l;
+    L.n = (uint32_t)1 << l;
+    L.int0 = m->nv + (uint64_t)m->ne * (L.n - 1);
+    L.icnt = srs_interior_count(L.n);
+    return L;
+}
+
+static inline uint64_t lvl_edge_id(const lvl *L, uint32_t e, uint32_t s)
+{
+    return L->m->nv + (uint64_t)e * (L->n - 1) + (s - 1);
+}
+
+/* id of interior point (v, w) of face f is row(f, v) + w */
+static inline uint64_t lvl_row(const lvl *L, uint32_t f, uint32_t v)
+{
+    return L->int0 + (uint64_t)f * L->icnt + (uint64_t)(v - 1) * (2 * (uint64_t)L->n - 2 - v) / 2 -
+           1;
+}
+
+/* id of grid point (c[0], c[1], c[2]) of face f, interior points by arithmetic */
+static inline uint64_t lvl_id(const lvl *L, uint32_t f, const uint32_t c[3])
+{
+    if (c[0] && c[1] && c[2]) return lvl_row(L, f, c[1]) + c[2];
+    srs_gp p = {f, c[0], c[1], c[2]};
+    return srs_gp_id(L->m, L->l, p);
+}
+
+static inline void add3(double *s, const double *x)
+{
+    s[0] += x[0];
+    s[1] += x[1];
+    s[2] += x[2];
+}
+
+static inline double dot3(const double *a, const double *b)
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static inline void copy3(double *d, const double *s)
+{
+    d[0] = s[0];
+    d[1] = s[1];
+    d[2] = s[2];
+}
+
+static inline int owns_vertex(const srs_basemesh *m, uint32_t h)
+{
+    return m->v_he[m->fv[h]] == h;
+}
+
+typedef struct {
+    const srs_basemesh *m;
+    unsigned j;
+    const srs_lift_params *p;
+    const srs_bfly_weights *an;
+    const double *src;
+    double *dst;
+    const srs_lift_bufs *b;
+    double gamma;
+    int inverse;
+    srs_lift_stats *st;
+} step_arg;
+
+static int check_level(srs_ctx *ctx, const srs_basemesh *m, unsigned j)
+{
+    if (j < 1 || j > 30 || j > ctx->limits.max_levels)
+        return srs_fail(ctx, SRS_E_ARG, "lift: level %u out of range", j);
+    (void)m;
+    return SRS_OK;
+}
+
+/* ---- split: E = the even vertices of M^j -------------------------------- */
+
+static int split_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
+{
+    (void)ctx;
+    const step_arg *a = arg;
+    const srs_basemesh *m = a->m;
+    lvl F = lvl_make(m, a->j), C = lvl_make(m, a->j - 1);
+    const double *fine = a->src;
+    double *coarse = a->dst;
+    for (uint32_t f = f0; f < f1; f++) {
+        for (uint32_t k = 0; k < 3; k++) {
+            uint32_t h = 3 * f + k;
+            if (owns_vertex(m, h)) copy3(coarse + 3 * (size_t)m->fv[h], fine + 3 * (size_t)m->fv[h]);
+            if (!srs_he_is_canonical(m, h)) continue;
+            uint32_t e = m->he_edge[h];
+            for (uint32_t s = 1; s < C.n; s++)
+                copy3(coarse + 3 * lvl_edge_id(&C, e, s), fine + 3 * lvl_edge_id(&F, e, 2 * s));
+        }
+        for (uint32_t v = 1; v + 2 <= C.n; v++) {
+            uint64_t rc = lvl_row(&C, f, v), rf = lvl_row(&F, f, 2 * v);
+            for (uint32_t w = 1; v + w < C.n; w++) copy3(coarse + 3 * (rc + w), fine + 3 * (rf + 2 * w));
+        }
+    }
+    return SRS_OK;
+}
+
+int srs_lift_split(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double *fine,
+                   double *coarse)
+{
+    int rc = check_level(ctx, m, j);
+    if (rc) return rc;
+    step_arg a = {.m = m, .j = j, .src = fine, .dst = coarse};
+    return srs_parallel_faces(ctx, m->nf, split_task, &a);
+}
+
+/* ---- predict: d = O - P(E) ---------------------------------------------- */
+
+/* out[i] = x[i] + sign * y[i] over every id of M^j owned by faces [f0, f1) */
+static void owned_axpy(const srs_basemesh *m, const lvl *F, uint32_t f0, uint32_t f1, double *out,
+                       const double *x, double sign, const double *y)
+{
+    for (uint32_t f = f0; f < f1; f++) {
+        for (uint32_t k = 0; k < 3; k++) {
+            uint32_t h = 3 * f + k;
+            if (owns_vertex(m, h)) {
+                size_t b = 3 * (size_t)m->fv[h];
+                for (int c = 0; c < 3; c++) out[b + c] = x[b + c] + sign * y[b + c];
+            }
+            if (!srs_he_is_canonical(m, h)) continue;
+            size_t lo = 3 * lvl_edge_id(F, m->he_edge[h], 1), hi = lo + 3 * (size_t)(F->n - 1);
+            for (size_t i = lo; i < hi; i++) out[i] = x[i] + sign * y[i];
+        }
+        size_t lo = 3 * (F->int0 + (uint64_t)f * F->icnt), hi = lo + 3 * F->icnt;
+        for (size_t i = lo; i < hi; i++) out[i] = x[i] + sign * y[i];
+    }
+}
+
+static int predict_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
+{
+    const step_arg *a = arg;
+    double *detail = a->b->detail;
+    int rc = srs_butterfly_subdivide(ctx, a->m, a->j, a->an, a->b->coarse, detail, f0, f1);
+    if (rc) return rc;
+    /* evens were copied from E = the evens of fine, so they come out 0 */
+    lvl F = lvl_make(a->m, a->j);
+    owned_axpy(a->m, &F, f0, f1, detail, a->b->fine, -1.0, detail);
+    return SRS_OK;
+}
+
+int srs_lift_predict(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *an,
+                     const double *coarse, const double *fine, double *detail)
+{
+    int rc = check_level(ctx, m, j);
+    if (rc) return rc;
+    srs_lift_bufs b = {.fine = (double *)fine, .coarse = (double *)coarse, .detail = detail};
+    step_arg a = {.m = m, .j = j, .an = an, .b = &b};
+    return srs_parallel_faces(ctx, m->nf, predict_task, &a);
+}
+
+/* ---- update: gather of d at the even vertices ----------------------------- */
+
+static inline void apply_update(double *x, const double *sum, unsigned K, double gamma, int inverse)
+{
+    double g = gamma / K;
+    if (inverse)
+        for (int c = 0; c < 3; c++) x[c] = 0.5 * x[c] - g * sum[c];
+    else
+        for (int c = 0; c < 3; c++) x[c] = 2.0 * (x[c] + g * sum[c]);
+}
+
+/* Gather around an even vertex near a patch border, given as a level-j point
+ * of its owner face (a fixed representation: a fixed summation order). */
+static int gather_ring(srs_ctx *ctx, const step_arg *a, srs_gp p, uint64_t id, srs_vref *ring,
+                       unsigned cap)
+{
+    int bnd;
+    int K = srs_ring(a->m, a->j, p, UINT64_MAX, ring, cap, &bnd);
+    if (K <= 0)
+        return srs_fail(ctx, SRS_E_ARG, "lift: no ring at vertex %llu of level %u",
+                        (unsigned long long)id, a->j - 1);
+    double s[3] = {0, 0, 0};
+    for (int i = 0; i < K; i++) add3(s, a->src + 3 * ring[i].id);
+    apply_update(a->dst + 3 * id, s, (unsigned)K, a->gamma, a->inverse);
+    return SRS_OK;
+}
+
+static int update_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
+{
+    const step_arg *a = arg;
+    const srs_basemesh *m = a->m;
+    const double *d = a->src;
+    lvl F = lvl_make(m, a->j), C = lvl_make(m, a->j - 1);
+    unsigned cap = m->max_valence > 6 ? m->max_valence : 6;
+    srs_vref *ring = srs_malloc(ctx, cap * sizeof *ring);
+    if (!ring) return SRS_E_NOMEM;
+    int rc = SRS_OK;
+    for (uint32_t f = f0; f < f1 && !rc; f++) {
+        for (uint32_t k = 0; k < 3 && !rc; k++) {
+            uint32_t h = 3 * f + k;
+            if (owns_vertex(m, h)) {
+                uint32_t c[3] = {0, 0, 0};
+                c[k] = F.n;
+                srs_gp p = {f, c[0], c[1], c[2]};
+                rc = gather_ring(ctx, a, p, m->fv[h], ring, cap);
+            }
+            if (!srs_he_is_canonical(m, h)) continue;
+            uint32_t e = m->he_edge[h];
+            for (uint32_t s = 1; s < C.n && !rc; s++)
+                rc = gather_ring(ctx, a, srs_gp_on_edge(f, F.n, k, 2 * s), lvl_edge_id(&C, e, s),
+                                 ring, cap);
+        }
+        /* interior evens: the six odd neighbours are interior points of the
+         * level-j patch, summed in patch.c's counter-clockwise step order */
+        for (uint32_t V = 1; V + 2 <= C.n; V++) {
+            uint32_t v = 2 * V;
+            uint64_t r0 = lvl_row(&F, f, v), rm = lvl_row(&F, f, v - 1), rp = lvl_row(&F, f, v + 1);
+            uint64_t rc0 = lvl_row(&C, f, V);
+            for (uint32_t W = 1; V + W < C.n; W++) {
+                uint32_t w = 2 * W;
+                double s[3];
+                const double *q0 = d + 3 * (rp + w), *q1 = d + 3 * (r0 + w + 1),
+                             *q2 = d + 3 * (rm + w + 1), *q3 = d + 3 * (rm + w),
+                             *q4 = d + 3 * (r0 + w - 1), *q5 = d + 3 * (rp + w - 1);
+                for (int c = 0; c < 3; c++) s[c] = q0[c] + q1[c] + q2[c] + q3[c] + q4[c] + q5[c];
+                apply_update(a->dst + 3 * (rc0 + W), s, 6, a->gamma, a->inverse);
+            }
+        }
+    }
+    srs_free(ctx, ring);
+    return rc;
+}
+
+int srs_lift_update(srs_ctx *ctx, const srs_basemesh *m, unsigned j, double gamma, int inverse,
+                    const double *detail, double *coarse)
+{
+    int rc = check_level(ctx, m, j);
+    if (rc) return rc;
+    step_arg a = {.m = m, .j = j, .src = detail, .dst = coarse, .gamma = gamma, .inverse = inverse};
+    return srs_parallel_faces(ctx, m->nf, update_task, &a);
+}
+
+/* ---- frames: coefficients <-> details ----------------------------------- */
+
+/* Parent edge (a0, a1) and apexes (b0, b1) of an odd point strictly inside
+ * its patch, by arithmetic: both faces of the parent edge lie in the patch.
+ * With e the even coordinate and (i, j, k) = (c[e], c[e+1], c[e+2]) at level
+ * j, the endpoints are X = (i, j+1, k-1)/2 and Y = (i, j-1, k+1)/2 at level
+ * j-1; (Z, X, Y) is counter-clockwise with Z = (i+2, j-1, k-1)/2, and (Z', Y,
+ * X) with Z' = (i-2, j+1, k+1)/2. */
+static void parent_interior(const lvl *C, uint32_t f, const uint32_t c[3], uint64_t out[4])
+{
+    unsigned e = c[0] % 2 == 0 ? 0 : c[1] % 2 == 0 ? 1 : 2;
+    unsigned e1 = e == 2 ? 0 : e + 1, e2 = e1 == 2 ? 0 : e1 + 1;
+    uint32_t x[3], y[3], z[3], zz[3];
+    x[e] = y[e] = c[e] / 2;
+    z[e] = c[e] / 2 + 1;
+    zz[e] = c[e] / 2 - 1;
+    x[e1] = zz[e1] = (c[e1] + 1) / 2;
+    y[e1] = z[e1] = (c[e1] - 1) / 2;
+    x[e2] = z[e2] = (c[e2] - 1) / 2;
+    y[e2] = zz[e2] = (c[e2] + 1) / 2;
+    uint64_t ix = lvl_id(C, f, x), iy = lvl_id(C, f, y);
+    if (ix < iy) {
+        out[0] = ix, out[1] = iy, out[2] = lvl_id(C, f, z), out[3] = lvl_id(C, f, zz);
+    } else {
+        out[0] = iy, out[1] = ix, out[2] = lvl_id(C, f, zz), out[3] = lvl_id(C, f, z);
+    }
+}
+
+static int parent_edge(const srs_basemesh *m, unsigned j, const lvl *C, srs_gp p, srs_bfly_ws *ws,
+                       uint64_t out[4])
+{
+    uint32_t c[3] = {p.u, p.v, p.w};
+    if (c[0] && c[1] && c[2]) {
+        parent_interior(C, p.f, c, out);
+        return SRS_OK;
+    }
+    srs_stencil st;
+    int rc = srs_butterfly_stencil(m, j, p, ws, &st);
+    if (rc) return rc;
+    out[0] = st.a0, out[1] = st.a1, out[2] = st.b0, out[3] = st.b1;
+    return SRS_OK;
+}
+
+int srs_lift_parent_edge(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
+                         uint64_t out[4])
+{
+    lvl C = lvl_make(m, j - 1);
+    return parent_edge(m, j, &C, odd, ws, out);
+}
+
+/* The frame of one odd vertex from M^{j-1}; returns the fallback code. */
+static int frame_of(const double *M, const uint64_t pe[4], srs_frame *fr)
+{
+    return srs_frame_compute(M + 3 * pe[0], M + 3 * pe[1], M + 3 * pe[2],
+                             pe[3] == UINT64_MAX ? NULL : M + 3 * pe[3], fr);
+}
+
+static void to_coef(const srs_frame *fr, const double *d, const double *D, double *c)
+{
+    double t[3] = {d[0] - D[0], d[1] - D[1], d[2] - D[2]};
+    c[0] = dot3(fr->t1, t);
+    c[1] = dot3(fr->t2, t);
+    c[2] = dot3(fr->n, d);
+}
+
+static void from_coef(const srs_frame *fr, const double *c, const double *D, double *d)
+{
+    double k1 = c[0] + dot3(fr->t1, D), k2 = c[1] + dot3(fr->t2, D);
+    for (int i = 0; i < 3; i++) d[i] = k1 * fr->t1[i] + k2 * fr->t2[i] + c[2] * fr->n[i];
+}
+
+#define PORDER_CHUNK 256
+
+static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
+{
+    const step_arg *a = arg;
+    const srs_basemesh *m = a->m;
+    const srs_lift_bufs *b = a->b;
+    const double *M = b->coarse;
+    int plain = srs_lift_plain(a->p), rc = SRS_OK;
+    if (!plain) {
+        /* P(E') = P(M)/2 exactly (scaling by 2 commutes with rounding) */
+        rc = srs_butterfly_subdivide(ctx, m, a->j, &a->p->alpha_t, M, b->pt, f0, f1);
+        if (!rc) rc = srs_butterfly_subdivide(ctx, m, a->j, &a->p->alpha_n, M, b->pn, f0, f1);
+        if (rc) return rc;
+    }
+    srs_bfly_ws *ws = srs_bfly_ws_create(ctx, m);
+    srs_gp *gp = srs_malloc(ctx, PORDER_CHUNK * sizeof *gp);
+    if (!ws || !gp) {
+        srs_bfly_ws_free(ctx, ws);
+        srs_free(ctx, gp);
+        return SRS_E_NOMEM;
+    }
+    lvl F = lvl_make(m, a->j), C = lvl_make(m, a->j - 1);
+    uint64_t fallback[4] = {0, 0, 0, 0}, odd = 0;
+    for (uint32_t f = f0; f < f1 && !rc; f++) {
+        double *coef = b->coef + 3 * srs_patch_level_start(m, a->j, f);
+        srs_porder it;
+        size_t got;
+        srs_porder_init(&it, m, a->j, f);
+        while (!rc && (got = srs_porder_next(&it, gp, PORDER_CHUNK)) > 0) {
+            for (size_t q = 0; q < got; q++, coef += 3) {
+                uint64_t pe[4];
+                rc = parent_edge(m, a->j, &C, gp[q], ws, pe);
+                if (rc) break;
+                uint32_t c[3] = {gp[q].u, gp[q].v, gp[q].w};
+                uint64_t i = lvl_id(&F, f, c);
+                srs_frame fr;
+                int code = frame_of(M, pe, &fr);
+                fallback[code >= 0 && code < 4 ? code : 3]++;
+                double D[3] = {0, 0, 0};
+                if (!plain)
+                    for (int k = 0; k < 3; k++) D[k] = 0.5 * (b->pt[3 * i + k] - b->pn[3 * i + k]);
+                if (a->inverse)
+                    from_coef(&fr, coef, D, b->detail + 3 * i);
+                else
+                    to_coef(&fr, b->detail + 3 * i, D, coef);
+            }
+            odd += got;
+        }
+    }
+    srs_bfly_ws_free(ctx, ws);
+    srs_free(ctx, gp);
+    if (a->st) {
+        __atomic_fetch_add(&a->st->odd, odd, __ATOMIC_RELAXED);
+        for (int k = 0; k < 4; k++)
+            __atomic_fetch_add(&a->st->frame_fallback[k], fallback[k], __ATOMIC_RELAXED);
+    }
+    return rc;
+}
+
+int srs_lift_frames(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_lift_params *p,
+                    int inverse, const srs_lift_bufs *b, srs_lift_stats *st)
+{
+    int rc = check_level(ctx, m, j);
+    if (rc) return rc;
+    if (!srs_lift_plain(p) && (!b->pt || !b->pn))
+        return srs_fail(ctx, SRS_E_ARG, "lift: level %u needs the correction buffers", j);
+    step_arg a = {.m = m, .j = j, .p = p, .b = b, .inverse = inverse, .st = st};
+    return srs_parallel_faces(ctx, m->nf, frames_task, &a);
+}
+
+/* ---- merge: O = d + P(E) -------------------------------------------------- */
+
+static int merge_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
+{
+    const step_arg *a = arg;
+    const srs_basemesh *m = a->m;
+    double *fine = a->b->fine;
+    const double *d = a->b->detail;
+    int rc = srs_butterfly_subdivide(ctx, m, a->j, a->an, a->b->coarse, fine, f0, f1);
+    if (rc) return rc;
+    lvl F = lvl_make(m, a->j);
+    /* odd ids only: the even entries of detail are not defined here */
+    for (uint32_t f = f0; f < f1; f++) {
+        for (uint32_t k = 0; k < 3; k++) {
+            uint32_t h = 3 * f + k;
+            if (!srs_he_is_canonical(m, h)) continue;
+            for (uint32_t s = 1; s < F.n; s += 2) add3(fine + 3 * lvl_edge_id(&F, m->he_edge[h], s),
+                                                      d + 3 * lvl_edge_id(&F, m->he_edge[h], s));
+        }
+        for (uint32_t v = 1; v + 2 <= F.n; v++) {
+            uint64_t r = lvl_row(&F, f, v);
+            /* odd rows: every point is odd; even rows: the odd columns */
+            uint32_t step = v % 2 ? 1 : 2;
+            for (uint32_t w = 1; v + w < F.n; w += step)
+                add3(fine + 3 * (r + w), d + 3 * (r + w));
+        }
+    }
+    return SRS_OK;
+}
+
+int srs_lift_merge(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *an,
+                   const double *coarse, const double *detail, double *fine)
+{
+    int rc = check_level(ctx, m, j);
+    if (rc) return rc;
+    srs_lift_bufs b = {.fine = fine, .coarse = (double *)coarse, .detail = (double *)detail};
+    step_arg a = {.m = m, .j = j, .an = an, .b = &b};
+    return srs_parallel_faces(ctx, m->nf, merge_task, &a);
+}
+
+/* ---- whole levels ------------------------------------------------------- */
+
+static int check_bufs(srs_ctx *ctx, unsigned j, const srs_lift_bufs *b)
+{
+    if (!b->fine || !b->coarse || !b->detail || !b->coef)
+        return srs_fail(ctx, SRS_E_ARG, "lift: level %u: missing buffer", j);
+    return SRS_OK;
+}
+
+int srs_lift_forward(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_lift_params *p,
+                     const srs_lift_bufs *b, srs_lift_stats *st)
+{
+    int rc = check_bufs(ctx, j, b);
+    if (st) memset(st, 0, sizeof *st);
+    if (!rc) rc = srs_lift_split(ctx, m, j, b->fine, b->coarse);
+    if (!rc) rc = srs_lift_predict(ctx, m, j, &p->alpha_n, b->coarse, b->fine, b->detail);
+    if (!rc) rc = srs_lift_update(ctx, m, j, p->gamma, 0, b->detail, b->coarse);
+    if (!rc) rc = srs_lift_frames(ctx, m, j, p, 0, b, st);
+    return rc;
+}
+
+int srs_lift_inverse(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_lift_params *p,
+                     const srs_lift_bufs *b, srs_lift_stats *st)
+{
+    int rc = check_bufs(ctx, j, b);
+    if (st) memset(st, 0, sizeof *st);
+    if (!rc) rc = srs_lift_frames(ctx, m, j, p, 1, b, st);
+    if (!rc) rc = srs_lift_update(ctx, m, j, p->gamma, 1, b->detail, b->coarse);
+    if (!rc) rc = srs_lift_merge(ctx, m, j, &p->alpha_n, b->coarse, b->detail, b->fine);
+    return rc;
+}
+
+#endif

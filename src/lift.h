@@ -1,0 +1,127 @@
+/*
+ * lift.h -- one level j -> j-1 of the lifted Butterfly wavelet transform
+ * (DESIGN §3.2-§3.5), forward and inverse, in the three-step form of §3.4:
+ *
+ *   forward:  d   = O - P_an(E)                     (predict, vector)
+ *             M   = 2 (E + gamma U d)               (update + gain)
+ *             c   = (t1.(d - D), t2.(d - D), n.d)   (frames of M, D = P_at(E') - P_an(E'))
+ *   inverse:  E'  = M / 2;  d = c1 t1 + c2 t2 + c3 n + (t1.D) t1 + (t2.D) t2
+ *             E   = E' - gamma U d;  O = d + P_an(E)
+ *
+ * with (U d)_k = (1/K_k) sum of d over the K_k odd neighbours of even vertex k
+ * (the midpoints of the edges of M^{j-1} at k). With alpha_t == alpha_n the
+ * correction D is identically zero and this is a plain lifted Butterfly; with
+ * classical weights and gamma = 3/4 it is the classical scheme.
+ *
+ * Arrays: "flat level l" arrays hold 3 doubles per vertex of M^l indexed by the
+ * flat ids of layout.h; coefficient arrays hold 3 doubles per odd vertex of
+ * level j in FILE ORDER (layout.h, patchorder.h). Frames are those of frame.h
+ * on the canonical parent edge (a0, a1, b0, b1) of butterfly.h, computed from
+ * M^{j-1}, so a decoder holding M^{j-1} derives the same frames.
+ *
+ * Threads: every step splits the base faces into ctx->threads contiguous
+ * ranges (pthreads). Each vertex is computed by its owner face (butterfly.h's
+ * ownership rule) from a fixed formula with a fixed summation order, so the
+ * results are bitwise identical for any thread count. With more than one
+ * thread the context's allocator must be thread-safe (malloc is).
+ */
+#ifndef SRS_LIFT_H
+#define SRS_LIFT_H
+
+#include "butterfly.h"
+
+enum { SRS_SCHEME_CLASSICAL = 1, SRS_SCHEME_OPTIMIZED = 2 };
+
+/* The parameters of one level (the side information of a .srw level). */
+typedef struct {
+    int scheme;               /* SRS_SCHEME_*: how the weights were chosen */
+    srs_bfly_weights alpha_n; /* prediction of d: optimizable stencils only */
+    srs_bfly_weights alpha_t; /* tangential prediction (correction D) */
+    double gamma;             /* update weight */
+} srs_lift_params;
+
+/* The classical scheme: alpha_n = alpha_t = (1/2, 1/8, -1/16), gamma = 3/4. */
+srs_lift_params srs_lift_classical(void);
+
+/* Level params array (container "level params"), version 1 of its layout:
+ *   [0] scheme id, [1..3] alpha_n (a, b, c), [4..6] alpha_t (a, b, c), [7] gamma.
+ * Readers ignore values past [7] (room for later side information). */
+#define SRS_LIFT_NPARAMS 8
+void srs_lift_params_pack(const srs_lift_params *p, double out[SRS_LIFT_NPARAMS]);
+/* Decodes and validates (known scheme, finite values, classical scheme with
+ * classical weights); SRS_E_FORMAT naming level `level` otherwise. */
+int srs_lift_params_unpack(srs_ctx *ctx, unsigned level, const double *in, unsigned n,
+                           srs_lift_params *p);
+
+/* 1 if the tangential correction D is identically zero (alpha_t == alpha_n). */
+int srs_lift_plain(const srs_lift_params *p);
+
+/* Per-level counts. */
+typedef struct {
+    uint64_t odd;              /* odd vertices of level j (coefficients) */
+    uint64_t frame_fallback[4];/* frames by srs_frame_compute code (0 = regular) */
+} srs_lift_stats;
+
+/*
+ * The arrays of one level (see top). Sizes in vertices:
+ *   fine   srs_level_vertex_count(m, j)      (M^j)
+ *   coarse srs_level_vertex_count(m, j - 1)  (M^{j-1}, or E / E')
+ *   detail srs_level_vertex_count(m, j)      (d, at the odd ids only)
+ *   coef   srs_level_new_count(m, j)         (c, file order)
+ *   pt, pn srs_level_vertex_count(m, j)      scratch; used, and required,
+ *                                            only when !srs_lift_plain(p)
+ */
+typedef struct {
+    double *fine, *coarse, *detail, *coef, *pt, *pn;
+} srs_lift_bufs;
+
+/* Forward level j >= 1: reads fine (M^j); writes coarse (M^{j-1}), detail and
+ * coef; st may be NULL. Errors: SRS_E_ARG (level, missing buffer),
+ * SRS_E_NOMEM, SRS_E_IO (a thread could not start). */
+int srs_lift_forward(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_lift_params *p,
+                     const srs_lift_bufs *b, srs_lift_stats *st);
+
+/* Inverse level j >= 1: reads coarse (M^{j-1}) and coef; writes fine (M^j)
+ * and detail (d, as the forward computed it up to rounding); coarse is
+ * overwritten with E (the even vertices of M^j on level j-1 ids). */
+int srs_lift_inverse(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_lift_params *p,
+                     const srs_lift_bufs *b, srs_lift_stats *st);
+
+/* ---- the steps, for drivers that fit parameters between them (§3.4) ----- */
+
+/* coarse = the even vertices E of fine (level-j point (f,2u,2v,2w) -> (f,u,v,w)). */
+int srs_lift_split(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double *fine,
+                   double *coarse);
+/* detail = fine - P_an(coarse) at the odd ids (detail's even ids: zero). */
+int srs_lift_predict(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *an,
+                     const double *coarse, const double *fine, double *detail);
+/* Forward: coarse = 2 (coarse + gamma U detail). Inverse (inverse != 0):
+ * coarse = coarse / 2 - gamma U detail. */
+int srs_lift_update(srs_ctx *ctx, const srs_basemesh *m, unsigned j, double gamma, int inverse,
+                    const double *detail, double *coarse);
+/* coef from detail (forward) or detail from coef (inverse != 0), with the
+ * frames and the correction D computed from coarse = M^{j-1}. */
+int srs_lift_frames(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_lift_params *p,
+                    int inverse, const srs_lift_bufs *b, srs_lift_stats *st);
+/* fine = P_an(coarse) + detail (evens copied from coarse). */
+int srs_lift_merge(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *an,
+                   const double *coarse, const double *detail, double *fine);
+
+/* The canonical parent edge (a0, a1) and apexes (b0, b1) of butterfly.h of
+ * odd point `odd` of level j (level-(j-1) flat ids, b1 = UINT64_MAX on a
+ * boundary edge): by arithmetic inside a patch, else srs_butterfly_stencil.
+ * The frame of the vertex is srs_frame_compute on these points of M^{j-1}. */
+int srs_lift_parent_edge(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
+                         uint64_t out[4]);
+
+/* ---- threads ------------------------------------------------------------ */
+
+/* A task over base faces [f0, f1) with a private context. */
+typedef int (*srs_face_task)(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1);
+
+/* Runs fn over [0, nf) split into min(ctx->threads, nf) contiguous ranges,
+ * one thread each (the calling thread runs the first). Each task gets a copy
+ * of ctx; the first failing range (lowest faces) reports its error on ctx. */
+int srs_parallel_faces(srs_ctx *ctx, uint32_t nf, srs_face_task fn, void *arg);
+
+#endif

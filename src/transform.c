@@ -1,0 +1,386 @@
+/*
+ * transform.c -- the level loop over a whole mesh: .srm -> .srw (forward) and
+ * back (inverse), see transform.h. The flat level arrays and the per-level
+ * coefficients live in stores (store.h) drawn from one pool per run, so the
+ * memory budget covers all of them.
+ */
+#include "transform.h"
+
+#include "patchorder.h"
+
+#include <math.h>
+#include <string.h>
+
+#define CHUNK 4096 /* records per read/write call */
+
+srs_transform_opts srs_transform_defaults(void)
+{
+    srs_transform_opts o;
+    memset(&o, 0, sizeof o);
+    o.scalar = 8;
+    return o;
+}
+
+/* ---- file order <-> flat level-N ids ------------------------------------ */
+
+/* Level-N flat ids of the records [k, k + cnt) of face f's level-l section
+ * as enumerated by `it` (which advances). Returns cnt, or less at the end. */
+static size_t next_ids(const srs_basemesh *m, unsigned l, unsigned N, srs_porder *it, srs_gp *gp,
+                       uint64_t *ids, size_t cnt)
+{
+    size_t got = srs_porder_next(it, gp, cnt);
+    unsigned sh = N - l;
+    for (size_t i = 0; i < got; i++) {
+        srs_gp p = {gp[i].f, gp[i].u << sh, gp[i].v << sh, gp[i].w << sh};
+        ids[i] = srs_gp_id(m, N, p);
+    }
+    return got;
+}
+
+typedef struct {
+    srs_file *in;
+    const srs_basemesh *m;
+    unsigned N;
+    double *X; /* flat M^N */
+} load_arg;
+
+static int check_finite(srs_ctx *ctx, const double *r, size_t n, unsigned l, uint64_t first)
+{
+    for (size_t i = 0; i < 3 * n; i++)
+        if (!isfinite(r[i]))
+            return srs_fail(ctx, SRS_E_FORMAT,
+                            "level %u record %llu has a non-finite coordinate", l,
+                            (unsigned long long)(first + i / 3));
+    return SRS_OK;
+}
+
+/* Reads the level 1..N records of faces [f0, f1) into their level-N slots. */
+static int load_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
+{
+    const load_arg *a = arg;
+    srs_cursor *cur = NULL;
+    double *rec = srs_malloc(ctx, CHUNK * 3 * sizeof *rec);
+    uint64_t *ids = srs_malloc(ctx, CHUNK * sizeof *ids);
+    srs_gp *gp = srs_malloc(ctx, CHUNK * sizeof *gp);
+    int rc = rec && ids && gp ? srs_cursor_open(ctx, a->in, &cur) : SRS_E_NOMEM;
+    for (unsigned l = 1; l <= a->N && !rc; l++)
+        for (uint32_t f = f0; f < f1 && !rc; f++) {
+            uint64_t pos = srs_patch_level_start(a->m, l, f);
+            uint64_t left = srs_patch_level_count(a->m, l, f);
+            srs_porder it;
+            srs_porder_init(&it, a->m, l, f);
+            while (left && !rc) {
+                size_t k = left < CHUNK ? (size_t)left : CHUNK;
+                rc = srs_cursor_read(cur, l, pos, k, rec);
+                if (!rc) rc = check_finite(ctx, rec, k, l, pos);
+                if (rc) break;
+                if (next_ids(a->m, l, a->N, &it, gp, ids, k) != k)
+                    return srs_fail(ctx, SRS_E_GENERIC, "file order enumeration mismatch");
+                for (size_t i = 0; i < k; i++) memcpy(a->X + 3 * ids[i], rec + 3 * i, 24);
+                pos += k;
+                left -= k;
+            }
+        }
+    srs_cursor_free(cur);
+    srs_free(ctx, rec);
+    srs_free(ctx, ids);
+    srs_free(ctx, gp);
+    return rc;
+}
+
+static int load_geometry(srs_ctx *ctx, srs_file *in, const srs_basemesh *m, unsigned N, double *X)
+{
+    int rc = srs_file_read(in, 0, 0, m->nv, X);
+    if (!rc) rc = check_finite(ctx, X, m->nv, 0, 0);
+    if (rc || N == 0) return rc;
+    load_arg a = {in, m, N, X};
+    return srs_parallel_faces(ctx, m->nf, load_task, &a);
+}
+
+/* Writes levels 1..N of M^N (flat X) in file order. */
+static int write_geometry(srs_ctx *ctx, srs_writer *w, const srs_basemesh *m, unsigned N,
+                          const double *X)
+{
+    double *rec = srs_malloc(ctx, CHUNK * 3 * sizeof *rec);
+    uint64_t *ids = srs_malloc(ctx, CHUNK * sizeof *ids);
+    srs_gp *gp = srs_malloc(ctx, CHUNK * sizeof *gp);
+    int rc = rec && ids && gp ? SRS_OK : SRS_E_NOMEM;
+    for (unsigned l = 1; l <= N && !rc; l++) {
+        rc = srs_writer_level_begin(w, l);
+        for (uint32_t f = 0; f < m->nf && !rc; f++) {
+            srs_porder it;
+            size_t k;
+            srs_porder_init(&it, m, l, f);
+            while (!rc && (k = next_ids(m, l, N, &it, gp, ids, CHUNK)) > 0) {
+                for (size_t i = 0; i < k; i++) memcpy(rec + 3 * i, X + 3 * ids[i], 24);
+                rc = srs_writer_put(w, rec, k);
+            }
+        }
+        if (!rc) rc = srs_writer_level_end(w);
+    }
+    srs_free(ctx, rec);
+    srs_free(ctx, ids);
+    srs_free(ctx, gp);
+    return rc;
+}
+
+/* ---- what passes through: original indices, meta ------------------------ */
+
+static int copy_extras(srs_ctx *ctx, srs_file *in, srs_writer *w, uint64_t nvert)
+{
+    const char *k, *v;
+    int rc = SRS_OK;
+    for (unsigned i = 0; !rc && srs_file_meta_at(in, i, &k, &v); i++) rc = srs_writer_meta(w, k, v);
+    if (rc || !srs_file_has_orig_index(in)) return rc;
+    uint64_t *buf = srs_malloc(ctx, CHUNK * sizeof *buf);
+    if (!buf) return SRS_E_NOMEM;
+    for (uint64_t first = 0; first < nvert && !rc; first += CHUNK) {
+        uint64_t cnt = nvert - first < CHUNK ? nvert - first : CHUNK;
+        rc = srs_file_orig_index(in, first, cnt, buf);
+        if (!rc) rc = srs_writer_orig_index(w, buf, cnt);
+    }
+    srs_free(ctx, buf);
+    return rc;
+}
+
+/* ---- working arrays ------------------------------------------------------ */
+
+/* The level arrays of a run: A and C alternate as fine / coarse (A holds
+ * M^N, C M^{N-1}; each later level fits in the one just released). */
+typedef struct {
+    srs_store_pool pool;
+    srs_store A, C, D, PT, PN;
+    srs_store coef[SRS_CONTAINER_MAX_LEVELS + 1];
+} work;
+
+static void work_init(srs_ctx *ctx, work *wk, const srs_transform_opts *o)
+{
+    memset(wk, 0, sizeof *wk);
+    srs_store_pool_init(&wk->pool, ctx->limits.mem_budget);
+    wk->pool.force_file = o->force_spill;
+    srs_store *all[] = {&wk->A, &wk->C, &wk->D, &wk->PT, &wk->PN};
+    for (size_t i = 0; i < sizeof all / sizeof all[0]; i++) srs_store_alloc(ctx, &wk->pool, 0, all[i]);
+    for (unsigned l = 0; l <= SRS_CONTAINER_MAX_LEVELS; l++)
+        srs_store_alloc(ctx, &wk->pool, 0, &wk->coef[l]);
+}
+
+static void work_free(srs_ctx *ctx, work *wk)
+{
+    srs_store_free(ctx, &wk->A);
+    srs_store_free(ctx, &wk->C);
+    srs_store_free(ctx, &wk->D);
+    srs_store_free(ctx, &wk->PT);
+    srs_store_free(ctx, &wk->PN);
+    for (unsigned l = 0; l <= SRS_CONTAINER_MAX_LEVELS; l++) srs_store_free(ctx, &wk->coef[l]);
+}
+
+/* Allocates the level arrays for N levels; correction buffers if needed. */
+static int work_levels(srs_ctx *ctx, work *wk, const srs_basemesh *m, unsigned N, int correction)
+{
+    uint64_t vn = srs_level_vertex_count(m, N);
+    int rc = srs_store_alloc_xyz(ctx, &wk->pool, vn, &wk->A);
+    if (!rc && N > 0) rc = srs_store_alloc_xyz(ctx, &wk->pool, vn, &wk->D);
+    if (!rc && N > 0) rc = srs_store_alloc_xyz(ctx, &wk->pool, srs_level_vertex_count(m, N - 1), &wk->C);
+    if (!rc && N > 0 && correction) rc = srs_store_alloc_xyz(ctx, &wk->pool, vn, &wk->PT);
+    if (!rc && N > 0 && correction) rc = srs_store_alloc_xyz(ctx, &wk->pool, vn, &wk->PN);
+    return rc;
+}
+
+/* fine and coarse arrays of level j (1..N) in the A/C alternation */
+static void work_bufs(work *wk, unsigned N, unsigned j, srs_lift_bufs *b)
+{
+    int fine_is_a = (N - j) % 2 == 0;
+    b->fine = (fine_is_a ? wk->A : wk->C).data;
+    b->coarse = (fine_is_a ? wk->C : wk->A).data;
+    b->detail = wk->D.data;
+    b->pt = wk->PT.data;
+    b->pn = wk->PN.data;
+}
+
+static void report_fill(srs_transform_report *rep, const work *wk, unsigned N, uint64_t nvert)
+{
+    if (!rep) return;
+    rep->levels = N;
+    rep->vertices = nvert;
+    rep->peak_ram = wk->pool.peak_ram;
+    rep->peak_file = wk->pool.peak_file;
+    rep->spills = wk->pool.spills;
+}
+
+static int check_levels(srs_ctx *ctx, unsigned N)
+{
+    if (N > SRS_CONTAINER_MAX_LEVELS)
+        return srs_fail(ctx, SRS_E_LIMIT, "%u levels exceed the format's %d", N,
+                        SRS_CONTAINER_MAX_LEVELS);
+    return SRS_OK;
+}
+
+/* ---- forward ------------------------------------------------------------- */
+
+int srs_transform_forward(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_transform_opts *o,
+                          srs_transform_report *rep)
+{
+    srs_transform_opts def = srs_transform_defaults();
+    if (!o) o = &def;
+    if (rep) memset(rep, 0, sizeof *rep);
+    int rc = srs_file_require_kind(in, SRS_KIND_GEOMETRY);
+    if (rc) return rc;
+    const srs_basemesh *m = srs_file_mesh(in);
+    unsigned N = srs_file_desc(in)->levels;
+    if ((rc = check_levels(ctx, N))) return rc;
+    srs_lift_params par[SRS_CONTAINER_MAX_LEVELS + 1];
+    int correction = 0;
+    for (unsigned j = 1; j <= N; j++) {
+        par[j] = srs_lift_classical();
+        correction |= !srs_lift_plain(&par[j]);
+    }
+    work wk;
+    work_init(ctx, &wk, o);
+    srs_writer *w = NULL;
+    rc = work_levels(ctx, &wk, m, N, correction);
+    if (!rc) rc = load_geometry(ctx, in, m, N, wk.A.data);
+    const double *m0 = wk.A.data;
+    for (unsigned j = N; j >= 1 && !rc; j--) {
+        srs_lift_bufs b;
+        work_bufs(&wk, N, j, &b);
+        rc = srs_store_alloc_xyz(ctx, &wk.pool, srs_level_new_count(m, j), &wk.coef[j]);
+        if (rc) break;
+        b.coef = wk.coef[j].data;
+        rc = srs_lift_forward(ctx, m, j, &par[j], &b, rep ? &rep->level[j] : NULL);
+        m0 = b.coarse;
+    }
+    if (!rc) {
+        /* the writer keeps a pointer to the base: M^0 outlives it in wk */
+        srs_basemesh base = *m;
+        base.pos = (double *)m0;
+        srs_container_desc d = {SRS_KIND_WAVELET, 8, N, o->zstd_level, o->faces_per_block};
+        rc = srs_writer_open(ctx, out, &d, &base, &w);
+        for (unsigned j = 1; j <= N && !rc; j++) {
+            double pk[SRS_LIFT_NPARAMS];
+            srs_lift_params_pack(&par[j], pk);
+            rc = srs_writer_level_params(w, j, pk, SRS_LIFT_NPARAMS);
+            if (!rc) rc = srs_writer_level_begin(w, j);
+            if (!rc) rc = srs_writer_put(w, wk.coef[j].data, srs_level_new_count(m, j));
+            if (!rc) rc = srs_writer_level_end(w);
+            srs_store_free(ctx, &wk.coef[j]);
+        }
+        if (!rc) rc = copy_extras(ctx, in, w, srs_level_vertex_count(m, N));
+        if (!rc) rc = srs_writer_finish(w);
+        srs_writer_free(w);
+    }
+    report_fill(rep, &wk, N, srs_level_vertex_count(m, N));
+    work_free(ctx, &wk);
+    return rc;
+}
+
+/* ---- inverse ------------------------------------------------------------- */
+
+typedef struct {
+    srs_file *in;
+    const srs_basemesh *m;
+    unsigned j;
+    double *coef;
+} coef_arg;
+
+static int coef_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
+{
+    const coef_arg *a = arg;
+    uint64_t lo = srs_patch_level_start(a->m, a->j, f0), hi = srs_patch_level_start(a->m, a->j, f1);
+    if (hi == lo) return SRS_OK;
+    srs_cursor *cur;
+    int rc = srs_cursor_open(ctx, a->in, &cur);
+    if (!rc) rc = srs_cursor_read(cur, a->j, lo, hi - lo, a->coef + 3 * lo);
+    if (!rc) rc = check_finite(ctx, a->coef + 3 * lo, hi - lo, a->j, lo);
+    srs_cursor_free(cur);
+    return rc;
+}
+
+static int read_params(srs_ctx *ctx, srs_file *in, unsigned N, srs_lift_params *par, int *corr)
+{
+    *corr = 0;
+    for (unsigned j = 1; j <= N; j++) {
+        double p[SRS_LEVEL_PARAMS_MAX];
+        unsigned n = 0;
+        int rc = srs_file_level_params(in, j, p, &n);
+        if (!rc) rc = srs_lift_params_unpack(ctx, j, p, n, &par[j]);
+        if (rc) return rc;
+        *corr |= !srs_lift_plain(&par[j]);
+    }
+    return SRS_OK;
+}
+
+/* The inverse into wk (M^N ends in the array returned through *mn). */
+static int inverse_core(srs_ctx *ctx, srs_file *in, work *wk, srs_level_visit fn, void *opaque,
+                        srs_transform_report *rep, const double **mn)
+{
+    int rc = srs_file_require_kind(in, SRS_KIND_WAVELET);
+    if (rc) return rc;
+    const srs_basemesh *m = srs_file_mesh(in);
+    unsigned N = srs_file_desc(in)->levels;
+    if ((rc = check_levels(ctx, N))) return rc;
+    srs_lift_params par[SRS_CONTAINER_MAX_LEVELS + 1];
+    int correction;
+    if ((rc = read_params(ctx, in, N, par, &correction))) return rc;
+    rc = work_levels(ctx, wk, m, N, correction);
+    if (!rc && N > 0) rc = srs_store_alloc_xyz(ctx, &wk->pool, srs_level_new_count(m, N), &wk->coef[0]);
+    /* M^0 goes where level 1's coarse array lives */
+    double *m0 = N == 0 ? wk->A.data : ((N - 1) % 2 == 0 ? wk->C.data : wk->A.data);
+    if (!rc) rc = srs_file_read(in, 0, 0, m->nv, m0);
+    if (!rc) rc = check_finite(ctx, m0, m->nv, 0, 0);
+    *mn = m0;
+    for (unsigned j = 1; j <= N && !rc; j++) {
+        srs_lift_bufs b;
+        work_bufs(wk, N, j, &b);
+        b.coef = wk->coef[0].data;
+        coef_arg ca = {in, m, j, b.coef};
+        rc = srs_parallel_faces(ctx, m->nf, coef_task, &ca);
+        if (!rc) rc = srs_lift_inverse(ctx, m, j, &par[j], &b, rep ? &rep->level[j] : NULL);
+        if (!rc && fn) rc = fn(opaque, m, j, b.coef, b.detail, b.fine);
+        *mn = b.fine;
+    }
+    report_fill(rep, wk, N, srs_level_vertex_count(m, N));
+    return rc;
+}
+
+int srs_transform_inverse(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_transform_opts *o,
+                          srs_transform_report *rep)
+{
+    srs_transform_opts def = srs_transform_defaults();
+    if (!o) o = &def;
+    if (rep) memset(rep, 0, sizeof *rep);
+    if (o->scalar != 4 && o->scalar != 8)
+        return srs_fail(ctx, SRS_E_ARG, "output scalar size %d (4 or 8 expected)", o->scalar);
+    work wk;
+    work_init(ctx, &wk, o);
+    const double *mn = NULL;
+    int rc = inverse_core(ctx, in, &wk, NULL, NULL, rep, &mn);
+    if (!rc) {
+        const srs_basemesh *m = srs_file_mesh(in);
+        unsigned N = srs_file_desc(in)->levels;
+        srs_basemesh base = *m;
+        base.pos = (double *)mn; /* base vertices have the same ids at every level */
+        srs_container_desc d = {SRS_KIND_GEOMETRY, o->scalar, N, o->zstd_level, o->faces_per_block};
+        srs_writer *w = NULL;
+        rc = srs_writer_open(ctx, out, &d, &base, &w);
+        if (!rc) rc = write_geometry(ctx, w, m, N, mn);
+        if (!rc) rc = copy_extras(ctx, in, w, srs_level_vertex_count(m, N));
+        if (!rc) rc = srs_writer_finish(w);
+        srs_writer_free(w);
+    }
+    work_free(ctx, &wk);
+    return rc;
+}
+
+int srs_transform_walk(srs_ctx *ctx, srs_file *in, const srs_transform_opts *o,
+                       srs_level_visit fn, void *opaque, srs_transform_report *rep)
+{
+    srs_transform_opts def = srs_transform_defaults();
+    if (!o) o = &def;
+    if (rep) memset(rep, 0, sizeof *rep);
+    work wk;
+    work_init(ctx, &wk, o);
+    const double *mn;
+    int rc = inverse_core(ctx, in, &wk, fn, opaque, rep, &mn);
+    work_free(ctx, &wk);
+    return rc;
+}

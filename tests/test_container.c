@@ -1,0 +1,1106 @@
+/*
+ * test_container.c -- the .srm/.srw container (src/container*.c): round trips,
+ * random access, pipes, spooling, damage of every kind, limits, and the byte
+ * layout pinned by docs/FORMAT.md (offsets written literally here on
+ * purpose, so that a change of the format breaks this test).
+ */
+#include "container.h"
+#include "checksum.h"
+#include "testutil.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdint.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+/* ---- helpers ------------------------------------------------------------ */
+
+typedef struct {
+    uint8_t *p;
+    size_t n, cap;
+} membuf;
+
+static int mem_write(void *opaque, const void *buf, size_t len)
+{
+    membuf *m = opaque;
+    if (m->n + len > m->cap) {
+        size_t cap = m->cap ? m->cap : 4096;
+        while (cap < m->n + len) cap *= 2;
+        uint8_t *p = realloc(m->p, cap);
+        if (!p) return SRS_E_NOMEM;
+        m->p = p;
+        m->cap = cap;
+    }
+    memcpy(m->p + m->n, buf, len);
+    m->n += len;
+    return SRS_OK;
+}
+
+typedef struct {
+    size_t cur, peak;
+} counter;
+
+static void *cnt_alloc(void *o, size_t n)
+{
+    counter *c = o;
+    size_t *p = malloc(n + 16);
+    if (!p) return NULL;
+    p[0] = n;
+    c->cur += n;
+    if (c->cur > c->peak) c->peak = c->cur;
+    return (char *)p + 16;
+}
+
+static void cnt_free(void *o, void *q)
+{
+    counter *c = o;
+    if (!q) return;
+    size_t *p = (size_t *)(void *)((char *)q - 16);
+    c->cur -= p[0];
+    free(p);
+}
+
+static uint64_t splitmix(uint64_t x)
+{
+    x += 0x9e3779b97f4a7c15ull;
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+    return x ^ (x >> 31);
+}
+
+/* a full-mantissa double, deterministic in (level, record, component) */
+static double val(unsigned l, uint64_t i, int k, int smooth)
+{
+    if (smooth) return (double)((i + (uint64_t)k) % 5) * 0.25 + l;
+    uint64_t h = splitmix(((uint64_t)l << 48) ^ (i * 3 + (uint64_t)k));
+    return ((double)(h >> 11) / 9007199254740992.0 - 0.5) * 3.7;
+}
+
+enum { M_TETRA, M_OCTA, M_SQUARE, M__COUNT };
+
+static int make_mesh(srs_ctx *ctx, int which, srs_basemesh *m)
+{
+    static const uint32_t tet[] = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
+    static const double tetp[] = {1, 1, 1, -1, -1, 1, -1, 1, -1, 1, -1, -1};
+    static const uint32_t oct[] = {0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4,
+                                   2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5};
+    static const double octp[] = {1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1};
+    static const uint32_t sq[] = {0, 1, 2, 0, 2, 3};
+    static const double sqp[] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0.25};
+    if (which == M_TETRA) return srs_basemesh_build(ctx, 4, 4, tet, tetp, m);
+    if (which == M_OCTA) return srs_basemesh_build(ctx, 6, 8, oct, octp, m);
+    return srs_basemesh_build(ctx, 4, 2, sq, sqp, m);
+}
+
+typedef struct {
+    int params, orig, meta, smooth;
+    uint64_t chunk; /* records per srs_writer_put call */
+} extras;
+
+/* Writes a whole container through sink; records from val(). */
+static int write_to(srs_ctx *ctx, srs_sink sink, const srs_basemesh *m, const srs_container_desc *d,
+                    const extras *x)
+{
+    srs_writer *w;
+    int rc = srs_writer_open(ctx, sink, d, m, &w);
+    if (rc) return rc;
+    uint64_t chunk = x && x->chunk ? x->chunk : 1000;
+    double *buf = malloc(chunk * 24);
+    for (unsigned l = 1; !rc && l <= d->levels; l++) {
+        uint64_t n = srs_level_new_count(m, l);
+        rc = srs_writer_level_begin(w, l);
+        for (uint64_t i = 0; !rc && i < n; i += chunk) {
+            uint64_t k = n - i < chunk ? n - i : chunk;
+            for (uint64_t j = 0; j < k; j++)
+                for (int c = 0; c < 3; c++) buf[3 * j + c] = val(l, i + j, c, x && x->smooth);
+            rc = srs_writer_put(w, buf, k);
+        }
+        if (!rc) rc = srs_writer_level_end(w);
+    }
+    if (!rc && x && x->params)
+        for (unsigned l = 0; !rc && l <= d->levels; l++) {
+            double p[SRS_LEVEL_PARAMS_MAX];
+            for (unsigned i = 0; i < l + 1; i++) p[i] = l * 10.0 + i + 0.125;
+            rc = srs_writer_level_params(w, l, p, l + 1 < SRS_LEVEL_PARAMS_MAX ? l + 1 : SRS_LEVEL_PARAMS_MAX);
+        }
+    if (!rc && x && x->orig) {
+        uint64_t v = srs_level_vertex_count(m, d->levels);
+        for (uint64_t i = 0; !rc && i < v; i++) {
+            uint64_t o = (i * 7 + 3) % v; /* v is never a multiple of 7 here */
+            rc = srs_writer_orig_index(w, &o, 1);
+        }
+    }
+    if (!rc && x && x->meta) rc = srs_writer_meta(w, "producer", "test_container");
+    if (!rc && x && x->meta) rc = srs_writer_meta(w, "empty", "");
+    if (!rc) rc = srs_writer_finish(w);
+    srs_writer_free(w);
+    free(buf);
+    return rc;
+}
+
+static int write_mem(srs_ctx *ctx, const srs_basemesh *m, const srs_container_desc *d,
+                     const extras *x, membuf *out)
+{
+    memset(out, 0, sizeof *out);
+    srs_sink s = {mem_write, out};
+    return write_to(ctx, s, m, d, x);
+}
+
+static char g_tmpdir[256];
+
+static const char *tmpdir(void)
+{
+    if (!g_tmpdir[0]) {
+        const char *t = getenv("TMPDIR");
+        snprintf(g_tmpdir, sizeof g_tmpdir, "%s", t && *t ? t : "/tmp");
+    }
+    return g_tmpdir;
+}
+
+/* Writes bytes to a fresh temporary file; returns its path (static buffer). */
+static const char *to_file(const uint8_t *p, size_t n)
+{
+    static char path[512];
+    snprintf(path, sizeof path, "%s/test_container_XXXXXX", tmpdir());
+    int fd = mkstemp(path);
+    if (fd < 0) return NULL;
+    size_t done = 0;
+    while (done < n) {
+        ssize_t k = write(fd, p + done, n - done);
+        if (k <= 0) break;
+        done += (size_t)k;
+    }
+    close(fd);
+    return done == n ? path : NULL;
+}
+
+static int open_bytes(srs_ctx *ctx, const uint8_t *p, size_t n, srs_file **f)
+{
+    const char *path = to_file(p, n);
+    if (!path) return -1;
+    int rc = srs_file_open_path(ctx, path, f);
+    unlink(path);
+    return rc;
+}
+
+static uint64_t le64(const uint8_t *p)
+{
+    uint64_t v = 0;
+    for (int i = 7; i >= 0; i--) v = v << 8 | p[i];
+    return v;
+}
+
+static uint32_t le32(const uint8_t *p) { return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24; }
+
+static void put64(uint8_t *p, uint64_t v)
+{
+    for (int i = 0; i < 8; i++) p[i] = (uint8_t)(v >> (8 * i));
+}
+
+static void put32(uint8_t *p, uint32_t v)
+{
+    for (int i = 0; i < 4; i++) p[i] = (uint8_t)(v >> (8 * i));
+}
+
+/* Checks that every record of every level equals val() (bit exact for
+ * float64, the float conversion for float32). */
+static int check_all(srs_file *f, const srs_basemesh *m, int smooth)
+{
+    const srs_container_desc *d = srs_file_desc(f);
+    int bad = 0;
+    for (unsigned l = 0; l <= d->levels && !bad; l++) {
+        uint64_t n = srs_level_new_count(m, l);
+        double *got = malloc(n * 24 + 8);
+        if (srs_file_read(f, l, 0, n, got)) { free(got); return 0; }
+        for (uint64_t i = 0; i < n && !bad; i++)
+            for (int c = 0; c < 3; c++) {
+                double e = l == 0 ? m->pos[3 * i + c] : val(l, i, c, smooth);
+                if (d->scalar == 4 && l > 0) e = (double)(float)e;
+                if (memcmp(&e, &got[3 * i + c], 8)) bad = 1;
+            }
+        free(got);
+    }
+    return !bad;
+}
+
+/* ---- round trips ----------------------------------------------------------- */
+
+static void test_roundtrip_all_variants(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    static const uint32_t fpbs[] = {0, 1, 3};
+    for (int mi = 0; mi < M__COUNT; mi++) {
+        srs_basemesh m;
+        CHECK(make_mesh(ctx, mi, &m) == SRS_OK);
+        for (int sc = 4; sc <= 8; sc += 4)
+            for (int z = 0; z <= 1; z++)
+                for (int fi = 0; fi < 3; fi++) {
+                    srs_container_desc d = {SRS_KIND_GEOMETRY, sc, 4, z ? 3 : 0, fpbs[fi]};
+                    extras x = {0, 0, 0, 0, (uint64_t)(7 + fi * 50)};
+                    membuf b;
+                    CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
+                    srs_file *f = NULL;
+                    int rc = open_bytes(ctx, b.p, b.n, &f);
+                    CHECK_MSG(rc == SRS_OK, "mesh %d scalar %d zstd %d fpb %u: %s", mi, sc, z,
+                              fpbs[fi], srs_ctx_message(ctx));
+                    if (f) {
+                        CHECK_MSG(check_all(f, &m, 0), "mesh %d scalar %d zstd %d fpb %u", mi, sc, z, fpbs[fi]);
+                        CHECK(srs_file_verify(f) == SRS_OK);
+                        CHECK(srs_file_mesh(f)->nf == m.nf && srs_file_mesh(f)->ne == m.ne);
+                        CHECK(!memcmp(srs_file_mesh(f)->fv, m.fv, 12 * (size_t)m.nf));
+                        CHECK(srs_file_desc(f)->scalar == sc && srs_file_desc(f)->levels == 4);
+                        CHECK((srs_file_desc(f)->zstd_level != 0) == z);
+                        CHECK(!srs_file_has_orig_index(f));
+                    }
+                    srs_file_close(f);
+                    free(b.p);
+                }
+        srs_basemesh_free(ctx, &m);
+    }
+    srs_ctx_free(ctx);
+}
+
+/* Compressed and uncompressed files give identical records; smooth data is
+ * actually compressed. */
+static void test_compressed_equals_uncompressed(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_OCTA, &m) == SRS_OK);
+    for (int smooth = 0; smooth <= 1; smooth++) {
+        srs_container_desc du = {SRS_KIND_GEOMETRY, 8, 5, 0, 0}, dz = du;
+        dz.zstd_level = SRS_ZSTD_LEVEL_DEFAULT;
+        extras x = {0, 0, 0, smooth, 333};
+        membuf bu, bz;
+        CHECK(write_mem(ctx, &m, &du, &x, &bu) == SRS_OK);
+        CHECK(write_mem(ctx, &m, &dz, &x, &bz) == SRS_OK);
+        srs_file *fu = NULL, *fz = NULL;
+        CHECK(open_bytes(ctx, bu.p, bu.n, &fu) == SRS_OK);
+        CHECK(open_bytes(ctx, bz.p, bz.n, &fz) == SRS_OK);
+        if (fu && fz) {
+            for (unsigned l = 0; l <= 5; l++) {
+                uint64_t n = srs_level_new_count(&m, l);
+                double *a = malloc(n * 24), *c = malloc(n * 24);
+                CHECK(srs_file_read(fu, l, 0, n, a) == SRS_OK);
+                CHECK(srs_file_read(fz, l, 0, n, c) == SRS_OK);
+                CHECK(!memcmp(a, c, n * 24));
+                free(a);
+                free(c);
+            }
+            srs_file_stats su, sz;
+            srs_file_stats_get(fu, &su);
+            srs_file_stats_get(fz, &sz);
+            CHECK(su.raw_bytes == sz.raw_bytes && su.stored_bytes == su.raw_bytes);
+            CHECK(sz.stored_bytes <= sz.raw_bytes);
+            if (smooth) {
+                CHECK_MSG(sz.stored_bytes * 4 < sz.raw_bytes, "stored %llu raw %llu",
+                          (unsigned long long)sz.stored_bytes, (unsigned long long)sz.raw_bytes);
+                CHECK(sz.level[5].compressed_blocks == sz.level[5].blocks);
+                CHECK(bz.n < bu.n);
+            }
+            CHECK(check_all(fz, &m, smooth));
+        }
+        srs_file_close(fu);
+        srs_file_close(fz);
+        free(bu.p);
+        free(bz.p);
+    }
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+/* srs_file_read of random ranges and srs_file_read_patch equal the
+ * sequential read; srs_gp_file_index addresses the right record. */
+static void test_random_access(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
+    for (int z = 0; z <= 1; z++) {
+        srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 5, z ? 1 : 0, 1};
+        membuf b;
+        CHECK(write_mem(ctx, &m, &d, NULL, &b) == SRS_OK);
+        srs_file *f = NULL;
+        CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
+        if (!f) continue;
+        uint64_t state = 12345;
+        for (unsigned l = 1; l <= 5; l++) {
+            uint64_t n = srs_level_new_count(&m, l);
+            double *all = malloc(n * 24), *part = malloc(n * 24 + 24);
+            CHECK(srs_file_read(f, l, 0, n, all) == SRS_OK);
+            for (int t = 0; t < 200; t++) {
+                state = splitmix(state);
+                uint64_t a = state % (n + 1);
+                state = splitmix(state);
+                uint64_t c = state % (n - a + 1);
+                CHECK(srs_file_read(f, l, a, c, part) == SRS_OK);
+                CHECK(!memcmp(part, all + 3 * a, c * 24));
+            }
+            for (uint32_t fc = 0; fc < m.nf; fc++) {
+                uint64_t s = srs_patch_level_start(&m, l, fc), c = srs_patch_level_count(&m, l, fc);
+                CHECK(srs_file_read_patch(f, l, fc, part) == SRS_OK);
+                CHECK(!memcmp(part, all + 3 * s, c * 24));
+            }
+            /* O(1) addressing: every odd grid point of level l, seen at
+             * level 5, through the record index of layout.h */
+            uint64_t L = 5, nn = 1u << L;
+            for (uint32_t fc = 0; fc < m.nf; fc++)
+                for (uint64_t v = 0; v <= nn; v++)
+                    for (uint64_t w = 0; v + w <= nn; w++) {
+                        srs_gp p = {fc, (uint32_t)(nn - v - w), (uint32_t)v, (uint32_t)w};
+                        if (srs_gp_level(&p, (unsigned)L) != l) continue;
+                        uint64_t i = srs_gp_file_index(&m, (unsigned)L, p);
+                        double r[3];
+                        CHECK(i < n && srs_file_read(f, l, i, 1, r) == SRS_OK);
+                        CHECK(r[0] == val(l, i, 0, 0) && r[2] == val(l, i, 2, 0));
+                    }
+            free(all);
+            free(part);
+        }
+        double r[3];
+        CHECK(srs_file_read(f, 6, 0, 1, r) == SRS_E_ARG);
+        CHECK(srs_file_read(f, 1, srs_level_new_count(&m, 1), 1, r) == SRS_E_ARG);
+        CHECK(srs_file_read(f, 1, srs_level_new_count(&m, 1), 0, r) == SRS_OK);
+        CHECK(srs_file_read(f, 1, UINT64_MAX, 2, r) == SRS_E_ARG);
+        CHECK(srs_file_read_patch(f, 1, m.nf, r) == SRS_E_ARG);
+        CHECK(srs_file_read_patch(f, 0, 0, r) == SRS_E_ARG);
+        srs_file_close(f);
+        free(b.p);
+    }
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+typedef struct {
+    const srs_file *f;
+    const srs_basemesh *m;
+    int ok;
+} reader_arg;
+
+static void *reader_thread(void *p)
+{
+    reader_arg *a = p;
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_cursor *c;
+    a->ok = 0;
+    if (srs_cursor_open(ctx, a->f, &c) == SRS_OK) {
+        int good = 1;
+        for (int rep = 0; rep < 20 && good; rep++)
+            for (unsigned l = 1; l <= 4 && good; l++)
+                for (uint32_t fc = 0; fc < a->m->nf && good; fc++) {
+                    double buf[3 * 400];
+                    uint64_t s = srs_patch_level_start(a->m, l, fc), n = srs_patch_level_count(a->m, l, fc);
+                    if (n > 400 || srs_cursor_read_patch(c, l, fc, buf)) good = 0;
+                    for (uint64_t i = 0; good && i < n; i++)
+                        if (buf[3 * i + 1] != val(l, s + i, 1, 0)) good = 0;
+                }
+        a->ok = good;
+        srs_cursor_free(c);
+    }
+    srs_ctx_free(ctx);
+    return NULL;
+}
+
+/* Several threads read one srs_file through their own cursors. */
+static void test_cursors_threads(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_OCTA, &m) == SRS_OK);
+    srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 4, 3, 2};
+    membuf b;
+    CHECK(write_mem(ctx, &m, &d, NULL, &b) == SRS_OK);
+    srs_file *f = NULL;
+    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
+    if (f) {
+        pthread_t th[4];
+        reader_arg a[4];
+        for (int i = 0; i < 4; i++) {
+            a[i].f = f;
+            a[i].m = &m;
+            pthread_create(&th[i], NULL, reader_thread, &a[i]);
+        }
+        for (int i = 0; i < 4; i++) {
+            pthread_join(th[i], NULL);
+            CHECK(a[i].ok);
+        }
+    }
+    srs_file_close(f);
+    free(b.p);
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+/* ---- pipes ------------------------------------------------------------------- */
+
+typedef struct {
+    int fd;
+    membuf got;
+    const uint8_t *src;
+    size_t n;
+} pipe_arg;
+
+static void *drain_thread(void *p)
+{
+    pipe_arg *a = p;
+    uint8_t buf[8192];
+    for (;;) {
+        ssize_t k = read(a->fd, buf, sizeof buf);
+        if (k < 0 && errno == EINTR) continue;
+        if (k <= 0) break;
+        mem_write(&a->got, buf, (size_t)k);
+    }
+    return NULL;
+}
+
+static void *feed_thread(void *p)
+{
+    pipe_arg *a = p;
+    size_t done = 0;
+    while (done < a->n) {
+        size_t k = a->n - done < 3000 ? a->n - done : 3000; /* odd chunks */
+        ssize_t w = write(a->fd, a->src + done, k);
+        if (w <= 0) break;
+        done += (size_t)w;
+    }
+    close(a->fd);
+    return NULL;
+}
+
+/* Writing to a pipe (fd sink, never seeks) gives the same bytes as writing
+ * to memory and to a regular file. */
+static void test_write_pipe_and_file(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_SQUARE, &m) == SRS_OK);
+    srs_container_desc d = {SRS_KIND_WAVELET, 8, 6, 3, 0};
+    extras x = {1, 1, 1, 0, 17};
+    membuf ref;
+    CHECK(write_mem(ctx, &m, &d, &x, &ref) == SRS_OK);
+
+    int pfd[2];
+    CHECK(pipe(pfd) == 0);
+    pipe_arg a = {pfd[0], {0}, NULL, 0};
+    pthread_t th;
+    pthread_create(&th, NULL, drain_thread, &a);
+    srs_fd_sink fs = {ctx, pfd[1], 0};
+    CHECK(write_to(ctx, srs_sink_fd(&fs), &m, &d, &x) == SRS_OK);
+    close(pfd[1]);
+    pthread_join(th, NULL);
+    close(pfd[0]);
+    CHECK(a.got.n == ref.n && !memcmp(a.got.p, ref.p, ref.n));
+    CHECK(fs.written == ref.n);
+
+    char path[512];
+    snprintf(path, sizeof path, "%s/test_container_w_XXXXXX", tmpdir());
+    int fd = mkstemp(path);
+    CHECK(fd >= 0);
+    srs_fd_sink ff = {ctx, fd, 0};
+    CHECK(write_to(ctx, srs_sink_fd(&ff), &m, &d, &x) == SRS_OK);
+    struct stat st;
+    CHECK(fstat(fd, &st) == 0 && (size_t)st.st_size == ref.n);
+    close(fd);
+    srs_file *f = NULL;
+    CHECK(srs_file_open_path(ctx, path, &f) == SRS_OK);
+    if (f) CHECK(check_all(f, &m, 0));
+    srs_file_close(f);
+    unlink(path);
+    free(a.got.p);
+    free(ref.p);
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+/* Feeds bytes into a pipe and opens its read end (the spool path). */
+static int open_pipe(srs_ctx *ctx, const uint8_t *p, size_t n, srs_file **f)
+{
+    int pfd[2];
+    if (pipe(pfd)) return -1;
+    pipe_arg a = {pfd[1], {0}, p, n};
+    pthread_t th;
+    pthread_create(&th, NULL, feed_thread, &a);
+    int rc = srs_file_open_fd(ctx, pfd[0], f);
+    close(pfd[0]); /* unblocks the feeder if open stopped early */
+    pthread_join(th, NULL);
+    return rc;
+}
+
+static void test_open_pipe_spools(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_OCTA, &m) == SRS_OK);
+    srs_container_desc d = {SRS_KIND_GEOMETRY, 4, 7, 3, 0};
+    membuf b;
+    CHECK(write_mem(ctx, &m, &d, NULL, &b) == SRS_OK);
+    CHECK(b.n > 600000); /* spans several spool chunks and pipe buffers */
+    srs_file *f = NULL;
+    CHECK(open_pipe(ctx, b.p, b.n, &f) == SRS_OK);
+    if (f) {
+        srs_file_stats st;
+        srs_file_stats_get(f, &st);
+        CHECK(st.spooled == 1 && st.file_bytes == b.n);
+        CHECK(check_all(f, &m, 0));
+        CHECK(srs_file_verify(f) == SRS_OK);
+    }
+    srs_file_close(f);
+    /* an empty pipe, a truncated pipe */
+    f = NULL;
+    CHECK(open_pipe(ctx, b.p, 0, &f) == SRS_E_TRUNCATED && !f);
+    CHECK(open_pipe(ctx, b.p, b.n / 2, &f) == SRS_E_TRUNCATED && !f);
+    free(b.p);
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+/* ---- damage --------------------------------------------------------------- */
+
+/* Offsets of every structure boundary, from the footer and section table. */
+static size_t boundaries(const uint8_t *p, size_t n, size_t *out, size_t cap)
+{
+    size_t k = 0;
+    uint64_t toff = le64(p + n - 40);
+    uint32_t ns = le32(p + toff + 4);
+    out[k++] = 128;
+    out[k++] = (size_t)toff;
+    out[k++] = n - 40;
+    for (uint32_t i = 0; i < ns && k + 2 < cap; i++) {
+        const uint8_t *e = p + toff + 8 + 48 * (size_t)i;
+        uint64_t off = le64(e + 8), len = le64(e + 16);
+        out[k++] = (size_t)off + 40;
+        out[k++] = (size_t)(off + len);
+        if (le32(e) == le32((const uint8_t *)"LEVL")) {
+            uint64_t ix = le64(e + 32);
+            out[k++] = (size_t)ix;
+            for (uint64_t b = 0; ix + 32 * b < off + len && k + 2 < cap; b++) {
+                out[k++] = (size_t)le64(p + ix + 32 * b);
+                out[k++] = (size_t)le64(p + ix + 32 * b) + 40;
+            }
+        }
+    }
+    return k;
+}
+
+static void test_truncation(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
+    for (int z = 0; z <= 1; z++) {
+        srs_container_desc d = {SRS_KIND_WAVELET, 8, 3, z ? 3 : 0, 1};
+        extras x = {1, 1, 1, 0, 0};
+        membuf b;
+        CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
+        size_t cut[512];
+        size_t k = boundaries(b.p, b.n, cut, 480);
+        size_t extra[] = {0, 1, 7, 8, 9, 127, 129, 160, b.n / 2, b.n - 41, b.n - 39, b.n - 8, b.n - 1};
+        for (size_t i = 0; i < sizeof extra / sizeof extra[0]; i++) cut[k++] = extra[i];
+        for (size_t i = 0; i < k; i++) {
+            for (int delta = -1; delta <= 1; delta++) {
+                size_t c = cut[i] + (size_t)delta;
+                if (cut[i] == 0 && delta < 0) continue;
+                if (c >= b.n) continue;
+                srs_file *f = NULL;
+                int rc = open_bytes(ctx, b.p, c, &f);
+                CHECK_MSG(rc == SRS_E_TRUNCATED || rc == SRS_E_FORMAT, "cut at %zu: rc %d (%s)", c, rc,
+                          srs_ctx_message(ctx));
+                CHECK(f == NULL);
+                srs_file_close(f);
+            }
+        }
+        free(b.p);
+    }
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+/* Reads everything a file holds; returns the first error. */
+static int read_everything(srs_file *f)
+{
+    const srs_basemesh *m = srs_file_mesh(f);
+    const srs_container_desc *d = srs_file_desc(f);
+    for (unsigned l = 0; l <= d->levels; l++) {
+        uint64_t n = srs_level_new_count(m, l);
+        double *buf = malloc(n * 24 + 8);
+        int rc = srs_file_read(f, l, 0, n, buf);
+        free(buf);
+        if (rc) return rc;
+    }
+    if (srs_file_has_orig_index(f)) {
+        uint64_t v = srs_level_vertex_count(m, d->levels);
+        uint64_t *o = malloc(v * 8);
+        int rc = srs_file_orig_index(f, 0, v, o);
+        free(o);
+        if (rc) return rc;
+    }
+    return SRS_OK;
+}
+
+/* Is byte i inside the header of a block that holds no records? */
+static int in_empty_block(const uint8_t *p, size_t n, size_t i)
+{
+    uint64_t toff = le64(p + n - 40);
+    uint32_t ns = le32(p + toff + 4);
+    for (uint32_t s = 0; s < ns; s++) {
+        const uint8_t *e = p + toff + 8 + 48 * (size_t)s;
+        if (le32(e) != le32((const uint8_t *)"LEVL")) continue;
+        uint64_t end = le64(e + 8) + le64(e + 16);
+        for (uint64_t ix = le64(e + 32); ix < end; ix += 32)
+            if (le64(p + ix + 8) == 0 && i >= le64(p + ix) && i < le64(p + ix) + 40) return 1;
+    }
+    return 0;
+}
+
+/* Every single-byte change anywhere in the file is detected: by open, or
+ * else by srs_file_verify and by reading (block checksums). */
+static void test_flip_every_byte(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
+    for (int z = 0; z <= 1; z++) {
+        srs_container_desc d = {SRS_KIND_WAVELET, z ? 8 : 4, 2, z ? 3 : 0, z ? 0 : 1};
+        extras x = {1, 1, 1, z, 0};
+        membuf b;
+        CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
+        const char *path = to_file(b.p, b.n);
+        CHECK(path != NULL);
+        int fd = open(path, O_RDWR);
+        unsigned at_open = 0, later = 0;
+        for (size_t i = 0; i < b.n; i++) {
+            uint8_t c = b.p[i] ^ (uint8_t)(1u << (i % 8));
+            CHECK(pwrite(fd, &c, 1, (off_t)i) == 1);
+            srs_file *f = NULL;
+            int rc = srs_file_open_path(ctx, path, &f);
+            if (rc) {
+                at_open++;
+                CHECK_MSG(rc == SRS_E_CHECKSUM || rc == SRS_E_FORMAT || rc == SRS_E_TRUNCATED,
+                          "byte %zu: open rc %d (%s)", i, rc, srs_ctx_message(ctx));
+                /* the footer's end magic is the only place where a flip reads as truncation */
+                if (rc == SRS_E_TRUNCATED) CHECK_MSG(i >= b.n - 8, "byte %zu", i);
+            } else {
+                later++;
+                int v = srs_file_verify(f);
+                CHECK_MSG(v == SRS_E_CHECKSUM || v == SRS_E_FORMAT, "byte %zu: verify rc %d", i, v);
+                srs_file_close(f);
+                f = NULL;
+                CHECK(srs_file_open_path(ctx, path, &f) == SRS_OK);
+                /* reads never visit blocks of zero records: verify alone sees those */
+                int r = f ? read_everything(f) : -1;
+                if (!in_empty_block(b.p, b.n, i))
+                    CHECK_MSG(r == SRS_E_CHECKSUM || r == SRS_E_FORMAT, "byte %zu: read rc %d", i, r);
+            }
+            srs_file_close(f);
+            CHECK(pwrite(fd, &b.p[i], 1, (off_t)i) == 1);
+        }
+        close(fd);
+        /* the restored file is fine again */
+        srs_file *f = NULL;
+        CHECK(srs_file_open_path(ctx, path, &f) == SRS_OK);
+        if (f) CHECK(srs_file_verify(f) == SRS_OK && read_everything(f) == SRS_OK);
+        srs_file_close(f);
+        unlink(path);
+        CHECK(at_open > 0 && later > 0);
+        free(b.p);
+    }
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+/* A header announcing a gigantic mesh in a small file fails with
+ * SRS_E_TRUNCATED or SRS_E_LIMIT without any big allocation. */
+static void test_huge_header_no_allocation(void)
+{
+    counter cnt = {0, 0};
+    srs_allocator al = {cnt_alloc, cnt_free, &cnt};
+    srs_ctx *ctx = srs_ctx_create(&al);
+    size_t base = cnt.cur; /* the context itself */
+    cnt.peak = base;
+    srs_ctx *helper = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(helper, M_TETRA, &m) == SRS_OK);
+    srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 2, 0, 0};
+    membuf b;
+    CHECK(write_mem(helper, &m, &d, NULL, &b) == SRS_OK);
+    struct { uint32_t nv, nf, ne, levels; int raise; int expect1, expect2; } cases[] = {
+        {1u << 30, 1u << 27, 3u << 26, 8, 0, SRS_E_LIMIT, SRS_E_LIMIT},
+        {1u << 25, 1u << 26, 3u << 25, 10, 0, SRS_E_LIMIT, SRS_E_LIMIT},
+        {1u << 25, 1u << 26, 3u << 25, 10, 1, SRS_E_TRUNCATED, SRS_E_TRUNCATED},
+        {4000000000u, 4000000000u, 4000000000u, 30, 1, SRS_E_LIMIT, SRS_E_LIMIT},
+        {1u << 31, 1u << 31, 3u << 30, 12, 1, SRS_E_TRUNCATED, SRS_E_TRUNCATED},
+        {4, 4, 6, 30, 1, SRS_E_TRUNCATED, SRS_E_TRUNCATED},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        uint8_t *p = malloc(b.n);
+        memcpy(p, b.p, b.n);
+        put32(p + 24, cases[i].levels);
+        put32(p + 28, cases[i].nv);
+        put32(p + 32, cases[i].nf);
+        put32(p + 36, cases[i].ne);
+        /* the vertex count of M^N, saturated: a liar's header needs it right */
+        uint64_t v = cases[i].nv;
+        for (unsigned l = 1; l <= cases[i].levels; l++) {
+            uint64_t half = 1ull << (l - 1), nn = 1ull << l;
+            uint64_t odd = (nn - 1) * (nn - 2) / 2 - (half > 1 ? (half - 1) * (half - 2) / 2 : 0);
+            unsigned __int128 r = (unsigned __int128)cases[i].ne * half + (unsigned __int128)cases[i].nf * odd;
+            v = (r > UINT64_MAX - v) ? UINT64_MAX : v + (uint64_t)r;
+        }
+        put64(p + 56, v);
+        put64(p + 120, srs_checksum(p, 120));
+        srs_limits lim = srs_ctx_limits(ctx);
+        if (cases[i].raise) {
+            lim.max_vertices = UINT64_MAX;
+            lim.max_levels = 30;
+            lim.max_base_faces = UINT32_MAX;
+        }
+        srs_ctx_set_limits(ctx, &lim);
+        size_t before = cnt.peak;
+        srs_file *f = NULL;
+        int rc = open_bytes(ctx, p, b.n, &f);
+        CHECK_MSG(rc == cases[i].expect1, "case %zu: rc %d (%s)", i, rc, srs_ctx_message(ctx));
+        CHECK_MSG(f == NULL && cnt.cur == base, "case %zu: %zu bytes still allocated", i, cnt.cur - base);
+        CHECK_MSG(cnt.peak == before, "case %zu: file path allocated %zu bytes", i, cnt.peak - base);
+        cnt.peak = base;
+        rc = open_pipe(ctx, p, b.n, &f);
+        CHECK_MSG(rc == cases[i].expect2, "case %zu (pipe): rc %d (%s)", i, rc, srs_ctx_message(ctx));
+        CHECK(f == NULL && cnt.cur == base);
+        CHECK_MSG(cnt.peak - base <= (512u << 10), "case %zu: pipe path peak %zu bytes", i, cnt.peak - base);
+        cnt.peak = base;
+        srs_limits def = srs_ctx_limits(helper);
+        srs_ctx_set_limits(ctx, &def);
+        free(p);
+    }
+    free(b.p);
+    srs_basemesh_free(helper, &m);
+    srs_ctx_free(helper);
+    srs_ctx_free(ctx);
+}
+
+/* A pipe that keeps going beyond what its header allows is cut off. */
+static void test_spool_bound(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
+    srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 1, 0, 0};
+    membuf b;
+    CHECK(write_mem(ctx, &m, &d, NULL, &b) == SRS_OK);
+    size_t big = 24u << 20; /* past the 16 MiB slack */
+    uint8_t *p = calloc(1, big);
+    memcpy(p, b.p, b.n);
+    srs_file *f = NULL;
+    int rc = open_pipe(ctx, p, big, &f);
+    CHECK_MSG(rc == SRS_E_LIMIT, "rc %d (%s)", rc, srs_ctx_message(ctx));
+    CHECK(f == NULL);
+    free(p);
+    free(b.p);
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+static void test_text_mode_damage(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_OCTA, &m) == SRS_OK);
+    srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 2, 0, 0};
+    membuf b;
+    CHECK(write_mem(ctx, &m, &d, NULL, &b) == SRS_OK);
+    uint8_t *crlf = malloc(2 * b.n), *lf = malloc(b.n);
+    size_t nc = 0, nl = 0;
+    for (size_t i = 0; i < b.n; i++) {
+        if (b.p[i] == '\n') crlf[nc++] = '\r';
+        crlf[nc++] = b.p[i];
+        if (!(b.p[i] == '\r' && i + 1 < b.n && b.p[i + 1] == '\n')) lf[nl++] = b.p[i];
+    }
+    srs_file *f = NULL;
+    CHECK(open_bytes(ctx, crlf, nc, &f) == SRS_E_FORMAT && !f);
+    CHECK_MSG(strstr(srs_ctx_message(ctx), "text-mode") != NULL, "%s", srs_ctx_message(ctx));
+    CHECK(open_bytes(ctx, lf, nl, &f) == SRS_E_FORMAT && !f);
+    CHECK_MSG(strstr(srs_ctx_message(ctx), "text-mode") != NULL, "%s", srs_ctx_message(ctx));
+    b.p[0] &= 0x7f;
+    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_E_FORMAT && !f);
+    CHECK_MSG(strstr(srs_ctx_message(ctx), "high bit") != NULL, "%s", srs_ctx_message(ctx));
+    CHECK(open_bytes(ctx, (const uint8_t *)"solid cube\n", 11, &f) == SRS_E_FORMAT && !f);
+    free(crlf);
+    free(lf);
+    free(b.p);
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+static void test_empty_and_missing(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_file *f = NULL;
+    CHECK(open_bytes(ctx, (const uint8_t *)"", 0, &f) == SRS_E_TRUNCATED && !f);
+    CHECK(strstr(srs_ctx_message(ctx), "empty") != NULL);
+    CHECK(open_bytes(ctx, (const uint8_t *)"\x89SR", 3, &f) == SRS_E_TRUNCATED && !f);
+    CHECK(srs_file_open_path(ctx, "/nonexistent/dir/x.srm", &f) == SRS_E_IO && !f);
+    CHECK(strstr(srs_ctx_message(ctx), "/nonexistent/dir/x.srm") != NULL);
+    srs_ctx_free(ctx);
+}
+
+static void test_kind_params_orig_meta(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_SQUARE, &m) == SRS_OK);
+    srs_container_desc d = {SRS_KIND_WAVELET, 8, 3, 0, 0};
+    extras x = {1, 1, 1, 0, 0};
+    membuf b;
+    CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
+    srs_file *f = NULL;
+    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
+    if (f) {
+        CHECK(srs_file_require_kind(f, SRS_KIND_WAVELET) == SRS_OK);
+        CHECK(srs_file_require_kind(f, SRS_KIND_GEOMETRY) == SRS_E_KIND);
+        CHECK(strstr(srs_ctx_message(ctx), "wavelet") != NULL);
+        for (unsigned l = 0; l <= 3; l++) {
+            double p[SRS_LEVEL_PARAMS_MAX];
+            unsigned n = 99;
+            CHECK(srs_file_level_params(f, l, p, &n) == SRS_OK && n == l + 1);
+            for (unsigned i = 0; i < n; i++) CHECK(p[i] == l * 10.0 + i + 0.125);
+        }
+        unsigned n;
+        double p[SRS_LEVEL_PARAMS_MAX];
+        CHECK(srs_file_level_params(f, 4, p, &n) == SRS_E_ARG);
+        CHECK(srs_file_has_orig_index(f));
+        uint64_t v = srs_level_vertex_count(&m, 3);
+        uint64_t *o = malloc(v * 8);
+        CHECK(srs_file_orig_index(f, 0, v, o) == SRS_OK);
+        for (uint64_t i = 0; i < v; i++) CHECK(o[i] == (i * 7 + 3) % v);
+        CHECK(srs_file_orig_index(f, 5, 3, o) == SRS_OK && o[0] == (5 * 7 + 3) % v);
+        CHECK(srs_file_orig_index(f, v, 1, o) == SRS_E_ARG);
+        free(o);
+        CHECK(srs_file_meta(f, "producer") && !strcmp(srs_file_meta(f, "producer"), "test_container"));
+        CHECK(srs_file_meta(f, "empty") && !strcmp(srs_file_meta(f, "empty"), ""));
+        CHECK(srs_file_meta(f, "nope") == NULL);
+        const char *k, *val_;
+        CHECK(srs_file_meta_at(f, 1, &k, &val_) && !strcmp(k, "empty"));
+        CHECK(!srs_file_meta_at(f, 2, &k, &val_));
+        srs_file_stats st;
+        srs_file_stats_get(f, &st);
+        CHECK(st.orig_width == 4 && st.meta_pairs == 2 && st.sections == 7 && st.unknown_sections == 0);
+        CHECK(st.vertices == v);
+    }
+    srs_file_close(f);
+    free(b.p);
+    /* a geometry file without extras */
+    srs_container_desc g = {SRS_KIND_GEOMETRY, 8, 1, 0, 0};
+    CHECK(write_mem(ctx, &m, &g, NULL, &b) == SRS_OK);
+    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
+    if (f) {
+        double p[SRS_LEVEL_PARAMS_MAX];
+        unsigned n = 7;
+        CHECK(srs_file_require_kind(f, SRS_KIND_WAVELET) == SRS_E_KIND);
+        CHECK(srs_file_level_params(f, 1, p, &n) == SRS_OK && n == 0);
+        CHECK(!srs_file_has_orig_index(f) && srs_file_meta(f, "producer") == NULL);
+        uint64_t o;
+        CHECK(srs_file_orig_index(f, 0, 1, &o) == SRS_E_ARG);
+    }
+    srs_file_close(f);
+    free(b.p);
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+static void test_writer_misuse(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
+    membuf b = {0};
+    srs_sink s = {mem_write, &b};
+    srs_writer *w = NULL;
+    srs_container_desc bad[] = {{0, 8, 1, 0, 0}, {1, 2, 1, 0, 0}, {1, 8, 1, 99, 0}};
+    for (int i = 0; i < 3; i++) CHECK(srs_writer_open(ctx, s, &bad[i], &m, &w) == SRS_E_ARG && !w);
+    srs_container_desc toomany = {1, 8, 17, 0, 0};
+    CHECK(srs_writer_open(ctx, s, &toomany, &m, &w) == SRS_E_LIMIT && !w);
+    srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 2, 0, 0};
+    CHECK(srs_writer_open(ctx, s, &d, &m, &w) == SRS_OK);
+    double rec[3 * 64] = {0};
+    uint64_t idx = 0;
+    CHECK(srs_writer_put(w, rec, 1) == SRS_E_ARG);          /* no level begun */
+    CHECK(srs_writer_level_begin(w, 2) == SRS_E_ARG);      /* out of order */
+    CHECK(srs_writer_level_begin(w, 1) == SRS_OK);
+    CHECK(srs_writer_orig_index(w, &idx, 1) == SRS_E_ARG); /* before the levels */
+    CHECK(srs_writer_put(w, rec, 7) == SRS_E_ARG);          /* level 1 of a tetrahedron: 6 */
+    CHECK(srs_writer_put(w, rec, 5) == SRS_OK);
+    CHECK(srs_writer_level_end(w) == SRS_E_ARG);            /* one record missing */
+    CHECK(srs_writer_put(w, rec, 1) == SRS_OK);
+    CHECK(srs_writer_level_end(w) == SRS_OK);
+    CHECK(srs_writer_level_params(w, 3, rec, 1) == SRS_E_ARG);
+    CHECK(srs_writer_level_params(w, 1, rec, 33) == SRS_E_ARG);
+    CHECK(srs_writer_meta(w, "", "x") == SRS_E_ARG);
+    CHECK(srs_writer_finish(w) == SRS_E_ARG);               /* level 2 missing */
+    CHECK(srs_writer_level_begin(w, 2) == SRS_E_ARG);      /* finished */
+    srs_writer_free(w);
+    free(b.p);
+    /* abandon in the middle: nothing leaks (the sanitizer build checks) */
+    memset(&b, 0, sizeof b);
+    CHECK(srs_writer_open(ctx, s, &d, &m, &w) == SRS_OK);
+    CHECK(srs_writer_level_begin(w, 1) == SRS_OK);
+    srs_writer_free(w);
+    free(b.p);
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+/* A valid file whose counts exceed the reader's limits is SRS_E_LIMIT. */
+static void test_limits_on_open(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_OCTA, &m) == SRS_OK);
+    srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 3, 0, 0};
+    membuf b;
+    CHECK(write_mem(ctx, &m, &d, NULL, &b) == SRS_OK);
+    srs_limits lim = srs_ctx_limits(ctx), def = lim;
+    srs_file *f = NULL;
+    lim.max_levels = 2;
+    srs_ctx_set_limits(ctx, &lim);
+    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_E_LIMIT && !f);
+    lim = def;
+    lim.max_vertices = srs_level_vertex_count(&m, 3) - 1;
+    srs_ctx_set_limits(ctx, &lim);
+    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_E_LIMIT && !f);
+    lim = def;
+    lim.max_base_faces = 7;
+    srs_ctx_set_limits(ctx, &lim);
+    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_E_LIMIT && !f);
+    lim.max_base_faces = 8;
+    srs_ctx_set_limits(ctx, &lim);
+    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK && f);
+    srs_file_close(f);
+    free(b.p);
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+/* The byte layout of docs/FORMAT.md, field by field, on a small file. */
+static void test_format_pinned(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
+    srs_container_desc d = {SRS_KIND_WAVELET, 4, 2, 0, 3};
+    extras x = {1, 0, 0, 0, 0};
+    membuf b;
+    CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
+    const uint8_t *p = b.p;
+    CHECK(!memcmp(p, "\x89SRS\r\n\x1a\n", 8));
+    CHECK(p[8] == 1 && p[9] == 0 && p[10] == 0 && p[11] == 0); /* version 1.0 */
+    CHECK(le32(p + 12) == 128 && le32(p + 16) == 2 && le32(p + 20) == 4 && le32(p + 24) == 2);
+    CHECK(le32(p + 28) == 4 && le32(p + 32) == 4 && le32(p + 36) == 6);
+    CHECK(le32(p + 40) == 0 && le32(p + 48) == 3 && le32(p + 52) == 0);
+    CHECK(le64(p + 56) == srs_level_vertex_count(&m, 2));
+    CHECK(le64(p + 120) == srs_checksum(p, 120));
+    /* base section right after the header */
+    CHECK(!memcmp(p + 128, "BASE", 4) && le64(p + 136) == 40 + 4 * 24 + 4 * 12);
+    CHECK(le64(p + 144) == 4 && le64(p + 152) == 4);
+    double x0;
+    memcpy(&x0, p + 168, 8);
+    CHECK(x0 == m.pos[0]);
+    CHECK(le32(p + 168 + 96) == m.fv[0] && le32(p + 168 + 96 + 4) == m.fv[1]);
+    /* level 1 section: 6 records, 3 faces per block, 2 blocks */
+    size_t l1 = 128 + 40 + 96 + 48;
+    CHECK(!memcmp(p + l1, "LEVL", 4) && le32(p + l1 + 4) == 1);
+    CHECK(le64(p + l1 + 16) == 6 && le64(p + l1 + 24) == 3 && le64(p + l1 + 32) == 2);
+    const uint8_t *blk = p + l1 + 40;
+    CHECK(!memcmp(blk, "BLCK", 4) && le32(blk + 4) == 1 && le32(blk + 8) == 0 && le32(blk + 12) == 3);
+    uint64_t r0 = srs_patch_level_start(&m, 1, 3);
+    CHECK(le64(blk + 16) == r0 * 12 && le64(blk + 24) == r0 * 12);
+    CHECK(le64(blk + 32) == srs_checksum(blk + 40, (size_t)(r0 * 12)));
+    float f0;
+    memcpy(&f0, blk + 40, 4);
+    CHECK(f0 == (float)val(1, 0, 0, 0));
+    /* uncompressed: the section length is in its header */
+    uint64_t len1 = le64(p + l1 + 8);
+    CHECK(len1 > 0 && le64(p + l1 + len1 - 64) == (uint64_t)(blk - p)); /* index entry 0 */
+    /* footer and trailer */
+    const uint8_t *ft = p + b.n - 40;
+    CHECK(!memcmp(ft + 32, "SRSEND\r\n", 8));
+    CHECK(le64(ft + 24) == srs_checksum(ft, 24));
+    uint64_t toff = le64(ft), tlen = le64(ft + 8);
+    CHECK(toff + tlen == b.n - 40 && le64(ft + 16) == srs_checksum(p + toff, (size_t)tlen));
+    CHECK(!memcmp(p + toff, "TRLR", 4) && le32(p + toff + 4) == 4); /* BASE, LEVL x2, PARM */
+    CHECK(tlen == 8 + 4 * 48);
+    const uint8_t *e = p + toff + 8;
+    CHECK(!memcmp(e, "BASE", 4) && le64(e + 8) == 128 && le64(e + 24) == srs_checksum(p + 128, 40 + 96 + 48));
+    e += 48;
+    CHECK(!memcmp(e, "LEVL", 4) && le64(e + 8) == l1 && le64(e + 16) == len1);
+    CHECK(le64(e + 24) == srs_checksum(p + l1, (size_t)len1));
+    CHECK(le64(e + 32) == l1 + len1 - 64 && le64(e + 40) == srs_checksum(p + l1 + len1 - 64, 64));
+    e += 96;
+    CHECK(!memcmp(e, "PARM", 4) && le64(e + 16) == 40 + 3 * 264);
+    const uint8_t *pa = p + le64(e + 8);
+    CHECK(le32(pa + 40 + 264) == 2); /* level 1 has 2 params */
+    double p1;
+    memcpy(&p1, pa + 40 + 264 + 8 + 8, 8);
+    CHECK(p1 == 11.125);
+    free(b.p);
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+/* Automatic block sizing: 64 faces, fewer when that exceeds 1 MiB. */
+static void test_auto_blocks(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_OCTA, &m) == SRS_OK);
+    srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 9, 1, 0};
+    extras x = {0, 0, 0, 1, 100000};
+    membuf b;
+    CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
+    srs_file *f = NULL;
+    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
+    if (f) {
+        srs_file_stats st;
+        srs_file_stats_get(f, &st);
+        for (unsigned l = 1; l <= 9; l++) {
+            uint64_t face = (srs_level_new_count(&m, l) * 24 + m.nf - 1) / m.nf;
+            uint64_t want = face * 64 <= (1u << 20) ? 64 : (1u << 20) / face;
+            if (want < 1) want = 1;
+            if (want > m.nf) want = m.nf;
+            CHECK_MSG(st.level[l].faces_per_block == want, "level %u: %u, want %llu", l,
+                      st.level[l].faces_per_block, (unsigned long long)want);
+            CHECK(st.level[l].blocks == (m.nf + want - 1) / want);
+            CHECK(st.level[l].records == srs_level_new_count(&m, l));
+        }
+        CHECK(st.level[9].faces_per_block == 1 && st.level[3].faces_per_block == 8);
+        CHECK(check_all(f, &m, 1));
+    }
+    srs_file_close(f);
+    free(b.p);
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+int main(void)
+{
+    signal(SIGPIPE, SIG_IGN); /* feeders of pipes that open stops reading */
+    RUN(test_roundtrip_all_variants);
+    RUN(test_compressed_equals_uncompressed);
+    RUN(test_random_access);
+    RUN(test_cursors_threads);
+    RUN(test_write_pipe_and_file);
+    RUN(test_open_pipe_spools);
+    RUN(test_truncation);
+    RUN(test_flip_every_byte);
+    RUN(test_huge_header_no_allocation);
+    RUN(test_spool_bound);
+    RUN(test_text_mode_damage);
+    RUN(test_empty_and_missing);
+    RUN(test_kind_params_orig_meta);
+    RUN(test_writer_misuse);
+    RUN(test_limits_on_open);
+    RUN(test_format_pinned);
+    RUN(test_auto_blocks);
+    return test_summary();
+}

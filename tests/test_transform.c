@@ -1,0 +1,492 @@
+/* test_transform.c -- whole-mesh forward / inverse through .srm and .srw files. */
+#include "testutil.h"
+
+#include "convert.h"
+#include "gen.h"
+#include "meshio.h"
+#include "transform.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+/* ---- byte buffers, sinks, temporary files ---------------------------------- */
+
+typedef struct {
+    unsigned char *p;
+    size_t len, cap;
+} membuf;
+
+static int mem_write(void *opaque, const void *buf, size_t len)
+{
+    membuf *b = opaque;
+    if (b->len + len > b->cap) {
+        size_t cap = b->cap ? b->cap : 65536;
+        while (cap < b->len + len) cap *= 2;
+        unsigned char *q = realloc(b->p, cap);
+        if (!q) return SRS_E_NOMEM;
+        b->p = q;
+        b->cap = cap;
+    }
+    memcpy(b->p + b->len, buf, len);
+    b->len += len;
+    return SRS_OK;
+}
+
+static srs_sink mem_sink(membuf *b)
+{
+    srs_sink s = {mem_write, b};
+    return s;
+}
+
+static void mem_free(membuf *b)
+{
+    free(b->p);
+    memset(b, 0, sizeof *b);
+}
+
+/* Opens the bytes of b as a container (through an unlinked temporary file). */
+static srs_file *open_mem(srs_ctx *ctx, const membuf *b)
+{
+    char path[] = "/tmp/test_transform-XXXXXX";
+    int fd = mkstemp(path);
+    if (fd < 0) return NULL;
+    unlink(path);
+    size_t off = 0;
+    while (off < b->len) {
+        ssize_t k = write(fd, b->p + off, b->len - off);
+        if (k <= 0) { close(fd); return NULL; }
+        off += (size_t)k;
+    }
+    srs_file *f = NULL;
+    if (srs_file_open_fd(ctx, fd, &f)) f = NULL;
+    close(fd); /* the mapping keeps the data */
+    return f;
+}
+
+static int gen_mem(srs_ctx *ctx, const char *base, unsigned levels, int refine, int zstd,
+                   membuf *out)
+{
+    srs_gen_params p;
+    srs_gen_defaults(&p);
+    p.base = base;
+    p.levels = levels;
+    p.refine = refine;
+    p.amplitude = 0.05;
+    p.seed = 7;
+    p.zstd_level = zstd;
+    return srs_gen_write(ctx, &p, mem_sink(out));
+}
+
+/* all records of levels 0..N in file order, 3 doubles each */
+static double *read_all(srs_file *f, uint64_t *nrec)
+{
+    const srs_basemesh *m = srs_file_mesh(f);
+    unsigned N = srs_file_desc(f)->levels;
+    uint64_t total = srs_level_vertex_count(m, N), k = 0;
+    double *x = malloc(total * 24);
+    for (unsigned l = 0; l <= N; l++) {
+        uint64_t c = srs_level_new_count(m, l);
+        if (srs_file_read(f, l, 0, c, x + 3 * k)) { free(x); return NULL; }
+        k += c;
+    }
+    *nrec = total;
+    return x;
+}
+
+static double bbox_diag(const double *x, uint64_t n)
+{
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (uint64_t i = 0; i < n; i++)
+        for (int c = 0; c < 3; c++) {
+            if (x[3 * i + c] < lo[c]) lo[c] = x[3 * i + c];
+            if (x[3 * i + c] > hi[c]) hi[c] = x[3 * i + c];
+        }
+    return sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                (hi[2] - lo[2]) * (hi[2] - lo[2]));
+}
+
+/* forward of `in` (a .srm in memory) into out; SRS code */
+static int forward_mem(srs_ctx *ctx, const membuf *in, const srs_transform_opts *o, membuf *out)
+{
+    srs_file *f = open_mem(ctx, in);
+    if (!f) return srs_ctx_error(ctx) ? srs_ctx_error(ctx) : SRS_E_IO;
+    int rc = srs_transform_forward(ctx, f, mem_sink(out), o, NULL);
+    srs_file_close(f);
+    return rc;
+}
+
+static int inverse_mem(srs_ctx *ctx, const membuf *in, const srs_transform_opts *o, membuf *out)
+{
+    srs_file *f = open_mem(ctx, in);
+    if (!f) return srs_ctx_error(ctx) ? srs_ctx_error(ctx) : SRS_E_IO;
+    int rc = srs_transform_inverse(ctx, f, mem_sink(out), o, NULL);
+    srs_file_close(f);
+    return rc;
+}
+
+/* max |a - b| over all records of two geometry files, relative to a's diagonal */
+static double rel_error(srs_ctx *ctx, const membuf *a, const membuf *b)
+{
+    srs_file *fa = open_mem(ctx, a), *fb = open_mem(ctx, b);
+    double err = INFINITY;
+    if (fa && fb && srs_file_desc(fa)->levels == srs_file_desc(fb)->levels) {
+        uint64_t na, nb;
+        double *xa = read_all(fa, &na), *xb = read_all(fb, &nb);
+        if (xa && xb && na == nb) {
+            err = 0;
+            for (uint64_t i = 0; i < 3 * na; i++) {
+                double e = fabs(xa[i] - xb[i]);
+                if (e > err || e != e) err = e;
+            }
+            err /= bbox_diag(xa, na);
+        }
+        free(xa);
+        free(xb);
+    }
+    srs_file_close(fa);
+    srs_file_close(fb);
+    return err;
+}
+
+static const char *bases[] = {"tetrahedron", "octahedron", "icosahedron", "torus", "disk",
+                              "bipyramid:3", "bipyramid:5", "bipyramid:7", "bipyramid:8",
+                              "bipyramid:9", "bipyramid:10", "bipyramid:11", "bipyramid:12", NULL};
+
+/* ---- tests ------------------------------------------------------------------- */
+
+/* forward then inverse reproduces the input: closed, open, genus 1, valences 3..12 */
+static void test_roundtrip(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    for (int i = 0; bases[i]; i++) {
+        membuf a = {0}, w = {0}, b = {0};
+        unsigned levels = strncmp(bases[i], "bipyramid", 9) ? 5 : 3;
+        int rc = gen_mem(ctx, bases[i], levels, SRS_REFINE_LINEAR, 0, &a);
+        if (!rc) rc = forward_mem(ctx, &a, NULL, &w);
+        if (!rc) rc = inverse_mem(ctx, &w, NULL, &b);
+        CHECK_MSG(rc == SRS_OK, "%s: %s", bases[i], srs_ctx_message(ctx));
+        double e = rc ? INFINITY : rel_error(ctx, &a, &b);
+        CHECK_MSG(e <= 1e-12, "%s: error %g of the diagonal", bases[i], e);
+        mem_free(&a), mem_free(&w), mem_free(&b);
+    }
+    srs_ctx_free(ctx);
+}
+
+/* the .srw holds what transform.h says: wavelet kind, float64, classical params */
+static void test_srw_layout(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    membuf a = {0}, w = {0};
+    CHECK(gen_mem(ctx, "icosahedron", 4, SRS_REFINE_LINEAR, 0, &a) == SRS_OK);
+    CHECK(forward_mem(ctx, &a, NULL, &w) == SRS_OK);
+    srs_file *f = open_mem(ctx, &w);
+    CHECK(f != NULL);
+    if (f) {
+        const srs_container_desc *d = srs_file_desc(f);
+        CHECK(d->kind == SRS_KIND_WAVELET && d->scalar == 8 && d->levels == 4);
+        for (unsigned j = 1; j <= 4; j++) {
+            double p[SRS_LEVEL_PARAMS_MAX];
+            unsigned n;
+            srs_lift_params lp;
+            CHECK(srs_file_level_params(f, j, p, &n) == SRS_OK);
+            CHECK(srs_lift_params_unpack(ctx, j, p, n, &lp) == SRS_OK);
+            CHECK(lp.scheme == SRS_SCHEME_CLASSICAL && lp.gamma == 0.75);
+        }
+        CHECK(srs_file_verify(f) == SRS_OK);
+        srs_file_close(f);
+    }
+    mem_free(&a), mem_free(&w);
+    srs_ctx_free(ctx);
+}
+
+/* Butterfly-subdivided meshes have classical coefficients at rounding level
+ * at every level (positions at level j carry the gain 2^(N-j)). */
+static void test_butterfly_zero(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    const char *b2[] = {"octahedron", "icosahedron", "torus", "disk", "bipyramid:3", "bipyramid:9",
+                        NULL};
+    for (int i = 0; b2[i]; i++) {
+        membuf a = {0}, w = {0};
+        unsigned N = 5;
+        int rc = gen_mem(ctx, b2[i], N, SRS_REFINE_BUTTERFLY, 0, &a);
+        if (!rc) rc = forward_mem(ctx, &a, NULL, &w);
+        CHECK_MSG(rc == SRS_OK, "%s: %s", b2[i], srs_ctx_message(ctx));
+        srs_file *fa = open_mem(ctx, &a), *fw = open_mem(ctx, &w);
+        if (!fa || !fw) { CHECK(0); continue; }
+        uint64_t n;
+        double *x = read_all(fa, &n);
+        double diag = bbox_diag(x, n), worst = 0;
+        const srs_basemesh *m = srs_file_mesh(fw);
+        for (unsigned j = 1; j <= N; j++) {
+            uint64_t c = srs_level_new_count(m, j);
+            double *cf = malloc(c * 24), mx = 0;
+            CHECK(srs_file_read(fw, j, 0, c, cf) == SRS_OK);
+            for (uint64_t k = 0; k < 3 * c; k++) mx = fabs(cf[k]) > mx ? fabs(cf[k]) : mx;
+            mx /= diag * (double)(1u << (N - j));
+            if (mx > worst) worst = mx;
+            free(cf);
+        }
+        CHECK_MSG(worst <= 1e-12, "%s: coefficient %g of the diagonal", b2[i], worst);
+        /* and linear refinement has real detail: the check can fail */
+        membuf l = {0}, lw = {0};
+        CHECK(gen_mem(ctx, b2[i], 3, SRS_REFINE_LINEAR, 0, &l) == SRS_OK);
+        CHECK(forward_mem(ctx, &l, NULL, &lw) == SRS_OK);
+        srs_file *fl = open_mem(ctx, &lw);
+        if (fl) {
+            uint64_t c = srs_level_new_count(srs_file_mesh(fl), 3);
+            double *cf = malloc(c * 24), mx = 0;
+            CHECK(srs_file_read(fl, 3, 0, c, cf) == SRS_OK);
+            for (uint64_t k = 0; k < 3 * c; k++) mx = fabs(cf[k]) > mx ? fabs(cf[k]) : mx;
+            CHECK(mx > 1e-6);
+            free(cf);
+            srs_file_close(fl);
+        }
+        mem_free(&l), mem_free(&lw);
+        free(x);
+        srs_file_close(fa);
+        srs_file_close(fw);
+        mem_free(&a), mem_free(&w);
+    }
+    srs_ctx_free(ctx);
+}
+
+/* -T 1, 2, 3: byte-identical .srw and .srm; compressed input and spilled
+ * working arrays change nothing either */
+static void test_identical_outputs(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    membuf a = {0}, az = {0}, ref = {0}, iref = {0};
+    CHECK(gen_mem(ctx, "disk", 5, SRS_REFINE_LINEAR, 0, &a) == SRS_OK);
+    CHECK(gen_mem(ctx, "disk", 5, SRS_REFINE_LINEAR, 3, &az) == SRS_OK);
+    CHECK(a.len != az.len); /* really compressed */
+    CHECK(forward_mem(ctx, &a, NULL, &ref) == SRS_OK);
+    CHECK(inverse_mem(ctx, &ref, NULL, &iref) == SRS_OK);
+    for (int t = 2; t <= 3; t++) {
+        membuf w = {0}, b = {0};
+        srs_ctx_set_threads(ctx, t);
+        CHECK(forward_mem(ctx, &a, NULL, &w) == SRS_OK);
+        CHECK_MSG(w.len == ref.len && memcmp(w.p, ref.p, w.len) == 0, "forward T=%d differs", t);
+        CHECK(inverse_mem(ctx, &ref, NULL, &b) == SRS_OK);
+        CHECK_MSG(b.len == iref.len && memcmp(b.p, iref.p, b.len) == 0, "inverse T=%d differs", t);
+        mem_free(&w), mem_free(&b);
+    }
+    srs_ctx_set_threads(ctx, 1);
+    membuf wz = {0}, ws = {0}, bs = {0};
+    CHECK(forward_mem(ctx, &az, NULL, &wz) == SRS_OK);
+    CHECK(wz.len == ref.len && memcmp(wz.p, ref.p, wz.len) == 0);
+    srs_transform_opts o = srs_transform_defaults();
+    o.force_spill = 1;
+    CHECK(forward_mem(ctx, &a, &o, &ws) == SRS_OK);
+    CHECK(ws.len == ref.len && memcmp(ws.p, ref.p, ws.len) == 0);
+    CHECK(inverse_mem(ctx, &ref, &o, &bs) == SRS_OK);
+    CHECK(bs.len == iref.len && memcmp(bs.p, iref.p, bs.len) == 0);
+    /* a budget too small for anything spills every array, same bytes */
+    srs_limits lim = srs_ctx_limits(ctx);
+    lim.mem_budget = 1024;
+    srs_ctx_set_limits(ctx, &lim);
+    membuf wb = {0};
+    srs_file *f = open_mem(ctx, &a);
+    srs_transform_report rep;
+    CHECK(f && srs_transform_forward(ctx, f, mem_sink(&wb), NULL, &rep) == SRS_OK);
+    CHECK(rep.spills >= 4 && rep.peak_file > rep.peak_ram);
+    CHECK(wb.len == ref.len && memcmp(wb.p, ref.p, wb.len) == 0);
+    srs_file_close(f);
+    mem_free(&a), mem_free(&az), mem_free(&ref), mem_free(&iref);
+    mem_free(&wz), mem_free(&ws), mem_free(&bs), mem_free(&wb);
+    srs_ctx_free(ctx);
+}
+
+/* the wrong kind of file is SRS_E_KIND in both directions */
+static void test_kind(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    membuf a = {0}, w = {0}, x = {0};
+    CHECK(gen_mem(ctx, "tetrahedron", 2, SRS_REFINE_LINEAR, 0, &a) == SRS_OK);
+    CHECK(forward_mem(ctx, &a, NULL, &w) == SRS_OK);
+    CHECK(inverse_mem(ctx, &a, NULL, &x) == SRS_E_KIND);
+    CHECK(strstr(srs_ctx_message(ctx), "wavelet") != NULL);
+    CHECK(x.len == 0);
+    CHECK(forward_mem(ctx, &w, NULL, &x) == SRS_E_KIND);
+    CHECK(x.len == 0);
+    srs_transform_opts o = srs_transform_defaults();
+    o.scalar = 2;
+    CHECK(inverse_mem(ctx, &w, &o, &x) == SRS_E_ARG);
+    mem_free(&a), mem_free(&w), mem_free(&x);
+    srs_ctx_free(ctx);
+}
+
+/* inverse --f32: the float conversion of the f64 result */
+static void test_f32_output(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    membuf a = {0}, w = {0}, b8 = {0}, b4 = {0};
+    CHECK(gen_mem(ctx, "octahedron", 4, SRS_REFINE_LINEAR, 0, &a) == SRS_OK);
+    CHECK(forward_mem(ctx, &a, NULL, &w) == SRS_OK);
+    srs_transform_opts o = srs_transform_defaults();
+    CHECK(inverse_mem(ctx, &w, &o, &b8) == SRS_OK);
+    o.scalar = 4;
+    CHECK(inverse_mem(ctx, &w, &o, &b4) == SRS_OK);
+    srs_file *f8 = open_mem(ctx, &b8), *f4 = open_mem(ctx, &b4);
+    CHECK(f8 && f4 && srs_file_desc(f4)->scalar == 4);
+    if (f8 && f4) {
+        const srs_basemesh *m = srs_file_mesh(f8);
+        uint64_t c = srs_level_new_count(m, 4), bad = 0;
+        double *x8 = malloc(c * 24), *x4 = malloc(c * 24);
+        CHECK(srs_file_read(f8, 4, 0, c, x8) == SRS_OK && srs_file_read(f4, 4, 0, c, x4) == SRS_OK);
+        for (uint64_t i = 0; i < 3 * c; i++) bad += (double)(float)x8[i] != x4[i];
+        CHECK(bad == 0);
+        free(x8), free(x4);
+    }
+    srs_file_close(f8), srs_file_close(f4);
+    mem_free(&a), mem_free(&w), mem_free(&b8), mem_free(&b4);
+    srs_ctx_free(ctx);
+}
+
+/* Copies geometry file `in` adding a permuted original-index section. */
+static int with_orig_index(srs_ctx *ctx, const membuf *in, membuf *out, uint64_t **idx_out)
+{
+    srs_file *f = open_mem(ctx, in);
+    if (!f) return SRS_E_IO;
+    const srs_basemesh *m = srs_file_mesh(f);
+    srs_container_desc d = *srs_file_desc(f);
+    unsigned N = d.levels;
+    uint64_t n;
+    double *x = read_all(f, &n);
+    uint64_t *idx = malloc(n * sizeof *idx);
+    for (uint64_t i = 0; i < n; i++) idx[i] = (i * 7919 + 13) % n; /* n is not a multiple of 7919 */
+    srs_writer *w = NULL;
+    int rc = srs_writer_open(ctx, mem_sink(out), &d, m, &w);
+    uint64_t k = m->nv;
+    for (unsigned l = 1; l <= N && !rc; l++) {
+        uint64_t c = srs_level_new_count(m, l);
+        rc = srs_writer_level_begin(w, l);
+        if (!rc) rc = srs_writer_put(w, x + 3 * k, c);
+        if (!rc) rc = srs_writer_level_end(w);
+        k += c;
+    }
+    if (!rc) rc = srs_writer_orig_index(w, idx, n);
+    if (!rc) rc = srs_writer_meta(w, "producer", "test_transform");
+    if (!rc) rc = srs_writer_finish(w);
+    srs_writer_free(w);
+    srs_file_close(f);
+    free(x);
+    *idx_out = idx;
+    return rc;
+}
+
+/* the original-index section and meta pass through forward and inverse */
+static void test_orig_index_passthrough(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    membuf a = {0}, ao = {0}, w = {0}, b = {0};
+    uint64_t *idx = NULL;
+    CHECK(gen_mem(ctx, "icosahedron", 3, SRS_REFINE_LINEAR, 0, &a) == SRS_OK);
+    CHECK(with_orig_index(ctx, &a, &ao, &idx) == SRS_OK);
+    CHECK(forward_mem(ctx, &ao, NULL, &w) == SRS_OK);
+    CHECK(inverse_mem(ctx, &w, NULL, &b) == SRS_OK);
+    srs_file *fw = open_mem(ctx, &w), *fb = open_mem(ctx, &b);
+    CHECK(fw && fb);
+    if (fw && fb) {
+        uint64_t n = srs_level_vertex_count(srs_file_mesh(fb), 3);
+        uint64_t *o1 = malloc(n * 8), *o2 = malloc(n * 8);
+        CHECK(srs_file_has_orig_index(fw) && srs_file_has_orig_index(fb));
+        CHECK(srs_file_orig_index(fw, 0, n, o1) == SRS_OK);
+        CHECK(srs_file_orig_index(fb, 0, n, o2) == SRS_OK);
+        CHECK(memcmp(o1, idx, n * 8) == 0 && memcmp(o2, idx, n * 8) == 0);
+        const char *p = srs_file_meta(fb, "producer");
+        CHECK(p && !strcmp(p, "test_transform"));
+        free(o1), free(o2);
+    }
+    CHECK(rel_error(ctx, &a, &b) <= 1e-12);
+    srs_file_close(fw), srs_file_close(fb);
+    free(idx);
+    mem_free(&a), mem_free(&ao), mem_free(&w), mem_free(&b);
+    srs_ctx_free(ctx);
+}
+
+/* visitor of srs_transform_walk: d = c in the frame, counts per level */
+typedef struct {
+    uint64_t count[8];
+    double maxd;
+} walk_acc;
+
+static int walk_visit(void *opaque, const srs_basemesh *m, unsigned j, const double *coef,
+                      const double *detail, const double *fine)
+{
+    walk_acc *a = opaque;
+    (void)detail, (void)fine, (void)coef;
+    if (j < 8) a->count[j] = srs_level_new_count(m, j);
+    return j == 3 ? 42 : 0;
+}
+
+static void test_walk(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    membuf a = {0}, w = {0};
+    CHECK(gen_mem(ctx, "octahedron", 4, SRS_REFINE_LINEAR, 0, &a) == SRS_OK);
+    CHECK(forward_mem(ctx, &a, NULL, &w) == SRS_OK);
+    srs_file *f = open_mem(ctx, &w);
+    walk_acc acc;
+    memset(&acc, 0, sizeof acc);
+    CHECK(f && srs_transform_walk(ctx, f, NULL, walk_visit, &acc, NULL) == 42); /* stops at 3 */
+    CHECK(acc.count[1] == 12 && acc.count[3] > 0 && acc.count[4] == 0);
+    srs_file_close(f);
+    mem_free(&a), mem_free(&w);
+    srs_ctx_free(ctx);
+}
+
+/* real semi-regular meshes made outside the project (importer + transform) */
+static void test_shared_data(void)
+{
+    const char *dir = test_data_dir();
+    if (!dir) SKIP("no ../shared/data");
+    const char *files[] = {"bunny-octa6.off", "bunny-disk3.obj", NULL};
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    int done = 0;
+    for (int i = 0; files[i]; i++) {
+        char path[512];
+        snprintf(path, sizeof path, "%s/%s", dir, files[i]);
+        FILE *fp = fopen(path, "rb");
+        if (!fp) continue;
+        fseek(fp, 0, SEEK_END);
+        long len = ftell(fp);
+        fseek(fp, 0, SEEK_SET);
+        char *data = malloc((size_t)len);
+        size_t got = fread(data, 1, (size_t)len, fp);
+        fclose(fp);
+        srs_flatmesh fm;
+        memset(&fm, 0, sizeof fm);
+        int rc = srs_mesh_parse(ctx, data, got, srs_mesh_format_from_name(path), &fm);
+        membuf a = {0}, w = {0}, b = {0};
+        srs_import_opts io = {0, 8, 0, 0, 0};
+        if (!rc) rc = srs_import_flatmesh(ctx, &fm, &io, mem_sink(&a), NULL);
+        if (!rc) rc = forward_mem(ctx, &a, NULL, &w);
+        if (!rc) rc = inverse_mem(ctx, &w, NULL, &b);
+        CHECK_MSG(rc == SRS_OK, "%s: %s", files[i], srs_ctx_message(ctx));
+        double e = rc ? INFINITY : rel_error(ctx, &a, &b);
+        CHECK_MSG(e <= 1e-12, "%s: error %g of the diagonal", files[i], e);
+        printf("  %s: round-trip error %.3g of the diagonal\n", files[i], e);
+        done++;
+        srs_flatmesh_free(ctx, &fm);
+        free(data);
+        mem_free(&a), mem_free(&w), mem_free(&b);
+    }
+    CHECK(done == 2);
+    srs_ctx_free(ctx);
+}
+
+int main(void)
+{
+    RUN(test_roundtrip);
+    RUN(test_srw_layout);
+    RUN(test_butterfly_zero);
+    RUN(test_identical_outputs);
+    RUN(test_kind);
+    RUN(test_f32_output);
+    RUN(test_orig_index_passthrough);
+    RUN(test_walk);
+    RUN(test_shared_data);
+    return test_summary();
+}

@@ -1,0 +1,78 @@
+/* cmd_import.c -- `srstream import IN.{obj,ply,off} -o OUT.srm`. */
+#include "cli.h"
+#include "convert.h"
+
+#include <string.h>
+
+static const char import_help[] =
+    "usage: srstream import IN.{obj,ply,off}|- -o OUT.srm|- [options]\n"
+    "Recovers the subdivision connectivity of a flat triangle mesh (any vertex\n"
+    "and face order) and writes it as a .srm container.\n"
+    "  --format obj|ply|off  input format (default: from the name, else sniffed)\n"
+    "  --levels N            keep only the N finest levels (default: all)\n"
+    "  --f32 | --f64         stored precision (default f64)\n"
+    "  --zstd[=L]            compress blocks with zstd level L (default 3)\n"
+    "  --no-orig-index       do not store the input vertex order\n";
+
+int cmd_import(int argc, char **argv)
+{
+    const char *in = NULL, *out = NULL, *val;
+    srs_import_opts opts = {0, 8, 0, 0, 1};
+    srs_mesh_format fmt = SRS_FMT_AUTO;
+    for (int i = 1; i < argc; i++) {
+        int m;
+        uint64_t u;
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(import_help, stdout); return CLI_OK; }
+        else if ((m = cli_opt(argc, argv, &i, "-o", &val))) { if (m < 0) return cli_usage("import", "-o needs a value"); out = val; }
+        else if ((m = cli_opt(argc, argv, &i, "--levels", &val))) {
+            if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > 30) return cli_usage("import", "--levels needs a number 1..30");
+            opts.max_levels = (unsigned)u;
+        } else if ((m = cli_opt(argc, argv, &i, "--format", &val))) {
+            if (m < 0 || (fmt = srs_mesh_format_from_name(val)) == SRS_FMT_AUTO) return cli_usage("import", "--format takes obj, ply or off");
+        } else if (!strcmp(argv[i], "--f32")) opts.scalar = 4;
+        else if (!strcmp(argv[i], "--f64")) opts.scalar = 8;
+        else if (!strcmp(argv[i], "--zstd")) opts.zstd_level = SRS_ZSTD_LEVEL_DEFAULT;
+        else if (!strncmp(argv[i], "--zstd=", 7)) {
+            if (cli_parse_u64(argv[i] + 7, 0, &u) || u < 1 || u > 22) return cli_usage("import", "--zstd=L takes 1..22");
+            opts.zstd_level = (int)u;
+        } else if (!strcmp(argv[i], "--no-orig-index")) opts.keep_orig_index = 0;
+        else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("import", "unknown option '%s'", argv[i]);
+        else if (!in) in = argv[i];
+        else return cli_usage("import", "more than one input");
+    }
+    if (!in) return cli_usage("import", "no input mesh");
+    if (fmt == SRS_FMT_AUTO && strcmp(in, "-")) fmt = srs_mesh_format_from_name(in);
+
+    srs_ctx *ctx = cli_ctx();
+    if (!ctx) return cli_errorf("import", "out of memory");
+    cli_buf buf;
+    cli_out o;
+    srs_flatmesh mesh;
+    memset(&mesh, 0, sizeof mesh);
+    memset(&o, 0, sizeof o);
+    o.fd = -1;
+    int rc = cli_buf_load("import", in, &buf);
+    if (rc) { srs_ctx_free(ctx); return rc; }
+    if (srs_mesh_parse(ctx, buf.data, buf.len, fmt, &mesh)) {
+        rc = cli_error("import", ctx);
+        goto done;
+    }
+    if ((rc = cli_out_open("import", out, 1, &o))) goto done;
+    srs_fd_sink fs = {ctx, o.fd, 0};
+    srs_import_report rep;
+    if (srs_import_flatmesh(ctx, &mesh, &opts, srs_sink_fd(&fs), &rep)) {
+        rc = cli_error("import", ctx);
+        goto done;
+    }
+    if ((rc = cli_out_commit("import", &o))) goto done;
+    if (!cli_g.quiet)
+        fprintf(stderr, "srstream import: %llu vertices, %u levels, base %u vertices / %u faces%s%s\n",
+                (unsigned long long)rep.vertices, rep.levels, rep.nv0, rep.nf0,
+                rep.choice[0] ? "; " : "", rep.choice);
+done:
+    cli_out_abort(&o);
+    srs_flatmesh_free(ctx, &mesh);
+    cli_buf_release(&buf);
+    srs_ctx_free(ctx);
+    return rc;
+}
