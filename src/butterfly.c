@@ -214,6 +214,9 @@ int srs_butterfly_stencil(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfl
     const bfly_end *e0, *e1;
     if (boundary ? left : ida < idb) { e0 = &ea; e1 = &eb; }
     else { e0 = &eb; e1 = &ea; }
+    /* both rings must agree on the faces of the edge */
+    if (!ring_face(e0, 0) || !ring_face(e1, -1) || boundary != !ring_face(e0, -1))
+        return SRS_E_ARG;
 
     bfly_list L = {ws->id, ws->w, 0};
     st->a0 = e0->id;
@@ -348,6 +351,11 @@ static inline void copy3(double *d, const double *s)
 static int chart_id(const bfly_face *c, const int64_t q[3], uint64_t *id)
 {
     const srs_basemesh *m = c->m;
+    if (q[0] > 0 && q[1] > 0 && q[2] > 0) {
+        /* most points of a border stencil are still inside the patch */
+        *id = c->cin0 + row_off(c->hm, (uint64_t)q[1]) + (uint64_t)q[2];
+        return 1;
+    }
     int i = q[0] < 0 ? 0 : q[1] < 0 ? 1 : q[2] < 0 ? 2 : -1;
     if (i < 0) {
         srs_gp p = {c->f, (uint32_t)q[0], (uint32_t)q[1], (uint32_t)q[2]};

@@ -95,8 +95,11 @@ void srs_butterfly_eval(const srs_stencil *st, const srs_bfly_weights *wt, const
  * Even vertices are copied from `coarse` (flat M^{j-1}); odd ones predicted,
  * optimizable stencils with *wt, the others classically. Every vertex of M^j
  * has exactly one owner, so disjoint face ranges may run in parallel threads
- * (each call allocates its own workspace). Interior stencils are computed by
- * row arithmetic; only those near patch borders go through srs_ring.
+ * (each call allocates its own workspace). Stencils strictly inside a patch
+ * are computed by row arithmetic, those crossing one base edge away from base
+ * vertices by unfolding the two faces, and only the rest (near base vertices
+ * and the boundary) through srs_butterfly_stencil; all bitwise equal to
+ * srs_butterfly_stencil + srs_butterfly_eval.
  * Fails with SRS_E_ARG (j == 0, j > max_levels, bad range) or SRS_E_NOMEM.
  */
 int srs_butterfly_subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j,

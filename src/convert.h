@@ -54,4 +54,20 @@ typedef struct {
  */
 int srs_export_mesh(srs_ctx *ctx, srs_file *f, const srs_export_opts *opts, srs_sink sink);
 
+/*
+ * The faces of M^j with vertex indices in canonical order (base vertices,
+ * then the records of levels 1..j in file order), patch by patch, each small
+ * triangle counter-clockwise. An iterator: zero it, then call until it
+ * returns 0; each call writes at most cap triangles (3*cap indices).
+ */
+typedef struct {
+    uint32_t f, v, w;
+    int down; /* next triangle of the current (v, w) cell: 0 up, 1 down */
+} srs_face_iter;
+uint64_t srs_level_faces_next(const srs_basemesh *m, unsigned j, srs_face_iter *it,
+                              uint32_t *tri, uint64_t cap);
+
+/* Index of grid point p of level j in the canonical vertex order of M^j. */
+uint64_t srs_canonical_index(const srs_basemesh *m, unsigned j, srs_gp p);
+
 #endif

@@ -5,13 +5,47 @@
 
 enum { CHUNK = 4096 };
 
-/* Index of grid point p (level j) in the canonical vertex order of M^j:
- * base vertices, then the records of levels 1..j in file order. */
-static uint64_t canonical_index(const srs_basemesh *m, unsigned j, srs_gp p)
+uint64_t srs_canonical_index(const srs_basemesh *m, unsigned j, srs_gp p)
 {
     unsigned l = srs_gp_level(&p, j);
     if (l == 0) return srs_gp_id(m, j, p);
     return srs_level_vertex_count(m, l - 1) + srs_gp_file_index(m, j, p);
+}
+
+uint64_t srs_level_faces_next(const srs_basemesh *m, unsigned j, srs_face_iter *it,
+                              uint32_t *tri, uint64_t cap)
+{
+    uint32_t n = 1u << j;
+    uint64_t k = 0;
+    while (k < cap && it->f < m->nf) {
+        uint32_t f = it->f, v = it->v, w = it->w, u = n - v - w;
+        srs_gp c[3];
+        if (!it->down) {
+            c[0] = (srs_gp){f, u, v, w};
+            c[1] = (srs_gp){f, u - 1, v + 1, w};
+            c[2] = (srs_gp){f, u - 1, v, w + 1};
+        } else {
+            c[0] = (srs_gp){f, u - 1, v + 1, w};
+            c[1] = (srs_gp){f, u - 2, v + 1, w + 1};
+            c[2] = (srs_gp){f, u - 1, v, w + 1};
+        }
+        for (int q = 0; q < 3; q++) tri[3 * k + q] = (uint32_t)srs_canonical_index(m, j, c[q]);
+        k++;
+        /* next triangle: the down one of this cell if it exists, else the next cell */
+        if (!it->down && v + w + 2 <= n) {
+            it->down = 1;
+            continue;
+        }
+        it->down = 0;
+        if (++it->w + it->v >= n) {
+            it->w = 0;
+            if (++it->v >= n) {
+                it->v = 0;
+                it->f++;
+            }
+        }
+    }
+    return k;
 }
 
 static int write_vertices_canonical(srs_file *f, unsigned j, srs_mesh_writer *mw, double *buf)
@@ -32,33 +66,15 @@ static int write_vertices_canonical(srs_file *f, unsigned j, srs_mesh_writer *mw
 static int write_faces(const srs_basemesh *m, unsigned j, const uint32_t *remap,
                        srs_mesh_writer *mw, uint32_t *tri)
 {
-    uint32_t n = 1u << j;
-    size_t k = 0;
-    for (uint32_t f = 0; f < m->nf; f++) {
-        for (uint32_t v = 0; v < n; v++) {
-            for (uint32_t w = 0; v + w < n; w++) {
-                srs_gp c[6] = {{f, n - v - w, v, w},         {f, n - v - w - 1, v + 1, w},
-                               {f, n - v - w - 1, v, w + 1}, {f, 0, v + 1, w},
-                               {f, 0, v + 1, w + 1},         {f, 0, v, w + 1}};
-                int has_down = v + w + 2 <= n;
-                if (has_down) {
-                    c[3].u = n - v - w - 1;
-                    c[4].u = n - v - w - 2;
-                    c[5].u = n - v - w - 1;
-                }
-                for (int q = 0; q < (has_down ? 6 : 3); q++) {
-                    uint64_t idx = canonical_index(m, j, c[q]);
-                    tri[k++] = remap ? remap[idx] : (uint32_t)idx;
-                }
-                if (k + 6 > 3 * CHUNK) {
-                    int rc = srs_mesh_writer_faces(mw, tri, k / 3);
-                    if (rc) return rc;
-                    k = 0;
-                }
-            }
-        }
+    srs_face_iter it = {0, 0, 0, 0};
+    uint64_t k;
+    while ((k = srs_level_faces_next(m, j, &it, tri, CHUNK)) > 0) {
+        if (remap)
+            for (uint64_t q = 0; q < 3 * k; q++) tri[q] = remap[tri[q]];
+        int rc = srs_mesh_writer_faces(mw, tri, k);
+        if (rc) return rc;
     }
-    return k ? srs_mesh_writer_faces(mw, tri, k / 3) : SRS_OK;
+    return SRS_OK;
 }
 
 /* Original order: rank of each canonical vertex by its input index. */

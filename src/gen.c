@@ -2,6 +2,7 @@
 #include "gen.h"
 
 #include "butterfly.h"
+#include "container.h"
 #include "genbase.h"
 #include "patchorder.h"
 #include "store.h"
@@ -10,13 +11,6 @@
 #include <pthread.h>
 #include <stdio.h>
 #include <string.h>
-
-#if defined(__has_include)
-#if __has_include("container.h")
-#include "container.h"
-#define GEN_HAVE_CONTAINER 1
-#endif
-#endif
 
 #define GEN_MAX_OCTAVES 16
 #define GEN_WAVES 2          /* plane waves per octave */
@@ -517,8 +511,6 @@ int srs_gen_level(srs_gen *g, unsigned l, double *xyz)
 
 /* ---- writing ----------------------------------------------------------- */
 
-#ifdef GEN_HAVE_CONTAINER
-
 /* Positions of the fill grid points of gp: evaluated, or gathered from
  * flat M^l (butterfly), then handed to the writer. */
 static int flush_batch(srs_gen *g, srs_writer *w, unsigned l, const double *flat, const srs_gp *gp,
@@ -616,16 +608,6 @@ int srs_gen_write_to(srs_gen *g, srs_sink sink)
     srs_free(g->ctx, xyz);
     return rc;
 }
-
-#else
-
-int srs_gen_write_to(srs_gen *g, srs_sink sink)
-{
-    (void)sink;
-    return srs_fail(g->ctx, SRS_E_UNSUPPORTED, "gen: built without the container writer");
-}
-
-#endif
 
 int srs_gen_write(srs_ctx *ctx, const srs_gen_params *p, srs_sink sink)
 {

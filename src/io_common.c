@@ -137,9 +137,9 @@ int srs_flatmesh_alloc(srs_ctx *ctx, const char *fmt, uint64_t nv, uint64_t nf,
         return srs_fail(ctx, SRS_E_LIMIT,
                         "%s: %llu vertices cannot be addressed by 32-bit indices", fmt,
                         (unsigned long long)nv);
-    if (nf > SIZE_MAX / (3 * sizeof(uint32_t)))
-        return srs_fail(ctx, SRS_E_LIMIT, "%s: %llu faces do not fit in memory", fmt,
-                        (unsigned long long)nf);
+    if (nv > SIZE_MAX / (3 * sizeof(double)) || nf > SIZE_MAX / (3 * sizeof(uint32_t)))
+        return srs_fail(ctx, SRS_E_LIMIT, "%s: %llu vertices and %llu faces do not fit in memory",
+                        fmt, (unsigned long long)nv, (unsigned long long)nf);
     /* Every parser fills every entry: no need to zero. */
     out->pos = srs_malloc(ctx, (size_t)nv * 3 * sizeof(double));
     out->tri = srs_malloc(ctx, (size_t)nf * 3 * sizeof(uint32_t));

@@ -381,6 +381,57 @@ static void test_shared_points(void)
     srs_ctx_free(ctx);
 }
 
+static double tri_area(const double *a, const double *b, const double *c)
+{
+    double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+    double e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                   e1[0] * e2[1] - e1[1] * e2[0]};
+    return 0.5 * sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+}
+
+/* Area of M^l, triangle by triangle (up and down triangles of each patch). */
+static double mesh_area(const srs_gen *g, unsigned l)
+{
+    const srs_basemesh *m = srs_gen_mesh(g);
+    uint32_t n = 1u << l;
+    double area = 0;
+    for (uint32_t f = 0; f < m->nf; f++)
+        for (uint32_t v = 0; v < n; v++)
+            for (uint32_t w = 0; v + w < n; w++) {
+                uint32_t u = n - v - w;
+                double a[3], b[3], c[3], d[3];
+                srs_gen_point(g, l, (srs_gp){f, u, v, w}, a);
+                srs_gen_point(g, l, (srs_gp){f, u - 1, v + 1, w}, b);
+                srs_gen_point(g, l, (srs_gp){f, u - 1, v, w + 1}, c);
+                area += tri_area(a, b, c);
+                if (u >= 2) {
+                    srs_gen_point(g, l, (srs_gp){f, u - 2, v + 1, w + 1}, d);
+                    area += tri_area(b, d, c);
+                }
+            }
+    return area;
+}
+
+/* The refined surfaces cover their smooth surface once: the area of M^5
+ * (no displacement) is the sphere's 4 pi or the torus' 4 pi^2 R r within the
+ * chordal error; overlapping or folded patches would add area. */
+static void test_surface_area(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    for (int b = 0; all_bases[b]; b++) {
+        if (!strcmp(all_bases[b], "disk")) continue;
+        srs_gen *g = make_gen(ctx, all_bases[b], 5, SRS_REFINE_LINEAR, 1, 0);
+        double want = !strcmp(all_bases[b], "torus") ? 4 * M_PI * M_PI * SRS_TORUS_R * SRS_TORUS_r
+                                                      : 4 * M_PI;
+        double got = mesh_area(g, 5);
+        CHECK_MSG(got < want && got > 0.98 * want, "%s: area %.6f, surface %.6f", all_bases[b], got,
+                  want);
+        srs_gen_free(g);
+    }
+    srs_ctx_free(ctx);
+}
+
 /* A given base keeps its positions; without displacement the refined points
  * are the barycentric interpolation of the face corners. */
 static void test_given_base(void)
@@ -715,6 +766,7 @@ int main(void)
     RUN(test_surfaces_exact);
     RUN(test_displacement);
     RUN(test_shared_points);
+    RUN(test_surface_area);
     RUN(test_given_base);
     RUN(test_file_linear);
     RUN(test_deterministic);

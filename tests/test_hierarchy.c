@@ -3,6 +3,7 @@
 #include "hierarchy.h"
 #include "meshio.h"
 #include "testutil.h"
+#include "util.h"
 /* a shared header of static generators, of which this test uses some */
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-function"
@@ -32,14 +33,8 @@ static void show(const char *what, const srs_hierarchy *h)
                h->nv0, h->nf0, h->why, h->choice);
 }
 
-static uint64_t rng_state = 88172645463325252ull;
-static uint64_t rnd(void)
-{
-    rng_state ^= rng_state << 13;
-    rng_state ^= rng_state >> 7;
-    rng_state ^= rng_state << 17;
-    return rng_state;
-}
+static uint64_t rng_state = 20240601;
+static uint64_t rnd(void) { return tu_rand(&rng_state); }
 static double rnd_unit(void) { return (double)(rnd() >> 11) / 9007199254740992.0 * 2 - 1; }
 
 static tmesh make_base(const uint32_t *fv, uint32_t nv, uint32_t nf)

@@ -68,31 +68,29 @@ static rows make_rows(size_t n, int kind, uint64_t seed)
     return r;
 }
 
-/* ---- the oracle: min sum(u+v), y_k - x_k.beta = u_k - v_k, u, v >= 0 ---- */
+/* ---- the oracle: the dual LP, solved in exact rational arithmetic ------
+ *   min_beta sum |y_k - x_k.beta|  =  max { y.w : X^T w = 0, -1 <= w_k <= 1 }
+ * Two equality rows, n bounded columns: glp_exact is fast on it, and beta is
+ * the (sign-flipped) dual value of the two rows. */
 
 static double glpk_lad(const rows *r, double beta[2])
 {
     size_t n = r->n;
     glp_prob *lp = glp_create_prob();
-    glp_set_obj_dir(lp, GLP_MIN);
-    glp_add_rows(lp, (int)n);
-    glp_add_cols(lp, (int)(2 * n + 2));
-    glp_set_col_bnds(lp, 1, GLP_FR, 0, 0);
-    glp_set_col_bnds(lp, 2, GLP_FR, 0, 0);
-    int *ia = malloc((4 * n + 1) * sizeof *ia), *ja = malloc((4 * n + 1) * sizeof *ja);
-    double *ar = malloc((4 * n + 1) * sizeof *ar);
+    glp_set_obj_dir(lp, GLP_MAX);
+    glp_add_rows(lp, 2);
+    glp_set_row_bnds(lp, 1, GLP_FX, 0, 0);
+    glp_set_row_bnds(lp, 2, GLP_FX, 0, 0);
+    glp_add_cols(lp, (int)n);
+    int *ia = malloc((2 * n + 1) * sizeof *ia), *ja = malloc((2 * n + 1) * sizeof *ja);
+    double *ar = malloc((2 * n + 1) * sizeof *ar);
     int ne = 0;
     for (size_t k = 0; k < n; k++) {
-        int row = (int)k + 1, u = 3 + 2 * (int)k;
-        glp_set_row_bnds(lp, row, GLP_FX, r->y[k], r->y[k]);
-        glp_set_col_bnds(lp, u, GLP_LO, 0, 0);
-        glp_set_col_bnds(lp, u + 1, GLP_LO, 0, 0);
-        glp_set_obj_coef(lp, u, 1);
-        glp_set_obj_coef(lp, u + 1, 1);
-        if (r->x1[k] != 0) { ++ne; ia[ne] = row; ja[ne] = 1; ar[ne] = r->x1[k]; }
-        if (r->x2[k] != 0) { ++ne; ia[ne] = row; ja[ne] = 2; ar[ne] = r->x2[k]; }
-        ++ne; ia[ne] = row; ja[ne] = u; ar[ne] = 1;
-        ++ne; ia[ne] = row; ja[ne] = u + 1; ar[ne] = -1;
+        int col = (int)k + 1;
+        glp_set_col_bnds(lp, col, GLP_DB, -1, 1);
+        glp_set_obj_coef(lp, col, r->y[k]);
+        if (r->x1[k] != 0) { ++ne; ia[ne] = 1; ja[ne] = col; ar[ne] = r->x1[k]; }
+        if (r->x2[k] != 0) { ++ne; ia[ne] = 2; ja[ne] = col; ar[ne] = r->x2[k]; }
     }
     glp_load_matrix(lp, ne, ia, ja, ar);
     glp_smcp parm;
@@ -101,8 +99,8 @@ static double glpk_lad(const rows *r, double beta[2])
     int ok = glp_simplex(lp, &parm) == 0 && glp_exact(lp, &parm) == 0 &&
              glp_get_status(lp) == GLP_OPT;
     double obj = ok ? glp_get_obj_val(lp) : NAN;
-    beta[0] = glp_get_col_prim(lp, 1);
-    beta[1] = glp_get_col_prim(lp, 2);
+    beta[0] = glp_get_row_dual(lp, 1);
+    beta[1] = glp_get_row_dual(lp, 2);
     glp_delete_prob(lp);
     free(ia); free(ja); free(ar);
     return obj;

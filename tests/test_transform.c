@@ -229,6 +229,7 @@ static void test_butterfly_zero(void)
             free(cf);
         }
         CHECK_MSG(worst <= 1e-12, "%s: coefficient %g of the diagonal", b2[i], worst);
+        printf("  %s: largest coefficient %.3g of the (scaled) diagonal\n", b2[i], worst);
         /* and linear refinement has real detail: the check can fail */
         membuf l = {0}, lw = {0};
         CHECK(gen_mem(ctx, b2[i], 3, SRS_REFINE_LINEAR, 0, &l) == SRS_OK);
@@ -477,8 +478,107 @@ static void test_shared_data(void)
     srs_ctx_free(ctx);
 }
 
-int main(void)
+/* base meshes as OFF text: closed irregular, open with corners */
+static const char *oracle_bases[] = {
+    /* octahedron (valence 4) */
+    "OFF\n6 8 0\n1 0 0\n-1 0 0\n0 1 0\n0 -1 0\n0 0 1\n0 0 -1\n"
+    "3 0 2 4\n3 2 1 4\n3 1 3 4\n3 3 0 4\n3 2 0 5\n3 1 2 5\n3 3 1 5\n3 0 3 5\n",
+    /* a bumpy bipyramid with apexes of valence 7 */
+    "OFF\n9 14 0\n1 0 0.1\n0.62 0.78 -0.1\n-0.22 0.97 0.2\n-0.9 0.43 0\n-0.9 -0.43 0.1\n"
+    "-0.22 -0.97 -0.2\n0.62 -0.78 0\n0 0 1.3\n0.1 0 -0.9\n"
+    "3 0 1 7\n3 1 0 8\n3 1 2 7\n3 2 1 8\n3 2 3 7\n3 3 2 8\n3 3 4 7\n3 4 3 8\n"
+    "3 4 5 7\n3 5 4 8\n3 5 6 7\n3 6 5 8\n3 6 0 7\n3 0 6 8\n",
+    /* open: a fan of 5 around an interior centre, boundary valences 3 */
+    "OFF\n6 5 0\n0 0 0.3\n1 0 0\n0.31 0.95 0.1\n-0.81 0.59 -0.1\n-0.81 -0.59 0.2\n0.31 -0.95 0\n"
+    "3 0 1 2\n3 0 2 3\n3 0 3 4\n3 0 4 5\n3 0 5 1\n",
+    /* open strip with boundary vertices of valence 2, 3 and 4 */
+    "OFF\n8 6 0\n0 0 0\n1 0 0.2\n2 0 0\n3 0 0.1\n0 1 0.3\n1 1 0\n2 1 0.2\n3 1 0\n"
+    "3 0 1 5\n3 0 5 4\n3 1 2 6\n3 1 6 5\n3 2 3 7\n3 2 7 6\n",
+    NULL};
+
+static const char *argv0;
+
+/* DESIGN §3.1: OpenMesh's ModifiedButterflyT applied N times must come out of
+ * our classical forward with coefficients at rounding level. Independent of
+ * our stencils: the mesh is subdivided by OpenMesh, then imported (hierarchy
+ * recovery) as any flat mesh. */
+static void test_openmesh_zero(void)
 {
+    char oracle[600], dir[512];
+    snprintf(dir, sizeof dir, "%s", argv0);
+    char *slash = strrchr(dir, '/');
+    if (slash) *slash = 0; else snprintf(dir, sizeof dir, ".");
+    snprintf(oracle, sizeof oracle, "%s/oracle_openmesh", dir);
+    if (access(oracle, X_OK) != 0) SKIP("%s not built (make oracles)", oracle);
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    char tdir[] = "/tmp/test_transform-om-XXXXXX";
+    if (!mkdtemp(tdir)) { CHECK(0); srs_ctx_free(ctx); return; }
+    for (int i = 0; oracle_bases[i]; i++) {
+        char in[600], out[600], cmd[2000];
+        snprintf(in, sizeof in, "%s/base%d.off", tdir, i);
+        snprintf(out, sizeof out, "%s/sub%d.off", tdir, i);
+        FILE *fp = fopen(in, "w");
+        fputs(oracle_bases[i], fp);
+        fclose(fp);
+        unsigned N = 4;
+        snprintf(cmd, sizeof cmd, "'%s' '%s' %u '%s' >/dev/null 2>&1", oracle, in, N, out);
+        CHECK_MSG(system(cmd) == 0, "oracle failed on base %d", i);
+        fp = fopen(out, "rb");
+        if (!fp) { CHECK(0); continue; }
+        fseek(fp, 0, SEEK_END);
+        long len = ftell(fp);
+        fseek(fp, 0, SEEK_SET);
+        char *data = malloc((size_t)len);
+        size_t got = fread(data, 1, (size_t)len, fp);
+        fclose(fp);
+        srs_flatmesh fm;
+        memset(&fm, 0, sizeof fm);
+        membuf a = {0}, w = {0};
+        srs_import_opts io = {0, 8, 0, 0, 0};
+        int rc = srs_mesh_parse(ctx, data, got, SRS_FMT_OFF, &fm);
+        if (!rc) rc = srs_import_flatmesh(ctx, &fm, &io, mem_sink(&a), NULL);
+        if (!rc) rc = forward_mem(ctx, &a, NULL, &w);
+        CHECK_MSG(rc == SRS_OK, "base %d: %s", i, srs_ctx_message(ctx));
+        srs_file *fa = rc ? NULL : open_mem(ctx, &a), *fw = rc ? NULL : open_mem(ctx, &w);
+        if (fa && fw) {
+            unsigned L = srs_file_desc(fw)->levels;
+            CHECK_MSG(L >= N, "base %d: %u levels recovered", i, L);
+            uint64_t n;
+            double *x = read_all(fa, &n);
+            double diag = bbox_diag(x, n), worst = 0;
+            const srs_basemesh *m = srs_file_mesh(fw);
+            /* the importer may find a deeper hierarchy than ours; only the
+             * N levels OpenMesh made must vanish */
+            for (unsigned j = L - N + 1; j <= L; j++) {
+                uint64_t c = srs_level_new_count(m, j);
+                double *cf = malloc(c * 24), mx = 0;
+                CHECK(srs_file_read(fw, j, 0, c, cf) == SRS_OK);
+                for (uint64_t k = 0; k < 3 * c; k++) mx = fabs(cf[k]) > mx ? fabs(cf[k]) : mx;
+                mx /= diag * (double)(1u << (L - j));
+                if (mx > worst) worst = mx;
+                free(cf);
+            }
+            CHECK_MSG(worst <= 1e-12, "base %d: coefficient %g of the diagonal", i, worst);
+            printf("  OpenMesh base %d: %u levels, largest coefficient %.3g of the diagonal\n", i,
+                   L, worst);
+            free(x);
+        }
+        srs_file_close(fa);
+        srs_file_close(fw);
+        srs_flatmesh_free(ctx, &fm);
+        free(data);
+        mem_free(&a), mem_free(&w);
+        unlink(in);
+        unlink(out);
+    }
+    rmdir(tdir);
+    srs_ctx_free(ctx);
+}
+
+int main(int argc, char **argv)
+{
+    (void)argc;
+    argv0 = argv[0];
     RUN(test_roundtrip);
     RUN(test_srw_layout);
     RUN(test_butterfly_zero);
@@ -488,5 +588,6 @@ int main(void)
     RUN(test_orig_index_passthrough);
     RUN(test_walk);
     RUN(test_shared_data);
+    RUN(test_openmesh_zero);
     return test_summary();
 }

@@ -157,8 +157,10 @@ int cli_file_open(const char *cmd, srs_ctx *ctx, const char *path, srs_file **f)
     int rc = strcmp(path, "-") ? srs_file_open_path(ctx, path, f)
                                : srs_file_open_fd(ctx, STDIN_FILENO, f);
     if (rc) {
-        fprintf(stderr, "srstream %s: %s: %s\n", cmd, strcmp(path, "-") ? path : "<stdin>",
-                srs_ctx_message(ctx)[0] ? srs_ctx_message(ctx) : srs_error_string(rc));
+        const char *msg = srs_ctx_message(ctx);
+        const char *name = strcmp(path, "-") ? path : "<stdin>";
+        if (msg[0] && strstr(msg, name)) fprintf(stderr, "srstream %s: %s\n", cmd, msg);
+        else fprintf(stderr, "srstream %s: %s: %s\n", cmd, name, msg[0] ? msg : srs_error_string(rc));
         return CLI_FAIL;
     }
     return CLI_OK;
