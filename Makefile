@@ -122,3 +122,5 @@ uninstall:
 
 clean:
 	rm -rf build build-san build-*
+
+include fuzz/fuzz.mk

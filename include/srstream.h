@@ -91,6 +91,338 @@ SRS_API const char *srs_ctx_message(const srs_ctx *ctx);
 /* Code of the last failure on this context (SRS_OK if none). */
 SRS_API int srs_ctx_error(const srs_ctx *ctx);
 
+/* ======================================================================
+ * The embedding API: inputs and outputs, then one function per operation.
+ *
+ * Rules for every operation below (srs_import ... srs_distance):
+ *  - ctx must be non-NULL; NULL ctx, in, out or result pointers are
+ *    SRS_E_ARG (with NULL ctx nothing can be recorded: only the code is
+ *    returned). An options pointer may be NULL (= defaults); options structs
+ *    are zero-initialised to get the defaults (`srs_X_options o = {0};`) and
+ *    later versions only append fields.
+ *  - Each operation clears the context's error first; on failure it returns
+ *    the code and srs_ctx_message(ctx) names the offending element.
+ *  - On failure the operation frees everything it allocated, a PATH output
+ *    is not created (the library writes a temporary file next to it and
+ *    renames it into place on success), a DYNAMIC output holds no buffer;
+ *    FD, BUFFER and CALLBACK outputs may have received a partial stream.
+ *  - Threads: one context per thread (the context is the unit of thread
+ *    safety); any number of contexts may run operations at the same time.
+ *    With srs_ctx_set_threads(ctx, n > 1) an operation starts worker threads
+ *    itself and the context's allocator must then be thread-safe.
+ *  - Limits: every size read from an input is checked against the context's
+ *    srs_limits before anything is allocated (SRS_E_LIMIT names the limit).
+ *  - "Untrusted input" below means bytes from an input descriptor. Options
+ *    and descriptors come from the program and are validated but are not
+ *    meant to be attacker-controlled (e.g. a PATH output writes that path).
+ * ==================================================================== */
+
+/* ---- inputs ----------------------------------------------------------- */
+typedef enum {
+    SRS_INPUT_NONE = 0,     /* zeroed descriptor: rejected with SRS_E_ARG */
+    SRS_INPUT_PATH = 1,     /* a file name */
+    SRS_INPUT_FD = 2,       /* an open descriptor (never closed by the library) */
+    SRS_INPUT_MEMORY = 3,   /* a caller buffer, borrowed for the call */
+    SRS_INPUT_CALLBACK = 4  /* read (+ optional seek) callbacks */
+} srs_input_type;
+
+/*
+ * Where an operation reads from. Fill it with one of the srs_input_*
+ * constructors below. Cost of each kind (containers need random access, text
+ * meshes are parsed whole):
+ *  - PATH, FD on a regular file: mapped from offset 0, no copy.
+ *  - FD on a pipe or socket: read from its current position to EOF; text
+ *    meshes into memory, containers into an unlinked temporary file in
+ *    $TMPDIR (default /tmp), whose size the container header bounds.
+ *  - MEMORY: text meshes are parsed in place; a container is first copied to
+ *    an unlinked temporary file (one write of its size, then mapped).
+ *  - CALLBACK: read to EOF; text meshes into memory (grown by doubling),
+ *    containers into an unlinked temporary file.
+ */
+typedef struct {
+    srs_input_type type;
+    const char *path;   /* PATH */
+    int fd;             /* FD */
+    const void *data;   /* MEMORY: size bytes (may be NULL when size is 0) */
+    size_t size;
+    /* CALLBACK: read copies up to len bytes to buf and returns how many
+     * (0 = end of input) or a negative value on error (SRS_E_IO). seek, if
+     * not NULL, moves to absolute byte offset and returns 0 on success; the
+     * library then calls seek(opaque, 0) before reading, so one descriptor
+     * can serve several operations. Without seek the input is read once from
+     * wherever it stands. Callbacks run on the calling thread. */
+    int64_t (*read)(void *opaque, void *buf, size_t len);
+    int (*seek)(void *opaque, uint64_t offset);
+    void *opaque;
+} srs_input;
+
+/* Constructors; they only fill the struct (no I/O, never fail). */
+SRS_API srs_input srs_input_path(const char *path);
+SRS_API srs_input srs_input_fd(int fd);
+SRS_API srs_input srs_input_memory(const void *data, size_t size);
+SRS_API srs_input srs_input_callbacks(int64_t (*read)(void *opaque, void *buf, size_t len),
+                                      int (*seek)(void *opaque, uint64_t offset), void *opaque);
+
+/* ---- outputs ---------------------------------------------------------- */
+typedef enum {
+    SRS_OUTPUT_NONE = 0,     /* zeroed descriptor: rejected with SRS_E_ARG */
+    SRS_OUTPUT_PATH = 1,     /* a file, replaced atomically on success */
+    SRS_OUTPUT_FD = 2,       /* an open descriptor, written sequentially, never closed */
+    SRS_OUTPUT_BUFFER = 3,   /* a caller buffer of fixed capacity */
+    SRS_OUTPUT_DYNAMIC = 4,  /* a buffer the library allocates and hands over */
+    SRS_OUTPUT_CALLBACK = 5  /* a write callback */
+} srs_output_type;
+
+/*
+ * Where an operation writes to. Output is always written strictly
+ * sequentially (no seek): pipes and sockets work.
+ *  - PATH: written to "<path>.tmp-*" in the same directory (mode 0666 minus
+ *    the umask) and renamed over path on success; an existing file is
+ *    replaced.
+ *  - BUFFER: more than capacity bytes is SRS_E_LIMIT (size then tells how
+ *    far it got; the operation stops there).
+ *  - DYNAMIC: data must be NULL on entry (SRS_E_ARG otherwise: free a
+ *    previous result first). On success data holds size bytes, allocated
+ *    with the context's allocator; release them with srs_output_free() while
+ *    that allocator is still valid. Grown by doubling (copies through the
+ *    allocator, which has no realloc).
+ *  - CALLBACK: write must consume all len bytes and return 0; any other
+ *    value stops the operation with SRS_E_IO. Runs on the calling thread.
+ */
+typedef struct {
+    srs_output_type type;
+    const char *path;   /* PATH */
+    int fd;             /* FD */
+    void *buffer;       /* BUFFER: capacity bytes */
+    size_t capacity;
+    int (*write)(void *opaque, const void *buf, size_t len); /* CALLBACK */
+    void *opaque;
+    /* Set by the library: */
+    void *data;         /* DYNAMIC: the result (else NULL) */
+    size_t size;        /* bytes written by the last operation */
+    size_t data_capacity; /* DYNAMIC: allocated bytes of data */
+} srs_output;
+
+SRS_API srs_output srs_output_path(const char *path);
+SRS_API srs_output srs_output_fd(int fd);
+SRS_API srs_output srs_output_buffer(void *buffer, size_t capacity);
+SRS_API srs_output srs_output_dynamic(void);
+SRS_API srs_output srs_output_callback(int (*write)(void *opaque, const void *buf, size_t len),
+                                       void *opaque);
+/* Frees a DYNAMIC output's data with ctx's allocator (which must be the one
+ * that allocated it) and resets data, size and data_capacity. Other kinds,
+ * NULL ctx or NULL out: no-op. */
+SRS_API void srs_output_free(srs_ctx *ctx, srs_output *out);
+
+/* ---- file kinds and mesh formats -------------------------------------- */
+enum {
+    SRS_FILE_GEOMETRY = 1, /* .srm: vertex positions per level */
+    SRS_FILE_WAVELET = 2   /* .srw: base mesh M^0 + wavelet coefficients */
+};
+
+typedef enum {
+    SRS_FORMAT_AUTO = 0, /* PATH inputs: from the extension, else sniffed from the bytes */
+    SRS_FORMAT_OBJ = 1,
+    SRS_FORMAT_PLY = 2,  /* ASCII or binary little/big endian */
+    SRS_FORMAT_OFF = 3,
+    SRS_FORMAT_SRM = 4   /* a geometry container (srs_distance only) */
+} srs_format;
+
+/* ---- import: flat OBJ/PLY/OFF mesh -> .srm ---------------------------- */
+typedef struct {
+    unsigned max_levels;      /* keep at most this many finest levels; 0 = all */
+    int float32;              /* store coordinates as float32; 0 = float64 */
+    int zstd_level;           /* 0 = uncompressed; 1..22 = zstd level */
+    uint32_t faces_per_block; /* 0 = automatic */
+    int drop_orig_index;      /* do not store the input vertex order (which
+                                 srs_export's original_order needs) */
+} srs_import_options;
+
+/*
+ * Recovers the subdivision connectivity of a flat triangle mesh (vertices
+ * and faces in any order) and writes it as a .srm.
+ *  - format: SRS_FORMAT_OBJ, _PLY, _OFF or _AUTO (SRS_FORMAT_SRM: SRS_E_ARG).
+ *  - Errors: SRS_E_PARSE (malformed text, with line/element),
+ *    SRS_E_TOPOLOGY (non-manifold, flipped, ...), SRS_E_NOT_SEMIREGULAR (no
+ *    level found: the message says what was found), SRS_E_LIMIT (vertices,
+ *    levels over the context's limits), SRS_E_IO, SRS_E_NOMEM, SRS_E_ARG.
+ *  - Memory: the whole input plus O(V) (the importer holds the flat mesh;
+ *    max_vertices bounds it), independent of the memory budget.
+ *  - Safe for untrusted input.
+ */
+SRS_API int srs_import(srs_ctx *ctx, const srs_input *in, srs_format format,
+                       const srs_import_options *opts, srs_output *out);
+
+/* ---- export: one level of a .srm -> OBJ/PLY/OFF ----------------------- */
+typedef struct {
+    int use_level;      /* 0: export the finest level M^N; else M^level */
+    unsigned level;     /* with use_level: 0..N (more is SRS_E_ARG) */
+    srs_format format;  /* AUTO: from a PATH output's extension, else OBJ */
+    int binary;         /* binary little-endian PLY (PLY only, else SRS_E_ARG) */
+    int original_order; /* vertices in the order given to srs_import (needs
+                           the file's original-index section; O(V) memory) */
+} srs_export_options;
+
+/*
+ * Writes M^level of a geometry container as a flat mesh. Canonical order
+ * streams patch by patch in bounded memory. Errors: the container's
+ * (SRS_E_FORMAT, _CHECKSUM, _TRUNCATED, _LIMIT, _KIND for a .srw), SRS_E_ARG
+ * for bad options, SRS_E_IO. Safe for untrusted input.
+ */
+SRS_API int srs_export(srs_ctx *ctx, const srs_input *in, const srs_export_options *opts,
+                       srs_output *out);
+
+/* ---- generate: a deterministic semi-regular mesh -> .srm -------------- */
+typedef struct {
+    /* Built-in base mesh: "tetrahedron", "octahedron", "icosahedron",
+     * "torus", "disk", "bipyramid:K"; NULL = "octahedron" unless
+     * base_positions is given, in which case that mesh is used (copied;
+     * validated like any input: SRS_E_TOPOLOGY naming the element). */
+    const char *base;
+    uint32_t base_vertices, base_faces;
+    const double *base_positions;  /* base_vertices * 3 */
+    const uint32_t *base_triangles; /* base_faces * 3, counter-clockwise */
+    unsigned levels;    /* subdivision levels; 0 = default (6) */
+    int butterfly;      /* refine by classical Butterfly subdivision; 0 = linear */
+    int detail;         /* butterfly only: seeded detail on the odd vertices */
+    uint64_t seed;      /* 0 = default (1) */
+    double amplitude;   /* displacement / bbox diagonal; 0 = default (0.01),
+                           negative = no displacement */
+    unsigned octaves;   /* 0 = default (8) */
+    int float32;        /* store float32; 0 = float64 */
+    int zstd_level;     /* 0 = uncompressed */
+    uint32_t faces_per_block; /* 0 = automatic */
+} srs_generate_options;
+
+/*
+ * Writes a generated mesh; the same options always give the same bytes
+ * (zero-initialised options give what `srstream gen` writes by default).
+ * Errors: SRS_E_ARG (unknown base name, bad option), SRS_E_TOPOLOGY (given
+ * base), SRS_E_LIMIT (levels, vertices or base faces over the limits),
+ * SRS_E_IO, SRS_E_NOMEM. Butterfly refinement keeps two levels within the
+ * memory budget, spilling to temporary files beyond it.
+ */
+SRS_API int srs_generate(srs_ctx *ctx, const srs_generate_options *opts, srs_output *out);
+
+/* ---- info and verify: what a container holds -------------------------- */
+typedef struct {
+    int kind;                 /* SRS_FILE_GEOMETRY or SRS_FILE_WAVELET */
+    int scalar;               /* bytes per stored coordinate: 4 or 8 */
+    unsigned levels;          /* N */
+    unsigned version_major, version_minor; /* of the file format */
+    uint32_t base_vertices, base_edges, base_faces;
+    int genus;
+    uint32_t boundary_loops, components, max_valence;
+    uint64_t vertices;        /* of M^N */
+    uint64_t faces;           /* of M^N */
+    uint64_t file_bytes;
+    uint64_t raw_bytes, stored_bytes; /* level records, uncompressed / as stored */
+    int zstd_level;           /* 0 = uncompressed */
+    int has_orig_index;       /* the importer's vertex order is stored */
+    int spooled;              /* the input was copied to a temporary file */
+    int verified;             /* srs_verify checked every checksum and block */
+    char producer[128];       /* "producer" metadata, truncated ("" if none) */
+    char hierarchy[160];      /* the importer's note when several level
+                                 decompositions were valid ("" if none) */
+} srs_file_summary;
+
+/* Opens a container (validating header, tables, base mesh, block indices)
+ * and fills *summary. Errors as srs_export. Safe for untrusted input. */
+SRS_API int srs_info(srs_ctx *ctx, const srs_input *in, srs_file_summary *summary);
+/* As srs_info, then checks every section checksum and decodes every block
+ * (SRS_E_CHECKSUM, SRS_E_COMPRESSION, ...; the first error wins). summary
+ * may be NULL. Safe for untrusted input. */
+SRS_API int srs_verify(srs_ctx *ctx, const srs_input *in, srs_file_summary *summary);
+
+/* ---- the wavelet transform: .srm <-> .srw ----------------------------- */
+typedef struct {
+    int float32;        /* srs_inverse: write float32 records; 0 = float64.
+                           srs_forward always writes float64 coefficients */
+    int zstd_level;     /* 0 = uncompressed */
+    uint32_t faces_per_block; /* 0 = automatic */
+} srs_transform_options;
+
+/*
+ * srs_forward: the classical lifted Butterfly transform of a geometry file
+ * (.srm) into a wavelet file (.srw): base mesh M^0 + coefficients per level
+ * in local frames (docs/TRANSFORM.md). srs_inverse rebuilds the .srm; the
+ * round trip reproduces the positions to rounding. Working arrays use the
+ * memory budget and spill to temporary files beyond it. Errors: the
+ * container's, SRS_E_KIND (wrong kind of input), SRS_E_FORMAT (non-finite
+ * coordinate, bad level parameters), SRS_E_IO, SRS_E_NOMEM. Results do not
+ * depend on the thread count. Safe for untrusted input.
+ */
+SRS_API int srs_forward(srs_ctx *ctx, const srs_input *in, const srs_transform_options *opts,
+                        srs_output *out);
+SRS_API int srs_inverse(srs_ctx *ctx, const srs_input *in, const srs_transform_options *opts,
+                        srs_output *out);
+
+/* ---- progressive coding: .srm/.srw -> .srz -> .srm -------------------- */
+typedef struct {
+    double q;            /* quantisation step; 0 = default: bbox diagonal of
+                            M^N * 2^-quant_bits */
+    unsigned quant_bits; /* 1..52 with q == 0; 0 = default (16) */
+    uint64_t max_bytes;  /* cut the stream at this size (rate control); 0 = none */
+} srs_encode_options;
+
+/*
+ * Codes a geometry (.srm: classical forward transform first) or wavelet
+ * (.srw) file as a progressive .srz stream (zerotree bit planes with an
+ * adaptive arithmetic coder, docs/CODER.md): the base mesh first, then
+ * coefficients; any prefix of the stream decodes. Memory: O(V) (every
+ * coefficient plus the coder's state, about 85 bytes per vertex), not
+ * bounded by the memory budget; the stream is built in memory, then
+ * written in one sequential pass. Errors: the container's, SRS_E_ARG (bad
+ * q, a budget below header + base mesh), SRS_E_LIMIT, SRS_E_NOMEM, SRS_E_IO.
+ * Safe for untrusted input.
+ */
+SRS_API int srs_encode(srs_ctx *ctx, const srs_input *in, const srs_encode_options *opts,
+                       srs_output *out);
+
+typedef struct {
+    uint64_t max_bytes; /* decode only this prefix of the input; 0 = all */
+    int use_level;      /* 0: rebuild the finest level; else M^level (capped at N) */
+    unsigned level;
+    int float32;        /* write float32 records; 0 = float64 */
+} srs_decode_options;
+
+/*
+ * Decodes a .srz stream, or any prefix of one that holds its header and base
+ * mesh, to a geometry file (.srm) of M^level. Header and base mesh are
+ * checksummed (SRS_E_CHECKSUM), sizes are checked against the limits before
+ * allocation (SRS_E_LIMIT), a stream ending inside the base mesh is
+ * SRS_E_TRUNCATED, a .srm/.srw given instead SRS_E_KIND; a complete stream's
+ * checksum is verified. Memory: the whole input, plus O(V). Safe for
+ * untrusted input.
+ */
+SRS_API int srs_decode(srs_ctx *ctx, const srs_input *in, const srs_decode_options *opts,
+                       srs_output *out);
+
+/* ---- surface distance ------------------------------------------------- */
+typedef struct {
+    srs_format format_a, format_b; /* AUTO: .srm by its magic, else a text mesh */
+    uint64_t samples;   /* area samples per surface; 0 = 10 per vertex, >= 10000 */
+} srs_distance_options;
+
+typedef struct {
+    double rms, mean, hausdorff;  /* symmetric: the larger one-sided value */
+    double rms_ab, rms_ba, mean_ab, mean_ba, hausdorff_ab, hausdorff_ba;
+    double diagonal;    /* bounding-box diagonal of A, the PSNR reference */
+    double psnr;        /* 20 log10(diagonal / rms) dB; +inf when rms == 0 */
+    uint64_t samples_a, samples_b;
+} srs_distance_result;
+
+/*
+ * Symmetric surface distance between meshes a and b (a .srm counts as its
+ * finest level) by area-weighted sampling against a spatial index
+ * (docs/DISTANCE.md); deterministic for any thread count. Errors: those of
+ * srs_import's parsing or srs_export's container checks, SRS_E_ARG
+ * (zero-area surface, non-finite coordinates), SRS_E_NOMEM. Memory: both
+ * meshes as flat arrays plus one index. Safe for untrusted input.
+ */
+SRS_API int srs_distance(srs_ctx *ctx, const srs_input *a, const srs_input *b,
+                         const srs_distance_options *opts, srs_distance_result *result);
+
 #ifdef __cplusplus
 }
 #endif

@@ -55,9 +55,10 @@ typedef struct srs_writer srs_writer;
  * Starts a container on sink and writes its header and base section.
  *  - base must stay valid and unchanged until srs_writer_free; base->pos is
  *    required (written as float64 whatever desc->scalar is).
- *  - desc is validated: kind, scalar 4/8, levels <= ctx limits and <= 30,
- *    zstd level in zstd's range; the vertex count of M^N must not exceed
- *    ctx->limits.max_vertices (SRS_E_LIMIT); other errors SRS_E_ARG.
+ *  - desc is validated: kind, scalar 4/8 and the zstd level (zstd's range)
+ *    are SRS_E_ARG; levels above ctx->limits.max_levels or 30, or a vertex
+ *    count of M^N above ctx->limits.max_vertices, are SRS_E_LIMIT.
+ *  - A sink error is sticky: every later call returns it.
  *  - faces_per_block 0 = automatic, chosen per level: 64 faces, fewer when
  *    64 faces would exceed 1 MiB of raw records (at least 1 face). A nonzero
  *    value is used for every level (capped at the face count).

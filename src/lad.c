@@ -31,6 +31,9 @@
 #define LAD_SAMPLE 2048       /* rows sampled to place the median bracket */
 #define LAD_COLLECT_ALL 4096  /* up to this many rows a line search collects all */
 #define LAD_STACK_RAYS 16
+#define LAD_WARM_MIN 65536    /* from this many rows a subsample gives the start */
+#define LAD_WARM_RATIO 16
+#define LAD_WARM_MAX ((size_t)1 << 20)
 
 #define LAD_PI 3.14159265358979323846
 
@@ -54,6 +57,9 @@ typedef struct {
     size_t *z;                /* zero-residual rows at the current vertex */
     size_t z_n, z_cap;
     double sum_absx;
+    /* Rows folded out of a reduced problem add the linear term -G.beta to F
+     * (G = sum of sign(r_k) x_k over them); zero for a plain fit. */
+    double G[2];
     int passes;
 } lad;
 
@@ -80,7 +86,8 @@ static inline int lad_brk(const lad *L, size_t k, const double b[2], const doubl
     double xa = L->x1[k], xb = L->x2[k];
     double a = xa * d[0] + xb * d[1];
     if (!(fabs(a) > LAD_ATOL * (fabs(xa) + fabs(xb)))) return 0;
-    *t = (L->y[k] - (xa * b[0] + xb * b[1])) / a;
+    /* clamped so that an overflowing breakpoint still sorts last */
+    *t = fmax(-DBL_MAX, fmin(DBL_MAX, (L->y[k] - (xa * b[0] + xb * b[1])) / a));
     *w = fabs(a);
     return 1;
 }
@@ -157,8 +164,9 @@ static int lad_first_pass(lad *L, const double b[2], lad_point *pt, double *scal
             a += nx;
             if (nx > best) { best = nx; *kmax = k; }
             if (fabs(r) <= LAD_ZTOL * s) continue;
-            if (r > 0) { s0 += xa; s1 += xb; }
-            else { s0 -= xa; s1 -= xb; }
+            double sg = copysign(1.0, r);
+            s0 += sg * xa;
+            s1 += sg * xb;
         }
         F += f; S0 += s0; S1 += s1; sc += c; ax += a;
     }
@@ -192,14 +200,15 @@ static int lad_scan(lad *L, const double b[2], const size_t basis[2], lad_point 
                 if (rc) return rc;
                 continue;
             }
-            if (r > 0) { s0 += xa; s1 += xb; }
-            else { s0 -= xa; s1 -= xb; }
+            double sg = copysign(1.0, r);
+            s0 += sg * xa;
+            s1 += sg * xb;
         }
         F += f; S0 += s0; S1 += s1;
     }
-    pt->F = F;
-    pt->S[0] = S0;
-    pt->S[1] = S1;
+    pt->F = F - (L->G[0] * b[0] + L->G[1] * b[1]);
+    pt->S[0] = S0 + L->G[0];
+    pt->S[1] = S1 + L->G[1];
     L->passes++;
     return SRS_OK;
 }
@@ -252,16 +261,20 @@ static size_t lad_wselect(lad *L, lad_item *a, size_t m, double T)
     return hi - 1;
 }
 
+/* Pivots of a selection pass; a missing pivot is -inf (p1) or +inf (p2), so
+ * that class = (t >= p1) + (t > p1) + (t >= p2) + (t > p2) needs no branch. */
 typedef struct {
     int has1, has2;
     double p1, p2;
 } lad_pivots;
 
+static const lad_pivots lad_no_pivots = {0, 0, -INFINITY, INFINITY};
+
 /* Pivots bracketing the weighted quantile f of the bracket, from a uniform
  * sample: quantiles f -+ delta, delta about four standard errors. */
 static lad_pivots lad_pick_pivots(lad_item *s, size_t m, double f)
 {
-    lad_pivots pv = {0, 0, 0, 0};
+    lad_pivots pv = lad_no_pivots;
     if (m == 0) return pv;
     qsort(s, m, sizeof *s, lad_item_cmp);
     double ws = 0, w2 = 0;
@@ -273,12 +286,13 @@ static lad_pivots lad_pick_pivots(lad_item *s, size_t m, double f)
         if (f - delta > 0 && !pv.has1 && c >= q1) { pv.has1 = 1; pv.p1 = s[i].t; }
         if (f + delta < 1 && c >= q2) { pv.has2 = 1; pv.p2 = s[i].t; break; }
     }
+    /* equal pivots: the second becomes the next double, an empty middle */
+    if (pv.has1 && pv.has2 && pv.p2 == pv.p1) pv.p2 = nextafter(pv.p1, INFINITY);
     return pv;
 }
 
 typedef struct {
-    int has_lo, has_hi;
-    double lo, hi;   /* open bracket holding the median */
+    double lo, hi;   /* open bracket holding the median (-inf, +inf at first) */
     double wb;       /* weight of the breakpoints at or below lo */
     double T;        /* half the total weight */
     double w_in;     /* weight inside the bracket */
@@ -288,7 +302,7 @@ typedef struct {
 typedef struct {
     double W[5];
     size_t cnt[5];
-    size_t first[5];   /* first row of classes 1 and 3 (the pivots) */
+    size_t first[5];   /* first row of each class (classes 1, 3: the pivots) */
     int overflow;      /* class 2 did not fit in buf */
 } lad_classes;
 
@@ -299,7 +313,6 @@ static inline void lad_reservoir(lad *L, int r, const lad_item *it)
     uint64_t j = lad_rand(L) % seen;
     if (j < LAD_SAMPLE) L->rsv[r][j] = *it;
 }
-
 
 /* Stores class-2 breakpoint number `at`; 1 when the buffer is full. */
 static int lad_buf_store(lad *L, size_t at, const lad_item *it, int *err)
@@ -318,11 +331,15 @@ static int lad_buf_store(lad *L, size_t at, const lad_item *it, int *err)
 }
 
 /* One selection pass: sorts the breakpoints inside the bracket into five
- * classes (< p1, = p1, between, = p2, > p2), collects the middle one. */
+ * classes (< p1, = p1, between, = p2, > p2), collects the middle one, and
+ * with `sample` keeps reservoir samples of the three open classes. */
 static int lad_classify(lad *L, const double b[2], const double d[2], const lad_bracket *br,
                         const lad_pivots *pv, int sample, lad_classes *out)
 {
     int err = SRS_OK;
+    double W[5] = {0, 0, 0, 0, 0};
+    size_t cnt[5] = {0, 0, 0, 0, 0};
+    const double p1 = pv->p1, p2 = pv->p2, lo = br->lo, hi = br->hi;
     memset(out, 0, sizeof *out);
     for (int c = 0; c < 5; c++) out->first[c] = SIZE_MAX;
     if (sample)
@@ -330,46 +347,53 @@ static int lad_classify(lad *L, const double b[2], const double d[2], const lad_
     for (size_t k = 0; k < L->n; k++) {
         lad_item it;
         if (!lad_brk(L, k, b, d, &it.t, &it.w)) continue;
-        if (br->has_lo && !(it.t > br->lo)) continue;
-        if (br->has_hi && !(it.t < br->hi)) continue;
+        if (!(it.t > lo && it.t < hi)) continue;
         it.k = k;
-        int c;
-        if (pv->has1 && it.t < pv->p1) c = 0;
-        else if (pv->has1 && it.t == pv->p1) c = 1;
-        else if (!pv->has2 || it.t < pv->p2) c = 2;
-        else if (it.t == pv->p2) c = 3;
-        else c = 4;
-        out->W[c] += it.w;
+        int c = (it.t >= p1) + (it.t > p1) + (it.t >= p2) + (it.t > p2);
+        W[c] += it.w;
         if (out->first[c] == SIZE_MAX) out->first[c] = k;
         if (c == 2 && !out->overflow) {
-            out->overflow = lad_buf_store(L, out->cnt[2], &it, &err);
+            out->overflow = lad_buf_store(L, cnt[2], &it, &err);
             if (err) return err;
         }
-        out->cnt[c]++;
+        cnt[c]++;
         if (sample && !(c & 1)) lad_reservoir(L, c / 2, &it);
     }
+    memcpy(out->W, W, sizeof W);
+    memcpy(out->cnt, cnt, sizeof cnt);
     L->passes++;
     return SRS_OK;
 }
 
+/* Draws LAD_SAMPLE random rows and keeps their breakpoints. */
+static void lad_sample_line(lad *L, const double b[2], const double d[2])
+{
+    L->smp_n = 0;
+    for (int s = 0; s < LAD_SAMPLE; s++) {
+        lad_item it;
+        it.k = (size_t)(lad_rand(L) % L->n);
+        if (lad_brk(L, it.k, b, d, &it.t, &it.w)) L->smp[L->smp_n++] = it;
+    }
+}
+
 /* Minimises F exactly along the whole line b + t d (|d| = 1): the weighted
  * median of the breakpoints. *k: the row of the chosen breakpoint, *t its
- * parameter; *found = 0 when no row crosses the line. */
+ * parameter; *found = 0 when no row crosses the line. Usually one pass: a
+ * sample places a narrow bracket, the pass collects what falls inside. */
 static int lad_line_min(lad *L, const double b[2], const double d[2], double *t, size_t *k,
                         int *found)
 {
-    lad_bracket br = {0, 0, 0, 0, 0, 0, 0, 0};
-    lad_pivots pv = {0, 0, 0, 0};
+    lad_bracket br = {-INFINITY, INFINITY, 0, 0, 0, 0};
+    lad_pivots pv = lad_no_pivots;
     int big = L->n > L->buf_max;
     *found = 0;
     if (L->n > LAD_COLLECT_ALL) {
-        L->smp_n = 0;
-        for (int s = 0; s < LAD_SAMPLE; s++) {
-            lad_item it;
-            it.k = (size_t)(lad_rand(L) % L->n);
-            if (lad_brk(L, it.k, b, d, &it.t, &it.w)) L->smp[L->smp_n++] = it;
-        }
-        pv = lad_pick_pivots(L->smp, L->smp_n, 0.5);
+        lad_sample_line(L, b, d);
+        double ws = 0;
+        for (size_t i = 0; i < L->smp_n; i++) ws += L->smp[i].w;
+        double west = ws * (double)L->n / LAD_SAMPLE, gd = L->G[0] * d[0] + L->G[1] * d[1];
+        double f = west > 0 ? (west + gd) / (2 * west) : 0.5;
+        pv = lad_pick_pivots(L->smp, L->smp_n, f < 0 ? 0 : f > 1 ? 1 : f);
     }
     for (int pass = 0; pass < LAD_MAX_SELECT; pass++) {
         lad_classes cl;
@@ -379,8 +403,10 @@ static int lad_line_min(lad *L, const double b[2], const double d[2], double *t,
             size_t cnt = 0;
             double W = 0;
             for (int q = 0; q < 5; q++) { cnt += cl.cnt[q]; W += cl.W[q]; }
-            if (cnt == 0) return SRS_OK;
-            br.T = W / 2;
+            /* g'(t) = 2 cum(t) - W - G.d: the minimum is where cum reaches T;
+             * with T outside (0, W) the reduced problem is unbounded here */
+            br.T = (W + (L->G[0] * d[0] + L->G[1] * d[1])) / 2;
+            if (cnt == 0 || !(br.T > 0 && br.T < W)) return SRS_OK;
         }
         double c = br.wb;
         int ch = -1, last = -1;
@@ -404,17 +430,14 @@ static int lad_line_min(lad *L, const double b[2], const double d[2], double *t,
             *found = 1;
             return SRS_OK;
         }
-        if (ch == 0) { br.has_hi = 1; br.hi = pv.p1; }
-        else if (ch == 4) { br.has_lo = 1; br.lo = pv.p2; }
-        else {
-            if (pv.has1) { br.has_lo = 1; br.lo = pv.p1; }
-            if (pv.has2) { br.has_hi = 1; br.hi = pv.p2; }
-        }
+        if (ch == 0) br.hi = pv.p1;
+        else if (ch == 4) br.lo = pv.p2;
+        else { br.lo = fmax(br.lo, pv.p1); br.hi = fmin(br.hi, pv.p2); }
         br.wb = c;
         br.w_in = cl.W[ch];
         br.n_in = cl.cnt[ch];
         if (!big || br.n_in <= L->buf_max) {
-            pv.has1 = pv.has2 = 0; /* the whole bracket fits: collect it */
+            pv = lad_no_pivots; /* the whole bracket fits: collect it */
         } else {
             double f = (br.T - br.wb) / br.w_in;
             pv = lad_pick_pivots(L->rsv[ch / 2], L->rsv_n[ch / 2], f < 0 ? 0 : f > 1 ? 1 : f);
@@ -453,6 +476,23 @@ static void lad_edge_offer(lad_edge *best, double phi, size_t k, int sg)
     if (phi < best->phi) { best->phi = phi; best->k = k; best->sg = sg; }
 }
 
+/* A cheap sufficient certificate at a vertex with many zero rows (exact
+ * fits): sum_Z |x_k.d| >= sum_Z (x_k.d)^2 / |x_k| = d^T M d >= lambda_min(M)
+ * for unit d, so |S| < lambda_min(M) means every F'(b; d) > 0. */
+static double lad_zonotope_radius(const lad *L)
+{
+    double m11 = 0, m12 = 0, m22 = 0;
+    for (size_t i = 0; i < L->z_n; i++) {
+        double xa = L->x1[L->z[i]], xb = L->x2[L->z[i]], nx = hypot(xa, xb);
+        m11 += xa * xa / nx;
+        m12 += xa * xb / nx;
+        m22 += xb * xb / nx;
+    }
+    double h = 0.5 * (m11 - m22);
+    double lam = 0.5 * (m11 + m22) - sqrt(h * h + m12 * m12);
+    return lam > 0 ? lam * (1 - 1e-12) : 0;
+}
+
 /* F'(b; d) = -S.d + sum_{zero rows} |x_k.d| is linear on each sector between
  * consecutive zero-row lines, so its minimum over unit d is attained on an
  * edge ray (or inside a half-plane when all zero rows are parallel). A sweep
@@ -465,6 +505,13 @@ static int lad_sweep(lad *L, const double S[2], lad_edge *best)
     if (L->z_n == 0) {
         best->phi = -hypot(S[0], S[1]);
         return SRS_OK;
+    }
+    if (L->z_n > 2) {
+        double rad = lad_zonotope_radius(L), ns = hypot(S[0], S[1]);
+        if (ns < rad) {  /* certified without the sort; phi is a lower bound */
+            best->phi = rad - ns;
+            return SRS_OK;
+        }
     }
     size_t m = 2 * L->z_n;
     lad_ray stack[LAD_STACK_RAYS], *ray = stack;
@@ -514,11 +561,47 @@ static void lad_line_dir(const lad *L, size_t k, int sg, double d[2])
     d[1] = sg * xa / nx;
 }
 
+/* What one optimisation produces (also on a subsample). */
+typedef struct {
+    double b[2];
+    size_t basis[2];
+    lad_point pt;     /* residual pass at b */
+    lad_edge edge;    /* steepest edge at b */
+    int rank, certified, iterations;
+} lad_state;
+
+static int lad_init(lad *L, srs_ctx *ctx, const double *x1, const double *x2,
+                    const double *y, size_t n, uint64_t seed)
+{
+    memset(L, 0, sizeof *L);
+    L->ctx = ctx;
+    L->x1 = x1;
+    L->x2 = x2;
+    L->y = y;
+    L->n = n;
+    L->rng = seed;
+    size_t cap = (size_t)(ctx->limits.mem_budget / 4 / sizeof(lad_item));
+    if (cap < 16384) cap = 16384;
+    L->buf_max = n < cap ? (n ? n : 1) : cap;
+    if (n > LAD_COLLECT_ALL) {
+        if (!(L->smp = srs_calloc(ctx, 4 * (size_t)LAD_SAMPLE, sizeof *L->smp))) return SRS_E_NOMEM;
+        for (int r = 0; r < 3; r++) L->rsv[r] = L->smp + (size_t)(r + 1) * LAD_SAMPLE;
+    }
+    return SRS_OK;
+}
+
+static void lad_release(lad *L)
+{
+    srs_free(L->ctx, L->smp);
+    srs_free(L->ctx, L->buf);
+    srs_free(L->ctx, L->z);
+}
+
 /* From beta_default to a first vertex: minimise along a descent direction
  * (one zero row), then along that row's line (a second, independent one).
- * Returns the rank seen: 1 when every row is parallel to the first. */
+ * rank 1 when every row is parallel to the first. */
 static int lad_start(lad *L, const double bd[2], const lad_point *p0, size_t kmax,
-                     double b[2], size_t basis[2], int *rank, int *iters)
+                     lad_state *st)
 {
     double d[2], t = 0;
     size_t k = SIZE_MAX;
@@ -530,51 +613,280 @@ static int lad_start(lad *L, const double bd[2], const lad_point *p0, size_t kma
         if ((rc = lad_line_min(L, bd, d, &t, &k, &found))) return rc;
     }
     if (!found) {
-        lad_line_dir(L, kmax, 1, d);  /* perp(x_kmax) turned back onto x_kmax: */
-        double tmp = d[0];
-        d[0] = d[1];
-        d[1] = -tmp;
+        double nx = hypot(L->x1[kmax], L->x2[kmax]);
+        d[0] = L->x1[kmax] / nx;
+        d[1] = L->x2[kmax] / nx;
         if ((rc = lad_line_min(L, bd, d, &t, &k, &found))) return rc;
-        if (!found) return srs_fail(L->ctx, SRS_E_GENERIC, "LAD: row %zu does not cross its own normal", kmax);
+        if (!found)
+            return srs_fail(L->ctx, SRS_E_GENERIC, "LAD: row %zu does not cross its own normal",
+                            kmax);
     }
-    b[0] = bd[0] + t * d[0];
-    b[1] = bd[1] + t * d[1];
-    basis[0] = k;
-    basis[1] = SIZE_MAX;
-    ++*iters;
+    st->b[0] = bd[0] + t * d[0];
+    st->b[1] = bd[1] + t * d[1];
+    st->basis[0] = k;
+    st->basis[1] = SIZE_MAX;
+    st->iterations++;
     lad_line_dir(L, k, 1, d);
     size_t k2 = SIZE_MAX;
-    if ((rc = lad_line_min(L, b, d, &t, &k2, &found))) return rc;
-    *rank = 1;
+    if ((rc = lad_line_min(L, st->b, d, &t, &k2, &found))) return rc;
+    st->rank = 1;
     if (!found) return SRS_OK;
     double b2[2];
     if (lad_solve2(L, k, k2, b2)) {
-        b2[0] = b[0] + t * d[0];
-        b2[1] = b[1] + t * d[1];
+        b2[0] = st->b[0] + t * d[0];
+        b2[1] = st->b[1] + t * d[1];
     }
-    b[0] = b2[0];
-    b[1] = b2[1];
-    basis[1] = k2;
-    *rank = 2;
-    ++*iters;
+    st->b[0] = b2[0];
+    st->b[1] = b2[1];
+    st->basis[1] = k2;
+    st->rank = 2;
+    st->iterations++;
     return SRS_OK;
 }
 
-static void lad_finish(const lad *L, const double b[2], const size_t basis[2], const lad_point *pt,
-                       const lad_edge *edge, int certified, srs_lad2_result *res)
+static int lad_optimize(lad *L, const double bd[2], const lad_point *p0, size_t kmax,
+                        lad_state *st);
+
+/* Vertex descent from st's vertex to the certified optimum (st->certified),
+ * or to the best vertex when rounding stalls it or the (reduced) problem is
+ * unbounded along an edge (st->certified = 0). */
+static int lad_descend(lad *L, lad_state *st)
 {
-    res->beta_opt[0] = b[0];
-    res->beta_opt[1] = b[1];
+    int rc, stall = 0;
+    double prevF = INFINITY;
+    for (;;) {
+        if ((rc = lad_scan(L, st->b, st->basis, &st->pt))) return rc;
+        if ((rc = lad_sweep(L, st->pt.S, &st->edge))) return rc;
+        if (st->edge.phi >= -LAD_PTOL * L->sum_absx) { st->certified = 1; return SRS_OK; }
+        if (st->rank < 2 || st->edge.k == SIZE_MAX) return SRS_OK;
+        /* F decreases strictly in exact arithmetic; a run of rounding-level
+         * non-decreases means the tolerances are too tight for the data */
+        stall = st->pt.F < prevF ? 0 : stall + 1;
+        if (stall > 50) return SRS_OK;
+        prevF = st->pt.F;
+        if (st->iterations >= LAD_MAX_ITER)
+            return srs_fail(L->ctx, SRS_E_LIMIT, "LAD fit: no optimum after %d vertex moves",
+                            LAD_MAX_ITER);
+        double d[2], t, b2[2];
+        size_t m;
+        int found;
+        lad_line_dir(L, st->edge.k, st->edge.sg, d);
+        if ((rc = lad_line_min(L, st->b, d, &t, &m, &found))) return rc;
+        if (!found || lad_solve2(L, st->edge.k, m, b2)) return SRS_OK;
+        st->b[0] = b2[0];
+        st->b[1] = b2[1];
+        st->basis[0] = st->edge.k;
+        st->basis[1] = m;
+        st->iterations++;
+    }
+}
+
+/* Rows of a subsample or reduced problem, copied (x1, x2, y, original row). */
+typedef struct {
+    double *x1, *x2, *y;
+    size_t *idx;
+    size_t n, cap;
+} lad_rows;
+
+static int lad_rows_alloc(srs_ctx *ctx, lad_rows *r, size_t cap)
+{
+    memset(r, 0, sizeof *r);
+    size_t bytes;
+    if (srs_mul_size(3 * sizeof *r->x1, cap, &bytes))
+        return srs_fail(ctx, SRS_E_NOMEM, "LAD: %zu scratch rows overflow size_t", cap);
+    if (!(r->x1 = srs_malloc(ctx, bytes))) return SRS_E_NOMEM;
+    if (!(r->idx = srs_malloc(ctx, cap * sizeof *r->idx))) {
+        srs_free(ctx, r->x1);
+        r->x1 = NULL;
+        return SRS_E_NOMEM;
+    }
+    r->x2 = r->x1 + cap;
+    r->y = r->x2 + cap;
+    r->cap = cap;
+    return SRS_OK;
+}
+
+static void lad_rows_free(srs_ctx *ctx, lad_rows *r)
+{
+    srs_free(ctx, r->x1);
+    srs_free(ctx, r->idx);
+}
+
+static inline void lad_rows_add(lad_rows *r, const lad *L, size_t k)
+{
+    r->x1[r->n] = L->x1[k];
+    r->x2[r->n] = L->x2[k];
+    r->y[r->n] = L->y[k];
+    r->idx[r->n++] = k;
+}
+
+/* Band half-width: the quantile `frac` of the distances |r_k| / |x_k|_1 of
+ * (up to 2^16 of) the subsample's rows to the subsample's optimum b. */
+static int lad_band(lad *L, const lad_rows *sub, const double b[2], double frac, double *delta)
+{
+    size_t m = sub->n < 65536 ? sub->n : 65536;
+    lad_item *q = srs_calloc(L->ctx, m, sizeof *q);
+    if (!q) return SRS_E_NOMEM;
+    for (size_t i = 0; i < m; i++) {
+        size_t k = m == sub->n ? i : (size_t)(lad_rand(L) % sub->n);
+        double nx = fabs(sub->x1[k]) + fabs(sub->x2[k]);
+        double r = fabs(sub->y[k] - (sub->x1[k] * b[0] + sub->x2[k] * b[1]));
+        q[i] = (lad_item){nx > 0 ? r / nx : INFINITY, 1, k};
+    }
+    *delta = q[lad_wselect(L, q, m, frac * (double)m)].t;
+    srs_free(L->ctx, q);
+    return SRS_OK;
+}
+
+/* One pass: rows whose line passes within delta of vertex b (|r_k| <=
+ * delta |x_k|_1) are copied to `red`; the others are folded into red_G, the
+ * sign pattern they have at b. *full = 1 when more than red->cap rows fall
+ * inside the band. */
+static void lad_fold_pass(lad *L, const double b[2], double delta, lad_rows *red,
+                          double red_G[2], int *full)
+{
+    double g0 = 0, g1 = 0;
+    *full = 0;
+    red->n = 0;
+    for (size_t k = 0; k < L->n; k++) {
+        double xa = L->x1[k], xb = L->x2[k];
+        double r = L->y[k] - (xa * b[0] + xb * b[1]);
+        if (fabs(r) <= delta * (fabs(xa) + fabs(xb))) {
+            if (red->n == red->cap) { *full = 1; break; }
+            lad_rows_add(red, L, k);
+            continue;
+        }
+        double sg = copysign(1.0, r);
+        g0 += sg * xa;
+        g1 += sg * xb;
+    }
+    red_G[0] = g0 + L->G[0];
+    red_G[1] = g1 + L->G[1];
+    L->passes++;
+}
+
+/* Solves the reduced problem from the vertex (k0, k1) of the full one and
+ * maps its final vertex back. It agrees with F wherever the folded rows keep
+ * their signs and is <= F everywhere, so its optimum is F's optimum when the
+ * full residual pass confirms it; otherwise the full descent goes on from a
+ * vertex that is at least close. */
+static int lad_reduced(lad *L, const lad_rows *red, const double G[2], size_t k0, size_t k1,
+                       lad_state *st, int *ok)
+{
+    size_t i0 = SIZE_MAX, i1 = SIZE_MAX;
+    for (size_t i = 0; i < red->n; i++) {
+        if (red->idx[i] == k0) i0 = i;
+        if (red->idx[i] == k1) i1 = i;
+    }
+    *ok = 0;
+    if (i0 == SIZE_MAX || i1 == SIZE_MAX) return SRS_OK;
+    lad R;
+    lad_state rs;
+    memset(&rs, 0, sizeof rs);
+    int rc = lad_init(&R, L->ctx, red->x1, red->x2, red->y, red->n, lad_rand(L));
+    if (!rc) {
+        R.G[0] = G[0];
+        R.G[1] = G[1];
+        for (size_t i = 0; i < red->n; i++) R.sum_absx += fabs(red->x1[i]) + fabs(red->x2[i]);
+        R.sum_absx += fabs(G[0]) + fabs(G[1]);
+        rs.basis[0] = i0;
+        rs.basis[1] = i1;
+        rs.rank = 2;
+        if (!lad_solve2(&R, i0, i1, rs.b)) rc = lad_descend(&R, &rs);
+    }
+    if (!rc) {
+        st->basis[0] = red->idx[rs.basis[0]];
+        st->basis[1] = red->idx[rs.basis[1]];
+        *ok = !lad_solve2(L, st->basis[0], st->basis[1], st->b);
+    }
+    lad_release(&R);
+    return rc;
+}
+
+/* Start vertex for a large fit (docs/LAD.md, "Presolve"): the exact fit of a
+ * stratified random subsample (1/16 of the rows, recursively) gives a vertex
+ * of the full problem close to its optimum; one pass then folds the rows
+ * whose lines pass far from it into a linear term, and the small reduced
+ * problem is solved in memory. *ok = 0 when there is nothing to start from. */
+static int lad_presolve(lad *L, const double bd[2], lad_state *st, int *ok)
+{
+    *ok = 0;
+    size_t lim = (size_t)(L->ctx->limits.mem_budget / 8 / 32);
+    size_t m = L->n / LAD_WARM_RATIO;
+    if (m > LAD_WARM_MAX) m = LAD_WARM_MAX;
+    if (m > lim) m = lim;
+    if (m < LAD_COLLECT_ALL) return SRS_OK;
+    lad_rows sub;
+    int rc = lad_rows_alloc(L->ctx, &sub, m);
+    if (rc) return rc;
+    for (size_t i = 0; i < m; i++) {
+        size_t lo = (size_t)((uint64_t)i * L->n / m), hi = (size_t)((uint64_t)(i + 1) * L->n / m);
+        lad_rows_add(&sub, L, lo + (size_t)(lad_rand(L) % (hi - lo)));
+    }
+    lad S;
+    lad_state ss;
+    lad_point p0;
+    double scale, delta = 0;
+    size_t kmax;
+    memset(&ss, 0, sizeof ss);
+    rc = lad_init(&S, L->ctx, sub.x1, sub.x2, sub.y, m, lad_rand(L));
+    if (!rc) rc = lad_first_pass(&S, bd, &p0, &scale, &kmax);
+    if (!rc && S.sum_absx > 0) rc = lad_optimize(&S, bd, &p0, kmax, &ss);
+    int have = !rc && ss.rank == 2 && ss.basis[0] != SIZE_MAX && ss.basis[1] != SIZE_MAX;
+    size_t k0 = have ? sub.idx[ss.basis[0]] : 0, k1 = have ? sub.idx[ss.basis[1]] : 0;
+    /* the band keeps about a 32nd of the rows */
+    if (have) rc = lad_band(L, &sub, ss.b, 1.0 / 32, &delta);
+    lad_release(&S);
+    lad_rows_free(L->ctx, &sub);
+    if (rc || !have) return rc;
+    st->basis[0] = k0;
+    st->basis[1] = k1;
+    st->rank = 2;
+    if (lad_solve2(L, k0, k1, st->b)) return SRS_OK;
+    *ok = 1;
+    size_t cap = L->n / 8 < 4 * lim ? L->n / 8 : 4 * lim;
+    lad_rows red;
+    if ((rc = lad_rows_alloc(L->ctx, &red, cap))) return rc;
+    double G[2];
+    int full;
+    lad_fold_pass(L, st->b, delta, &red, G, &full);
+    if (!full) rc = lad_reduced(L, &red, G, k0, k1, st, ok);
+    lad_rows_free(L->ctx, &red);
+    if (!*ok) {  /* back to the subsample's vertex */
+        st->basis[0] = k0;
+        st->basis[1] = k1;
+        *ok = !lad_solve2(L, k0, k1, st->b);
+    }
+    return rc;
+}
+
+static int lad_optimize(lad *L, const double bd[2], const lad_point *p0, size_t kmax,
+                        lad_state *st)
+{
+    int rc, ok = 0;
+    st->basis[0] = st->basis[1] = SIZE_MAX;
+    if (L->n >= LAD_WARM_MIN && (rc = lad_presolve(L, bd, st, &ok))) return rc;
+    if (!ok && (rc = lad_start(L, bd, p0, kmax, st))) return rc;
+    return lad_descend(L, st);
+}
+
+static void lad_finish(const lad *L, const lad_state *st, srs_lad2_result *res)
+{
+    const lad_point *pt = &st->pt;
+    res->beta_opt[0] = st->b[0];
+    res->beta_opt[1] = st->b[1];
     res->objective_opt = pt->F;
-    res->basis[0] = basis[0];
-    res->basis[1] = basis[1];
+    res->basis[0] = st->basis[0];
+    res->basis[1] = st->basis[1];
     res->n_zero = L->z_n;
-    res->certified = certified;
-    res->margin = edge->phi / L->sum_absx;
-    res->unique = certified && res->rank == 2 && edge->phi > 2 * LAD_PTOL * L->sum_absx;
+    res->rank = st->rank;
+    res->iterations = st->iterations;
+    res->certified = st->certified;
+    res->margin = st->edge.phi / L->sum_absx;
+    res->unique = st->certified && st->rank == 2 && st->edge.phi > 2 * LAD_PTOL * L->sum_absx;
     res->w[0] = res->w[1] = NAN;
-    if (L->z_n == 2 && basis[0] != SIZE_MAX && basis[1] != SIZE_MAX) {
-        size_t i = basis[0], j = basis[1];
+    if (L->z_n == 2 && st->basis[0] != SIZE_MAX && st->basis[1] != SIZE_MAX) {
+        size_t i = st->basis[0], j = st->basis[1];
         double det = L->x1[i] * L->x2[j] - L->x1[j] * L->x2[i];
         if (det != 0) {
             res->w[0] = (-pt->S[0] * L->x2[j] + pt->S[1] * L->x1[j]) / det;
@@ -585,9 +897,11 @@ static void lad_finish(const lad *L, const double b[2], const size_t basis[2], c
 
 static int lad_run(lad *L, const double bd[2], double flat_tol, srs_lad2_result *res)
 {
-    lad_point p0 = {0, {0, 0}}, pt = {0, {0, 0}};
-    double scale, b[2];
-    size_t kmax, basis[2] = {SIZE_MAX, SIZE_MAX};
+    lad_point p0 = {0, {0, 0}};
+    lad_state st;
+    double scale;
+    size_t kmax;
+    memset(&st, 0, sizeof st);
     int rc = lad_first_pass(L, bd, &p0, &scale, &kmax);
     if (rc) return rc;
     res->objective_at_default = p0.F;
@@ -596,48 +910,18 @@ static int lad_run(lad *L, const double bd[2], double flat_tol, srs_lad2_result 
         res->beta[1] = res->beta_opt[1] = bd[1];
         res->objective = res->objective_opt = p0.F;
         res->certified = res->flat = 1;
-        res->n_zero = 0;
         return SRS_OK;
     }
-    if ((rc = lad_start(L, bd, &p0, kmax, b, basis, &res->rank, &res->iterations))) return rc;
-    lad_edge edge;
-    int certified = 0, stall = 0;
-    double prevF = INFINITY;
-    for (;;) {
-        if ((rc = lad_scan(L, b, basis, &pt))) return rc;
-        if ((rc = lad_sweep(L, pt.S, &edge))) return rc;
-        if (edge.phi >= -LAD_PTOL * L->sum_absx) { certified = 1; break; }
-        if (res->rank < 2 || edge.k == SIZE_MAX) break;
-        /* F decreases strictly in exact arithmetic; a run of rounding-level
-         * non-decreases means the tolerances are too tight for the data */
-        stall = pt.F < prevF ? 0 : stall + 1;
-        if (stall > 50) break;
-        prevF = pt.F;
-        if (res->iterations >= LAD_MAX_ITER) {
-            lad_finish(L, b, basis, &pt, &edge, 0, res);
-            return srs_fail(L->ctx, SRS_E_LIMIT, "LAD fit: no optimum after %d vertex moves",
-                            LAD_MAX_ITER);
-        }
-        double d[2], t, b2[2];
-        size_t m;
-        int found;
-        lad_line_dir(L, edge.k, edge.sg, d);
-        if ((rc = lad_line_min(L, b, d, &t, &m, &found))) return rc;
-        if (!found || lad_solve2(L, edge.k, m, b2)) break;
-        b[0] = b2[0];
-        b[1] = b2[1];
-        basis[0] = edge.k;
-        basis[1] = m;
-        res->iterations++;
-    }
-    lad_finish(L, b, basis, &pt, &edge, certified, res);
+    rc = lad_optimize(L, bd, &p0, kmax, &st);
+    if (rc && rc != SRS_E_LIMIT) return rc;
+    lad_finish(L, &st, res);
     double tol = flat_tol >= 0 ? flat_tol : LAD_FLAT_EPS * scale;
-    if (tol < LAD_FLAT_REL * pt.F) tol = LAD_FLAT_REL * pt.F;
-    res->flat = p0.F <= pt.F + tol;
-    res->beta[0] = res->flat ? bd[0] : b[0];
-    res->beta[1] = res->flat ? bd[1] : b[1];
-    res->objective = res->flat ? p0.F : pt.F;
-    return SRS_OK;
+    if (tol < LAD_FLAT_REL * st.pt.F) tol = LAD_FLAT_REL * st.pt.F;
+    res->flat = p0.F <= st.pt.F + tol;
+    res->beta[0] = res->flat ? bd[0] : st.b[0];
+    res->beta[1] = res->flat ? bd[1] : st.b[1];
+    res->objective = res->flat ? p0.F : st.pt.F;
+    return rc;
 }
 
 int srs_lad2_fit_tol(srs_ctx *ctx, const double *x1, const double *x2, const double *y,
@@ -655,25 +939,10 @@ int srs_lad2_fit_tol(srs_ctx *ctx, const double *x1, const double *x2, const dou
     if (!isfinite(bd[0]) || !isfinite(bd[1]))
         return srs_fail(ctx, SRS_E_ARG, "srs_lad2_fit: beta_default not finite");
     lad L;
-    memset(&L, 0, sizeof L);
-    L.ctx = ctx;
-    L.x1 = x1;
-    L.x2 = x2;
-    L.y = y;
-    L.n = n;
-    L.rng = 0x5EED1AD5EED1AD00ull;
-    size_t cap = (size_t)(ctx->limits.mem_budget / 4 / sizeof(lad_item));
-    if (cap < 65536) cap = 65536;
-    L.buf_max = n < cap ? (n ? n : 1) : cap;
-    if (n > LAD_COLLECT_ALL) {
-        if (!(L.smp = srs_calloc(ctx, 4 * (size_t)LAD_SAMPLE, sizeof *L.smp))) return SRS_E_NOMEM;
-        for (int r = 0; r < 3; r++) L.rsv[r] = L.smp + (size_t)(r + 1) * LAD_SAMPLE;
-    }
-    int rc = lad_run(&L, bd, flat_abs_tol, res);
+    int rc = lad_init(&L, ctx, x1, x2, y, n, 0x5EED1AD5EED1AD00ull);
+    if (!rc) rc = lad_run(&L, bd, flat_abs_tol, res);
     res->passes = L.passes;
-    srs_free(ctx, L.smp);
-    srs_free(ctx, L.buf);
-    srs_free(ctx, L.z);
+    lad_release(&L);
     return rc;
 }
 

@@ -213,15 +213,55 @@ typedef struct {
     srs_lift_stats *st;
 } step_arg;
 
-static int check_level(srs_ctx *ctx, const srs_basemesh *m, unsigned j)
+static int check_level(srs_ctx *ctx, unsigned j)
 {
     if (j < 1 || j > 30 || j > ctx->limits.max_levels)
         return srs_fail(ctx, SRS_E_ARG, "lift: level %u out of range", j);
-    (void)m;
     return SRS_OK;
 }
 
-/* ---- split: E = the even vertices of M^j -------------------------------- */
+/* ---- file order of the odd vertices ----------------------------------- */
+
+#define PORDER_CHUNK 256
+
+/* The next odd vertices of a patch in file order: grid points and level-j ids. */
+static size_t odd_next(srs_porder *it, const lvl *F, srs_gp *gp, uint64_t *ids)
+{
+    size_t got = srs_porder_next(it, gp, PORDER_CHUNK);
+    for (size_t i = 0; i < got; i++) {
+        uint32_t c[3] = {gp[i].u, gp[i].v, gp[i].w};
+        ids[i] = lvl_id(F, gp[i].f, c);
+    }
+    return got;
+}
+
+/* Over the odd vertices of faces [f0, f1) in file order: x[3 ids[i]] and the
+ * coefficient record y (both xyz) get y = x (op 0), x = y - x (op 1), or
+ * x += y (op 2). */
+static void odd_pass(const srs_basemesh *m, unsigned j, uint32_t f0, uint32_t f1, double *x,
+                     double *y, int op)
+{
+    lvl F = lvl_make(m, j);
+    srs_gp gp[PORDER_CHUNK];
+    uint64_t ids[PORDER_CHUNK];
+    for (uint32_t f = f0; f < f1; f++) {
+        double *rec = y + 3 * srs_patch_level_start(m, j, f);
+        srs_porder it;
+        size_t got;
+        srs_porder_init(&it, m, j, f);
+        while ((got = odd_next(&it, &F, gp, ids)) > 0)
+            for (size_t i = 0; i < got; i++, rec += 3) {
+                double *q = x + 3 * ids[i];
+                for (int c = 0; c < 3; c++) {
+                    if (op == 0) rec[c] = q[c];
+                    else if (op == 1) q[c] = rec[c] - q[c];
+                    else q[c] += rec[c];
+                }
+            }
+    }
+}
+
+/* ---- split: E = the even vertices of M^j, O in file order ---------------- */
 
 static int split_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 {
@@ -231,6 +271,8 @@ static int split_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     lvl F = lvl_make(m, a->j), C = lvl_make(m, a->j - 1);
     const double *fine = a->src;
     double *coarse = a->dst;
+    if (a->b->coef) odd_pass(m, a->j, f0, f1, (double *)fine, a->b->coef, 0);
+    if (!coarse) return SRS_OK;
     for (uint32_t f = f0; f < f1; f++) {
         for (uint32_t k = 0; k < 3; k++) {
             uint32_t h = 3 * f + k;
@@ -249,54 +291,31 @@ static int split_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 }
 
 int srs_lift_split(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double *fine,
-                   double *coarse)
+                   double *coarse, double *coef)
 {
-    int rc = check_level(ctx, m, j);
+    int rc = check_level(ctx, j);
     if (rc) return rc;
-    step_arg a = {.m = m, .j = j, .src = fine, .dst = coarse};
+    srs_lift_bufs b = {.coef = coef};
+    step_arg a = {.m = m, .j = j, .src = fine, .dst = coarse, .b = &b};
     return srs_parallel_faces(ctx, m->nf, split_task, &a);
 }
 
 /* ---- predict: d = O - P(E) ---------------------------------------------- */
 
-/* out[i] = x[i] + sign * y[i] over every id of M^j owned by faces [f0, f1) */
-static void owned_axpy(const srs_basemesh *m, const lvl *F, uint32_t f0, uint32_t f1, double *out,
-                       const double *x, double sign, const double *y)
-{
-    for (uint32_t f = f0; f < f1; f++) {
-        for (uint32_t k = 0; k < 3; k++) {
-            uint32_t h = 3 * f + k;
-            if (owns_vertex(m, h)) {
-                size_t b = 3 * (size_t)m->fv[h];
-                for (int c = 0; c < 3; c++) out[b + c] = x[b + c] + sign * y[b + c];
-            }
-            if (!srs_he_is_canonical(m, h)) continue;
-            size_t lo = 3 * lvl_edge_id(F, m->he_edge[h], 1), hi = lo + 3 * (size_t)(F->n - 1);
-            for (size_t i = lo; i < hi; i++) out[i] = x[i] + sign * y[i];
-        }
-        size_t lo = 3 * (F->int0 + (uint64_t)f * F->icnt), hi = lo + 3 * F->icnt;
-        for (size_t i = lo; i < hi; i++) out[i] = x[i] + sign * y[i];
-    }
-}
-
 static int predict_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 {
     const step_arg *a = arg;
-    double *detail = a->b->detail;
-    int rc = srs_butterfly_subdivide(ctx, a->m, a->j, a->an, a->b->coarse, detail, f0, f1);
-    if (rc) return rc;
-    /* evens were copied from E = the evens of fine, so they come out 0 */
-    lvl F = lvl_make(a->m, a->j);
-    owned_axpy(a->m, &F, f0, f1, detail, a->b->fine, -1.0, detail);
-    return SRS_OK;
+    int rc = srs_butterfly_subdivide(ctx, a->m, a->j, a->an, a->b->coarse, a->b->fine, f0, f1);
+    if (!rc) odd_pass(a->m, a->j, f0, f1, a->b->fine, a->b->coef, 1);
+    return rc;
 }
 
 int srs_lift_predict(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *an,
-                     const double *coarse, const double *fine, double *detail)
+                     const double *coarse, const double *coef, double *fine)
 {
-    int rc = check_level(ctx, m, j);
+    int rc = check_level(ctx, j);
     if (rc) return rc;
-    srs_lift_bufs b = {.fine = (double *)fine, .coarse = (double *)coarse, .detail = detail};
+    srs_lift_bufs b = {.fine = fine, .coarse = (double *)coarse, .coef = (double *)coef};
     step_arg a = {.m = m, .j = j, .an = an, .b = &b};
     return srs_parallel_faces(ctx, m->nf, predict_task, &a);
 }
@@ -375,11 +394,11 @@ static int update_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 }
 
 int srs_lift_update(srs_ctx *ctx, const srs_basemesh *m, unsigned j, double gamma, int inverse,
-                    const double *detail, double *coarse)
+                    const double *fine, double *coarse)
 {
-    int rc = check_level(ctx, m, j);
+    int rc = check_level(ctx, j);
     if (rc) return rc;
-    step_arg a = {.m = m, .j = j, .src = detail, .dst = coarse, .gamma = gamma, .inverse = inverse};
+    step_arg a = {.m = m, .j = j, .src = fine, .dst = coarse, .gamma = gamma, .inverse = inverse};
     return srs_parallel_faces(ctx, m->nf, update_task, &a);
 }
 
@@ -454,8 +473,6 @@ static void from_coef(const srs_frame *fr, const double *c, const double *D, dou
     for (int i = 0; i < 3; i++) d[i] = k1 * fr->t1[i] + k2 * fr->t2[i] + c[2] * fr->n[i];
 }
 
-#define PORDER_CHUNK 256
-
 static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 {
     const step_arg *a = arg;
@@ -470,42 +487,39 @@ static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
         if (rc) return rc;
     }
     srs_bfly_ws *ws = srs_bfly_ws_create(ctx, m);
-    srs_gp *gp = srs_malloc(ctx, PORDER_CHUNK * sizeof *gp);
-    if (!ws || !gp) {
-        srs_bfly_ws_free(ctx, ws);
-        srs_free(ctx, gp);
-        return SRS_E_NOMEM;
-    }
+    if (!ws) return SRS_E_NOMEM;
     lvl F = lvl_make(m, a->j), C = lvl_make(m, a->j - 1);
+    srs_gp gp[PORDER_CHUNK];
+    uint64_t ids[PORDER_CHUNK];
     uint64_t fallback[4] = {0, 0, 0, 0}, odd = 0;
     for (uint32_t f = f0; f < f1 && !rc; f++) {
         double *coef = b->coef + 3 * srs_patch_level_start(m, a->j, f);
         srs_porder it;
         size_t got;
         srs_porder_init(&it, m, a->j, f);
-        while (!rc && (got = srs_porder_next(&it, gp, PORDER_CHUNK)) > 0) {
+        while (!rc && (got = odd_next(&it, &F, gp, ids)) > 0) {
             for (size_t q = 0; q < got; q++, coef += 3) {
-                uint64_t pe[4];
+                uint64_t pe[4], i = ids[q];
                 rc = parent_edge(m, a->j, &C, gp[q], ws, pe);
                 if (rc) break;
-                uint32_t c[3] = {gp[q].u, gp[q].v, gp[q].w};
-                uint64_t i = lvl_id(&F, f, c);
                 srs_frame fr;
                 int code = frame_of(M, pe, &fr);
                 fallback[code >= 0 && code < 4 ? code : 3]++;
                 double D[3] = {0, 0, 0};
                 if (!plain)
                     for (int k = 0; k < 3; k++) D[k] = 0.5 * (b->pt[3 * i + k] - b->pn[3 * i + k]);
-                if (a->inverse)
-                    from_coef(&fr, coef, D, b->detail + 3 * i);
-                else
-                    to_coef(&fr, b->detail + 3 * i, D, coef);
+                double *d = b->fine + 3 * i;
+                if (a->inverse) {
+                    from_coef(&fr, coef, D, d);
+                    copy3(coef, d);
+                } else {
+                    to_coef(&fr, d, D, coef);
+                }
             }
             odd += got;
         }
     }
     srs_bfly_ws_free(ctx, ws);
-    srs_free(ctx, gp);
     if (a->st) {
         __atomic_fetch_add(&a->st->odd, odd, __ATOMIC_RELAXED);
         for (int k = 0; k < 4; k++)
@@ -517,7 +531,7 @@ static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 int srs_lift_frames(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_lift_params *p,
                     int inverse, const srs_lift_bufs *b, srs_lift_stats *st)
 {
-    int rc = check_level(ctx, m, j);
+    int rc = check_level(ctx, j);
     if (rc) return rc;
     if (!srs_lift_plain(p) && (!b->pt || !b->pn))
         return srs_fail(ctx, SRS_E_ARG, "lift: level %u needs the correction buffers", j);
@@ -530,37 +544,17 @@ int srs_lift_frames(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_l
 static int merge_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 {
     const step_arg *a = arg;
-    const srs_basemesh *m = a->m;
-    double *fine = a->b->fine;
-    const double *d = a->b->detail;
-    int rc = srs_butterfly_subdivide(ctx, m, a->j, a->an, a->b->coarse, fine, f0, f1);
-    if (rc) return rc;
-    lvl F = lvl_make(m, a->j);
-    /* odd ids only: the even entries of detail are not defined here */
-    for (uint32_t f = f0; f < f1; f++) {
-        for (uint32_t k = 0; k < 3; k++) {
-            uint32_t h = 3 * f + k;
-            if (!srs_he_is_canonical(m, h)) continue;
-            for (uint32_t s = 1; s < F.n; s += 2) add3(fine + 3 * lvl_edge_id(&F, m->he_edge[h], s),
-                                                      d + 3 * lvl_edge_id(&F, m->he_edge[h], s));
-        }
-        for (uint32_t v = 1; v + 2 <= F.n; v++) {
-            uint64_t r = lvl_row(&F, f, v);
-            /* odd rows: every point is odd; even rows: the odd columns */
-            uint32_t step = v % 2 ? 1 : 2;
-            for (uint32_t w = 1; v + w < F.n; w += step)
-                add3(fine + 3 * (r + w), d + 3 * (r + w));
-        }
-    }
-    return SRS_OK;
+    int rc = srs_butterfly_subdivide(ctx, a->m, a->j, a->an, a->b->coarse, a->b->fine, f0, f1);
+    if (!rc) odd_pass(a->m, a->j, f0, f1, a->b->fine, a->b->coef, 2);
+    return rc;
 }
 
 int srs_lift_merge(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *an,
-                   const double *coarse, const double *detail, double *fine)
+                   const double *coarse, const double *coef, double *fine)
 {
-    int rc = check_level(ctx, m, j);
+    int rc = check_level(ctx, j);
     if (rc) return rc;
-    srs_lift_bufs b = {.fine = fine, .coarse = (double *)coarse, .detail = (double *)detail};
+    srs_lift_bufs b = {.fine = fine, .coarse = (double *)coarse, .coef = (double *)coef};
     step_arg a = {.m = m, .j = j, .an = an, .b = &b};
     return srs_parallel_faces(ctx, m->nf, merge_task, &a);
 }
@@ -569,7 +563,7 @@ int srs_lift_merge(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bf
 
 static int check_bufs(srs_ctx *ctx, unsigned j, const srs_lift_bufs *b)
 {
-    if (!b->fine || !b->coarse || !b->detail || !b->coef)
+    if (!b->fine || !b->coarse || !b->coef)
         return srs_fail(ctx, SRS_E_ARG, "lift: level %u: missing buffer", j);
     return SRS_OK;
 }
@@ -579,9 +573,8 @@ int srs_lift_forward(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_
 {
     int rc = check_bufs(ctx, j, b);
     if (st) memset(st, 0, sizeof *st);
-    if (!rc) rc = srs_lift_split(ctx, m, j, b->fine, b->coarse);
-    if (!rc) rc = srs_lift_predict(ctx, m, j, &p->alpha_n, b->coarse, b->fine, b->detail);
-    if (!rc) rc = srs_lift_update(ctx, m, j, p->gamma, 0, b->detail, b->coarse);
+    if (!rc) rc = srs_lift_predict(ctx, m, j, &p->alpha_n, b->coarse, b->coef, b->fine);
+    if (!rc) rc = srs_lift_update(ctx, m, j, p->gamma, 0, b->fine, b->coarse);
     if (!rc) rc = srs_lift_frames(ctx, m, j, p, 0, b, st);
     return rc;
 }
@@ -592,8 +585,8 @@ int srs_lift_inverse(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_
     int rc = check_bufs(ctx, j, b);
     if (st) memset(st, 0, sizeof *st);
     if (!rc) rc = srs_lift_frames(ctx, m, j, p, 1, b, st);
-    if (!rc) rc = srs_lift_update(ctx, m, j, p->gamma, 1, b->detail, b->coarse);
-    if (!rc) rc = srs_lift_merge(ctx, m, j, &p->alpha_n, b->coarse, b->detail, b->fine);
+    if (!rc) rc = srs_lift_update(ctx, m, j, p->gamma, 1, b->fine, b->coarse);
+    if (!rc) rc = srs_lift_merge(ctx, m, j, &p->alpha_n, b->coarse, b->coef, b->fine);
     return rc;
 }
 

@@ -64,48 +64,57 @@ typedef struct {
 
 /*
  * The arrays of one level (see top). Sizes in vertices:
- *   fine   srs_level_vertex_count(m, j)      (M^j)
- *   coarse srs_level_vertex_count(m, j - 1)  (M^{j-1}, or E / E')
- *   detail srs_level_vertex_count(m, j)      (d, at the odd ids only)
- *   coef   srs_level_new_count(m, j)         (c, file order)
+ *   fine   srs_level_vertex_count(m, j)      flat level j
+ *   coarse srs_level_vertex_count(m, j - 1)  flat level j-1
+ *   coef   srs_level_new_count(m, j)         file order of level j
  *   pt, pn srs_level_vertex_count(m, j)      scratch; used, and required,
  *                                            only when !srs_lift_plain(p)
+ * The odd positions and the details pass through coef (file order) so that
+ * one level needs no array besides these: working memory is what limits
+ * the meshes a budget can hold.
  */
 typedef struct {
-    double *fine, *coarse, *detail, *coef, *pt, *pn;
+    double *fine, *coarse, *coef, *pt, *pn;
 } srs_lift_bufs;
 
-/* Forward level j >= 1: reads fine (M^j); writes coarse (M^{j-1}), detail and
- * coef; st may be NULL. Errors: SRS_E_ARG (level, missing buffer),
- * SRS_E_NOMEM, SRS_E_IO (a thread could not start). */
+/* Forward level j >= 1. On entry coarse = E (the even vertices of M^j on
+ * level j-1 ids) and coef = the odd vertices of M^j (positions, file order);
+ * fine is scratch. On return coarse = M^{j-1}, coef = the coefficients c, and
+ * fine holds d at the odd ids. st may be NULL. Errors: SRS_E_ARG (level,
+ * missing buffer), SRS_E_NOMEM. */
 int srs_lift_forward(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_lift_params *p,
                      const srs_lift_bufs *b, srs_lift_stats *st);
 
-/* Inverse level j >= 1: reads coarse (M^{j-1}) and coef; writes fine (M^j)
- * and detail (d, as the forward computed it up to rounding); coarse is
- * overwritten with E (the even vertices of M^j on level j-1 ids). */
+/* Inverse level j >= 1. On entry coarse = M^{j-1}, coef = c. On return
+ * fine = M^j, coarse = E, coef = d (the forward's d up to rounding). */
 int srs_lift_inverse(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_lift_params *p,
                      const srs_lift_bufs *b, srs_lift_stats *st);
 
+/* Splits flat M^j (fine): coarse = its even vertices (level-j point
+ * (f,2u,2v,2w) -> (f,u,v,w)), coef = its odd vertices in file order; either
+ * output may be NULL. */
+int srs_lift_split(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double *fine,
+                   double *coarse, double *coef);
+
 /* ---- the steps, for drivers that fit parameters between them (§3.4) ----- */
 
-/* coarse = the even vertices E of fine (level-j point (f,2u,2v,2w) -> (f,u,v,w)). */
-int srs_lift_split(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double *fine,
-                   double *coarse);
-/* detail = fine - P_an(coarse) at the odd ids (detail's even ids: zero). */
+/* fine = d: the odd ids get coef (odd positions, file order) - P_an(coarse),
+ * the even ids coarse. */
 int srs_lift_predict(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *an,
-                     const double *coarse, const double *fine, double *detail);
-/* Forward: coarse = 2 (coarse + gamma U detail). Inverse (inverse != 0):
- * coarse = coarse / 2 - gamma U detail. */
+                     const double *coarse, const double *coef, double *fine);
+/* Forward: coarse = 2 (coarse + gamma U d). Inverse (inverse != 0):
+ * coarse = coarse / 2 - gamma U d. d = the odd ids of fine. */
 int srs_lift_update(srs_ctx *ctx, const srs_basemesh *m, unsigned j, double gamma, int inverse,
-                    const double *detail, double *coarse);
-/* coef from detail (forward) or detail from coef (inverse != 0), with the
- * frames and the correction D computed from coarse = M^{j-1}. */
+                    const double *fine, double *coarse);
+/* Frames and the correction D from coarse = M^{j-1}. Forward: coef = c from
+ * d = the odd ids of fine. Inverse (inverse != 0): d from coef = c, written
+ * to the odd ids of fine and to coef. */
 int srs_lift_frames(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_lift_params *p,
                     int inverse, const srs_lift_bufs *b, srs_lift_stats *st);
-/* fine = P_an(coarse) + detail (evens copied from coarse). */
+/* fine = M^j: the evens copied from coarse = E, the odd ids P_an(E) + d with
+ * d = coef (file order). */
 int srs_lift_merge(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *an,
-                   const double *coarse, const double *detail, double *fine);
+                   const double *coarse, const double *coef, double *fine);
 
 /* The canonical parent edge (a0, a1) and apexes (b0, b1) of butterfly.h of
  * odd point `odd` of level j (level-(j-1) flat ids, b1 = UINT64_MAX on a

@@ -41,7 +41,8 @@ typedef struct {
     srs_file *in;
     const srs_basemesh *m;
     unsigned N;
-    double *X; /* flat M^N */
+    double *X;   /* flat M^{N-1}: levels 0..N-1 */
+    double *top; /* level N records, file order */
 } load_arg;
 
 static int check_finite(srs_ctx *ctx, const double *r, size_t n, unsigned l, uint64_t first)
@@ -54,33 +55,40 @@ static int check_finite(srs_ctx *ctx, const double *r, size_t n, unsigned l, uin
     return SRS_OK;
 }
 
-/* Reads the level 1..N records of faces [f0, f1) into their level-N slots. */
+/* Reads the records of faces [f0, f1): levels 1..N-1 into their slots of
+ * flat M^{N-1}, level N as it is (file order is the forward's order). */
 static int load_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 {
     const load_arg *a = arg;
+    const srs_basemesh *m = a->m;
     srs_cursor *cur = NULL;
     double *rec = srs_malloc(ctx, CHUNK * 3 * sizeof *rec);
     uint64_t *ids = srs_malloc(ctx, CHUNK * sizeof *ids);
     srs_gp *gp = srs_malloc(ctx, CHUNK * sizeof *gp);
     int rc = rec && ids && gp ? srs_cursor_open(ctx, a->in, &cur) : SRS_E_NOMEM;
-    for (unsigned l = 1; l <= a->N && !rc; l++)
+    for (unsigned l = 1; l < a->N && !rc; l++)
         for (uint32_t f = f0; f < f1 && !rc; f++) {
-            uint64_t pos = srs_patch_level_start(a->m, l, f);
-            uint64_t left = srs_patch_level_count(a->m, l, f);
+            uint64_t pos = srs_patch_level_start(m, l, f);
+            uint64_t left = srs_patch_level_count(m, l, f);
             srs_porder it;
-            srs_porder_init(&it, a->m, l, f);
+            srs_porder_init(&it, m, l, f);
             while (left && !rc) {
                 size_t k = left < CHUNK ? (size_t)left : CHUNK;
                 rc = srs_cursor_read(cur, l, pos, k, rec);
                 if (!rc) rc = check_finite(ctx, rec, k, l, pos);
                 if (rc) break;
-                if (next_ids(a->m, l, a->N, &it, gp, ids, k) != k)
-                    return srs_fail(ctx, SRS_E_GENERIC, "file order enumeration mismatch");
+                if (next_ids(m, l, a->N - 1, &it, gp, ids, k) != k) {
+                    rc = srs_fail(ctx, SRS_E_GENERIC, "file order enumeration mismatch");
+                    break;
+                }
                 for (size_t i = 0; i < k; i++) memcpy(a->X + 3 * ids[i], rec + 3 * i, 24);
                 pos += k;
                 left -= k;
             }
         }
+    uint64_t lo = srs_patch_level_start(m, a->N, f0), hi = srs_patch_level_start(m, a->N, f1);
+    if (!rc && hi > lo) rc = srs_cursor_read(cur, a->N, lo, hi - lo, a->top + 3 * lo);
+    if (!rc) rc = check_finite(ctx, a->top + 3 * lo, hi - lo, a->N, lo);
     srs_cursor_free(cur);
     srs_free(ctx, rec);
     srs_free(ctx, ids);
@@ -88,12 +96,15 @@ static int load_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     return rc;
 }
 
-static int load_geometry(srs_ctx *ctx, srs_file *in, const srs_basemesh *m, unsigned N, double *X)
+/* M^N of a geometry file with N >= 1 as the forward's first input: the evens
+ * (flat M^{N-1}) in X, the level-N records in top. */
+static int load_geometry(srs_ctx *ctx, srs_file *in, const srs_basemesh *m, unsigned N, double *X,
+                         double *top)
 {
     int rc = srs_file_read(in, 0, 0, m->nv, X);
     if (!rc) rc = check_finite(ctx, X, m->nv, 0, 0);
-    if (rc || N == 0) return rc;
-    load_arg a = {in, m, N, X};
+    if (rc) return rc;
+    load_arg a = {in, m, N, X, top};
     return srs_parallel_faces(ctx, m->nf, load_task, &a);
 }
 
@@ -149,7 +160,7 @@ static int copy_extras(srs_ctx *ctx, srs_file *in, srs_writer *w, uint64_t nvert
  * M^N, C M^{N-1}; each later level fits in the one just released). */
 typedef struct {
     srs_store_pool pool;
-    srs_store A, C, D, PT, PN;
+    srs_store A, C, PT, PN;
     srs_store coef[SRS_CONTAINER_MAX_LEVELS + 1];
 } work;
 
@@ -158,7 +169,7 @@ static void work_init(srs_ctx *ctx, work *wk, const srs_transform_opts *o)
     memset(wk, 0, sizeof *wk);
     srs_store_pool_init(&wk->pool, ctx->limits.mem_budget);
     wk->pool.force_file = o->force_spill;
-    srs_store *all[] = {&wk->A, &wk->C, &wk->D, &wk->PT, &wk->PN};
+    srs_store *all[] = {&wk->A, &wk->C, &wk->PT, &wk->PN};
     for (size_t i = 0; i < sizeof all / sizeof all[0]; i++) srs_store_alloc(ctx, &wk->pool, 0, all[i]);
     for (unsigned l = 0; l <= SRS_CONTAINER_MAX_LEVELS; l++)
         srs_store_alloc(ctx, &wk->pool, 0, &wk->coef[l]);
@@ -168,7 +179,6 @@ static void work_free(srs_ctx *ctx, work *wk)
 {
     srs_store_free(ctx, &wk->A);
     srs_store_free(ctx, &wk->C);
-    srs_store_free(ctx, &wk->D);
     srs_store_free(ctx, &wk->PT);
     srs_store_free(ctx, &wk->PN);
     for (unsigned l = 0; l <= SRS_CONTAINER_MAX_LEVELS; l++) srs_store_free(ctx, &wk->coef[l]);
@@ -179,7 +189,6 @@ static int work_levels(srs_ctx *ctx, work *wk, const srs_basemesh *m, unsigned N
 {
     uint64_t vn = srs_level_vertex_count(m, N);
     int rc = srs_store_alloc_xyz(ctx, &wk->pool, vn, &wk->A);
-    if (!rc && N > 0) rc = srs_store_alloc_xyz(ctx, &wk->pool, vn, &wk->D);
     if (!rc && N > 0) rc = srs_store_alloc_xyz(ctx, &wk->pool, srs_level_vertex_count(m, N - 1), &wk->C);
     if (!rc && N > 0 && correction) rc = srs_store_alloc_xyz(ctx, &wk->pool, vn, &wk->PT);
     if (!rc && N > 0 && correction) rc = srs_store_alloc_xyz(ctx, &wk->pool, vn, &wk->PN);
@@ -192,7 +201,6 @@ static void work_bufs(work *wk, unsigned N, unsigned j, srs_lift_bufs *b)
     int fine_is_a = (N - j) % 2 == 0;
     b->fine = (fine_is_a ? wk->A : wk->C).data;
     b->coarse = (fine_is_a ? wk->C : wk->A).data;
-    b->detail = wk->D.data;
     b->pt = wk->PT.data;
     b->pn = wk->PN.data;
 }
@@ -238,15 +246,20 @@ int srs_transform_forward(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
     work_init(ctx, &wk, o);
     srs_writer *w = NULL;
     rc = work_levels(ctx, &wk, m, N, correction);
-    if (!rc) rc = load_geometry(ctx, in, m, N, wk.A.data);
+    for (unsigned j = N; j >= 1 && !rc; j--)
+        rc = srs_store_alloc_xyz(ctx, &wk.pool, srs_level_new_count(m, j), &wk.coef[j]);
     const double *m0 = wk.A.data;
+    if (!rc && N == 0) rc = srs_file_read(in, 0, 0, m->nv, wk.A.data);
+    if (!rc && N > 0) rc = load_geometry(ctx, in, m, N, wk.C.data, wk.coef[N].data);
     for (unsigned j = N; j >= 1 && !rc; j--) {
         srs_lift_bufs b;
         work_bufs(&wk, N, j, &b);
-        rc = srs_store_alloc_xyz(ctx, &wk.pool, srs_level_new_count(m, j), &wk.coef[j]);
-        if (rc) break;
         b.coef = wk.coef[j].data;
-        rc = srs_lift_forward(ctx, m, j, &par[j], &b, rep ? &rep->level[j] : NULL);
+        /* below the top level, M^j is the coarse result of level j+1 */
+        if (j < N) rc = srs_lift_split(ctx, m, j, b.fine, b.coarse, b.coef);
+        if (!rc) rc = srs_lift_forward(ctx, m, j, &par[j], &b, rep ? &rep->level[j] : NULL);
+        /* not touched again until written: let a spilled level leave RSS */
+        srs_store_drop(&wk.coef[j], 0, wk.coef[j].bytes);
         m0 = b.coarse;
     }
     if (!rc) {
@@ -322,7 +335,11 @@ static int inverse_core(srs_ctx *ctx, srs_file *in, work *wk, srs_level_visit fn
     int correction;
     if ((rc = read_params(ctx, in, N, par, &correction))) return rc;
     rc = work_levels(ctx, wk, m, N, correction);
-    if (!rc && N > 0) rc = srs_store_alloc_xyz(ctx, &wk->pool, srs_level_new_count(m, N), &wk->coef[0]);
+    /* coef[0]: the coefficients of the current level (then its d);
+     * coef[1]: a copy of c for the visitor */
+    uint64_t top = N ? srs_level_new_count(m, N) : 0;
+    if (!rc) rc = srs_store_alloc_xyz(ctx, &wk->pool, top, &wk->coef[0]);
+    if (!rc && fn) rc = srs_store_alloc_xyz(ctx, &wk->pool, top, &wk->coef[1]);
     /* M^0 goes where level 1's coarse array lives */
     double *m0 = N == 0 ? wk->A.data : ((N - 1) % 2 == 0 ? wk->C.data : wk->A.data);
     if (!rc) rc = srs_file_read(in, 0, 0, m->nv, m0);
@@ -334,8 +351,9 @@ static int inverse_core(srs_ctx *ctx, srs_file *in, work *wk, srs_level_visit fn
         b.coef = wk->coef[0].data;
         coef_arg ca = {in, m, j, b.coef};
         rc = srs_parallel_faces(ctx, m->nf, coef_task, &ca);
+        if (!rc && fn) memcpy(wk->coef[1].data, b.coef, srs_level_new_count(m, j) * 24);
         if (!rc) rc = srs_lift_inverse(ctx, m, j, &par[j], &b, rep ? &rep->level[j] : NULL);
-        if (!rc && fn) rc = fn(opaque, m, j, b.coef, b.detail, b.fine);
+        if (!rc && fn) rc = fn(opaque, m, j, wk->coef[1].data, b.coef, b.fine);
         *mn = b.fine;
     }
     report_fill(rep, wk, N, srs_level_vertex_count(m, N));

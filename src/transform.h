@@ -61,9 +61,9 @@ int srs_transform_inverse(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
 
 /*
  * Called by srs_transform_walk after level j is reconstructed: coef holds the
- * level's coefficients in file order, detail the world detail vectors d at
- * the odd flat ids of level j, fine = M^j (flat). Non-zero stops the walk
- * and is returned.
+ * level's coefficients c and detail the world detail vectors d, both in file
+ * order (srs_level_new_count(m, j) records); fine = M^j (flat level j).
+ * Non-zero stops the walk and is returned.
  */
 typedef int (*srs_level_visit)(void *opaque, const srs_basemesh *m, unsigned j,
                                const double *coef, const double *detail, const double *fine);

@@ -669,6 +669,14 @@ static void test_flip_every_byte(void)
         CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
         const char *path = to_file(b.p, b.n);
         CHECK(path != NULL);
+        if (z) { /* zstd frames get flipped too */
+            srs_file *g = NULL;
+            CHECK(srs_file_open_path(ctx, path, &g) == SRS_OK);
+            srs_file_stats st;
+            if (g) srs_file_stats_get(g, &st);
+            CHECK(g && st.level[2].compressed_blocks > 0);
+            srs_file_close(g);
+        }
         int fd = open(path, O_RDWR);
         unsigned at_open = 0, later = 0;
         for (size_t i = 0; i < b.n; i++) {
@@ -909,6 +917,19 @@ static void test_kind_params_orig_meta(void)
     srs_ctx_free(ctx);
 }
 
+typedef struct {
+    size_t left;
+} failing_sink;
+
+static int fail_write(void *o, const void *buf, size_t len)
+{
+    failing_sink *s = o;
+    (void)buf;
+    if (len > s->left) return SRS_E_IO;
+    s->left -= len;
+    return SRS_OK;
+}
+
 static void test_writer_misuse(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
@@ -941,6 +962,23 @@ static void test_writer_misuse(void)
     CHECK(srs_writer_level_begin(w, 2) == SRS_E_ARG);      /* finished */
     srs_writer_free(w);
     free(b.p);
+    /* a sink that fails after 5000 bytes: the error sticks */
+    failing_sink fs = {5000};
+    srs_sink bad_sink = {fail_write, &fs};
+    CHECK(srs_writer_open(ctx, bad_sink, &d, &m, &w) == SRS_OK);
+    srs_container_desc big = {SRS_KIND_GEOMETRY, 8, 5, 0, 0};
+    srs_writer_free(w);
+    CHECK(srs_writer_open(ctx, bad_sink, &big, &m, &w) == SRS_OK);
+    int rc = SRS_OK;
+    for (unsigned l = 1; l <= 5 && !rc; l++) {
+        rc = srs_writer_level_begin(w, l);
+        for (uint64_t i = 0; !rc && i < srs_level_new_count(&m, l); i++) rc = srs_writer_put(w, rec, 1);
+        if (!rc) rc = srs_writer_level_end(w);
+    }
+    if (!rc) rc = srs_writer_finish(w);
+    CHECK_MSG(rc == SRS_E_IO, "rc %d", rc);
+    CHECK(srs_writer_finish(w) == SRS_E_IO);
+    srs_writer_free(w);
     /* abandon in the middle: nothing leaks (the sanitizer build checks) */
     memset(&b, 0, sizeof b);
     CHECK(srs_writer_open(ctx, s, &d, &m, &w) == SRS_OK);
@@ -1082,6 +1120,91 @@ static void test_auto_blocks(void)
     srs_ctx_free(ctx);
 }
 
+
+/* N = 0: a base mesh alone (with original indices). */
+static void test_base_only(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_SQUARE, &m) == SRS_OK);
+    srs_container_desc d = {SRS_KIND_GEOMETRY, 4, 0, 3, 0};
+    extras x = {0, 1, 0, 0, 0};
+    membuf b;
+    CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
+    srs_file *f = NULL;
+    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
+    if (f) {
+        double pos[12];
+        CHECK(srs_file_read(f, 0, 0, 4, pos) == SRS_OK && !memcmp(pos, m.pos, sizeof pos));
+        CHECK(srs_file_read(f, 1, 0, 1, pos) == SRS_E_ARG);
+        uint64_t o[4];
+        CHECK(srs_file_orig_index(f, 0, 4, o) == SRS_OK && o[0] == 3 && o[1] == 2);
+        CHECK(srs_file_verify(f) == SRS_OK);
+    }
+    srs_file_close(f);
+    free(b.p);
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+/* A section with a tag this reader does not know (a later minor version)
+ * is skipped; the rest of the file reads as before. */
+static void test_unknown_section_skipped(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
+    srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 2, 0, 0};
+    membuf b;
+    CHECK(write_mem(ctx, &m, &d, NULL, &b) == SRS_OK);
+    uint64_t toff = le64(b.p + b.n - 40), tlen = le64(b.p + b.n - 32);
+    uint32_t ns = le32(b.p + toff + 4);
+    size_t n2 = b.n + 48 + 48;
+    uint8_t *q = calloc(1, n2);
+    memcpy(q, b.p, (size_t)toff);
+    uint8_t *sec = q + toff; /* 40-byte header + 8 bytes payload */
+    memcpy(sec, "XTRA", 4);
+    put64(sec + 8, 48);
+    memcpy(sec + 40, "future!", 8);
+    uint8_t *t = sec + 48;
+    memcpy(t, b.p + toff, (size_t)tlen);
+    put32(t + 4, ns + 1);
+    uint8_t *e = t + tlen;
+    memcpy(e, "XTRA", 4);
+    put64(e + 8, toff);
+    put64(e + 16, 48);
+    put64(e + 24, srs_checksum(sec, 48));
+    uint8_t *ft = e + 48;
+    put64(ft, toff + 48);
+    put64(ft + 8, tlen + 48);
+    put64(ft + 16, srs_checksum(t, (size_t)tlen + 48));
+    put64(ft + 24, srs_checksum(ft, 24));
+    memcpy(ft + 32, "SRSEND\r\n", 8);
+    srs_file *f = NULL;
+    int rc = open_bytes(ctx, q, n2, &f);
+    CHECK_MSG(rc == SRS_OK, "%s", srs_ctx_message(ctx));
+    if (f) {
+        srs_file_stats st;
+        srs_file_stats_get(f, &st);
+        CHECK(st.sections == ns + 1 && st.unknown_sections == 1);
+        CHECK(check_all(f, &m, 0) && srs_file_verify(f) == SRS_OK);
+    }
+    srs_file_close(f);
+    /* the same file declaring a required feature is refused */
+    put32(q + 52, 1);
+    put64(q + 120, srs_checksum(q, 120));
+    f = NULL;
+    CHECK(open_bytes(ctx, q, n2, &f) == SRS_E_UNSUPPORTED && !f);
+    put32(q + 52, 0);
+    q[8] = 2; /* major version 2 */
+    put64(q + 120, srs_checksum(q, 120));
+    CHECK(open_bytes(ctx, q, n2, &f) == SRS_E_UNSUPPORTED && !f);
+    free(q);
+    free(b.p);
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
 int main(void)
 {
     signal(SIGPIPE, SIG_IGN); /* feeders of pipes that open stops reading */
@@ -1102,5 +1225,7 @@ int main(void)
     RUN(test_limits_on_open);
     RUN(test_format_pinned);
     RUN(test_auto_blocks);
+    RUN(test_base_only);
+    RUN(test_unknown_section_skipped);
     return test_summary();
 }

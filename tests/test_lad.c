@@ -41,7 +41,9 @@ static rows rows_alloc(size_t n)
 }
 static void rows_free(rows *r) { free(r->x1); free(r->x2); free(r->y); }
 
-/* y = x.(0.3, -0.7) + noise of the given kind, x correlated Gaussians. */
+/* y = x.(BETA1, BETA2) + noise of the given kind, x correlated Gaussians. */
+#define BETA1 0.3125
+#define BETA2 (-0.6875)
 static rows make_rows(size_t n, int kind, uint64_t seed)
 {
     rows r = rows_alloc(n);
@@ -61,9 +63,11 @@ static rows make_rows(size_t n, int kind, uint64_t seed)
             r.x1[k] = a; r.x2[k] = b; r.y[k] = a - 2 * b + e;
             continue;
         }
-        r.x1[k] = a;
-        r.x2[k] = b;
-        r.y[k] = 0.3 * a - 0.7 * b + e;
+        /* on a 2^-20 grid: exact rationals with small denominators keep
+         * glp_exact fast; exact fits stay exact (y below is exact too) */
+        r.x1[k] = ldexp(round(ldexp(a, 20)), -20);
+        r.x2[k] = ldexp(round(ldexp(b, 20)), -20);
+        r.y[k] = BETA1 * r.x1[k] + BETA2 * r.x2[k] + ldexp(round(ldexp(e, 20)), -20);
     }
     return r;
 }
@@ -73,7 +77,7 @@ static rows make_rows(size_t n, int kind, uint64_t seed)
  * Two equality rows, n bounded columns: glp_exact is fast on it, and beta is
  * the (sign-flipped) dual value of the two rows. */
 
-static double glpk_lad(const rows *r, double beta[2])
+static double glpk_lad_opt(const rows *r, double beta[2], int exact)
 {
     size_t n = r->n;
     glp_prob *lp = glp_create_prob();
@@ -96,7 +100,7 @@ static double glpk_lad(const rows *r, double beta[2])
     glp_smcp parm;
     glp_init_smcp(&parm);
     parm.msg_lev = GLP_MSG_OFF;
-    int ok = glp_simplex(lp, &parm) == 0 && glp_exact(lp, &parm) == 0 &&
+    int ok = glp_simplex(lp, &parm) == 0 && (!exact || glp_exact(lp, &parm) == 0) &&
              glp_get_status(lp) == GLP_OPT;
     double obj = ok ? glp_get_obj_val(lp) : NAN;
     beta[0] = glp_get_row_dual(lp, 1);
@@ -105,6 +109,8 @@ static double glpk_lad(const rows *r, double beta[2])
     free(ia); free(ja); free(ar);
     return obj;
 }
+
+static double glpk_lad(const rows *r, double beta[2]) { return glpk_lad_opt(r, beta, 1); }
 
 /* ---- an independent check of the certificate -------------------------- */
 
@@ -140,6 +146,8 @@ static void test_random_vs_glpk(void)
     for (int kind = 0; kind < N_KINDS; kind++)
         for (size_t si = 0; si < sizeof sizes / sizeof *sizes; si++)
             for (uint64_t seed = 1; seed <= 3; seed++) {
+                /* glp_exact needs ~20 s on the degenerate 3000-row exact fits */
+                if (kind == N_EXACT && sizes[si] > 1500) continue;
                 rows r = make_rows(sizes[si], kind, seed + 10 * si);
                 srs_lad2_result res;
                 const double bd[2] = {-1.5, 2.0};
@@ -187,17 +195,23 @@ static void test_random_vs_glpk(void)
 static void test_many_exact_fits(void)
 {
     for (uint64_t seed = 1; seed <= 4; seed++) {
-        rows r = make_rows(2000, N_EXACT, seed + 100);
+        size_t n = seed == 1 ? 1000 : 20000;
+        rows r = make_rows(n, N_EXACT, seed + 100);
         srs_lad2_result res;
         int rc = srs_lad2_fit(ctx, r.x1, r.x2, r.y, r.n, NULL, &res);
         CHECK(rc == SRS_OK);
         CHECK(res.certified);
-        CHECK(res.n_zero > 1000);
-        CHECK_NEAR(res.beta_opt[0], 0.3, 1e-12);
-        CHECK_NEAR(res.beta_opt[1], -0.7, 1e-12);
+        CHECK(res.n_zero > n / 2);
+        CHECK_NEAR(res.beta_opt[0], BETA1, 1e-12);
+        CHECK_NEAR(res.beta_opt[1], BETA2, 1e-12);
         CHECK(res.unique);
-        double gb[2], g = glpk_lad(&r, gb);
-        CHECK_NEAR(res.objective_opt, g, 1e-9 * g);
+        const double bt[2] = {BETA1, BETA2};
+        double ft = srs_lad2_objective(r.x1, r.x2, r.y, r.n, bt);
+        CHECK_NEAR(res.objective_opt, ft, 1e-12 * ft);
+        if (seed == 1) {  /* glp_exact is slow on such degenerate LPs */
+            double gb[2], g = glpk_lad(&r, gb);
+            CHECK_NEAR(res.objective_opt, g, 1e-9 * g);
+        }
         rows_free(&r);
     }
 }
@@ -324,7 +338,7 @@ static void test_small_budget_same_result(void)
     CHECK(srs_lad2_fit(ctx, r.x1, r.x2, r.y, r.n, NULL, &a) == SRS_OK);
     srs_ctx *small = srs_ctx_create(NULL);
     srs_limits lim = srs_ctx_limits(small);
-    lim.mem_budget = 1 << 20;
+    lim.mem_budget = 1 << 20; /* 16384 breakpoints, below a tenth of n */
     srs_ctx_set_limits(small, &lim);
     CHECK(srs_lad2_fit(small, r.x1, r.x2, r.y, r.n, NULL, &b) == SRS_OK);
     CHECK(a.certified && b.certified);
@@ -336,6 +350,38 @@ static void test_small_budget_same_result(void)
     if (a.n_zero == 2) CHECK(check_certificate(&r, &a, &worst));
     srs_ctx_free(small);
     rows_free(&r);
+}
+
+/* Above 65536 rows the fit starts from a subsample and a reduced problem
+ * (docs/LAD.md, "Presolve"); check it against the LP as well, including data
+ * where the subsample misleads it: a few rows of high leverage and another
+ * slope, which a 1/16 subsample mostly misses. */
+static void test_presolve_vs_glpk(void)
+{
+    for (int variant = 0; variant < 3; variant++) {
+        rows r = make_rows(80000, variant == 1 ? N_OUTLIER : N_LAPLACE, 40 + variant);
+        if (variant == 2)
+            for (size_t k = 0; k < r.n; k += 499) {
+                r.x1[k] *= 1000;
+                r.x2[k] *= 1000;
+                r.y[k] = 2 * r.x1[k] + 3 * r.x2[k];
+            }
+        srs_lad2_result res;
+        CHECK(srs_lad2_fit(ctx, r.x1, r.x2, r.y, r.n, NULL, &res) == SRS_OK);
+        CHECK(res.certified);
+        double gb[2], g = glpk_lad_opt(&r, gb, variant == 0);
+        CHECK_MSG(fabs(res.objective_opt - g) <= 1e-9 * g, "variant %d: %.17g vs %.17g",
+                  variant, res.objective_opt, g);
+        double worst;
+        if (res.n_zero == 2) CHECK(check_certificate(&r, &res, &worst));
+        if (res.unique && fabs(res.w[0]) < 1 - 1e-6 && fabs(res.w[1]) < 1 - 1e-6) {
+            CHECK_NEAR(res.beta_opt[0], gb[0], 1e-7 * (1 + fabs(gb[0])));
+            CHECK_NEAR(res.beta_opt[1], gb[1], 1e-7 * (1 + fabs(gb[1])));
+        }
+        printf("  n=%zu variant %d: %d full-row line searches, %d passes\n", r.n, variant,
+               res.iterations, res.passes);
+        rows_free(&r);
+    }
 }
 
 static double now(void)
@@ -355,8 +401,8 @@ static void test_large(void)
         int rc = srs_lad2_fit(ctx, r.x1, r.x2, r.y, r.n, bd, &res);
         double dt = now() - t0;
         CHECK(rc == SRS_OK && res.certified);
-        CHECK_NEAR(res.beta_opt[0], 0.3, 0.01);
-        CHECK_NEAR(res.beta_opt[1], -0.7, 0.01);
+        CHECK_NEAR(res.beta_opt[0], BETA1, 0.01);
+        CHECK_NEAR(res.beta_opt[1], BETA2, 0.01);
         double worst;
         if (res.n_zero == 2) CHECK(check_certificate(&r, &res, &worst));
         printf("  n=1e6 %-10s %.3f s, %d line searches, %d passes, %zu zero rows\n",
@@ -377,6 +423,7 @@ int main(void)
     RUN(test_flat_rule);
     RUN(test_stacked_rows);
     RUN(test_small_budget_same_result);
+    RUN(test_presolve_vs_glpk);
     RUN(test_large);
     srs_ctx_free(ctx);
     return test_summary();

@@ -89,7 +89,7 @@ static uint64_t *file_ids(const srs_basemesh *m, unsigned j)
 }
 
 typedef struct {
-    double *fine, *coarse, *detail, *coef, *pt, *pn;
+    double *fine, *coarse, *coef, *pt, *pn;
 } bufs;
 
 static void bufs_alloc(const srs_basemesh *m, unsigned j, bufs *b)
@@ -97,7 +97,6 @@ static void bufs_alloc(const srs_basemesh *m, unsigned j, bufs *b)
     uint64_t vf = srs_level_vertex_count(m, j), vc = srs_level_vertex_count(m, j - 1);
     b->fine = calloc(vf, 24);
     b->coarse = calloc(vc, 24);
-    b->detail = calloc(vf, 24);
     b->coef = calloc(srs_level_new_count(m, j), 24);
     b->pt = calloc(vf, 24);
     b->pn = calloc(vf, 24);
@@ -105,13 +104,22 @@ static void bufs_alloc(const srs_basemesh *m, unsigned j, bufs *b)
 
 static void bufs_free(bufs *b)
 {
-    free(b->fine), free(b->coarse), free(b->detail), free(b->coef), free(b->pt), free(b->pn);
+    free(b->fine), free(b->coarse), free(b->coef), free(b->pt), free(b->pn);
 }
 
 static srs_lift_bufs lb(const bufs *b)
 {
-    srs_lift_bufs r = {b->fine, b->coarse, b->detail, b->coef, b->pt, b->pn};
+    srs_lift_bufs r = {b->fine, b->coarse, b->coef, b->pt, b->pn};
     return r;
+}
+
+/* forward of level j from flat M^j in b->fine (split first, as the transform does) */
+static int fwd(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_lift_params *p, bufs *b,
+               srs_lift_stats *st)
+{
+    int rc = srs_lift_split(ctx, m, j, b->fine, b->coarse, b->coef);
+    srs_lift_bufs fb = lb(b);
+    return rc ? rc : srs_lift_forward(ctx, m, j, p, &fb, st);
 }
 
 static const char *all_meshes[] = {"tetra", "octa", "icosa", "torus", "genus2", "disk2", "fan7",
@@ -129,7 +137,9 @@ static void test_params_pack(void)
     CHECK(srs_lift_plain(&p));
     srs_lift_params_pack(&p, a);
     CHECK(srs_lift_params_unpack(ctx, 1, a, SRS_LIFT_NPARAMS, &q) == SRS_OK);
-    CHECK(memcmp(&p, &q, sizeof p) == 0);
+    CHECK(p.scheme == q.scheme && p.gamma == q.gamma && p.alpha_n.a == q.alpha_n.a &&
+          p.alpha_n.b == q.alpha_n.b && p.alpha_n.c == q.alpha_n.c && p.alpha_t.a == q.alpha_t.a &&
+          p.alpha_t.b == q.alpha_t.b && p.alpha_t.c == q.alpha_t.c);
     p.scheme = SRS_SCHEME_OPTIMIZED;
     p.alpha_t.b = 0.2;
     CHECK(!srs_lift_plain(&p));
@@ -193,10 +203,9 @@ static void roundtrip(const srs_lift_params *p, double tol)
             uint64_t vf = srs_level_vertex_count(&me.m, j), vc = srs_level_vertex_count(&me.m, j - 1);
             double *x = rand_level(&me.m, j);
             memcpy(b.fine, x, vf * 24);
-            srs_lift_bufs fb = lb(&b), ib = lb(&c);
-            int rc = srs_lift_forward(ctx, &me.m, j, p, &fb, NULL);
+            srs_lift_bufs ib = lb(&c);
+            int rc = fwd(ctx, &me.m, j, p, &b, NULL);
             CHECK_MSG(rc == SRS_OK, "%s: %s", me.name, srs_ctx_message(ctx));
-            CHECK(memcmp(b.fine, x, vf * 24) == 0); /* input untouched */
             memcpy(c.coarse, b.coarse, vc * 24);
             memcpy(c.coef, b.coef, srs_level_new_count(&me.m, j) * 24);
             rc = srs_lift_inverse(ctx, &me.m, j, p, &ib, NULL);
@@ -208,7 +217,7 @@ static void roundtrip(const srs_lift_params *p, double tol)
             double derr = 0;
             for (uint64_t i = 0; i < srs_level_new_count(&me.m, j); i++)
                 for (int k = 0; k < 3; k++) {
-                    double e = fabs(c.detail[3 * ids[i] + k] - b.detail[3 * ids[i] + k]);
+                    double e = fabs(c.coef[3 * i + k] - b.fine[3 * ids[i] + k]);
                     if (e > derr || e != e) derr = e;
                 }
             CHECK_MSG(derr <= 1e-13, "%s level %u: detail error %g", me.name, j, derr);
@@ -259,14 +268,13 @@ static void test_frame_coefficients(void)
         srs_lift_params p = srs_lift_classical(), q = p;
         q.scheme = SRS_SCHEME_OPTIMIZED;
         q.alpha_t = (srs_bfly_weights){0.45, 0.2, -0.075};
-        srs_lift_bufs fb = lb(&b), fc = lb(&c);
-        CHECK(srs_lift_forward(ctx, &me.m, j, &p, &fb, NULL) == SRS_OK);
-        CHECK(srs_lift_forward(ctx, &me.m, j, &q, &fc, NULL) == SRS_OK);
+        CHECK(fwd(ctx, &me.m, j, &p, &b, NULL) == SRS_OK);
+        CHECK(fwd(ctx, &me.m, j, &q, &c, NULL) == SRS_OK);
         uint64_t *ids = file_ids(&me.m, j);
         double e1 = 0;
         uint64_t same_t = 0;
         for (uint64_t i = 0; i < cnt; i++) {
-            const double *d = b.detail + 3 * ids[i], *cp = b.coef + 3 * i, *cq = c.coef + 3 * i;
+            const double *d = b.fine + 3 * ids[i], *cp = b.coef + 3 * i, *cq = c.coef + 3 * i;
             double nd = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
             double nc = sqrt(cp[0] * cp[0] + cp[1] * cp[1] + cp[2] * cp[2]);
             if (fabs(nd - nc) > e1) e1 = fabs(nd - nc);
@@ -295,7 +303,7 @@ static void test_frame_coefficients(void)
             srs_frame fr;
             srs_frame_compute(c.coarse + 3 * pe[0], c.coarse + 3 * pe[1], c.coarse + 3 * pe[2],
                               pe[3] == UINT64_MAX ? NULL : c.coarse + 3 * pe[3], &fr);
-            const double *d = c.detail + 3 * ids[i];
+            const double *d = c.fine + 3 * ids[i];
             double t[3];
             for (int a = 0; a < 3; a++) t[a] = d[a] - (pt[3 * ids[i] + a] - pn[3 * ids[i] + a]);
             double want[3] = {fr.t1[0] * t[0] + fr.t1[1] * t[1] + fr.t1[2] * t[2],
@@ -368,8 +376,7 @@ static void test_mean_torus(void)
         double *x = rand_level(&me.m, j);
         memcpy(b.fine, x, vf * 24);
         srs_lift_params p = srs_lift_classical();
-        srs_lift_bufs fb = lb(&b);
-        CHECK(srs_lift_forward(ctx, &me.m, j, &p, &fb, NULL) == SRS_OK);
+        CHECK(fwd(ctx, &me.m, j, &p, &b, NULL) == SRS_OK);
         for (int c = 0; c < 3; c++) {
             double sf = 0, sc = 0;
             for (uint64_t i = 0; i < vf; i++) sf += x[3 * i + c];
@@ -388,8 +395,7 @@ static void test_mean_torus(void)
     uint64_t vf = srs_level_vertex_count(&ic.m, 2), vc = srs_level_vertex_count(&ic.m, 1);
     memcpy(b.fine, x, vf * 24);
     srs_lift_params p = srs_lift_classical();
-    srs_lift_bufs fb = lb(&b);
-    CHECK(srs_lift_forward(ctx, &ic.m, 2, &p, &fb, NULL) == SRS_OK);
+    CHECK(fwd(ctx, &ic.m, 2, &p, &b, NULL) == SRS_OK);
     double sf = 0, sc = 0;
     for (uint64_t i = 0; i < vf; i++) sf += x[3 * i];
     for (uint64_t i = 0; i < vc; i++) sc += b.coarse[3 * i] / 2;
@@ -416,8 +422,7 @@ static void test_subdivided_zero(void)
             srs_bfly_weights w = SRS_BFLY_CLASSICAL;
             CHECK(srs_butterfly_subdivide(ctx, &me.m, j, &w, e, b.fine, 0, me.m.nf) == SRS_OK);
             srs_lift_params p = srs_lift_classical();
-            srs_lift_bufs fb = lb(&b);
-            CHECK(srs_lift_forward(ctx, &me.m, j, &p, &fb, NULL) == SRS_OK);
+            CHECK(fwd(ctx, &me.m, j, &p, &b, NULL) == SRS_OK);
             uint64_t cnt = srs_level_new_count(&me.m, j), nz = 0;
             for (uint64_t i = 0; i < 3 * cnt; i++) nz += b.coef[i] != 0;
             CHECK_MSG(nz == 0, "%s level %u: %llu non-zero coefficients", me.name, j,
@@ -456,7 +461,7 @@ static void test_threads_identical(void)
             srs_ctx_set_threads(ctx, t);
             srs_lift_bufs fb = lb(&b);
             srs_lift_stats st;
-            CHECK(srs_lift_forward(ctx, &me.m, j, &p, &fb, &st) == SRS_OK);
+            CHECK(fwd(ctx, &me.m, j, &p, &b, &st) == SRS_OK);
             CHECK(st.odd == cnt);
             if (t == 1) { ref = b; continue; }
             CHECK_MSG(memcmp(b.coarse, ref.coarse, vc * 24) == 0, "%s T=%d coarse", me.name, t);

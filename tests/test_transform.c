@@ -170,6 +170,16 @@ static void test_roundtrip(void)
         CHECK_MSG(e <= 1e-12, "%s: error %g of the diagonal", bases[i], e);
         mem_free(&a), mem_free(&w), mem_free(&b);
     }
+    /* 0 and 1 levels: the base alone, one lifting step */
+    for (unsigned levels = 0; levels <= 1; levels++) {
+        membuf a = {0}, w = {0}, b = {0};
+        int rc = gen_mem(ctx, "icosahedron", levels, SRS_REFINE_LINEAR, 0, &a);
+        if (!rc) rc = forward_mem(ctx, &a, NULL, &w);
+        if (!rc) rc = inverse_mem(ctx, &w, NULL, &b);
+        CHECK_MSG(rc == SRS_OK, "%u levels: %s", levels, srs_ctx_message(ctx));
+        CHECK(rel_error(ctx, &a, &b) <= 1e-12);
+        mem_free(&a), mem_free(&w), mem_free(&b);
+    }
     srs_ctx_free(ctx);
 }
 

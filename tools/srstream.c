@@ -15,12 +15,14 @@ int cmd_info(int argc, char **argv);
 int cmd_import(int argc, char **argv);
 int cmd_export(int argc, char **argv);
 int cmd_gen(int argc, char **argv);
+int cmd_dist(int argc, char **argv);
 
 static const cli_command commands[] = {
     {"import", cmd_import, "flat OBJ/PLY/OFF mesh -> .srm (recovers the levels)"},
     {"export", cmd_export, "one level of a .srm -> OBJ/PLY/OFF"},
     {"info", cmd_info, "counts, topology, block layout of a .srm/.srw file"},
     {"gen", cmd_gen, "generate a deterministic semi-regular mesh (.srm)"},
+    {"dist", cmd_dist, "surface distance (RMS, mean, Hausdorff) and PSNR of two meshes"},
 };
 static const size_t n_commands = sizeof commands / sizeof commands[0];
 

@@ -1,0 +1,62 @@
+/*
+ * fuzz_decode.c -- the progressive decoder (srs_codec_decode, codec.h) on
+ * untrusted .srz bytes. Properties checked beyond "no crash, no leak":
+ *  - on failure the coefficient set is empty;
+ *  - on success every coefficient is finite and the set has the announced
+ *    levels; and, since any prefix of a stream must decode, the first half
+ *    of a stream that decoded either decodes too (as a prefix, unless it
+ *    still holds the whole coefficient stream) or fails only because it
+ *    ends inside the header or base mesh (SRS_E_TRUNCATED);
+ *  - a decoded set writes as a .srw (srs_coefset_write).
+ */
+#include "fuzz.h"
+#include "codec.h"
+
+#include <string.h>
+
+static void check_set(srs_ctx *ctx, const srs_coefset *cs)
+{
+    FZ_ASSERT(cs->levels <= srs_ctx_limits(ctx).max_levels);
+    for (unsigned l = 1; l <= cs->levels; l++) {
+        uint64_t n = 3 * srs_level_new_count(&cs->base, l);
+        FZ_ASSERT(cs->coef[l] != NULL);
+        for (uint64_t i = 0; i < n; i++) FZ_ASSERT(isfinite(cs->coef[l][i]));
+    }
+}
+
+static int empty_set(const srs_coefset *cs)
+{
+    for (unsigned l = 0; l <= SRS_CONTAINER_MAX_LEVELS; l++)
+        if (cs->coef[l]) return 0;
+    return cs->base.nf == 0 && cs->base.fv == NULL;
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    srs_ctx *ctx = fz_ctx(1u << 18);
+    srs_decode_opts o = {0};
+    srs_decode_report rep;
+    srs_coefset cs;
+    memset(&cs, 0, sizeof cs);
+    int rc = srs_codec_decode(ctx, data, size, &o, &cs, &rep);
+    if (rc != SRS_OK) {
+        FZ_ASSERT(empty_set(&cs));
+        FZ_ASSERT(srs_ctx_error(ctx) == rc && srs_ctx_message(ctx)[0]);
+    } else {
+        check_set(ctx, &cs);
+        uint64_t bytes = 0;
+        FZ_ASSERT(srs_coefset_write(ctx, &cs, cs.levels, fz_null_sink(&bytes)) == SRS_OK);
+        srs_coefset half;
+        memset(&half, 0, sizeof half);
+        int rc2 = srs_codec_decode(ctx, data, size / 2, &o, &half, &rep);
+        FZ_ASSERT(rc2 == SRS_OK || rc2 == SRS_E_TRUNCATED);
+        if (rc2 == SRS_OK) {
+            check_set(ctx, &half);
+            FZ_ASSERT(half.levels == cs.levels);
+        }
+        srs_coefset_free(ctx, &half);
+    }
+    srs_coefset_free(ctx, &cs);
+    srs_ctx_free(ctx);
+    return 0;
+}

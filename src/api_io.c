@@ -1,0 +1,465 @@
+/* api_io.c -- public input/output descriptors: bytes, containers and sinks. */
+#include "api_io.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+enum { IO_CHUNK = 1 << 16 };
+
+/* ---- constructors --------------------------------------------------------- */
+
+srs_input srs_input_path(const char *path)
+{
+    srs_input in;
+    memset(&in, 0, sizeof in);
+    in.type = SRS_INPUT_PATH;
+    in.path = path;
+    in.fd = -1;
+    return in;
+}
+
+srs_input srs_input_fd(int fd)
+{
+    srs_input in = srs_input_path(NULL);
+    in.type = SRS_INPUT_FD;
+    in.fd = fd;
+    return in;
+}
+
+srs_input srs_input_memory(const void *data, size_t size)
+{
+    srs_input in = srs_input_path(NULL);
+    in.type = SRS_INPUT_MEMORY;
+    in.data = data;
+    in.size = size;
+    return in;
+}
+
+srs_input srs_input_callbacks(int64_t (*read_fn)(void *opaque, void *buf, size_t len),
+                              int (*seek_fn)(void *opaque, uint64_t offset), void *opaque)
+{
+    srs_input in = srs_input_path(NULL);
+    in.type = SRS_INPUT_CALLBACK;
+    in.read = read_fn;
+    in.seek = seek_fn;
+    in.opaque = opaque;
+    return in;
+}
+
+srs_output srs_output_path(const char *path)
+{
+    srs_output out;
+    memset(&out, 0, sizeof out);
+    out.type = SRS_OUTPUT_PATH;
+    out.path = path;
+    out.fd = -1;
+    return out;
+}
+
+srs_output srs_output_fd(int fd)
+{
+    srs_output out = srs_output_path(NULL);
+    out.type = SRS_OUTPUT_FD;
+    out.fd = fd;
+    return out;
+}
+
+srs_output srs_output_buffer(void *buffer, size_t capacity)
+{
+    srs_output out = srs_output_path(NULL);
+    out.type = SRS_OUTPUT_BUFFER;
+    out.buffer = buffer;
+    out.capacity = capacity;
+    return out;
+}
+
+srs_output srs_output_dynamic(void)
+{
+    srs_output out = srs_output_path(NULL);
+    out.type = SRS_OUTPUT_DYNAMIC;
+    return out;
+}
+
+srs_output srs_output_callback(int (*write_fn)(void *opaque, const void *buf, size_t len),
+                               void *opaque)
+{
+    srs_output out = srs_output_path(NULL);
+    out.type = SRS_OUTPUT_CALLBACK;
+    out.write = write_fn;
+    out.opaque = opaque;
+    return out;
+}
+
+void srs_output_free(srs_ctx *ctx, srs_output *out)
+{
+    if (!ctx || !out || out->type != SRS_OUTPUT_DYNAMIC) return;
+    srs_free(ctx, out->data);
+    out->data = NULL;
+    out->size = 0;
+    out->data_capacity = 0;
+}
+
+/* ---- validation ----------------------------------------------------------- */
+
+const char *srs_input_name(const srs_input *in, char buf[32])
+{
+    switch (in->type) {
+    case SRS_INPUT_PATH: return in->path;
+    case SRS_INPUT_FD: snprintf(buf, 32, "<fd %d>", in->fd); return buf;
+    case SRS_INPUT_MEMORY: return "<memory>";
+    default: return "<callback>";
+    }
+}
+
+int srs_input_check(srs_ctx *ctx, const srs_input *in)
+{
+    if (!in) return srs_fail(ctx, SRS_E_ARG, "input descriptor is NULL");
+    switch (in->type) {
+    case SRS_INPUT_PATH:
+        if (!in->path || !in->path[0]) return srs_fail(ctx, SRS_E_ARG, "input path is NULL or empty");
+        return SRS_OK;
+    case SRS_INPUT_FD:
+        if (in->fd < 0) return srs_fail(ctx, SRS_E_ARG, "input fd %d is negative", in->fd);
+        return SRS_OK;
+    case SRS_INPUT_MEMORY:
+        if (!in->data && in->size) return srs_fail(ctx, SRS_E_ARG, "input memory is NULL with size %zu", in->size);
+        return SRS_OK;
+    case SRS_INPUT_CALLBACK:
+        if (!in->read) return srs_fail(ctx, SRS_E_ARG, "input callback descriptor has no read function");
+        return SRS_OK;
+    default:
+        return srs_fail(ctx, SRS_E_ARG, "input descriptor has unknown type %d (use srs_input_*())", (int)in->type);
+    }
+}
+
+int srs_output_check(srs_ctx *ctx, const srs_output *out)
+{
+    if (!out) return srs_fail(ctx, SRS_E_ARG, "output descriptor is NULL");
+    switch (out->type) {
+    case SRS_OUTPUT_PATH:
+        if (!out->path || !out->path[0]) return srs_fail(ctx, SRS_E_ARG, "output path is NULL or empty");
+        return SRS_OK;
+    case SRS_OUTPUT_FD:
+        if (out->fd < 0) return srs_fail(ctx, SRS_E_ARG, "output fd %d is negative", out->fd);
+        return SRS_OK;
+    case SRS_OUTPUT_BUFFER:
+        if (!out->buffer && out->capacity)
+            return srs_fail(ctx, SRS_E_ARG, "output buffer is NULL with capacity %zu", out->capacity);
+        return SRS_OK;
+    case SRS_OUTPUT_DYNAMIC:
+        if (out->data)
+            return srs_fail(ctx, SRS_E_ARG, "dynamic output still holds %zu bytes: srs_output_free() it first", out->size);
+        return SRS_OK;
+    case SRS_OUTPUT_CALLBACK:
+        if (!out->write) return srs_fail(ctx, SRS_E_ARG, "output callback descriptor has no write function");
+        return SRS_OK;
+    default:
+        return srs_fail(ctx, SRS_E_ARG, "output descriptor has unknown type %d (use srs_output_*())", (int)out->type);
+    }
+}
+
+/* ---- reading -------------------------------------------------------------- */
+
+/* Both kinds of sequential source behind one signature: bytes read, 0 at
+ * the end, negative on error (errno set for fds). */
+typedef int64_t (*reader_fn)(void *opaque, void *buf, size_t len);
+
+static int64_t fd_reader(void *opaque, void *buf, size_t len)
+{
+    int fd = *(const int *)opaque;
+    for (;;) {
+        ssize_t k = read(fd, buf, len);
+        if (k >= 0 || errno != EINTR) return (int64_t)k;
+    }
+}
+
+static int read_failed(srs_ctx *ctx, const srs_input *in, int64_t k, uint64_t at)
+{
+    char nb[32];
+    if (in->type == SRS_INPUT_CALLBACK)
+        return srs_fail(ctx, SRS_E_IO, "input read callback failed (returned %lld) at byte %llu",
+                        (long long)k, (unsigned long long)at);
+    return srs_fail(ctx, SRS_E_IO, "%s: read failed at byte %llu: %s", srs_input_name(in, nb),
+                    (unsigned long long)at, strerror(errno));
+}
+
+static int rewind_callback(srs_ctx *ctx, const srs_input *in)
+{
+    if (in->type != SRS_INPUT_CALLBACK || !in->seek) return SRS_OK;
+    if (in->seek(in->opaque, 0) != 0)
+        return srs_fail(ctx, SRS_E_IO, "input seek callback failed (to offset 0)");
+    return SRS_OK;
+}
+
+/* Reads to the end into a buffer grown by doubling. */
+static int read_all(srs_ctx *ctx, const srs_input *in, reader_fn rd, void *opaque, srs_in_bytes *b)
+{
+    size_t cap = IO_CHUNK, len = 0;
+    unsigned char *buf = srs_malloc(ctx, cap);
+    if (!buf) return SRS_E_NOMEM;
+    for (;;) {
+        if (len == cap) {
+            if (cap > SIZE_MAX / 2) { srs_free(ctx, buf); return srs_fail(ctx, SRS_E_LIMIT, "input larger than memory can hold"); }
+            unsigned char *nb = srs_realloc(ctx, buf, len, cap * 2);
+            if (!nb) { srs_free(ctx, buf); return SRS_E_NOMEM; }
+            buf = nb;
+            cap *= 2;
+        }
+        int64_t k = rd(opaque, buf + len, cap - len);
+        if (k < 0 || (uint64_t)k > cap - len) {
+            srs_free(ctx, buf);
+            return read_failed(ctx, in, k, len);
+        }
+        if (k == 0) break;
+        len += (size_t)k;
+    }
+    b->data = b->heap = buf;
+    b->len = len;
+    return SRS_OK;
+}
+
+/* A regular file is mapped whole (as container opening does); anything else
+ * is read from its current position. */
+static int load_fd(srs_ctx *ctx, const srs_input *in, int fd, srs_in_bytes *b)
+{
+    char nb[32];
+    struct stat st;
+    if (fstat(fd, &st) != 0)
+        return srs_fail(ctx, SRS_E_IO, "%s: cannot stat: %s", srs_input_name(in, nb), strerror(errno));
+    if (!S_ISREG(st.st_mode)) return read_all(ctx, in, fd_reader, &fd, b);
+    if ((uint64_t)st.st_size > SIZE_MAX)
+        return srs_fail(ctx, SRS_E_LIMIT, "%s: too large to map", srs_input_name(in, nb));
+    if (st.st_size == 0) {
+        b->data = "";
+        return SRS_OK;
+    }
+    void *p = mmap(NULL, (size_t)st.st_size, PROT_READ, MAP_PRIVATE, fd, 0);
+    if (p == MAP_FAILED)
+        return srs_fail(ctx, SRS_E_IO, "%s: cannot map: %s", srs_input_name(in, nb), strerror(errno));
+    b->data = b->map = p;
+    b->len = (size_t)st.st_size;
+    return SRS_OK;
+}
+
+int srs_in_bytes_load(srs_ctx *ctx, const srs_input *in, srs_in_bytes *b)
+{
+    memset(b, 0, sizeof *b);
+    switch (in->type) {
+    case SRS_INPUT_PATH: {
+        int fd = open(in->path, O_RDONLY | O_CLOEXEC);
+        if (fd < 0) return srs_fail(ctx, SRS_E_IO, "cannot open '%s': %s", in->path, strerror(errno));
+        int rc = load_fd(ctx, in, fd, b);
+        close(fd);
+        return rc;
+    }
+    case SRS_INPUT_FD: return load_fd(ctx, in, in->fd, b);
+    case SRS_INPUT_MEMORY:
+        b->data = in->size ? in->data : "";
+        b->len = in->size;
+        return SRS_OK;
+    default: {
+        int rc = rewind_callback(ctx, in);
+        return rc ? rc : read_all(ctx, in, in->read, in->opaque, b);
+    }
+    }
+}
+
+void srs_in_bytes_release(srs_ctx *ctx, srs_in_bytes *b)
+{
+    if (b->map) munmap(b->map, b->len);
+    srs_free(ctx, b->heap);
+    memset(b, 0, sizeof *b);
+}
+
+/* ---- containers from memory and callbacks --------------------------------- */
+
+/* An unlinked read-write file in $TMPDIR, or -1 with a message. */
+static int temp_fd(srs_ctx *ctx)
+{
+    const char *dir = getenv("TMPDIR");
+    if (!dir || !*dir) dir = "/tmp";
+#ifdef O_TMPFILE
+    int fd = open(dir, O_TMPFILE | O_RDWR | O_EXCL | O_CLOEXEC, 0600);
+    if (fd >= 0) return fd;
+#endif
+    char path[4096];
+    if ((size_t)snprintf(path, sizeof path, "%s/srstream-input-XXXXXX", dir) >= sizeof path) {
+        srs_fail(ctx, SRS_E_IO, "TMPDIR path too long");
+        return -1;
+    }
+    int t = mkstemp(path);
+    if (t < 0) {
+        srs_fail(ctx, SRS_E_IO, "cannot create a temporary file in '%s': %s", dir, strerror(errno));
+        return -1;
+    }
+    unlink(path);
+    return t;
+}
+
+static int write_fd_all(srs_ctx *ctx, int fd, const void *data, size_t len)
+{
+    srs_fd_sink s = {ctx, fd, 0};
+    return srs_fd_sink_write(&s, data, len);
+}
+
+/* Copies the input (or the bytes already loaded) into a temporary file and
+ * opens that: containers are mapped, so they need a file. */
+static int open_spooled(srs_ctx *ctx, const srs_input *in, const void *data, size_t len,
+                        srs_file **out)
+{
+    int fd = temp_fd(ctx);
+    if (fd < 0) return srs_ctx_error(ctx);
+    int rc = SRS_OK;
+    if (data) {
+        rc = write_fd_all(ctx, fd, data, len);
+    } else {
+        unsigned char *buf = srs_malloc(ctx, IO_CHUNK);
+        rc = buf ? rewind_callback(ctx, in) : SRS_E_NOMEM;
+        for (uint64_t at = 0; !rc;) {
+            int64_t k = in->read(in->opaque, buf, IO_CHUNK);
+            if (k < 0 || k > IO_CHUNK) rc = read_failed(ctx, in, k, at);
+            else if (k == 0) break;
+            else rc = write_fd_all(ctx, fd, buf, (size_t)k);
+            at += (uint64_t)(k > 0 ? k : 0);
+        }
+        srs_free(ctx, buf);
+    }
+    if (!rc) rc = srs_file_open_fd(ctx, fd, out);
+    close(fd); /* the mapping keeps the unlinked file alive */
+    return rc;
+}
+
+int srs_in_open_file(srs_ctx *ctx, const srs_input *in, const srs_in_bytes *have, srs_file **out)
+{
+    *out = NULL;
+    switch (in->type) {
+    case SRS_INPUT_PATH: return srs_file_open_path(ctx, in->path, out);
+    case SRS_INPUT_FD:
+        /* a pipe already drained into `have` cannot be read again */
+        if (have && have->heap) return open_spooled(ctx, in, have->data, have->len, out);
+        return srs_file_open_fd(ctx, in->fd, out);
+    case SRS_INPUT_MEMORY: return open_spooled(ctx, in, in->size ? in->data : "", in->size, out);
+    default:
+        if (have) return open_spooled(ctx, in, have->data, have->len, out);
+        return open_spooled(ctx, in, NULL, 0, out);
+    }
+}
+
+/* ---- outputs -------------------------------------------------------------- */
+
+static int out_write(void *opaque, const void *buf, size_t len)
+{
+    srs_out_state *st = opaque;
+    srs_output *o = st->out;
+    if (len > SIZE_MAX - o->size) return srs_fail(st->ctx, SRS_E_LIMIT, "output larger than memory can address");
+    switch (o->type) {
+    case SRS_OUTPUT_PATH:
+    case SRS_OUTPUT_FD: {
+        int rc = write_fd_all(st->ctx, st->fd, buf, len);
+        if (rc) {
+            char why[sizeof st->ctx->msg];
+            memcpy(why, st->ctx->msg, sizeof why);
+            return srs_fail(st->ctx, rc, "%s: %s (after %zu bytes of output)",
+                            o->type == SRS_OUTPUT_PATH ? o->path : "output fd", why, o->size);
+        }
+        break;
+    }
+    case SRS_OUTPUT_BUFFER:
+        if (len > o->capacity - o->size)
+            return srs_fail(st->ctx, SRS_E_LIMIT, "output needs more than the caller's buffer of %zu bytes",
+                            o->capacity);
+        memcpy((unsigned char *)o->buffer + o->size, buf, len);
+        break;
+    case SRS_OUTPUT_DYNAMIC:
+        if (len > o->data_capacity - o->size) {
+            size_t cap = o->data_capacity ? o->data_capacity : IO_CHUNK;
+            while (cap - o->size < len) {
+                if (cap > SIZE_MAX / 2) return srs_fail(st->ctx, SRS_E_LIMIT, "output larger than memory can hold");
+                cap *= 2;
+            }
+            void *p = srs_realloc(st->ctx, o->data, o->size, cap);
+            if (!p) return SRS_E_NOMEM;
+            o->data = p;
+            o->data_capacity = cap;
+        }
+        memcpy((unsigned char *)o->data + o->size, buf, len);
+        break;
+    default: {
+        int r = o->write(o->opaque, buf, len);
+        if (r != 0)
+            return srs_fail(st->ctx, SRS_E_IO, "output write callback failed (returned %d) after %zu bytes",
+                            r, o->size);
+    }
+    }
+    o->size += len;
+    return SRS_OK;
+}
+
+/* "<path>.tmp-<random>", created exclusively with mode 0666 so that the
+ * umask applies (umask() itself cannot be read thread-safely). */
+static int open_temp_output(srs_ctx *ctx, srs_out_state *st)
+{
+    const char *path = st->out->path;
+    size_t n = strlen(path);
+    st->tmp = srs_malloc(ctx, n + 32);
+    if (!st->tmp) return SRS_E_NOMEM;
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    uint64_t x = (uint64_t)ts.tv_nsec ^ ((uint64_t)ts.tv_sec << 32) ^ (uint64_t)(uintptr_t)st ^
+                 ((uint64_t)getpid() << 16);
+    for (int tries = 0; tries < 100; tries++) {
+        x += 0x9e3779b97f4a7c15ull;
+        uint64_t z = (x ^ (x >> 31)) * 0xbf58476d1ce4e5b9ull;
+        snprintf(st->tmp, n + 32, "%s.tmp-%012llx", path, (unsigned long long)(z >> 16));
+        st->fd = open(st->tmp, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        if (st->fd >= 0) return SRS_OK;
+        if (errno != EEXIST) break;
+    }
+    int e = errno;
+    srs_free(ctx, st->tmp);
+    st->tmp = NULL;
+    return srs_fail(ctx, SRS_E_IO, "cannot create '%s': %s", path, strerror(e));
+}
+
+int srs_out_begin(srs_ctx *ctx, srs_output *out, srs_out_state *st, srs_sink *sink)
+{
+    memset(st, 0, sizeof *st);
+    st->ctx = ctx;
+    st->out = out;
+    st->fd = -1;
+    int rc = srs_output_check(ctx, out);
+    if (rc) return rc;
+    out->size = 0;
+    if (out->type == SRS_OUTPUT_FD) st->fd = out->fd;
+    if (out->type == SRS_OUTPUT_PATH && (rc = open_temp_output(ctx, st))) return rc;
+    sink->write = out_write;
+    sink->opaque = st;
+    return SRS_OK;
+}
+
+int srs_out_end(srs_out_state *st, int rc)
+{
+    srs_output *o = st->out;
+    if (!o) return rc;
+    if (o->type == SRS_OUTPUT_PATH && st->tmp) {
+        if (!rc && fsync(st->fd) != 0 && errno != EINVAL)
+            rc = srs_fail(st->ctx, SRS_E_IO, "cannot write '%s': %s", o->path, strerror(errno));
+        if (close(st->fd) != 0 && !rc)
+            rc = srs_fail(st->ctx, SRS_E_IO, "cannot write '%s': %s", o->path, strerror(errno));
+        if (!rc && rename(st->tmp, o->path) != 0)
+            rc = srs_fail(st->ctx, SRS_E_IO, "cannot rename '%s' to '%s': %s", st->tmp, o->path, strerror(errno));
+        if (rc) unlink(st->tmp);
+        srs_free(st->ctx, st->tmp);
+        st->tmp = NULL;
+    }
+    if (rc && o->type == SRS_OUTPUT_DYNAMIC) srs_output_free(st->ctx, o);
+    st->out = NULL;
+    return rc;
+}

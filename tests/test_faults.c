@@ -1,0 +1,505 @@
+/*
+ * test_faults.c -- fault injection (docs/ROBUSTNESS.md). For each operation
+ * (import, export, gen, container open/read/verify, spooled open, forward
+ * and inverse transform) the loops make the Nth allocation fail, for
+ * N = 1, 2, ... (once alone, once with every later allocation failing too),
+ * then the Nth sink write. Every failing run must return the injected error
+ * (SRS_E_NOMEM / SRS_E_IO) with the context naming it, leave no live
+ * allocation once its handles are freed, and leave no complete output (what
+ * reached the sink is a strict prefix of the fault-free output, and a
+ * container prefix does not open); the first N past the last call must
+ * succeed with output equal to the fault-free run. The OS-level tests make
+ * the library's own files fail: $TMPDIR removed, RLIMIT_FSIZE, /dev/full,
+ * a closed pipe, unreadable descriptors.
+ */
+#include "testutil.h"
+#include "faults.h"
+#include "convert.h"
+#include "gen.h"
+#include "transform.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+enum { OUT_NONE, OUT_CONTAINER, OUT_BYTES };
+enum { MAX_CALLS = 200000 };
+
+/* An operation under test: does all its work (open, run, free) on ctx. */
+typedef struct {
+    const char *name;
+    int (*run)(srs_ctx *ctx, srs_sink sink, const void *arg);
+    const void *arg;
+    int out; /* OUT_*: what the sink receives */
+} fault_op;
+
+/* ---- fixture: fault-free inputs, made once ------------------------------ */
+
+typedef struct {
+    unsigned char *data;
+    size_t len;
+} blob;
+
+static struct {
+    blob obj;   /* OBJ export of a generated mesh */
+    blob srm;   /* its import, with the original-index section */
+    blob srmz;  /* a zstd-compressed generated .srm */
+    blob srw;   /* forward transform of srm */
+} fx;
+
+static int fd_of(const blob *b)
+{
+    int fd = memfd_create("srs-faults", MFD_CLOEXEC);
+    if (fd < 0) return -1;
+    for (size_t at = 0; at < b->len;) {
+        ssize_t k = write(fd, b->data + at, b->len - at);
+        if (k <= 0) { close(fd); return -1; }
+        at += (size_t)k;
+    }
+    return fd;
+}
+
+static int open_blob(srs_ctx *ctx, const blob *b, srs_file **f)
+{
+    int fd = fd_of(b);
+    if (fd < 0) return srs_fail(ctx, SRS_E_IO, "memfd: %s", strerror(errno));
+    int rc = srs_file_open_fd(ctx, fd, f);
+    close(fd);
+    return rc;
+}
+
+/* Runs op once without faults into *out (malloc'd). */
+static int reference(const fault_op *op, blob *out)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    tu_membuf m = {NULL, 0, 0};
+    int rc = op->run(ctx, tu_membuf_sink(&m), op->arg);
+    if (rc) printf("  reference run of %s failed: %s\n", op->name, srs_ctx_message(ctx));
+    srs_ctx_free(ctx);
+    out->data = m.data;
+    out->len = m.len;
+    return rc;
+}
+
+/* ---- operations ---------------------------------------------------------- */
+
+static int op_gen(srs_ctx *ctx, srs_sink sink, const void *arg)
+{
+    const srs_gen_params *p = arg;
+    return srs_gen_write(ctx, p, sink);
+}
+
+static int op_import(srs_ctx *ctx, srs_sink sink, const void *arg)
+{
+    const srs_import_opts *o = arg;
+    srs_flatmesh m;
+    int rc = srs_mesh_parse(ctx, fx.obj.data, fx.obj.len, SRS_FMT_OBJ, &m);
+    if (!rc) rc = srs_import_flatmesh(ctx, &m, o, sink, NULL);
+    srs_flatmesh_free(ctx, &m);
+    return rc;
+}
+
+typedef struct {
+    const blob *in;
+    srs_export_opts eo;
+} export_arg;
+
+static int op_export(srs_ctx *ctx, srs_sink sink, const void *arg)
+{
+    const export_arg *a = arg;
+    srs_file *f;
+    int rc = open_blob(ctx, a->in, &f);
+    if (!rc) rc = srs_export_mesh(ctx, f, &a->eo, sink);
+    srs_file_close(f);
+    return rc;
+}
+
+static int read_all_levels(srs_file *f)
+{
+    const srs_basemesh *m = srs_file_mesh(f);
+    double buf[3 * 256];
+    for (unsigned l = 0; l <= srs_file_desc(f)->levels; l++) {
+        uint64_t n = srs_level_new_count(m, l);
+        for (uint64_t at = 0; at < n; at += 256) {
+            int rc = srs_file_read(f, l, at, n - at < 256 ? n - at : 256, buf);
+            if (rc) return rc;
+        }
+    }
+    return SRS_OK;
+}
+
+static int op_read(srs_ctx *ctx, srs_sink sink, const void *arg)
+{
+    (void)sink;
+    srs_file *f;
+    int rc = open_blob(ctx, arg, &f);
+    if (!rc) rc = read_all_levels(f);
+    if (!rc) rc = srs_file_verify(f);
+    srs_file_close(f);
+    return rc;
+}
+
+static int op_spool(srs_ctx *ctx, srs_sink sink, const void *arg)
+{
+    (void)sink;
+    const blob *b = arg;
+    int fd = tf_pipe_with(b->data, b->len);
+    if (fd < 0) return srs_fail(ctx, SRS_E_IO, "pipe: %s", strerror(errno));
+    srs_file *f;
+    int rc = srs_file_open_fd(ctx, fd, &f);
+    close(fd);
+    if (!rc) rc = read_all_levels(f);
+    if (!rc) rc = srs_file_verify(f);
+    srs_file_close(f);
+    return rc;
+}
+
+typedef struct {
+    const blob *in;
+    int inverse;
+    int force_spill;
+} transform_arg;
+
+static int op_transform(srs_ctx *ctx, srs_sink sink, const void *arg)
+{
+    const transform_arg *a = arg;
+    srs_transform_opts o = srs_transform_defaults();
+    o.force_spill = a->force_spill;
+    srs_file *f;
+    int rc = open_blob(ctx, a->in, &f);
+    if (!rc) rc = a->inverse ? srs_transform_inverse(ctx, f, sink, &o, NULL)
+                             : srs_transform_forward(ctx, f, sink, &o, NULL);
+    srs_file_close(f);
+    return rc;
+}
+
+/* ---- the loops ------------------------------------------------------------ */
+
+/* What a failed run left on the sink is not a complete output. */
+static int incomplete(const fault_op *op, const tu_membuf *got, const blob *ref)
+{
+    if (op->out == OUT_NONE) return got->len == 0;
+    if (got->len >= ref->len || (got->len && memcmp(got->data, ref->data, got->len))) return 0;
+    if (op->out == OUT_CONTAINER && got->len) {
+        srs_ctx *c = srs_ctx_create(NULL);
+        blob b = {got->data, got->len};
+        srs_file *f;
+        int rc = open_blob(c, &b, &f);
+        srs_file_close(f);
+        srs_ctx_free(c);
+        if (rc == SRS_OK) return 0;
+    }
+    return 1;
+}
+
+static int equal_output(const tu_membuf *got, const blob *ref)
+{
+    return got->len == ref->len && (!got->len || !memcmp(got->data, ref->data, got->len));
+}
+
+/* mode 0: allocation fail_at = n alone; 1: n and every later one;
+ * 2: sink write n. Returns the number of runs (call sites + 1). */
+static uint64_t fault_loop(const fault_op *op, const blob *ref, int mode)
+{
+    static const char *modes[] = {"alloc", "alloc-sticky", "write"};
+    tf_alloc a;
+    tf_sink s = {0};
+    tf_alloc_init(&a);
+    uint64_t n;
+    for (n = 1; n <= MAX_CALLS; n++) {
+        srs_ctx *ctx = tf_ctx(&a);
+        if (!ctx) { CHECK(ctx); break; }
+        tf_sink_arm(&s, ctx, mode == 2 ? n : 0);
+        tf_alloc_arm(&a, mode == 2 ? 0 : n, mode == 1);
+        int rc = op->run(ctx, tf_sink_get(&s), op->arg);
+        int injected = mode == 2 ? s.failed : a.failures > 0;
+        int err = srs_ctx_error(ctx);
+        const char *msg = srs_ctx_message(ctx);
+        char m0[80];
+        snprintf(m0, sizeof m0, "%s", msg);
+        tf_alloc_arm(&a, 0, 0);
+        srs_ctx_free(ctx);
+        CHECK_MSG(a.live_blocks == 0 && a.live_bytes == 0, "%s %s N=%llu: %llu blocks (%llu bytes) leaked",
+                  op->name, modes[mode], (unsigned long long)n, (unsigned long long)a.live_blocks,
+                  (unsigned long long)a.live_bytes);
+        if (!injected) {
+            CHECK_MSG(rc == SRS_OK, "%s %s N=%llu: no fault injected but %s (%s)", op->name,
+                      modes[mode], (unsigned long long)n, srs_error_name(rc), m0);
+            CHECK_MSG(equal_output(&s.buf, ref), "%s %s N=%llu: output differs from the fault-free run",
+                      op->name, modes[mode], (unsigned long long)n);
+            break;
+        }
+        int want = mode == 2 ? SRS_E_IO : SRS_E_NOMEM;
+        CHECK_MSG(rc == want && err == rc && m0[0], "%s %s N=%llu: returned %s, ctx %s '%s'", op->name,
+                  modes[mode], (unsigned long long)n, srs_error_name(rc), srs_error_name(err), m0);
+        CHECK_MSG(incomplete(op, &s.buf, ref), "%s %s N=%llu: a failed run left %zu bytes of %zu as output",
+                  op->name, modes[mode], (unsigned long long)n, s.buf.len, ref->len);
+        if (tu_cur_failed) break; /* the first failing N is the one to look at */
+    }
+    CHECK_MSG(n <= MAX_CALLS, "%s: more than %d calls", op->name, MAX_CALLS);
+    tf_sink_done(&s);
+    tf_alloc_done(&a);
+    return n;
+}
+
+/* All three loops over op; prints how many call sites each exercised. */
+static void fault_all(const fault_op *op)
+{
+    blob ref = {NULL, 0};
+    int rc = reference(op, &ref);
+    CHECK_MSG(rc == SRS_OK, "%s: fault-free run failed (%s)", op->name, srs_error_name(rc));
+    if (rc) { free(ref.data); return; }
+    uint64_t n0 = fault_loop(op, &ref, 0);
+    uint64_t n1 = fault_loop(op, &ref, 1);
+    uint64_t n2 = op->out == OUT_NONE ? 0 : fault_loop(op, &ref, 2);
+    printf("  %s: %llu allocations (%llu sticky runs), %llu sink writes, %zu output bytes\n",
+           op->name, (unsigned long long)(n0 - 1), (unsigned long long)(n1 - 1),
+           (unsigned long long)(n2 ? n2 - 1 : 0), ref.len);
+    free(ref.data);
+}
+
+/* ---- fixture construction ------------------------------------------------ */
+
+static int make_fixture(void)
+{
+    srs_gen_params gp;
+    srs_gen_defaults(&gp);
+    gp.levels = 2;
+    gp.base = "bipyramid:5"; /* irregular vertices: every butterfly rule */
+    fault_op gen = {"gen", op_gen, &gp, OUT_CONTAINER};
+    blob g = {NULL, 0};
+    if (reference(&gen, &g)) return -1;
+    export_arg ea = {&g, {2, SRS_FMT_OBJ, 0, 0}};
+    fault_op ex = {"export", op_export, &ea, OUT_BYTES};
+    int rc = reference(&ex, &fx.obj);
+    free(g.data);
+    if (rc) return -1;
+    srs_import_opts io = {0, 8, 0, 0, 1};
+    fault_op im = {"import", op_import, &io, OUT_CONTAINER};
+    if (reference(&im, &fx.srm)) return -1;
+    gp.base = "torus";
+    gp.zstd_level = 1;
+    gp.faces_per_block = 3;
+    if (reference(&gen, &fx.srmz)) return -1;
+    transform_arg ta = {&fx.srm, 0, 0};
+    fault_op fw = {"forward", op_transform, &ta, OUT_CONTAINER};
+    if (reference(&fw, &fx.srw)) return -1;
+    return 0;
+}
+
+/* ---- tests: allocation and sink faults ----------------------------------- */
+
+static void test_import_faults(void)
+{
+    srs_import_opts plain = {0, 8, 0, 0, 1}, packed = {1, 4, 3, 2, 0};
+    fault_op a = {"import", op_import, &plain, OUT_CONTAINER};
+    fault_op b = {"import-zstd-f32-levels1", op_import, &packed, OUT_CONTAINER};
+    fault_all(&a);
+    fault_all(&b);
+}
+
+static void test_export_faults(void)
+{
+    export_arg orig = {&fx.srm, {2, SRS_FMT_PLY, 0, 1}};
+    export_arg zbin = {&fx.srmz, {2, SRS_FMT_PLY, 1, 0}};
+    export_arg off1 = {&fx.srmz, {1, SRS_FMT_OFF, 0, 0}};
+    fault_op ops[] = {{"export-original-order", op_export, &orig, OUT_BYTES},
+                      {"export-zstd-binary", op_export, &zbin, OUT_BYTES},
+                      {"export-off-level1", op_export, &off1, OUT_BYTES}};
+    for (size_t i = 0; i < sizeof ops / sizeof ops[0]; i++) fault_all(&ops[i]);
+}
+
+static void test_gen_faults(void)
+{
+    srs_gen_params lin, bf;
+    srs_gen_defaults(&lin);
+    lin.levels = 3;
+    lin.zstd_level = 1;
+    srs_gen_defaults(&bf);
+    bf.levels = 2;
+    bf.base = "disk";
+    bf.refine = SRS_REFINE_BUTTERFLY;
+    bf.detail = 1;
+    fault_op a = {"gen-linear-zstd", op_gen, &lin, OUT_CONTAINER};
+    fault_op b = {"gen-butterfly", op_gen, &bf, OUT_CONTAINER};
+    fault_all(&a);
+    fault_all(&b);
+}
+
+static void test_read_faults(void)
+{
+    fault_op a = {"open-read-verify", op_read, &fx.srm, OUT_NONE};
+    fault_op b = {"open-read-verify-zstd", op_read, &fx.srmz, OUT_NONE};
+    fault_op c = {"spool-read-verify", op_spool, &fx.srmz, OUT_NONE};
+    fault_all(&a);
+    fault_all(&b);
+    fault_all(&c);
+}
+
+static void test_transform_faults(void)
+{
+    transform_arg fw = {&fx.srm, 0, 0}, fws = {&fx.srm, 0, 1};
+    transform_arg iv = {&fx.srw, 1, 0}, ivs = {&fx.srw, 1, 1};
+    fault_op ops[] = {{"forward", op_transform, &fw, OUT_CONTAINER},
+                      {"forward-spill", op_transform, &fws, OUT_CONTAINER},
+                      {"inverse", op_transform, &iv, OUT_CONTAINER},
+                      {"inverse-spill", op_transform, &ivs, OUT_CONTAINER}};
+    for (size_t i = 0; i < sizeof ops / sizeof ops[0]; i++) fault_all(&ops[i]);
+}
+
+/* ---- tests: the library's own files fail ----------------------------------- */
+
+/* op under an OS-level fault: an error (not a crash), no leak, no output. */
+static void os_fault(const fault_op *op, const char *what, int want)
+{
+    tf_alloc a;
+    tf_sink s = {0};
+    tf_alloc_init(&a);
+    srs_ctx *ctx = tf_ctx(&a);
+    tf_sink_arm(&s, ctx, 0);
+    int rc = op->run(ctx, tf_sink_get(&s), op->arg);
+    CHECK_MSG(rc == want && srs_ctx_error(ctx) == rc && srs_ctx_message(ctx)[0],
+              "%s with %s: %s '%s' (want %s)", op->name, what, srs_error_name(rc),
+              srs_ctx_message(ctx), srs_error_name(want));
+    srs_ctx_free(ctx);
+    CHECK_MSG(a.live_blocks == 0, "%s with %s: %llu blocks leaked", op->name, what,
+              (unsigned long long)a.live_blocks);
+    if (op->out == OUT_CONTAINER && s.buf.len) {
+        srs_ctx *c = srs_ctx_create(NULL);
+        blob b = {s.buf.data, s.buf.len};
+        srs_file *f;
+        CHECK_MSG(open_blob(c, &b, &f) != SRS_OK, "%s with %s: partial output opens", op->name, what);
+        srs_file_close(f);
+        srs_ctx_free(c);
+    }
+    tf_sink_done(&s);
+    tf_alloc_done(&a);
+}
+
+static void test_tmpdir_removed(void)
+{
+    fault_op spool = {"spool", op_spool, &fx.srm, OUT_NONE};
+    transform_arg fws = {&fx.srm, 0, 1}, ivs = {&fx.srw, 1, 1};
+    fault_op fw = {"forward-spill", op_transform, &fws, OUT_CONTAINER};
+    fault_op iv = {"inverse-spill", op_transform, &ivs, OUT_CONTAINER};
+    tf_tmpdir_gone();
+    os_fault(&spool, "$TMPDIR removed", SRS_E_IO);
+    os_fault(&fw, "$TMPDIR removed", SRS_E_IO);
+    os_fault(&iv, "$TMPDIR removed", SRS_E_IO);
+    tf_tmpdir_restore();
+}
+
+/* Temporary files that cannot grow past k bytes, for k over the sizes the
+ * operation reaches. */
+static void test_file_size_limit(void)
+{
+    fault_op spool = {"spool", op_spool, &fx.srm, OUT_NONE};
+    transform_arg fws = {&fx.srm, 0, 1};
+    fault_op fw = {"forward-spill", op_transform, &fws, OUT_CONTAINER};
+    const uint64_t ks[] = {0, 1, 127, 128, 4096, fx.srm.len / 2, fx.srm.len - 1};
+    for (size_t i = 0; i < sizeof ks / sizeof ks[0]; i++) {
+        char what[64];
+        snprintf(what, sizeof what, "RLIMIT_FSIZE=%llu", (unsigned long long)ks[i]);
+        tf_fsize_limit(ks[i]);
+        os_fault(&spool, what, SRS_E_IO);
+        tf_fsize_unlimit();
+    }
+    tf_fsize_limit(64);
+    os_fault(&fw, "RLIMIT_FSIZE=64", SRS_E_IO);
+    tf_fsize_unlimit();
+    /* once lifted, the same operations succeed */
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    tu_membuf none = {NULL, 0, 0};
+    CHECK(op_spool(ctx, tu_membuf_sink(&none), &fx.srm) == SRS_OK);
+    srs_ctx_free(ctx);
+}
+
+/* The fd sink on a descriptor that refuses data. */
+static void fd_sink_fault(int fd, const char *what)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_fd_sink fs = {ctx, fd, 0};
+    srs_import_opts io = {0, 8, 0, 0, 1};
+    int rc = op_import(ctx, srs_sink_fd(&fs), &io);
+    CHECK_MSG(rc == SRS_E_IO && strstr(srs_ctx_message(ctx), "write"), "import to %s: %s '%s'", what,
+              srs_error_name(rc), srs_ctx_message(ctx));
+    srs_ctx_free(ctx);
+}
+
+static void test_fd_sink_failures(void)
+{
+    int full = open("/dev/full", O_WRONLY | O_CLOEXEC);
+    if (full >= 0) {
+        fd_sink_fault(full, "/dev/full");
+        close(full);
+    }
+    int p[2];
+    CHECK(pipe(p) == 0);
+    close(p[0]);
+    void (*old)(int) = signal(SIGPIPE, SIG_IGN);
+    fd_sink_fault(p[1], "a pipe without reader");
+    signal(SIGPIPE, old);
+    close(p[1]);
+    fd_sink_fault(-1, "a closed descriptor");
+}
+
+static void test_unreadable_inputs(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_file *f = (srs_file *)(uintptr_t)1;
+    /* regular file opened write-only: fstat works, pread fails */
+    char *path = tu_write_temp(fx.srm.data, fx.srm.len, ".srm");
+    CHECK(path);
+    int wfd = path ? open(path, O_WRONLY | O_CLOEXEC) : -1;
+    CHECK(srs_file_open_fd(ctx, wfd, &f) == SRS_E_IO && f == NULL);
+    if (wfd >= 0) close(wfd);
+    /* a pipe's write end: the spool's read fails */
+    int p[2];
+    CHECK(pipe(p) == 0);
+    f = (srs_file *)(uintptr_t)1;
+    CHECK(srs_file_open_fd(ctx, p[1], &f) == SRS_E_IO && f == NULL);
+    close(p[0]);
+    close(p[1]);
+    /* a directory */
+    int dfd = open("/tmp", O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    f = (srs_file *)(uintptr_t)1;
+    CHECK(srs_file_open_fd(ctx, dfd, &f) != SRS_OK && f == NULL);
+    close(dfd);
+    f = (srs_file *)(uintptr_t)1;
+    CHECK(srs_file_open_fd(ctx, -1, &f) == SRS_E_IO && f == NULL);
+    /* a path in a removed directory */
+    char dir[] = "/tmp/srs-gone-XXXXXX";
+    CHECK(mkdtemp(dir) && rmdir(dir) == 0);
+    char gone[64];
+    snprintf(gone, sizeof gone, "%s/x.srm", dir);
+    f = (srs_file *)(uintptr_t)1;
+    CHECK(srs_file_open_path(ctx, gone, &f) == SRS_E_IO && f == NULL);
+    CHECK(strstr(srs_ctx_message(ctx), gone) != NULL);
+    if (path) { unlink(path); free(path); }
+    srs_ctx_free(ctx);
+}
+
+int main(void)
+{
+    if (make_fixture()) {
+        printf("FAIL fixture: could not build the fault-free inputs\n");
+        printf("0 passed, 1 failed, 0 skipped\n");
+        return 1;
+    }
+    RUN(test_import_faults);
+    RUN(test_export_faults);
+    RUN(test_gen_faults);
+    RUN(test_read_faults);
+    RUN(test_transform_faults);
+    RUN(test_tmpdir_removed);
+    RUN(test_file_size_limit);
+    RUN(test_fd_sink_failures);
+    RUN(test_unreadable_inputs);
+    free(fx.obj.data);
+    free(fx.srm.data);
+    free(fx.srmz.data);
+    free(fx.srw.data);
+    return test_summary();
+}
