@@ -140,9 +140,9 @@ int srs_export(srs_ctx *ctx, const srs_input *in, const srs_export_options *opts
 static void gen_params(const srs_generate_options *o, srs_gen_params *p)
 {
     srs_gen_defaults(p);
-    if (o->base || !o->base_positions) {
-        if (o->base) p->base = o->base;
-    } else {
+    if (o->base) {
+        p->base = o->base;
+    } else if (o->base_positions) {
         p->base = NULL;
         p->base_nv = o->base_vertices;
         p->base_nf = o->base_faces;

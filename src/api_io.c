@@ -280,29 +280,6 @@ void srs_in_bytes_release(srs_ctx *ctx, srs_in_bytes *b)
 
 /* ---- containers from memory and callbacks --------------------------------- */
 
-/* An unlinked read-write file in $TMPDIR, or -1 with a message. */
-static int temp_fd(srs_ctx *ctx)
-{
-    const char *dir = getenv("TMPDIR");
-    if (!dir || !*dir) dir = "/tmp";
-#ifdef O_TMPFILE
-    int fd = open(dir, O_TMPFILE | O_RDWR | O_EXCL | O_CLOEXEC, 0600);
-    if (fd >= 0) return fd;
-#endif
-    char path[4096];
-    if ((size_t)snprintf(path, sizeof path, "%s/srstream-input-XXXXXX", dir) >= sizeof path) {
-        srs_fail(ctx, SRS_E_IO, "TMPDIR path too long");
-        return -1;
-    }
-    int t = mkstemp(path);
-    if (t < 0) {
-        srs_fail(ctx, SRS_E_IO, "cannot create a temporary file in '%s': %s", dir, strerror(errno));
-        return -1;
-    }
-    unlink(path);
-    return t;
-}
-
 static int write_fd_all(srs_ctx *ctx, int fd, const void *data, size_t len)
 {
     srs_fd_sink s = {ctx, fd, 0};
@@ -314,7 +291,7 @@ static int write_fd_all(srs_ctx *ctx, int fd, const void *data, size_t len)
 static int open_spooled(srs_ctx *ctx, const srs_input *in, const void *data, size_t len,
                         srs_file **out)
 {
-    int fd = temp_fd(ctx);
+    int fd = srs_temp_fd(ctx);
     if (fd < 0) return srs_ctx_error(ctx);
     int rc = SRS_OK;
     if (data) {
@@ -358,6 +335,7 @@ static int out_write(void *opaque, const void *buf, size_t len)
 {
     srs_out_state *st = opaque;
     srs_output *o = st->out;
+    if (len == 0) return SRS_OK;
     if (len > SIZE_MAX - o->size) return srs_fail(st->ctx, SRS_E_LIMIT, "output larger than memory can address");
     switch (o->type) {
     case SRS_OUTPUT_PATH:

@@ -138,14 +138,18 @@ double srs_closest_on_triangle(const double p[3], const double a[3], const doubl
         axpy3(q, b, (d4 - d3) / den, bc);
         return dist2(p, q);
     }
-    /* Face region: va, vb, vc > 0 in exact arithmetic for a proper triangle. */
-    double den = va + vb + vc;
-    if (!(den > 0) || va < 0 || vb < 0 || vc < 0) return closest_on_edges(p, a, b, c, q);
-    double v = vb / den, w = vc / den;
-    q[0] = a[0] + v * ab[0] + w * ac[0];
-    q[1] = a[1] + v * ab[1] + w * ac[1];
-    q[2] = a[2] + v * ab[2] + w * ac[2];
-    return dist2(p, q);
+    /* Face region: the distance to the plane, from the normal itself and not
+     * from Ericson's barycentrics (which lose precision as 1/sin^2 of the
+     * sharpest angle, the plane distance only as 1/sin). Below sin = 1e-8
+     * the triangle is a segment for all purposes: its edges are exact to
+     * within half its width. */
+    double n[3] = {ab[1] * ac[2] - ab[2] * ac[1], ab[2] * ac[0] - ab[0] * ac[2],
+                   ab[0] * ac[1] - ab[1] * ac[0]};
+    double nn = dot3(n, n);
+    if (!(nn > 1e-16 * dot3(ab, ab) * dot3(ac, ac))) return closest_on_edges(p, a, b, c, q);
+    double h = dot3(n, ap);
+    axpy3(q, p, -h / nn, n);
+    return h * h / nn;
 }
 
 static inline double tri_d2(const srs_bvh *b, uint32_t f, const double p[3])

@@ -9,10 +9,14 @@
 #include "core.h"
 
 /*
- * Closest point q on triangle (a, b, c) to p (Ericson, Real-Time Collision
- * Detection, 5.1.5), in double; returns |p - q|^2. q may be NULL. Degenerate
- * triangles (collinear or coincident corners) are handled: the answer is
- * then the closest point on the three segments.
+ * Closest point q on triangle (a, b, c) to p, in double; returns |p - q|^2.
+ * q may be NULL. The Voronoi regions of Ericson (Real-Time Collision
+ * Detection, 5.1.5) pick a corner, an edge or the face; in the face region
+ * the distance is taken to the plane through a with normal (b-a)x(c-a),
+ * whose error grows as eps/sin(angle at a) rather than Ericson's
+ * eps/sin^2. Triangles with sin(angle at a) <= 1e-8 (slivers, collinear or
+ * coincident corners) are treated as their three edges (exact to within
+ * half the sliver's width).
  */
 double srs_closest_on_triangle(const double p[3], const double a[3], const double b[3],
                                const double c[3], double q[3]);
@@ -29,8 +33,9 @@ typedef struct srs_bvh srs_bvh;
  * 4 triangles, nodes in one flat array (depth-first, left child next to its
  * parent), bounds stored as float rounded outwards so they always contain
  * their triangles. pos and tri are referenced, not copied: they must outlive
- * the BVH. Memory: 32 bytes per node (at most nf nodes) + 4 bytes per
- * triangle; 24 bytes per triangle more during the build.
+ * the BVH. Memory: 32 bytes per node (about nf/2 nodes) + 20 bytes per
+ * triangle (index, bounding sphere); 24 bytes per triangle more during the
+ * build.
  * Fails with SRS_E_ARG when nf == 0, nf or nv exceed 32-bit indexing, or an
  * index is >= nv; SRS_E_NOMEM.
  */

@@ -13,10 +13,11 @@
 #define SRZ_MAGIC "\x89SRZ\r\n\x1a\n"
 #define SRZ_VERSION_MAJOR 1
 #define SRZ_VERSION_MINOR 0
-#define SRZ_FIXED 88            /* header bytes before the level params */
+#define SRZ_FIXED 88            /* header fields, followed by their checksum */
+#define SRZ_HEADER (SRZ_FIXED + 8)
 #define SRZ_FLAG_CUT 1u         /* an encode budget cut the coefficient stream */
 #define SRZ_BASE_ZSTD_LEVEL 9
-#define SRZ_MAX_HEADER (SRZ_FIXED + (SRS_CONTAINER_MAX_LEVELS + 1) * (4 + 8 * SRS_LEVEL_PARAMS_MAX) + 8)
+#define SRZ_MAX_HEADER 4096   /* later minor versions may append fields */
 
 /* ---- little-endian fields ------------------------------------------------ */
 
@@ -121,22 +122,62 @@ int srs_coefset_write(srs_ctx *ctx, const srs_coefset *cs, unsigned levels, srs_
     return rc;
 }
 
-/* ---- the base mesh section --------------------------------------------------- */
+/* ---- the base section: level params and the base mesh -------------------------- */
 
-/* zstd frame of nv*3 float64 positions then nf*3 u32 corners (little-endian). */
-static int pack_base(srs_ctx *ctx, const srs_basemesh *m, uint8_t **out, size_t *out_len)
+static size_t params_bytes(const srs_coefset *cs)
 {
-    size_t raw_len = (size_t)m->nv * 24 + (size_t)m->nf * 12;
+    size_t n = 0;
+    for (unsigned l = 0; l <= cs->levels; l++) n += 4 + 8 * (size_t)cs->nparams[l];
+    return n;
+}
+
+/* Byte planes: byte b of value i goes to out[b * n + i]. Positions and
+ * index deltas have nearly constant high bytes, which zstd then removes. */
+static void shuffle(uint8_t *out, const uint8_t *vals, size_t n, size_t width)
+{
+    for (size_t i = 0; i < n; i++)
+        for (size_t b = 0; b < width; b++) out[b * n + i] = vals[i * width + b];
+}
+
+static void unshuffle(uint8_t *vals, const uint8_t *in, size_t n, size_t width)
+{
+    for (size_t i = 0; i < n; i++)
+        for (size_t b = 0; b < width; b++) vals[i * width + b] = in[b * n + i];
+}
+
+static uint32_t zigzag(uint32_t d) { return (d << 1) ^ (uint32_t)-(int32_t)(d >> 31); }
+static uint32_t unzigzag(uint32_t z) { return (z >> 1) ^ (uint32_t)-(int32_t)(z & 1); }
+
+/* One zstd frame of: for l = 0..N, u32 count then count float64 level
+ * params; the nv*3 float64 positions (axis-major: all x, all y, all z) as 8
+ * byte planes; the nf*3 corners as zigzag deltas from the previous corner
+ * (u32, the first from 0) in 4 byte planes. All little-endian. */
+static int pack_base(srs_ctx *ctx, const srs_coefset *cs, uint8_t **out, size_t *out_len)
+{
+    const srs_basemesh *m = &cs->base;
+    size_t nc = 3 * (size_t)m->nv, ni = 3 * (size_t)m->nf;
+    size_t pb = params_bytes(cs), raw_len = pb + nc * 8 + ni * 4;
     size_t cap = ZSTD_compressBound(raw_len);
     uint8_t *raw = srs_malloc(ctx, raw_len), *dst = srs_malloc(ctx, cap);
-    if (!raw || !dst) {
+    uint8_t *tmp = srs_malloc(ctx, nc * 8 > ni * 4 ? nc * 8 : ni * 4);
+    if (!raw || !dst || !tmp) {
         srs_free(ctx, raw);
         srs_free(ctx, dst);
+        srs_free(ctx, tmp);
         return srs_fail(ctx, SRS_E_NOMEM, "out of memory packing the base mesh");
     }
-    for (size_t i = 0; i < (size_t)m->nv * 3; i++) put_f64(raw + 8 * i, m->pos[i]);
-    uint8_t *fp = raw + (size_t)m->nv * 24;
-    for (size_t i = 0; i < (size_t)m->nf * 3; i++) put_u32(fp + 4 * i, m->fv[i]);
+    uint8_t *p = raw;
+    for (unsigned l = 0; l <= cs->levels; l++) {
+        put_u32(p, cs->nparams[l]);
+        p += 4;
+        for (unsigned i = 0; i < cs->nparams[l]; i++, p += 8) put_f64(p, cs->params[l][i]);
+    }
+    for (size_t i = 0; i < nc; i++) put_f64(tmp + 8 * i, m->pos[3 * (i % m->nv) + i / m->nv]);
+    shuffle(p, tmp, nc, 8);
+    p += nc * 8;
+    for (size_t i = 0; i < ni; i++) put_u32(tmp + 4 * i, zigzag(m->fv[i] - (i ? m->fv[i - 1] : 0)));
+    shuffle(p, tmp, ni, 4);
+    srs_free(ctx, tmp);
     size_t k = ZSTD_compress(dst, cap, raw, raw_len, SRZ_BASE_ZSTD_LEVEL);
     srs_free(ctx, raw);
     if (ZSTD_isError(k)) {
@@ -148,39 +189,72 @@ static int pack_base(srs_ctx *ctx, const srs_basemesh *m, uint8_t **out, size_t 
     return SRS_OK;
 }
 
-/* Unpacks and validates the base section into cs->base (sizes checked by
- * the caller against the limits). */
-static int unpack_base(srs_ctx *ctx, const uint8_t *p, size_t len, uint32_t nv, uint32_t nf,
-                       srs_basemesh *out)
+/* The level params at the start of the base section into cs; *used bytes. */
+static int unpack_params(srs_ctx *ctx, const uint8_t *p, size_t len, srs_coefset *cs, size_t *used)
 {
-    size_t raw_len = (size_t)nv * 24 + (size_t)nf * 12;
-    unsigned long long cs = ZSTD_getFrameContentSize(p, len);
-    if (cs == ZSTD_CONTENTSIZE_ERROR || cs == ZSTD_CONTENTSIZE_UNKNOWN || cs != raw_len)
-        return srs_fail(ctx, SRS_E_FORMAT, "base mesh section: not a zstd frame of %zu bytes", raw_len);
-    uint8_t *raw = srs_malloc(ctx, raw_len ? raw_len : 1);
-    double *pos = srs_malloc(ctx, (size_t)nv * 3 * sizeof *pos);
-    uint32_t *fv = srs_malloc(ctx, (size_t)nf * 3 * sizeof *fv);
+    size_t at = 0;
+    for (unsigned l = 0; l <= cs->levels; l++) {
+        if (len - at < 4) return srs_fail(ctx, SRS_E_FORMAT, ".srz base section: level params cut short");
+        uint32_t n = get_u32(p + at);
+        at += 4;
+        if (n > SRS_LEVEL_PARAMS_MAX || (len - at) / 8 < n)
+            return srs_fail(ctx, SRS_E_FORMAT, ".srz base section: level %u has %u params", l, n);
+        cs->nparams[l] = n;
+        for (unsigned i = 0; i < n; i++, at += 8) cs->params[l][i] = get_f64(p + at);
+    }
+    *used = at;
+    return SRS_OK;
+}
+
+/* Unpacks and validates the base section: params into cs, the mesh into
+ * *out. Counts were checked against the limits by the caller. */
+static int unpack_base(srs_ctx *ctx, const uint8_t *p, size_t len, uint32_t nv, uint32_t nf,
+                       srs_coefset *cs, srs_basemesh *out)
+{
+    size_t mesh_len = (size_t)nv * 24 + (size_t)nf * 12;
+    size_t max_len = mesh_len + (cs->levels + 1) * (4 + 8 * (size_t)SRS_LEVEL_PARAMS_MAX);
+    unsigned long long raw_len = ZSTD_getFrameContentSize(p, len);
+    if (raw_len == ZSTD_CONTENTSIZE_ERROR || raw_len == ZSTD_CONTENTSIZE_UNKNOWN || raw_len < mesh_len ||
+        raw_len > max_len)
+        return srs_fail(ctx, SRS_E_FORMAT, ".srz base section: not a zstd frame of a base mesh of %u vertices and %u faces",
+                        nv, nf);
+    size_t nc = 3 * (size_t)nv, ni = 3 * (size_t)nf;
+    uint8_t *raw = srs_malloc(ctx, (size_t)raw_len);
+    uint8_t *tmp = srs_malloc(ctx, nc * 8 > ni * 4 ? nc * 8 : ni * 4);
+    double *pos = srs_malloc(ctx, nc * sizeof *pos);
+    uint32_t *fv = srs_malloc(ctx, ni * sizeof *fv);
     int rc = SRS_OK;
-    if (!raw || !pos || !fv) {
+    size_t pb = 0;
+    if (!raw || !tmp || !pos || !fv) {
         rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for the base mesh");
         goto done;
     }
-    size_t k = ZSTD_decompress(raw, raw_len, p, len);
+    size_t k = ZSTD_decompress(raw, (size_t)raw_len, p, len);
     if (ZSTD_isError(k) || k != raw_len) {
-        rc = srs_fail(ctx, SRS_E_COMPRESSION, "base mesh section does not decompress");
+        rc = srs_fail(ctx, SRS_E_COMPRESSION, ".srz base section does not decompress");
         goto done;
     }
-    for (size_t i = 0; i < (size_t)nv * 3; i++) {
-        pos[i] = get_f64(raw + 8 * i);
-        if (!isfinite(pos[i])) {
-            rc = srs_fail(ctx, SRS_E_FORMAT, "base vertex %zu has a non-finite coordinate", i / 3);
+    if ((rc = unpack_params(ctx, raw, (size_t)raw_len, cs, &pb))) goto done;
+    if (raw_len - pb != mesh_len) {
+        rc = srs_fail(ctx, SRS_E_FORMAT, ".srz base section: %llu bytes after the params, %zu expected",
+                      raw_len - pb, mesh_len);
+        goto done;
+    }
+    unshuffle(tmp, raw + pb, nc, 8);
+    for (size_t i = 0; i < nc; i++) {
+        double x = get_f64(tmp + 8 * i);
+        if (!isfinite(x)) {
+            rc = srs_fail(ctx, SRS_E_FORMAT, "base vertex %zu has a non-finite coordinate", i % nv);
             goto done;
         }
+        pos[3 * (i % nv) + i / nv] = x;
     }
-    for (size_t i = 0; i < (size_t)nf * 3; i++) fv[i] = get_u32(raw + (size_t)nv * 24 + 4 * i);
+    unshuffle(tmp, raw + pb + nc * 8, ni, 4);
+    for (size_t i = 0; i < ni; i++) fv[i] = unzigzag(get_u32(tmp + 4 * i)) + (i ? fv[i - 1] : 0);
     rc = srs_basemesh_build(ctx, nv, nf, fv, pos, out);
 done:
     srs_free(ctx, raw);
+    srs_free(ctx, tmp);
     srs_free(ctx, pos);
     srs_free(ctx, fv);
     return rc;
@@ -194,14 +268,7 @@ typedef struct {
     double q;
 } srz_header;
 
-static uint32_t header_size(const srs_coefset *cs)
-{
-    uint32_t h = SRZ_FIXED + 8;
-    for (unsigned l = 0; l <= cs->levels; l++) h += 4 + 8 * cs->nparams[l];
-    return h;
-}
-
-static void header_write(uint8_t *b, const srz_header *h, const srs_coefset *cs)
+static void header_write(uint8_t *b, const srz_header *h)
 {
     memcpy(b, SRZ_MAGIC, 8);
     put_u16(b + 8, SRZ_VERSION_MAJOR);
@@ -219,13 +286,7 @@ static void header_write(uint8_t *b, const srz_header *h, const srs_coefset *cs)
     put_u64(b + 64, h->base_sum);
     put_u64(b + 72, h->payload_bytes);
     put_u64(b + 80, h->payload_sum);
-    uint8_t *p = b + SRZ_FIXED;
-    for (unsigned l = 0; l <= cs->levels; l++) {
-        put_u32(p, cs->nparams[l]);
-        p += 4;
-        for (unsigned i = 0; i < cs->nparams[l]; i++, p += 8) put_f64(p, cs->params[l][i]);
-    }
-    put_u64(p, srs_checksum(b, h->header_bytes - 8));
+    put_u64(b + SRZ_FIXED, srs_checksum(b, SRZ_FIXED));
 }
 
 static int magic_check(srs_ctx *ctx, const uint8_t *d, size_t len)
@@ -244,23 +305,51 @@ static int magic_check(srs_ctx *ctx, const uint8_t *d, size_t len)
     return srs_fail(ctx, SRS_E_FORMAT, "not a .srz stream (bad magic)");
 }
 
-/* Parses and validates the header, params into cs (levels, nparams, params). */
-static int header_read(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h, srs_coefset *cs)
+/* Header fields against each other and the context's limits. */
+static int header_check(srs_ctx *ctx, const srz_header *h)
+{
+    srs_limits lim = srs_ctx_limits(ctx);
+    if (h->nf == 0 || h->nv < 3 || h->nv > 3 * (uint64_t)h->nf || 2 * (uint64_t)h->ne < 3 * (uint64_t)h->nf ||
+        h->ne > 3 * (uint64_t)h->nf)
+        return srs_fail(ctx, SRS_E_FORMAT, ".srz header: inconsistent base counts (%u vertices, %u faces, %u edges)",
+                        h->nv, h->nf, h->ne);
+    if (h->nf > lim.max_base_faces)
+        return srs_fail(ctx, SRS_E_LIMIT, "base mesh of %u faces exceeds the limit of %u", h->nf, lim.max_base_faces);
+    int rc = check_size(ctx, h->nv, h->ne, h->nf, h->levels);
+    if (rc) return rc;
+    uint64_t v = 0;
+    vertices_checked(h->nv, h->ne, h->nf, h->levels, &v); /* cannot overflow: check_size passed */
+    if (h->nodes != v - h->nv)
+        return srs_fail(ctx, SRS_E_FORMAT, ".srz header: %llu coefficients announced, the mesh has %llu",
+                        (unsigned long long)h->nodes, (unsigned long long)(v - h->nv));
+    if (h->nodes > SRS_ZT_MAX_NODES)
+        return srs_fail(ctx, SRS_E_LIMIT, "%llu coefficients exceed the coder's limit of %u",
+                        (unsigned long long)h->nodes, SRS_ZT_MAX_NODES);
+    if (!(h->q > 0) || !isfinite(h->q) || h->planes > SRS_ZT_MAX_PLANES)
+        return srs_fail(ctx, SRS_E_FORMAT, ".srz header: invalid q %g or %u bit planes", h->q, h->planes);
+    return SRS_OK;
+}
+
+/* Parses and validates the header. A longer header (a later minor version)
+ * is accepted: its checksum covers it, its extra fields are ignored. */
+static int header_read(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h)
 {
     int rc = magic_check(ctx, d, len);
     if (rc) return rc;
-    if (len < SRZ_FIXED + 8)
+    if (len < SRZ_HEADER)
         return srs_fail(ctx, SRS_E_TRUNCATED, "the stream ends inside its header (%zu bytes)", len);
     if (get_u16(d + 8) != SRZ_VERSION_MAJOR)
         return srs_fail(ctx, SRS_E_UNSUPPORTED, ".srz version %u.%u (this reader: %u.x)", get_u16(d + 8),
                         get_u16(d + 10), SRZ_VERSION_MAJOR);
     h->header_bytes = get_u32(d + 12);
-    if (h->header_bytes < SRZ_FIXED + 8 || h->header_bytes > SRZ_MAX_HEADER)
+    if (h->header_bytes < SRZ_HEADER || h->header_bytes > SRZ_MAX_HEADER)
         return srs_fail(ctx, SRS_E_FORMAT, ".srz header size %u is invalid", h->header_bytes);
     if (h->header_bytes > len)
         return srs_fail(ctx, SRS_E_TRUNCATED, "the stream ends inside its header (%zu of %u bytes)", len,
                         h->header_bytes);
-    if (srs_checksum(d, h->header_bytes - 8) != get_u64(d + h->header_bytes - 8))
+    if (srs_checksum(d, SRZ_FIXED) != get_u64(d + SRZ_FIXED) ||
+        (h->header_bytes > SRZ_HEADER &&
+         srs_checksum(d, h->header_bytes - 8) != get_u64(d + h->header_bytes - 8)))
         return srs_fail(ctx, SRS_E_CHECKSUM, ".srz header checksum mismatch (damaged header)");
     h->levels = get_u32(d + 16);
     h->nv = get_u32(d + 20);
@@ -274,37 +363,7 @@ static int header_read(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h
     h->base_sum = get_u64(d + 64);
     h->payload_bytes = get_u64(d + 72);
     h->payload_sum = get_u64(d + 80);
-    srs_limits lim = srs_ctx_limits(ctx);
-    if (h->nf == 0 || h->nv < 3 || h->nv > 3 * (uint64_t)h->nf || 2 * (uint64_t)h->ne < 3 * (uint64_t)h->nf ||
-        h->ne > 3 * (uint64_t)h->nf)
-        return srs_fail(ctx, SRS_E_FORMAT, ".srz header: inconsistent base counts (%u vertices, %u faces, %u edges)",
-                        h->nv, h->nf, h->ne);
-    if (h->nf > lim.max_base_faces)
-        return srs_fail(ctx, SRS_E_LIMIT, "base mesh of %u faces exceeds the limit of %u", h->nf, lim.max_base_faces);
-    if ((rc = check_size(ctx, h->nv, h->ne, h->nf, h->levels))) return rc;
-    uint64_t v = 0;
-    vertices_checked(h->nv, h->ne, h->nf, h->levels, &v); /* cannot overflow: check_size passed */
-    if (h->nodes != v - h->nv)
-        return srs_fail(ctx, SRS_E_FORMAT, ".srz header: %llu coefficients announced, the mesh has %llu",
-                        (unsigned long long)h->nodes, (unsigned long long)(v - h->nv));
-    if (h->nodes > SRS_ZT_MAX_NODES)
-        return srs_fail(ctx, SRS_E_LIMIT, "%llu coefficients exceed the coder's limit of %u",
-                        (unsigned long long)h->nodes, SRS_ZT_MAX_NODES);
-    if (!(h->q > 0) || !isfinite(h->q) || h->planes > SRS_ZT_MAX_PLANES)
-        return srs_fail(ctx, SRS_E_FORMAT, ".srz header: invalid q %g or %u bit planes", h->q, h->planes);
-    const uint8_t *p = d + SRZ_FIXED, *end = d + h->header_bytes - 8;
-    cs->levels = h->levels;
-    for (unsigned l = 0; l <= h->levels; l++) {
-        if (end - p < 4) return srs_fail(ctx, SRS_E_FORMAT, ".srz header: level params cut short");
-        uint32_t n = get_u32(p);
-        p += 4;
-        if (n > SRS_LEVEL_PARAMS_MAX || (size_t)(end - p) < 8 * (size_t)n)
-            return srs_fail(ctx, SRS_E_FORMAT, ".srz header: level %u has %u params", l, n);
-        cs->nparams[l] = n;
-        for (unsigned i = 0; i < n; i++, p += 8) cs->params[l][i] = get_f64(p);
-    }
-    if (p != end) return srs_fail(ctx, SRS_E_FORMAT, ".srz header: %zu unexplained bytes", (size_t)(end - p));
-    return SRS_OK;
+    return header_check(ctx, h);
 }
 
 /* ---- encoding -------------------------------------------------------------- */
@@ -397,8 +456,8 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
     if (rc) return rc;
     uint8_t *base = NULL, *hdr = NULL;
     size_t base_len = 0;
-    if ((rc = pack_base(ctx, &cs->base, &base, &base_len))) return rc;
-    h.header_bytes = header_size(cs);
+    if ((rc = pack_base(ctx, cs, &base, &base_len))) return rc;
+    h.header_bytes = SRZ_HEADER;
     size_t stop_at = SIZE_MAX;
     if (o->max_bytes) {
         if (o->max_bytes < h.header_bytes + base_len) {
@@ -428,7 +487,7 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
         h.base_sum = srs_checksum(base, base_len);
         h.payload_bytes = pay_len;
         h.payload_sum = srs_checksum(e.buf, pay_len);
-        header_write(hdr, &h, cs);
+        header_write(hdr, &h);
         rc = write_stream(sink, hdr, h.header_bytes, base, base_len, e.buf, pay_len);
     }
     if (!rc && rep) {
@@ -476,7 +535,7 @@ static int decode_coefficients(srs_ctx *ctx, const uint8_t *p, size_t n, unsigne
 static int decode_body(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h, srs_coefset *out,
                        srs_decode_report *rep)
 {
-    int rc = header_read(ctx, d, len, h, out);
+    int rc = header_read(ctx, d, len, h);
     if (rc) return rc;
     size_t at = h->header_bytes;
     if (h->base_bytes > len - at)
@@ -485,8 +544,10 @@ static int decode_body(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h
     if (srs_checksum(d + at, (size_t)h->base_bytes) != h->base_sum)
         return srs_fail(ctx, SRS_E_CHECKSUM, ".srz base mesh checksum mismatch (damaged base mesh)");
     srs_basemesh base;
-    if ((rc = unpack_base(ctx, d + at, (size_t)h->base_bytes, h->nv, h->nf, &base))) return rc;
-    srs_coefset params = *out; /* header_read filled levels and params */
+    srs_coefset params;
+    memset(&params, 0, sizeof params);
+    params.levels = h->levels;
+    if ((rc = unpack_base(ctx, d + at, (size_t)h->base_bytes, h->nv, h->nf, &params, &base))) return rc;
     rc = srs_coefset_init(ctx, base.nv, base.nf, base.fv, base.pos, h->levels, out);
     srs_basemesh_free(ctx, &base);
     if (rc) return rc;

@@ -12,6 +12,7 @@
 #define SRS_CODEC_H
 
 #include "container.h"
+#include "meshio.h"
 
 /* The content of a .srw in memory: what the coder codes. */
 typedef struct {
@@ -123,5 +124,14 @@ int srs_codec_decode(srs_ctx *ctx, const void *data, size_t len, const srs_decod
 int srs_codec_decode_geometry(srs_ctx *ctx, const void *data, size_t len,
                               const srs_decode_opts *o, unsigned level, int scalar, srs_sink sink,
                               srs_decode_report *rep);
+
+/*
+ * Decodes to a flat mesh: M^level (as above) in format fmt (OBJ, PLY or
+ * OFF; binary: PLY only), vertices in file order (convert.h's exporter),
+ * through a temporary geometry file in $TMPDIR.
+ */
+int srs_codec_decode_mesh(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,
+                          unsigned level, srs_mesh_format fmt, int binary, srs_sink sink,
+                          srs_decode_report *rep);
 
 #endif

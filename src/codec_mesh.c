@@ -3,6 +3,7 @@
  * through the inverse (transform.h). Temporary containers live in unlinked
  * files in $TMPDIR. See codec.h and docs/CODER.md. */
 #include "codec.h"
+#include "convert.h"
 #include "transform.h"
 
 #include <errno.h>
@@ -182,6 +183,38 @@ int srs_codec_decode_geometry(srs_ctx *ctx, const void *data, size_t len,
     to.scalar = scalar;
     rc = srs_transform_inverse(ctx, srw, sink, &to, NULL);
     srs_file_close(srw);
+    close(fd);
+    return rc;
+}
+
+typedef struct {
+    const void *data;
+    size_t len;
+    const srs_decode_opts *o;
+    unsigned level;
+    srs_decode_report *rep;
+} geometry_arg;
+
+static int geometry_fn(srs_ctx *ctx, void *arg, srs_sink sink)
+{
+    geometry_arg *a = arg;
+    return srs_codec_decode_geometry(ctx, a->data, a->len, a->o, a->level, 8, sink, a->rep);
+}
+
+int srs_codec_decode_mesh(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,
+                          unsigned level, srs_mesh_format fmt, int binary, srs_sink sink,
+                          srs_decode_report *rep)
+{
+    if (fmt != SRS_FMT_OBJ && fmt != SRS_FMT_PLY && fmt != SRS_FMT_OFF)
+        return srs_fail(ctx, SRS_E_ARG, "flat mesh output must be OBJ, PLY or OFF");
+    geometry_arg a = {data, len, o, level, rep};
+    int fd = -1;
+    srs_file *srm = NULL;
+    int rc = temp_container(ctx, geometry_fn, &a, &fd, &srm);
+    if (rc) return rc;
+    srs_export_opts eo = {srs_file_desc(srm)->levels, fmt, binary, 0};
+    rc = srs_export_mesh(ctx, srm, &eo, sink);
+    srs_file_close(srm);
     close(fd);
     return rc;
 }

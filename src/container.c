@@ -29,7 +29,8 @@ enum { SPOOL_CHUNK = 256 << 10 };
 typedef struct {
     uint64_t offset, length, index_offset, index_checksum, checksum;
     uint64_t records;
-    uint32_t fpb, nblocks;
+    srsf_blocking blk;
+    uint32_t nblocks;
     uint64_t raw_total, stored_total;
     uint32_t compressed_blocks;
     atomic_uchar *ok; /* per block: checksum verified */
@@ -215,7 +216,9 @@ static uint64_t size_bound(const r_header *h)
         uint64_t raw;
         if (level_raw_bytes(h, l, &raw)) return UINT64_MAX;
         s = sat_add(s, SRSF_SECTION_HDR + raw);
-        s = sat_add(s, sat_mul(h->nf, SRSF_BLOCK_HDR + SRSF_INDEX_ENTRY + 8));
+        /* at most groups * P <= 2 * nf * face_max blocks (P <= F * face_max) */
+        uint64_t blocks = sat_mul(2 * (uint64_t)h->nf, srsf_face_max(l));
+        s = sat_add(s, sat_mul(blocks, SRSF_BLOCK_HDR + SRSF_INDEX_ENTRY + 8));
     }
     s = sat_add(s, SRSF_SECTION_HDR + (uint64_t)(h->desc.levels + 1) * SRSF_PARAM_ENTRY);
     s = sat_add(s, SRSF_SECTION_HDR + sat_mul(h->vertices, 8));
@@ -241,14 +244,8 @@ static int write_all(srs_ctx *ctx, int fd, const uint8_t *p, size_t n)
  * allows. */
 static int spool(srs_ctx *ctx, int fd, int *out_fd, uint64_t *out_size)
 {
-    const char *dir = getenv("TMPDIR");
-    char path[4096];
-    if (!dir || !*dir) dir = "/tmp";
-    if ((size_t)snprintf(path, sizeof path, "%s/srstream-spool-XXXXXX", dir) >= sizeof path)
-        return srs_fail(ctx, SRS_E_IO, "TMPDIR path too long");
-    int t = mkstemp(path);
-    if (t < 0) return srs_fail(ctx, SRS_E_IO, "cannot create a spool file in '%s': %s", dir, strerror(errno));
-    unlink(path);
+    int t = srs_temp_fd(ctx);
+    if (t < 0) return SRS_E_IO;
     uint8_t *buf = srs_malloc(ctx, SPOOL_CHUNK);
     if (!buf) {
         close(t);
@@ -426,18 +423,9 @@ static int load_base(srs_file *f)
     return SRS_OK;
 }
 
-static void block_faces(const srs_file *f, const r_level *L, uint32_t b, uint32_t *f0, uint32_t *f1)
-{
-    *f0 = b * L->fpb;
-    *f1 = f->mesh.nf - *f0 < L->fpb ? f->mesh.nf : *f0 + L->fpb;
-}
-
 static uint64_t block_records(const srs_file *f, unsigned l, uint32_t b, uint64_t *first)
 {
-    uint32_t f0, f1;
-    block_faces(f, &f->lv[l], b, &f0, &f1);
-    *first = srs_patch_level_start(&f->mesh, l, f0);
-    return srs_patch_level_start(&f->mesh, l, f1) - *first;
+    return srsf_block_range(&f->mesh, l, &f->lv[l].blk, b, first);
 }
 
 /* The section header and block index of level l; every entry is checked so
@@ -448,11 +436,11 @@ static int load_level(srs_file *f, unsigned l)
     const uint8_t *s = f->map + L->offset;
     uint64_t sc = (uint64_t)f->h.desc.scalar;
     L->records = srsf_get64(s + 16);
-    uint64_t fpb = srsf_get64(s + 24), nb = srsf_get64(s + 32);
-    if (L->records != srs_level_new_count(&f->mesh, l) || fpb < 1 || fpb > f->mesh.nf ||
-        nb != ((uint64_t)f->mesh.nf + fpb - 1) / fpb)
+    uint64_t nb = srsf_get64(s + 32);
+    if (L->records != srs_level_new_count(&f->mesh, l) ||
+        srsf_blocking_make(f->mesh.nf, l, srsf_get32(s + 24), srsf_get32(s + 28), &L->blk) ||
+        nb != L->blk.blocks)
         return srs_fail(f->ctx, SRS_E_FORMAT, "level %u section: records or block counts are wrong", l);
-    L->fpb = (uint32_t)fpb;
     L->nblocks = (uint32_t)nb;
     uint64_t end = L->offset + L->length;
     if (nb * SRSF_INDEX_ENTRY > L->length - SRSF_SECTION_HDR ||
@@ -749,18 +737,17 @@ static int c_block(srs_cursor *c, unsigned l, uint32_t b, int force, const uint8
     uint64_t off = srsf_get64(e), raw = srsf_get64(e + 8), stored = srsf_get64(e + 16);
     uint64_t sum = srsf_get64(e + 24);
     const uint8_t *h = f->map + off, *p = h + SRSF_BLOCK_HDR;
-    uint32_t f0, f1;
-    block_faces(f, L, b, &f0, &f1);
-    if (srsf_get32(h) != SRSF_TAG_BLCK || srsf_get32(h + 4) != l || srsf_get32(h + 8) != f0 ||
-        srsf_get32(h + 12) != f1 - f0 || srsf_get64(h + 16) != raw || srsf_get64(h + 24) != stored ||
-        srsf_get64(h + 32) != sum)
+    uint64_t r0, nr = block_records(f, l, b, &r0);
+    if (srsf_get32(h) != SRSF_TAG_BLCK || srsf_get32(h + 4) != l || srsf_get64(h + 8) != r0 ||
+        srsf_get64(h + 16) != raw || srsf_get64(h + 24) != stored || srsf_get64(h + 32) != sum)
         return srs_fail(c->ctx, SRS_E_FORMAT, "level %u block %u (offset %llu): header disagrees with the block index",
                         l, b, (unsigned long long)off);
     if (force || !atomic_load_explicit(&L->ok[b], memory_order_acquire)) {
         if (srs_checksum(p, (size_t)stored) != sum)
             return srs_fail(c->ctx, SRS_E_CHECKSUM,
-                            "level %u block %u (faces %u..%u, offset %llu): checksum mismatch", l, b,
-                            f0, f1 - 1, (unsigned long long)off);
+                            "level %u block %u (records %llu..%llu, offset %llu): checksum mismatch",
+                            l, b, (unsigned long long)r0, (unsigned long long)(r0 + nr),
+                            (unsigned long long)off);
         for (uint64_t i = stored; i < srsf_pad8(stored); i++)
             if (p[i]) return srs_fail(c->ctx, SRS_E_FORMAT, "level %u block %u: nonzero padding", l, b);
         atomic_store_explicit(&L->ok[b], 1, memory_order_release);
@@ -777,17 +764,19 @@ static int c_block(srs_cursor *c, unsigned l, uint32_t b, int force, const uint8
     return SRS_OK;
 }
 
-/* The last block whose first record is <= rec (blocks may be empty). */
+/* The block holding record rec < R_l: the last face group starting at or
+ * before rec (groups may be empty), then the piece by division. */
 static uint32_t find_block(const srs_file *f, unsigned l, uint64_t rec)
 {
-    const r_level *L = &f->lv[l];
-    uint32_t lo = 0, hi = L->nblocks - 1;
+    const srsf_blocking *B = &f->lv[l].blk;
+    uint64_t lo = 0, hi = B->groups - 1;
     while (lo < hi) {
-        uint32_t mid = lo + (hi - lo + 1) / 2;
-        if (srs_patch_level_start(&f->mesh, l, mid * L->fpb) <= rec) lo = mid;
+        uint64_t mid = lo + (hi - lo + 1) / 2;
+        if (srs_patch_level_start(&f->mesh, l, (uint32_t)(mid * B->F)) <= rec) lo = mid;
         else hi = mid - 1;
     }
-    return lo;
+    uint64_t gs = srs_patch_level_start(&f->mesh, l, (uint32_t)(lo * B->F));
+    return (uint32_t)(lo * B->P + (rec - gs) / B->C);
 }
 
 static int c_read_from(srs_cursor *c, unsigned l, uint32_t b, uint64_t first, uint64_t count,
@@ -841,9 +830,13 @@ int srs_cursor_read_patch(srs_cursor *c, unsigned l, uint32_t face, double *out)
     const srs_file *f = c->f;
     if (l < 1 || l > f->h.desc.levels || face >= f->mesh.nf)
         return srs_fail(c->ctx, SRS_E_ARG, "patch %u of level %u does not exist", face, l);
+    const srsf_blocking *B = &f->lv[l].blk;
     uint64_t first = srs_patch_level_start(&f->mesh, l, face);
     uint64_t count = srs_patch_level_count(&f->mesh, l, face);
-    return c_read_from(c, l, face / f->lv[l].fpb, first, count, out);
+    uint32_t g = face / B->F;
+    uint64_t gs = srs_patch_level_start(&f->mesh, l, g * B->F);
+    if (count == 0) return SRS_OK;
+    return c_read_from(c, l, (uint32_t)(g * B->P + (first - gs) / B->C), first, count, out);
 }
 
 int srs_file_read(srs_file *f, unsigned l, uint64_t first, uint64_t count, double *out)
@@ -902,7 +895,9 @@ void srs_file_stats_get(const srs_file *f, srs_file_stats *st)
     for (unsigned l = 1; l <= f->h.desc.levels; l++) {
         const r_level *L = &f->lv[l];
         srs_level_stats *s = &st->level[l];
-        s->faces_per_block = L->fpb;
+        s->faces_per_block = L->blk.F;
+        s->blocks_per_group = L->blk.P;
+        s->records_per_block = L->blk.C;
         s->blocks = L->nblocks;
         s->records = L->records;
         s->raw_bytes = L->raw_total;

@@ -36,7 +36,8 @@ enum { SRS_KIND_GEOMETRY = 1, SRS_KIND_WAVELET = 2 };
 #define SRS_CONTAINER_MAX_LEVELS 30   /* format cap: 2^30 segments per base edge */
 #define SRS_LEVEL_PARAMS_MAX 32       /* doubles of side information per level */
 #define SRS_ZSTD_LEVEL_DEFAULT 3      /* what "compression on" should use */
-#define SRS_FACES_PER_BLOCK_DEFAULT 64
+#define SRS_FACES_PER_BLOCK_DEFAULT 64 /* automatic blocking: at most this many faces */
+#define SRS_BLOCK_BYTES_DEFAULT (1u << 20) /* automatic blocking: raw bytes per block, at most */
 #define SRS_META_MAX_BYTES 65536      /* all key/value pairs together */
 
 typedef struct {
@@ -44,7 +45,7 @@ typedef struct {
     int scalar;               /* bytes per stored coordinate: 4 (float32) or 8 (float64) */
     unsigned levels;          /* N: level sections 1..N (0 = base mesh only) */
     int zstd_level;           /* 0 = uncompressed; else a zstd level (1..22 or negative) */
-    uint32_t faces_per_block; /* faces per block; 0 = automatic (see srs_writer_open) */
+    uint32_t faces_per_block; /* faces per block group; 0 = automatic (see srs_writer_open) */
 } srs_container_desc;
 
 /* ---- writing ---------------------------------------------------------- */
@@ -59,17 +60,30 @@ typedef struct srs_writer srs_writer;
  *    are SRS_E_ARG; levels above ctx->limits.max_levels or 30, or a vertex
  *    count of M^N above ctx->limits.max_vertices, are SRS_E_LIMIT.
  *  - A sink error is sticky: every later call returns it.
- *  - faces_per_block 0 = automatic, chosen per level: 64 faces, fewer when
- *    64 faces would exceed 1 MiB of raw records (at least 1 face). A nonzero
- *    value is used for every level (capped at the face count).
- *  - Memory: about 2 x the largest raw block + a 1 MiB output buffer + the
- *    block index of one level (32 bytes per block).
+ *  - Blocks (docs/FORMAT.md sections 6 and 12): per level, the faces form
+ *    groups of F consecutive faces and each group is cut into P equal
+ *    blocks so that no block exceeds the block byte cap (1 MiB unless
+ *    srs_writer_block_bytes says otherwise): a face too big for the cap
+ *    spans several blocks. faces_per_block 0 = automatic: F = as many faces
+ *    as fit in the cap, at most 64, at least 1. A nonzero value is F for
+ *    every level (capped at the face count); the byte cap still applies.
+ *  - Memory, independent of the patch size: one raw block (<= the cap), its
+ *    compressed form, zstd's context, a 1 MiB output buffer, and the block
+ *    index of one level (32 bytes per block).
  *  - On failure *out is NULL and nothing is left allocated.
  */
 int srs_writer_open(srs_ctx *ctx, srs_sink sink, const srs_container_desc *desc,
                     const srs_basemesh *base, srs_writer **out);
 
-/* Begins level section l; levels must come in order 1, 2, ..., N. */
+/* Sets the cap on the raw bytes (records * 3 * scalar) of one block for the
+ * levels begun afterwards; 0 = SRS_BLOCK_BYTES_DEFAULT. A cap below one
+ * record means one record per block. Only between levels (else SRS_E_ARG).
+ * A smaller cap gives finer random access into compressed files, a larger
+ * one better compression and more writer memory. */
+int srs_writer_block_bytes(srs_writer *w, uint64_t bytes);
+
+/* Begins level section l; levels must come in order 1, 2, ..., N. A level
+ * that would need more than 2^32 - 1 blocks is SRS_E_LIMIT. */
 int srs_writer_level_begin(srs_writer *w, unsigned l);
 
 /* Appends nrec records (3 doubles each) of the current level, in file order,
@@ -138,13 +152,15 @@ int srs_file_require_kind(srs_file *f, int kind);
 /*
  * Copies records [first, first + count) of level l (0..N) into out (count*3
  * doubles). Level 0 is the base positions. Ranges may span blocks; a range
- * past the level's end is SRS_E_ARG. Each block's checksum is verified when
+ * past the level's end is SRS_E_ARG. Finding the first block is a binary
+ * search over the level's face groups (O(log F0)), the rest arithmetic. Each block's checksum is verified when
  * it is first used (SRS_E_CHECKSUM), its header against the index
  * (SRS_E_FORMAT). The last decoded block is cached.
  */
 int srs_file_read(srs_file *f, unsigned l, uint64_t first, uint64_t count, double *out);
 /* The srs_patch_level_count(mesh, l, face) records of face `face` at level
- * l >= 1 (the patch's odd vertices of level l in file order). O(1) lookup. */
+ * l >= 1 (the patch's odd vertices of level l in file order). O(1) lookup;
+ * a patch bigger than a block spans consecutive blocks. */
 int srs_file_read_patch(srs_file *f, unsigned l, uint32_t face, double *out);
 
 /* Side information of level l: copies up to SRS_LEVEL_PARAMS_MAX doubles to p
@@ -167,7 +183,9 @@ int srs_file_meta_at(const srs_file *f, unsigned i, const char **key, const char
 int srs_file_verify(srs_file *f);
 
 typedef struct {
-    uint32_t faces_per_block;
+    uint32_t faces_per_block;   /* F_l: faces per block group */
+    uint32_t blocks_per_group;  /* P_l: 1 = every block holds whole faces */
+    uint64_t records_per_block; /* C_l: the most records a block can hold */
     uint32_t blocks;
     uint64_t records;
     uint64_t raw_bytes;       /* records * 3 * scalar */

@@ -13,7 +13,7 @@
 
 #define SRSF_MAGIC "\x89SRS\r\n\x1a\n"
 #define SRSF_END_MAGIC "SRSEND\r\n"
-#define SRSF_VERSION_MAJOR 1
+#define SRSF_VERSION_MAJOR 2
 #define SRSF_VERSION_MINOR 0
 
 enum {
@@ -25,8 +25,7 @@ enum {
     SRSF_TRAILER_HDR = 8,
     SRSF_FOOTER_BYTES = 40,
     SRSF_PARAM_ENTRY = 8 + 8 * SRS_LEVEL_PARAMS_MAX,
-    SRSF_MAX_SECTIONS = 4096,
-    SRSF_AUTO_BLOCK_BYTES = 1 << 20
+    SRSF_MAX_SECTIONS = 4096
 };
 
 /* header field offsets */
@@ -157,15 +156,73 @@ static inline int srsf_vertex_count(uint64_t nv, uint64_t ne, uint64_t nf, unsig
     return 0;
 }
 
-/* Faces per block of level l: the writer's rule (docs/FORMAT.md). */
-static inline uint32_t srsf_auto_faces_per_block(uint64_t records, uint32_t nf, int scalar)
+/* The most records one face holds at level l >= 1: the odd points of its
+ * three edges (when it owns all three) plus its interior odd points. */
+static inline uint64_t srsf_face_max(unsigned l)
 {
-    uint64_t face_bytes = (records * 3 * (uint64_t)scalar + nf - 1) / nf;
-    uint64_t fpb = SRS_FACES_PER_BLOCK_DEFAULT;
-    if (face_bytes * fpb > SRSF_AUTO_BLOCK_BYTES) fpb = SRSF_AUTO_BLOCK_BYTES / (face_bytes ? face_bytes : 1);
-    if (fpb < 1) fpb = 1;
-    if (fpb > nf) fpb = nf;
-    return (uint32_t)fpb;
+    return 3 * ((uint64_t)1 << (l - 1)) + srs_patch_interior_odd(l);
+}
+
+/* How a level section is cut into blocks (docs/FORMAT.md section 6): the
+ * faces form groups of F consecutive faces; each group is cut into P blocks
+ * of C = ceil(F * face_max / P) records (the last ones shorter or empty). */
+typedef struct {
+    uint32_t F, P;
+    uint64_t C;      /* records per block, at most */
+    uint64_t groups; /* ceil(nf / F) */
+    uint64_t blocks; /* groups * P, at most UINT32_MAX */
+} srsf_blocking;
+
+/* Fills *b from F and P as read from a LEVL header; 0 if they are valid. */
+static inline int srsf_blocking_make(uint32_t nf, unsigned l, uint64_t F, uint64_t P, srsf_blocking *b)
+{
+    uint64_t cap;
+    if (l < 1 || l > SRS_CONTAINER_MAX_LEVELS || F < 1 || F > nf || P < 1 || P > UINT32_MAX ||
+        srsf_muladd(F, srsf_face_max(l), 0, &cap) || P > cap)
+        return -1;
+    b->F = (uint32_t)F;
+    b->P = (uint32_t)P;
+    b->C = cap / P + (cap % P != 0);
+    b->groups = ((uint64_t)nf + F - 1) / F;
+    if (srsf_muladd(b->groups, P, 0, &b->blocks) || b->blocks > UINT32_MAX) return -1;
+    return 0;
+}
+
+/* min(k * C, n) without overflow */
+static inline uint64_t srsf_piece_edge(uint64_t k, uint64_t C, uint64_t n)
+{
+    return k > n / C ? n : k * C; /* k <= n / C: k * C <= n */
+}
+
+/* Records [*first, *first + return) of level l held by block j. */
+static inline uint64_t srsf_block_range(const srs_basemesh *m, unsigned l, const srsf_blocking *b,
+                                        uint64_t j, uint64_t *first)
+{
+    uint64_t g = j / b->P, k = j % b->P;
+    uint32_t f0 = (uint32_t)(g * b->F);
+    uint32_t f1 = m->nf - f0 < b->F ? m->nf : f0 + b->F;
+    uint64_t gs = srs_patch_level_start(m, l, f0), n = srs_patch_level_start(m, l, f1) - gs;
+    uint64_t a = srsf_piece_edge(k, b->C, n);
+    *first = gs + a;
+    return srsf_piece_edge(k + 1, b->C, n) - a;
+}
+
+/* The writer's blocking of level l (docs/FORMAT.md section 12): F is the
+ * request (0 = automatic: as many faces, up to 64, as fit in cap_bytes),
+ * then each group is cut so that no block exceeds cap_bytes of raw records
+ * (at least one record per block). 0 on success, -1 if the level would need
+ * more than UINT32_MAX blocks. */
+static inline int srsf_blocking_choose(uint32_t nf, unsigned l, int scalar, uint32_t request,
+                                       uint64_t cap_bytes, srsf_blocking *b)
+{
+    uint64_t per = cap_bytes / (3 * (uint64_t)scalar), m = srsf_face_max(l);
+    if (per < 1) per = 1;
+    uint64_t F = request ? request : per / m;
+    if (!request && F > SRS_FACES_PER_BLOCK_DEFAULT) F = SRS_FACES_PER_BLOCK_DEFAULT;
+    if (F < 1) F = 1;
+    if (F > nf) F = nf;
+    uint64_t cap = F * m; /* no overflow: at most 3 * the level's records */
+    return srsf_blocking_make(nf, l, F, cap / per + (cap % per != 0), b);
 }
 
 #endif

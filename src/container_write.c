@@ -6,6 +6,7 @@
  */
 #define ZSTD_STATIC_LINKING_ONLY /* ZSTD_createCCtx_advanced: our allocator */
 #include <zstd.h>
+#include <zstd_errors.h>
 
 #include "container_fmt.h"
 #include "checksum.h"
@@ -42,7 +43,9 @@ struct srs_writer {
 
     /* current level */
     unsigned lvl;
-    uint32_t fpb, nblocks, block;
+    uint64_t block_bytes; /* cap on a block's raw bytes */
+    srsf_blocking blk;
+    uint32_t nblocks, block;
     uint64_t level_records, level_done;
     uint64_t block_first, block_records, block_filled; /* records */
     uint8_t *raw, *zbuf;
@@ -237,6 +240,7 @@ int srs_writer_open(srs_ctx *ctx, srs_sink sink, const srs_container_desc *desc,
     w->mesh = base;
     w->vertices = vertices;
     w->next_level = 1;
+    w->block_bytes = SRS_BLOCK_BYTES_DEFAULT;
     w->table_cap = desc->levels + 8;
     w->out = srs_malloc(ctx, W_OUT_BYTES);
     w->hash = srs_hasher_create(ctx);
@@ -265,24 +269,22 @@ int srs_writer_open(srs_ctx *ctx, srs_sink sink, const srs_container_desc *desc,
 
 /* ---- levels ------------------------------------------------------------- */
 
+/* The old contents are dead (one level's blocks never outlive it): freeing
+ * first keeps the peak at one buffer. */
 static int w_grow(srs_writer *w, uint8_t **buf, size_t *cap, size_t need)
 {
     if (*cap >= need) return SRS_OK;
-    uint8_t *p = srs_malloc(w->ctx, need);
-    if (!p) return w->err = SRS_E_NOMEM;
     srs_free(w->ctx, *buf);
-    *buf = p;
+    *cap = 0;
+    *buf = srs_malloc(w->ctx, need);
+    if (!*buf) return w->err = SRS_E_NOMEM;
     *cap = need;
     return SRS_OK;
 }
 
 static void w_block_setup(srs_writer *w)
 {
-    const srs_basemesh *m = w->mesh;
-    uint32_t f0 = w->block * w->fpb;
-    uint32_t f1 = m->nf - f0 < w->fpb ? m->nf : f0 + w->fpb;
-    w->block_first = srs_patch_level_start(m, w->lvl, f0);
-    w->block_records = srs_patch_level_start(m, w->lvl, f1) - w->block_first;
+    w->block_records = srsf_block_range(w->mesh, w->lvl, &w->blk, w->block, &w->block_first);
     w->block_filled = 0;
 }
 
@@ -294,9 +296,11 @@ static int w_block_flush(srs_writer *w)
     size_t stored = raw;
     if (w->cctx && raw > 0) {
         size_t z = ZSTD_compressCCtx(w->cctx, w->zbuf, w->zcap, w->raw, raw, w->desc.zstd_level);
-        if (ZSTD_isError(z))
-            return w->err = srs_fail(w->ctx, SRS_E_COMPRESSION, "level %u block %u: zstd: %s",
-                                     w->lvl, w->block, ZSTD_getErrorName(z));
+        if (ZSTD_isError(z)) /* zstd allocates its workspace lazily, through our allocator */
+            return w->err = srs_fail(w->ctx, ZSTD_getErrorCode(z) == ZSTD_error_memory_allocation
+                                                 ? SRS_E_NOMEM : SRS_E_COMPRESSION,
+                                     "level %u block %u: zstd: %s", w->lvl, w->block,
+                                     ZSTD_getErrorName(z));
         if (z < raw) {
             payload = w->zbuf;
             stored = z;
@@ -304,13 +308,10 @@ static int w_block_flush(srs_writer *w)
     }
     uint64_t sum = srs_checksum(payload, stored);
     uint64_t off = w->pos;
-    uint32_t f0 = w->block * w->fpb;
-    uint32_t nfb = w->mesh->nf - f0 < w->fpb ? w->mesh->nf - f0 : w->fpb;
     uint8_t h[SRSF_BLOCK_HDR];
     srsf_put32(h, SRSF_TAG_BLCK);
     srsf_put32(h + 4, w->lvl);
-    srsf_put32(h + 8, f0);
-    srsf_put32(h + 12, nfb);
+    srsf_put64(h + 8, w->block_first);
     srsf_put64(h + 16, raw);
     srsf_put64(h + 24, stored);
     srsf_put64(h + 32, sum);
@@ -359,18 +360,18 @@ int srs_writer_level_begin(srs_writer *w, unsigned l)
     w->lvl = l;
     w->level_records = srs_level_new_count(m, l);
     w->level_done = 0;
-    w->fpb = w->desc.faces_per_block
-                 ? (w->desc.faces_per_block < m->nf ? w->desc.faces_per_block : m->nf)
-                 : srsf_auto_faces_per_block(w->level_records, m->nf, w->desc.scalar);
-    w->nblocks = (uint32_t)(((uint64_t)m->nf + w->fpb - 1) / w->fpb);
+    if (srsf_blocking_choose(m->nf, l, w->desc.scalar, w->desc.faces_per_block, w->block_bytes,
+                             &w->blk))
+        return w->err = srs_fail(w->ctx, SRS_E_LIMIT,
+                                 "level %u: more than 2^32 blocks of at most %llu bytes", l,
+                                 (unsigned long long)w->block_bytes);
+    w->nblocks = (uint32_t)w->blk.blocks;
     w->block = 0;
-    /* largest block: every face at most 3 edges' odd points + its interior */
-    uint64_t face_max = 3 * ((uint64_t)1 << (l - 1)) + srs_patch_interior_odd(l);
-    uint64_t blk_max = face_max * w->fpb;
-    if (blk_max > w->level_records) blk_max = w->level_records;
+    /* a block never holds more than C records, nor more than the level */
+    uint64_t blk_max = w->blk.C < w->level_records ? w->blk.C : w->level_records;
     uint64_t raw_bytes = blk_max * 3 * (uint64_t)w->desc.scalar;
-    if (raw_bytes > SIZE_MAX / 2)
-        return w->err = srs_fail(w->ctx, SRS_E_LIMIT, "level %u: blocks too large", l);
+    if ((uint64_t)w->nblocks * SRSF_INDEX_ENTRY > SIZE_MAX / 2)
+        return w->err = srs_fail(w->ctx, SRS_E_LIMIT, "level %u: block index too large", l);
     srs_free(w->ctx, w->index);
     w->index = srs_malloc(w->ctx, (size_t)w->nblocks * SRSF_INDEX_ENTRY);
     if (!w->index) return w->err = SRS_E_NOMEM;
@@ -381,16 +382,24 @@ int srs_writer_level_begin(srs_writer *w, unsigned l)
     if (!w->cctx) {
         known = SRSF_SECTION_HDR + (uint64_t)w->nblocks * (SRSF_BLOCK_HDR + SRSF_INDEX_ENTRY);
         for (uint32_t b = 0; b < w->nblocks; b++) {
-            uint32_t f0 = b * w->fpb, f1 = m->nf - f0 < w->fpb ? m->nf : f0 + w->fpb;
-            uint64_t r = srs_patch_level_start(m, l, f1) - srs_patch_level_start(m, l, f0);
+            uint64_t first, r = srsf_block_range(m, l, &w->blk, b, &first);
             known += srsf_pad8(r * 3 * (uint64_t)w->desc.scalar);
         }
     }
-    rc = w_section_begin(w, SRSF_TAG_LEVL, l, known, w->level_records, w->fpb, w->nblocks);
+    rc = w_section_begin(w, SRSF_TAG_LEVL, l, known, w->level_records,
+                         w->blk.F | (uint64_t)w->blk.P << 32, w->nblocks);
     if (rc) return rc;
     w->state = W_LEVEL;
     w_block_setup(w);
     return w_blocks_ready(w);
+}
+
+int srs_writer_block_bytes(srs_writer *w, uint64_t bytes)
+{
+    int rc = w_usable(w, W_IDLE, "block_bytes");
+    if (rc) return rc;
+    w->block_bytes = bytes ? bytes : SRS_BLOCK_BYTES_DEFAULT;
+    return SRS_OK;
 }
 
 int srs_writer_put(srs_writer *w, const double *xyz, uint64_t nrec)

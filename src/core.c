@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <unistd.h>
 
 static void *default_alloc(void *opaque, size_t size)
@@ -162,4 +163,27 @@ int srs_fd_sink_write(void *opaque, const void *buf, size_t len)
         s->written += (uint64_t)k;
     }
     return SRS_OK;
+}
+
+int srs_temp_fd(srs_ctx *ctx)
+{
+    const char *dir = getenv("TMPDIR");
+    if (!dir || !*dir) dir = "/tmp";
+#ifdef O_TMPFILE
+    int fd = open(dir, O_TMPFILE | O_RDWR | O_EXCL | O_CLOEXEC, 0600);
+    if (fd >= 0) return fd;
+    /* file systems without O_TMPFILE fall through to mkstemp */
+#endif
+    char path[4096];
+    if ((size_t)snprintf(path, sizeof path, "%s/srstream-XXXXXX", dir) >= sizeof path) {
+        srs_fail(ctx, SRS_E_IO, "TMPDIR path too long");
+        return -1;
+    }
+    int t = mkstemp(path);
+    if (t < 0) {
+        srs_fail(ctx, SRS_E_IO, "cannot create a temporary file in '%s': %s", dir, strerror(errno));
+        return -1;
+    }
+    unlink(path);
+    return t;
 }

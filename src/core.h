@@ -51,6 +51,12 @@ typedef struct {
     void *opaque;
 } srs_sink;
 
+/* An already-unlinked read-write temporary file in $TMPDIR (default /tmp):
+ * O_TMPFILE where the file system has it, else mkstemp + unlink, so nothing
+ * is left behind on any exit path. Returns the fd, or -1 with SRS_E_IO set
+ * on ctx. */
+int srs_temp_fd(srs_ctx *ctx);
+
 /* A sink writing to a file descriptor; opaque must point to an srs_fd_sink. */
 typedef struct {
     srs_ctx *ctx;

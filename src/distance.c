@@ -11,7 +11,7 @@
 
 /* Work is split into fixed chunks whose partial sums are reduced in chunk
  * order, so the result does not depend on the number of threads. */
-enum { FACES_PER_CHUNK = 512, VERTICES_PER_CHUNK = 4096, MAX_THREADS = 256 };
+enum { FACES_PER_CHUNK = 512, MAX_THREADS = 256 };
 #define LATTICE_MAX 100000u /* k^2 = SRS_DIST_SAMPLES_MAX */
 
 /* ---- sampling ------------------------------------------------------------ */
@@ -92,9 +92,9 @@ typedef struct {
 typedef struct {
     const srs_flatmesh *src;
     const srs_bvh *bvh;
-    const uint8_t *used; /* vertices of src referenced by a face */
-    double density;
-    uint64_t face_chunks, chunks;
+    const uint32_t *owner; /* per vertex of src: the first face using it */
+    double density, floor;
+    uint64_t chunks;
     atomic_uint_fast64_t next;
     partial *part;
 } side_job;
@@ -107,10 +107,12 @@ static inline void note_max(partial *pt, double d, const double p[3])
     }
 }
 
-/* The samples of one triangle, queried a packet at a time; sums in sample order. */
+/* The points of one triangle (the corners it owns, then its samples),
+ * queried a packet at a time; sums in sample order. */
 typedef struct {
     double p[SRS_BVH_PACKET][3], d2[SRS_BVH_PACKET];
     uint32_t face[SRS_BVH_PACKET];
+    unsigned char vertex[SRS_BVH_PACKET]; /* a corner: counts for the maximum only */
     unsigned n;
     double sd, sd2;
     uint32_t hint;
@@ -122,8 +124,11 @@ static void batch_flush(const side_job *jb, tri_batch *tb, partial *pt)
     srs_bvh_nearest_packet(jb->bvh, (const double(*)[3])tb->p, tb->n, tb->hint, tb->d2, tb->face);
     for (unsigned i = 0; i < tb->n; i++) {
         double d = sqrt(tb->d2[i]);
-        tb->sd += d;
-        tb->sd2 += d * d;
+        if (d <= jb->floor) d = 0;
+        if (!tb->vertex[i]) {
+            tb->sd += d;
+            tb->sd2 += d * d;
+        }
         note_max(pt, d, tb->p[i]);
     }
     tb->hint = tb->face[tb->n - 1];
@@ -139,17 +144,26 @@ static void run_face_chunk(const side_job *jb, uint64_t c, partial *pt)
     tb.n = 0;
     tb.hint = SRS_NONE;
     for (uint64_t t = c * FACES_PER_CHUNK; t < end; t++) {
+        const uint32_t *v = m->tri + 3 * t;
+        tb.sd = tb.sd2 = 0;
+        for (int j = 0; j < 3; j++)
+            if (jb->owner[v[j]] == t) {
+                tb.vertex[tb.n] = 1;
+                memcpy(tb.p[tb.n++], m->pos + 3 * (size_t)v[j], sizeof tb.p[0]);
+            }
         double area = srs_dist_tri_area(m, t);
         uint32_t k = srs_dist_lattice(area, jb->density);
-        if (!k) continue; /* zero area: nothing to integrate */
-        const uint32_t *v = m->tri + 3 * t;
+        if (!k) { /* zero area: nothing to integrate, but the corners count */
+            batch_flush(jb, &tb, pt);
+            continue;
+        }
         const double *a = m->pos + 3 * (size_t)v[0];
         double ab[3], ac[3], k3 = 3.0 * k;
         edge_vectors(a, m->pos + 3 * (size_t)v[1], m->pos + 3 * (size_t)v[2], ab, ac);
-        tb.sd = tb.sd2 = 0;
         for (int down = 0; down <= 1; down++)
             for (uint32_t j = 0; j + (uint32_t)down < k; j++)
                 for (uint32_t i = 0; i + j + (uint32_t)down < k; i++) {
+                    tb.vertex[tb.n] = 0;
                     lattice_point(a, ab, ac, k3, i, j, down, tb.p[tb.n]);
                     if (++tb.n == SRS_BVH_PACKET) batch_flush(jb, &tb, pt);
                 }
@@ -162,19 +176,6 @@ static void run_face_chunk(const side_job *jb, uint64_t c, partial *pt)
     }
 }
 
-static void run_vertex_chunk(const side_job *jb, uint64_t c, partial *pt)
-{
-    const srs_flatmesh *m = jb->src;
-    uint64_t end = (c + 1) * VERTICES_PER_CHUNK;
-    if (end > m->nv) end = m->nv;
-    uint32_t hint = SRS_NONE;
-    for (uint64_t v = c * VERTICES_PER_CHUNK; v < end; v++) {
-        if (!jb->used[v]) continue;
-        const double *p = m->pos + 3 * v;
-        note_max(pt, sqrt(srs_bvh_nearest(jb->bvh, p, hint, &hint)), p);
-    }
-}
-
 static void *side_worker(void *arg)
 {
     side_job *jb = arg;
@@ -183,8 +184,7 @@ static void *side_worker(void *arg)
         if (c >= jb->chunks) break;
         partial *pt = &jb->part[c];
         pt->maxd = -1;
-        if (c < jb->face_chunks) run_face_chunk(jb, c, pt);
-        else run_vertex_chunk(jb, c - jb->face_chunks, pt);
+        run_face_chunk(jb, c, pt);
     }
     return NULL;
 }
@@ -210,35 +210,40 @@ typedef struct {
     uint64_t samples;
 } side_result;
 
-static int mark_used(srs_ctx *ctx, const srs_flatmesh *m, uint8_t **out)
+/* The Hausdorff distance also looks at the vertices: each is measured with
+ * the first face that uses it, next to that face's samples (a good hint),
+ * and unreferenced vertices, not on the surface, are left out. */
+static int vertex_owners(srs_ctx *ctx, const srs_flatmesh *m, uint32_t **out)
 {
-    uint8_t *used = srs_calloc(ctx, (size_t)m->nv ? (size_t)m->nv : 1, 1);
-    if (!used) return srs_fail(ctx, SRS_E_NOMEM, "distance: out of memory");
-    for (uint64_t i = 0; i < 3 * m->nf; i++) used[m->tri[i]] = 1;
-    *out = used;
+    uint32_t *owner = srs_malloc(ctx, ((size_t)m->nv ? (size_t)m->nv : 1) * sizeof *owner);
+    if (!owner) return srs_fail(ctx, SRS_E_NOMEM, "distance: out of memory");
+    memset(owner, 0xff, (size_t)m->nv * sizeof *owner);
+    for (uint64_t t = m->nf; t-- > 0;)
+        for (int j = 0; j < 3; j++) owner[m->tri[3 * t + j]] = (uint32_t)t;
+    *out = owner;
     return SRS_OK;
 }
 
 /* Samples of src measured against dst. */
 static int one_side(srs_ctx *ctx, const srs_flatmesh *src, const srs_flatmesh *dst,
-                    const srs_dist_opts *opts, double src_area, side_result *out)
+                    const srs_dist_opts *opts, double src_area, double floor, side_result *out)
 {
     srs_bvh *bvh = NULL;
-    uint8_t *used = NULL;
+    uint32_t *owner = NULL;
     side_job jb;
     memset(&jb, 0, sizeof jb);
-    jb.face_chunks = (src->nf + FACES_PER_CHUNK - 1) / FACES_PER_CHUNK;
-    jb.chunks = jb.face_chunks + (src->nv + VERTICES_PER_CHUNK - 1) / VERTICES_PER_CHUNK;
+    jb.chunks = (src->nf + FACES_PER_CHUNK - 1) / FACES_PER_CHUNK;
     jb.density = srs_dist_density(src_area, opts->samples, src->nv);
+    jb.floor = floor;
     atomic_init(&jb.next, 0);
     int rc = srs_bvh_build(ctx, dst->pos, dst->nv, dst->tri, dst->nf, &bvh);
-    if (!rc) rc = mark_used(ctx, src, &used);
+    if (!rc) rc = vertex_owners(ctx, src, &owner);
     if (!rc && !(jb.part = srs_calloc(ctx, (size_t)jb.chunks, sizeof *jb.part)))
         rc = srs_fail(ctx, SRS_E_NOMEM, "distance: out of memory");
     if (!rc) {
         jb.src = src;
         jb.bvh = bvh;
-        jb.used = used;
+        jb.owner = owner;
         run_parallel(&jb, opts->threads > 0 ? opts->threads : srs_ctx_threads(ctx));
         partial s = {0, 0, 0, -1, {0, 0, 0}, 0};
         for (uint64_t c = 0; c < jb.chunks; c++) {
@@ -260,7 +265,7 @@ static int one_side(srs_ctx *ctx, const srs_flatmesh *src, const srs_flatmesh *d
         out->samples = s.n;
     }
     srs_free(ctx, jb.part);
-    srs_free(ctx, used);
+    srs_free(ctx, owner);
     srs_bvh_free(ctx, bvh);
     return rc;
 }
@@ -290,6 +295,19 @@ static int check_surface(srs_ctx *ctx, const srs_flatmesh *m, const char *name, 
     return SRS_OK;
 }
 
+static double max_abs_coordinate(const srs_flatmesh *m)
+{
+    double M = 0;
+    for (uint64_t i = 0; i < 3 * m->nv; i++) M = fabs(m->pos[i]) > M ? fabs(m->pos[i]) : M;
+    return M;
+}
+
+double srs_dist_zero_floor(const srs_flatmesh *a, const srs_flatmesh *b)
+{
+    double ma = max_abs_coordinate(a), mb = max_abs_coordinate(b);
+    return ldexp(ma > mb ? ma : mb, -40);
+}
+
 static double bbox_diagonal(const srs_flatmesh *m)
 {
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
@@ -316,8 +334,9 @@ int srs_mesh_distance(srs_ctx *ctx, const srs_flatmesh *a, const srs_flatmesh *b
     int rc = check_surface(ctx, a, "A", &area_a);
     if (!rc) rc = check_surface(ctx, b, "B", &area_b);
     side_result ab, ba;
-    if (!rc) rc = one_side(ctx, a, b, &o, area_a, &ab);
-    if (!rc) rc = one_side(ctx, b, a, &o, area_b, &ba);
+    double floor = rc ? 0 : srs_dist_zero_floor(a, b);
+    if (!rc) rc = one_side(ctx, a, b, &o, area_a, floor, &ab);
+    if (!rc) rc = one_side(ctx, b, a, &o, area_b, floor, &ba);
     if (rc) return rc;
     res->rms_ab = ab.rms;
     res->rms_ba = ba.rms;
@@ -335,6 +354,7 @@ int srs_mesh_distance(srs_ctx *ctx, const srs_flatmesh *a, const srs_flatmesh *b
     res->area_a = ab.area;
     res->area_b = ba.area;
     res->diag = bbox_diagonal(a);
+    res->zero_floor = floor;
     res->psnr = res->rms > 0 ? 20 * log10(res->diag / res->rms) : INFINITY;
     return SRS_OK;
 }

@@ -33,6 +33,7 @@ typedef struct {
     uint64_t samples_ab, samples_ba; /* area samples used on A and on B */
     double area_a, area_b;   /* surface areas */
     double haus_ab_at[3], haus_ba_at[3]; /* where each one-sided maximum was found */
+    double zero_floor;       /* distances up to this count as 0 (srs_dist_zero_floor) */
 } srs_dist_result;
 
 /*
@@ -64,13 +65,20 @@ void srs_dist_sample_point(const double a[3], const double b[3], const double c[
  * sampled with `samples` target samples (0 = the default for nv vertices). */
 double srs_dist_density(double area, uint64_t samples, uint64_t nv);
 
+/* Rounding level of the distances between a and b: 2^-40 x the largest
+ * coordinate magnitude of either mesh. A sample of one surface lying on the
+ * other is computed at a distance of a few ulps, not 0; distances up to this
+ * floor are counted as exactly 0, so identical surfaces give RMS 0 and an
+ * infinite PSNR. */
+double srs_dist_zero_floor(const srs_flatmesh *a, const srs_flatmesh *b);
+
 /* Area of triangle t of m. */
 double srs_dist_tri_area(const srs_flatmesh *m, uint64_t t);
 
 /*
  * M^level of a geometry container as a flat mesh in canonical order (as
  * srs_export_mesh writes it). *out owns its arrays (srs_flatmesh_free).
- * Memory: about twice the mesh while converting.
+ * Memory: the flat mesh only (positions are read level by level).
  */
 int srs_file_flatmesh(srs_ctx *ctx, srs_file *f, unsigned level, srs_flatmesh *out);
 

@@ -88,7 +88,14 @@ static int original_ranks(srs_ctx *ctx, srs_file *f, uint64_t nvj, uint32_t **ou
     int rc = (!orig || !slot || !rank) ? SRS_E_NOMEM : srs_file_orig_index(f, 0, nvj, orig);
     if (!rc) {
         memset(slot, 0xff, nvN * sizeof *slot);
-        for (uint64_t p = 0; p < nvj; p++) slot[orig[p]] = (uint32_t)p;
+        for (uint64_t p = 0; p < nvj && !rc; p++) {
+            if (orig[p] >= nvN || slot[orig[p]] != SRS_NONE) /* untrusted: must be a permutation */
+                rc = srs_fail(ctx, SRS_E_FORMAT, "original-index section: entry %llu (%llu) is out of "
+                              "range or repeated", (unsigned long long)p, (unsigned long long)orig[p]);
+            else slot[orig[p]] = (uint32_t)p;
+        }
+    }
+    if (!rc) {
         uint32_t r = 0;
         for (uint64_t o = 0; o < nvN; o++)
             if (slot[o] != SRS_NONE) rank[slot[o]] = r++;

@@ -17,6 +17,9 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef LAD_DEBUG
+#include <stdio.h>
+#endif
 
 /* Tolerances, relative to the magnitudes involved (docs/LAD.md, "Tolerances"). */
 #define LAD_ZTOL 1e-11        /* |r_k| <= ZTOL (|y_k|+|x1_k b1|+|x2_k b2|): zero row */
@@ -31,9 +34,11 @@
 #define LAD_SAMPLE 2048       /* rows sampled to place the median bracket */
 #define LAD_COLLECT_ALL 4096  /* up to this many rows a line search collects all */
 #define LAD_STACK_RAYS 16
+#define LAD_Z_KEEP 65536      /* zero rows listed by the residual pass */
 #define LAD_WARM_MIN 65536    /* from this many rows a subsample gives the start */
 #define LAD_WARM_RATIO 16
 #define LAD_WARM_MAX ((size_t)1 << 20)
+#define LAD_FOLDS 2           /* reduced problems tried before the plain descent */
 
 #define LAD_PI 3.14159265358979323846
 
@@ -54,8 +59,9 @@ typedef struct {
     lad_item *rsv[3];         /* reservoirs of the open classes (large n only) */
     size_t rsv_n[3];
     uint64_t rsv_seen[3];
-    size_t *z;                /* zero-residual rows at the current vertex */
-    size_t z_n, z_cap;
+    size_t *z;                /* zero-residual rows at the current vertex: */
+    size_t z_n, z_len, z_cap; /* how many, how many listed in z (<= LAD_Z_KEEP */
+    double zm[3];             /* unless the sweep needs them all), sum x x^T/|x| */
     double sum_absx;
     /* Rows folded out of a reduced problem add the linear term -G.beta to F
      * (G = sum of sign(r_k) x_k over them); zero for a plain fit. */
@@ -123,15 +129,24 @@ static int lad_solve2(const lad *L, size_t i, size_t j, double b[2])
 
 static int lad_z_push(lad *L, size_t k)
 {
-    if (L->z_n == L->z_cap) {
+    if (L->z_len == L->z_cap) {
         size_t cap = L->z_cap ? 2 * L->z_cap : 64;
         size_t *nz = srs_realloc(L->ctx, L->z, L->z_cap * sizeof *nz, cap * sizeof *nz);
         if (!nz) return SRS_E_NOMEM;
         L->z = nz;
         L->z_cap = cap;
     }
-    L->z[L->z_n++] = k;
+    L->z[L->z_len++] = k;
     return SRS_OK;
+}
+
+/* Row k has zero residual at vertex b (to tolerance), or defines it. */
+static inline int lad_is_zero(const lad *L, size_t k, const double b[2], const size_t basis[2],
+                              double r)
+{
+    double xa = L->x1[k], xb = L->x2[k];
+    return fabs(r) <= LAD_ZTOL * (fabs(L->y[k]) + fabs(xa * b[0]) + fabs(xb * b[1])) ||
+           k == basis[0] || k == basis[1];
 }
 
 /* ---- passes over the rows --------------------------------------------- */
@@ -184,7 +199,8 @@ static int lad_first_pass(lad *L, const double b[2], lad_point *pt, double *scal
 static int lad_scan(lad *L, const double b[2], const size_t basis[2], lad_point *pt)
 {
     double F = 0, S0 = 0, S1 = 0;
-    L->z_n = 0;
+    L->z_n = L->z_len = 0;
+    L->zm[0] = L->zm[1] = L->zm[2] = 0;
     for (size_t k0 = 0; k0 < L->n; k0 += LAD_BLOCK) {
         size_t k1 = L->n - k0 > LAD_BLOCK ? k0 + LAD_BLOCK : L->n;
         double f = 0, s0 = 0, s1 = 0;
@@ -192,12 +208,17 @@ static int lad_scan(lad *L, const double b[2], const size_t basis[2], lad_point 
             double xa = L->x1[k], xb = L->x2[k];
             double r = L->y[k] - (xa * b[0] + xb * b[1]);
             f += fabs(r);
-            if (fabs(r) <= LAD_ZTOL * (fabs(L->y[k]) + fabs(xa * b[0]) + fabs(xb * b[1])) ||
-                k == basis[0] || k == basis[1]) {
+            if (lad_is_zero(L, k, b, basis, r)) {
                 /* a zero row with x = 0 changes nothing anywhere */
                 if (xa == 0 && xb == 0) continue;
-                int rc = lad_z_push(L, k);
-                if (rc) return rc;
+                double nx = hypot(xa, xb);
+                L->zm[0] += xa * xa / nx;
+                L->zm[1] += xa * xb / nx;
+                L->zm[2] += xb * xb / nx;
+                if (L->z_n++ < LAD_Z_KEEP) {
+                    int rc = lad_z_push(L, k);
+                    if (rc) return rc;
+                }
                 continue;
             }
             double sg = copysign(1.0, r);
@@ -481,13 +502,7 @@ static void lad_edge_offer(lad_edge *best, double phi, size_t k, int sg)
  * for unit d, so |S| < lambda_min(M) means every F'(b; d) > 0. */
 static double lad_zonotope_radius(const lad *L)
 {
-    double m11 = 0, m12 = 0, m22 = 0;
-    for (size_t i = 0; i < L->z_n; i++) {
-        double xa = L->x1[L->z[i]], xb = L->x2[L->z[i]], nx = hypot(xa, xb);
-        m11 += xa * xa / nx;
-        m12 += xa * xb / nx;
-        m22 += xb * xb / nx;
-    }
+    double m11 = L->zm[0], m12 = L->zm[1], m22 = L->zm[2];
     double h = 0.5 * (m11 - m22);
     double lam = 0.5 * (m11 + m22) - sqrt(h * h + m12 * m12);
     return lam > 0 ? lam * (1 - 1e-12) : 0;
@@ -497,7 +512,23 @@ static double lad_zonotope_radius(const lad *L)
  * consecutive zero-row lines, so its minimum over unit d is attained on an
  * edge ray (or inside a half-plane when all zero rows are parallel). A sweep
  * in angle order updates the sign pattern V = sum sign(x_k.d) x_k. */
-static int lad_sweep(lad *L, const double S[2], lad_edge *best)
+/* Lists every zero row (a second pass, when the scan listed only some). */
+static int lad_z_collect(lad *L, const double b[2], const size_t basis[2])
+{
+    L->z_len = 0;
+    for (size_t k = 0; k < L->n; k++) {
+        double xa = L->x1[k], xb = L->x2[k];
+        double r = L->y[k] - (xa * b[0] + xb * b[1]);
+        if (!lad_is_zero(L, k, b, basis, r) || (xa == 0 && xb == 0)) continue;
+        int rc = lad_z_push(L, k);
+        if (rc) return rc;
+    }
+    L->passes++;
+    return SRS_OK;
+}
+
+static int lad_sweep(lad *L, const double b[2], const size_t basis[2], const double S[2],
+                     lad_edge *best)
 {
     best->phi = INFINITY;
     best->k = SIZE_MAX;
@@ -513,10 +544,14 @@ static int lad_sweep(lad *L, const double S[2], lad_edge *best)
             return SRS_OK;
         }
     }
-    size_t m = 2 * L->z_n;
+    if (L->z_len < L->z_n) {
+        int rc = lad_z_collect(L, b, basis);
+        if (rc) return rc;
+    }
+    size_t m = 2 * L->z_len;
     lad_ray stack[LAD_STACK_RAYS], *ray = stack;
     if (m > LAD_STACK_RAYS && !(ray = srs_calloc(L->ctx, m, sizeof *ray))) return SRS_E_NOMEM;
-    for (size_t i = 0; i < L->z_n; i++) {
+    for (size_t i = 0; i < L->z_len; i++) {
         size_t k = L->z[i];
         double a = atan2(L->x1[k], -L->x2[k]);
         ray[2 * i] = (lad_ray){a, k, 1};
@@ -526,7 +561,7 @@ static int lad_sweep(lad *L, const double S[2], lad_edge *best)
     double gap = ray[0].ang + 2 * LAD_PI - ray[m - 1].ang;
     double mid = ray[m - 1].ang + gap / 2, dm[2] = {cos(mid), sin(mid)};
     double V[2] = {0, 0};
-    for (size_t i = 0; i < L->z_n; i++) {
+    for (size_t i = 0; i < L->z_len; i++) {
         size_t k = L->z[i];
         double s = L->x1[k] * dm[0] + L->x2[k] * dm[1];
         if (s > 0) { V[0] += L->x1[k]; V[1] += L->x2[k]; }
@@ -568,6 +603,7 @@ typedef struct {
     lad_point pt;     /* residual pass at b */
     lad_edge edge;    /* steepest edge at b */
     int rank, certified, iterations;
+    int sub_iterations;  /* line searches on subsamples and reduced problems */
 } lad_state;
 
 static int lad_init(lad *L, srs_ctx *ctx, const double *x1, const double *x2,
@@ -650,14 +686,22 @@ static int lad_optimize(lad *L, const double bd[2], const lad_point *p0, size_t 
 /* Vertex descent from st's vertex to the certified optimum (st->certified),
  * or to the best vertex when rounding stalls it or the (reduced) problem is
  * unbounded along an edge (st->certified = 0). */
-static int lad_descend(lad *L, lad_state *st)
+static int lad_check(lad *L, lad_state *st)
+{
+    int rc = lad_scan(L, st->b, st->basis, &st->pt);
+    if (!rc) rc = lad_sweep(L, st->b, st->basis, st->pt.S, &st->edge);
+    if (!rc) st->certified = st->edge.phi >= -LAD_PTOL * L->sum_absx;
+    return rc;
+}
+
+/* `checked`: lad_check already ran at st's vertex. */
+static int lad_descend(lad *L, lad_state *st, int checked)
 {
     int rc, stall = 0;
     double prevF = INFINITY;
-    for (;;) {
-        if ((rc = lad_scan(L, st->b, st->basis, &st->pt))) return rc;
-        if ((rc = lad_sweep(L, st->pt.S, &st->edge))) return rc;
-        if (st->edge.phi >= -LAD_PTOL * L->sum_absx) { st->certified = 1; return SRS_OK; }
+    for (;; checked = 0) {
+        if (!checked && (rc = lad_check(L, st))) return rc;
+        if (st->certified) return SRS_OK;
         if (st->rank < 2 || st->edge.k == SIZE_MAX) return SRS_OK;
         /* F decreases strictly in exact arithmetic; a run of rounding-level
          * non-decreases means the tolerances are too tight for the data */
@@ -672,6 +716,9 @@ static int lad_descend(lad *L, lad_state *st)
         int found;
         lad_line_dir(L, st->edge.k, st->edge.sg, d);
         if ((rc = lad_line_min(L, st->b, d, &t, &m, &found))) return rc;
+#ifdef LAD_DEBUG
+        fprintf(stderr, "  descend n=%zu F=%.17g phi=%g found=%d G=(%g,%g)\n", L->n, st->pt.F, st->edge.phi, found, L->G[0], L->G[1]);
+#endif
         if (!found || lad_solve2(L, st->edge.k, m, b2)) return SRS_OK;
         st->b[0] = b2[0];
         st->b[1] = b2[1];
@@ -720,9 +767,10 @@ static inline void lad_rows_add(lad_rows *r, const lad *L, size_t k)
     r->idx[r->n++] = k;
 }
 
-/* Band half-width: the quantile `frac` of the distances |r_k| / |x_k|_1 of
- * (up to 2^16 of) the subsample's rows to the subsample's optimum b. */
-static int lad_band(lad *L, const lad_rows *sub, const double b[2], double frac, double *delta)
+/* Band half-widths: the quantiles frac[i] of the distances |r_k| / |x_k|_1
+ * of (up to 2^16 of) the subsample's rows to the subsample's optimum b. */
+static int lad_band(lad *L, const lad_rows *sub, const double b[2], const double *frac,
+                    double *delta, int nfrac)
 {
     size_t m = sub->n < 65536 ? sub->n : 65536;
     lad_item *q = srs_calloc(L->ctx, m, sizeof *q);
@@ -733,7 +781,7 @@ static int lad_band(lad *L, const lad_rows *sub, const double b[2], double frac,
         double r = fabs(sub->y[k] - (sub->x1[k] * b[0] + sub->x2[k] * b[1]));
         q[i] = (lad_item){nx > 0 ? r / nx : INFINITY, 1, k};
     }
-    *delta = q[lad_wselect(L, q, m, frac * (double)m)].t;
+    for (int i = 0; i < nfrac; i++) delta[i] = q[lad_wselect(L, q, m, frac[i] * (double)m)].t;
     srs_free(L->ctx, q);
     return SRS_OK;
 }
@@ -792,7 +840,8 @@ static int lad_reduced(lad *L, const lad_rows *red, const double G[2], size_t k0
         rs.basis[0] = i0;
         rs.basis[1] = i1;
         rs.rank = 2;
-        if (!lad_solve2(&R, i0, i1, rs.b)) rc = lad_descend(&R, &rs);
+        if (!lad_solve2(&R, i0, i1, rs.b)) rc = lad_descend(&R, &rs, 0);
+        st->sub_iterations += rs.iterations + rs.sub_iterations;
     }
     if (!rc) {
         st->basis[0] = red->idx[rs.basis[0]];
@@ -803,16 +852,17 @@ static int lad_reduced(lad *L, const lad_rows *red, const double G[2], size_t k0
     return rc;
 }
 
-/* Start vertex for a large fit (docs/LAD.md, "Presolve"): the exact fit of a
- * stratified random subsample (1/16 of the rows, recursively) gives a vertex
- * of the full problem close to its optimum; one pass then folds the rows
- * whose lines pass far from it into a linear term, and the small reduced
- * problem is solved in memory. *ok = 0 when there is nothing to start from. */
-static int lad_presolve(lad *L, const double bd[2], lad_state *st, int *ok)
+/* Start vertex for a large fit (docs/LAD.md, "Presolve"): the exact fit of
+ * a stratified random subsample (1/16 of the rows, recursively) is a vertex
+ * of the full problem close to its optimum. delta[i]: band half-widths that
+ * keep about a fraction lad_fold_frac[i] of the rows. *ok = 0 when there is
+ * nothing to start from. */
+static const double lad_fold_frac[LAD_FOLDS] = {1.0 / 16, 1.0 / 4};
+
+static int lad_subsample(lad *L, const double bd[2], lad_state *st, double *delta, int *ok)
 {
     *ok = 0;
-    size_t lim = (size_t)(L->ctx->limits.mem_budget / 8 / 32);
-    size_t m = L->n / LAD_WARM_RATIO;
+    size_t m = L->n / LAD_WARM_RATIO, lim = (size_t)(L->ctx->limits.mem_budget / 8 / 32);
     if (m > LAD_WARM_MAX) m = LAD_WARM_MAX;
     if (m > lim) m = lim;
     if (m < LAD_COLLECT_ALL) return SRS_OK;
@@ -826,36 +876,45 @@ static int lad_presolve(lad *L, const double bd[2], lad_state *st, int *ok)
     lad S;
     lad_state ss;
     lad_point p0;
-    double scale, delta = 0;
+    double scale;
     size_t kmax;
     memset(&ss, 0, sizeof ss);
     rc = lad_init(&S, L->ctx, sub.x1, sub.x2, sub.y, m, lad_rand(L));
     if (!rc) rc = lad_first_pass(&S, bd, &p0, &scale, &kmax);
     if (!rc && S.sum_absx > 0) rc = lad_optimize(&S, bd, &p0, kmax, &ss);
-    int have = !rc && ss.rank == 2 && ss.basis[0] != SIZE_MAX && ss.basis[1] != SIZE_MAX;
-    size_t k0 = have ? sub.idx[ss.basis[0]] : 0, k1 = have ? sub.idx[ss.basis[1]] : 0;
-    /* the band keeps about a 32nd of the rows */
-    if (have) rc = lad_band(L, &sub, ss.b, 1.0 / 32, &delta);
+    st->sub_iterations += ss.iterations + ss.sub_iterations;
+    if (!rc && ss.rank == 2 && ss.basis[0] != SIZE_MAX && ss.basis[1] != SIZE_MAX) {
+        st->basis[0] = sub.idx[ss.basis[0]];
+        st->basis[1] = sub.idx[ss.basis[1]];
+        st->rank = 2;
+        rc = lad_band(L, &sub, ss.b, lad_fold_frac, delta, LAD_FOLDS);
+        *ok = !rc && !lad_solve2(L, st->basis[0], st->basis[1], st->b);
+    }
     lad_release(&S);
     lad_rows_free(L->ctx, &sub);
-    if (rc || !have) return rc;
-    st->basis[0] = k0;
-    st->basis[1] = k1;
-    st->rank = 2;
-    if (lad_solve2(L, k0, k1, st->b)) return SRS_OK;
-    *ok = 1;
-    size_t cap = L->n / 8 < 4 * lim ? L->n / 8 : 4 * lim;
+    return rc;
+}
+
+/* One fold pass around st's vertex and the reduced fit; st moves to the
+ * reduced optimum's vertex (unchanged when the band overflows). */
+static int lad_fold(lad *L, double delta, size_t cap, lad_state *st)
+{
     lad_rows red;
-    if ((rc = lad_rows_alloc(L->ctx, &red, cap))) return rc;
+    int rc = lad_rows_alloc(L->ctx, &red, cap), full, ok = 0;
+    if (rc) return rc;
     double G[2];
-    int full;
+    size_t k0 = st->basis[0], k1 = st->basis[1];
     lad_fold_pass(L, st->b, delta, &red, G, &full);
-    if (!full) rc = lad_reduced(L, &red, G, k0, k1, st, ok);
+    if (!full) rc = lad_reduced(L, &red, G, k0, k1, st, &ok);
+#ifdef LAD_DEBUG
+    fprintf(stderr, "fold delta=%g kept=%zu full=%d ok=%d rc=%d G=(%g,%g)\n", delta, red.n, full, ok, rc, G[0], G[1]);
+#endif
     lad_rows_free(L->ctx, &red);
-    if (!*ok) {  /* back to the subsample's vertex */
+    if (!ok) {
         st->basis[0] = k0;
         st->basis[1] = k1;
-        *ok = !lad_solve2(L, k0, k1, st->b);
+        if (lad_solve2(L, k0, k1, st->b) && !rc)
+            rc = srs_fail(L->ctx, SRS_E_GENERIC, "LAD: basis rows %zu, %zu parallel", k0, k1);
     }
     return rc;
 }
@@ -863,11 +922,25 @@ static int lad_presolve(lad *L, const double bd[2], lad_state *st, int *ok)
 static int lad_optimize(lad *L, const double bd[2], const lad_point *p0, size_t kmax,
                         lad_state *st)
 {
-    int rc, ok = 0;
+    int rc, ok = 0, checked = 0;
+    double delta[LAD_FOLDS];
     st->basis[0] = st->basis[1] = SIZE_MAX;
-    if (L->n >= LAD_WARM_MIN && (rc = lad_presolve(L, bd, st, &ok))) return rc;
-    if (!ok && (rc = lad_start(L, bd, p0, kmax, st))) return rc;
-    return lad_descend(L, st);
+    if (L->n >= LAD_WARM_MIN && (rc = lad_subsample(L, bd, st, delta, &ok))) return rc;
+    if (ok) {
+        /* reduced rows: up to 2x the expected count, within a quarter budget */
+        size_t lim = (size_t)(L->ctx->limits.mem_budget / 4 / 32);
+        /* when the full check fails the band was too narrow: widen, refold
+         * around the reduced problem's last vertex */
+        for (int fold = 0; fold < LAD_FOLDS && !st->certified; fold++) {
+            double want = 2 * lad_fold_frac[fold] * (double)L->n;
+            size_t cap = want < (double)lim ? (size_t)want : lim;
+            if ((rc = lad_fold(L, delta[fold], cap, st)) || (rc = lad_check(L, st))) return rc;
+            checked = 1;
+        }
+    } else if ((rc = lad_start(L, bd, p0, kmax, st))) {
+        return rc;
+    }
+    return lad_descend(L, st, checked);
 }
 
 static void lad_finish(const lad *L, const lad_state *st, srs_lad2_result *res)
@@ -881,6 +954,7 @@ static void lad_finish(const lad *L, const lad_state *st, srs_lad2_result *res)
     res->n_zero = L->z_n;
     res->rank = st->rank;
     res->iterations = st->iterations;
+    res->sub_iterations = st->sub_iterations;
     res->certified = st->certified;
     res->margin = st->edge.phi / L->sum_absx;
     res->unique = st->certified && st->rank == 2 && st->edge.phi > 2 * LAD_PTOL * L->sum_absx;

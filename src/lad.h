@@ -29,8 +29,9 @@ typedef struct {
     /* The certified optimum vertex itself (equal to beta unless flat). */
     double beta_opt[2];
     double objective_opt;
-    int iterations;      /* line searches (vertex moves, start included) */
-    int passes;          /* O(n) passes over the rows */
+    int iterations;      /* line searches over all n rows (start included) */
+    int sub_iterations;  /* line searches on subsamples / reduced problems */
+    int passes;          /* O(n) passes over all n rows */
     int certified;       /* 1: subgradient certificate holds to tolerance */
     int flat;            /* 1: F(default) <= F(opt) + tol, default returned */
     int unique;          /* 1: strict optimum (every edge derivative > 0) */

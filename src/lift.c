@@ -9,7 +9,6 @@
  */
 #include "lift.h"
 
-#if __has_include("frame.h") /* TEMP until frame.h lands */
 #include "frame.h"
 #include "patchorder.h"
 
@@ -504,7 +503,7 @@ static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
                 if (rc) break;
                 srs_frame fr;
                 int code = frame_of(M, pe, &fr);
-                fallback[code >= 0 && code < 4 ? code : 3]++;
+                fallback[code & (SRS_FRAME_CODES - 1)]++;
                 double D[3] = {0, 0, 0};
                 if (!plain)
                     for (int k = 0; k < 3; k++) D[k] = 0.5 * (b->pt[3 * i + k] - b->pn[3 * i + k]);
@@ -590,4 +589,3 @@ int srs_lift_inverse(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_
     return rc;
 }
 
-#endif

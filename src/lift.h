@@ -59,7 +59,8 @@ int srs_lift_plain(const srs_lift_params *p);
 /* Per-level counts. */
 typedef struct {
     uint64_t odd;              /* odd vertices of level j (coefficients) */
-    uint64_t frame_fallback[4];/* frames by srs_frame_compute code (0 = regular) */
+    uint64_t frame_fallback[4];/* frames by srs_frame_compute code: [0] regular,
+                                  [1] normal, [2] tangent, [3] both fallbacks */
 } srs_lift_stats;
 
 /*

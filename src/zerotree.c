@@ -221,7 +221,9 @@ typedef struct {
     uint64_t *mag;         /* decoder: bits decoded so far */
     uint8_t *flags;        /* bit c: significant, bit 3 + c: negative */
     int8_t *splane;        /* plane where significant */
-    zt_list lip[3], lis[3], lsp[3];
+    zt_list lip[3], lis[3], lsp[3]; /* all sorted by node number */
+    zt_list sig_lip[3], sig_lis[3];  /* found significant in this plane's LIP / LIS pass */
+    zt_list lis_out, queue, lip_new; /* scratch of one LIS pass */
     int applied;           /* A: last plane whose refinements are shown */
     zt_models *mo;
 } zt;
@@ -259,25 +261,57 @@ static inline int code(zt *z, srs_rc_model *m, int bit)
     return srs_rc_decode(z->d, m);
 }
 
-static int list_push(zt *z, zt_list *l, uint32_t v)
+static int list_reserve(zt *z, zt_list *l, size_t n)
 {
-    if (l->len == l->cap) {
-        size_t cap = l->cap ? l->cap * 2 : 1024;
-        uint32_t *na = srs_realloc(z->ctx, l->a, l->cap * sizeof *na, cap * sizeof *na);
-        if (!na) {
-            srs_fail(z->ctx, SRS_E_NOMEM, "out of memory growing a coder list to %zu entries", cap);
-            return ZT_ERR;
-        }
-        l->a = na;
-        l->cap = cap;
+    if (n <= l->cap) return ZT_OK;
+    size_t cap = l->cap ? l->cap : 1024;
+    while (cap < n) cap *= 2;
+    uint32_t *na = srs_realloc(z->ctx, l->a, l->cap * sizeof *na, cap * sizeof *na);
+    if (!na) {
+        srs_fail(z->ctx, SRS_E_NOMEM, "out of memory growing a coder list to %zu entries", cap);
+        return ZT_ERR;
     }
+    l->a = na;
+    l->cap = cap;
+    return ZT_OK;
+}
+
+static inline int list_push(zt *z, zt_list *l, uint32_t v)
+{
+    if (l->len == l->cap && list_reserve(z, l, l->len + 1)) return ZT_ERR;
     l->a[l->len++] = v;
     return ZT_OK;
 }
 
+/* dst = the sorted union of sorted dst and src (merged from the back, in
+ * place); src is emptied. */
+static int merge_into(zt *z, zt_list *dst, zt_list *src)
+{
+    size_t n = dst->len, k = src->len;
+    if (!k) return ZT_OK;
+    if (list_reserve(z, dst, n + k)) return ZT_ERR;
+    uint32_t *d = dst->a, *s = src->a;
+    size_t w = n + k;
+    while (k) {
+        if (n && d[n - 1] > s[k - 1]) d[--w] = d[--n];
+        else d[--w] = s[--k];
+    }
+    dst->len += src->len;
+    src->len = 0;
+    return ZT_OK;
+}
+
+/*
+ * Lists are kept sorted by node number and passes visit them in that order
+ * (coarse levels first, and memory in order: several times faster than
+ * SPIHT's append order on big meshes). New entries are generated in
+ * increasing order during a pass (a later parent has later children), so
+ * sortedness costs one merge per list and plane.
+ */
+
 /* Node i's component c tested significant at plane t: its sign, then it
- * joins the LSP. */
-static int become_significant(zt *z, uint32_t i, int c, int t)
+ * joins `found` (merged into the LSP at the end of the plane). */
+static int become_significant(zt *z, uint32_t i, int c, int t, zt_list *found)
 {
     int neg = z->enc && z->cq[3 * (size_t)i + c] < 0;
     int s = code(z, &z->mo->sign[c][lv_of(z, i)], neg);
@@ -285,16 +319,16 @@ static int become_significant(zt *z, uint32_t i, int c, int t)
     z->flags[i] |= (uint8_t)((1u << c) | ((unsigned)s << (3 + c)));
     z->splane[3 * (size_t)i + c] = (int8_t)t;
     if (!z->enc) z->mag[3 * (size_t)i + c] = 1ull << t;
-    return list_push(z, &z->lsp[c], i);
+    return list_push(z, found, i);
 }
 
-/* A single coefficient's significance test; not significant -> *list. */
-static int test_single(zt *z, uint32_t i, int c, int t, srs_rc_model *m, zt_list *list)
+/* A single coefficient's significance test; not significant -> *rest. */
+static int test_single(zt *z, uint32_t i, int c, int t, srs_rc_model *m, zt_list *found, zt_list *rest)
 {
     int bit = code(z, m, z->enc && (sym_of(z, i, c) >> t) != 0);
     if (bit < 0) return ZT_STOP;
-    if (bit) return become_significant(z, i, c, t);
-    return list ? list_push(z, list, i) : ZT_OK;
+    if (bit) return become_significant(z, i, c, t, found);
+    return rest ? list_push(z, rest, i) : ZT_OK;
 }
 
 static int lip_pass(zt *z, int c, int t)
@@ -305,7 +339,8 @@ static int lip_pass(zt *z, int c, int t)
         uint32_t i = L->a[r];
         uint32_t p = z->t->parent[i];
         int ps = p == UINT32_MAX ? 0 : 1 + is_sig(z, p, c);
-        int rc = test_single(z, i, c, t, &z->mo->sig[c][lv_of(z, i)][ps][others_sig(z, i, c)], NULL);
+        int rc = test_single(z, i, c, t, &z->mo->sig[c][lv_of(z, i)][ps][others_sig(z, i, c)],
+                             &z->sig_lip[c], NULL);
         if (rc) return rc;
         if (!is_sig(z, i, c)) L->a[w++] = i;
     }
@@ -315,51 +350,67 @@ static int lip_pass(zt *z, int c, int t)
 
 static inline int has_children(const zt *z, uint32_t i) { return z->t->level[i] < z->t->levels; }
 
-/* D(i) significant: every child is tested now (significant -> LSP, else LIP). */
+/* D(i) significant: every child is tested now (significant -> found, else
+ * the new LIP entries). */
 static int split_children(zt *z, uint32_t i, int c, int t)
 {
     int ps = is_sig(z, i, c);
     for (uint32_t k = z->t->first_child[i]; k < z->t->first_child[i + 1]; k++) {
         int rc = test_single(z, k, c, t, &z->mo->child[c][lv_of(z, k)][ps][others_sig(z, k, c)],
-                             &z->lip[c]);
+                             &z->sig_lis[c], &z->lip_new);
         if (rc) return rc;
     }
     return ZT_OK;
 }
 
-static int lis_pass(zt *z, int c, int t)
+/* One LIS entry; kept entries go to lis_out, new type-A entries to queue. */
+static int lis_entry(zt *z, uint32_t e, int c, int t)
 {
-    zt_list *L = &z->lis[c];
-    size_t w = 0;
-    /* entries appended during the pass are processed in the same pass; kept
-     * entries are compacted behind the read position */
-    for (size_t r = 0; r < L->len; r++) {
-        uint32_t e = L->a[r], i = e & ~LIS_TYPE_B;
-        int lv = lv_of(z, i), self = is_sig(z, i, c), bit, rc;
-        if (!(e & LIS_TYPE_B)) {
-            int dl = z->enc ? z->dlog[3 * (size_t)i + c] : 0;
-            bit = code(z, &z->mo->dset[c][lv][self][others_sig(z, i, c)], dl >= t);
-            if (bit < 0) return ZT_STOP;
-            if (!bit) { L->a[w++] = e; continue; }
-            if ((rc = split_children(z, i, c, t))) return rc;
-            if ((unsigned)z->t->level[i] + 1 >= z->t->levels) continue; /* no grandchildren: done */
-            e = i | LIS_TYPE_B;                                 /* now L(i), tested at once */
-        }
-        int ll = z->enc ? z->llog[3 * (size_t)i + c] : 0;
-        bit = code(z, &z->mo->lset[c][lv][self], ll >= t);
+    uint32_t i = e & ~LIS_TYPE_B;
+    int lv = lv_of(z, i), self = is_sig(z, i, c), bit, rc;
+    if (!(e & LIS_TYPE_B)) {
+        int dl = z->enc ? z->dlog[3 * (size_t)i + c] : 0;
+        bit = code(z, &z->mo->dset[c][lv][self][others_sig(z, i, c)], dl >= t);
         if (bit < 0) return ZT_STOP;
-        if (!bit) { L->a[w++] = e; continue; }
-        for (uint32_t k = z->t->first_child[i]; k < z->t->first_child[i + 1]; k++)
-            if (has_children(z, k) && (rc = list_push(z, L, k))) return rc;
+        if (!bit) return list_push(z, &z->lis_out, e);
+        if ((rc = split_children(z, i, c, t))) return rc;
+        if ((unsigned)z->t->level[i] + 1 >= z->t->levels) return ZT_OK; /* no grandchildren: done */
+        e = i | LIS_TYPE_B;                                              /* now L(i), tested at once */
     }
-    L->len = w;
+    int ll = z->enc ? z->llog[3 * (size_t)i + c] : 0;
+    bit = code(z, &z->mo->lset[c][lv][self], ll >= t);
+    if (bit < 0) return ZT_STOP;
+    if (!bit) return list_push(z, &z->lis_out, e);
+    for (uint32_t k = z->t->first_child[i]; k < z->t->first_child[i + 1]; k++)
+        if (has_children(z, k) && (rc = list_push(z, &z->queue, k))) return rc;
     return ZT_OK;
 }
 
-static int refine_pass(zt *z, int c, int t, size_t n_old)
+/* The LIS in node order, entries created during the pass included (they
+ * come from the queue, itself in node order). */
+static int lis_pass(zt *z, int c, int t)
+{
+    zt_list *A = &z->lis[c], *Q = &z->queue;
+    size_t r = 0, qh = 0;
+    z->lis_out.len = 0;
+    Q->len = 0;
+    while (r < A->len || qh < Q->len) {
+        uint32_t e;
+        if (qh < Q->len && (r >= A->len || (A->a[r] & ~LIS_TYPE_B) > Q->a[qh])) e = Q->a[qh++];
+        else e = A->a[r++];
+        int rc = lis_entry(z, e, c, t);
+        if (rc) return rc;
+    }
+    zt_list tmp = *A;
+    *A = z->lis_out;
+    z->lis_out = tmp;
+    return merge_into(z, &z->lip[c], &z->lip_new);
+}
+
+static int refine_pass(zt *z, int c, int t)
 {
     zt_list *L = &z->lsp[c];
-    for (size_t r = 0; r < n_old; r++) {
+    for (size_t r = 0; r < L->len; r++) {
         uint32_t i = L->a[r];
         size_t ic = 3 * (size_t)i + c;
         int first = z->splane[ic] == t + 1;
@@ -380,11 +431,11 @@ static inline double recon(uint64_t m, int d)
 
 /* Encoder: would showing plane t's refinements lower (or keep) the squared
  * error of the coefficients? Only those significant before plane t change. */
-static int apply_helps(const zt *z, int t, const size_t n_old[3])
+static int apply_helps(const zt *z, int t)
 {
     double delta = 0;
     for (int c = 0; c < 3; c++)
-        for (size_t r = 0; r < n_old[c]; r++) {
+        for (size_t r = 0; r < z->lsp[c].len; r++) {
             size_t ic = 3 * (size_t)z->lsp[c].a[r] + c;
             double x = z->cq[ic] < 0 ? -z->cq[ic] : z->cq[ic];
             uint64_t m = srs_zt_symbol(x);
@@ -397,22 +448,23 @@ static int apply_helps(const zt *z, int t, const size_t n_old[3])
 
 static int run_plane(zt *z, int t)
 {
-    size_t n_old[3];
     int rc;
-    for (int c = 0; c < 3; c++) n_old[c] = z->lsp[c].len;
     for (int c = 0; c < 3; c++) {
         if ((rc = lip_pass(z, c, t))) return rc;
         if ((rc = lis_pass(z, c, t))) return rc;
     }
     for (int c = 0; c < 3; c++)
-        if ((rc = refine_pass(z, c, t, n_old[c]))) return rc;
-    if (t == 0 || !(n_old[0] | n_old[1] | n_old[2])) {
+        if ((rc = refine_pass(z, c, t))) return rc;
+    if (t == 0 || !(z->lsp[0].len | z->lsp[1].len | z->lsp[2].len)) {
         z->applied = t; /* the last plane is always shown; nothing to show otherwise */
-        return ZT_OK;
+    } else {
+        int bit = code(z, &z->mo->apply, z->enc && apply_helps(z, t));
+        if (bit < 0) return ZT_STOP;
+        if (bit) z->applied = t;
     }
-    int bit = code(z, &z->mo->apply, z->enc && apply_helps(z, t, n_old));
-    if (bit < 0) return ZT_STOP;
-    if (bit) z->applied = t;
+    for (int c = 0; c < 3; c++)
+        if (merge_into(z, &z->sig_lip[c], &z->sig_lis[c]) || merge_into(z, &z->lsp[c], &z->sig_lip[c]))
+            return ZT_ERR;
     return ZT_OK;
 }
 
@@ -422,7 +474,12 @@ static void zt_free(zt *z)
         srs_free(z->ctx, z->lip[c].a);
         srs_free(z->ctx, z->lis[c].a);
         srs_free(z->ctx, z->lsp[c].a);
+        srs_free(z->ctx, z->sig_lip[c].a);
+        srs_free(z->ctx, z->sig_lis[c].a);
     }
+    srs_free(z->ctx, z->lis_out.a);
+    srs_free(z->ctx, z->queue.a);
+    srs_free(z->ctx, z->lip_new.a);
     srs_free(z->ctx, z->dlog);
     srs_free(z->ctx, z->llog);
     srs_free(z->ctx, z->mag);
@@ -491,7 +548,8 @@ static int run(zt *z, unsigned planes, srs_zt_stats *st)
     if (st) {
         st->planes_done = done;
         st->complete = rc == ZT_OK;
-        st->significant = z->lsp[0].len + z->lsp[1].len + z->lsp[2].len;
+        for (int c = 0; c < 3; c++)
+            st->significant += z->lsp[c].len + z->sig_lip[c].len + z->sig_lis[c].len;
         st->decisions = z->enc ? z->e->decisions : z->d->decisions;
     }
     return rc == ZT_ERR ? srs_ctx_error(z->ctx) : SRS_OK;

@@ -27,13 +27,6 @@ check "embed_minimal compiles" build embed_minimal embed_minimal.c
 check "embed_minimal runs" sh -c "'$T/embed_minimal' > '$T/embed.out'"
 check "embed_minimal prints the counts" grep -q "1 level(s), base 4 vertices / 4 faces, 10 vertices" "$T/embed.out"
 
-# The server transforms (srs_forward/srs_inverse): it needs a library in
-# which the transform is complete.
-if ! nm "$lib" 2>/dev/null | grep -q ' T srs_lift_forward'; then
-    skip "convert_server: the library has no transform yet (srs_lift_forward missing)"
-    summary
-    exit $?
-fi
 check "convert_server compiles" build convert_server convert_server.c
 check "convert_server: 4 threads, 20 jobs identical to sequential" "$T/convert_server" -t 4 -n 20 -q
 check_fails "convert_server rejects bad usage" "usage" "$T/convert_server" -t 0

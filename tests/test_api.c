@@ -399,11 +399,11 @@ static void test_bad_arguments(void)
     CHECK(srs_generate(NULL, NULL, &o) == SRS_E_ARG);
     CHECK(srs_info(NULL, &in, &s) == SRS_E_ARG);
     CHECK(srs_verify(NULL, &in, NULL) == SRS_E_ARG);
-#if __has_include("frame.h")
     CHECK(srs_forward(NULL, &in, NULL, &o) == SRS_E_ARG);
     CHECK(srs_inverse(NULL, &in, NULL, &o) == SRS_E_ARG);
-#endif
     CHECK(srs_distance(NULL, &in, &in, NULL, &dr) == SRS_E_ARG);
+    CHECK(srs_encode(NULL, &in, NULL, &o) == SRS_E_ARG);
+    CHECK(srs_decode(NULL, &in, NULL, &o) == SRS_E_ARG);
     /* NULL or zeroed descriptors: SRS_E_ARG with a message */
 #define EXPECT_ARG(call, words)                                                               \
     do {                                                                                      \
@@ -423,10 +423,8 @@ static void test_bad_arguments(void)
     EXPECT_ARG(srs_info(ctx, &in, NULL), "summary");
     EXPECT_ARG(srs_info(ctx, NULL, &s), "input");
     EXPECT_ARG(srs_verify(ctx, &none, NULL), "type");
-#if __has_include("frame.h")
     EXPECT_ARG(srs_forward(ctx, NULL, NULL, &o), "input");
     EXPECT_ARG(srs_inverse(ctx, &in, NULL, NULL), "output");
-#endif
     EXPECT_ARG(srs_distance(ctx, &in, NULL, NULL, &dr), "input");
     EXPECT_ARG(srs_distance(ctx, &in, &in, NULL, NULL), "result");
     srs_input p = srs_input_path(NULL), m = srs_input_memory(NULL, 5), c = srs_input_callbacks(NULL, NULL, NULL);
@@ -759,7 +757,6 @@ static void test_distance(void)
     srs_ctx_free(ctx);
 }
 
-#if __has_include("frame.h") /* TEMP until frame.h lands: the transform links only then */
 static int op_forward(srs_ctx *ctx, const srs_input *in, srs_output *out)
 {
     return srs_forward(ctx, in, NULL, out);
@@ -802,7 +799,42 @@ static void test_transform(void)
     for (int k = 0; k < 5; k++) srs_output_free(ctx, all[k]);
     srs_ctx_free(ctx);
 }
-#endif
+
+static int op_encode(srs_ctx *ctx, const srs_input *in, srs_output *out)
+{
+    return srs_encode(ctx, in, NULL, out);
+}
+
+static void test_codec(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_output srm, srz = srs_output_dynamic(), dec = srs_output_dynamic(), part = srs_output_dynamic();
+    CHECK(gen_mem(ctx, "octahedron", 3, &srm) == SRS_OK);
+    check_all_inputs(ctx, srm.data, srm.size, ".srm", op_encode);
+    srs_input in = srs_input_memory(srm.data, srm.size);
+    CHECK_MSG(srs_encode(ctx, &in, NULL, &srz) == SRS_OK, "%s", srs_ctx_message(ctx));
+    srs_input z = srs_input_memory(srz.data, srz.size);
+    CHECK_MSG(srs_decode(ctx, &z, NULL, &dec) == SRS_OK, "%s", srs_ctx_message(ctx));
+    srs_input d = srs_input_memory(dec.data, dec.size);
+    srs_file_summary s;
+    CHECK(srs_info(ctx, &d, &s) == SRS_OK && s.kind == SRS_FILE_GEOMETRY && s.levels == 3);
+    /* a prefix decodes too; a coarser level on request */
+    srs_decode_options o = {0};
+    o.max_bytes = srz.size / 2;
+    o.use_level = 1;
+    o.level = 1;
+    CHECK_MSG(srs_decode(ctx, &z, &o, &part) == SRS_OK, "%s", srs_ctx_message(ctx));
+    d = srs_input_memory(part.data, part.size);
+    CHECK(srs_info(ctx, &d, &s) == SRS_OK && s.levels == 1);
+    srs_output bad = srs_output_dynamic();
+    CHECK(srs_decode(ctx, &in, NULL, &bad) == SRS_E_KIND && bad.data == NULL);
+    srs_encode_options eo = {0};
+    eo.max_bytes = 10; /* below header + base mesh */
+    CHECK(srs_encode(ctx, &in, &eo, &bad) == SRS_E_ARG && bad.data == NULL);
+    srs_output *all[] = {&srm, &srz, &dec, &part};
+    for (int k = 0; k < 4; k++) srs_output_free(ctx, all[k]);
+    srs_ctx_free(ctx);
+}
 
 int main(void)
 {
@@ -818,8 +850,7 @@ int main(void)
     RUN(test_limits);
     RUN(test_failures_free_everything);
     RUN(test_distance);
-#if __has_include("frame.h")
     RUN(test_transform);
-#endif
+    RUN(test_codec);
     return test_summary();
 }

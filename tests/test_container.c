@@ -97,7 +97,8 @@ static int make_mesh(srs_ctx *ctx, int which, srs_basemesh *m)
 
 typedef struct {
     int params, orig, meta, smooth;
-    uint64_t chunk; /* records per srs_writer_put call */
+    uint64_t chunk;       /* records per srs_writer_put call */
+    uint64_t block_bytes; /* srs_writer_block_bytes before every level; 0 = default */
 } extras;
 
 /* Writes a whole container through sink; records from val(). */
@@ -111,7 +112,8 @@ static int write_to(srs_ctx *ctx, srs_sink sink, const srs_basemesh *m, const sr
     double *buf = malloc(chunk * 24);
     for (unsigned l = 1; !rc && l <= d->levels; l++) {
         uint64_t n = srs_level_new_count(m, l);
-        rc = srs_writer_level_begin(w, l);
+        if (x && x->block_bytes) rc = srs_writer_block_bytes(w, x->block_bytes);
+        if (!rc) rc = srs_writer_level_begin(w, l);
         for (uint64_t i = 0; !rc && i < n; i += chunk) {
             uint64_t k = n - i < chunk ? n - i : chunk;
             for (uint64_t j = 0; j < k; j++)
@@ -231,15 +233,18 @@ static int check_all(srs_file *f, const srs_basemesh *m, int smooth)
 static void test_roundtrip_all_variants(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    static const uint32_t fpbs[] = {0, 1, 3};
+    /* whole faces per block; and caps small enough to split every level-4
+     * patch into several blocks (alone, and in groups of 3 faces) */
+    static const uint32_t fpbs[] = {0, 1, 3, 0, 3};
+    static const uint64_t caps[] = {0, 0, 0, 500, 500};
     for (int mi = 0; mi < M__COUNT; mi++) {
         srs_basemesh m;
         CHECK(make_mesh(ctx, mi, &m) == SRS_OK);
         for (int sc = 4; sc <= 8; sc += 4)
             for (int z = 0; z <= 1; z++)
-                for (int fi = 0; fi < 3; fi++) {
+                for (int fi = 0; fi < 5; fi++) {
                     srs_container_desc d = {SRS_KIND_GEOMETRY, sc, 4, z ? 3 : 0, fpbs[fi]};
-                    extras x = {0, 0, 0, 0, (uint64_t)(7 + fi * 50)};
+                    extras x = {0, 0, 0, 0, (uint64_t)(7 + fi * 50), caps[fi]};
                     membuf b;
                     CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
                     srs_file *f = NULL;
@@ -254,6 +259,12 @@ static void test_roundtrip_all_variants(void)
                         CHECK(srs_file_desc(f)->scalar == sc && srs_file_desc(f)->levels == 4);
                         CHECK((srs_file_desc(f)->zstd_level != 0) == z);
                         CHECK(!srs_file_has_orig_index(f));
+                        srs_file_stats st;
+                        srs_file_stats_get(f, &st);
+                        if (caps[fi]) CHECK_MSG(st.level[4].blocks_per_group > 1, "mesh %d", mi);
+                        for (unsigned l = 1; l <= 4; l++)
+                            CHECK(st.level[l].records_per_block * 3 * (uint64_t)sc <=
+                                  (caps[fi] ? caps[fi] : SRS_BLOCK_BYTES_DEFAULT));
                     }
                     srs_file_close(f);
                     free(b.p);
@@ -273,7 +284,7 @@ static void test_compressed_equals_uncompressed(void)
     for (int smooth = 0; smooth <= 1; smooth++) {
         srs_container_desc du = {SRS_KIND_GEOMETRY, 8, 5, 0, 0}, dz = du;
         dz.zstd_level = SRS_ZSTD_LEVEL_DEFAULT;
-        extras x = {0, 0, 0, smooth, 333};
+        extras x = {0, 0, 0, smooth, 333, 0};
         membuf bu, bz;
         CHECK(write_mem(ctx, &m, &du, &x, &bu) == SRS_OK);
         CHECK(write_mem(ctx, &m, &dz, &x, &bz) == SRS_OK);
@@ -319,13 +330,22 @@ static void test_random_access(void)
     srs_ctx *ctx = srs_ctx_create(NULL);
     srs_basemesh m;
     CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
-    for (int z = 0; z <= 1; z++) {
+    for (int var = 0; var < 4; var++) {
+        int z = var & 1, split = var >> 1;
+        /* split: 300-byte blocks (12 records) cut a level-5 patch (408) in 34 */
         srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 5, z ? 1 : 0, 1};
+        extras x = {0, 0, 0, 0, 0, split ? 300 : 0};
         membuf b;
-        CHECK(write_mem(ctx, &m, &d, NULL, &b) == SRS_OK);
+        CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
         srs_file *f = NULL;
         CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
         if (!f) continue;
+        if (split) {
+            srs_file_stats st;
+            srs_file_stats_get(f, &st);
+            CHECK(st.level[5].blocks_per_group == 34 && st.level[5].records_per_block == 12);
+            CHECK(st.level[5].blocks == 4 * 34);
+        }
         uint64_t state = 12345;
         for (unsigned l = 1; l <= 5; l++) {
             uint64_t n = srs_level_new_count(&m, l);
@@ -411,8 +431,9 @@ static void test_cursors_threads(void)
     srs_basemesh m;
     CHECK(make_mesh(ctx, M_OCTA, &m) == SRS_OK);
     srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 4, 3, 2};
+    extras x = {0, 0, 0, 0, 0, 1000}; /* level 4: groups of 2 faces (<= 216 records) in 6 blocks */
     membuf b;
-    CHECK(write_mem(ctx, &m, &d, NULL, &b) == SRS_OK);
+    CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
     srs_file *f = NULL;
     CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
     if (f) {
@@ -478,7 +499,7 @@ static void test_write_pipe_and_file(void)
     srs_basemesh m;
     CHECK(make_mesh(ctx, M_SQUARE, &m) == SRS_OK);
     srs_container_desc d = {SRS_KIND_WAVELET, 8, 6, 3, 0};
-    extras x = {1, 1, 1, 0, 17};
+    extras x = {1, 1, 1, 0, 17, 0};
     membuf ref;
     CHECK(write_mem(ctx, &m, &d, &x, &ref) == SRS_OK);
 
@@ -590,13 +611,24 @@ static void test_truncation(void)
     srs_ctx *ctx = srs_ctx_create(NULL);
     srs_basemesh m;
     CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
-    for (int z = 0; z <= 1; z++) {
+    for (int v = 0; v < 4; v++) {
+        int z = v & 1, split = v >> 1;
+        /* split: 200-byte blocks cut every level-3 patch (30 records) in 4 */
         srs_container_desc d = {SRS_KIND_WAVELET, 8, 3, z ? 3 : 0, 1};
-        extras x = {1, 1, 1, 0, 0};
+        extras x = {1, 1, 1, 0, 0, split ? 200 : 0};
         membuf b;
         CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
-        size_t cut[512];
-        size_t k = boundaries(b.p, b.n, cut, 480);
+        size_t cut[1024];
+        size_t k = boundaries(b.p, b.n, cut, 1000);
+        CHECK(k < 990); /* every boundary listed */
+        if (split) {
+            srs_file *g = NULL;
+            CHECK(open_bytes(ctx, b.p, b.n, &g) == SRS_OK);
+            srs_file_stats st;
+            if (g) srs_file_stats_get(g, &st);
+            CHECK(g && st.level[3].blocks_per_group == 4 && st.level[3].blocks == 16);
+            srs_file_close(g);
+        }
         size_t extra[] = {0, 1, 7, 8, 9, 127, 129, 160, b.n / 2, b.n - 41, b.n - 39, b.n - 8, b.n - 1};
         for (size_t i = 0; i < sizeof extra / sizeof extra[0]; i++) cut[k++] = extra[i];
         for (size_t i = 0; i < k; i++) {
@@ -664,7 +696,7 @@ static void test_flip_every_byte(void)
     CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
     for (int z = 0; z <= 1; z++) {
         srs_container_desc d = {SRS_KIND_WAVELET, z ? 8 : 4, 2, z ? 3 : 0, z ? 0 : 1};
-        extras x = {1, 1, 1, z, 0};
+        extras x = {1, 1, 1, z, 0, z ? 0 : 48}; /* 48 bytes: level-2 patches in 3 blocks */
         membuf b;
         CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
         const char *path = to_file(b.p, b.n);
@@ -675,6 +707,13 @@ static void test_flip_every_byte(void)
             srs_file_stats st;
             if (g) srs_file_stats_get(g, &st);
             CHECK(g && st.level[2].compressed_blocks > 0);
+            srs_file_close(g);
+        } else {
+            srs_file *g = NULL;
+            CHECK(srs_file_open_path(ctx, path, &g) == SRS_OK);
+            srs_file_stats st;
+            if (g) srs_file_stats_get(g, &st);
+            CHECK(g && st.level[2].blocks_per_group == 3 && st.level[2].records_per_block == 3);
             srs_file_close(g);
         }
         int fd = open(path, O_RDWR);
@@ -859,7 +898,7 @@ static void test_kind_params_orig_meta(void)
     srs_basemesh m;
     CHECK(make_mesh(ctx, M_SQUARE, &m) == SRS_OK);
     srs_container_desc d = {SRS_KIND_WAVELET, 8, 3, 0, 0};
-    extras x = {1, 1, 1, 0, 0};
+    extras x = {1, 1, 1, 0, 0, 0};
     membuf b;
     CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
     srs_file *f = NULL;
@@ -949,6 +988,7 @@ static void test_writer_misuse(void)
     CHECK(srs_writer_put(w, rec, 1) == SRS_E_ARG);          /* no level begun */
     CHECK(srs_writer_level_begin(w, 2) == SRS_E_ARG);      /* out of order */
     CHECK(srs_writer_level_begin(w, 1) == SRS_OK);
+    CHECK(srs_writer_block_bytes(w, 4096) == SRS_E_ARG);   /* inside a level */
     CHECK(srs_writer_orig_index(w, &idx, 1) == SRS_E_ARG); /* before the levels */
     CHECK(srs_writer_put(w, rec, 7) == SRS_E_ARG);          /* level 1 of a tetrahedron: 6 */
     CHECK(srs_writer_put(w, rec, 5) == SRS_OK);
@@ -1027,12 +1067,12 @@ static void test_format_pinned(void)
     srs_basemesh m;
     CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
     srs_container_desc d = {SRS_KIND_WAVELET, 4, 2, 0, 3};
-    extras x = {1, 0, 0, 0, 0};
+    extras x = {1, 0, 0, 0, 0, 0};
     membuf b;
     CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
     const uint8_t *p = b.p;
     CHECK(!memcmp(p, "\x89SRS\r\n\x1a\n", 8));
-    CHECK(p[8] == 1 && p[9] == 0 && p[10] == 0 && p[11] == 0); /* version 1.0 */
+    CHECK(p[8] == 2 && p[9] == 0 && p[10] == 0 && p[11] == 0); /* version 2.0 */
     CHECK(le32(p + 12) == 128 && le32(p + 16) == 2 && le32(p + 20) == 4 && le32(p + 24) == 2);
     CHECK(le32(p + 28) == 4 && le32(p + 32) == 4 && le32(p + 36) == 6);
     CHECK(le32(p + 40) == 0 && le32(p + 48) == 3 && le32(p + 52) == 0);
@@ -1045,13 +1085,17 @@ static void test_format_pinned(void)
     memcpy(&x0, p + 168, 8);
     CHECK(x0 == m.pos[0]);
     CHECK(le32(p + 168 + 96) == m.fv[0] && le32(p + 168 + 96 + 4) == m.fv[1]);
-    /* level 1 section: 6 records, 3 faces per block, 2 blocks */
+    /* level 1 section: 6 records, groups of 3 faces, 1 block per group, 2 blocks */
     size_t l1 = 128 + 40 + 96 + 48;
     CHECK(!memcmp(p + l1, "LEVL", 4) && le32(p + l1 + 4) == 1);
-    CHECK(le64(p + l1 + 16) == 6 && le64(p + l1 + 24) == 3 && le64(p + l1 + 32) == 2);
+    CHECK(le64(p + l1 + 16) == 6 && le32(p + l1 + 24) == 3 && le32(p + l1 + 28) == 1);
+    CHECK(le64(p + l1 + 32) == 2);
     const uint8_t *blk = p + l1 + 40;
-    CHECK(!memcmp(blk, "BLCK", 4) && le32(blk + 4) == 1 && le32(blk + 8) == 0 && le32(blk + 12) == 3);
+    CHECK(!memcmp(blk, "BLCK", 4) && le32(blk + 4) == 1 && le64(blk + 8) == 0);
     uint64_t r0 = srs_patch_level_start(&m, 1, 3);
+    /* the second block starts at the record of face 3 */
+    CHECK(!memcmp(blk + 40 + ((r0 * 12 + 7) & ~(uint64_t)7), "BLCK", 4));
+    CHECK(le64(blk + 40 + ((r0 * 12 + 7) & ~(uint64_t)7) + 8) == r0);
     CHECK(le64(blk + 16) == r0 * 12 && le64(blk + 24) == r0 * 12);
     CHECK(le64(blk + 32) == srs_checksum(blk + 40, (size_t)(r0 * 12)));
     float f0;
@@ -1086,14 +1130,37 @@ static void test_format_pinned(void)
     srs_ctx_free(ctx);
 }
 
-/* Automatic block sizing: 64 faces, fewer when that exceeds 1 MiB. */
+/* The largest raw size of any block of any level (from the block indices). */
+static uint64_t max_block_raw(const uint8_t *p, size_t n)
+{
+    uint64_t toff = le64(p + n - 40), most = 0;
+    uint32_t ns = le32(p + toff + 4);
+    for (uint32_t s = 0; s < ns; s++) {
+        const uint8_t *e = p + toff + 8 + 48 * (size_t)s;
+        if (le32(e) != le32((const uint8_t *)"LEVL")) continue;
+        uint64_t end = le64(e + 8) + le64(e + 16);
+        for (uint64_t ix = le64(e + 32); ix < end; ix += 32)
+            if (le64(p + ix + 8) > most) most = le64(p + ix + 8);
+    }
+    return most;
+}
+
+/* The most records of one face at level l (all three edges owned). */
+static uint64_t face_max(unsigned l)
+{
+    uint64_t n = 1ull << l, h = n / 2;
+    return 3 * h + (n - 1) * (n - 2) / 2 - (h > 1 ? (h - 1) * (h - 2) / 2 : 0);
+}
+
+/* Automatic blocking: 64 faces per group, fewer when that exceeds 1 MiB; a
+ * face bigger than 1 MiB is cut into pieces (docs/FORMAT.md section 12). */
 static void test_auto_blocks(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
     srs_basemesh m;
     CHECK(make_mesh(ctx, M_OCTA, &m) == SRS_OK);
     srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 9, 1, 0};
-    extras x = {0, 0, 0, 1, 100000};
+    extras x = {0, 0, 0, 1, 100000, 0};
     membuf b;
     CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
     srs_file *f = NULL;
@@ -1101,17 +1168,26 @@ static void test_auto_blocks(void)
     if (f) {
         srs_file_stats st;
         srs_file_stats_get(f, &st);
+        uint64_t per = (1u << 20) / 24;
         for (unsigned l = 1; l <= 9; l++) {
-            uint64_t face = (srs_level_new_count(&m, l) * 24 + m.nf - 1) / m.nf;
-            uint64_t want = face * 64 <= (1u << 20) ? 64 : (1u << 20) / face;
+            uint64_t fm = face_max(l), want = per / fm;
+            if (want > 64) want = 64;
             if (want < 1) want = 1;
             if (want > m.nf) want = m.nf;
+            uint64_t pieces = (want * fm + per - 1) / per;
             CHECK_MSG(st.level[l].faces_per_block == want, "level %u: %u, want %llu", l,
                       st.level[l].faces_per_block, (unsigned long long)want);
-            CHECK(st.level[l].blocks == (m.nf + want - 1) / want);
+            CHECK_MSG(st.level[l].blocks_per_group == pieces, "level %u: %u pieces, want %llu", l,
+                      st.level[l].blocks_per_group, (unsigned long long)pieces);
+            CHECK(st.level[l].records_per_block == (want * fm + pieces - 1) / pieces);
+            CHECK(st.level[l].blocks == (m.nf + want - 1) / want * pieces);
             CHECK(st.level[l].records == srs_level_new_count(&m, l));
         }
-        CHECK(st.level[9].faces_per_block == 1 && st.level[3].faces_per_block == 8);
+        /* level 9: a patch holds up to 98688 records (2.4 MB): 3 blocks each */
+        CHECK(face_max(9) == 98688 && st.level[9].faces_per_block == 1);
+        CHECK(st.level[9].blocks_per_group == 3 && st.level[9].blocks == 24);
+        CHECK(st.level[8].blocks_per_group == 1 && st.level[3].faces_per_block == 8);
+        CHECK(max_block_raw(b.p, b.n) <= (1u << 20));
         CHECK(check_all(f, &m, 1));
     }
     srs_file_close(f);
@@ -1120,6 +1196,192 @@ static void test_auto_blocks(void)
     srs_ctx_free(ctx);
 }
 
+/* Walks a file from the front as FORMAT.md section 10 says, using only the
+ * headers; checks that each level's blocks tile its records in order and
+ * that no block holds more than records_per_block records. */
+static int walk_sequential(const uint8_t *p, size_t n, const srs_basemesh *m, int scalar)
+{
+    size_t at = 128;
+    while (at + 40 <= n && memcmp(p + at, "TRLR", 4)) {
+        if (memcmp(p + at, "LEVL", 4)) {
+            uint64_t len = le64(p + at + 8);
+            if (len < 40 || len > n - at) return 0;
+            at += (size_t)len;
+            continue;
+        }
+        unsigned l = le32(p + at + 4);
+        uint64_t recs = le64(p + at + 16), F = le32(p + at + 24), P = le32(p + at + 28);
+        uint64_t nb = le64(p + at + 32), C = (F * face_max(l) + P - 1) / P, next = 0;
+        if (recs != srs_level_new_count(m, l) || nb != (m->nf + F - 1) / F * P) return 0;
+        at += 40;
+        for (uint64_t j = 0; j < nb; j++) {
+            if (at + 40 > n || memcmp(p + at, "BLCK", 4) || le32(p + at + 4) != l) return 0;
+            uint64_t first = le64(p + at + 8), raw = le64(p + at + 16), stored = le64(p + at + 24);
+            uint64_t cnt = raw / (3 * (uint64_t)scalar);
+            if (first != next || cnt > C || stored > n - at - 40) return 0;
+            /* a block starts with a new group or continues the previous one */
+            if (j % P == 0 && first != srs_patch_level_start(m, l, (uint32_t)(j / P * F))) return 0;
+            next = first + cnt;
+            at += 40 + (size_t)((stored + 7) & ~(uint64_t)7);
+        }
+        if (next != recs) return 0;
+        at += (size_t)(32 * nb);
+    }
+    return at + 40 <= n && !memcmp(p + at, "TRLR", 4);
+}
+
+/* A split level, byte by byte: LEVL header, block headers, block index, and
+ * the sequential walk. */
+static void test_split_layout(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_SQUARE, &m) == SRS_OK);
+    for (int z = 0; z <= 1; z++)
+        for (int sc = 4; sc <= 8; sc += 4) {
+            /* 100 bytes: floor(100 / (3 sc)) records per block at most */
+            srs_container_desc d = {SRS_KIND_GEOMETRY, sc, 4, z ? 3 : 0, 0};
+            extras x = {0, 0, 0, z, 37, 100};
+            membuf b;
+            CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
+            uint64_t per = 100 / (3 * (uint64_t)sc);
+            CHECK_MSG(walk_sequential(b.p, b.n, &m, sc), "scalar %d zstd %d", sc, z);
+            CHECK(max_block_raw(b.p, b.n) <= per * 3 * (uint64_t)sc);
+            /* level 4 of the square: 1 face per group, ceil(108 / per) pieces */
+            uint64_t toff = le64(b.p + b.n - 40);
+            const uint8_t *e = b.p + toff + 8 + 48 * 4; /* BASE, LEVL 1..3, LEVL 4 */
+            CHECK(!memcmp(e, "LEVL", 4) && le32(e + 4) == 4);
+            const uint8_t *h = b.p + le64(e + 8);
+            uint64_t P = (face_max(4) + per - 1) / per, C = (face_max(4) + P - 1) / P;
+            CHECK(face_max(4) == 108);
+            CHECK_MSG(le32(h + 24) == 1 && le32(h + 28) == P && le64(h + 32) == 2 * P, "F %u P %u nb %llu want P %llu", le32(h + 24), le32(h + 28), (unsigned long long)le64(h + 32), (unsigned long long)P);
+            /* block j = (face j / P, piece j % P): its first record, its size */
+            const uint8_t *ix = b.p + le64(e + 32);
+            for (uint64_t j = 0; j < 2 * P; j++) {
+                uint32_t fc = (uint32_t)(j / P);
+                uint64_t fs = srs_patch_level_start(&m, 4, fc), fn = srs_patch_level_count(&m, 4, fc);
+                uint64_t a = (j % P) * C < fn ? (j % P) * C : fn;
+                uint64_t c = (j % P + 1) * C < fn ? (j % P + 1) * C : fn;
+                const uint8_t *bh = b.p + le64(ix + 32 * j);
+                CHECK_MSG(le64(bh + 8) == fs + a, "block %llu", (unsigned long long)j);
+                CHECK(le64(bh + 16) == (c - a) * 3 * (uint64_t)sc && le64(ix + 32 * j + 8) == le64(bh + 16));
+            }
+            srs_file *f = NULL;
+            CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
+            if (f) {
+                srs_file_stats st;
+                srs_file_stats_get(f, &st);
+                CHECK(st.level[4].blocks_per_group == P && st.level[4].records_per_block == C);
+                CHECK(check_all(f, &m, z) && srs_file_verify(f) == SRS_OK);
+            }
+            srs_file_close(f);
+            free(b.p);
+        }
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+/* LEVL headers whose blocking fields are impossible or disagree with the
+ * block count are SRS_E_FORMAT at open. */
+static void test_bad_blocking_fields(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
+    srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 3, 0, 1};
+    extras x = {0, 0, 0, 0, 0, 200}; /* level 3: P = 4, 16 blocks */
+    membuf b;
+    CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
+    uint64_t toff = le64(b.p + b.n - 40);
+    size_t h = (size_t)le64(b.p + toff + 8 + 48 * 3 + 8); /* LEVL 3 */
+    CHECK(!memcmp(b.p + h, "LEVL", 4) && le32(b.p + h + 28) == 4 && le64(b.p + h + 32) == 16);
+    struct { uint32_t F, P; uint64_t nb; } bad[] = {
+        {0, 4, 16}, {5, 4, 4}, {1, 0, 0}, {1, 3, 16}, {1, 5, 16}, {1, 5, 20}, {2, 4, 8},
+        {1, 31, 124}, {1, 0xffffffffu, 4ull * 0xffffffffu},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        uint8_t *q = malloc(b.n);
+        memcpy(q, b.p, b.n);
+        put32(q + h + 24, bad[i].F);
+        put32(q + h + 28, bad[i].P);
+        put64(q + h + 32, bad[i].nb);
+        srs_file *f = NULL;
+        int rc = open_bytes(ctx, q, b.n, &f);
+        CHECK_MSG(rc == SRS_E_FORMAT && !f, "case %zu: rc %d", i, rc);
+        free(q);
+    }
+    free(b.p);
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+static int discard_write(void *o, const void *buf, size_t len)
+{
+    (void)buf;
+    *(uint64_t *)o += len;
+    return SRS_OK;
+}
+
+/* The writer's memory does not grow with the patch size, and neither does
+ * the reader's: octahedron patches of 24768 (level 8) and 393600 records
+ * (level 10, 9.4 MB) need the same few MiB. */
+static void test_bounded_memory(void)
+{
+    srs_ctx *helper = srs_ctx_create(NULL);
+    srs_basemesh m;
+    CHECK(make_mesh(helper, M_OCTA, &m) == SRS_OK);
+    size_t peak[2][2] = {{0}};
+    for (int z = 0; z <= 1; z++)
+        for (int big = 0; big <= 1; big++) {
+            counter cnt = {0, 0};
+            srs_allocator al = {cnt_alloc, cnt_free, &cnt};
+            srs_ctx *ctx = srs_ctx_create(&al);
+            size_t base = cnt.cur;
+            unsigned N = big ? 10 : 8;
+            srs_container_desc d = {SRS_KIND_GEOMETRY, 8, N, z ? 1 : 0, 0};
+            extras x = {0, 0, 0, 1, 4096, 0};
+            uint64_t bytes = 0;
+            srs_sink sink = {discard_write, &bytes};
+            cnt.peak = base;
+            CHECK(write_to(ctx, sink, &m, &d, &x) == SRS_OK);
+            peak[z][big] = cnt.peak - base;
+            CHECK(cnt.cur == base);
+            CHECK(bytes > (z ? 0 : big ? 75000000u : 4000000u));
+            srs_ctx_free(ctx);
+        }
+    for (int z = 0; z <= 1; z++) {
+        CHECK_MSG(peak[z][1] <= peak[z][0] + (64u << 10), "zstd %d: peak %zu at level 8, %zu at level 10",
+                  z, peak[z][0], peak[z][1]);
+        /* one 1 MiB block + 1 MiB of output buffer (+ zstd's state) */
+        CHECK_MSG(peak[z][1] < (z ? 8u : 3u) << 20, "zstd %d: writer peak %zu", z, peak[z][1]);
+    }
+    /* reading a compressed level-10 file back: one decoded block at a time */
+    srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 10, 1, 0};
+    extras x = {0, 0, 0, 1, 4096, 0};
+    membuf b;
+    CHECK(write_mem(helper, &m, &d, &x, &b) == SRS_OK);
+    counter cnt = {0, 0};
+    srs_allocator al = {cnt_alloc, cnt_free, &cnt};
+    srs_ctx *ctx = srs_ctx_create(&al);
+    size_t base = cnt.cur;
+    cnt.peak = base;
+    srs_file *f = NULL;
+    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
+    if (f) {
+        uint64_t s = srs_patch_level_start(&m, 10, 5), c = srs_patch_level_count(&m, 10, 5);
+        double *patch = malloc(c * 24);
+        CHECK(c > 390000 && srs_file_read_patch(f, 10, 5, patch) == SRS_OK);
+        CHECK(patch[0] == val(10, s, 0, 1) && patch[3 * c - 1] == val(10, s + c - 1, 2, 1));
+        free(patch);
+        CHECK(srs_file_verify(f) == SRS_OK);
+        CHECK_MSG(cnt.peak - base < (4u << 20), "reader peak %zu", cnt.peak - base);
+    }
+    srs_file_close(f);
+    srs_ctx_free(ctx);
+    free(b.p);
+    srs_basemesh_free(helper, &m);
+    srs_ctx_free(helper);
+}
 
 /* N = 0: a base mesh alone (with original indices). */
 static void test_base_only(void)
@@ -1128,7 +1390,7 @@ static void test_base_only(void)
     srs_basemesh m;
     CHECK(make_mesh(ctx, M_SQUARE, &m) == SRS_OK);
     srs_container_desc d = {SRS_KIND_GEOMETRY, 4, 0, 3, 0};
-    extras x = {0, 1, 0, 0, 0};
+    extras x = {0, 1, 0, 0, 0, 0};
     membuf b;
     CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
     srs_file *f = NULL;
@@ -1196,7 +1458,10 @@ static void test_unknown_section_skipped(void)
     f = NULL;
     CHECK(open_bytes(ctx, q, n2, &f) == SRS_E_UNSUPPORTED && !f);
     put32(q + 52, 0);
-    q[8] = 2; /* major version 2 */
+    q[8] = 3; /* a later major version */
+    put64(q + 120, srs_checksum(q, 120));
+    CHECK(open_bytes(ctx, q, n2, &f) == SRS_E_UNSUPPORTED && !f);
+    q[8] = 1; /* 1.0 (unreleased, faces-only blocks) is not read */
     put64(q + 120, srs_checksum(q, 120));
     CHECK(open_bytes(ctx, q, n2, &f) == SRS_E_UNSUPPORTED && !f);
     free(q);
@@ -1225,6 +1490,9 @@ int main(void)
     RUN(test_limits_on_open);
     RUN(test_format_pinned);
     RUN(test_auto_blocks);
+    RUN(test_split_layout);
+    RUN(test_bad_blocking_fields);
+    RUN(test_bounded_memory);
     RUN(test_base_only);
     RUN(test_unknown_section_skipped);
     return test_summary();

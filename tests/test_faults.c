@@ -18,6 +18,7 @@
 #include "gen.h"
 #include "transform.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <signal.h>
@@ -109,7 +110,7 @@ typedef struct {
 static int op_export(srs_ctx *ctx, srs_sink sink, const void *arg)
 {
     const export_arg *a = arg;
-    srs_file *f;
+    srs_file *f = NULL;
     int rc = open_blob(ctx, a->in, &f);
     if (!rc) rc = srs_export_mesh(ctx, f, &a->eo, sink);
     srs_file_close(f);
@@ -133,7 +134,7 @@ static int read_all_levels(srs_file *f)
 static int op_read(srs_ctx *ctx, srs_sink sink, const void *arg)
 {
     (void)sink;
-    srs_file *f;
+    srs_file *f = NULL;
     int rc = open_blob(ctx, arg, &f);
     if (!rc) rc = read_all_levels(f);
     if (!rc) rc = srs_file_verify(f);
@@ -147,7 +148,7 @@ static int op_spool(srs_ctx *ctx, srs_sink sink, const void *arg)
     const blob *b = arg;
     int fd = tf_pipe_with(b->data, b->len);
     if (fd < 0) return srs_fail(ctx, SRS_E_IO, "pipe: %s", strerror(errno));
-    srs_file *f;
+    srs_file *f = NULL;
     int rc = srs_file_open_fd(ctx, fd, &f);
     close(fd);
     if (!rc) rc = read_all_levels(f);
@@ -160,6 +161,8 @@ typedef struct {
     const blob *in;
     int inverse;
     int force_spill;
+    int limit_files;   /* run under RLIMIT_FSIZE = fsize (after the input is open) */
+    uint64_t fsize;
 } transform_arg;
 
 static int op_transform(srs_ctx *ctx, srs_sink sink, const void *arg)
@@ -167,10 +170,12 @@ static int op_transform(srs_ctx *ctx, srs_sink sink, const void *arg)
     const transform_arg *a = arg;
     srs_transform_opts o = srs_transform_defaults();
     o.force_spill = a->force_spill;
-    srs_file *f;
+    srs_file *f = NULL;
     int rc = open_blob(ctx, a->in, &f);
+    if (!rc && a->limit_files) tf_fsize_limit(a->fsize);
     if (!rc) rc = a->inverse ? srs_transform_inverse(ctx, f, sink, &o, NULL)
                              : srs_transform_forward(ctx, f, sink, &o, NULL);
+    if (a->limit_files) tf_fsize_unlimit();
     srs_file_close(f);
     return rc;
 }
@@ -185,7 +190,7 @@ static int incomplete(const fault_op *op, const tu_membuf *got, const blob *ref)
     if (op->out == OUT_CONTAINER && got->len) {
         srs_ctx *c = srs_ctx_create(NULL);
         blob b = {got->data, got->len};
-        srs_file *f;
+        srs_file *f = NULL;
         int rc = open_blob(c, &b, &f);
         srs_file_close(f);
         srs_ctx_free(c);
@@ -208,6 +213,7 @@ static uint64_t fault_loop(const fault_op *op, const blob *ref, int mode)
     tf_sink s = {0};
     tf_alloc_init(&a);
     uint64_t n;
+    int failed_before = tu_cur_failed;
     for (n = 1; n <= MAX_CALLS; n++) {
         srs_ctx *ctx = tf_ctx(&a);
         if (!ctx) { CHECK(ctx); break; }
@@ -236,7 +242,7 @@ static uint64_t fault_loop(const fault_op *op, const blob *ref, int mode)
                   modes[mode], (unsigned long long)n, srs_error_name(rc), srs_error_name(err), m0);
         CHECK_MSG(incomplete(op, &s.buf, ref), "%s %s N=%llu: a failed run left %zu bytes of %zu as output",
                   op->name, modes[mode], (unsigned long long)n, s.buf.len, ref->len);
-        if (tu_cur_failed) break; /* the first failing N is the one to look at */
+        if (tu_cur_failed > failed_before) break; /* the first failing N is the one to look at */
     }
     CHECK_MSG(n <= MAX_CALLS, "%s: more than %d calls", op->name, MAX_CALLS);
     tf_sink_done(&s);
@@ -244,21 +250,24 @@ static uint64_t fault_loop(const fault_op *op, const blob *ref, int mode)
     return n;
 }
 
-/* All three loops over op; prints how many call sites each exercised. */
-static void fault_all(const fault_op *op)
+/* The loops of `modes` (bit m: mode m) over op; prints how many call sites
+ * each exercised. */
+static void fault_modes(const fault_op *op, unsigned modes)
 {
     blob ref = {NULL, 0};
     int rc = reference(op, &ref);
     CHECK_MSG(rc == SRS_OK, "%s: fault-free run failed (%s)", op->name, srs_error_name(rc));
     if (rc) { free(ref.data); return; }
-    uint64_t n0 = fault_loop(op, &ref, 0);
-    uint64_t n1 = fault_loop(op, &ref, 1);
-    uint64_t n2 = op->out == OUT_NONE ? 0 : fault_loop(op, &ref, 2);
+    uint64_t n0 = modes & 1 ? fault_loop(op, &ref, 0) : 1;
+    uint64_t n1 = modes & 2 ? fault_loop(op, &ref, 1) : 1;
+    uint64_t n2 = op->out != OUT_NONE && modes & 4 ? fault_loop(op, &ref, 2) : 1;
     printf("  %s: %llu allocations (%llu sticky runs), %llu sink writes, %zu output bytes\n",
            op->name, (unsigned long long)(n0 - 1), (unsigned long long)(n1 - 1),
-           (unsigned long long)(n2 ? n2 - 1 : 0), ref.len);
+           (unsigned long long)(n2 - 1), ref.len);
     free(ref.data);
 }
+
+static void fault_all(const fault_op *op) { fault_modes(op, 7); }
 
 /* ---- fixture construction ------------------------------------------------ */
 
@@ -282,11 +291,16 @@ static int make_fixture(void)
     gp.base = "torus";
     gp.zstd_level = 1;
     gp.faces_per_block = 3;
-    if (reference(&gen, &fx.srmz)) return -1;
-    transform_arg ta = {&fx.srm, 0, 0};
+    return reference(&gen, &fx.srmz) ? -1 : 0;
+}
+
+/* The .srw input of the inverse, made on first use. */
+static int need_srw(void)
+{
+    if (fx.srw.data) return 0;
+    transform_arg ta = {&fx.srm, 0, 0, 0, 0};
     fault_op fw = {"forward", op_transform, &ta, OUT_CONTAINER};
-    if (reference(&fw, &fx.srw)) return -1;
-    return 0;
+    return reference(&fw, &fx.srw);
 }
 
 /* ---- tests: allocation and sink faults ----------------------------------- */
@@ -326,6 +340,12 @@ static void test_gen_faults(void)
     fault_op b = {"gen-butterfly", op_gen, &bf, OUT_CONTAINER};
     fault_all(&a);
     fault_all(&b);
+    /* writers buffer 1 MiB: a bigger output reaches more write call sites */
+    srs_gen_params big;
+    srs_gen_defaults(&big);
+    big.levels = 7;
+    fault_op c = {"gen-level7", op_gen, &big, OUT_CONTAINER};
+    fault_modes(&c, 4);
 }
 
 static void test_read_faults(void)
@@ -340,13 +360,171 @@ static void test_read_faults(void)
 
 static void test_transform_faults(void)
 {
-    transform_arg fw = {&fx.srm, 0, 0}, fws = {&fx.srm, 0, 1};
-    transform_arg iv = {&fx.srw, 1, 0}, ivs = {&fx.srw, 1, 1};
+    CHECK(need_srw() == 0);
+    if (tu_cur_failed) return;
+    transform_arg fw = {&fx.srm, 0, 0, 0, 0}, fws = {&fx.srm, 0, 1, 0, 0};
+    transform_arg iv = {&fx.srw, 1, 0, 0, 0}, ivs = {&fx.srw, 1, 1, 0, 0};
     fault_op ops[] = {{"forward", op_transform, &fw, OUT_CONTAINER},
                       {"forward-spill", op_transform, &fws, OUT_CONTAINER},
                       {"inverse", op_transform, &iv, OUT_CONTAINER},
                       {"inverse-spill", op_transform, &ivs, OUT_CONTAINER}};
     for (size_t i = 0; i < sizeof ops / sizeof ops[0]; i++) fault_all(&ops[i]);
+}
+
+/* ---- the public API: PATH and DYNAMIC outputs ---------------------------- */
+
+/* One public operation on input `in` (may be NULL) to out. */
+typedef struct {
+    const char *name;
+    int (*run)(srs_ctx *ctx, const srs_input *in, srs_output *out);
+    const blob *in;
+} api_op;
+
+static int api_import(srs_ctx *ctx, const srs_input *in, srs_output *out)
+{
+    srs_import_options o = {0};
+    return srs_import(ctx, in, SRS_FORMAT_OBJ, &o, out);
+}
+static int api_export(srs_ctx *ctx, const srs_input *in, srs_output *out)
+{
+    srs_export_options o = {0};
+    o.original_order = 1;
+    o.format = SRS_FORMAT_PLY;
+    return srs_export(ctx, in, &o, out);
+}
+static int api_generate(srs_ctx *ctx, const srs_input *in, srs_output *out)
+{
+    (void)in;
+    srs_generate_options o = {0};
+    o.base = "bipyramid:5";
+    o.levels = 2;
+    o.zstd_level = 1;
+    return srs_generate(ctx, &o, out);
+}
+static int api_forward(srs_ctx *ctx, const srs_input *in, srs_output *out)
+{
+    return srs_forward(ctx, in, NULL, out);
+}
+static int api_inverse(srs_ctx *ctx, const srs_input *in, srs_output *out)
+{
+    return srs_inverse(ctx, in, NULL, out);
+}
+static int api_encode(srs_ctx *ctx, const srs_input *in, srs_output *out)
+{
+    return srs_encode(ctx, in, NULL, out);
+}
+static int api_decode(srs_ctx *ctx, const srs_input *in, srs_output *out)
+{
+    return srs_decode(ctx, in, NULL, out);
+}
+
+static int dir_entries(const char *dir)
+{
+    DIR *d = opendir(dir);
+    int n = 0;
+    if (!d) return -1;
+    for (struct dirent *e; (e = readdir(d));)
+        n += strcmp(e->d_name, ".") && strcmp(e->d_name, "..");
+    closedir(d);
+    return n;
+}
+
+/* Runs op once into a DYNAMIC output; *ref gets a malloc'd copy. */
+static int api_reference(const api_op *op, blob *ref)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_input in = op->in ? srs_input_memory(op->in->data, op->in->len) : srs_input_memory(NULL, 0);
+    srs_output out = srs_output_dynamic();
+    int rc = op->run(ctx, &in, &out);
+    if (rc) printf("  reference run of %s failed: %s\n", op->name, srs_ctx_message(ctx));
+    ref->len = rc ? 0 : out.size;
+    ref->data = malloc(ref->len ? ref->len : 1);
+    if (ref->len) memcpy(ref->data, out.data, ref->len);
+    srs_output_free(ctx, &out);
+    srs_ctx_free(ctx);
+    return rc;
+}
+
+/* Allocation N fails, N = 1, 2, ...: a PATH output must not appear (nor any
+ * temporary file beside it), a DYNAMIC output must hold no data; past the
+ * last call both give the reference bytes. */
+static void api_loop(const api_op *op, int dynamic)
+{
+    blob ref;
+    if (api_reference(op, &ref)) {
+        CHECK_MSG(0, "%s: fault-free run failed", op->name);
+        free(ref.data);
+        return;
+    }
+    char dir[] = "/tmp/srs-faults-XXXXXX", path[64];
+    CHECK(mkdtemp(dir) != NULL);
+    snprintf(path, sizeof path, "%s/out", dir);
+    tf_alloc a;
+    tf_alloc_init(&a);
+    int failed_before = tu_cur_failed;
+    uint64_t n;
+    for (n = 1; n <= MAX_CALLS && tu_cur_failed == failed_before; n++) {
+        srs_ctx *ctx = tf_ctx(&a);
+        srs_input in = op->in ? srs_input_memory(op->in->data, op->in->len) : srs_input_memory(NULL, 0);
+        srs_output out = dynamic ? srs_output_dynamic() : srs_output_path(path);
+        tf_alloc_arm(&a, n, 0);
+        int rc = op->run(ctx, &in, &out);
+        int injected = a.failures > 0;
+        tf_alloc_arm(&a, 0, 0);
+        size_t got_len = 0;
+        unsigned char *got = NULL;
+        if (dynamic) {
+            got_len = out.size;
+            got = out.data;
+        } else if (rc == SRS_OK) {
+            got = tu_read_file(path, &got_len);
+        }
+        int same = got && got_len == ref.len && !memcmp(got, ref.data, ref.len);
+        if (!dynamic) free(got);
+        int data_left = dynamic && out.data != NULL;
+        srs_output_free(ctx, &out);
+        const char *msg = srs_ctx_message(ctx);
+        if (!injected) {
+            CHECK_MSG(rc == SRS_OK && same, "%s N=%llu: no fault injected but %s, output %s", op->name,
+                      (unsigned long long)n, srs_error_name(rc), same ? "equal" : "differs");
+        } else {
+            CHECK_MSG(rc == SRS_E_NOMEM && srs_ctx_error(ctx) == rc && msg[0], "%s N=%llu: %s '%s'",
+                      op->name, (unsigned long long)n, srs_error_name(rc), msg);
+            CHECK_MSG(dynamic ? !data_left : dir_entries(dir) == 0,
+                      "%s N=%llu: a failed run left output behind", op->name, (unsigned long long)n);
+        }
+        srs_ctx_free(ctx);
+        CHECK_MSG(a.live_blocks == 0, "%s N=%llu: %llu blocks leaked", op->name,
+                  (unsigned long long)n, (unsigned long long)a.live_blocks);
+        unlink(path);
+        if (!injected) break;
+    }
+    printf("  %s (%s output): %llu allocations\n", op->name, dynamic ? "dynamic" : "path",
+           (unsigned long long)(n - 1));
+    rmdir(dir);
+    tf_alloc_done(&a);
+    free(ref.data);
+}
+
+static void test_api_faults(void)
+{
+    static blob srw, srz;
+    api_op fw = {"srs_forward", api_forward, &fx.srm};
+    api_op en = {"srs_encode", api_encode, &fx.srm};
+    if (!srw.data && api_reference(&fw, &srw)) CHECK_MSG(0, "no .srw to start from");
+    if (!srz.data && api_reference(&en, &srz)) CHECK_MSG(0, "no .srz to start from");
+    if (tu_cur_failed) return;
+    const api_op ops[] = {{"srs_import", api_import, &fx.obj}, {"srs_export", api_export, &fx.srm},
+                          {"srs_generate", api_generate, NULL}, fw,
+                          {"srs_inverse", api_inverse, &srw}, en,
+                          {"srs_decode", api_decode, &srz}};
+    for (size_t i = 0; i < sizeof ops / sizeof ops[0]; i++) {
+        api_loop(&ops[i], 0);
+        api_loop(&ops[i], 1);
+    }
+    free(srw.data);
+    free(srz.data);
+    srw.data = srz.data = NULL;
 }
 
 /* ---- tests: the library's own files fail ----------------------------------- */
@@ -369,7 +547,7 @@ static void os_fault(const fault_op *op, const char *what, int want)
     if (op->out == OUT_CONTAINER && s.buf.len) {
         srs_ctx *c = srs_ctx_create(NULL);
         blob b = {s.buf.data, s.buf.len};
-        srs_file *f;
+        srs_file *f = NULL;
         CHECK_MSG(open_blob(c, &b, &f) != SRS_OK, "%s with %s: partial output opens", op->name, what);
         srs_file_close(f);
         srs_ctx_free(c);
@@ -381,9 +559,11 @@ static void os_fault(const fault_op *op, const char *what, int want)
 static void test_tmpdir_removed(void)
 {
     fault_op spool = {"spool", op_spool, &fx.srm, OUT_NONE};
-    transform_arg fws = {&fx.srm, 0, 1}, ivs = {&fx.srw, 1, 1};
+    transform_arg fws = {&fx.srm, 0, 1, 0, 0}, ivs = {&fx.srw, 1, 1, 0, 0};
     fault_op fw = {"forward-spill", op_transform, &fws, OUT_CONTAINER};
     fault_op iv = {"inverse-spill", op_transform, &ivs, OUT_CONTAINER};
+    CHECK(need_srw() == 0);
+    if (tu_cur_failed) return;
     tf_tmpdir_gone();
     os_fault(&spool, "$TMPDIR removed", SRS_E_IO);
     os_fault(&fw, "$TMPDIR removed", SRS_E_IO);
@@ -396,19 +576,26 @@ static void test_tmpdir_removed(void)
 static void test_file_size_limit(void)
 {
     fault_op spool = {"spool", op_spool, &fx.srm, OUT_NONE};
-    transform_arg fws = {&fx.srm, 0, 1};
-    fault_op fw = {"forward-spill", op_transform, &fws, OUT_CONTAINER};
-    const uint64_t ks[] = {0, 1, 127, 128, 4096, fx.srm.len / 2, fx.srm.len - 1};
-    for (size_t i = 0; i < sizeof ks / sizeof ks[0]; i++) {
+    const uint64_t ks[] = {0, 1, 127, 128, fx.srm.len / 2, fx.srm.len - 1};
+    for (size_t i = 0; i < sizeof ks / sizeof ks[0] && ks[i] < fx.srm.len; i++) {
         char what[64];
         snprintf(what, sizeof what, "RLIMIT_FSIZE=%llu", (unsigned long long)ks[i]);
         tf_fsize_limit(ks[i]);
         os_fault(&spool, what, SRS_E_IO);
         tf_fsize_unlimit();
     }
-    tf_fsize_limit(64);
-    os_fault(&fw, "RLIMIT_FSIZE=64", SRS_E_IO);
-    tf_fsize_unlimit();
+    /* the transform's spill files, for both directions */
+    for (int inv = 0; inv < 2; inv++) {
+        CHECK(need_srw() == 0);
+        transform_arg ta = {inv ? &fx.srw : &fx.srm, inv, 1, 1, 0};
+        fault_op op = {inv ? "inverse-spill" : "forward-spill", op_transform, &ta, OUT_CONTAINER};
+        for (uint64_t k = 0; k < 4096; k = k ? 4 * k : 64) {
+            char what[64];
+            snprintf(what, sizeof what, "RLIMIT_FSIZE=%llu", (unsigned long long)k);
+            ta.fsize = k;
+            os_fault(&op, what, SRS_E_IO);
+        }
+    }
     /* once lifted, the same operations succeed */
     srs_ctx *ctx = srs_ctx_create(NULL);
     tu_membuf none = {NULL, 0, 0};
@@ -481,22 +668,32 @@ static void test_unreadable_inputs(void)
     srs_ctx_free(ctx);
 }
 
-int main(void)
+/* Runs fn unless names were given on the command line and none is part of
+ * its name (`test_faults import spool`). */
+#define RUN_IF(fn)                                                                  \
+    do {                                                                            \
+        int want = argc < 2;                                                        \
+        for (int i = 1; i < argc; i++) want |= strstr(#fn, argv[i]) != NULL;       \
+        if (want) RUN(fn);                                                          \
+    } while (0)
+
+int main(int argc, char **argv)
 {
     if (make_fixture()) {
         printf("FAIL fixture: could not build the fault-free inputs\n");
         printf("0 passed, 1 failed, 0 skipped\n");
         return 1;
     }
-    RUN(test_import_faults);
-    RUN(test_export_faults);
-    RUN(test_gen_faults);
-    RUN(test_read_faults);
-    RUN(test_transform_faults);
-    RUN(test_tmpdir_removed);
-    RUN(test_file_size_limit);
-    RUN(test_fd_sink_failures);
-    RUN(test_unreadable_inputs);
+    RUN_IF(test_import_faults);
+    RUN_IF(test_export_faults);
+    RUN_IF(test_gen_faults);
+    RUN_IF(test_read_faults);
+    RUN_IF(test_transform_faults);
+    RUN_IF(test_api_faults);
+    RUN_IF(test_tmpdir_removed);
+    RUN_IF(test_file_size_limit);
+    RUN_IF(test_fd_sink_failures);
+    RUN_IF(test_unreadable_inputs);
     free(fx.obj.data);
     free(fx.srm.data);
     free(fx.srmz.data);

@@ -739,10 +739,8 @@ static void measure(const char *base, unsigned levels, size_t *alloc_peak, long 
         *rss_kib = ru.ru_maxrss;
 }
 
-/* Memory does not grow with the mesh: 16x more vertices, same peak. The base
- * has many faces so that the container's blocks (whole patches, at most
- * 1 MiB when patches are small) are the same size at both levels; with few
- * big patches the container buffers one patch per block (see docs/GEN.md). */
+/* Memory does not grow with the mesh: 16x more vertices, same peak (the
+ * container's blocks are capped at 1 MiB of records at every level). */
 static void test_memory_bounded(void)
 {
     size_t a5, a7;

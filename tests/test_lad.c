@@ -77,7 +77,10 @@ static rows make_rows(size_t n, int kind, uint64_t seed)
  * Two equality rows, n bounded columns: glp_exact is fast on it, and beta is
  * the (sign-flipped) dual value of the two rows. */
 
-static double glpk_lad_opt(const rows *r, double beta[2], int exact)
+/* hint: NULL, or our residual signs at our optimum, given to GLPK as its
+ * starting basis (at a bound where r_k != 0, basic on the two basis rows);
+ * GLPK then pivots from there as far as its own optimality test requires. */
+static double glpk_lad_opt(const rows *r, double beta[2], int exact, const srs_lad2_result *hint)
 {
     size_t n = r->n;
     glp_prob *lp = glp_create_prob();
@@ -97,9 +100,20 @@ static double glpk_lad_opt(const rows *r, double beta[2], int exact)
         if (r->x2[k] != 0) { ++ne; ia[ne] = 2; ja[ne] = col; ar[ne] = r->x2[k]; }
     }
     glp_load_matrix(lp, ne, ia, ja, ar);
+    if (hint) {
+        glp_set_row_stat(lp, 1, GLP_NS);
+        glp_set_row_stat(lp, 2, GLP_NS);
+        for (size_t k = 0; k < n; k++) {
+            double rk = r->y[k] - (r->x1[k] * hint->beta_opt[0] + r->x2[k] * hint->beta_opt[1]);
+            int st = k == hint->basis[0] || k == hint->basis[1] ? GLP_BS
+                     : rk > 0 ? GLP_NU : GLP_NL;
+            glp_set_col_stat(lp, (int)k + 1, st);
+        }
+    }
     glp_smcp parm;
     glp_init_smcp(&parm);
     parm.msg_lev = GLP_MSG_OFF;
+    if (!exact) { parm.tol_bnd = 1e-10; parm.tol_dj = 1e-10; }
     int ok = glp_simplex(lp, &parm) == 0 && (!exact || glp_exact(lp, &parm) == 0) &&
              glp_get_status(lp) == GLP_OPT;
     double obj = ok ? glp_get_obj_val(lp) : NAN;
@@ -110,7 +124,7 @@ static double glpk_lad_opt(const rows *r, double beta[2], int exact)
     return obj;
 }
 
-static double glpk_lad(const rows *r, double beta[2]) { return glpk_lad_opt(r, beta, 1); }
+static double glpk_lad(const rows *r, double beta[2]) { return glpk_lad_opt(r, beta, 1, NULL); }
 
 /* ---- an independent check of the certificate -------------------------- */
 
@@ -369,7 +383,9 @@ static void test_presolve_vs_glpk(void)
         srs_lad2_result res;
         CHECK(srs_lad2_fit(ctx, r.x1, r.x2, r.y, r.n, NULL, &res) == SRS_OK);
         CHECK(res.certified);
-        double gb[2], g = glpk_lad_opt(&r, gb, variant == 0);
+        /* glp_exact takes ~15 s at this size: its double simplex (own
+         * factorization and optimality test, from our basis) instead */
+        double gb[2], g = glpk_lad_opt(&r, gb, 0, &res);
         CHECK_MSG(fabs(res.objective_opt - g) <= 1e-9 * g, "variant %d: %.17g vs %.17g",
                   variant, res.objective_opt, g);
         double worst;
@@ -382,6 +398,39 @@ static void test_presolve_vs_glpk(void)
                res.iterations, res.passes);
         rows_free(&r);
     }
+}
+
+/* 100000 nearly parallel rows through one point: a degenerate vertex whose
+ * zero rows span a thin zonotope, so the cheap certificate fails and the
+ * angular sweep needs the full list of zero rows (a second pass). */
+static void test_many_zero_rows_sweep(void)
+{
+    size_t na = 100000, n = na + 1000;
+    rows r = rows_alloc(n);
+    rs = 77;
+    for (size_t k = 0; k < n; k++) {
+        if (k < na) {
+            r.x1[k] = 1;
+            r.x2[k] = ldexp(floor(urand() * 2048) - 1024, -20);
+            r.y[k] = 0.5 * r.x1[k] + 0.25 * r.x2[k];
+        } else {
+            r.x1[k] = ldexp(round(ldexp(gauss(), 20)), -20);
+            r.x2[k] = ldexp(round(ldexp(gauss(), 20)), -20);
+            r.y[k] = ldexp(round(ldexp(gauss(), 20)), -20);
+        }
+    }
+    srs_lad2_result res;
+    CHECK(srs_lad2_fit(ctx, r.x1, r.x2, r.y, r.n, NULL, &res) == SRS_OK);
+    CHECK(res.certified);
+    /* the point itself: |S| ~ 25 from the noise rows fits inside the
+     * zonotope (width ~50 across the rows), not inside its inscribed disc */
+    CHECK(res.n_zero >= na);
+    CHECK(res.beta_opt[0] == 0.5 && res.beta_opt[1] == 0.25);
+    double gb[2], g = glpk_lad_opt(&r, gb, 0, &res);
+    CHECK_MSG(fabs(res.objective_opt - g) <= 1e-9 * g, "%.17g vs %.17g", res.objective_opt, g);
+    printf("  %zu zero rows at the optimum, %d passes, %d + %d line searches\n", res.n_zero,
+           res.passes, res.iterations, res.sub_iterations);
+    rows_free(&r);
 }
 
 static double now(void)
@@ -424,6 +473,7 @@ int main(void)
     RUN(test_stacked_rows);
     RUN(test_small_budget_same_result);
     RUN(test_presolve_vs_glpk);
+    RUN(test_many_zero_rows_sweep);
     RUN(test_large);
     srs_ctx_free(ctx);
     return test_summary();

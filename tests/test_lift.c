@@ -491,6 +491,46 @@ static void test_threads_identical(void)
     srs_ctx_free(ctx);
 }
 
+/* Degenerate geometry: frames fall back (counted per level) and the
+ * transform stays exactly invertible. */
+static void test_degenerate_frames(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    mesh me;
+    CHECK(mk(ctx, "icosa", &me) == SRS_OK);
+    unsigned j = 3;
+    uint64_t vf = srs_level_vertex_count(&me.m, j), vc = srs_level_vertex_count(&me.m, j - 1);
+    uint64_t cnt = srs_level_new_count(&me.m, j);
+    srs_lift_params p = srs_lift_classical();
+    /* every vertex at one point: every normal falls back */
+    bufs b;
+    bufs_alloc(&me.m, j, &b);
+    for (uint64_t i = 0; i < vf; i++) b.fine[3 * i] = 1, b.fine[3 * i + 1] = 2, b.fine[3 * i + 2] = 3;
+    srs_lift_stats st;
+    CHECK(fwd(ctx, &me.m, j, &p, &b, &st) == SRS_OK);
+    CHECK(st.odd == cnt && st.frame_fallback[0] == 0);
+    CHECK(st.frame_fallback[1] + st.frame_fallback[2] + st.frame_fallback[3] == cnt);
+    bufs_free(&b);
+    /* random positions with every fourth vertex collapsed onto the origin */
+    bufs_alloc(&me.m, j, &b);
+    double *x = rand_level(&me.m, j);
+    for (uint64_t i = 0; i < vf; i += 4) x[3 * i] = x[3 * i + 1] = x[3 * i + 2] = 0;
+    memcpy(b.fine, x, vf * 24);
+    CHECK(fwd(ctx, &me.m, j, &p, &b, &st) == SRS_OK);
+    bufs c;
+    bufs_alloc(&me.m, j, &c);
+    memcpy(c.coarse, b.coarse, vc * 24);
+    memcpy(c.coef, b.coef, cnt * 24);
+    srs_lift_bufs ib = lb(&c);
+    CHECK(srs_lift_inverse(ctx, &me.m, j, &p, &ib, NULL) == SRS_OK);
+    CHECK(max_abs_diff(c.fine, x, 3 * vf) <= 1e-13);
+    free(x);
+    bufs_free(&b);
+    bufs_free(&c);
+    srs_basemesh_free(ctx, &me.m);
+    srs_ctx_free(ctx);
+}
+
 static void test_store(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
@@ -543,5 +583,6 @@ int main(void)
     RUN(test_mean_torus);
     RUN(test_subdivided_zero);
     RUN(test_threads_identical);
+    RUN(test_degenerate_frames);
     return test_summary();
 }

@@ -102,6 +102,8 @@ static void test_every_prefix(void)
     int bad;
     size_t most = decode_bits(buf, len - 1, bits, ctxs, N, &bad);
     CHECK_MSG(most + 64 >= N, "one byte short of the end: only %zu of %d", most, N);
+    /* and the termination is minimal: the last byte is needed */
+    CHECK_MSG(most < N, "the stream's last byte is redundant");
     srs_free(ctx, buf);
     srs_ctx_free(ctx);
 }

@@ -16,12 +16,22 @@ int cmd_import(int argc, char **argv);
 int cmd_export(int argc, char **argv);
 int cmd_gen(int argc, char **argv);
 int cmd_dist(int argc, char **argv);
+int cmd_forward(int argc, char **argv);
+int cmd_inverse(int argc, char **argv);
+int cmd_dump(int argc, char **argv);
+int cmd_encode(int argc, char **argv);
+int cmd_decode(int argc, char **argv);
 
 static const cli_command commands[] = {
     {"import", cmd_import, "flat OBJ/PLY/OFF mesh -> .srm (recovers the levels)"},
     {"export", cmd_export, "one level of a .srm -> OBJ/PLY/OFF"},
     {"info", cmd_info, "counts, topology, block layout of a .srm/.srw file"},
     {"gen", cmd_gen, "generate a deterministic semi-regular mesh (.srm)"},
+    {"forward", cmd_forward, "lifted Butterfly wavelet transform: .srm -> .srw"},
+    {"inverse", cmd_inverse, "inverse wavelet transform: .srw -> .srm"},
+    {"dump", cmd_dump, "coefficients of a .srw as CSV"},
+    {"encode", cmd_encode, "progressive zerotree coding: .srm/.srw -> .srz"},
+    {"decode", cmd_decode, "any prefix of a .srz -> mesh (.srm/.obj/.ply/.off)"},
     {"dist", cmd_dist, "surface distance (RMS, mean, Hausdorff) and PSNR of two meshes"},
 };
 static const size_t n_commands = sizeof commands / sizeof commands[0];

@@ -1,0 +1,53 @@
+/*
+ * frame.h -- the local frame (t1, t2, n) of an odd vertex (DESIGN.md §3.3),
+ * computed from M^{j-1} only, so that a decoder holding M^{j-1} rebuilds it.
+ *
+ * Parent edge (a0, a1) of M^{j-1} with faces (a0, a1, b0) and (a1, a0, b1),
+ * both counter-clockwise; b1 is absent on a boundary edge. The direction
+ * a0 -> a1 is the caller's canonical one (the butterfly module's rule).
+ *
+ *   n  = normalised (a1-a0) x (b0-a0) + (a0-a1) x (b1-a1)   (area-weighted)
+ *   t1 = normalised projection of a1 - a0 on the plane orthogonal to n
+ *   t2 = n x t1
+ *
+ * Degenerate geometry still yields an orthonormal, right-handed frame
+ * (t1 x t2 = n) through documented fallbacks (docs/FRAME.md); the return
+ * value says which fired, so that callers can count them per level.
+ */
+#ifndef SRS_FRAME_H
+#define SRS_FRAME_H
+
+typedef struct {
+    double t1[3], t2[3], n[3];
+} srs_frame;
+
+/* Return codes of srs_frame_compute: a bit mask. */
+enum {
+    SRS_FRAME_REGULAR = 0,
+    SRS_FRAME_NORMAL_FALLBACK = 1,   /* the normal sum vanished (zero-area or folded faces) */
+    SRS_FRAME_TANGENT_FALLBACK = 2,  /* the edge projected on the plane vanished (zero-length edge) */
+    SRS_FRAME_CODES = 4              /* codes are 0 .. SRS_FRAME_CODES - 1 */
+};
+
+/* Frame of the odd vertex on edge (a0, a1); b1 NULL on a boundary edge.
+ * Never fails; returns a combination of the fallback bits above (0..3). */
+int srs_frame_compute(const double a0[3], const double a1[3], const double b0[3],
+                      const double *b1, srs_frame *fr);
+
+/* Components of v in the frame: c = (t1.v, t2.v, n.v). */
+static inline void srs_frame_to_local(const srs_frame *fr, const double v[3], double c[3])
+{
+    double x = v[0], y = v[1], z = v[2];
+    c[0] = fr->t1[0] * x + fr->t1[1] * y + fr->t1[2] * z;
+    c[1] = fr->t2[0] * x + fr->t2[1] * y + fr->t2[2] * z;
+    c[2] = fr->n[0] * x + fr->n[1] * y + fr->n[2] * z;
+}
+
+/* The vector with components c in the frame: c0 t1 + c1 t2 + c2 n. */
+static inline void srs_frame_from_local(const srs_frame *fr, const double c[3], double v[3])
+{
+    double a = c[0], b = c[1], d = c[2];
+    for (int i = 0; i < 3; i++) v[i] = a * fr->t1[i] + b * fr->t2[i] + d * fr->n[i];
+}
+
+#endif

@@ -1,0 +1,106 @@
+/* cmd_decode.c -- `srstream decode IN.srz -o OUT.{srm,obj,ply,off} [--bytes N] [--level j]`. */
+#include "cli.h"
+#include "codec.h"
+
+#include <string.h>
+
+static const char decode_help[] =
+    "usage: srstream decode IN.srz|- -o OUT|- [options]\n"
+    "Decodes a progressive stream (a whole one or any prefix of one, e.g. from\n"
+    "head -c N) through the inverse transform to a mesh.\n"
+    "  --bytes N            decode only the first N bytes (K/M/G suffixes)\n"
+    "  --level J            output level J (default: the finest)\n"
+    "  --format srm|obj|ply|off  output format (default: from the output name;\n"
+    "                       srm on stdout)\n"
+    "  --binary             binary little-endian PLY\n"
+    "  --f32 | --f64        .srm records as float32 or float64 (default)\n";
+
+typedef struct {
+    const char *in, *out;
+    srs_decode_opts dopts;
+    unsigned level;
+    int srm, binary, scalar;
+    srs_mesh_format fmt;
+} decode_args;
+
+static int parse_format(const char *name, decode_args *a)
+{
+    const char *dot = strrchr(name, '.');
+    if (!strcmp(name, "srm") || (dot && !strcmp(dot, ".srm"))) { a->srm = 1; return 0; }
+    a->fmt = srs_mesh_format_from_name(name);
+    return a->fmt == SRS_FMT_AUTO ? -1 : 0;
+}
+
+static int parse(int argc, char **argv, decode_args *a)
+{
+    const char *val;
+    int have_fmt = 0;
+    for (int i = 1; i < argc; i++) {
+        int m;
+        uint64_t u;
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(decode_help, stdout); return -1; }
+        else if ((m = cli_opt(argc, argv, &i, "-o", &val))) { if (m < 0) return cli_usage("decode", "-o needs a value"); a->out = val; }
+        else if ((m = cli_opt(argc, argv, &i, "--bytes", &val))) {
+            if (m < 0 || cli_parse_u64(val, 1, &u) || u == 0) return cli_usage("decode", "--bytes needs a positive size");
+            a->dopts.max_bytes = u;
+        } else if ((m = cli_opt(argc, argv, &i, "--level", &val))) {
+            if (m < 0 || cli_parse_u64(val, 0, &u) || u > 30) return cli_usage("decode", "--level needs a number 0..30");
+            a->level = (unsigned)u;
+        } else if ((m = cli_opt(argc, argv, &i, "--format", &val))) {
+            if (m < 0 || parse_format(val, a)) return cli_usage("decode", "--format takes srm, obj, ply or off");
+            have_fmt = 1;
+        } else if (!strcmp(argv[i], "--binary")) a->binary = 1;
+        else if (!strcmp(argv[i], "--f32")) a->scalar = 4;
+        else if (!strcmp(argv[i], "--f64")) a->scalar = 8;
+        else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("decode", "unknown option '%s'", argv[i]);
+        else if (!a->in) a->in = argv[i];
+        else return cli_usage("decode", "more than one input");
+    }
+    if (!a->in) return cli_usage("decode", "no input file");
+    if (!have_fmt) {
+        if (!a->out || !strcmp(a->out, "-")) a->srm = 1;
+        else if (parse_format(a->out, a))
+            return cli_usage("decode", "cannot tell the format from '%s': say --format srm|obj|ply|off", a->out);
+    }
+    if (a->binary && (a->srm || a->fmt != SRS_FMT_PLY)) return cli_usage("decode", "--binary is for PLY only");
+    if (a->scalar && !a->srm) return cli_usage("decode", "--f32/--f64 are for .srm output");
+    return CLI_OK;
+}
+
+int cmd_decode(int argc, char **argv)
+{
+    decode_args a;
+    memset(&a, 0, sizeof a);
+    a.level = SRS_CONTAINER_MAX_LEVELS;
+    int rc = parse(argc, argv, &a);
+    if (rc) return rc < 0 ? CLI_OK : rc;
+
+    srs_ctx *ctx = cli_ctx();
+    if (!ctx) return cli_errorf("decode", "out of memory");
+    cli_buf b;
+    memset(&b, 0, sizeof b);
+    cli_out o;
+    memset(&o, 0, sizeof o);
+    o.fd = -1;
+    if ((rc = cli_buf_load("decode", a.in, &b))) goto done;
+    if ((rc = cli_out_open("decode", a.out, a.srm || a.binary, &o))) goto done;
+    srs_fd_sink fs = {ctx, o.fd, 0};
+    srs_decode_report rep;
+    int err = a.srm ? srs_codec_decode_geometry(ctx, b.data, b.len, &a.dopts, a.level, a.scalar ? a.scalar : 8,
+                                                srs_sink_fd(&fs), &rep)
+                    : srs_codec_decode_mesh(ctx, b.data, b.len, &a.dopts, a.level, a.fmt, a.binary,
+                                            srs_sink_fd(&fs), &rep);
+    if (err) { rc = cli_error("decode", ctx); goto done; }
+    if ((rc = cli_out_commit("decode", &o))) goto done;
+    if (cli_g.verbose || (!cli_g.quiet && rep.prefix))
+        fprintf(stderr, "srstream decode: %s: %llu of %llu coefficient bytes, %u of %u bit planes complete, "
+                        "%llu decisions\n",
+                rep.complete ? "complete" : "prefix", (unsigned long long)rep.payload_used,
+                (unsigned long long)rep.payload_bytes, rep.planes_done, rep.planes,
+                (unsigned long long)rep.decisions);
+done:
+    cli_out_abort(&o);
+    cli_buf_release(&b);
+    srs_ctx_free(ctx);
+    return rc;
+}

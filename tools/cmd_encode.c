@@ -1,0 +1,100 @@
+/* cmd_encode.c -- `srstream encode IN.srm|IN.srw -o OUT.srz [--rate BPV | --bytes N]`. */
+#include "cli.h"
+#include "codec.h"
+#include "lift.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char encode_help[] =
+    "usage: srstream encode IN.srm|IN.srw|- -o OUT.srz|- [options]\n"
+    "Progressive zerotree coding of the wavelet coefficients (docs/CODER.md). A\n"
+    ".srm is transformed first; a .srw is coded as it is. Any prefix of the\n"
+    "output decodes to a coarser mesh.\n"
+    "  --scheme classical|optimized  transform of a .srm (default classical;\n"
+    "                       optimized is not available yet)\n"
+    "  --rate BPV           stop at BPV bits per vertex of M^N (whole stream)\n"
+    "  --bytes N            stop at N bytes (whole stream; K/M/G suffixes)\n"
+    "  --q STEP             quantisation step (default: bbox diagonal of M^N / 2^16)\n"
+    "  --quant-bits B       q = bbox diagonal of M^N / 2^B (default 16)\n"
+    "Memory: all coefficients in RAM, about 90 bytes per vertex of M^N.\n";
+
+typedef struct {
+    const char *in, *out;
+    int scheme;
+    double rate;
+    srs_encode_opts eo;
+} encode_args;
+
+static int parse(int argc, char **argv, encode_args *a)
+{
+    const char *val;
+    for (int i = 1; i < argc; i++) {
+        int m;
+        uint64_t u;
+        char *end;
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(encode_help, stdout); return -1; }
+        else if ((m = cli_opt(argc, argv, &i, "-o", &val))) { if (m < 0) return cli_usage("encode", "-o needs a value"); a->out = val; }
+        else if ((m = cli_opt(argc, argv, &i, "--scheme", &val))) {
+            if (m < 0 || (strcmp(val, "classical") && strcmp(val, "optimized")))
+                return cli_usage("encode", "--scheme takes classical or optimized");
+            a->scheme = strcmp(val, "classical") ? SRS_SCHEME_OPTIMIZED : SRS_SCHEME_CLASSICAL;
+        } else if ((m = cli_opt(argc, argv, &i, "--rate", &val))) {
+            if (m < 0 || !(a->rate = strtod(val, &end), *end == 0 && a->rate > 0 && isfinite(a->rate)))
+                return cli_usage("encode", "--rate needs a positive number of bits per vertex");
+        } else if ((m = cli_opt(argc, argv, &i, "--bytes", &val))) {
+            if (m < 0 || cli_parse_u64(val, 1, &u) || u == 0) return cli_usage("encode", "--bytes needs a positive size");
+            a->eo.max_bytes = u;
+        } else if ((m = cli_opt(argc, argv, &i, "--q", &val))) {
+            if (m < 0 || !(a->eo.q = strtod(val, &end), *end == 0 && a->eo.q > 0 && isfinite(a->eo.q)))
+                return cli_usage("encode", "--q needs a positive step");
+        } else if ((m = cli_opt(argc, argv, &i, "--quant-bits", &val))) {
+            if (m < 0 || cli_parse_u64(val, 0, &u) || u < 1 || u > 52) return cli_usage("encode", "--quant-bits takes 1..52");
+            a->eo.quant_bits = (unsigned)u;
+        } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("encode", "unknown option '%s'", argv[i]);
+        else if (!a->in) a->in = argv[i];
+        else return cli_usage("encode", "more than one input");
+    }
+    if (!a->in) return cli_usage("encode", "no input file");
+    if (a->rate && a->eo.max_bytes) return cli_usage("encode", "give --rate or --bytes, not both");
+    return CLI_OK;
+}
+
+int cmd_encode(int argc, char **argv)
+{
+    encode_args a;
+    memset(&a, 0, sizeof a);
+    a.scheme = SRS_SCHEME_CLASSICAL;
+    srs_encode_defaults(&a.eo);
+    int rc = parse(argc, argv, &a);
+    if (rc) return rc < 0 ? CLI_OK : rc;
+
+    srs_ctx *ctx = cli_ctx();
+    if (!ctx) return cli_errorf("encode", "out of memory");
+    srs_file *f = NULL;
+    cli_out o;
+    memset(&o, 0, sizeof o);
+    o.fd = -1;
+    if ((rc = cli_file_open("encode", ctx, a.in, &f))) goto done;
+    const srs_basemesh *m = srs_file_mesh(f);
+    uint64_t nv = srs_level_vertex_count(m, srs_file_desc(f)->levels);
+    if (a.rate) a.eo.max_bytes = (uint64_t)floor(a.rate * (double)nv / 8);
+    if ((rc = cli_out_open("encode", a.out, 1, &o))) goto done;
+    srs_fd_sink fs = {ctx, o.fd, 0};
+    srs_encode_report rep;
+    if (srs_codec_encode_file(ctx, f, a.scheme, &a.eo, srs_sink_fd(&fs), &rep)) { rc = cli_error("encode", ctx); goto done; }
+    if ((rc = cli_out_commit("encode", &o))) goto done;
+    if (!cli_g.quiet)
+        fprintf(stderr, "srstream encode: %llu vertices, q %.6g, %u/%u bit planes%s; %llu bytes "
+                        "(header %llu, base %llu, coefficients %llu) = %.4f bits/vertex\n",
+                (unsigned long long)rep.vertices, rep.q, rep.planes_done, rep.planes,
+                rep.truncated ? " (budget reached)" : "", (unsigned long long)rep.total_bytes,
+                (unsigned long long)rep.header_bytes, (unsigned long long)rep.base_bytes,
+                (unsigned long long)rep.payload_bytes, 8.0 * (double)rep.total_bytes / (double)rep.vertices);
+done:
+    cli_out_abort(&o);
+    srs_file_close(f);
+    srs_ctx_free(ctx);
+    return rc;
+}

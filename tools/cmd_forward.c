@@ -1,0 +1,124 @@
+/* cmd_forward.c -- `srstream forward IN.srm -o OUT.srw`: the classical lifted
+ * Butterfly transform; also the options shared with inverse and dump. */
+#include "cmd_transform.h"
+
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+int xf_common_opt(const char *cmd, int argc, char **argv, int *i, xf_common *c)
+{
+    const char *val;
+    int m;
+    uint64_t u;
+    if ((m = cli_opt(argc, argv, i, "-T", &val)) || (m = cli_opt(argc, argv, i, "--threads", &val))) {
+        if (m < 0 || cli_parse_u64(val, 0, &u) || u < 1 || u > 256)
+            return -cli_usage(cmd, "-T needs a thread count 1..256");
+        c->threads = (int)u;
+        return 1;
+    }
+    if ((m = cli_opt(argc, argv, i, "--mem", &val))) {
+        if (m < 0 || cli_parse_u64(val, 1, &u) || u == 0)
+            return -cli_usage(cmd, "--mem needs a size such as 512M or 2G");
+        c->mem = u;
+        return 1;
+    }
+    return 0;
+}
+
+srs_ctx *xf_ctx(const xf_common *c)
+{
+    srs_ctx *ctx = cli_ctx();
+    if (!ctx) return NULL;
+    if (c->threads) srs_ctx_set_threads(ctx, c->threads);
+    if (c->mem) {
+        srs_limits l = srs_ctx_limits(ctx);
+        l.mem_budget = c->mem;
+        srs_ctx_set_limits(ctx, &l);
+    }
+    return ctx;
+}
+
+double xf_now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+void xf_report(const char *cmd, const srs_transform_report *rep, double seconds)
+{
+    fprintf(stderr, "srstream %s: %u levels, %llu vertices, %.3f s (%.2f M vertices/s)\n", cmd,
+            rep->levels, (unsigned long long)rep->vertices, seconds,
+            seconds > 0 ? (double)rep->vertices / seconds * 1e-6 : 0.0);
+    for (unsigned j = 1; j <= rep->levels; j++) {
+        const srs_lift_stats *s = &rep->level[j];
+        fprintf(stderr, "  level %2u: %llu coefficients; frame fallbacks: normal %llu, tangent %llu, both %llu\n", j,
+                (unsigned long long)s->odd, (unsigned long long)s->frame_fallback[1],
+                (unsigned long long)s->frame_fallback[2], (unsigned long long)s->frame_fallback[3]);
+    }
+    fprintf(stderr, "  working arrays: %.1f MiB in RAM, %.1f MiB in temporary files (peaks)\n",
+            (double)rep->peak_ram / 1048576.0, (double)rep->peak_file / 1048576.0);
+}
+
+static const char forward_help[] =
+    "usage: srstream forward IN.srm|- -o OUT.srw|- [options]\n"
+    "Lifted Butterfly wavelet transform (classical scheme: Butterfly prediction,\n"
+    "update weight 3/4, gain 2) of a semi-regular mesh. The .srw holds the\n"
+    "coarsest mesh M^0 and, per level, the coefficients of the odd vertices in\n"
+    "their local frames (t1, t2, n), as float64; 'srstream inverse' undoes it.\n"
+    XF_COMMON_HELP
+    "  --zstd[=L]           compress the output (zstd level L, default 3)\n";
+
+int xf_zstd_opt(const char *cmd, const char *a, int *level)
+{
+    if (strcmp(a, "--zstd") == 0) { *level = 3; return 1; }
+    if (strncmp(a, "--zstd=", 7) != 0) return 0;
+    char *end;
+    long v = strtol(a + 7, &end, 10);
+    if (*end || end == a + 7 || v < -7 || v > 22 || v == 0)
+        return -cli_usage(cmd, "--zstd=L needs a level 1..22");
+    *level = (int)v;
+    return 1;
+}
+
+int cmd_forward(int argc, char **argv)
+{
+    const char *in = NULL, *out = NULL, *val;
+    xf_common com = {0, 0};
+    srs_transform_opts opts = srs_transform_defaults();
+    for (int i = 1; i < argc; i++) {
+        int m;
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(forward_help, stdout); return CLI_OK; }
+        if ((m = xf_common_opt("forward", argc, argv, &i, &com))) { if (m < 0) return -m; continue; }
+        if ((m = xf_zstd_opt("forward", argv[i], &opts.zstd_level))) { if (m < 0) return -m; continue; }
+        if ((m = cli_opt(argc, argv, &i, "-o", &val))) {
+            if (m < 0) return cli_usage("forward", "-o needs a value");
+            out = val;
+        } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("forward", "unknown option '%s'", argv[i]);
+        else if (!in) in = argv[i];
+        else return cli_usage("forward", "more than one input");
+    }
+    if (!in) return cli_usage("forward", "no input file");
+    srs_ctx *ctx = xf_ctx(&com);
+    if (!ctx) return cli_errorf("forward", "out of memory");
+    srs_file *f = NULL;
+    cli_out o;
+    memset(&o, 0, sizeof o);
+    o.fd = -1;
+    srs_transform_report rep;
+    double t0 = xf_now();
+    int rc = cli_file_open("forward", ctx, in, &f);
+    if (rc) goto done;
+    if (srs_file_require_kind(f, SRS_KIND_GEOMETRY)) { rc = cli_error("forward", ctx); goto done; }
+    if ((rc = cli_out_open("forward", out, 1, &o))) goto done;
+    srs_fd_sink fs = {ctx, o.fd, 0};
+    if (srs_transform_forward(ctx, f, srs_sink_fd(&fs), &opts, &rep)) { rc = cli_error("forward", ctx); goto done; }
+    rc = cli_out_commit("forward", &o);
+    if (!rc && cli_g.verbose) xf_report("forward", &rep, xf_now() - t0);
+done:
+    cli_out_abort(&o);
+    srs_file_close(f);
+    srs_ctx_free(ctx);
+    return rc;
+}

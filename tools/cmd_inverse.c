@@ -1,0 +1,57 @@
+/* cmd_inverse.c -- `srstream inverse IN.srw -o OUT.srm`: undoes forward. */
+#include "cmd_transform.h"
+
+#include <string.h>
+
+static const char inverse_help[] =
+    "usage: srstream inverse IN.srw|- -o OUT.srm|- [options]\n"
+    "Inverse wavelet transform: rebuilds the semi-regular mesh M^N from a .srw\n"
+    "made by 'srstream forward' (to within 1e-12 of the bounding-box diagonal).\n"
+    "  --f64                float64 records (default)\n"
+    "  --f32                float32 records\n"
+    XF_COMMON_HELP
+    "  --zstd[=L]           compress the output (zstd level L, default 3)\n";
+
+int cmd_inverse(int argc, char **argv)
+{
+    const char *in = NULL, *out = NULL, *val;
+    xf_common com = {0, 0};
+    srs_transform_opts opts = srs_transform_defaults();
+    for (int i = 1; i < argc; i++) {
+        int m;
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(inverse_help, stdout); return CLI_OK; }
+        if ((m = xf_common_opt("inverse", argc, argv, &i, &com))) { if (m < 0) return -m; continue; }
+        if ((m = xf_zstd_opt("inverse", argv[i], &opts.zstd_level))) { if (m < 0) return -m; continue; }
+        if (!strcmp(argv[i], "--f32")) opts.scalar = 4;
+        else if (!strcmp(argv[i], "--f64")) opts.scalar = 8;
+        else if ((m = cli_opt(argc, argv, &i, "-o", &val))) {
+            if (m < 0) return cli_usage("inverse", "-o needs a value");
+            out = val;
+        } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("inverse", "unknown option '%s'", argv[i]);
+        else if (!in) in = argv[i];
+        else return cli_usage("inverse", "more than one input");
+    }
+    if (!in) return cli_usage("inverse", "no input file");
+    srs_ctx *ctx = xf_ctx(&com);
+    if (!ctx) return cli_errorf("inverse", "out of memory");
+    srs_file *f = NULL;
+    cli_out o;
+    memset(&o, 0, sizeof o);
+    o.fd = -1;
+    srs_transform_report rep;
+    double t0 = xf_now();
+    int rc = cli_file_open("inverse", ctx, in, &f);
+    if (rc) goto done;
+    /* check the kind before creating the output */
+    if (srs_file_require_kind(f, SRS_KIND_WAVELET)) { rc = cli_error("inverse", ctx); goto done; }
+    if ((rc = cli_out_open("inverse", out, 1, &o))) goto done;
+    srs_fd_sink fs = {ctx, o.fd, 0};
+    if (srs_transform_inverse(ctx, f, srs_sink_fd(&fs), &opts, &rep)) { rc = cli_error("inverse", ctx); goto done; }
+    rc = cli_out_commit("inverse", &o);
+    if (!rc && cli_g.verbose) xf_report("inverse", &rep, xf_now() - t0);
+done:
+    cli_out_abort(&o);
+    srs_file_close(f);
+    srs_ctx_free(ctx);
+    return rc;
+}

@@ -1,0 +1,33 @@
+/*
+ * cmd_transform.h -- what the forward, inverse and dump commands share:
+ * the -T / --mem options and the verbose report.
+ */
+#ifndef SRS_CMD_TRANSFORM_H
+#define SRS_CMD_TRANSFORM_H
+
+#include "cli.h"
+#include "transform.h"
+
+typedef struct {
+    int threads;     /* -T N, 0 = not given */
+    uint64_t mem;    /* --mem SIZE, 0 = not given */
+} xf_common;
+
+/* Matches -T N / --threads N / --mem SIZE at argv[*i]: 1 consumed, 0 not
+ * this option, CLI_USAGE (negated) on a bad value (message printed). */
+int xf_common_opt(const char *cmd, int argc, char **argv, int *i, xf_common *c);
+/* Matches --zstd (level 3) or --zstd=L at arg: 1, 0 or -CLI_USAGE. */
+int xf_zstd_opt(const char *cmd, const char *arg, int *level);
+/* A context with the options applied; NULL if out of memory. */
+srs_ctx *xf_ctx(const xf_common *c);
+/* Prints the run's figures to stderr (for -v). */
+void xf_report(const char *cmd, const srs_transform_report *rep, double seconds);
+/* Monotonic seconds. */
+double xf_now(void);
+
+#define XF_COMMON_HELP \
+    "  -T N, --threads N    worker threads (default 1); results do not depend on it\n" \
+    "  --mem SIZE           working-memory budget, e.g. 512M (default 256M); larger\n" \
+    "                       arrays go to unlinked temporary files in $TMPDIR\n"
+
+#endif
