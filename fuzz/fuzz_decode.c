@@ -8,9 +8,14 @@
  *    still holds the whole coefficient stream) or fails only because it
  *    ends inside the header or base mesh (SRS_E_TRUNCATED);
  *  - a decoded set writes as a .srw (srs_coefset_write).
+ * The header, base mesh and (complete) coefficient stream are checksummed,
+ * so, as in fuzz_srm, each input also runs with its checksums recomputed
+ * (repair(); layout: docs/CODER.md, src/codec.c).
  */
 #include "fuzz.h"
 #include "codec.h"
+#include "checksum.h"
+#include "container_fmt.h" /* little-endian helpers */
 
 #include <string.h>
 
@@ -31,7 +36,25 @@ static int empty_set(const srs_coefset *cs)
     return cs->base.nf == 0 && cs->base.fv == NULL;
 }
 
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+enum { SRZ_FIXED = 88, SRZ_HEADER = 96 };
+
+static int inside(uint64_t n, uint64_t off, uint64_t len) { return off <= n && len <= n - off; }
+
+/* Best effort: base and payload checksums (header fields), then the fixed
+ * header's checksum, then the extended header's. */
+static void repair(uint8_t *d, size_t n)
+{
+    if (n < SRZ_HEADER) return;
+    uint64_t hb = srsf_get32(d + 12), bb = srsf_get64(d + 56), pb = srsf_get64(d + 72);
+    if (inside(n, hb, bb)) {
+        srsf_put64(d + 64, srs_checksum(d + hb, (size_t)bb));
+        if (inside(n, hb + bb, pb)) srsf_put64(d + 80, srs_checksum(d + hb + bb, (size_t)pb));
+    }
+    srsf_put64(d + SRZ_FIXED, srs_checksum(d, SRZ_FIXED));
+    if (hb > SRZ_HEADER && hb <= n) srsf_put64(d + hb - 8, srs_checksum(d, (size_t)hb - 8));
+}
+
+static void run(const uint8_t *data, size_t size)
 {
     srs_ctx *ctx = fz_ctx(1u << 18);
     srs_decode_opts o = {0};
@@ -58,5 +81,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     srs_coefset_free(ctx, &cs);
     srs_ctx_free(ctx);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    run(data, size);
+    uint8_t *copy = malloc(size ? size : 1);
+    if (!copy) abort();
+    memcpy(copy, data, size);
+    repair(copy, size);
+    if (memcmp(copy, data, size)) run(copy, size);
+    free(copy);
     return 0;
 }

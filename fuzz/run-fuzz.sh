@@ -3,7 +3,8 @@
 # SECONDS on its corpus and copies every crash, leak, timeout or OOM input it
 # finds to fuzz/regress/<target>/ (replayed by `make tests` from then on).
 # New corpus entries go to BUILD_DIR/corpus/<target>/ (not into the source
-# tree); `fuzz/run-fuzz.sh --merge BUILD_DIR TARGET...` minimises them into
+# tree); `fuzz/run-fuzz.sh --merge BUILD_DIR TARGET...` adds those that bring
+# new coverage (a greedy set cover) to
 # fuzz/corpus/<target>/. Prints one summary line per target
 # (executions, cov, ft, corpus size, crashes) and exits 1 if any crashed.
 top=$(cd "$(dirname "$0")/.." && pwd)
@@ -12,7 +13,7 @@ if [ "$1" = "--merge" ]; then
     b=$2; shift 2
     for t in "$@"; do
         mkdir -p "fuzz/corpus/$t"
-        "$b/fuzz_$t" -merge=1 "fuzz/corpus/$t" "$b/corpus/$t" 2>&1 | tail -n 1
+        "$b/fuzz_$t" -set_cover_merge=1 "fuzz/corpus/$t" "$b/corpus/$t" 2>&1 | grep MERGE-OUTER | tail -n 1
     done
     exit 0
 fi

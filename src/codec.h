@@ -72,10 +72,11 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
                      srs_encode_report *rep);
 
 /*
- * Encodes a container: a wavelet file as is, a geometry file after the
- * forward transform with `scheme` (SRS_SCHEME_CLASSICAL; SRS_SCHEME_OPTIMIZED
- * is SRS_E_UNSUPPORTED until it exists). With o->q == 0 the diagonal of M^N
- * is measured (geometry: from its records; wavelet: by an inverse walk).
+ * Encodes a container: a wavelet file as is (scheme ignored: the file has
+ * its own), a geometry file after the forward transform with `scheme`
+ * (SRS_SCHEME_CLASSICAL or SRS_SCHEME_OPTIMIZED, lift.h; else SRS_E_ARG).
+ * With o->q == 0 the diagonal of M^N is measured (geometry: from its
+ * records; wavelet: by an inverse walk).
  * Temporary files go to $TMPDIR.
  */
 int srs_codec_encode_file(srs_ctx *ctx, srs_file *in, int scheme, const srs_encode_opts *o,

@@ -16,30 +16,13 @@
 
 /* ---- containers in and out --------------------------------------------------- */
 
-/* An unlinked read-write temporary file in $TMPDIR (default /tmp). */
-static int temp_fd(srs_ctx *ctx, int *fd)
-{
-    const char *dir = getenv("TMPDIR");
-    if (!dir || !*dir) dir = "/tmp";
-#ifdef O_TMPFILE
-    if ((*fd = open(dir, O_TMPFILE | O_RDWR | O_EXCL | O_CLOEXEC, 0600)) >= 0) return SRS_OK;
-#endif
-    char path[4096];
-    if (snprintf(path, sizeof path, "%s/srstream-codec-XXXXXX", dir) >= (int)sizeof path)
-        return srs_fail(ctx, SRS_E_IO, "TMPDIR path too long");
-    if ((*fd = mkstemp(path)) < 0)
-        return srs_fail(ctx, SRS_E_IO, "cannot create a temporary file in %s: %s", dir, strerror(errno));
-    unlink(path);
-    return SRS_OK;
-}
-
 /* A temporary container written by fn, then opened. */
 typedef int (*container_fn)(srs_ctx *ctx, void *arg, srs_sink sink);
 
 static int temp_container(srs_ctx *ctx, container_fn fn, void *arg, int *fd, srs_file **f)
 {
     *f = NULL;
-    int rc = temp_fd(ctx, fd);
+    int rc = ((*fd = srs_temp_fd(ctx)) < 0 ? SRS_E_IO : SRS_OK);
     if (rc) return rc;
     srs_fd_sink fs = {ctx, *fd, 0};
     if (!(rc = fn(ctx, arg, srs_sink_fd(&fs)))) rc = srs_file_open_fd(ctx, *fd, f);
@@ -118,10 +101,17 @@ static int wavelet_diag(srs_ctx *ctx, srs_file *srw, double *diag)
     return SRS_OK;
 }
 
+typedef struct {
+    srs_file *in;
+    int scheme;
+} forward_arg;
+
 static int forward_fn(srs_ctx *ctx, void *arg, srs_sink sink)
 {
+    forward_arg *a = arg;
     srs_transform_opts to = srs_transform_defaults();
-    return srs_transform_forward(ctx, arg, sink, &to, NULL);
+    to.scheme = a->scheme;
+    return srs_transform_forward(ctx, a->in, sink, &to, NULL);
 }
 
 int srs_codec_encode_file(srs_ctx *ctx, srs_file *in, int scheme, const srs_encode_opts *o,
@@ -133,11 +123,11 @@ int srs_codec_encode_file(srs_ctx *ctx, srs_file *in, int scheme, const srs_enco
     int kind = srs_file_desc(in)->kind, rc = SRS_OK, fd = -1;
     srs_file *srw = in, *tmp = NULL;
     if (kind == SRS_KIND_GEOMETRY) {
-        if (scheme != SRS_SCHEME_CLASSICAL)
-            return srs_fail(ctx, SRS_E_UNSUPPORTED, "the %s scheme is not available yet (use classical)",
-                            scheme == SRS_SCHEME_OPTIMIZED ? "optimized" : "requested");
+        if (scheme != SRS_SCHEME_CLASSICAL && scheme != SRS_SCHEME_OPTIMIZED)
+            return srs_fail(ctx, SRS_E_ARG, "unknown transform scheme %d", scheme);
         if (eo.q == 0 && (rc = srs_geometry_diag(ctx, in, &eo.diag))) return rc;
-        if ((rc = temp_container(ctx, forward_fn, in, &fd, &tmp))) return rc;
+        forward_arg fa = {in, scheme};
+        if ((rc = temp_container(ctx, forward_fn, &fa, &fd, &tmp))) return rc;
         srw = tmp;
     } else if (kind == SRS_KIND_WAVELET) {
         if (eo.q == 0 && (rc = wavelet_diag(ctx, in, &eo.diag))) return rc;

@@ -619,6 +619,12 @@ void srs_file_close(srs_file *f)
 /* ---- accessors ------------------------------------------------------------ */
 
 const srs_basemesh *srs_file_mesh(const srs_file *f) { return &f->mesh; }
+
+void srs_file_mapping(const srs_file *f, const void **addr, size_t *len)
+{
+    *addr = f->map;
+    *len = f->size;
+}
 const srs_container_desc *srs_file_desc(const srs_file *f) { return &f->h.desc; }
 
 int srs_file_require_kind(srs_file *f, int kind)

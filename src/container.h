@@ -141,6 +141,10 @@ int srs_file_open_path(srs_ctx *ctx, const char *path, srs_file **out);
 int srs_file_open_fd(srs_ctx *ctx, int fd, srs_file **out);
 void srs_file_close(srs_file *f);
 
+/* The read-only private mapping of the file (or of its spool): the pages may
+ * be dropped from the resident set at any time (residency.h). */
+void srs_file_mapping(const srs_file *f, const void **addr, size_t *len);
+
 /* The base mesh M^0 (positions in float64). Valid until close. */
 const srs_basemesh *srs_file_mesh(const srs_file *f);
 /* The file's description (faces_per_block is the writer's request, 0 = auto;

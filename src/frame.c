@@ -85,13 +85,30 @@ int srs_frame_compute(const double a0[3], const double a1[3], const double b0[3]
      * scale-invariant, and squares can neither overflow nor underflow */
     double big = 0;
     for (int i = 0; i < 3; i++) big = fmax(big, fmax(fabs(e[i]), fmax(fabs(x0[i]), fabs(x1[i]))));
-    if (big > 0 && isfinite(big)) {
+    if (!isfinite(big)) {  /* NaN or inf coordinates: a valid frame anyway */
+        const srs_frame z = {{0, 1, 0}, {-1, 0, 0}, {0, 0, 1}};
+        *fr = z;
+        return SRS_FRAME_NORMAL_FALLBACK | SRS_FRAME_TANGENT_FALLBACK;
+    }
+    if (big > 0) {
         int ex;
         frexp(big, &ex);
-        for (int i = 0; i < 3; i++) {
-            e[i] = ldexp(e[i], -ex);
-            x0[i] = ldexp(x0[i], -ex);
-            x1[i] = ldexp(x1[i], -ex);
+        /* multiplying by 2^-ex rounds exactly as ldexp does (both are
+         * correctly rounded) and is much cheaper; ldexp only where 2^-ex
+         * itself would not be representable */
+        if (ex > -1000 && ex < 1000) {
+            double s = ldexp(1.0, -ex);
+            for (int i = 0; i < 3; i++) {
+                e[i] *= s;
+                x0[i] *= s;
+                x1[i] *= s;
+            }
+        } else {
+            for (int i = 0; i < 3; i++) {
+                e[i] = ldexp(e[i], -ex);
+                x0[i] = ldexp(x0[i], -ex);
+                x1[i] = ldexp(x1[i], -ex);
+            }
         }
     }
     cross(e, x0, n0);

@@ -11,8 +11,27 @@
  *   t2 = n x t1
  *
  * Degenerate geometry still yields an orthonormal, right-handed frame
- * (t1 x t2 = n) through documented fallbacks (docs/FRAME.md); the return
- * value says which fired, so that callers can count them per level.
+ * (t1 x t2 = n); the return value says which fallback fired, so that callers
+ * can count them per level. The computation, exactly (a decoder must repeat
+ * it bit for bit):
+ *  - e = a1-a0, x0 = b0-a0, x1 = b1-a1 are scaled by 2^-p, the power of two
+ *    that brings their largest |component| into [0.5, 1) (exact; the frame is
+ *    scale-free, and squares neither overflow nor underflow);
+ *    n0 = e x x0, n1 = (-e) x x1 (0 without b1); s0 = |e||x0|, s1 = |e||x1|
+ *    bound |n0|, |n1|; tolerance tol = 1e-12.
+ *  - normal: n = n0 + n1 normalised if |n| > tol (s0 + s1). Otherwise
+ *    (NORMAL_FALLBACK: both faces of zero area, or folded onto each other):
+ *    the larger of n0, n1 (n0 on a tie) if its length exceeds tol times its
+ *    s; else e x u normalised, u the unit axis of the smallest |e_i| (lowest
+ *    i on ties), if e != 0; else (0, 0, 1).
+ *  - tangent: t = e minus its component along n, removed twice; t1 = t/|t|
+ *    if |t| > tol |e| and e != 0. Otherwise (TANGENT_FALLBACK: zero-length
+ *    edge): t = n x u, u the unit axis of the smallest |n_i|, orthogonalised
+ *    likewise, normalised.
+ *  - t2 = n x t1, normalised. Normalisations divide by the length.
+ * Non-finite input gives n = z, t1 = y, t2 = -x and code 3 (the frame of
+ * three coincident points). Since n0 and n1 are orthogonal to e, t1 is the edge direction a0 -> a1
+ * whenever the normal comes from the faces; a zero-length edge gives code 3.
  */
 #ifndef SRS_FRAME_H
 #define SRS_FRAME_H

@@ -17,9 +17,6 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
-#ifdef LAD_DEBUG
-#include <stdio.h>
-#endif
 
 /* Tolerances, relative to the magnitudes involved (docs/LAD.md, "Tolerances"). */
 #define LAD_ZTOL 1e-11        /* |r_k| <= ZTOL (|y_k|+|x1_k b1|+|x2_k b2|): zero row */
@@ -683,9 +680,7 @@ static int lad_start(lad *L, const double bd[2], const lad_point *p0, size_t kma
 static int lad_optimize(lad *L, const double bd[2], const lad_point *p0, size_t kmax,
                         lad_state *st);
 
-/* Vertex descent from st's vertex to the certified optimum (st->certified),
- * or to the best vertex when rounding stalls it or the (reduced) problem is
- * unbounded along an edge (st->certified = 0). */
+/* Residual pass and edge sweep at st's vertex: the certificate. */
 static int lad_check(lad *L, lad_state *st)
 {
     int rc = lad_scan(L, st->b, st->basis, &st->pt);
@@ -694,7 +689,10 @@ static int lad_check(lad *L, lad_state *st)
     return rc;
 }
 
-/* `checked`: lad_check already ran at st's vertex. */
+/* Vertex descent from st's vertex to the certified optimum (st->certified),
+ * or to the last vertex when rounding stalls it or the (reduced) problem is
+ * unbounded along an edge (st->certified = 0). `checked`: lad_check already
+ * ran at st's vertex. */
 static int lad_descend(lad *L, lad_state *st, int checked)
 {
     int rc, stall = 0;
@@ -716,9 +714,6 @@ static int lad_descend(lad *L, lad_state *st, int checked)
         int found;
         lad_line_dir(L, st->edge.k, st->edge.sg, d);
         if ((rc = lad_line_min(L, st->b, d, &t, &m, &found))) return rc;
-#ifdef LAD_DEBUG
-        fprintf(stderr, "  descend n=%zu F=%.17g phi=%g found=%d G=(%g,%g)\n", L->n, st->pt.F, st->edge.phi, found, L->G[0], L->G[1]);
-#endif
         if (!found || lad_solve2(L, st->edge.k, m, b2)) return SRS_OK;
         st->b[0] = b2[0];
         st->b[1] = b2[1];
@@ -790,8 +785,8 @@ static int lad_band(lad *L, const lad_rows *sub, const double b[2], const double
  * delta |x_k|_1) are copied to `red`; the others are folded into red_G, the
  * sign pattern they have at b. *full = 1 when more than red->cap rows fall
  * inside the band. */
-static void lad_fold_pass(lad *L, const double b[2], double delta, lad_rows *red,
-                          double red_G[2], int *full)
+static void lad_fold_pass(lad *L, const double b[2], const size_t basis[2], double delta,
+                          lad_rows *red, double red_G[2], int *full)
 {
     double g0 = 0, g1 = 0;
     *full = 0;
@@ -799,7 +794,7 @@ static void lad_fold_pass(lad *L, const double b[2], double delta, lad_rows *red
     for (size_t k = 0; k < L->n; k++) {
         double xa = L->x1[k], xb = L->x2[k];
         double r = L->y[k] - (xa * b[0] + xb * b[1]);
-        if (fabs(r) <= delta * (fabs(xa) + fabs(xb))) {
+        if (fabs(r) <= delta * (fabs(xa) + fabs(xb)) || k == basis[0] || k == basis[1]) {
             if (red->n == red->cap) { *full = 1; break; }
             lad_rows_add(red, L, k);
             continue;
@@ -904,11 +899,8 @@ static int lad_fold(lad *L, double delta, size_t cap, lad_state *st)
     if (rc) return rc;
     double G[2];
     size_t k0 = st->basis[0], k1 = st->basis[1];
-    lad_fold_pass(L, st->b, delta, &red, G, &full);
+    lad_fold_pass(L, st->b, st->basis, delta, &red, G, &full);
     if (!full) rc = lad_reduced(L, &red, G, k0, k1, st, &ok);
-#ifdef LAD_DEBUG
-    fprintf(stderr, "fold delta=%g kept=%zu full=%d ok=%d rc=%d G=(%g,%g)\n", delta, red.n, full, ok, rc, G[0], G[1]);
-#endif
     lad_rows_free(L->ctx, &red);
     if (!ok) {
         st->basis[0] = k0;

@@ -12,8 +12,8 @@
  *
  * Rows live in the caller's three arrays (they may be mmapped spill files);
  * they are only read, sequentially except for a few thousand random probes
- * per line search. Scratch memory is bounded by about a quarter of the
- * context's mem_budget whatever n is.
+ * per line search. Scratch memory stays within about half the context's
+ * mem_budget whatever n is (docs/LAD.md, "Memory and passes").
  */
 #ifndef SRS_LAD_H
 #define SRS_LAD_H

@@ -3,11 +3,9 @@
 
 #include <errno.h>
 #include <fcntl.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 void srs_store_pool_init(srs_store_pool *pool, uint64_t budget)
@@ -24,46 +22,18 @@ static void empty_store(srs_store *s, srs_store_pool *pool)
     s->pool = pool;
 }
 
-static const char *temp_dir(void)
-{
-    const char *d = getenv("TMPDIR");
-    return d && *d ? d : "/tmp";
-}
-
-/* An already-unlinked read-write file in dir, or -1 with errno set. */
-static int open_unlinked(const char *dir)
-{
-#ifdef O_TMPFILE
-    int fd = open(dir, O_TMPFILE | O_RDWR | O_EXCL | O_CLOEXEC, 0600);
-    if (fd >= 0) return fd;
-    /* kernels or file systems without O_TMPFILE fall through to mkstemp */
-#endif
-    char path[4096];
-    if (snprintf(path, sizeof path, "%s/srstream-XXXXXX", dir) >= (int)sizeof path) {
-        errno = ENAMETOOLONG;
-        return -1;
-    }
-    int fd2 = mkstemp(path);
-    if (fd2 < 0) return -1;
-    unlink(path);
-    return fd2;
-}
-
 static int file_store(srs_ctx *ctx, size_t bytes, srs_store *out)
 {
-    const char *dir = temp_dir();
-    int fd = open_unlinked(dir);
-    if (fd < 0)
-        return srs_fail(ctx, SRS_E_IO, "cannot create a temporary file in %s: %s", dir,
-                        strerror(errno));
+    int fd = srs_temp_fd(ctx);
+    if (fd < 0) return SRS_E_IO;
     /* Reserve the blocks now: a full disk must be an error here, not a SIGBUS
      * on some later write through the mapping. */
     int rc = posix_fallocate(fd, 0, (off_t)bytes);
     if (rc == EINVAL || rc == EOPNOTSUPP) rc = ftruncate(fd, (off_t)bytes) ? errno : 0;
     if (rc) {
         close(fd);
-        return srs_fail(ctx, SRS_E_IO, "cannot reserve %zu bytes for a temporary file in %s: %s",
-                        bytes, dir, strerror(rc));
+        return srs_fail(ctx, SRS_E_IO, "cannot reserve %zu bytes for a temporary file: %s",
+                        bytes, strerror(rc));
     }
     void *p = mmap(NULL, bytes, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
     if (p == MAP_FAILED) {
@@ -107,6 +77,11 @@ int srs_store_alloc(srs_ctx *ctx, srs_store_pool *pool, size_t bytes, srs_store 
         return SRS_OK;
     }
     int rc = file_store(ctx, bytes, out);
+    if (!rc && (rc = srs_rss_guard_add(pool->guard, out->data, bytes))) {
+        munmap(out->data, bytes);
+        close(out->fd);
+        empty_store(out, pool);
+    }
     if (rc) return rc;
     out->bytes = bytes;
     pool->file_bytes += bytes;
@@ -130,6 +105,7 @@ void srs_store_free(srs_ctx *ctx, srs_store *s)
 {
     if (!s->data) return;
     if (s->fd >= 0) {
+        if (s->pool) srs_rss_guard_remove(s->pool->guard, s->data);
         munmap(s->data, s->bytes);
         close(s->fd);
         if (s->pool) s->pool->file_bytes -= s->bytes;

@@ -16,6 +16,7 @@
 #define SRS_STORE_H
 
 #include "core.h"
+#include "residency.h"
 
 typedef struct {
     uint64_t budget;      /* bytes that RAM stores may use together */
@@ -25,6 +26,7 @@ typedef struct {
     uint64_t peak_file;
     uint32_t spills;      /* number of stores that went to a file */
     int force_file;       /* tests: every store goes to a file */
+    srs_rss_guard *guard; /* file stores are registered with it; may be NULL */
 } srs_store_pool;
 
 typedef struct {

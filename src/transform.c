@@ -6,6 +6,7 @@
  */
 #include "transform.h"
 
+#include "optimize.h"
 #include "patchorder.h"
 
 #include <math.h>
@@ -162,13 +163,28 @@ typedef struct {
     srs_store_pool pool;
     srs_store A, C, PT, PN;
     srs_store coef[SRS_CONTAINER_MAX_LEVELS + 1];
+    const void *in_map; /* the input's mapping, registered with the guard */
 } work;
 
-static void work_init(srs_ctx *ctx, work *wk, const srs_transform_opts *o)
+/* Resident memory allowed above the budget before the guard drops mapped
+ * pages: the base mesh, stencil workspaces, I/O buffers and the pages a pass
+ * touches between two samples of the guard. */
+#define RSS_MARGIN ((uint64_t)40 << 20)
+
+static void work_init(srs_ctx *ctx, work *wk, const srs_transform_opts *o, const srs_file *in)
 {
     memset(wk, 0, sizeof *wk);
     srs_store_pool_init(&wk->pool, ctx->limits.mem_budget);
     wk->pool.force_file = o->force_spill;
+    /* Best effort: without a guard (out of memory) the run is merely unguarded. */
+    uint64_t limit = ctx->limits.mem_budget > UINT64_MAX - RSS_MARGIN ? UINT64_MAX
+                                                                       : ctx->limits.mem_budget + RSS_MARGIN;
+    if (srs_rss_guard_start(ctx, limit, &wk->pool.guard) == SRS_OK) {
+        size_t len;
+        srs_file_mapping(in, &wk->in_map, &len);
+        if (srs_rss_guard_add(wk->pool.guard, wk->in_map, len)) wk->in_map = NULL;
+    }
+    srs_clear_error(ctx);
     srs_store *all[] = {&wk->A, &wk->C, &wk->PT, &wk->PN};
     for (size_t i = 0; i < sizeof all / sizeof all[0]; i++) srs_store_alloc(ctx, &wk->pool, 0, all[i]);
     for (unsigned l = 0; l <= SRS_CONTAINER_MAX_LEVELS; l++)
@@ -177,11 +193,14 @@ static void work_init(srs_ctx *ctx, work *wk, const srs_transform_opts *o)
 
 static void work_free(srs_ctx *ctx, work *wk)
 {
+    srs_rss_guard_remove(wk->pool.guard, wk->in_map);
     srs_store_free(ctx, &wk->A);
     srs_store_free(ctx, &wk->C);
     srs_store_free(ctx, &wk->PT);
     srs_store_free(ctx, &wk->PN);
     for (unsigned l = 0; l <= SRS_CONTAINER_MAX_LEVELS; l++) srs_store_free(ctx, &wk->coef[l]);
+    srs_rss_guard_stop(wk->pool.guard);
+    wk->pool.guard = NULL;
 }
 
 /* Allocates the level arrays for N levels; correction buffers if needed. */
@@ -242,8 +261,13 @@ int srs_transform_forward(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
         par[j] = srs_lift_classical();
         correction |= !srs_lift_plain(&par[j]);
     }
+    srs_level_forward lf = o->level_fn;
+    if (!lf && o->scheme == SRS_SCHEME_OPTIMIZED) lf = srs_optimize_forward_level;
+    else if (!lf && o->scheme != 0 && o->scheme != SRS_SCHEME_CLASSICAL)
+        return srs_fail(ctx, SRS_E_ARG, "unknown transform scheme %d", o->scheme);
+    correction |= lf != NULL; /* a hook may choose any weights */
     work wk;
-    work_init(ctx, &wk, o);
+    work_init(ctx, &wk, o, in);
     srs_writer *w = NULL;
     rc = work_levels(ctx, &wk, m, N, correction);
     for (unsigned j = N; j >= 1 && !rc; j--)
@@ -257,7 +281,9 @@ int srs_transform_forward(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
         b.coef = wk.coef[j].data;
         /* below the top level, M^j is the coarse result of level j+1 */
         if (j < N) rc = srs_lift_split(ctx, m, j, b.fine, b.coarse, b.coef);
-        if (!rc) rc = srs_lift_forward(ctx, m, j, &par[j], &b, rep ? &rep->level[j] : NULL);
+        srs_lift_stats *st = rep ? &rep->level[j] : NULL;
+        if (!rc && lf) rc = lf(o->level_opaque, ctx, &wk.pool, m, j, &b, &par[j], st);
+        else if (!rc) rc = srs_lift_forward(ctx, m, j, &par[j], &b, st);
         /* not touched again until written: let a spilled level leave RSS */
         srs_store_drop(&wk.coef[j], 0, wk.coef[j].bytes);
         m0 = b.coarse;
@@ -369,7 +395,7 @@ int srs_transform_inverse(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
     if (o->scalar != 4 && o->scalar != 8)
         return srs_fail(ctx, SRS_E_ARG, "output scalar size %d (4 or 8 expected)", o->scalar);
     work wk;
-    work_init(ctx, &wk, o);
+    work_init(ctx, &wk, o, in);
     const double *mn = NULL;
     int rc = inverse_core(ctx, in, &wk, NULL, NULL, rep, &mn);
     if (!rc) {
@@ -396,7 +422,7 @@ int srs_transform_walk(srs_ctx *ctx, srs_file *in, const srs_transform_opts *o,
     if (!o) o = &def;
     if (rep) memset(rep, 0, sizeof *rep);
     work wk;
-    work_init(ctx, &wk, o);
+    work_init(ctx, &wk, o, in);
     const double *mn;
     int rc = inverse_core(ctx, in, &wk, fn, opaque, rep, &mn);
     work_free(ctx, &wk);

@@ -25,8 +25,19 @@
 #include "lift.h"
 #include "store.h"
 
+/* A level's forward in place of srs_lift_forward (optimize.h, analyze.h):
+ * called for j = N..1 with the level's buffers (pt and pn allocated), it
+ * sets *p (written as the level's side information), lifts the level and
+ * fills *st (may be NULL); pool is the run's store pool, for scratch. */
+typedef int (*srs_level_forward)(void *opaque, srs_ctx *ctx, srs_store_pool *pool,
+                                 const srs_basemesh *m, unsigned j, const srs_lift_bufs *b,
+                                 srs_lift_params *p, srs_lift_stats *st);
+
 typedef struct {
     int scalar;               /* output records: 8 (float64) or 4; the forward always writes 8 */
+    int scheme;               /* forward: 0 or SRS_SCHEME_CLASSICAL, or SRS_SCHEME_OPTIMIZED */
+    srs_level_forward level_fn; /* forward: overrides scheme when set */
+    void *level_opaque;
     int zstd_level;           /* output compression, 0 = none */
     uint32_t faces_per_block; /* 0 = container default */
     int force_spill;          /* tests: every working array in a temporary file */
@@ -45,8 +56,8 @@ typedef struct {
 } srs_transform_report;
 
 /*
- * Forward transform of geometry file `in` to `out` with the classical scheme
- * at every level. SRS_E_KIND if `in` is not a geometry file; a non-finite
+ * Forward transform of geometry file `in` to `out` with o->scheme at every
+ * level (or o->level_fn). SRS_E_KIND if `in` is not a geometry file; a non-finite
  * input coordinate is SRS_E_FORMAT naming level and record. rep may be NULL.
  */
 int srs_transform_forward(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_transform_opts *o,

@@ -83,7 +83,11 @@ else
 fi
 
 # wrong and damaged inputs: clear messages, no crash
-check_fails scheme_optimized "not available" "$SRS" -f encode "$T/c.srm" --scheme optimized -o "$T/x.srz"
+# the optimized scheme of the forward transform
+check encode_optimized "$SRS" -f -q encode "$T/o.srm" --scheme optimized -o "$T/opt.srz"
+check decode_optimized "$SRS" -f decode "$T/opt.srz" -o "$T/opt.srm"
+p=$(psnr "$T/o.srm" "$T/opt.srm")
+ge "$p" 100 && ok "optimized_psnr ($p dB)" || fail "optimized_psnr: $p"
 check_fails scheme_unknown "classical or optimized" "$SRS" -f encode "$T/c.srm" --scheme nope -o "$T/x.srz"
 check_fails decode_a_srm "not a .srz" "$SRS" -f decode "$T/c.srm" -o "$T/x.srm"
 check_fails encode_a_srz "magic" "$SRS" -f encode "$T/c.srz" -o "$T/x.srz"

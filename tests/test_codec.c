@@ -525,8 +525,15 @@ static void check_mesh(const char *base, unsigned levels)
     tu_membuf again = {0};
     CHECK(srs_codec_encode_file(ctx, in, SRS_SCHEME_CLASSICAL, &eo, tu_membuf_sink(&again), NULL) == 0);
     CHECK(again.len == srz.len && !memcmp(again.data, srz.data, srz.len));
-    CHECK(srs_codec_encode_file(ctx, in, SRS_SCHEME_OPTIMIZED, NULL, tu_membuf_sink(&again), NULL) ==
-          SRS_E_UNSUPPORTED);
+    tu_membuf_free(&again);
+    /* the optimized scheme: as exact at full rate */
+    srs_encode_report orep;
+    CHECK_MSG(srs_codec_encode_file(ctx, in, SRS_SCHEME_OPTIMIZED, NULL, tu_membuf_sink(&again), &orep) == 0,
+              "%s", srs_ctx_message(ctx));
+    double orms = decoded_rms(ctx, &again, 0, x, nv);
+    CHECK_MSG(orms >= 0 && orms <= 0.5 * orep.q, "%s optimized: rms %g", base, orms);
+    tu_membuf_free(&again);
+    CHECK(srs_codec_encode_file(ctx, in, 99, NULL, tu_membuf_sink(&again), NULL) == SRS_E_ARG);
     tu_membuf_free(&again);
     free(x);
     srs_file_close(in);

@@ -1,20 +1,25 @@
 /*
  * test_faults.c -- fault injection (docs/ROBUSTNESS.md). For each operation
  * (import, export, gen, container open/read/verify, spooled open, forward
- * and inverse transform) the loops make the Nth allocation fail, for
- * N = 1, 2, ... (once alone, once with every later allocation failing too),
- * then the Nth sink write. Every failing run must return the injected error
- * (SRS_E_NOMEM / SRS_E_IO) with the context naming it, leave no live
- * allocation once its handles are freed, and leave no complete output (what
- * reached the sink is a strict prefix of the fault-free output, and a
- * container prefix does not open); the first N past the last call must
- * succeed with output equal to the fault-free run. The OS-level tests make
- * the library's own files fail: $TMPDIR removed, RLIMIT_FSIZE, /dev/full,
- * a closed pipe, unreadable descriptors.
+ * and inverse transform, analyze, and the public API: import, export,
+ * generate, forward, inverse, encode, decode, verify, distance) the loops
+ * make the Nth allocation fail, for N = 1, 2, ... (alone, and with every
+ * later allocation failing too), then the Nth sink write. Every failing run
+ * must return the injected error (SRS_E_NOMEM / SRS_E_IO) with the context
+ * naming it -- or, where the library documents an allocation as best
+ * effort, succeed with the same output --, leave no live allocation once
+ * its handles are freed, and leave no complete output (what reached the
+ * sink is a strict prefix of the fault-free output and a container prefix
+ * does not open; a PATH output does not appear, a DYNAMIC one holds no
+ * data). The first N past the last call must succeed with output equal to
+ * the fault-free run. The OS-level tests make the library's own files fail:
+ * $TMPDIR removed, RLIMIT_FSIZE, /dev/full, a closed pipe, unreadable
+ * descriptors.
  */
 #include "testutil.h"
 #include "faults.h"
 #include "convert.h"
+#include "analyze.h"
 #include "gen.h"
 #include "transform.h"
 
@@ -212,7 +217,7 @@ static uint64_t fault_loop(const fault_op *op, const blob *ref, int mode)
     tf_alloc a;
     tf_sink s = {0};
     tf_alloc_init(&a);
-    uint64_t n;
+    uint64_t n, absorbed = 0;
     int failed_before = tu_cur_failed;
     for (n = 1; n <= MAX_CALLS; n++) {
         srs_ctx *ctx = tf_ctx(&a);
@@ -237,6 +242,12 @@ static uint64_t fault_loop(const fault_op *op, const blob *ref, int mode)
                       op->name, modes[mode], (unsigned long long)n);
             break;
         }
+        if (rc == SRS_OK && mode != 2) { /* a best-effort allocation, documented as optional */
+            CHECK_MSG(equal_output(&s.buf, ref), "%s %s N=%llu: a refused allocation was ignored "
+                      "and the output differs", op->name, modes[mode], (unsigned long long)n);
+            absorbed++;
+            continue;
+        }
         int want = mode == 2 ? SRS_E_IO : SRS_E_NOMEM;
         CHECK_MSG(rc == want && err == rc && m0[0], "%s %s N=%llu: returned %s, ctx %s '%s'", op->name,
                   modes[mode], (unsigned long long)n, srs_error_name(rc), srs_error_name(err), m0);
@@ -245,6 +256,9 @@ static uint64_t fault_loop(const fault_op *op, const blob *ref, int mode)
         if (tu_cur_failed > failed_before) break; /* the first failing N is the one to look at */
     }
     CHECK_MSG(n <= MAX_CALLS, "%s: more than %d calls", op->name, MAX_CALLS);
+    if (absorbed)
+        printf("  %s %s: %llu refused allocations were absorbed (run succeeded, same output)\n",
+               op->name, modes[mode], (unsigned long long)absorbed);
     tf_sink_done(&s);
     tf_alloc_done(&a);
     return n;
@@ -418,6 +432,82 @@ static int api_decode(srs_ctx *ctx, const srs_input *in, srs_output *out)
     return srs_decode(ctx, in, NULL, out);
 }
 
+/* Operations with a result instead of an output: one number that must
+ * equal the fault-free run's. */
+typedef int (*api_value_fn)(srs_ctx *ctx, double *value);
+
+static int api_verify(srs_ctx *ctx, double *value)
+{
+    srs_input in = srs_input_memory(fx.srmz.data, fx.srmz.len);
+    srs_file_summary sum;
+    int rc = srs_verify(ctx, &in, &sum);
+    *value = rc ? 0 : (double)sum.vertices + (double)sum.stored_bytes;
+    return rc;
+}
+
+static int api_distance(srs_ctx *ctx, double *value)
+{
+    srs_input a = srs_input_memory(fx.srm.data, fx.srm.len);
+    srs_input b = srs_input_memory(fx.obj.data, fx.obj.len);
+    srs_distance_options o = {SRS_FORMAT_SRM, SRS_FORMAT_OBJ, 0};
+    srs_distance_result r;
+    int rc = srs_distance(ctx, &a, &b, &o, &r);
+    *value = rc ? 0 : r.rms + r.hausdorff;
+    return rc;
+}
+
+static int analyze_value(srs_ctx *ctx, double *value, int spill)
+{
+    srs_analyze_opts o;
+    srs_analyze_defaults(&o);
+    o.xf.force_spill = spill;
+    srs_analyze_report rep;
+    srs_file *f = NULL;
+    int rc = open_blob(ctx, &fx.srm, &f);
+    if (!rc) rc = srs_analyze(ctx, f, &o, &rep);
+    srs_file_close(f);
+    *value = rc ? 0 : rep.total_bits[0] + 1e6 * rep.total_bits[1];
+    return rc;
+}
+static int an_ram(srs_ctx *ctx, double *value) { return analyze_value(ctx, value, 0); }
+static int an_spill(srs_ctx *ctx, double *value) { return analyze_value(ctx, value, 1); }
+
+static void api_value_loop(const char *name, api_value_fn fn)
+{
+    srs_ctx *c0 = srs_ctx_create(NULL);
+    double ref = 0, got = 0;
+    int rc0 = fn(c0, &ref);
+    CHECK_MSG(rc0 == SRS_OK, "%s: fault-free run failed: %s", name, srs_ctx_message(c0));
+    srs_ctx_free(c0);
+    if (rc0) return;
+    tf_alloc a;
+    tf_alloc_init(&a);
+    int failed_before = tu_cur_failed;
+    uint64_t n;
+    for (n = 1; n <= MAX_CALLS && tu_cur_failed == failed_before; n++) {
+        srs_ctx *ctx = tf_ctx(&a);
+        tf_alloc_arm(&a, n, 0);
+        int rc = fn(ctx, &got);
+        int injected = a.failures > 0;
+        tf_alloc_arm(&a, 0, 0);
+        if (!injected)
+            CHECK_MSG(rc == SRS_OK && got == ref, "%s N=%llu: no fault injected but %s", name,
+                      (unsigned long long)n, srs_error_name(rc));
+        else if (rc == SRS_OK) /* absorbed by a best-effort allocation */
+            CHECK_MSG(got == ref, "%s N=%llu: a refused allocation was ignored and the result differs",
+                      name, (unsigned long long)n);
+        else
+            CHECK_MSG(rc == SRS_E_NOMEM && srs_ctx_error(ctx) == rc, "%s N=%llu: %s '%s'", name,
+                      (unsigned long long)n, srs_error_name(rc), srs_ctx_message(ctx));
+        srs_ctx_free(ctx);
+        CHECK_MSG(a.live_blocks == 0, "%s N=%llu: %llu blocks leaked", name, (unsigned long long)n,
+                  (unsigned long long)a.live_blocks);
+        if (!injected) break;
+    }
+    printf("  %s: %llu allocations\n", name, (unsigned long long)(n - 1));
+    tf_alloc_done(&a);
+}
+
 static int dir_entries(const char *dir)
 {
     DIR *d = opendir(dir);
@@ -487,6 +577,9 @@ static void api_loop(const api_op *op, int dynamic)
         if (!injected) {
             CHECK_MSG(rc == SRS_OK && same, "%s N=%llu: no fault injected but %s, output %s", op->name,
                       (unsigned long long)n, srs_error_name(rc), same ? "equal" : "differs");
+        } else if (rc == SRS_OK) { /* absorbed by a best-effort allocation */
+            CHECK_MSG(same, "%s N=%llu: a refused allocation was ignored and the output differs",
+                      op->name, (unsigned long long)n);
         } else {
             CHECK_MSG(rc == SRS_E_NOMEM && srs_ctx_error(ctx) == rc && msg[0], "%s N=%llu: %s '%s'",
                       op->name, (unsigned long long)n, srs_error_name(rc), msg);
@@ -522,6 +615,8 @@ static void test_api_faults(void)
         api_loop(&ops[i], 0);
         api_loop(&ops[i], 1);
     }
+    api_value_loop("srs_verify", api_verify);
+    api_value_loop("srs_distance", api_distance);
     free(srw.data);
     free(srz.data);
     srw.data = srz.data = NULL;
@@ -554,6 +649,12 @@ static void os_fault(const fault_op *op, const char *what, int want)
     }
     tf_sink_done(&s);
     tf_alloc_done(&a);
+}
+
+static void test_analyze_faults(void)
+{
+    api_value_loop("analyze", an_ram);
+    api_value_loop("analyze-spill", an_spill);
 }
 
 static void test_tmpdir_removed(void)
@@ -689,6 +790,7 @@ int main(int argc, char **argv)
     RUN_IF(test_gen_faults);
     RUN_IF(test_read_faults);
     RUN_IF(test_transform_faults);
+    RUN_IF(test_analyze_faults);
     RUN_IF(test_api_faults);
     RUN_IF(test_tmpdir_removed);
     RUN_IF(test_file_size_limit);

@@ -224,10 +224,11 @@ static void test_rigid_motion(void)
  * and extreme magnitudes neither overflow nor underflow. */
 static void test_scale(void)
 {
+    srs_frame g;
     for (int it = 0; it < 1000; it++) {
         double a0[3], a1[3], b0[3], b1[3];
         make(C_REGULAR, a0, a1, b0, b1);
-        srs_frame f, g;
+        srs_frame f;
         srs_frame_compute(a0, a1, b0, b1, &f);
         const double sc[4] = {0x1p-1000, 0x1p-60, 0x1p+60, 0x1p+1000};
         for (int s = 0; s < 4; s++) {
@@ -239,6 +240,13 @@ static void test_scale(void)
             CHECK(memcmp(&f, &g, sizeof f) == 0);
         }
     }
+    /* non-finite input still gives a valid frame */
+    const double bad[3] = {NAN, 0, 0}, z0[3] = {0, 0, 0}, z1[3] = {1, 0, 0};
+    CHECK(srs_frame_compute(bad, z1, z1, NULL, &g) == 3);
+    double w;
+    CHECK(orthonormal(&g, &w));
+    CHECK(srs_frame_compute(z0, z1, (const double[3]){0, INFINITY, 0}, z1, &g) == 3);
+    CHECK(g.n[2] == 1);
     /* a tiny edge next to a huge wing is still an edge */
     const double a0[3] = {0, 0, 0}, a1[3] = {1e-9, 0, 0}, b0[3] = {0, 1e9, 0};
     srs_frame f;

@@ -405,13 +405,13 @@ static void test_presolve_vs_glpk(void)
  * angular sweep needs the full list of zero rows (a second pass). */
 static void test_many_zero_rows_sweep(void)
 {
-    size_t na = 100000, n = na + 1000;
+    size_t na = 100000, n = na + 200;
     rows r = rows_alloc(n);
     rs = 77;
     for (size_t k = 0; k < n; k++) {
         if (k < na) {
             r.x1[k] = 1;
-            r.x2[k] = ldexp(floor(urand() * 2048) - 1024, -20);
+            r.x2[k] = ldexp(floor(urand() * 8192) - 4096, -20);
             r.y[k] = 0.5 * r.x1[k] + 0.25 * r.x2[k];
         } else {
             r.x1[k] = ldexp(round(ldexp(gauss(), 20)), -20);
@@ -422,12 +422,27 @@ static void test_many_zero_rows_sweep(void)
     srs_lad2_result res;
     CHECK(srs_lad2_fit(ctx, r.x1, r.x2, r.y, r.n, NULL, &res) == SRS_OK);
     CHECK(res.certified);
-    /* the point itself: |S| ~ 25 from the noise rows fits inside the
-     * zonotope (width ~50 across the rows), not inside its inscribed disc */
+    /* the point itself: |S| ~ 14 from the noise rows fits inside the
+     * zonotope (width ~200 across the rows), not in its inscribed disc (~0.5) */
     CHECK(res.n_zero >= na);
     CHECK(res.beta_opt[0] == 0.5 && res.beta_opt[1] == 0.25);
-    double gb[2], g = glpk_lad_opt(&r, gb, 0, &res);
-    CHECK_MSG(fabs(res.objective_opt - g) <= 1e-9 * g, "%.17g vs %.17g", res.objective_opt, g);
+    /* an independent certificate (GLPK pivots for minutes on this LP):
+     * w_k = al + ga sign(eps_k) on the zero rows, sign(r_k) elsewhere, with
+     * X^T w = 0 solved for (al, ga); optimal when |al| + |ga| <= 1 */
+    double S1 = 0, S2 = 0, m11 = 0, m12 = 0, m21 = 0, m22 = 0;
+    for (size_t k = 0; k < n; k++) {
+        if (k < na) {
+            double sg = r.x2[k] > 0 ? 1 : r.x2[k] < 0 ? -1 : 0;
+            m11 += 1; m12 += sg; m21 += r.x2[k]; m22 += fabs(r.x2[k]);
+            continue;
+        }
+        double rk = r.y[k] - (0.5 * r.x1[k] + 0.25 * r.x2[k]);
+        S1 += (rk > 0 ? 1 : -1) * r.x1[k];
+        S2 += (rk > 0 ? 1 : -1) * r.x2[k];
+    }
+    double det = m11 * m22 - m12 * m21;
+    double al = (-S1 * m22 + m12 * S2) / det, ga = (-m11 * S2 + m21 * S1) / det;
+    CHECK_MSG(fabs(al) + fabs(ga) <= 1, "al %g ga %g", al, ga);
     printf("  %zu zero rows at the optimum, %d passes, %d + %d line searches\n", res.n_zero,
            res.passes, res.iterations, res.sub_iterations);
     rows_free(&r);

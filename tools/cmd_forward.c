@@ -68,7 +68,9 @@ static const char forward_help[] =
     "coarsest mesh M^0 and, per level, the coefficients of the odd vertices in\n"
     "their local frames (t1, t2, n), as float64; 'srstream inverse' undoes it.\n"
     XF_COMMON_HELP
-    "  --zstd[=L]           compress the output (zstd level L, default 3)\n";
+    "  --zstd[=L]           compress the output (zstd level L, default 3)\n"
+    "  --scheme S           classical (default) or optimized: per-level L1-optimal\n"
+    "                       prediction weights and mean-preserving update (ANALYZE.md)\n";
 
 int xf_zstd_opt(const char *cmd, const char *a, int *level)
 {
@@ -92,7 +94,11 @@ int cmd_forward(int argc, char **argv)
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(forward_help, stdout); return CLI_OK; }
         if ((m = xf_common_opt("forward", argc, argv, &i, &com))) { if (m < 0) return -m; continue; }
         if ((m = xf_zstd_opt("forward", argv[i], &opts.zstd_level))) { if (m < 0) return -m; continue; }
-        if ((m = cli_opt(argc, argv, &i, "-o", &val))) {
+        if ((m = cli_opt(argc, argv, &i, "--scheme", &val))) {
+            if (m < 0 || (strcmp(val, "classical") && strcmp(val, "optimized")))
+                return cli_usage("forward", "--scheme takes classical or optimized");
+            opts.scheme = strcmp(val, "classical") ? SRS_SCHEME_OPTIMIZED : SRS_SCHEME_CLASSICAL;
+        } else if ((m = cli_opt(argc, argv, &i, "-o", &val))) {
             if (m < 0) return cli_usage("forward", "-o needs a value");
             out = val;
         } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("forward", "unknown option '%s'", argv[i]);

@@ -17,6 +17,7 @@ int cmd_export(int argc, char **argv);
 int cmd_gen(int argc, char **argv);
 int cmd_dist(int argc, char **argv);
 int cmd_forward(int argc, char **argv);
+int cmd_analyze(int argc, char **argv);
 int cmd_inverse(int argc, char **argv);
 int cmd_dump(int argc, char **argv);
 int cmd_encode(int argc, char **argv);
@@ -28,6 +29,7 @@ static const cli_command commands[] = {
     {"info", cmd_info, "counts, topology, block layout of a .srm/.srw file"},
     {"gen", cmd_gen, "generate a deterministic semi-regular mesh (.srm)"},
     {"forward", cmd_forward, "lifted Butterfly wavelet transform: .srm -> .srw"},
+    {"analyze", cmd_analyze, "entropy of classical vs optimized coefficients, fits, gamma"},
     {"inverse", cmd_inverse, "inverse wavelet transform: .srw -> .srm"},
     {"dump", cmd_dump, "coefficients of a .srw as CSV"},
     {"encode", cmd_encode, "progressive zerotree coding: .srm/.srw -> .srz"},

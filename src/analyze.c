@@ -1,0 +1,172 @@
+/*
+ * analyze.c -- classical and optimized forward side by side, entropy tables
+ * and totals (see analyze.h, docs/ANALYZE.md).
+ */
+#include "analyze.h"
+
+#include "entropy.h"
+
+#include <math.h>
+#include <string.h>
+
+void srs_analyze_defaults(srs_analyze_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->bits = 12;
+    o->xf = srs_transform_defaults();
+}
+
+/* ---- statistics of one level's coefficients -------------------------------- */
+
+/* Per face range (slot f0): histograms of the three components; per face:
+ * L1 partial sums, reduced in face order afterwards. */
+typedef struct {
+    const srs_basemesh *m;
+    unsigned j;
+    const double *coef;
+    double q;
+    srs_histo *h;   /* 3 per face slot */
+    double *l1;     /* 3 per face */
+} stats_arg;
+
+static int stats_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
+{
+    const stats_arg *a = arg;
+    srs_histo *h = a->h + 3 * (size_t)f0;
+    for (uint32_t f = f0; f < f1; f++) {
+        uint64_t k = srs_patch_level_start(a->m, a->j, f), e = srs_patch_level_start(a->m, a->j, f + 1);
+        double s[3] = {0, 0, 0};
+        for (; k < e; k++)
+            for (int c = 0; c < 3; c++) {
+                double v = a->coef[3 * k + c];
+                s[c] += fabs(v);
+                int rc = srs_histo_add(ctx, &h[c], srs_quantize(v, a->q), 1);
+                if (rc) return srs_fail(ctx, rc, "analyze: out of memory for histograms");
+            }
+        memcpy(a->l1 + 3 * (size_t)f, s, sizeof s);
+    }
+    return SRS_OK;
+}
+
+static int level_stats(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double *coef,
+                       double q, srs_analyze_coefs *out)
+{
+    memset(out, 0, sizeof *out);
+    srs_histo *h = srs_calloc(ctx, 3 * (size_t)m->nf, sizeof *h);
+    double *l1 = srs_calloc(ctx, 3 * (size_t)m->nf, sizeof *l1);
+    stats_arg a = {m, j, coef, q, h, l1};
+    int rc = h && l1 ? srs_parallel_faces(ctx, m->nf, stats_task, &a) : SRS_E_NOMEM;
+    srs_histo tot[3];
+    memset(tot, 0, sizeof tot);
+    for (size_t i = 0; h && i < 3 * (size_t)m->nf; i++) {
+        if (!rc && h[i].total) rc = srs_histo_merge(ctx, &tot[i % 3], &h[i]);
+        srs_histo_free(ctx, &h[i]);
+    }
+    for (int c = 0; c < 3; c++) {
+        if (!rc) {
+            out->entropy[c] = srs_histo_entropy(ctx, &tot[c]);
+            out->symbols[c] = tot[c].used;
+            for (uint32_t f = 0; f < m->nf; f++) out->l1[c] += l1[3 * (size_t)f + c];
+        }
+        srs_histo_free(ctx, &tot[c]);
+    }
+    srs_free(ctx, h);
+    srs_free(ctx, l1);
+    return rc;
+}
+
+/* ---- the level hook of both runs -------------------------------------------- */
+
+typedef struct {
+    srs_analyze_report *rep;
+    const srs_analyze_opts *o;
+    int scheme;   /* SRS_AN_* */
+    unsigned N;
+} an_state;
+
+static int an_level(void *opaque, srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m,
+                    unsigned j, const srs_lift_bufs *b, srs_lift_params *p, srs_lift_stats *st)
+{
+    an_state *s = opaque;
+    srs_analyze_report *r = s->rep;
+    srs_analyze_level *L = &r->level[j];
+    if (j == s->N && s->scheme == SRS_AN_CLASSICAL) {
+        double lo[3], hi[3], d2 = 0;
+        srs_optimize_bbox(m, j, b->coarse, b->coef, lo, hi);
+        for (int c = 0; c < 3; c++) d2 += (hi[c] - lo[c]) * (hi[c] - lo[c]);
+        r->diag = sqrt(d2);
+        r->step = s->o->step > 0 ? s->o->step : ldexp(r->diag, -(int)r->bits);
+        if (!(r->step > 0) || !isfinite(r->step))
+            return srs_fail(ctx, SRS_E_ARG, "analyze: quantization step %g (bounding-box diagonal %g)",
+                            r->step, r->diag);
+    }
+    int rc;
+    if (s->scheme == SRS_AN_CLASSICAL) {
+        *p = srs_lift_classical();
+        rc = srs_lift_forward(ctx, m, j, p, b, st);
+    } else {
+        rc = srs_optimize_level(ctx, pool, m, j, b, NULL, p, &L->opt, st);
+        L->optimizable = L->opt.optimizable;
+    }
+    L->count = srs_level_new_count(m, j);
+    if (!rc) rc = level_stats(ctx, m, j, b->coef, r->step, &L->s[s->scheme]);
+    return rc;
+}
+
+static int discard(void *opaque, const void *buf, size_t len)
+{
+    (void)opaque, (void)buf, (void)len;
+    return SRS_OK;
+}
+
+int srs_analyze(srs_ctx *ctx, srs_file *in, const srs_analyze_opts *o, srs_analyze_report *rep)
+{
+    srs_analyze_opts def;
+    srs_analyze_defaults(&def);
+    if (!o) o = &def;
+    memset(rep, 0, sizeof *rep);
+    int rc = srs_file_require_kind(in, SRS_KIND_GEOMETRY);
+    if (rc) return rc;
+    if (o->step < 0 || !isfinite(o->step) || (o->step == 0 && o->bits > 60))
+        return srs_fail(ctx, SRS_E_ARG, "analyze: bad quantization (step %g, bits %u)", o->step,
+                        o->bits);
+    const srs_basemesh *m = srs_file_mesh(in);
+    rep->levels = srs_file_desc(in)->levels;
+    rep->vertices = srs_level_vertex_count(m, rep->levels);
+    rep->base_vertices = m->nv;
+    rep->base_faces = m->nf;
+    rep->bits = o->step > 0 ? 0 : (o->bits ? o->bits : 12);
+    srs_sink none = {discard, NULL};
+    for (int k = 0; k < 2 && !rc; k++) {
+        an_state s = {rep, o, k, rep->levels};
+        srs_transform_opts xo = o->xf;
+        xo.level_fn = an_level;
+        xo.level_opaque = &s;
+        rc = srs_transform_forward(ctx, in, none, &xo, &rep->xf[k]);
+    }
+    if (rc) return rc;
+    if (rep->levels == 0) {
+        /* no level hook ran: the diagonal of M^0 alone */
+        double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, d2 = 0;
+        for (uint32_t v = 0; v < m->nv; v++)
+            for (int c = 0; c < 3; c++) {
+                double x = m->pos[3 * (size_t)v + c];
+                lo[c] = x < lo[c] ? x : lo[c];
+                hi[c] = x > hi[c] ? x : hi[c];
+            }
+        for (int c = 0; c < 3 && m->nv; c++) d2 += (hi[c] - lo[c]) * (hi[c] - lo[c]);
+        rep->diag = sqrt(d2);
+        rep->step = o->step > 0 ? o->step : ldexp(rep->diag, -(int)rep->bits);
+    }
+    for (int k = 0; k < 2; k++) {
+        for (unsigned j = 1; j <= rep->levels; j++)
+            for (int c = 0; c < 3; c++)
+                rep->total_bits[k] += (double)rep->level[j].count * rep->level[j].s[k].entropy[c];
+        rep->bpv[k] = rep->vertices ? rep->total_bits[k] / (double)rep->vertices : 0;
+    }
+    rep->reduction =
+        rep->total_bits[0] > 0 ? (rep->total_bits[0] - rep->total_bits[1]) / rep->total_bits[0] : 0;
+    rep->base_bits = 64.0 * 3.0 * m->nv;
+    rep->side_bits = 64.0 * 5.0 * rep->levels;
+    return SRS_OK;
+}

@@ -1,0 +1,149 @@
+/* residency.c -- a thread that drops file-backed pages when the RSS is high. */
+#include "residency.h"
+
+#include <fcntl.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <time.h>
+#include <unistd.h>
+
+enum { SAMPLE_NS = 2000000 }; /* 2 ms between samples */
+
+typedef struct {
+    const void *addr;
+    size_t len;
+} region;
+
+struct srs_rss_guard {
+    srs_ctx *ctx;
+    pthread_t thread;
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+    int running, stop, statm;
+    uint64_t limit, trims;
+    region *regs;
+    size_t nregs, cap;
+};
+
+static uint64_t read_resident(int fd)
+{
+    char buf[128];
+    ssize_t k = pread(fd, buf, sizeof buf - 1, 0);
+    if (k <= 0) return 0;
+    buf[k] = '\0';
+    unsigned long long size, resident;
+    if (sscanf(buf, "%llu %llu", &size, &resident) != 2) return 0;
+    return (uint64_t)resident * (uint64_t)sysconf(_SC_PAGESIZE);
+}
+
+uint64_t srs_resident_bytes(void)
+{
+    int fd = open("/proc/self/statm", O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return 0;
+    uint64_t r = read_resident(fd);
+    close(fd);
+    return r;
+}
+
+static void drop_all(srs_rss_guard *g)
+{
+    size_t page = (size_t)sysconf(_SC_PAGESIZE);
+    for (size_t i = 0; i < g->nregs; i++) {
+        uintptr_t lo = (uintptr_t)g->regs[i].addr & ~(uintptr_t)(page - 1);
+        uintptr_t hi = (uintptr_t)g->regs[i].addr + g->regs[i].len;
+        madvise((void *)lo, hi - lo, MADV_DONTNEED);
+    }
+    g->trims++;
+}
+
+static void *guard_main(void *arg)
+{
+    srs_rss_guard *g = arg;
+    pthread_mutex_lock(&g->mu);
+    while (!g->stop) {
+        if (g->nregs && read_resident(g->statm) > g->limit) drop_all(g);
+        struct timespec t;
+        clock_gettime(CLOCK_REALTIME, &t);
+        t.tv_nsec += SAMPLE_NS;
+        if (t.tv_nsec >= 1000000000L) {
+            t.tv_sec++;
+            t.tv_nsec -= 1000000000L;
+        }
+        pthread_cond_timedwait(&g->cv, &g->mu, &t);
+    }
+    pthread_mutex_unlock(&g->mu);
+    return NULL;
+}
+
+int srs_rss_guard_start(srs_ctx *ctx, uint64_t limit, srs_rss_guard **out)
+{
+    *out = NULL;
+    srs_rss_guard *g = srs_calloc(ctx, 1, sizeof *g);
+    if (!g) return SRS_E_NOMEM;
+    g->ctx = ctx;
+    g->limit = limit;
+    pthread_mutex_init(&g->mu, NULL);
+    pthread_cond_init(&g->cv, NULL);
+    g->statm = open("/proc/self/statm", O_RDONLY | O_CLOEXEC);
+    /* without /proc the guard is inert: the run still works, unguarded */
+    if (g->statm >= 0 && pthread_create(&g->thread, NULL, guard_main, g) == 0) g->running = 1;
+    *out = g;
+    return SRS_OK;
+}
+
+void srs_rss_guard_stop(srs_rss_guard *g)
+{
+    if (!g) return;
+    if (g->running) {
+        pthread_mutex_lock(&g->mu);
+        g->stop = 1;
+        pthread_cond_signal(&g->cv);
+        pthread_mutex_unlock(&g->mu);
+        pthread_join(g->thread, NULL);
+    }
+    if (g->statm >= 0) close(g->statm);
+    pthread_cond_destroy(&g->cv);
+    pthread_mutex_destroy(&g->mu);
+    srs_free(g->ctx, g->regs);
+    srs_free(g->ctx, g);
+}
+
+int srs_rss_guard_add(srs_rss_guard *g, const void *addr, size_t len)
+{
+    if (!g || !addr || !len) return SRS_OK;
+    pthread_mutex_lock(&g->mu);
+    int rc = SRS_OK;
+    if (g->nregs == g->cap) {
+        size_t cap = g->cap ? 2 * g->cap : 16;
+        region *r = srs_realloc(g->ctx, g->regs, g->cap * sizeof *r, cap * sizeof *r);
+        if (r) {
+            g->regs = r;
+            g->cap = cap;
+        } else {
+            rc = SRS_E_NOMEM;
+        }
+    }
+    if (!rc) g->regs[g->nregs++] = (region){addr, len};
+    pthread_mutex_unlock(&g->mu);
+    return rc;
+}
+
+void srs_rss_guard_remove(srs_rss_guard *g, const void *addr)
+{
+    if (!g || !addr) return;
+    pthread_mutex_lock(&g->mu);
+    for (size_t i = 0; i < g->nregs; i++)
+        if (g->regs[i].addr == addr) {
+            g->regs[i] = g->regs[--g->nregs];
+            break;
+        }
+    pthread_mutex_unlock(&g->mu);
+}
+
+uint64_t srs_rss_guard_trims(const srs_rss_guard *g)
+{
+    return g ? g->trims : 0;
+}

@@ -1,0 +1,230 @@
+/* cmd_analyze.c -- `srstream analyze IN.srm|-`: entropy tables of the classical
+ * and the optimized scheme side by side (DESIGN §4, docs/ANALYZE.md). */
+#include "cmd_transform.h"
+
+#include "analyze.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/resource.h>
+
+static const char analyze_help[] =
+    "usage: srstream analyze IN.srm|- [options]\n"
+    "Runs the classical and the optimized lifted Butterfly transform of a\n"
+    "semi-regular mesh and reports, per level (res 1 = coarsest) and component\n"
+    "(t1, t2, n): coefficient counts (all and optimizable), the zeroth-order\n"
+    "entropy of the quantized coefficients, their L1 norms, the L1 fits of the\n"
+    "optimized filters (weights, objectives, certificate), gamma (raw,\n"
+    "significance, fallback reason, used) and the estimated total bits.\n"
+    "  --step Q             quantization step (absolute)\n"
+    "  --bits B             q = bounding-box diagonal of M^N / 2^B (default 12)\n"
+    "  --json               machine-readable output\n"
+    XF_COMMON_HELP;
+
+/* %.17g, or null for a non-finite value (JSON has no NaN) */
+static void jnum(FILE *o, double x)
+{
+    if (isfinite(x)) fprintf(o, "%.17g", x);
+    else fputs("null", o);
+}
+
+static void jarr3(FILE *o, const double *x)
+{
+    fputc('[', o);
+    for (int c = 0; c < 3; c++) {
+        if (c) fputs(", ", o);
+        jnum(o, x[c]);
+    }
+    fputc(']', o);
+}
+
+static void jfit(FILE *o, const char *name, const srs_bfly_weights *w, const srs_lad2_result *f,
+                 const char *frames)
+{
+    fprintf(o, "      \"%s\": {\"a\": ", name);
+    jnum(o, w->a);
+    fputs(", \"b\": ", o);
+    jnum(o, w->b);
+    fputs(", \"c\": ", o);
+    jnum(o, w->c);
+    fputs(", \"objective\": ", o);
+    jnum(o, f->objective);
+    fputs(", \"objective_classical\": ", o);
+    jnum(o, f->objective_at_default);
+    fputs(", \"objective_optimum\": ", o);
+    jnum(o, f->objective_opt);
+    fprintf(o, ", \"certified\": %s, \"flat\": %s, \"unique\": %s, \"frames\": \"%s\"},\n",
+            f->certified ? "true" : "false", f->flat ? "true" : "false",
+            f->unique ? "true" : "false", frames);
+}
+
+static void print_json(FILE *o, const char *in, const srs_analyze_report *r, int threads,
+                       double secs, long rss_kib)
+{
+    fputs("{\n", o);
+    fprintf(o, "  \"input\": \"%s\",\n", strcmp(in, "-") ? in : "(stdin)");
+    fprintf(o, "  \"levels\": %u,\n  \"vertices\": %llu,\n", r->levels,
+            (unsigned long long)r->vertices);
+    fprintf(o, "  \"base\": {\"vertices\": %u, \"faces\": %u, \"bits\": %.0f},\n", r->base_vertices,
+            r->base_faces, r->base_bits);
+    fputs("  \"diagonal\": ", o);
+    jnum(o, r->diag);
+    fputs(",\n  \"step\": ", o);
+    jnum(o, r->step);
+    fprintf(o, ",\n  \"step_bits\": %u,\n", r->bits);
+    fputs("  \"per_level\": [\n", o);
+    for (unsigned j = 1; j <= r->levels; j++) {
+        const srs_analyze_level *L = &r->level[j];
+        fprintf(o, "    {\"res\": %u, \"count\": %llu, \"optimizable\": %llu,\n", j,
+                (unsigned long long)L->count, (unsigned long long)L->optimizable);
+        for (int k = 0; k < 2; k++) {
+            fprintf(o, "      \"%s\": {\"entropy\": ", k ? "optimized" : "classical");
+            jarr3(o, L->s[k].entropy);
+            fputs(", \"l1\": ", o);
+            jarr3(o, L->s[k].l1);
+            fputs("},\n", o);
+        }
+        jfit(o, "alpha_n", &L->opt.alpha_n, &L->opt.fit_n, "pre-update evens E");
+        jfit(o, "alpha_t", &L->opt.alpha_t, &L->opt.fit_t, "M^{j-1}");
+        const srs_gamma_info *g = &L->opt.gamma;
+        fputs("      \"gamma\": {\"raw\": ", o);
+        jnum(o, g->raw);
+        fputs(", \"significance\": ", o);
+        jnum(o, g->significance);
+        fprintf(o, ", \"reason\": \"%s\", \"used\": ", srs_gamma_reason_name(g->reason));
+        jnum(o, g->gamma);
+        fprintf(o, "}}%s\n", j < r->levels ? "," : "");
+    }
+    fputs("  ],\n", o);
+    fputs("  \"total_bits\": {\"classical\": ", o);
+    jnum(o, r->total_bits[0]);
+    fputs(", \"optimized\": ", o);
+    jnum(o, r->total_bits[1]);
+    fputs("},\n  \"bits_per_vertex\": {\"classical\": ", o);
+    jnum(o, r->bpv[0]);
+    fputs(", \"optimized\": ", o);
+    jnum(o, r->bpv[1]);
+    fputs("},\n  \"reduction\": ", o);
+    jnum(o, r->reduction);
+    fprintf(o, ",\n  \"side_bits\": %.0f,\n", r->side_bits);
+    fprintf(o, "  \"run\": {\"threads\": %d, \"seconds\": %.3f, \"peak_rss_kib\": %ld}\n}\n",
+            threads, secs, rss_kib);
+}
+
+static void print_table(FILE *o, const char *in, const srs_analyze_report *r, int threads,
+                        double secs, long rss_kib)
+{
+    fprintf(o, "%s: %u levels, %llu vertices in M^N (base %u vertices, %u faces)\n",
+            strcmp(in, "-") ? in : "(stdin)", r->levels, (unsigned long long)r->vertices,
+            r->base_vertices, r->base_faces);
+    if (r->bits)
+        fprintf(o, "quantization step q = %.6g (bounding-box diagonal %.6g / 2^%u)\n", r->step,
+                r->diag, r->bits);
+    else
+        fprintf(o, "quantization step q = %.6g (given; bounding-box diagonal %.6g)\n", r->step, r->diag);
+    fputs("\nentropy, bits per coefficient (res 1 = coarsest)\n", o);
+    fputs("res     coefs   optimiz. |  classical  t1     t2      n |  optimized  t1     t2      n\n", o);
+    for (unsigned j = 1; j <= r->levels; j++) {
+        const srs_analyze_level *L = &r->level[j];
+        fprintf(o, "%3u %9llu %9llu |", j, (unsigned long long)L->count,
+                (unsigned long long)L->optimizable);
+        for (int k = 0; k < 2; k++) {
+            fputs("        ", o);
+            for (int c = 0; c < 3; c++) fprintf(o, " %6.3f", L->s[k].entropy[c]);
+            fputs(k ? "\n" : " |", o);
+        }
+    }
+    fprintf(o, "total bits (coefficients only): classical %.0f (%.3f bpv), optimized %.0f (%.3f bpv), "
+            "reduction %.2f %%\n", r->total_bits[0], r->bpv[0], r->total_bits[1], r->bpv[1],
+            100.0 * r->reduction);
+    fprintf(o, "reported apart: base mesh %.0f bits (%u positions x 3 x 64), side information "
+            "%.0f bits (5 x 64 per level)\n", r->base_bits, r->base_vertices, r->side_bits);
+
+    fputs("\nL1 norms of the coded coefficients\n", o);
+    fputs("res |  classical  t1           t2           n |  optimized  t1           t2           n\n", o);
+    for (unsigned j = 1; j <= r->levels; j++) {
+        fprintf(o, "%3u |", j);
+        for (int k = 0; k < 2; k++) {
+            fputs("          ", o);
+            for (int c = 0; c < 3; c++) fprintf(o, " %12.6g", r->level[j].s[k].l1[c]);
+            fputs(k ? "\n" : " |", o);
+        }
+    }
+
+    fputs("\nfits of the optimized scheme (L1 objectives over the optimizable rows;\n"
+          "alpha_n uses the frames of the pre-update evens E, alpha_t those of M^{j-1})\n", o);
+    fputs("res filter     a          b           c          F(fit)       F(classical)  cert flat\n", o);
+    for (unsigned j = 1; j <= r->levels; j++) {
+        const srs_optimize_level_report *p = &r->level[j].opt;
+        const srs_bfly_weights *w[2] = {&p->alpha_n, &p->alpha_t};
+        const srs_lad2_result *f[2] = {&p->fit_n, &p->fit_t};
+        for (int k = 0; k < 2; k++)
+            fprintf(o, "%3u %-7s %10.7f %11.8f %11.8f %12.6g %12.6g  %-4s %s\n", j,
+                    k ? "tang." : "normal", w[k]->a, w[k]->b, w[k]->c, f[k]->objective,
+                    f[k]->objective_at_default, f[k]->certified ? "yes" : "NO",
+                    f[k]->flat ? "yes" : "no");
+    }
+    fputs("classical filter: a = 0.5, b = 0.125, c = -0.0625 at every level\n", o);
+
+    fputs("\nupdate weight gamma (mean-preserving, DESIGN 3.4)\n", o);
+    fputs("res      raw         significance  reason     used\n", o);
+    for (unsigned j = 1; j <= r->levels; j++) {
+        const srs_gamma_info *g = &r->level[j].opt.gamma;
+        fprintf(o, "%3u %14.8g %12.4g   %-9s %.10g\n", j, g->raw, g->significance,
+                srs_gamma_reason_name(g->reason), g->gamma);
+    }
+    fprintf(o, "\n%.3f s, peak RSS %.1f MiB, %d thread%s; working arrays (peak) %.1f MiB RAM, "
+            "%.1f MiB temporary files\n", secs, rss_kib / 1024.0, threads, threads == 1 ? "" : "s",
+            (double)r->xf[1].peak_ram / 1048576.0, (double)r->xf[1].peak_file / 1048576.0);
+}
+
+int cmd_analyze(int argc, char **argv)
+{
+    const char *in = NULL, *val;
+    xf_common com = {0, 0};
+    srs_analyze_opts opts;
+    srs_analyze_defaults(&opts);
+    int json = 0;
+    for (int i = 1; i < argc; i++) {
+        int m;
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(analyze_help, stdout); return CLI_OK; }
+        if ((m = xf_common_opt("analyze", argc, argv, &i, &com))) { if (m < 0) return -m; continue; }
+        if (!strcmp(argv[i], "--json")) json = 1;
+        else if ((m = cli_opt(argc, argv, &i, "--step", &val))) {
+            char *end;
+            double q = m > 0 ? strtod(val, &end) : 0;
+            if (m < 0 || *end || !(q > 0) || !isfinite(q))
+                return cli_usage("analyze", "--step needs a positive number");
+            opts.step = q;
+        } else if ((m = cli_opt(argc, argv, &i, "--bits", &val))) {
+            uint64_t b;
+            if (m < 0 || cli_parse_u64(val, 0, &b) || b < 1 || b > 52)
+                return cli_usage("analyze", "--bits needs an integer 1..52");
+            opts.bits = (unsigned)b;
+            opts.step = 0;
+        } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("analyze", "unknown option '%s'", argv[i]);
+        else if (!in) in = argv[i];
+        else return cli_usage("analyze", "more than one input");
+    }
+    if (!in) return cli_usage("analyze", "no input file");
+    srs_ctx *ctx = xf_ctx(&com);
+    if (!ctx) return cli_errorf("analyze", "out of memory");
+    srs_file *f = NULL;
+    srs_analyze_report *rep = calloc(1, sizeof *rep);
+    double t0 = xf_now();
+    int rc = rep ? cli_file_open("analyze", ctx, in, &f) : cli_errorf("analyze", "out of memory");
+    if (!rc && srs_analyze(ctx, f, &opts, rep)) rc = cli_error("analyze", ctx);
+    if (!rc) {
+        struct rusage ru;
+        getrusage(RUSAGE_SELF, &ru);
+        int threads = com.threads ? com.threads : 1;
+        if (json) print_json(stdout, in, rep, threads, xf_now() - t0, ru.ru_maxrss);
+        else print_table(stdout, in, rep, threads, xf_now() - t0, ru.ru_maxrss);
+        if (fflush(stdout)) rc = cli_errorf("analyze", "cannot write the output");
+    }
+    free(rep);
+    srs_file_close(f);
+    srs_ctx_free(ctx);
+    return rc;
+}

@@ -1,0 +1,423 @@
+/* cmd_rd.c -- `srstream rd IN.srm`: the rate-distortion sweep (src/rd.h) as
+ * a table, JSON, and an SVG plot (src/svg.h) that can carry extra curves
+ * from CSV files (e.g. another coder's). */
+#include "cli.h"
+
+#include "lift.h"
+#include "rd.h"
+#include "svg.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#define CMD "rd"
+#define MAX_EXTRA (SRS_SVG_MAX_SERIES - SRS_RD_MAX_SCHEMES)
+
+static const char rd_help[] =
+    "usage: srstream rd IN.srm|- [options]\n"
+    "Rate-distortion sweep: for each scheme, ONE embedded stream is encoded\n"
+    "(as srstream encode does), its prefixes are decoded at a series of rates\n"
+    "and every decoded mesh is measured against IN with srstream dist's method.\n"
+    "Rate: bits per vertex of M^N for the whole prefix (header, base mesh, side\n"
+    "information, coefficients): r bpv decodes floor(r V / 8) bytes, or the whole\n"
+    "stream when it is shorter (marked '*'). PSNR = 20 log10(diag / RMS), diag =\n"
+    "bounding-box diagonal of IN; RMS and Hausdorff are symmetric. See docs/RD.md.\n"
+    "  --rates A,B,...      bits per vertex [0.25,0.5,1,1.5,2,3,4,6,8]\n"
+    "  --scheme S           classical, optimized or both [both]\n"
+    "  --quant-bits B       stream step q = diag / 2^B [16]\n"
+    "  --q STEP             stream step q (absolute)\n"
+    "  --samples N          distance samples per surface [10 x vertices, >= 10000]\n"
+    "  -T, --threads N      worker threads [all CPUs]; results do not depend on it\n"
+    "  --json               one JSON object on stdout instead of the table\n"
+    "  --svg FILE           PSNR vs bpv plot, one curve per scheme (and extra)\n"
+    "  --extra FILE.csv     more curves for the plot and the table: rows\n"
+    "                       'label,bpv,psnr' (one curve per label; '#' comments\n"
+    "                       and a header line are skipped); repeatable\n"
+    "  --title TEXT         plot title [Rate-distortion: IN]\n";
+
+typedef struct {
+    char label[64];
+    size_t n, cap;
+    double *x, *y;
+} extra_curve;
+
+typedef struct {
+    const char *in, *svg, *title;
+    const char *extra_files[MAX_EXTRA];
+    unsigned nextra_files;
+    int json;
+    double rates[SRS_RD_MAX_RATES];
+    srs_rd_opts ro;
+    extra_curve extra[MAX_EXTRA];
+    unsigned nextra;
+} rd_args;
+
+/* ---- options ------------------------------------------------------------ */
+
+static int parse_rates(const char *s, rd_args *a)
+{
+    size_t n = 0;
+    while (*s) {
+        char *end;
+        double r = strtod(s, &end);
+        if (end == s || !(r > 0) || !isfinite(r) || (*end && *end != ','))
+            return cli_usage(CMD, "--rates takes positive bits-per-vertex values separated by commas");
+        if (n == SRS_RD_MAX_RATES) return cli_usage(CMD, "--rates: at most %d rates", SRS_RD_MAX_RATES);
+        a->rates[n++] = r;
+        s = *end ? end + 1 : end;
+    }
+    if (!n) return cli_usage(CMD, "--rates needs at least one rate");
+    a->ro.rates = a->rates;
+    a->ro.nrates = n;
+    return CLI_OK;
+}
+
+static int parse_scheme(const char *v, srs_rd_opts *o)
+{
+    if (!strcmp(v, "classical")) { o->schemes[0] = SRS_SCHEME_CLASSICAL; o->nschemes = 1; }
+    else if (!strcmp(v, "optimized")) { o->schemes[0] = SRS_SCHEME_OPTIMIZED; o->nschemes = 1; }
+    else if (!strcmp(v, "both")) {
+        o->schemes[0] = SRS_SCHEME_CLASSICAL;
+        o->schemes[1] = SRS_SCHEME_OPTIMIZED;
+        o->nschemes = 2;
+    } else return cli_usage(CMD, "--scheme takes classical, optimized or both");
+    return CLI_OK;
+}
+
+static int parse_number_opt(int argc, char **argv, int *i, rd_args *a, int *matched)
+{
+    const char *val;
+    int m;
+    uint64_t u;
+    char *end;
+    *matched = 1;
+    if ((m = cli_opt(argc, argv, i, "--quant-bits", &val))) {
+        if (m < 0 || cli_parse_u64(val, 0, &u) || u < 1 || u > 52) return cli_usage(CMD, "--quant-bits takes 1..52");
+        a->ro.enc.quant_bits = (unsigned)u;
+    } else if ((m = cli_opt(argc, argv, i, "--q", &val))) {
+        if (m < 0 || !(a->ro.enc.q = strtod(val, &end), *end == 0 && a->ro.enc.q > 0 && isfinite(a->ro.enc.q)))
+            return cli_usage(CMD, "--q needs a positive step");
+    } else if ((m = cli_opt(argc, argv, i, "--samples", &val))) {
+        if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > SRS_DIST_SAMPLES_MAX)
+            return cli_usage(CMD, "--samples needs a number 1..%llu", (unsigned long long)SRS_DIST_SAMPLES_MAX);
+        a->ro.dist.samples = u;
+    } else if ((m = cli_opt(argc, argv, i, "-T", &val)) || (m = cli_opt(argc, argv, i, "--threads", &val))) {
+        if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > 1024) return cli_usage(CMD, "-T needs 1..1024");
+        a->ro.dist.threads = (int)u;
+    } else *matched = 0;
+    return CLI_OK;
+}
+
+static int parse(int argc, char **argv, rd_args *a)
+{
+    const char *val;
+    for (int i = 1; i < argc; i++) {
+        int m, rc;
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(rd_help, stdout); return -1; }
+        if ((rc = parse_number_opt(argc, argv, &i, a, &m))) return rc;
+        if (m) continue;
+        if (!strcmp(argv[i], "--json")) a->json = 1;
+        else if ((m = cli_opt(argc, argv, &i, "--rates", &val))) {
+            if (m < 0) return cli_usage(CMD, "--rates needs a value");
+            if ((rc = parse_rates(val, a))) return rc;
+        } else if ((m = cli_opt(argc, argv, &i, "--scheme", &val))) {
+            if (m < 0) return cli_usage(CMD, "--scheme needs a value");
+            if ((rc = parse_scheme(val, &a->ro))) return rc;
+        } else if ((m = cli_opt(argc, argv, &i, "--svg", &val))) {
+            if (m < 0) return cli_usage(CMD, "--svg needs a file name");
+            a->svg = val;
+        } else if ((m = cli_opt(argc, argv, &i, "--extra", &val))) {
+            if (m < 0) return cli_usage(CMD, "--extra needs a CSV file");
+            if (a->nextra_files == MAX_EXTRA) return cli_usage(CMD, "at most %d --extra files", MAX_EXTRA);
+            a->extra_files[a->nextra_files++] = val;
+        } else if ((m = cli_opt(argc, argv, &i, "--title", &val))) {
+            if (m < 0) return cli_usage(CMD, "--title needs a value");
+            a->title = val;
+        } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage(CMD, "unknown option '%s'", argv[i]);
+        else if (!a->in) a->in = argv[i];
+        else return cli_usage(CMD, "more than one input");
+    }
+    if (!a->in) return cli_usage(CMD, "no input file");
+    if (a->svg && !strcmp(a->svg, "-") && !a->json) return CLI_OK; /* the plot alone on stdout */
+    if (a->svg && !strcmp(a->svg, "-")) return cli_usage(CMD, "--svg - and --json both want stdout");
+    return CLI_OK;
+}
+
+/* ---- extra curves from CSV ------------------------------------------------ */
+
+static extra_curve *curve_for(rd_args *a, const char *label, size_t len)
+{
+    for (unsigned k = 0; k < a->nextra; k++)
+        if (strlen(a->extra[k].label) == len && !memcmp(a->extra[k].label, label, len)) return &a->extra[k];
+    if (a->nextra == MAX_EXTRA) return NULL;
+    extra_curve *c = &a->extra[a->nextra++];
+    memcpy(c->label, label, len);
+    c->label[len] = 0;
+    return c;
+}
+
+static int curve_push(extra_curve *c, double x, double y)
+{
+    if (c->n == c->cap) {
+        size_t cap = c->cap ? 2 * c->cap : 16;
+        double *nx = realloc(c->x, cap * sizeof *nx);
+        if (nx) c->x = nx;
+        double *ny = nx ? realloc(c->y, cap * sizeof *ny) : NULL;
+        if (!ny) return -1;
+        c->y = ny;
+        c->cap = cap;
+    }
+    c->x[c->n] = x;
+    c->y[c->n++] = y;
+    return 0;
+}
+
+/* One line "label,bpv,psnr" (end exclusive). 1 = a data row, 0 = skipped,
+ * negative = malformed. */
+static int csv_line(rd_args *a, const char *s, const char *e, int first, const char *path, unsigned line)
+{
+    while (s < e && (*s == ' ' || *s == '\t')) s++;
+    while (e > s && (e[-1] == ' ' || e[-1] == '\t' || e[-1] == '\r')) e--;
+    if (s == e || *s == '#') return 0;
+    const char *c1 = memchr(s, ',', (size_t)(e - s));
+    const char *c2 = c1 ? memchr(c1 + 1, ',', (size_t)(e - c1 - 1)) : NULL;
+    char num[2][64];
+    const char *f[2] = {c1 ? c1 + 1 : NULL, c2 ? c2 + 1 : NULL}, *fe[2] = {c2, e};
+    double v[2];
+    int bad = !c1 || !c2 || c1 == s || (size_t)(c1 - s) >= sizeof a->extra[0].label;
+    for (int k = 0; k < 2 && !bad; k++) {
+        size_t n = (size_t)(fe[k] - f[k]);
+        const char *comma = memchr(f[k], ',', n); /* more columns: ignore the rest */
+        if (comma) n = (size_t)(comma - f[k]);
+        if (n == 0 || n >= sizeof num[k]) { bad = 1; break; }
+        memcpy(num[k], f[k], n);
+        num[k][n] = 0;
+        char *end;
+        v[k] = strtod(num[k], &end);
+        while (*end == ' ') end++;
+        bad = *end != 0 || !isfinite(v[k]);
+    }
+    if (bad && first) return 0; /* a header line */
+    if (bad) {
+        cli_errorf(CMD, "%s:%u: expected 'label,bpv,psnr' with finite numbers", path, line);
+        return -1;
+    }
+    extra_curve *c = curve_for(a, s, (size_t)(c1 - s));
+    if (!c) { cli_errorf(CMD, "%s:%u: more than %d extra curves", path, line, MAX_EXTRA); return -1; }
+    if (c->n >= SRS_SVG_MAX_POINTS || curve_push(c, v[0], v[1])) {
+        cli_errorf(CMD, "%s:%u: too many points", path, line);
+        return -1;
+    }
+    return 1;
+}
+
+static int load_extra(rd_args *a, const char *path)
+{
+    cli_buf b;
+    int rc = cli_buf_load(CMD, path, &b);
+    if (rc) return rc;
+    const char *p = b.data, *end = p + b.len;
+    unsigned line = 0;
+    int first = 1;
+    while (p < end && !rc) {
+        const char *nl = memchr(p, '\n', (size_t)(end - p));
+        const char *e = nl ? nl : end;
+        int r = csv_line(a, p, e, first, path, ++line);
+        if (r < 0) rc = CLI_FAIL;
+        if (r != 0 || (e > p && *p != '#')) first = 0;
+        p = nl ? nl + 1 : end;
+    }
+    cli_buf_release(&b);
+    return rc;
+}
+
+static void free_extra(rd_args *a)
+{
+    for (unsigned k = 0; k < a->nextra; k++) {
+        free(a->extra[k].x);
+        free(a->extra[k].y);
+    }
+}
+
+/* ---- output ------------------------------------------------------------- */
+
+static void print_table(const rd_args *a, const srs_rd_result *r)
+{
+    printf("input      %s: %llu vertices, %llu faces, %u levels\n", a->in, (unsigned long long)r->vertices,
+           (unsigned long long)r->faces, r->levels);
+    printf("reference  PSNR = 20 log10(diag / RMS), diag = %.9g (bounding-box diagonal of the input)\n", r->diag);
+    for (unsigned s = 0; s < r->nseries; s++) {
+        const srs_encode_report *e = &r->series[s].enc;
+        printf("stream     %-9s %llu bytes = %.4f bpv (header %llu, base mesh + side info %llu, coefficients "
+               "%llu), q %.6g, %u bit planes\n",
+               srs_rd_scheme_name(r->series[s].scheme), (unsigned long long)e->total_bytes,
+               8.0 * (double)e->total_bytes / (double)r->vertices, (unsigned long long)e->header_bytes,
+               (unsigned long long)e->base_bytes, (unsigned long long)e->payload_bytes, e->q, e->planes);
+    }
+    printf("\n%-10s %8s %9s %10s %12s %10s %12s %10s\n", "scheme", "bpv", "bytes", "PSNR(dB)", "RMS", "RMS/diag",
+           "Hausdorff", "Haus/diag");
+    for (unsigned s = 0; s < r->nseries; s++)
+        for (size_t i = 0; i < r->nrates; i++) {
+            const srs_rd_point *p = &r->series[s].points[i];
+            printf("%-10s %8.4f %9llu", srs_rd_scheme_name(r->series[s].scheme), p->bpv,
+                   (unsigned long long)p->bytes);
+            if (!p->decoded) {
+                printf("  n/a: the prefix ends inside the header and base mesh (%llu bytes)\n",
+                       (unsigned long long)(r->series[s].enc.header_bytes + r->series[s].enc.base_bytes));
+                continue;
+            }
+            const srs_dist_result *d = &p->dist;
+            if (isinf(d->psnr)) printf(" %10s", "inf");
+            else printf(" %10.2f", d->psnr);
+            printf(" %12.5e %10.3e %12.5e %10.3e%s\n", d->rms, d->rms / d->diag, d->hausdorff,
+                   d->hausdorff / d->diag, p->full ? " *" : "");
+        }
+    for (unsigned k = 0; k < a->nextra; k++)
+        for (size_t i = 0; i < a->extra[k].n; i++)
+            printf("%-10s %8.4f %9s %10.2f\n", a->extra[k].label, a->extra[k].x[i], "-", a->extra[k].y[i]);
+    printf("\n* the whole stream (shorter than the target rate)\n");
+}
+
+static void json_string(const char *s)
+{
+    putchar('"');
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\') printf("\\%c", c);
+        else if (c < 0x20) printf("\\u%04x", c);
+        else putchar(c);
+    }
+    putchar('"');
+}
+
+static void json_num(const char *key, double v)
+{
+    printf(", \"%s\": ", key);
+    if (isnan(v)) printf("null");
+    else if (isinf(v)) printf("\"inf\"");
+    else printf("%.17g", v);
+}
+
+static void json_point(const srs_rd_point *p)
+{
+    printf("{\"target_bpv\": %.17g, \"bpv\": %.17g, \"bytes\": %llu, \"full\": %s, \"decoded\": %s", p->target_bpv,
+           p->bpv, (unsigned long long)p->bytes, p->full ? "true" : "false", p->decoded ? "true" : "false");
+    const srs_dist_result *d = &p->dist;
+    json_num("psnr", d->psnr);
+    json_num("rms", d->rms);
+    json_num("rms_rel", p->decoded ? d->rms / d->diag : NAN);
+    json_num("mean", d->mean);
+    json_num("hausdorff", d->hausdorff);
+    json_num("hausdorff_rel", p->decoded ? d->hausdorff / d->diag : NAN);
+    printf(", \"planes_done\": %u}", p->planes_done);
+}
+
+static void print_json(const rd_args *a, const srs_rd_result *r)
+{
+    printf("{\"input\": ");
+    json_string(a->in);
+    printf(", \"vertices\": %llu, \"faces\": %llu, \"levels\": %u", (unsigned long long)r->vertices,
+           (unsigned long long)r->faces, r->levels);
+    json_num("diag", r->diag);
+    printf(", \"diag_of\": \"input\", \"series\": [");
+    for (unsigned s = 0; s < r->nseries; s++) {
+        const srs_encode_report *e = &r->series[s].enc;
+        printf("%s{\"scheme\": \"%s\", \"stream_bytes\": %llu, \"header_bytes\": %llu, \"base_bytes\": %llu, "
+               "\"payload_bytes\": %llu",
+               s ? ", " : "", srs_rd_scheme_name(r->series[s].scheme), (unsigned long long)e->total_bytes,
+               (unsigned long long)e->header_bytes, (unsigned long long)e->base_bytes,
+               (unsigned long long)e->payload_bytes);
+        json_num("q", e->q);
+        printf(", \"planes\": %u, \"points\": [", e->planes);
+        for (size_t i = 0; i < r->nrates; i++) {
+            if (i) printf(", ");
+            json_point(&r->series[s].points[i]);
+        }
+        printf("]}");
+    }
+    printf("], \"extra\": [");
+    for (unsigned k = 0; k < a->nextra; k++) {
+        printf("%s{\"label\": ", k ? ", " : "");
+        json_string(a->extra[k].label);
+        printf(", \"points\": [");
+        for (size_t i = 0; i < a->extra[k].n; i++)
+            printf("%s{\"bpv\": %.17g, \"psnr\": %.17g}", i ? ", " : "", a->extra[k].x[i], a->extra[k].y[i]);
+        printf("]}");
+    }
+    printf("]}\n");
+}
+
+static int write_svg(srs_ctx *ctx, const rd_args *a, const srs_rd_result *r)
+{
+    double x[SRS_RD_MAX_SCHEMES][SRS_RD_MAX_RATES], y[SRS_RD_MAX_SCHEMES][SRS_RD_MAX_RATES];
+    char labels[SRS_RD_MAX_SCHEMES][48], title[512];
+    srs_svg_series s[SRS_SVG_MAX_SERIES];
+    size_t ns = 0;
+    for (unsigned k = 0; k < r->nseries; k++, ns++) {
+        for (size_t i = 0; i < r->nrates; i++) {
+            x[k][i] = r->series[k].points[i].bpv;
+            y[k][i] = r->series[k].points[i].decoded ? r->series[k].points[i].dist.psnr : NAN;
+        }
+        snprintf(labels[k], sizeof labels[k], "srstream %s", srs_rd_scheme_name(r->series[k].scheme));
+        s[ns] = (srs_svg_series){labels[k], r->nrates, x[k], y[k], 0};
+    }
+    for (unsigned k = 0; k < a->nextra; k++, ns++)
+        s[ns] = (srs_svg_series){a->extra[k].label, a->extra[k].n, a->extra[k].x, a->extra[k].y, 1};
+    const char *base = strrchr(a->in, '/');
+    snprintf(title, sizeof title, "Rate-distortion: %s (%llu vertices)", base ? base + 1 : a->in,
+             (unsigned long long)r->vertices);
+    srs_svg_plot p = {a->title ? a->title : title, "rate (bits per vertex of the full-resolution mesh)",
+                      "PSNR (dB) = 20 log10(bbox diagonal / RMS)", 0, 0, 1, 0};
+    cli_out o;
+    memset(&o, 0, sizeof o);
+    o.fd = -1;
+    int rc = cli_out_open(CMD, a->svg, 0, &o);
+    if (rc) return rc;
+    srs_fd_sink fs = {ctx, o.fd, 0};
+    if (srs_svg_write(ctx, &p, s, ns, srs_sink_fd(&fs))) rc = cli_error(CMD, ctx);
+    if (!rc) rc = cli_out_commit(CMD, &o);
+    cli_out_abort(&o);
+    return rc;
+}
+
+static int run(srs_ctx *ctx, rd_args *a)
+{
+    srs_file *f = NULL;
+    srs_rd_result r;
+    int rc = CLI_OK;
+    for (unsigned k = 0; k < a->nextra_files && !rc; k++) rc = load_extra(a, a->extra_files[k]);
+    if (rc) return rc;
+    if ((rc = cli_file_open(CMD, ctx, a->in, &f))) return rc;
+    if (srs_rd_sweep(ctx, f, &a->ro, &r)) rc = cli_error(CMD, ctx);
+    srs_file_close(f);
+    if (rc) return rc;
+    int svg_stdout = a->svg && !strcmp(a->svg, "-");
+    if (a->json) print_json(a, &r);
+    else if (!svg_stdout) print_table(a, &r);
+    if (fflush(stdout) != 0) rc = cli_errorf(CMD, "cannot write the output");
+    if (!rc && a->svg) rc = write_svg(ctx, a, &r);
+    srs_rd_result_free(ctx, &r);
+    return rc;
+}
+
+int cmd_rd(int argc, char **argv)
+{
+    rd_args *a = calloc(1, sizeof *a);
+    if (!a) return cli_errorf(CMD, "out of memory");
+    srs_rd_defaults(&a->ro);
+    int rc = parse(argc, argv, a);
+    if (rc) { free(a); return rc < 0 ? CLI_OK : rc; }
+    if (!a->ro.dist.threads) {
+        long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+        a->ro.dist.threads = ncpu > 0 ? (int)(ncpu < 1024 ? ncpu : 1024) : 1;
+    }
+    srs_ctx *ctx = cli_ctx();
+    if (!ctx) rc = cli_errorf(CMD, "out of memory");
+    else rc = run(ctx, a);
+    srs_ctx_free(ctx);
+    free_extra(a);
+    free(a);
+    return rc;
+}
