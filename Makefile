@@ -37,7 +37,7 @@ DEPS_BUILD := /usr/include/zstd.h:libzstd-dev /usr/include/xxhash.h:libxxhash-de
 DEPS_TEST  := /usr/include/OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh:libopenmesh-dev \
               /usr/include/glpk.h:libglpk-dev /usr/bin/g++:g++ /usr/bin/python3:python3-minimal
 
-.PHONY: all lib cli deps deps-test test check test-fast test-san bench install uninstall clean demo tests oracles
+.PHONY: all lib cli deps deps-test test check test-fast test-san bench bench-rd install uninstall clean demo tests oracles
 all: deps lib cli
 
 lib: $(B)/libsrstream.a $(B)/$(SONAME)
@@ -99,6 +99,9 @@ test-fast: tests
 
 bench: all
 	@bench/run.sh $(B)
+
+bench-rd: all
+	@sh bench/bench_rd.sh
 
 demo: all
 	@tools/demo.sh $(B)

@@ -20,7 +20,7 @@ FUZZ_SAN     := address,undefined
 # -Werror is left out: clang warns about other things than gcc, and a new
 # clang warning in library code must not stop a fuzzing run.
 FUZZ_CFLAGS  := -std=c11 -Wall -Wextra -g -O1 -fno-omit-frame-pointer -pthread \
-                -fno-sanitize-recover=all -DSRS_FUZZING
+                -fno-sanitize-recover=all
 
 # ---- replay binaries, part of `make tests` -------------------------------
 FUZZ_REPLAY_BIN := $(FUZZ_ALL:%=$(B)/tests/test_fuzzreplay_%)

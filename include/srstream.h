@@ -91,6 +91,17 @@ SRS_API const char *srs_ctx_message(const srs_ctx *ctx);
 /* Code of the last failure on this context (SRS_OK if none). */
 SRS_API int srs_ctx_error(const srs_ctx *ctx);
 
+/* Progress of a long operation. stage names what is counted ("forward
+ * level", "gen level", "import level", "encode plane", "analyze classical
+ * level", ...; a string literal, valid during the call), done of total steps
+ * (done may be 0, meaning the stage starts; done == total: it ended). Called
+ * on the thread that called the library, between steps, a few times per
+ * level or bit plane (never per vertex), so it may print directly; it must
+ * not call back into the library with the same ctx. */
+typedef void (*srs_progress_fn)(void *opaque, const char *stage, uint64_t done, uint64_t total);
+/* Installs (fn non-NULL) or removes (fn NULL) the progress callback. */
+SRS_API void srs_ctx_set_progress(srs_ctx *ctx, srs_progress_fn fn, void *opaque);
+
 /* ======================================================================
  * The embedding API: inputs and outputs, then one function per operation.
  *

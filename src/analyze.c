@@ -29,10 +29,30 @@ typedef struct {
     double *l1;     /* 3 per face */
 } stats_arg;
 
+/* Symbols in [-STATS_HALF, STATS_HALF] (nearly all of them) are counted in
+ * a direct table and added to the histogram once per distinct value at the
+ * end of the range; counts, and so the entropy, are the same as adding each
+ * symbol, without a hash probe per coefficient. */
+#define STATS_HALF 2048
+#define STATS_BINS (2 * STATS_HALF + 1)
+
+static int stats_flush(srs_ctx *ctx, srs_histo *h, const uint64_t *bins)
+{
+    for (int c = 0; c < 3; c++)
+        for (int64_t s = 0; s < STATS_BINS; s++) {
+            uint64_t n = bins[(size_t)c * STATS_BINS + (size_t)s];
+            if (n && srs_histo_add(ctx, &h[c], s - STATS_HALF, n))
+                return srs_fail(ctx, SRS_E_NOMEM, "analyze: out of memory for histograms");
+        }
+    return SRS_OK;
+}
+
 static int stats_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 {
     const stats_arg *a = arg;
     srs_histo *h = a->h + 3 * (size_t)f0;
+    uint64_t *bins = srs_calloc(ctx, 3 * (size_t)STATS_BINS, sizeof *bins);
+    if (!bins) return srs_fail(ctx, SRS_E_NOMEM, "analyze: out of memory for histograms");
     for (uint32_t f = f0; f < f1; f++) {
         uint64_t k = srs_patch_level_start(a->m, a->j, f), e = srs_patch_level_start(a->m, a->j, f + 1);
         double s[3] = {0, 0, 0};
@@ -40,12 +60,19 @@ static int stats_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
             for (int c = 0; c < 3; c++) {
                 double v = a->coef[3 * k + c];
                 s[c] += fabs(v);
-                int rc = srs_histo_add(ctx, &h[c], srs_quantize(v, a->q), 1);
-                if (rc) return srs_fail(ctx, rc, "analyze: out of memory for histograms");
+                int64_t sym = srs_quantize(v, a->q);
+                if (sym >= -STATS_HALF && sym <= STATS_HALF) {
+                    bins[(size_t)c * STATS_BINS + (size_t)(sym + STATS_HALF)]++;
+                } else if (srs_histo_add(ctx, &h[c], sym, 1)) {
+                    srs_free(ctx, bins);
+                    return srs_fail(ctx, SRS_E_NOMEM, "analyze: out of memory for histograms");
+                }
             }
         memcpy(a->l1 + 3 * (size_t)f, s, sizeof s);
     }
-    return SRS_OK;
+    int rc = stats_flush(ctx, h, bins);
+    srs_free(ctx, bins);
+    return rc;
 }
 
 static int level_stats(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double *coef,
@@ -110,6 +137,7 @@ static int an_level(void *opaque, srs_ctx *ctx, srs_store_pool *pool, const srs_
     }
     L->count = srs_level_new_count(m, j);
     if (!rc) rc = level_stats(ctx, m, j, b->coef, r->step, &L->s[s->scheme]);
+    if (!rc) srs_progress(ctx, s->scheme == SRS_AN_CLASSICAL ? "analyze classical level" : "analyze optimized level", s->N - j + 1, s->N);
     return rc;
 }
 

@@ -284,24 +284,11 @@ static inline void axpy3(double *o, double w, const double *p)
     o[2] += w * p[2];
 }
 
-/* a (p0 + p1) + b (p2 + p3) + c (p4 + p5 + p6 + p7), one shared formula so that
- * the fast path and the generic path round identically */
-static inline void eval8(const double *P, const uint64_t *pt, const srs_bfly_weights *wt,
-                         double *out)
-{
-    for (int k = 0; k < 3; k++) {
-        double sa = P[3 * pt[0] + k] + P[3 * pt[1] + k];
-        double sb = P[3 * pt[2] + k] + P[3 * pt[3] + k];
-        double sc = (P[3 * pt[4] + k] + P[3 * pt[5] + k]) + (P[3 * pt[6] + k] + P[3 * pt[7] + k]);
-        out[k] = wt->a * sa + wt->b * sb + wt->c * sc;
-    }
-}
-
 void srs_butterfly_eval(const srs_stencil *st, const srs_bfly_weights *wt, const double *coarse,
                         double out[3])
 {
     if (st->regular) {
-        eval8(coarse, st->pt, st->optimizable ? wt : &SRS_BFLY_CLASSICAL, out);
+        srs_bfly_eval8(coarse, st->pt, st->optimizable ? wt : &SRS_BFLY_CLASSICAL, out);
         return;
     }
     out[0] = out[1] = out[2] = 0;
@@ -388,9 +375,8 @@ static int chart_id(const bfly_face *c, const int64_t q[3], uint64_t *id)
  * Otherwise (near corners, near the boundary) the generic ring-based stencil.
  * The corner test is a safeguard: the star of a corner never unfolds.
  */
-static int predict_border(bfly_face *c, srs_gp p, uint64_t fid)
+static int border_stencil(bfly_face *c, srs_gp p, uint64_t pt[8], srs_stencil *st)
 {
-    const srs_basemesh *m = c->m;
     srs_gp A;
     int type = odd_parent(p, &A);
     srs_gp B = lattice_step(A, type, 1);
@@ -398,22 +384,55 @@ static int predict_border(bfly_face *c, srs_gp p, uint64_t fid)
     int corner = A.u == hm || A.v == hm || A.w == hm || B.u == hm || B.v == hm || B.w == hm;
     if (!corner) {
         const bfly_offsets *o = &bfly_off[type];
-        uint64_t pt[8];
         int ok = 1;
         for (int k = 0; k < 8 && ok; k++) {
             int64_t q[3] = {(int64_t)A.u - o->dv[k] - o->dw[k], (int64_t)A.v + o->dv[k],
                             (int64_t)A.w + o->dw[k]};
             ok = chart_id(c, q, &pt[k]);
         }
-        if (ok) {
-            eval8(c->C, pt, c->wt, c->F + 3 * fid);
-            return SRS_OK;
-        }
+        if (ok) return 1;
     }
+    int rc = srs_butterfly_stencil(c->m, c->j, p, c->ws, st);
+    return rc ? -rc : 0;
+}
+
+static int predict_border(bfly_face *c, srs_gp p, uint64_t fid)
+{
+    uint64_t pt[8];
     srs_stencil st;
-    int rc = srs_butterfly_stencil(m, c->j, p, c->ws, &st);
-    if (rc) return rc;
-    srs_butterfly_eval(&st, c->wt, c->C, c->F + 3 * fid);
+    int r = border_stencil(c, p, pt, &st);
+    if (r < 0) return -r;
+    if (r) srs_bfly_eval8(c->C, pt, c->wt, c->F + 3 * fid);
+    else srs_butterfly_eval(&st, c->wt, c->C, c->F + 3 * fid);
+    return SRS_OK;
+}
+
+static void face_init(bfly_face *c, uint32_t f)
+{
+    const srs_basemesh *m = c->m;
+    c->f = f;
+    c->fin0 = m->nv + (uint64_t)m->ne * (c->n - 1) + (uint64_t)f * srs_interior_count(c->n);
+    c->cin0 = m->nv + (uint64_t)m->ne * (c->hm - 1) + (uint64_t)f * srs_interior_count(c->hm);
+}
+
+int srs_butterfly_predict2(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
+                           const double *coarse, const srs_bfly_weights *w1,
+                           const srs_bfly_weights *w2, double o1[3], double o2[3])
+{
+    if (j == 0 || j > BFLY_MAX_LEVEL + 1 || odd.f >= m->nf) return SRS_E_ARG;
+    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, w1, coarse, NULL, ws};
+    face_init(&c, odd.f);
+    uint64_t pt[8];
+    srs_stencil st;
+    int r = border_stencil(&c, odd, pt, &st);
+    if (r < 0) return -r;
+    if (r) {
+        srs_bfly_eval8(coarse, pt, w1, o1);
+        srs_bfly_eval8(coarse, pt, w2, o2);
+    } else {
+        srs_butterfly_eval(&st, w1, coarse, o1);
+        srs_butterfly_eval(&st, w2, coarse, o2);
+    }
     return SRS_OK;
 }
 
@@ -454,7 +473,7 @@ static int odd_row(bfly_face *c, uint64_t v, int type, uint64_t Va, uint64_t Wlo
         if ((int64_t)W >= flo && (int64_t)W <= fhi) {
             uint64_t pt[8];
             for (int k = 0; k < 8; k++) pt[k] = rb[k] + W;
-            eval8(c->C, pt, c->wt, c->F + 3 * fid);
+            srs_bfly_eval8(c->C, pt, c->wt, c->F + 3 * fid);
         } else {
             srs_gp p = {c->f, (uint32_t)(c->n - v - w), (uint32_t)v, (uint32_t)w};
             int rc = predict_border(c, p, fid);
@@ -538,9 +557,7 @@ int srs_butterfly_subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j,
     bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, wt, coarse, fine, ws};
     int rc = SRS_OK;
     for (uint32_t f = face_begin; f < face_end && !rc; f++) {
-        c.f = f;
-        c.fin0 = m->nv + (uint64_t)m->ne * (c.n - 1) + (uint64_t)f * srs_interior_count(c.n);
-        c.cin0 = m->nv + (uint64_t)m->ne * (c.hm - 1) + (uint64_t)f * srs_interior_count(c.hm);
+        face_init(&c, f);
         rc = face_interior(&c);
         if (!rc) rc = face_edges(&c);
         if (rc) rc = srs_fail(ctx, rc, "butterfly: no stencil for an odd vertex of face %u, level %u",
@@ -548,4 +565,127 @@ int srs_butterfly_subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j,
     }
     srs_bfly_ws_free(ctx, ws);
     return rc;
+}
+
+/* ---- the odd vertices of one patch in file order ---------------------------- */
+
+/* Canonical order of the table's points per type: for types 0 and 1 the
+ * table's first endpoint A has the smaller interior id (a larger V or, on
+ * one row, a larger W has the larger id); along N2 it is the other one, which
+ * swaps a0/a1, b0/b1 and the wings c0/c2, c1/c3. */
+static const int bfly_canon[3][8] = {
+    {0, 1, 2, 3, 4, 5, 6, 7}, {0, 1, 2, 3, 4, 5, 6, 7}, {1, 0, 3, 2, 6, 7, 4, 5}};
+
+void srs_odd_iter_init(srs_odd_iter *it, const srs_basemesh *m, unsigned j, uint32_t f,
+                       int stencils)
+{
+    srs_porder_init(&it->edges, m, j, f);
+    it->n = (uint64_t)1 << j;
+    it->hm = it->n / 2;
+    it->edges_left = (uint64_t)it->edges.n_edges * it->hm;
+    it->m = m;
+    it->j = j;
+    it->stencils = stencils;
+    it->f = f;
+    it->fin0 = m->nv + (uint64_t)m->ne * (it->n - 1) + (uint64_t)f * srs_interior_count(it->n);
+    it->cin0 = m->nv + (uint64_t)m->ne * (it->hm - 1) + (uint64_t)f * srs_interior_count(it->hm);
+    it->v = 1;
+    it->w = 1;
+    it->row_v = 0;
+}
+
+/* The columns W of first endpoints (Va, W) of one type whose eight points
+ * all have V >= 1, W >= 1, V + W <= hm - 1 (odd_row's fast range), and the
+ * coarse row bases of those points. */
+static void iter_type(srs_odd_iter *it, int slot, int type, uint64_t Va)
+{
+    const bfly_offsets *o = &bfly_off[type];
+    int64_t lo = 1, hi = INT64_MAX;
+    int ok = 1;
+    for (int k = 0; k < 8; k++) {
+        int64_t V = (int64_t)Va + o->dv[k];
+        if (V < 1) ok = 0;
+        if (1 - o->dw[k] > lo) lo = 1 - o->dw[k];
+        int64_t h = (int64_t)it->hm - 1 - V - o->dw[k];
+        if (h < hi) hi = h;
+    }
+    if (!ok || hi < lo) lo = 1, hi = 0;
+    it->wlo[slot] = lo;
+    it->whi[slot] = hi;
+    it->type[slot] = type;
+    if (ok)
+        for (int k = 0; k < 8; k++) {
+            int c = bfly_canon[type][k];
+            it->rb[slot][k] = it->cin0 + row_off(it->hm, Va + (uint64_t)(int64_t)o->dv[c]) +
+                              (uint64_t)(int64_t)o->dw[c];
+        }
+}
+
+/* Tables of fine row v: odd rows hold type 0 at even w (A = ((v-1)/2, w/2))
+ * and type 2 at odd w (A = ((v+1)/2, (w-1)/2)); even rows type 1 at odd w
+ * (A = (v/2, (w-1)/2)), as face_interior. */
+static void iter_row(srs_odd_iter *it)
+{
+    uint64_t v = it->v;
+    it->row_v = v;
+    it->frow = it->fin0 + row_off(it->n, v);
+    if (!it->stencils) return;
+    if (v & 1) {
+        iter_type(it, 0, 0, (v - 1) / 2);
+        iter_type(it, 1, 2, (v + 1) / 2);
+    } else {
+        it->wlo[0] = 1, it->whi[0] = 0, it->type[0] = -1;
+        iter_type(it, 1, 1, v / 2);
+    }
+}
+
+size_t srs_odd_iter_next(srs_odd_iter *it, srs_odd_rec *out, size_t cap)
+{
+    size_t k = 0;
+    if (it->edges_left) {
+        size_t want = cap < it->edges_left ? cap : (size_t)it->edges_left;
+        srs_gp gp[64];
+        while (k < want) {
+            size_t got = srs_porder_next(&it->edges, gp, want - k < 64 ? want - k : 64);
+            for (size_t i = 0; i < got; i++, k++) {
+                out[k].gp = gp[i];
+                out[k].id = srs_gp_id(it->m, it->j, gp[i]);
+                out[k].fast = 0;
+            }
+            if (!got) break; /* cannot happen: edges_left counts them */
+        }
+        it->edges_left -= k;
+        if (k == cap) return k;
+    }
+    const uint64_t n = it->n;
+    while (k < cap && it->v + 2 <= n) {
+        uint64_t v = it->v, w = it->w, wmax = n - 1 - v;
+        if (w > wmax) {
+            it->v++;
+            it->w = 1;
+            continue;
+        }
+        if (it->row_v != v) iter_row(it);
+        /* even rows hold only odd w; odd rows every w */
+        uint64_t step = v & 1 ? 1 : 2;
+        if (!(v & 1) && !(w & 1)) w++;
+        for (; w <= wmax && k < cap; w += step, k++) {
+            srs_odd_rec *r = &out[k];
+            r->gp.f = it->f;
+            r->gp.u = (uint32_t)(n - v - w);
+            r->gp.v = (uint32_t)v;
+            r->gp.w = (uint32_t)w;
+            r->id = it->frow + w;
+            r->fast = 0;
+            if (!it->stencils) continue;
+            int slot = (int)(w & 1);
+            int64_t W = (int64_t)(w >> 1); /* w/2 (type 0) or (w-1)/2 (types 1, 2) */
+            if (W >= it->wlo[slot] && W <= it->whi[slot]) {
+                r->fast = 1;
+                for (int q = 0; q < 8; q++) r->pt[q] = it->rb[slot][q] + (uint64_t)W;
+            }
+        }
+        it->w = w;
+    }
+    return k;
 }

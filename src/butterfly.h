@@ -28,6 +28,7 @@
 #define SRS_BUTTERFLY_H
 
 #include "patch.h"
+#include "patchorder.h"
 
 /* Symmetric 8-point weights a (a0, a1), b (b0, b1), c (wings); the classical
  * ones are SRS_BFLY_CLASSICAL. Affine invariance needs 2a + 2b + 4c = 1. */
@@ -86,6 +87,28 @@ int srs_butterfly_stencil(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfl
 void srs_butterfly_eval(const srs_stencil *st, const srs_bfly_weights *wt, const double *coarse,
                         double out[3]);
 
+/* The regular 8-point sum of srs_butterfly_eval on the points pt[] (a0, a1,
+ * b0, b1, c0..c3) of P with weights *wt; the one formula every regular
+ * prediction uses, so that all paths round identically. */
+static inline void srs_bfly_eval8(const double *P, const uint64_t *pt, const srs_bfly_weights *wt,
+                                  double *out)
+{
+    for (int k = 0; k < 3; k++) {
+        double sa = P[3 * pt[0] + k] + P[3 * pt[1] + k];
+        double sb = P[3 * pt[2] + k] + P[3 * pt[3] + k];
+        double sc = (P[3 * pt[4] + k] + P[3 * pt[5] + k]) + (P[3 * pt[6] + k] + P[3 * pt[7] + k]);
+        out[k] = wt->a * sa + wt->b * sb + wt->c * sc;
+    }
+}
+
+/* The prediction of one odd vertex exactly as srs_butterfly_subdivide makes
+ * it (bitwise), with two weight sets at once: o1 with *w1, o2 with *w2
+ * (optimizable stencils; the others are classical in both). odd: any
+ * representation srs_butterfly_stencil accepts. SRS_OK or SRS_E_ARG. */
+int srs_butterfly_predict2(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
+                           const double *coarse, const srs_bfly_weights *w1,
+                           const srs_bfly_weights *w2, double o1[3], double o2[3]);
+
 /*
  * One level of Butterfly subdivision: writes into `fine` (flat M^j, xyz) every
  * vertex OWNED by the faces [face_begin, face_end):
@@ -105,5 +128,49 @@ void srs_butterfly_eval(const srs_stencil *st, const srs_bfly_weights *wt, const
 int srs_butterfly_subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j,
                             const srs_bfly_weights *wt, const double *coarse, double *fine,
                             uint32_t face_begin, uint32_t face_end);
+
+
+/* ---- the odd vertices of one patch in file order -------------------------- */
+
+/*
+ * One odd vertex of level j: its grid point (face f's coordinates), its flat
+ * level-j id and, when `fast` is set, its stencil by row arithmetic: all
+ * eight points lie strictly inside the patch at level j-1, so the stencil is
+ * optimizable and pt[] holds the canonical a0, a1, b0, b1, c0..c3 exactly as
+ * srs_butterfly_stencil's st.pt (level-(j-1) flat ids). Otherwise (base
+ * edges, and interior points next to the patch border) pt[] is unset and
+ * callers take their generic path from gp.
+ */
+typedef struct {
+    srs_gp gp;
+    uint64_t id;
+    int fast;
+    uint64_t pt[8];
+} srs_odd_rec;
+
+/* Iterator over face f's odd vertices of level j >= 1 in file order
+ * (patchorder.h: owned base edges, then the interior rows); O(1) state. */
+typedef struct {
+    srs_porder edges;      /* the base-edge part */
+    uint64_t edges_left;
+    const srs_basemesh *m;
+    unsigned j;
+    int stencils;          /* 0: ids only (fast = 0 everywhere) */
+    uint32_t f;
+    uint64_t n, hm, fin0, cin0;
+    uint64_t v, w;         /* next interior candidate (fine row, column) */
+    uint64_t row_v;        /* row whose tables below are set (0: none) */
+    uint64_t frow;         /* fine id of (v, 0) */
+    uint64_t rb[2][8];     /* coarse row bases of the row's two types */
+    int64_t wlo[2], whi[2];/* fast range of coarse columns W per type */
+    int type[2];           /* stencil type of even / odd fine w */
+} srs_odd_iter;
+
+/* Starts face f of level j; stencils != 0 fills pt[] and fast. */
+void srs_odd_iter_init(srs_odd_iter *it, const srs_basemesh *m, unsigned j, uint32_t f,
+                       int stencils);
+
+/* Writes up to cap next records; returns how many (0 at the end). */
+size_t srs_odd_iter_next(srs_odd_iter *it, srs_odd_rec *out, size_t cap);
 
 #endif

@@ -82,6 +82,11 @@ void srs_ctx_set_threads(srs_ctx *ctx, int threads) { ctx->threads = threads < 1
 int srs_ctx_threads(const srs_ctx *ctx) { return ctx->threads; }
 const char *srs_ctx_message(const srs_ctx *ctx) { return ctx->msg; }
 int srs_ctx_error(const srs_ctx *ctx) { return ctx->err; }
+void srs_ctx_set_progress(srs_ctx *ctx, srs_progress_fn fn, void *opaque)
+{
+    ctx->progress = fn;
+    ctx->progress_opaque = fn ? opaque : NULL;
+}
 
 void *srs_malloc(srs_ctx *ctx, size_t size)
 {

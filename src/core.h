@@ -18,7 +18,15 @@ struct srs_ctx_s {
     int threads;
     int err;
     char msg[512];
+    srs_progress_fn progress;
+    void *progress_opaque;
 };
+
+/* Reports progress to the context's callback, if one is set. */
+static inline void srs_progress(srs_ctx *ctx, const char *stage, uint64_t done, uint64_t total)
+{
+    if (ctx->progress) ctx->progress(ctx->progress_opaque, stage, done, total);
+}
 
 /* Allocation through the context's allocator. Sizes that overflow fail. */
 void *srs_malloc(srs_ctx *ctx, size_t size);

@@ -543,6 +543,7 @@ static int write_level(srs_gen *g, srs_writer *w, unsigned l, const double *flat
     }
     if (!rc && fill) rc = flush_batch(g, w, l, flat, gp, fill, xyz);
     if (!rc) rc = srs_writer_level_end(w);
+    if (!rc) srs_progress(g->ctx, "gen level", l, g->p.levels);
     return rc;
 }
 

@@ -32,7 +32,7 @@ static int invert_grid_points(srs_ctx *ctx, const srs_basemesh *base, unsigned l
 }
 
 /* Writes levels 1..N in file order; fills orig (file position -> input index). */
-static int write_levels(srs_writer *w, const srs_basemesh *base, unsigned levels,
+static int write_levels(srs_ctx *ctx, srs_writer *w, const srs_basemesh *base, unsigned levels,
                         const srs_flatmesh *in, const uint32_t *inv, uint64_t *orig,
                         srs_gp *pts, double *buf)
 {
@@ -52,6 +52,7 @@ static int write_levels(srs_writer *w, const srs_basemesh *base, unsigned levels
             if ((rc = srs_writer_put(w, buf, n))) return rc;
         }
         if ((rc = srs_writer_level_end(w))) return rc;
+        srs_progress(ctx, "import level", l, levels);
     }
     return SRS_OK;
 }
@@ -96,7 +97,7 @@ int srs_import_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_import_o
     if ((rc = srs_writer_open(ctx, sink, &desc, &base, &w))) goto done;
     if ((rc = srs_writer_meta(w, "producer", "srstream import " SRS_VERSION_STRING))) goto done;
     if (h.choice[0] && (rc = srs_writer_meta(w, "hierarchy", h.choice))) goto done;
-    if ((rc = write_levels(w, &base, h.levels, in, inv, orig, pts, buf))) goto done;
+    if ((rc = write_levels(ctx, w, &base, h.levels, in, inv, orig, pts, buf))) goto done;
     if (opts->keep_orig_index && (rc = srs_writer_orig_index(w, orig, in->nv))) goto done;
     if ((rc = srs_writer_finish(w))) goto done;
     if (rep) {

@@ -223,39 +223,24 @@ static int check_level(srs_ctx *ctx, unsigned j)
 
 #define PORDER_CHUNK 256
 
-/* The next odd vertices of a patch in file order: grid points and level-j ids. */
-static size_t odd_next(srs_porder *it, const lvl *F, srs_gp *gp, uint64_t *ids)
-{
-    size_t got = srs_porder_next(it, gp, PORDER_CHUNK);
-    for (size_t i = 0; i < got; i++) {
-        uint32_t c[3] = {gp[i].u, gp[i].v, gp[i].w};
-        ids[i] = lvl_id(F, gp[i].f, c);
-    }
-    return got;
-}
-
-/* Over the odd vertices of faces [f0, f1) in file order: x[3 ids[i]] and the
+/* Over the odd vertices of faces [f0, f1) in file order: x[3 id] and the
  * coefficient record y (both xyz) get y = x (op 0), x = y - x (op 1), or
  * x += y (op 2). */
 static void odd_pass(const srs_basemesh *m, unsigned j, uint32_t f0, uint32_t f1, double *x,
                      double *y, int op)
 {
-    lvl F = lvl_make(m, j);
-    srs_gp gp[PORDER_CHUNK];
-    uint64_t ids[PORDER_CHUNK];
+    srs_odd_rec r[PORDER_CHUNK];
     for (uint32_t f = f0; f < f1; f++) {
         double *rec = y + 3 * srs_patch_level_start(m, j, f);
-        srs_porder it;
+        srs_odd_iter it;
         size_t got;
-        srs_porder_init(&it, m, j, f);
-        while ((got = odd_next(&it, &F, gp, ids)) > 0)
+        srs_odd_iter_init(&it, m, j, f, 0);
+        while ((got = srs_odd_iter_next(&it, r, PORDER_CHUNK)) > 0)
             for (size_t i = 0; i < got; i++, rec += 3) {
-                double *q = x + 3 * ids[i];
-                for (int c = 0; c < 3; c++) {
-                    if (op == 0) rec[c] = q[c];
-                    else if (op == 1) q[c] = rec[c] - q[c];
-                    else q[c] += rec[c];
-                }
+                double *q = x + 3 * r[i].id;
+                if (op == 0) copy3(rec, q);
+                else if (op == 1) q[0] = rec[0] - q[0], q[1] = rec[1] - q[1], q[2] = rec[2] - q[2];
+                else q[0] += rec[0], q[1] += rec[1], q[2] += rec[2];
             }
     }
 }
@@ -472,6 +457,28 @@ static void from_coef(const srs_frame *fr, const double *c, const double *D, dou
     for (int i = 0; i < 3; i++) d[i] = k1 * fr->t1[i] + k2 * fr->t2[i] + c[2] * fr->n[i];
 }
 
+/*
+ * The correction D = (P_at(M) - P_an(M)) / 2 of one odd vertex, each
+ * prediction evaluated exactly as srs_butterfly_subdivide would (the same
+ * stencil, the same formula), so D is bitwise what a difference of two
+ * subdivided arrays gives, without computing and storing them. Non-
+ * optimizable stencils take classical weights in both: D = 0.
+ */
+static int correction(const srs_basemesh *m, unsigned j, const double *M, const srs_lift_params *p,
+                      const srs_odd_rec *r, srs_bfly_ws *ws, double D[3])
+{
+    double xt[3], xn[3];
+    if (r->fast) {
+        srs_bfly_eval8(M, r->pt, &p->alpha_t, xt);
+        srs_bfly_eval8(M, r->pt, &p->alpha_n, xn);
+    } else {
+        int rc = srs_butterfly_predict2(m, j, r->gp, ws, M, &p->alpha_t, &p->alpha_n, xt, xn);
+        if (rc) return rc;
+    }
+    for (int k = 0; k < 3; k++) D[k] = 0.5 * (xt[k] - xn[k]);
+    return SRS_OK;
+}
+
 static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 {
     const step_arg *a = arg;
@@ -479,34 +486,34 @@ static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     const srs_lift_bufs *b = a->b;
     const double *M = b->coarse;
     int plain = srs_lift_plain(a->p), rc = SRS_OK;
-    if (!plain) {
-        /* P(E') = P(M)/2 exactly (scaling by 2 commutes with rounding) */
-        rc = srs_butterfly_subdivide(ctx, m, a->j, &a->p->alpha_t, M, b->pt, f0, f1);
-        if (!rc) rc = srs_butterfly_subdivide(ctx, m, a->j, &a->p->alpha_n, M, b->pn, f0, f1);
-        if (rc) return rc;
-    }
     srs_bfly_ws *ws = srs_bfly_ws_create(ctx, m);
     if (!ws) return SRS_E_NOMEM;
-    lvl F = lvl_make(m, a->j), C = lvl_make(m, a->j - 1);
-    srs_gp gp[PORDER_CHUNK];
-    uint64_t ids[PORDER_CHUNK];
+    lvl C = lvl_make(m, a->j - 1);
+    srs_odd_rec r[PORDER_CHUNK];
     uint64_t fallback[4] = {0, 0, 0, 0}, odd = 0;
     for (uint32_t f = f0; f < f1 && !rc; f++) {
         double *coef = b->coef + 3 * srs_patch_level_start(m, a->j, f);
-        srs_porder it;
+        srs_odd_iter it;
         size_t got;
-        srs_porder_init(&it, m, a->j, f);
-        while (!rc && (got = odd_next(&it, &F, gp, ids)) > 0) {
+        srs_odd_iter_init(&it, m, a->j, f, 1);
+        while (!rc && (got = srs_odd_iter_next(&it, r, PORDER_CHUNK)) > 0) {
             for (size_t q = 0; q < got; q++, coef += 3) {
-                uint64_t pe[4], i = ids[q];
-                rc = parent_edge(m, a->j, &C, gp[q], ws, pe);
-                if (rc) break;
-                srs_frame fr;
-                int code = frame_of(M, pe, &fr);
-                fallback[code & (SRS_FRAME_CODES - 1)]++;
+                uint64_t pe[4], i = r[q].id;
+                const uint64_t *pp = r[q].pt;
+                if (!r[q].fast) {
+                    rc = parent_edge(m, a->j, &C, r[q].gp, ws, pe);
+                    pp = pe;
+                }
                 double D[3] = {0, 0, 0};
-                if (!plain)
-                    for (int k = 0; k < 3; k++) D[k] = 0.5 * (b->pt[3 * i + k] - b->pn[3 * i + k]);
+                if (!rc && !plain) rc = correction(m, a->j, M, a->p, &r[q], ws, D);
+                if (rc) {
+                    srs_fail(ctx, rc, "lift: no stencil for odd vertex %llu of level %u",
+                             (unsigned long long)i, a->j);
+                    break;
+                }
+                srs_frame fr;
+                int code = frame_of(M, pp, &fr);
+                fallback[code & (SRS_FRAME_CODES - 1)]++;
                 double *d = b->fine + 3 * i;
                 if (a->inverse) {
                     from_coef(&fr, coef, D, d);
@@ -532,8 +539,6 @@ int srs_lift_frames(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_l
 {
     int rc = check_level(ctx, j);
     if (rc) return rc;
-    if (!srs_lift_plain(p) && (!b->pt || !b->pn))
-        return srs_fail(ctx, SRS_E_ARG, "lift: level %u needs the correction buffers", j);
     step_arg a = {.m = m, .j = j, .p = p, .b = b, .inverse = inverse, .st = st};
     return srs_parallel_faces(ctx, m->nf, frames_task, &a);
 }

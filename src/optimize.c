@@ -246,8 +246,8 @@ static const double *at(const double *P, uint64_t id)
 }
 
 /* One odd vertex's rows at slot k (normal) or 2k, 2k+1 (tangential); NaN y
- * marks a vertex that is not optimizable. */
-static void row_of(const rows_arg *a, srs_gp gp, uint64_t k, int opt, const uint64_t pt[8])
+ * marks a vertex that is not optimizable. id: its flat level-j id. */
+static void row_of(const rows_arg *a, uint64_t id, uint64_t k, int opt, const uint64_t pt[8])
 {
     rows *r = a->r;
     if (!a->tangential) {
@@ -271,7 +271,7 @@ static void row_of(const rows_arg *a, srs_gp gp, uint64_t k, int opt, const uint
     double X1[3], X2[3], A[3];
     features(M, pt, X1, X2, A);
     for (int c = 0; c < 3; c++) X1[c] *= 0.5, X2[c] *= 0.5; /* on E' = M / 2 */
-    const double *d = a->d + 3 * srs_gp_id(a->m, a->j, gp);
+    const double *d = a->d + 3 * id;
     const double *t[2] = {fr.t1, fr.t2};
     for (int q = 0; q < 2; q++) {
         r->y[2 * k + q] = dot3(t[q], d);
@@ -285,23 +285,28 @@ static int rows_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     const rows_arg *a = arg;
     srs_bfly_ws *ws = srs_bfly_ws_create(ctx, a->m);
     if (!ws) return SRS_E_NOMEM;
-    srs_gp gp[ROWS_CHUNK];
+    srs_odd_rec rec[ROWS_CHUNK];
     int rc = SRS_OK;
     for (uint32_t f = f0; f < f1 && !rc; f++) {
         uint64_t k = srs_patch_level_start(a->m, a->j, f);
-        srs_porder it;
+        srs_odd_iter it;
         size_t got;
-        srs_porder_init(&it, a->m, a->j, f);
-        while (!rc && (got = srs_porder_next(&it, gp, ROWS_CHUNK)) > 0)
+        srs_odd_iter_init(&it, a->m, a->j, f, 1);
+        while (!rc && (got = srs_odd_iter_next(&it, rec, ROWS_CHUNK)) > 0)
             for (size_t q = 0; q < got; q++, k++) {
                 uint64_t pt[8];
-                int opt = srs_optimize_stencil(a->m, a->j, gp[q], ws, pt);
+                const uint64_t *pp = rec[q].pt;
+                int opt = 1;
+                if (!rec[q].fast) {
+                    opt = srs_optimize_stencil(a->m, a->j, rec[q].gp, ws, pt);
+                    pp = pt;
+                }
                 if (opt < 0) {
                     rc = srs_fail(ctx, -opt, "optimize: no stencil at odd vertex %llu of level %u",
                                   (unsigned long long)k, a->j);
                     break;
                 }
-                row_of(a, gp[q], k, opt, pt);
+                row_of(a, rec[q].id, k, opt, pp);
             }
     }
     srs_bfly_ws_free(ctx, ws);

@@ -10,7 +10,7 @@
 #include <time.h>
 #include <unistd.h>
 
-enum { SAMPLE_NS = 2000000 }; /* 2 ms between samples */
+enum { SAMPLE_NS = 1000000 }; /* 1 ms between samples */
 
 typedef struct {
     const void *addr;

@@ -315,7 +315,7 @@ int srs_svg_write(srs_ctx *ctx, const srs_svg_plot *p, const srs_svg_series *s, 
     data_range(s, ns, 0, p->x_from_zero, &xlo, &xhi);
     data_range(s, ns, 1, p->y_from_zero, &ylo, &yhi);
     axis ax, ay;
-    axis_make(&ax, xlo, xhi, (unsigned)fmax(3, (right - left) / 70), left, right);
+    axis_make(&ax, xlo, xhi, (unsigned)fmax(3, (right - left) / 50), left, right);
     axis_make(&ay, ylo, yhi, (unsigned)fmax(3, (bottom - top) / 50), bottom, top);
 
     sbuf b = {ctx, NULL, 0, 0, 0};

@@ -166,19 +166,19 @@ typedef struct {
     const void *in_map; /* the input's mapping, registered with the guard */
 } work;
 
-/* Resident memory allowed above the budget before the guard drops mapped
- * pages: the base mesh, stencil workspaces, I/O buffers and the pages a pass
- * touches between two samples of the guard. */
-#define RSS_MARGIN ((uint64_t)40 << 20)
-
+/* The memory budget covers everything resident: 5/8 go to working arrays in
+ * RAM; the guard drops mapped pages (spilled arrays, the input file) once
+ * the resident set passes the budget less 16 MiB, which leaves the base
+ * mesh, workspaces, I/O buffers and the pages touched between two samples
+ * of the guard room below the budget plus a small overshoot. */
 static void work_init(srs_ctx *ctx, work *wk, const srs_transform_opts *o, const srs_file *in)
 {
+    uint64_t budget = ctx->limits.mem_budget;
+    uint64_t limit = budget > ((uint64_t)64 << 20) ? budget - ((uint64_t)16 << 20) : budget;
     memset(wk, 0, sizeof *wk);
-    srs_store_pool_init(&wk->pool, ctx->limits.mem_budget);
+    srs_store_pool_init(&wk->pool, budget / 8 * 5);
     wk->pool.force_file = o->force_spill;
     /* Best effort: without a guard (out of memory) the run is merely unguarded. */
-    uint64_t limit = ctx->limits.mem_budget > UINT64_MAX - RSS_MARGIN ? UINT64_MAX
-                                                                       : ctx->limits.mem_budget + RSS_MARGIN;
     if (srs_rss_guard_start(ctx, limit, &wk->pool.guard) == SRS_OK) {
         size_t len;
         srs_file_mapping(in, &wk->in_map, &len);
@@ -287,6 +287,7 @@ int srs_transform_forward(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
         /* not touched again until written: let a spilled level leave RSS */
         srs_store_drop(&wk.coef[j], 0, wk.coef[j].bytes);
         m0 = b.coarse;
+        if (!o->level_fn) srs_progress(ctx, "forward level", N - j + 1, N); /* hooks report their own */
     }
     if (!rc) {
         /* the writer keeps a pointer to the base: M^0 outlives it in wk */
@@ -381,6 +382,7 @@ static int inverse_core(srs_ctx *ctx, srs_file *in, work *wk, srs_level_visit fn
         if (!rc) rc = srs_lift_inverse(ctx, m, j, &par[j], &b, rep ? &rep->level[j] : NULL);
         if (!rc && fn) rc = fn(opaque, m, j, wk->coef[1].data, b.coef, b.fine);
         *mn = b.fine;
+        srs_progress(ctx, "inverse level", j, N);
     }
     report_fill(rep, wk, N, srs_level_vertex_count(m, N));
     return rc;

@@ -543,8 +543,10 @@ static int run(zt *z, unsigned planes, srs_zt_stats *st)
 {
     int rc = ZT_OK;
     unsigned done = 0;
-    for (int t = (int)planes - 1; t >= 0; t--, done++)
+    for (int t = (int)planes - 1; t >= 0; t--, done++) {
         if ((rc = run_plane(z, t))) break;
+        srs_progress(z->ctx, z->enc ? "encode plane" : "decode plane", done + 1, planes);
+    }
     if (st) {
         st->planes_done = done;
         st->complete = rc == ZT_OK;

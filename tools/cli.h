@@ -2,8 +2,9 @@
  * cli.h -- what the srstream commands share: option parsing helpers, opening
  * inputs and outputs ("-" is stdin/stdout), and uniform error reporting.
  *
- * Exit codes (documented in README.md and docs/srstream.1):
- *   0 success, 1 the data or an I/O operation failed, 2 usage error.
+ * Exit codes (documented in --help, README.md, docs/CLI.md, docs/srstream.1):
+ *   0 success, 1 the data or an I/O operation failed, 2 usage error,
+ *   128+N killed by signal N (e.g. 130 for Ctrl-C; outputs are removed).
  */
 #ifndef SRS_CLI_H
 #define SRS_CLI_H
@@ -20,13 +21,50 @@ typedef struct {
     const char *summary;
 } cli_command;
 
-/* Global options, parsed by main before the command. */
+/* Global options, parsed by main before the command name and also accepted
+ * among the command's arguments (main takes them out before the command
+ * sees its argv). */
 typedef struct {
-    int quiet;   /* -q */
-    int verbose; /* -v */
-    int force;   /* -f: overwrite existing outputs */
+    int quiet;    /* -q, --quiet: errors only on stderr */
+    int verbose;  /* -v, --verbose: the commands' reports on stderr */
+    int force;    /* -f, --force: overwrite existing outputs */
+    int progress; /* --progress 1, --no-progress 0, default -1: when stderr is a terminal and not -q */
+    const char *cmd; /* the command being run, for messages */
 } cli_globals;
 extern cli_globals cli_g;
+
+/* "srstream CMD: message" on stderr, after clearing a progress line:
+ * level 0 is shown unless -q, level 1 only with -v (and not -q). */
+void cli_note(int level, const char *cmd, const char *fmt, ...)
+#ifdef __GNUC__
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+/* ---- progress on stderr (tools/cli_progress.c) ------------------------- */
+/* Is a progress line wanted (the rule of cli_globals.progress)? */
+int cli_progress_enabled(void);
+/* The library callback (srs_progress_fn): one line "CMD: STAGE d/t [===  ] p%",
+ * rewritten in place at most ~10 times a second. opaque: unused. */
+void cli_progress_cb(void *opaque, const char *stage, uint64_t done, uint64_t total);
+/* Erases the progress line if one is shown (before any other stderr output). */
+void cli_progress_end(void);
+
+/* ---- JSON on stdout ----------------------------------------------------- */
+/* Writes s as a JSON string literal (quotes, escapes; NULL -> null). */
+void cli_json_str(FILE *o, const char *s);
+/* --json with an output file: the summary goes to stdout, so the output must
+ * not be stdout. Returns CLI_OK or CLI_USAGE (message printed). */
+int cli_json_check(const char *cmd, int json, const char *out);
+/* Prints {"command": CMD, "input": IN, "output": OUT, "bytes": N, <extra>}
+ * and a newline on stdout; extra (printf format, may be NULL) holds further
+ * members without the leading comma. Returns CLI_OK or CLI_FAIL when stdout
+ * cannot be written. */
+int cli_json_summary(const char *cmd, const char *in, const char *out, uint64_t bytes, const char *extra, ...)
+#ifdef __GNUC__
+    __attribute__((format(printf, 5, 6)))
+#endif
+    ;
 
 /* Prints "srstream CMD: message" for the context's last error; returns CLI_FAIL. */
 int cli_error(const char *cmd, srs_ctx *ctx);
@@ -53,7 +91,7 @@ int cli_parse_u64(const char *s, int as_bytes, uint64_t *out);
  * 0 if not this option. */
 int cli_opt(int argc, char **argv, int *i, const char *name, const char **val);
 
-/* Creates a context with the CLI's settings (threads, memory budget). */
+/* Creates a context with the CLI's settings (progress callback when wanted). */
 srs_ctx *cli_ctx(void);
 
 /* ---- outputs: "-" is stdout; files are written to a temporary file in the

@@ -63,7 +63,9 @@ static void print_json(FILE *o, const char *in, const srs_analyze_report *r, int
                        double secs, long rss_kib)
 {
     fputs("{\n", o);
-    fprintf(o, "  \"input\": \"%s\",\n", strcmp(in, "-") ? in : "(stdin)");
+    fputs("  \"input\": ", o);
+    cli_json_str(o, strcmp(in, "-") ? in : "(stdin)");
+    fputs(",\n", o);
     fprintf(o, "  \"levels\": %u,\n  \"vertices\": %llu,\n", r->levels,
             (unsigned long long)r->vertices);
     fprintf(o, "  \"base\": {\"vertices\": %u, \"faces\": %u, \"bits\": %.0f},\n", r->base_vertices,

@@ -13,13 +13,15 @@ static const char decode_help[] =
     "  --format srm|obj|ply|off  output format (default: from the output name;\n"
     "                       srm on stdout)\n"
     "  --binary             binary little-endian PLY\n"
-    "  --f32 | --f64        .srm records as float32 or float64 (default)\n";
+    "  --f32 | --f64        .srm records as float32 or float64 (default)\n"
+    "  --json               a JSON summary on stdout (needs -o FILE)\n"
+    "A prefix is reported on stderr (unless -q); a whole stream only with -v.\n";
 
 typedef struct {
     const char *in, *out;
     srs_decode_opts dopts;
     unsigned level;
-    int srm, binary, scalar;
+    int srm, binary, scalar, json;
     srs_mesh_format fmt;
 } decode_args;
 
@@ -50,6 +52,7 @@ static int parse(int argc, char **argv, decode_args *a)
             if (m < 0 || parse_format(val, a)) return cli_usage("decode", "--format takes srm, obj, ply or off");
             have_fmt = 1;
         } else if (!strcmp(argv[i], "--binary")) a->binary = 1;
+        else if (!strcmp(argv[i], "--json")) a->json = 1;
         else if (!strcmp(argv[i], "--f32")) a->scalar = 4;
         else if (!strcmp(argv[i], "--f64")) a->scalar = 8;
         else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("decode", "unknown option '%s'", argv[i]);
@@ -64,7 +67,8 @@ static int parse(int argc, char **argv, decode_args *a)
     }
     if (a->binary && (a->srm || a->fmt != SRS_FMT_PLY)) return cli_usage("decode", "--binary is for PLY only");
     if (a->scalar && !a->srm) return cli_usage("decode", "--f32/--f64 are for .srm output");
-    return CLI_OK;
+    if (!a->out) return cli_usage("decode", "no output given (-o FILE, or -o - for stdout)");
+    return cli_json_check("decode", a->json, a->out);
 }
 
 int cmd_decode(int argc, char **argv)
@@ -92,12 +96,18 @@ int cmd_decode(int argc, char **argv)
                                             srs_sink_fd(&fs), &rep);
     if (err) { rc = cli_error("decode", ctx); goto done; }
     if ((rc = cli_out_commit("decode", &o))) goto done;
-    if (cli_g.verbose || (!cli_g.quiet && rep.prefix))
-        fprintf(stderr, "srstream decode: %s: %llu of %llu coefficient bytes, %u of %u bit planes complete, "
-                        "%llu decisions\n",
+    cli_note(rep.prefix ? 0 : 1, "decode", "%s: %llu of %llu coefficient bytes, %u of %u bit planes complete, "
+                                           "%llu decisions",
                 rep.complete ? "complete" : "prefix", (unsigned long long)rep.payload_used,
                 (unsigned long long)rep.payload_bytes, rep.planes_done, rep.planes,
                 (unsigned long long)rep.decisions);
+    if (a.json)
+        rc = cli_json_summary("decode", a.in, a.out, fs.written,
+                              "\"complete\": %s, \"payload_used\": %llu, \"payload_bytes\": %llu, "
+                              "\"planes\": %u, \"planes_done\": %u, \"decisions\": %llu",
+                              rep.complete ? "true" : "false", (unsigned long long)rep.payload_used,
+                              (unsigned long long)rep.payload_bytes, rep.planes, rep.planes_done,
+                              (unsigned long long)rep.decisions);
 done:
     cli_out_abort(&o);
     cli_buf_release(&b);

@@ -1,6 +1,7 @@
 /* cmd_dist.c -- `srstream dist A B`: surface distance and PSNR between two meshes. */
 #include "cli.h"
 
+#include "core.h"
 #include "distance.h"
 
 #include <math.h>
@@ -40,18 +41,17 @@ static int looks_like_container(const char *path, const cli_buf *b)
 }
 
 /* A container from stdin was already read into memory: hand it to the
- * reader through an unlinked temporary file. */
+ * reader through an unlinked temporary file in $TMPDIR. */
 static int open_container(srs_ctx *ctx, const char *path, const cli_buf *b, srs_file **f)
 {
     if (strcmp(path, "-")) return cli_file_open(CMD, ctx, path, f);
-    FILE *tmp = tmpfile();
-    if (!tmp) return cli_errorf(CMD, "<stdin>: cannot create a temporary file");
+    int fd = srs_temp_fd(ctx);
+    if (fd < 0) return cli_errorf(CMD, "<stdin>: %s", srs_ctx_message(ctx));
+    srs_fd_sink fs = {ctx, fd, 0};
     int rc = CLI_OK;
-    if (fwrite(b->data, 1, b->len, tmp) != b->len || fflush(tmp) != 0)
-        rc = cli_errorf(CMD, "<stdin>: cannot write a temporary file");
-    else if (srs_file_open_fd(ctx, fileno(tmp), f))
-        rc = cli_errorf(CMD, "<stdin>: %s", srs_ctx_message(ctx));
-    fclose(tmp); /* the reader keeps its own mapping */
+    if (srs_fd_sink_write(&fs, b->data, b->len)) rc = cli_errorf(CMD, "<stdin>: %s", srs_ctx_message(ctx));
+    else if (srs_file_open_fd(ctx, fd, f)) rc = cli_errorf(CMD, "<stdin>: %s", srs_ctx_message(ctx));
+    close(fd); /* the reader keeps its own mapping */
     return rc;
 }
 
@@ -80,24 +80,12 @@ static int load_input(srs_ctx *ctx, dist_input *in)
     return rc;
 }
 
-static void json_string(const char *s)
-{
-    putchar('"');
-    for (; *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\') printf("\\%c", c);
-        else if (c < 0x20) printf("\\u%04x", c);
-        else putchar(c);
-    }
-    putchar('"');
-}
-
 static void print_json(const dist_input *a, const dist_input *b, const srs_dist_result *r)
 {
     printf("{\"a\": ");
-    json_string(a->path);
+    cli_json_str(stdout, a->path);
     printf(", \"b\": ");
-    json_string(b->path);
+    cli_json_str(stdout, b->path);
     printf(", \"rms\": %.17g, \"mean\": %.17g, \"hausdorff\": %.17g", r->rms, r->mean, r->hausdorff);
     printf(", \"rms_ab\": %.17g, \"rms_ba\": %.17g, \"mean_ab\": %.17g, \"mean_ba\": %.17g",
            r->rms_ab, r->rms_ba, r->mean_ab, r->mean_ba);

@@ -150,6 +150,7 @@ int cmd_dump(int argc, char **argv)
     if (!e) e = d.rc;
     if (e) { rc = cli_error("dump", ctx); goto done; }
     rc = cli_out_commit("dump", &o);
+    if (!rc) cli_note(1, "dump", "%llu bytes of CSV", (unsigned long long)d.fs.written);
 done:
     cli_out_abort(&o);
     srs_file_close(d.f);

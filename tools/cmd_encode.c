@@ -19,11 +19,12 @@ static const char encode_help[] =
     "  --bytes N            stop at N bytes (whole stream; K/M/G suffixes)\n"
     "  --q STEP             quantisation step (default: bbox diagonal of M^N / 2^16)\n"
     "  --quant-bits B       q = bbox diagonal of M^N / 2^B (default 16)\n"
+    "  --json               a JSON summary on stdout (needs -o FILE)\n"
     "Memory: all coefficients in RAM, about 90 bytes per vertex of M^N.\n";
 
 typedef struct {
     const char *in, *out;
-    int scheme;
+    int scheme, json;
     double rate;
     srs_encode_opts eo;
 } encode_args;
@@ -37,6 +38,7 @@ static int parse(int argc, char **argv, encode_args *a)
         char *end;
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(encode_help, stdout); return -1; }
         else if ((m = cli_opt(argc, argv, &i, "-o", &val))) { if (m < 0) return cli_usage("encode", "-o needs a value"); a->out = val; }
+        else if (!strcmp(argv[i], "--json")) a->json = 1;
         else if ((m = cli_opt(argc, argv, &i, "--scheme", &val))) {
             if (m < 0 || (strcmp(val, "classical") && strcmp(val, "optimized")))
                 return cli_usage("encode", "--scheme takes classical or optimized");
@@ -59,7 +61,8 @@ static int parse(int argc, char **argv, encode_args *a)
     }
     if (!a->in) return cli_usage("encode", "no input file");
     if (a->rate && a->eo.max_bytes) return cli_usage("encode", "give --rate or --bytes, not both");
-    return CLI_OK;
+    if (!a->out) return cli_usage("encode", "no output given (-o FILE, or -o - for stdout)");
+    return cli_json_check("encode", a->json, a->out);
 }
 
 int cmd_encode(int argc, char **argv)
@@ -86,13 +89,21 @@ int cmd_encode(int argc, char **argv)
     srs_encode_report rep;
     if (srs_codec_encode_file(ctx, f, a.scheme, &a.eo, srs_sink_fd(&fs), &rep)) { rc = cli_error("encode", ctx); goto done; }
     if ((rc = cli_out_commit("encode", &o))) goto done;
-    if (!cli_g.quiet)
-        fprintf(stderr, "srstream encode: %llu vertices, q %.6g, %u/%u bit planes%s; %llu bytes "
-                        "(header %llu, base %llu, coefficients %llu) = %.4f bits/vertex\n",
+    cli_note(0, "encode", "%llu vertices, q %.6g, %u/%u bit planes%s; %llu bytes "
+                          "(header %llu, base %llu, coefficients %llu) = %.4f bits/vertex",
                 (unsigned long long)rep.vertices, rep.q, rep.planes_done, rep.planes,
                 rep.truncated ? " (budget reached)" : "", (unsigned long long)rep.total_bytes,
                 (unsigned long long)rep.header_bytes, (unsigned long long)rep.base_bytes,
                 (unsigned long long)rep.payload_bytes, 8.0 * (double)rep.total_bytes / (double)rep.vertices);
+    if (a.json)
+        rc = cli_json_summary("encode", a.in, a.out, fs.written,
+                              "\"vertices\": %llu, \"q\": %.17g, \"planes\": %u, \"planes_done\": %u, "
+                              "\"truncated\": %s, \"header_bytes\": %llu, \"base_bytes\": %llu, "
+                              "\"payload_bytes\": %llu, \"bits_per_vertex\": %.6f",
+                              (unsigned long long)rep.vertices, rep.q, rep.planes, rep.planes_done,
+                              rep.truncated ? "true" : "false", (unsigned long long)rep.header_bytes,
+                              (unsigned long long)rep.base_bytes, (unsigned long long)rep.payload_bytes,
+                              rep.vertices ? 8.0 * (double)rep.total_bytes / (double)rep.vertices : 0.0);
 done:
     cli_out_abort(&o);
     srs_file_close(f);

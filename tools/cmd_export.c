@@ -12,12 +12,14 @@ static const char export_help[] =
     "  --binary             binary little-endian PLY\n"
     "  --order canonical|original\n"
     "                       vertex order: file order (default, bounded memory) or\n"
-    "                       the order of the mesh given to import (O(V) memory)\n";
+    "                       the order of the mesh given to import (O(V) memory)\n"
+    "  --json               a JSON summary on stdout (needs -o FILE)\n";
 
 int cmd_export(int argc, char **argv)
 {
     const char *in = NULL, *out = NULL, *val;
     srs_export_opts opts = {UINT32_MAX, SRS_FMT_AUTO, 0, 0};
+    int json = 0;
     for (int i = 1; i < argc; i++) {
         int m;
         uint64_t u;
@@ -32,11 +34,14 @@ int cmd_export(int argc, char **argv)
             if (m < 0 || (strcmp(val, "original") && strcmp(val, "canonical"))) return cli_usage("export", "--order takes canonical or original");
             opts.original_order = !strcmp(val, "original");
         } else if (!strcmp(argv[i], "--binary")) opts.binary = 1;
+        else if (!strcmp(argv[i], "--json")) json = 1;
         else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("export", "unknown option '%s'", argv[i]);
         else if (!in) in = argv[i];
         else return cli_usage("export", "more than one input");
     }
     if (!in) return cli_usage("export", "no input file");
+    if (!out) return cli_usage("export", "no output given (-o FILE, or -o - for stdout)");
+    if (cli_json_check("export", json, out)) return CLI_USAGE;
     if (opts.format == SRS_FMT_AUTO && out && strcmp(out, "-")) opts.format = srs_mesh_format_from_name(out);
     if (opts.format == SRS_FMT_AUTO) return cli_usage("export", "say --format obj|ply|off");
     if (opts.binary && opts.format != SRS_FMT_PLY) return cli_usage("export", "--binary is for PLY only");
@@ -54,6 +59,11 @@ int cmd_export(int argc, char **argv)
     srs_fd_sink fs = {ctx, o.fd, 0};
     if (srs_export_mesh(ctx, f, &opts, srs_sink_fd(&fs))) { rc = cli_error("export", ctx); goto done; }
     rc = cli_out_commit("export", &o);
+    if (!rc) cli_note(1, "export", "level %u, %llu bytes", opts.level, (unsigned long long)fs.written);
+    if (!rc && json)
+        rc = cli_json_summary("export", in, out, fs.written, "\"level\": %u, \"format\": \"%s\", \"binary\": %s",
+                              opts.level, opts.format == SRS_FMT_PLY ? "ply" : opts.format == SRS_FMT_OFF ? "off" : "obj",
+                              opts.binary ? "true" : "false");
 done:
     cli_out_abort(&o);
     srs_file_close(f);

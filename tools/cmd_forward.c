@@ -48,6 +48,7 @@ double xf_now(void)
 
 void xf_report(const char *cmd, const srs_transform_report *rep, double seconds)
 {
+    cli_progress_end();
     fprintf(stderr, "srstream %s: %u levels, %llu vertices, %.3f s (%.2f M vertices/s)\n", cmd,
             rep->levels, (unsigned long long)rep->vertices, seconds,
             seconds > 0 ? (double)rep->vertices / seconds * 1e-6 : 0.0);
@@ -61,6 +62,15 @@ void xf_report(const char *cmd, const srs_transform_report *rep, double seconds)
             (double)rep->peak_ram / 1048576.0, (double)rep->peak_file / 1048576.0);
 }
 
+int xf_finish(const char *cmd, const char *in, const char *out, uint64_t bytes, int json,
+              const srs_transform_report *rep, double seconds)
+{
+    if (cli_g.verbose && !cli_g.quiet) xf_report(cmd, rep, seconds);
+    if (!json) return CLI_OK;
+    return cli_json_summary(cmd, in, out, bytes, "\"levels\": %u, \"vertices\": %llu, \"seconds\": %.3f",
+                            rep->levels, (unsigned long long)rep->vertices, seconds);
+}
+
 static const char forward_help[] =
     "usage: srstream forward IN.srm|- -o OUT.srw|- [options]\n"
     "Lifted Butterfly wavelet transform (classical scheme: Butterfly prediction,\n"
@@ -70,7 +80,8 @@ static const char forward_help[] =
     XF_COMMON_HELP
     "  --zstd[=L]           compress the output (zstd level L, default 3)\n"
     "  --scheme S           classical (default) or optimized: per-level L1-optimal\n"
-    "                       prediction weights and mean-preserving update (ANALYZE.md)\n";
+    "                       prediction weights and mean-preserving update (ANALYZE.md)\n"
+    "  --json               a JSON summary on stdout (needs -o FILE)\n";
 
 int xf_zstd_opt(const char *cmd, const char *a, int *level)
 {
@@ -89,9 +100,11 @@ int cmd_forward(int argc, char **argv)
     const char *in = NULL, *out = NULL, *val;
     xf_common com = {0, 0};
     srs_transform_opts opts = srs_transform_defaults();
+    int json = 0;
     for (int i = 1; i < argc; i++) {
         int m;
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(forward_help, stdout); return CLI_OK; }
+        if (!strcmp(argv[i], "--json")) { json = 1; continue; }
         if ((m = xf_common_opt("forward", argc, argv, &i, &com))) { if (m < 0) return -m; continue; }
         if ((m = xf_zstd_opt("forward", argv[i], &opts.zstd_level))) { if (m < 0) return -m; continue; }
         if ((m = cli_opt(argc, argv, &i, "--scheme", &val))) {
@@ -106,6 +119,8 @@ int cmd_forward(int argc, char **argv)
         else return cli_usage("forward", "more than one input");
     }
     if (!in) return cli_usage("forward", "no input file");
+    if (!out) return cli_usage("forward", "no output given (-o FILE, or -o - for stdout)");
+    if (cli_json_check("forward", json, out)) return CLI_USAGE;
     srs_ctx *ctx = xf_ctx(&com);
     if (!ctx) return cli_errorf("forward", "out of memory");
     srs_file *f = NULL;
@@ -121,7 +136,7 @@ int cmd_forward(int argc, char **argv)
     srs_fd_sink fs = {ctx, o.fd, 0};
     if (srs_transform_forward(ctx, f, srs_sink_fd(&fs), &opts, &rep)) { rc = cli_error("forward", ctx); goto done; }
     rc = cli_out_commit("forward", &o);
-    if (!rc && cli_g.verbose) xf_report("forward", &rep, xf_now() - t0);
+    if (!rc) rc = xf_finish("forward", in, out, fs.written, json, &rep, xf_now() - t0);
 done:
     cli_out_abort(&o);
     srs_file_close(f);

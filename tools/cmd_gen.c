@@ -6,7 +6,6 @@
 #include "meshio.h"
 
 #include <errno.h>
-#include <fcntl.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -47,7 +46,8 @@ static void gen_help(void)
            "  --threads N        threads evaluating positions [all CPUs]; the output\n"
            "                     does not depend on it\n"
            "  -o OUT             output file; '-' writes to stdout (not a terminal).\n"
-           "                     An existing file is kept unless the global -f is given.\n",
+           "                     An existing file is kept unless the global -f is given.\n"
+           "  --json             a JSON summary on stdout (needs -o FILE)\n",
            srs_gen_base_names());
 }
 
@@ -56,6 +56,7 @@ typedef struct {
     const char *base_arg;
     const char *out;
     int threads;
+    int json;
 } gen_opts;
 
 static int parse_uint(const char *opt, const char *val, uint64_t max, uint64_t *out)
@@ -122,6 +123,7 @@ static int parse_args(gen_opts *o, int argc, char **argv)
     o->base_arg = "octahedron";
     o->out = NULL;
     o->threads = 0;
+    o->json = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         int rc = CLI_OK;
@@ -132,6 +134,7 @@ static int parse_args(gen_opts *o, int argc, char **argv)
         if (!strcmp(a, "--f32")) o->p.scalar = 4;
         else if (!strcmp(a, "--f64")) o->p.scalar = 8;
         else if (!strcmp(a, "--detail")) o->p.detail = 1;
+        else if (!strcmp(a, "--json")) o->json = 1;
         else if (!strcmp(a, "--zstd")) o->p.zstd_level = 3;
         else if (!strncmp(a, "--zstd=", 7)) {
             char *end;
@@ -145,7 +148,7 @@ static int parse_args(gen_opts *o, int argc, char **argv)
     if (!o->out) return cli_usage(CMD, "no output given (-o OUT.srm, or -o - for stdout)");
     if (o->p.detail && o->p.refine != SRS_REFINE_BUTTERFLY)
         return cli_usage(CMD, "--detail needs --refine butterfly");
-    return CLI_OK;
+    return cli_json_check(CMD, o->json, o->out);
 }
 
 /* A base given as a file: its name has a mesh extension or a '/'. */
@@ -181,60 +184,37 @@ static int read_base_file(srs_ctx *ctx, const char *path, srs_flatmesh *fm)
     return CLI_OK;
 }
 
-/* Opens the output: stdout (refused when a terminal) or a new file (an
- * existing one only with -f). Returns the fd or -1 after printing why. */
-static int open_output(const char *out, int *created)
-{
-    *created = 0;
-    if (!strcmp(out, "-")) {
-        if (isatty(STDOUT_FILENO)) {
-            cli_errorf(CMD, "refusing to write a binary .srm to a terminal (use -o FILE or a pipe)");
-            return -1;
-        }
-        return STDOUT_FILENO;
-    }
-    int flags = O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | (cli_g.force ? 0 : O_EXCL);
-    int fd = open(out, flags, 0644);
-    if (fd < 0) {
-        if (errno == EEXIST) cli_errorf(CMD, "'%s' exists (use -f to overwrite)", out);
-        else cli_errorf(CMD, "cannot create '%s': %s", out, strerror(errno));
-        return -1;
-    }
-    *created = 1;
-    return fd;
-}
-
 static int run_gen(srs_ctx *ctx, gen_opts *o)
 {
     srs_gen *g = NULL;
     int rc = srs_gen_create(ctx, &o->p, &g);
     if (rc == SRS_E_ARG) return cli_usage(CMD, "%s", srs_ctx_message(ctx));
     if (rc) return cli_error(CMD, ctx);
-    int created, fd = open_output(o->out, &created);
-    if (fd < 0) {
+    cli_out out;
+    if ((rc = cli_out_open(CMD, o->out, 1, &out))) {
         srs_gen_free(g);
-        return CLI_FAIL;
+        return rc;
     }
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
-    srs_fd_sink fs = {ctx, fd, 0};
-    rc = srs_gen_write_to(g, srs_sink_fd(&fs));
-    if (created && close(fd) && !rc) rc = srs_fail(ctx, SRS_E_IO, "closing '%s' failed", o->out);
+    srs_fd_sink fs = {ctx, out.fd, 0};
+    rc = srs_gen_write_to(g, srs_sink_fd(&fs)) ? cli_error(CMD, ctx) : cli_out_commit(CMD, &out);
+    cli_out_abort(&out); /* never leave a partial file behind */
     clock_gettime(CLOCK_MONOTONIC, &t1);
-    if (rc) {
-        if (created) unlink(o->out); /* never leave a partial file behind */
-        srs_gen_free(g);
-        return cli_error(CMD, ctx);
-    }
-    if (cli_g.verbose) {
+    if (!rc) {
         const srs_basemesh *m = srs_gen_mesh(g);
         double secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
-        fprintf(stderr, "srstream gen: %u levels, %llu vertices, %llu triangles, %llu bytes in %.2f s\n",
-                o->p.levels, (unsigned long long)srs_level_vertex_count(m, o->p.levels),
-                (unsigned long long)m->nf << (2 * o->p.levels), (unsigned long long)fs.written, secs);
+        unsigned long long nv = (unsigned long long)srs_level_vertex_count(m, o->p.levels);
+        unsigned long long nf = (unsigned long long)m->nf << (2 * o->p.levels);
+        cli_note(1, CMD, "%u levels, %llu vertices, %llu triangles, %llu bytes in %.2f s", o->p.levels, nv, nf,
+                 (unsigned long long)fs.written, secs);
+        if (o->json)
+            rc = cli_json_summary(CMD, NULL, o->out, fs.written,
+                                  "\"levels\": %u, \"vertices\": %llu, \"triangles\": %llu, \"seconds\": %.3f",
+                                  o->p.levels, nv, nf, secs);
     }
     srs_gen_free(g);
-    return CLI_OK;
+    return rc;
 }
 
 int cmd_gen(int argc, char **argv)

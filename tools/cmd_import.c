@@ -12,13 +12,15 @@ static const char import_help[] =
     "  --levels N            keep only the N finest levels (default: all)\n"
     "  --f32 | --f64         stored precision (default f64)\n"
     "  --zstd[=L]            compress blocks with zstd level L (default 3)\n"
-    "  --no-orig-index       do not store the input vertex order\n";
+    "  --no-orig-index       do not store the input vertex order\n"
+    "  --json                a JSON summary on stdout (needs -o FILE)\n";
 
 int cmd_import(int argc, char **argv)
 {
     const char *in = NULL, *out = NULL, *val;
     srs_import_opts opts = {0, 8, 0, 0, 1};
     srs_mesh_format fmt = SRS_FMT_AUTO;
+    int json = 0;
     for (int i = 1; i < argc; i++) {
         int m;
         uint64_t u;
@@ -36,11 +38,15 @@ int cmd_import(int argc, char **argv)
             if (cli_parse_u64(argv[i] + 7, 0, &u) || u < 1 || u > 22) return cli_usage("import", "--zstd=L takes 1..22");
             opts.zstd_level = (int)u;
         } else if (!strcmp(argv[i], "--no-orig-index")) opts.keep_orig_index = 0;
+        else if (!strcmp(argv[i], "--json")) json = 1;
         else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("import", "unknown option '%s'", argv[i]);
         else if (!in) in = argv[i];
         else return cli_usage("import", "more than one input");
     }
     if (!in) return cli_usage("import", "no input mesh");
+    if (!out) return cli_usage("import", "no output given (-o FILE, or -o - for stdout)");
+    int rc = cli_json_check("import", json, out);
+    if (rc) return rc;
     if (fmt == SRS_FMT_AUTO && strcmp(in, "-")) fmt = srs_mesh_format_from_name(in);
 
     srs_ctx *ctx = cli_ctx();
@@ -51,7 +57,7 @@ int cmd_import(int argc, char **argv)
     memset(&mesh, 0, sizeof mesh);
     memset(&o, 0, sizeof o);
     o.fd = -1;
-    int rc = cli_buf_load("import", in, &buf);
+    rc = cli_buf_load("import", in, &buf);
     if (rc) { srs_ctx_free(ctx); return rc; }
     if (srs_mesh_parse(ctx, buf.data, buf.len, fmt, &mesh)) {
         rc = cli_error("import", ctx);
@@ -65,10 +71,13 @@ int cmd_import(int argc, char **argv)
         goto done;
     }
     if ((rc = cli_out_commit("import", &o))) goto done;
-    if (!cli_g.quiet)
-        fprintf(stderr, "srstream import: %llu vertices, %u levels, base %u vertices / %u faces%s%s\n",
-                (unsigned long long)rep.vertices, rep.levels, rep.nv0, rep.nf0,
-                rep.choice[0] ? "; " : "", rep.choice);
+    cli_note(0, "import", "%llu vertices, %u levels, base %u vertices / %u faces%s%s",
+             (unsigned long long)rep.vertices, rep.levels, rep.nv0, rep.nf0, rep.choice[0] ? "; " : "",
+             rep.choice);
+    if (json)
+        rc = cli_json_summary("import", in, out, fs.written,
+                              "\"vertices\": %llu, \"levels\": %u, \"base_vertices\": %u, \"base_faces\": %u",
+                              (unsigned long long)rep.vertices, rep.levels, rep.nv0, rep.nf0);
 done:
     cli_out_abort(&o);
     srs_flatmesh_free(ctx, &mesh);

@@ -10,16 +10,19 @@ static const char inverse_help[] =
     "  --f64                float64 records (default)\n"
     "  --f32                float32 records\n"
     XF_COMMON_HELP
-    "  --zstd[=L]           compress the output (zstd level L, default 3)\n";
+    "  --zstd[=L]           compress the output (zstd level L, default 3)\n"
+    "  --json               a JSON summary on stdout (needs -o FILE)\n";
 
 int cmd_inverse(int argc, char **argv)
 {
     const char *in = NULL, *out = NULL, *val;
     xf_common com = {0, 0};
     srs_transform_opts opts = srs_transform_defaults();
+    int json = 0;
     for (int i = 1; i < argc; i++) {
         int m;
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(inverse_help, stdout); return CLI_OK; }
+        if (!strcmp(argv[i], "--json")) { json = 1; continue; }
         if ((m = xf_common_opt("inverse", argc, argv, &i, &com))) { if (m < 0) return -m; continue; }
         if ((m = xf_zstd_opt("inverse", argv[i], &opts.zstd_level))) { if (m < 0) return -m; continue; }
         if (!strcmp(argv[i], "--f32")) opts.scalar = 4;
@@ -32,6 +35,8 @@ int cmd_inverse(int argc, char **argv)
         else return cli_usage("inverse", "more than one input");
     }
     if (!in) return cli_usage("inverse", "no input file");
+    if (!out) return cli_usage("inverse", "no output given (-o FILE, or -o - for stdout)");
+    if (cli_json_check("inverse", json, out)) return CLI_USAGE;
     srs_ctx *ctx = xf_ctx(&com);
     if (!ctx) return cli_errorf("inverse", "out of memory");
     srs_file *f = NULL;
@@ -48,7 +53,7 @@ int cmd_inverse(int argc, char **argv)
     srs_fd_sink fs = {ctx, o.fd, 0};
     if (srs_transform_inverse(ctx, f, srs_sink_fd(&fs), &opts, &rep)) { rc = cli_error("inverse", ctx); goto done; }
     rc = cli_out_commit("inverse", &o);
-    if (!rc && cli_g.verbose) xf_report("inverse", &rep, xf_now() - t0);
+    if (!rc) rc = xf_finish("inverse", in, out, fs.written, json, &rep, xf_now() - t0);
 done:
     cli_out_abort(&o);
     srs_file_close(f);

@@ -31,6 +31,10 @@ static const char rd_help[] =
     "  --samples N          distance samples per surface [10 x vertices, >= 10000]\n"
     "  -T, --threads N      worker threads [all CPUs]; results do not depend on it\n"
     "  --json               one JSON object on stdout instead of the table\n"
+    "  --csv FILE           also CSV rows to FILE ('-': stdout, instead of the\n"
+    "                       table): scheme,target_bpv,bpv,bytes,psnr,rms_rel,\n"
+    "                       hausdorff_rel,full (psnr empty when the prefix does\n"
+    "                       not decode; extra curves: label,,bpv,,psnr,,,)\n"
     "  --svg FILE           PSNR vs bpv plot, one curve per scheme (and extra)\n"
     "  --extra FILE.csv     more curves for the plot and the table: rows\n"
     "                       'label,bpv,psnr' (one curve per label; '#' comments\n"
@@ -44,7 +48,7 @@ typedef struct {
 } extra_curve;
 
 typedef struct {
-    const char *in, *svg, *title;
+    const char *in, *svg, *title, *csv;
     const char *extra_files[MAX_EXTRA];
     unsigned nextra_files;
     int json;
@@ -125,6 +129,9 @@ static int parse(int argc, char **argv, rd_args *a)
         } else if ((m = cli_opt(argc, argv, &i, "--scheme", &val))) {
             if (m < 0) return cli_usage(CMD, "--scheme needs a value");
             if ((rc = parse_scheme(val, &a->ro))) return rc;
+        } else if ((m = cli_opt(argc, argv, &i, "--csv", &val))) {
+            if (m < 0) return cli_usage(CMD, "--csv needs a file name");
+            a->csv = val;
         } else if ((m = cli_opt(argc, argv, &i, "--svg", &val))) {
             if (m < 0) return cli_usage(CMD, "--svg needs a file name");
             a->svg = val;
@@ -140,8 +147,8 @@ static int parse(int argc, char **argv, rd_args *a)
         else return cli_usage(CMD, "more than one input");
     }
     if (!a->in) return cli_usage(CMD, "no input file");
-    if (a->svg && !strcmp(a->svg, "-") && !a->json) return CLI_OK; /* the plot alone on stdout */
-    if (a->svg && !strcmp(a->svg, "-")) return cli_usage(CMD, "--svg - and --json both want stdout");
+    int n_stdout = (a->svg && !strcmp(a->svg, "-")) + (a->csv && !strcmp(a->csv, "-")) + a->json;
+    if (n_stdout > 1) return cli_usage(CMD, "only one of --json, --csv -, --svg - can use stdout");
     return CLI_OK;
 }
 
@@ -277,7 +284,10 @@ static void print_table(const rd_args *a, const srs_rd_result *r)
     for (unsigned k = 0; k < a->nextra; k++)
         for (size_t i = 0; i < a->extra[k].n; i++)
             printf("%-10s %8.4f %9s %10.2f\n", a->extra[k].label, a->extra[k].x[i], "-", a->extra[k].y[i]);
-    printf("\n* the whole stream (shorter than the target rate)\n");
+    int any_full = 0;
+    for (unsigned s = 0; s < r->nseries; s++)
+        for (size_t i = 0; i < r->nrates; i++) any_full |= r->series[s].points[i].full;
+    if (any_full) printf("\n* the whole stream (shorter than the target rate)\n");
 }
 
 static void json_string(const char *s)
@@ -349,7 +359,45 @@ static void print_json(const rd_args *a, const srs_rd_result *r)
     printf("]}\n");
 }
 
-static int write_svg(srs_ctx *ctx, const rd_args *a, const srs_rd_result *r)
+static void print_csv(FILE *out, const rd_args *a, const srs_rd_result *r)
+{
+    fprintf(out, "scheme,target_bpv,bpv,bytes,psnr,rms_rel,hausdorff_rel,full\n");
+    for (unsigned s = 0; s < r->nseries; s++)
+        for (size_t i = 0; i < r->nrates; i++) {
+            const srs_rd_point *p = &r->series[s].points[i];
+            fprintf(out, "%s,%.17g,%.17g,%llu,", srs_rd_scheme_name(r->series[s].scheme), p->target_bpv, p->bpv,
+                   (unsigned long long)p->bytes);
+            if (p->decoded && isinf(p->dist.psnr)) fprintf(out, "inf,0,0,%d\n", p->full);
+            else if (p->decoded)
+                fprintf(out, "%.17g,%.17g,%.17g,%d\n", p->dist.psnr, p->dist.rms / p->dist.diag,
+                       p->dist.hausdorff / p->dist.diag, p->full);
+            else fprintf(out, ",,,%d\n", p->full);
+        }
+    for (unsigned k = 0; k < a->nextra; k++)
+        for (size_t i = 0; i < a->extra[k].n; i++)
+            fprintf(out, "%s,,%.17g,,%.17g,,,\n", a->extra[k].label, a->extra[k].x[i], a->extra[k].y[i]);
+}
+
+/* Outputs are opened before the sweep, so that an existing file (without
+ * -f) or an unwritable directory fails at once, not after minutes of work. */
+static int write_csv(const rd_args *a, const srs_rd_result *r, cli_out *o)
+{
+    if (o->is_stdout) {
+        print_csv(stdout, a, r);
+        return fflush(stdout) ? cli_errorf(CMD, "cannot write the output") : CLI_OK;
+    }
+    int rc = CLI_OK, fd = dup(o->fd);
+    FILE *f = fd >= 0 ? fdopen(fd, "w") : NULL;
+    if (!f) {
+        if (fd >= 0) close(fd);
+        return cli_errorf(CMD, "%s: cannot write", a->csv);
+    }
+    print_csv(f, a, r);
+    if (fclose(f) != 0) rc = cli_errorf(CMD, "%s: cannot write", a->csv);
+    return rc ? rc : cli_out_commit(CMD, o);
+}
+
+static int write_svg(srs_ctx *ctx, const rd_args *a, const srs_rd_result *r, cli_out *o)
 {
     double x[SRS_RD_MAX_SCHEMES][SRS_RD_MAX_RATES], y[SRS_RD_MAX_SCHEMES][SRS_RD_MAX_RATES];
     char labels[SRS_RD_MAX_SCHEMES][48], title[512];
@@ -370,35 +418,42 @@ static int write_svg(srs_ctx *ctx, const rd_args *a, const srs_rd_result *r)
              (unsigned long long)r->vertices);
     srs_svg_plot p = {a->title ? a->title : title, "rate (bits per vertex of the full-resolution mesh)",
                       "PSNR (dB) = 20 log10(bbox diagonal / RMS)", 0, 0, 1, 0};
-    cli_out o;
-    memset(&o, 0, sizeof o);
-    o.fd = -1;
-    int rc = cli_out_open(CMD, a->svg, 0, &o);
+    srs_fd_sink fs = {ctx, o->fd, 0};
+    if (srs_svg_write(ctx, &p, s, ns, srs_sink_fd(&fs))) return cli_error(CMD, ctx);
+    return cli_out_commit(CMD, o);
+}
+
+static int sweep_and_print(srs_ctx *ctx, rd_args *a, cli_out *csv_o, cli_out *svg_o)
+{
+    srs_file *f = NULL;
+    srs_rd_result r;
+    int rc = cli_file_open(CMD, ctx, a->in, &f);
     if (rc) return rc;
-    srs_fd_sink fs = {ctx, o.fd, 0};
-    if (srs_svg_write(ctx, &p, s, ns, srs_sink_fd(&fs))) rc = cli_error(CMD, ctx);
-    if (!rc) rc = cli_out_commit(CMD, &o);
-    cli_out_abort(&o);
+    if (srs_rd_sweep(ctx, f, &a->ro, &r)) rc = cli_error(CMD, ctx);
+    srs_file_close(f);
+    if (rc) return rc;
+    if (a->json) print_json(a, &r);
+    else if (!csv_o->is_stdout && !svg_o->is_stdout) print_table(a, &r);
+    if (fflush(stdout) != 0) rc = cli_errorf(CMD, "cannot write the output");
+    if (!rc && a->csv) rc = write_csv(a, &r, csv_o);
+    if (!rc && a->svg) rc = write_svg(ctx, a, &r, svg_o);
+    srs_rd_result_free(ctx, &r);
     return rc;
 }
 
 static int run(srs_ctx *ctx, rd_args *a)
 {
-    srs_file *f = NULL;
-    srs_rd_result r;
+    cli_out csv_o, svg_o;
+    memset(&csv_o, 0, sizeof csv_o);
+    memset(&svg_o, 0, sizeof svg_o);
+    csv_o.fd = svg_o.fd = -1;
     int rc = CLI_OK;
     for (unsigned k = 0; k < a->nextra_files && !rc; k++) rc = load_extra(a, a->extra_files[k]);
-    if (rc) return rc;
-    if ((rc = cli_file_open(CMD, ctx, a->in, &f))) return rc;
-    if (srs_rd_sweep(ctx, f, &a->ro, &r)) rc = cli_error(CMD, ctx);
-    srs_file_close(f);
-    if (rc) return rc;
-    int svg_stdout = a->svg && !strcmp(a->svg, "-");
-    if (a->json) print_json(a, &r);
-    else if (!svg_stdout) print_table(a, &r);
-    if (fflush(stdout) != 0) rc = cli_errorf(CMD, "cannot write the output");
-    if (!rc && a->svg) rc = write_svg(ctx, a, &r);
-    srs_rd_result_free(ctx, &r);
+    if (!rc && a->csv) rc = cli_out_open(CMD, a->csv, 0, &csv_o);
+    if (!rc && a->svg) rc = cli_out_open(CMD, a->svg, 0, &svg_o);
+    if (!rc) rc = sweep_and_print(ctx, a, &csv_o, &svg_o);
+    cli_out_abort(&csv_o);
+    cli_out_abort(&svg_o);
     return rc;
 }
 

@@ -22,6 +22,10 @@ int xf_zstd_opt(const char *cmd, const char *arg, int *level);
 srs_ctx *xf_ctx(const xf_common *c);
 /* Prints the run's figures to stderr (for -v). */
 void xf_report(const char *cmd, const srs_transform_report *rep, double seconds);
+/* After a successful run: the -v report, and the --json summary of an
+ * output file when json is set. Returns CLI_OK or CLI_FAIL. */
+int xf_finish(const char *cmd, const char *in, const char *out, uint64_t bytes, int json,
+              const srs_transform_report *rep, double seconds);
 /* Monotonic seconds. */
 double xf_now(void);
 

@@ -22,6 +22,7 @@ int cmd_inverse(int argc, char **argv);
 int cmd_dump(int argc, char **argv);
 int cmd_encode(int argc, char **argv);
 int cmd_decode(int argc, char **argv);
+int cmd_rd(int argc, char **argv);
 
 static const cli_command commands[] = {
     {"import", cmd_import, "flat OBJ/PLY/OFF mesh -> .srm (recovers the levels)"},
@@ -35,6 +36,7 @@ static const cli_command commands[] = {
     {"encode", cmd_encode, "progressive zerotree coding: .srm/.srw -> .srz"},
     {"decode", cmd_decode, "any prefix of a .srz -> mesh (.srm/.obj/.ply/.off)"},
     {"dist", cmd_dist, "surface distance (RMS, mean, Hausdorff) and PSNR of two meshes"},
+    {"rd", cmd_rd, "rate-distortion sweep: bpv vs PSNR/Hausdorff per scheme, table/JSON/SVG"},
 };
 static const size_t n_commands = sizeof commands / sizeof commands[0];
 
@@ -47,16 +49,27 @@ static void print_help(FILE *out)
             SRS_VERSION_STRING);
     for (size_t i = 0; i < n_commands; i++)
         fprintf(out, "  %-10s %s\n", commands[i].name, commands[i].summary);
-    fprintf(out, "\nglobal options:\n"
-                 "  -q          quiet: errors only\n"
-                 "  -v          verbose\n"
-                 "  -f          overwrite existing output files\n"
-                 "  --version   print the version\n"
-                 "\nexit codes: 0 success, 1 failure (data or I/O), 2 usage error\n");
+    fprintf(out, "\nglobal options (before or after COMMAND):\n"
+                 "  -q, --quiet     errors only on stderr (results on stdout stay)\n"
+                 "  -v, --verbose   the commands' reports (timings, per-level figures) on stderr\n"
+                 "  -f, --force     overwrite existing output files\n"
+                 "  --progress      a progress line on stderr, even when it is not a terminal\n"
+                 "  --no-progress   no progress line (default: shown when stderr is a\n"
+                 "                  terminal, unless -q)\n"
+                 "  --version       print the version\n"
+                 "\nfiles: '-' is stdin or stdout; outputs are written to a temporary file next\n"
+                 "to the target and renamed into place, so a failure or Ctrl-C leaves no\n"
+                 "partial file; binary data is never written to a terminal. Commands that\n"
+                 "print results or write files take --json (one JSON object on stdout).\n"
+                 "Temporary files for spooled input and working arrays go to $TMPDIR (/tmp).\n"
+                 "\nexit status: 0 success, 1 failure (bad data, I/O error, existing output\n"
+                 "without -f), 2 usage error (unknown option, bad value, binary output to a\n"
+                 "terminal), 128+N killed by signal N (130 after Ctrl-C)\n");
 }
 
 int cli_error(const char *cmd, srs_ctx *ctx)
 {
+    cli_progress_end();
     int code = ctx ? srs_ctx_error(ctx) : SRS_E_NOMEM;
     const char *msg = ctx ? srs_ctx_message(ctx) : "";
     fprintf(stderr, "srstream %s: %s%s%s\n", cmd, msg[0] ? msg : srs_error_string(code),
@@ -67,6 +80,7 @@ int cli_error(const char *cmd, srs_ctx *ctx)
 int cli_errorf(const char *cmd, const char *fmt, ...)
 {
     va_list ap;
+    cli_progress_end();
     fprintf(stderr, "srstream %s: ", cmd);
     va_start(ap, fmt);
     vfprintf(stderr, fmt, ap);
@@ -78,6 +92,7 @@ int cli_errorf(const char *cmd, const char *fmt, ...)
 int cli_usage(const char *cmd, const char *fmt, ...)
 {
     va_list ap;
+    cli_progress_end();
     fprintf(stderr, "srstream %s: ", cmd);
     va_start(ap, fmt);
     vfprintf(stderr, fmt, ap);
@@ -125,24 +140,58 @@ int cli_opt(int argc, char **argv, int *i, const char *name, const char **val)
 
 srs_ctx *cli_ctx(void)
 {
-    return srs_ctx_create(NULL);
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    if (ctx && cli_progress_enabled()) srs_ctx_set_progress(ctx, cli_progress_cb, NULL);
+    return ctx;
+}
+
+/* Sets the global option a names; 0 if it is not one. */
+static int global_opt(const char *a)
+{
+    if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) cli_g.quiet = 1;
+    else if (!strcmp(a, "-v") || !strcmp(a, "--verbose")) cli_g.verbose = 1;
+    else if (!strcmp(a, "-f") || !strcmp(a, "--force")) cli_g.force = 1;
+    else if (!strcmp(a, "--progress")) cli_g.progress = 1;
+    else if (!strcmp(a, "--no-progress")) cli_g.progress = 0;
+    else return 0;
+    return 1;
+}
+
+/* Takes the global options out of a command's arguments (not after "--",
+ * nor the value of -o), so that `srstream gen -f -o x.srm` works; returns
+ * the new argc. */
+static int strip_globals(int argc, char **argv)
+{
+    int n = 1, rest = 0;
+    for (int k = 1; k < argc; k++) {
+        if (!rest && !strcmp(argv[k], "--")) rest = 1;
+        else if (!rest && !strcmp(argv[k - 1], "-o")) { /* a value */ }
+        else if (!rest && global_opt(argv[k])) continue;
+        argv[n++] = argv[k];
+    }
+    argv[n] = NULL;
+    return n;
 }
 
 int main(int argc, char **argv)
 {
     int i = 1;
+    cli_g.progress = -1;
     for (; i < argc && argv[i][0] == '-' && argv[i][1]; i++) {
         const char *a = argv[i];
-        if (!strcmp(a, "-q")) cli_g.quiet = 1;
-        else if (!strcmp(a, "-v")) cli_g.verbose = 1;
-        else if (!strcmp(a, "-f")) cli_g.force = 1;
+        if (global_opt(a)) continue;
         else if (!strcmp(a, "--version")) { printf("srstream %s\n", SRS_VERSION_STRING); return 0; }
         else if (!strcmp(a, "-h") || !strcmp(a, "--help")) { print_help(stdout); return 0; }
         else { fprintf(stderr, "srstream: unknown option '%s'\n", a); print_help(stderr); return CLI_USAGE; }
     }
     if (i >= argc) { print_help(stderr); return CLI_USAGE; }
     for (size_t c = 0; c < n_commands; c++)
-        if (!strcmp(argv[i], commands[c].name)) return commands[c].run(argc - i, argv + i);
+        if (!strcmp(argv[i], commands[c].name)) {
+            cli_g.cmd = commands[c].name;
+            int rc = commands[c].run(strip_globals(argc - i, argv + i), argv + i);
+            cli_progress_end();
+            return rc;
+        }
     fprintf(stderr, "srstream: unknown command '%s' (see 'srstream --help')\n", argv[i]);
     return CLI_USAGE;
 }

@@ -1,0 +1,339 @@
+/*
+ * test_perf.c -- the fast paths of the transform give bitwise the results of
+ * the straightforward code they replace: srs_frame_compute against the
+ * reference computation of frame.h (kept here verbatim), on random,
+ * degenerate, near-threshold and extreme-magnitude inputs; the file-order
+ * iterator of butterfly.h (srs_odd_iter) against srs_porder + srs_gp_id,
+ * and its row-arithmetic stencils against srs_butterfly_stencil,
+ * srs_lift_parent_edge and srs_optimize_stencil on every odd vertex.
+ */
+#include "frame.h"
+#include "lift.h"
+#include "optimize.h"
+#include "testutil.h"
+#include "topo_meshes.h"
+
+#include <float.h>
+#include <stdint.h>
+
+/* ---- the reference frame: frame.c before its fast path, unchanged ------- */
+#define REF_TOL 1e-12
+
+static void ref_cross(const double a[3], const double b[3], double o[3])
+{
+    o[0] = a[1] * b[2] - a[2] * b[1];
+    o[1] = a[2] * b[0] - a[0] * b[2];
+    o[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static double ref_dot(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static double ref_norm(const double a[3]) { return sqrt(ref_dot(a, a)); }
+
+static void ref_sub(const double a[3], const double b[3], double o[3])
+{
+    for (int i = 0; i < 3; i++) o[i] = a[i] - b[i];
+}
+
+static void ref_divide(double v[3], double s)
+{
+    for (int i = 0; i < 3; i++) v[i] /= s;
+}
+
+/* Unit coordinate axis least aligned with v (smallest |v_i|, lowest i on ties). */
+static void ref_least_axis(const double v[3], double ax[3])
+{
+    int k = 0;
+    for (int i = 1; i < 3; i++)
+        if (fabs(v[i]) < fabs(v[k])) k = i;
+    ax[0] = ax[1] = ax[2] = 0;
+    ax[k] = 1;
+}
+
+/* v minus its component along unit u, twice: the second pass removes what
+ * rounding left of the first, so that |u.v| ends at the 1e-17 level. */
+static void ref_orthogonalise(double v[3], const double u[3])
+{
+    for (int pass = 0; pass < 2; pass++) {
+        double d = ref_dot(v, u);
+        for (int i = 0; i < 3; i++) v[i] -= d * u[i];
+    }
+}
+
+/* n when the area-weighted sum vanished: the larger face's normal if it is
+ * not degenerate itself, else a direction orthogonal to the edge, else z. */
+static void ref_normal_fallback(const double e[3], double elen, const double n0[3], double s0,
+                            const double n1[3], double s1, double n[3])
+{
+    double l0 = ref_norm(n0), l1 = ref_norm(n1);
+    const double *big = l1 > l0 ? n1 : n0;
+    double lb = l1 > l0 ? l1 : l0, sb = l1 > l0 ? s1 : s0;
+    if (lb > REF_TOL * sb) {
+        for (int i = 0; i < 3; i++) n[i] = big[i] / lb;
+        return;
+    }
+    if (elen > 0) {
+        double ax[3];
+        ref_least_axis(e, ax);
+        ref_cross(e, ax, n);
+        ref_divide(n, ref_norm(n));
+        return;
+    }
+    n[0] = n[1] = 0;
+    n[2] = 1;
+}
+
+static int ref_frame_compute(const double a0[3], const double a1[3], const double b0[3],
+                      const double *b1, srs_frame *fr)
+{
+    int code = SRS_FRAME_REGULAR;
+    double e[3], x0[3], x1[3] = {0, 0, 0}, n0[3], n1[3] = {0, 0, 0}, n[3];
+    ref_sub(a1, a0, e);
+    ref_sub(b0, a0, x0);
+    if (b1) ref_sub(b1, a1, x1);
+    /* an exact power-of-two scaling to components in [-1, 1]: the frame is
+     * scale-invariant, and squares can neither overflow nor underflow */
+    double big = 0;
+    for (int i = 0; i < 3; i++) big = fmax(big, fmax(fabs(e[i]), fmax(fabs(x0[i]), fabs(x1[i]))));
+    if (!isfinite(big)) {  /* NaN or inf coordinates: a valid frame anyway */
+        const srs_frame z = {{0, 1, 0}, {-1, 0, 0}, {0, 0, 1}};
+        *fr = z;
+        return SRS_FRAME_NORMAL_FALLBACK | SRS_FRAME_TANGENT_FALLBACK;
+    }
+    if (big > 0) {
+        int ex;
+        frexp(big, &ex);
+        /* multiplying by 2^-ex rounds exactly as ldexp does (both are
+         * correctly rounded) and is much cheaper; ldexp only where 2^-ex
+         * itself would not be representable */
+        if (ex > -1000 && ex < 1000) {
+            double s = ldexp(1.0, -ex);
+            for (int i = 0; i < 3; i++) {
+                e[i] *= s;
+                x0[i] *= s;
+                x1[i] *= s;
+            }
+        } else {
+            for (int i = 0; i < 3; i++) {
+                e[i] = ldexp(e[i], -ex);
+                x0[i] = ldexp(x0[i], -ex);
+                x1[i] = ldexp(x1[i], -ex);
+            }
+        }
+    }
+    ref_cross(e, x0, n0);
+    double elen = ref_norm(e), s0 = elen * ref_norm(x0), s1 = 0;
+    if (b1) {
+        double f[3] = {-e[0], -e[1], -e[2]};
+        ref_cross(f, x1, n1);
+        s1 = elen * ref_norm(x1);
+    }
+    for (int i = 0; i < 3; i++) n[i] = n0[i] + n1[i];
+    /* |n0| <= s0 and |n1| <= s1: relative to the largest area they could have */
+    double ln = ref_norm(n);
+    if (ln > REF_TOL * (s0 + s1) && ln > 0) {
+        ref_divide(n, ln);
+    } else {
+        ref_normal_fallback(e, elen, n0, s0, n1, s1, n);
+        code |= SRS_FRAME_NORMAL_FALLBACK;
+    }
+    double t[3] = {e[0], e[1], e[2]};
+    ref_orthogonalise(t, n);
+    double lt = ref_norm(t);
+    if (!(lt > REF_TOL * elen) || elen == 0) {
+        double ax[3];
+        ref_least_axis(n, ax);
+        ref_cross(n, ax, t);
+        ref_orthogonalise(t, n);
+        lt = ref_norm(t);
+        code |= SRS_FRAME_TANGENT_FALLBACK;
+    }
+    ref_divide(t, lt);
+    for (int i = 0; i < 3; i++) {
+        fr->n[i] = n[i];
+        fr->t1[i] = t[i];
+    }
+    ref_cross(fr->n, fr->t1, fr->t2);
+    ref_divide(fr->t2, ref_norm(fr->t2));
+    return code;
+}
+
+/* ---- inputs -------------------------------------------------------------- */
+
+static uint64_t rs = 987654321;
+static uint64_t rnd64(void)
+{
+    uint64_t z = (rs += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+static double urand(void) { return (double)(rnd64() >> 11) / 4503599627370496.0 - 1; }
+
+/* Points of many kinds: random, degenerate (coincident, collinear, folded),
+ * tiny perturbations of degenerate ones (near the 1e-12 thresholds), huge
+ * and tiny magnitudes, and non-finite values. */
+static void make_case(int kind, double p[4][3], int *has_b1)
+{
+    double sc = ldexp(1.0, (int)(rnd64() % 40) - 20);
+    for (int k = 0; k < 4; k++)
+        for (int i = 0; i < 3; i++) p[k][i] = sc * urand();
+    *has_b1 = kind % 5 != 0;
+    double s = urand(), eps = ldexp(urand(), -(int)(rnd64() % 60));
+    switch (kind % 11) {
+    case 1: for (int i = 0; i < 3; i++) p[2][i] = p[0][i] + s * (p[1][i] - p[0][i]) + eps * sc; break;
+    case 2: for (int i = 0; i < 3; i++) p[3][i] = p[2][i] + eps * sc * (i == 1); break;
+    case 3: for (int i = 0; i < 3; i++) p[1][i] = p[0][i] + eps * sc * (i == 2); break;
+    case 4: for (int i = 0; i < 3; i++) p[1][i] = p[2][i] = p[3][i] = p[0][i]; break;
+    case 5: for (int i = 0; i < 3; i++) p[2][i] = p[0][i], p[3][i] = p[1][i] + eps * sc; break;
+    case 6: { /* extreme magnitudes */
+        static const int ex[] = {-1074, -1060, -1022, -1000, -990, 990, 1000, 1020, 1023};
+        int x = ex[rnd64() % 9];
+        for (int k = 0; k < 4; k++)
+            for (int i = 0; i < 3; i++) p[k][i] = ldexp(urand(), x);
+        break;
+    }
+    case 7: p[rnd64() % 4][rnd64() % 3] = (rnd64() & 1) ? NAN : -INFINITY; break;
+    case 8: for (int i = 0; i < 3; i++) p[1][i] = p[0][i] + ldexp(urand(), -45) * sc; break;
+    case 9: for (int i = 0; i < 3; i++) p[0][i] = 1e300 * (i + 1), p[1][i] = -1e300; break;
+    default: break;
+    }
+}
+
+static void test_frame_bitwise(void)
+{
+    long diff = 0, fallbacks = 0, n = 400000;
+    for (long it = 0; it < n; it++) {
+        double p[4][3];
+        int hb;
+        make_case((int)(it % 55), p, &hb);
+        srs_frame f, g;
+        memset(&f, 0x5a, sizeof f);
+        memset(&g, 0x5a, sizeof g);
+        int cf = srs_frame_compute(p[0], p[1], p[2], hb ? p[3] : NULL, &f);
+        int cg = ref_frame_compute(p[0], p[1], p[2], hb ? p[3] : NULL, &g);
+        fallbacks += cg != 0;
+        if (cf != cg || memcmp(&f, &g, sizeof f)) {
+            if (!diff) printf("  first difference at case %ld (kind %ld)\n", it, it % 55);
+            diff++;
+        }
+    }
+    printf("  %ld frames, %ld with fallbacks, %ld differences\n", n, fallbacks, diff);
+    CHECK(diff == 0);
+    CHECK(fallbacks > n / 20); /* the degenerate kinds were exercised */
+}
+
+/* ---- the odd-vertex iterator ----------------------------------------------- */
+
+static uint32_t bipyramid(uint32_t *fv, uint32_t *nv, uint32_t K)
+{
+    for (uint32_t i = 0; i < K; i++) {
+        uint32_t a = i, b = (i + 1) % K;
+        uint32_t t[6] = {a, b, K, b, a, K + 1};
+        memcpy(fv + 6 * i, t, sizeof t);
+    }
+    *nv = K + 2;
+    return 2 * K;
+}
+
+static int mk(srs_ctx *ctx, int which, srs_basemesh *m, const char **name)
+{
+    static uint32_t fv[3 * TM_MAX_F];
+    static const char *names[] = {"tetra", "octa", "icosa", "torus", "genus2", "disk2", "fan7",
+                                  "strip", "cylinder", "bipyr11", NULL};
+    uint32_t nv = 0, nf = 0;
+    if (!names[which]) return 1;
+    *name = names[which];
+    switch (which) {
+    case 0: nf = tm_tetra(fv, &nv); break;
+    case 1: nf = tm_octa(fv, &nv); break;
+    case 2: nf = tm_icosa(fv, &nv); break;
+    case 3: nf = tm_torus(fv, &nv, 4, 4); break;
+    case 4: nf = tm_genus2(fv, &nv); break;
+    case 5: nf = tm_disk2(fv, &nv, 5); break;
+    case 6: nf = tm_fan(fv, &nv, 7); break;
+    case 7: nf = tm_strip(fv, &nv, 3); break;
+    case 8: nf = tm_cylinder(fv, &nv, 2, 5); break;
+    default: nf = bipyramid(fv, &nv, 11); break;
+    }
+    return srs_basemesh_build(ctx, nv, nf, fv, NULL, m) ? -1 : 0;
+}
+
+static void test_odd_iter(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    uint64_t fast_total = 0, all_total = 0;
+    srs_basemesh m;
+    const char *name;
+    for (int mi = 0; mk(ctx, mi, &m, &name) != 1; mi++) {
+        srs_bfly_ws *ws = srs_bfly_ws_create(ctx, &m);
+        CHECK(ws != NULL);
+        for (unsigned j = 1; j <= 6 && ws; j++) {
+            uint64_t bad = 0, fast = 0, slow_opt = 0, count = 0;
+            for (uint32_t f = 0; f < m.nf; f++) {
+                srs_porder po;
+                srs_odd_iter it[2];
+                srs_porder_init(&po, &m, j, f);
+                srs_odd_iter_init(&it[0], &m, j, f, 1);
+                srs_odd_iter_init(&it[1], &m, j, f, 0);
+                srs_gp gp[37];
+                srs_odd_rec r[2][37];
+                size_t got;
+                /* odd chunk sizes: chunks end anywhere in a row */
+                while ((got = srs_porder_next(&po, gp, 37)) > 0) {
+                    for (int s = 0; s < 2; s++)
+                        if (srs_odd_iter_next(&it[s], r[s], got) != got) bad++;
+                    for (size_t i = 0; i < got; i++, count++) {
+                        const srs_odd_rec *q = &r[0][i];
+                        uint64_t id = srs_gp_id(&m, j, gp[i]);
+                        for (int s = 0; s < 2; s++)
+                            if (memcmp(&r[s][i].gp, &gp[i], sizeof gp[i]) || r[s][i].id != id)
+                                bad++;
+                        if (r[1][i].fast) bad++;
+                        srs_stencil st;
+                        uint64_t pe[4], po8[8];
+                        if (srs_butterfly_stencil(&m, j, gp[i], ws, &st) ||
+                            srs_lift_parent_edge(&m, j, gp[i], ws, pe)) {
+                            bad++;
+                            continue;
+                        }
+                        int opt = srs_optimize_stencil(&m, j, gp[i], ws, po8);
+                        if (!q->fast) {
+                            slow_opt += opt == 1;
+                            continue;
+                        }
+                        fast++;
+                        if (!st.optimizable || opt != 1 || memcmp(q->pt, st.pt, sizeof st.pt) ||
+                            memcmp(q->pt, pe, sizeof pe) || memcmp(q->pt, po8, sizeof po8))
+                            bad++;
+                    }
+                }
+                for (int s = 0; s < 2; s++)
+                    if (srs_odd_iter_next(&it[s], r[s], 37) != 0) bad++;
+            }
+            CHECK_MSG(bad == 0, "%s level %u: %llu differences", name, j, (unsigned long long)bad);
+            CHECK(count == srs_level_new_count(&m, j));
+            /* the fast path covers all but the patch borders at fine levels */
+            if (j == 6) CHECK_MSG(fast > count / 2, "%s: %llu fast of %llu", name,
+                                  (unsigned long long)fast, (unsigned long long)count);
+            fast_total += fast;
+            all_total += count;
+            (void)slow_opt;
+        }
+        srs_bfly_ws_free(ctx, ws);
+        srs_basemesh_free(ctx, &m);
+    }
+    printf("  %llu odd vertices, %llu by row arithmetic\n", (unsigned long long)all_total,
+           (unsigned long long)fast_total);
+    srs_ctx_free(ctx);
+}
+
+int main(void)
+{
+    RUN(test_frame_bitwise);
+    RUN(test_odd_iter);
+    return test_summary();
+}
