@@ -63,7 +63,11 @@ $(FUZZ_BIN): $(FUZZ_B)/fuzz_%: fuzz/fuzz_%.c fuzz/fuzz.h $(FUZZ_UTIL_OBJ) $(FUZZ
 	    -o $@ $< $(FUZZ_UTIL_OBJ) $(FUZZ_B)/libsrstream.a $(LDLIBS_ALL)
 
 .PHONY: fuzz fuzz-build
-fuzz-build: $(FUZZ_BIN)
+# clang and its libFuzzer runtime come from Debian, installed like the rest.
+fuzz-deps:
+	@tools/install-deps.sh /usr/bin/clang:clang /usr/lib/llvm-14/lib/clang/14.0.6/lib/linux/libclang_rt.fuzzer-x86_64.a:libclang-rt-14-dev
+
+fuzz-build: fuzz-deps $(FUZZ_BIN)
 
 fuzz: fuzz-build
 	@fuzz/run-fuzz.sh $(FUZZ_B) $(FUZZ_SECONDS) $(FUZZ_TARGETS)

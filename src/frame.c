@@ -6,6 +6,10 @@
 #include <stdint.h>
 #include <string.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 /* Relative size under which a normal or a projected edge counts as zero. */
 #define FRAME_TOL 1e-12
 
@@ -258,4 +262,142 @@ int srs_frame_compute(const double a0[3], const double a1[3], const double b0[3]
     fr->t1[0] = tx, fr->t1[1] = ty, fr->t1[2] = tz;
     fr->t2[0] = ux / lu, fr->t2[1] = uy / lu, fr->t2[2] = uz / lu;
     return code;
+}
+
+/* ---- batches: two frames per pass ----------------------------------------- */
+
+#if defined(__SSE2__)
+typedef __m128d v2;
+
+static inline v2 v2_cross_x(v2 ay, v2 az, v2 by, v2 bz)
+{
+    return _mm_sub_pd(_mm_mul_pd(ay, bz), _mm_mul_pd(az, by));
+}
+
+static inline v2 v2_dot(v2 ax, v2 ay, v2 az, v2 bx, v2 by, v2 bz)
+{
+    return _mm_add_pd(_mm_add_pd(_mm_mul_pd(ax, bx), _mm_mul_pd(ay, by)), _mm_mul_pd(az, bz));
+}
+
+static inline v2 v2_load(const double *x, const double *y, int c)
+{
+    return _mm_set_pd(y[c], x[c]); /* lane 0: x, lane 1: y */
+}
+
+/* 2^-xp for a lane's big, or 0 where srs_frame_compute's fast path does
+ * not apply (then the pair goes through it one by one). */
+static double fast_scale(double big)
+{
+    uint64_t bits;
+    memcpy(&bits, &big, sizeof bits);
+    int xp = (int)(bits >> 52) - 1022;
+    if (!(big >= DBL_MIN) || xp <= -1000 || xp >= 1000) return 0;
+    uint64_t sbits = (uint64_t)(1023 - xp) << 52;
+    double s;
+    memcpy(&s, &sbits, sizeof s);
+    return s;
+}
+
+/*
+ * The fast path of srs_frame_compute for two interior-edge frames at once,
+ * lane by lane the same IEEE operations in the same order (so bitwise the
+ * same frames); two independent dependency chains of square roots and
+ * divisions overlap. Returns 0 when either frame needs anything but the
+ * fast path.
+ */
+static int frame_pair(const double *const a0[2], const double *const a1[2],
+                      const double *const b0[2], const double *const b1[2], srs_frame fr[2])
+{
+    const v2 sign = _mm_set1_pd(-0.0);
+    v2 e[3], p[3], q[3];
+    for (int c = 0; c < 3; c++) {
+        e[c] = _mm_sub_pd(v2_load(a1[0], a1[1], c), v2_load(a0[0], a0[1], c));
+        p[c] = _mm_sub_pd(v2_load(b0[0], b0[1], c), v2_load(a0[0], a0[1], c));
+        q[c] = _mm_sub_pd(v2_load(b1[0], b1[1], c), v2_load(a1[0], a1[1], c));
+    }
+    v2 fin = _mm_setzero_pd(), big = _mm_setzero_pd();
+    for (int c = 0; c < 3; c++) {
+        v2 ae = _mm_andnot_pd(sign, e[c]), ap = _mm_andnot_pd(sign, p[c]),
+           aq = _mm_andnot_pd(sign, q[c]);
+        fin = _mm_add_pd(fin, _mm_add_pd(_mm_add_pd(ae, ap), aq));
+        big = _mm_max_pd(big, _mm_max_pd(ae, _mm_max_pd(ap, aq)));
+    }
+    double fb[2], bb[2];
+    _mm_storeu_pd(fb, _mm_sub_pd(fin, fin));
+    _mm_storeu_pd(bb, big);
+    if (fb[0] != 0 || fb[1] != 0) return 0;
+    double s0 = fast_scale(bb[0]), s1 = fast_scale(bb[1]);
+    if (s0 == 0 || s1 == 0) return 0;
+    v2 s = _mm_set_pd(s1, s0);
+    for (int c = 0; c < 3; c++) {
+        e[c] = _mm_mul_pd(e[c], s);
+        p[c] = _mm_mul_pd(p[c], s);
+        q[c] = _mm_mul_pd(q[c], s);
+    }
+    v2 f[3] = {_mm_xor_pd(e[0], sign), _mm_xor_pd(e[1], sign), _mm_xor_pd(e[2], sign)};
+    v2 n[3];
+    n[0] = _mm_add_pd(v2_cross_x(e[1], e[2], p[1], p[2]), v2_cross_x(f[1], f[2], q[1], q[2]));
+    n[1] = _mm_add_pd(v2_cross_x(e[2], e[0], p[2], p[0]), v2_cross_x(f[2], f[0], q[2], q[0]));
+    n[2] = _mm_add_pd(v2_cross_x(e[0], e[1], p[0], p[1]), v2_cross_x(f[0], f[1], q[0], q[1]));
+    v2 e2 = v2_dot(e[0], e[1], e[2], e[0], e[1], e[2]);
+    v2 q01 = _mm_add_pd(v2_dot(p[0], p[1], p[2], p[0], p[1], p[2]),
+                        v2_dot(q[0], q[1], q[2], q[0], q[1], q[2]));
+    v2 ln2 = v2_dot(n[0], n[1], n[2], n[0], n[1], n[2]);
+    const v2 vmin = _mm_set1_pd(FAST_MIN);
+    v2 ok = _mm_and_pd(_mm_and_pd(_mm_cmpge_pd(e2, vmin), _mm_cmpge_pd(q01, vmin)),
+                       _mm_cmpgt_pd(ln2, _mm_mul_pd(_mm_mul_pd(_mm_set1_pd(FAST_NORMAL), e2), q01)));
+    if (_mm_movemask_pd(ok) != 3) return 0;
+    v2 ln = _mm_sqrt_pd(ln2);
+    for (int c = 0; c < 3; c++) n[c] = _mm_div_pd(n[c], ln);
+    v2 t[3] = {e[0], e[1], e[2]};
+    for (int pass = 0; pass < 2; pass++) {
+        v2 d = v2_dot(t[0], t[1], t[2], n[0], n[1], n[2]);
+        for (int c = 0; c < 3; c++) t[c] = _mm_sub_pd(t[c], _mm_mul_pd(d, n[c]));
+    }
+    v2 lt2 = v2_dot(t[0], t[1], t[2], t[0], t[1], t[2]);
+    ok = _mm_and_pd(_mm_cmpge_pd(e2, vmin),
+                    _mm_cmpgt_pd(lt2, _mm_mul_pd(_mm_set1_pd(FAST_TANGENT), e2)));
+    if (_mm_movemask_pd(ok) != 3) return 0;
+    v2 lt = _mm_sqrt_pd(lt2);
+    for (int c = 0; c < 3; c++) t[c] = _mm_div_pd(t[c], lt);
+    v2 u[3];
+    u[0] = v2_cross_x(n[1], n[2], t[1], t[2]);
+    u[1] = v2_cross_x(n[2], n[0], t[2], t[0]);
+    u[2] = v2_cross_x(n[0], n[1], t[0], t[1]);
+    v2 lu = _mm_sqrt_pd(v2_dot(u[0], u[1], u[2], u[0], u[1], u[2]));
+    for (int c = 0; c < 3; c++) {
+        double x[2];
+        _mm_storeu_pd(x, n[c]);
+        fr[0].n[c] = x[0], fr[1].n[c] = x[1];
+        _mm_storeu_pd(x, t[c]);
+        fr[0].t1[c] = x[0], fr[1].t1[c] = x[1];
+        _mm_storeu_pd(x, _mm_div_pd(u[c], lu));
+        fr[0].t2[c] = x[0], fr[1].t2[c] = x[1];
+    }
+    return 1;
+}
+#endif
+
+void srs_frame_batch(const double *P, const uint64_t (*q)[4], size_t n, srs_frame *fr, int *code)
+{
+    size_t i = 0;
+#if defined(__SSE2__)
+    for (; i + 1 < n; i += 2) {
+        const double *a0[2], *a1[2], *b0[2], *b1[2];
+        for (int k = 0; k < 2; k++) {
+            a0[k] = P + 3 * q[i + k][0];
+            a1[k] = P + 3 * q[i + k][1];
+            b0[k] = P + 3 * q[i + k][2];
+            b1[k] = q[i + k][3] == UINT64_MAX ? NULL : P + 3 * q[i + k][3];
+        }
+        if (b1[0] && b1[1] && frame_pair(a0, a1, b0, b1, fr + i)) {
+            code[i] = code[i + 1] = SRS_FRAME_REGULAR;
+            continue;
+        }
+        for (int k = 0; k < 2; k++) code[i + k] = srs_frame_compute(a0[k], a1[k], b0[k], b1[k], fr + i + k);
+    }
+#endif
+    for (; i < n; i++)
+        code[i] = srs_frame_compute(P + 3 * q[i][0], P + 3 * q[i][1], P + 3 * q[i][2],
+                                    q[i][3] == UINT64_MAX ? NULL : P + 3 * q[i][3], fr + i);
 }

@@ -36,6 +36,9 @@
 #ifndef SRS_FRAME_H
 #define SRS_FRAME_H
 
+#include <stddef.h>
+#include <stdint.h>
+
 typedef struct {
     double t1[3], t2[3], n[3];
 } srs_frame;
@@ -52,6 +55,12 @@ enum {
  * Never fails; returns a combination of the fallback bits above (0..3). */
 int srs_frame_compute(const double a0[3], const double a1[3], const double b0[3],
                       const double *b1, srs_frame *fr);
+
+/* The frames of n odd vertices at once, frame i on the points P + 3 q[i][k]
+ * (a0, a1, b0, b1; q[i][3] == UINT64_MAX: no b1), with fr[i] and code[i]
+ * bitwise those of srs_frame_compute. Faster: two frames share each pass
+ * (SSE2), so their square roots and divisions overlap. */
+void srs_frame_batch(const double *P, const uint64_t (*q)[4], size_t n, srs_frame *fr, int *code);
 
 /* Components of v in the frame: c = (t1.v, t2.v, n.v). */
 static inline void srs_frame_to_local(const srs_frame *fr, const double v[3], double c[3])

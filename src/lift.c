@@ -221,7 +221,7 @@ static int check_level(srs_ctx *ctx, unsigned j)
 
 /* ---- file order of the odd vertices ----------------------------------- */
 
-#define PORDER_CHUNK 256
+#define PORDER_CHUNK 128 /* records per batch: about 30 KiB of stack per task */
 
 /* Over the odd vertices of faces [f0, f1) in file order: x[3 id] and the
  * coefficient record y (both xyz) get y = x (op 0), x = y - x (op 1), or
@@ -436,13 +436,6 @@ int srs_lift_parent_edge(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly
     return parent_edge(m, j, &C, odd, ws, out);
 }
 
-/* The frame of one odd vertex from M^{j-1}; returns the fallback code. */
-static int frame_of(const double *M, const uint64_t pe[4], srs_frame *fr)
-{
-    return srs_frame_compute(M + 3 * pe[0], M + 3 * pe[1], M + 3 * pe[2],
-                             pe[3] == UINT64_MAX ? NULL : M + 3 * pe[3], fr);
-}
-
 static void to_coef(const srs_frame *fr, const double *d, const double *D, double *c)
 {
     double t[3] = {d[0] - D[0], d[1] - D[1], d[2] - D[2]};
@@ -490,6 +483,10 @@ static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     if (!ws) return SRS_E_NOMEM;
     lvl C = lvl_make(m, a->j - 1);
     srs_odd_rec r[PORDER_CHUNK];
+    uint64_t pe[PORDER_CHUNK][4];
+    double D[PORDER_CHUNK][3];
+    srs_frame fr[PORDER_CHUNK];
+    int code[PORDER_CHUNK];
     uint64_t fallback[4] = {0, 0, 0, 0}, odd = 0;
     for (uint32_t f = f0; f < f1 && !rc; f++) {
         double *coef = b->coef + 3 * srs_patch_level_start(m, a->j, f);
@@ -497,29 +494,26 @@ static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
         size_t got;
         srs_odd_iter_init(&it, m, a->j, f, 1);
         while (!rc && (got = srs_odd_iter_next(&it, r, PORDER_CHUNK)) > 0) {
-            for (size_t q = 0; q < got; q++, coef += 3) {
-                uint64_t pe[4], i = r[q].id;
-                const uint64_t *pp = r[q].pt;
-                if (!r[q].fast) {
-                    rc = parent_edge(m, a->j, &C, r[q].gp, ws, pe);
-                    pp = pe;
-                }
-                double D[3] = {0, 0, 0};
-                if (!rc && !plain) rc = correction(m, a->j, M, a->p, &r[q], ws, D);
-                if (rc) {
+            /* parent edges and corrections first, then the frames as a batch */
+            for (size_t q = 0; q < got && !rc; q++) {
+                if (r[q].fast) memcpy(pe[q], r[q].pt, sizeof pe[q]);
+                else rc = parent_edge(m, a->j, &C, r[q].gp, ws, pe[q]);
+                D[q][0] = D[q][1] = D[q][2] = 0;
+                if (!rc && !plain) rc = correction(m, a->j, M, a->p, &r[q], ws, D[q]);
+                if (rc)
                     srs_fail(ctx, rc, "lift: no stencil for odd vertex %llu of level %u",
-                             (unsigned long long)i, a->j);
-                    break;
-                }
-                srs_frame fr;
-                int code = frame_of(M, pp, &fr);
-                fallback[code & (SRS_FRAME_CODES - 1)]++;
-                double *d = b->fine + 3 * i;
+                             (unsigned long long)r[q].id, a->j);
+            }
+            if (rc) break;
+            srs_frame_batch(M, (const uint64_t(*)[4])pe, got, fr, code);
+            for (size_t q = 0; q < got; q++, coef += 3) {
+                fallback[code[q] & (SRS_FRAME_CODES - 1)]++;
+                double *d = b->fine + 3 * r[q].id;
                 if (a->inverse) {
-                    from_coef(&fr, coef, D, d);
+                    from_coef(&fr[q], coef, D[q], d);
                     copy3(coef, d);
                 } else {
-                    to_coef(&fr, d, D, coef);
+                    to_coef(&fr[q], d, D[q], coef);
                 }
             }
             odd += got;

@@ -68,8 +68,9 @@ typedef struct {
  *   fine   srs_level_vertex_count(m, j)      flat level j
  *   coarse srs_level_vertex_count(m, j - 1)  flat level j-1
  *   coef   srs_level_new_count(m, j)         file order of level j
- *   pt, pn srs_level_vertex_count(m, j)      scratch; used, and required,
- *                                            only when !srs_lift_plain(p)
+ *   pt, pn srs_level_vertex_count(m, j)      not used by this module (the
+ *                                            correction D is evaluated per
+ *                                            vertex); optimize.h's scratch
  * The odd positions and the details pass through coef (file order) so that
  * one level needs no array besides these: working memory is what limits
  * the meshes a budget can hold.

@@ -225,7 +225,7 @@ typedef struct {
     rows *r;
 } rows_arg;
 
-#define ROWS_CHUNK 256
+#define ROWS_CHUNK 128 /* records per batch: about 34 KiB of stack per task */
 
 /* X1 = b0+b1-(a0+a1), X2 = (c0+c1)+(c2+c3) - 2(a0+a1), positions P */
 static void features(const double *P, const uint64_t pt[8], double X1[3], double X2[3],
@@ -240,39 +240,33 @@ static void features(const double *P, const uint64_t pt[8], double X1[3], double
     }
 }
 
-static const double *at(const double *P, uint64_t id)
-{
-    return P + 3 * id;
-}
-
-/* One odd vertex's rows at slot k (normal) or 2k, 2k+1 (tangential); NaN y
- * marks a vertex that is not optimizable. id: its flat level-j id. */
-static void row_of(const rows_arg *a, uint64_t id, uint64_t k, int opt, const uint64_t pt[8])
+/* One odd vertex's rows at slot k (normal) or 2k, 2k+1 (tangential), fr its
+ * frame (of E, resp. M); NaN y marks a vertex that is not optimizable. id:
+ * its flat level-j id. */
+static void row_of(const rows_arg *a, uint64_t id, uint64_t k, const uint64_t pt[8],
+                   const srs_frame *fr)
 {
     rows *r = a->r;
-    if (!a->tangential) {
-        if (!opt) { r->y[k] = NAN; return; }
-        const double *E = a->E;
-        srs_frame fr;
-        srs_frame_compute(at(E, pt[0]), at(E, pt[1]), at(E, pt[2]), at(E, pt[3]), &fr);
-        double X1[3], X2[3], A[3], t[3];
-        features(E, pt, X1, X2, A);
-        const double *O = a->O + 3 * k;
-        for (int c = 0; c < 3; c++) t[c] = O[c] - 0.5 * A[c];
-        r->y[k] = dot3(fr.n, t);
-        r->x1[k] = dot3(fr.n, X1);
-        r->x2[k] = dot3(fr.n, X2);
+    if (!pt) {
+        if (a->tangential) r->y[2 * k] = r->y[2 * k + 1] = NAN;
+        else r->y[k] = NAN;
         return;
     }
-    if (!opt) { r->y[2 * k] = r->y[2 * k + 1] = NAN; return; }
-    const double *M = a->M;
-    srs_frame fr;
-    srs_frame_compute(at(M, pt[0]), at(M, pt[1]), at(M, pt[2]), at(M, pt[3]), &fr);
     double X1[3], X2[3], A[3];
-    features(M, pt, X1, X2, A);
+    if (!a->tangential) {
+        double t[3];
+        features(a->E, pt, X1, X2, A);
+        const double *O = a->O + 3 * k;
+        for (int c = 0; c < 3; c++) t[c] = O[c] - 0.5 * A[c];
+        r->y[k] = dot3(fr->n, t);
+        r->x1[k] = dot3(fr->n, X1);
+        r->x2[k] = dot3(fr->n, X2);
+        return;
+    }
+    features(a->M, pt, X1, X2, A);
     for (int c = 0; c < 3; c++) X1[c] *= 0.5, X2[c] *= 0.5; /* on E' = M / 2 */
     const double *d = a->d + 3 * id;
-    const double *t[2] = {fr.t1, fr.t2};
+    const double *t[2] = {fr->t1, fr->t2};
     for (int q = 0; q < 2; q++) {
         r->y[2 * k + q] = dot3(t[q], d);
         r->x1[2 * k + q] = dot3(t[q], X1);
@@ -286,28 +280,38 @@ static int rows_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     srs_bfly_ws *ws = srs_bfly_ws_create(ctx, a->m);
     if (!ws) return SRS_E_NOMEM;
     srs_odd_rec rec[ROWS_CHUNK];
+    uint64_t pt[ROWS_CHUNK][8], quad[ROWS_CHUNK][4];
+    int opt[ROWS_CHUNK], code[ROWS_CHUNK];
+    srs_frame fr[ROWS_CHUNK];
+    const double *P = a->tangential ? a->M : a->E;
     int rc = SRS_OK;
     for (uint32_t f = f0; f < f1 && !rc; f++) {
         uint64_t k = srs_patch_level_start(a->m, a->j, f);
         srs_odd_iter it;
         size_t got;
         srs_odd_iter_init(&it, a->m, a->j, f, 1);
-        while (!rc && (got = srs_odd_iter_next(&it, rec, ROWS_CHUNK)) > 0)
-            for (size_t q = 0; q < got; q++, k++) {
-                uint64_t pt[8];
-                const uint64_t *pp = rec[q].pt;
-                int opt = 1;
-                if (!rec[q].fast) {
-                    opt = srs_optimize_stencil(a->m, a->j, rec[q].gp, ws, pt);
-                    pp = pt;
-                }
-                if (opt < 0) {
-                    rc = srs_fail(ctx, -opt, "optimize: no stencil at odd vertex %llu of level %u",
-                                  (unsigned long long)k, a->j);
+        while (!rc && (got = srs_odd_iter_next(&it, rec, ROWS_CHUNK)) > 0) {
+            /* stencils, then the frames of the optimizable ones as a batch */
+            size_t nq = 0;
+            for (size_t q = 0; q < got; q++) {
+                opt[q] = 1;
+                if (rec[q].fast) memcpy(pt[q], rec[q].pt, sizeof pt[q]);
+                else opt[q] = srs_optimize_stencil(a->m, a->j, rec[q].gp, ws, pt[q]);
+                if (opt[q] < 0) {
+                    rc = srs_fail(ctx, -opt[q], "optimize: no stencil at odd vertex %llu of level %u",
+                                  (unsigned long long)(k + q), a->j);
                     break;
                 }
-                row_of(a, rec[q].id, k, opt, pp);
+                if (opt[q]) memcpy(quad[nq++], pt[q], sizeof quad[0]);
             }
+            if (rc) break;
+            srs_frame_batch(P, (const uint64_t(*)[4])quad, nq, fr, code);
+            nq = 0;
+            for (size_t q = 0; q < got; q++, k++) {
+                const srs_frame *fq = opt[q] ? &fr[nq++] : NULL;
+                row_of(a, rec[q].id, k, opt[q] ? pt[q] : NULL, fq);
+            }
+        }
     }
     srs_bfly_ws_free(ctx, ws);
     return rc;

@@ -226,6 +226,42 @@ static void test_frame_bitwise(void)
     CHECK(fallbacks > n / 20); /* the degenerate kinds were exercised */
 }
 
+/* srs_frame_batch: pairs of frames, mixed kinds (boundary, degenerate,
+ * non-finite) in either lane, odd batch lengths. */
+static void test_frame_batch_bitwise(void)
+{
+    enum { NB = 1001 };
+    static double P[4 * NB * 3];
+    static uint64_t q[NB][4];
+    static srs_frame f[NB];
+    static int code[NB];
+    long diff = 0, total = 0;
+    for (int round = 0; round < 300; round++) {
+        size_t n = (size_t)(round % 7 == 0 ? NB : 1 + rnd64() % NB);
+        for (size_t i = 0; i < n; i++) {
+            double pp[4][3];
+            int hb;
+            /* mostly regular, sometimes any kind: pairs mix kinds */
+            make_case(rnd64() % 4 ? 10 : (int)(rnd64() % 55), pp, &hb);
+            for (int k = 0; k < 4; k++) memcpy(P + 3 * (4 * i + k), pp[k], sizeof pp[k]);
+            /* points shared in any order, as neighbouring stencils share them */
+            q[i][0] = 4 * i, q[i][1] = 4 * i + 1, q[i][2] = 4 * i + 2;
+            q[i][3] = hb ? 4 * i + 3 : UINT64_MAX;
+        }
+        memset(f, 0x5a, sizeof f);
+        srs_frame_batch(P, (const uint64_t(*)[4])q, n, f, code);
+        for (size_t i = 0; i < n; i++, total++) {
+            srs_frame g;
+            memset(&g, 0x5a, sizeof g);
+            const double *b1 = q[i][3] == UINT64_MAX ? NULL : P + 3 * q[i][3];
+            int cg = ref_frame_compute(P + 3 * q[i][0], P + 3 * q[i][1], P + 3 * q[i][2], b1, &g);
+            if (cg != code[i] || memcmp(&g, &f[i], sizeof g)) diff++;
+        }
+    }
+    printf("  %ld frames in batches, %ld differences\n", total, diff);
+    CHECK(diff == 0);
+}
+
 /* ---- the odd-vertex iterator ----------------------------------------------- */
 
 static uint32_t bipyramid(uint32_t *fv, uint32_t *nv, uint32_t K)
@@ -334,6 +370,7 @@ static void test_odd_iter(void)
 int main(void)
 {
     RUN(test_frame_bitwise);
+    RUN(test_frame_batch_bitwise);
     RUN(test_odd_iter);
     return test_summary();
 }
