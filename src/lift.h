@@ -68,9 +68,10 @@ typedef struct {
  *   fine   srs_level_vertex_count(m, j)      flat level j
  *   coarse srs_level_vertex_count(m, j - 1)  flat level j-1
  *   coef   srs_level_new_count(m, j)         file order of level j
- *   pt, pn srs_level_vertex_count(m, j)      not used by this module (the
+ *   pt, pn                                   not used by this module (the
  *                                            correction D is evaluated per
- *                                            vertex); optimize.h's scratch
+ *                                            vertex); pt is optimize.h's
+ *                                            scratch (level j-1), pn unused
  * The odd positions and the details pass through coef (file order) so that
  * one level needs no array besides these: working memory is what limits
  * the meshes a budget can hold.

@@ -448,7 +448,7 @@ int srs_optimize_level(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m
 {
     if (j < 1 || j > ctx->limits.max_levels || j > 30)
         return srs_fail(ctx, SRS_E_ARG, "optimize: level %u out of range", j);
-    if (!b || !b->fine || !b->coarse || !b->coef || !b->pt || !b->pn)
+    if (!b || !b->fine || !b->coarse || !b->coef || !b->pt)
         return srs_fail(ctx, SRS_E_ARG, "optimize: level %u: missing buffer", j);
     srs_optimize_opts none;
     memset(&none, 0, sizeof none);

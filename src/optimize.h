@@ -83,8 +83,8 @@ typedef struct {
 } srs_optimize_level_report;
 
 /*
- * One optimized forward level j >= 1 on the buffers of lift.h (pt and pn
- * required: they also serve as scratch). On entry b->coarse = E, b->coef =
+ * One optimized forward level j >= 1 on the buffers of lift.h (pt required:
+ * srs_level_vertex_count(m, j - 1) records of scratch; pn unused). On entry b->coarse = E, b->coef =
  * the odd positions (file order); on return as srs_lift_forward, with *p the
  * level's parameters (scheme SRS_SCHEME_OPTIMIZED). pool: for the row store
  * (NULL: a private pool with the context's budget). o, rep, st may be NULL.

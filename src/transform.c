@@ -161,7 +161,7 @@ static int copy_extras(srs_ctx *ctx, srs_file *in, srs_writer *w, uint64_t nvert
  * M^N, C M^{N-1}; each later level fits in the one just released). */
 typedef struct {
     srs_store_pool pool;
-    srs_store A, C, PT, PN;
+    srs_store A, C, PT;
     srs_store coef[SRS_CONTAINER_MAX_LEVELS + 1];
     const void *in_map; /* the input's mapping, registered with the guard */
 } work;
@@ -185,7 +185,7 @@ static void work_init(srs_ctx *ctx, work *wk, const srs_transform_opts *o, const
         if (srs_rss_guard_add(wk->pool.guard, wk->in_map, len)) wk->in_map = NULL;
     }
     srs_clear_error(ctx);
-    srs_store *all[] = {&wk->A, &wk->C, &wk->PT, &wk->PN};
+    srs_store *all[] = {&wk->A, &wk->C, &wk->PT};
     for (size_t i = 0; i < sizeof all / sizeof all[0]; i++) srs_store_alloc(ctx, &wk->pool, 0, all[i]);
     for (unsigned l = 0; l <= SRS_CONTAINER_MAX_LEVELS; l++)
         srs_store_alloc(ctx, &wk->pool, 0, &wk->coef[l]);
@@ -197,20 +197,21 @@ static void work_free(srs_ctx *ctx, work *wk)
     srs_store_free(ctx, &wk->A);
     srs_store_free(ctx, &wk->C);
     srs_store_free(ctx, &wk->PT);
-    srs_store_free(ctx, &wk->PN);
     for (unsigned l = 0; l <= SRS_CONTAINER_MAX_LEVELS; l++) srs_store_free(ctx, &wk->coef[l]);
     srs_rss_guard_stop(wk->pool.guard);
     wk->pool.guard = NULL;
 }
 
-/* Allocates the level arrays for N levels; correction buffers if needed. */
+/* Allocates the level arrays for N levels; with a correction (optimized or
+ * hooked levels) also the optimizer's scratch PT, one coarse level (its
+ * gamma sums); lift.c evaluates the correction per vertex and needs none. */
 static int work_levels(srs_ctx *ctx, work *wk, const srs_basemesh *m, unsigned N, int correction)
 {
     uint64_t vn = srs_level_vertex_count(m, N);
+    uint64_t vc = N > 0 ? srs_level_vertex_count(m, N - 1) : 0;
     int rc = srs_store_alloc_xyz(ctx, &wk->pool, vn, &wk->A);
-    if (!rc && N > 0) rc = srs_store_alloc_xyz(ctx, &wk->pool, srs_level_vertex_count(m, N - 1), &wk->C);
-    if (!rc && N > 0 && correction) rc = srs_store_alloc_xyz(ctx, &wk->pool, vn, &wk->PT);
-    if (!rc && N > 0 && correction) rc = srs_store_alloc_xyz(ctx, &wk->pool, vn, &wk->PN);
+    if (!rc && N > 0) rc = srs_store_alloc_xyz(ctx, &wk->pool, vc, &wk->C);
+    if (!rc && N > 0 && correction) rc = srs_store_alloc_xyz(ctx, &wk->pool, vc, &wk->PT);
     return rc;
 }
 
@@ -221,7 +222,7 @@ static void work_bufs(work *wk, unsigned N, unsigned j, srs_lift_bufs *b)
     b->fine = (fine_is_a ? wk->A : wk->C).data;
     b->coarse = (fine_is_a ? wk->C : wk->A).data;
     b->pt = wk->PT.data;
-    b->pn = wk->PN.data;
+    b->pn = NULL;
 }
 
 static void report_fill(srs_transform_report *rep, const work *wk, unsigned N, uint64_t nvert)
