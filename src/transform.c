@@ -166,20 +166,19 @@ typedef struct {
     const void *in_map; /* the input's mapping, registered with the guard */
 } work;
 
-/* The memory budget covers everything resident: 5/8 go to working arrays in
- * RAM; the guard drops mapped pages (spilled arrays, the input file) once
- * the resident set passes the budget less 16 MiB, which leaves the base
- * mesh, workspaces, I/O buffers and the pages touched between two samples
- * of the guard room below the budget plus a small overshoot. */
+/* The memory budget covers everything resident: half of it goes to working
+ * arrays in RAM; the guard drops mapped pages (spilled arrays, the input
+ * file) once the resident set passes 3/4 of the budget. The last quarter is
+ * the overshoot: pages that a fast sequential pass (a copy into the writer)
+ * touches between two samples of the guard. */
 static void work_init(srs_ctx *ctx, work *wk, const srs_transform_opts *o, const srs_file *in)
 {
     uint64_t budget = ctx->limits.mem_budget;
-    uint64_t limit = budget > ((uint64_t)64 << 20) ? budget - ((uint64_t)16 << 20) : budget;
     memset(wk, 0, sizeof *wk);
-    srs_store_pool_init(&wk->pool, budget / 8 * 5);
+    srs_store_pool_init(&wk->pool, budget / 2);
     wk->pool.force_file = o->force_spill;
     /* Best effort: without a guard (out of memory) the run is merely unguarded. */
-    if (srs_rss_guard_start(ctx, limit, &wk->pool.guard) == SRS_OK) {
+    if (srs_rss_guard_start(ctx, budget / 4 * 3, &wk->pool.guard) == SRS_OK) {
         size_t len;
         srs_file_mapping(in, &wk->in_map, &len);
         if (srs_rss_guard_add(wk->pool.guard, wk->in_map, len)) wk->in_map = NULL;
