@@ -71,6 +71,33 @@ int xf_finish(const char *cmd, const char *in, const char *out, uint64_t bytes, 
                             rep->levels, (unsigned long long)rep->vertices, seconds);
 }
 
+int xf_run(const char *cmd, const xf_common *com, const char *in, const char *out, int json,
+           int kind, xf_fn fn, const srs_transform_opts *opts)
+{
+    srs_ctx *ctx = xf_ctx(com);
+    if (!ctx) return cli_errorf(cmd, "out of memory");
+    srs_file *f = NULL;
+    cli_out o;
+    memset(&o, 0, sizeof o);
+    o.fd = -1;
+    srs_transform_report rep;
+    double t0 = xf_now();
+    int rc = cli_file_open(cmd, ctx, in, &f);
+    if (rc) goto done;
+    /* the kind is checked before the output is created */
+    if (srs_file_require_kind(f, kind)) { rc = cli_error(cmd, ctx); goto done; }
+    if ((rc = cli_out_open(cmd, out, 1, &o))) goto done;
+    srs_fd_sink fs = {ctx, o.fd, 0};
+    if (fn(ctx, f, srs_sink_fd(&fs), opts, &rep)) { rc = cli_error(cmd, ctx); goto done; }
+    rc = cli_out_commit(cmd, &o);
+    if (!rc) rc = xf_finish(cmd, in, out, fs.written, json, &rep, xf_now() - t0);
+done:
+    cli_out_abort(&o);
+    srs_file_close(f);
+    srs_ctx_free(ctx);
+    return rc;
+}
+
 static const char forward_help[] =
     "usage: srstream forward IN.srm|- -o OUT.srw|- [options]\n"
     "Lifted Butterfly wavelet transform (classical scheme: Butterfly prediction,\n"
@@ -121,25 +148,5 @@ int cmd_forward(int argc, char **argv)
     if (!in) return cli_usage("forward", "no input file");
     if (!out) return cli_usage("forward", "no output given (-o FILE, or -o - for stdout)");
     if (cli_json_check("forward", json, out)) return CLI_USAGE;
-    srs_ctx *ctx = xf_ctx(&com);
-    if (!ctx) return cli_errorf("forward", "out of memory");
-    srs_file *f = NULL;
-    cli_out o;
-    memset(&o, 0, sizeof o);
-    o.fd = -1;
-    srs_transform_report rep;
-    double t0 = xf_now();
-    int rc = cli_file_open("forward", ctx, in, &f);
-    if (rc) goto done;
-    if (srs_file_require_kind(f, SRS_KIND_GEOMETRY)) { rc = cli_error("forward", ctx); goto done; }
-    if ((rc = cli_out_open("forward", out, 1, &o))) goto done;
-    srs_fd_sink fs = {ctx, o.fd, 0};
-    if (srs_transform_forward(ctx, f, srs_sink_fd(&fs), &opts, &rep)) { rc = cli_error("forward", ctx); goto done; }
-    rc = cli_out_commit("forward", &o);
-    if (!rc) rc = xf_finish("forward", in, out, fs.written, json, &rep, xf_now() - t0);
-done:
-    cli_out_abort(&o);
-    srs_file_close(f);
-    srs_ctx_free(ctx);
-    return rc;
+    return xf_run("forward", &com, in, out, json, SRS_KIND_GEOMETRY, srs_transform_forward, &opts);
 }

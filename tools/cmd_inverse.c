@@ -37,26 +37,5 @@ int cmd_inverse(int argc, char **argv)
     if (!in) return cli_usage("inverse", "no input file");
     if (!out) return cli_usage("inverse", "no output given (-o FILE, or -o - for stdout)");
     if (cli_json_check("inverse", json, out)) return CLI_USAGE;
-    srs_ctx *ctx = xf_ctx(&com);
-    if (!ctx) return cli_errorf("inverse", "out of memory");
-    srs_file *f = NULL;
-    cli_out o;
-    memset(&o, 0, sizeof o);
-    o.fd = -1;
-    srs_transform_report rep;
-    double t0 = xf_now();
-    int rc = cli_file_open("inverse", ctx, in, &f);
-    if (rc) goto done;
-    /* check the kind before creating the output */
-    if (srs_file_require_kind(f, SRS_KIND_WAVELET)) { rc = cli_error("inverse", ctx); goto done; }
-    if ((rc = cli_out_open("inverse", out, 1, &o))) goto done;
-    srs_fd_sink fs = {ctx, o.fd, 0};
-    if (srs_transform_inverse(ctx, f, srs_sink_fd(&fs), &opts, &rep)) { rc = cli_error("inverse", ctx); goto done; }
-    rc = cli_out_commit("inverse", &o);
-    if (!rc) rc = xf_finish("inverse", in, out, fs.written, json, &rep, xf_now() - t0);
-done:
-    cli_out_abort(&o);
-    srs_file_close(f);
-    srs_ctx_free(ctx);
-    return rc;
+    return xf_run("inverse", &com, in, out, json, SRS_KIND_WAVELET, srs_transform_inverse, &opts);
 }

@@ -29,6 +29,15 @@ int xf_finish(const char *cmd, const char *in, const char *out, uint64_t bytes, 
 /* Monotonic seconds. */
 double xf_now(void);
 
+/* A whole-file transform: srs_transform_forward or srs_transform_inverse. */
+typedef int (*xf_fn)(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_transform_opts *o,
+                     srs_transform_report *rep);
+/* Runs fn from file `in` (of container kind `kind`, checked before the
+ * output is created) to `out`, then xf_finish. Prints its errors; returns a
+ * CLI exit code. */
+int xf_run(const char *cmd, const xf_common *com, const char *in, const char *out, int json,
+           int kind, xf_fn fn, const srs_transform_opts *opts);
+
 #define XF_COMMON_HELP \
     "  -T N, --threads N    worker threads (default 1); results do not depend on it\n" \
     "  --mem SIZE           working-memory budget, e.g. 512M (default 256M); larger\n" \
