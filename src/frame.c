@@ -82,7 +82,7 @@ static void normal_fallback(const double e[3], double elen, const double n0[3], 
 
 /* The computation of frame.h verbatim: any input, including non-finite
  * coordinates and magnitudes near the ends of the exponent range. */
-static int frame_general(const double a0[3], const double a1[3], const double b0[3],
+int srs_frame_compute_reference(const double a0[3], const double a1[3], const double b0[3],
                          const double *b1, srs_frame *fr)
 {
     int code = SRS_FRAME_REGULAR;
@@ -200,7 +200,7 @@ int srs_frame_compute(const double a0[3], const double a1[3], const double b0[3]
     memcpy(&bits, &big, sizeof bits);
     int xp = (int)(bits >> 52) - 1022; /* frexp's exponent for normal big */
     if (fin - fin != 0 || !(big >= DBL_MIN) || xp <= -1000 || xp >= 1000)
-        return frame_general(a0, a1, b0, b1, fr);
+        return srs_frame_compute_reference(a0, a1, b0, b1, fr);
     uint64_t sbits = (uint64_t)(1023 - xp) << 52;
     double s;
     memcpy(&s, &sbits, sizeof s); /* 2^-xp */

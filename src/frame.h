@@ -56,6 +56,11 @@ enum {
 int srs_frame_compute(const double a0[3], const double a1[3], const double b0[3],
                       const double *b1, srs_frame *fr);
 
+/* The same frame by the straightforward computation that srs_frame_compute's
+ * fast path must match bit for bit (its path for unusual inputs; tests). */
+int srs_frame_compute_reference(const double a0[3], const double a1[3], const double b0[3],
+                                const double *b1, srs_frame *fr);
+
 /* The frames of n odd vertices at once, frame i on the points P + 3 q[i][k]
  * (a0, a1, b0, b1; q[i][3] == UINT64_MAX: no b1), with fr[i] and code[i]
  * bitwise those of srs_frame_compute. Faster: two frames share each pass
