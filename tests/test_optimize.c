@@ -119,22 +119,6 @@ static double bbox_diag_of(const lvl *L)
                 (hi[2] - lo[2]) * (hi[2] - lo[2]));
 }
 
-/* all records of levels 0..N in file order */
-static double *read_all(srs_file *f, uint64_t *nrec)
-{
-    const srs_basemesh *m = srs_file_mesh(f);
-    unsigned N = srs_file_desc(f)->levels;
-    uint64_t total = srs_level_vertex_count(m, N), k = 0;
-    double *x = malloc(total * 24);
-    for (unsigned l = 0; l <= N; l++) {
-        uint64_t c = srs_level_new_count(m, l);
-        if (srs_file_read(f, l, 0, c, x + 3 * k)) { free(x); return NULL; }
-        k += c;
-    }
-    *nrec = total;
-    return x;
-}
-
 /* forward (optimized) + inverse of a .srm in memory; max error / diagonal */
 static double roundtrip(srs_ctx *ctx, const tu_membuf *srm, srs_optimize_run *run, int *optimized)
 {
@@ -163,7 +147,7 @@ static double roundtrip(srs_ctx *ctx, const tu_membuf *srm, srs_optimize_run *ru
     srs_file *fb = fw && !rc ? open_bytes(ctx, &back) : NULL;
     if (fb) {
         uint64_t na, nb;
-        double *xa = read_all(fa, &na), *xb = read_all(fb, &nb);
+        double *xa = tu_read_all_records(fa, &na), *xb = tu_read_all_records(fb, &nb);
         if (xa && xb && na == nb) {
             double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
             err = 0;

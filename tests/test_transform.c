@@ -1,5 +1,6 @@
 /* test_transform.c -- whole-mesh forward / inverse through .srm and .srw files. */
 #include "testutil.h"
+#include "util.h"
 
 #include "convert.h"
 #include "gen.h"
@@ -78,22 +79,6 @@ static int gen_mem(srs_ctx *ctx, const char *base, unsigned levels, int refine, 
     return srs_gen_write(ctx, &p, mem_sink(out));
 }
 
-/* all records of levels 0..N in file order, 3 doubles each */
-static double *read_all(srs_file *f, uint64_t *nrec)
-{
-    const srs_basemesh *m = srs_file_mesh(f);
-    unsigned N = srs_file_desc(f)->levels;
-    uint64_t total = srs_level_vertex_count(m, N), k = 0;
-    double *x = malloc(total * 24);
-    for (unsigned l = 0; l <= N; l++) {
-        uint64_t c = srs_level_new_count(m, l);
-        if (srs_file_read(f, l, 0, c, x + 3 * k)) { free(x); return NULL; }
-        k += c;
-    }
-    *nrec = total;
-    return x;
-}
-
 static double bbox_diag(const double *x, uint64_t n)
 {
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
@@ -132,7 +117,7 @@ static double rel_error(srs_ctx *ctx, const membuf *a, const membuf *b)
     double err = INFINITY;
     if (fa && fb && srs_file_desc(fa)->levels == srs_file_desc(fb)->levels) {
         uint64_t na, nb;
-        double *xa = read_all(fa, &na), *xb = read_all(fb, &nb);
+        double *xa = tu_read_all_records(fa, &na), *xb = tu_read_all_records(fb, &nb);
         if (xa && xb && na == nb) {
             err = 0;
             for (uint64_t i = 0; i < 3 * na; i++) {
@@ -226,7 +211,7 @@ static void test_butterfly_zero(void)
         srs_file *fa = open_mem(ctx, &a), *fw = open_mem(ctx, &w);
         if (!fa || !fw) { CHECK(0); continue; }
         uint64_t n;
-        double *x = read_all(fa, &n);
+        double *x = tu_read_all_records(fa, &n);
         double diag = bbox_diag(x, n), worst = 0;
         const srs_basemesh *m = srs_file_mesh(fw);
         for (unsigned j = 1; j <= N; j++) {
@@ -364,7 +349,7 @@ static int with_orig_index(srs_ctx *ctx, const membuf *in, membuf *out, uint64_t
     srs_container_desc d = *srs_file_desc(f);
     unsigned N = d.levels;
     uint64_t n;
-    double *x = read_all(f, &n);
+    double *x = tu_read_all_records(f, &n);
     uint64_t *idx = malloc(n * sizeof *idx);
     for (uint64_t i = 0; i < n; i++) idx[i] = (i * 7919 + 13) % n; /* n is not a multiple of 7919 */
     srs_writer *w = NULL;
@@ -554,7 +539,7 @@ static void test_openmesh_zero(void)
             unsigned L = srs_file_desc(fw)->levels;
             CHECK_MSG(L >= N, "base %d: %u levels recovered", i, L);
             uint64_t n;
-            double *x = read_all(fa, &n);
+            double *x = tu_read_all_records(fa, &n);
             double diag = bbox_diag(x, n), worst = 0;
             const srs_basemesh *m = srs_file_mesh(fw);
             /* the importer may find a deeper hierarchy than ours; only the

@@ -19,6 +19,11 @@ char *tu_write_temp(const void *data, size_t len, const char *suffix);
 /* Reads a whole file; NULL if it cannot. */
 unsigned char *tu_read_file(const char *path, size_t *len);
 
+/* Every record of levels 0..N of a container in file order, 3 doubles each
+ * (malloc'd; *nrec gets the count), or NULL if a read fails. */
+struct srs_file;
+double *tu_read_all_records(struct srs_file *f, uint64_t *nrec);
+
 /* Deterministic PRNG (splitmix64). */
 uint64_t tu_rand(uint64_t *state);
 

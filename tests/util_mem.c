@@ -1,5 +1,6 @@
 /* util_mem.c -- memory sinks, temp files and a PRNG for the tests. */
 #include "util.h"
+#include "container.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -78,4 +79,20 @@ uint64_t tu_rand(uint64_t *state)
     z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
     z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
     return z ^ (z >> 31);
+}
+
+double *tu_read_all_records(srs_file *f, uint64_t *nrec)
+{
+    const srs_basemesh *m = srs_file_mesh(f);
+    unsigned N = srs_file_desc(f)->levels;
+    uint64_t total = srs_level_vertex_count(m, N), k = 0;
+    double *x = malloc(total * 24);
+    if (!x) return NULL;
+    for (unsigned l = 0; l <= N; l++) {
+        uint64_t c = srs_level_new_count(m, l);
+        if (srs_file_read(f, l, 0, c, x + 3 * k)) { free(x); return NULL; }
+        k += c;
+    }
+    *nrec = total;
+    return x;
 }
