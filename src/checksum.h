@@ -19,4 +19,17 @@ void srs_hasher_update(srs_hasher *h, const void *p, size_t n);
 uint64_t srs_hasher_digest(const srs_hasher *h);
 void srs_hasher_free(srs_ctx *ctx, srs_hasher *h);
 
+/* The bytes hashed since the last reset. */
+uint64_t srs_hasher_length(const srs_hasher *h);
+
+/* A streaming state as bytes, so that a hash over data produced by several
+ * processes can be continued by each in turn (container_pwrite.h): little-
+ * endian fields plus the xxhash version, valid between builds that use the
+ * same xxhash version on any host. */
+#define SRS_HASHER_STATE_BYTES 352
+void srs_hasher_save(const srs_hasher *h, uint8_t out[SRS_HASHER_STATE_BYTES]);
+/* Replaces h's state; -1 (h unchanged) if the bytes are not a saved state of
+ * this xxhash version. */
+int srs_hasher_load(srs_hasher *h, const uint8_t in[SRS_HASHER_STATE_BYTES]);
+
 #endif

@@ -2,13 +2,12 @@
  * container_write.c -- the sequential writer of .srm/.srw containers
  * (docs/FORMAT.md). Never seeks: everything whose size or checksum is only
  * known at the end (block index, section table) is written after the data it
- * describes.
+ * describes. In parts mode (srs_writer_open_parts) it writes the same bytes
+ * except the level sections' blocks, which other writers put at their
+ * offsets (container_pwrite.h): it steps over them instead.
  */
-#define ZSTD_STATIC_LINKING_ONLY /* ZSTD_createCCtx_advanced: our allocator */
-#include <zstd.h>
-#include <zstd_errors.h>
-
-#include "container_fmt.h"
+#include "container_block.h"
+#include "container_pwrite.h"
 #include "checksum.h"
 
 #include <stdlib.h>
@@ -25,6 +24,8 @@ typedef struct {
 struct srs_writer {
     srs_ctx *ctx;
     srs_sink sink;
+    srs_psink psink;   /* parts mode: output at offsets */
+    int parts;
     srs_container_desc desc;
     const srs_basemesh *mesh;
     uint64_t vertices; /* of M^N */
@@ -45,13 +46,10 @@ struct srs_writer {
     unsigned lvl;
     uint64_t block_bytes; /* cap on a block's raw bytes */
     srsf_blocking blk;
-    uint32_t nblocks, block;
+    uint32_t nblocks;
     uint64_t level_records, level_done;
-    uint64_t block_first, block_records, block_filled; /* records */
-    uint8_t *raw, *zbuf;
-    size_t raw_cap, zcap;
+    srs_blocker bk;
     uint8_t *index;
-    ZSTD_CCtx *cctx;
 
     /* side information, meta, original indices */
     double params[SRS_CONTAINER_MAX_LEVELS + 1][SRS_LEVEL_PARAMS_MAX];
@@ -66,10 +64,17 @@ struct srs_writer {
 
 /* ---- output ------------------------------------------------------------ */
 
+/* n bytes that belong at file offset `at` (the sink's position when sequential) */
+static int w_write(srs_writer *w, const void *p, size_t n, uint64_t at)
+{
+    return w->parts ? w->psink.write_at(w->psink.opaque, p, n, at)
+                    : w->sink.write(w->sink.opaque, p, n);
+}
+
 static int w_flush(srs_writer *w)
 {
     if (w->out_len == 0) return SRS_OK;
-    int rc = w->sink.write(w->sink.opaque, w->out, w->out_len);
+    int rc = w_write(w, w->out, w->out_len, w->pos - w->out_len);
     w->out_len = 0;
     if (rc) return srs_fail_keep(w->ctx, rc, "container write failed at offset %llu",
                                  (unsigned long long)w->pos);
@@ -81,10 +86,10 @@ static int w_emit(srs_writer *w, const void *p, size_t n)
 {
     if (w->err) return w->err;
     srs_hasher_update(w->hash, p, n);
-    w->pos += n;
     if (n >= W_OUT_BYTES) {
         int rc = w_flush(w);
-        if (!rc) rc = w->sink.write(w->sink.opaque, p, n);
+        if (!rc) rc = w_write(w, p, n, w->pos);
+        w->pos += n;
         if (rc) return w->err = srs_fail_keep(w->ctx, rc, "container write failed");
         return SRS_OK;
     }
@@ -94,6 +99,17 @@ static int w_emit(srs_writer *w, const void *p, size_t n)
     }
     memcpy(w->out + w->out_len, p, n);
     w->out_len += n;
+    w->pos += n;
+    return SRS_OK;
+}
+
+/* Parts mode: n bytes that other writers put there (neither written nor
+ * hashed here). */
+static int w_skip(srs_writer *w, uint64_t n)
+{
+    int rc = w_flush(w);
+    if (rc) return w->err = rc;
+    w->pos += n;
     return SRS_OK;
 }
 
@@ -104,20 +120,20 @@ static int w_pad(srs_writer *w)
     return k ? w_emit(w, zero, k) : SRS_OK;
 }
 
+static int w_section_raw(srs_writer *w, const uint8_t h[SRSF_SECTION_HDR])
+{
+    srs_hasher_reset(w->hash);
+    w->sec_start = w->pos;
+    return w_emit(w, h, SRSF_SECTION_HDR);
+}
+
 /* Section header: tag, level, total length (0 = not known yet), a, b, c. */
 static int w_section_begin(srs_writer *w, uint32_t tag, uint32_t level, uint64_t length,
                            uint64_t a, uint64_t b, uint64_t c)
 {
-    uint8_t h[SRSF_SECTION_HDR] = {0};
-    srsf_put32(h, tag);
-    srsf_put32(h + 4, level);
-    srsf_put64(h + 8, length);
-    srsf_put64(h + 16, a);
-    srsf_put64(h + 24, b);
-    srsf_put64(h + 32, c);
-    srs_hasher_reset(w->hash);
-    w->sec_start = w->pos;
-    return w_emit(w, h, sizeof h);
+    uint8_t h[SRSF_SECTION_HDR];
+    srsf_section_header(h, tag, level, length, a, b, c);
+    return w_section_raw(w, h);
 }
 
 static int w_section_end(srs_writer *w, uint32_t tag, uint32_t level, uint64_t index_offset,
@@ -199,43 +215,16 @@ static int w_base(srs_writer *w)
 
 /* ---- open -------------------------------------------------------------- */
 
-static int w_check_desc(srs_ctx *ctx, const srs_container_desc *d, const srs_basemesh *m,
-                        uint64_t *vertices)
-{
-    if (d->kind != SRS_KIND_GEOMETRY && d->kind != SRS_KIND_WAVELET)
-        return srs_fail(ctx, SRS_E_ARG, "container writer: unknown kind %d", d->kind);
-    if (d->scalar != 4 && d->scalar != 8)
-        return srs_fail(ctx, SRS_E_ARG, "container writer: scalar must be 4 or 8, not %d",
-                        d->scalar);
-    if (d->levels > SRS_CONTAINER_MAX_LEVELS || d->levels > ctx->limits.max_levels)
-        return srs_fail(ctx, SRS_E_LIMIT, "container writer: %u levels exceed the limit (%u)",
-                        d->levels, ctx->limits.max_levels < SRS_CONTAINER_MAX_LEVELS
-                                       ? ctx->limits.max_levels : SRS_CONTAINER_MAX_LEVELS);
-    if (d->zstd_level && (d->zstd_level < ZSTD_minCLevel() || d->zstd_level > ZSTD_maxCLevel()))
-        return srs_fail(ctx, SRS_E_ARG, "container writer: zstd level %d outside [%d, %d]",
-                        d->zstd_level, ZSTD_minCLevel(), ZSTD_maxCLevel());
-    if (!m || !m->pos || !m->fv || m->nf == 0)
-        return srs_fail(ctx, SRS_E_ARG, "container writer: base mesh without positions or faces");
-    if (srsf_vertex_count(m->nv, m->ne, m->nf, d->levels, vertices) ||
-        *vertices > ctx->limits.max_vertices || *vertices > UINT64_MAX / 24)
-        return srs_fail(ctx, SRS_E_LIMIT,
-                        "container writer: %u levels of a %u-face base exceed max_vertices %llu",
-                        d->levels, m->nf, (unsigned long long)ctx->limits.max_vertices);
-    return SRS_OK;
-}
-
-int srs_writer_open(srs_ctx *ctx, srs_sink sink, const srs_container_desc *desc,
-                    const srs_basemesh *base, srs_writer **out)
+static int w_open(srs_ctx *ctx, const srs_container_desc *desc, const srs_basemesh *base,
+                  srs_writer **out)
 {
     *out = NULL;
     uint64_t vertices = 0;
-    if (!desc) return srs_fail(ctx, SRS_E_ARG, "container writer: no description");
-    int rc = w_check_desc(ctx, desc, base, &vertices);
+    int rc = srs_container_check_desc(ctx, desc, base, &vertices);
     if (rc) return rc;
     srs_writer *w = srs_calloc(ctx, 1, sizeof *w);
     if (!w) return SRS_E_NOMEM;
     w->ctx = ctx;
-    w->sink = sink;
     w->desc = *desc;
     w->mesh = base;
     w->vertices = vertices;
@@ -245,20 +234,8 @@ int srs_writer_open(srs_ctx *ctx, srs_sink sink, const srs_container_desc *desc,
     w->out = srs_malloc(ctx, W_OUT_BYTES);
     w->hash = srs_hasher_create(ctx);
     w->table = srs_calloc(ctx, w->table_cap, sizeof *w->table);
-    if (!w->out || !w->hash || !w->table) {
-        srs_writer_free(w);
-        return SRS_E_NOMEM;
-    }
-    if (desc->zstd_level) {
-        ZSTD_customMem mem = {ctx->alloc.alloc, ctx->alloc.free, ctx->alloc.opaque};
-        w->cctx = ZSTD_createCCtx_advanced(mem);
-        if (!w->cctx) {
-            srs_writer_free(w);
-            return srs_fail(ctx, SRS_E_NOMEM, "container writer: cannot create a zstd context");
-        }
-    }
-    rc = w_header(w);
-    if (!rc) rc = w_base(w);
+    rc = w->out && w->hash && w->table ? SRS_OK : SRS_E_NOMEM;
+    if (!rc) rc = srs_blocker_init(&w->bk, ctx, base, desc->scalar, desc->zstd_level);
     if (rc) {
         srs_writer_free(w);
         return rc;
@@ -267,75 +244,51 @@ int srs_writer_open(srs_ctx *ctx, srs_sink sink, const srs_container_desc *desc,
     return SRS_OK;
 }
 
+static int w_start(srs_writer **w)
+{
+    int rc = w_header(*w);
+    if (!rc) rc = w_base(*w);
+    if (rc) {
+        srs_writer_free(*w);
+        *w = NULL;
+    }
+    return rc;
+}
+
+int srs_writer_open(srs_ctx *ctx, srs_sink sink, const srs_container_desc *desc,
+                    const srs_basemesh *base, srs_writer **out)
+{
+    int rc = w_open(ctx, desc, base, out);
+    if (rc) return rc;
+    (*out)->sink = sink;
+    return w_start(out);
+}
+
+int srs_writer_open_parts(srs_ctx *ctx, srs_psink sink, const srs_pwplan *plan, srs_writer **out)
+{
+    *out = NULL;
+    if (!plan || !sink.write_at)
+        return srs_fail(ctx, SRS_E_ARG, "container writer: parts mode needs a plan and a sink");
+    int rc = w_open(ctx, srs_pwplan_desc(plan), srs_pwplan_mesh(plan), out);
+    if (rc) return rc;
+    (*out)->psink = sink;
+    (*out)->parts = 1;
+    (*out)->block_bytes = srs_pwplan_block_bytes(plan);
+    return w_start(out);
+}
+
 /* ---- levels ------------------------------------------------------------- */
 
-/* The old contents are dead (one level's blocks never outlive it): freeing
- * first keeps the peak at one buffer. */
-static int w_grow(srs_writer *w, uint8_t **buf, size_t *cap, size_t need)
+/* Emits one encoded block and its index entry. */
+static int w_block_out(void *opaque, const srs_block_out *b)
 {
-    if (*cap >= need) return SRS_OK;
-    srs_free(w->ctx, *buf);
-    *cap = 0;
-    *buf = srs_malloc(w->ctx, need);
-    if (!*buf) return w->err = SRS_E_NOMEM;
-    *cap = need;
-    return SRS_OK;
-}
-
-static void w_block_setup(srs_writer *w)
-{
-    w->block_records = srsf_block_range(w->mesh, w->lvl, &w->blk, w->block, &w->block_first);
-    w->block_filled = 0;
-}
-
-/* Compresses (when enabled and useful) and emits the current block. */
-static int w_block_flush(srs_writer *w)
-{
-    size_t raw = (size_t)(w->block_records * 3 * (uint64_t)w->desc.scalar);
-    const uint8_t *payload = w->raw;
-    size_t stored = raw;
-    if (w->cctx && raw > 0) {
-        size_t z = ZSTD_compressCCtx(w->cctx, w->zbuf, w->zcap, w->raw, raw, w->desc.zstd_level);
-        if (ZSTD_isError(z)) /* zstd allocates its workspace lazily, through our allocator */
-            return w->err = srs_fail(w->ctx, ZSTD_getErrorCode(z) == ZSTD_error_memory_allocation
-                                                 ? SRS_E_NOMEM : SRS_E_COMPRESSION,
-                                     "level %u block %u: zstd: %s", w->lvl, w->block,
-                                     ZSTD_getErrorName(z));
-        if (z < raw) {
-            payload = w->zbuf;
-            stored = z;
-        }
-    }
-    uint64_t sum = srs_checksum(payload, stored);
+    srs_writer *w = opaque;
     uint64_t off = w->pos;
-    uint8_t h[SRSF_BLOCK_HDR];
-    srsf_put32(h, SRSF_TAG_BLCK);
-    srsf_put32(h + 4, w->lvl);
-    srsf_put64(h + 8, w->block_first);
-    srsf_put64(h + 16, raw);
-    srsf_put64(h + 24, stored);
-    srsf_put64(h + 32, sum);
-    int rc = w_emit(w, h, sizeof h);
-    if (!rc) rc = w_emit(w, payload, stored);
+    int rc = w_emit(w, b->hdr, sizeof b->hdr);
+    if (!rc) rc = w_emit(w, b->payload, b->stored);
     if (!rc) rc = w_pad(w);
     if (rc) return rc;
-    uint8_t *e = w->index + (size_t)w->block * SRSF_INDEX_ENTRY;
-    srsf_put64(e, off);
-    srsf_put64(e + 8, raw);
-    srsf_put64(e + 16, stored);
-    srsf_put64(e + 24, sum);
-    w->block++;
-    if (w->block < w->nblocks) w_block_setup(w);
-    return SRS_OK;
-}
-
-/* Emits every block that is complete (including blocks of zero records). */
-static int w_blocks_ready(srs_writer *w)
-{
-    while (w->block < w->nblocks && w->block_filled == w->block_records) {
-        int rc = w_block_flush(w);
-        if (rc) return rc;
-    }
+    srsf_index_put(w->index + (size_t)b->block * SRSF_INDEX_ENTRY, off, b->raw, b->stored, b->sum);
     return SRS_OK;
 }
 
@@ -349,9 +302,11 @@ static int w_usable(srs_writer *w, int state, const char *what)
     return SRS_OK;
 }
 
-int srs_writer_level_begin(srs_writer *w, unsigned l)
+/* What beginning level l takes in both modes: its blocking, the index
+ * buffer and the section header. */
+static int w_level_setup(srs_writer *w, unsigned l, const char *what)
 {
-    int rc = w_usable(w, W_IDLE, "level_begin");
+    int rc = w_usable(w, W_IDLE, what);
     if (rc) return rc;
     if (l != w->next_level || l > w->desc.levels)
         return srs_fail(w->ctx, SRS_E_ARG, "container writer: level %u given, level %u expected",
@@ -360,44 +315,49 @@ int srs_writer_level_begin(srs_writer *w, unsigned l)
     w->lvl = l;
     w->level_records = srs_level_new_count(m, l);
     w->level_done = 0;
-    if (srsf_blocking_choose(m->nf, l, w->desc.scalar, w->desc.faces_per_block, w->block_bytes,
-                             &w->blk))
-        return w->err = srs_fail(w->ctx, SRS_E_LIMIT,
-                                 "level %u: more than 2^32 blocks of at most %llu bytes", l,
-                                 (unsigned long long)w->block_bytes);
+    if ((rc = srs_level_blocking(w->ctx, m, &w->desc, l, w->block_bytes, &w->blk)))
+        return w->err = rc;
     w->nblocks = (uint32_t)w->blk.blocks;
-    w->block = 0;
-    /* a block never holds more than C records, nor more than the level */
-    uint64_t blk_max = w->blk.C < w->level_records ? w->blk.C : w->level_records;
-    uint64_t raw_bytes = blk_max * 3 * (uint64_t)w->desc.scalar;
     if ((uint64_t)w->nblocks * SRSF_INDEX_ENTRY > SIZE_MAX / 2)
         return w->err = srs_fail(w->ctx, SRS_E_LIMIT, "level %u: block index too large", l);
     srs_free(w->ctx, w->index);
     w->index = srs_malloc(w->ctx, (size_t)w->nblocks * SRSF_INDEX_ENTRY);
     if (!w->index) return w->err = SRS_E_NOMEM;
-    rc = w_grow(w, &w->raw, &w->raw_cap, (size_t)raw_bytes);
-    if (!rc && w->cctx) rc = w_grow(w, &w->zbuf, &w->zcap, ZSTD_compressBound((size_t)raw_bytes));
+    uint8_t h[SRSF_SECTION_HDR];
+    srs_level_header(m, &w->desc, l, &w->blk, h);
+    return w_section_raw(w, h);
+}
+
+/* The block index, then the end of the level's section. */
+static int w_level_close(srs_writer *w)
+{
+    uint64_t index_offset = w->pos;
+    size_t ib = (size_t)w->nblocks * SRSF_INDEX_ENTRY;
+    uint64_t index_sum = srs_checksum(w->index, ib);
+    int rc = w_emit(w, w->index, ib);
+    if (!rc) rc = w_section_end(w, SRSF_TAG_LEVL, w->lvl, index_offset, index_sum);
     if (rc) return rc;
-    uint64_t known = 0; /* uncompressed sections have a length known upfront */
-    if (!w->cctx) {
-        known = SRSF_SECTION_HDR + (uint64_t)w->nblocks * (SRSF_BLOCK_HDR + SRSF_INDEX_ENTRY);
-        for (uint32_t b = 0; b < w->nblocks; b++) {
-            uint64_t first, r = srsf_block_range(m, l, &w->blk, b, &first);
-            known += srsf_pad8(r * 3 * (uint64_t)w->desc.scalar);
-        }
-    }
-    rc = w_section_begin(w, SRSF_TAG_LEVL, l, known, w->level_records,
-                         w->blk.F | (uint64_t)w->blk.P << 32, w->nblocks);
+    w->state = W_IDLE;
+    w->next_level++;
+    return SRS_OK;
+}
+
+int srs_writer_level_begin(srs_writer *w, unsigned l)
+{
+    int rc = w->parts ? srs_fail(w->ctx, SRS_E_ARG, "container writer: level_begin in parts mode")
+                      : w_level_setup(w, l, "level_begin");
     if (rc) return rc;
     w->state = W_LEVEL;
-    w_block_setup(w);
-    return w_blocks_ready(w);
+    rc = srs_blocker_begin(&w->bk, l, &w->blk, 0, w->nblocks, w_block_out, w);
+    return rc ? (w->err = rc) : SRS_OK;
 }
 
 int srs_writer_block_bytes(srs_writer *w, uint64_t bytes)
 {
     int rc = w_usable(w, W_IDLE, "block_bytes");
     if (rc) return rc;
+    if (w->parts) /* the plan fixed the blocking every part follows */
+        return srs_fail(w->ctx, SRS_E_ARG, "container writer: block_bytes in parts mode");
     w->block_bytes = bytes ? bytes : SRS_BLOCK_BYTES_DEFAULT;
     return SRS_OK;
 }
@@ -411,38 +371,74 @@ int srs_writer_put(srs_writer *w, const double *xyz, uint64_t nrec)
                         "container writer: level %u holds %llu records, %llu given",
                         w->lvl, (unsigned long long)w->level_records,
                         (unsigned long long)(w->level_done + nrec));
-    size_t sc = (size_t)w->desc.scalar;
-    while (nrec > 0) {
-        uint64_t room = w->block_records - w->block_filled;
-        uint64_t k = nrec < room ? nrec : room;
-        srsf_encode(w->raw + (size_t)w->block_filled * 3 * sc, xyz, (size_t)k * 3, w->desc.scalar);
-        w->block_filled += k;
-        w->level_done += k;
-        xyz += 3 * k;
-        nrec -= k;
-        rc = w_blocks_ready(w);
-        if (rc) return rc;
-    }
-    return SRS_OK;
+    w->level_done += nrec;
+    rc = srs_blocker_put(&w->bk, xyz, nrec);
+    return rc ? (w->err = rc) : SRS_OK;
 }
 
 int srs_writer_level_end(srs_writer *w)
 {
     int rc = w_usable(w, W_LEVEL, "level_end");
     if (rc) return rc;
-    if (w->level_done != w->level_records || w->block != w->nblocks)
+    if (w->level_done != w->level_records || !srs_blocker_done(&w->bk))
         return srs_fail(w->ctx, SRS_E_ARG,
                         "container writer: level %u ended after %llu of %llu records", w->lvl,
                         (unsigned long long)w->level_done, (unsigned long long)w->level_records);
-    uint64_t index_offset = w->pos;
-    size_t ib = (size_t)w->nblocks * SRSF_INDEX_ENTRY;
-    uint64_t index_sum = srs_checksum(w->index, ib);
-    rc = w_emit(w, w->index, ib);
-    if (!rc) rc = w_section_end(w, SRSF_TAG_LEVL, w->lvl, index_offset, index_sum);
-    if (rc) return rc;
-    w->state = W_IDLE;
-    w->next_level++;
+    return w_level_close(w);
+}
+
+/* Checks the parts' index against the blocking and the section's start:
+ * blocks contiguous from the section header on, raw sizes as the blocking
+ * gives, stored <= raw (= raw when uncompressed). Sets *data to the bytes
+ * of all blocks. */
+static int w_parts_index(srs_writer *w, const uint8_t *index, uint64_t *data)
+{
+    uint64_t at = w->sec_start + SRSF_SECTION_HDR;
+    for (uint32_t j = 0; j < w->nblocks; j++) {
+        const uint8_t *e = index + (size_t)j * SRSF_INDEX_ENTRY;
+        uint64_t first, raw = srsf_block_range(w->mesh, w->lvl, &w->blk, j, &first) * 3 *
+                              (uint64_t)w->desc.scalar;
+        uint64_t off = srsf_get64(e), stored = srsf_get64(e + 16);
+        if (off != at || srsf_get64(e + 8) != raw || stored > raw ||
+            (!w->desc.zstd_level && stored != raw))
+            return srs_fail(w->ctx, SRS_E_ARG,
+                            "container writer: level %u block %u: index entry (offset %llu, raw "
+                            "%llu, stored %llu) does not follow (offset %llu, raw %llu)",
+                            w->lvl, j, (unsigned long long)off,
+                            (unsigned long long)srsf_get64(e + 8), (unsigned long long)stored,
+                            (unsigned long long)at, (unsigned long long)raw);
+        at += srsf_block_bytes(stored);
+    }
+    *data = at - w->sec_start - SRSF_SECTION_HDR;
     return SRS_OK;
+}
+
+int srs_writer_level_parts(srs_writer *w, unsigned l, const uint8_t *index, uint64_t nblocks,
+                           const uint8_t state[SRS_HASHER_STATE_BYTES])
+{
+    int rc = w->parts ? SRS_OK
+                      : srs_fail(w->ctx, SRS_E_ARG, "container writer: level_parts needs parts mode");
+    if (!rc) rc = w_usable(w, W_IDLE, "level_parts");
+    if (!rc && (!index || !state))
+        rc = srs_fail(w->ctx, SRS_E_ARG, "container writer: level %u: no index or hash state", l);
+    if (rc) return rc;
+    if ((rc = w_level_setup(w, l, "level_parts"))) return rc;
+    uint64_t data = 0;
+    if (nblocks != w->nblocks)
+        rc = srs_fail(w->ctx, SRS_E_ARG, "container writer: level %u has %u blocks, %llu given", l,
+                      w->nblocks, (unsigned long long)nblocks);
+    if (!rc) rc = w_parts_index(w, index, &data);
+    /* the state must have hashed this header and every block, nothing else */
+    if (!rc && (srs_hasher_load(w->hash, state) ||
+                srs_hasher_length(w->hash) != SRSF_SECTION_HDR + data))
+        rc = srs_fail(w->ctx, SRS_E_ARG,
+                      "container writer: level %u: the hash state does not cover the section's "
+                      "%llu bytes of header and blocks", l,
+                      (unsigned long long)(SRSF_SECTION_HDR + data));
+    if (rc) return w->err = rc;
+    memcpy(w->index, index, (size_t)nblocks * SRSF_INDEX_ENTRY);
+    if ((rc = w_skip(w, data))) return rc;
+    return w_level_close(w);
 }
 
 /* ---- side information, meta, original indices --------------------------- */
@@ -601,12 +597,10 @@ void srs_writer_free(srs_writer *w)
 {
     if (!w) return;
     srs_ctx *ctx = w->ctx;
-    ZSTD_freeCCtx(w->cctx);
+    srs_blocker_free(&w->bk);
     srs_hasher_free(ctx, w->hash);
     srs_free(ctx, w->out);
     srs_free(ctx, w->table);
-    srs_free(ctx, w->raw);
-    srs_free(ctx, w->zbuf);
     srs_free(ctx, w->index);
     srs_free(ctx, w->meta);
     srs_free(ctx, w);
