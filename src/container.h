@@ -10,7 +10,8 @@
  *    transform, level l records are the coefficients of level l, and each
  *    level may carry "level params" (up to 32 doubles, opaque here).
  *
- * Writing is strictly sequential (never seeks: works on pipes). Reading maps
+ * Writing is strictly sequential (never seeks: works on pipes); several
+ * processes can write one file in parts instead (container_pwrite.h). Reading maps
  * the file; non-regular inputs (pipes) are first spooled to an unlinked
  * temporary file in $TMPDIR (default /tmp).
  *

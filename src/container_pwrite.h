@@ -73,7 +73,8 @@ typedef struct srs_pwplan srs_pwplan;
  * as srs_writer_block_bytes before every level. face_bounds: nparts + 1
  * nondecreasing face indices, 0 first and base->nf last; rank r owns faces
  * [face_bounds[r], face_bounds[r+1]) (empty ranges allowed). Anything else
- * is SRS_E_ARG. The plan is read-only afterwards (any thread).
+ * is SRS_E_ARG. The plan is read-only afterwards; its queries report errors
+ * on ctx. Cost: O(total blocks) time, O(P + N) memory.
  */
 int srs_pwplan_create(srs_ctx *ctx, const srs_container_desc *desc, const srs_basemesh *base,
                       uint64_t block_bytes, const uint32_t *face_bounds, unsigned nparts,
@@ -99,7 +100,9 @@ typedef struct {
                                           ranks with head 0 in between send nothing) */
 } srs_pw_range;
 
-/* SRS_E_ARG for l outside 1..N or rank >= nparts. O(log P + log F0). */
+/* SRS_E_ARG for l outside 1..N or rank >= nparts. O(log P + log F0).
+ * A head, and what a rank receives, is less than one block (< C_l records,
+ * at most the block byte cap once encoded). */
 int srs_pwplan_range(const srs_pwplan *p, unsigned l, unsigned rank, srs_pw_range *out);
 
 /* The offset of level section l, given total[k] = the sum of all parts'
