@@ -7,6 +7,7 @@
  */
 #include "container_pwrite.h"
 #include "container_fmt.h"
+#include "faults.h"
 #include "genbase.h"
 #include "testutil.h"
 #include "util.h"
@@ -634,6 +635,46 @@ static void test_level_parts_checked(void)
     srs_ctx_free(ctx);
 }
 
+/* Every allocation of the plan, the parts and rank 0's writer failing in
+ * turn: SRS_E_NOMEM, nothing leaked, and the file right once none fails. */
+static void test_allocation_failures(void)
+{
+    tf_alloc a;
+    tf_alloc_init(&a);
+    srs_ctx *ctx = tf_ctx(&a);
+    srs_basemesh m;
+    CHECK(make_mesh(ctx, M_OCTA, &m) == SRS_OK);
+    srs_container_desc d = {SRS_KIND_WAVELET, 8, 3, 3, 0};
+    extras x = {1, 1, 1, 1, 240};
+    tu_membuf ref = {0};
+    CHECK(write_seq(ctx, &m, &d, &x, &ref) == SRS_OK);
+    uint32_t b[4] = {0, 3, 3, 8};
+    uint64_t base_blocks = a.live_blocks, k, tolerated = 0;
+    for (k = 1; k < 10000; k++) {
+        pfile out = {0};
+        tf_alloc_arm(&a, k, (int)(k & 1));
+        int rc = write_parts(ctx, &m, &d, &x, b, 3, 17, &out);
+        uint64_t failures = a.failures;
+        tf_alloc_arm(&a, 0, 0);
+        /* a part giving back unused room may fail harmlessly: then the file is right */
+        CHECK_MSG(rc == SRS_OK || (rc == SRS_E_NOMEM && failures), "allocation %llu: rc %d, %llu failures",
+                  (unsigned long long)k, rc, (unsigned long long)failures);
+        CHECK_MSG(a.live_blocks == base_blocks, "allocation %llu: %llu blocks leaked",
+                  (unsigned long long)k, (unsigned long long)(a.live_blocks - base_blocks));
+        if (rc == SRS_OK) CHECK(out.n == ref.len && !memcmp(out.p, ref.data, ref.len));
+        tolerated += rc == SRS_OK && failures;
+        free(out.p);
+        if (!failures || tu_cur_failed) break;
+    }
+    CHECK(k > 20); /* there were allocations to fail */
+    printf("  %llu allocations failed in turn, %llu failures absorbed\n", (unsigned long long)k - 1,
+           (unsigned long long)tolerated);
+    tu_membuf_free(&ref);
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+    tf_alloc_done(&a);
+}
+
 int main(void)
 {
     RUN(test_hasher_state);
@@ -642,5 +683,6 @@ int main(void)
     RUN(test_fd_psink);
     RUN(test_bad_arguments);
     RUN(test_level_parts_checked);
+    RUN(test_allocation_failures);
     return test_summary();
 }
