@@ -11,43 +11,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-/* ---- byte buffers, sinks, temporary files ---------------------------------- */
-
-typedef struct {
-    unsigned char *p;
-    size_t len, cap;
-} membuf;
-
-static int mem_write(void *opaque, const void *buf, size_t len)
-{
-    membuf *b = opaque;
-    if (b->len + len > b->cap) {
-        size_t cap = b->cap ? b->cap : 65536;
-        while (cap < b->len + len) cap *= 2;
-        unsigned char *q = realloc(b->p, cap);
-        if (!q) return SRS_E_NOMEM;
-        b->p = q;
-        b->cap = cap;
-    }
-    memcpy(b->p + b->len, buf, len);
-    b->len += len;
-    return SRS_OK;
-}
-
-static srs_sink mem_sink(membuf *b)
-{
-    srs_sink s = {mem_write, b};
-    return s;
-}
-
-static void mem_free(membuf *b)
-{
-    free(b->p);
-    memset(b, 0, sizeof *b);
-}
+/* ---- byte buffers (tu_membuf, util.h) as containers ------------------------ */
 
 /* Opens the bytes of b as a container (through an unlinked temporary file). */
-static srs_file *open_mem(srs_ctx *ctx, const membuf *b)
+static srs_file *open_mem(srs_ctx *ctx, const tu_membuf *b)
 {
     char path[] = "/tmp/test_transform-XXXXXX";
     int fd = mkstemp(path);
@@ -55,7 +22,7 @@ static srs_file *open_mem(srs_ctx *ctx, const membuf *b)
     unlink(path);
     size_t off = 0;
     while (off < b->len) {
-        ssize_t k = write(fd, b->p + off, b->len - off);
+        ssize_t k = write(fd, b->data + off, b->len - off);
         if (k <= 0) { close(fd); return NULL; }
         off += (size_t)k;
     }
@@ -66,7 +33,7 @@ static srs_file *open_mem(srs_ctx *ctx, const membuf *b)
 }
 
 static int gen_mem(srs_ctx *ctx, const char *base, unsigned levels, int refine, int zstd,
-                   membuf *out)
+                   tu_membuf *out)
 {
     srs_gen_params p;
     srs_gen_defaults(&p);
@@ -76,7 +43,7 @@ static int gen_mem(srs_ctx *ctx, const char *base, unsigned levels, int refine, 
     p.amplitude = 0.05;
     p.seed = 7;
     p.zstd_level = zstd;
-    return srs_gen_write(ctx, &p, mem_sink(out));
+    return srs_gen_write(ctx, &p, tu_membuf_sink(out));
 }
 
 static double bbox_diag(const double *x, uint64_t n)
@@ -92,26 +59,26 @@ static double bbox_diag(const double *x, uint64_t n)
 }
 
 /* forward of `in` (a .srm in memory) into out; SRS code */
-static int forward_mem(srs_ctx *ctx, const membuf *in, const srs_transform_opts *o, membuf *out)
+static int forward_mem(srs_ctx *ctx, const tu_membuf *in, const srs_transform_opts *o, tu_membuf *out)
 {
     srs_file *f = open_mem(ctx, in);
     if (!f) return srs_ctx_error(ctx) ? srs_ctx_error(ctx) : SRS_E_IO;
-    int rc = srs_transform_forward(ctx, f, mem_sink(out), o, NULL);
+    int rc = srs_transform_forward(ctx, f, tu_membuf_sink(out), o, NULL);
     srs_file_close(f);
     return rc;
 }
 
-static int inverse_mem(srs_ctx *ctx, const membuf *in, const srs_transform_opts *o, membuf *out)
+static int inverse_mem(srs_ctx *ctx, const tu_membuf *in, const srs_transform_opts *o, tu_membuf *out)
 {
     srs_file *f = open_mem(ctx, in);
     if (!f) return srs_ctx_error(ctx) ? srs_ctx_error(ctx) : SRS_E_IO;
-    int rc = srs_transform_inverse(ctx, f, mem_sink(out), o, NULL);
+    int rc = srs_transform_inverse(ctx, f, tu_membuf_sink(out), o, NULL);
     srs_file_close(f);
     return rc;
 }
 
 /* max |a - b| over all records of two geometry files, relative to a's diagonal */
-static double rel_error(srs_ctx *ctx, const membuf *a, const membuf *b)
+static double rel_error(srs_ctx *ctx, const tu_membuf *a, const tu_membuf *b)
 {
     srs_file *fa = open_mem(ctx, a), *fb = open_mem(ctx, b);
     double err = INFINITY;
@@ -145,7 +112,7 @@ static void test_roundtrip(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
     for (int i = 0; bases[i]; i++) {
-        membuf a = {0}, w = {0}, b = {0};
+        tu_membuf a = {0}, w = {0}, b = {0};
         unsigned levels = strncmp(bases[i], "bipyramid", 9) ? 5 : 3;
         int rc = gen_mem(ctx, bases[i], levels, SRS_REFINE_LINEAR, 0, &a);
         if (!rc) rc = forward_mem(ctx, &a, NULL, &w);
@@ -153,17 +120,17 @@ static void test_roundtrip(void)
         CHECK_MSG(rc == SRS_OK, "%s: %s", bases[i], srs_ctx_message(ctx));
         double e = rc ? INFINITY : rel_error(ctx, &a, &b);
         CHECK_MSG(e <= 1e-12, "%s: error %g of the diagonal", bases[i], e);
-        mem_free(&a), mem_free(&w), mem_free(&b);
+        tu_membuf_free(&a), tu_membuf_free(&w), tu_membuf_free(&b);
     }
     /* 0 and 1 levels: the base alone, one lifting step */
     for (unsigned levels = 0; levels <= 1; levels++) {
-        membuf a = {0}, w = {0}, b = {0};
+        tu_membuf a = {0}, w = {0}, b = {0};
         int rc = gen_mem(ctx, "icosahedron", levels, SRS_REFINE_LINEAR, 0, &a);
         if (!rc) rc = forward_mem(ctx, &a, NULL, &w);
         if (!rc) rc = inverse_mem(ctx, &w, NULL, &b);
         CHECK_MSG(rc == SRS_OK, "%u levels: %s", levels, srs_ctx_message(ctx));
         CHECK(rel_error(ctx, &a, &b) <= 1e-12);
-        mem_free(&a), mem_free(&w), mem_free(&b);
+        tu_membuf_free(&a), tu_membuf_free(&w), tu_membuf_free(&b);
     }
     srs_ctx_free(ctx);
 }
@@ -172,7 +139,7 @@ static void test_roundtrip(void)
 static void test_srw_layout(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    membuf a = {0}, w = {0};
+    tu_membuf a = {0}, w = {0};
     CHECK(gen_mem(ctx, "icosahedron", 4, SRS_REFINE_LINEAR, 0, &a) == SRS_OK);
     CHECK(forward_mem(ctx, &a, NULL, &w) == SRS_OK);
     srs_file *f = open_mem(ctx, &w);
@@ -191,7 +158,7 @@ static void test_srw_layout(void)
         CHECK(srs_file_verify(f) == SRS_OK);
         srs_file_close(f);
     }
-    mem_free(&a), mem_free(&w);
+    tu_membuf_free(&a), tu_membuf_free(&w);
     srs_ctx_free(ctx);
 }
 
@@ -203,7 +170,7 @@ static void test_butterfly_zero(void)
     const char *b2[] = {"octahedron", "icosahedron", "torus", "disk", "bipyramid:3", "bipyramid:9",
                         NULL};
     for (int i = 0; b2[i]; i++) {
-        membuf a = {0}, w = {0};
+        tu_membuf a = {0}, w = {0};
         unsigned N = 5;
         int rc = gen_mem(ctx, b2[i], N, SRS_REFINE_BUTTERFLY, 0, &a);
         if (!rc) rc = forward_mem(ctx, &a, NULL, &w);
@@ -226,7 +193,7 @@ static void test_butterfly_zero(void)
         CHECK_MSG(worst <= 1e-12, "%s: coefficient %g of the diagonal", b2[i], worst);
         printf("  %s: largest coefficient %.3g of the (scaled) diagonal\n", b2[i], worst);
         /* and linear refinement has real detail: the check can fail */
-        membuf l = {0}, lw = {0};
+        tu_membuf l = {0}, lw = {0};
         CHECK(gen_mem(ctx, b2[i], 3, SRS_REFINE_LINEAR, 0, &l) == SRS_OK);
         CHECK(forward_mem(ctx, &l, NULL, &lw) == SRS_OK);
         srs_file *fl = open_mem(ctx, &lw);
@@ -239,11 +206,11 @@ static void test_butterfly_zero(void)
             free(cf);
             srs_file_close(fl);
         }
-        mem_free(&l), mem_free(&lw);
+        tu_membuf_free(&l), tu_membuf_free(&lw);
         free(x);
         srs_file_close(fa);
         srs_file_close(fw);
-        mem_free(&a), mem_free(&w);
+        tu_membuf_free(&a), tu_membuf_free(&w);
     }
     srs_ctx_free(ctx);
 }
@@ -253,44 +220,44 @@ static void test_butterfly_zero(void)
 static void test_identical_outputs(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    membuf a = {0}, az = {0}, ref = {0}, iref = {0};
+    tu_membuf a = {0}, az = {0}, ref = {0}, iref = {0};
     CHECK(gen_mem(ctx, "disk", 5, SRS_REFINE_LINEAR, 0, &a) == SRS_OK);
     CHECK(gen_mem(ctx, "disk", 5, SRS_REFINE_LINEAR, 3, &az) == SRS_OK);
     CHECK(a.len != az.len); /* really compressed */
     CHECK(forward_mem(ctx, &a, NULL, &ref) == SRS_OK);
     CHECK(inverse_mem(ctx, &ref, NULL, &iref) == SRS_OK);
     for (int t = 2; t <= 3; t++) {
-        membuf w = {0}, b = {0};
+        tu_membuf w = {0}, b = {0};
         srs_ctx_set_threads(ctx, t);
         CHECK(forward_mem(ctx, &a, NULL, &w) == SRS_OK);
-        CHECK_MSG(w.len == ref.len && memcmp(w.p, ref.p, w.len) == 0, "forward T=%d differs", t);
+        CHECK_MSG(w.len == ref.len && memcmp(w.data, ref.data, w.len) == 0, "forward T=%d differs", t);
         CHECK(inverse_mem(ctx, &ref, NULL, &b) == SRS_OK);
-        CHECK_MSG(b.len == iref.len && memcmp(b.p, iref.p, b.len) == 0, "inverse T=%d differs", t);
-        mem_free(&w), mem_free(&b);
+        CHECK_MSG(b.len == iref.len && memcmp(b.data, iref.data, b.len) == 0, "inverse T=%d differs", t);
+        tu_membuf_free(&w), tu_membuf_free(&b);
     }
     srs_ctx_set_threads(ctx, 1);
-    membuf wz = {0}, ws = {0}, bs = {0};
+    tu_membuf wz = {0}, ws = {0}, bs = {0};
     CHECK(forward_mem(ctx, &az, NULL, &wz) == SRS_OK);
-    CHECK(wz.len == ref.len && memcmp(wz.p, ref.p, wz.len) == 0);
+    CHECK(wz.len == ref.len && memcmp(wz.data, ref.data, wz.len) == 0);
     srs_transform_opts o = srs_transform_defaults();
     o.force_spill = 1;
     CHECK(forward_mem(ctx, &a, &o, &ws) == SRS_OK);
-    CHECK(ws.len == ref.len && memcmp(ws.p, ref.p, ws.len) == 0);
+    CHECK(ws.len == ref.len && memcmp(ws.data, ref.data, ws.len) == 0);
     CHECK(inverse_mem(ctx, &ref, &o, &bs) == SRS_OK);
-    CHECK(bs.len == iref.len && memcmp(bs.p, iref.p, bs.len) == 0);
+    CHECK(bs.len == iref.len && memcmp(bs.data, iref.data, bs.len) == 0);
     /* a budget too small for anything spills every array, same bytes */
     srs_limits lim = srs_ctx_limits(ctx);
     lim.mem_budget = 1024;
     srs_ctx_set_limits(ctx, &lim);
-    membuf wb = {0};
+    tu_membuf wb = {0};
     srs_file *f = open_mem(ctx, &a);
     srs_transform_report rep;
-    CHECK(f && srs_transform_forward(ctx, f, mem_sink(&wb), NULL, &rep) == SRS_OK);
+    CHECK(f && srs_transform_forward(ctx, f, tu_membuf_sink(&wb), NULL, &rep) == SRS_OK);
     CHECK(rep.spills >= 4 && rep.peak_file > rep.peak_ram);
-    CHECK(wb.len == ref.len && memcmp(wb.p, ref.p, wb.len) == 0);
+    CHECK(wb.len == ref.len && memcmp(wb.data, ref.data, wb.len) == 0);
     srs_file_close(f);
-    mem_free(&a), mem_free(&az), mem_free(&ref), mem_free(&iref);
-    mem_free(&wz), mem_free(&ws), mem_free(&bs), mem_free(&wb);
+    tu_membuf_free(&a), tu_membuf_free(&az), tu_membuf_free(&ref), tu_membuf_free(&iref);
+    tu_membuf_free(&wz), tu_membuf_free(&ws), tu_membuf_free(&bs), tu_membuf_free(&wb);
     srs_ctx_free(ctx);
 }
 
@@ -298,7 +265,7 @@ static void test_identical_outputs(void)
 static void test_kind(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    membuf a = {0}, w = {0}, x = {0};
+    tu_membuf a = {0}, w = {0}, x = {0};
     CHECK(gen_mem(ctx, "tetrahedron", 2, SRS_REFINE_LINEAR, 0, &a) == SRS_OK);
     CHECK(forward_mem(ctx, &a, NULL, &w) == SRS_OK);
     CHECK(inverse_mem(ctx, &a, NULL, &x) == SRS_E_KIND);
@@ -309,7 +276,7 @@ static void test_kind(void)
     srs_transform_opts o = srs_transform_defaults();
     o.scalar = 2;
     CHECK(inverse_mem(ctx, &w, &o, &x) == SRS_E_ARG);
-    mem_free(&a), mem_free(&w), mem_free(&x);
+    tu_membuf_free(&a), tu_membuf_free(&w), tu_membuf_free(&x);
     srs_ctx_free(ctx);
 }
 
@@ -317,7 +284,7 @@ static void test_kind(void)
 static void test_f32_output(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    membuf a = {0}, w = {0}, b8 = {0}, b4 = {0};
+    tu_membuf a = {0}, w = {0}, b8 = {0}, b4 = {0};
     CHECK(gen_mem(ctx, "octahedron", 4, SRS_REFINE_LINEAR, 0, &a) == SRS_OK);
     CHECK(forward_mem(ctx, &a, NULL, &w) == SRS_OK);
     srs_transform_opts o = srs_transform_defaults();
@@ -336,12 +303,12 @@ static void test_f32_output(void)
         free(x8), free(x4);
     }
     srs_file_close(f8), srs_file_close(f4);
-    mem_free(&a), mem_free(&w), mem_free(&b8), mem_free(&b4);
+    tu_membuf_free(&a), tu_membuf_free(&w), tu_membuf_free(&b8), tu_membuf_free(&b4);
     srs_ctx_free(ctx);
 }
 
 /* Copies geometry file `in` adding a permuted original-index section. */
-static int with_orig_index(srs_ctx *ctx, const membuf *in, membuf *out, uint64_t **idx_out)
+static int with_orig_index(srs_ctx *ctx, const tu_membuf *in, tu_membuf *out, uint64_t **idx_out)
 {
     srs_file *f = open_mem(ctx, in);
     if (!f) return SRS_E_IO;
@@ -353,7 +320,7 @@ static int with_orig_index(srs_ctx *ctx, const membuf *in, membuf *out, uint64_t
     uint64_t *idx = malloc(n * sizeof *idx);
     for (uint64_t i = 0; i < n; i++) idx[i] = (i * 7919 + 13) % n; /* n is not a multiple of 7919 */
     srs_writer *w = NULL;
-    int rc = srs_writer_open(ctx, mem_sink(out), &d, m, &w);
+    int rc = srs_writer_open(ctx, tu_membuf_sink(out), &d, m, &w);
     uint64_t k = m->nv;
     for (unsigned l = 1; l <= N && !rc; l++) {
         uint64_t c = srs_level_new_count(m, l);
@@ -376,7 +343,7 @@ static int with_orig_index(srs_ctx *ctx, const membuf *in, membuf *out, uint64_t
 static void test_orig_index_passthrough(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    membuf a = {0}, ao = {0}, w = {0}, b = {0};
+    tu_membuf a = {0}, ao = {0}, w = {0}, b = {0};
     uint64_t *idx = NULL;
     CHECK(gen_mem(ctx, "icosahedron", 3, SRS_REFINE_LINEAR, 0, &a) == SRS_OK);
     CHECK(with_orig_index(ctx, &a, &ao, &idx) == SRS_OK);
@@ -398,7 +365,7 @@ static void test_orig_index_passthrough(void)
     CHECK(rel_error(ctx, &a, &b) <= 1e-12);
     srs_file_close(fw), srs_file_close(fb);
     free(idx);
-    mem_free(&a), mem_free(&ao), mem_free(&w), mem_free(&b);
+    tu_membuf_free(&a), tu_membuf_free(&ao), tu_membuf_free(&w), tu_membuf_free(&b);
     srs_ctx_free(ctx);
 }
 
@@ -420,7 +387,7 @@ static int walk_visit(void *opaque, const srs_basemesh *m, unsigned j, const dou
 static void test_walk(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    membuf a = {0}, w = {0};
+    tu_membuf a = {0}, w = {0};
     CHECK(gen_mem(ctx, "octahedron", 4, SRS_REFINE_LINEAR, 0, &a) == SRS_OK);
     CHECK(forward_mem(ctx, &a, NULL, &w) == SRS_OK);
     srs_file *f = open_mem(ctx, &w);
@@ -429,7 +396,7 @@ static void test_walk(void)
     CHECK(f && srs_transform_walk(ctx, f, NULL, walk_visit, &acc, NULL) == 42); /* stops at 3 */
     CHECK(acc.count[1] == 12 && acc.count[3] > 0 && acc.count[4] == 0);
     srs_file_close(f);
-    mem_free(&a), mem_free(&w);
+    tu_membuf_free(&a), tu_membuf_free(&w);
     srs_ctx_free(ctx);
 }
 
@@ -455,9 +422,9 @@ static void test_shared_data(void)
         srs_flatmesh fm;
         memset(&fm, 0, sizeof fm);
         int rc = srs_mesh_parse(ctx, data, got, srs_mesh_format_from_name(path), &fm);
-        membuf a = {0}, w = {0}, b = {0};
+        tu_membuf a = {0}, w = {0}, b = {0};
         srs_import_opts io = {0, 8, 0, 0, 0};
-        if (!rc) rc = srs_import_flatmesh(ctx, &fm, &io, mem_sink(&a), NULL);
+        if (!rc) rc = srs_import_flatmesh(ctx, &fm, &io, tu_membuf_sink(&a), NULL);
         if (!rc) rc = forward_mem(ctx, &a, NULL, &w);
         if (!rc) rc = inverse_mem(ctx, &w, NULL, &b);
         CHECK_MSG(rc == SRS_OK, "%s: %s", files[i], srs_ctx_message(ctx));
@@ -467,7 +434,7 @@ static void test_shared_data(void)
         done++;
         srs_flatmesh_free(ctx, &fm);
         free(data);
-        mem_free(&a), mem_free(&w), mem_free(&b);
+        tu_membuf_free(&a), tu_membuf_free(&w), tu_membuf_free(&b);
     }
     CHECK(done == 2);
     srs_ctx_free(ctx);
@@ -528,10 +495,10 @@ static void test_openmesh_zero(void)
         fclose(fp);
         srs_flatmesh fm;
         memset(&fm, 0, sizeof fm);
-        membuf a = {0}, w = {0};
+        tu_membuf a = {0}, w = {0};
         srs_import_opts io = {0, 8, 0, 0, 0};
         int rc = srs_mesh_parse(ctx, data, got, SRS_FMT_OFF, &fm);
-        if (!rc) rc = srs_import_flatmesh(ctx, &fm, &io, mem_sink(&a), NULL);
+        if (!rc) rc = srs_import_flatmesh(ctx, &fm, &io, tu_membuf_sink(&a), NULL);
         if (!rc) rc = forward_mem(ctx, &a, NULL, &w);
         CHECK_MSG(rc == SRS_OK, "base %d: %s", i, srs_ctx_message(ctx));
         srs_file *fa = rc ? NULL : open_mem(ctx, &a), *fw = rc ? NULL : open_mem(ctx, &w);
@@ -562,7 +529,7 @@ static void test_openmesh_zero(void)
         srs_file_close(fw);
         srs_flatmesh_free(ctx, &fm);
         free(data);
-        mem_free(&a), mem_free(&w);
+        tu_membuf_free(&a), tu_membuf_free(&w);
         unlink(in);
         unlink(out);
     }
