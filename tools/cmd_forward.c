@@ -71,8 +71,8 @@ int xf_finish(const char *cmd, const char *in, const char *out, uint64_t bytes, 
                             rep->levels, (unsigned long long)rep->vertices, seconds);
 }
 
-int xf_run(const char *cmd, const xf_common *com, const char *in, const char *out, int json,
-           int kind, xf_fn fn, const srs_transform_opts *opts)
+static int xf_run(const char *cmd, const xf_common *com, const char *in, const char *out, int json,
+                  int kind, xf_fn fn, const srs_transform_opts *opts)
 {
     srs_ctx *ctx = xf_ctx(com);
     if (!ctx) return cli_errorf(cmd, "out of memory");
@@ -122,7 +122,7 @@ int xf_zstd_opt(const char *cmd, const char *a, int *level)
     return 1;
 }
 
-int cmd_forward(int argc, char **argv)
+int xf_main(const char *cmd, int argc, char **argv, const char *help, int kind, xf_fn fn, xf_opt_fn own)
 {
     const char *in = NULL, *out = NULL, *val;
     xf_common com = {0, 0};
@@ -130,23 +130,37 @@ int cmd_forward(int argc, char **argv)
     int json = 0;
     for (int i = 1; i < argc; i++) {
         int m;
-        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(forward_help, stdout); return CLI_OK; }
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(help, stdout); return CLI_OK; }
         if (!strcmp(argv[i], "--json")) { json = 1; continue; }
-        if ((m = xf_common_opt("forward", argc, argv, &i, &com))) { if (m < 0) return -m; continue; }
-        if ((m = xf_zstd_opt("forward", argv[i], &opts.zstd_level))) { if (m < 0) return -m; continue; }
-        if ((m = cli_opt(argc, argv, &i, "--scheme", &val))) {
-            if (m < 0 || (strcmp(val, "classical") && strcmp(val, "optimized")))
-                return cli_usage("forward", "--scheme takes classical or optimized");
-            opts.scheme = strcmp(val, "classical") ? SRS_SCHEME_OPTIMIZED : SRS_SCHEME_CLASSICAL;
-        } else if ((m = cli_opt(argc, argv, &i, "-o", &val))) {
-            if (m < 0) return cli_usage("forward", "-o needs a value");
+        if ((m = xf_common_opt(cmd, argc, argv, &i, &com))) { if (m < 0) return -m; continue; }
+        if ((m = xf_zstd_opt(cmd, argv[i], &opts.zstd_level))) { if (m < 0) return -m; continue; }
+        if ((m = own(cmd, argc, argv, &i, &opts))) { if (m < 0) return -m; continue; }
+        if ((m = cli_opt(argc, argv, &i, "-o", &val))) {
+            if (m < 0) return cli_usage(cmd, "-o needs a value");
             out = val;
-        } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("forward", "unknown option '%s'", argv[i]);
+        } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage(cmd, "unknown option '%s'", argv[i]);
         else if (!in) in = argv[i];
-        else return cli_usage("forward", "more than one input");
+        else return cli_usage(cmd, "more than one input");
     }
-    if (!in) return cli_usage("forward", "no input file");
-    if (!out) return cli_usage("forward", "no output given (-o FILE, or -o - for stdout)");
-    if (cli_json_check("forward", json, out)) return CLI_USAGE;
-    return xf_run("forward", &com, in, out, json, SRS_KIND_GEOMETRY, srs_transform_forward, &opts);
+    if (!in) return cli_usage(cmd, "no input file");
+    if (!out) return cli_usage(cmd, "no output given (-o FILE, or -o - for stdout)");
+    if (cli_json_check(cmd, json, out)) return CLI_USAGE;
+    return xf_run(cmd, &com, in, out, json, kind, fn, &opts);
+}
+
+/* --scheme classical|optimized */
+static int forward_opt(const char *cmd, int argc, char **argv, int *i, srs_transform_opts *opts)
+{
+    const char *val;
+    int m = cli_opt(argc, argv, i, "--scheme", &val);
+    if (!m) return 0;
+    if (m < 0 || (strcmp(val, "classical") && strcmp(val, "optimized")))
+        return -cli_usage(cmd, "--scheme takes classical or optimized");
+    opts->scheme = strcmp(val, "classical") ? SRS_SCHEME_OPTIMIZED : SRS_SCHEME_CLASSICAL;
+    return 1;
+}
+
+int cmd_forward(int argc, char **argv)
+{
+    return xf_main("forward", argc, argv, forward_help, SRS_KIND_GEOMETRY, srs_transform_forward, forward_opt);
 }

@@ -32,11 +32,16 @@ double xf_now(void);
 /* A whole-file transform: srs_transform_forward or srs_transform_inverse. */
 typedef int (*xf_fn)(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_transform_opts *o,
                      srs_transform_report *rep);
-/* Runs fn from file `in` (of container kind `kind`, checked before the
- * output is created) to `out`, then xf_finish. Prints its errors; returns a
- * CLI exit code. */
-int xf_run(const char *cmd, const xf_common *com, const char *in, const char *out, int json,
-           int kind, xf_fn fn, const srs_transform_opts *opts);
+/* A command's own options: matches argv[*i] (advancing *i past a value)
+ * and sets *opts; 1 matched, 0 not its option, -CLI_USAGE on a bad value
+ * (message printed). */
+typedef int (*xf_opt_fn)(const char *cmd, int argc, char **argv, int *i, srs_transform_opts *opts);
+/* A whole transform command (forward, inverse): parses --help (prints help),
+ * --json, -T/--mem, --zstd[=L], -o and the input, offering every other
+ * argument to `own` first; then runs fn from the input (of container kind
+ * `kind`, checked before the output is created) to the output, and
+ * xf_finish. Prints its errors; returns a CLI exit code. */
+int xf_main(const char *cmd, int argc, char **argv, const char *help, int kind, xf_fn fn, xf_opt_fn own);
 
 #define XF_COMMON_HELP \
     "  -T N, --threads N    worker threads (default 1); results do not depend on it\n" \
