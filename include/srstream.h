@@ -75,6 +75,11 @@ typedef struct {
     uint32_t max_levels;      /* subdivision levels; default 16 */
     uint32_t max_base_faces;  /* faces of the base mesh; default 2^28 */
     uint64_t mem_budget;      /* bytes of working memory; default 256 MiB */
+    uint64_t max_input_bytes; /* bytes the library copies from one input:
+                                 read from a pipe, socket or callback, spooled
+                                 from memory, or copied under SRS_INPUT_NO_MAP;
+                                 default 2^34 (16 GiB); 0 = no limit. Mapped
+                                 files and in-place memory are not copies. */
 } srs_limits;
 
 /* Creates a context. alloc may be NULL (malloc/free). NULL if out of memory. */
@@ -149,6 +154,9 @@ typedef enum {
  *    an unlinked temporary file (one write of its size, then mapped).
  *  - CALLBACK: read to EOF; text meshes into memory (grown by doubling),
  *    containers into an unlinked temporary file.
+ * Every copy (pipe, callback, memory spool, SRS_INPUT_NO_MAP) is bounded by
+ * the context's max_input_bytes: more is SRS_E_LIMIT, with nothing left
+ * behind (the temporary file is unlinked from the start).
  */
 typedef struct {
     srs_input_type type;
@@ -165,7 +173,23 @@ typedef struct {
     int64_t (*read)(void *opaque, void *buf, size_t len);
     int (*seek)(void *opaque, uint64_t offset);
     void *opaque;
+    unsigned flags;     /* SRS_INPUT_* flags below; 0 from the constructors */
 } srs_input;
+
+/*
+ * flags: never map the caller's file (PATH, FD on a regular file). The file
+ * is read with pread from offset 0 to its end instead: containers into an
+ * unlinked temporary file in $TMPDIR, which is then mapped; text meshes and
+ * .srz streams into memory. Costs one copy (bounded by max_input_bytes),
+ * and makes the operation immune to the file being truncated by someone
+ * else while it runs, which on a mapping raises SIGBUS and kills the
+ * process (docs/ROBUSTNESS.md section 4). A file that shrinks during the
+ * copy itself is a clean error (SRS_E_TRUNCATED, or the container's
+ * SRS_E_FORMAT / SRS_E_CHECKSUM). Use it for files that other processes
+ * may modify. No effect on MEMORY, CALLBACK and non-regular FD inputs,
+ * which are never mapped.
+ */
+#define SRS_INPUT_NO_MAP 1u
 
 /* Constructors; they only fill the struct (no I/O, never fail). */
 SRS_API srs_input srs_input_path(const char *path);

@@ -167,17 +167,51 @@ int srs_output_check(srs_ctx *ctx, const srs_output *out)
 
 /* ---- reading -------------------------------------------------------------- */
 
-/* Both kinds of sequential source behind one signature: bytes read, 0 at
+/* Every kind of sequential source behind one signature: bytes read, 0 at
  * the end, negative on error (errno set for fds). */
 typedef int64_t (*reader_fn)(void *opaque, void *buf, size_t len);
 
+/* A descriptor read from its current position (pipes, sockets), or with
+ * pread from `at` (regular files under SRS_INPUT_NO_MAP: offset 0, like a
+ * mapping, and independent of the descriptor's position). */
+typedef struct {
+    int fd;
+    int positional;
+    uint64_t at;
+} fd_source;
+
 static int64_t fd_reader(void *opaque, void *buf, size_t len)
 {
-    int fd = *(const int *)opaque;
+    fd_source *s = opaque;
     for (;;) {
-        ssize_t k = read(fd, buf, len);
-        if (k >= 0 || errno != EINTR) return (int64_t)k;
+        ssize_t k = s->positional ? pread(s->fd, buf, len, (off_t)s->at) : read(s->fd, buf, len);
+        if (k >= 0 || errno != EINTR) {
+            if (k > 0) s->at += (uint64_t)k;
+            return (int64_t)k;
+        }
     }
+}
+
+/* A sequential source: the caller's callbacks or a descriptor. */
+typedef struct {
+    reader_fn read;
+    void *opaque;
+    fd_source fd;
+} source;
+
+static void source_fd(source *src, int fd, int positional)
+{
+    src->fd.fd = fd;
+    src->fd.positional = positional;
+    src->fd.at = 0;
+    src->read = fd_reader;
+    src->opaque = &src->fd;
+}
+
+static void source_callback(source *src, const srs_input *in)
+{
+    src->read = in->read;
+    src->opaque = in->opaque;
 }
 
 static int read_failed(srs_ctx *ctx, const srs_input *in, int64_t k, uint64_t at)
@@ -190,6 +224,28 @@ static int read_failed(srs_ctx *ctx, const srs_input *in, int64_t k, uint64_t at
                     (unsigned long long)at, strerror(errno));
 }
 
+/* SRS_E_LIMIT when a copy of n bytes would exceed max_input_bytes. */
+static int check_input_size(srs_ctx *ctx, const srs_input *in, uint64_t n)
+{
+    uint64_t lim = ctx->limits.max_input_bytes;
+    if (!lim || n <= lim) return SRS_OK;
+    char nb[32];
+    return srs_fail(ctx, SRS_E_LIMIT, "%s: input exceeds the limit of %llu bytes (max_input_bytes)",
+                    srs_input_name(in, nb), (unsigned long long)lim);
+}
+
+/* One chunk from src into buf[0..cap): its length in *k (0 = the end), or an
+ * error when the source fails or the input passes max_input_bytes after
+ * `at` bytes. */
+static int read_chunk(srs_ctx *ctx, const srs_input *in, source *src, void *buf, size_t cap, uint64_t at,
+                      size_t *k)
+{
+    int64_t r = src->read(src->opaque, buf, cap);
+    if (r < 0 || (uint64_t)r > cap) return read_failed(ctx, in, r, at);
+    *k = (size_t)r;
+    return check_input_size(ctx, in, at + (uint64_t)r);
+}
+
 static int rewind_callback(srs_ctx *ctx, const srs_input *in)
 {
     if (in->type != SRS_INPUT_CALLBACK || !in->seek) return SRS_OK;
@@ -198,10 +254,11 @@ static int rewind_callback(srs_ctx *ctx, const srs_input *in)
     return SRS_OK;
 }
 
-/* Reads to the end into a buffer grown by doubling. */
-static int read_all(srs_ctx *ctx, const srs_input *in, reader_fn rd, void *opaque, srs_in_bytes *b)
+/* Reads to the end into a buffer grown by doubling from `hint` bytes (the
+ * size when it is known). */
+static int read_all(srs_ctx *ctx, const srs_input *in, source *src, size_t hint, srs_in_bytes *b)
 {
-    size_t cap = IO_CHUNK, len = 0;
+    size_t cap = hint >= IO_CHUNK && hint < SIZE_MAX ? hint + 1 : IO_CHUNK, len = 0;
     unsigned char *buf = srs_malloc(ctx, cap);
     if (!buf) return SRS_E_NOMEM;
     for (;;) {
@@ -212,28 +269,36 @@ static int read_all(srs_ctx *ctx, const srs_input *in, reader_fn rd, void *opaqu
             buf = nb;
             cap *= 2;
         }
-        int64_t k = rd(opaque, buf + len, cap - len);
-        if (k < 0 || (uint64_t)k > cap - len) {
-            srs_free(ctx, buf);
-            return read_failed(ctx, in, k, len);
-        }
+        size_t k;
+        int rc = read_chunk(ctx, in, src, buf + len, cap - len, len, &k);
+        if (rc) { srs_free(ctx, buf); return rc; }
         if (k == 0) break;
-        len += (size_t)k;
+        len += k;
     }
     b->data = b->heap = buf;
     b->len = len;
     return SRS_OK;
 }
 
-/* A regular file is mapped whole (as container opening does); anything else
- * is read from its current position. */
+static int no_map(const srs_input *in) { return (in->flags & SRS_INPUT_NO_MAP) != 0; }
+
+/* A regular file is mapped whole (as container opening does), or under
+ * SRS_INPUT_NO_MAP read whole with pread; anything else is read from its
+ * current position. */
 static int load_fd(srs_ctx *ctx, const srs_input *in, int fd, srs_in_bytes *b)
 {
     char nb[32];
     struct stat st;
+    source src;
     if (fstat(fd, &st) != 0)
         return srs_fail(ctx, SRS_E_IO, "%s: cannot stat: %s", srs_input_name(in, nb), strerror(errno));
-    if (!S_ISREG(st.st_mode)) return read_all(ctx, in, fd_reader, &fd, b);
+    int regular = S_ISREG(st.st_mode);
+    if (!regular || no_map(in)) {
+        source_fd(&src, fd, regular);
+        uint64_t size = regular ? (uint64_t)st.st_size : 0;
+        int rc = check_input_size(ctx, in, size);
+        return rc ? rc : read_all(ctx, in, &src, size < SIZE_MAX ? (size_t)size : 0, b);
+    }
     if ((uint64_t)st.st_size > SIZE_MAX)
         return srs_fail(ctx, SRS_E_LIMIT, "%s: too large to map", srs_input_name(in, nb));
     if (st.st_size == 0) {
@@ -265,8 +330,10 @@ int srs_in_bytes_load(srs_ctx *ctx, const srs_input *in, srs_in_bytes *b)
         b->len = in->size;
         return SRS_OK;
     default: {
+        source src;
+        source_callback(&src, in);
         int rc = rewind_callback(ctx, in);
-        return rc ? rc : read_all(ctx, in, in->read, in->opaque, b);
+        return rc ? rc : read_all(ctx, in, &src, 0, b);
     }
     }
 }
@@ -278,7 +345,7 @@ void srs_in_bytes_release(srs_ctx *ctx, srs_in_bytes *b)
     memset(b, 0, sizeof *b);
 }
 
-/* ---- containers from memory and callbacks --------------------------------- */
+/* ---- containers that are not the caller's mapped file ---------------------- */
 
 static int write_fd_all(srs_ctx *ctx, int fd, const void *data, size_t len)
 {
@@ -286,46 +353,80 @@ static int write_fd_all(srs_ctx *ctx, int fd, const void *data, size_t len)
     return srs_fd_sink_write(&s, data, len);
 }
 
-/* Copies the input (or the bytes already loaded) into a temporary file and
- * opens that: containers are mapped, so they need a file. */
-static int open_spooled(srs_ctx *ctx, const srs_input *in, const void *data, size_t len,
+/* Copies src to its end into a temporary file (unlinked from the start, so
+ * that no exit path leaves it behind), bounded by max_input_bytes. */
+static int spool_source(srs_ctx *ctx, const srs_input *in, source *src, int fd)
+{
+    unsigned char *buf = srs_malloc(ctx, IO_CHUNK);
+    if (!buf) return SRS_E_NOMEM;
+    int rc = SRS_OK;
+    for (uint64_t at = 0;;) {
+        size_t k;
+        if ((rc = read_chunk(ctx, in, src, buf, IO_CHUNK, at, &k)) || k == 0) break;
+        if ((rc = write_fd_all(ctx, fd, buf, k))) break;
+        at += k;
+    }
+    srs_free(ctx, buf);
+    return rc;
+}
+
+/* Opens a container from bytes (data, len) or, with data NULL, from src,
+ * through a temporary file: containers are mapped, so they need a file. */
+static int open_spooled(srs_ctx *ctx, const srs_input *in, const void *data, size_t len, source *src,
                         srs_file **out)
 {
+    int rc = data ? check_input_size(ctx, in, len) : SRS_OK;
+    if (rc) return rc;
     int fd = srs_temp_fd(ctx);
     if (fd < 0) return srs_ctx_error(ctx);
-    int rc = SRS_OK;
-    if (data) {
-        rc = write_fd_all(ctx, fd, data, len);
-    } else {
-        unsigned char *buf = srs_malloc(ctx, IO_CHUNK);
-        rc = buf ? rewind_callback(ctx, in) : SRS_E_NOMEM;
-        for (uint64_t at = 0; !rc;) {
-            int64_t k = in->read(in->opaque, buf, IO_CHUNK);
-            if (k < 0 || k > IO_CHUNK) rc = read_failed(ctx, in, k, at);
-            else if (k == 0) break;
-            else rc = write_fd_all(ctx, fd, buf, (size_t)k);
-            at += (uint64_t)(k > 0 ? k : 0);
-        }
-        srs_free(ctx, buf);
-    }
+    rc = data ? write_fd_all(ctx, fd, data, len) : spool_source(ctx, in, src, fd);
     if (!rc) rc = srs_file_open_fd(ctx, fd, out);
     close(fd); /* the mapping keeps the unlinked file alive */
+    return rc;
+}
+
+/* A descriptor: mapped when it is a regular file (copied first under
+ * SRS_INPUT_NO_MAP), spooled by the container reader otherwise. */
+static int open_fd(srs_ctx *ctx, const srs_input *in, int fd, srs_file **out)
+{
+    struct stat st;
+    if (!no_map(in) || fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) return srs_file_open_fd(ctx, fd, out);
+    source src;
+    source_fd(&src, fd, 1);
+    return open_spooled(ctx, in, NULL, 0, &src, out);
+}
+
+static int open_path_copied(srs_ctx *ctx, const srs_input *in, srs_file **out)
+{
+    int fd = open(in->path, O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return srs_fail(ctx, SRS_E_IO, "cannot open '%s': %s", in->path, strerror(errno));
+    int rc = open_fd(ctx, in, fd, out);
+    close(fd);
+    if (rc && !strstr(ctx->msg, in->path)) {
+        char msg[sizeof ctx->msg];
+        memcpy(msg, ctx->msg, sizeof msg);
+        srs_fail(ctx, rc, "%s: %s", in->path, msg);
+    }
     return rc;
 }
 
 int srs_in_open_file(srs_ctx *ctx, const srs_input *in, const srs_in_bytes *have, srs_file **out)
 {
     *out = NULL;
+    /* bytes already read (a drained pipe or callback, a copied file) cannot
+     * or need not be read again; they passed max_input_bytes then */
+    if (have && have->heap) return open_spooled(ctx, in, have->data, have->len, NULL, out);
     switch (in->type) {
-    case SRS_INPUT_PATH: return srs_file_open_path(ctx, in->path, out);
-    case SRS_INPUT_FD:
-        /* a pipe already drained into `have` cannot be read again */
-        if (have && have->heap) return open_spooled(ctx, in, have->data, have->len, out);
-        return srs_file_open_fd(ctx, in->fd, out);
-    case SRS_INPUT_MEMORY: return open_spooled(ctx, in, in->size ? in->data : "", in->size, out);
-    default:
-        if (have) return open_spooled(ctx, in, have->data, have->len, out);
-        return open_spooled(ctx, in, NULL, 0, out);
+    case SRS_INPUT_PATH:
+        return no_map(in) ? open_path_copied(ctx, in, out) : srs_file_open_path(ctx, in->path, out);
+    case SRS_INPUT_FD: return open_fd(ctx, in, in->fd, out);
+    case SRS_INPUT_MEMORY: return open_spooled(ctx, in, in->size ? in->data : "", in->size, NULL, out);
+    default: {
+        source src;
+        source_callback(&src, in);
+        int rc = rewind_callback(ctx, in);
+        return rc ? rc : open_spooled(ctx, in, NULL, 0, &src, out);
+    }
     }
 }
 

@@ -241,7 +241,7 @@ static int write_all(srs_ctx *ctx, int fd, const uint8_t *p, size_t n)
 
 /* Copies fd to EOF into an unlinked temporary file; stops early when the
  * header is invalid (open then reports why) or the data exceeds what it
- * allows. */
+ * allows or the context's max_input_bytes. */
 static int spool(srs_ctx *ctx, int fd, int *out_fd, uint64_t *out_size)
 {
     int t = srs_temp_fd(ctx);
@@ -270,6 +270,11 @@ static int spool(srs_ctx *ctx, int fd, int *out_fd, uint64_t *out_size)
             r_header h;
             srs_ctx probe = *ctx; /* a failing probe must not leave a message */
             bound = parse_header(&probe, head, UINT64_MAX, &h) ? 0 : size_bound(&h);
+        }
+        if (ctx->limits.max_input_bytes && total > ctx->limits.max_input_bytes) {
+            rc = srs_fail(ctx, SRS_E_LIMIT, "input exceeds the limit of %llu bytes (max_input_bytes)",
+                          (unsigned long long)ctx->limits.max_input_bytes);
+            break;
         }
         if (total > bound) {
             if (bound == 0) break; /* invalid header: what we have shows it */

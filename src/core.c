@@ -65,6 +65,7 @@ srs_ctx *srs_ctx_create(const srs_allocator *alloc)
     ctx->limits.max_levels = 16;
     ctx->limits.max_base_faces = (uint32_t)1 << 28;
     ctx->limits.mem_budget = (uint64_t)256 << 20;
+    ctx->limits.max_input_bytes = (uint64_t)1 << 34;
     ctx->threads = 1;
     return ctx;
 }

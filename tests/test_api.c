@@ -11,7 +11,9 @@
 #include <dirent.h>
 #include <fcntl.h>
 #include <pthread.h>
+#include <signal.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 /* ---- a counting allocator, optionally failing after N allocations ------- */
@@ -199,9 +201,20 @@ static void check_all_inputs(srs_ctx *ctx, const void *data, size_t len, const c
     CHECK(same_bytes(ref.data, ref.size, o.data, o.size));
     srs_output_free(ctx, &o);
 
+    in.flags = SRS_INPUT_NO_MAP;
+    CHECK_MSG(op(ctx, &in, &o) == SRS_OK, "path, copied: %s", srs_ctx_message(ctx));
+    CHECK(same_bytes(ref.data, ref.size, o.data, o.size));
+    srs_output_free(ctx, &o);
+
     int fd = open(path, O_RDONLY);
     in = srs_input_fd(fd);
     CHECK_MSG(op(ctx, &in, &o) == SRS_OK, "fd: %s", srs_ctx_message(ctx));
+    CHECK(same_bytes(ref.data, ref.size, o.data, o.size));
+    srs_output_free(ctx, &o);
+    /* copied with pread from offset 0, wherever the descriptor stands */
+    CHECK(lseek(fd, 5, SEEK_SET) == 5);
+    in.flags = SRS_INPUT_NO_MAP;
+    CHECK_MSG(op(ctx, &in, &o) == SRS_OK, "fd, copied: %s", srs_ctx_message(ctx));
     CHECK(same_bytes(ref.data, ref.size, o.data, o.size));
     srs_output_free(ctx, &o);
     close(fd);
@@ -836,6 +849,213 @@ static void test_codec(void)
     srs_ctx_free(ctx);
 }
 
+/* Open descriptors of this process (a leaked spool file would show). */
+static int open_fds(void)
+{
+    DIR *d = opendir("/proc/self/fd");
+    int n = 0;
+    if (!d) return -1;
+    for (struct dirent *e; (e = readdir(d));) n += e->d_name[0] != '.';
+    closedir(d);
+    return n;
+}
+
+/* Runs op on data through a pipe fed by a thread. */
+static int via_pipe(srs_ctx *ctx, const void *data, size_t len, op_fn op, srs_output *o)
+{
+    pthread_t t;
+    feeder f;
+    int fd = pipe_input(data, len, &t, &f);
+    if (fd < 0) return -1;
+    srs_input in = srs_input_fd(fd);
+    int rc = op(ctx, &in, o);
+    close(fd); /* the feeder then sees EPIPE (SIGPIPE is ignored) */
+    pthread_join(t, NULL);
+    return rc;
+}
+
+static void set_max_input(srs_ctx *ctx, uint64_t n)
+{
+    srs_limits l = srs_ctx_limits(ctx);
+    l.max_input_bytes = n;
+    srs_ctx_set_limits(ctx, &l);
+}
+
+/* max_input_bytes bounds every copy the library makes of an input (pipe,
+ * callback, memory spool, SRS_INPUT_NO_MAP), to the byte; mapped files and
+ * in-place memory are not copies. A refused input leaves no allocation, no
+ * descriptor and no file behind. */
+static void test_input_limit(void)
+{
+    signal(SIGPIPE, SIG_IGN);
+    counter c;
+    srs_ctx *ctx = counting_ctx(&c);
+    CHECK(srs_ctx_limits(ctx).max_input_bytes == (uint64_t)1 << 34);
+    srs_output srm;
+    CHECK(gen_mem(ctx, "icosahedron", 3, &srm) == SRS_OK);
+    size_t tl = sizeof tetra_obj - 1;
+    char *path = tu_write_temp(srm.data, srm.size, ".srm");
+    char *tpath = tu_write_temp(tetra_obj, tl, ".obj");
+    char *dir = tmp_path("spooldir");
+    CHECK(mkdir(dir, 0700) == 0);
+    const char *old_tmp = getenv("TMPDIR");
+    char *saved = old_tmp ? strdup(old_tmp) : NULL;
+    setenv("TMPDIR", dir, 1); /* the spool files would appear here, if named */
+
+    struct { const void *data; size_t len; op_fn op; const char *p; } cases[] = {
+        {srm.data, srm.size, op_info, path}, {srm.data, srm.size, op_export_ply, path},
+        {tetra_obj, tl, op_import, tpath}};
+    for (int k = 0; k < 3; k++) {
+        const void *data = cases[k].data;
+        size_t len = cases[k].len;
+        int container = cases[k].op != op_import;
+        for (int over = 0; over <= 1; over++) {
+            /* over: the limit is one byte short of the input; else exact */
+            set_max_input(ctx, len - (size_t)over);
+            int want = over ? SRS_E_LIMIT : SRS_OK;
+            long long bytes0 = c.live_bytes;
+            int fds0 = open_fds();
+            srs_output o = srs_output_dynamic();
+            cb_reader r = reader_of(data, len);
+            srs_input in = srs_input_callbacks(cb_read, NULL, &r);
+            int rc = cases[k].op(ctx, &in, &o);
+            CHECK_MSG(rc == want, "case %d callback over=%d: %d %s", k, over, rc, srs_ctx_message(ctx));
+            if (over) CHECK(strstr(srs_ctx_message(ctx), "max_input_bytes") && o.data == NULL);
+            srs_output_free(ctx, &o);
+            rc = via_pipe(ctx, data, len, cases[k].op, &o);
+            CHECK_MSG(rc == want, "case %d pipe over=%d: %d %s", k, over, rc, srs_ctx_message(ctx));
+            if (over) CHECK(strstr(srs_ctx_message(ctx), "max_input_bytes") && o.data == NULL);
+            srs_output_free(ctx, &o);
+            in = srs_input_path(cases[k].p);
+            in.flags = SRS_INPUT_NO_MAP;
+            rc = cases[k].op(ctx, &in, &o);
+            CHECK_MSG(rc == want, "case %d copied path over=%d: %d %s", k, over, rc, srs_ctx_message(ctx));
+            if (over) CHECK(strstr(srs_ctx_message(ctx), "max_input_bytes") != NULL);
+            srs_output_free(ctx, &o);
+            /* memory: a container is spooled (a copy), a text mesh parsed in place */
+            in = srs_input_memory(data, len);
+            rc = cases[k].op(ctx, &in, &o);
+            CHECK_MSG(rc == (container ? want : SRS_OK), "case %d memory over=%d: %d %s", k, over, rc,
+                      srs_ctx_message(ctx));
+            srs_output_free(ctx, &o);
+            /* a mapped file is not a copy */
+            in = srs_input_path(cases[k].p);
+            CHECK_MSG(cases[k].op(ctx, &in, &o) == SRS_OK, "case %d mapped: %s", k, srs_ctx_message(ctx));
+            srs_output_free(ctx, &o);
+            CHECK(c.live_bytes == bytes0);
+            CHECK(open_fds() == fds0);
+            CHECK(count_files(dir, "") == 2); /* "." and ".." */
+        }
+    }
+    /* 0: no limit */
+    set_max_input(ctx, 0);
+    cb_reader r = reader_of(srm.data, srm.size);
+    srs_input in = srs_input_callbacks(cb_read, NULL, &r);
+    srs_file_summary s;
+    CHECK(srs_info(ctx, &in, &s) == SRS_OK);
+    if (saved) setenv("TMPDIR", saved, 1);
+    else unsetenv("TMPDIR");
+    free(saved);
+    rmdir(dir);
+    free(dir);
+    unlink(path);
+    unlink(tpath);
+    free(path);
+    free(tpath);
+    srs_output_free(ctx, &srm);
+    srs_ctx_free(ctx);
+}
+
+/* ---- SIGBUS: a mapped file truncated while in use ----------------------- */
+
+typedef struct {
+    const char *path;
+    int calls;
+} truncator;
+
+/* Progress callback: after the first level, someone truncates the file. */
+static void truncate_after_first(void *opaque, const char *stage, uint64_t done, uint64_t total)
+{
+    (void)stage;
+    (void)total;
+    truncator *t = opaque;
+    if (done >= 1 && t->calls++ == 0) CHECK(truncate(t->path, 0) == 0);
+}
+
+static void on_sigbus(int sig)
+{
+    (void)sig;
+    _exit(77);
+}
+
+/* srs_inverse reads each level's coefficients when it reaches it, so a
+ * truncation after level 1 hits the later reads. */
+static int inverse_truncated(const char *path, unsigned flags, srs_output *out)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    truncator t = {path, 0};
+    srs_ctx_set_progress(ctx, truncate_after_first, &t);
+    srs_input in = srs_input_path(path);
+    in.flags = flags;
+    int rc = srs_inverse(ctx, &in, NULL, out);
+    if (rc) printf("  inverse: %s: %s\n", srs_error_name(rc), srs_ctx_message(ctx));
+    srs_ctx_free(ctx);
+    return t.calls ? rc : -1;
+}
+
+static void test_truncated_while_mapped(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_output srm, srw = srs_output_dynamic(), ref = srs_output_dynamic();
+    CHECK(gen_mem(ctx, "icosahedron", 5, &srm) == SRS_OK);
+    srs_input in = srs_input_memory(srm.data, srm.size);
+    CHECK(srs_forward(ctx, &in, NULL, &srw) == SRS_OK);
+    srs_input w = srs_input_memory(srw.data, srw.size);
+    CHECK(srs_inverse(ctx, &w, NULL, &ref) == SRS_OK);
+    char *path = tu_write_temp(srw.data, srw.size, ".srw");
+
+    /* mapped (the default): SIGBUS, shown in a child process */
+    fflush(stdout);
+    pid_t pid = fork();
+    if (pid == 0) {
+        struct sigaction sa;
+        memset(&sa, 0, sizeof sa);
+        sa.sa_handler = on_sigbus;
+        sigaction(SIGBUS, &sa, NULL);
+        srs_output o = srs_output_dynamic();
+        int rc = inverse_truncated(path, 0, &o);
+        _exit(rc == SRS_OK ? 0 : 1);
+    }
+    int status = 0;
+    CHECK(pid > 0 && waitpid(pid, &status, 0) == pid);
+    int bus = (WIFEXITED(status) && WEXITSTATUS(status) == 77) ||
+              (WIFSIGNALED(status) && WTERMSIG(status) == SIGBUS);
+    CHECK_MSG(bus, "mapped input truncated under the mapping: status %#x, expected SIGBUS", status);
+
+    /* SRS_INPUT_NO_MAP: the copy is private, the run is unaffected */
+    FILE *f = fopen(path, "wb");
+    CHECK(f && fwrite(srw.data, 1, srw.size, f) == srw.size);
+    if (f) fclose(f);
+    srs_output o = srs_output_dynamic();
+    CHECK(inverse_truncated(path, SRS_INPUT_NO_MAP, &o) == SRS_OK);
+    CHECK(same_bytes(ref.data, ref.size, o.data, o.size));
+    srs_output_free(ctx, &o);
+
+    /* a file already short when copied: a clean error, not a crash */
+    CHECK(truncate(path, (off_t)(srw.size / 2)) == 0);
+    in = srs_input_path(path);
+    in.flags = SRS_INPUT_NO_MAP;
+    int rc = srs_inverse(ctx, &in, NULL, &o);
+    CHECK_MSG(rc == SRS_E_TRUNCATED || rc == SRS_E_FORMAT || rc == SRS_E_CHECKSUM, "%s",
+              srs_error_name(rc));
+    CHECK(o.data == NULL);
+    unlink(path);
+    free(path);
+    srs_output *all[] = {&srm, &srw, &ref};
+    for (int k = 0; k < 3; k++) srs_output_free(ctx, all[k]);
+    srs_ctx_free(ctx);
+}
+
 int main(void)
 {
     RUN(test_error_names);
@@ -852,5 +1072,7 @@ int main(void)
     RUN(test_distance);
     RUN(test_transform);
     RUN(test_codec);
+    RUN(test_input_limit);
+    RUN(test_truncated_while_mapped);
     return test_summary();
 }
