@@ -227,4 +227,14 @@ check "pipeline gen | forward | inverse | info" sh -c "$SRS gen --levels 3 -o - 
 check "pipeline encode | decode" sh -c "$SRS -q encode '$T/a.srm' -o - | $SRS decode - -o - | $SRS info - >/dev/null"
 check "dist with stdin" sh -c "$SRS dist - '$T/a.obj' < '$T/a.srm' >/dev/null"
 
+# ---- --max-input: what a pipe may bring in (spooled containers, text in memory) -----
+sz=$(wc -c < "$T/a.srm"); osz=$(wc -c < "$T/a.obj")
+check "--max-input = the container's size" sh -c "cat '$T/a.srm' | $SRS --max-input $sz info - >/dev/null"
+check_fails "--max-input one byte short (container)" "max_input_bytes" sh -c "cat '$T/a.srm' | $SRS info - --max-input $((sz - 1))"
+check_fails "--max-input one byte short (text)" "max_input_bytes" sh -c "cat '$T/a.obj' | $SRS import - -o '$T/mi.srm' --max-input=$((osz - 1))"
+[ ! -e "$T/mi.srm" ] && ok "no output after a refused input" || fail "output written after a refused input"
+check "--max-input 0 is no limit" sh -c "cat '$T/a.obj' | $SRS import - -o '$T/mi.srm' --max-input 0"
+check "--max-input does not bound mapped files" $SRS --max-input 1 info "$T/a.srm"
+rc_is "--max-input needs a size" 2 $SRS info "$T/a.srm" --max-input 12Q
+
 summary

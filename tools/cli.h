@@ -30,6 +30,8 @@ typedef struct {
     int force;    /* -f, --force: overwrite existing outputs */
     int progress; /* --progress 1, --no-progress 0, default -1: when stderr is a terminal and not -q */
     const char *cmd; /* the command being run, for messages */
+    int max_input_set;   /* --max-input SIZE given: */
+    uint64_t max_input;  /* the context's max_input_bytes (0 = no limit) */
 } cli_globals;
 extern cli_globals cli_g;
 
@@ -113,12 +115,13 @@ int cli_out_commit(const char *cmd, cli_out *o);
 void cli_out_abort(cli_out *o);
 
 /* ---- whole inputs in memory (text mesh formats): mapped when regular,
- * read otherwise; "-" is stdin. ------------------------------------------ */
+ * read otherwise (within --max-input); "-" is stdin. --------------------- */
 typedef struct {
     const void *data;
     size_t len;
     void *mapped; /* munmap on release */
-    void *heap;   /* free on release */
+    void *heap;   /* released with ctx */
+    srs_ctx *ctx; /* the reading context (cli_ctx(): its limits apply) */
 } cli_buf;
 int cli_buf_load(const char *cmd, const char *path, cli_buf *b);
 void cli_buf_release(cli_buf *b);

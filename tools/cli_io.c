@@ -1,5 +1,6 @@
 /* cli_io.c -- outputs renamed into place, whole inputs, container opening. */
 #include "cli.h"
+#include "api_io.h"
 #include "container.h"
 
 #include <errno.h>
@@ -104,51 +105,35 @@ void cli_out_abort(cli_out *o)
 int cli_buf_load(const char *cmd, const char *path, cli_buf *b)
 {
     memset(b, 0, sizeof *b);
-    int fd = strcmp(path, "-") ? open(path, O_RDONLY) : STDIN_FILENO;
-    if (fd < 0) return cli_errorf(cmd, "cannot open %s: %s", path, strerror(errno));
-    struct stat st;
-    if (fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
-        void *p = mmap(NULL, (size_t)st.st_size, PROT_READ, MAP_PRIVATE, fd, 0);
-        if (fd != STDIN_FILENO) close(fd);
-        if (p == MAP_FAILED) return cli_errorf(cmd, "cannot map %s: %s", path, strerror(errno));
-        b->data = b->mapped = p;
-        b->len = (size_t)st.st_size;
-        return CLI_OK;
+    if (!(b->ctx = cli_ctx())) return cli_errorf(cmd, "out of memory reading %s", path);
+    srs_input in = strcmp(path, "-") ? srs_input_path(path) : srs_input_fd(STDIN_FILENO);
+    srs_in_bytes ib;
+    if (srs_in_bytes_load(b->ctx, &in, &ib)) {
+        const char *msg = srs_ctx_message(b->ctx);
+        int rc;
+        if (strcmp(path, "-")) {
+            rc = cli_errorf(cmd, "%s", msg);
+        } else {
+            if (!strncmp(msg, "<fd 0>: ", 8)) msg += 8; /* the library's name for stdin */
+            rc = cli_errorf(cmd, "<stdin>: %s", msg);
+        }
+        cli_buf_release(b);
+        return rc;
     }
-    size_t cap = 1 << 20, len = 0;
-    char *buf = malloc(cap);
-    for (;;) {
-        if (!buf) {
-            if (fd != STDIN_FILENO) close(fd);
-            return cli_errorf(cmd, "out of memory reading %s", path);
-        }
-        if (len == cap) {
-            char *nb = realloc(buf, cap * 2);
-            if (!nb) { free(buf); buf = NULL; continue; }
-            buf = nb;
-            cap *= 2;
-        }
-        ssize_t k = read(fd, buf + len, cap - len);
-        if (k < 0 && errno == EINTR) continue;
-        if (k < 0) {
-            int e = errno;
-            free(buf);
-            if (fd != STDIN_FILENO) close(fd);
-            return cli_errorf(cmd, "cannot read %s: %s", path, strerror(e));
-        }
-        if (k == 0) break;
-        len += (size_t)k;
-    }
-    if (fd != STDIN_FILENO) close(fd);
-    b->data = b->heap = buf;
-    b->len = len;
+    b->data = ib.data;
+    b->len = ib.len;
+    b->mapped = ib.map;
+    b->heap = ib.heap;
     return CLI_OK;
 }
 
 void cli_buf_release(cli_buf *b)
 {
-    if (b->mapped) munmap(b->mapped, b->len);
-    free(b->heap);
+    if (b->ctx) {
+        srs_in_bytes ib = {b->data, b->len, b->mapped, b->heap};
+        srs_in_bytes_release(b->ctx, &ib);
+        srs_ctx_free(b->ctx);
+    }
     memset(b, 0, sizeof *b);
 }
 

@@ -56,6 +56,8 @@ static void print_help(FILE *out)
                  "  --progress      a progress line on stderr, even when it is not a terminal\n"
                  "  --no-progress   no progress line (default: shown when stderr is a\n"
                  "                  terminal, unless -q)\n"
+                 "  --max-input SIZE  at most SIZE bytes read from a pipe (stdin) into memory\n"
+                 "                  or a spool file, e.g. 2G; 0 = no limit [16G]\n"
                  "  --version       print the version\n"
                  "\nfiles: '-' is stdin or stdout; outputs are written to a temporary file next\n"
                  "to the target and renamed into place, so a failure or Ctrl-C leaves no\n"
@@ -142,7 +144,27 @@ srs_ctx *cli_ctx(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
     if (ctx && cli_progress_enabled()) srs_ctx_set_progress(ctx, cli_progress_cb, NULL);
+    if (ctx && cli_g.max_input_set) {
+        srs_limits l = srs_ctx_limits(ctx);
+        l.max_input_bytes = cli_g.max_input;
+        srs_ctx_set_limits(ctx, &l);
+    }
     return ctx;
+}
+
+/* --max-input SIZE (or =SIZE) at argv[*i]: 1 taken (*i moves past a
+ * separate value), 0 not this option, -1 bad or missing value (printed). */
+static int max_input_opt(int argc, char **argv, int *i)
+{
+    const char *val;
+    int m = cli_opt(argc, argv, i, "--max-input", &val);
+    if (m == 0) return 0;
+    if (m < 0 || cli_parse_u64(val, 1, &cli_g.max_input)) {
+        fprintf(stderr, "srstream: --max-input needs a size such as 512M or 4G (0 = no limit)\n");
+        return -1;
+    }
+    cli_g.max_input_set = 1;
+    return 1;
 }
 
 /* Sets the global option a names; 0 if it is not one. */
@@ -162,11 +184,12 @@ static int global_opt(const char *a)
  * the new argc. */
 static int strip_globals(int argc, char **argv)
 {
-    int n = 1, rest = 0;
+    int n = 1, rest = 0, m;
     for (int k = 1; k < argc; k++) {
         if (!rest && !strcmp(argv[k], "--")) rest = 1;
         else if (!rest && !strcmp(argv[k - 1], "-o")) { /* a value */ }
         else if (!rest && global_opt(argv[k])) continue;
+        else if (!rest && (m = max_input_opt(argc, argv, &k))) { if (m < 0) return -1; continue; }
         argv[n++] = argv[k];
     }
     argv[n] = NULL;
@@ -179,7 +202,9 @@ int main(int argc, char **argv)
     cli_g.progress = -1;
     for (; i < argc && argv[i][0] == '-' && argv[i][1]; i++) {
         const char *a = argv[i];
+        int m;
         if (global_opt(a)) continue;
+        else if ((m = max_input_opt(argc, argv, &i))) { if (m < 0) return CLI_USAGE; }
         else if (!strcmp(a, "--version")) { printf("srstream %s\n", SRS_VERSION_STRING); return 0; }
         else if (!strcmp(a, "-h") || !strcmp(a, "--help")) { print_help(stdout); return 0; }
         else { fprintf(stderr, "srstream: unknown option '%s'\n", a); print_help(stderr); return CLI_USAGE; }
@@ -188,7 +213,9 @@ int main(int argc, char **argv)
     for (size_t c = 0; c < n_commands; c++)
         if (!strcmp(argv[i], commands[c].name)) {
             cli_g.cmd = commands[c].name;
-            int rc = commands[c].run(strip_globals(argc - i, argv + i), argv + i);
+            int n = strip_globals(argc - i, argv + i);
+            if (n < 0) return CLI_USAGE;
+            int rc = commands[c].run(n, argv + i);
             cli_progress_end();
             return rc;
         }
