@@ -236,10 +236,12 @@ static int check_input_size(srs_ctx *ctx, const srs_input *in, uint64_t n)
 
 /* One chunk from src into buf[0..cap): its length in *k (0 = the end), or an
  * error when the source fails or the input passes max_input_bytes after
- * `at` bytes. */
+ * `at` bytes. Never asks for more than one byte past the limit. */
 static int read_chunk(srs_ctx *ctx, const srs_input *in, source *src, void *buf, size_t cap, uint64_t at,
                       size_t *k)
 {
+    uint64_t lim = ctx->limits.max_input_bytes;
+    if (lim && lim - at < cap) cap = (size_t)(lim - at) + 1; /* at <= lim here */
     int64_t r = src->read(src->opaque, buf, cap);
     if (r < 0 || (uint64_t)r > cap) return read_failed(ctx, in, r, at);
     *k = (size_t)r;
@@ -255,19 +257,24 @@ static int rewind_callback(srs_ctx *ctx, const srs_input *in)
 }
 
 /* Reads to the end into a buffer grown by doubling from `hint` bytes (the
- * size when it is known). */
+ * size when it is known), never beyond max_input_bytes + 1 (the byte that
+ * shows an input too long). */
 static int read_all(srs_ctx *ctx, const srs_input *in, source *src, size_t hint, srs_in_bytes *b)
 {
+    uint64_t lim = ctx->limits.max_input_bytes;
     size_t cap = hint >= IO_CHUNK && hint < SIZE_MAX ? hint + 1 : IO_CHUNK, len = 0;
+    if (lim && lim < SIZE_MAX && cap > lim + 1) cap = (size_t)lim + 1;
     unsigned char *buf = srs_malloc(ctx, cap);
     if (!buf) return SRS_E_NOMEM;
     for (;;) {
         if (len == cap) {
             if (cap > SIZE_MAX / 2) { srs_free(ctx, buf); return srs_fail(ctx, SRS_E_LIMIT, "input larger than memory can hold"); }
-            unsigned char *nb = srs_realloc(ctx, buf, len, cap * 2);
+            size_t grow = cap * 2;
+            if (lim && lim < SIZE_MAX && grow > lim + 1) grow = (size_t)lim + 1; /* > len: len <= lim */
+            unsigned char *nb = srs_realloc(ctx, buf, len, grow);
             if (!nb) { srs_free(ctx, buf); return SRS_E_NOMEM; }
             buf = nb;
-            cap *= 2;
+            cap = grow;
         }
         size_t k;
         int rc = read_chunk(ctx, in, src, buf + len, cap - len, len, &k);

@@ -519,11 +519,22 @@ static int dir_entries(const char *dir)
     return n;
 }
 
+/* op's input: its bytes in memory, or (copied_path) the file holding them,
+ * read with SRS_INPUT_NO_MAP (the pread copy into memory or a spool). */
+static srs_input api_input(const api_op *op, const char *copied_path)
+{
+    if (!op->in) return srs_input_memory(NULL, 0);
+    if (!copied_path) return srs_input_memory(op->in->data, op->in->len);
+    srs_input in = srs_input_path(copied_path);
+    in.flags = SRS_INPUT_NO_MAP;
+    return in;
+}
+
 /* Runs op once into a DYNAMIC output; *ref gets a malloc'd copy. */
 static int api_reference(const api_op *op, blob *ref)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_input in = op->in ? srs_input_memory(op->in->data, op->in->len) : srs_input_memory(NULL, 0);
+    srs_input in = api_input(op, NULL);
     srs_output out = srs_output_dynamic();
     int rc = op->run(ctx, &in, &out);
     if (rc) printf("  reference run of %s failed: %s\n", op->name, srs_ctx_message(ctx));
@@ -537,8 +548,9 @@ static int api_reference(const api_op *op, blob *ref)
 
 /* Allocation N fails, N = 1, 2, ...: a PATH output must not appear (nor any
  * temporary file beside it), a DYNAMIC output must hold no data; past the
- * last call both give the reference bytes. */
-static void api_loop(const api_op *op, int dynamic)
+ * last call both give the reference bytes. copied: the input is a file
+ * read under SRS_INPUT_NO_MAP instead of memory. */
+static void api_loop(const api_op *op, int dynamic, int copied)
 {
     blob ref;
     if (api_reference(op, &ref)) {
@@ -549,13 +561,14 @@ static void api_loop(const api_op *op, int dynamic)
     char dir[] = "/tmp/srs-faults-XXXXXX", path[64];
     CHECK(mkdtemp(dir) != NULL);
     snprintf(path, sizeof path, "%s/out", dir);
+    char *src = copied && op->in ? tu_write_temp(op->in->data, op->in->len, NULL) : NULL;
     tf_alloc a;
     tf_alloc_init(&a);
     int failed_before = tu_cur_failed;
     uint64_t n;
     for (n = 1; n <= MAX_CALLS && tu_cur_failed == failed_before; n++) {
         srs_ctx *ctx = tf_ctx(&a);
-        srs_input in = op->in ? srs_input_memory(op->in->data, op->in->len) : srs_input_memory(NULL, 0);
+        srs_input in = api_input(op, src);
         srs_output out = dynamic ? srs_output_dynamic() : srs_output_path(path);
         tf_alloc_arm(&a, n, 0);
         int rc = op->run(ctx, &in, &out);
@@ -592,8 +605,10 @@ static void api_loop(const api_op *op, int dynamic)
         unlink(path);
         if (!injected) break;
     }
-    printf("  %s (%s output): %llu allocations\n", op->name, dynamic ? "dynamic" : "path",
-           (unsigned long long)(n - 1));
+    printf("  %s (%s input, %s output): %llu allocations\n", op->name, src ? "copied file" : "memory",
+           dynamic ? "dynamic" : "path", (unsigned long long)(n - 1));
+    if (src) unlink(src);
+    free(src);
     rmdir(dir);
     tf_alloc_done(&a);
     free(ref.data);
@@ -612,8 +627,9 @@ static void test_api_faults(void)
                           {"srs_inverse", api_inverse, &srw}, en,
                           {"srs_decode", api_decode, &srz}};
     for (size_t i = 0; i < sizeof ops / sizeof ops[0]; i++) {
-        api_loop(&ops[i], 0);
-        api_loop(&ops[i], 1);
+        api_loop(&ops[i], 0, 0);
+        api_loop(&ops[i], 1, 0);
+        if (ops[i].in) api_loop(&ops[i], 1, 1);
     }
     api_value_loop("srs_verify", api_verify);
     api_value_loop("srs_distance", api_distance);
