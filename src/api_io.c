@@ -15,86 +15,52 @@ enum { IO_CHUNK = 1 << 16 };
 
 /* ---- constructors --------------------------------------------------------- */
 
+/* Designated initializers: every field not named is zero (flags, data). */
 srs_input srs_input_path(const char *path)
 {
-    srs_input in;
-    memset(&in, 0, sizeof in);
-    in.type = SRS_INPUT_PATH;
-    in.path = path;
-    in.fd = -1;
-    return in;
+    return (srs_input){.type = SRS_INPUT_PATH, .path = path, .fd = -1};
 }
 
 srs_input srs_input_fd(int fd)
 {
-    srs_input in = srs_input_path(NULL);
-    in.type = SRS_INPUT_FD;
-    in.fd = fd;
-    return in;
+    return (srs_input){.type = SRS_INPUT_FD, .fd = fd};
 }
 
 srs_input srs_input_memory(const void *data, size_t size)
 {
-    srs_input in = srs_input_path(NULL);
-    in.type = SRS_INPUT_MEMORY;
-    in.data = data;
-    in.size = size;
-    return in;
+    return (srs_input){.type = SRS_INPUT_MEMORY, .fd = -1, .data = data, .size = size};
 }
 
 srs_input srs_input_callbacks(int64_t (*read_fn)(void *opaque, void *buf, size_t len),
                               int (*seek_fn)(void *opaque, uint64_t offset), void *opaque)
 {
-    srs_input in = srs_input_path(NULL);
-    in.type = SRS_INPUT_CALLBACK;
-    in.read = read_fn;
-    in.seek = seek_fn;
-    in.opaque = opaque;
-    return in;
+    return (srs_input){.type = SRS_INPUT_CALLBACK, .fd = -1, .read = read_fn, .seek = seek_fn, .opaque = opaque};
 }
 
 srs_output srs_output_path(const char *path)
 {
-    srs_output out;
-    memset(&out, 0, sizeof out);
-    out.type = SRS_OUTPUT_PATH;
-    out.path = path;
-    out.fd = -1;
-    return out;
+    return (srs_output){.type = SRS_OUTPUT_PATH, .path = path, .fd = -1};
 }
 
 srs_output srs_output_fd(int fd)
 {
-    srs_output out = srs_output_path(NULL);
-    out.type = SRS_OUTPUT_FD;
-    out.fd = fd;
-    return out;
+    return (srs_output){.type = SRS_OUTPUT_FD, .fd = fd};
 }
 
 srs_output srs_output_buffer(void *buffer, size_t capacity)
 {
-    srs_output out = srs_output_path(NULL);
-    out.type = SRS_OUTPUT_BUFFER;
-    out.buffer = buffer;
-    out.capacity = capacity;
-    return out;
+    return (srs_output){.type = SRS_OUTPUT_BUFFER, .fd = -1, .buffer = buffer, .capacity = capacity};
 }
 
 srs_output srs_output_dynamic(void)
 {
-    srs_output out = srs_output_path(NULL);
-    out.type = SRS_OUTPUT_DYNAMIC;
-    return out;
+    return (srs_output){.type = SRS_OUTPUT_DYNAMIC, .fd = -1};
 }
 
 srs_output srs_output_callback(int (*write_fn)(void *opaque, const void *buf, size_t len),
                                void *opaque)
 {
-    srs_output out = srs_output_path(NULL);
-    out.type = SRS_OUTPUT_CALLBACK;
-    out.write = write_fn;
-    out.opaque = opaque;
-    return out;
+    return (srs_output){.type = SRS_OUTPUT_CALLBACK, .fd = -1, .write = write_fn, .opaque = opaque};
 }
 
 void srs_output_free(srs_ctx *ctx, srs_output *out)

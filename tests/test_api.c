@@ -1,7 +1,9 @@
 /* test_api.c -- the public embedding API (srstream.h): every operation on
  * path, fd, memory and callback I/O, errors and their names, argument
- * checks, limits, and that failures free everything (counting allocator). */
+ * checks, limits, and that failures free everything (the counting allocator
+ * of faults.h). */
 #include "testutil.h"
+#include "faults.h"
 #include "util.h"
 
 #include "srstream.h"
@@ -15,49 +17,6 @@
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
-/* ---- a counting allocator, optionally failing after N allocations ------- */
-
-typedef struct {
-    long long live_bytes, live_blocks, allocs;
-    long long fail_after; /* < 0: never */
-} counter;
-
-typedef union {
-    size_t size;
-    max_align_t align;
-} block_head;
-
-static void *count_alloc(void *opaque, size_t size)
-{
-    counter *c = opaque;
-    if (c->fail_after >= 0 && c->allocs >= c->fail_after) return NULL;
-    block_head *h = malloc(sizeof *h + size);
-    if (!h) return NULL;
-    h->size = size;
-    c->allocs++;
-    c->live_bytes += (long long)size;
-    c->live_blocks++;
-    return h + 1;
-}
-
-static void count_free(void *opaque, void *ptr)
-{
-    counter *c = opaque;
-    if (!ptr) return;
-    block_head *h = (block_head *)ptr - 1;
-    c->live_bytes -= (long long)h->size;
-    c->live_blocks--;
-    free(h);
-}
-
-static srs_ctx *counting_ctx(counter *c)
-{
-    memset(c, 0, sizeof *c);
-    c->fail_after = -1;
-    srs_allocator a = {count_alloc, count_free, c};
-    return srs_ctx_create(&a);
-}
 
 /* ---- fixtures --------------------------------------------------------- */
 
@@ -673,9 +632,10 @@ static void test_limits(void)
  * code, and every byte allocated is given back. */
 static void test_failures_free_everything(void)
 {
-    counter c;
-    srs_ctx *ctx = counting_ctx(&c);
-    long long base_bytes = c.live_bytes; /* the context itself */
+    tf_alloc c;
+    tf_alloc_init(&c);
+    srs_ctx *ctx = tf_ctx(&c);
+    long long base_bytes = (long long)c.live_bytes; /* the context itself */
     srs_output srm;
     CHECK(gen_mem(ctx, "octahedron", 3, &srm) == SRS_OK);
     srs_input gin = srs_input_memory(srm.data, srm.size);
@@ -692,33 +652,32 @@ static void test_failures_free_everything(void)
         fails += rc == SRS_E_IO;
         CHECK_MSG(rc == SRS_E_IO, "fail at %lld: %s", at, srs_error_name(rc));
         CHECK(strstr(srs_ctx_message(ctx), "callback") != NULL);
-        CHECK(c.live_bytes == base_bytes + (long long)srm.data_capacity);
+        CHECK((long long)c.live_bytes == base_bytes + (long long)srm.data_capacity);
         tu_membuf_free(&w.buf);
         w = (cb_writer){{0}, at / 4, 0};
         o = srs_output_callback(cb_write, &w);
         rc = srs_export(ctx, &gin, NULL, &o);
         CHECK_MSG(rc == SRS_E_IO, "export fail at %lld: %s", at / 4, srs_error_name(rc));
-        CHECK(c.live_bytes == base_bytes + (long long)srm.data_capacity);
+        CHECK((long long)c.live_bytes == base_bytes + (long long)srm.data_capacity);
         tu_membuf_free(&w.buf);
         w = (cb_writer){{0}, at / 2, 0};
         o = srs_output_callback(cb_write, &w);
         rc = srs_import(ctx, &oin, SRS_FORMAT_OBJ, NULL, &o);
         CHECK(rc == SRS_E_IO || (rc == SRS_OK && w.buf.len <= (size_t)at / 2));
-        CHECK(c.live_bytes == base_bytes + (long long)srm.data_capacity);
+        CHECK((long long)c.live_bytes == base_bytes + (long long)srm.data_capacity);
         tu_membuf_free(&w.buf);
     }
     CHECK(fails > 5);
     srs_output_free(ctx, &srm);
-    CHECK(c.live_bytes == base_bytes && c.live_blocks == 1);
+    CHECK((long long)c.live_bytes == base_bytes && c.live_blocks == 1);
 
     /* the allocator fails at the k-th allocation, for every k until success */
     int ok = 0;
     for (long long k = 0; k < 2000 && !ok; k++) {
-        c.allocs = 0;
-        c.fail_after = k;
+        tf_alloc_arm(&c, (uint64_t)k + 1, 1); /* the allocations after the first k fail */
         srs_output o = srs_output_dynamic();
         int rc = srs_import(ctx, &oin, SRS_FORMAT_OBJ, NULL, &o);
-        c.fail_after = -1;
+        tf_alloc_arm(&c, 0, 0);
         if (rc == SRS_OK) {
             ok = 1;
             srs_output_free(ctx, &o);
@@ -726,11 +685,13 @@ static void test_failures_free_everything(void)
             CHECK_MSG(rc == SRS_E_NOMEM, "k=%lld: %s %s", k, srs_error_name(rc), srs_ctx_message(ctx));
             CHECK(o.data == NULL && o.size == 0);
         }
-        CHECK_MSG(c.live_bytes == base_bytes, "k=%lld: %lld bytes left", k, c.live_bytes - base_bytes);
+        CHECK_MSG((long long)c.live_bytes == base_bytes, "k=%lld: %lld bytes left", k,
+                  (long long)c.live_bytes - base_bytes);
     }
     CHECK(ok);
     srs_ctx_free(ctx);
     CHECK(c.live_bytes == 0 && c.live_blocks == 0);
+    tf_alloc_done(&c);
 }
 
 static void test_distance(void)
@@ -888,8 +849,9 @@ static void set_max_input(srs_ctx *ctx, uint64_t n)
 static void test_input_limit(void)
 {
     signal(SIGPIPE, SIG_IGN);
-    counter c;
-    srs_ctx *ctx = counting_ctx(&c);
+    tf_alloc c;
+    tf_alloc_init(&c);
+    srs_ctx *ctx = tf_ctx(&c);
     CHECK(srs_ctx_limits(ctx).max_input_bytes == (uint64_t)1 << 34);
     srs_output srm;
     CHECK(gen_mem(ctx, "icosahedron", 3, &srm) == SRS_OK);
@@ -913,7 +875,7 @@ static void test_input_limit(void)
             /* over: the limit is one byte short of the input; else exact */
             set_max_input(ctx, len - (size_t)over);
             int want = over ? SRS_E_LIMIT : SRS_OK;
-            long long bytes0 = c.live_bytes;
+            uint64_t bytes0 = c.live_bytes;
             int fds0 = open_fds();
             srs_output o = srs_output_dynamic();
             cb_reader r = reader_of(data, len);
@@ -964,6 +926,8 @@ static void test_input_limit(void)
     free(tpath);
     srs_output_free(ctx, &srm);
     srs_ctx_free(ctx);
+    CHECK(c.live_blocks == 0);
+    tf_alloc_done(&c);
 }
 
 /* ---- SIGBUS: a mapped file truncated while in use ----------------------- */

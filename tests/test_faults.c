@@ -472,40 +472,76 @@ static int analyze_value(srs_ctx *ctx, double *value, int spill)
 static int an_ram(srs_ctx *ctx, double *value) { return analyze_value(ctx, value, 0); }
 static int an_spill(srs_ctx *ctx, double *value) { return analyze_value(ctx, value, 1); }
 
-static void api_value_loop(const char *name, api_value_fn fn)
+/* One run of an allocation-fault loop, on a context whose allocator is
+ * armed: the operation's code; *same: its result equals the fault-free
+ * one; *left: it left output behind. */
+typedef int (*nomem_run_fn)(void *arg, srs_ctx *ctx, int *same, int *left);
+
+/* Allocation N alone fails, N = 1, 2, ... until a run sees no fault. Without
+ * an injected fault a run must succeed with the reference result; with one
+ * that a best-effort allocation absorbed, give the reference result too;
+ * else fail with SRS_E_NOMEM, recorded on ctx with a message, leaving no
+ * output. Every run frees every block. Returns the allocations of a
+ * fault-free run. */
+static uint64_t nomem_loop(const char *name, nomem_run_fn run, void *arg)
 {
-    srs_ctx *c0 = srs_ctx_create(NULL);
-    double ref = 0, got = 0;
-    int rc0 = fn(c0, &ref);
-    CHECK_MSG(rc0 == SRS_OK, "%s: fault-free run failed: %s", name, srs_ctx_message(c0));
-    srs_ctx_free(c0);
-    if (rc0) return;
     tf_alloc a;
     tf_alloc_init(&a);
     int failed_before = tu_cur_failed;
     uint64_t n;
     for (n = 1; n <= MAX_CALLS && tu_cur_failed == failed_before; n++) {
         srs_ctx *ctx = tf_ctx(&a);
+        int same = 0, left = 0;
         tf_alloc_arm(&a, n, 0);
-        int rc = fn(ctx, &got);
+        int rc = run(arg, ctx, &same, &left);
         int injected = a.failures > 0;
         tf_alloc_arm(&a, 0, 0);
-        if (!injected)
-            CHECK_MSG(rc == SRS_OK && got == ref, "%s N=%llu: no fault injected but %s", name,
-                      (unsigned long long)n, srs_error_name(rc));
-        else if (rc == SRS_OK) /* absorbed by a best-effort allocation */
-            CHECK_MSG(got == ref, "%s N=%llu: a refused allocation was ignored and the result differs",
-                      name, (unsigned long long)n);
-        else
-            CHECK_MSG(rc == SRS_E_NOMEM && srs_ctx_error(ctx) == rc, "%s N=%llu: %s '%s'", name,
-                      (unsigned long long)n, srs_error_name(rc), srs_ctx_message(ctx));
+        if (!injected) {
+            CHECK_MSG(rc == SRS_OK && same, "%s N=%llu: no fault injected but %s, result %s", name,
+                      (unsigned long long)n, srs_error_name(rc), same ? "equal" : "differs");
+        } else if (rc == SRS_OK) { /* absorbed by a best-effort allocation */
+            CHECK_MSG(same, "%s N=%llu: a refused allocation was ignored and the result differs", name,
+                      (unsigned long long)n);
+        } else {
+            CHECK_MSG(rc == SRS_E_NOMEM && srs_ctx_error(ctx) == rc && srs_ctx_message(ctx)[0],
+                      "%s N=%llu: %s '%s'", name, (unsigned long long)n, srs_error_name(rc),
+                      srs_ctx_message(ctx));
+            CHECK_MSG(!left, "%s N=%llu: a failed run left output behind", name, (unsigned long long)n);
+        }
         srs_ctx_free(ctx);
         CHECK_MSG(a.live_blocks == 0, "%s N=%llu: %llu blocks leaked", name, (unsigned long long)n,
                   (unsigned long long)a.live_blocks);
         if (!injected) break;
     }
-    printf("  %s: %llu allocations\n", name, (unsigned long long)(n - 1));
     tf_alloc_done(&a);
+    return n - 1;
+}
+
+typedef struct {
+    api_value_fn fn;
+    double ref;
+} value_run;
+
+static int run_value(void *arg, srs_ctx *ctx, int *same, int *left)
+{
+    value_run *v = arg;
+    double got = 0;
+    int rc = v->fn(ctx, &got);
+    *same = got == v->ref;
+    *left = 0;
+    return rc;
+}
+
+static void api_value_loop(const char *name, api_value_fn fn)
+{
+    srs_ctx *c0 = srs_ctx_create(NULL);
+    value_run v = {fn, 0};
+    int rc0 = fn(c0, &v.ref);
+    CHECK_MSG(rc0 == SRS_OK, "%s: fault-free run failed: %s", name, srs_ctx_message(c0));
+    srs_ctx_free(c0);
+    if (rc0) return;
+    uint64_t calls = nomem_loop(name, run_value, &v);
+    printf("  %s: %llu allocations\n", name, (unsigned long long)calls);
 }
 
 static int dir_entries(const char *dir)
@@ -546,72 +582,62 @@ static int api_reference(const api_op *op, blob *ref)
     return rc;
 }
 
+typedef struct {
+    const api_op *op;
+    int dynamic;
+    const char *src;   /* the input file under SRS_INPUT_NO_MAP, or NULL: memory */
+    const char *dir, *path;
+    blob ref;
+} api_run;
+
+static int run_api(void *arg, srs_ctx *ctx, int *same, int *left)
+{
+    api_run *r = arg;
+    srs_input in = api_input(r->op, r->src);
+    srs_output out = r->dynamic ? srs_output_dynamic() : srs_output_path(r->path);
+    int rc = r->op->run(ctx, &in, &out);
+    size_t got_len = 0;
+    unsigned char *got = NULL;
+    if (r->dynamic) {
+        got_len = out.size;
+        got = out.data;
+    } else if (rc == SRS_OK) {
+        got = tu_read_file(r->path, &got_len);
+    }
+    *same = got && got_len == r->ref.len && !memcmp(got, r->ref.data, r->ref.len);
+    if (!r->dynamic) free(got);
+    *left = r->dynamic ? out.data != NULL : dir_entries(r->dir) != 0;
+    srs_output_free(ctx, &out);
+    unlink(r->path);
+    return rc;
+}
+
 /* Allocation N fails, N = 1, 2, ...: a PATH output must not appear (nor any
  * temporary file beside it), a DYNAMIC output must hold no data; past the
  * last call both give the reference bytes. copied: the input is a file
  * read under SRS_INPUT_NO_MAP instead of memory. */
 static void api_loop(const api_op *op, int dynamic, int copied)
 {
-    blob ref;
-    if (api_reference(op, &ref)) {
+    api_run r = {op, dynamic, NULL, NULL, NULL, {NULL, 0}};
+    if (api_reference(op, &r.ref)) {
         CHECK_MSG(0, "%s: fault-free run failed", op->name);
-        free(ref.data);
+        free(r.ref.data);
         return;
     }
     char dir[] = "/tmp/srs-faults-XXXXXX", path[64];
     CHECK(mkdtemp(dir) != NULL);
     snprintf(path, sizeof path, "%s/out", dir);
+    r.dir = dir;
+    r.path = path;
     char *src = copied && op->in ? tu_write_temp(op->in->data, op->in->len, NULL) : NULL;
-    tf_alloc a;
-    tf_alloc_init(&a);
-    int failed_before = tu_cur_failed;
-    uint64_t n;
-    for (n = 1; n <= MAX_CALLS && tu_cur_failed == failed_before; n++) {
-        srs_ctx *ctx = tf_ctx(&a);
-        srs_input in = api_input(op, src);
-        srs_output out = dynamic ? srs_output_dynamic() : srs_output_path(path);
-        tf_alloc_arm(&a, n, 0);
-        int rc = op->run(ctx, &in, &out);
-        int injected = a.failures > 0;
-        tf_alloc_arm(&a, 0, 0);
-        size_t got_len = 0;
-        unsigned char *got = NULL;
-        if (dynamic) {
-            got_len = out.size;
-            got = out.data;
-        } else if (rc == SRS_OK) {
-            got = tu_read_file(path, &got_len);
-        }
-        int same = got && got_len == ref.len && !memcmp(got, ref.data, ref.len);
-        if (!dynamic) free(got);
-        int data_left = dynamic && out.data != NULL;
-        srs_output_free(ctx, &out);
-        const char *msg = srs_ctx_message(ctx);
-        if (!injected) {
-            CHECK_MSG(rc == SRS_OK && same, "%s N=%llu: no fault injected but %s, output %s", op->name,
-                      (unsigned long long)n, srs_error_name(rc), same ? "equal" : "differs");
-        } else if (rc == SRS_OK) { /* absorbed by a best-effort allocation */
-            CHECK_MSG(same, "%s N=%llu: a refused allocation was ignored and the output differs",
-                      op->name, (unsigned long long)n);
-        } else {
-            CHECK_MSG(rc == SRS_E_NOMEM && srs_ctx_error(ctx) == rc && msg[0], "%s N=%llu: %s '%s'",
-                      op->name, (unsigned long long)n, srs_error_name(rc), msg);
-            CHECK_MSG(dynamic ? !data_left : dir_entries(dir) == 0,
-                      "%s N=%llu: a failed run left output behind", op->name, (unsigned long long)n);
-        }
-        srs_ctx_free(ctx);
-        CHECK_MSG(a.live_blocks == 0, "%s N=%llu: %llu blocks leaked", op->name,
-                  (unsigned long long)n, (unsigned long long)a.live_blocks);
-        unlink(path);
-        if (!injected) break;
-    }
+    r.src = src;
+    uint64_t calls = nomem_loop(op->name, run_api, &r);
     printf("  %s (%s input, %s output): %llu allocations\n", op->name, src ? "copied file" : "memory",
-           dynamic ? "dynamic" : "path", (unsigned long long)(n - 1));
+           dynamic ? "dynamic" : "path", (unsigned long long)calls);
     if (src) unlink(src);
     free(src);
     rmdir(dir);
-    tf_alloc_done(&a);
-    free(ref.data);
+    free(r.ref.data);
 }
 
 static void test_api_faults(void)
