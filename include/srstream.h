@@ -354,7 +354,8 @@ typedef struct {
     uint64_t raw_bytes, stored_bytes; /* level records, uncompressed / as stored */
     int zstd_level;           /* 0 = uncompressed */
     int has_orig_index;       /* the importer's vertex order is stored */
-    int spooled;              /* the input was copied to a temporary file */
+    int spooled;              /* the input was copied to a temporary file (pipe,
+                                 memory, callback, SRS_INPUT_NO_MAP) */
     int verified;             /* srs_verify checked every checksum and block */
     char producer[128];       /* "producer" metadata, truncated ("" if none) */
     char hierarchy[160];      /* the importer's note when several level

@@ -234,7 +234,10 @@ static int info_or_verify(srs_ctx *ctx, const srs_input *in, int verify, srs_fil
     srs_file *f;
     if ((rc = srs_in_open_file(ctx, in, NULL, &f))) return rc;
     if (verify) rc = srs_file_verify(f);
-    if (!rc && summary) summarize(f, verify, summary);
+    if (!rc && summary) {
+        summarize(f, verify, summary);
+        summary->spooled |= srs_in_copied(in);
+    }
     srs_file_close(f);
     return rc;
 }

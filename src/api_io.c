@@ -383,6 +383,11 @@ static int open_path_copied(srs_ctx *ctx, const srs_input *in, srs_file **out)
     return rc;
 }
 
+int srs_in_copied(const srs_input *in)
+{
+    return in->type == SRS_INPUT_MEMORY || in->type == SRS_INPUT_CALLBACK || no_map(in);
+}
+
 int srs_in_open_file(srs_ctx *ctx, const srs_input *in, const srs_in_bytes *have, srs_file **out)
 {
     *out = NULL;

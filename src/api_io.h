@@ -33,6 +33,10 @@ void srs_in_bytes_release(srs_ctx *ctx, srs_in_bytes *b);
  * then used instead of reading the input again. */
 int srs_in_open_file(srs_ctx *ctx, const srs_input *in, const srs_in_bytes *have,
                      srs_file **out);
+/* Whether srs_in_open_file reads `in` through a temporary copy of its own
+ * (memory, callback, SRS_INPUT_NO_MAP) rather than the caller's file; pipes
+ * are spooled by the container reader, which says so itself. */
+int srs_in_copied(const srs_input *in);
 
 /* One operation's output. begin validates and prepares (PATH: creates the
  * temporary file) and gives the sink to write to; end commits when rc is

@@ -914,7 +914,14 @@ static void test_input_limit(void)
     cb_reader r = reader_of(srm.data, srm.size);
     srs_input in = srs_input_callbacks(cb_read, NULL, &r);
     srs_file_summary s;
-    CHECK(srs_info(ctx, &in, &s) == SRS_OK);
+    CHECK(srs_info(ctx, &in, &s) == SRS_OK && s.spooled == 1);
+    /* the summary says which inputs were copied */
+    in = srs_input_memory(srm.data, srm.size);
+    CHECK(srs_info(ctx, &in, &s) == SRS_OK && s.spooled == 1);
+    in = srs_input_path(path);
+    CHECK(srs_info(ctx, &in, &s) == SRS_OK && s.spooled == 0);
+    in.flags = SRS_INPUT_NO_MAP;
+    CHECK(srs_info(ctx, &in, &s) == SRS_OK && s.spooled == 1);
     if (saved) setenv("TMPDIR", saved, 1);
     else unsetenv("TMPDIR");
     free(saved);
