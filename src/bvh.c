@@ -390,80 +390,10 @@ unsigned srs_bvh_depth(const srs_bvh *b) { return b->depth; }
 
 static inline double dmax(double a, double b) { return a > b ? a : b; }
 
-static inline double box_d2(const bvh_node *nd, const double q[3])
-{
-    /* branch-free: at most one of lo - q, q - hi is positive */
-    double d2 = 0;
-    for (int k = 0; k < 3; k++) {
-        double t = dmax(dmax((double)nd->lo[k] - q[k], q[k] - (double)nd->hi[k]), 0.0);
-        d2 += t * t;
-    }
-    return d2;
-}
-
-double srs_bvh_nearest(const srs_bvh *b, const double p[3], uint32_t hint, uint32_t *face)
-{
-    double best = INFINITY;
-    uint32_t best_f = 0;
-    if (hint < b->nf) {
-        best = tri_d2(b, hint, p);
-        best_f = hint;
-    }
-    double q[3], sbest = sqrt(best);
-    sub3(q, p, b->origin);
-    struct {
-        uint32_t node;
-        double d2;
-    } stack[STACK_MAX];
-    int sp = 0;
-    uint32_t i = 0;
-    int have = box_d2(&b->node[0], q) < best;
-    while (have) {
-        const bvh_node *nd = &b->node[i];
-        if (nd->n) {
-            for (uint32_t k = nd->a; k < nd->a + nd->n; k++) {
-                const bvh_sphere *s = &b->sph[k];
-                double dx = q[0] - s->c[0], dy = q[1] - s->c[1], dz = q[2] - s->c[2];
-                double reach = s->r + sbest;
-                if (dx * dx + dy * dy + dz * dz > reach * reach) continue;
-                uint32_t f = b->perm[k];
-                double d = tri_d2(b, f, p);
-                if (d < best) {
-                    best = d;
-                    best_f = f;
-                    sbest = sqrt(d);
-                }
-            }
-        } else {
-            uint32_t l = i + 1, r = nd->a;
-            double dl = box_d2(&b->node[l], q), dr = box_d2(&b->node[r], q);
-            if (dr < dl) {
-                uint32_t t = l; l = r; r = t;
-                double td = dl; dl = dr; dr = td;
-            }
-            if (dl < best) {
-                if (dr < best) {
-                    stack[sp].node = r;
-                    stack[sp].d2 = dr;
-                    sp++;
-                }
-                i = l;
-                continue;
-            }
-        }
-        have = 0;
-        while (sp > 0) {
-            sp--;
-            if (stack[sp].d2 < best) { i = stack[sp].node; have = 1; break; }
-        }
-    }
-    if (face) *face = best_f;
-    return best;
-}
-
-/* Squared distance between a node's box and the packet's box: a lower bound
- * for every sample of the packet. */
-static inline double box_box_d2(const bvh_node *nd, const double lo[3], const double hi[3])
+/* Squared distance between a node's box and the box [lo, hi] of the query
+ * points (lo == hi for one point): a lower bound for every one of them.
+ * Branch-free: at most one of the two differences is positive. */
+static inline double box_d2(const bvh_node *nd, const double lo[3], const double hi[3])
 {
     double d2 = 0;
     for (int k = 0; k < 3; k++) {
@@ -473,77 +403,86 @@ static inline double box_box_d2(const bvh_node *nd, const double lo[3], const do
     return d2;
 }
 
-typedef struct {
-    double q[SRS_BVH_PACKET][3]; /* samples relative to origin */
-    double lo[3], hi[3];         /* their box */
-    double *best, sbest[SRS_BVH_PACKET], worst;
-    uint32_t *face;
-    unsigned n;
-} packet;
-
-static void packet_leaf(const srs_bvh *b, const bvh_node *nd, const double (*p)[3], packet *pk)
+/* One point against the triangles of a leaf: a triangle whose bounding
+ * sphere lies farther than the current best is skipped without computing
+ * its distance. */
+static inline void leaf_point(const srs_bvh *b, const bvh_node *nd, const double q[3], const double p[3],
+                              double *best, double *sbest, uint32_t *face)
 {
-    for (unsigned i = 0; i < pk->n; i++) {
-        if (box_d2(nd, pk->q[i]) >= pk->best[i]) continue;
-        for (uint32_t k = nd->a; k < nd->a + nd->n; k++) {
-            const bvh_sphere *s = &b->sph[k];
-            double dx = pk->q[i][0] - s->c[0], dy = pk->q[i][1] - s->c[1], dz = pk->q[i][2] - s->c[2];
-            double reach = s->r + pk->sbest[i];
-            if (dx * dx + dy * dy + dz * dz > reach * reach) continue;
-            uint32_t f = b->perm[k];
-            double d = tri_d2(b, f, p[i]);
-            if (d < pk->best[i]) {
-                pk->best[i] = d;
-                pk->face[i] = f;
-                pk->sbest[i] = sqrt(d);
-            }
+    for (uint32_t k = nd->a; k < nd->a + nd->n; k++) {
+        const bvh_sphere *s = &b->sph[k];
+        double dx = q[0] - s->c[0], dy = q[1] - s->c[1], dz = q[2] - s->c[2];
+        double reach = s->r + *sbest;
+        if (dx * dx + dy * dy + dz * dz > reach * reach) continue;
+        uint32_t f = b->perm[k];
+        double d = tri_d2(b, f, p);
+        if (d < *best) {
+            *best = d;
+            *face = f;
+            *sbest = sqrt(d);
         }
     }
-    pk->worst = 0;
-    for (unsigned i = 0; i < pk->n; i++) pk->worst = dmax(pk->worst, pk->best[i]);
 }
 
-void srs_bvh_nearest_packet(const srs_bvh *b, const double (*p)[3], unsigned n, uint32_t hint,
-                            double *d2, uint32_t *face)
+/* What a query carries through the descent: the points (p as given, q
+ * relative to the origin), their box, and per point the best squared
+ * distance, its root and its face so far. */
+typedef struct {
+    const double (*p)[3];
+    double q[SRS_BVH_PACKET][3];
+    double lo[3], hi[3];
+    double *best, sbest[SRS_BVH_PACKET];
+    uint32_t *face;
+    unsigned n;
+} query;
+
+/* The per-leaf work; returns the new pruning bound (the largest best). */
+typedef double (*leaf_fn)(const srs_bvh *b, const bvh_node *nd, query *qy);
+
+static inline double leaf_one(const srs_bvh *b, const bvh_node *nd, query *qy)
 {
-    packet pk;
-    pk.n = n;
-    pk.best = d2;
-    pk.face = face;
-    pk.worst = 0;
-    for (int k = 0; k < 3; k++) pk.lo[k] = INFINITY, pk.hi[k] = -INFINITY;
-    for (unsigned i = 0; i < n; i++) {
-        sub3(pk.q[i], p[i], b->origin);
-        for (int k = 0; k < 3; k++) {
-            if (pk.q[i][k] < pk.lo[k]) pk.lo[k] = pk.q[i][k];
-            if (pk.q[i][k] > pk.hi[k]) pk.hi[k] = pk.q[i][k];
-        }
-        d2[i] = hint < b->nf ? tri_d2(b, hint, p[i]) : INFINITY;
-        face[i] = hint < b->nf ? hint : 0;
-        pk.sbest[i] = sqrt(d2[i]);
-        pk.worst = dmax(pk.worst, d2[i]);
+    leaf_point(b, nd, qy->q[0], qy->p[0], qy->best, qy->sbest, qy->face);
+    return qy->best[0];
+}
+
+static inline double leaf_packet(const srs_bvh *b, const bvh_node *nd, query *qy)
+{
+    double worst = 0;
+    for (unsigned i = 0; i < qy->n; i++) {
+        if (box_d2(nd, qy->q[i], qy->q[i]) < qy->best[i])
+            leaf_point(b, nd, qy->q[i], qy->p[i], &qy->best[i], &qy->sbest[i], &qy->face[i]);
+        worst = dmax(worst, qy->best[i]);
     }
-    if (!n) return;
+    return worst;
+}
+
+/* Depth-first descent, nearer child first, the other one stacked with its
+ * box distance and dropped when the bound has fallen below it. Always
+ * inlined, so that each caller gets its own copy with its leaf work called
+ * directly (no indirect call in the inner loop). */
+static inline __attribute__((always_inline)) void descend(const srs_bvh *b, query *qy, double bound,
+                                                         leaf_fn leaf)
+{
     struct {
         uint32_t node;
         double d2;
     } stack[STACK_MAX];
     int sp = 0;
     uint32_t i = 0;
-    int have = box_box_d2(&b->node[0], pk.lo, pk.hi) < pk.worst;
+    int have = box_d2(&b->node[0], qy->lo, qy->hi) < bound;
     while (have) {
         const bvh_node *nd = &b->node[i];
         if (nd->n) {
-            packet_leaf(b, nd, p, &pk);
+            bound = leaf(b, nd, qy);
         } else {
             uint32_t l = i + 1, r = nd->a;
-            double dl = box_box_d2(&b->node[l], pk.lo, pk.hi), dr = box_box_d2(&b->node[r], pk.lo, pk.hi);
+            double dl = box_d2(&b->node[l], qy->lo, qy->hi), dr = box_d2(&b->node[r], qy->lo, qy->hi);
             if (dr < dl) {
                 uint32_t t = l; l = r; r = t;
                 double td = dl; dl = dr; dr = td;
             }
-            if (dl < pk.worst) {
-                if (dr < pk.worst) {
+            if (dl < bound) {
+                if (dr < bound) {
                     stack[sp].node = r;
                     stack[sp].d2 = dr;
                     sp++;
@@ -555,7 +494,52 @@ void srs_bvh_nearest_packet(const srs_bvh *b, const double (*p)[3], unsigned n, 
         have = 0;
         while (sp > 0) {
             sp--;
-            if (stack[sp].d2 < pk.worst) { i = stack[sp].node; have = 1; break; }
+            if (stack[sp].d2 < bound) { i = stack[sp].node; have = 1; break; }
         }
     }
+}
+
+/* Fills qy for n points with the hint's distances as the first bests;
+ * returns the largest of them. */
+static double query_init(const srs_bvh *b, const double (*p)[3], unsigned n, uint32_t hint,
+                         double *d2, uint32_t *face, query *qy)
+{
+    double worst = 0;
+    qy->p = p;
+    qy->n = n;
+    qy->best = d2;
+    qy->face = face;
+    for (int k = 0; k < 3; k++) qy->lo[k] = INFINITY, qy->hi[k] = -INFINITY;
+    for (unsigned i = 0; i < n; i++) {
+        sub3(qy->q[i], p[i], b->origin);
+        for (int k = 0; k < 3; k++) {
+            if (qy->q[i][k] < qy->lo[k]) qy->lo[k] = qy->q[i][k];
+            if (qy->q[i][k] > qy->hi[k]) qy->hi[k] = qy->q[i][k];
+        }
+        d2[i] = hint < b->nf ? tri_d2(b, hint, p[i]) : INFINITY;
+        face[i] = hint < b->nf ? hint : 0;
+        qy->sbest[i] = sqrt(d2[i]);
+        worst = dmax(worst, d2[i]);
+    }
+    return worst;
+}
+
+double srs_bvh_nearest(const srs_bvh *b, const double p[3], uint32_t hint, uint32_t *face)
+{
+    query qy;
+    double best;
+    uint32_t f;
+    double bound = query_init(b, (const double(*)[3])p, 1, hint, &best, &f, &qy);
+    descend(b, &qy, bound, leaf_one);
+    if (face) *face = f;
+    return best;
+}
+
+void srs_bvh_nearest_packet(const srs_bvh *b, const double (*p)[3], unsigned n, uint32_t hint,
+                            double *d2, uint32_t *face)
+{
+    if (!n) return;
+    query qy;
+    double bound = query_init(b, p, n, hint, d2, face, &qy);
+    descend(b, &qy, bound, leaf_packet);
 }
