@@ -358,6 +358,30 @@ static srs_bfly_weights weights_bc(double b, double c)
     return w;
 }
 
+/* The fit as it is transmitted (SRS_OPTIMIZE_GRID, optimize.h): the
+ * filter offset + beta rounded to the grid, the objective re-evaluated
+ * there; when that is not below the default's, the default (flat), as for
+ * a flat optimum. beta_opt / objective_opt keep the solver's optimum. */
+static void fit_on_grid(const rows *r, const double offset[2], const double deflt[2],
+                        srs_lad2_result *res)
+{
+    if (res->flat) return;
+    double g[2];
+    for (int k = 0; k < 2; k++)
+        g[k] = ldexp(nearbyint(ldexp(offset[k] + res->beta[k], SRS_OPTIMIZE_GRID)), -SRS_OPTIMIZE_GRID) -
+               offset[k];
+    double f = srs_lad2_objective(r->x1, r->x2, r->y, r->n, g);
+    if (!(f < res->objective_at_default)) {
+        res->flat = 1;
+        g[0] = deflt[0];
+        g[1] = deflt[1];
+        f = res->objective_at_default;
+    }
+    res->beta[0] = g[0];
+    res->beta[1] = g[1];
+    res->objective = f;
+}
+
 /* ---- one level ------------------------------------------------------------- */
 
 static int fit_rows(srs_ctx *ctx, const rows *r, const double bd[2], double R, double *tol,
@@ -393,6 +417,8 @@ static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, 
     rc = rows_build(ctx, &ra, (size_t)odd);
     double bd[2] = {cl.b, cl.c};
     if (!rc) rc = fit_rows(ctx, &r, bd, R, &rep->tol_n, &rep->fit_n);
+    const double zero[2] = {0, 0};
+    if (!rc) fit_on_grid(&r, zero, bd, &rep->fit_n);
     rep->optimizable = r.n;
     srs_bfly_weights an = rep->fit_n.flat ? cl : weights_bc(rep->fit_n.beta[0], rep->fit_n.beta[1]);
     if (o->fix_alpha_n) an = o->alpha_n;
@@ -426,6 +452,8 @@ static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, 
     }
     double bt[2] = {cl.b - an.b, cl.c - an.c};
     if (!rc) rc = fit_rows(ctx, &r, bt, R, &rep->tol_t, &rep->fit_t);
+    const double bn[2] = {an.b, an.c};
+    if (!rc) fit_on_grid(&r, bn, bt, &rep->fit_t);
     if (!rc && !rep->fit_t.flat)
         at_ = weights_bc(an.b + rep->fit_t.beta[0], an.c + rep->fit_t.beta[1]);
     if (o->fix_alpha_t) at_ = o->alpha_t;

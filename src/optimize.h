@@ -31,6 +31,14 @@
 #include "lad.h"
 #include "transform.h"
 
+/* The fitted filter weights b, c (alpha_n and alpha_t) are multiples of
+ * 2^-SRS_OPTIMIZE_GRID, so that the .srz stream transmits them as small
+ * integers (docs/CODER.md); the fits' objectives are evaluated there, and a
+ * rounded fit that is not below the classical objective falls back to the
+ * classical weights. A fitted gamma stays exact (it preserves the mean to
+ * rounding; the stream carries it as a float64). */
+#define SRS_OPTIMIZE_GRID 24
+
 /* Why gamma is what it is (DESIGN §3.4, "Mean-preserving gamma"). */
 enum {
     SRS_GAMMA_FITTED = 0,   /* the raw ratio N.D / D.D was accepted */
