@@ -8,15 +8,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <zstd.h>
 
 #define SRZ_MAGIC "\x89SRZ\r\n\x1a\n"
-#define SRZ_VERSION_MAJOR 1
+#define SRZ_VERSION_MAJOR 2
 #define SRZ_VERSION_MINOR 0
 #define SRZ_FIXED 88            /* header fields, followed by their checksum */
 #define SRZ_HEADER (SRZ_FIXED + 8)
 #define SRZ_FLAG_CUT 1u         /* an encode budget cut the coefficient stream */
-#define SRZ_BASE_ZSTD_LEVEL 9
 #define SRZ_MAX_HEADER 4096   /* later minor versions may append fields */
 
 /* ---- little-endian fields ------------------------------------------------ */
@@ -119,144 +117,6 @@ int srs_coefset_write(srs_ctx *ctx, const srs_coefset *cs, unsigned levels, srs_
     }
     if (!rc) rc = srs_writer_finish(w);
     srs_writer_free(w);
-    return rc;
-}
-
-/* ---- the base section: level params and the base mesh -------------------------- */
-
-static size_t params_bytes(const srs_coefset *cs)
-{
-    size_t n = 0;
-    for (unsigned l = 0; l <= cs->levels; l++) n += 4 + 8 * (size_t)cs->nparams[l];
-    return n;
-}
-
-/* Byte planes: byte b of value i goes to out[b * n + i]. Positions and
- * index deltas have nearly constant high bytes, which zstd then removes. */
-static void shuffle(uint8_t *out, const uint8_t *vals, size_t n, size_t width)
-{
-    for (size_t i = 0; i < n; i++)
-        for (size_t b = 0; b < width; b++) out[b * n + i] = vals[i * width + b];
-}
-
-static void unshuffle(uint8_t *vals, const uint8_t *in, size_t n, size_t width)
-{
-    for (size_t i = 0; i < n; i++)
-        for (size_t b = 0; b < width; b++) vals[i * width + b] = in[b * n + i];
-}
-
-static uint32_t zigzag(uint32_t d) { return (d << 1) ^ (uint32_t)-(int32_t)(d >> 31); }
-static uint32_t unzigzag(uint32_t z) { return (z >> 1) ^ (uint32_t)-(int32_t)(z & 1); }
-
-/* One zstd frame of: for l = 0..N, u32 count then count float64 level
- * params; the nv*3 float64 positions (axis-major: all x, all y, all z) as 8
- * byte planes; the nf*3 corners as zigzag deltas from the previous corner
- * (u32, the first from 0) in 4 byte planes. All little-endian. */
-static int pack_base(srs_ctx *ctx, const srs_coefset *cs, uint8_t **out, size_t *out_len)
-{
-    const srs_basemesh *m = &cs->base;
-    size_t nc = 3 * (size_t)m->nv, ni = 3 * (size_t)m->nf;
-    size_t pb = params_bytes(cs), raw_len = pb + nc * 8 + ni * 4;
-    size_t cap = ZSTD_compressBound(raw_len);
-    uint8_t *raw = srs_malloc(ctx, raw_len), *dst = srs_malloc(ctx, cap);
-    uint8_t *tmp = srs_malloc(ctx, nc * 8 > ni * 4 ? nc * 8 : ni * 4);
-    if (!raw || !dst || !tmp) {
-        srs_free(ctx, raw);
-        srs_free(ctx, dst);
-        srs_free(ctx, tmp);
-        return srs_fail(ctx, SRS_E_NOMEM, "out of memory packing the base mesh");
-    }
-    uint8_t *p = raw;
-    for (unsigned l = 0; l <= cs->levels; l++) {
-        put_u32(p, cs->nparams[l]);
-        p += 4;
-        for (unsigned i = 0; i < cs->nparams[l]; i++, p += 8) put_f64(p, cs->params[l][i]);
-    }
-    for (size_t i = 0; i < nc; i++) put_f64(tmp + 8 * i, m->pos[3 * (i % m->nv) + i / m->nv]);
-    shuffle(p, tmp, nc, 8);
-    p += nc * 8;
-    for (size_t i = 0; i < ni; i++) put_u32(tmp + 4 * i, zigzag(m->fv[i] - (i ? m->fv[i - 1] : 0)));
-    shuffle(p, tmp, ni, 4);
-    srs_free(ctx, tmp);
-    size_t k = ZSTD_compress(dst, cap, raw, raw_len, SRZ_BASE_ZSTD_LEVEL);
-    srs_free(ctx, raw);
-    if (ZSTD_isError(k)) {
-        srs_free(ctx, dst);
-        return srs_fail(ctx, SRS_E_COMPRESSION, "zstd failed on the base mesh: %s", ZSTD_getErrorName(k));
-    }
-    *out = dst;
-    *out_len = k;
-    return SRS_OK;
-}
-
-/* The level params at the start of the base section into cs; *used bytes. */
-static int unpack_params(srs_ctx *ctx, const uint8_t *p, size_t len, srs_coefset *cs, size_t *used)
-{
-    size_t at = 0;
-    for (unsigned l = 0; l <= cs->levels; l++) {
-        if (len - at < 4) return srs_fail(ctx, SRS_E_FORMAT, ".srz base section: level params cut short");
-        uint32_t n = get_u32(p + at);
-        at += 4;
-        if (n > SRS_LEVEL_PARAMS_MAX || (len - at) / 8 < n)
-            return srs_fail(ctx, SRS_E_FORMAT, ".srz base section: level %u has %u params", l, n);
-        cs->nparams[l] = n;
-        for (unsigned i = 0; i < n; i++, at += 8) cs->params[l][i] = get_f64(p + at);
-    }
-    *used = at;
-    return SRS_OK;
-}
-
-/* Unpacks and validates the base section: params into cs, the mesh into
- * *out. Counts were checked against the limits by the caller. */
-static int unpack_base(srs_ctx *ctx, const uint8_t *p, size_t len, uint32_t nv, uint32_t nf,
-                       srs_coefset *cs, srs_basemesh *out)
-{
-    size_t mesh_len = (size_t)nv * 24 + (size_t)nf * 12;
-    size_t max_len = mesh_len + (cs->levels + 1) * (4 + 8 * (size_t)SRS_LEVEL_PARAMS_MAX);
-    unsigned long long raw_len = ZSTD_getFrameContentSize(p, len);
-    if (raw_len == ZSTD_CONTENTSIZE_ERROR || raw_len == ZSTD_CONTENTSIZE_UNKNOWN || raw_len < mesh_len ||
-        raw_len > max_len)
-        return srs_fail(ctx, SRS_E_FORMAT, ".srz base section: not a zstd frame of a base mesh of %u vertices and %u faces",
-                        nv, nf);
-    size_t nc = 3 * (size_t)nv, ni = 3 * (size_t)nf;
-    uint8_t *raw = srs_malloc(ctx, (size_t)raw_len);
-    uint8_t *tmp = srs_malloc(ctx, nc * 8 > ni * 4 ? nc * 8 : ni * 4);
-    double *pos = srs_malloc(ctx, nc * sizeof *pos);
-    uint32_t *fv = srs_malloc(ctx, ni * sizeof *fv);
-    int rc = SRS_OK;
-    size_t pb = 0;
-    if (!raw || !tmp || !pos || !fv) {
-        rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for the base mesh");
-        goto done;
-    }
-    size_t k = ZSTD_decompress(raw, (size_t)raw_len, p, len);
-    if (ZSTD_isError(k) || k != raw_len) {
-        rc = srs_fail(ctx, SRS_E_COMPRESSION, ".srz base section does not decompress");
-        goto done;
-    }
-    if ((rc = unpack_params(ctx, raw, (size_t)raw_len, cs, &pb))) goto done;
-    if (raw_len - pb != mesh_len) {
-        rc = srs_fail(ctx, SRS_E_FORMAT, ".srz base section: %llu bytes after the params, %zu expected",
-                      raw_len - pb, mesh_len);
-        goto done;
-    }
-    unshuffle(tmp, raw + pb, nc, 8);
-    for (size_t i = 0; i < nc; i++) {
-        double x = get_f64(tmp + 8 * i);
-        if (!isfinite(x)) {
-            rc = srs_fail(ctx, SRS_E_FORMAT, "base vertex %zu has a non-finite coordinate", i % nv);
-            goto done;
-        }
-        pos[3 * (i % nv) + i / nv] = x;
-    }
-    unshuffle(tmp, raw + pb + nc * 8, ni, 4);
-    for (size_t i = 0; i < ni; i++) fv[i] = unzigzag(get_u32(tmp + 4 * i)) + (i ? fv[i - 1] : 0);
-    rc = srs_basemesh_build(ctx, nv, nf, fv, pos, out);
-done:
-    srs_free(ctx, raw);
-    srs_free(ctx, tmp);
-    srs_free(ctx, pos);
-    srs_free(ctx, fv);
     return rc;
 }
 
@@ -372,6 +232,7 @@ void srs_encode_defaults(srs_encode_opts *o)
 {
     memset(o, 0, sizeof *o);
     o->quant_bits = SRS_CODEC_QUANT_BITS;
+    o->base_bits = SRS_CODEC_BASE_AUTO;
 }
 
 /* The coefficients in tree order and units of q; *planes from the largest. */
@@ -456,7 +317,8 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
     if (rc) return rc;
     uint8_t *base = NULL, *hdr = NULL;
     size_t base_len = 0;
-    if ((rc = pack_base(ctx, cs, &base, &base_len))) return rc;
+    unsigned base_bits = o->base_bits;
+    if ((rc = srs_srz_base_encode(ctx, cs, &base_bits, h.q, &base, &base_len))) return rc;
     h.header_bytes = SRZ_HEADER;
     size_t stop_at = SIZE_MAX;
     if (o->max_bytes) {
@@ -502,6 +364,7 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
         rep->payload_bytes = pay_len;
         rep->total_bytes = h.header_bytes + base_len + pay_len;
         rep->vertices = srs_level_vertex_count(&cs->base, cs->levels);
+        rep->base_bits = base_bits;
     }
     srs_rc_enc_free(&e);
     srs_free(ctx, hdr);
@@ -547,7 +410,7 @@ static int decode_body(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h
     srs_coefset params;
     memset(&params, 0, sizeof params);
     params.levels = h->levels;
-    if ((rc = unpack_base(ctx, d + at, (size_t)h->base_bytes, h->nv, h->nf, &params, &base))) return rc;
+    if ((rc = srs_srz_base_decode(ctx, d + at, (size_t)h->base_bytes, h->nv, h->nf, &params, &base))) return rc;
     rc = srs_coefset_init(ctx, base.nv, base.nf, base.fv, base.pos, h->levels, out);
     srs_basemesh_free(ctx, &base);
     if (rc) return rc;

@@ -39,15 +39,20 @@ int srs_coefset_write(srs_ctx *ctx, const srs_coefset *cs, unsigned levels, srs_
 /* ---- encoding --------------------------------------------------------- */
 
 #define SRS_CODEC_QUANT_BITS 16
+#define SRS_CODEC_BASE_BITS_MAX 31
+#define SRS_CODEC_BASE_AUTO 255u   /* base_bits from q (srs_srz_base_encode) */
 
 typedef struct {
     double q;            /* quantisation step; 0 = diag * 2^-quant_bits */
     double diag;         /* bounding-box diagonal of M^N, used when q == 0 */
     unsigned quant_bits; /* 1..52 */
     uint64_t max_bytes;  /* budget for the whole stream; 0 = none */
+    unsigned base_bits;  /* base positions: grid of (largest extent of M^0) /
+                            2^base_bits, 1..31; 0 = exact float64;
+                            SRS_CODEC_BASE_AUTO: from q (docs/CODER.md) */
 } srs_encode_opts;
 
-/* q = 0, diag = 0, quant_bits = 16, no budget. */
+/* q = 0, diag = 0, quant_bits = 16, no budget, base_bits = auto. */
 void srs_encode_defaults(srs_encode_opts *o);
 
 typedef struct {
@@ -58,6 +63,7 @@ typedef struct {
     uint64_t decisions;
     uint64_t header_bytes, base_bytes, payload_bytes, total_bytes;
     uint64_t vertices;       /* of M^N, for bits per vertex */
+    unsigned base_bits;      /* the grid of the base positions used (0: exact) */
 } srs_encode_report;
 
 /*
@@ -85,6 +91,22 @@ int srs_codec_encode_file(srs_ctx *ctx, srs_file *in, int scheme, const srs_enco
 /* Bounding-box diagonal of all vertices of a geometry file (SRS_E_KIND
  * otherwise); reads in bounded memory. */
 int srs_geometry_diag(srs_ctx *ctx, srs_file *srm, double *diag);
+
+/* ---- the base section (codec_base.c) --------------------------------- */
+
+/* Codes the level params 0..levels and M^0 of cs into a new buffer *out
+ * (srs_free) of *len bytes, positions on the grid of *bits (srs_encode_opts;
+ * SRS_CODEC_BASE_AUTO: the smallest B whose step / 2^levels is at most
+ * q / 16), *bits set to the grid used. SRS_E_ARG for *bits beyond
+ * SRS_CODEC_BASE_BITS_MAX (other than auto). */
+int srs_srz_base_encode(srs_ctx *ctx, const srs_coefset *cs, unsigned *bits, double q, uint8_t **out,
+                        size_t *len);
+/* Decodes a complete base section of a mesh with the given (validated)
+ * counts: params into cs->nparams / cs->params for levels 0..cs->levels,
+ * M^0 into *out (srs_basemesh_build's validation). A section that is
+ * malformed or ends early is SRS_E_FORMAT; on failure *out is empty. */
+int srs_srz_base_decode(srs_ctx *ctx, const uint8_t *p, size_t len, uint32_t nv, uint32_t nf,
+                        srs_coefset *cs, srs_basemesh *out);
 
 /* ---- decoding --------------------------------------------------------- */
 

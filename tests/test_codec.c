@@ -50,15 +50,22 @@ static int disk_set(srs_ctx *ctx, unsigned levels, uint64_t seed, srs_coefset *c
     return synth_set(ctx, nv, nf, fv, levels, seed, 1.0, cs);
 }
 
-static int encode_mem(srs_ctx *ctx, const srs_coefset *cs, double q, uint64_t max_bytes, tu_membuf *out,
-                      srs_encode_report *rep)
+static int encode_mem_bits(srs_ctx *ctx, const srs_coefset *cs, double q, uint64_t max_bytes,
+                           unsigned base_bits, tu_membuf *out, srs_encode_report *rep)
 {
     srs_encode_opts o;
     srs_encode_defaults(&o);
     o.q = q;
     o.max_bytes = max_bytes;
+    o.base_bits = base_bits;
     memset(out, 0, sizeof *out);
     return srs_codec_encode(ctx, cs, &o, tu_membuf_sink(out), rep);
+}
+
+static int encode_mem(srs_ctx *ctx, const srs_coefset *cs, double q, uint64_t max_bytes, tu_membuf *out,
+                      srs_encode_report *rep)
+{
+    return encode_mem_bits(ctx, cs, q, max_bytes, SRS_CODEC_BASE_AUTO, out, rep);
 }
 
 static double coef_sq_err(const srs_coefset *a, const srs_coefset *b, double *maxerr)
@@ -74,38 +81,66 @@ static double coef_sq_err(const srs_coefset *a, const srs_coefset *b, double *ma
     return s;
 }
 
-static int same_base(const srs_coefset *a, const srs_coefset *b)
+/* Same connectivity and params; positions within tol (0: bitwise). */
+static int same_base(const srs_coefset *a, const srs_coefset *b, double tol)
 {
-    return a->levels == b->levels && a->base.nv == b->base.nv && a->base.nf == b->base.nf &&
-           !memcmp(a->base.fv, b->base.fv, 12 * (size_t)a->base.nf) &&
-           !memcmp(a->base.pos, b->base.pos, 24 * (size_t)a->base.nv) &&
-           !memcmp(a->nparams, b->nparams, sizeof a->nparams) && !memcmp(a->params, b->params, sizeof a->params);
+    if (!(a->levels == b->levels && a->base.nv == b->base.nv && a->base.nf == b->base.nf &&
+          !memcmp(a->base.fv, b->base.fv, 12 * (size_t)a->base.nf) &&
+          !memcmp(a->nparams, b->nparams, sizeof a->nparams) && !memcmp(a->params, b->params, sizeof a->params)))
+        return 0;
+    if (tol == 0) return !memcmp(a->base.pos, b->base.pos, 24 * (size_t)a->base.nv);
+    for (size_t i = 0; i < 3 * (size_t)a->base.nv; i++)
+        if (!(fabs(a->base.pos[i] - b->base.pos[i]) <= tol)) return 0;
+    return 1;
 }
 
-/* Full stream: base mesh and params exact, every coefficient within q/2. */
-static void check_round_trip(srs_coefset *cs, double q)
+/* Half the grid step of base positions at base_bits (0: exact). */
+static double base_tol(const srs_basemesh *m, unsigned base_bits)
+{
+    if (!base_bits) return 0;
+    double ext = 0;
+    for (int k = 0; k < 3; k++) {
+        double lo = INFINITY, hi = -INFINITY;
+        for (uint32_t v = 0; v < m->nv; v++) lo = fmin(lo, m->pos[3 * v + k]), hi = fmax(hi, m->pos[3 * v + k]);
+        ext = fmax(ext, hi - lo);
+    }
+    return ldexp(ext, -(int)base_bits) * (0.5 + 1e-9);
+}
+
+/* Full stream: connectivity and params exact, base positions exact
+ * (base_bits 0) or within half a grid step, every coefficient within q/2. */
+static void check_round_trip_bits(srs_coefset *cs, double q, unsigned base_bits)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
     tu_membuf buf;
     srs_encode_report er;
-    CHECK_MSG(encode_mem(ctx, cs, q, 0, &buf, &er) == 0, "%s", srs_ctx_message(ctx));
+    CHECK_MSG(encode_mem_bits(ctx, cs, q, 0, base_bits, &buf, &er) == 0, "%s", srs_ctx_message(ctx));
     CHECK(er.total_bytes == buf.len && !er.truncated && er.planes > 0 && er.planes_done == er.planes);
     srs_coefset out;
     srs_decode_report dr;
     CHECK_MSG(srs_codec_decode(ctx, buf.data, buf.len, NULL, &out, &dr) == 0, "%s", srs_ctx_message(ctx));
     CHECK(dr.complete && !dr.prefix && dr.q == q && dr.decisions == er.decisions);
-    CHECK(same_base(cs, &out));
+    double tol = base_tol(&cs->base, base_bits);
+    CHECK_MSG(same_base(cs, &out, tol), "base bits %u", base_bits);
     double mx;
     coef_sq_err(cs, &out, &mx);
     CHECK_MSG(mx <= 0.5 * q * (1 + 1e-12), "max error %g for q %g", mx, q);
     /* deterministic: the same set codes to the same bytes */
     tu_membuf again;
-    CHECK(encode_mem(ctx, cs, q, 0, &again, NULL) == 0);
+    CHECK(encode_mem_bits(ctx, cs, q, 0, base_bits, &again, NULL) == 0);
     CHECK(again.len == buf.len && !memcmp(again.data, buf.data, buf.len));
     tu_membuf_free(&again);
     srs_coefset_free(ctx, &out);
     tu_membuf_free(&buf);
     srs_ctx_free(ctx);
+}
+
+static void check_round_trip(srs_coefset *cs, double q)
+{
+    check_round_trip_bits(cs, q, 0);
+    check_round_trip_bits(cs, q, 24);
+    check_round_trip_bits(cs, q, 7);
+    check_round_trip_bits(cs, q, SRS_CODEC_BASE_BITS_MAX);
 }
 
 static void test_round_trip_closed(void)
@@ -309,7 +344,7 @@ static void test_limits(void)
         {40, 0, 8, SRS_E_FORMAT},            /* q = 0 */
         {48, 99, 4, SRS_E_FORMAT},           /* bit planes */
         {56, UINT64_MAX / 2, 8, SRS_E_TRUNCATED}, /* base section beyond the input */
-        {8, 2, 2, SRS_E_UNSUPPORTED},        /* major version */
+        {8, 3, 2, SRS_E_UNSUPPORTED},        /* major version */
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
         unsigned char *d = malloc(buf.len);
@@ -352,7 +387,7 @@ static void test_degenerate(void)
         CHECK(encode_mem(ctx, &cs, 0.5, 0, &buf, &er) == 0);
         CHECK(er.planes == 0 && er.payload_bytes == 0);
         CHECK(srs_codec_decode(ctx, buf.data, buf.len, NULL, &out, NULL) == 0);
-        CHECK(same_base(&cs, &out) && coef_sq_err(&cs, &out, NULL) == 0);
+        CHECK(same_base(&cs, &out, 0) && coef_sq_err(&cs, &out, NULL) == 0);
         srs_coefset_free(ctx, &out);
         tu_membuf_free(&buf);
         if (levels == 2) {

@@ -19,6 +19,8 @@ static const char encode_help[] =
     "  --bytes N            stop at N bytes (whole stream; K/M/G suffixes)\n"
     "  --q STEP             quantisation step (default: bbox diagonal of M^N / 2^16)\n"
     "  --quant-bits B       q = bbox diagonal of M^N / 2^B (default 16)\n"
+    "  --base-bits B        base positions on a grid of their largest extent / 2^B,\n"
+    "                       1..31; 0 = exact float64 (default: from q, docs/CODER.md)\n"
     "  --json               a JSON summary on stdout (needs -o FILE)\n"
     "Memory: all coefficients in RAM, about 90 bytes per vertex of M^N.\n";
 
@@ -55,6 +57,10 @@ static int parse(int argc, char **argv, encode_args *a)
         } else if ((m = cli_opt(argc, argv, &i, "--quant-bits", &val))) {
             if (m < 0 || cli_parse_u64(val, 0, &u) || u < 1 || u > 52) return cli_usage("encode", "--quant-bits takes 1..52");
             a->eo.quant_bits = (unsigned)u;
+        } else if ((m = cli_opt(argc, argv, &i, "--base-bits", &val))) {
+            if (m < 0 || cli_parse_u64(val, 0, &u) || u > SRS_CODEC_BASE_BITS_MAX)
+                return cli_usage("encode", "--base-bits takes 0..%d", SRS_CODEC_BASE_BITS_MAX);
+            a->eo.base_bits = (unsigned)u;
         } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("encode", "unknown option '%s'", argv[i]);
         else if (!a->in) a->in = argv[i];
         else return cli_usage("encode", "more than one input");
@@ -90,20 +96,20 @@ int cmd_encode(int argc, char **argv)
     if (srs_codec_encode_file(ctx, f, a.scheme, &a.eo, srs_sink_fd(&fs), &rep)) { rc = cli_error("encode", ctx); goto done; }
     if ((rc = cli_out_commit("encode", &o))) goto done;
     cli_note(0, "encode", "%llu vertices, q %.6g, %u/%u bit planes%s; %llu bytes "
-                          "(header %llu, base %llu, coefficients %llu) = %.4f bits/vertex",
+                          "(header %llu, base %llu at %u bits, coefficients %llu) = %.4f bits/vertex",
                 (unsigned long long)rep.vertices, rep.q, rep.planes_done, rep.planes,
                 rep.truncated ? " (budget reached)" : "", (unsigned long long)rep.total_bytes,
-                (unsigned long long)rep.header_bytes, (unsigned long long)rep.base_bytes,
+                (unsigned long long)rep.header_bytes, (unsigned long long)rep.base_bytes, rep.base_bits,
                 (unsigned long long)rep.payload_bytes, 8.0 * (double)rep.total_bytes / (double)rep.vertices);
     if (a.json)
         rc = cli_json_summary("encode", a.in, a.out, fs.written,
                               "\"vertices\": %llu, \"q\": %.17g, \"planes\": %u, \"planes_done\": %u, "
                               "\"truncated\": %s, \"header_bytes\": %llu, \"base_bytes\": %llu, "
-                              "\"payload_bytes\": %llu, \"bits_per_vertex\": %.6f",
+                              "\"payload_bytes\": %llu, \"base_bits\": %u, \"bits_per_vertex\": %.6f",
                               (unsigned long long)rep.vertices, rep.q, rep.planes, rep.planes_done,
                               rep.truncated ? "true" : "false", (unsigned long long)rep.header_bytes,
                               (unsigned long long)rep.base_bytes, (unsigned long long)rep.payload_bytes,
-                              rep.vertices ? 8.0 * (double)rep.total_bytes / (double)rep.vertices : 0.0);
+                              rep.base_bits, rep.vertices ? 8.0 * (double)rep.total_bytes / (double)rep.vertices : 0.0);
 done:
     cli_out_abort(&o);
     srs_file_close(f);

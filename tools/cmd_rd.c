@@ -27,6 +27,7 @@ static const char rd_help[] =
     "  --rates A,B,...      bits per vertex [0.25,0.5,1,1.5,2,3,4,6,8]\n"
     "  --scheme S           classical, optimized or both [both]\n"
     "  --quant-bits B       stream step q = diag / 2^B [16]\n"
+    "  --base-bits B        base positions on a grid of extent / 2^B [from q]; 0 exact\n"
     "  --q STEP             stream step q (absolute)\n"
     "  --samples N          distance samples per surface [10 x vertices, >= 10000]\n"
     "  -T, --threads N      worker threads [all CPUs]; results do not depend on it\n"
@@ -100,6 +101,10 @@ static int parse_number_opt(int argc, char **argv, int *i, rd_args *a, int *matc
     if ((m = cli_opt(argc, argv, i, "--quant-bits", &val))) {
         if (m < 0 || cli_parse_u64(val, 0, &u) || u < 1 || u > 52) return cli_usage(CMD, "--quant-bits takes 1..52");
         a->ro.enc.quant_bits = (unsigned)u;
+    } else if ((m = cli_opt(argc, argv, i, "--base-bits", &val))) {
+        if (m < 0 || cli_parse_u64(val, 0, &u) || u > SRS_CODEC_BASE_BITS_MAX)
+            return cli_usage(CMD, "--base-bits takes 0..%d", SRS_CODEC_BASE_BITS_MAX);
+        a->ro.enc.base_bits = (unsigned)u;
     } else if ((m = cli_opt(argc, argv, i, "--q", &val))) {
         if (m < 0 || !(a->ro.enc.q = strtod(val, &end), *end == 0 && a->ro.enc.q > 0 && isfinite(a->ro.enc.q)))
             return cli_usage(CMD, "--q needs a positive step");
