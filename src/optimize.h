@@ -36,8 +36,10 @@
  * integers (docs/CODER.md); the fits' objectives are evaluated there, and a
  * rounded fit that is not below the classical objective falls back to the
  * classical weights. A fitted gamma stays exact (it preserves the mean to
- * rounding; the stream carries it as a float64). */
-#define SRS_OPTIMIZE_GRID 24
+ * rounding; the stream carries it as a float64). 2^-12: on the two meshes
+ * of ../shared/data the coded coefficients are the same size as at 2^-24
+ * within 0.01 %, and the params cost 24 bytes instead of 58 (docs/CODER.md). */
+#define SRS_OPTIMIZE_GRID 12
 
 /* Why gamma is what it is (DESIGN §3.4, "Mean-preserving gamma"). */
 enum {
