@@ -123,7 +123,7 @@ static int params_kind(srs_ctx *ctx, unsigned l, const double *p, unsigned n, in
 }
 
 typedef struct {
-    srs_rc_model count[EG], kind[3], gflag, k[EG];
+    srs_rc_model count[EG], kind[2], gflag, k[EG];
 } param_models;
 
 static void code_params(bio *b, srs_ctx *ctx, param_models *pm, unsigned l, unsigned *n, double *p)

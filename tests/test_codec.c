@@ -3,6 +3,8 @@
  * allocation failures; then real meshes through the transform (PSNR). */
 #include "checksum.h"
 #include "codec.h"
+#include "lift.h"
+#include "optimize.h"
 #include "faults.h"
 #include "testutil.h"
 #include "topo_meshes.h"
@@ -160,6 +162,56 @@ static void test_round_trip_open(void)
     srs_coefset cs;
     CHECK(disk_set(ctx, 4, 2, &cs) == 0);
     check_round_trip(&cs, 3e-5);
+    srs_coefset_free(ctx, &cs);
+    srs_ctx_free(ctx);
+}
+
+/* Level params of lift.h: classical and on-grid optimized ones travel as
+ * flags and small integers (docs/CODER.md §8), anything else as float64;
+ * both decode bitwise. */
+static srs_bfly_weights grid_weights(int kb, int kc)
+{
+    srs_bfly_weights w;
+    w.b = 0.125 + ldexp(kb, -SRS_OPTIMIZE_GRID);
+    w.c = -0.0625 + ldexp(kc, -SRS_OPTIMIZE_GRID);
+    w.a = (1.0 - 2.0 * w.b - 4.0 * w.c) / 2.0;
+    return w;
+}
+
+static uint64_t params_base_bytes(srs_ctx *ctx, srs_coefset *cs, double nudge)
+{
+    srs_lift_params lp[4];
+    lp[1] = srs_lift_classical();
+    lp[2].scheme = lp[3].scheme = SRS_SCHEME_OPTIMIZED;
+    lp[2].alpha_n = grid_weights(-14, -3), lp[2].alpha_t = grid_weights(-100, 55), lp[2].gamma = 0.75;
+    lp[3].alpha_n = grid_weights(7, 0), lp[3].alpha_t = grid_weights(0, -1), lp[3].gamma = 0.7123456789;
+    lp[3].alpha_t.b += nudge; /* off the grid: raw */
+    cs->nparams[0] = 0;
+    for (unsigned l = 1; l <= 3; l++) {
+        srs_lift_params_pack(&lp[l], cs->params[l]);
+        cs->nparams[l] = SRS_LIFT_NPARAMS;
+    }
+    tu_membuf buf;
+    srs_encode_report er;
+    CHECK(encode_mem_bits(ctx, cs, 1e-3, 0, 0, &buf, &er) == 0);
+    srs_coefset out;
+    CHECK_MSG(srs_codec_decode(ctx, buf.data, buf.len, NULL, &out, NULL) == 0, "%s", srs_ctx_message(ctx));
+    CHECK(same_base(cs, &out, 0));
+    srs_coefset_free(ctx, &out);
+    tu_membuf_free(&buf);
+    return er.base_bytes;
+}
+
+static void test_params_compact(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_coefset cs;
+    CHECK(octa_set(ctx, 3, 3, &cs) == 0);
+    uint64_t compact = params_base_bytes(ctx, &cs, 0), raw = params_base_bytes(ctx, &cs, 1e-9);
+    printf("  base section: %llu bytes with on-grid params, %llu with one level raw\n",
+           (unsigned long long)compact, (unsigned long long)raw);
+    CHECK(compact + 50 <= raw); /* a raw level is 8 float64 */
+    CHECK(srs_ctx_error(ctx) == SRS_OK); /* probing raw params leaves no error behind */
     srs_coefset_free(ctx, &cs);
     srs_ctx_free(ctx);
 }
@@ -590,6 +642,7 @@ int main(void)
     RUN(test_mesh_genus1);
     RUN(test_round_trip_closed);
     RUN(test_round_trip_open);
+    RUN(test_params_compact);
     RUN(test_every_prefix);
     RUN(test_budget);
     RUN(test_damage);
