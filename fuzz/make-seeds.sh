@@ -37,3 +37,15 @@ m = bytearray(d); m[0] = 0x09; open('srm/magic_7bit.srm', 'wb').write(m)
 m = bytearray(d); m[300] ^= 0xff; open('srm/flip_base.srm', 'wb').write(m)
 m = bytearray(d).replace(b'\r\n', b'\n'); open('srm/crlf_damage.srm', 'wb').write(m)
 PY
+# .srz streams (the decode target), from the containers above
+mkdir -p decode
+$S -f -q encode "$t/tet1.srm" -o decode/tet1.srz
+$S -f -q encode "$t/tet1.srm" --base-bits 0 -o decode/tet1_exact.srz
+$S -f -q encode "$t/disk2.srm" -o "$t/disk2.srz"
+cp "$t/disk2.srz" decode/disk2.srz
+head -c 150 "$t/disk2.srz" > decode/disk2_head150.srz
+$S -f -q encode "$t/disk2.srm" --scheme optimized -o decode/disk2_opt.srz
+$S -f -q encode "$t/bip7.srm" -o decode/bip7.srz
+$S -f -q encode "$t/oct2imp.srm" -o decode/oct2imp.srz
+$S -f -q encode "$t/torus1z.srm" --bytes 400 -o decode/torus1_cut400.srz
+$S -f -q encode "$t/ico1z.srm" --base-bits 6 -o decode/ico1_bits6.srz
