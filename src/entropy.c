@@ -79,32 +79,21 @@ uint64_t srs_histo_count(const srs_histo *h, int64_t s)
     return 0;
 }
 
-static int cmp_i64(const void *a, const void *b)
-{
-    int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
-    return (x > y) - (x < y);
-}
-
+/* Each term -p log2 p (< 0.531) is summed as an integer multiple of 2^-62:
+ * the sum is exact, so the entropy does not depend on the table's order
+ * (which depends on insertion history) and needs no scratch memory. */
 double srs_histo_entropy(srs_ctx *ctx, const srs_histo *h)
 {
+    (void)ctx;
     if (h->total == 0) return 0.0;
-    int64_t *syms = srs_malloc(ctx, h->used * sizeof *syms);
-    double n = (double)h->total, sum = 0.0;
-    if (!syms) { /* fall back to table order: same value up to rounding */
-        for (size_t i = 0; i < h->cap; i++)
-            if (h->counts[i]) sum -= (double)h->counts[i] / n * log2((double)h->counts[i] / n);
-        return sum;
-    }
-    size_t k = 0;
+    double n = (double)h->total;
+    unsigned __int128 sum = 0;
     for (size_t i = 0; i < h->cap; i++)
-        if (h->counts[i]) syms[k++] = h->keys[i];
-    qsort(syms, k, sizeof *syms, cmp_i64);
-    for (size_t i = 0; i < k; i++) {
-        double p = (double)srs_histo_count(h, syms[i]) / n;
-        sum -= p * log2(p);
-    }
-    srs_free(ctx, syms);
-    return sum;
+        if (h->counts[i]) {
+            double p = (double)h->counts[i] / n;
+            sum += (unsigned __int128)llround(ldexp(-p * log2(p), 62));
+        }
+    return ldexp((double)sum, -62);
 }
 
 void srs_histo_free(srs_ctx *ctx, srs_histo *h)

@@ -31,8 +31,8 @@ int srs_histo_merge(srs_ctx *ctx, srs_histo *dst, const srs_histo *src);
 /* Count of symbol s. */
 uint64_t srs_histo_count(const srs_histo *h, int64_t s);
 /* Shannon entropy in bits per symbol, -sum p log2 p; 0 for an empty histogram.
- * Summed over the symbols in increasing order, so the value does not depend
- * on insertion order. */
+ * The terms are summed exactly (fixed point, 2^-62), so the value does not
+ * depend on insertion order; it allocates nothing (ctx is unused). */
 double srs_histo_entropy(srs_ctx *ctx, const srs_histo *h);
 
 #endif

@@ -141,7 +141,8 @@ static void print_table(FILE *o, const char *in, const srs_analyze_report *r, in
             "reduction %.2f %%\n", r->total_bits[0], r->bpv[0], r->total_bits[1], r->bpv[1],
             100.0 * r->reduction);
     fprintf(o, "reported apart: base mesh %.0f bits (%u positions x 3 x 64), side information "
-            "%.0f bits (5 x 64 per level)\n", r->base_bits, r->base_vertices, r->side_bits);
+            "%.0f bits (5 x 64 per level, as a .srw stores it; a .srz needs a few bytes)\n",
+            r->base_bits, r->base_vertices, r->side_bits);
 
     fputs("\nL1 norms of the coded coefficients\n", o);
     fputs("res |  classical  t1           t2           n |  optimized  t1           t2           n\n", o);
