@@ -20,6 +20,14 @@ CPPFLAGS_ALL := -Iinclude -Isrc -D_GNU_SOURCE -DSRS_BUILDING
 CFLAGS_ALL   := $(WARN) $(OPT) -g -fPIC -fvisibility=hidden -pthread $(CFLAGS)
 LDLIBS_ALL   := -lzstd -lxxhash -lm -pthread $(LDLIBS)
 
+# `make mpi` (MPI=1): the same CLI built with mpicc, the MPI transport of
+# src/dist_mpi.c compiled in (docs/MPI.md).
+MPI     ?=
+ifeq ($(MPI),1)
+CC           := mpicc
+CPPFLAGS_ALL += -DSRS_WITH_MPI
+endif
+
 LIB_SRC  := $(sort $(wildcard src/*.c))
 LIB_OBJ  := $(LIB_SRC:src/%.c=$(B)/obj/%.o)
 CLI_SRC  := $(sort $(wildcard tools/srstream*.c tools/cli_*.c tools/cmd_*.c))
@@ -34,10 +42,12 @@ SONAME := libsrstream.so.$(VERSION_MAJOR)
 # Debian packages the build and the tests need (header file -> package).
 DEPS_BUILD := /usr/include/zstd.h:libzstd-dev /usr/include/xxhash.h:libxxhash-dev \
               /usr/bin/pkg-config:pkg-config
+DEPS_MPI   := /usr/bin/mpicc:libopenmpi-dev /usr/bin/mpirun:openmpi-bin
 DEPS_TEST  := /usr/include/OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh:libopenmesh-dev \
-              /usr/include/glpk.h:libglpk-dev /usr/bin/g++:g++ /usr/lib/python3.11/json/__init__.py:python3 /usr/lib/x86_64-linux-gnu/libtsan.so.2:libtsan2 /usr/lib/x86_64-linux-gnu/libasan.so.8:libasan8
+              /usr/include/glpk.h:libglpk-dev /usr/bin/g++:g++ /usr/lib/python3.11/json/__init__.py:python3 /usr/lib/x86_64-linux-gnu/libtsan.so.2:libtsan2 /usr/lib/x86_64-linux-gnu/libasan.so.8:libasan8 \
+              $(DEPS_MPI)
 
-.PHONY: all lib cli deps deps-test test check test-fast test-san bench bench-rd install uninstall clean demo tests oracles
+.PHONY: all lib cli deps deps-test test check test-fast test-san bench bench-rd install uninstall clean demo tests oracles mpi deps-mpi
 all: deps lib cli
 
 lib: $(B)/libsrstream.a $(B)/$(SONAME)
@@ -49,6 +59,12 @@ deps:
 	@tools/install-deps.sh $(DEPS_BUILD)
 deps-test:
 	@tools/install-deps.sh $(DEPS_BUILD) $(DEPS_TEST)
+deps-mpi:
+	@tools/install-deps.sh $(DEPS_BUILD) $(DEPS_MPI)
+
+# build-mpi/srstream: run it as `mpirun -n P build-mpi/srstream analyze ...`
+mpi: deps-mpi
+	@$(MAKE) --no-print-directory B=build-mpi MPI=1 cli
 
 $(B)/obj/%.o: src/%.c $(wildcard src/*.h) include/srstream.h
 	@mkdir -p $(dir $@)
@@ -90,6 +106,7 @@ tests: lib cli $(TEST_BIN) oracles
 # The whole suite: plain build, then the sanitizer build, one summary line.
 test: deps-test
 	@$(MAKE) --no-print-directory tests
+	@if command -v mpicc >/dev/null 2>&1; then $(MAKE) --no-print-directory B=build-mpi MPI=1 cli; fi
 	@$(MAKE) --no-print-directory B=build-san OPT="-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all" tests
 	@tools/run-tests.sh build build-san
 check: test

@@ -4,6 +4,7 @@
  */
 #include "analyze.h"
 
+#include "dist.h"
 #include "entropy.h"
 
 #include <math.h>
@@ -75,6 +76,30 @@ static int stats_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     return rc;
 }
 
+/* The histogram of every process: the (symbol, count) pairs of each
+ * process's h concatenated on every process and added up (exact counts,
+ * so the order does not matter; the entropy sums in symbol order). */
+static int histo_all(srs_ctx *ctx, srs_histo *h, int rc)
+{
+    int64_t *pairs = NULL, *all = NULL;
+    size_t n = 0, bytes = 0;
+    if (!rc && h->used) {
+        pairs = srs_malloc(ctx, h->used * 2 * sizeof *pairs);
+        if (!pairs) rc = SRS_E_NOMEM;
+        for (size_t i = 0; pairs && i < h->cap; i++)
+            if (h->counts[i]) pairs[2 * n] = h->keys[i], pairs[2 * n + 1] = (int64_t)h->counts[i], n++;
+    }
+    rc = srs_dist_allgather_bytes(ctx, pairs, n * 2 * sizeof *pairs, (void **)&all, &bytes, rc);
+    srs_free(ctx, pairs);
+    if (rc) return rc;
+    srs_histo_free(ctx, h);
+    memset(h, 0, sizeof *h);
+    for (size_t i = 0; i < bytes / (2 * sizeof *all) && !rc; i++)
+        rc = srs_histo_add(ctx, h, all[2 * i], (uint64_t)all[2 * i + 1]);
+    srs_free(ctx, all);
+    return rc ? srs_fail(ctx, SRS_E_NOMEM, "analyze: out of memory for histograms") : SRS_OK;
+}
+
 static int level_stats(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double *coef,
                        double q, srs_analyze_coefs *out)
 {
@@ -89,6 +114,8 @@ static int level_stats(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const do
         if (!rc && h[i].total) rc = srs_histo_merge(ctx, &tot[i % 3], &h[i]);
         srs_histo_free(ctx, &h[i]);
     }
+    for (int c = 0; c < 3; c++) rc = histo_all(ctx, &tot[c], rc);
+    rc = srs_dist_faces_allgather(ctx, m->nf, 3 * sizeof *l1, l1, rc);
     for (int c = 0; c < 3; c++) {
         if (!rc) {
             out->entropy[c] = srs_histo_entropy(ctx, &tot[c]);
@@ -119,7 +146,8 @@ static int an_level(void *opaque, srs_ctx *ctx, srs_store_pool *pool, const srs_
     srs_analyze_level *L = &r->level[j];
     if (j == s->N && s->scheme == SRS_AN_CLASSICAL) {
         double lo[3], hi[3], d2 = 0;
-        srs_optimize_bbox(m, j, b->coarse, b->coef, lo, hi);
+        int rc = srs_optimize_bbox(ctx, m, j, b->coarse, b->coef, lo, hi);
+        if (rc) return rc;
         for (int c = 0; c < 3; c++) d2 += (hi[c] - lo[c]) * (hi[c] - lo[c]);
         r->diag = sqrt(d2);
         r->step = s->o->step > 0 ? s->o->step : ldexp(r->diag, -(int)r->bits);
@@ -169,6 +197,7 @@ int srs_analyze(srs_ctx *ctx, srs_file *in, const srs_analyze_opts *o, srs_analy
         an_state s = {rep, o, k, rep->levels};
         srs_transform_opts xo = o->xf;
         xo.level_fn = an_level;
+        xo.no_output = 1;
         xo.level_opaque = &s;
         rc = srs_transform_forward(ctx, in, none, &xo, &rep->xf[k]);
     }

@@ -20,6 +20,7 @@ struct srs_ctx_s {
     char msg[512];
     srs_progress_fn progress;
     void *progress_opaque;
+    struct srs_dist *dist; /* distributed run (dist.h); NULL: one process */
 };
 
 /* Reports progress to the context's callback, if one is set. */

@@ -9,6 +9,7 @@
  */
 #include "lift.h"
 
+#include "dist.h"
 #include "frame.h"
 #include "patchorder.h"
 
@@ -96,10 +97,13 @@ static void *par_main(void *p)
 
 int srs_parallel_faces(srs_ctx *ctx, uint32_t nf, srs_face_task fn, void *arg)
 {
+    uint32_t f0, f1; /* this process's faces (all but in a distributed run) */
+    srs_dist_faces(ctx, nf, &f0, &f1);
+    uint32_t span = f1 - f0;
     uint32_t t = ctx->threads < 1 ? 1 : (uint32_t)ctx->threads;
     if (t > PAR_MAX_THREADS) t = PAR_MAX_THREADS;
-    if (t > nf) t = nf ? nf : 1;
-    if (t == 1) return fn(ctx, arg, 0, nf);
+    if (t > span) t = span ? span : 1;
+    if (t == 1) return fn(ctx, arg, f0, f1);
     par_job *jobs = srs_calloc(ctx, t, sizeof *jobs);
     pthread_t *tid = srs_calloc(ctx, t, sizeof *tid);
     if (!jobs || !tid) {
@@ -112,8 +116,8 @@ int srs_parallel_faces(srs_ctx *ctx, uint32_t nf, srs_face_task fn, void *arg)
         jobs[i].ctx = *ctx;
         jobs[i].fn = fn;
         jobs[i].arg = arg;
-        jobs[i].f0 = (uint32_t)((uint64_t)nf * i / t);
-        jobs[i].f1 = (uint32_t)((uint64_t)nf * (i + 1) / t);
+        jobs[i].f0 = f0 + (uint32_t)((uint64_t)span * i / t);
+        jobs[i].f1 = f0 + (uint32_t)((uint64_t)span * (i + 1) / t);
     }
     for (uint32_t i = 1; i < t; i++, started++)
         if (pthread_create(&tid[i], NULL, par_main, &jobs[i])) break;
@@ -199,6 +203,23 @@ static inline int owns_vertex(const srs_basemesh *m, uint32_t h)
     return m->v_he[m->fv[h]] == h;
 }
 
+unsigned srs_face_owned(const srs_basemesh *m, unsigned l, uint32_t f, uint64_t lo[7],
+                        uint64_t hi[7])
+{
+    lvl L = lvl_make(m, l);
+    unsigned n = 0;
+    for (uint32_t k = 0; k < 3; k++)
+        if (owns_vertex(m, 3 * f + k)) lo[n] = m->fv[3 * f + k], hi[n] = lo[n] + 1, n++;
+    for (uint32_t k = 0; k < 3 && L.n > 1; k++)
+        if (srs_he_is_canonical(m, 3 * f + k)) {
+            lo[n] = lvl_edge_id(&L, m->he_edge[3 * f + k], 1);
+            hi[n] = lo[n] + L.n - 1;
+            n++;
+        }
+    if (L.icnt) lo[n] = L.int0 + (uint64_t)f * L.icnt, hi[n] = lo[n] + L.icnt, n++;
+    return n;
+}
+
 typedef struct {
     const srs_basemesh *m;
     unsigned j;
@@ -281,7 +302,8 @@ int srs_lift_split(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double
     if (rc) return rc;
     srs_lift_bufs b = {.coef = coef};
     step_arg a = {.m = m, .j = j, .src = fine, .dst = coarse, .b = &b};
-    return srs_parallel_faces(ctx, m->nf, split_task, &a);
+    rc = srs_parallel_faces(ctx, m->nf, split_task, &a);
+    return coarse ? srs_dist_halo(ctx, m, j - 1, coarse, rc) : srs_dist_agree(ctx, rc);
 }
 
 /* ---- predict: d = O - P(E) ---------------------------------------------- */
@@ -301,7 +323,8 @@ int srs_lift_predict(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_
     if (rc) return rc;
     srs_lift_bufs b = {.fine = fine, .coarse = (double *)coarse, .coef = (double *)coef};
     step_arg a = {.m = m, .j = j, .an = an, .b = &b};
-    return srs_parallel_faces(ctx, m->nf, predict_task, &a);
+    rc = srs_parallel_faces(ctx, m->nf, predict_task, &a);
+    return srs_dist_halo(ctx, m, j, fine, rc);
 }
 
 /* ---- update: gather of d at the even vertices ----------------------------- */
@@ -383,7 +406,8 @@ int srs_lift_update(srs_ctx *ctx, const srs_basemesh *m, unsigned j, double gamm
     int rc = check_level(ctx, j);
     if (rc) return rc;
     step_arg a = {.m = m, .j = j, .src = fine, .dst = coarse, .gamma = gamma, .inverse = inverse};
-    return srs_parallel_faces(ctx, m->nf, update_task, &a);
+    rc = srs_parallel_faces(ctx, m->nf, update_task, &a);
+    return srs_dist_halo(ctx, m, j - 1, coarse, rc);
 }
 
 /* ---- frames: coefficients <-> details ----------------------------------- */
@@ -533,8 +557,19 @@ int srs_lift_frames(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_l
 {
     int rc = check_level(ctx, j);
     if (rc) return rc;
-    step_arg a = {.m = m, .j = j, .p = p, .b = b, .inverse = inverse, .st = st};
-    return srs_parallel_faces(ctx, m->nf, frames_task, &a);
+    /* counts of this process's faces, summed over the processes */
+    srs_lift_stats own;
+    memset(&own, 0, sizeof own);
+    step_arg a = {.m = m, .j = j, .p = p, .b = b, .inverse = inverse, .st = &own};
+    rc = srs_parallel_faces(ctx, m->nf, frames_task, &a);
+    uint64_t v[5] = {own.odd, own.frame_fallback[0], own.frame_fallback[1],
+                     own.frame_fallback[2], own.frame_fallback[3]};
+    rc = srs_dist_sum_u64(ctx, v, 5, rc);
+    if (!rc && st) {
+        st->odd += v[0];
+        for (int k = 0; k < 4; k++) st->frame_fallback[k] += v[1 + k];
+    }
+    return inverse ? srs_dist_halo(ctx, m, j, b->fine, rc) : rc;
 }
 
 /* ---- merge: O = d + P(E) -------------------------------------------------- */
@@ -554,7 +589,8 @@ int srs_lift_merge(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bf
     if (rc) return rc;
     srs_lift_bufs b = {.fine = fine, .coarse = (double *)coarse, .coef = (double *)coef};
     step_arg a = {.m = m, .j = j, .an = an, .b = &b};
-    return srs_parallel_faces(ctx, m->nf, merge_task, &a);
+    rc = srs_parallel_faces(ctx, m->nf, merge_task, &a);
+    return srs_dist_halo(ctx, m, j, fine, rc);
 }
 
 /* ---- whole levels ------------------------------------------------------- */

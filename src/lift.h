@@ -126,6 +126,15 @@ int srs_lift_merge(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bf
 int srs_lift_parent_edge(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
                          uint64_t out[4]);
 
+/* The flat level-l ids owned by face f (butterfly.h's rule), as up to 7
+ * ranges [lo[i], hi[i]) in a fixed order: its base vertices (k = 0..2), the
+ * points of its canonical edges, its interior. Returns the range count.
+ * Sums over the vertices of a level go face by face over these ranges, so
+ * that per-face partials combine in face order for any thread or process
+ * count. */
+unsigned srs_face_owned(const srs_basemesh *m, unsigned l, uint32_t f, uint64_t lo[7],
+                        uint64_t hi[7]);
+
 /* ---- threads ------------------------------------------------------------ */
 
 /* A task over base faces [f0, f1) with a private context. */
@@ -133,7 +142,11 @@ typedef int (*srs_face_task)(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1);
 
 /* Runs fn over [0, nf) split into min(ctx->threads, nf) contiguous ranges,
  * one thread each (the calling thread runs the first). Each task gets a copy
- * of ctx; the first failing range (lowest faces) reports its error on ctx. */
+ * of ctx; the first failing range (lowest faces) reports its error on ctx.
+ * In a distributed run planned for nf faces (dist.h), [0, nf) is replaced
+ * by this process's faces: the steps above then compute the vertices this
+ * process owns and exchange the halo after each step (collectives: every
+ * process calls them in the same order). */
 int srs_parallel_faces(srs_ctx *ctx, uint32_t nf, srs_face_task fn, void *arg);
 
 #endif

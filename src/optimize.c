@@ -5,6 +5,7 @@
  */
 #include "optimize.h"
 
+#include "dist.h"
 #include "frame.h"
 #include "patchorder.h"
 
@@ -70,21 +71,106 @@ static double dsum_combine(double a, const dsum *sa, double b, const dsum *sb)
 
 /* ---- M^j as evens + odds: bounding box and sums ---------------------------- */
 
-void srs_optimize_bbox(const srs_basemesh *m, unsigned j, const double *coarse,
-                       const double *coef, double lo[3], double hi[3])
+/*
+ * Global quantities of a level are combined from per-face partials in face
+ * order: each face covers the evens it owns (srs_face_owned at level j-1)
+ * and its odd records (file order); the partials of all faces reach every
+ * process (srs_dist_faces_allgather), so the result is the same for any
+ * thread or process count.
+ */
+enum { SUM_BBOX, SUM_NUMERATOR, SUM_DETAIL };
+
+#define SUM_REC 12 /* doubles per face: the largest partial (numerator) */
+
+typedef struct {
+    const srs_basemesh *m;
+    unsigned j;
+    int kind;
+    const double *E; /* flat level j-1 (Z for SUM_DETAIL) */
+    const double *O; /* odd records, file order */
+    double *rec;     /* SUM_REC per face */
+} sums_arg;
+
+static void box_add(double *lo, double *hi, const double *x)
 {
-    uint64_t ne = srs_level_vertex_count(m, j - 1), no = srs_level_new_count(m, j);
-    for (int c = 0; c < 3; c++) lo[c] = INFINITY, hi[c] = -INFINITY;
-    for (int pass = 0; pass < 2; pass++) {
-        const double *x = pass ? coef : coarse;
-        uint64_t n = pass ? no : ne;
-        for (uint64_t i = 0; i < n; i++)
-            for (int c = 0; c < 3; c++) {
-                double v = x[3 * i + c];
-                if (v < lo[c]) lo[c] = v;
-                if (v > hi[c]) hi[c] = v;
-            }
+    for (int c = 0; c < 3; c++) {
+        if (x[c] < lo[c]) lo[c] = x[c];
+        if (x[c] > hi[c]) hi[c] = x[c];
     }
+}
+
+/* One face's partial: bbox lo[3] hi[3]; numerator: the dsums (hi, lo) of
+ * E per component, then of O; detail: of u per component, then |u|^2. */
+static void face_sums(const sums_arg *a, uint32_t f, double *out)
+{
+    const srs_basemesh *m = a->m;
+    uint64_t lo[7], hi[7];
+    unsigned nr = srs_face_owned(m, a->j - 1, f, lo, hi);
+    uint64_t k0 = srs_patch_level_start(m, a->j, f), k1 = srs_patch_level_start(m, a->j, f + 1);
+    if (a->kind == SUM_BBOX) {
+        for (int c = 0; c < 3; c++) out[c] = INFINITY, out[3 + c] = -INFINITY;
+        for (unsigned r = 0; r < nr; r++)
+            for (uint64_t i = lo[r]; i < hi[r]; i++) box_add(out, out + 3, a->E + 3 * i);
+        for (uint64_t k = k0; k < k1; k++) box_add(out, out + 3, a->O + 3 * k);
+        return;
+    }
+    dsum s[4] = {{0, 0}, {0, 0}, {0, 0}, {0, 0}}, so[3] = {{0, 0}, {0, 0}, {0, 0}};
+    for (unsigned r = 0; r < nr; r++)
+        for (uint64_t i = lo[r]; i < hi[r]; i++) {
+            const double *x = a->E + 3 * i;
+            if (a->kind == SUM_NUMERATOR) {
+                for (int c = 0; c < 3; c++) dsum_add(&s[c], x[c]);
+            } else {
+                double u[3] = {0.5 * x[0], 0.5 * x[1], 0.5 * x[2]};
+                for (int c = 0; c < 3; c++) dsum_add(&s[c], u[c]);
+                dsum_add(&s[3], dot3(u, u));
+            }
+        }
+    if (a->kind == SUM_NUMERATOR)
+        for (uint64_t k = k0; k < k1; k++)
+            for (int c = 0; c < 3; c++) dsum_add(&so[c], a->O[3 * k + c]);
+    for (int c = 0; c < 4; c++) out[2 * c] = s[c].hi, out[2 * c + 1] = s[c].lo;
+    if (a->kind == SUM_NUMERATOR)
+        for (int c = 0; c < 3; c++) out[6 + 2 * c] = so[c].hi, out[7 + 2 * c] = so[c].lo;
+}
+
+static int sums_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
+{
+    (void)ctx;
+    const sums_arg *a = arg;
+    for (uint32_t f = f0; f < f1; f++) face_sums(a, f, a->rec + SUM_REC * (size_t)f);
+    return SRS_OK;
+}
+
+/* The per-face partials of every face, on every process (srs_free them). */
+static int face_partials(srs_ctx *ctx, const srs_basemesh *m, unsigned j, int kind,
+                         const double *E, const double *O, double **out)
+{
+    *out = srs_calloc(ctx, (size_t)m->nf, SUM_REC * sizeof(double));
+    sums_arg a = {m, j, kind, E, O, *out};
+    int rc = *out ? srs_parallel_faces(ctx, m->nf, sums_task, &a) : SRS_E_NOMEM;
+    return srs_dist_faces_allgather(ctx, m->nf, SUM_REC * sizeof(double), *out, rc);
+}
+
+static void dsum_add2(dsum *s, const double *p)
+{
+    dsum_add(s, p[0]);
+    dsum_add(s, p[1]);
+}
+
+int srs_optimize_bbox(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double *coarse,
+                      const double *coef, double lo[3], double hi[3])
+{
+    double *rec;
+    int rc = face_partials(ctx, m, j, SUM_BBOX, coarse, coef, &rec);
+    for (int c = 0; c < 3; c++) lo[c] = INFINITY, hi[c] = -INFINITY;
+    for (uint32_t f = 0; !rc && f < m->nf; f++) {
+        const double *r = rec + SUM_REC * (size_t)f;
+        box_add(lo, hi, r);
+        box_add(lo, hi, r + 3);
+    }
+    srs_free(ctx, rec);
+    return rc;
 }
 
 static double bbox_diag(const double lo[3], const double hi[3])
@@ -94,34 +180,50 @@ static double bbox_diag(const double lo[3], const double hi[3])
     return sqrt(s);
 }
 
-/* N of §3.4 from E (flat j-1) and O (file order), summed in id / file order. */
-static void gamma_numerator(const srs_basemesh *m, unsigned j, const double *E, const double *O,
-                            double N[3])
+/* N of §3.4 from E (flat j-1) and O (file order). */
+static int gamma_numerator(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double *E,
+                           const double *O, double N[3])
 {
     uint64_t ne = srs_level_vertex_count(m, j - 1), no = srs_level_new_count(m, j);
-    for (int c = 0; c < 3; c++) {
+    double *rec;
+    int rc = face_partials(ctx, m, j, SUM_NUMERATOR, E, O, &rec);
+    for (int c = 0; c < 3 && !rc; c++) {
         dsum se = {0, 0}, sall;
-        for (uint64_t i = 0; i < ne; i++) dsum_add(&se, E[3 * i + c]);
+        for (uint32_t f = 0; f < m->nf; f++) dsum_add2(&se, rec + SUM_REC * (size_t)f + 2 * c);
         sall = se;
-        for (uint64_t i = 0; i < no; i++) dsum_add(&sall, O[3 * i + c]);
+        for (uint32_t f = 0; f < m->nf; f++) dsum_add2(&sall, rec + SUM_REC * (size_t)f + 6 + 2 * c);
         /* N = (Vc * sum_all - Vf * sum_even) / Vf */
         N[c] = dsum_combine((double)ne, &sall, (double)(ne + no), &se) / (double)(ne + no);
     }
+    srs_free(ctx, rec);
+    return rc;
 }
 
-/* D and sum |u_k|^2 from Z = 2 u (flat j-1), in id order. */
-static void gamma_detail(const srs_basemesh *m, unsigned j, const double *Z, double D[3],
-                         double *sum_u2)
+/* D and sum |u_k|^2 from Z = 2 u (flat j-1). */
+static int gamma_detail(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double *Z,
+                        double D[3], double *sum_u2)
 {
-    uint64_t ne = srs_level_vertex_count(m, j - 1);
-    dsum s[3] = {{0, 0}, {0, 0}, {0, 0}}, q = {0, 0};
-    for (uint64_t k = 0; k < ne; k++) {
-        double u[3] = {0.5 * Z[3 * k], 0.5 * Z[3 * k + 1], 0.5 * Z[3 * k + 2]};
-        for (int c = 0; c < 3; c++) dsum_add(&s[c], u[c]);
-        dsum_add(&q, dot3(u, u));
-    }
+    double *rec;
+    int rc = face_partials(ctx, m, j, SUM_DETAIL, Z, NULL, &rec);
+    dsum s[4] = {{0, 0}, {0, 0}, {0, 0}, {0, 0}};
+    for (uint32_t f = 0; !rc && f < m->nf; f++)
+        for (int c = 0; c < 4; c++) dsum_add2(&s[c], rec + SUM_REC * (size_t)f + 2 * c);
     for (int c = 0; c < 3; c++) D[c] = s[c].hi + s[c].lo;
-    *sum_u2 = q.hi + q.lo;
+    *sum_u2 = s[3].hi + s[3].lo;
+    srs_free(ctx, rec);
+    return rc;
+}
+
+/* Zeroes the entries of flat level l that this process's faces own. */
+static void zero_owned(srs_ctx *ctx, const srs_basemesh *m, unsigned l, double *x)
+{
+    uint32_t f0, f1;
+    srs_dist_faces(ctx, m->nf, &f0, &f1);
+    for (uint32_t f = f0; f < f1; f++) {
+        uint64_t lo[7], hi[7];
+        unsigned nr = srs_face_owned(m, l, f, lo, hi);
+        for (unsigned r = 0; r < nr; r++) memset(x + 3 * lo[r], 0, (hi[r] - lo[r]) * 24);
+    }
 }
 
 /* ---- stencils -------------------------------------------------------------- */
@@ -331,10 +433,32 @@ static size_t rows_compact(rows *r, size_t slots)
     return r->n = n;
 }
 
-static int rows_build(srs_ctx *ctx, rows_arg *a, size_t slots)
+/* Builds the rows of this process's faces, compacted to the front of the
+ * planes; the fits run on rank 0, which gathers every process's rows after
+ * its own, in rank (so file) order. r->n: the rows of all processes. */
+static int rows_build(srs_ctx *ctx, rows_arg *a)
 {
     int rc = srs_parallel_faces(ctx, a->m->nf, rows_task, a);
-    if (!rc) rows_compact(a->r, slots);
+    uint32_t f0, f1;
+    srs_dist_faces(ctx, a->m->nf, &f0, &f1);
+    size_t per = a->tangential ? 2 : 1, lo = per * srs_patch_level_start(a->m, a->j, f0);
+    size_t hi = per * srs_patch_level_start(a->m, a->j, f1), n = 0, tot;
+    rows *r = a->r;
+    if (!rc) {
+        /* the compaction of rows_compact over this process's slots only */
+        r->x1 += lo, r->x2 += lo, r->y += lo;
+        n = rows_compact(r, hi - lo);
+        r->x1 -= lo, r->x2 -= lo, r->y -= lo;
+        if (lo) {
+            memmove(r->x1, r->x1 + lo, n * sizeof(double));
+            memmove(r->x2, r->x2 + lo, n * sizeof(double));
+            memmove(r->y, r->y + lo, n * sizeof(double));
+        }
+    }
+    double *plane[3] = {r->x1, r->x2, r->y};
+    for (int p = 0; p < 3; p++)
+        rc = srs_dist_gather_root(ctx, plane[p], n * sizeof(double), r->cap * sizeof(double), &tot, rc);
+    if (!rc) r->n = tot / sizeof(double);
     return rc;
 }
 
@@ -360,13 +484,20 @@ static srs_bfly_weights weights_bc(double b, double c)
 
 /* ---- one level ------------------------------------------------------------- */
 
+/* On rank 0 (which holds all rows), the fit; every process gets its result
+ * bitwise. */
 static int fit_rows(srs_ctx *ctx, const rows *r, const double bd[2], double R, double *tol,
                     srs_lad2_result *res)
 {
-    *tol = flat_tol(r, bd, R);
-    int rc = srs_lad2_fit_tol(ctx, r->x1, r->x2, r->y, r->n, bd, *tol, res);
-    if (rc) srs_fail_keep(ctx, rc, "optimize: LAD fit failed");
-    return rc;
+    int rc = SRS_OK;
+    memset(res, 0, sizeof *res);
+    if (srs_dist_rank(ctx) == 0) {
+        *tol = flat_tol(r, bd, R);
+        rc = srs_lad2_fit_tol(ctx, r->x1, r->x2, r->y, r->n, bd, *tol, res);
+        if (rc) srs_fail_keep(ctx, rc, "optimize: LAD fit failed");
+    }
+    rc = srs_dist_bcast(ctx, tol, sizeof *tol, rc);
+    return srs_dist_bcast(ctx, res, sizeof *res, rc);
 }
 
 static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, unsigned j,
@@ -377,7 +508,8 @@ static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, 
     uint64_t odd = srs_level_new_count(m, j);
     memset(rep, 0, sizeof *rep);
     rep->odd = odd;
-    srs_optimize_bbox(m, j, b->coarse, b->coef, rep->bbox_lo, rep->bbox_hi);
+    int rc = srs_optimize_bbox(ctx, m, j, b->coarse, b->coef, rep->bbox_lo, rep->bbox_hi);
+    if (rc) return rc;
     double R = 0;
     for (int c = 0; c < 3; c++) {
         if (fabs(rep->bbox_lo[c]) > R) R = fabs(rep->bbox_lo[c]);
@@ -385,12 +517,15 @@ static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, 
     }
     rows r;
     if (odd > SIZE_MAX / 2) return srs_fail(ctx, SRS_E_NOMEM, "optimize: level %u too large", j);
-    int rc = rows_alloc(ctx, pool, (size_t)(2 * odd), &r);
-    if (rc) return rc;
+    rc = srs_dist_agree(ctx, rows_alloc(ctx, pool, (size_t)(2 * odd), &r));
+    if (rc) {
+        srs_store_free(ctx, &r.st);
+        return rc;
+    }
 
     /* 1. alpha_n on the pre-update frames of E */
     rows_arg ra = {m, j, 0, b->coarse, b->coef, NULL, NULL, &r};
-    rc = rows_build(ctx, &ra, (size_t)odd);
+    rc = rows_build(ctx, &ra);
     double bd[2] = {cl.b, cl.c};
     if (!rc) rc = fit_rows(ctx, &r, bd, R, &rep->tol_n, &rep->fit_n);
     rep->optimizable = r.n;
@@ -404,13 +539,13 @@ static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, 
      * into pt, free until the frames step) */
     srs_gamma_info *g = &rep->gamma;
     uint64_t nc = srs_level_vertex_count(m, j - 1);
+    if (!rc) rc = gamma_numerator(ctx, m, j, b->coarse, b->coef, g->N);
     if (!rc) {
-        gamma_numerator(m, j, b->coarse, b->coef, g->N);
-        memset(b->pt, 0, nc * 3 * sizeof(double));
+        zero_owned(ctx, m, j - 1, b->pt);
         rc = srs_lift_update(ctx, m, j, 1.0, 0, b->fine, b->pt);
     }
+    if (!rc) rc = gamma_detail(ctx, m, j, b->pt, g->D, &g->sum_u2);
     if (!rc) {
-        gamma_detail(m, j, b->pt, g->D, &g->sum_u2);
         g->v_coarse = (double)nc;
         g->h = bbox_diag(rep->bbox_lo, rep->bbox_hi);
         srs_optimize_gamma(g);
@@ -422,7 +557,7 @@ static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, 
     srs_bfly_weights at_ = cl;
     if (!rc) {
         rows_arg rt = {m, j, 1, NULL, NULL, b->coarse, b->fine, &r};
-        rc = rows_build(ctx, &rt, (size_t)(2 * odd));
+        rc = rows_build(ctx, &rt);
     }
     double bt[2] = {cl.b - an.b, cl.c - an.c};
     if (!rc) rc = fit_rows(ctx, &r, bt, R, &rep->tol_t, &rep->fit_t);

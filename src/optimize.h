@@ -22,8 +22,10 @@
  * A flat optimum (no detail) keeps the classical weights exactly.
  *
  * Determinism: rows are written to the slot of their vertex's file-order
- * index and compacted in order; every global sum runs sequentially over flat
- * ids or file order. Results are bitwise identical for any ctx->threads.
+ * index and compacted in order (in a distributed run rank 0 gathers them in
+ * rank order, fits, and broadcasts the result); every global sum combines
+ * per-face partials in face order. Results are bitwise identical for any
+ * ctx->threads and any process count.
  */
 #ifndef SRS_OPTIMIZE_H
 #define SRS_OPTIMIZE_H
@@ -106,9 +108,11 @@ int srs_optimize_forward_level(void *opaque, srs_ctx *ctx, srs_store_pool *pool,
                                const srs_basemesh *m, unsigned j, const srs_lift_bufs *b,
                                srs_lift_params *p, srs_lift_stats *st);
 
-/* Bounding box of M^j given as evens (flat level j-1) and odds (file order). */
-void srs_optimize_bbox(const srs_basemesh *m, unsigned j, const double *coarse,
-                       const double *coef, double lo[3], double hi[3]);
+/* Bounding box of M^j given as evens (flat level j-1) and odds (file order),
+ * over the vertices of every process (a collective in a distributed run).
+ * SRS_E_NOMEM. */
+int srs_optimize_bbox(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double *coarse,
+                      const double *coef, double lo[3], double hi[3]);
 
 /* The stencil of odd point gp of level j as the fits use it: 1 and the
  * level-(j-1) ids a0, a1, b0, b1, c0..c3 (canonical, as butterfly.h's pt[])

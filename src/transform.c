@@ -6,6 +6,7 @@
  */
 #include "transform.h"
 
+#include "dist.h"
 #include "optimize.h"
 #include "patchorder.h"
 
@@ -106,33 +107,80 @@ static int load_geometry(srs_ctx *ctx, srs_file *in, const srs_basemesh *m, unsi
     if (!rc) rc = check_finite(ctx, X, m->nv, 0, 0);
     if (rc) return rc;
     load_arg a = {in, m, N, X, top};
-    return srs_parallel_faces(ctx, m->nf, load_task, &a);
+    rc = srs_parallel_faces(ctx, m->nf, load_task, &a);
+    return srs_dist_halo(ctx, m, N - 1, X, rc);
+}
+
+/* This process's records of one level section, produced in file order for
+ * srs_dist_funnel: from a flat array through the faces' enumerations
+ * (geometry), or straight from a file-order array (coefficients). */
+typedef struct {
+    const srs_basemesh *m;
+    unsigned l, N;
+    const double *X;   /* flat M^N, or NULL: records at rec */
+    const double *rec; /* file-order records, advancing */
+    uint32_t f, f1;
+    srs_porder it;
+    uint64_t *ids;
+    srs_gp *gp;
+} level_src;
+
+static int level_src_next(void *opaque, void *buf, size_t k)
+{
+    level_src *s = opaque;
+    double *out = buf;
+    if (!s->X) {
+        memcpy(out, s->rec, k * 24);
+        s->rec += 3 * k;
+        return SRS_OK;
+    }
+    while (k > 0 && s->f < s->f1) {
+        size_t want = k < CHUNK ? k : CHUNK;
+        size_t got = next_ids(s->m, s->l, s->N, &s->it, s->gp, s->ids, want);
+        for (size_t i = 0; i < got; i++) memcpy(out + 3 * i, s->X + 3 * s->ids[i], 24);
+        out += 3 * got;
+        k -= got;
+        if (got < want && ++s->f < s->f1) srs_porder_init(&s->it, s->m, s->l, s->f);
+    }
+    return k == 0 ? SRS_OK : SRS_E_GENERIC;
+}
+
+static int put_records(void *opaque, const void *buf, size_t k)
+{
+    return srs_writer_put(opaque, buf, k);
+}
+
+/* Level section l of every process, in file order, through rank 0's
+ * writer w (NULL elsewhere). X: flat M^N, or NULL with rec = this
+ * process's file-order records of the level. */
+static int write_level(srs_ctx *ctx, srs_writer *w, const srs_basemesh *m, unsigned l,
+                       unsigned N, const double *X, const double *rec, int rc)
+{
+    level_src s;
+    memset(&s, 0, sizeof s);
+    s.m = m, s.l = l, s.N = N, s.X = X;
+    srs_dist_faces(ctx, m->nf, &s.f, &s.f1);
+    uint64_t lo = srs_patch_level_start(m, l, s.f), hi = srs_patch_level_start(m, l, s.f1);
+    s.rec = rec ? rec + 3 * lo : NULL;
+    if (X) {
+        s.ids = srs_malloc(ctx, CHUNK * sizeof *s.ids);
+        s.gp = srs_malloc(ctx, CHUNK * sizeof *s.gp);
+        if (!rc && (!s.ids || !s.gp)) rc = SRS_E_NOMEM;
+        if (s.f < s.f1) srs_porder_init(&s.it, m, l, s.f);
+    }
+    if (!rc && w) rc = srs_writer_level_begin(w, l);
+    rc = srs_dist_funnel(ctx, hi - lo, 24, level_src_next, &s, put_records, w, rc);
+    if (!rc && w) rc = srs_writer_level_end(w);
+    srs_free(ctx, s.ids);
+    srs_free(ctx, s.gp);
+    return rc;
 }
 
 /* Writes levels 1..N of M^N (flat X) in file order. */
 static int write_geometry(srs_ctx *ctx, srs_writer *w, const srs_basemesh *m, unsigned N,
-                          const double *X)
+                          const double *X, int rc)
 {
-    double *rec = srs_malloc(ctx, CHUNK * 3 * sizeof *rec);
-    uint64_t *ids = srs_malloc(ctx, CHUNK * sizeof *ids);
-    srs_gp *gp = srs_malloc(ctx, CHUNK * sizeof *gp);
-    int rc = rec && ids && gp ? SRS_OK : SRS_E_NOMEM;
-    for (unsigned l = 1; l <= N && !rc; l++) {
-        rc = srs_writer_level_begin(w, l);
-        for (uint32_t f = 0; f < m->nf && !rc; f++) {
-            srs_porder it;
-            size_t k;
-            srs_porder_init(&it, m, l, f);
-            while (!rc && (k = next_ids(m, l, N, &it, gp, ids, CHUNK)) > 0) {
-                for (size_t i = 0; i < k; i++) memcpy(rec + 3 * i, X + 3 * ids[i], 24);
-                rc = srs_writer_put(w, rec, k);
-            }
-        }
-        if (!rc) rc = srs_writer_level_end(w);
-    }
-    srs_free(ctx, rec);
-    srs_free(ctx, ids);
-    srs_free(ctx, gp);
+    for (unsigned l = 1; l <= N; l++) rc = write_level(ctx, w, m, l, N, X, NULL, rc);
     return rc;
 }
 
@@ -269,7 +317,8 @@ int srs_transform_forward(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
     work wk;
     work_init(ctx, &wk, o, in);
     srs_writer *w = NULL;
-    rc = work_levels(ctx, &wk, m, N, correction);
+    rc = srs_dist_plan(ctx, m, N);
+    if (!rc) rc = work_levels(ctx, &wk, m, N, correction);
     for (unsigned j = N; j >= 1 && !rc; j--)
         rc = srs_store_alloc_xyz(ctx, &wk.pool, srs_level_new_count(m, j), &wk.coef[j]);
     const double *m0 = wk.A.data;
@@ -289,27 +338,29 @@ int srs_transform_forward(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
         m0 = b.coarse;
         if (!o->level_fn) srs_progress(ctx, "forward level", N - j + 1, N); /* hooks report their own */
     }
-    if (!rc) {
-        /* the writer keeps a pointer to the base: M^0 outlives it in wk */
+    if (!o->no_output) {
+        /* the writer keeps a pointer to the base: M^0 outlives it in wk;
+         * in a distributed run rank 0 writes (every rank holds M^0) */
+        int root = srs_dist_rank(ctx) == 0;
         srs_basemesh base = *m;
         base.pos = (double *)m0;
         srs_container_desc d = {SRS_KIND_WAVELET, 8, N, o->zstd_level, o->faces_per_block};
-        rc = srs_writer_open(ctx, out, &d, &base, &w);
-        for (unsigned j = 1; j <= N && !rc; j++) {
+        if (!rc && root) rc = srs_writer_open(ctx, out, &d, &base, &w);
+        for (unsigned j = 1; j <= N; j++) {
             double pk[SRS_LIFT_NPARAMS];
             srs_lift_params_pack(&par[j], pk);
-            rc = srs_writer_level_params(w, j, pk, SRS_LIFT_NPARAMS);
-            if (!rc) rc = srs_writer_level_begin(w, j);
-            if (!rc) rc = srs_writer_put(w, wk.coef[j].data, srs_level_new_count(m, j));
-            if (!rc) rc = srs_writer_level_end(w);
+            if (!rc && root) rc = srs_writer_level_params(w, j, pk, SRS_LIFT_NPARAMS);
+            rc = write_level(ctx, w, m, j, N, NULL, wk.coef[j].data, rc);
             srs_store_free(ctx, &wk.coef[j]);
         }
-        if (!rc) rc = copy_extras(ctx, in, w, srs_level_vertex_count(m, N));
-        if (!rc) rc = srs_writer_finish(w);
+        if (!rc && root) rc = copy_extras(ctx, in, w, srs_level_vertex_count(m, N));
+        if (!rc && root) rc = srs_writer_finish(w);
         srs_writer_free(w);
+        rc = srs_dist_agree(ctx, rc);
     }
     report_fill(rep, &wk, N, srs_level_vertex_count(m, N));
     work_free(ctx, &wk);
+    srs_dist_unplan(ctx);
     return rc;
 }
 
@@ -361,7 +412,8 @@ static int inverse_core(srs_ctx *ctx, srs_file *in, work *wk, srs_level_visit fn
     srs_lift_params par[SRS_CONTAINER_MAX_LEVELS + 1];
     int correction;
     if ((rc = read_params(ctx, in, N, par, &correction))) return rc;
-    rc = work_levels(ctx, wk, m, N, correction);
+    rc = srs_dist_plan(ctx, m, N);
+    if (!rc) rc = work_levels(ctx, wk, m, N, correction);
     /* coef[0]: the coefficients of the current level (then its d);
      * coef[1]: a copy of c for the visitor */
     uint64_t top = N ? srs_level_new_count(m, N) : 0;
@@ -401,19 +453,23 @@ int srs_transform_inverse(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
     const double *mn = NULL;
     int rc = inverse_core(ctx, in, &wk, NULL, NULL, rep, &mn);
     if (!rc) {
+        /* in a distributed run rank 0 writes what every rank streams to it */
+        int root = srs_dist_rank(ctx) == 0;
         const srs_basemesh *m = srs_file_mesh(in);
         unsigned N = srs_file_desc(in)->levels;
         srs_basemesh base = *m;
         base.pos = (double *)mn; /* base vertices have the same ids at every level */
         srs_container_desc d = {SRS_KIND_GEOMETRY, o->scalar, N, o->zstd_level, o->faces_per_block};
         srs_writer *w = NULL;
-        rc = srs_writer_open(ctx, out, &d, &base, &w);
-        if (!rc) rc = write_geometry(ctx, w, m, N, mn);
-        if (!rc) rc = copy_extras(ctx, in, w, srs_level_vertex_count(m, N));
-        if (!rc) rc = srs_writer_finish(w);
+        if (root) rc = srs_writer_open(ctx, out, &d, &base, &w);
+        rc = write_geometry(ctx, w, m, N, mn, rc);
+        if (!rc && root) rc = copy_extras(ctx, in, w, srs_level_vertex_count(m, N));
+        if (!rc && root) rc = srs_writer_finish(w);
         srs_writer_free(w);
+        rc = srs_dist_agree(ctx, rc);
     }
     work_free(ctx, &wk);
+    srs_dist_unplan(ctx);
     return rc;
 }
 
@@ -428,5 +484,6 @@ int srs_transform_walk(srs_ctx *ctx, srs_file *in, const srs_transform_opts *o,
     const double *mn;
     int rc = inverse_core(ctx, in, &wk, fn, opaque, rep, &mn);
     work_free(ctx, &wk);
+    srs_dist_unplan(ctx);
     return rc;
 }

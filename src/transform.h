@@ -41,6 +41,7 @@ typedef struct {
     int zstd_level;           /* output compression, 0 = none */
     uint32_t faces_per_block; /* 0 = container default */
     int force_spill;          /* tests: every working array in a temporary file */
+    int no_output;            /* forward: lift only, write nothing (analyze) */
 } srs_transform_opts;
 
 /* Defaults: float64, uncompressed, automatic blocks. */

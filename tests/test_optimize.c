@@ -111,10 +111,10 @@ static void bump(lvl *L, double x0, double delta)
         if (L->coef[3 * i] > x0) L->coef[3 * i + 2] += delta;
 }
 
-static double bbox_diag_of(const lvl *L)
+static double bbox_diag_of(srs_ctx *ctx, const lvl *L)
 {
     double lo[3], hi[3];
-    srs_optimize_bbox(L->m, L->j, L->coarse, L->coef, lo, hi);
+    if (srs_optimize_bbox(ctx, L->m, L->j, L->coarse, L->coef, lo, hi)) return NAN;
     return sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
                 (hi[2] - lo[2]) * (hi[2] - lo[2]));
 }
@@ -396,7 +396,7 @@ static void test_mean_preserved(void)
         lvl L;
         CHECK(lvl_make(ctx, bases[i], 5, SRS_REFINE_LINEAR, &L) == SRS_OK);
         bump(&L, 0.2, 0.004);
-        double mf[3], me[3], diag = bbox_diag_of(&L);
+        double mf[3], me[3], diag = bbox_diag_of(ctx, &L);
         mean_fine(&L, mf);
         srs_lift_bufs b = lvl_bufs(&L);
         srs_lift_params p;

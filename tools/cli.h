@@ -127,4 +127,18 @@ void cli_buf_release(cli_buf *b);
 struct srs_file;
 int cli_file_open(const char *cmd, srs_ctx *ctx, const char *path, struct srs_file **f);
 
+/* ---- several processes under mpirun (tools/cli_dist.c, docs/MPI.md) ---- */
+/* MPI_Init in the `make mpi` build (then stdout and stderr of ranks other
+ * than 0 go to /dev/null); -1 on failure. Trivial in the normal build. */
+int cli_dist_init(int *argc, char ***argv);
+int cli_dist_size(void);
+int cli_dist_rank(void);
+/* Attaches the process group to a new context (several processes only). */
+void cli_dist_attach(srs_ctx *ctx);
+/* 1 if cmd runs with this many processes (several: analyze, forward, inverse). */
+int cli_dist_command_ok(const char *cmd);
+/* Per-process peak RSS under -v, MPI_Finalize (MPI_Abort when this process
+ * failed alone, so that no other process waits for it); returns rc. */
+int cli_dist_finish(int rc);
+
 #endif

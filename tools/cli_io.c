@@ -154,6 +154,9 @@ void cli_buf_release(cli_buf *b)
 
 int cli_file_open(const char *cmd, srs_ctx *ctx, const char *path, srs_file **f)
 {
+    if (cli_dist_size() > 1 && !strcmp(path, "-"))
+        return cli_usage(cmd, "on several processes the input must be a file every process "
+                              "can open (not stdin)");
     int rc = strcmp(path, "-") ? srs_file_open_path(ctx, path, f)
                                : srs_file_open_fd(ctx, STDIN_FILENO, f);
     if (rc) {

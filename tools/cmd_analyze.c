@@ -110,8 +110,8 @@ static void print_json(FILE *o, const char *in, const srs_analyze_report *r, int
     fputs("},\n  \"reduction\": ", o);
     jnum(o, r->reduction);
     fprintf(o, ",\n  \"side_bits\": %.0f,\n", r->side_bits);
-    fprintf(o, "  \"run\": {\"threads\": %d, \"seconds\": %.3f, \"peak_rss_kib\": %ld}\n}\n",
-            threads, secs, rss_kib);
+    fprintf(o, "  \"run\": {\"threads\": %d, \"processes\": %d, \"seconds\": %.3f, \"peak_rss_kib\": %ld}\n}\n",
+            threads, cli_dist_size(), secs, rss_kib);
 }
 
 static void print_table(FILE *o, const char *in, const srs_analyze_report *r, int threads,

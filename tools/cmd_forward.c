@@ -86,10 +86,17 @@ int xf_run(const char *cmd, const xf_common *com, const char *in, const char *ou
     if (rc) goto done;
     /* the kind is checked before the output is created */
     if (srs_file_require_kind(f, kind)) { rc = cli_error(cmd, ctx); goto done; }
-    if ((rc = cli_out_open(cmd, out, 1, &o))) goto done;
+    /* on several processes rank 0 writes the output (the others stream to
+     * it); mpirun forwards stdout through a terminal, unfit for binary data */
+    int root = cli_dist_rank() == 0;
+    if (cli_dist_size() > 1 && !strcmp(out, "-")) {
+        rc = cli_usage(cmd, "on several processes the output must be a file (-o FILE)");
+        goto done;
+    }
+    if (root && (rc = cli_out_open(cmd, out, 1, &o))) goto done;
     srs_fd_sink fs = {ctx, o.fd, 0};
     if (fn(ctx, f, srs_sink_fd(&fs), opts, &rep)) { rc = cli_error(cmd, ctx); goto done; }
-    rc = cli_out_commit(cmd, &o);
+    rc = root ? cli_out_commit(cmd, &o) : CLI_OK;
     if (!rc) rc = xf_finish(cmd, in, out, fs.written, json, &rep, xf_now() - t0);
 done:
     cli_out_abort(&o);

@@ -142,6 +142,7 @@ srs_ctx *cli_ctx(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
     if (ctx && cli_progress_enabled()) srs_ctx_set_progress(ctx, cli_progress_cb, NULL);
+    cli_dist_attach(ctx);
     return ctx;
 }
 
@@ -173,7 +174,15 @@ static int strip_globals(int argc, char **argv)
     return n;
 }
 
+static int run_main(int argc, char **argv);
+
 int main(int argc, char **argv)
+{
+    if (cli_dist_init(&argc, &argv)) return CLI_FAIL;
+    return cli_dist_finish(run_main(argc, argv));
+}
+
+static int run_main(int argc, char **argv)
 {
     int i = 1;
     cli_g.progress = -1;
@@ -188,6 +197,9 @@ int main(int argc, char **argv)
     for (size_t c = 0; c < n_commands; c++)
         if (!strcmp(argv[i], commands[c].name)) {
             cli_g.cmd = commands[c].name;
+            if (!cli_dist_command_ok(argv[i]))
+                return cli_usage(argv[i], "only analyze, forward and inverse run on several "
+                                          "processes (%d here)", cli_dist_size());
             int rc = commands[c].run(strip_globals(argc - i, argv + i), argv + i);
             cli_progress_end();
             return rc;
