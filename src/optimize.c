@@ -165,9 +165,11 @@ int srs_optimize_bbox(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const dou
     int rc = face_partials(ctx, m, j, SUM_BBOX, coarse, coef, &rec);
     for (int c = 0; c < 3; c++) lo[c] = INFINITY, hi[c] = -INFINITY;
     for (uint32_t f = 0; !rc && f < m->nf; f++) {
-        const double *r = rec + SUM_REC * (size_t)f;
-        box_add(lo, hi, r);
-        box_add(lo, hi, r + 3);
+        const double *r = rec + SUM_REC * (size_t)f; /* lo[3], hi[3]; empty: +-inf */
+        for (int c = 0; c < 3; c++) {
+            if (r[c] < lo[c]) lo[c] = r[c];
+            if (r[3 + c] > hi[c]) hi[c] = r[3 + c];
+        }
     }
     srs_free(ctx, rec);
     return rc;

@@ -61,6 +61,20 @@ for m in ico disk tet; do
     done
 done
 
+# the smallest hierarchies: M^0 alone, one level (faces owning no vertex)
+for l in 0 1; do
+    "$SRS" gen --levels $l -o "$T/l$l.srm" 2>/dev/null || fail "gen levels $l"
+    "$SRS" analyze --json "$T/l$l.srm" > "$T/a.json" 2>/dev/null && strip_run "$T/a.json" > "$T/a" || fail "analyze levels $l"
+    run 3 analyze --json "$T/l$l.srm" > "$T/o.json" 2>"$T/err" && strip_run "$T/o.json" > "$T/b" &&
+        cmp -s "$T/a" "$T/b" && ok "analyze_levels${l}_P3" || fail "analyze_levels${l}_P3: $(head -c 300 "$T/err")"
+    "$SRS" -f forward --scheme optimized "$T/l$l.srm" -o "$T/a.srw" 2>/dev/null || fail "forward levels $l"
+    run 3 -f forward --scheme optimized "$T/l$l.srm" -o "$T/o.srw" 2>"$T/err" && cmp -s "$T/a.srw" "$T/o.srw" &&
+        ok "forward_levels${l}_P3" || fail "forward_levels${l}_P3: $(head -c 300 "$T/err")"
+    "$SRS" -f inverse "$T/a.srw" -o "$T/a.srm" 2>/dev/null || fail "inverse levels $l"
+    run 3 -f inverse "$T/a.srw" -o "$T/o.srm" 2>"$T/err" && cmp -s "$T/a.srm" "$T/o.srm" &&
+        ok "inverse_levels${l}_P3" || fail "inverse_levels${l}_P3: $(head -c 300 "$T/err")"
+done
+
 # without poisoning, with two threads per process; stdout refused
 POISON=0 run 2 -f forward -T 2 --scheme optimized "$T/disk.srm" -o "$T/o.srw" 2>"$T/err" &&
     cmp -s "$T/disk.optimized.srw" "$T/o.srw" && ok "forward_threads_P2" ||
