@@ -503,3 +503,23 @@ int srs_dist_funnel(srs_ctx *ctx, uint64_t count, size_t rec_bytes, srs_dist_src
     if (io) return io; /* the transport is broken: agreement would hang */
     return srs_dist_agree(ctx, rc ? rc : local);
 }
+
+int srs_dist_send(srs_ctx *ctx, const void *buf, size_t bytes, int to)
+{
+    for (size_t off = 0; off < bytes; off += DIST_CHUNK) {
+        size_t k = bytes - off < DIST_CHUNK ? bytes - off : DIST_CHUNK;
+        if (ctx->dist->ops->send(ctx->dist->comm, (const char *)buf + off, k, to))
+            return transport_failed(ctx, "send");
+    }
+    return SRS_OK;
+}
+
+int srs_dist_recv(srs_ctx *ctx, void *buf, size_t bytes, int from)
+{
+    for (size_t off = 0; off < bytes; off += DIST_CHUNK) {
+        size_t k = bytes - off < DIST_CHUNK ? bytes - off : DIST_CHUNK;
+        if (ctx->dist->ops->recv(ctx->dist->comm, (char *)buf + off, k, from))
+            return transport_failed(ctx, "receive");
+    }
+    return SRS_OK;
+}

@@ -124,6 +124,11 @@ typedef int (*srs_dist_put)(void *opaque, const void *buf, size_t k);
 int srs_dist_funnel(srs_ctx *ctx, uint64_t count, size_t rec_bytes, srs_dist_src src,
                     void *src_opaque, srs_dist_put put, void *put_opaque, int rc);
 
+/* Point to point, not collectives (no agreement): bytes to / from rank r,
+ * in chunks; SRS_E_IO if the transport fails. */
+int srs_dist_send(srs_ctx *ctx, const void *buf, size_t bytes, int to);
+int srs_dist_recv(srs_ctx *ctx, void *buf, size_t bytes, int from);
+
 /* Owner rank of flat level-l id `id` under the plan (0 without one). */
 int srs_dist_owner(const srs_ctx *ctx, const srs_basemesh *m, unsigned l, uint64_t id);
 

@@ -6,7 +6,7 @@
  */
 #include "transform.h"
 
-#include "dist.h"
+#include "dist_write.h"
 #include "optimize.h"
 #include "patchorder.h"
 
@@ -112,23 +112,36 @@ static int load_geometry(srs_ctx *ctx, srs_file *in, const srs_basemesh *m, unsi
 }
 
 /* This process's records of one level section, produced in file order for
- * srs_dist_funnel: from a flat array through the faces' enumerations
- * (geometry), or straight from a file-order array (coefficients). */
+ * srs_dist_funnel and srs_dist_write: from a flat array through the faces'
+ * enumerations (geometry), or straight from file-order arrays
+ * (coefficients). */
 typedef struct {
+    srs_ctx *ctx;
     const srs_basemesh *m;
     unsigned l, N;
-    const double *X;   /* flat M^N, or NULL: records at rec */
-    const double *rec; /* file-order records, advancing */
-    uint32_t f, f1;
+    const double *X;       /* flat M^N, or NULL: records in coef[l] */
+    const srs_store *coef; /* file-order records per level */
+    const double *rec;     /* the next record of coef[l] */
+    uint32_t f0, f1;       /* this process's faces */
+    uint32_t f;            /* the face being enumerated */
     srs_porder it;
     uint64_t *ids;
     srs_gp *gp;
-} level_src;
+} level_feed;
 
-static int level_src_next(void *opaque, void *buf, size_t k)
+static int level_feed_begin(void *opaque, unsigned l)
 {
-    level_src *s = opaque;
-    double *out = buf;
+    level_feed *s = opaque;
+    s->l = l;
+    s->f = s->f0;
+    if (s->coef) s->rec = (const double *)s->coef[l].data + 3 * srs_patch_level_start(s->m, l, s->f0);
+    if (s->X && s->f < s->f1) srs_porder_init(&s->it, s->m, l, s->f);
+    return SRS_OK;
+}
+
+static int level_feed_next(void *opaque, double *out, size_t k)
+{
+    level_feed *s = opaque;
     if (!s->X) {
         memcpy(out, s->rec, k * 24);
         s->rec += 3 * k;
@@ -142,7 +155,28 @@ static int level_src_next(void *opaque, void *buf, size_t k)
         k -= got;
         if (got < want && ++s->f < s->f1) srs_porder_init(&s->it, s->m, s->l, s->f);
     }
-    return k == 0 ? SRS_OK : SRS_E_GENERIC;
+    if (k == 0) return SRS_OK;
+    return srs_fail(s->ctx, SRS_E_GENERIC, "level %u: fewer records than the faces' count", s->l);
+}
+
+/* A feed of this process's records: coefficients (coef, per level) or
+ * geometry (X, flat M^N). */
+static int level_feed_init(srs_ctx *ctx, level_feed *s, const srs_basemesh *m, unsigned N,
+                           const double *X, const srs_store *coef)
+{
+    memset(s, 0, sizeof *s);
+    s->ctx = ctx, s->m = m, s->N = N, s->X = X, s->coef = coef;
+    srs_dist_faces(ctx, m->nf, &s->f0, &s->f1);
+    if (!X) return SRS_OK;
+    s->ids = srs_malloc(ctx, CHUNK * sizeof *s->ids);
+    s->gp = srs_malloc(ctx, CHUNK * sizeof *s->gp);
+    return s->ids && s->gp ? SRS_OK : SRS_E_NOMEM;
+}
+
+static void level_feed_free(level_feed *s)
+{
+    srs_free(s->ctx, s->ids);
+    srs_free(s->ctx, s->gp);
 }
 
 static int put_records(void *opaque, const void *buf, size_t k)
@@ -150,37 +184,28 @@ static int put_records(void *opaque, const void *buf, size_t k)
     return srs_writer_put(opaque, buf, k);
 }
 
-/* Level section l of every process, in file order, through rank 0's
- * writer w (NULL elsewhere). X: flat M^N, or NULL with rec = this
- * process's file-order records of the level. */
-static int write_level(srs_ctx *ctx, srs_writer *w, const srs_basemesh *m, unsigned l,
-                       unsigned N, const double *X, const double *rec, int rc)
+static int feed_src(void *opaque, void *buf, size_t k)
 {
-    level_src s;
-    memset(&s, 0, sizeof s);
-    s.m = m, s.l = l, s.N = N, s.X = X;
-    srs_dist_faces(ctx, m->nf, &s.f, &s.f1);
-    uint64_t lo = srs_patch_level_start(m, l, s.f), hi = srs_patch_level_start(m, l, s.f1);
-    s.rec = rec ? rec + 3 * lo : NULL;
-    if (X) {
-        s.ids = srs_malloc(ctx, CHUNK * sizeof *s.ids);
-        s.gp = srs_malloc(ctx, CHUNK * sizeof *s.gp);
-        if (!rc && (!s.ids || !s.gp)) rc = SRS_E_NOMEM;
-        if (s.f < s.f1) srs_porder_init(&s.it, m, l, s.f);
-    }
-    if (!rc && w) rc = srs_writer_level_begin(w, l);
-    rc = srs_dist_funnel(ctx, hi - lo, 24, level_src_next, &s, put_records, w, rc);
-    if (!rc && w) rc = srs_writer_level_end(w);
-    srs_free(ctx, s.ids);
-    srs_free(ctx, s.gp);
-    return rc;
+    return level_feed_next(opaque, buf, k);
 }
-
-/* Writes levels 1..N of M^N (flat X) in file order. */
-static int write_geometry(srs_ctx *ctx, srs_writer *w, const srs_basemesh *m, unsigned N,
-                          const double *X, int rc)
+/* Levels 1..N of every process, in file order, through rank 0's sequential
+ * writer w (NULL elsewhere); before level l, params[l] if given. */
+static int write_levels(srs_ctx *ctx, srs_writer *w, level_feed *lf, unsigned N,
+                        const srs_lift_params *params, int rc)
 {
-    for (unsigned l = 1; l <= N; l++) rc = write_level(ctx, w, m, l, N, X, NULL, rc);
+    const srs_basemesh *m = lf->m;
+    for (unsigned l = 1; l <= N; l++) {
+        if (!rc && w && params) {
+            double pk[SRS_LIFT_NPARAMS];
+            srs_lift_params_pack(&params[l], pk);
+            rc = srs_writer_level_params(w, l, pk, SRS_LIFT_NPARAMS);
+        }
+        if (!rc && w) rc = srs_writer_level_begin(w, l);
+        if (!rc) rc = level_feed_begin(lf, l);
+        uint64_t cnt = srs_patch_level_start(m, l, lf->f1) - srs_patch_level_start(m, l, lf->f0);
+        rc = srs_dist_funnel(ctx, cnt, 24, feed_src, lf, put_records, w, rc);
+        if (!rc && w) rc = srs_writer_level_end(w);
+    }
     return rc;
 }
 
@@ -201,6 +226,51 @@ static int copy_extras(srs_ctx *ctx, srs_file *in, srs_writer *w, uint64_t nvert
     }
     srs_free(ctx, buf);
     return rc;
+}
+
+/* ---- the output, from one or several processes -------------------------- */
+
+typedef struct {
+    srs_ctx *ctx;
+    srs_file *in;
+    unsigned N;
+    uint64_t nvert;
+    const srs_lift_params *par; /* forward: the levels' params; NULL: none */
+} tail_arg;
+
+/* Rank 0's part after the level sections of a distributed write. */
+static int write_tail(void *opaque, srs_writer *w)
+{
+    const tail_arg *t = opaque;
+    int rc = SRS_OK;
+    for (unsigned l = 1; l <= t->N && t->par && !rc; l++) {
+        double pk[SRS_LIFT_NPARAMS];
+        srs_lift_params_pack(&t->par[l], pk);
+        rc = srs_writer_level_params(w, l, pk, SRS_LIFT_NPARAMS);
+    }
+    return rc ? rc : copy_extras(t->ctx, t->in, w, t->nvert);
+}
+
+/* Container d with base `base` from every process's records (lf): in a
+ * distributed run with o->psink each process writes its part there
+ * (dist_write.h), else rank 0 writes `out` sequentially, the others
+ * streaming their records to it. */
+static int write_output(srs_ctx *ctx, srs_sink out, const srs_transform_opts *o,
+                        const srs_container_desc *d, const srs_basemesh *base, level_feed *lf,
+                        const tail_arg *t, int rc)
+{
+    if (srs_dist_multi(ctx) && o->psink) {
+        srs_dist_records src = {level_feed_begin, level_feed_next, lf};
+        return srs_dist_write(ctx, *o->psink, d, base, &src, write_tail, (void *)t, rc);
+    }
+    int root = srs_dist_rank(ctx) == 0;
+    srs_writer *w = NULL;
+    if (!rc && root) rc = srs_writer_open(ctx, out, d, base, &w);
+    rc = write_levels(ctx, w, lf, d->levels, t->par, rc);
+    if (!rc && root) rc = copy_extras(ctx, t->in, w, t->nvert);
+    if (!rc && root) rc = srs_writer_finish(w);
+    srs_writer_free(w);
+    return srs_dist_agree(ctx, rc);
 }
 
 /* ---- working arrays ------------------------------------------------------ */
@@ -316,7 +386,6 @@ int srs_transform_forward(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
     correction |= lf != NULL; /* a hook may choose any weights */
     work wk;
     work_init(ctx, &wk, o, in);
-    srs_writer *w = NULL;
     rc = srs_dist_plan(ctx, m, N);
     if (!rc) rc = work_levels(ctx, &wk, m, N, correction);
     for (unsigned j = N; j >= 1 && !rc; j--)
@@ -339,24 +408,16 @@ int srs_transform_forward(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
         if (!o->level_fn) srs_progress(ctx, "forward level", N - j + 1, N); /* hooks report their own */
     }
     if (!o->no_output) {
-        /* the writer keeps a pointer to the base: M^0 outlives it in wk;
-         * in a distributed run rank 0 writes (every rank holds M^0) */
-        int root = srs_dist_rank(ctx) == 0;
+        /* the writer keeps a pointer to the base: M^0 outlives it in wk
+         * (every process holds all of M^0: the halo has every base vertex) */
         srs_basemesh base = *m;
         base.pos = (double *)m0;
         srs_container_desc d = {SRS_KIND_WAVELET, 8, N, o->zstd_level, o->faces_per_block};
-        if (!rc && root) rc = srs_writer_open(ctx, out, &d, &base, &w);
-        for (unsigned j = 1; j <= N; j++) {
-            double pk[SRS_LIFT_NPARAMS];
-            srs_lift_params_pack(&par[j], pk);
-            if (!rc && root) rc = srs_writer_level_params(w, j, pk, SRS_LIFT_NPARAMS);
-            rc = write_level(ctx, w, m, j, N, NULL, wk.coef[j].data, rc);
-            srs_store_free(ctx, &wk.coef[j]);
-        }
-        if (!rc && root) rc = copy_extras(ctx, in, w, srs_level_vertex_count(m, N));
-        if (!rc && root) rc = srs_writer_finish(w);
-        srs_writer_free(w);
-        rc = srs_dist_agree(ctx, rc);
+        tail_arg t = {ctx, in, N, srs_level_vertex_count(m, N), par};
+        level_feed feed;
+        if (level_feed_init(ctx, &feed, m, N, NULL, wk.coef)) rc = rc ? rc : SRS_E_NOMEM;
+        rc = write_output(ctx, out, o, &d, &base, &feed, &t, rc);
+        level_feed_free(&feed);
     }
     report_fill(rep, &wk, N, srs_level_vertex_count(m, N));
     work_free(ctx, &wk);
@@ -453,20 +514,16 @@ int srs_transform_inverse(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
     const double *mn = NULL;
     int rc = inverse_core(ctx, in, &wk, NULL, NULL, rep, &mn);
     if (!rc) {
-        /* in a distributed run rank 0 writes what every rank streams to it */
-        int root = srs_dist_rank(ctx) == 0;
         const srs_basemesh *m = srs_file_mesh(in);
         unsigned N = srs_file_desc(in)->levels;
         srs_basemesh base = *m;
         base.pos = (double *)mn; /* base vertices have the same ids at every level */
         srs_container_desc d = {SRS_KIND_GEOMETRY, o->scalar, N, o->zstd_level, o->faces_per_block};
-        srs_writer *w = NULL;
-        if (root) rc = srs_writer_open(ctx, out, &d, &base, &w);
-        rc = write_geometry(ctx, w, m, N, mn, rc);
-        if (!rc && root) rc = copy_extras(ctx, in, w, srs_level_vertex_count(m, N));
-        if (!rc && root) rc = srs_writer_finish(w);
-        srs_writer_free(w);
-        rc = srs_dist_agree(ctx, rc);
+        tail_arg t = {ctx, in, N, srs_level_vertex_count(m, N), NULL};
+        level_feed feed;
+        rc = level_feed_init(ctx, &feed, m, N, mn, NULL);
+        rc = write_output(ctx, out, o, &d, &base, &feed, &t, rc);
+        level_feed_free(&feed);
     }
     work_free(ctx, &wk);
     srs_dist_unplan(ctx);

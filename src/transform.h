@@ -22,6 +22,7 @@
 #define SRS_TRANSFORM_H
 
 #include "container.h"
+#include "container_pwrite.h"
 #include "lift.h"
 #include "store.h"
 
@@ -42,6 +43,9 @@ typedef struct {
     uint32_t faces_per_block; /* 0 = container default */
     int force_spill;          /* tests: every working array in a temporary file */
     int no_output;            /* forward: lift only, write nothing (analyze) */
+    srs_psink *psink;         /* distributed run (dist.h): every process writes its
+                                 part of the output here, at offsets, and `out` is
+                                 unused; NULL: rank 0 writes `out` sequentially */
 } srs_transform_opts;
 
 /* Defaults: float64, uncompressed, automatic blocks. */

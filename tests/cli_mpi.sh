@@ -79,6 +79,19 @@ done
 POISON=0 run 2 -f forward -T 2 --scheme optimized "$T/disk.srm" -o "$T/o.srw" 2>"$T/err" &&
     cmp -s "$T/disk.optimized.srw" "$T/o.srw" && ok "forward_threads_P2" ||
     fail "forward_threads_P2: $(head -c 300 "$T/err")"
+# compressed blocks; rank 0 writing alone (the fallback for sequential sinks)
+"$SRS" -f forward --zstd --scheme optimized "$T/ico.srm" -o "$T/z.srw" 2>/dev/null || fail "forward zstd"
+run 3 -f forward --zstd --scheme optimized "$T/ico.srm" -o "$T/o.srw" 2>"$T/err" && cmp -s "$T/z.srw" "$T/o.srw" &&
+    ok "forward_zstd_P3" || fail "forward_zstd_P3: $(head -c 300 "$T/err")"
+"$SRS" -f inverse --zstd "$T/z.srw" -o "$T/z.srm" 2>/dev/null || fail "inverse zstd"
+run 2 -f inverse --zstd "$T/z.srw" -o "$T/o.srm" 2>"$T/err" && cmp -s "$T/z.srm" "$T/o.srm" &&
+    ok "inverse_zstd_P2" || fail "inverse_zstd_P2: $(head -c 300 "$T/err")"
+for c in forward inverse; do
+    src="$T/disk.srm"; ref="$T/disk.optimized.srw"; opt="--scheme optimized"
+    [ $c = inverse ] && src="$T/disk.optimized.srw" && ref="$T/disk.optimized.srm" && opt=""
+    timeout 60 mpirun --oversubscribe -n 3 -x SRS_DIST_FUNNEL=1 "$MPISRS" -f $c $opt "$src" -o "$T/o.out" 2>"$T/err" &&
+        cmp -s "$ref" "$T/o.out" && ok "${c}_funnel_P3" || fail "${c}_funnel_P3: $(head -c 300 "$T/err")"
+done
 check_fails "stdout_refused" "must be a file" run 2 forward "$T/disk.srm" -o -
 POISON=0 run 3 analyze -T 2 --json "$T/disk.srm" > "$T/o.json" 2>"$T/err" &&
     strip_run "$T/disk.an.json" > "$T/a" && strip_run "$T/o.json" > "$T/b" && cmp -s "$T/a" "$T/b" &&

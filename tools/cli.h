@@ -135,6 +135,9 @@ int cli_dist_size(void);
 int cli_dist_rank(void);
 /* Attaches the process group to a new context (several processes only). */
 void cli_dist_attach(srs_ctx *ctx);
+/* Rank 0's path[cap] to every process (a collective); -1 on failure. */
+int cli_dist_share_path(char *path, size_t cap);
+void cli_dist_barrier(void);
 /* 1 if cmd runs with this many processes (several: analyze, forward, inverse). */
 int cli_dist_command_ok(const char *cmd);
 /* Per-process peak RSS under -v, MPI_Finalize (MPI_Abort when this process

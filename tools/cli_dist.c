@@ -53,6 +53,16 @@ void cli_dist_attach(srs_ctx *ctx)
     if (ctx && dist.size > 1) srs_ctx_set_dist(ctx, &dist);
 }
 
+int cli_dist_share_path(char *path, size_t cap)
+{
+    if (MPI_Bcast(path, (int)cap, MPI_CHAR, 0, world) != MPI_SUCCESS) return -1;
+    path[cap - 1] = '\0';
+    if (!path[0]) dist.agreed_failure = 1; /* rank 0 failed, and every process knows */
+    return 0;
+}
+
+void cli_dist_barrier(void) { MPI_Barrier(world); }
+
 /* VmHWM of this process in KiB, 0 if unknown */
 static long peak_rss_kib(void)
 {
@@ -96,6 +106,12 @@ int cli_dist_init(int *argc, char ***argv)
 int cli_dist_size(void) { return 1; }
 int cli_dist_rank(void) { return 0; }
 void cli_dist_attach(srs_ctx *ctx) { (void)ctx; }
+int cli_dist_share_path(char *path, size_t cap)
+{
+    (void)path, (void)cap;
+    return 0;
+}
+void cli_dist_barrier(void) {}
 int cli_dist_finish(int rc) { return rc; }
 #endif
 

@@ -2,9 +2,11 @@
  * Butterfly transform; also the options shared with inverse and dump. */
 #include "cmd_transform.h"
 
+#include <fcntl.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 int xf_common_opt(const char *cmd, int argc, char **argv, int *i, xf_common *c)
 {
@@ -86,16 +88,34 @@ int xf_run(const char *cmd, const xf_common *com, const char *in, const char *ou
     if (rc) goto done;
     /* the kind is checked before the output is created */
     if (srs_file_require_kind(f, kind)) { rc = cli_error(cmd, ctx); goto done; }
-    /* on several processes rank 0 writes the output (the others stream to
-     * it); mpirun forwards stdout through a terminal, unfit for binary data */
-    int root = cli_dist_rank() == 0;
-    if (cli_dist_size() > 1 && !strcmp(out, "-")) {
+    /* on several processes every one writes its part of the output file
+     * that rank 0 created (docs/MPI.md); mpirun forwards stdout through a
+     * terminal, unfit for binary data */
+    int root = cli_dist_rank() == 0, multi = cli_dist_size() > 1;
+    if (multi && !strcmp(out, "-")) {
         rc = cli_usage(cmd, "on several processes the output must be a file (-o FILE)");
         goto done;
     }
-    if (root && (rc = cli_out_open(cmd, out, 1, &o))) goto done;
+    if (root) rc = cli_out_open(cmd, out, 1, &o);
+    srs_transform_opts po = *opts;
+    srs_fd_psink ps = {ctx, o.fd};
+    srs_psink pk = srs_psink_fd(&ps);
+    if (multi) {
+        char path[4096] = "";
+        if (root && !rc) snprintf(path, sizeof path, "%s", o.tmp);
+        if (cli_dist_share_path(path, sizeof path) || !path[0]) { rc = CLI_FAIL; goto done; }
+        if (!root) ps.fd = open(path, O_WRONLY);
+        /* SRS_DIST_FUNNEL=1 (tests): rank 0 writes alone, the others stream to it */
+        const char *fun = getenv("SRS_DIST_FUNNEL");
+        if (!fun || strcmp(fun, "1")) po.psink = &pk;
+    }
+    if (rc) goto done;
     srs_fd_sink fs = {ctx, o.fd, 0};
-    if (fn(ctx, f, srs_sink_fd(&fs), opts, &rep)) { rc = cli_error(cmd, ctx); goto done; }
+    int frc = fn(ctx, f, srs_sink_fd(&fs), &po, &rep);
+    if (!root && ps.fd >= 0) close(ps.fd);
+    if (frc) { rc = cli_error(cmd, ctx); goto done; }
+    if (multi) cli_dist_barrier(); /* every part is written and closed */
+    if (multi && root) fs.written = (uint64_t)lseek(o.fd, 0, SEEK_END);
     rc = root ? cli_out_commit(cmd, &o) : CLI_OK;
     if (!rc) rc = xf_finish(cmd, in, out, fs.written, json, &rep, xf_now() - t0);
 done:
