@@ -433,13 +433,8 @@ int srs_dist_gather_root(srs_ctx *ctx, void *buf, size_t mine, size_t cap, size_
     rc = srs_dist_agree(ctx, rc);
     size_t at = (size_t)sz[0];
     for (size_t r = 1; !rc && r < P; r++) {
-        for (size_t off = 0; off < sz[r] && !rc; off += DIST_CHUNK) {
-            size_t k = sz[r] - off < DIST_CHUNK ? (size_t)sz[r] - off : DIST_CHUNK;
-            if (d->rank == 0 && d->ops->recv(d->comm, (char *)buf + at + off, k, (int)r))
-                rc = transport_failed(ctx, "receive");
-            if (d->rank == (int)r && d->ops->send(d->comm, (char *)buf + off, k, 0))
-                rc = transport_failed(ctx, "send");
-        }
+        if (d->rank == 0) rc = srs_dist_recv(ctx, (char *)buf + at, (size_t)sz[r], (int)r);
+        if (d->rank == (int)r) rc = srs_dist_send(ctx, buf, (size_t)sz[r], 0);
         at += (size_t)sz[r];
     }
     if (!rc) *total = (size_t)all;
@@ -490,10 +485,8 @@ int srs_dist_funnel(srs_ctx *ctx, uint64_t count, size_t rec_bytes, srs_dist_src
             size_t k = cnt[r] - done < per ? (size_t)(cnt[r] - done) : per;
             if (me == r && !local) local = src(src_opaque, buf, k);
             if (me == r && local) memset(buf, 0, k * rec_bytes); /* still sent, discarded */
-            if (me != 0 && ctx->dist->ops->send(ctx->dist->comm, buf, k * rec_bytes, 0))
-                io = transport_failed(ctx, "send");
-            if (me == 0 && r != 0 && ctx->dist->ops->recv(ctx->dist->comm, buf, k * rec_bytes, (int)r))
-                io = transport_failed(ctx, "receive");
+            if (me != 0) io = srs_dist_send(ctx, buf, k * rec_bytes, 0);
+            if (me == 0 && r != 0) io = srs_dist_recv(ctx, buf, k * rec_bytes, (int)r);
             if (me == 0 && !io && !local) local = put(put_opaque, buf, k);
             done += k;
         }
