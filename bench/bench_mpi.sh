@@ -18,7 +18,7 @@ for P in 1 2; do
     if measure "analyze P$P" nice -n 5 mpirun --oversubscribe -n $P "$MPISRS" -v analyze --json \
         --mem 256M "$W/big.srm"; then
         grep -v '"run":' "$W/stdout" > "$W/an$P.json"
-        echo "  analyze $tri triangles --mem 256M on $P process(es): $SECS s"
+        echo "  analyze $tri triangles --mem 256M on $P process(es): $SECS s (largest process $RSS_MB MiB)"
         sed -n 's/^srstream analyze: process \([0-9]*\) of \([0-9]*\): peak RSS \(.*\)$/    process \1 of \2: peak RSS \3/p' "$W/stderr"
     fi
 done

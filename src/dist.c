@@ -8,6 +8,7 @@
 
 #include "layout.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -50,6 +51,20 @@ int srs_dist_agree(srs_ctx *ctx, int rc)
     }
     d->agreed_failure = 1;
     return e.code ? e.code : SRS_E_GENERIC;
+}
+
+/* n byte counts as MPI's ints (srs_free the result); NULL with SRS_E_LIMIT
+ * if one exceeds INT_MAX (a message of 2 GiB or more). */
+static int *int_counts(srs_ctx *ctx, const size_t *a, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        if (a[i] > INT_MAX) {
+            srs_fail(ctx, SRS_E_LIMIT, "distributed run: a message of %zu bytes (2 GiB at most)", a[i]);
+            return NULL;
+        }
+    int *v = srs_calloc(ctx, n ? n : 1, sizeof *v);
+    for (size_t i = 0; v && i < n; i++) v[i] = (int)a[i];
+    return v;
 }
 
 /* ---- partition ------------------------------------------------------------ */
@@ -302,13 +317,13 @@ static int lists_build(srs_ctx *ctx, const srs_basemesh *m, unsigned l, halo_lis
 }
 
 /* Debug: NaN in every entry this rank neither owns nor received. */
-static void poison(const srs_ctx *ctx, const srs_basemesh *m, unsigned l, double *x,
+static void poison(srs_ctx *ctx, const srs_basemesh *m, unsigned l, double *x,
                    const halo_lists *hl)
 {
     const srs_dist *d = ctx->dist;
     uint64_t nvert = srs_level_vertex_count(m, l);
-    size_t *pos = calloc((size_t)d->size, sizeof *pos);
-    if (!pos) return;
+    size_t *pos = srs_calloc(ctx, (size_t)d->size, sizeof *pos);
+    if (!pos) return; /* a debug aid: the exchange itself succeeded */
     for (uint64_t id = 0; id < nvert; id++) {
         int o = face_rank(d, owner_face(m, l, id));
         if (o == d->rank) continue;
@@ -317,7 +332,7 @@ static void poison(const srs_ctx *ctx, const srs_basemesh *m, unsigned l, double
         if (pos[o] < rv->n && rv->v[pos[o]] == id) continue;
         x[3 * id] = x[3 * id + 1] = x[3 * id + 2] = NAN;
     }
-    free(pos);
+    srs_free(ctx, pos);
 }
 
 int srs_dist_halo(srs_ctx *ctx, const srs_basemesh *m, unsigned l, double *x, int rc)
@@ -346,9 +361,12 @@ int srs_dist_halo(srs_ctx *ctx, const srs_basemesh *m, unsigned l, double *x, in
         for (size_t r = 0; r < P; r++)
             for (size_t i = 0; i < hl.send[r].n; i++, p += 3) memcpy(p, x + 3 * hl.send[r].v[i], 24);
     }
+    int *ic = rc ? NULL : int_counts(ctx, cnt, 4 * P);
+    if (!rc && !ic) rc = ctx->err ? ctx->err : SRS_E_NOMEM;
     rc = srs_dist_agree(ctx, rc);
-    if (!rc && d->ops->alltoallv(d->comm, sbuf, cnt, cnt + P, rbuf, cnt + 2 * P, cnt + 3 * P))
+    if (!rc && d->ops->alltoallv(d->comm, sbuf, ic, ic + P, rbuf, ic + 2 * P, ic + 3 * P))
         rc = transport_failed(ctx, "halo exchange");
+    srs_free(ctx, ic);
     if (!rc) {
         const double *p = rbuf;
         for (size_t r = 0; r < P; r++)
@@ -376,10 +394,13 @@ int srs_dist_faces_allgather(srs_ctx *ctx, uint32_t nf, size_t rec_bytes, void *
         cnt[P + r] = (size_t)d->first[r] * rec_bytes;
         cnt[r] = (size_t)(d->first[r + 1] - d->first[r]) * rec_bytes;
     }
+    int *ic = rc ? NULL : int_counts(ctx, cnt, 2 * P);
+    if (!rc && !ic) rc = ctx->err ? ctx->err : SRS_E_NOMEM;
     rc = srs_dist_agree(ctx, rc);
     char *mine = (char *)buf + (size_t)d->first[d->rank] * rec_bytes;
-    if (!rc && d->ops->allgatherv(d->comm, mine, cnt ? cnt[d->rank] : 0, buf, cnt, cnt + P))
+    if (!rc && d->ops->allgatherv(d->comm, mine, ic[d->rank], buf, ic, ic + P))
         rc = transport_failed(ctx, "allgather");
+    srs_free(ctx, ic);
     srs_free(ctx, cnt);
     return rc;
 }
@@ -401,10 +422,13 @@ int srs_dist_allgather_bytes(srs_ctx *ctx, const void *mine, size_t bytes, void 
     for (size_t r = 0; !rc && r < P; r++) cnt[r] = (size_t)sz[r], cnt[P + r] = total, total += cnt[r];
     char *all = rc ? NULL : srs_malloc(ctx, total);
     if (!rc && !all) rc = SRS_E_NOMEM;
+    int *ic = rc || P == 1 ? NULL : int_counts(ctx, cnt, 2 * P);
+    if (!rc && P > 1 && !ic) rc = ctx->err ? ctx->err : SRS_E_NOMEM;
     rc = srs_dist_agree(ctx, rc);
     if (!rc && P == 1) memcpy(all, mine, bytes);
-    else if (!rc && ctx->dist->ops->allgatherv(ctx->dist->comm, mine, bytes, all, cnt, cnt + P))
+    else if (!rc && ctx->dist->ops->allgatherv(ctx->dist->comm, mine, ic[r0], all, ic, ic + P))
         rc = transport_failed(ctx, "allgather");
+    srs_free(ctx, ic);
     srs_free(ctx, sz);
     srs_free(ctx, cnt);
     if (rc) srs_free(ctx, all);

@@ -26,7 +26,8 @@
 #include "basemesh.h"
 
 /* The transport: byte collectives on one communicator (dist_mpi.c). Counts
- * and displacements are in bytes; every call returns SRS_OK or SRS_E_IO. */
+ * and displacements are in bytes (MPI's ints: dist.c checks the range);
+ * every call returns 0, or -1 if the transport failed. */
 typedef struct {
     int (*barrier)(void *comm);
     /* out = min over ranks of in */
@@ -34,13 +35,14 @@ typedef struct {
     /* in place: sum over ranks of n uint64 */
     int (*sum_u64)(void *comm, uint64_t *v, size_t n);
     int (*bcast)(void *comm, void *buf, size_t bytes, int root);
-    /* rank r's cnt[r] bytes land at recv + displ[r] on every rank */
-    int (*allgatherv)(void *comm, const void *send, size_t bytes, void *recv,
-                      const size_t *cnt, const size_t *displ);
+    /* rank r's cnt[r] bytes land at recv + displ[r] on every rank (send may
+     * be that place itself) */
+    int (*allgatherv)(void *comm, const void *send, int bytes, void *recv, const int *cnt,
+                      const int *displ);
     /* send to / receive from each rank r: scnt[r] bytes at send + sdispl[r],
      * rcnt[r] bytes at recv + rdispl[r] */
-    int (*alltoallv)(void *comm, const void *send, const size_t *scnt, const size_t *sdispl,
-                     void *recv, const size_t *rcnt, const size_t *rdispl);
+    int (*alltoallv)(void *comm, const void *send, const int *scnt, const int *sdispl, void *recv,
+                     const int *rcnt, const int *rdispl);
     int (*send)(void *comm, const void *buf, size_t bytes, int to);
     int (*recv)(void *comm, void *buf, size_t bytes, int from);
 } srs_dist_ops;

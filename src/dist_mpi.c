@@ -1,9 +1,8 @@
 /*
  * dist_mpi.c -- dist.h's transport on an MPI communicator. Compiled only by
  * `make mpi` (mpicc, -DSRS_WITH_MPI); the normal build has no MPI at all.
- * Counts above INT_MAX bytes per message are refused (SRS_E_IO through the
- * caller): dist.c sends large data in chunks, and the halo and per-face
- * records stay far below that.
+ * Counts above INT_MAX bytes per message are refused: dist.c checks the
+ * collectives' counts and sends large data in chunks.
  */
 #ifdef SRS_WITH_MPI
 #include "dist_mpi.h"
@@ -35,46 +34,20 @@ static int m_bcast(void *c, void *buf, size_t bytes, int root)
     return ok(MPI_Bcast(buf, (int)bytes, MPI_BYTE, root, comm_of(c)));
 }
 
-/* size_t counts and displacements as MPI's ints; -1 if one does not fit */
-static int to_int(const size_t *a, int n, int *out)
+static int m_allgatherv(void *c, const void *send, int bytes, void *recv, const int *cnt,
+                        const int *displ)
 {
-    for (int i = 0; i < n; i++) {
-        if (a[i] > INT_MAX) return -1;
-        out[i] = (int)a[i];
-    }
-    return 0;
-}
-
-static int m_allgatherv(void *c, const void *send, size_t bytes, void *recv, const size_t *cnt,
-                        const size_t *displ)
-{
-    int P, me;
-    MPI_Comm_size(comm_of(c), &P);
+    int me;
     MPI_Comm_rank(comm_of(c), &me);
-    int *ic = malloc(2 * (size_t)P * sizeof *ic);
-    int rc = ic && bytes <= INT_MAX && !to_int(cnt, P, ic) && !to_int(displ, P, ic + P) ? 0 : -1;
     const void *sp = send == (const char *)recv + displ[me] ? MPI_IN_PLACE : send;
-    if (!rc)
-        rc = ok(MPI_Allgatherv(sp, (int)bytes, MPI_BYTE, recv, ic, ic + P, MPI_BYTE, comm_of(c)));
-    free(ic);
-    return rc;
+    return ok(MPI_Allgatherv(sp, bytes, MPI_BYTE, recv, cnt, displ, MPI_BYTE, comm_of(c)));
 }
 
-static int m_alltoallv(void *c, const void *send, const size_t *scnt, const size_t *sdispl,
-                       void *recv, const size_t *rcnt, const size_t *rdispl)
+static int m_alltoallv(void *c, const void *send, const int *scnt, const int *sdispl, void *recv,
+                       const int *rcnt, const int *rdispl)
 {
-    int P;
-    MPI_Comm_size(comm_of(c), &P);
-    int *ic = malloc(4 * (size_t)P * sizeof *ic);
-    int rc = ic && !to_int(scnt, P, ic) && !to_int(sdispl, P, ic + P) && !to_int(rcnt, P, ic + 2 * P) &&
-                     !to_int(rdispl, P, ic + 3 * P)
-                 ? 0
-                 : -1;
-    if (!rc)
-        rc = ok(MPI_Alltoallv(send, ic, ic + P, MPI_BYTE, recv, ic + 2 * P, ic + 3 * P, MPI_BYTE,
-                              comm_of(c)));
-    free(ic);
-    return rc;
+    return ok(MPI_Alltoallv(send, scnt, sdispl, MPI_BYTE, recv, rcnt, rdispl, MPI_BYTE,
+                            comm_of(c)));
 }
 
 static int m_send(void *c, const void *buf, size_t bytes, int to)

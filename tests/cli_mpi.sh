@@ -106,6 +106,11 @@ check_fails "missing_input" "nope.srm" run 2 forward "$T/nope.srm" -o "$T/x.srw"
 check_fails "stdin_refused" "not stdin" sh -c "run() { :; }; cat '$T/ico.srm' | timeout 60 mpirun --oversubscribe -n 2 '$MPISRS' forward - -o '$T/x.srw'"
 check_fails "other_command_refused" "only analyze" run 2 info "$T/ico.srm"
 check_fails "wrong_kind" "" run 3 inverse "$T/ico.srm" -o "$T/x.srm"
+# a damaged block that only the last process reads: every process stops, rank 0 names it
+"$SRS" gen --base icosahedron --levels 4 --faces-per-block 1 -o "$T/fb.srm" 2>/dev/null || fail "gen blocks"
+sz=$(wc -c < "$T/fb.srm")
+printf '\377\377\377\377' | dd of="$T/fb.srm" bs=1 seek=$((sz * 85 / 100)) conv=notrunc 2>/dev/null
+check_fails "lone_failure_agreed" "checksum mismatch (process 2)" run 3 forward "$T/fb.srm" -o "$T/x.srw"
 [ ! -e "$T/x.srw" ] && [ ! -e "$T/x.srm" ] && ok "no_output_on_failure" || fail "no_output_on_failure"
 
 summary

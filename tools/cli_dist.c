@@ -85,7 +85,7 @@ int cli_dist_finish(int rc)
             fprintf(stderr, "srstream: process %d failed alone; aborting the job\n", dist.rank);
         MPI_Abort(world, rc);
     }
-    if (dist.size > 1 && rc != CLI_USAGE) {
+    if (rc != CLI_USAGE) {
         long mine = peak_rss_kib(), *all = dist.rank == 0 ? calloc((size_t)dist.size, sizeof *all) : NULL;
         MPI_Gather(&mine, 1, MPI_LONG, all, 1, MPI_LONG, 0, world);
         if (all && cli_g.verbose && !cli_g.quiet)
