@@ -149,6 +149,7 @@ srs_ctx *cli_ctx(void)
         l.max_input_bytes = cli_g.max_input;
         srs_ctx_set_limits(ctx, &l);
     }
+    cli_dist_attach(ctx);
     return ctx;
 }
 
@@ -196,7 +197,15 @@ static int strip_globals(int argc, char **argv)
     return n;
 }
 
+static int run_main(int argc, char **argv);
+
 int main(int argc, char **argv)
+{
+    if (cli_dist_init(&argc, &argv)) return CLI_FAIL;
+    return cli_dist_finish(run_main(argc, argv));
+}
+
+static int run_main(int argc, char **argv)
 {
     int i = 1;
     cli_g.progress = -1;
@@ -213,6 +222,9 @@ int main(int argc, char **argv)
     for (size_t c = 0; c < n_commands; c++)
         if (!strcmp(argv[i], commands[c].name)) {
             cli_g.cmd = commands[c].name;
+            if (!cli_dist_command_ok(argv[i]))
+                return cli_usage(argv[i], "only analyze, forward and inverse run on several "
+                                          "processes (%d here)", cli_dist_size());
             int n = strip_globals(argc - i, argv + i);
             if (n < 0) return CLI_USAGE;
             int rc = commands[c].run(n, argv + i);
