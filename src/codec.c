@@ -185,7 +185,9 @@ static int header_check(srs_ctx *ctx, const srz_header *h)
     if (h->nodes > SRS_ZT_MAX_NODES)
         return srs_fail(ctx, SRS_E_LIMIT, "%llu coefficients exceed the coder's limit of %u",
                         (unsigned long long)h->nodes, SRS_ZT_MAX_NODES);
-    if (!(h->q > 0) || !isfinite(h->q) || h->planes > SRS_ZT_MAX_PLANES)
+    /* a decoded magnitude is below 2^planes units of q: it must stay finite */
+    if (!(h->q > 0) || !isfinite(h->q) || h->planes > SRS_ZT_MAX_PLANES ||
+        !isfinite(ldexp(h->q, (int)h->planes + 1)))
         return srs_fail(ctx, SRS_E_FORMAT, ".srz header: invalid q %g or %u bit planes", h->q, h->planes);
     return SRS_OK;
 }
