@@ -510,10 +510,10 @@ static void fit_on_grid(const rows *r, const double offset[2], const double defl
 
 /* ---- one level ------------------------------------------------------------- */
 
-/* On rank 0 (which holds all rows), the fit; every process gets its result
- * bitwise. */
-static int fit_rows(srs_ctx *ctx, const rows *r, const double bd[2], double R, double *tol,
-                    srs_lad2_result *res)
+/* On rank 0 (which holds all rows), the fit and its rounding to the grid
+ * (offset: see fit_on_grid); every process gets the result bitwise. */
+static int fit_rows(srs_ctx *ctx, const rows *r, const double bd[2], const double offset[2],
+                    double R, double *tol, srs_lad2_result *res)
 {
     int rc = SRS_OK;
     memset(res, 0, sizeof *res);
@@ -521,6 +521,7 @@ static int fit_rows(srs_ctx *ctx, const rows *r, const double bd[2], double R, d
         *tol = flat_tol(r, bd, R);
         rc = srs_lad2_fit_tol(ctx, r->x1, r->x2, r->y, r->n, bd, *tol, res);
         if (rc) srs_fail_keep(ctx, rc, "optimize: LAD fit failed");
+        else fit_on_grid(r, offset, bd, res);
     }
     rc = srs_dist_bcast(ctx, tol, sizeof *tol, rc);
     return srs_dist_bcast(ctx, res, sizeof *res, rc);
@@ -553,9 +554,8 @@ static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, 
     rows_arg ra = {m, j, 0, b->coarse, b->coef, NULL, NULL, &r};
     rc = rows_build(ctx, &ra);
     double bd[2] = {cl.b, cl.c};
-    if (!rc) rc = fit_rows(ctx, &r, bd, R, &rep->tol_n, &rep->fit_n);
     const double zero[2] = {0, 0};
-    if (!rc) fit_on_grid(&r, zero, bd, &rep->fit_n);
+    if (!rc) rc = fit_rows(ctx, &r, bd, zero, R, &rep->tol_n, &rep->fit_n);
     rep->optimizable = r.n;
     srs_bfly_weights an = rep->fit_n.flat ? cl : weights_bc(rep->fit_n.beta[0], rep->fit_n.beta[1]);
     if (o->fix_alpha_n) an = o->alpha_n;
@@ -588,9 +588,8 @@ static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, 
         rc = rows_build(ctx, &rt);
     }
     double bt[2] = {cl.b - an.b, cl.c - an.c};
-    if (!rc) rc = fit_rows(ctx, &r, bt, R, &rep->tol_t, &rep->fit_t);
     const double bn[2] = {an.b, an.c};
-    if (!rc) fit_on_grid(&r, bn, bt, &rep->fit_t);
+    if (!rc) rc = fit_rows(ctx, &r, bt, bn, R, &rep->tol_t, &rep->fit_t);
     if (!rc && !rep->fit_t.flat)
         at_ = weights_bc(an.b + rep->fit_t.beta[0], an.c + rep->fit_t.beta[1]);
     if (o->fix_alpha_t) at_ = o->alpha_t;
