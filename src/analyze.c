@@ -56,7 +56,8 @@ static int stats_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     for (uint32_t f = f0; f < f1; f++) {
         uint64_t k = srs_patch_level_start(a->m, a->j, f), e = srs_patch_level_start(a->m, a->j, f + 1);
         double s[3] = {0, 0, 0};
-        for (; k < e; k++)
+        for (; k < e; k++) {
+            if (k % SRS_RSS_STRIDE == 0) srs_rss_touch(ctx, SRS_RSS_STRIDE * 24);
             for (int c = 0; c < 3; c++) {
                 double v = a->coef[3 * k + c];
                 s[c] += fabs(v);
@@ -68,6 +69,7 @@ static int stats_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
                     return srs_fail(ctx, SRS_E_NOMEM, "analyze: out of memory for histograms");
                 }
             }
+        }
         memcpy(a->l1 + 3 * (size_t)f, s, sizeof s);
     }
     int rc = stats_flush(ctx, h, bins);
@@ -119,7 +121,7 @@ static int an_level(void *opaque, srs_ctx *ctx, srs_store_pool *pool, const srs_
     srs_analyze_level *L = &r->level[j];
     if (j == s->N && s->scheme == SRS_AN_CLASSICAL) {
         double lo[3], hi[3], d2 = 0;
-        srs_optimize_bbox(m, j, b->coarse, b->coef, lo, hi);
+        srs_optimize_bbox(ctx, m, j, b->coarse, b->coef, lo, hi);
         for (int c = 0; c < 3; c++) d2 += (hi[c] - lo[c]) * (hi[c] - lo[c]);
         r->diag = sqrt(d2);
         r->step = s->o->step > 0 ? s->o->step : ldexp(r->diag, -(int)r->bits);

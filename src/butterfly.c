@@ -6,6 +6,8 @@
  */
 #include "butterfly.h"
 
+#include "residency.h"
+
 #include <math.h>
 #include <string.h>
 
@@ -310,6 +312,7 @@ typedef struct {
     const double *C;
     double *F;
     srs_bfly_ws *ws;
+    const srs_ctx *ctx; /* for the resident-set reports of each row */
 } bfly_face;
 
 /* Offset such that the interior point (v, w) of a patch with n segments has
@@ -400,6 +403,8 @@ static int predict_border(bfly_face *c, srs_gp p, uint64_t fid)
 {
     uint64_t pt[8];
     srs_stencil st;
+    /* a stencil across a base edge reads rows of two patches, far apart */
+    srs_rss_touch(c->ctx, 2 * SRS_RSS_PROBE);
     int r = border_stencil(c, p, pt, &st);
     if (r < 0) return -r;
     if (r) srs_bfly_eval8(c->C, pt, c->wt, c->F + 3 * fid);
@@ -420,7 +425,7 @@ int srs_butterfly_predict2(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bf
                            const srs_bfly_weights *w2, double o1[3], double o2[3])
 {
     if (j == 0 || j > BFLY_MAX_LEVEL + 1 || odd.f >= m->nf) return SRS_E_ARG;
-    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, w1, coarse, NULL, ws};
+    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, w1, coarse, NULL, ws, NULL};
     face_init(&c, odd.f);
     uint64_t pt[8];
     srs_stencil st;
@@ -489,6 +494,7 @@ static int face_interior(bfly_face *c)
     for (uint64_t v = 1; v + 2 <= n; v++) {
         uint64_t wmax = n - 1 - v; /* fine w in [1, wmax] */
         int rc;
+        srs_rss_touch(c->ctx, wmax * 48); /* a fine row and half a coarse one, both ways */
         if (v & 1) {
             /* w even: type 0, A = ((v-1)/2, w/2); w odd: type 2, A = ((v+1)/2, (w-1)/2) */
             uint64_t Va0 = (v - 1) / 2, Va2 = (v + 1) / 2;
@@ -554,7 +560,7 @@ int srs_butterfly_subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j,
                         face_begin, face_end, m->nf);
     srs_bfly_ws *ws = srs_bfly_ws_create(ctx, m);
     if (!ws) return srs_fail_keep(ctx, SRS_E_NOMEM, "butterfly: out of memory for the workspace");
-    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, wt, coarse, fine, ws};
+    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, wt, coarse, fine, ws, ctx};
     int rc = SRS_OK;
     for (uint32_t f = face_begin; f < face_end && !rc; f++) {
         face_init(&c, f);

@@ -20,6 +20,7 @@ struct srs_ctx_s {
     char msg[512];
     srs_progress_fn progress;
     void *progress_opaque;
+    struct srs_rss_guard *rss; /* resident-set guard of the running operation (residency.h) */
 };
 
 /* Reports progress to the context's callback, if one is set. */

@@ -12,6 +12,9 @@
  */
 #include "lad.h"
 
+#include "residency.h"
+#include "store.h"
+
 #include <float.h>
 #include <math.h>
 #include <stdint.h>
@@ -36,6 +39,7 @@
 #define LAD_WARM_RATIO 16
 #define LAD_WARM_MAX ((size_t)1 << 20)
 #define LAD_FOLDS 2           /* reduced problems tried before the plain descent */
+#define LAD_DROP 65536        /* rows between drops of the pages a pass left behind */
 
 #define LAD_PI 3.14159265358979323846
 
@@ -46,6 +50,8 @@ typedef struct {
 
 typedef struct {
     srs_ctx *ctx;
+    srs_store_pool *pool;     /* where the O(n) scratch comes from (docs/LAD.md) */
+    srs_store buf_st, smp_st, z_st;
     const double *x1, *x2, *y;
     size_t n;
     uint64_t rng;
@@ -74,6 +80,43 @@ static uint64_t lad_rand(lad *L)
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
     z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
     return z ^ (z >> 31);
+}
+
+/* A pass over the rows has finished rows [k0, k1): where the rows are mapped
+ * (a spilled store) their pages leave the resident set behind the pass, and
+ * the resident-set guard hears how much the pass read (residency.h). */
+static void lad_behind(const lad *L, size_t k0, size_t k1)
+{
+    size_t len = (k1 - k0) * sizeof(double);
+    srs_rss_done(L->ctx, L->x1 + k0, len);
+    srs_rss_done(L->ctx, L->x2 + k0, len);
+    srs_rss_done(L->ctx, L->y + k0, len);
+    srs_rss_touch(L->ctx, 3 * (uint64_t)len);
+}
+
+/* In a per-row loop: drops behind every LAD_DROP rows. */
+static inline void lad_row_done(const lad *L, size_t k)
+{
+    if ((k + 1) % LAD_DROP == 0) lad_behind(L, k + 1 - LAD_DROP, k + 1);
+}
+
+/* In a loop over LAD_BLOCK blocks ending at k1. */
+static inline void lad_block_done(const lad *L, size_t k1)
+{
+    if (k1 % LAD_DROP == 0) lad_behind(L, k1 - LAD_DROP, k1);
+}
+
+/* Grows store s, holding *p of *cap items of `size` bytes, to cap items. */
+static int lad_grow(lad *L, srs_store *s, void **p, size_t *cap_now, size_t cap, size_t size)
+{
+    size_t bytes;
+    if (srs_mul_size(cap, size, &bytes))
+        return srs_fail(L->ctx, SRS_E_NOMEM, "LAD: %zu scratch items overflow size_t", cap);
+    int rc = srs_store_resize(L->ctx, s, bytes);
+    if (rc) return rc;
+    *p = s->data;
+    *cap_now = cap;
+    return SRS_OK;
 }
 
 static inline double lad_res(const lad *L, size_t k, const double b[2])
@@ -128,10 +171,10 @@ static int lad_z_push(lad *L, size_t k)
 {
     if (L->z_len == L->z_cap) {
         size_t cap = L->z_cap ? 2 * L->z_cap : 64;
-        size_t *nz = srs_realloc(L->ctx, L->z, L->z_cap * sizeof *nz, cap * sizeof *nz);
-        if (!nz) return SRS_E_NOMEM;
-        L->z = nz;
-        L->z_cap = cap;
+        void *p = L->z;
+        int rc = lad_grow(L, &L->z_st, &p, &L->z_cap, cap, sizeof *L->z);
+        if (rc) return rc;
+        L->z = p;
     }
     L->z[L->z_len++] = k;
     return SRS_OK;
@@ -181,6 +224,7 @@ static int lad_first_pass(lad *L, const double b[2], lad_point *pt, double *scal
             s1 += sg * xb;
         }
         F += f; S0 += s0; S1 += s1; sc += c; ax += a;
+        lad_block_done(L, k1);
     }
     pt->F = F;
     pt->S[0] = S0;
@@ -223,6 +267,7 @@ static int lad_scan(lad *L, const double b[2], const size_t basis[2], lad_point 
             s1 += sg * xb;
         }
         F += f; S0 += s0; S1 += s1;
+        lad_block_done(L, k1);
     }
     pt->F = F - (L->G[0] * b[0] + L->G[1] * b[1]);
     pt->S[0] = S0 + L->G[0];
@@ -255,6 +300,7 @@ static size_t lad_wselect(lad *L, lad_item *a, size_t m, double T)
     size_t lo = 0, hi = m;
     while (hi - lo > 16) {
         size_t span = hi - lo;
+        srs_rss_touch(L->ctx, span * sizeof *a); /* the scratch may be a spilled store */
         double p0 = a[lo + lad_rand(L) % span].t, p1 = a[lo + lad_rand(L) % span].t,
                p2 = a[lo + lad_rand(L) % span].t;
         double pv = p0 < p1 ? (p1 < p2 ? p1 : (p0 < p2 ? p2 : p0))
@@ -339,10 +385,9 @@ static int lad_buf_store(lad *L, size_t at, const lad_item *it, int *err)
         if (L->buf_cap == L->buf_max) return 1;
         size_t cap = L->buf_cap ? 2 * L->buf_cap : 16384;
         if (cap > L->buf_max) cap = L->buf_max;
-        lad_item *nb = srs_realloc(L->ctx, L->buf, L->buf_cap * sizeof *nb, cap * sizeof *nb);
-        if (!nb) { *err = SRS_E_NOMEM; return 1; }
-        L->buf = nb;
-        L->buf_cap = cap;
+        void *p = L->buf;
+        if ((*err = lad_grow(L, &L->buf_st, &p, &L->buf_cap, cap, sizeof *L->buf))) return 1;
+        L->buf = p;
     }
     L->buf[at] = *it;
     return 0;
@@ -362,7 +407,7 @@ static int lad_classify(lad *L, const double b[2], const double d[2], const lad_
     for (int c = 0; c < 5; c++) out->first[c] = SIZE_MAX;
     if (sample)
         for (int r = 0; r < 3; r++) L->rsv_n[r] = 0, L->rsv_seen[r] = 0;
-    for (size_t k = 0; k < L->n; k++) {
+    for (size_t k = 0; k < L->n; lad_row_done(L, k), k++) {
         lad_item it;
         if (!lad_brk(L, k, b, d, &it.t, &it.w)) continue;
         if (!(it.t > lo && it.t < hi)) continue;
@@ -391,6 +436,7 @@ static void lad_sample_line(lad *L, const double b[2], const double d[2])
         lad_item it;
         it.k = (size_t)(lad_rand(L) % L->n);
         if (lad_brk(L, it.k, b, d, &it.t, &it.w)) L->smp[L->smp_n++] = it;
+        srs_rss_touch(L->ctx, 3 * SRS_RSS_PROBE);
     }
 }
 
@@ -513,7 +559,7 @@ static double lad_zonotope_radius(const lad *L)
 static int lad_z_collect(lad *L, const double b[2], const size_t basis[2])
 {
     L->z_len = 0;
-    for (size_t k = 0; k < L->n; k++) {
+    for (size_t k = 0; k < L->n; lad_row_done(L, k), k++) {
         double xa = L->x1[k], xb = L->x2[k];
         double r = L->y[k] - (xa * b[0] + xb * b[1]);
         if (!lad_is_zero(L, k, b, basis, r) || (xa == 0 && xb == 0)) continue;
@@ -603,11 +649,14 @@ typedef struct {
     int sub_iterations;  /* line searches on subsamples and reduced problems */
 } lad_state;
 
-static int lad_init(lad *L, srs_ctx *ctx, const double *x1, const double *x2,
-                    const double *y, size_t n, uint64_t seed)
+static int lad_init(lad *L, srs_ctx *ctx, srs_store_pool *pool, const double *x1,
+                    const double *x2, const double *y, size_t n, uint64_t seed)
 {
     memset(L, 0, sizeof *L);
     L->ctx = ctx;
+    L->pool = pool;
+    srs_store *st[] = {&L->buf_st, &L->smp_st, &L->z_st};
+    for (int i = 0; i < 3; i++) srs_store_alloc(ctx, pool, 0, st[i]);
     L->x1 = x1;
     L->x2 = x2;
     L->y = y;
@@ -617,7 +666,10 @@ static int lad_init(lad *L, srs_ctx *ctx, const double *x1, const double *x2,
     if (cap < 16384) cap = 16384;
     L->buf_max = n < cap ? (n ? n : 1) : cap;
     if (n > LAD_COLLECT_ALL) {
-        if (!(L->smp = srs_calloc(ctx, 4 * (size_t)LAD_SAMPLE, sizeof *L->smp))) return SRS_E_NOMEM;
+        int rc = srs_store_alloc(ctx, pool, 4 * (size_t)LAD_SAMPLE * sizeof *L->smp, &L->smp_st);
+        if (rc) return rc;
+        L->smp = L->smp_st.data;
+        memset(L->smp, 0, L->smp_st.bytes);
         for (int r = 0; r < 3; r++) L->rsv[r] = L->smp + (size_t)(r + 1) * LAD_SAMPLE;
     }
     return SRS_OK;
@@ -625,9 +677,9 @@ static int lad_init(lad *L, srs_ctx *ctx, const double *x1, const double *x2,
 
 static void lad_release(lad *L)
 {
-    srs_free(L->ctx, L->smp);
-    srs_free(L->ctx, L->buf);
-    srs_free(L->ctx, L->z);
+    srs_store_free(L->ctx, &L->smp_st);
+    srs_store_free(L->ctx, &L->buf_st);
+    srs_store_free(L->ctx, &L->z_st);
 }
 
 /* From beta_default to a first vertex: minimise along a descent direction
@@ -725,33 +777,31 @@ static int lad_descend(lad *L, lad_state *st, int checked)
 
 /* Rows of a subsample or reduced problem, copied (x1, x2, y, original row). */
 typedef struct {
+    srs_store st;             /* x1 | x2 | y | idx */
     double *x1, *x2, *y;
     size_t *idx;
     size_t n, cap;
 } lad_rows;
 
-static int lad_rows_alloc(srs_ctx *ctx, lad_rows *r, size_t cap)
+static int lad_rows_alloc(const lad *L, lad_rows *r, size_t cap)
 {
     memset(r, 0, sizeof *r);
     size_t bytes;
-    if (srs_mul_size(3 * sizeof *r->x1, cap, &bytes))
-        return srs_fail(ctx, SRS_E_NOMEM, "LAD: %zu scratch rows overflow size_t", cap);
-    if (!(r->x1 = srs_malloc(ctx, bytes))) return SRS_E_NOMEM;
-    if (!(r->idx = srs_malloc(ctx, cap * sizeof *r->idx))) {
-        srs_free(ctx, r->x1);
-        r->x1 = NULL;
-        return SRS_E_NOMEM;
-    }
+    if (srs_mul_size(3 * sizeof *r->x1 + sizeof *r->idx, cap, &bytes))
+        return srs_fail(L->ctx, SRS_E_NOMEM, "LAD: %zu scratch rows overflow size_t", cap);
+    int rc = srs_store_alloc(L->ctx, L->pool, bytes, &r->st);
+    if (rc) return rc;
+    r->x1 = r->st.data;
     r->x2 = r->x1 + cap;
     r->y = r->x2 + cap;
+    r->idx = (size_t *)(r->y + cap);
     r->cap = cap;
     return SRS_OK;
 }
 
 static void lad_rows_free(srs_ctx *ctx, lad_rows *r)
 {
-    srs_free(ctx, r->x1);
-    srs_free(ctx, r->idx);
+    srs_store_free(ctx, &r->st);
 }
 
 static inline void lad_rows_add(lad_rows *r, const lad *L, size_t k)
@@ -791,7 +841,7 @@ static void lad_fold_pass(lad *L, const double b[2], const size_t basis[2], doub
     double g0 = 0, g1 = 0;
     *full = 0;
     red->n = 0;
-    for (size_t k = 0; k < L->n; k++) {
+    for (size_t k = 0; k < L->n; lad_row_done(L, k), k++) {
         double xa = L->x1[k], xb = L->x2[k];
         double r = L->y[k] - (xa * b[0] + xb * b[1]);
         if (fabs(r) <= delta * (fabs(xa) + fabs(xb)) || k == basis[0] || k == basis[1]) {
@@ -826,7 +876,7 @@ static int lad_reduced(lad *L, const lad_rows *red, const double G[2], size_t k0
     lad R;
     lad_state rs;
     memset(&rs, 0, sizeof rs);
-    int rc = lad_init(&R, L->ctx, red->x1, red->x2, red->y, red->n, lad_rand(L));
+    int rc = lad_init(&R, L->ctx, L->pool, red->x1, red->x2, red->y, red->n, lad_rand(L));
     if (!rc) {
         R.G[0] = G[0];
         R.G[1] = G[1];
@@ -862,11 +912,13 @@ static int lad_subsample(lad *L, const double bd[2], lad_state *st, double *delt
     if (m > lim) m = lim;
     if (m < LAD_COLLECT_ALL) return SRS_OK;
     lad_rows sub;
-    int rc = lad_rows_alloc(L->ctx, &sub, m);
+    int rc = lad_rows_alloc(L, &sub, m);
     if (rc) return rc;
-    for (size_t i = 0; i < m; i++) {
+    for (size_t i = 0, done = 0; i < m; i++) {
         size_t lo = (size_t)((uint64_t)i * L->n / m), hi = (size_t)((uint64_t)(i + 1) * L->n / m);
         lad_rows_add(&sub, L, lo + (size_t)(lad_rand(L) % (hi - lo)));
+        /* one row in 16 touches every page: a pass like the others */
+        if (hi - done >= LAD_DROP) lad_behind(L, done, hi), done = hi;
     }
     lad S;
     lad_state ss;
@@ -874,7 +926,7 @@ static int lad_subsample(lad *L, const double bd[2], lad_state *st, double *delt
     double scale;
     size_t kmax;
     memset(&ss, 0, sizeof ss);
-    rc = lad_init(&S, L->ctx, sub.x1, sub.x2, sub.y, m, lad_rand(L));
+    rc = lad_init(&S, L->ctx, L->pool, sub.x1, sub.x2, sub.y, m, lad_rand(L));
     if (!rc) rc = lad_first_pass(&S, bd, &p0, &scale, &kmax);
     if (!rc && S.sum_absx > 0) rc = lad_optimize(&S, bd, &p0, kmax, &ss);
     st->sub_iterations += ss.iterations + ss.sub_iterations;
@@ -895,7 +947,7 @@ static int lad_subsample(lad *L, const double bd[2], lad_state *st, double *delt
 static int lad_fold(lad *L, double delta, size_t cap, lad_state *st)
 {
     lad_rows red;
-    int rc = lad_rows_alloc(L->ctx, &red, cap), full, ok = 0;
+    int rc = lad_rows_alloc(L, &red, cap), full, ok = 0;
     if (rc) return rc;
     double G[2];
     size_t k0 = st->basis[0], k1 = st->basis[1];
@@ -990,9 +1042,9 @@ static int lad_run(lad *L, const double bd[2], double flat_tol, srs_lad2_result 
     return rc;
 }
 
-int srs_lad2_fit_tol(srs_ctx *ctx, const double *x1, const double *x2, const double *y,
-                     size_t n, const double beta_default[2], double flat_abs_tol,
-                     srs_lad2_result *res)
+int srs_lad2_fit_pool(srs_ctx *ctx, srs_store_pool *pool, const double *x1, const double *x2,
+                      const double *y, size_t n, const double beta_default[2],
+                      double flat_abs_tol, srs_lad2_result *res)
 {
     if (!res) return srs_fail(ctx, SRS_E_ARG, "srs_lad2_fit: result pointer is NULL");
     memset(res, 0, sizeof *res);
@@ -1004,12 +1056,24 @@ int srs_lad2_fit_tol(srs_ctx *ctx, const double *x1, const double *x2, const dou
     if (beta_default) { bd[0] = beta_default[0]; bd[1] = beta_default[1]; }
     if (!isfinite(bd[0]) || !isfinite(bd[1]))
         return srs_fail(ctx, SRS_E_ARG, "srs_lad2_fit: beta_default not finite");
+    srs_store_pool heap;
+    if (!pool) {
+        srs_store_pool_init(&heap, UINT64_MAX); /* no budget given: the heap, as malloc */
+        pool = &heap;
+    }
     lad L;
-    int rc = lad_init(&L, ctx, x1, x2, y, n, 0x5EED1AD5EED1AD00ull);
+    int rc = lad_init(&L, ctx, pool, x1, x2, y, n, 0x5EED1AD5EED1AD00ull);
     if (!rc) rc = lad_run(&L, bd, flat_abs_tol, res);
     res->passes = L.passes;
     lad_release(&L);
     return rc;
+}
+
+int srs_lad2_fit_tol(srs_ctx *ctx, const double *x1, const double *x2, const double *y,
+                     size_t n, const double beta_default[2], double flat_abs_tol,
+                     srs_lad2_result *res)
+{
+    return srs_lad2_fit_pool(ctx, NULL, x1, x2, y, n, beta_default, flat_abs_tol, res);
 }
 
 int srs_lad2_fit(srs_ctx *ctx, const double *x1, const double *x2, const double *y, size_t n,

@@ -13,7 +13,9 @@
  * Rows live in the caller's three arrays (they may be mmapped spill files);
  * they are only read, sequentially except for a few thousand random probes
  * per line search. Scratch memory stays within about half the context's
- * mem_budget whatever n is (docs/LAD.md, "Memory and passes").
+ * mem_budget whatever n is (docs/LAD.md, "Memory and passes"); given a store
+ * pool, it is drawn from the pool (RAM within the pool's budget, else
+ * temporary files), and passes over mapped rows drop the pages behind them.
  */
 #ifndef SRS_LAD_H
 #define SRS_LAD_H
@@ -66,6 +68,14 @@ int srs_lad2_fit(srs_ctx *ctx, const double *x1, const double *x2, const double 
 int srs_lad2_fit_tol(srs_ctx *ctx, const double *x1, const double *x2, const double *y,
                      size_t n, const double beta_default[2], double flat_abs_tol,
                      srs_lad2_result *res);
+
+/* Same, with the O(n) scratch drawn from `pool` (store.h), so that it shares
+ * one budget with the caller's other working arrays; NULL: the heap. The
+ * sizes, hence the results, do not depend on where the scratch lives. */
+struct srs_store_pool;
+int srs_lad2_fit_pool(srs_ctx *ctx, struct srs_store_pool *pool, const double *x1,
+                      const double *x2, const double *y, size_t n, const double beta_default[2],
+                      double flat_abs_tol, srs_lad2_result *res);
 
 /* F(beta), summed in fixed-size blocks (deterministic, accurate). */
 double srs_lad2_objective(const double *x1, const double *x2, const double *y, size_t n,

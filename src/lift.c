@@ -11,6 +11,7 @@
 
 #include "frame.h"
 #include "patchorder.h"
+#include "residency.h"
 
 #include <math.h>
 #include <pthread.h>
@@ -226,8 +227,8 @@ static int check_level(srs_ctx *ctx, unsigned j)
 /* Over the odd vertices of faces [f0, f1) in file order: x[3 id] and the
  * coefficient record y (both xyz) get y = x (op 0), x = y - x (op 1), or
  * x += y (op 2). */
-static void odd_pass(const srs_basemesh *m, unsigned j, uint32_t f0, uint32_t f1, double *x,
-                     double *y, int op)
+static void odd_pass(const srs_ctx *ctx, const srs_basemesh *m, unsigned j, uint32_t f0,
+                     uint32_t f1, double *x, double *y, int op)
 {
     srs_odd_rec r[PORDER_CHUNK];
     for (uint32_t f = f0; f < f1; f++) {
@@ -235,7 +236,8 @@ static void odd_pass(const srs_basemesh *m, unsigned j, uint32_t f0, uint32_t f1
         srs_odd_iter it;
         size_t got;
         srs_odd_iter_init(&it, m, j, f, 0);
-        while ((got = srs_odd_iter_next(&it, r, PORDER_CHUNK)) > 0)
+        while ((got = srs_odd_iter_next(&it, r, PORDER_CHUNK)) > 0 &&
+               (srs_rss_touch(ctx, got * 48), 1))
             for (size_t i = 0; i < got; i++, rec += 3) {
                 double *q = x + 3 * r[i].id;
                 if (op == 0) copy3(rec, q);
@@ -245,17 +247,23 @@ static void odd_pass(const srs_basemesh *m, unsigned j, uint32_t f0, uint32_t f1
     }
 }
 
+uint64_t srs_odd_batch_bytes(const srs_odd_rec *r, size_t got)
+{
+    uint64_t b = 0;
+    for (size_t q = 0; q < got; q++) b += r[q].fast ? 8 * 24 : 2 * SRS_RSS_PROBE;
+    return b;
+}
+
 /* ---- split: E = the even vertices of M^j, O in file order ---------------- */
 
 static int split_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 {
-    (void)ctx;
     const step_arg *a = arg;
     const srs_basemesh *m = a->m;
     lvl F = lvl_make(m, a->j), C = lvl_make(m, a->j - 1);
     const double *fine = a->src;
     double *coarse = a->dst;
-    if (a->b->coef) odd_pass(m, a->j, f0, f1, (double *)fine, a->b->coef, 0);
+    if (a->b->coef) odd_pass(ctx, m, a->j, f0, f1, (double *)fine, a->b->coef, 0);
     if (!coarse) return SRS_OK;
     for (uint32_t f = f0; f < f1; f++) {
         for (uint32_t k = 0; k < 3; k++) {
@@ -268,6 +276,7 @@ static int split_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
         }
         for (uint32_t v = 1; v + 2 <= C.n; v++) {
             uint64_t rc = lvl_row(&C, f, v), rf = lvl_row(&F, f, 2 * v);
+            srs_rss_touch(ctx, (uint64_t)(C.n - v) * 72); /* a coarse row, two fine ones */
             for (uint32_t w = 1; v + w < C.n; w++) copy3(coarse + 3 * (rc + w), fine + 3 * (rf + 2 * w));
         }
     }
@@ -290,7 +299,7 @@ static int predict_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 {
     const step_arg *a = arg;
     int rc = srs_butterfly_subdivide(ctx, a->m, a->j, a->an, a->b->coarse, a->b->fine, f0, f1);
-    if (!rc) odd_pass(a->m, a->j, f0, f1, a->b->fine, a->b->coef, 1);
+    if (!rc) odd_pass(ctx, a->m, a->j, f0, f1, a->b->fine, a->b->coef, 1);
     return rc;
 }
 
@@ -321,6 +330,7 @@ static int gather_ring(srs_ctx *ctx, const step_arg *a, srs_gp p, uint64_t id, s
                        unsigned cap)
 {
     int bnd;
+    srs_rss_touch(ctx, 2 * SRS_RSS_PROBE); /* a ring across a base edge: rows of two patches */
     int K = srs_ring(a->m, a->j, p, UINT64_MAX, ring, cap, &bnd);
     if (K <= 0)
         return srs_fail(ctx, SRS_E_ARG, "lift: no ring at vertex %llu of level %u",
@@ -362,6 +372,7 @@ static int update_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
             uint32_t v = 2 * V;
             uint64_t r0 = lvl_row(&F, f, v), rm = lvl_row(&F, f, v - 1), rp = lvl_row(&F, f, v + 1);
             uint64_t rc0 = lvl_row(&C, f, V);
+            srs_rss_touch(ctx, (uint64_t)(C.n - V) * 96); /* three fine rows, a coarse one */
             for (uint32_t W = 1; V + W < C.n; W++) {
                 uint32_t w = 2 * W;
                 double s[3];
@@ -505,6 +516,7 @@ static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
                              (unsigned long long)r[q].id, a->j);
             }
             if (rc) break;
+            srs_rss_touch(ctx, srs_odd_batch_bytes(r, got)); /* stencil points, details, coefficients */
             srs_frame_batch(M, (const uint64_t(*)[4])pe, got, fr, code);
             for (size_t q = 0; q < got; q++, coef += 3) {
                 fallback[code[q] & (SRS_FRAME_CODES - 1)]++;
@@ -543,7 +555,7 @@ static int merge_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 {
     const step_arg *a = arg;
     int rc = srs_butterfly_subdivide(ctx, a->m, a->j, a->an, a->b->coarse, a->b->fine, f0, f1);
-    if (!rc) odd_pass(a->m, a->j, f0, f1, a->b->fine, a->b->coef, 2);
+    if (!rc) odd_pass(ctx, a->m, a->j, f0, f1, a->b->fine, a->b->coef, 2);
     return rc;
 }
 

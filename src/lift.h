@@ -131,6 +131,11 @@ int srs_lift_parent_edge(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly
 /* A task over base faces [f0, f1) with a private context. */
 typedef int (*srs_face_task)(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1);
 
+/* What a batch of odd records (srs_odd_iter_next) may bring into the
+ * resident set when their stencils are read (residency.h): the fast interior
+ * ones read rows in step, the others stencils across base edges, far apart. */
+uint64_t srs_odd_batch_bytes(const srs_odd_rec *r, size_t got);
+
 /* Runs fn over [0, nf) split into min(ctx->threads, nf) contiguous ranges,
  * one thread each (the calling thread runs the first). Each task gets a copy
  * of ctx; the first failing range (lowest faces) reports its error on ctx. */

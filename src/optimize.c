@@ -70,7 +70,7 @@ static double dsum_combine(double a, const dsum *sa, double b, const dsum *sb)
 
 /* ---- M^j as evens + odds: bounding box and sums ---------------------------- */
 
-void srs_optimize_bbox(const srs_basemesh *m, unsigned j, const double *coarse,
+void srs_optimize_bbox(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double *coarse,
                        const double *coef, double lo[3], double hi[3])
 {
     uint64_t ne = srs_level_vertex_count(m, j - 1), no = srs_level_new_count(m, j);
@@ -78,12 +78,14 @@ void srs_optimize_bbox(const srs_basemesh *m, unsigned j, const double *coarse,
     for (int pass = 0; pass < 2; pass++) {
         const double *x = pass ? coef : coarse;
         uint64_t n = pass ? no : ne;
-        for (uint64_t i = 0; i < n; i++)
+        for (uint64_t i = 0; i < n; i++) {
             for (int c = 0; c < 3; c++) {
                 double v = x[3 * i + c];
                 if (v < lo[c]) lo[c] = v;
                 if (v > hi[c]) hi[c] = v;
             }
+            if (i % SRS_RSS_STRIDE == 0) srs_rss_touch(ctx, SRS_RSS_STRIDE * 24);
+        }
     }
 }
 
@@ -95,23 +97,29 @@ static double bbox_diag(const double lo[3], const double hi[3])
 }
 
 /* N of §3.4 from E (flat j-1) and O (file order), summed in id / file order. */
-static void gamma_numerator(const srs_basemesh *m, unsigned j, const double *E, const double *O,
-                            double N[3])
+static void gamma_numerator(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double *E,
+                            const double *O, double N[3])
 {
     uint64_t ne = srs_level_vertex_count(m, j - 1), no = srs_level_new_count(m, j);
     for (int c = 0; c < 3; c++) {
         dsum se = {0, 0}, sall;
-        for (uint64_t i = 0; i < ne; i++) dsum_add(&se, E[3 * i + c]);
+        for (uint64_t i = 0; i < ne; i++) {
+            dsum_add(&se, E[3 * i + c]);
+            if (i % SRS_RSS_STRIDE == 0) srs_rss_touch(ctx, SRS_RSS_STRIDE * 24);
+        }
         sall = se;
-        for (uint64_t i = 0; i < no; i++) dsum_add(&sall, O[3 * i + c]);
+        for (uint64_t i = 0; i < no; i++) {
+            dsum_add(&sall, O[3 * i + c]);
+            if (i % SRS_RSS_STRIDE == 0) srs_rss_touch(ctx, SRS_RSS_STRIDE * 24);
+        }
         /* N = (Vc * sum_all - Vf * sum_even) / Vf */
         N[c] = dsum_combine((double)ne, &sall, (double)(ne + no), &se) / (double)(ne + no);
     }
 }
 
 /* D and sum |u_k|^2 from Z = 2 u (flat j-1), in id order. */
-static void gamma_detail(const srs_basemesh *m, unsigned j, const double *Z, double D[3],
-                         double *sum_u2)
+static void gamma_detail(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double *Z,
+                         double D[3], double *sum_u2)
 {
     uint64_t ne = srs_level_vertex_count(m, j - 1);
     dsum s[3] = {{0, 0}, {0, 0}, {0, 0}}, q = {0, 0};
@@ -119,6 +127,7 @@ static void gamma_detail(const srs_basemesh *m, unsigned j, const double *Z, dou
         double u[3] = {0.5 * Z[3 * k], 0.5 * Z[3 * k + 1], 0.5 * Z[3 * k + 2]};
         for (int c = 0; c < 3; c++) dsum_add(&s[c], u[c]);
         dsum_add(&q, dot3(u, u));
+        if (k % SRS_RSS_STRIDE == 0) srs_rss_touch(ctx, SRS_RSS_STRIDE * 24);
     }
     for (int c = 0; c < 3; c++) D[c] = s[c].hi + s[c].lo;
     *sum_u2 = q.hi + q.lo;
@@ -311,6 +320,7 @@ static int rows_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
                 const srs_frame *fq = opt[q] ? &fr[nq++] : NULL;
                 row_of(a, rec[q].id, k, opt[q] ? pt[q] : NULL, fq);
             }
+            srs_rss_touch(ctx, srs_odd_batch_bytes(rec, got) + got * 48); /* stencils, rows */
         }
     }
     srs_bfly_ws_free(ctx, ws);
@@ -318,10 +328,11 @@ static int rows_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 }
 
 /* Drops the NaN-marked slots, keeping file order; returns the row count. */
-static size_t rows_compact(rows *r, size_t slots)
+static size_t rows_compact(srs_ctx *ctx, rows *r, size_t slots)
 {
     size_t n = 0;
     for (size_t k = 0; k < slots; k++) {
+        if (k % SRS_RSS_STRIDE == 0) srs_rss_touch(ctx, SRS_RSS_STRIDE * 48);
         if (isnan(r->y[k])) continue;
         r->x1[n] = r->x1[k];
         r->x2[n] = r->x2[k];
@@ -334,7 +345,7 @@ static size_t rows_compact(rows *r, size_t slots)
 static int rows_build(srs_ctx *ctx, rows_arg *a, size_t slots)
 {
     int rc = srs_parallel_faces(ctx, a->m->nf, rows_task, a);
-    if (!rc) rows_compact(a->r, slots);
+    if (!rc) rows_compact(ctx, a->r, slots);
     return rc;
 }
 
@@ -344,11 +355,13 @@ static int rows_build(srs_ctx *ctx, rows_arg *a, size_t slots)
  * differences of positions; a butterfly-subdivided mesh has residuals of
  * a few eps R at the classical weights, far above 32 eps |y|).
  */
-static double flat_tol(const rows *r, const double bd[2], double R)
+static double flat_tol(srs_ctx *ctx, const rows *r, const double bd[2], double R)
 {
     double s = 0;
-    for (size_t k = 0; k < r->n; k++)
+    for (size_t k = 0; k < r->n; k++) {
         s += fabs(r->y[k]) + fabs(r->x1[k] * bd[0]) + fabs(r->x2[k] * bd[1]) + R;
+        if (k % SRS_RSS_STRIDE == 0) srs_rss_touch(ctx, SRS_RSS_STRIDE * 24);
+    }
     return 32 * DBL_EPSILON * s;
 }
 
@@ -360,11 +373,11 @@ static srs_bfly_weights weights_bc(double b, double c)
 
 /* ---- one level ------------------------------------------------------------- */
 
-static int fit_rows(srs_ctx *ctx, const rows *r, const double bd[2], double R, double *tol,
-                    srs_lad2_result *res)
+static int fit_rows(srs_ctx *ctx, srs_store_pool *pool, const rows *r, const double bd[2],
+                    double R, double *tol, srs_lad2_result *res)
 {
-    *tol = flat_tol(r, bd, R);
-    int rc = srs_lad2_fit_tol(ctx, r->x1, r->x2, r->y, r->n, bd, *tol, res);
+    *tol = flat_tol(ctx, r, bd, R);
+    int rc = srs_lad2_fit_pool(ctx, pool, r->x1, r->x2, r->y, r->n, bd, *tol, res);
     if (rc) srs_fail_keep(ctx, rc, "optimize: LAD fit failed");
     return rc;
 }
@@ -377,7 +390,7 @@ static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, 
     uint64_t odd = srs_level_new_count(m, j);
     memset(rep, 0, sizeof *rep);
     rep->odd = odd;
-    srs_optimize_bbox(m, j, b->coarse, b->coef, rep->bbox_lo, rep->bbox_hi);
+    srs_optimize_bbox(ctx, m, j, b->coarse, b->coef, rep->bbox_lo, rep->bbox_hi);
     double R = 0;
     for (int c = 0; c < 3; c++) {
         if (fabs(rep->bbox_lo[c]) > R) R = fabs(rep->bbox_lo[c]);
@@ -392,7 +405,7 @@ static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, 
     rows_arg ra = {m, j, 0, b->coarse, b->coef, NULL, NULL, &r};
     rc = rows_build(ctx, &ra, (size_t)odd);
     double bd[2] = {cl.b, cl.c};
-    if (!rc) rc = fit_rows(ctx, &r, bd, R, &rep->tol_n, &rep->fit_n);
+    if (!rc) rc = fit_rows(ctx, pool, &r, bd, R, &rep->tol_n, &rep->fit_n);
     rep->optimizable = r.n;
     srs_bfly_weights an = rep->fit_n.flat ? cl : weights_bc(rep->fit_n.beta[0], rep->fit_n.beta[1]);
     if (o->fix_alpha_n) an = o->alpha_n;
@@ -405,12 +418,12 @@ static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, 
     srs_gamma_info *g = &rep->gamma;
     uint64_t nc = srs_level_vertex_count(m, j - 1);
     if (!rc) {
-        gamma_numerator(m, j, b->coarse, b->coef, g->N);
-        memset(b->pt, 0, nc * 3 * sizeof(double));
+        gamma_numerator(ctx, m, j, b->coarse, b->coef, g->N);
+        srs_rss_memset(ctx, b->pt, 0, nc * 3 * sizeof(double));
         rc = srs_lift_update(ctx, m, j, 1.0, 0, b->fine, b->pt);
     }
     if (!rc) {
-        gamma_detail(m, j, b->pt, g->D, &g->sum_u2);
+        gamma_detail(ctx, m, j, b->pt, g->D, &g->sum_u2);
         g->v_coarse = (double)nc;
         g->h = bbox_diag(rep->bbox_lo, rep->bbox_hi);
         srs_optimize_gamma(g);
@@ -425,7 +438,7 @@ static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, 
         rc = rows_build(ctx, &rt, (size_t)(2 * odd));
     }
     double bt[2] = {cl.b - an.b, cl.c - an.c};
-    if (!rc) rc = fit_rows(ctx, &r, bt, R, &rep->tol_t, &rep->fit_t);
+    if (!rc) rc = fit_rows(ctx, pool, &r, bt, R, &rep->tol_t, &rep->fit_t);
     if (!rc && !rep->fit_t.flat)
         at_ = weights_bc(an.b + rep->fit_t.beta[0], an.c + rep->fit_t.beta[1]);
     if (o->fix_alpha_t) at_ = o->alpha_t;

@@ -107,7 +107,7 @@ int srs_optimize_forward_level(void *opaque, srs_ctx *ctx, srs_store_pool *pool,
                                srs_lift_params *p, srs_lift_stats *st);
 
 /* Bounding box of M^j given as evens (flat level j-1) and odds (file order). */
-void srs_optimize_bbox(const srs_basemesh *m, unsigned j, const double *coarse,
+void srs_optimize_bbox(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double *coarse,
                        const double *coef, double lo[3], double hi[3]);
 
 /* The stencil of odd point gp of level j as the fits use it: 1 and the

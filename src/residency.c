@@ -1,4 +1,5 @@
-/* residency.c -- a thread that drops file-backed pages when the RSS is high. */
+/* residency.c -- drops file-backed pages when the RSS is high: checks paced by
+ * the passes' own reports, and a sampling thread as a safety net. */
 #include "residency.h"
 
 #include <fcntl.h>
@@ -24,6 +25,9 @@ struct srs_rss_guard {
     pthread_cond_t cv;
     int running, stop, statm;
     uint64_t limit, trims;
+    uint64_t quantum;
+    uint64_t reported; /* bytes reported by srs_rss_tick, atomic */
+    uint64_t checks;   /* atomic */
     region *regs;
     size_t nregs, cap;
 };
@@ -56,7 +60,7 @@ static void drop_all(srs_rss_guard *g)
         uintptr_t hi = (uintptr_t)g->regs[i].addr + g->regs[i].len;
         madvise((void *)lo, hi - lo, MADV_DONTNEED);
     }
-    g->trims++;
+    __atomic_fetch_add(&g->trims, 1, __ATOMIC_RELAXED);
 }
 
 static void *guard_main(void *arg)
@@ -78,13 +82,15 @@ static void *guard_main(void *arg)
     return NULL;
 }
 
-int srs_rss_guard_start(srs_ctx *ctx, uint64_t limit, srs_rss_guard **out)
+int srs_rss_guard_start_q(srs_ctx *ctx, uint64_t limit, uint64_t quantum, srs_rss_guard **out)
 {
     *out = NULL;
     srs_rss_guard *g = srs_calloc(ctx, 1, sizeof *g);
     if (!g) return SRS_E_NOMEM;
     g->ctx = ctx;
     g->limit = limit;
+    if (!quantum) quantum = limit / 32;
+    g->quantum = quantum < ((uint64_t)1 << 20) ? (uint64_t)1 << 20 : quantum;
     pthread_mutex_init(&g->mu, NULL);
     pthread_cond_init(&g->cv, NULL);
     g->statm = open("/proc/self/statm", O_RDONLY | O_CLOEXEC);
@@ -92,6 +98,11 @@ int srs_rss_guard_start(srs_ctx *ctx, uint64_t limit, srs_rss_guard **out)
     if (g->statm >= 0 && pthread_create(&g->thread, NULL, guard_main, g) == 0) g->running = 1;
     *out = g;
     return SRS_OK;
+}
+
+int srs_rss_guard_start(srs_ctx *ctx, uint64_t limit, srs_rss_guard **out)
+{
+    return srs_rss_guard_start_q(ctx, limit, 0, out);
 }
 
 void srs_rss_guard_stop(srs_rss_guard *g)
@@ -145,5 +156,59 @@ void srs_rss_guard_remove(srs_rss_guard *g, const void *addr)
 
 uint64_t srs_rss_guard_trims(const srs_rss_guard *g)
 {
-    return g ? g->trims : 0;
+    return g ? __atomic_load_n(&g->trims, __ATOMIC_RELAXED) : 0;
+}
+
+uint64_t srs_rss_guard_checks(const srs_rss_guard *g)
+{
+    return g ? __atomic_load_n(&g->checks, __ATOMIC_RELAXED) : 0;
+}
+
+void srs_rss_tick(srs_rss_guard *g, uint64_t bytes)
+{
+    if (!g || g->statm < 0) return;
+    uint64_t before = __atomic_fetch_add(&g->reported, bytes, __ATOMIC_RELAXED);
+    if ((before + bytes) / g->quantum == before / g->quantum) return;
+    __atomic_fetch_add(&g->checks, 1, __ATOMIC_RELAXED);
+    if (read_resident(g->statm) <= g->limit) return;
+    /* sampled again under the lock: a concurrent drop may have done the job */
+    pthread_mutex_lock(&g->mu);
+    if (g->nregs && read_resident(g->statm) > g->limit) drop_all(g);
+    pthread_mutex_unlock(&g->mu);
+}
+
+srs_rss_guard *srs_rss_attach(srs_ctx *ctx, srs_rss_guard *g)
+{
+    srs_rss_guard *prev = ctx->rss;
+    ctx->rss = g;
+    return prev;
+}
+
+void srs_rss_done(const srs_ctx *ctx, const void *addr, size_t len)
+{
+    srs_rss_guard *g = ctx->rss;
+    if (!g || !addr || !len) return;
+    uintptr_t a = (uintptr_t)addr, page = (uintptr_t)sysconf(_SC_PAGESIZE);
+    pthread_mutex_lock(&g->mu);
+    for (size_t i = 0; i < g->nregs; i++) {
+        uintptr_t lo = (uintptr_t)g->regs[i].addr, hi = lo + g->regs[i].len;
+        if (a < lo || a >= hi) continue;
+        /* whole pages only: the partial ones at both ends may still be in use */
+        uintptr_t b = a + len < hi ? a + len : hi;
+        uintptr_t plo = (a + page - 1) & ~(page - 1), phi = b & ~(page - 1);
+        if (b == hi) phi = (hi + page - 1) & ~(page - 1);
+        if (phi > plo) madvise((void *)plo, phi - plo, MADV_DONTNEED);
+        break;
+    }
+    pthread_mutex_unlock(&g->mu);
+}
+
+void srs_rss_memset(const srs_ctx *ctx, void *p, int c, size_t bytes)
+{
+    const size_t step = (size_t)1 << 20;
+    for (size_t off = 0; off < bytes; off += step) {
+        size_t k = bytes - off < step ? bytes - off : step;
+        memset((char *)p + off, c, k);
+        srs_rss_touch(ctx, k);
+    }
 }

@@ -23,9 +23,12 @@
 
 typedef struct srs_rss_guard srs_rss_guard;
 
-/* Starts a guard for `limit` resident bytes. Where /proc/self/statm cannot be
- * read the guard is inert (no thread) but valid. NULL-safe to free. */
+/* Starts a guard for `limit` resident bytes, checked every `quantum` reported
+ * bytes (0: limit / 32, at least 1 MiB). Where /proc/self/statm cannot be
+ * read the guard is inert (no thread, no checks) but valid. NULL-safe to
+ * free. */
 int srs_rss_guard_start(srs_ctx *ctx, uint64_t limit, srs_rss_guard **out);
+int srs_rss_guard_start_q(srs_ctx *ctx, uint64_t limit, uint64_t quantum, srs_rss_guard **out);
 /* Stops the thread and frees the guard; registered regions are forgotten. */
 void srs_rss_guard_stop(srs_rss_guard *g);
 
@@ -37,6 +40,45 @@ void srs_rss_guard_remove(srs_rss_guard *g, const void *addr);
 
 /* Number of times the guard dropped its regions (for reports and tests). */
 uint64_t srs_rss_guard_trims(const srs_rss_guard *g);
+/* Number of resident-set samples taken by srs_rss_tick (not by the thread). */
+uint64_t srs_rss_guard_checks(const srs_rss_guard *g);
+
+/*
+ * Reports that the calling thread touched about `bytes` of memory that may
+ * be mapped (spilled stores, the input file). Thread-safe; NULL guard or an
+ * inert one: no-op. Cheap enough to call once per row of a pass, not once
+ * per record.
+ */
+void srs_rss_tick(srs_rss_guard *g, uint64_t bytes);
+
+/* Same through the guard of the operation running on ctx (ctx->rss), so
+ * passes need no extra argument; worker threads' context copies share it. */
+static inline void srs_rss_touch(const srs_ctx *ctx, uint64_t bytes)
+{
+    if (ctx && ctx->rss) srs_rss_tick(ctx->rss, bytes);
+}
+
+/* The calling pass is done with [addr, addr + len) for a while: if the range
+ * lies in a region registered with ctx's guard, its whole pages leave the
+ * resident set now (contents kept). Anything else (heap, RAM stores, no
+ * guard) is left alone, so callers need not know where an array lives. */
+void srs_rss_done(const srs_ctx *ctx, const void *addr, size_t len);
+
+/* Records between two reports in per-record loops (srs_rss_touch). */
+#define SRS_RSS_STRIDE 4096
+/* What one scattered read of a mapped page may bring into the resident set:
+ * the kernel maps the cached pages around a read fault too (fault-around,
+ * 64 KiB by default). Sparse readers report this much per access. */
+#define SRS_RSS_PROBE ((uint64_t)64 << 10)
+
+/* memset in steps of 1 MiB, each reported: a big fill of a spilled array
+ * faults pages in faster than anything else. */
+void srs_rss_memset(const srs_ctx *ctx, void *p, int c, size_t bytes);
+
+/* Makes g the guard of operations on ctx; returns the previous one, which the
+ * caller restores when its operation ends (so nested runs keep the outer
+ * guard's meaning). */
+srs_rss_guard *srs_rss_attach(srs_ctx *ctx, srs_rss_guard *g);
 
 /* The process's resident set in bytes, or 0 if unknown. */
 uint64_t srs_resident_bytes(void);

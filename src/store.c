@@ -1,6 +1,8 @@
 /* store.c -- working arrays in RAM within a budget, else in unlinked mmapped files. */
 #include "store.h"
 
+#include "residency.h"
+
 #include <errno.h>
 #include <fcntl.h>
 #include <stdlib.h>
@@ -99,6 +101,23 @@ int srs_store_alloc_xyz(srs_ctx *ctx, srs_store_pool *pool, uint64_t count, srs_
                         (unsigned long long)count);
     }
     return srs_store_alloc(ctx, pool, bytes, out);
+}
+
+int srs_store_resize(srs_ctx *ctx, srs_store *s, size_t bytes)
+{
+    srs_store t;
+    int rc = srs_store_alloc(ctx, s->pool, bytes, &t);
+    if (rc) return rc;
+    size_t keep = s->bytes < bytes ? s->bytes : bytes, step = (size_t)1 << 20;
+    /* either side may be a spilled store: copied in reported steps */
+    for (size_t off = 0; s->data && t.data && off < keep; off += step) {
+        size_t k = keep - off < step ? keep - off : step;
+        memcpy((char *)t.data + off, (char *)s->data + off, k);
+        srs_rss_touch(ctx, 2 * k);
+    }
+    srs_store_free(ctx, s);
+    *s = t;
+    return SRS_OK;
 }
 
 void srs_store_free(srs_ctx *ctx, srs_store *s)

@@ -18,7 +18,7 @@
 #include "core.h"
 #include "residency.h"
 
-typedef struct {
+typedef struct srs_store_pool {
     uint64_t budget;      /* bytes that RAM stores may use together */
     uint64_t ram_bytes;   /* RAM stores currently allocated */
     uint64_t file_bytes;  /* file stores currently allocated */
@@ -50,6 +50,11 @@ int srs_store_alloc(srs_ctx *ctx, srs_store_pool *pool, size_t bytes, srs_store 
 /* Allocates a store of count*3 doubles (a flat level array, or records);
  * overflow is SRS_E_NOMEM. */
 int srs_store_alloc_xyz(srs_ctx *ctx, srs_store_pool *pool, uint64_t count, srs_store *out);
+
+/* Resizes s to `bytes` (contents kept up to the smaller size): a new store
+ * from s's pool, RAM or file as the pool decides, then a copy. On failure s
+ * is unchanged. */
+int srs_store_resize(srs_ctx *ctx, srs_store *s, size_t bytes);
 
 /* Frees the store (and removes its file); a freed or empty store is a no-op. */
 void srs_store_free(srs_ctx *ctx, srs_store *s);

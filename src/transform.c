@@ -13,6 +13,35 @@
 #include <string.h>
 
 #define CHUNK 4096 /* records per read/write call */
+#define BIG_CHUNK ((uint64_t)1 << 16) /* records per call in bulk copies: 1.5 MiB */
+
+/* Reads records [lo, hi) of level l into out + 3 lo in bulk calls, each
+ * reported to the resident-set guard (the source may be mapped, the
+ * destination spilled). */
+static int read_span(srs_ctx *ctx, srs_cursor *cur, unsigned l, uint64_t lo, uint64_t hi,
+                     double *out)
+{
+    int rc = SRS_OK;
+    for (uint64_t k = lo; k < hi && !rc; k += BIG_CHUNK) {
+        uint64_t cnt = hi - k < BIG_CHUNK ? hi - k : BIG_CHUNK;
+        rc = srs_cursor_read(cur, l, k, cnt, out + 3 * k);
+        srs_rss_touch(ctx, cnt * 36);
+    }
+    return rc;
+}
+
+/* srs_writer_put of nrec records in bulk calls, each reported. */
+static int put_span(srs_ctx *ctx, srs_writer *w, const double *xyz, uint64_t nrec)
+{
+    int rc = SRS_OK;
+    for (uint64_t k = 0; k < nrec && !rc; k += BIG_CHUNK) {
+        uint64_t cnt = nrec - k < BIG_CHUNK ? nrec - k : BIG_CHUNK;
+        rc = srs_writer_put(w, xyz + 3 * k, cnt);
+        srs_rss_touch(ctx, cnt * 24);
+        srs_rss_done(ctx, xyz + 3 * k, cnt * 24); /* written out: not read again */
+    }
+    return rc;
+}
 
 srs_transform_opts srs_transform_defaults(void)
 {
@@ -23,6 +52,19 @@ srs_transform_opts srs_transform_defaults(void)
 }
 
 /* ---- file order <-> flat level-N ids ------------------------------------ */
+
+/* What a chunk of scattered accesses at flat ids ids[0..k) may bring into
+ * the resident set: the span they cover, at most a fault-around per access. */
+static uint64_t span_bytes(const uint64_t *ids, size_t k)
+{
+    uint64_t lo = UINT64_MAX, hi = 0;
+    for (size_t i = 0; i < k; i++) {
+        lo = ids[i] < lo ? ids[i] : lo;
+        hi = ids[i] > hi ? ids[i] : hi;
+    }
+    uint64_t span = k ? (hi - lo + 1) * 24 : 0, most = (uint64_t)k * SRS_RSS_PROBE;
+    return span < most ? span : most;
+}
 
 /* Level-N flat ids of the records [k, k + cnt) of face f's level-l section
  * as enumerated by `it` (which advances). Returns cnt, or less at the end. */
@@ -83,12 +125,13 @@ static int load_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
                     break;
                 }
                 for (size_t i = 0; i < k; i++) memcpy(a->X + 3 * ids[i], rec + 3 * i, 24);
+                srs_rss_touch(ctx, k * 12 + span_bytes(ids, k));
                 pos += k;
                 left -= k;
             }
         }
     uint64_t lo = srs_patch_level_start(m, a->N, f0), hi = srs_patch_level_start(m, a->N, f1);
-    if (!rc && hi > lo) rc = srs_cursor_read(cur, a->N, lo, hi - lo, a->top + 3 * lo);
+    if (!rc && hi > lo) rc = read_span(ctx, cur, a->N, lo, hi, a->top);
     if (!rc) rc = check_finite(ctx, a->top + 3 * lo, hi - lo, a->N, lo);
     srs_cursor_free(cur);
     srs_free(ctx, rec);
@@ -125,6 +168,7 @@ static int write_geometry(srs_ctx *ctx, srs_writer *w, const srs_basemesh *m, un
             srs_porder_init(&it, m, l, f);
             while (!rc && (k = next_ids(m, l, N, &it, gp, ids, CHUNK)) > 0) {
                 for (size_t i = 0; i < k; i++) memcpy(rec + 3 * i, X + 3 * ids[i], 24);
+                srs_rss_touch(ctx, span_bytes(ids, k));
                 rc = srs_writer_put(w, rec, k);
             }
         }
@@ -164,13 +208,16 @@ typedef struct {
     srs_store A, C, PT;
     srs_store coef[SRS_CONTAINER_MAX_LEVELS + 1];
     const void *in_map; /* the input's mapping, registered with the guard */
+    srs_rss_guard *outer; /* ctx's guard before this run */
 } work;
 
-/* The memory budget covers everything resident: half of it goes to working
- * arrays in RAM; the guard drops mapped pages (spilled arrays, the input
- * file) once the resident set passes 3/4 of the budget. The last quarter is
- * the overshoot: pages that a fast sequential pass (a copy into the writer)
- * touches between two samples of the guard. */
+/* The memory budget covers everything resident (docs/PERF.md, "Memory
+ * model"): half of it is the pool for anonymous memory, the working arrays
+ * in RAM and the LAD fits' scratch alike; the guard drops mapped pages
+ * (spilled arrays, the input file) once the resident set passes 3/4 of the
+ * budget, checked every budget/32 bytes that the passes report. The last
+ * quarter covers what the threads touch between two checks, and the heap
+ * outside the pool (base mesh, per-task buffers). */
 static void work_init(srs_ctx *ctx, work *wk, const srs_transform_opts *o, const srs_file *in)
 {
     uint64_t budget = ctx->limits.mem_budget;
@@ -178,12 +225,13 @@ static void work_init(srs_ctx *ctx, work *wk, const srs_transform_opts *o, const
     srs_store_pool_init(&wk->pool, budget / 2);
     wk->pool.force_file = o->force_spill;
     /* Best effort: without a guard (out of memory) the run is merely unguarded. */
-    if (srs_rss_guard_start(ctx, budget / 4 * 3, &wk->pool.guard) == SRS_OK) {
+    if (srs_rss_guard_start_q(ctx, budget / 4 * 3, budget / 32, &wk->pool.guard) == SRS_OK) {
         size_t len;
         srs_file_mapping(in, &wk->in_map, &len);
         if (srs_rss_guard_add(wk->pool.guard, wk->in_map, len)) wk->in_map = NULL;
     }
     srs_clear_error(ctx);
+    wk->outer = srs_rss_attach(ctx, wk->pool.guard);
     srs_store *all[] = {&wk->A, &wk->C, &wk->PT};
     for (size_t i = 0; i < sizeof all / sizeof all[0]; i++) srs_store_alloc(ctx, &wk->pool, 0, all[i]);
     for (unsigned l = 0; l <= SRS_CONTAINER_MAX_LEVELS; l++)
@@ -197,6 +245,7 @@ static void work_free(srs_ctx *ctx, work *wk)
     srs_store_free(ctx, &wk->C);
     srs_store_free(ctx, &wk->PT);
     for (unsigned l = 0; l <= SRS_CONTAINER_MAX_LEVELS; l++) srs_store_free(ctx, &wk->coef[l]);
+    srs_rss_attach(ctx, wk->outer);
     srs_rss_guard_stop(wk->pool.guard);
     wk->pool.guard = NULL;
 }
@@ -300,7 +349,7 @@ int srs_transform_forward(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
             srs_lift_params_pack(&par[j], pk);
             rc = srs_writer_level_params(w, j, pk, SRS_LIFT_NPARAMS);
             if (!rc) rc = srs_writer_level_begin(w, j);
-            if (!rc) rc = srs_writer_put(w, wk.coef[j].data, srs_level_new_count(m, j));
+            if (!rc) rc = put_span(ctx, w, wk.coef[j].data, srs_level_new_count(m, j));
             if (!rc) rc = srs_writer_level_end(w);
             srs_store_free(ctx, &wk.coef[j]);
         }
@@ -329,10 +378,20 @@ static int coef_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     if (hi == lo) return SRS_OK;
     srs_cursor *cur;
     int rc = srs_cursor_open(ctx, a->in, &cur);
-    if (!rc) rc = srs_cursor_read(cur, a->j, lo, hi - lo, a->coef + 3 * lo);
+    if (!rc) rc = read_span(ctx, cur, a->j, lo, hi, a->coef);
     if (!rc) rc = check_finite(ctx, a->coef + 3 * lo, hi - lo, a->j, lo);
     srs_cursor_free(cur);
     return rc;
+}
+
+/* memcpy of n records in bulk steps, each reported. */
+static void copy_span(srs_ctx *ctx, double *dst, const double *src, uint64_t n)
+{
+    for (uint64_t k = 0; k < n; k += BIG_CHUNK) {
+        uint64_t cnt = n - k < BIG_CHUNK ? n - k : BIG_CHUNK;
+        memcpy(dst + 3 * k, src + 3 * k, cnt * 24);
+        srs_rss_touch(ctx, cnt * 48);
+    }
 }
 
 static int read_params(srs_ctx *ctx, srs_file *in, unsigned N, srs_lift_params *par, int *corr)
@@ -378,7 +437,7 @@ static int inverse_core(srs_ctx *ctx, srs_file *in, work *wk, srs_level_visit fn
         b.coef = wk->coef[0].data;
         coef_arg ca = {in, m, j, b.coef};
         rc = srs_parallel_faces(ctx, m->nf, coef_task, &ca);
-        if (!rc && fn) memcpy(wk->coef[1].data, b.coef, srs_level_new_count(m, j) * 24);
+        if (!rc && fn) copy_span(ctx, wk->coef[1].data, b.coef, srs_level_new_count(m, j));
         if (!rc) rc = srs_lift_inverse(ctx, m, j, &par[j], &b, rep ? &rep->level[j] : NULL);
         if (!rc && fn) rc = fn(opaque, m, j, wk->coef[1].data, b.coef, b.fine);
         *mn = b.fine;

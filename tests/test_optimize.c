@@ -114,7 +114,9 @@ static void bump(lvl *L, double x0, double delta)
 static double bbox_diag_of(const lvl *L)
 {
     double lo[3], hi[3];
-    srs_optimize_bbox(L->m, L->j, L->coarse, L->coef, lo, hi);
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_optimize_bbox(ctx, L->m, L->j, L->coarse, L->coef, lo, hi);
+    srs_ctx_free(ctx);
     return sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
                 (hi[2] - lo[2]) * (hi[2] - lo[2]));
 }
