@@ -106,6 +106,12 @@ static inline void lad_block_done(const lad *L, size_t k1)
     if (k1 % LAD_DROP == 0) lad_behind(L, k1 - LAD_DROP, k1);
 }
 
+/* One read of x1[k] and x2[k] at a scattered row k (residency.h). */
+static inline void lad_probe(const lad *L)
+{
+    srs_rss_touch(L->ctx, 2 * SRS_RSS_PROBE);
+}
+
 /* Grows store s, holding *p of *cap items of `size` bytes, to cap items. */
 static int lad_grow(lad *L, srs_store *s, void **p, size_t *cap_now, size_t cap, size_t size)
 {
@@ -596,6 +602,7 @@ static int lad_sweep(lad *L, const double b[2], const size_t basis[2], const dou
     if (m > LAD_STACK_RAYS && !(ray = srs_calloc(L->ctx, m, sizeof *ray))) return SRS_E_NOMEM;
     for (size_t i = 0; i < L->z_len; i++) {
         size_t k = L->z[i];
+        lad_probe(L);
         double a = atan2(L->x1[k], -L->x2[k]);
         ray[2 * i] = (lad_ray){a, k, 1};
         ray[2 * i + 1] = (lad_ray){a <= 0 ? a + LAD_PI : a - LAD_PI, k, -1};
@@ -606,6 +613,7 @@ static int lad_sweep(lad *L, const double b[2], const size_t basis[2], const dou
     double V[2] = {0, 0};
     for (size_t i = 0; i < L->z_len; i++) {
         size_t k = L->z[i];
+        lad_probe(L);
         double s = L->x1[k] * dm[0] + L->x2[k] * dm[1];
         if (s > 0) { V[0] += L->x1[k]; V[1] += L->x2[k]; }
         else if (s < 0) { V[0] -= L->x1[k]; V[1] -= L->x2[k]; }
@@ -614,6 +622,7 @@ static int lad_sweep(lad *L, const double b[2], const size_t basis[2], const dou
         lad_edge_offer(best, (V[0] - S[0]) * dm[0] + (V[1] - S[1]) * dm[1], SIZE_MAX, 1);
     for (size_t j = 0; j < m; j++) {
         size_t k = ray[j].k;
+        lad_probe(L);
         double xa = L->x1[k], xb = L->x2[k], nx = hypot(xa, xb);
         double e[2] = {-ray[j].sg * xb / nx, ray[j].sg * xa / nx};
         lad_edge_offer(best, (V[0] - S[0]) * e[0] + (V[1] - S[1]) * e[1], k, ray[j].sg);

@@ -66,10 +66,12 @@ void srs_rss_done(const srs_ctx *ctx, const void *addr, size_t len);
 
 /* Records between two reports in per-record loops (srs_rss_touch). */
 #define SRS_RSS_STRIDE 4096
-/* What one scattered read of a mapped page may bring into the resident set:
- * the kernel maps the cached pages around a read fault too (fault-around,
- * 64 KiB by default). Sparse readers report this much per access. */
-#define SRS_RSS_PROBE ((uint64_t)64 << 10)
+/* What one scattered access to mapped memory may bring into the resident
+ * set: the kernel maps the whole page-cache folio around a fault, and on
+ * file systems with large folios (ext4, xfs) that is up to 2 MiB. Sparse
+ * readers (stencils across base edges, rows listed by index) report this
+ * much per access. */
+#define SRS_RSS_PROBE ((uint64_t)2 << 20)
 
 /* memset in steps of 1 MiB, each reported: a big fill of a spilled array
  * faults pages in faster than anything else. */

@@ -66,6 +66,23 @@ static uint64_t span_bytes(const uint64_t *ids, size_t k)
     return span < most ? span : most;
 }
 
+#define SPARSE_STEP 64 /* records between reports when copying at scattered ids */
+
+/* rec[i] = X[ids[i]] (gather, to_x 0) or X[ids[i]] = rec[i] (scatter, to_x
+ * 1) for i < k, reported step by step: on coarse levels consecutive records
+ * are pages apart, so a chunk of them may touch far more than its size. */
+static void copy_ids(const srs_ctx *ctx, double *X, double *rec, const uint64_t *ids, size_t k,
+                     int to_x)
+{
+    for (size_t i0 = 0; i0 < k; i0 += SPARSE_STEP) {
+        size_t i1 = k - i0 < SPARSE_STEP ? k : i0 + SPARSE_STEP;
+        srs_rss_touch(ctx, span_bytes(ids + i0, i1 - i0) + (i1 - i0) * 24);
+        for (size_t i = i0; i < i1; i++)
+            if (to_x) memcpy(X + 3 * ids[i], rec + 3 * i, 24);
+            else memcpy(rec + 3 * i, X + 3 * ids[i], 24);
+    }
+}
+
 /* Level-N flat ids of the records [k, k + cnt) of face f's level-l section
  * as enumerated by `it` (which advances). Returns cnt, or less at the end. */
 static size_t next_ids(const srs_basemesh *m, unsigned l, unsigned N, srs_porder *it, srs_gp *gp,
@@ -124,8 +141,7 @@ static int load_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
                     rc = srs_fail(ctx, SRS_E_GENERIC, "file order enumeration mismatch");
                     break;
                 }
-                for (size_t i = 0; i < k; i++) memcpy(a->X + 3 * ids[i], rec + 3 * i, 24);
-                srs_rss_touch(ctx, k * 12 + span_bytes(ids, k));
+                copy_ids(ctx, a->X, rec, ids, k, 1);
                 pos += k;
                 left -= k;
             }
@@ -167,8 +183,7 @@ static int write_geometry(srs_ctx *ctx, srs_writer *w, const srs_basemesh *m, un
             size_t k;
             srs_porder_init(&it, m, l, f);
             while (!rc && (k = next_ids(m, l, N, &it, gp, ids, CHUNK)) > 0) {
-                for (size_t i = 0; i < k; i++) memcpy(rec + 3 * i, X + 3 * ids[i], 24);
-                srs_rss_touch(ctx, span_bytes(ids, k));
+                copy_ids(ctx, (double *)X, rec, ids, k, 0);
                 rc = srs_writer_put(w, rec, k);
             }
         }
