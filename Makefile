@@ -35,7 +35,8 @@ SONAME := libsrstream.so.$(VERSION_MAJOR)
 DEPS_BUILD := /usr/include/zstd.h:libzstd-dev /usr/include/xxhash.h:libxxhash-dev \
               /usr/bin/pkg-config:pkg-config
 DEPS_TEST  := /usr/include/OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh:libopenmesh-dev \
-              /usr/include/glpk.h:libglpk-dev /usr/bin/g++:g++ /usr/lib/python3.11/json/__init__.py:python3 /usr/lib/x86_64-linux-gnu/libtsan.so.2:libtsan2 /usr/lib/x86_64-linux-gnu/libasan.so.8:libasan8
+              /usr/include/glpk.h:libglpk-dev /usr/bin/g++:g++ /usr/lib/python3.11/json/__init__.py:python3 /usr/lib/x86_64-linux-gnu/libtsan.so.2:libtsan2 /usr/lib/x86_64-linux-gnu/libasan.so.8:libasan8 \
+              /usr/bin/time:time
 
 .PHONY: all lib cli deps deps-test test check test-fast test-san bench bench-rd install uninstall clean demo tests oracles
 all: deps lib cli

@@ -1,5 +1,6 @@
 # bench_transform.sh -- forward/inverse throughput (1 and 2 threads) and peak
-# RSS at ~1.5 M triangles and at 134 M triangles within --mem 256M (issue 3).
+# RSS at ~1.5 M triangles, and at 134 M and 210 M triangles within --mem 256M
+# (issues 3, 4, 6), with the temporary files left afterwards (must be 0).
 . bench/common.sh
 echo "== transform: forward / inverse"
 machine
@@ -34,3 +35,15 @@ measure "inverse 134M" "$SRS" -f inverse --mem 256M "$W/big.srw" -o "$W/big2.srm
 rm -f "$W/big.srw" "$W/big2.srm"
 left=$(ls "${TMPDIR:-/tmp}" | grep -c '^srstream-' || true)
 echo "  temporary files left in ${TMPDIR:-/tmp} after forward+inverse: $left"
+# 210 M triangles (bipyramid:25, 50 faces * 4^11), forward then inverse, with
+# a private TMPDIR so that any temporary file left behind is counted
+mkdir -p "$W/tmp" "$W/out"
+"$SRS" -f gen --base bipyramid:25 --levels 11 --f32 -o "$W/out/b.srm" 2>/dev/null || { echo "  gen 210M failed"; exit 0; }
+V=104857602
+TMPDIR="$W/tmp" measure "forward 210M" "$SRS" -f forward --mem 256M "$W/out/b.srm" -o "$W/out/b.srw" &&
+    echo "  forward 210 M triangles --mem 256M: $SECS s ($(rate $V "$SECS") M vertices/s), peak RSS $RSS_MB MiB"
+rm -f "$W/out/b.srm"
+TMPDIR="$W/tmp" measure "inverse 210M" "$SRS" -f inverse --mem 256M "$W/out/b.srw" -o "$W/out/b2.srm" &&
+    echo "  inverse 210 M triangles --mem 256M: $SECS s ($(rate $V "$SECS") M vertices/s), peak RSS $RSS_MB MiB"
+rm -f "$W/out/b.srw" "$W/out/b2.srm"
+echo "  temporary files left after forward+inverse 210M: $(ls -A "$W/tmp" | wc -l) in \$TMPDIR, $(ls -A "$W/out" | wc -l) in the output directory"

@@ -1,4 +1,5 @@
-/* test_residency.c -- the guard drops file-backed pages and keeps their data. */
+/* test_residency.c -- the guard drops file-backed pages and keeps their data;
+ * the checks paced by the passes' reports bound the resident set. */
 #include "residency.h"
 #include "store.h"
 #include "testutil.h"
@@ -63,9 +64,83 @@ static void test_guard_ignores_anonymous_memory(void)
     srs_ctx_free(ctx);
 }
 
+/* The checks run in the writer itself: with a report per MiB written, the
+ * resident set never passes the limit by more than a couple of quanta, read
+ * right after each step (no sleep, whatever the sampling thread does). */
+static void test_tick_bounds_rss_without_waiting(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    uint64_t before = srs_resident_bytes();
+    if (!before) { srs_ctx_free(ctx); SKIP("/proc/self/statm not readable"); }
+    srs_store_pool pool;
+    srs_store_pool_init(&pool, 0);
+    uint64_t limit = before + ((uint64_t)16 << 20), quantum = (uint64_t)1 << 20;
+    CHECK(srs_rss_guard_start_q(ctx, limit, quantum, &pool.guard) == SRS_OK);
+    srs_rss_guard *outer = srs_rss_attach(ctx, pool.guard);
+    srs_store s;
+    size_t n = (size_t)96 << 20, step = (size_t)1 << 20;
+    CHECK(srs_store_alloc(ctx, &pool, n, &s) == SRS_OK && srs_store_is_file(&s));
+    uint64_t worst = 0;
+    if (s.data) {
+        unsigned char *p = s.data;
+        for (size_t off = 0; off < n; off += step) {
+            memset(p + off, (int)(off >> 20) & 0xff, step);
+            srs_rss_touch(ctx, step);
+            uint64_t r = srs_resident_bytes();
+            if (r > worst) worst = r;
+        }
+        CHECK_MSG(worst <= limit + 3 * quantum, "resident %llu KiB, limit %llu KiB",
+                  (unsigned long long)(worst >> 10), (unsigned long long)(limit >> 10));
+        CHECK(srs_rss_guard_checks(pool.guard) >= 90);
+        size_t bad = 0;
+        for (size_t off = 0; off < n; off += 4096) bad += p[off] != ((off >> 20) & 0xff);
+        CHECK(bad == 0);
+    }
+    srs_store_free(ctx, &s);
+    CHECK(srs_rss_attach(ctx, outer) == pool.guard);
+    srs_rss_guard_stop(pool.guard);
+    srs_ctx_free(ctx);
+}
+
+/* srs_rss_done drops the pages of a registered range at once and keeps the
+ * data; on memory the guard does not know (the heap) it does nothing. */
+static void test_done_drops_registered_ranges_only(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    if (!srs_resident_bytes()) { srs_ctx_free(ctx); SKIP("/proc/self/statm not readable"); }
+    srs_store_pool pool;
+    srs_store_pool_init(&pool, 0);
+    CHECK(srs_rss_guard_start(ctx, UINT64_MAX, &pool.guard) == SRS_OK);
+    srs_rss_guard *outer = srs_rss_attach(ctx, pool.guard);
+    srs_store s;
+    size_t n = (size_t)32 << 20;
+    CHECK(srs_store_alloc(ctx, &pool, n, &s) == SRS_OK);
+    unsigned char *heap = malloc(n);
+    if (s.data && heap) {
+        memset(s.data, 5, n);
+        memset(heap, 6, n);
+        uint64_t full = srs_resident_bytes();
+        srs_rss_done(ctx, s.data, n);
+        uint64_t dropped = srs_resident_bytes();
+        CHECK_MSG(dropped + ((uint64_t)24 << 20) < full, "resident %llu -> %llu KiB",
+                  (unsigned long long)(full >> 10), (unsigned long long)(dropped >> 10));
+        srs_rss_done(ctx, heap, n);
+        size_t bad = 0;
+        for (size_t i = 0; i < n; i += 512) bad += ((unsigned char *)s.data)[i] != 5 || heap[i] != 6;
+        CHECK(bad == 0);
+    }
+    free(heap);
+    srs_store_free(ctx, &s);
+    srs_rss_attach(ctx, outer);
+    srs_rss_guard_stop(pool.guard);
+    srs_ctx_free(ctx);
+}
+
 int main(void)
 {
     RUN(test_guard_bounds_rss_and_keeps_data);
     RUN(test_guard_ignores_anonymous_memory);
+    RUN(test_tick_bounds_rss_without_waiting);
+    RUN(test_done_drops_registered_ranges_only);
     return test_summary();
 }
