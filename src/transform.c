@@ -13,11 +13,12 @@
 #include <string.h>
 
 #define CHUNK 4096 /* records per read/write call */
-#define BIG_CHUNK ((uint64_t)1 << 16) /* records per call in bulk copies: 1.5 MiB */
+#define BIG_CHUNK ((uint64_t)1 << 14) /* records per call in bulk copies: 384 KiB */
 
 /* Reads records [lo, hi) of level l into out + 3 lo in bulk calls, each
  * reported to the resident-set guard (the source may be mapped, the
- * destination spilled). */
+ * destination spilled; a read of the mapped input maps the page-cache
+ * folios it touches whole, up to 2 MiB at each end). */
 static int read_span(srs_ctx *ctx, srs_cursor *cur, unsigned l, uint64_t lo, uint64_t hi,
                      double *out)
 {
@@ -25,7 +26,7 @@ static int read_span(srs_ctx *ctx, srs_cursor *cur, unsigned l, uint64_t lo, uin
     for (uint64_t k = lo; k < hi && !rc; k += BIG_CHUNK) {
         uint64_t cnt = hi - k < BIG_CHUNK ? hi - k : BIG_CHUNK;
         rc = srs_cursor_read(cur, l, k, cnt, out + 3 * k);
-        srs_rss_touch(ctx, cnt * 36);
+        srs_rss_touch(ctx, cnt * 36 + SRS_RSS_PROBE);
     }
     return rc;
 }
@@ -135,6 +136,7 @@ static int load_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
             while (left && !rc) {
                 size_t k = left < CHUNK ? (size_t)left : CHUNK;
                 rc = srs_cursor_read(cur, l, pos, k, rec);
+                srs_rss_touch(ctx, SRS_RSS_PROBE); /* a read maps the input's folio whole */
                 if (!rc) rc = check_finite(ctx, rec, k, l, pos);
                 if (rc) break;
                 if (next_ids(m, l, a->N - 1, &it, gp, ids, k) != k) {
