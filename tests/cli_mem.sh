@@ -17,24 +17,32 @@ peak() {
 }
 
 mkdir -p "$T/tmp"
+# Under AddressSanitizer the peak is mostly shadow memory and the allocator's
+# quarantine, not the library's: there the spilled paths run on a smaller
+# mesh for their own checks, and the peaks are not compared.
+levels=10
+if ldd "$SRS" 2>/dev/null | grep -q libasan; then levels=8; san=1; fi
 # octahedron, 10 levels: M^N 1 M vertices; forward holds M^N (25 MB), M^{N-1}
 # and the coefficients of every level (25 MB) at once, float64
-"$SRS" gen --base octahedron --levels 10 --f32 -o "$T/m.srm" 2>/dev/null || fail "gen"
+"$SRS" gen --base octahedron --levels $levels --f32 -o "$T/m.srm" 2>/dev/null || fail "gen"
 "$SRS" gen --base octahedron --levels 2 --f32 -o "$T/s.srm" 2>/dev/null || fail "gen small"
 "$SRS" forward "$T/m.srm" -o "$T/ram.srw" 2>/dev/null || fail "forward in RAM"
 
-# The process's own floor (text, libraries, sanitizer shadow): a run on a
-# tiny mesh. The bound: floor + budget + 8 MiB (what a pass maps between
-# two checks, large page-cache folios of the input, heap outside the pool).
+# The process's own floor (text, libraries): a run on a tiny mesh. The
+# bound: floor + budget + 12 MiB. At this budget the fixed costs dominate:
+# with two threads, each step of a pass may map a 2 MiB page-cache folio at
+# both ends of its input and its output beyond what it reports, plus the
+# 1 MiB quanta between checks and the heap outside the pool (docs/PERF.md).
 set -- $(peak "$SRS" forward "$T/s.srm" -o "$T/s.srw")
 floor=$1
-limit=$((floor + 8192 + 8192))
+limit=$((floor + 8192 + 12288))
 
 check_peak() {  # NAME CMD...
     n=$1; shift
     set -- $(peak "$@")
     if [ "$2" != 0 ]; then fail "$n: exit $2"
-    elif [ "$1" -gt "$limit" ]; then fail "$n: peak $1 KiB > $limit KiB (floor $floor KiB + 8 MiB + 8 MiB)"
+    elif [ -n "${san:-}" ]; then skip "$n: peak $1 KiB not compared under AddressSanitizer"
+    elif [ "$1" -gt "$limit" ]; then fail "$n: peak $1 KiB > $limit KiB (floor $floor KiB + 8 MiB + 12 MiB)"
     else ok "$n ($1 KiB, floor $floor KiB)"; fi
 }
 
