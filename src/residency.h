@@ -5,13 +5,20 @@
  *
  * Pages of a shared file mapping, or of a read-only private one, can be
  * dropped from the resident set at any time without losing data: the next
- * access faults them back from the page cache or the file. A guard owns a
- * thread that samples the resident set (/proc/self/statm) every couple of
- * milliseconds and, when it exceeds the limit, drops every registered region
- * (madvise MADV_DONTNEED). Passes therefore need no knowledge of memory: the
- * resident set stays within the limit plus what a pass touches between two
- * samples. Anonymous memory (RAM stores, heap) is never touched: callers keep
- * it within the budget themselves.
+ * access faults them back from the page cache or the file. A guard holds the
+ * registered regions and the limit. The bound comes from the passes
+ * themselves: every loop that streams through memory that may be mapped
+ * reports what it touched (srs_rss_touch, one relaxed atomic add), and each
+ * time the reports of all threads together cross another quantum, the
+ * reporting thread samples the resident set (/proc/self/statm) and, above
+ * the limit, drops every registered region (madvise MADV_DONTNEED). So the
+ * resident set stays within limit + (threads + 1) * quantum, whatever the
+ * scheduler does: no pass runs ahead of its own checks. A thread sampling
+ * every millisecond remains as a safety net for loops that do not report (it
+ * may run late on a busy machine; the in-pass checks do not). Anonymous
+ * memory (RAM stores, heap) is never touched: callers keep it within the
+ * budget (store.h: one pool for working arrays and the LAD's scratch).
+ * docs/PERF.md, "Memory model".
  *
  * Registration and the drops are serialised by a mutex, so a region is never
  * dropped after srs_rss_guard_remove returns (the caller may then unmap it).

@@ -8,7 +8,9 @@
  * file is unlinked before its first byte is written: it disappears when the
  * store is freed, and also when the process dies on any path.
  *
- * The pool only accounts; it owns no memory. One pool per transform run;
+ * The pool only accounts; it owns no memory. A transform run has one pool
+ * for all its anonymous O(mesh) memory: the level arrays and the LAD fits'
+ * scratch (lad.h, srs_lad2_fit_pool). One pool per transform run;
  * stores of one pool must be allocated and freed from one thread (their
  * contents may be read and written by many threads).
  */
