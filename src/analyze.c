@@ -57,7 +57,8 @@ static int stats_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     for (uint32_t f = f0; f < f1; f++) {
         uint64_t k = srs_patch_level_start(a->m, a->j, f), e = srs_patch_level_start(a->m, a->j, f + 1);
         double s[3] = {0, 0, 0};
-        for (; k < e; k++)
+        for (; k < e; k++) {
+            if (k % SRS_RSS_STRIDE == 0) srs_rss_touch(ctx, SRS_RSS_STRIDE * 24);
             for (int c = 0; c < 3; c++) {
                 double v = a->coef[3 * k + c];
                 s[c] += fabs(v);
@@ -69,6 +70,7 @@ static int stats_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
                     return srs_fail(ctx, SRS_E_NOMEM, "analyze: out of memory for histograms");
                 }
             }
+        }
         memcpy(a->l1 + 3 * (size_t)f, s, sizeof s);
     }
     int rc = stats_flush(ctx, h, bins);

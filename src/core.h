@@ -21,6 +21,7 @@ struct srs_ctx_s {
     srs_progress_fn progress;
     void *progress_opaque;
     struct srs_dist *dist; /* distributed run (dist.h); NULL: one process */
+    struct srs_rss_guard *rss; /* resident-set guard of the running operation (residency.h) */
 };
 
 /* Reports progress to the context's callback, if one is set. */

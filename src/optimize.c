@@ -101,7 +101,7 @@ static void box_add(double *lo, double *hi, const double *x)
 
 /* One face's partial: bbox lo[3] hi[3]; numerator: the dsums (hi, lo) of
  * E per component, then of O; detail: of u per component, then |u|^2. */
-static void face_sums(const sums_arg *a, uint32_t f, double *out)
+static void face_sums(const srs_ctx *ctx, const sums_arg *a, uint32_t f, double *out)
 {
     const srs_basemesh *m = a->m;
     uint64_t lo[7], hi[7];
@@ -110,8 +110,14 @@ static void face_sums(const sums_arg *a, uint32_t f, double *out)
     if (a->kind == SUM_BBOX) {
         for (int c = 0; c < 3; c++) out[c] = INFINITY, out[3 + c] = -INFINITY;
         for (unsigned r = 0; r < nr; r++)
-            for (uint64_t i = lo[r]; i < hi[r]; i++) box_add(out, out + 3, a->E + 3 * i);
-        for (uint64_t k = k0; k < k1; k++) box_add(out, out + 3, a->O + 3 * k);
+            for (uint64_t i = lo[r]; i < hi[r]; i++) {
+                box_add(out, out + 3, a->E + 3 * i);
+                if (i % SRS_RSS_STRIDE == 0) srs_rss_touch(ctx, SRS_RSS_STRIDE * 24);
+            }
+        for (uint64_t k = k0; k < k1; k++) {
+            box_add(out, out + 3, a->O + 3 * k);
+            if (k % SRS_RSS_STRIDE == 0) srs_rss_touch(ctx, SRS_RSS_STRIDE * 24);
+        }
         return;
     }
     dsum s[4] = {{0, 0}, {0, 0}, {0, 0}, {0, 0}}, so[3] = {{0, 0}, {0, 0}, {0, 0}};
@@ -125,10 +131,13 @@ static void face_sums(const sums_arg *a, uint32_t f, double *out)
                 for (int c = 0; c < 3; c++) dsum_add(&s[c], u[c]);
                 dsum_add(&s[3], dot3(u, u));
             }
+            if (i % SRS_RSS_STRIDE == 0) srs_rss_touch(ctx, SRS_RSS_STRIDE * 24);
         }
     if (a->kind == SUM_NUMERATOR)
-        for (uint64_t k = k0; k < k1; k++)
+        for (uint64_t k = k0; k < k1; k++) {
             for (int c = 0; c < 3; c++) dsum_add(&so[c], a->O[3 * k + c]);
+            if (k % SRS_RSS_STRIDE == 0) srs_rss_touch(ctx, SRS_RSS_STRIDE * 24);
+        }
     for (int c = 0; c < 4; c++) out[2 * c] = s[c].hi, out[2 * c + 1] = s[c].lo;
     if (a->kind == SUM_NUMERATOR)
         for (int c = 0; c < 3; c++) out[6 + 2 * c] = so[c].hi, out[7 + 2 * c] = so[c].lo;
@@ -136,9 +145,8 @@ static void face_sums(const sums_arg *a, uint32_t f, double *out)
 
 static int sums_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 {
-    (void)ctx;
     const sums_arg *a = arg;
-    for (uint32_t f = f0; f < f1; f++) face_sums(a, f, a->rec + SUM_REC * (size_t)f);
+    for (uint32_t f = f0; f < f1; f++) face_sums(ctx, a, f, a->rec + SUM_REC * (size_t)f);
     return SRS_OK;
 }
 
@@ -224,7 +232,7 @@ static void zero_owned(srs_ctx *ctx, const srs_basemesh *m, unsigned l, double *
     for (uint32_t f = f0; f < f1; f++) {
         uint64_t lo[7], hi[7];
         unsigned nr = srs_face_owned(m, l, f, lo, hi);
-        for (unsigned r = 0; r < nr; r++) memset(x + 3 * lo[r], 0, (hi[r] - lo[r]) * 24);
+        for (unsigned r = 0; r < nr; r++) srs_rss_memset(ctx, x + 3 * lo[r], 0, (hi[r] - lo[r]) * 24);
     }
 }
 
@@ -415,6 +423,7 @@ static int rows_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
                 const srs_frame *fq = opt[q] ? &fr[nq++] : NULL;
                 row_of(a, rec[q].id, k, opt[q] ? pt[q] : NULL, fq);
             }
+            srs_rss_touch(ctx, srs_odd_batch_bytes(rec, got) + got * 48); /* stencils, rows */
         }
     }
     srs_bfly_ws_free(ctx, ws);
@@ -422,10 +431,11 @@ static int rows_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 }
 
 /* Drops the NaN-marked slots, keeping file order; returns the row count. */
-static size_t rows_compact(rows *r, size_t slots)
+static size_t rows_compact(srs_ctx *ctx, rows *r, size_t slots)
 {
     size_t n = 0;
     for (size_t k = 0; k < slots; k++) {
+        if (k % SRS_RSS_STRIDE == 0) srs_rss_touch(ctx, SRS_RSS_STRIDE * 48);
         if (isnan(r->y[k])) continue;
         r->x1[n] = r->x1[k];
         r->x2[n] = r->x2[k];
@@ -449,7 +459,7 @@ static int rows_build(srs_ctx *ctx, rows_arg *a)
     if (!rc) {
         /* the compaction of rows_compact over this process's slots only */
         r->x1 += lo, r->x2 += lo, r->y += lo;
-        n = rows_compact(r, hi - lo);
+        n = rows_compact(ctx, r, hi - lo);
         r->x1 -= lo, r->x2 -= lo, r->y -= lo;
         if (lo) {
             memmove(r->x1, r->x1 + lo, n * sizeof(double));
@@ -470,11 +480,13 @@ static int rows_build(srs_ctx *ctx, rows_arg *a)
  * differences of positions; a butterfly-subdivided mesh has residuals of
  * a few eps R at the classical weights, far above 32 eps |y|).
  */
-static double flat_tol(const rows *r, const double bd[2], double R)
+static double flat_tol(srs_ctx *ctx, const rows *r, const double bd[2], double R)
 {
     double s = 0;
-    for (size_t k = 0; k < r->n; k++)
+    for (size_t k = 0; k < r->n; k++) {
         s += fabs(r->y[k]) + fabs(r->x1[k] * bd[0]) + fabs(r->x2[k] * bd[1]) + R;
+        if (k % SRS_RSS_STRIDE == 0) srs_rss_touch(ctx, SRS_RSS_STRIDE * 24);
+    }
     return 32 * DBL_EPSILON * s;
 }
 
@@ -488,15 +500,15 @@ static srs_bfly_weights weights_bc(double b, double c)
  * filter offset + beta rounded to the grid, the objective re-evaluated
  * there; when that is not below the default's, the default (flat), as for
  * a flat optimum. beta_opt / objective_opt keep the solver's optimum. */
-static void fit_on_grid(const rows *r, const double offset[2], const double deflt[2],
-                        srs_lad2_result *res)
+static void fit_on_grid(const srs_ctx *ctx, const rows *r, const double offset[2],
+                        const double deflt[2], srs_lad2_result *res)
 {
     if (res->flat) return;
     double g[2];
     for (int k = 0; k < 2; k++)
         g[k] = ldexp(nearbyint(ldexp(offset[k] + res->beta[k], SRS_OPTIMIZE_GRID)), -SRS_OPTIMIZE_GRID) -
                offset[k];
-    double f = srs_lad2_objective(r->x1, r->x2, r->y, r->n, g);
+    double f = srs_lad2_objective(ctx, r->x1, r->x2, r->y, r->n, g);
     if (!(f < res->objective_at_default)) {
         res->flat = 1;
         g[0] = deflt[0];
@@ -512,16 +524,16 @@ static void fit_on_grid(const rows *r, const double offset[2], const double defl
 
 /* On rank 0 (which holds all rows), the fit and its rounding to the grid
  * (offset: see fit_on_grid); every process gets the result bitwise. */
-static int fit_rows(srs_ctx *ctx, const rows *r, const double bd[2], const double offset[2],
-                    double R, double *tol, srs_lad2_result *res)
+static int fit_rows(srs_ctx *ctx, srs_store_pool *pool, const rows *r, const double bd[2],
+                    const double offset[2], double R, double *tol, srs_lad2_result *res)
 {
     int rc = SRS_OK;
     memset(res, 0, sizeof *res);
     if (srs_dist_rank(ctx) == 0) {
-        *tol = flat_tol(r, bd, R);
-        rc = srs_lad2_fit_tol(ctx, r->x1, r->x2, r->y, r->n, bd, *tol, res);
+        *tol = flat_tol(ctx, r, bd, R);
+        rc = srs_lad2_fit_pool(ctx, pool, r->x1, r->x2, r->y, r->n, bd, *tol, res);
         if (rc) srs_fail_keep(ctx, rc, "optimize: LAD fit failed");
-        else fit_on_grid(r, offset, bd, res);
+        else fit_on_grid(ctx, r, offset, bd, res);
     }
     rc = srs_dist_bcast(ctx, tol, sizeof *tol, rc);
     return srs_dist_bcast(ctx, res, sizeof *res, rc);
@@ -555,7 +567,7 @@ static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, 
     rc = rows_build(ctx, &ra);
     double bd[2] = {cl.b, cl.c};
     const double zero[2] = {0, 0};
-    if (!rc) rc = fit_rows(ctx, &r, bd, zero, R, &rep->tol_n, &rep->fit_n);
+    if (!rc) rc = fit_rows(ctx, pool, &r, bd, zero, R, &rep->tol_n, &rep->fit_n);
     rep->optimizable = r.n;
     srs_bfly_weights an = rep->fit_n.flat ? cl : weights_bc(rep->fit_n.beta[0], rep->fit_n.beta[1]);
     if (o->fix_alpha_n) an = o->alpha_n;
@@ -589,7 +601,7 @@ static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, 
     }
     double bt[2] = {cl.b - an.b, cl.c - an.c};
     const double bn[2] = {an.b, an.c};
-    if (!rc) rc = fit_rows(ctx, &r, bt, bn, R, &rep->tol_t, &rep->fit_t);
+    if (!rc) rc = fit_rows(ctx, pool, &r, bt, bn, R, &rep->tol_t, &rep->fit_t);
     if (!rc && !rep->fit_t.flat)
         at_ = weights_bc(an.b + rep->fit_t.beta[0], an.c + rep->fit_t.beta[1]);
     if (o->fix_alpha_t) at_ = o->alpha_t;

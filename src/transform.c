@@ -14,6 +14,23 @@
 #include <string.h>
 
 #define CHUNK 4096 /* records per read/write call */
+#define BIG_CHUNK ((uint64_t)1 << 14) /* records per call in bulk copies: 384 KiB */
+
+/* Reads records [lo, hi) of level l into out + 3 lo in bulk calls, each
+ * reported to the resident-set guard (the source may be mapped, the
+ * destination spilled; a read of the mapped input maps the page-cache
+ * folios it touches whole, up to 2 MiB at each end). */
+static int read_span(srs_ctx *ctx, srs_cursor *cur, unsigned l, uint64_t lo, uint64_t hi,
+                     double *out)
+{
+    int rc = SRS_OK;
+    for (uint64_t k = lo; k < hi && !rc; k += BIG_CHUNK) {
+        uint64_t cnt = hi - k < BIG_CHUNK ? hi - k : BIG_CHUNK;
+        rc = srs_cursor_read(cur, l, k, cnt, out + 3 * k);
+        srs_rss_touch(ctx, cnt * 36 + SRS_RSS_PROBE);
+    }
+    return rc;
+}
 
 srs_transform_opts srs_transform_defaults(void)
 {
@@ -24,6 +41,36 @@ srs_transform_opts srs_transform_defaults(void)
 }
 
 /* ---- file order <-> flat level-N ids ------------------------------------ */
+
+/* What a chunk of scattered accesses at flat ids ids[0..k) may bring into
+ * the resident set: the span they cover, at most a fault-around per access. */
+static uint64_t span_bytes(const uint64_t *ids, size_t k)
+{
+    uint64_t lo = UINT64_MAX, hi = 0;
+    for (size_t i = 0; i < k; i++) {
+        lo = ids[i] < lo ? ids[i] : lo;
+        hi = ids[i] > hi ? ids[i] : hi;
+    }
+    uint64_t span = k ? (hi - lo + 1) * 24 : 0, most = (uint64_t)k * SRS_RSS_PROBE;
+    return span < most ? span : most;
+}
+
+#define SPARSE_STEP 64 /* records between reports when copying at scattered ids */
+
+/* rec[i] = X[ids[i]] (gather, to_x 0) or X[ids[i]] = rec[i] (scatter, to_x
+ * 1) for i < k, reported step by step: on coarse levels consecutive records
+ * are pages apart, so a chunk of them may touch far more than its size. */
+static void copy_ids(const srs_ctx *ctx, double *X, double *rec, const uint64_t *ids, size_t k,
+                     int to_x)
+{
+    for (size_t i0 = 0; i0 < k; i0 += SPARSE_STEP) {
+        size_t i1 = k - i0 < SPARSE_STEP ? k : i0 + SPARSE_STEP;
+        srs_rss_touch(ctx, span_bytes(ids + i0, i1 - i0) + (i1 - i0) * 24);
+        for (size_t i = i0; i < i1; i++)
+            if (to_x) memcpy(X + 3 * ids[i], rec + 3 * i, 24);
+            else memcpy(rec + 3 * i, X + 3 * ids[i], 24);
+    }
+}
 
 /* Level-N flat ids of the records [k, k + cnt) of face f's level-l section
  * as enumerated by `it` (which advances). Returns cnt, or less at the end. */
@@ -77,19 +124,20 @@ static int load_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
             while (left && !rc) {
                 size_t k = left < CHUNK ? (size_t)left : CHUNK;
                 rc = srs_cursor_read(cur, l, pos, k, rec);
+                srs_rss_touch(ctx, SRS_RSS_PROBE); /* a read maps the input's folio whole */
                 if (!rc) rc = check_finite(ctx, rec, k, l, pos);
                 if (rc) break;
                 if (next_ids(m, l, a->N - 1, &it, gp, ids, k) != k) {
                     rc = srs_fail(ctx, SRS_E_GENERIC, "file order enumeration mismatch");
                     break;
                 }
-                for (size_t i = 0; i < k; i++) memcpy(a->X + 3 * ids[i], rec + 3 * i, 24);
+                copy_ids(ctx, a->X, rec, ids, k, 1);
                 pos += k;
                 left -= k;
             }
         }
     uint64_t lo = srs_patch_level_start(m, a->N, f0), hi = srs_patch_level_start(m, a->N, f1);
-    if (!rc && hi > lo) rc = srs_cursor_read(cur, a->N, lo, hi - lo, a->top + 3 * lo);
+    if (!rc && hi > lo) rc = read_span(ctx, cur, a->N, lo, hi, a->top);
     if (!rc) rc = check_finite(ctx, a->top + 3 * lo, hi - lo, a->N, lo);
     srs_cursor_free(cur);
     srs_free(ctx, rec);
@@ -144,13 +192,15 @@ static int level_feed_next(void *opaque, double *out, size_t k)
     level_feed *s = opaque;
     if (!s->X) {
         memcpy(out, s->rec, k * 24);
+        srs_rss_touch(s->ctx, k * 24);
+        srs_rss_done(s->ctx, s->rec, k * 24); /* written out: not read again */
         s->rec += 3 * k;
         return SRS_OK;
     }
     while (k > 0 && s->f < s->f1) {
         size_t want = k < CHUNK ? k : CHUNK;
         size_t got = next_ids(s->m, s->l, s->N, &s->it, s->gp, s->ids, want);
-        for (size_t i = 0; i < got; i++) memcpy(out + 3 * i, s->X + 3 * s->ids[i], 24);
+        copy_ids(s->ctx, (double *)s->X, out, s->ids, got, 0);
         out += 3 * got;
         k -= got;
         if (got < want && ++s->f < s->f1) srs_porder_init(&s->it, s->m, s->l, s->f);
@@ -282,13 +332,16 @@ typedef struct {
     srs_store A, C, PT;
     srs_store coef[SRS_CONTAINER_MAX_LEVELS + 1];
     const void *in_map; /* the input's mapping, registered with the guard */
+    srs_rss_guard *outer; /* ctx's guard before this run */
 } work;
 
-/* The memory budget covers everything resident: half of it goes to working
- * arrays in RAM; the guard drops mapped pages (spilled arrays, the input
- * file) once the resident set passes 3/4 of the budget. The last quarter is
- * the overshoot: pages that a fast sequential pass (a copy into the writer)
- * touches between two samples of the guard. */
+/* The memory budget covers everything resident (docs/PERF.md, "Memory
+ * model"): half of it is the pool for anonymous memory, the working arrays
+ * in RAM and the LAD fits' scratch alike; the guard drops mapped pages
+ * (spilled arrays, the input file) once the resident set passes 3/4 of the
+ * budget, checked every budget/32 bytes that the passes report. The last
+ * quarter covers what the threads touch between two checks, and the heap
+ * outside the pool (base mesh, per-task buffers). */
 static void work_init(srs_ctx *ctx, work *wk, const srs_transform_opts *o, const srs_file *in)
 {
     uint64_t budget = ctx->limits.mem_budget;
@@ -296,12 +349,13 @@ static void work_init(srs_ctx *ctx, work *wk, const srs_transform_opts *o, const
     srs_store_pool_init(&wk->pool, budget / 2);
     wk->pool.force_file = o->force_spill;
     /* Best effort: without a guard (out of memory) the run is merely unguarded. */
-    if (srs_rss_guard_start(ctx, budget / 4 * 3, &wk->pool.guard) == SRS_OK) {
+    if (srs_rss_guard_start_q(ctx, budget / 4 * 3, budget / 32, &wk->pool.guard) == SRS_OK) {
         size_t len;
         srs_file_mapping(in, &wk->in_map, &len);
         if (srs_rss_guard_add(wk->pool.guard, wk->in_map, len)) wk->in_map = NULL;
     }
     srs_clear_error(ctx);
+    wk->outer = srs_rss_attach(ctx, wk->pool.guard);
     srs_store *all[] = {&wk->A, &wk->C, &wk->PT};
     for (size_t i = 0; i < sizeof all / sizeof all[0]; i++) srs_store_alloc(ctx, &wk->pool, 0, all[i]);
     for (unsigned l = 0; l <= SRS_CONTAINER_MAX_LEVELS; l++)
@@ -315,6 +369,7 @@ static void work_free(srs_ctx *ctx, work *wk)
     srs_store_free(ctx, &wk->C);
     srs_store_free(ctx, &wk->PT);
     for (unsigned l = 0; l <= SRS_CONTAINER_MAX_LEVELS; l++) srs_store_free(ctx, &wk->coef[l]);
+    srs_rss_attach(ctx, wk->outer);
     srs_rss_guard_stop(wk->pool.guard);
     wk->pool.guard = NULL;
 }
@@ -441,10 +496,20 @@ static int coef_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     if (hi == lo) return SRS_OK;
     srs_cursor *cur;
     int rc = srs_cursor_open(ctx, a->in, &cur);
-    if (!rc) rc = srs_cursor_read(cur, a->j, lo, hi - lo, a->coef + 3 * lo);
+    if (!rc) rc = read_span(ctx, cur, a->j, lo, hi, a->coef);
     if (!rc) rc = check_finite(ctx, a->coef + 3 * lo, hi - lo, a->j, lo);
     srs_cursor_free(cur);
     return rc;
+}
+
+/* memcpy of n records in bulk steps, each reported. */
+static void copy_span(srs_ctx *ctx, double *dst, const double *src, uint64_t n)
+{
+    for (uint64_t k = 0; k < n; k += BIG_CHUNK) {
+        uint64_t cnt = n - k < BIG_CHUNK ? n - k : BIG_CHUNK;
+        memcpy(dst + 3 * k, src + 3 * k, cnt * 24);
+        srs_rss_touch(ctx, cnt * 48);
+    }
 }
 
 static int read_params(srs_ctx *ctx, srs_file *in, unsigned N, srs_lift_params *par, int *corr)
@@ -491,7 +556,7 @@ static int inverse_core(srs_ctx *ctx, srs_file *in, work *wk, srs_level_visit fn
         b.coef = wk->coef[0].data;
         coef_arg ca = {in, m, j, b.coef};
         rc = srs_parallel_faces(ctx, m->nf, coef_task, &ca);
-        if (!rc && fn) memcpy(wk->coef[1].data, b.coef, srs_level_new_count(m, j) * 24);
+        if (!rc && fn) copy_span(ctx, wk->coef[1].data, b.coef, srs_level_new_count(m, j));
         if (!rc) rc = srs_lift_inverse(ctx, m, j, &par[j], &b, rep ? &rep->level[j] : NULL);
         if (!rc && fn) rc = fn(opaque, m, j, wk->coef[1].data, b.coef, b.fine);
         *mn = b.fine;

@@ -175,7 +175,7 @@ static void test_random_vs_glpk(void)
                           "%s n=%zu seed=%d: ours %.17g glpk %.17g", kind_name[kind], r.n,
                           (int)seed, res.objective_opt, g);
                 CHECK_NEAR(res.objective_opt,
-                           srs_lad2_objective(r.x1, r.x2, r.y, r.n, res.beta_opt), 1e-12 * g);
+                           srs_lad2_objective(NULL, r.x1, r.x2, r.y, r.n, res.beta_opt), 1e-12 * g);
                 CHECK(res.rank == 2);
                 if (res.n_zero == 2) {
                     double worst;
@@ -220,7 +220,7 @@ static void test_many_exact_fits(void)
         CHECK_NEAR(res.beta_opt[1], BETA2, 1e-12);
         CHECK(res.unique);
         const double bt[2] = {BETA1, BETA2};
-        double ft = srs_lad2_objective(r.x1, r.x2, r.y, r.n, bt);
+        double ft = srs_lad2_objective(NULL, r.x1, r.x2, r.y, r.n, bt);
         CHECK_NEAR(res.objective_opt, ft, 1e-12 * ft);
         if (seed == 1) {  /* glp_exact is slow on such degenerate LPs */
             double gb[2], g = glpk_lad(&r, gb);
