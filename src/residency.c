@@ -27,6 +27,8 @@ struct srs_rss_guard {
     uint64_t limit, trims;
     uint64_t quantum;
     uint64_t reported; /* bytes reported by srs_rss_tick, atomic */
+    uint64_t mapped;   /* total length of the registered regions, atomic */
+    uint64_t floor;    /* resident memory the guard cannot drop, bounded elsewhere */
     uint64_t checks;   /* atomic */
     region *regs;
     size_t nregs, cap;
@@ -63,12 +65,21 @@ static void drop_all(srs_rss_guard *g)
     __atomic_fetch_add(&g->trims, 1, __ATOMIC_RELAXED);
 }
 
+/* 1 if every registered page resident at once, on top of the floor, would
+ * still be within the limit: then no sample can find anything to drop (on
+ * small meshes the passes' reports would otherwise cost a system call
+ * every quantum). */
+static int cannot_exceed(const srs_rss_guard *g)
+{
+    return __atomic_load_n(&g->mapped, __ATOMIC_RELAXED) + g->floor <= g->limit;
+}
+
 static void *guard_main(void *arg)
 {
     srs_rss_guard *g = arg;
     pthread_mutex_lock(&g->mu);
     while (!g->stop) {
-        if (g->nregs && read_resident(g->statm) > g->limit) drop_all(g);
+        if (g->nregs && !cannot_exceed(g) && read_resident(g->statm) > g->limit) drop_all(g);
         struct timespec t;
         clock_gettime(CLOCK_REALTIME, &t);
         t.tv_nsec += SAMPLE_NS;
@@ -137,7 +148,10 @@ int srs_rss_guard_add(srs_rss_guard *g, const void *addr, size_t len)
             rc = SRS_E_NOMEM;
         }
     }
-    if (!rc) g->regs[g->nregs++] = (region){addr, len};
+    if (!rc) {
+        g->regs[g->nregs++] = (region){addr, len};
+        __atomic_fetch_add(&g->mapped, (uint64_t)len, __ATOMIC_RELAXED);
+    }
     pthread_mutex_unlock(&g->mu);
     return rc;
 }
@@ -148,10 +162,16 @@ void srs_rss_guard_remove(srs_rss_guard *g, const void *addr)
     pthread_mutex_lock(&g->mu);
     for (size_t i = 0; i < g->nregs; i++)
         if (g->regs[i].addr == addr) {
+            __atomic_fetch_sub(&g->mapped, (uint64_t)g->regs[i].len, __ATOMIC_RELAXED);
             g->regs[i] = g->regs[--g->nregs];
             break;
         }
     pthread_mutex_unlock(&g->mu);
+}
+
+void srs_rss_guard_floor(srs_rss_guard *g, uint64_t bytes)
+{
+    if (g) g->floor = bytes;
 }
 
 uint64_t srs_rss_guard_trims(const srs_rss_guard *g)
@@ -166,7 +186,7 @@ uint64_t srs_rss_guard_checks(const srs_rss_guard *g)
 
 void srs_rss_tick(srs_rss_guard *g, uint64_t bytes)
 {
-    if (!g || g->statm < 0) return;
+    if (!g || g->statm < 0 || cannot_exceed(g)) return;
     uint64_t before = __atomic_fetch_add(&g->reported, bytes, __ATOMIC_RELAXED);
     if ((before + bytes) / g->quantum == before / g->quantum) return;
     __atomic_fetch_add(&g->checks, 1, __ATOMIC_RELAXED);

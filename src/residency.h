@@ -45,6 +45,12 @@ int srs_rss_guard_add(srs_rss_guard *g, const void *addr, size_t len);
 /* Forgets the region starting at addr; returns before any further drop of it. */
 void srs_rss_guard_remove(srs_rss_guard *g, const void *addr);
 
+/* Declares `bytes` of resident memory outside the registered regions that
+ * something else bounds (a store pool's RAM share). While the floor plus
+ * every registered byte fits within the limit, neither the thread nor
+ * srs_rss_tick samples the resident set: nothing could be dropped. */
+void srs_rss_guard_floor(srs_rss_guard *g, uint64_t bytes);
+
 /* Number of times the guard dropped its regions (for reports and tests). */
 uint64_t srs_rss_guard_trims(const srs_rss_guard *g);
 /* Number of resident-set samples taken by srs_rss_tick (not by the thread). */

@@ -350,6 +350,7 @@ static void work_init(srs_ctx *ctx, work *wk, const srs_transform_opts *o, const
     wk->pool.force_file = o->force_spill;
     /* Best effort: without a guard (out of memory) the run is merely unguarded. */
     if (srs_rss_guard_start_q(ctx, budget / 4 * 3, budget / 32, &wk->pool.guard) == SRS_OK) {
+        srs_rss_guard_floor(wk->pool.guard, budget / 2); /* the pool's RAM share */
         size_t len;
         srs_file_mapping(in, &wk->in_map, &len);
         if (srs_rss_guard_add(wk->pool.guard, wk->in_map, len)) wk->in_map = NULL;

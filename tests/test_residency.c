@@ -102,6 +102,28 @@ static void test_tick_bounds_rss_without_waiting(void)
     srs_ctx_free(ctx);
 }
 
+/* While the floor plus every registered byte fits within the limit, reports
+ * cost no sample; one more registered byte than that, and they do. */
+static void test_no_samples_when_nothing_can_exceed(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_store_pool pool;
+    srs_store_pool_init(&pool, 0);
+    uint64_t limit = (uint64_t)64 << 20, quantum = (uint64_t)1 << 20;
+    CHECK(srs_rss_guard_start_q(ctx, limit, quantum, &pool.guard) == SRS_OK);
+    srs_rss_guard_floor(pool.guard, limit - ((uint64_t)8 << 20));
+    srs_store s;
+    CHECK(srs_store_alloc(ctx, &pool, (size_t)8 << 20, &s) == SRS_OK && srs_store_is_file(&s));
+    for (int i = 0; i < 100; i++) srs_rss_tick(pool.guard, quantum);
+    CHECK(srs_rss_guard_checks(pool.guard) == 0);
+    srs_rss_guard_floor(pool.guard, limit - ((uint64_t)8 << 20) + 1);
+    for (int i = 0; i < 100; i++) srs_rss_tick(pool.guard, quantum);
+    CHECK(srs_rss_guard_checks(pool.guard) >= 90);
+    srs_store_free(ctx, &s);
+    srs_rss_guard_stop(pool.guard);
+    srs_ctx_free(ctx);
+}
+
 /* srs_rss_done drops the pages of a registered range at once and keeps the
  * data; on memory the guard does not know (the heap) it does nothing. */
 static void test_done_drops_registered_ranges_only(void)
@@ -142,5 +164,6 @@ int main(void)
     RUN(test_guard_ignores_anonymous_memory);
     RUN(test_tick_bounds_rss_without_waiting);
     RUN(test_done_drops_registered_ranges_only);
+    RUN(test_no_samples_when_nothing_can_exceed);
     return test_summary();
 }
