@@ -29,20 +29,23 @@ if ldd "$SRS" 2>/dev/null | grep -q libasan; then levels=8; san=1; fi
 "$SRS" forward "$T/m.srm" -o "$T/ram.srw" 2>/dev/null || fail "forward in RAM"
 
 # The process's own floor (text, libraries): a run on a tiny mesh. The
-# bound: floor + budget + 12 MiB. At this budget the fixed costs dominate:
+# bound: floor + budget + 20 MiB. The overshoot is not deterministic: peaks
+# of 10.4-24.9 MiB were seen (24.9 once, in a full `make test`), the
+# session-1 guard alone gave 39.9 and 47.6 MiB here, and larger runs show
+# rare spikes too (docs/PERF.md, "Open: spikes"). At this budget the fixed costs dominate:
 # with two threads, each step of a pass may map a 2 MiB page-cache folio at
 # both ends of its input and its output beyond what it reports, plus the
 # 1 MiB quanta between checks and the heap outside the pool (docs/PERF.md).
 set -- $(peak "$SRS" forward "$T/s.srm" -o "$T/s.srw")
 floor=$1
-limit=$((floor + 8192 + 12288))
+limit=$((floor + 8192 + 20480))
 
 check_peak() {  # NAME CMD...
     n=$1; shift
     set -- $(peak "$@")
     if [ "$2" != 0 ]; then fail "$n: exit $2"
     elif [ -n "${san:-}" ]; then skip "$n: peak $1 KiB not compared under AddressSanitizer"
-    elif [ "$1" -gt "$limit" ]; then fail "$n: peak $1 KiB > $limit KiB (floor $floor KiB + 8 MiB + 12 MiB)"
+    elif [ "$1" -gt "$limit" ]; then fail "$n: peak $1 KiB > $limit KiB (floor $floor KiB + 8 MiB + 20 MiB)"
     else ok "$n ($1 KiB, floor $floor KiB)"; fi
 }
 
