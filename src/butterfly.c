@@ -447,22 +447,31 @@ int srs_butterfly_predict2(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bf
  * eight points are all strictly inside the patch run the row-arithmetic loop;
  * the others go through predict_border.
  */
+/* The columns W of first endpoints (Va, W) of one type whose eight stencil
+ * points all have V >= 1, W >= 1, V + W <= hm - 1: [*lo, *hi], empty when
+ * *lo > *hi. Returns 0 if row Va + dv of some point is below 1 (none can). */
+static int fast_columns(const bfly_offsets *o, uint64_t Va, uint64_t hm, int64_t *lo, int64_t *hi)
+{
+    int ok = 1;
+    *lo = 1, *hi = INT64_MAX;
+    for (int k = 0; k < 8; k++) {
+        int64_t V = (int64_t)Va + o->dv[k];
+        if (V < 1) ok = 0;
+        if (1 - o->dw[k] > *lo) *lo = 1 - o->dw[k];
+        int64_t h = (int64_t)hm - 1 - V - o->dw[k];
+        if (h < *hi) *hi = h;
+    }
+    if (!ok || *hi < *lo) *lo = 1, *hi = 0;
+    return ok;
+}
+
 static int odd_row(bfly_face *c, uint64_t v, int type, uint64_t Va, uint64_t Wlo, uint64_t Whi,
                    unsigned wodd)
 {
     const bfly_offsets *o = &bfly_off[type];
     const uint64_t hm = c->hm;
-    /* fast columns: every point (Va + dv, W + dw) has V >= 1, W >= 1, V + W <= hm - 1 */
-    int64_t flo = 1, fhi = INT64_MAX;
-    int ok = 1;
-    for (int k = 0; k < 8; k++) {
-        int64_t V = (int64_t)Va + o->dv[k];
-        if (V < 1) ok = 0;
-        if (1 - o->dw[k] > flo) flo = 1 - o->dw[k];
-        int64_t hi = (int64_t)hm - 1 - V - o->dw[k];
-        if (hi < fhi) fhi = hi;
-    }
-    if (!ok || fhi < flo) { flo = 1; fhi = 0; }
+    int64_t flo, fhi;
+    fast_columns(o, Va, hm, &flo, &fhi);
     if (flo < (int64_t)Wlo) flo = (int64_t)Wlo;
     if (fhi > (int64_t)Whi) fhi = (int64_t)Whi;
 
@@ -606,16 +615,8 @@ void srs_odd_iter_init(srs_odd_iter *it, const srs_basemesh *m, unsigned j, uint
 static void iter_type(srs_odd_iter *it, int slot, int type, uint64_t Va)
 {
     const bfly_offsets *o = &bfly_off[type];
-    int64_t lo = 1, hi = INT64_MAX;
-    int ok = 1;
-    for (int k = 0; k < 8; k++) {
-        int64_t V = (int64_t)Va + o->dv[k];
-        if (V < 1) ok = 0;
-        if (1 - o->dw[k] > lo) lo = 1 - o->dw[k];
-        int64_t h = (int64_t)it->hm - 1 - V - o->dw[k];
-        if (h < hi) hi = h;
-    }
-    if (!ok || hi < lo) lo = 1, hi = 0;
+    int64_t lo, hi;
+    int ok = fast_columns(o, Va, it->hm, &lo, &hi);
     it->wlo[slot] = lo;
     it->whi[slot] = hi;
     it->type[slot] = type;
