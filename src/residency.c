@@ -30,6 +30,7 @@ struct srs_rss_guard {
     uint64_t mapped;   /* total length of the registered regions, atomic */
     uint64_t floor;    /* resident memory the guard cannot drop, bounded elsewhere */
     uint64_t checks;   /* atomic */
+    uint64_t seen;     /* highest resident set a check of srs_rss_tick read, atomic */
     region *regs;
     size_t nregs, cap;
 };
@@ -116,16 +117,21 @@ int srs_rss_guard_start(srs_ctx *ctx, uint64_t limit, srs_rss_guard **out)
     return srs_rss_guard_start_q(ctx, limit, 0, out);
 }
 
+void srs_rss_guard_no_net(srs_rss_guard *g)
+{
+    if (!g || !g->running) return;
+    pthread_mutex_lock(&g->mu);
+    g->stop = 1;
+    pthread_cond_signal(&g->cv);
+    pthread_mutex_unlock(&g->mu);
+    pthread_join(g->thread, NULL);
+    g->running = 0;
+}
+
 void srs_rss_guard_stop(srs_rss_guard *g)
 {
     if (!g) return;
-    if (g->running) {
-        pthread_mutex_lock(&g->mu);
-        g->stop = 1;
-        pthread_cond_signal(&g->cv);
-        pthread_mutex_unlock(&g->mu);
-        pthread_join(g->thread, NULL);
-    }
+    srs_rss_guard_no_net(g);
     if (g->statm >= 0) close(g->statm);
     pthread_cond_destroy(&g->cv);
     pthread_mutex_destroy(&g->mu);
@@ -184,13 +190,29 @@ uint64_t srs_rss_guard_checks(const srs_rss_guard *g)
     return g ? __atomic_load_n(&g->checks, __ATOMIC_RELAXED) : 0;
 }
 
+uint64_t srs_rss_guard_seen(const srs_rss_guard *g)
+{
+    return g ? __atomic_load_n(&g->seen, __ATOMIC_RELAXED) : 0;
+}
+
+static void note_seen(srs_rss_guard *g, uint64_t resident)
+{
+    uint64_t old = __atomic_load_n(&g->seen, __ATOMIC_RELAXED);
+    while (resident > old &&
+           !__atomic_compare_exchange_n(&g->seen, &old, resident, 1, __ATOMIC_RELAXED,
+                                        __ATOMIC_RELAXED)) {
+    }
+}
+
 void srs_rss_tick(srs_rss_guard *g, uint64_t bytes)
 {
     if (!g || g->statm < 0 || cannot_exceed(g)) return;
     uint64_t before = __atomic_fetch_add(&g->reported, bytes, __ATOMIC_RELAXED);
     if ((before + bytes) / g->quantum == before / g->quantum) return;
     __atomic_fetch_add(&g->checks, 1, __ATOMIC_RELAXED);
-    if (read_resident(g->statm) <= g->limit) return;
+    uint64_t resident = read_resident(g->statm);
+    note_seen(g, resident);
+    if (resident <= g->limit) return;
     /* sampled again under the lock: a concurrent drop may have done the job */
     pthread_mutex_lock(&g->mu);
     if (g->nregs && read_resident(g->statm) > g->limit) drop_all(g);

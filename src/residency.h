@@ -36,6 +36,10 @@ typedef struct srs_rss_guard srs_rss_guard;
  * free. */
 int srs_rss_guard_start(srs_ctx *ctx, uint64_t limit, srs_rss_guard **out);
 int srs_rss_guard_start_q(srs_ctx *ctx, uint64_t limit, uint64_t quantum, srs_rss_guard **out);
+/* Tests: stops the sampling thread now, so that only the passes' own checks
+ * (srs_rss_tick) keep the bound; a loop that touches mapped memory without
+ * reporting it then shows in the resident set. NULL-safe. */
+void srs_rss_guard_no_net(srs_rss_guard *g);
 /* Stops the thread and frees the guard; registered regions are forgotten. */
 void srs_rss_guard_stop(srs_rss_guard *g);
 
@@ -55,6 +59,9 @@ void srs_rss_guard_floor(srs_rss_guard *g, uint64_t bytes);
 uint64_t srs_rss_guard_trims(const srs_rss_guard *g);
 /* Number of resident-set samples taken by srs_rss_tick (not by the thread). */
 uint64_t srs_rss_guard_checks(const srs_rss_guard *g);
+/* The highest resident set (bytes) one of those samples read, before any
+ * drop: what the passes let accumulate between two of their checks. */
+uint64_t srs_rss_guard_seen(const srs_rss_guard *g);
 
 /*
  * Reports that the calling thread touched about `bytes` of memory that may

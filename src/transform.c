@@ -16,10 +16,22 @@
 #define CHUNK 4096 /* records per read/write call */
 #define BIG_CHUNK ((uint64_t)1 << 14) /* records per call in bulk copies: 384 KiB */
 
-/* Reads records [lo, hi) of level l into out + 3 lo in bulk calls, each
- * reported to the resident-set guard (the source may be mapped, the
- * destination spilled; a read of the mapped input maps the page-cache
- * folios it touches whole, up to 2 MiB at each end). */
+static int check_finite(srs_ctx *ctx, const double *r, size_t n, unsigned l, uint64_t first)
+{
+    for (size_t i = 0; i < 3 * n; i++)
+        if (!isfinite(r[i]))
+            return srs_fail(ctx, SRS_E_FORMAT,
+                            "level %u record %llu has a non-finite coordinate", l,
+                            (unsigned long long)(first + i / 3));
+    return SRS_OK;
+}
+
+/* Reads records [lo, hi) of level l into out + 3 lo in bulk calls and checks
+ * that they are finite, each step reported to the resident-set guard (the
+ * source may be mapped, the destination spilled; a read of the mapped input
+ * maps the page-cache folios it touches whole, up to 2 MiB at each end).
+ * The check runs on each step while it is in cache: a second pass over the
+ * span would map a spilled destination again without a report. */
 static int read_span(srs_ctx *ctx, srs_cursor *cur, unsigned l, uint64_t lo, uint64_t hi,
                      double *out)
 {
@@ -27,6 +39,7 @@ static int read_span(srs_ctx *ctx, srs_cursor *cur, unsigned l, uint64_t lo, uin
     for (uint64_t k = lo; k < hi && !rc; k += BIG_CHUNK) {
         uint64_t cnt = hi - k < BIG_CHUNK ? hi - k : BIG_CHUNK;
         rc = srs_cursor_read(cur, l, k, cnt, out + 3 * k);
+        if (!rc) rc = check_finite(ctx, out + 3 * k, (size_t)cnt, l, k);
         srs_rss_touch(ctx, cnt * 36 + SRS_RSS_PROBE);
     }
     return rc;
@@ -94,15 +107,6 @@ typedef struct {
     double *top; /* level N records, file order */
 } load_arg;
 
-static int check_finite(srs_ctx *ctx, const double *r, size_t n, unsigned l, uint64_t first)
-{
-    for (size_t i = 0; i < 3 * n; i++)
-        if (!isfinite(r[i]))
-            return srs_fail(ctx, SRS_E_FORMAT,
-                            "level %u record %llu has a non-finite coordinate", l,
-                            (unsigned long long)(first + i / 3));
-    return SRS_OK;
-}
 
 /* Reads the records of faces [f0, f1): levels 1..N-1 into their slots of
  * flat M^{N-1}, level N as it is (file order is the forward's order). */
@@ -138,7 +142,6 @@ static int load_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
         }
     uint64_t lo = srs_patch_level_start(m, a->N, f0), hi = srs_patch_level_start(m, a->N, f1);
     if (!rc && hi > lo) rc = read_span(ctx, cur, a->N, lo, hi, a->top);
-    if (!rc) rc = check_finite(ctx, a->top + 3 * lo, hi - lo, a->N, lo);
     srs_cursor_free(cur);
     srs_free(ctx, rec);
     srs_free(ctx, ids);
@@ -351,6 +354,7 @@ static void work_init(srs_ctx *ctx, work *wk, const srs_transform_opts *o, const
     /* Best effort: without a guard (out of memory) the run is merely unguarded. */
     if (srs_rss_guard_start_q(ctx, budget / 4 * 3, budget / 32, &wk->pool.guard) == SRS_OK) {
         srs_rss_guard_floor(wk->pool.guard, budget / 2); /* the pool's RAM share */
+        if (o->rss_checks_only) srs_rss_guard_no_net(wk->pool.guard);
         size_t len;
         srs_file_mapping(in, &wk->in_map, &len);
         if (srs_rss_guard_add(wk->pool.guard, wk->in_map, len)) wk->in_map = NULL;
@@ -406,6 +410,9 @@ static void report_fill(srs_transform_report *rep, const work *wk, unsigned N, u
     rep->peak_ram = wk->pool.peak_ram;
     rep->peak_file = wk->pool.peak_file;
     rep->spills = wk->pool.spills;
+    rep->rss_checks = srs_rss_guard_checks(wk->pool.guard);
+    rep->rss_trims = srs_rss_guard_trims(wk->pool.guard);
+    rep->rss_seen = srs_rss_guard_seen(wk->pool.guard);
 }
 
 static int check_levels(srs_ctx *ctx, unsigned N)
@@ -498,7 +505,6 @@ static int coef_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     srs_cursor *cur;
     int rc = srs_cursor_open(ctx, a->in, &cur);
     if (!rc) rc = read_span(ctx, cur, a->j, lo, hi, a->coef);
-    if (!rc) rc = check_finite(ctx, a->coef + 3 * lo, hi - lo, a->j, lo);
     srs_cursor_free(cur);
     return rc;
 }

@@ -42,6 +42,8 @@ typedef struct {
     int zstd_level;           /* output compression, 0 = none */
     uint32_t faces_per_block; /* 0 = container default */
     int force_spill;          /* tests: every working array in a temporary file */
+    int rss_checks_only;      /* tests: no sampling thread: the passes' own checks
+                                 alone hold the resident-set bound (residency.h) */
     int no_output;            /* forward: lift only, write nothing (analyze) */
     srs_psink *psink;         /* distributed run (dist.h): every process writes its
                                  part of the output here, at offsets, and `out` is
@@ -58,6 +60,9 @@ typedef struct {
     uint64_t peak_ram;        /* store bytes in RAM, high-water mark */
     uint64_t peak_file;       /* store bytes in temporary files */
     uint32_t spills;          /* stores that went to temporary files */
+    uint64_t rss_checks;      /* resident-set samples the passes' reports caused */
+    uint64_t rss_trims;       /* times the guard dropped the mapped pages */
+    uint64_t rss_seen;        /* highest resident set (bytes) such a sample read */
 } srs_transform_report;
 
 /*

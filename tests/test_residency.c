@@ -102,6 +102,41 @@ static void test_tick_bounds_rss_without_waiting(void)
     srs_ctx_free(ctx);
 }
 
+/* With the sampling thread stopped (srs_rss_guard_no_net, for tests of the
+ * passes' reports), writes nobody reports stay resident; the next report
+ * that crosses a quantum samples them (srs_rss_guard_seen) and drops them. */
+static void test_no_net_leaves_only_the_reports(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    uint64_t before = srs_resident_bytes();
+    if (!before) { srs_ctx_free(ctx); SKIP("/proc/self/statm not readable"); }
+    srs_store_pool pool;
+    srs_store_pool_init(&pool, 0);
+    uint64_t limit = before + ((uint64_t)16 << 20), quantum = (uint64_t)1 << 20;
+    CHECK(srs_rss_guard_start_q(ctx, limit, quantum, &pool.guard) == SRS_OK);
+    srs_rss_guard_no_net(pool.guard);
+    srs_rss_guard_no_net(pool.guard); /* twice is harmless */
+    srs_store s;
+    size_t n = (size_t)64 << 20;
+    CHECK(srs_store_alloc(ctx, &pool, n, &s) == SRS_OK && srs_store_is_file(&s));
+    if (s.data) {
+        memset(s.data, 3, n);
+        sleep_ms(20); /* time enough for a running thread to drop them */
+        uint64_t full = srs_resident_bytes();
+        CHECK_MSG(full > limit, "resident %llu KiB, limit %llu KiB", (unsigned long long)(full >> 10),
+                  (unsigned long long)(limit >> 10));
+        CHECK(srs_rss_guard_trims(pool.guard) == 0 && srs_rss_guard_seen(pool.guard) == 0);
+        srs_rss_tick(pool.guard, quantum);
+        CHECK(srs_rss_guard_trims(pool.guard) == 1);
+        CHECK(srs_rss_guard_seen(pool.guard) > limit);
+        CHECK(srs_resident_bytes() < limit);
+        CHECK(((unsigned char *)s.data)[n - 1] == 3);
+    }
+    srs_store_free(ctx, &s);
+    srs_rss_guard_stop(pool.guard);
+    srs_ctx_free(ctx);
+}
+
 /* While the floor plus every registered byte fits within the limit, reports
  * cost no sample; one more registered byte than that, and they do. */
 static void test_no_samples_when_nothing_can_exceed(void)
@@ -165,5 +200,6 @@ int main(void)
     RUN(test_tick_bounds_rss_without_waiting);
     RUN(test_done_drops_registered_ranges_only);
     RUN(test_no_samples_when_nothing_can_exceed);
+    RUN(test_no_net_leaves_only_the_reports);
     return test_summary();
 }
