@@ -31,8 +31,11 @@ if ldd "$SRS" 2>/dev/null | grep -q libasan; then levels=8; san=1; fi
 # The process's own floor (text, libraries): a run on a tiny mesh. The
 # bound: floor + budget + 20 MiB. The overshoot is not deterministic: peaks
 # of 10.4-24.9 MiB were seen (24.9 once, in a full `make test`), the
-# session-1 guard alone gave 39.9 and 47.6 MiB here, and larger runs show
-# rare spikes too (docs/PERF.md, "Open: spikes"). At this budget the fixed costs dominate:
+# session-1 guard alone gave 39.9 and 47.6 MiB here (the 24.9 came before
+# the fix of an unreported pass over the top level, which the sampling
+# thread alone had to catch: docs/PERF.md, "The spikes above the bound";
+# tests/test_membound.c now checks the passes' own checks without that
+# thread). At this budget the fixed costs dominate:
 # with two threads, each step of a pass may map a 2 MiB page-cache folio at
 # both ends of its input and its output beyond what it reports, plus the
 # 1 MiB quanta between checks and the heap outside the pool (docs/PERF.md).

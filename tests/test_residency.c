@@ -64,18 +64,31 @@ static void test_guard_ignores_anonymous_memory(void)
     srs_ctx_free(ctx);
 }
 
+#define QUANTUM ((uint64_t)1 << 20)
+
+/* A context and a pool whose every store goes to a file, guarded with a
+ * limit 16 MiB above the current resident set and checks every QUANTUM
+ * reported bytes; NULL where /proc/self/statm cannot be read. */
+static srs_ctx *spill_fixture(srs_store_pool *pool, uint64_t *limit)
+{
+    uint64_t before = srs_resident_bytes();
+    if (!before) return NULL;
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_store_pool_init(pool, 0);
+    *limit = before + ((uint64_t)16 << 20);
+    CHECK(srs_rss_guard_start_q(ctx, *limit, QUANTUM, &pool->guard) == SRS_OK);
+    return ctx;
+}
+
 /* The checks run in the writer itself: with a report per MiB written, the
  * resident set never passes the limit by more than a couple of quanta, read
  * right after each step (no sleep, whatever the sampling thread does). */
 static void test_tick_bounds_rss_without_waiting(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    uint64_t before = srs_resident_bytes();
-    if (!before) { srs_ctx_free(ctx); SKIP("/proc/self/statm not readable"); }
     srs_store_pool pool;
-    srs_store_pool_init(&pool, 0);
-    uint64_t limit = before + ((uint64_t)16 << 20), quantum = (uint64_t)1 << 20;
-    CHECK(srs_rss_guard_start_q(ctx, limit, quantum, &pool.guard) == SRS_OK);
+    uint64_t limit, quantum = QUANTUM;
+    srs_ctx *ctx = spill_fixture(&pool, &limit);
+    if (!ctx) SKIP("/proc/self/statm not readable");
     srs_rss_guard *outer = srs_rss_attach(ctx, pool.guard);
     srs_store s;
     size_t n = (size_t)96 << 20, step = (size_t)1 << 20;
@@ -107,13 +120,10 @@ static void test_tick_bounds_rss_without_waiting(void)
  * that crosses a quantum samples them (srs_rss_guard_seen) and drops them. */
 static void test_no_net_leaves_only_the_reports(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    uint64_t before = srs_resident_bytes();
-    if (!before) { srs_ctx_free(ctx); SKIP("/proc/self/statm not readable"); }
     srs_store_pool pool;
-    srs_store_pool_init(&pool, 0);
-    uint64_t limit = before + ((uint64_t)16 << 20), quantum = (uint64_t)1 << 20;
-    CHECK(srs_rss_guard_start_q(ctx, limit, quantum, &pool.guard) == SRS_OK);
+    uint64_t limit, quantum = QUANTUM;
+    srs_ctx *ctx = spill_fixture(&pool, &limit);
+    if (!ctx) SKIP("/proc/self/statm not readable");
     srs_rss_guard_no_net(pool.guard);
     srs_rss_guard_no_net(pool.guard); /* twice is harmless */
     srs_store s;
