@@ -6,27 +6,15 @@
 #include "gen.h"
 #include "util.h"
 
-#include <unistd.h>
 
 static srs_file *gen_file(srs_ctx *ctx, const char *base, unsigned levels, int refine)
 {
     srs_gen_params p;
-    srs_gen_defaults(&p);
-    p.base = base;
-    p.levels = levels;
+    tu_gen_params(&p, base, levels);
     p.refine = refine;
     p.amplitude = 0.05;
     p.seed = 5;
-    tu_membuf b = {0};
-    srs_file *f = NULL;
-    if (!srs_gen_write(ctx, &p, tu_membuf_sink(&b))) {
-        char *path = tu_write_temp(b.data, b.len, ".srm");
-        if (path && srs_file_open_path(ctx, path, &f)) f = NULL;
-        if (path) unlink(path);
-        free(path);
-    }
-    tu_membuf_free(&b);
-    return f;
+    return tu_gen_file(ctx, &p, NULL);
 }
 
 /* totals are the sums of count x entropy; counts and q as documented */

@@ -510,41 +510,6 @@ static void test_alloc_failures(void)
 #include "gen.h"
 #include "lift.h"
 
-static srs_file *open_mem(srs_ctx *ctx, const tu_membuf *b, char **path)
-{
-    *path = tu_write_temp(b->data, b->len, ".srm");
-    srs_file *f = NULL;
-    if (!*path || srs_file_open_path(ctx, *path, &f)) return NULL;
-    return f;
-}
-
-/* All vertices of M^N of a geometry file, in file order. */
-static double *all_vertices(srs_file *f, uint64_t *nv)
-{
-    const srs_basemesh *m = srs_file_mesh(f);
-    unsigned N = srs_file_desc(f)->levels;
-    *nv = srs_level_vertex_count(m, N);
-    double *x = malloc(3 * sizeof(double) * *nv);
-    uint64_t at = 0;
-    for (unsigned l = 0; l <= N; l++) {
-        uint64_t n = srs_level_new_count(m, l);
-        if (srs_file_read(f, l, 0, n, x + 3 * at)) { free(x); return NULL; }
-        at += n;
-    }
-    return x;
-}
-
-static double diag_of(const double *x, uint64_t n)
-{
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, s = 0;
-    for (uint64_t i = 0; i < 3 * n; i++) {
-        lo[i % 3] = fmin(lo[i % 3], x[i]);
-        hi[i % 3] = fmax(hi[i % 3], x[i]);
-    }
-    for (int k = 0; k < 3; k++) s += (hi[k] - lo[k]) * (hi[k] - lo[k]);
-    return sqrt(s);
-}
-
 /* RMS vertex error of the stream's first `bytes` bytes against x. */
 static double decoded_rms(srs_ctx *ctx, const tu_membuf *srz, uint64_t bytes, const double *x, uint64_t nv)
 {
@@ -552,10 +517,9 @@ static double decoded_rms(srs_ctx *ctx, const tu_membuf *srz, uint64_t bytes, co
     srs_decode_opts o = {bytes};
     double rms = -1;
     if (srs_codec_decode_geometry(ctx, srz->data, srz->len, &o, 30, 8, tu_membuf_sink(&out), NULL) == 0) {
-        char *path;
-        srs_file *f = open_mem(ctx, &out, &path);
+        srs_file *f = tu_open_membuf(ctx, &out);
         uint64_t n2;
-        double *y = f ? all_vertices(f, &n2) : NULL;
+        double *y = f ? tu_read_all_records(f, &n2) : NULL;
         if (y && n2 == nv) {
             double s = 0;
             for (uint64_t i = 0; i < 3 * nv; i++) s += (x[i] - y[i]) * (x[i] - y[i]);
@@ -563,8 +527,6 @@ static double decoded_rms(srs_ctx *ctx, const tu_membuf *srz, uint64_t bytes, co
         }
         free(y);
         srs_file_close(f);
-        if (path) unlink(path);
-        free(path);
     }
     tu_membuf_free(&out);
     return rms;
@@ -577,17 +539,14 @@ static void check_mesh(const char *base, unsigned levels)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
     srs_gen_params gp;
-    srs_gen_defaults(&gp);
-    gp.base = base;
-    gp.levels = levels;
+    tu_gen_params(&gp, base, levels);
     tu_membuf srm = {0}, srz = {0};
     CHECK_MSG(srs_gen_write(ctx, &gp, tu_membuf_sink(&srm)) == 0, "%s", srs_ctx_message(ctx));
-    char *path;
-    srs_file *in = open_mem(ctx, &srm, &path);
+    srs_file *in = tu_open_membuf(ctx, &srm);
     CHECK(in != NULL);
     if (!in) { srs_ctx_free(ctx); return; }
-    uint64_t nv;
-    double *x = all_vertices(in, &nv), diag = diag_of(x, nv);
+    uint64_t nv = 0;
+    double *x = tu_read_all_records(in, &nv), diag = tu_bbox_diag(x, nv);
     srs_encode_report er;
     int rc = srs_codec_encode_file(ctx, in, SRS_SCHEME_CLASSICAL, NULL, tu_membuf_sink(&srz), &er);
     CHECK_MSG(rc == 0, "%s: %s", base, srs_ctx_message(ctx));
@@ -624,8 +583,6 @@ static void check_mesh(const char *base, unsigned levels)
     tu_membuf_free(&again);
     free(x);
     srs_file_close(in);
-    unlink(path);
-    free(path);
     tu_membuf_free(&srm);
     tu_membuf_free(&srz);
     srs_ctx_free(ctx);

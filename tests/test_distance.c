@@ -531,20 +531,11 @@ static void test_shifted_grid(void)
 static int gen_sphere(srs_ctx *ctx, unsigned levels, srs_flatmesh *m)
 {
     srs_gen_params p;
-    srs_gen_defaults(&p);
-    p.levels = levels;
+    tu_gen_params(&p, NULL, levels);
     p.amplitude = 0;
-    tu_membuf buf = {0};
-    int rc = srs_gen_write(ctx, &p, tu_membuf_sink(&buf));
-    char *path = rc ? NULL : tu_write_temp(buf.data, buf.len, ".srm");
-    tu_membuf_free(&buf);
-    if (!path) return -1;
-    srs_file *f = NULL;
-    rc = srs_file_open_path(ctx, path, &f);
-    if (!rc) rc = srs_file_flatmesh(ctx, f, levels, m);
+    srs_file *f = tu_gen_file(ctx, &p, NULL);
+    int rc = f ? srs_file_flatmesh(ctx, f, levels, m) : -1;
     srs_file_close(f);
-    unlink(path);
-    free(path);
     return rc;
 }
 
@@ -669,14 +660,11 @@ static void test_srm_flatmesh_matches_export(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
     srs_gen_params p;
-    srs_gen_defaults(&p);
-    p.levels = 3;
-    p.base = "torus";
+    tu_gen_params(&p, "torus", 3);
     tu_membuf buf = {0}, ply = {0};
     CHECK(srs_gen_write(ctx, &p, tu_membuf_sink(&buf)) == SRS_OK);
-    char *path = tu_write_temp(buf.data, buf.len, ".srm");
-    srs_file *f = NULL;
-    CHECK(path && srs_file_open_path(ctx, path, &f) == SRS_OK);
+    srs_file *f;
+    CHECK(tu_open_temp(ctx, buf.data, buf.len, NULL, &f) == SRS_OK);
     if (f) {
         for (unsigned l = 0; l <= 3; l++) {
             srs_flatmesh direct = {0}, parsed = {0};
@@ -697,8 +685,6 @@ static void test_srm_flatmesh_matches_export(void)
         CHECK(srs_file_flatmesh(ctx, f, 4, &m) == SRS_E_ARG && m.pos == NULL);
     }
     srs_file_close(f);
-    if (path) unlink(path);
-    free(path);
     tu_membuf_free(&buf);
     tu_membuf_free(&ply);
     srs_ctx_free(ctx);

@@ -6,6 +6,7 @@
 #include "gen.h"
 #include "genbase.h"
 #include "patchorder.h"
+#include "util.h"
 
 #include <fcntl.h>
 #include <stdint.h>
@@ -35,8 +36,7 @@ static srs_gen *make_gen(srs_ctx *ctx, const char *base, unsigned levels, int re
 /* ---- sinks ------------------------------------------------------------- */
 
 typedef struct {
-    unsigned char *buf;
-    size_t len, cap;
+    tu_membuf b;   /* b.len counts every byte, also when not kept */
     uint64_t hash; /* FNV-1a over everything written, also when not kept */
     int keep;
 } mem_sink;
@@ -47,25 +47,16 @@ static int mem_write(void *opaque, const void *data, size_t len)
     const unsigned char *d = data;
     for (size_t i = 0; i < len; i++) s->hash = (s->hash ^ d[i]) * 0x100000001B3ull;
     if (!s->keep) {
-        s->len += len;
+        s->b.len += len;
         return SRS_OK;
     }
-    if (s->len + len > s->cap) {
-        size_t cap = s->cap ? s->cap : 4096;
-        while (cap < s->len + len) cap *= 2;
-        unsigned char *nb = realloc(s->buf, cap);
-        if (!nb) return SRS_E_NOMEM;
-        s->buf = nb;
-        s->cap = cap;
-    }
-    memcpy(s->buf + s->len, data, len);
-    s->len += len;
-    return SRS_OK;
+    srs_sink k = tu_membuf_sink(&s->b);
+    return k.write(k.opaque, data, len);
 }
 
 static mem_sink gen_to_memory(srs_ctx *ctx, const srs_gen_params *p, int keep, int *rc)
 {
-    mem_sink s = {NULL, 0, 0, 0xCBF29CE484222325ull, keep};
+    mem_sink s = {{NULL, 0, 0}, 0xCBF29CE484222325ull, keep};
     srs_sink k = {mem_write, &s};
     *rc = srs_gen_write(ctx, p, k);
     return s;
@@ -575,11 +566,11 @@ static void test_deterministic(void)
     p.scalar = 4;
     mem_sink d = gen_to_memory(ctx, &p, 0, &rc4);
     CHECK(rc1 == SRS_OK && rc2 == SRS_OK && rc3 == SRS_OK && rc4 == SRS_OK);
-    CHECK(a.len > 0 && a.len == b.len && !memcmp(a.buf, b.buf, a.len));
-    CHECK(a.len == c.len && a.hash != c.hash);
-    CHECK(d.len < a.len && d.hash != a.hash);
-    free(a.buf);
-    free(b.buf);
+    CHECK(a.b.len > 0 && a.b.len == b.b.len && !memcmp(a.b.data, b.b.data, a.b.len));
+    CHECK(a.b.len == c.b.len && a.hash != c.hash);
+    CHECK(d.b.len < a.b.len && d.hash != a.hash);
+    tu_membuf_free(&a.b);
+    tu_membuf_free(&b.b);
     srs_ctx_free(ctx);
 }
 
@@ -677,7 +668,7 @@ static void test_butterfly_spill(void)
     srs_ctx_set_limits(ctx, &lim);
     mem_sink b = gen_to_memory(ctx, &p, 0, &rc2);
     CHECK(rc1 == SRS_OK && rc2 == SRS_OK);
-    CHECK(a.len == b.len && a.hash == b.hash);
+    CHECK(a.b.len == b.b.len && a.hash == b.hash);
     srs_ctx_free(ctx);
 }
 

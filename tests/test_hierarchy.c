@@ -298,23 +298,11 @@ static void test_icosahedron(void)
     check_recovery(fvbuf, nv, nf, 4);
 }
 
-/* equator 0..K-1, apexes K (top) and K+1: apex valence K */
-static uint32_t bipyramid(uint32_t *fv, uint32_t *nv, uint32_t K)
-{
-    for (uint32_t i = 0; i < K; i++) {
-        uint32_t a = i, b = (i + 1) % K;
-        uint32_t t[6] = {a, b, K, b, a, K + 1};
-        memcpy(fv + 6 * i, t, sizeof t);
-    }
-    *nv = K + 2;
-    return 2 * K;
-}
-
 static void test_bipyramid_high_valence(void)
 {
     uint32_t nv, nf;
     for (uint32_t K = 8; K <= 12; K += 4) {
-        nf = bipyramid(fvbuf, &nv, K);
+        nf = tm_bipyramid(fvbuf, &nv, K);
         check_recovery(fvbuf, nv, nf, 4);
     }
 }

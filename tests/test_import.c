@@ -153,20 +153,10 @@ static void test_data_disk3_shuffled(void)
 static int generated_flat(const char *base, unsigned levels, srs_flatmesh *out)
 {
     srs_gen_params p;
-    srs_gen_defaults(&p);
-    p.base = base;
-    p.levels = levels;
-    tu_membuf b = {0};
-    int rc = srs_gen_write(ctx, &p, tu_membuf_sink(&b));
-    char *path = rc ? NULL : tu_write_temp(b.data, b.len, ".srm");
-    tu_membuf_free(&b);
-    if (rc) return rc;
-    srs_file *f = NULL;
-    rc = srs_file_open_path(ctx, path, &f);
-    if (!rc) rc = export_parse(f, levels, 0, SRS_FMT_PLY, 1, out);
+    tu_gen_params(&p, base, levels);
+    srs_file *f = tu_gen_file(ctx, &p, NULL);
+    int rc = f ? export_parse(f, levels, 0, SRS_FMT_PLY, 1, out) : SRS_E_IO;
     srs_file_close(f);
-    unlink(path);
-    free(path);
     return rc;
 }
 

@@ -12,18 +12,6 @@
 
 /* ---- meshes and positions ----------------------------------------------- */
 
-/* closed bipyramid: equator 0..K-1 (valence 4), apexes K, K+1 (valence K) */
-static uint32_t bipyramid(uint32_t *fv, uint32_t *nv, uint32_t K)
-{
-    for (uint32_t i = 0; i < K; i++) {
-        uint32_t a = i, b = (i + 1) % K;
-        uint32_t t[6] = {a, b, K, b, a, K + 1};
-        memcpy(fv + 6 * i, t, sizeof t);
-    }
-    *nv = K + 2;
-    return 2 * K;
-}
-
 typedef struct {
     const char *name;
     srs_basemesh m;
@@ -32,17 +20,7 @@ typedef struct {
 static int mk(srs_ctx *ctx, const char *name, mesh *out)
 {
     static uint32_t fv[3 * TM_MAX_F];
-    uint32_t nv = 0, nf = 0;
-    if (!strcmp(name, "tetra")) nf = tm_tetra(fv, &nv);
-    else if (!strcmp(name, "octa")) nf = tm_octa(fv, &nv);
-    else if (!strcmp(name, "icosa")) nf = tm_icosa(fv, &nv);
-    else if (!strcmp(name, "torus")) nf = tm_torus(fv, &nv, 4, 4);
-    else if (!strcmp(name, "genus2")) nf = tm_genus2(fv, &nv);
-    else if (!strcmp(name, "disk2")) nf = tm_disk2(fv, &nv, 5);
-    else if (!strcmp(name, "fan7")) nf = tm_fan(fv, &nv, 7);
-    else if (!strcmp(name, "strip")) nf = tm_strip(fv, &nv, 3);
-    else if (!strcmp(name, "cylinder")) nf = tm_cylinder(fv, &nv, 2, 5);
-    else if (!strncmp(name, "bipyr", 5)) nf = bipyramid(fv, &nv, (uint32_t)atoi(name + 5));
+    uint32_t nv, nf = tm_named(name, fv, &nv);
     out->name = name;
     return srs_basemesh_build(ctx, nv, nf, fv, NULL, &out->m);
 }

@@ -13,21 +13,9 @@
 
 /* ---- helpers --------------------------------------------------------------- */
 
-static srs_file *open_bytes(srs_ctx *ctx, const tu_membuf *b)
-{
-    char *path = tu_write_temp(b->data, b->len, ".srm");
-    srs_file *f = NULL;
-    if (path && srs_file_open_path(ctx, path, &f)) f = NULL;
-    if (path) unlink(path);
-    free(path);
-    return f;
-}
-
 static void gen_params(srs_gen_params *p, const char *base, unsigned levels, int refine)
 {
-    srs_gen_defaults(p);
-    p->base = base;
-    p->levels = levels;
+    tu_gen_params(p, base, levels);
     p->refine = refine;
     p->amplitude = 0.05;
     p->seed = 11;
@@ -122,7 +110,7 @@ static double bbox_diag_of(srs_ctx *ctx, const lvl *L)
 /* forward (optimized) + inverse of a .srm in memory; max error / diagonal */
 static double roundtrip(srs_ctx *ctx, const tu_membuf *srm, srs_optimize_run *run, int *optimized)
 {
-    srs_file *fa = open_bytes(ctx, srm);
+    srs_file *fa = tu_open_membuf(ctx, srm);
     if (!fa) return INFINITY;
     tu_membuf w = {0}, back = {0};
     srs_transform_opts o = srs_transform_defaults();
@@ -130,7 +118,7 @@ static double roundtrip(srs_ctx *ctx, const tu_membuf *srm, srs_optimize_run *ru
     if (run) o.level_fn = srs_optimize_forward_level, o.level_opaque = run;
     double err = INFINITY;
     int rc = srs_transform_forward(ctx, fa, tu_membuf_sink(&w), &o, NULL);
-    srs_file *fw = rc ? NULL : open_bytes(ctx, &w);
+    srs_file *fw = rc ? NULL : tu_open_membuf(ctx, &w);
     *optimized = 0;
     if (fw) {
         for (unsigned j = 1; j <= srs_file_desc(fw)->levels; j++) {
@@ -144,7 +132,7 @@ static double roundtrip(srs_ctx *ctx, const tu_membuf *srm, srs_optimize_run *ru
         }
         rc = srs_transform_inverse(ctx, fw, tu_membuf_sink(&back), NULL, NULL);
     }
-    srs_file *fb = fw && !rc ? open_bytes(ctx, &back) : NULL;
+    srs_file *fb = fw && !rc ? tu_open_membuf(ctx, &back) : NULL;
     if (fb) {
         uint64_t na, nb;
         double *xa = tu_read_all_records(fa, &na), *xb = tu_read_all_records(fb, &nb);
@@ -546,7 +534,7 @@ static void test_threads_identical(void)
     srs_ctx *ctx = srs_ctx_create(NULL);
     tu_membuf a = {0}, ref = {0};
     CHECK(gen_bytes(ctx, "bipyramid:7", 5, SRS_REFINE_LINEAR, &a) == SRS_OK);
-    srs_file *f = open_bytes(ctx, &a);
+    srs_file *f = tu_open_membuf(ctx, &a);
     srs_transform_opts o = srs_transform_defaults();
     o.scheme = SRS_SCHEME_OPTIMIZED;
     CHECK(f && srs_transform_forward(ctx, f, tu_membuf_sink(&ref), &o, NULL) == SRS_OK);

@@ -119,37 +119,14 @@ static void test_frame_batch_bitwise(void)
 
 /* ---- the odd-vertex iterator ----------------------------------------------- */
 
-static uint32_t bipyramid(uint32_t *fv, uint32_t *nv, uint32_t K)
-{
-    for (uint32_t i = 0; i < K; i++) {
-        uint32_t a = i, b = (i + 1) % K;
-        uint32_t t[6] = {a, b, K, b, a, K + 1};
-        memcpy(fv + 6 * i, t, sizeof t);
-    }
-    *nv = K + 2;
-    return 2 * K;
-}
-
 static int mk(srs_ctx *ctx, int which, srs_basemesh *m, const char **name)
 {
     static uint32_t fv[3 * TM_MAX_F];
     static const char *names[] = {"tetra", "octa", "icosa", "torus", "genus2", "disk2", "fan7",
                                   "strip", "cylinder", "bipyr11", NULL};
-    uint32_t nv = 0, nf = 0;
     if (!names[which]) return 1;
     *name = names[which];
-    switch (which) {
-    case 0: nf = tm_tetra(fv, &nv); break;
-    case 1: nf = tm_octa(fv, &nv); break;
-    case 2: nf = tm_icosa(fv, &nv); break;
-    case 3: nf = tm_torus(fv, &nv, 4, 4); break;
-    case 4: nf = tm_genus2(fv, &nv); break;
-    case 5: nf = tm_disk2(fv, &nv, 5); break;
-    case 6: nf = tm_fan(fv, &nv, 7); break;
-    case 7: nf = tm_strip(fv, &nv, 3); break;
-    case 8: nf = tm_cylinder(fv, &nv, 2, 5); break;
-    default: nf = bipyramid(fv, &nv, 11); break;
-    }
+    uint32_t nv, nf = tm_named(names[which], fv, &nv);
     return srs_basemesh_build(ctx, nv, nf, fv, NULL, m) ? -1 : 0;
 }
 

@@ -191,26 +191,9 @@ static void test_svg_errors(void)
 static srs_file *gen_file(srs_ctx *ctx, const char *base, unsigned levels, char **path)
 {
     srs_gen_params gp;
-    srs_gen_defaults(&gp);
-    gp.base = base;
-    gp.levels = levels;
+    tu_gen_params(&gp, base, levels);
     gp.amplitude = 0.02;
-    tu_membuf m = {0};
-    srs_file *f = NULL;
-    *path = NULL;
-    if (srs_gen_write(ctx, &gp, tu_membuf_sink(&m)) == 0) {
-        *path = tu_write_temp(m.data, m.len, ".srm");
-        if (*path && srs_file_open_path(ctx, *path, &f)) f = NULL;
-    }
-    tu_membuf_free(&m);
-    return f;
-}
-
-static void close_file(srs_file *f, char *path)
-{
-    srs_file_close(f);
-    if (path) unlink(path);
-    free(path);
+    return tu_gen_file(ctx, &gp, path);
 }
 
 /* PSNR of the first `bytes` of a stream, decoded and measured without rd.c. */
@@ -275,7 +258,7 @@ static void test_rd_sweep(void)
     srs_rd_result r;
     int rc = srs_rd_sweep(ctx, f, &o, &r);
     CHECK_MSG(rc == 0, "%s", srs_ctx_message(ctx));
-    if (rc) { close_file(f, path); srs_ctx_free(ctx); return; }
+    if (rc) { tu_close_temp(f, path); srs_ctx_free(ctx); return; }
     CHECK(r.vertices == 4098 && r.faces == 8192 && r.levels == 5 && r.nrates == n && r.nseries == 2);
     CHECK(r.series[0].scheme == SRS_SCHEME_CLASSICAL && r.series[1].scheme == SRS_SCHEME_OPTIMIZED);
     double diag;
@@ -312,7 +295,7 @@ static void test_rd_sweep(void)
     CHECK(r.nseries == 1 && r.nrates == nd);
     if (r.nseries == 1) check_series(&r, def, nd, 0);
     srs_rd_result_free(ctx, &r);
-    close_file(f, path);
+    tu_close_temp(f, path);
     srs_ctx_free(ctx);
 }
 
@@ -335,7 +318,7 @@ static void test_rd_open_mesh(void)
         CHECK(r.series[s].points[4].full && r.series[s].points[4].dist.psnr > 90);
     }
     srs_rd_result_free(ctx, &r);
-    close_file(f, path);
+    tu_close_temp(f, path);
     srs_ctx_free(ctx);
 }
 
@@ -378,11 +361,11 @@ static void test_rd_errors(void)
     srs_file *w = NULL;
     CHECK(wpath && srs_file_open_path(ctx, wpath, &w) == 0);
     if (w) CHECK(srs_rd_sweep(ctx, w, NULL, &r) == SRS_E_KIND && r.nseries == 0);
-    close_file(w, wpath);
+    tu_close_temp(w, wpath);
     tu_membuf_free(&srw);
     CHECK(strcmp(srs_rd_scheme_name(SRS_SCHEME_OPTIMIZED), "optimized") == 0);
     CHECK(strcmp(srs_rd_scheme_name(7), "?") == 0);
-    close_file(f, path);
+    tu_close_temp(f, path);
     srs_ctx_free(ctx);
 }
 
@@ -420,7 +403,7 @@ static void test_rd_bunny(void)
         }
         srs_rd_result_free(ctx, &r);
     }
-    close_file(f, path);
+    tu_close_temp(f, path);
     tu_membuf_free(&srm);
     srs_flatmesh_free(ctx, &m);
     free(txt);

@@ -7,38 +7,13 @@
 #include "meshio.h"
 #include "transform.h"
 
-#include <fcntl.h>
-#include <sys/stat.h>
 #include <unistd.h>
-
-/* ---- byte buffers (tu_membuf, util.h) as containers ------------------------ */
-
-/* Opens the bytes of b as a container (through an unlinked temporary file). */
-static srs_file *open_mem(srs_ctx *ctx, const tu_membuf *b)
-{
-    char path[] = "/tmp/test_transform-XXXXXX";
-    int fd = mkstemp(path);
-    if (fd < 0) return NULL;
-    unlink(path);
-    size_t off = 0;
-    while (off < b->len) {
-        ssize_t k = write(fd, b->data + off, b->len - off);
-        if (k <= 0) { close(fd); return NULL; }
-        off += (size_t)k;
-    }
-    srs_file *f = NULL;
-    if (srs_file_open_fd(ctx, fd, &f)) f = NULL;
-    close(fd); /* the mapping keeps the data */
-    return f;
-}
 
 static int gen_mem(srs_ctx *ctx, const char *base, unsigned levels, int refine, int zstd,
                    tu_membuf *out)
 {
     srs_gen_params p;
-    srs_gen_defaults(&p);
-    p.base = base;
-    p.levels = levels;
+    tu_gen_params(&p, base, levels);
     p.refine = refine;
     p.amplitude = 0.05;
     p.seed = 7;
@@ -46,22 +21,10 @@ static int gen_mem(srs_ctx *ctx, const char *base, unsigned levels, int refine, 
     return srs_gen_write(ctx, &p, tu_membuf_sink(out));
 }
 
-static double bbox_diag(const double *x, uint64_t n)
-{
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (uint64_t i = 0; i < n; i++)
-        for (int c = 0; c < 3; c++) {
-            if (x[3 * i + c] < lo[c]) lo[c] = x[3 * i + c];
-            if (x[3 * i + c] > hi[c]) hi[c] = x[3 * i + c];
-        }
-    return sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
-                (hi[2] - lo[2]) * (hi[2] - lo[2]));
-}
-
 /* forward of `in` (a .srm in memory) into out; SRS code */
 static int forward_mem(srs_ctx *ctx, const tu_membuf *in, const srs_transform_opts *o, tu_membuf *out)
 {
-    srs_file *f = open_mem(ctx, in);
+    srs_file *f = tu_open_membuf(ctx, in);
     if (!f) return srs_ctx_error(ctx) ? srs_ctx_error(ctx) : SRS_E_IO;
     int rc = srs_transform_forward(ctx, f, tu_membuf_sink(out), o, NULL);
     srs_file_close(f);
@@ -70,7 +33,7 @@ static int forward_mem(srs_ctx *ctx, const tu_membuf *in, const srs_transform_op
 
 static int inverse_mem(srs_ctx *ctx, const tu_membuf *in, const srs_transform_opts *o, tu_membuf *out)
 {
-    srs_file *f = open_mem(ctx, in);
+    srs_file *f = tu_open_membuf(ctx, in);
     if (!f) return srs_ctx_error(ctx) ? srs_ctx_error(ctx) : SRS_E_IO;
     int rc = srs_transform_inverse(ctx, f, tu_membuf_sink(out), o, NULL);
     srs_file_close(f);
@@ -80,7 +43,7 @@ static int inverse_mem(srs_ctx *ctx, const tu_membuf *in, const srs_transform_op
 /* max |a - b| over all records of two geometry files, relative to a's diagonal */
 static double rel_error(srs_ctx *ctx, const tu_membuf *a, const tu_membuf *b)
 {
-    srs_file *fa = open_mem(ctx, a), *fb = open_mem(ctx, b);
+    srs_file *fa = tu_open_membuf(ctx, a), *fb = tu_open_membuf(ctx, b);
     double err = INFINITY;
     if (fa && fb && srs_file_desc(fa)->levels == srs_file_desc(fb)->levels) {
         uint64_t na, nb;
@@ -91,7 +54,7 @@ static double rel_error(srs_ctx *ctx, const tu_membuf *a, const tu_membuf *b)
                 double e = fabs(xa[i] - xb[i]);
                 if (e > err || e != e) err = e;
             }
-            err /= bbox_diag(xa, na);
+            err /= tu_bbox_diag(xa, na);
         }
         free(xa);
         free(xb);
@@ -142,7 +105,7 @@ static void test_srw_layout(void)
     tu_membuf a = {0}, w = {0};
     CHECK(gen_mem(ctx, "icosahedron", 4, SRS_REFINE_LINEAR, 0, &a) == SRS_OK);
     CHECK(forward_mem(ctx, &a, NULL, &w) == SRS_OK);
-    srs_file *f = open_mem(ctx, &w);
+    srs_file *f = tu_open_membuf(ctx, &w);
     CHECK(f != NULL);
     if (f) {
         const srs_container_desc *d = srs_file_desc(f);
@@ -175,11 +138,11 @@ static void test_butterfly_zero(void)
         int rc = gen_mem(ctx, b2[i], N, SRS_REFINE_BUTTERFLY, 0, &a);
         if (!rc) rc = forward_mem(ctx, &a, NULL, &w);
         CHECK_MSG(rc == SRS_OK, "%s: %s", b2[i], srs_ctx_message(ctx));
-        srs_file *fa = open_mem(ctx, &a), *fw = open_mem(ctx, &w);
+        srs_file *fa = tu_open_membuf(ctx, &a), *fw = tu_open_membuf(ctx, &w);
         if (!fa || !fw) { CHECK(0); continue; }
         uint64_t n;
         double *x = tu_read_all_records(fa, &n);
-        double diag = bbox_diag(x, n), worst = 0;
+        double diag = tu_bbox_diag(x, n), worst = 0;
         const srs_basemesh *m = srs_file_mesh(fw);
         for (unsigned j = 1; j <= N; j++) {
             uint64_t c = srs_level_new_count(m, j);
@@ -196,7 +159,7 @@ static void test_butterfly_zero(void)
         tu_membuf l = {0}, lw = {0};
         CHECK(gen_mem(ctx, b2[i], 3, SRS_REFINE_LINEAR, 0, &l) == SRS_OK);
         CHECK(forward_mem(ctx, &l, NULL, &lw) == SRS_OK);
-        srs_file *fl = open_mem(ctx, &lw);
+        srs_file *fl = tu_open_membuf(ctx, &lw);
         if (fl) {
             uint64_t c = srs_level_new_count(srs_file_mesh(fl), 3);
             double *cf = malloc(c * 24), mx = 0;
@@ -250,7 +213,7 @@ static void test_identical_outputs(void)
     lim.mem_budget = 1024;
     srs_ctx_set_limits(ctx, &lim);
     tu_membuf wb = {0};
-    srs_file *f = open_mem(ctx, &a);
+    srs_file *f = tu_open_membuf(ctx, &a);
     srs_transform_report rep;
     CHECK(f && srs_transform_forward(ctx, f, tu_membuf_sink(&wb), NULL, &rep) == SRS_OK);
     CHECK(rep.spills >= 4 && rep.peak_file > rep.peak_ram);
@@ -291,7 +254,7 @@ static void test_f32_output(void)
     CHECK(inverse_mem(ctx, &w, &o, &b8) == SRS_OK);
     o.scalar = 4;
     CHECK(inverse_mem(ctx, &w, &o, &b4) == SRS_OK);
-    srs_file *f8 = open_mem(ctx, &b8), *f4 = open_mem(ctx, &b4);
+    srs_file *f8 = tu_open_membuf(ctx, &b8), *f4 = tu_open_membuf(ctx, &b4);
     CHECK(f8 && f4 && srs_file_desc(f4)->scalar == 4);
     if (f8 && f4) {
         const srs_basemesh *m = srs_file_mesh(f8);
@@ -310,7 +273,7 @@ static void test_f32_output(void)
 /* Copies geometry file `in` adding a permuted original-index section. */
 static int with_orig_index(srs_ctx *ctx, const tu_membuf *in, tu_membuf *out, uint64_t **idx_out)
 {
-    srs_file *f = open_mem(ctx, in);
+    srs_file *f = tu_open_membuf(ctx, in);
     if (!f) return SRS_E_IO;
     const srs_basemesh *m = srs_file_mesh(f);
     srs_container_desc d = *srs_file_desc(f);
@@ -349,7 +312,7 @@ static void test_orig_index_passthrough(void)
     CHECK(with_orig_index(ctx, &a, &ao, &idx) == SRS_OK);
     CHECK(forward_mem(ctx, &ao, NULL, &w) == SRS_OK);
     CHECK(inverse_mem(ctx, &w, NULL, &b) == SRS_OK);
-    srs_file *fw = open_mem(ctx, &w), *fb = open_mem(ctx, &b);
+    srs_file *fw = tu_open_membuf(ctx, &w), *fb = tu_open_membuf(ctx, &b);
     CHECK(fw && fb);
     if (fw && fb) {
         uint64_t n = srs_level_vertex_count(srs_file_mesh(fb), 3);
@@ -390,7 +353,7 @@ static void test_walk(void)
     tu_membuf a = {0}, w = {0};
     CHECK(gen_mem(ctx, "octahedron", 4, SRS_REFINE_LINEAR, 0, &a) == SRS_OK);
     CHECK(forward_mem(ctx, &a, NULL, &w) == SRS_OK);
-    srs_file *f = open_mem(ctx, &w);
+    srs_file *f = tu_open_membuf(ctx, &w);
     walk_acc acc;
     memset(&acc, 0, sizeof acc);
     CHECK(f && srs_transform_walk(ctx, f, NULL, walk_visit, &acc, NULL) == 42); /* stops at 3 */
@@ -501,13 +464,13 @@ static void test_openmesh_zero(void)
         if (!rc) rc = srs_import_flatmesh(ctx, &fm, &io, tu_membuf_sink(&a), NULL);
         if (!rc) rc = forward_mem(ctx, &a, NULL, &w);
         CHECK_MSG(rc == SRS_OK, "base %d: %s", i, srs_ctx_message(ctx));
-        srs_file *fa = rc ? NULL : open_mem(ctx, &a), *fw = rc ? NULL : open_mem(ctx, &w);
+        srs_file *fa = rc ? NULL : tu_open_membuf(ctx, &a), *fw = rc ? NULL : tu_open_membuf(ctx, &w);
         if (fa && fw) {
             unsigned L = srs_file_desc(fw)->levels;
             CHECK_MSG(L >= N, "base %d: %u levels recovered", i, L);
             uint64_t n;
             double *x = tu_read_all_records(fa, &n);
-            double diag = bbox_diag(x, n), worst = 0;
+            double diag = tu_bbox_diag(x, n), worst = 0;
             const srs_basemesh *m = srs_file_mesh(fw);
             /* the importer may find a deeper hierarchy than ours; only the
              * N levels OpenMesh made must vanish */

@@ -1,6 +1,6 @@
 /*
  * topo_meshes.h -- small connectivity-only test meshes shared by
- * test_basemesh.c and test_patch.c (header-only; static inline functions).
+ * the unit tests (header-only; static inline functions).
  * Each generator fills fv (capacity TM_MAX_F faces) and returns nf; *nv gets
  * the vertex count. Faces are counter-clockwise seen from outside.
  */
@@ -8,6 +8,7 @@
 #define SRS_TOPO_MESHES_H
 
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define TM_MAX_F 4096
@@ -174,6 +175,38 @@ static inline uint32_t tm_two(uint32_t *fv, uint32_t *nv)
     for (uint32_t i = 0; i < 3 * nb; i++) fv[3 * na + i] += nva;
     *nv = nva + nvb;
     return na + nb;
+}
+
+/* closed bipyramid: equator 0..K-1 (valence 4), apexes K (top) and K+1
+ * (bottom) of valence K */
+static inline uint32_t tm_bipyramid(uint32_t *fv, uint32_t *nv, uint32_t K)
+{
+    for (uint32_t i = 0; i < K; i++) {
+        uint32_t a = i, b = (i + 1) % K;
+        uint32_t t[6] = {a, b, K, b, a, K + 1};
+        memcpy(fv + 6 * i, t, sizeof t);
+    }
+    *nv = K + 2;
+    return 2 * K;
+}
+
+/* The meshes the lift and iterator tests sweep, by name: "tetra", "octa",
+ * "icosa", "torus" (4x4), "genus2", "disk2" (K = 5), "fan7", "strip" (L = 3),
+ * "cylinder" (2x5), "bipyrK"; 0 faces for any other name. */
+static inline uint32_t tm_named(const char *name, uint32_t *fv, uint32_t *nv)
+{
+    *nv = 0;
+    if (!strcmp(name, "tetra")) return tm_tetra(fv, nv);
+    if (!strcmp(name, "octa")) return tm_octa(fv, nv);
+    if (!strcmp(name, "icosa")) return tm_icosa(fv, nv);
+    if (!strcmp(name, "torus")) return tm_torus(fv, nv, 4, 4);
+    if (!strcmp(name, "genus2")) return tm_genus2(fv, nv);
+    if (!strcmp(name, "disk2")) return tm_disk2(fv, nv, 5);
+    if (!strcmp(name, "fan7")) return tm_fan(fv, nv, 7);
+    if (!strcmp(name, "strip")) return tm_strip(fv, nv, 3);
+    if (!strcmp(name, "cylinder")) return tm_cylinder(fv, nv, 2, 5);
+    if (!strncmp(name, "bipyr", 5)) return tm_bipyramid(fv, nv, (uint32_t)atoi(name + 5));
+    return 0;
 }
 
 #endif

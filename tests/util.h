@@ -3,6 +3,7 @@
 #define SRS_TEST_UTIL_H
 
 #include "core.h"
+#include "gen.h"
 #include <stdint.h>
 #include <stddef.h>
 
@@ -21,10 +22,33 @@ unsigned char *tu_read_file(const char *path, size_t *len);
 
 /* Every record of levels 0..N of a container in file order, 3 doubles each
  * (malloc'd; *nrec gets the count), or NULL if a read fails. */
-struct srs_file;
-double *tu_read_all_records(struct srs_file *f, uint64_t *nrec);
+typedef struct srs_file srs_file;
+double *tu_read_all_records(srs_file *f, uint64_t *nrec);
 
 /* Deterministic PRNG (splitmix64). */
 uint64_t tu_rand(uint64_t *state);
+
+/* ---- util_gen.c: generated containers, bytes opened as containers ---- */
+
+/* srs_gen_defaults, then base (NULL keeps the default) and levels. */
+void tu_gen_params(srs_gen_params *p, const char *base, unsigned levels);
+/* Opens len bytes as a container through a fresh temporary file. With path
+ * NULL the file is unlinked at once (the open file keeps the data); else
+ * *path gets its malloc'd name, for tu_close_temp. Returns the code of
+ * srs_file_open_path (*f NULL unless SRS_OK), SRS_E_IO if the file cannot
+ * be written. */
+int tu_open_temp(srs_ctx *ctx, const void *data, size_t len, char **path, srs_file **f);
+/* srs_file_close(f), then unlink and free path (either may be NULL). */
+void tu_close_temp(srs_file *f, char *path);
+/* The bytes of b opened by tu_open_temp (unlinked at once); NULL if that fails. */
+srs_file *tu_open_membuf(srs_ctx *ctx, const tu_membuf *b);
+/* The container srs_gen_write makes of p, opened as by tu_open_temp; NULL
+ * if generating or opening fails (the context holds the message). */
+srs_file *tu_gen_file(srs_ctx *ctx, const srs_gen_params *p, char **path);
+
+/* ---- util_geom.c ---- */
+
+/* Diagonal of the bounding box of n points (x: 3n doubles). */
+double tu_bbox_diag(const double *x, uint64_t n);
 
 #endif
