@@ -7,6 +7,7 @@
 #include "container.h"
 #include "checksum.h"
 #include "testutil.h"
+#include "util.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -17,27 +18,6 @@
 #include <unistd.h>
 
 /* ---- helpers ------------------------------------------------------------ */
-
-typedef struct {
-    uint8_t *p;
-    size_t n, cap;
-} membuf;
-
-static int mem_write(void *opaque, const void *buf, size_t len)
-{
-    membuf *m = opaque;
-    if (m->n + len > m->cap) {
-        size_t cap = m->cap ? m->cap : 4096;
-        while (cap < m->n + len) cap *= 2;
-        uint8_t *p = realloc(m->p, cap);
-        if (!p) return SRS_E_NOMEM;
-        m->p = p;
-        m->cap = cap;
-    }
-    memcpy(m->p + m->n, buf, len);
-    m->n += len;
-    return SRS_OK;
-}
 
 typedef struct {
     size_t cur, peak;
@@ -63,13 +43,7 @@ static void cnt_free(void *o, void *q)
     free(p);
 }
 
-static uint64_t splitmix(uint64_t x)
-{
-    x += 0x9e3779b97f4a7c15ull;
-    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-    x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-    return x ^ (x >> 31);
-}
+static uint64_t splitmix(uint64_t x) { return tu_rand(&x); }
 
 /* a full-mantissa double, deterministic in (level, record, component) */
 static double val(unsigned l, uint64_t i, int k, int smooth)
@@ -144,48 +118,51 @@ static int write_to(srs_ctx *ctx, srs_sink sink, const srs_basemesh *m, const sr
 }
 
 static int write_mem(srs_ctx *ctx, const srs_basemesh *m, const srs_container_desc *d,
-                     const extras *x, membuf *out)
+                     const extras *x, tu_membuf *out)
 {
     memset(out, 0, sizeof *out);
-    srs_sink s = {mem_write, out};
-    return write_to(ctx, s, m, d, x);
-}
-
-static char g_tmpdir[256];
-
-static const char *tmpdir(void)
-{
-    if (!g_tmpdir[0]) {
-        const char *t = getenv("TMPDIR");
-        snprintf(g_tmpdir, sizeof g_tmpdir, "%s", t && *t ? t : "/tmp");
-    }
-    return g_tmpdir;
-}
-
-/* Writes bytes to a fresh temporary file; returns its path (static buffer). */
-static const char *to_file(const uint8_t *p, size_t n)
-{
-    static char path[512];
-    snprintf(path, sizeof path, "%s/test_container_XXXXXX", tmpdir());
-    int fd = mkstemp(path);
-    if (fd < 0) return NULL;
-    size_t done = 0;
-    while (done < n) {
-        ssize_t k = write(fd, p + done, n - done);
-        if (k <= 0) break;
-        done += (size_t)k;
-    }
-    close(fd);
-    return done == n ? path : NULL;
+    return write_to(ctx, tu_membuf_sink(out), m, d, x);
 }
 
 static int open_bytes(srs_ctx *ctx, const uint8_t *p, size_t n, srs_file **f)
 {
-    const char *path = to_file(p, n);
-    if (!path) return -1;
-    int rc = srs_file_open_path(ctx, path, f);
-    unlink(path);
-    return rc;
+    return tu_open_temp(ctx, p, n, NULL, f);
+}
+
+/* What most tests start from: a context, one of the meshes above and a
+ * container of it in memory. */
+typedef struct {
+    srs_ctx *ctx;
+    srs_basemesh m;
+    tu_membuf b;
+} fixture;
+
+/* A fresh context and mesh `which`; no container yet. */
+static int fx_mesh(fixture *fx, int which)
+{
+    memset(fx, 0, sizeof *fx);
+    fx->ctx = srs_ctx_create(NULL);
+    return make_mesh(fx->ctx, which, &fx->m);
+}
+
+/* Replaces fx->b by the container of d and x (x may be NULL). */
+static int fx_write(fixture *fx, const srs_container_desc *d, const extras *x)
+{
+    tu_membuf_free(&fx->b);
+    return write_mem(fx->ctx, &fx->m, d, x, &fx->b);
+}
+
+/* Opens fx->b (see open_bytes). */
+static int fx_open(const fixture *fx, srs_file **f)
+{
+    return open_bytes(fx->ctx, fx->b.data, fx->b.len, f);
+}
+
+static void fx_free(fixture *fx)
+{
+    tu_membuf_free(&fx->b);
+    srs_basemesh_free(fx->ctx, &fx->m);
+    srs_ctx_free(fx->ctx);
 }
 
 static uint64_t le64(const uint8_t *p)
@@ -245,10 +222,10 @@ static void test_roundtrip_all_variants(void)
                 for (int fi = 0; fi < 5; fi++) {
                     srs_container_desc d = {SRS_KIND_GEOMETRY, sc, 4, z ? 3 : 0, fpbs[fi]};
                     extras x = {0, 0, 0, 0, (uint64_t)(7 + fi * 50), caps[fi]};
-                    membuf b;
+                    tu_membuf b;
                     CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
                     srs_file *f = NULL;
-                    int rc = open_bytes(ctx, b.p, b.n, &f);
+                    int rc = open_bytes(ctx, b.data, b.len, &f);
                     CHECK_MSG(rc == SRS_OK, "mesh %d scalar %d zstd %d fpb %u: %s", mi, sc, z,
                               fpbs[fi], srs_ctx_message(ctx));
                     if (f) {
@@ -267,7 +244,7 @@ static void test_roundtrip_all_variants(void)
                                   (caps[fi] ? caps[fi] : SRS_BLOCK_BYTES_DEFAULT));
                     }
                     srs_file_close(f);
-                    free(b.p);
+                    free(b.data);
                 }
         srs_basemesh_free(ctx, &m);
     }
@@ -285,12 +262,12 @@ static void test_compressed_equals_uncompressed(void)
         srs_container_desc du = {SRS_KIND_GEOMETRY, 8, 5, 0, 0}, dz = du;
         dz.zstd_level = SRS_ZSTD_LEVEL_DEFAULT;
         extras x = {0, 0, 0, smooth, 333, 0};
-        membuf bu, bz;
+        tu_membuf bu, bz;
         CHECK(write_mem(ctx, &m, &du, &x, &bu) == SRS_OK);
         CHECK(write_mem(ctx, &m, &dz, &x, &bz) == SRS_OK);
         srs_file *fu = NULL, *fz = NULL;
-        CHECK(open_bytes(ctx, bu.p, bu.n, &fu) == SRS_OK);
-        CHECK(open_bytes(ctx, bz.p, bz.n, &fz) == SRS_OK);
+        CHECK(open_bytes(ctx, bu.data, bu.len, &fu) == SRS_OK);
+        CHECK(open_bytes(ctx, bz.data, bz.len, &fz) == SRS_OK);
         if (fu && fz) {
             for (unsigned l = 0; l <= 5; l++) {
                 uint64_t n = srs_level_new_count(&m, l);
@@ -310,14 +287,14 @@ static void test_compressed_equals_uncompressed(void)
                 CHECK_MSG(sz.stored_bytes * 4 < sz.raw_bytes, "stored %llu raw %llu",
                           (unsigned long long)sz.stored_bytes, (unsigned long long)sz.raw_bytes);
                 CHECK(sz.level[5].compressed_blocks == sz.level[5].blocks);
-                CHECK(bz.n < bu.n);
+                CHECK(bz.len < bu.len);
             }
             CHECK(check_all(fz, &m, smooth));
         }
         srs_file_close(fu);
         srs_file_close(fz);
-        free(bu.p);
-        free(bz.p);
+        free(bu.data);
+        free(bz.data);
     }
     srs_basemesh_free(ctx, &m);
     srs_ctx_free(ctx);
@@ -327,18 +304,16 @@ static void test_compressed_equals_uncompressed(void)
  * sequential read; srs_gp_file_index addresses the right record. */
 static void test_random_access(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_basemesh m;
-    CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
+    fixture fx;
+    CHECK(fx_mesh(&fx, M_TETRA) == SRS_OK);
     for (int var = 0; var < 4; var++) {
         int z = var & 1, split = var >> 1;
         /* split: 300-byte blocks (12 records) cut a level-5 patch (408) in 34 */
         srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 5, z ? 1 : 0, 1};
         extras x = {0, 0, 0, 0, 0, split ? 300 : 0};
-        membuf b;
-        CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
-        srs_file *f = NULL;
-        CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
+        CHECK(fx_write(&fx, &d, &x) == SRS_OK);
+        srs_file *f;
+        CHECK(fx_open(&fx, &f) == SRS_OK);
         if (!f) continue;
         if (split) {
             srs_file_stats st;
@@ -348,7 +323,7 @@ static void test_random_access(void)
         }
         uint64_t state = 12345;
         for (unsigned l = 1; l <= 5; l++) {
-            uint64_t n = srs_level_new_count(&m, l);
+            uint64_t n = srs_level_new_count(&fx.m, l);
             double *all = malloc(n * 24), *part = malloc(n * 24 + 24);
             CHECK(srs_file_read(f, l, 0, n, all) == SRS_OK);
             for (int t = 0; t < 200; t++) {
@@ -359,20 +334,20 @@ static void test_random_access(void)
                 CHECK(srs_file_read(f, l, a, c, part) == SRS_OK);
                 CHECK(!memcmp(part, all + 3 * a, c * 24));
             }
-            for (uint32_t fc = 0; fc < m.nf; fc++) {
-                uint64_t s = srs_patch_level_start(&m, l, fc), c = srs_patch_level_count(&m, l, fc);
+            for (uint32_t fc = 0; fc < fx.m.nf; fc++) {
+                uint64_t s = srs_patch_level_start(&fx.m, l, fc), c = srs_patch_level_count(&fx.m, l, fc);
                 CHECK(srs_file_read_patch(f, l, fc, part) == SRS_OK);
                 CHECK(!memcmp(part, all + 3 * s, c * 24));
             }
             /* O(1) addressing: every odd grid point of level l, seen at
              * level 5, through the record index of layout.h */
             uint64_t L = 5, nn = 1u << L;
-            for (uint32_t fc = 0; fc < m.nf; fc++)
+            for (uint32_t fc = 0; fc < fx.m.nf; fc++)
                 for (uint64_t v = 0; v <= nn; v++)
                     for (uint64_t w = 0; v + w <= nn; w++) {
                         srs_gp p = {fc, (uint32_t)(nn - v - w), (uint32_t)v, (uint32_t)w};
                         if (srs_gp_level(&p, (unsigned)L) != l) continue;
-                        uint64_t i = srs_gp_file_index(&m, (unsigned)L, p);
+                        uint64_t i = srs_gp_file_index(&fx.m, (unsigned)L, p);
                         double r[3];
                         CHECK(i < n && srs_file_read(f, l, i, 1, r) == SRS_OK);
                         CHECK(r[0] == val(l, i, 0, 0) && r[2] == val(l, i, 2, 0));
@@ -382,16 +357,14 @@ static void test_random_access(void)
         }
         double r[3];
         CHECK(srs_file_read(f, 6, 0, 1, r) == SRS_E_ARG);
-        CHECK(srs_file_read(f, 1, srs_level_new_count(&m, 1), 1, r) == SRS_E_ARG);
-        CHECK(srs_file_read(f, 1, srs_level_new_count(&m, 1), 0, r) == SRS_OK);
+        CHECK(srs_file_read(f, 1, srs_level_new_count(&fx.m, 1), 1, r) == SRS_E_ARG);
+        CHECK(srs_file_read(f, 1, srs_level_new_count(&fx.m, 1), 0, r) == SRS_OK);
         CHECK(srs_file_read(f, 1, UINT64_MAX, 2, r) == SRS_E_ARG);
-        CHECK(srs_file_read_patch(f, 1, m.nf, r) == SRS_E_ARG);
+        CHECK(srs_file_read_patch(f, 1, fx.m.nf, r) == SRS_E_ARG);
         CHECK(srs_file_read_patch(f, 0, 0, r) == SRS_E_ARG);
         srs_file_close(f);
-        free(b.p);
     }
-    srs_basemesh_free(ctx, &m);
-    srs_ctx_free(ctx);
+    fx_free(&fx);
 }
 
 typedef struct {
@@ -427,21 +400,19 @@ static void *reader_thread(void *p)
 /* Several threads read one srs_file through their own cursors. */
 static void test_cursors_threads(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_basemesh m;
-    CHECK(make_mesh(ctx, M_OCTA, &m) == SRS_OK);
+    fixture fx;
+    CHECK(fx_mesh(&fx, M_OCTA) == SRS_OK);
     srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 4, 3, 2};
     extras x = {0, 0, 0, 0, 0, 1000}; /* level 4: groups of 2 faces (<= 216 records) in 6 blocks */
-    membuf b;
-    CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
-    srs_file *f = NULL;
-    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
+    CHECK(fx_write(&fx, &d, &x) == SRS_OK);
+    srs_file *f;
+    CHECK(fx_open(&fx, &f) == SRS_OK);
     if (f) {
         pthread_t th[4];
         reader_arg a[4];
         for (int i = 0; i < 4; i++) {
             a[i].f = f;
-            a[i].m = &m;
+            a[i].m = &fx.m;
             pthread_create(&th[i], NULL, reader_thread, &a[i]);
         }
         for (int i = 0; i < 4; i++) {
@@ -450,16 +421,14 @@ static void test_cursors_threads(void)
         }
     }
     srs_file_close(f);
-    free(b.p);
-    srs_basemesh_free(ctx, &m);
-    srs_ctx_free(ctx);
+    fx_free(&fx);
 }
 
 /* ---- pipes ------------------------------------------------------------------- */
 
 typedef struct {
     int fd;
-    membuf got;
+    tu_membuf got;
     const uint8_t *src;
     size_t n;
 } pipe_arg;
@@ -472,7 +441,8 @@ static void *drain_thread(void *p)
         ssize_t k = read(a->fd, buf, sizeof buf);
         if (k < 0 && errno == EINTR) continue;
         if (k <= 0) break;
-        mem_write(&a->got, buf, (size_t)k);
+        srs_sink s = tu_membuf_sink(&a->got);
+        s.write(s.opaque, buf, (size_t)k);
     }
     return NULL;
 }
@@ -500,7 +470,7 @@ static void test_write_pipe_and_file(void)
     CHECK(make_mesh(ctx, M_SQUARE, &m) == SRS_OK);
     srs_container_desc d = {SRS_KIND_WAVELET, 8, 6, 3, 0};
     extras x = {1, 1, 1, 0, 17, 0};
-    membuf ref;
+    tu_membuf ref;
     CHECK(write_mem(ctx, &m, &d, &x, &ref) == SRS_OK);
 
     int pfd[2];
@@ -513,25 +483,25 @@ static void test_write_pipe_and_file(void)
     close(pfd[1]);
     pthread_join(th, NULL);
     close(pfd[0]);
-    CHECK(a.got.n == ref.n && !memcmp(a.got.p, ref.p, ref.n));
-    CHECK(fs.written == ref.n);
+    CHECK(a.got.len == ref.len && !memcmp(a.got.data, ref.data, ref.len));
+    CHECK(fs.written == ref.len);
 
-    char path[512];
-    snprintf(path, sizeof path, "%s/test_container_w_XXXXXX", tmpdir());
-    int fd = mkstemp(path);
+    char *path = tu_write_temp("", 0, NULL);
+    int fd = path ? open(path, O_WRONLY) : -1;
     CHECK(fd >= 0);
     srs_fd_sink ff = {ctx, fd, 0};
     CHECK(write_to(ctx, srs_sink_fd(&ff), &m, &d, &x) == SRS_OK);
     struct stat st;
-    CHECK(fstat(fd, &st) == 0 && (size_t)st.st_size == ref.n);
+    CHECK(fstat(fd, &st) == 0 && (size_t)st.st_size == ref.len);
     close(fd);
     srs_file *f = NULL;
     CHECK(srs_file_open_path(ctx, path, &f) == SRS_OK);
     if (f) CHECK(check_all(f, &m, 0));
     srs_file_close(f);
     unlink(path);
-    free(a.got.p);
-    free(ref.p);
+    free(path);
+    free(a.got.data);
+    free(ref.data);
     srs_basemesh_free(ctx, &m);
     srs_ctx_free(ctx);
 }
@@ -552,30 +522,27 @@ static int open_pipe(srs_ctx *ctx, const uint8_t *p, size_t n, srs_file **f)
 
 static void test_open_pipe_spools(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_basemesh m;
-    CHECK(make_mesh(ctx, M_OCTA, &m) == SRS_OK);
+    fixture fx;
+    CHECK(fx_mesh(&fx, M_OCTA) == SRS_OK);
+    srs_ctx *ctx = fx.ctx;
     srs_container_desc d = {SRS_KIND_GEOMETRY, 4, 7, 3, 0};
-    membuf b;
-    CHECK(write_mem(ctx, &m, &d, NULL, &b) == SRS_OK);
-    CHECK(b.n > 600000); /* spans several spool chunks and pipe buffers */
+    CHECK(fx_write(&fx, &d, NULL) == SRS_OK);
+    CHECK(fx.b.len > 600000); /* spans several spool chunks and pipe buffers */
     srs_file *f = NULL;
-    CHECK(open_pipe(ctx, b.p, b.n, &f) == SRS_OK);
+    CHECK(open_pipe(ctx, fx.b.data, fx.b.len, &f) == SRS_OK);
     if (f) {
         srs_file_stats st;
         srs_file_stats_get(f, &st);
-        CHECK(st.spooled == 1 && st.file_bytes == b.n);
-        CHECK(check_all(f, &m, 0));
+        CHECK(st.spooled == 1 && st.file_bytes == fx.b.len);
+        CHECK(check_all(f, &fx.m, 0));
         CHECK(srs_file_verify(f) == SRS_OK);
     }
     srs_file_close(f);
     /* an empty pipe, a truncated pipe */
     f = NULL;
-    CHECK(open_pipe(ctx, b.p, 0, &f) == SRS_E_TRUNCATED && !f);
-    CHECK(open_pipe(ctx, b.p, b.n / 2, &f) == SRS_E_TRUNCATED && !f);
-    free(b.p);
-    srs_basemesh_free(ctx, &m);
-    srs_ctx_free(ctx);
+    CHECK(open_pipe(ctx, fx.b.data, 0, &f) == SRS_E_TRUNCATED && !f);
+    CHECK(open_pipe(ctx, fx.b.data, fx.b.len / 2, &f) == SRS_E_TRUNCATED && !f);
+    fx_free(&fx);
 }
 
 /* ---- damage --------------------------------------------------------------- */
@@ -608,46 +575,43 @@ static size_t boundaries(const uint8_t *p, size_t n, size_t *out, size_t cap)
 
 static void test_truncation(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_basemesh m;
-    CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
+    fixture fx;
+    CHECK(fx_mesh(&fx, M_TETRA) == SRS_OK);
+    srs_ctx *ctx = fx.ctx;
     for (int v = 0; v < 4; v++) {
         int z = v & 1, split = v >> 1;
         /* split: 200-byte blocks cut every level-3 patch (30 records) in 4 */
         srs_container_desc d = {SRS_KIND_WAVELET, 8, 3, z ? 3 : 0, 1};
         extras x = {1, 1, 1, 0, 0, split ? 200 : 0};
-        membuf b;
-        CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
+        CHECK(fx_write(&fx, &d, &x) == SRS_OK);
         size_t cut[1024];
-        size_t k = boundaries(b.p, b.n, cut, 1000);
+        size_t k = boundaries(fx.b.data, fx.b.len, cut, 1000);
         CHECK(k < 990); /* every boundary listed */
         if (split) {
             srs_file *g = NULL;
-            CHECK(open_bytes(ctx, b.p, b.n, &g) == SRS_OK);
+            CHECK(open_bytes(ctx, fx.b.data, fx.b.len, &g) == SRS_OK);
             srs_file_stats st;
             if (g) srs_file_stats_get(g, &st);
             CHECK(g && st.level[3].blocks_per_group == 4 && st.level[3].blocks == 16);
             srs_file_close(g);
         }
-        size_t extra[] = {0, 1, 7, 8, 9, 127, 129, 160, b.n / 2, b.n - 41, b.n - 39, b.n - 8, b.n - 1};
+        size_t extra[] = {0, 1, 7, 8, 9, 127, 129, 160, fx.b.len / 2, fx.b.len - 41, fx.b.len - 39, fx.b.len - 8, fx.b.len - 1};
         for (size_t i = 0; i < sizeof extra / sizeof extra[0]; i++) cut[k++] = extra[i];
         for (size_t i = 0; i < k; i++) {
             for (int delta = -1; delta <= 1; delta++) {
                 size_t c = cut[i] + (size_t)delta;
                 if (cut[i] == 0 && delta < 0) continue;
-                if (c >= b.n) continue;
+                if (c >= fx.b.len) continue;
                 srs_file *f = NULL;
-                int rc = open_bytes(ctx, b.p, c, &f);
+                int rc = open_bytes(ctx, fx.b.data, c, &f);
                 CHECK_MSG(rc == SRS_E_TRUNCATED || rc == SRS_E_FORMAT, "cut at %zu: rc %d (%s)", c, rc,
                           srs_ctx_message(ctx));
                 CHECK(f == NULL);
                 srs_file_close(f);
             }
         }
-        free(b.p);
     }
-    srs_basemesh_free(ctx, &m);
-    srs_ctx_free(ctx);
+    fx_free(&fx);
 }
 
 /* Reads everything a file holds; returns the first error. */
@@ -691,35 +655,28 @@ static int in_empty_block(const uint8_t *p, size_t n, size_t i)
  * else by srs_file_verify and by reading (block checksums). */
 static void test_flip_every_byte(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_basemesh m;
-    CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
+    fixture fx;
+    CHECK(fx_mesh(&fx, M_TETRA) == SRS_OK);
+    srs_ctx *ctx = fx.ctx;
     for (int z = 0; z <= 1; z++) {
         srs_container_desc d = {SRS_KIND_WAVELET, z ? 8 : 4, 2, z ? 3 : 0, z ? 0 : 1};
         extras x = {1, 1, 1, z, 0, z ? 0 : 48}; /* 48 bytes: level-2 patches in 3 blocks */
-        membuf b;
-        CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
-        const char *path = to_file(b.p, b.n);
+        CHECK(fx_write(&fx, &d, &x) == SRS_OK);
+        char *path = tu_write_temp(fx.b.data, fx.b.len, NULL);
         CHECK(path != NULL);
-        if (z) { /* zstd frames get flipped too */
-            srs_file *g = NULL;
-            CHECK(srs_file_open_path(ctx, path, &g) == SRS_OK);
-            srs_file_stats st;
-            if (g) srs_file_stats_get(g, &st);
+        srs_file *g = NULL;
+        CHECK(srs_file_open_path(ctx, path, &g) == SRS_OK);
+        srs_file_stats st;
+        if (g) srs_file_stats_get(g, &st);
+        if (z) /* zstd frames get flipped too */
             CHECK(g && st.level[2].compressed_blocks > 0);
-            srs_file_close(g);
-        } else {
-            srs_file *g = NULL;
-            CHECK(srs_file_open_path(ctx, path, &g) == SRS_OK);
-            srs_file_stats st;
-            if (g) srs_file_stats_get(g, &st);
+        else
             CHECK(g && st.level[2].blocks_per_group == 3 && st.level[2].records_per_block == 3);
-            srs_file_close(g);
-        }
+        srs_file_close(g);
         int fd = open(path, O_RDWR);
         unsigned at_open = 0, later = 0;
-        for (size_t i = 0; i < b.n; i++) {
-            uint8_t c = b.p[i] ^ (uint8_t)(1u << (i % 8));
+        for (size_t i = 0; i < fx.b.len; i++) {
+            uint8_t c = fx.b.data[i] ^ (uint8_t)(1u << (i % 8));
             CHECK(pwrite(fd, &c, 1, (off_t)i) == 1);
             srs_file *f = NULL;
             int rc = srs_file_open_path(ctx, path, &f);
@@ -728,7 +685,7 @@ static void test_flip_every_byte(void)
                 CHECK_MSG(rc == SRS_E_CHECKSUM || rc == SRS_E_FORMAT || rc == SRS_E_TRUNCATED,
                           "byte %zu: open rc %d (%s)", i, rc, srs_ctx_message(ctx));
                 /* the footer's end magic is the only place where a flip reads as truncation */
-                if (rc == SRS_E_TRUNCATED) CHECK_MSG(i >= b.n - 8, "byte %zu", i);
+                if (rc == SRS_E_TRUNCATED) CHECK_MSG(i >= fx.b.len - 8, "byte %zu", i);
             } else {
                 later++;
                 int v = srs_file_verify(f);
@@ -738,11 +695,11 @@ static void test_flip_every_byte(void)
                 CHECK(srs_file_open_path(ctx, path, &f) == SRS_OK);
                 /* reads never visit blocks of zero records: verify alone sees those */
                 int r = f ? read_everything(f) : -1;
-                if (!in_empty_block(b.p, b.n, i))
+                if (!in_empty_block(fx.b.data, fx.b.len, i))
                     CHECK_MSG(r == SRS_E_CHECKSUM || r == SRS_E_FORMAT, "byte %zu: read rc %d", i, r);
             }
             srs_file_close(f);
-            CHECK(pwrite(fd, &b.p[i], 1, (off_t)i) == 1);
+            CHECK(pwrite(fd, &fx.b.data[i], 1, (off_t)i) == 1);
         }
         close(fd);
         /* the restored file is fine again */
@@ -751,11 +708,10 @@ static void test_flip_every_byte(void)
         if (f) CHECK(srs_file_verify(f) == SRS_OK && read_everything(f) == SRS_OK);
         srs_file_close(f);
         unlink(path);
+        free(path);
         CHECK(at_open > 0 && later > 0);
-        free(b.p);
     }
-    srs_basemesh_free(ctx, &m);
-    srs_ctx_free(ctx);
+    fx_free(&fx);
 }
 
 /* A header announcing a gigantic mesh in a small file fails with
@@ -771,7 +727,7 @@ static void test_huge_header_no_allocation(void)
     srs_basemesh m;
     CHECK(make_mesh(helper, M_TETRA, &m) == SRS_OK);
     srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 2, 0, 0};
-    membuf b;
+    tu_membuf b;
     CHECK(write_mem(helper, &m, &d, NULL, &b) == SRS_OK);
     struct { uint32_t nv, nf, ne, levels; int raise; int expect1, expect2; } cases[] = {
         {1u << 30, 1u << 27, 3u << 26, 8, 0, SRS_E_LIMIT, SRS_E_LIMIT},
@@ -782,8 +738,8 @@ static void test_huge_header_no_allocation(void)
         {4, 4, 6, 30, 1, SRS_E_TRUNCATED, SRS_E_TRUNCATED},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-        uint8_t *p = malloc(b.n);
-        memcpy(p, b.p, b.n);
+        uint8_t *p = malloc(b.len);
+        memcpy(p, b.data, b.len);
         put32(p + 24, cases[i].levels);
         put32(p + 28, cases[i].nv);
         put32(p + 32, cases[i].nf);
@@ -807,12 +763,12 @@ static void test_huge_header_no_allocation(void)
         srs_ctx_set_limits(ctx, &lim);
         size_t before = cnt.peak;
         srs_file *f = NULL;
-        int rc = open_bytes(ctx, p, b.n, &f);
+        int rc = open_bytes(ctx, p, b.len, &f);
         CHECK_MSG(rc == cases[i].expect1, "case %zu: rc %d (%s)", i, rc, srs_ctx_message(ctx));
         CHECK_MSG(f == NULL && cnt.cur == base, "case %zu: %zu bytes still allocated", i, cnt.cur - base);
         CHECK_MSG(cnt.peak == before, "case %zu: file path allocated %zu bytes", i, cnt.peak - base);
         cnt.peak = base;
-        rc = open_pipe(ctx, p, b.n, &f);
+        rc = open_pipe(ctx, p, b.len, &f);
         CHECK_MSG(rc == cases[i].expect2, "case %zu (pipe): rc %d (%s)", i, rc, srs_ctx_message(ctx));
         CHECK(f == NULL && cnt.cur == base);
         CHECK_MSG(cnt.peak - base <= (512u << 10), "case %zu: pipe path peak %zu bytes", i, cnt.peak - base);
@@ -821,7 +777,7 @@ static void test_huge_header_no_allocation(void)
         srs_ctx_set_limits(ctx, &def);
         free(p);
     }
-    free(b.p);
+    free(b.data);
     srs_basemesh_free(helper, &m);
     srs_ctx_free(helper);
     srs_ctx_free(ctx);
@@ -830,54 +786,48 @@ static void test_huge_header_no_allocation(void)
 /* A pipe that keeps going beyond what its header allows is cut off. */
 static void test_spool_bound(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_basemesh m;
-    CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
+    fixture fx;
+    CHECK(fx_mesh(&fx, M_TETRA) == SRS_OK);
+    srs_ctx *ctx = fx.ctx;
     srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 1, 0, 0};
-    membuf b;
-    CHECK(write_mem(ctx, &m, &d, NULL, &b) == SRS_OK);
+    CHECK(fx_write(&fx, &d, NULL) == SRS_OK);
     size_t big = 24u << 20; /* past the 16 MiB slack */
     uint8_t *p = calloc(1, big);
-    memcpy(p, b.p, b.n);
+    memcpy(p, fx.b.data, fx.b.len);
     srs_file *f = NULL;
     int rc = open_pipe(ctx, p, big, &f);
     CHECK_MSG(rc == SRS_E_LIMIT, "rc %d (%s)", rc, srs_ctx_message(ctx));
     CHECK(f == NULL);
     free(p);
-    free(b.p);
-    srs_basemesh_free(ctx, &m);
-    srs_ctx_free(ctx);
+    fx_free(&fx);
 }
 
 static void test_text_mode_damage(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_basemesh m;
-    CHECK(make_mesh(ctx, M_OCTA, &m) == SRS_OK);
+    fixture fx;
+    CHECK(fx_mesh(&fx, M_OCTA) == SRS_OK);
+    srs_ctx *ctx = fx.ctx;
     srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 2, 0, 0};
-    membuf b;
-    CHECK(write_mem(ctx, &m, &d, NULL, &b) == SRS_OK);
-    uint8_t *crlf = malloc(2 * b.n), *lf = malloc(b.n);
+    CHECK(fx_write(&fx, &d, NULL) == SRS_OK);
+    uint8_t *crlf = malloc(2 * fx.b.len), *lf = malloc(fx.b.len);
     size_t nc = 0, nl = 0;
-    for (size_t i = 0; i < b.n; i++) {
-        if (b.p[i] == '\n') crlf[nc++] = '\r';
-        crlf[nc++] = b.p[i];
-        if (!(b.p[i] == '\r' && i + 1 < b.n && b.p[i + 1] == '\n')) lf[nl++] = b.p[i];
+    for (size_t i = 0; i < fx.b.len; i++) {
+        if (fx.b.data[i] == '\n') crlf[nc++] = '\r';
+        crlf[nc++] = fx.b.data[i];
+        if (!(fx.b.data[i] == '\r' && i + 1 < fx.b.len && fx.b.data[i + 1] == '\n')) lf[nl++] = fx.b.data[i];
     }
     srs_file *f = NULL;
     CHECK(open_bytes(ctx, crlf, nc, &f) == SRS_E_FORMAT && !f);
     CHECK_MSG(strstr(srs_ctx_message(ctx), "text-mode") != NULL, "%s", srs_ctx_message(ctx));
     CHECK(open_bytes(ctx, lf, nl, &f) == SRS_E_FORMAT && !f);
     CHECK_MSG(strstr(srs_ctx_message(ctx), "text-mode") != NULL, "%s", srs_ctx_message(ctx));
-    b.p[0] &= 0x7f;
-    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_E_FORMAT && !f);
+    fx.b.data[0] &= 0x7f;
+    CHECK(fx_open(&fx, &f) == SRS_E_FORMAT && !f);
     CHECK_MSG(strstr(srs_ctx_message(ctx), "high bit") != NULL, "%s", srs_ctx_message(ctx));
     CHECK(open_bytes(ctx, (const uint8_t *)"solid cube\n", 11, &f) == SRS_E_FORMAT && !f);
     free(crlf);
     free(lf);
-    free(b.p);
-    srs_basemesh_free(ctx, &m);
-    srs_ctx_free(ctx);
+    fx_free(&fx);
 }
 
 static void test_empty_and_missing(void)
@@ -894,15 +844,14 @@ static void test_empty_and_missing(void)
 
 static void test_kind_params_orig_meta(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_basemesh m;
-    CHECK(make_mesh(ctx, M_SQUARE, &m) == SRS_OK);
+    fixture fx;
+    CHECK(fx_mesh(&fx, M_SQUARE) == SRS_OK);
+    srs_ctx *ctx = fx.ctx;
     srs_container_desc d = {SRS_KIND_WAVELET, 8, 3, 0, 0};
     extras x = {1, 1, 1, 0, 0, 0};
-    membuf b;
-    CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
-    srs_file *f = NULL;
-    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
+    CHECK(fx_write(&fx, &d, &x) == SRS_OK);
+    srs_file *f;
+    CHECK(fx_open(&fx, &f) == SRS_OK);
     if (f) {
         CHECK(srs_file_require_kind(f, SRS_KIND_WAVELET) == SRS_OK);
         CHECK(srs_file_require_kind(f, SRS_KIND_GEOMETRY) == SRS_E_KIND);
@@ -917,7 +866,7 @@ static void test_kind_params_orig_meta(void)
         double p[SRS_LEVEL_PARAMS_MAX];
         CHECK(srs_file_level_params(f, 4, p, &n) == SRS_E_ARG);
         CHECK(srs_file_has_orig_index(f));
-        uint64_t v = srs_level_vertex_count(&m, 3);
+        uint64_t v = srs_level_vertex_count(&fx.m, 3);
         uint64_t *o = malloc(v * 8);
         CHECK(srs_file_orig_index(f, 0, v, o) == SRS_OK);
         for (uint64_t i = 0; i < v; i++) CHECK(o[i] == (i * 7 + 3) % v);
@@ -936,11 +885,10 @@ static void test_kind_params_orig_meta(void)
         CHECK(st.vertices == v);
     }
     srs_file_close(f);
-    free(b.p);
     /* a geometry file without extras */
     srs_container_desc g = {SRS_KIND_GEOMETRY, 8, 1, 0, 0};
-    CHECK(write_mem(ctx, &m, &g, NULL, &b) == SRS_OK);
-    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
+    CHECK(fx_write(&fx, &g, NULL) == SRS_OK);
+    CHECK(fx_open(&fx, &f) == SRS_OK);
     if (f) {
         double p[SRS_LEVEL_PARAMS_MAX];
         unsigned n = 7;
@@ -951,9 +899,7 @@ static void test_kind_params_orig_meta(void)
         CHECK(srs_file_orig_index(f, 0, 1, &o) == SRS_E_ARG);
     }
     srs_file_close(f);
-    free(b.p);
-    srs_basemesh_free(ctx, &m);
-    srs_ctx_free(ctx);
+    fx_free(&fx);
 }
 
 typedef struct {
@@ -974,8 +920,8 @@ static void test_writer_misuse(void)
     srs_ctx *ctx = srs_ctx_create(NULL);
     srs_basemesh m;
     CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
-    membuf b = {0};
-    srs_sink s = {mem_write, &b};
+    tu_membuf b = {0};
+    srs_sink s = tu_membuf_sink(&b);
     srs_writer *w = NULL;
     srs_container_desc bad[] = {{0, 8, 1, 0, 0}, {1, 2, 1, 0, 0}, {1, 8, 1, 99, 0}};
     for (int i = 0; i < 3; i++) CHECK(srs_writer_open(ctx, s, &bad[i], &m, &w) == SRS_E_ARG && !w);
@@ -1001,7 +947,7 @@ static void test_writer_misuse(void)
     CHECK(srs_writer_finish(w) == SRS_E_ARG);               /* level 2 missing */
     CHECK(srs_writer_level_begin(w, 2) == SRS_E_ARG);      /* finished */
     srs_writer_free(w);
-    free(b.p);
+    free(b.data);
     /* a sink that fails after 5000 bytes: the error sticks */
     failing_sink fs = {5000};
     srs_sink bad_sink = {fail_write, &fs};
@@ -1024,7 +970,7 @@ static void test_writer_misuse(void)
     CHECK(srs_writer_open(ctx, s, &d, &m, &w) == SRS_OK);
     CHECK(srs_writer_level_begin(w, 1) == SRS_OK);
     srs_writer_free(w);
-    free(b.p);
+    free(b.data);
     srs_basemesh_free(ctx, &m);
     srs_ctx_free(ctx);
 }
@@ -1032,59 +978,54 @@ static void test_writer_misuse(void)
 /* A valid file whose counts exceed the reader's limits is SRS_E_LIMIT. */
 static void test_limits_on_open(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_basemesh m;
-    CHECK(make_mesh(ctx, M_OCTA, &m) == SRS_OK);
+    fixture fx;
+    CHECK(fx_mesh(&fx, M_OCTA) == SRS_OK);
+    srs_ctx *ctx = fx.ctx;
     srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 3, 0, 0};
-    membuf b;
-    CHECK(write_mem(ctx, &m, &d, NULL, &b) == SRS_OK);
+    CHECK(fx_write(&fx, &d, NULL) == SRS_OK);
     srs_limits lim = srs_ctx_limits(ctx), def = lim;
     srs_file *f = NULL;
     lim.max_levels = 2;
     srs_ctx_set_limits(ctx, &lim);
-    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_E_LIMIT && !f);
+    CHECK(fx_open(&fx, &f) == SRS_E_LIMIT && !f);
     lim = def;
-    lim.max_vertices = srs_level_vertex_count(&m, 3) - 1;
+    lim.max_vertices = srs_level_vertex_count(&fx.m, 3) - 1;
     srs_ctx_set_limits(ctx, &lim);
-    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_E_LIMIT && !f);
+    CHECK(fx_open(&fx, &f) == SRS_E_LIMIT && !f);
     lim = def;
     lim.max_base_faces = 7;
     srs_ctx_set_limits(ctx, &lim);
-    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_E_LIMIT && !f);
+    CHECK(fx_open(&fx, &f) == SRS_E_LIMIT && !f);
     lim.max_base_faces = 8;
     srs_ctx_set_limits(ctx, &lim);
-    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK && f);
+    CHECK(fx_open(&fx, &f) == SRS_OK && f);
     srs_file_close(f);
-    free(b.p);
-    srs_basemesh_free(ctx, &m);
-    srs_ctx_free(ctx);
+    fx_free(&fx);
 }
 
 /* The byte layout of docs/FORMAT.md, field by field, on a small file. */
 static void test_format_pinned(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_basemesh m;
-    CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
+    fixture fx;
+    CHECK(fx_mesh(&fx, M_TETRA) == SRS_OK);
     srs_container_desc d = {SRS_KIND_WAVELET, 4, 2, 0, 3};
     extras x = {1, 0, 0, 0, 0, 0};
-    membuf b;
-    CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
-    const uint8_t *p = b.p;
+    CHECK(fx_write(&fx, &d, &x) == SRS_OK);
+    const uint8_t *p = fx.b.data;
     CHECK(!memcmp(p, "\x89SRS\r\n\x1a\n", 8));
     CHECK(p[8] == 2 && p[9] == 0 && p[10] == 0 && p[11] == 0); /* version 2.0 */
     CHECK(le32(p + 12) == 128 && le32(p + 16) == 2 && le32(p + 20) == 4 && le32(p + 24) == 2);
     CHECK(le32(p + 28) == 4 && le32(p + 32) == 4 && le32(p + 36) == 6);
     CHECK(le32(p + 40) == 0 && le32(p + 48) == 3 && le32(p + 52) == 0);
-    CHECK(le64(p + 56) == srs_level_vertex_count(&m, 2));
+    CHECK(le64(p + 56) == srs_level_vertex_count(&fx.m, 2));
     CHECK(le64(p + 120) == srs_checksum(p, 120));
     /* base section right after the header */
     CHECK(!memcmp(p + 128, "BASE", 4) && le64(p + 136) == 40 + 4 * 24 + 4 * 12);
     CHECK(le64(p + 144) == 4 && le64(p + 152) == 4);
     double x0;
     memcpy(&x0, p + 168, 8);
-    CHECK(x0 == m.pos[0]);
-    CHECK(le32(p + 168 + 96) == m.fv[0] && le32(p + 168 + 96 + 4) == m.fv[1]);
+    CHECK(x0 == fx.m.pos[0]);
+    CHECK(le32(p + 168 + 96) == fx.m.fv[0] && le32(p + 168 + 96 + 4) == fx.m.fv[1]);
     /* level 1 section: 6 records, groups of 3 faces, 1 block per group, 2 blocks */
     size_t l1 = 128 + 40 + 96 + 48;
     CHECK(!memcmp(p + l1, "LEVL", 4) && le32(p + l1 + 4) == 1);
@@ -1092,7 +1033,7 @@ static void test_format_pinned(void)
     CHECK(le64(p + l1 + 32) == 2);
     const uint8_t *blk = p + l1 + 40;
     CHECK(!memcmp(blk, "BLCK", 4) && le32(blk + 4) == 1 && le64(blk + 8) == 0);
-    uint64_t r0 = srs_patch_level_start(&m, 1, 3);
+    uint64_t r0 = srs_patch_level_start(&fx.m, 1, 3);
     /* the second block starts at the record of face 3 */
     CHECK(!memcmp(blk + 40 + ((r0 * 12 + 7) & ~(uint64_t)7), "BLCK", 4));
     CHECK(le64(blk + 40 + ((r0 * 12 + 7) & ~(uint64_t)7) + 8) == r0);
@@ -1105,11 +1046,11 @@ static void test_format_pinned(void)
     uint64_t len1 = le64(p + l1 + 8);
     CHECK(len1 > 0 && le64(p + l1 + len1 - 64) == (uint64_t)(blk - p)); /* index entry 0 */
     /* footer and trailer */
-    const uint8_t *ft = p + b.n - 40;
+    const uint8_t *ft = p + fx.b.len - 40;
     CHECK(!memcmp(ft + 32, "SRSEND\r\n", 8));
     CHECK(le64(ft + 24) == srs_checksum(ft, 24));
     uint64_t toff = le64(ft), tlen = le64(ft + 8);
-    CHECK(toff + tlen == b.n - 40 && le64(ft + 16) == srs_checksum(p + toff, (size_t)tlen));
+    CHECK(toff + tlen == fx.b.len - 40 && le64(ft + 16) == srs_checksum(p + toff, (size_t)tlen));
     CHECK(!memcmp(p + toff, "TRLR", 4) && le32(p + toff + 4) == 4); /* BASE, LEVL x2, PARM */
     CHECK(tlen == 8 + 4 * 48);
     const uint8_t *e = p + toff + 8;
@@ -1125,9 +1066,7 @@ static void test_format_pinned(void)
     double p1;
     memcpy(&p1, pa + 40 + 264 + 8 + 8, 8);
     CHECK(p1 == 11.125);
-    free(b.p);
-    srs_basemesh_free(ctx, &m);
-    srs_ctx_free(ctx);
+    fx_free(&fx);
 }
 
 /* The largest raw size of any block of any level (from the block indices). */
@@ -1156,15 +1095,13 @@ static uint64_t face_max(unsigned l)
  * face bigger than 1 MiB is cut into pieces (docs/FORMAT.md section 12). */
 static void test_auto_blocks(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_basemesh m;
-    CHECK(make_mesh(ctx, M_OCTA, &m) == SRS_OK);
+    fixture fx;
+    CHECK(fx_mesh(&fx, M_OCTA) == SRS_OK);
     srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 9, 1, 0};
     extras x = {0, 0, 0, 1, 100000, 0};
-    membuf b;
-    CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
-    srs_file *f = NULL;
-    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
+    CHECK(fx_write(&fx, &d, &x) == SRS_OK);
+    srs_file *f;
+    CHECK(fx_open(&fx, &f) == SRS_OK);
     if (f) {
         srs_file_stats st;
         srs_file_stats_get(f, &st);
@@ -1173,27 +1110,25 @@ static void test_auto_blocks(void)
             uint64_t fm = face_max(l), want = per / fm;
             if (want > 64) want = 64;
             if (want < 1) want = 1;
-            if (want > m.nf) want = m.nf;
+            if (want > fx.m.nf) want = fx.m.nf;
             uint64_t pieces = (want * fm + per - 1) / per;
             CHECK_MSG(st.level[l].faces_per_block == want, "level %u: %u, want %llu", l,
                       st.level[l].faces_per_block, (unsigned long long)want);
             CHECK_MSG(st.level[l].blocks_per_group == pieces, "level %u: %u pieces, want %llu", l,
                       st.level[l].blocks_per_group, (unsigned long long)pieces);
             CHECK(st.level[l].records_per_block == (want * fm + pieces - 1) / pieces);
-            CHECK(st.level[l].blocks == (m.nf + want - 1) / want * pieces);
-            CHECK(st.level[l].records == srs_level_new_count(&m, l));
+            CHECK(st.level[l].blocks == (fx.m.nf + want - 1) / want * pieces);
+            CHECK(st.level[l].records == srs_level_new_count(&fx.m, l));
         }
         /* level 9: a patch holds up to 98688 records (2.4 MB): 3 blocks each */
         CHECK(face_max(9) == 98688 && st.level[9].faces_per_block == 1);
         CHECK(st.level[9].blocks_per_group == 3 && st.level[9].blocks == 24);
         CHECK(st.level[8].blocks_per_group == 1 && st.level[3].faces_per_block == 8);
-        CHECK(max_block_raw(b.p, b.n) <= (1u << 20));
-        CHECK(check_all(f, &m, 1));
+        CHECK(max_block_raw(fx.b.data, fx.b.len) <= (1u << 20));
+        CHECK(check_all(f, &fx.m, 1));
     }
     srs_file_close(f);
-    free(b.p);
-    srs_basemesh_free(ctx, &m);
-    srs_ctx_free(ctx);
+    fx_free(&fx);
 }
 
 /* Walks a file from the front as FORMAT.md section 10 says, using only the
@@ -1234,85 +1169,78 @@ static int walk_sequential(const uint8_t *p, size_t n, const srs_basemesh *m, in
  * the sequential walk. */
 static void test_split_layout(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_basemesh m;
-    CHECK(make_mesh(ctx, M_SQUARE, &m) == SRS_OK);
+    fixture fx;
+    CHECK(fx_mesh(&fx, M_SQUARE) == SRS_OK);
     for (int z = 0; z <= 1; z++)
         for (int sc = 4; sc <= 8; sc += 4) {
             /* 100 bytes: floor(100 / (3 sc)) records per block at most */
             srs_container_desc d = {SRS_KIND_GEOMETRY, sc, 4, z ? 3 : 0, 0};
             extras x = {0, 0, 0, z, 37, 100};
-            membuf b;
-            CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
+            CHECK(fx_write(&fx, &d, &x) == SRS_OK);
             uint64_t per = 100 / (3 * (uint64_t)sc);
-            CHECK_MSG(walk_sequential(b.p, b.n, &m, sc), "scalar %d zstd %d", sc, z);
-            CHECK(max_block_raw(b.p, b.n) <= per * 3 * (uint64_t)sc);
+            CHECK_MSG(walk_sequential(fx.b.data, fx.b.len, &fx.m, sc), "scalar %d zstd %d", sc, z);
+            CHECK(max_block_raw(fx.b.data, fx.b.len) <= per * 3 * (uint64_t)sc);
             /* level 4 of the square: 1 face per group, ceil(108 / per) pieces */
-            uint64_t toff = le64(b.p + b.n - 40);
-            const uint8_t *e = b.p + toff + 8 + 48 * 4; /* BASE, LEVL 1..3, LEVL 4 */
+            uint64_t toff = le64(fx.b.data + fx.b.len - 40);
+            const uint8_t *e = fx.b.data + toff + 8 + 48 * 4; /* BASE, LEVL 1..3, LEVL 4 */
             CHECK(!memcmp(e, "LEVL", 4) && le32(e + 4) == 4);
-            const uint8_t *h = b.p + le64(e + 8);
+            const uint8_t *h = fx.b.data + le64(e + 8);
             uint64_t P = (face_max(4) + per - 1) / per, C = (face_max(4) + P - 1) / P;
             CHECK(face_max(4) == 108);
             CHECK_MSG(le32(h + 24) == 1 && le32(h + 28) == P && le64(h + 32) == 2 * P, "F %u P %u nb %llu want P %llu", le32(h + 24), le32(h + 28), (unsigned long long)le64(h + 32), (unsigned long long)P);
             /* block j = (face j / P, piece j % P): its first record, its size */
-            const uint8_t *ix = b.p + le64(e + 32);
+            const uint8_t *ix = fx.b.data + le64(e + 32);
             for (uint64_t j = 0; j < 2 * P; j++) {
                 uint32_t fc = (uint32_t)(j / P);
-                uint64_t fs = srs_patch_level_start(&m, 4, fc), fn = srs_patch_level_count(&m, 4, fc);
+                uint64_t fs = srs_patch_level_start(&fx.m, 4, fc), fn = srs_patch_level_count(&fx.m, 4, fc);
                 uint64_t a = (j % P) * C < fn ? (j % P) * C : fn;
                 uint64_t c = (j % P + 1) * C < fn ? (j % P + 1) * C : fn;
-                const uint8_t *bh = b.p + le64(ix + 32 * j);
+                const uint8_t *bh = fx.b.data + le64(ix + 32 * j);
                 CHECK_MSG(le64(bh + 8) == fs + a, "block %llu", (unsigned long long)j);
                 CHECK(le64(bh + 16) == (c - a) * 3 * (uint64_t)sc && le64(ix + 32 * j + 8) == le64(bh + 16));
             }
-            srs_file *f = NULL;
-            CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
+            srs_file *f;
+            CHECK(fx_open(&fx, &f) == SRS_OK);
             if (f) {
                 srs_file_stats st;
                 srs_file_stats_get(f, &st);
                 CHECK(st.level[4].blocks_per_group == P && st.level[4].records_per_block == C);
-                CHECK(check_all(f, &m, z) && srs_file_verify(f) == SRS_OK);
+                CHECK(check_all(f, &fx.m, z) && srs_file_verify(f) == SRS_OK);
             }
             srs_file_close(f);
-            free(b.p);
         }
-    srs_basemesh_free(ctx, &m);
-    srs_ctx_free(ctx);
+    fx_free(&fx);
 }
 
 /* LEVL headers whose blocking fields are impossible or disagree with the
  * block count are SRS_E_FORMAT at open. */
 static void test_bad_blocking_fields(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_basemesh m;
-    CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
+    fixture fx;
+    CHECK(fx_mesh(&fx, M_TETRA) == SRS_OK);
+    srs_ctx *ctx = fx.ctx;
     srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 3, 0, 1};
     extras x = {0, 0, 0, 0, 0, 200}; /* level 3: P = 4, 16 blocks */
-    membuf b;
-    CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
-    uint64_t toff = le64(b.p + b.n - 40);
-    size_t h = (size_t)le64(b.p + toff + 8 + 48 * 3 + 8); /* LEVL 3 */
-    CHECK(!memcmp(b.p + h, "LEVL", 4) && le32(b.p + h + 28) == 4 && le64(b.p + h + 32) == 16);
+    CHECK(fx_write(&fx, &d, &x) == SRS_OK);
+    uint64_t toff = le64(fx.b.data + fx.b.len - 40);
+    size_t h = (size_t)le64(fx.b.data + toff + 8 + 48 * 3 + 8); /* LEVL 3 */
+    CHECK(!memcmp(fx.b.data + h, "LEVL", 4) && le32(fx.b.data + h + 28) == 4 && le64(fx.b.data + h + 32) == 16);
     struct { uint32_t F, P; uint64_t nb; } bad[] = {
         {0, 4, 16}, {5, 4, 4}, {1, 0, 0}, {1, 3, 16}, {1, 5, 16}, {1, 5, 20}, {2, 4, 8},
         {1, 31, 124}, {1, 0xffffffffu, 4ull * 0xffffffffu},
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
-        uint8_t *q = malloc(b.n);
-        memcpy(q, b.p, b.n);
+        uint8_t *q = malloc(fx.b.len);
+        memcpy(q, fx.b.data, fx.b.len);
         put32(q + h + 24, bad[i].F);
         put32(q + h + 28, bad[i].P);
         put64(q + h + 32, bad[i].nb);
         srs_file *f = NULL;
-        int rc = open_bytes(ctx, q, b.n, &f);
+        int rc = open_bytes(ctx, q, fx.b.len, &f);
         CHECK_MSG(rc == SRS_E_FORMAT && !f, "case %zu: rc %d", i, rc);
         free(q);
     }
-    free(b.p);
-    srs_basemesh_free(ctx, &m);
-    srs_ctx_free(ctx);
+    fx_free(&fx);
 }
 
 static int discard_write(void *o, const void *buf, size_t len)
@@ -1358,7 +1286,7 @@ static void test_bounded_memory(void)
     /* reading a compressed level-10 file back: one decoded block at a time */
     srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 10, 1, 0};
     extras x = {0, 0, 0, 1, 4096, 0};
-    membuf b;
+    tu_membuf b;
     CHECK(write_mem(helper, &m, &d, &x, &b) == SRS_OK);
     counter cnt = {0, 0};
     srs_allocator al = {cnt_alloc, cnt_free, &cnt};
@@ -1366,7 +1294,7 @@ static void test_bounded_memory(void)
     size_t base = cnt.cur;
     cnt.peak = base;
     srs_file *f = NULL;
-    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
+    CHECK(open_bytes(ctx, b.data, b.len, &f) == SRS_OK);
     if (f) {
         uint64_t s = srs_patch_level_start(&m, 10, 5), c = srs_patch_level_count(&m, 10, 5);
         double *patch = malloc(c * 24);
@@ -1378,7 +1306,7 @@ static void test_bounded_memory(void)
     }
     srs_file_close(f);
     srs_ctx_free(ctx);
-    free(b.p);
+    free(b.data);
     srs_basemesh_free(helper, &m);
     srs_ctx_free(helper);
 }
@@ -1386,50 +1314,45 @@ static void test_bounded_memory(void)
 /* N = 0: a base mesh alone (with original indices). */
 static void test_base_only(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_basemesh m;
-    CHECK(make_mesh(ctx, M_SQUARE, &m) == SRS_OK);
+    fixture fx;
+    CHECK(fx_mesh(&fx, M_SQUARE) == SRS_OK);
     srs_container_desc d = {SRS_KIND_GEOMETRY, 4, 0, 3, 0};
     extras x = {0, 1, 0, 0, 0, 0};
-    membuf b;
-    CHECK(write_mem(ctx, &m, &d, &x, &b) == SRS_OK);
-    srs_file *f = NULL;
-    CHECK(open_bytes(ctx, b.p, b.n, &f) == SRS_OK);
+    CHECK(fx_write(&fx, &d, &x) == SRS_OK);
+    srs_file *f;
+    CHECK(fx_open(&fx, &f) == SRS_OK);
     if (f) {
         double pos[12];
-        CHECK(srs_file_read(f, 0, 0, 4, pos) == SRS_OK && !memcmp(pos, m.pos, sizeof pos));
+        CHECK(srs_file_read(f, 0, 0, 4, pos) == SRS_OK && !memcmp(pos, fx.m.pos, sizeof pos));
         CHECK(srs_file_read(f, 1, 0, 1, pos) == SRS_E_ARG);
         uint64_t o[4];
         CHECK(srs_file_orig_index(f, 0, 4, o) == SRS_OK && o[0] == 3 && o[1] == 2);
         CHECK(srs_file_verify(f) == SRS_OK);
     }
     srs_file_close(f);
-    free(b.p);
-    srs_basemesh_free(ctx, &m);
-    srs_ctx_free(ctx);
+    fx_free(&fx);
 }
 
 /* A section with a tag this reader does not know (a later minor version)
  * is skipped; the rest of the file reads as before. */
 static void test_unknown_section_skipped(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_basemesh m;
-    CHECK(make_mesh(ctx, M_TETRA, &m) == SRS_OK);
+    fixture fx;
+    CHECK(fx_mesh(&fx, M_TETRA) == SRS_OK);
+    srs_ctx *ctx = fx.ctx;
     srs_container_desc d = {SRS_KIND_GEOMETRY, 8, 2, 0, 0};
-    membuf b;
-    CHECK(write_mem(ctx, &m, &d, NULL, &b) == SRS_OK);
-    uint64_t toff = le64(b.p + b.n - 40), tlen = le64(b.p + b.n - 32);
-    uint32_t ns = le32(b.p + toff + 4);
-    size_t n2 = b.n + 48 + 48;
+    CHECK(fx_write(&fx, &d, NULL) == SRS_OK);
+    uint64_t toff = le64(fx.b.data + fx.b.len - 40), tlen = le64(fx.b.data + fx.b.len - 32);
+    uint32_t ns = le32(fx.b.data + toff + 4);
+    size_t n2 = fx.b.len + 48 + 48;
     uint8_t *q = calloc(1, n2);
-    memcpy(q, b.p, (size_t)toff);
+    memcpy(q, fx.b.data, (size_t)toff);
     uint8_t *sec = q + toff; /* 40-byte header + 8 bytes payload */
     memcpy(sec, "XTRA", 4);
     put64(sec + 8, 48);
     memcpy(sec + 40, "future!", 8);
     uint8_t *t = sec + 48;
-    memcpy(t, b.p + toff, (size_t)tlen);
+    memcpy(t, fx.b.data + toff, (size_t)tlen);
     put32(t + 4, ns + 1);
     uint8_t *e = t + tlen;
     memcpy(e, "XTRA", 4);
@@ -1449,7 +1372,7 @@ static void test_unknown_section_skipped(void)
         srs_file_stats st;
         srs_file_stats_get(f, &st);
         CHECK(st.sections == ns + 1 && st.unknown_sections == 1);
-        CHECK(check_all(f, &m, 0) && srs_file_verify(f) == SRS_OK);
+        CHECK(check_all(f, &fx.m, 0) && srs_file_verify(f) == SRS_OK);
     }
     srs_file_close(f);
     /* the same file declaring a required feature is refused */
@@ -1465,9 +1388,7 @@ static void test_unknown_section_skipped(void)
     put64(q + 120, srs_checksum(q, 120));
     CHECK(open_bytes(ctx, q, n2, &f) == SRS_E_UNSUPPORTED && !f);
     free(q);
-    free(b.p);
-    srs_basemesh_free(ctx, &m);
-    srs_ctx_free(ctx);
+    fx_free(&fx);
 }
 
 int main(void)
