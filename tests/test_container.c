@@ -636,19 +636,39 @@ static int read_everything(srs_file *f)
     return SRS_OK;
 }
 
-/* Is byte i inside the header of a block that holds no records? */
-static int in_empty_block(const uint8_t *p, size_t n, size_t i)
+/* Offsets of the block-index entries of every level (malloc'd; *count gets
+ * their number), found through the section table. */
+static uint64_t *block_entries(const uint8_t *p, size_t n, size_t *count)
 {
     uint64_t toff = le64(p + n - 40);
     uint32_t ns = le32(p + toff + 4);
-    for (uint32_t s = 0; s < ns; s++) {
+    size_t k = 0, cap = 64;
+    uint64_t *out = malloc(cap * sizeof *out);
+    for (uint32_t s = 0; out && s < ns; s++) {
         const uint8_t *e = p + toff + 8 + 48 * (size_t)s;
         if (le32(e) != le32((const uint8_t *)"LEVL")) continue;
         uint64_t end = le64(e + 8) + le64(e + 16);
-        for (uint64_t ix = le64(e + 32); ix < end; ix += 32)
-            if (le64(p + ix + 8) == 0 && i >= le64(p + ix) && i < le64(p + ix) + 40) return 1;
+        for (uint64_t ix = le64(e + 32); out && ix < end; ix += 32) {
+            uint64_t *q = k < cap ? out : realloc(out, (cap *= 2) * sizeof *out);
+            if (!q) free(out);
+            out = q;
+            if (out) out[k++] = ix;
+        }
     }
-    return 0;
+    *count = k;
+    return out;
+}
+
+/* Is byte i inside the header of a block that holds no records? */
+static int in_empty_block(const uint8_t *p, size_t n, size_t i)
+{
+    size_t k;
+    uint64_t *ix = block_entries(p, n, &k);
+    int in = 0;
+    for (size_t j = 0; ix && j < k && !in; j++)
+        in = le64(p + ix[j] + 8) == 0 && i >= le64(p + ix[j]) && i < le64(p + ix[j]) + 40;
+    free(ix);
+    return in;
 }
 
 /* Every single-byte change anywhere in the file is detected: by open, or
@@ -1072,15 +1092,11 @@ static void test_format_pinned(void)
 /* The largest raw size of any block of any level (from the block indices). */
 static uint64_t max_block_raw(const uint8_t *p, size_t n)
 {
-    uint64_t toff = le64(p + n - 40), most = 0;
-    uint32_t ns = le32(p + toff + 4);
-    for (uint32_t s = 0; s < ns; s++) {
-        const uint8_t *e = p + toff + 8 + 48 * (size_t)s;
-        if (le32(e) != le32((const uint8_t *)"LEVL")) continue;
-        uint64_t end = le64(e + 8) + le64(e + 16);
-        for (uint64_t ix = le64(e + 32); ix < end; ix += 32)
-            if (le64(p + ix + 8) > most) most = le64(p + ix + 8);
-    }
+    size_t k;
+    uint64_t *ix = block_entries(p, n, &k), most = 0;
+    for (size_t j = 0; ix && j < k; j++)
+        if (le64(p + ix[j] + 8) > most) most = le64(p + ix[j] + 8);
+    free(ix);
     return most;
 }
 
