@@ -696,13 +696,11 @@ static void test_data_bunny_translated(void)
     if (!dir) SKIP("no ../shared/data (set SRS_DATA)");
     char path[512];
     snprintf(path, sizeof path, "%s/bunny-octa6.off", dir);
-    size_t len;
-    unsigned char *data = tu_read_file(path, &len);
-    if (!data) SKIP("cannot read %s", path);
     srs_ctx *ctx = srs_ctx_create(NULL);
     srs_flatmesh a = {0}, b = {0};
-    CHECK(srs_mesh_parse(ctx, data, len, SRS_FMT_OFF, &a) == SRS_OK);
-    free(data);
+    int rc = tu_parse_file(ctx, path, &a);
+    if (rc == -1) { srs_ctx_free(ctx); SKIP("cannot read %s", path); }
+    CHECK(rc == SRS_OK);
     CHECK(copy_mesh(ctx, &a, &b) == 0);
     double t[3] = {3e-4, -2e-4, 1e-4}, tn = sqrt(14e-8);
     for (uint64_t v = 0; v < b.nv; v++)

@@ -540,20 +540,8 @@ static int load(srs_ctx *ctx, const char *name, tmesh *out)
     const char *dir = test_data_dir();
     char path[512];
     snprintf(path, sizeof path, "%s/%s", dir, name);
-    FILE *f = fopen(path, "rb");
-    if (!f) return 0;
-    fseek(f, 0, SEEK_END);
-    long len = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = malloc((size_t)len);
-    size_t got = fread(buf, 1, (size_t)len, f);
-    fclose(f);
     srs_flatmesh fm;
-    int rc = got == (size_t)len ? srs_mesh_parse(ctx, buf, got, srs_mesh_format_from_name(name),
-                                                 &fm)
-                                : SRS_E_IO;
-    free(buf);
-    if (rc) return 0;
+    if (tu_parse_file(ctx, path, &fm)) return 0;
     out->nv = (uint32_t)fm.nv;
     out->nf = (uint32_t)fm.nf;
     out->pos = malloc(3 * sizeof(double) * out->nv);

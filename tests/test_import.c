@@ -124,12 +124,7 @@ static int load_data(const char *name, srs_flatmesh *m)
     if (!dir) return -1;
     char p[512];
     snprintf(p, sizeof p, "%s/%s", dir, name);
-    size_t len;
-    unsigned char *d = tu_read_file(p, &len);
-    if (!d) return -1;
-    int rc = srs_mesh_parse(ctx, d, len, srs_mesh_format_from_name(name), m);
-    free(d);
-    return rc;
+    return tu_parse_file(ctx, p, m);
 }
 
 static void test_data_octa6_shuffled(void)

@@ -1,6 +1,7 @@
 /* test_meshio.c -- OBJ/PLY/OFF parsing and writing. */
 #include "meshio.h"
 #include "testutil.h"
+#include "util.h"
 
 #include <float.h>
 #include <locale.h>
@@ -10,8 +11,8 @@
 /* ---- helpers ------------------------------------------------------------ */
 
 typedef struct {
-    char *buf;
-    size_t len, cap, max_write;
+    tu_membuf b;
+    size_t max_write;
     int fail_after; /* fail the n-th write (0: never) */
     int writes;
 } mem_sink;
@@ -20,17 +21,10 @@ static int mem_write(void *opaque, const void *data, size_t n)
 {
     mem_sink *m = opaque;
     if (m->fail_after && ++m->writes >= m->fail_after) return SRS_E_IO;
-    if (m->len + n > m->cap) {
-        size_t nc = (m->len + n) * 2;
-        char *b = realloc(m->buf, nc);
-        if (!b) return SRS_E_NOMEM;
-        m->buf = b;
-        m->cap = nc;
-    }
-    memcpy(m->buf + m->len, data, n);
-    m->len += n;
-    if (n > m->max_write) m->max_write = n;
-    return SRS_OK;
+    srs_sink k = tu_membuf_sink(&m->b);
+    int rc = k.write(k.opaque, data, n);
+    if (!rc && n > m->max_write) m->max_write = n;
+    return rc;
 }
 
 static srs_sink sink_of(mem_sink *m)
@@ -58,23 +52,6 @@ static void stat_free(void *opaque, void *p)
 static int parse_str(srs_ctx *ctx, const char *text, srs_mesh_format fmt, srs_flatmesh *m)
 {
     return srs_mesh_parse(ctx, text, strlen(text), fmt, m);
-}
-
-static char *read_file(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *b = malloc((size_t)n + 1);
-    if (b && fread(b, 1, (size_t)n, f) != (size_t)n) {
-        free(b);
-        b = NULL;
-    }
-    fclose(f);
-    *len = (size_t)n;
-    return b;
 }
 
 static uint64_t rng_state = 0x9E3779B97F4A7C15ull;
@@ -445,11 +422,11 @@ static void test_roundtrip_bitexact(void)
         srs_mesh_writer_free(w);
         CHECK_MSG(ms.max_write <= (256u << 10), "%s: a write of %zu bytes", all_formats[f].name,
                   ms.max_write);
-        int rc = srs_mesh_parse(ctx, ms.buf, ms.len, SRS_FMT_AUTO, &back);
+        int rc = srs_mesh_parse(ctx, ms.b.data, ms.b.len, SRS_FMT_AUTO, &back);
         CHECK_MSG(rc == SRS_OK, "%s: %s", all_formats[f].name, srs_ctx_message(ctx));
         CHECK_MSG(meshes_identical(&src, &back), "%s", all_formats[f].name);
         srs_flatmesh_free(ctx, &back);
-        free(ms.buf);
+        free(ms.b.data);
     }
     free(src.pos);
     free(src.tri);
@@ -468,11 +445,11 @@ static void test_locale_independent(void)
     make_random_mesh(&src, 300, 300);
     mem_sink ms = {0};
     CHECK(srs_mesh_write(ctx, sink_of(&ms), SRS_FMT_OBJ, 0, &src) == SRS_OK);
-    CHECK(srs_mesh_parse(ctx, ms.buf, ms.len, SRS_FMT_OBJ, &back) == SRS_OK);
+    CHECK(srs_mesh_parse(ctx, ms.b.data, ms.b.len, SRS_FMT_OBJ, &back) == SRS_OK);
     CHECK(meshes_identical(&src, &back));
     setlocale(LC_NUMERIC, "C");
     srs_flatmesh_free(ctx, &back);
-    free(ms.buf);
+    free(ms.b.data);
     free(src.pos);
     free(src.tri);
     srs_ctx_free(ctx);
@@ -654,9 +631,9 @@ static void test_fuzz_smoke(void)
         mem_sink ms = {0};
         CHECK(srs_mesh_write(ctx, sink_of(&ms), all_formats[f].fmt, all_formats[f].binary, &src) == SRS_OK);
         for (int it = 0; it < 4000; it++) {
-            size_t n = ms.len;
+            size_t n = ms.b.len;
             char *b = malloc(n); /* exact size so ASan sees any overread */
-            memcpy(b, ms.buf, n);
+            memcpy(b, ms.b.data, n);
             int edits = 1 + (int)(rnd() % 4);
             for (int e = 0; e < edits; e++) {
                 size_t at = (size_t)(rnd() % n);
@@ -675,7 +652,7 @@ static void test_fuzz_smoke(void)
             }
             free(b);
         }
-        free(ms.buf);
+        free(ms.b.data);
     }
     free(src.pos);
     free(src.tri);
@@ -727,8 +704,8 @@ static void test_writer_misuse(void)
     CHECK(srs_mesh_writer_finish(w) == SRS_E_IO);
     srs_mesh_writer_free(w);
     srs_mesh_writer_free(NULL);
-    free(ms.buf);
-    free(failing.buf);
+    free(ms.b.data);
+    free(failing.b.data);
     srs_ctx_free(ctx);
 }
 
@@ -748,7 +725,7 @@ static void check_real(const char *file, uint64_t nv, uint64_t nf)
     char path[512];
     snprintf(path, sizeof path, "%s/%s", dir, file);
     size_t len;
-    char *data = read_file(path, &len);
+    unsigned char *data = tu_read_file(path, &len);
     if (!data) SKIP("%s not readable", path);
     srs_ctx *ctx = srs_ctx_create(NULL);
     srs_flatmesh m, back;
@@ -766,10 +743,10 @@ static void check_real(const char *file, uint64_t nv, uint64_t nf)
     for (size_t f = 0; f < 4 && rc == SRS_OK; f++) {
         mem_sink ms = {0};
         CHECK(srs_mesh_write(ctx, sink_of(&ms), all_formats[f].fmt, all_formats[f].binary, &m) == SRS_OK);
-        CHECK(srs_mesh_parse(ctx, ms.buf, ms.len, SRS_FMT_AUTO, &back) == SRS_OK);
+        CHECK(srs_mesh_parse(ctx, ms.b.data, ms.b.len, SRS_FMT_AUTO, &back) == SRS_OK);
         CHECK_MSG(meshes_identical(&m, &back), "%s via %s", file, all_formats[f].name);
         srs_flatmesh_free(ctx, &back);
-        free(ms.buf);
+        free(ms.b.data);
     }
     srs_flatmesh_free(ctx, &m);
     srs_ctx_free(ctx);

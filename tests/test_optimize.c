@@ -228,14 +228,9 @@ static void test_roundtrip_shared_data(void)
     for (int i = 0; files[i]; i++) {
         char path[512];
         snprintf(path, sizeof path, "%s/%s", dir, files[i]);
-        size_t len;
-        unsigned char *data = tu_read_file(path, &len);
-        if (!data) continue;
-        srs_flatmesh fm;
-        int rc = srs_mesh_parse(ctx, data, len, srs_mesh_format_from_name(path), &fm);
         tu_membuf srm = {0};
-        srs_import_opts io = {0, 8, 0, 0, 0};
-        if (!rc) rc = srs_import_flatmesh(ctx, &fm, &io, tu_membuf_sink(&srm), NULL);
+        int rc = tu_import_file(ctx, path, &srm);
+        if (rc == -1) continue;
         CHECK_MSG(rc == SRS_OK, "%s: %s", files[i], srs_ctx_message(ctx));
         if (!rc) {
             srs_optimize_run run;
@@ -248,9 +243,7 @@ static void test_roundtrip_shared_data(void)
                    files[i], e, nopt);
             done++;
         }
-        if (!rc) srs_flatmesh_free(ctx, &fm);
         tu_membuf_free(&srm);
-        free(data);
     }
     if (!done) { srs_ctx_free(ctx); SKIP("no mesh of ../shared/data could be read"); }
     srs_ctx_free(ctx);

@@ -357,11 +357,10 @@ static void test_rd_errors(void)
     tu_membuf srw = {0};
     srs_transform_opts to = srs_transform_defaults();
     CHECK(srs_transform_forward(ctx, f, tu_membuf_sink(&srw), &to, NULL) == 0);
-    char *wpath = tu_write_temp(srw.data, srw.len, ".srw");
-    srs_file *w = NULL;
-    CHECK(wpath && srs_file_open_path(ctx, wpath, &w) == 0);
+    srs_file *w;
+    CHECK(tu_open_temp(ctx, srw.data, srw.len, NULL, &w) == 0);
     if (w) CHECK(srs_rd_sweep(ctx, w, NULL, &r) == SRS_E_KIND && r.nseries == 0);
-    tu_close_temp(w, wpath);
+    srs_file_close(w);
     tu_membuf_free(&srw);
     CHECK(strcmp(srs_rd_scheme_name(SRS_SCHEME_OPTIMIZED), "optimized") == 0);
     CHECK(strcmp(srs_rd_scheme_name(7), "?") == 0);
@@ -376,18 +375,13 @@ static void test_rd_bunny(void)
     if (!dir) SKIP("../shared/data not found (set SRS_DATA)");
     char p[512];
     snprintf(p, sizeof p, "%s/bunny-octa6.off", dir);
-    size_t len;
-    unsigned char *txt = tu_read_file(p, &len);
-    if (!txt) SKIP("%s not readable", p);
     srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_flatmesh m = {0, 0, NULL, NULL};
     tu_membuf srm = {0};
-    srs_import_opts io = {0, 8, 0, 0, 0};
-    CHECK(srs_mesh_parse(ctx, txt, len, SRS_FMT_OFF, &m) == 0);
-    CHECK_MSG(srs_import_flatmesh(ctx, &m, &io, tu_membuf_sink(&srm), NULL) == 0, "%s", srs_ctx_message(ctx));
-    char *path = tu_write_temp(srm.data, srm.len, ".srm");
-    srs_file *f = NULL;
-    CHECK(path && srs_file_open_path(ctx, path, &f) == 0);
+    int rc = tu_import_file(ctx, p, &srm);
+    if (rc == -1) { srs_ctx_free(ctx); SKIP("%s not readable", p); }
+    CHECK_MSG(rc == 0, "%s", srs_ctx_message(ctx));
+    srs_file *f;
+    CHECK(tu_open_temp(ctx, srm.data, srm.len, NULL, &f) == 0);
     if (f) {
         static const double rates[] = {1, 2, 4, 8};
         srs_rd_opts o;
@@ -403,10 +397,8 @@ static void test_rd_bunny(void)
         }
         srs_rd_result_free(ctx, &r);
     }
-    tu_close_temp(f, path);
+    srs_file_close(f);
     tu_membuf_free(&srm);
-    srs_flatmesh_free(ctx, &m);
-    free(txt);
     srs_ctx_free(ctx);
 }
 

@@ -374,20 +374,9 @@ static void test_shared_data(void)
     for (int i = 0; files[i]; i++) {
         char path[512];
         snprintf(path, sizeof path, "%s/%s", dir, files[i]);
-        FILE *fp = fopen(path, "rb");
-        if (!fp) continue;
-        fseek(fp, 0, SEEK_END);
-        long len = ftell(fp);
-        fseek(fp, 0, SEEK_SET);
-        char *data = malloc((size_t)len);
-        size_t got = fread(data, 1, (size_t)len, fp);
-        fclose(fp);
-        srs_flatmesh fm;
-        memset(&fm, 0, sizeof fm);
-        int rc = srs_mesh_parse(ctx, data, got, srs_mesh_format_from_name(path), &fm);
         tu_membuf a = {0}, w = {0}, b = {0};
-        srs_import_opts io = {0, 8, 0, 0, 0};
-        if (!rc) rc = srs_import_flatmesh(ctx, &fm, &io, tu_membuf_sink(&a), NULL);
+        int rc = tu_import_file(ctx, path, &a);
+        if (rc == -1) continue;
         if (!rc) rc = forward_mem(ctx, &a, NULL, &w);
         if (!rc) rc = inverse_mem(ctx, &w, NULL, &b);
         CHECK_MSG(rc == SRS_OK, "%s: %s", files[i], srs_ctx_message(ctx));
@@ -395,8 +384,6 @@ static void test_shared_data(void)
         CHECK_MSG(e <= 1e-12, "%s: error %g of the diagonal", files[i], e);
         printf("  %s: round-trip error %.3g of the diagonal\n", files[i], e);
         done++;
-        srs_flatmesh_free(ctx, &fm);
-        free(data);
         tu_membuf_free(&a), tu_membuf_free(&w), tu_membuf_free(&b);
     }
     CHECK(done == 2);
@@ -448,20 +435,9 @@ static void test_openmesh_zero(void)
         unsigned N = 4;
         snprintf(cmd, sizeof cmd, "'%s' '%s' %u '%s' >/dev/null 2>&1", oracle, in, N, out);
         CHECK_MSG(system(cmd) == 0, "oracle failed on base %d", i);
-        fp = fopen(out, "rb");
-        if (!fp) { CHECK(0); continue; }
-        fseek(fp, 0, SEEK_END);
-        long len = ftell(fp);
-        fseek(fp, 0, SEEK_SET);
-        char *data = malloc((size_t)len);
-        size_t got = fread(data, 1, (size_t)len, fp);
-        fclose(fp);
-        srs_flatmesh fm;
-        memset(&fm, 0, sizeof fm);
         tu_membuf a = {0}, w = {0};
-        srs_import_opts io = {0, 8, 0, 0, 0};
-        int rc = srs_mesh_parse(ctx, data, got, SRS_FMT_OFF, &fm);
-        if (!rc) rc = srs_import_flatmesh(ctx, &fm, &io, tu_membuf_sink(&a), NULL);
+        int rc = tu_import_file(ctx, out, &a);
+        if (rc == -1) { CHECK(0); continue; }
         if (!rc) rc = forward_mem(ctx, &a, NULL, &w);
         CHECK_MSG(rc == SRS_OK, "base %d: %s", i, srs_ctx_message(ctx));
         srs_file *fa = rc ? NULL : tu_open_membuf(ctx, &a), *fw = rc ? NULL : tu_open_membuf(ctx, &w);
@@ -490,8 +466,6 @@ static void test_openmesh_zero(void)
         }
         srs_file_close(fa);
         srs_file_close(fw);
-        srs_flatmesh_free(ctx, &fm);
-        free(data);
         tu_membuf_free(&a), tu_membuf_free(&w);
         unlink(in);
         unlink(out);

@@ -4,6 +4,7 @@
 
 #include "core.h"
 #include "gen.h"
+#include "meshio.h"
 #include <stdint.h>
 #include <stddef.h>
 
@@ -50,5 +51,15 @@ srs_file *tu_gen_file(srs_ctx *ctx, const srs_gen_params *p, char **path);
 
 /* Diagonal of the bounding box of n points (x: 3n doubles). */
 double tu_bbox_diag(const double *x, uint64_t n);
+
+/* ---- util_mesh.c ---- */
+
+/* The mesh file at path, parsed (format from its name) into m (which the
+ * caller frees with srs_flatmesh_free): SRS_OK, srs_mesh_parse's code, or
+ * -1 when the file cannot be read. */
+int tu_parse_file(srs_ctx *ctx, const char *path, srs_flatmesh *m);
+/* The same mesh imported as a float64 .srm with default options, appended
+ * to srm: SRS_OK, the parser's or importer's code, or -1 as above. */
+int tu_import_file(srs_ctx *ctx, const char *path, tu_membuf *srm);
 
 #endif
