@@ -188,12 +188,22 @@ static void test_svg_errors(void)
 
 /* ---- the sweep ---------------------------------------------------------- */
 
-static srs_file *gen_file(srs_ctx *ctx, const char *base, unsigned levels, char **path)
+static srs_file *gen_file(srs_ctx *ctx, const char *base, unsigned levels)
 {
     srs_gen_params gp;
     tu_gen_params(&gp, base, levels);
     gp.amplitude = 0.02;
-    return tu_gen_file(ctx, &gp, path);
+    return tu_gen_file(ctx, &gp, NULL);
+}
+
+/* The default sweep options with the given rates. */
+static srs_rd_opts rd_opts(const double *rates, size_t n)
+{
+    srs_rd_opts o;
+    srs_rd_defaults(&o);
+    o.rates = rates;
+    o.nrates = n;
+    return o;
 }
 
 /* PSNR of the first `bytes` of a stream, decoded and measured without rd.c. */
@@ -244,21 +254,17 @@ static void check_series(const srs_rd_result *r, const double *rates, size_t n, 
 static void test_rd_sweep(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    char *path;
-    srs_file *f = gen_file(ctx, "octahedron", 5, &path);
+    srs_file *f = gen_file(ctx, "octahedron", 5);
     CHECK_MSG(f != NULL, "%s", srs_ctx_message(ctx));
     if (!f) { srs_ctx_free(ctx); return; }
     /* 0.1 bpv of 4098 vertices = 51 bytes: inside the header */
     static const double rates[] = {0.1, 1, 2, 4, 8, 16, 1000};
     size_t n = sizeof rates / sizeof rates[0];
-    srs_rd_opts o;
-    srs_rd_defaults(&o);
-    o.rates = rates;
-    o.nrates = n;
+    srs_rd_opts o = rd_opts(rates, n);
     srs_rd_result r;
     int rc = srs_rd_sweep(ctx, f, &o, &r);
     CHECK_MSG(rc == 0, "%s", srs_ctx_message(ctx));
-    if (rc) { tu_close_temp(f, path); srs_ctx_free(ctx); return; }
+    if (rc) { srs_file_close(f); srs_ctx_free(ctx); return; }
     CHECK(r.vertices == 4098 && r.faces == 8192 && r.levels == 5 && r.nrates == n && r.nseries == 2);
     CHECK(r.series[0].scheme == SRS_SCHEME_CLASSICAL && r.series[1].scheme == SRS_SCHEME_OPTIMIZED);
     double diag;
@@ -295,22 +301,18 @@ static void test_rd_sweep(void)
     CHECK(r.nseries == 1 && r.nrates == nd);
     if (r.nseries == 1) check_series(&r, def, nd, 0);
     srs_rd_result_free(ctx, &r);
-    tu_close_temp(f, path);
+    srs_file_close(f);
     srs_ctx_free(ctx);
 }
 
 static void test_rd_open_mesh(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    char *path;
-    srs_file *f = gen_file(ctx, "disk", 3, &path);
+    srs_file *f = gen_file(ctx, "disk", 3);
     CHECK_MSG(f != NULL, "%s", srs_ctx_message(ctx));
     if (!f) { srs_ctx_free(ctx); return; }
     static const double rates[] = {2, 4, 8, 12, 100};
-    srs_rd_opts o;
-    srs_rd_defaults(&o);
-    o.rates = rates;
-    o.nrates = 5;
+    srs_rd_opts o = rd_opts(rates, 5);
     srs_rd_result r;
     CHECK_MSG(srs_rd_sweep(ctx, f, &o, &r) == 0, "%s", srs_ctx_message(ctx));
     for (unsigned s = 0; s < r.nseries; s++) {
@@ -318,15 +320,14 @@ static void test_rd_open_mesh(void)
         CHECK(r.series[s].points[4].full && r.series[s].points[4].dist.psnr > 90);
     }
     srs_rd_result_free(ctx, &r);
-    tu_close_temp(f, path);
+    srs_file_close(f);
     srs_ctx_free(ctx);
 }
 
 static void test_rd_errors(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    char *path;
-    srs_file *f = gen_file(ctx, "tetrahedron", 2, &path);
+    srs_file *f = gen_file(ctx, "tetrahedron", 2);
     CHECK(f != NULL);
     if (!f) { srs_ctx_free(ctx); return; }
     srs_rd_result r;
@@ -364,7 +365,7 @@ static void test_rd_errors(void)
     tu_membuf_free(&srw);
     CHECK(strcmp(srs_rd_scheme_name(SRS_SCHEME_OPTIMIZED), "optimized") == 0);
     CHECK(strcmp(srs_rd_scheme_name(7), "?") == 0);
-    tu_close_temp(f, path);
+    srs_file_close(f);
     srs_ctx_free(ctx);
 }
 
@@ -384,10 +385,7 @@ static void test_rd_bunny(void)
     CHECK(tu_open_temp(ctx, srm.data, srm.len, NULL, &f) == 0);
     if (f) {
         static const double rates[] = {1, 2, 4, 8};
-        srs_rd_opts o;
-        srs_rd_defaults(&o);
-        o.rates = rates;
-        o.nrates = 4;
+        srs_rd_opts o = rd_opts(rates, 4);
         srs_rd_result r;
         CHECK_MSG(srs_rd_sweep(ctx, f, &o, &r) == 0, "%s", srs_ctx_message(ctx));
         CHECK(r.vertices == 16386 && r.nseries == 2);

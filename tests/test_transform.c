@@ -21,23 +21,28 @@ static int gen_mem(srs_ctx *ctx, const char *base, unsigned levels, int refine, 
     return srs_gen_write(ctx, &p, tu_membuf_sink(out));
 }
 
-/* forward of `in` (a .srm in memory) into out; SRS code */
-static int forward_mem(srs_ctx *ctx, const tu_membuf *in, const srs_transform_opts *o, tu_membuf *out)
+typedef int (*transform_fn)(srs_ctx *, srs_file *, srs_sink, const srs_transform_opts *,
+                            srs_transform_report *);
+
+/* fn (forward or inverse) of `in`, a container in memory, into out; SRS code */
+static int transform_mem(srs_ctx *ctx, transform_fn fn, const tu_membuf *in, const srs_transform_opts *o,
+                         tu_membuf *out)
 {
     srs_file *f = tu_open_membuf(ctx, in);
     if (!f) return srs_ctx_error(ctx) ? srs_ctx_error(ctx) : SRS_E_IO;
-    int rc = srs_transform_forward(ctx, f, tu_membuf_sink(out), o, NULL);
+    int rc = fn(ctx, f, tu_membuf_sink(out), o, NULL);
     srs_file_close(f);
     return rc;
 }
 
+static int forward_mem(srs_ctx *ctx, const tu_membuf *in, const srs_transform_opts *o, tu_membuf *out)
+{
+    return transform_mem(ctx, srs_transform_forward, in, o, out);
+}
+
 static int inverse_mem(srs_ctx *ctx, const tu_membuf *in, const srs_transform_opts *o, tu_membuf *out)
 {
-    srs_file *f = tu_open_membuf(ctx, in);
-    if (!f) return srs_ctx_error(ctx) ? srs_ctx_error(ctx) : SRS_E_IO;
-    int rc = srs_transform_inverse(ctx, f, tu_membuf_sink(out), o, NULL);
-    srs_file_close(f);
-    return rc;
+    return transform_mem(ctx, srs_transform_inverse, in, o, out);
 }
 
 /* max |a - b| over all records of two geometry files, relative to a's diagonal */
