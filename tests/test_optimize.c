@@ -72,6 +72,13 @@ static srs_lift_bufs lvl_bufs(lvl *L)
     return b;
 }
 
+/* srs_optimize_level of level L->j with the default options (the free fit). */
+static int lvl_optimize(srs_ctx *ctx, lvl *L, srs_lift_params *p, srs_optimize_level_report *rep)
+{
+    srs_lift_bufs b = lvl_bufs(L);
+    return srs_optimize_level(ctx, NULL, L->m, L->j, &b, NULL, p, rep, NULL);
+}
+
 static void mean_of(const double *x, uint64_t n, double scale, double out[3])
 {
     long double s[3] = {0, 0, 0};
@@ -289,10 +296,9 @@ static void test_objective_is_coefficient_l1(void)
     srs_ctx *ctx = srs_ctx_create(NULL);
     lvl L;
     CHECK(lvl_make(ctx, "octahedron", 5, SRS_REFINE_LINEAR, &L) == SRS_OK);
-    srs_lift_bufs b = lvl_bufs(&L);
     srs_lift_params p;
     srs_optimize_level_report rep;
-    CHECK(srs_optimize_level(ctx, NULL, L.m, 5, &b, NULL, &p, &rep, NULL) == SRS_OK);
+    CHECK(lvl_optimize(ctx, &L, &p, &rep) == SRS_OK);
     /* sum |c1| + |c2| over optimizable vertices, in file order */
     srs_bfly_ws *ws = srs_bfly_ws_create(ctx, L.m);
     double s = 0;
@@ -354,10 +360,9 @@ static void test_torus_gamma(void)
         lvl L;
         CHECK(lvl_make(ctx, "torus", 5, SRS_REFINE_LINEAR, &L) == SRS_OK);
         if (bumped) bump(&L, 0.2, 0.01);
-        srs_lift_bufs b = lvl_bufs(&L);
         srs_lift_params p;
         srs_optimize_level_report rep;
-        CHECK(srs_optimize_level(ctx, NULL, L.m, 5, &b, NULL, &p, &rep, NULL) == SRS_OK);
+        CHECK(lvl_optimize(ctx, &L, &p, &rep) == SRS_OK);
         CHECK(rep.optimizable == rep.odd); /* really all-regular */
         CHECK_MSG(fabs(rep.gamma.raw - 0.75) <= 1e-12, "bump %d: raw gamma %.17g", bumped, rep.gamma.raw);
         printf("  torus%s: raw gamma %.17g, significance %.3g, %s\n", bumped ? " + bump" : "",
@@ -379,10 +384,9 @@ static void test_mean_preserved(void)
         bump(&L, 0.2, 0.004);
         double mf[3], me[3], diag = bbox_diag_of(ctx, &L);
         mean_fine(&L, mf);
-        srs_lift_bufs b = lvl_bufs(&L);
         srs_lift_params p;
         srs_optimize_level_report rep;
-        CHECK(srs_optimize_level(ctx, NULL, L.m, 5, &b, NULL, &p, &rep, NULL) == SRS_OK);
+        CHECK(lvl_optimize(ctx, &L, &p, &rep) == SRS_OK);
         const srs_gamma_info *g = &rep.gamma;
         CHECK_MSG(g->reason == SRS_GAMMA_FITTED, "%s: reason %s, raw %g, significance %g", bases[i],
                   srs_gamma_reason_name(g->reason), g->raw, g->significance);
@@ -439,10 +443,9 @@ static void test_gamma_rules(void)
         CHECK(lvl_make(ctx, "octahedron", 3, SRS_REFINE_LINEAR, &L) == SRS_OK);
         for (uint64_t i = 0; i < 3 * L.nc; i++) L.coarse[i] = 1.0;
         for (uint64_t i = 0; i < 3 * L.no; i++) L.coef[i] = 1.0;
-        srs_lift_bufs b = lvl_bufs(&L);
         srs_lift_params p;
         srs_optimize_level_report rep;
-        CHECK(srs_optimize_level(ctx, NULL, L.m, 3, &b, NULL, &p, &rep, NULL) == SRS_OK);
+        CHECK(lvl_optimize(ctx, &L, &p, &rep) == SRS_OK);
         CHECK(rep.gamma.reason == SRS_GAMMA_ZERO && p.gamma == 0.75);
         CHECK(rep.fit_n.flat && p.alpha_n.b == 0.125 && p.alpha_t.c == -0.0625);
         lvl_free(&L);
@@ -453,10 +456,9 @@ static void test_gamma_rules(void)
         lvl L;
         CHECK(lvl_make(ctx, "icosahedron", 5, SRS_REFINE_BUTTERFLY, &L) == SRS_OK);
         if (shift) bump(&L, -10, 4 * DBL_EPSILON);
-        srs_lift_bufs b = lvl_bufs(&L);
         srs_lift_params p;
         srs_optimize_level_report rep;
-        CHECK(srs_optimize_level(ctx, NULL, L.m, 5, &b, NULL, &p, &rep, NULL) == SRS_OK);
+        CHECK(lvl_optimize(ctx, &L, &p, &rep) == SRS_OK);
         int want = shift ? SRS_GAMMA_ROUNDING : SRS_GAMMA_ZERO;
         CHECK_MSG(rep.gamma.reason == want, "shift %d: reason %s, significance %g", shift,
                   srs_gamma_reason_name(rep.gamma.reason), rep.gamma.significance);
@@ -472,10 +474,9 @@ static void test_gamma_rules(void)
     {
         lvl L;
         CHECK(lvl_make(ctx, "octahedron", 5, SRS_REFINE_LINEAR, &L) == SRS_OK);
-        srs_lift_bufs b = lvl_bufs(&L);
         srs_lift_params p;
         srs_optimize_level_report rep;
-        CHECK(srs_optimize_level(ctx, NULL, L.m, 5, &b, NULL, &p, &rep, NULL) == SRS_OK);
+        CHECK(lvl_optimize(ctx, &L, &p, &rep) == SRS_OK);
         CHECK_MSG(rep.gamma.reason == SRS_GAMMA_NOISE, "reason %s, significance %g",
                   srs_gamma_reason_name(rep.gamma.reason), rep.gamma.significance);
         lvl_free(&L);
@@ -505,10 +506,9 @@ static void test_gamma_rules(void)
         double delta = 0.02, X = delta * (double)nb;
         for (k = 0; k < L.no; k++)
             if (kind[k]) L.coef[3 * k + 2] += kind[k] == 1 ? delta : -1.1 * X / (double)ni;
-        srs_lift_bufs b = lvl_bufs(&L);
         srs_lift_params p;
         srs_optimize_level_report rep;
-        CHECK(srs_optimize_level(ctx, NULL, L.m, 6, &b, NULL, &p, &rep, NULL) == SRS_OK);
+        CHECK(lvl_optimize(ctx, &L, &p, &rep) == SRS_OK);
         CHECK_MSG(rep.gamma.reason == SRS_GAMMA_RANGE, "reason %s, raw %g, significance %g",
                   srs_gamma_reason_name(rep.gamma.reason), rep.gamma.raw, rep.gamma.significance);
         CHECK(p.gamma == 0.75);
