@@ -33,6 +33,14 @@ static void show(const char *what, const srs_hierarchy *h)
                h->nv0, h->nf0, h->why, h->choice);
 }
 
+/* srs_hierarchy_recover of a whole mesh (no level limit), shown on success. */
+static int recover_shown(srs_ctx *ctx, const tmesh *fine, srs_hierarchy *h)
+{
+    int rc = srs_hierarchy_recover(ctx, fine->nv, fine->nf, fine->tri, 0, h);
+    if (rc == SRS_OK) show(tu_cur_name, h);
+    return rc;
+}
+
 static uint64_t rng_state = 20240601;
 static uint64_t rnd(void) { return tu_rand(&rng_state); }
 static double rnd_unit(void) { return (double)(rnd() >> 11) / 9007199254740992.0 * 2 - 1; }
@@ -251,9 +259,8 @@ static void check_deeper(const uint32_t *fv, uint32_t nv, uint32_t nf, unsigned 
     tmesh fine = subdivide_n(&base, N);
     uint32_t *perm = shuffle(&fine);
     srs_hierarchy h;
-    int rc = srs_hierarchy_recover(ctx, fine.nv, fine.nf, fine.tri, 0, &h);
+    int rc = recover_shown(ctx, &fine, &h);
     CHECK_MSG(rc == SRS_OK, "%s", srs_ctx_message(ctx));
-    if (rc == SRS_OK) show(tu_cur_name, &h);
     if (rc == SRS_OK) {
         CHECK_MSG(h.levels == want_levels, "levels %u, want %u (why: %s)", h.levels,
                   want_levels, h.why);
@@ -336,9 +343,8 @@ static void check_ambiguous(const uint32_t *fv, uint32_t nv, uint32_t nf, unsign
         tmesh fine = subdivide_n(&base, N);
         free(shuffle(&fine));
         srs_hierarchy h;
-        int rc = srs_hierarchy_recover(ctx, fine.nv, fine.nf, fine.tri, 0, &h);
+        int rc = recover_shown(ctx, &fine, &h);
         CHECK_MSG(rc == SRS_OK, "%s", srs_ctx_message(ctx));
-        if (rc == SRS_OK) show(tu_cur_name, &h);
         if (rc == SRS_OK) {
             CHECK_MSG(h.levels == N, "trial %d: levels %u, want %u (why: %s)", trial, h.levels,
                       N, h.why);
@@ -432,9 +438,8 @@ static void test_flipped_edge_is_not_semiregular(void)
     CHECK(flip_one_edge(&fine));
     free(shuffle(&fine));
     srs_hierarchy h;
-    int rc = srs_hierarchy_recover(ctx, fine.nv, fine.nf, fine.tri, 0, &h);
+    int rc = recover_shown(ctx, &fine, &h);
     CHECK_MSG(rc == SRS_OK, "%s", srs_ctx_message(ctx));
-    if (rc == SRS_OK) show(tu_cur_name, &h);
     if (rc == SRS_OK) {
         CHECK_MSG(h.levels < 3, "levels %u", h.levels);
         CHECK_MSG(strstr(h.why, "level 1 from the finest") && strstr(h.why, "vertex"), "why '%s'",
@@ -562,9 +567,8 @@ static void check_data_mesh(const char *name, unsigned levels, uint32_t nv0, uin
     if (ok) {
         free(shuffle(&m));
         srs_hierarchy h;
-        int rc = srs_hierarchy_recover(ctx, m.nv, m.nf, m.tri, 0, &h);
+        int rc = recover_shown(ctx, &m, &h);
         CHECK_MSG(rc == SRS_OK, "%s", srs_ctx_message(ctx));
-        if (rc == SRS_OK) show(tu_cur_name, &h);
         if (rc == SRS_OK) {
             CHECK_MSG(h.levels == levels, "%s: levels %u (why: %s)", name, h.levels, h.why);
             CHECK_MSG(h.nv0 == nv0 && h.nf0 == nf0, "base %u/%u", h.nv0, h.nf0);
