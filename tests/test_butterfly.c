@@ -440,6 +440,12 @@ static void test_parent_edge_midpoint(void)
     srs_ctx_free(ctx);
 }
 
+/* Component r of A x + T (A row-major 3x3). */
+static double affine_row(const double A[9], const double T[3], int r, const double x[3])
+{
+    return A[3 * r] * x[0] + A[3 * r + 1] * x[1] + A[3 * r + 2] * x[2] + T[r];
+}
+
 /* Prediction commutes with x -> A x + t (the weights of every stencil sum
  * to 1), through the real subdivide path, classical and other weights. */
 static void test_affine_invariance(void)
@@ -458,15 +464,13 @@ static void test_affine_invariance(void)
                 double *F = nan_array(ctx, nf), *F2 = nan_array(ctx, nf);
                 for (uint64_t i = 0; i < nc; i++)
                     for (int r = 0; r < 3; r++)
-                        C2[3 * i + r] = A[3 * r] * C[3 * i] + A[3 * r + 1] * C[3 * i + 1] +
-                                        A[3 * r + 2] * C[3 * i + 2] + T[r];
+                        C2[3 * i + r] = affine_row(A, T, r, C + 3 * i);
                 CHECK(srs_butterfly_subdivide(ctx, &m, j, &wts[wi], C, F, 0, m.nf) == SRS_OK);
                 CHECK(srs_butterfly_subdivide(ctx, &m, j, &wts[wi], C2, F2, 0, m.nf) == SRS_OK);
                 double worst = 0;
                 for (uint64_t i = 0; i < nf; i++)
                     for (int r = 0; r < 3; r++) {
-                        double y = A[3 * r] * F[3 * i] + A[3 * r + 1] * F[3 * i + 1] +
-                                   A[3 * r + 2] * F[3 * i + 2] + T[r];
+                        double y = affine_row(A, T, r, F + 3 * i);
                         double d = fabs(y - F2[3 * i + r]);
                         if (!(d <= worst)) worst = d; /* NaN propagates */
                     }
