@@ -120,21 +120,20 @@ while read -r line; do
 done <"$T/file_cmds"
 
 # ---- no partial output after a failure ---------------------------------------------
-rc_is "forward of a truncated .srm fails" 1 $SRS forward "$T/trunc.srm" -o "$T/p.srw"
-no_leftovers "forward: no partial output" "$T/p.srw"
-rc_is "inverse of a truncated .srw fails" 1 $SRS inverse "$T/trunc.srw" -o "$T/p.srm"
-no_leftovers "inverse: no partial output" "$T/p.srm"
-rc_is "encode of a truncated .srm fails" 1 $SRS encode "$T/trunc.srm" -o "$T/p.srz"
-no_leftovers "encode: no partial output" "$T/p.srz"
-rc_is "export of a truncated .srm fails" 1 $SRS export "$T/trunc.srm" -o "$T/p.obj"
-no_leftovers "export: no partial output" "$T/p.obj"
-rc_is "dump of a truncated .srw fails" 1 $SRS dump "$T/trunc.srw" -o "$T/p.csv"
-no_leftovers "dump: no partial output" "$T/p.csv"
-rc_is "decode of junk fails" 1 $SRS decode "$T/junk.srz" -o "$T/p2.srm"
-no_leftovers "decode: no partial output" "$T/p2.srm"
 head -c 2000 "$T/a.obj" >"$T/trunc.obj"
-rc_is "import of a truncated .obj fails" 1 $SRS import "$T/trunc.obj" -o "$T/p3.srm"
-no_leftovers "import: no partial output" "$T/p3.srm"
+# COMMAND INPUT OUTPUT WHAT-THE-INPUT-IS
+while read -r c in out what; do
+    rc_is "$c of $what fails" 1 $SRS $c "$T/$in" -o "$T/$out" </dev/null
+    no_leftovers "$c: no partial output" "$T/$out"
+done <<'CASES'
+forward trunc.srm p.srw a truncated .srm
+inverse trunc.srw p.srm a truncated .srw
+encode trunc.srm p.srz a truncated .srm
+export trunc.srm p.obj a truncated .srm
+dump trunc.srw p.csv a truncated .srw
+decode junk.srz p2.srm junk
+import trunc.obj p3.srm a truncated .obj
+CASES
 rc_is "truncated input from a pipe fails" 1 sh -c "cat '$T/trunc.srm' | $SRS forward - -o '$T/p4.srw'"
 no_leftovers "forward from a pipe: no partial output" "$T/p4.srw"
 
