@@ -105,6 +105,8 @@ typedef struct {
     char *path; /* final path (NULL for stdout) */
     char *tmp;  /* temporary path while writing */
 } cli_out;
+/* A cli_out that is not open (what cli_out_abort accepts before any open). */
+#define CLI_OUT_CLOSED {-1, 0, NULL, NULL}
 
 /* Opens an output. binary outputs refuse a terminal on stdout. Prints the
  * error itself; returns CLI_OK, CLI_FAIL or CLI_USAGE. */

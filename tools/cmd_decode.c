@@ -83,9 +83,7 @@ int cmd_decode(int argc, char **argv)
     if (!ctx) return cli_errorf("decode", "out of memory");
     cli_buf b;
     memset(&b, 0, sizeof b);
-    cli_out o;
-    memset(&o, 0, sizeof o);
-    o.fd = -1;
+    cli_out o = CLI_OUT_CLOSED;
     if ((rc = cli_buf_load("decode", a.in, &b))) goto done;
     if ((rc = cli_out_open("decode", a.out, a.srm || a.binary, &o))) goto done;
     srs_fd_sink fs = {ctx, o.fd, 0};

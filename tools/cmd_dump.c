@@ -132,9 +132,7 @@ int cmd_dump(int argc, char **argv)
     d.ctx = ctx;
     d.buf = malloc(OUTBUF);
     d.orig = malloc(CHUNK * sizeof *d.orig);
-    cli_out o;
-    memset(&o, 0, sizeof o);
-    o.fd = -1;
+    cli_out o = CLI_OUT_CLOSED;
     int rc = CLI_OK;
     if (!d.buf || !d.orig) { rc = cli_errorf("dump", "out of memory"); goto done; }
     if ((rc = cli_file_open("dump", ctx, in, &d.f))) goto done;

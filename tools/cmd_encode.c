@@ -83,9 +83,7 @@ int cmd_encode(int argc, char **argv)
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("encode", "out of memory");
     srs_file *f = NULL;
-    cli_out o;
-    memset(&o, 0, sizeof o);
-    o.fd = -1;
+    cli_out o = CLI_OUT_CLOSED;
     if ((rc = cli_file_open("encode", ctx, a.in, &f))) goto done;
     const srs_basemesh *m = srs_file_mesh(f);
     uint64_t nv = srs_level_vertex_count(m, srs_file_desc(f)->levels);

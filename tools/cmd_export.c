@@ -49,9 +49,7 @@ int cmd_export(int argc, char **argv)
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("export", "out of memory");
     srs_file *f = NULL;
-    cli_out o;
-    memset(&o, 0, sizeof o);
-    o.fd = -1;
+    cli_out o = CLI_OUT_CLOSED;
     int rc = cli_file_open("export", ctx, in, &f);
     if (rc) goto done;
     if (opts.level == UINT32_MAX) opts.level = srs_file_desc(f)->levels;

@@ -79,9 +79,7 @@ static int xf_run(const char *cmd, const xf_common *com, const char *in, const c
     srs_ctx *ctx = xf_ctx(com);
     if (!ctx) return cli_errorf(cmd, "out of memory");
     srs_file *f = NULL;
-    cli_out o;
-    memset(&o, 0, sizeof o);
-    o.fd = -1;
+    cli_out o = CLI_OUT_CLOSED;
     srs_transform_report rep;
     double t0 = xf_now();
     int rc = cli_file_open(cmd, ctx, in, &f);

@@ -52,11 +52,9 @@ int cmd_import(int argc, char **argv)
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("import", "out of memory");
     cli_buf buf;
-    cli_out o;
+    cli_out o = CLI_OUT_CLOSED;
     srs_flatmesh mesh;
     memset(&mesh, 0, sizeof mesh);
-    memset(&o, 0, sizeof o);
-    o.fd = -1;
     rc = cli_buf_load("import", in, &buf);
     if (rc) { srs_ctx_free(ctx); return rc; }
     if (srs_mesh_parse(ctx, buf.data, buf.len, fmt, &mesh)) {

@@ -448,10 +448,7 @@ static int sweep_and_print(srs_ctx *ctx, rd_args *a, cli_out *csv_o, cli_out *sv
 
 static int run(srs_ctx *ctx, rd_args *a)
 {
-    cli_out csv_o, svg_o;
-    memset(&csv_o, 0, sizeof csv_o);
-    memset(&svg_o, 0, sizeof svg_o);
-    csv_o.fd = svg_o.fd = -1;
+    cli_out csv_o = CLI_OUT_CLOSED, svg_o = CLI_OUT_CLOSED;
     int rc = CLI_OK;
     for (unsigned k = 0; k < a->nextra_files && !rc; k++) rc = load_extra(a, a->extra_files[k]);
     if (!rc && a->csv) rc = cli_out_open(CMD, a->csv, 0, &csv_o);

@@ -79,13 +79,20 @@ int cli_error(const char *cmd, srs_ctx *ctx)
     return CLI_FAIL;
 }
 
+/* "srstream CMD: " and the formatted message on stderr, without the newline
+ * (the progress line, if any, is ended first). */
+static void report_v(const char *cmd, const char *fmt, va_list ap)
+{
+    cli_progress_end();
+    fprintf(stderr, "srstream %s: ", cmd);
+    vfprintf(stderr, fmt, ap);
+}
+
 int cli_errorf(const char *cmd, const char *fmt, ...)
 {
     va_list ap;
-    cli_progress_end();
-    fprintf(stderr, "srstream %s: ", cmd);
     va_start(ap, fmt);
-    vfprintf(stderr, fmt, ap);
+    report_v(cmd, fmt, ap);
     va_end(ap);
     fputc('\n', stderr);
     return CLI_FAIL;
@@ -94,10 +101,8 @@ int cli_errorf(const char *cmd, const char *fmt, ...)
 int cli_usage(const char *cmd, const char *fmt, ...)
 {
     va_list ap;
-    cli_progress_end();
-    fprintf(stderr, "srstream %s: ", cmd);
     va_start(ap, fmt);
-    vfprintf(stderr, fmt, ap);
+    report_v(cmd, fmt, ap);
     va_end(ap);
     fprintf(stderr, "\ntry 'srstream %s --help'\n", cmd);
     return CLI_USAGE;
