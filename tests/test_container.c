@@ -19,30 +19,6 @@
 
 /* ---- helpers ------------------------------------------------------------ */
 
-typedef struct {
-    size_t cur, peak;
-} counter;
-
-static void *cnt_alloc(void *o, size_t n)
-{
-    counter *c = o;
-    size_t *p = malloc(n + 16);
-    if (!p) return NULL;
-    p[0] = n;
-    c->cur += n;
-    if (c->cur > c->peak) c->peak = c->cur;
-    return (char *)p + 16;
-}
-
-static void cnt_free(void *o, void *q)
-{
-    counter *c = o;
-    if (!q) return;
-    size_t *p = (size_t *)(void *)((char *)q - 16);
-    c->cur -= p[0];
-    free(p);
-}
-
 static uint64_t splitmix(uint64_t x) { return tu_rand(&x); }
 
 /* a full-mantissa double, deterministic in (level, record, component) */
@@ -738,8 +714,8 @@ static void test_flip_every_byte(void)
  * SRS_E_TRUNCATED or SRS_E_LIMIT without any big allocation. */
 static void test_huge_header_no_allocation(void)
 {
-    counter cnt = {0, 0};
-    srs_allocator al = {cnt_alloc, cnt_free, &cnt};
+    tu_counter cnt = {0, 0};
+    srs_allocator al = tu_counting_allocator(&cnt);
     srs_ctx *ctx = srs_ctx_create(&al);
     size_t base = cnt.cur; /* the context itself */
     cnt.peak = base;
@@ -1277,8 +1253,8 @@ static void test_bounded_memory(void)
     size_t peak[2][2] = {{0}};
     for (int z = 0; z <= 1; z++)
         for (int big = 0; big <= 1; big++) {
-            counter cnt = {0, 0};
-            srs_allocator al = {cnt_alloc, cnt_free, &cnt};
+            tu_counter cnt = {0, 0};
+            srs_allocator al = tu_counting_allocator(&cnt);
             srs_ctx *ctx = srs_ctx_create(&al);
             size_t base = cnt.cur;
             unsigned N = big ? 10 : 8;
@@ -1304,8 +1280,8 @@ static void test_bounded_memory(void)
     extras x = {0, 0, 0, 1, 4096, 0};
     tu_membuf b;
     CHECK(write_mem(helper, &m, &d, &x, &b) == SRS_OK);
-    counter cnt = {0, 0};
-    srs_allocator al = {cnt_alloc, cnt_free, &cnt};
+    tu_counter cnt = {0, 0};
+    srs_allocator al = tu_counting_allocator(&cnt);
     srs_ctx *ctx = srs_ctx_create(&al);
     size_t base = cnt.cur;
     cnt.peak = base;

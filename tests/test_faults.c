@@ -288,9 +288,7 @@ static void fault_all(const fault_op *op) { fault_modes(op, 7); }
 static int make_fixture(void)
 {
     srs_gen_params gp;
-    srs_gen_defaults(&gp);
-    gp.levels = 2;
-    gp.base = "bipyramid:5"; /* irregular vertices: every butterfly rule */
+    tu_gen_params(&gp, "bipyramid:5", 2); /* irregular vertices: every butterfly rule */
     fault_op gen = {"gen", op_gen, &gp, OUT_CONTAINER};
     blob g = {NULL, 0};
     if (reference(&gen, &g)) return -1;
@@ -345,9 +343,7 @@ static void test_gen_faults(void)
     srs_gen_defaults(&lin);
     lin.levels = 3;
     lin.zstd_level = 1;
-    srs_gen_defaults(&bf);
-    bf.levels = 2;
-    bf.base = "disk";
+    tu_gen_params(&bf, "disk", 2);
     bf.refine = SRS_REFINE_BUTTERFLY;
     bf.detail = 1;
     fault_op a = {"gen-linear-zstd", op_gen, &lin, OUT_CONTAINER};

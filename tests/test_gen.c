@@ -22,9 +22,7 @@ static srs_gen *make_gen(srs_ctx *ctx, const char *base, unsigned levels, int re
 {
     srs_gen_params p;
     srs_gen *g = NULL;
-    srs_gen_defaults(&p);
-    p.base = base;
-    p.levels = levels;
+    tu_gen_params(&p, base, levels);
     p.refine = refine;
     p.seed = seed;
     p.amplitude = amplitude;
@@ -532,9 +530,7 @@ static void test_file_linear(void)
     for (int b = 0; all_bases[b]; b++) {
         srs_gen_params p;
         srs_gen *g;
-        srs_gen_defaults(&p);
-        p.base = all_bases[b];
-        p.levels = 4;
+        tu_gen_params(&p, all_bases[b], 4);
         p.seed = 11;
         p.scalar = b % 2 ? 4 : 8;
         p.zstd_level = b % 3 == 0 ? 3 : 0;
@@ -584,9 +580,7 @@ static void test_butterfly_mode(void)
         for (int detail = 0; detail <= 1; detail++) {
             srs_gen_params p;
             srs_gen *g, *lin;
-            srs_gen_defaults(&p);
-            p.base = names[b];
-            p.levels = 3;
+            tu_gen_params(&p, names[b], 3);
             p.refine = SRS_REFINE_BUTTERFLY;
             p.detail = detail;
             CHECK(srs_gen_create(ctx, &p, &g) == SRS_OK);
@@ -674,30 +668,6 @@ static void test_butterfly_spill(void)
 
 /* ---- memory ------------------------------------------------------------ */
 
-typedef struct {
-    size_t cur, peak;
-} count_alloc;
-
-static void *ca_alloc(void *opaque, size_t size)
-{
-    count_alloc *c = opaque;
-    size_t *blk = malloc(size + 16);
-    if (!blk) return NULL;
-    blk[0] = size;
-    c->cur += size;
-    if (c->cur > c->peak) c->peak = c->cur;
-    return (char *)blk + 16;
-}
-
-static void ca_free(void *opaque, void *ptr)
-{
-    count_alloc *c = opaque;
-    if (!ptr) return;
-    size_t *blk = (size_t *)((char *)ptr - 16);
-    c->cur -= blk[0];
-    free(blk);
-}
-
 /* Peak allocation and peak RSS (in a child process, so each size is measured
  * alone) of a linear gen of `base` to a discarding sink. */
 static void measure(const char *base, unsigned levels, size_t *alloc_peak, long *rss_kib)
@@ -708,14 +678,12 @@ static void measure(const char *base, unsigned levels, size_t *alloc_peak, long 
     if (pipe(fds)) return;
     pid_t pid = fork();
     if (pid == 0) {
-        count_alloc ca = {0, 0};
-        srs_allocator al = {ca_alloc, ca_free, &ca};
+        tu_counter ca = {0, 0};
+        srs_allocator al = tu_counting_allocator(&ca);
         srs_ctx *ctx = srs_ctx_create(&al);
         srs_gen_params p;
         int rc;
-        srs_gen_defaults(&p);
-        p.base = base;
-        p.levels = levels;
+        tu_gen_params(&p, base, levels);
         gen_to_memory(ctx, &p, 0, &rc);
         size_t out = rc == SRS_OK ? ca.peak : 0;
         if (write(fds[1], &out, sizeof out) != sizeof out) _exit(2);

@@ -62,4 +62,13 @@ int tu_parse_file(srs_ctx *ctx, const char *path, srs_flatmesh *m);
  * to srm: SRS_OK, the parser's or importer's code, or -1 as above. */
 int tu_import_file(srs_ctx *ctx, const char *path, tu_membuf *srm);
 
+/* ---- util_alloc.c ---- */
+
+/* Bytes an allocator from tu_counting_allocator holds now, and their peak. */
+typedef struct {
+    size_t cur, peak;
+} tu_counter;
+/* An srs_allocator over malloc that keeps *c up to date. */
+srs_allocator tu_counting_allocator(tu_counter *c);
+
 #endif
