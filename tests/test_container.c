@@ -21,28 +21,16 @@
 
 static uint64_t splitmix(uint64_t x) { return tu_rand(&x); }
 
-/* a full-mantissa double, deterministic in (level, record, component) */
-static double val(unsigned l, uint64_t i, int k, int smooth)
-{
-    if (smooth) return (double)((i + (uint64_t)k) % 5) * 0.25 + l;
-    uint64_t h = splitmix(((uint64_t)l << 48) ^ (i * 3 + (uint64_t)k));
-    return ((double)(h >> 11) / 9007199254740992.0 - 0.5) * 3.7;
-}
-
 enum { M_TETRA, M_OCTA, M_SQUARE, M__COUNT };
 
 static int make_mesh(srs_ctx *ctx, int which, srs_basemesh *m)
 {
-    static const uint32_t tet[] = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
-    static const double tetp[] = {1, 1, 1, -1, -1, 1, -1, 1, -1, 1, -1, -1};
     static const uint32_t oct[] = {0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4,
                                    2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5};
     static const double octp[] = {1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1};
-    static const uint32_t sq[] = {0, 1, 2, 0, 2, 3};
-    static const double sqp[] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0.25};
-    if (which == M_TETRA) return srs_basemesh_build(ctx, 4, 4, tet, tetp, m);
+    if (which == M_TETRA) return tu_small_mesh(ctx, TU_TETRA, m);
     if (which == M_OCTA) return srs_basemesh_build(ctx, 6, 8, oct, octp, m);
-    return srs_basemesh_build(ctx, 4, 2, sq, sqp, m);
+    return tu_small_mesh(ctx, TU_SQUARE, m);
 }
 
 typedef struct {
@@ -51,7 +39,7 @@ typedef struct {
     uint64_t block_bytes; /* srs_writer_block_bytes before every level; 0 = default */
 } extras;
 
-/* Writes a whole container through sink; records from val(). */
+/* Writes a whole container through sink; records from tu_record_val(). */
 static int write_to(srs_ctx *ctx, srs_sink sink, const srs_basemesh *m, const srs_container_desc *d,
                     const extras *x)
 {
@@ -66,8 +54,7 @@ static int write_to(srs_ctx *ctx, srs_sink sink, const srs_basemesh *m, const sr
         if (!rc) rc = srs_writer_level_begin(w, l);
         for (uint64_t i = 0; !rc && i < n; i += chunk) {
             uint64_t k = n - i < chunk ? n - i : chunk;
-            for (uint64_t j = 0; j < k; j++)
-                for (int c = 0; c < 3; c++) buf[3 * j + c] = val(l, i + j, c, x && x->smooth);
+            tu_record_fill(buf, l, i, k, x && x->smooth);
             rc = srs_writer_put(w, buf, k);
         }
         if (!rc) rc = srs_writer_level_end(w);
@@ -160,7 +147,7 @@ static void put32(uint8_t *p, uint32_t v)
     for (int i = 0; i < 4; i++) p[i] = (uint8_t)(v >> (8 * i));
 }
 
-/* Checks that every record of every level equals val() (bit exact for
+/* Checks that every record of every level equals tu_record_val() (bit exact for
  * float64, the float conversion for float32). */
 static int check_all(srs_file *f, const srs_basemesh *m, int smooth)
 {
@@ -172,7 +159,7 @@ static int check_all(srs_file *f, const srs_basemesh *m, int smooth)
         if (srs_file_read(f, l, 0, n, got)) { free(got); return 0; }
         for (uint64_t i = 0; i < n && !bad; i++)
             for (int c = 0; c < 3; c++) {
-                double e = l == 0 ? m->pos[3 * i + c] : val(l, i, c, smooth);
+                double e = l == 0 ? m->pos[3 * i + c] : tu_record_val(l, i, c, smooth);
                 if (d->scalar == 4 && l > 0) e = (double)(float)e;
                 if (memcmp(&e, &got[3 * i + c], 8)) bad = 1;
             }
@@ -326,7 +313,7 @@ static void test_random_access(void)
                         uint64_t i = srs_gp_file_index(&fx.m, (unsigned)L, p);
                         double r[3];
                         CHECK(i < n && srs_file_read(f, l, i, 1, r) == SRS_OK);
-                        CHECK(r[0] == val(l, i, 0, 0) && r[2] == val(l, i, 2, 0));
+                        CHECK(r[0] == tu_record_val(l, i, 0, 0) && r[2] == tu_record_val(l, i, 2, 0));
                     }
             free(all);
             free(part);
@@ -364,7 +351,7 @@ static void *reader_thread(void *p)
                     uint64_t s = srs_patch_level_start(a->m, l, fc), n = srs_patch_level_count(a->m, l, fc);
                     if (n > 400 || srs_cursor_read_patch(c, l, fc, buf)) good = 0;
                     for (uint64_t i = 0; good && i < n; i++)
-                        if (buf[3 * i + 1] != val(l, s + i, 1, 0)) good = 0;
+                        if (buf[3 * i + 1] != tu_record_val(l, s + i, 1, 0)) good = 0;
                 }
         a->ok = good;
         srs_cursor_free(c);
@@ -1037,7 +1024,7 @@ static void test_format_pinned(void)
     CHECK(le64(blk + 32) == srs_checksum(blk + 40, (size_t)(r0 * 12)));
     float f0;
     memcpy(&f0, blk + 40, 4);
-    CHECK(f0 == (float)val(1, 0, 0, 0));
+    CHECK(f0 == (float)tu_record_val(1, 0, 0, 0));
     /* uncompressed: the section length is in its header */
     uint64_t len1 = le64(p + l1 + 8);
     CHECK(len1 > 0 && le64(p + l1 + len1 - 64) == (uint64_t)(blk - p)); /* index entry 0 */
@@ -1291,7 +1278,7 @@ static void test_bounded_memory(void)
         uint64_t s = srs_patch_level_start(&m, 10, 5), c = srs_patch_level_count(&m, 10, 5);
         double *patch = malloc(c * 24);
         CHECK(c > 390000 && srs_file_read_patch(f, 10, 5, patch) == SRS_OK);
-        CHECK(patch[0] == val(10, s, 0, 1) && patch[3 * c - 1] == val(10, s + c - 1, 2, 1));
+        CHECK(patch[0] == tu_record_val(10, s, 0, 1) && patch[3 * c - 1] == tu_record_val(10, s + c - 1, 2, 1));
         free(patch);
         CHECK(srs_file_verify(f) == SRS_OK);
         CHECK_MSG(cnt.peak - base < (4u << 20), "reader peak %zu", cnt.peak - base);

@@ -49,31 +49,13 @@ static srs_psink pfile_sink(pfile *f)
     return s;
 }
 
-/* a full-mantissa double, or a compressible one, deterministic per record */
-static double val(unsigned l, uint64_t i, int k, int smooth)
-{
-    uint64_t s = ((uint64_t)l << 48) ^ (i * 3 + (uint64_t)k);
-    if (smooth) return (double)((i + (uint64_t)k) % 5) * 0.25 + l;
-    return ((double)(tu_rand(&s) >> 11) / 9007199254740992.0 - 0.5) * 3.7;
-}
-
-static void fill(double *out, unsigned l, uint64_t first, uint64_t n, int smooth)
-{
-    for (uint64_t i = 0; i < n; i++)
-        for (int c = 0; c < 3; c++) out[3 * i + c] = val(l, first + i, c, smooth);
-}
-
 enum { M_TETRA, M_SQUARE, M_OCTA, M_ICOSA, M_DISK, M__COUNT };
 
 static int make_mesh(srs_ctx *ctx, int which, srs_basemesh *m)
 {
-    static const uint32_t tet[] = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
-    static const double tetp[] = {1, 1, 1, -1, -1, 1, -1, 1, -1, 1, -1, -1};
-    static const uint32_t sq[] = {0, 1, 2, 0, 2, 3};
-    static const double sqp[] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0.25};
     static const char *names[] = {"octahedron", "icosahedron", "disk"};
-    if (which == M_TETRA) return srs_basemesh_build(ctx, 4, 4, tet, tetp, m);
-    if (which == M_SQUARE) return srs_basemesh_build(ctx, 4, 2, sq, sqp, m);
+    if (which == M_TETRA) return tu_small_mesh(ctx, TU_TETRA, m);
+    if (which == M_SQUARE) return tu_small_mesh(ctx, TU_SQUARE, m);
     srs_genbase g;
     int rc = srs_genbase_builtin(ctx, names[which - M_OCTA], &g);
     if (rc) return rc;
@@ -106,7 +88,7 @@ static int write_extras(srs_writer *w, const srs_basemesh *m, const srs_containe
     return rc;
 }
 
-/* The reference: srs_writer, records from val(). */
+/* The reference: srs_writer, records from tu_record_val(). */
 static int write_seq(srs_ctx *ctx, const srs_basemesh *m, const srs_container_desc *d,
                      const extras *x, tu_membuf *out)
 {
@@ -116,7 +98,7 @@ static int write_seq(srs_ctx *ctx, const srs_basemesh *m, const srs_container_de
     for (unsigned l = 1; !rc && l <= d->levels; l++) {
         uint64_t n = srs_level_new_count(m, l);
         double *buf = malloc(n * 24);
-        fill(buf, l, 0, n, x->smooth);
+        tu_record_fill(buf, l, 0, n, x->smooth);
         if (x->block_bytes) rc = srs_writer_block_bytes(w, x->block_bytes);
         if (!rc) rc = srs_writer_level_begin(w, l);
         if (!rc) rc = srs_writer_put(w, buf, n);
@@ -142,7 +124,7 @@ static int encode_level(const srs_pwplan *plan, srs_pwpart **part, unsigned P, u
     for (unsigned r = 0; !rc && r < P; r++) {
         rc = srs_pwplan_range(plan, l, r, &rg[r]);
         own[r] = malloc((rg[r].count + 1) * 24);
-        fill(own[r], l, rg[r].first, rg[r].count, smooth);
+        tu_record_fill(own[r], l, rg[r].first, rg[r].count, smooth);
         recv[r] = malloc((rg[r].enc_count + 1) * 24);
     }
     for (unsigned q = 0; !rc && q < P; q++) { /* the one exchange */
@@ -287,7 +269,7 @@ static int read_back(srs_ctx *ctx, const uint8_t *p, size_t n, const srs_basemes
         uint64_t at = m->nv;
         memcpy(want, m->pos, (size_t)m->nv * 24);
         for (unsigned l = 1; l <= N; l++) {
-            fill(want + 3 * at, l, 0, srs_level_new_count(m, l), smooth);
+            tu_record_fill(want + 3 * at, l, 0, srs_level_new_count(m, l), smooth);
             at += srs_level_new_count(m, l);
         }
         int sc = srs_file_desc(f)->scalar;

@@ -3,6 +3,7 @@
 #define SRS_TEST_UTIL_H
 
 #include "core.h"
+#include "basemesh.h"
 #include "gen.h"
 #include "meshio.h"
 #include <stdint.h>
@@ -70,5 +71,17 @@ typedef struct {
 } tu_counter;
 /* An srs_allocator over malloc that keeps *c up to date. */
 srs_allocator tu_counting_allocator(tu_counter *c);
+
+/* ---- util_records.c: what the container tests write ---- */
+
+/* Component k of record i of level l: a full-mantissa double in about
+ * [-1.85, 1.85), or with smooth a compressible one; deterministic. */
+double tu_record_val(unsigned l, uint64_t i, int k, int smooth);
+/* out[3 j + k] = tu_record_val(l, first + j, k, smooth) for j < n. */
+void tu_record_fill(double *out, unsigned l, uint64_t first, uint64_t n, int smooth);
+/* A tetrahedron (closed) or a square of two triangles (open, one corner
+ * lifted), with positions. */
+enum { TU_TETRA, TU_SQUARE };
+int tu_small_mesh(srs_ctx *ctx, int which, srs_basemesh *m);
 
 #endif
