@@ -692,10 +692,8 @@ static void test_srm_flatmesh_matches_export(void)
 
 static void test_data_bunny_translated(void)
 {
-    const char *dir = test_data_dir();
-    if (!dir) SKIP("no ../shared/data (set SRS_DATA)");
     char path[512];
-    snprintf(path, sizeof path, "%s/bunny-octa6.off", dir);
+    if (!test_data_path(path, sizeof path, "bunny-octa6.off")) SKIP("no ../shared/data (set SRS_DATA)");
     srs_ctx *ctx = srs_ctx_create(NULL);
     srs_flatmesh a = {0}, b = {0};
     int rc = tu_parse_file(ctx, path, &a);

@@ -542,11 +542,9 @@ static void test_out_of_memory(void)
 /* Reads a mesh file of the shared data folder through meshio. */
 static int load(srs_ctx *ctx, const char *name, tmesh *out)
 {
-    const char *dir = test_data_dir();
     char path[512];
-    snprintf(path, sizeof path, "%s/%s", dir, name);
     srs_flatmesh fm;
-    if (tu_parse_file(ctx, path, &fm)) return 0;
+    if (!test_data_path(path, sizeof path, name) || tu_parse_file(ctx, path, &fm)) return 0;
     out->nv = (uint32_t)fm.nv;
     out->nf = (uint32_t)fm.nf;
     out->pos = malloc(3 * sizeof(double) * out->nv);

@@ -120,11 +120,8 @@ out:
 
 static int load_data(const char *name, srs_flatmesh *m)
 {
-    const char *dir = test_data_dir();
-    if (!dir) return -1;
     char p[512];
-    snprintf(p, sizeof p, "%s/%s", dir, name);
-    return tu_parse_file(ctx, p, m);
+    return test_data_path(p, sizeof p, name) ? tu_parse_file(ctx, p, m) : -1;
 }
 
 static void test_data_octa6_shuffled(void)

@@ -720,10 +720,8 @@ static double now_s(void)
 
 static void check_real(const char *file, uint64_t nv, uint64_t nf)
 {
-    const char *dir = test_data_dir();
-    if (!dir) SKIP("../shared/data not found (set SRS_DATA)");
     char path[512];
-    snprintf(path, sizeof path, "%s/%s", dir, file);
+    if (!test_data_path(path, sizeof path, file)) SKIP("../shared/data not found (set SRS_DATA)");
     size_t len;
     unsigned char *data = tu_read_file(path, &len);
     if (!data) SKIP("%s not readable", path);

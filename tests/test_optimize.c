@@ -227,14 +227,13 @@ static void test_roundtrip_generated(void)
 /* the real meshes of ../shared/data, through the importer */
 static void test_roundtrip_shared_data(void)
 {
-    const char *dir = test_data_dir();
-    if (!dir) SKIP("no ../shared/data");
+    if (!test_data_dir()) SKIP("no ../shared/data");
     srs_ctx *ctx = srs_ctx_create(NULL);
     const char *files[] = {"bunny-octa6.off", "bunny-disk3.obj", NULL};
     int done = 0;
     for (int i = 0; files[i]; i++) {
         char path[512];
-        snprintf(path, sizeof path, "%s/%s", dir, files[i]);
+        test_data_path(path, sizeof path, files[i]);
         tu_membuf srm = {0};
         int rc = tu_import_file(ctx, path, &srm);
         if (rc == -1) continue;

@@ -372,10 +372,8 @@ static void test_rd_errors(void)
 /* The real remesh of ../shared/data: the curve is finite and monotone. */
 static void test_rd_bunny(void)
 {
-    const char *dir = test_data_dir();
-    if (!dir) SKIP("../shared/data not found (set SRS_DATA)");
     char p[512];
-    snprintf(p, sizeof p, "%s/bunny-octa6.off", dir);
+    if (!test_data_path(p, sizeof p, "bunny-octa6.off")) SKIP("../shared/data not found (set SRS_DATA)");
     srs_ctx *ctx = srs_ctx_create(NULL);
     tu_membuf srm = {0};
     int rc = tu_import_file(ctx, p, &srm);

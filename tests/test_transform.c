@@ -371,14 +371,13 @@ static void test_walk(void)
 /* real semi-regular meshes made outside the project (importer + transform) */
 static void test_shared_data(void)
 {
-    const char *dir = test_data_dir();
-    if (!dir) SKIP("no ../shared/data");
+    if (!test_data_dir()) SKIP("no ../shared/data");
     const char *files[] = {"bunny-octa6.off", "bunny-disk3.obj", NULL};
     srs_ctx *ctx = srs_ctx_create(NULL);
     int done = 0;
     for (int i = 0; files[i]; i++) {
         char path[512];
-        snprintf(path, sizeof path, "%s/%s", dir, files[i]);
+        test_data_path(path, sizeof path, files[i]);
         tu_membuf a = {0}, w = {0}, b = {0};
         int rc = tu_import_file(ctx, path, &a);
         if (rc == -1) continue;

@@ -91,4 +91,13 @@ static inline const char *test_data_dir(void)
     return NULL;
 }
 
+/* test_data_dir()/name in buf; NULL when the folder is absent. */
+static inline const char *test_data_path(char *buf, size_t cap, const char *name)
+{
+    const char *dir = test_data_dir();
+    if (!dir) return NULL;
+    snprintf(buf, cap, "%s/%s", dir, name);
+    return buf;
+}
+
 #endif
