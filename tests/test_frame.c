@@ -1,18 +1,12 @@
 /* test_frame.c -- local frames of odd vertices (frame.h). */
 #include "frame.h"
 #include "testutil.h"
+#include "util.h"
 
 #include <stdint.h>
 
 static uint64_t rs = 12345;
-static double urand(void)  /* [-1, 1) */
-{
-    uint64_t z = (rs += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    z ^= z >> 31;
-    return (double)(z >> 11) / 4503599627370496.0 - 1;
-}
+static double urand(void) { return (double)(tu_rand(&rs) >> 11) / 4503599627370496.0 - 1; } /* [-1, 1) */
 
 static double dot(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 static void cross(const double *a, const double *b, double *o)

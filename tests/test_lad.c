@@ -1,6 +1,7 @@
 /* test_lad.c -- exact LAD fits against an exact LP optimum (GLPK). */
 #include "lad.h"
 #include "testutil.h"
+#include "util.h"
 
 #include <float.h>
 #include <glpk.h>
@@ -10,14 +11,7 @@
 /* ---- data ------------------------------------------------------------- */
 
 static uint64_t rs;
-static double urand(void)  /* (0, 1) */
-{
-    uint64_t z = (rs += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    z ^= z >> 31;
-    return ((double)(z >> 11) + 0.5) / 9007199254740992.0;
-}
+static double urand(void) { return ((double)(tu_rand(&rs) >> 11) + 0.5) / 9007199254740992.0; } /* (0, 1) */
 static double gauss(void) { return sqrt(-2 * log(urand())) * cos(6.283185307179586 * urand()); }
 static double laplace(void)
 {

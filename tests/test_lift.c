@@ -1,5 +1,6 @@
 /* test_lift.c -- one level of the lifted Butterfly transform (src/lift.c). */
 #include "testutil.h"
+#include "util.h"
 #include "topo_meshes.h"
 
 #include "frame.h"
@@ -26,14 +27,7 @@ static int mk(srs_ctx *ctx, const char *name, mesh *out)
 }
 
 static uint64_t rng_state = 1;
-static double urand(void)
-{
-    uint64_t z = (rng_state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    z ^= z >> 31;
-    return (double)(z >> 11) / 9007199254740992.0 * 2.0 - 1.0;
-}
+static double urand(void) { return (double)(tu_rand(&rng_state) >> 11) / 9007199254740992.0 * 2.0 - 1.0; }
 
 static double *rand_level(const srs_basemesh *m, unsigned l)
 {
@@ -100,6 +94,17 @@ static int fwd(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_lift_p
     return rc ? rc : srs_lift_forward(ctx, m, j, p, &fb, st);
 }
 
+/* The next mesh of names, from *mi on, that builds, in *me (*mi is its
+ * index); one that does not build is a failed check. 0 after the last. */
+static int next_mesh(srs_ctx *ctx, const char *const *names, int *mi, mesh *me)
+{
+    for (; names[*mi]; ++*mi) {
+        if (!mk(ctx, names[*mi], me)) return 1;
+        CHECK_MSG(0, "%s: %s", names[*mi], srs_ctx_message(ctx));
+    }
+    return 0;
+}
+
 static const char *all_meshes[] = {"tetra", "octa", "icosa", "torus", "genus2", "disk2", "fan7",
                                    "strip", "cylinder", "bipyr3", "bipyr5", "bipyr7", "bipyr8",
                                    "bipyr9", "bipyr10", "bipyr11", "bipyr12", NULL};
@@ -139,9 +144,8 @@ static void test_params_pack(void)
 static void test_parent_edge(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    for (int mi = 0; all_meshes[mi]; mi++) {
-        mesh me;
-        if (mk(ctx, all_meshes[mi], &me)) { CHECK_MSG(0, "%s: %s", all_meshes[mi], srs_ctx_message(ctx)); continue; }
+    mesh me;
+    for (int mi = 0; next_mesh(ctx, all_meshes, &mi, &me); mi++) {
         srs_bfly_ws *ws = srs_bfly_ws_create(ctx, &me.m);
         for (unsigned j = 1; j <= 4; j++) {
             uint64_t cnt = srs_level_new_count(&me.m, j);
@@ -171,9 +175,8 @@ static void test_parent_edge(void)
 static void roundtrip(const srs_lift_params *p, double tol)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    for (int mi = 0; all_meshes[mi]; mi++) {
-        mesh me;
-        if (mk(ctx, all_meshes[mi], &me)) { CHECK_MSG(0, "%s: %s", all_meshes[mi], srs_ctx_message(ctx)); continue; }
+    mesh me;
+    for (int mi = 0; next_mesh(ctx, all_meshes, &mi, &me); mi++) {
         for (unsigned j = 1; j <= 4; j++) {
             bufs b, c;
             bufs_alloc(&me.m, j, &b);
@@ -232,9 +235,8 @@ static void test_frame_coefficients(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
     const char *names[] = {"icosa", "disk2", "bipyr9", NULL};
-    for (int mi = 0; names[mi]; mi++) {
-        mesh me;
-        if (mk(ctx, names[mi], &me)) { CHECK(0); continue; }
+    mesh me;
+    for (int mi = 0; next_mesh(ctx, names, &mi, &me); mi++) {
         unsigned j = 3;
         bufs b, c;
         bufs_alloc(&me.m, j, &b);
@@ -307,9 +309,8 @@ static void test_frame_coefficients(void)
 static void test_update_gather(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    for (int mi = 0; all_meshes[mi]; mi++) {
-        mesh me;
-        if (mk(ctx, all_meshes[mi], &me)) { CHECK(0); continue; }
+    mesh me;
+    for (int mi = 0; next_mesh(ctx, all_meshes, &mi, &me); mi++) {
         unsigned j = 3;
         uint64_t vc = srs_level_vertex_count(&me.m, j - 1);
         double *d = rand_level(&me.m, j), *e = rand_level(&me.m, j - 1);
@@ -389,9 +390,8 @@ static void test_mean_torus(void)
 static void test_subdivided_zero(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    for (int mi = 0; all_meshes[mi]; mi++) {
-        mesh me;
-        if (mk(ctx, all_meshes[mi], &me)) { CHECK(0); continue; }
+    mesh me;
+    for (int mi = 0; next_mesh(ctx, all_meshes, &mi, &me); mi++) {
         for (unsigned j = 1; j <= 3; j++) {
             bufs b;
             bufs_alloc(&me.m, j, &b);
@@ -421,14 +421,13 @@ static void test_threads_identical(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
     const char *names[] = {"icosa", "disk2", "genus2", "bipyr12", NULL};
-    for (int mi = 0; names[mi]; mi++) {
-        mesh me;
-        if (mk(ctx, names[mi], &me)) { CHECK(0); continue; }
+    mesh me;
+    for (int mi = 0; next_mesh(ctx, names, &mi, &me); mi++) {
         unsigned j = 4;
         uint64_t vf = srs_level_vertex_count(&me.m, j), vc = srs_level_vertex_count(&me.m, j - 1);
         uint64_t cnt = srs_level_new_count(&me.m, j);
         double *x = rand_level(&me.m, j);
-        bufs ref;
+        bufs ref = {0}; /* set at t == 1 */
         srs_lift_params p = srs_lift_classical();
         p.scheme = SRS_SCHEME_OPTIMIZED;
         p.alpha_t = (srs_bfly_weights){0.45, 0.2, -0.075};

@@ -11,6 +11,7 @@
 #include "lift.h"
 #include "optimize.h"
 #include "testutil.h"
+#include "util.h"
 #include "topo_meshes.h"
 
 #include <float.h>
@@ -19,13 +20,7 @@
 /* ---- inputs -------------------------------------------------------------- */
 
 static uint64_t rs = 987654321;
-static uint64_t rnd64(void)
-{
-    uint64_t z = (rs += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-}
+static uint64_t rnd64(void) { return tu_rand(&rs); }
 static double urand(void) { return (double)(rnd64() >> 11) / 4503599627370496.0 - 1; }
 
 /* Points of many kinds: random, degenerate (coincident, collinear, folded),
