@@ -375,10 +375,13 @@ static void test_rd_bunny(void)
     char p[512];
     if (!test_data_path(p, sizeof p, "bunny-octa6.off")) SKIP("../shared/data not found (set SRS_DATA)");
     srs_ctx *ctx = srs_ctx_create(NULL);
-    tu_membuf srm = {0};
-    int rc = tu_import_file(ctx, p, &srm);
+    srs_flatmesh m = {0, 0, NULL, NULL};
+    int rc = tu_parse_file(ctx, p, &m);
     if (rc == -1) { srs_ctx_free(ctx); SKIP("%s not readable", p); }
-    CHECK_MSG(rc == 0, "%s", srs_ctx_message(ctx));
+    CHECK(rc == 0);
+    tu_membuf srm = {0};
+    srs_import_opts io = {0, 8, 0, 0, 0};
+    CHECK_MSG(srs_import_flatmesh(ctx, &m, &io, tu_membuf_sink(&srm), NULL) == 0, "%s", srs_ctx_message(ctx));
     srs_file *f;
     CHECK(tu_open_temp(ctx, srm.data, srm.len, NULL, &f) == 0);
     if (f) {
@@ -395,6 +398,7 @@ static void test_rd_bunny(void)
     }
     srs_file_close(f);
     tu_membuf_free(&srm);
+    srs_flatmesh_free(ctx, &m);
     srs_ctx_free(ctx);
 }
 
