@@ -45,6 +45,24 @@ static int inverse_mem(srs_ctx *ctx, const tu_membuf *in, const srs_transform_op
     return transform_mem(ctx, srs_transform_inverse, in, o, out);
 }
 
+/* The largest |coefficient| of levels lo..hi of a wavelet file, level j's
+ * relative to diag / 2^(hi - j) (coefficients halve per finer level). */
+static double worst_coef(srs_file *fw, unsigned lo, unsigned hi, double diag)
+{
+    const srs_basemesh *m = srs_file_mesh(fw);
+    double worst = 0;
+    for (unsigned j = lo; j <= hi; j++) {
+        uint64_t c = srs_level_new_count(m, j);
+        double *cf = malloc(c * 24), mx = 0;
+        CHECK(srs_file_read(fw, j, 0, c, cf) == SRS_OK);
+        for (uint64_t k = 0; k < 3 * c; k++) mx = fabs(cf[k]) > mx ? fabs(cf[k]) : mx;
+        mx /= diag * (double)(1u << (hi - j));
+        if (mx > worst) worst = mx;
+        free(cf);
+    }
+    return worst;
+}
+
 /* max |a - b| over all records of two geometry files, relative to a's diagonal */
 static double rel_error(srs_ctx *ctx, const tu_membuf *a, const tu_membuf *b)
 {
@@ -147,17 +165,7 @@ static void test_butterfly_zero(void)
         if (!fa || !fw) { CHECK(0); continue; }
         uint64_t n;
         double *x = tu_read_all_records(fa, &n);
-        double diag = tu_bbox_diag(x, n), worst = 0;
-        const srs_basemesh *m = srs_file_mesh(fw);
-        for (unsigned j = 1; j <= N; j++) {
-            uint64_t c = srs_level_new_count(m, j);
-            double *cf = malloc(c * 24), mx = 0;
-            CHECK(srs_file_read(fw, j, 0, c, cf) == SRS_OK);
-            for (uint64_t k = 0; k < 3 * c; k++) mx = fabs(cf[k]) > mx ? fabs(cf[k]) : mx;
-            mx /= diag * (double)(1u << (N - j));
-            if (mx > worst) worst = mx;
-            free(cf);
-        }
+        double worst = worst_coef(fw, 1, N, tu_bbox_diag(x, n));
         CHECK_MSG(worst <= 1e-12, "%s: coefficient %g of the diagonal", b2[i], worst);
         printf("  %s: largest coefficient %.3g of the (scaled) diagonal\n", b2[i], worst);
         /* and linear refinement has real detail: the check can fail */
@@ -450,19 +458,9 @@ static void test_openmesh_zero(void)
             CHECK_MSG(L >= N, "base %d: %u levels recovered", i, L);
             uint64_t n;
             double *x = tu_read_all_records(fa, &n);
-            double diag = tu_bbox_diag(x, n), worst = 0;
-            const srs_basemesh *m = srs_file_mesh(fw);
             /* the importer may find a deeper hierarchy than ours; only the
              * N levels OpenMesh made must vanish */
-            for (unsigned j = L - N + 1; j <= L; j++) {
-                uint64_t c = srs_level_new_count(m, j);
-                double *cf = malloc(c * 24), mx = 0;
-                CHECK(srs_file_read(fw, j, 0, c, cf) == SRS_OK);
-                for (uint64_t k = 0; k < 3 * c; k++) mx = fabs(cf[k]) > mx ? fabs(cf[k]) : mx;
-                mx /= diag * (double)(1u << (L - j));
-                if (mx > worst) worst = mx;
-                free(cf);
-            }
+            double worst = worst_coef(fw, L - N + 1, L, tu_bbox_diag(x, n));
             CHECK_MSG(worst <= 1e-12, "base %d: coefficient %g of the diagonal", i, worst);
             printf("  OpenMesh base %d: %u levels, largest coefficient %.3g of the diagonal\n", i,
                    L, worst);
