@@ -10,10 +10,7 @@
 static srs_file *gen_file(srs_ctx *ctx, const char *base, unsigned levels, int refine)
 {
     srs_gen_params p;
-    tu_gen_params(&p, base, levels);
-    p.refine = refine;
-    p.amplitude = 0.05;
-    p.seed = 5;
+    tu_gen_displaced(&p, base, levels, refine, 5);
     return tu_gen_file(ctx, &p, NULL);
 }
 

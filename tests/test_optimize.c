@@ -13,18 +13,10 @@
 
 /* ---- helpers --------------------------------------------------------------- */
 
-static void gen_params(srs_gen_params *p, const char *base, unsigned levels, int refine)
-{
-    tu_gen_params(p, base, levels);
-    p->refine = refine;
-    p->amplitude = 0.05;
-    p->seed = 11;
-}
-
 static int gen_bytes(srs_ctx *ctx, const char *base, unsigned levels, int refine, tu_membuf *out)
 {
     srs_gen_params p;
-    gen_params(&p, base, levels, refine);
+    tu_gen_displaced(&p, base, levels, refine, 11);
     return srs_gen_write(ctx, &p, tu_membuf_sink(out));
 }
 
@@ -41,7 +33,7 @@ static int lvl_make(srs_ctx *ctx, const char *base, unsigned j, int refine, lvl 
 {
     memset(L, 0, sizeof *L);
     srs_gen_params p;
-    gen_params(&p, base, j, refine);
+    tu_gen_displaced(&p, base, j, refine, 11);
     int rc = srs_gen_create(ctx, &p, &L->g);
     if (rc) return rc;
     L->m = srs_gen_mesh(L->g);

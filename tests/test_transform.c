@@ -13,10 +13,7 @@ static int gen_mem(srs_ctx *ctx, const char *base, unsigned levels, int refine, 
                    tu_membuf *out)
 {
     srs_gen_params p;
-    tu_gen_params(&p, base, levels);
-    p.refine = refine;
-    p.amplitude = 0.05;
-    p.seed = 7;
+    tu_gen_displaced(&p, base, levels, refine, 7);
     p.zstd_level = zstd;
     return srs_gen_write(ctx, &p, tu_membuf_sink(out));
 }

@@ -34,6 +34,9 @@ uint64_t tu_rand(uint64_t *state);
 
 /* srs_gen_defaults, then base (NULL keeps the default) and levels. */
 void tu_gen_params(srs_gen_params *p, const char *base, unsigned levels);
+/* The same with refinement `refine` and a clearly visible seeded
+ * displacement (amplitude 0.05): a surface with real detail. */
+void tu_gen_displaced(srs_gen_params *p, const char *base, unsigned levels, int refine, uint64_t seed);
 /* Opens len bytes as a container through a fresh temporary file. With path
  * NULL the file is unlinked at once (the open file keeps the data); else
  * *path gets its malloc'd name, for tu_close_temp. Returns the code of

@@ -14,6 +14,14 @@ void tu_gen_params(srs_gen_params *p, const char *base, unsigned levels)
     p->levels = levels;
 }
 
+void tu_gen_displaced(srs_gen_params *p, const char *base, unsigned levels, int refine, uint64_t seed)
+{
+    tu_gen_params(p, base, levels);
+    p->refine = refine;
+    p->amplitude = 0.05;
+    p->seed = seed;
+}
+
 int tu_open_temp(srs_ctx *ctx, const void *data, size_t len, char **path, srs_file **f)
 {
     *f = NULL;
