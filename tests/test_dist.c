@@ -5,20 +5,10 @@
  * srs_dist_owner agrees with it. (The MPI runs themselves are
  * tests/cli_mpi.sh.) */
 #include "testutil.h"
+#include "util.h"
 
 #include "dist.h"
-#include "genbase.h"
 #include "lift.h"
-
-static int base_of(srs_ctx *ctx, const char *name, srs_basemesh *m)
-{
-    srs_genbase g;
-    int rc = srs_genbase_builtin(ctx, name, &g);
-    if (rc) return rc;
-    rc = srs_basemesh_build(ctx, g.nv, g.nf, g.tri, g.pos, m);
-    srs_genbase_free(ctx, &g);
-    return rc;
-}
 
 static void test_single_process(void)
 {
@@ -58,7 +48,7 @@ static void test_partition(void)
     srs_ctx *ctx = srs_ctx_create(NULL);
     for (size_t b = 0; b < sizeof bases / sizeof bases[0]; b++) {
         srs_basemesh m;
-        CHECK(base_of(ctx, bases[b], &m) == SRS_OK);
+        CHECK(tu_builtin_mesh(ctx, bases[b], &m) == SRS_OK);
         for (int P = 2; P <= 7; P++)
             for (unsigned N = 0; N <= 6; N += 3) {
                 srs_dist d;
@@ -99,7 +89,7 @@ static void test_ownership(void)
     static const char *bases[] = {"octahedron", "disk", "torus"};
     for (size_t b = 0; b < 3; b++) {
         srs_basemesh m;
-        CHECK(base_of(ctx, bases[b], &m) == SRS_OK);
+        CHECK(tu_builtin_mesh(ctx, bases[b], &m) == SRS_OK);
         srs_dist d;
         memset(&d, 0, sizeof d);
         d.size = 3;

@@ -8,7 +8,6 @@
 #include "container_pwrite.h"
 #include "container_fmt.h"
 #include "faults.h"
-#include "genbase.h"
 #include "testutil.h"
 #include "util.h"
 
@@ -56,12 +55,7 @@ static int make_mesh(srs_ctx *ctx, int which, srs_basemesh *m)
     static const char *names[] = {"octahedron", "icosahedron", "disk"};
     if (which == M_TETRA) return tu_small_mesh(ctx, TU_TETRA, m);
     if (which == M_SQUARE) return tu_small_mesh(ctx, TU_SQUARE, m);
-    srs_genbase g;
-    int rc = srs_genbase_builtin(ctx, names[which - M_OCTA], &g);
-    if (rc) return rc;
-    rc = srs_basemesh_build(ctx, g.nv, g.nf, g.tri, g.pos, m);
-    srs_genbase_free(ctx, &g);
-    return rc;
+    return tu_builtin_mesh(ctx, names[which - M_OCTA], m);
 }
 
 typedef struct {

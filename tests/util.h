@@ -86,5 +86,8 @@ void tu_record_fill(double *out, unsigned l, uint64_t first, uint64_t n, int smo
  * lifted), with positions. */
 enum { TU_TETRA, TU_SQUARE };
 int tu_small_mesh(srs_ctx *ctx, int which, srs_basemesh *m);
+/* The base mesh of a built-in generator base ("octahedron", "disk", ...;
+ * gen.h), with its positions. */
+int tu_builtin_mesh(srs_ctx *ctx, const char *name, srs_basemesh *m);
 
 #endif

@@ -1,6 +1,7 @@
 /* util_records.c -- the records and small meshes the container tests write
  * (test_container.c, test_pwrite.c; util.h). */
 #include "util.h"
+#include "genbase.h"
 
 double tu_record_val(unsigned l, uint64_t i, int k, int smooth)
 {
@@ -23,4 +24,14 @@ int tu_small_mesh(srs_ctx *ctx, int which, srs_basemesh *m)
     static const double sqp[] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0.25};
     if (which == TU_TETRA) return srs_basemesh_build(ctx, 4, 4, tet, tetp, m);
     return srs_basemesh_build(ctx, 4, 2, sq, sqp, m);
+}
+
+int tu_builtin_mesh(srs_ctx *ctx, const char *name, srs_basemesh *m)
+{
+    srs_genbase g;
+    int rc = srs_genbase_builtin(ctx, name, &g);
+    if (rc) return rc;
+    rc = srs_basemesh_build(ctx, g.nv, g.nf, g.tri, g.pos, m);
+    srs_genbase_free(ctx, &g);
+    return rc;
 }
