@@ -6,6 +6,7 @@
 #include "gen.h"
 #include "genbase.h"
 #include "patchorder.h"
+#include "util.h"
 
 #include <fcntl.h>
 #include <stdint.h>
@@ -21,9 +22,7 @@ static srs_gen *make_gen(srs_ctx *ctx, const char *base, unsigned levels, int re
 {
     srs_gen_params p;
     srs_gen *g = NULL;
-    srs_gen_defaults(&p);
-    p.base = base;
-    p.levels = levels;
+    tu_gen_params(&p, base, levels);
     p.refine = refine;
     p.seed = seed;
     p.amplitude = amplitude;
@@ -35,8 +34,7 @@ static srs_gen *make_gen(srs_ctx *ctx, const char *base, unsigned levels, int re
 /* ---- sinks ------------------------------------------------------------- */
 
 typedef struct {
-    unsigned char *buf;
-    size_t len, cap;
+    tu_membuf b;   /* b.len counts every byte, also when not kept */
     uint64_t hash; /* FNV-1a over everything written, also when not kept */
     int keep;
 } mem_sink;
@@ -47,25 +45,16 @@ static int mem_write(void *opaque, const void *data, size_t len)
     const unsigned char *d = data;
     for (size_t i = 0; i < len; i++) s->hash = (s->hash ^ d[i]) * 0x100000001B3ull;
     if (!s->keep) {
-        s->len += len;
+        s->b.len += len;
         return SRS_OK;
     }
-    if (s->len + len > s->cap) {
-        size_t cap = s->cap ? s->cap : 4096;
-        while (cap < s->len + len) cap *= 2;
-        unsigned char *nb = realloc(s->buf, cap);
-        if (!nb) return SRS_E_NOMEM;
-        s->buf = nb;
-        s->cap = cap;
-    }
-    memcpy(s->buf + s->len, data, len);
-    s->len += len;
-    return SRS_OK;
+    srs_sink k = tu_membuf_sink(&s->b);
+    return k.write(k.opaque, data, len);
 }
 
 static mem_sink gen_to_memory(srs_ctx *ctx, const srs_gen_params *p, int keep, int *rc)
 {
-    mem_sink s = {NULL, 0, 0, 0xCBF29CE484222325ull, keep};
+    mem_sink s = {{NULL, 0, 0}, 0xCBF29CE484222325ull, keep};
     srs_sink k = {mem_write, &s};
     *rc = srs_gen_write(ctx, p, k);
     return s;
@@ -541,9 +530,7 @@ static void test_file_linear(void)
     for (int b = 0; all_bases[b]; b++) {
         srs_gen_params p;
         srs_gen *g;
-        srs_gen_defaults(&p);
-        p.base = all_bases[b];
-        p.levels = 4;
+        tu_gen_params(&p, all_bases[b], 4);
         p.seed = 11;
         p.scalar = b % 2 ? 4 : 8;
         p.zstd_level = b % 3 == 0 ? 3 : 0;
@@ -575,11 +562,11 @@ static void test_deterministic(void)
     p.scalar = 4;
     mem_sink d = gen_to_memory(ctx, &p, 0, &rc4);
     CHECK(rc1 == SRS_OK && rc2 == SRS_OK && rc3 == SRS_OK && rc4 == SRS_OK);
-    CHECK(a.len > 0 && a.len == b.len && !memcmp(a.buf, b.buf, a.len));
-    CHECK(a.len == c.len && a.hash != c.hash);
-    CHECK(d.len < a.len && d.hash != a.hash);
-    free(a.buf);
-    free(b.buf);
+    CHECK(a.b.len > 0 && a.b.len == b.b.len && !memcmp(a.b.data, b.b.data, a.b.len));
+    CHECK(a.b.len == c.b.len && a.hash != c.hash);
+    CHECK(d.b.len < a.b.len && d.hash != a.hash);
+    tu_membuf_free(&a.b);
+    tu_membuf_free(&b.b);
     srs_ctx_free(ctx);
 }
 
@@ -593,9 +580,7 @@ static void test_butterfly_mode(void)
         for (int detail = 0; detail <= 1; detail++) {
             srs_gen_params p;
             srs_gen *g, *lin;
-            srs_gen_defaults(&p);
-            p.base = names[b];
-            p.levels = 3;
+            tu_gen_params(&p, names[b], 3);
             p.refine = SRS_REFINE_BUTTERFLY;
             p.detail = detail;
             CHECK(srs_gen_create(ctx, &p, &g) == SRS_OK);
@@ -677,35 +662,11 @@ static void test_butterfly_spill(void)
     srs_ctx_set_limits(ctx, &lim);
     mem_sink b = gen_to_memory(ctx, &p, 0, &rc2);
     CHECK(rc1 == SRS_OK && rc2 == SRS_OK);
-    CHECK(a.len == b.len && a.hash == b.hash);
+    CHECK(a.b.len == b.b.len && a.hash == b.hash);
     srs_ctx_free(ctx);
 }
 
 /* ---- memory ------------------------------------------------------------ */
-
-typedef struct {
-    size_t cur, peak;
-} count_alloc;
-
-static void *ca_alloc(void *opaque, size_t size)
-{
-    count_alloc *c = opaque;
-    size_t *blk = malloc(size + 16);
-    if (!blk) return NULL;
-    blk[0] = size;
-    c->cur += size;
-    if (c->cur > c->peak) c->peak = c->cur;
-    return (char *)blk + 16;
-}
-
-static void ca_free(void *opaque, void *ptr)
-{
-    count_alloc *c = opaque;
-    if (!ptr) return;
-    size_t *blk = (size_t *)((char *)ptr - 16);
-    c->cur -= blk[0];
-    free(blk);
-}
 
 /* Peak allocation and peak RSS (in a child process, so each size is measured
  * alone) of a linear gen of `base` to a discarding sink. */
@@ -717,14 +678,12 @@ static void measure(const char *base, unsigned levels, size_t *alloc_peak, long 
     if (pipe(fds)) return;
     pid_t pid = fork();
     if (pid == 0) {
-        count_alloc ca = {0, 0};
-        srs_allocator al = {ca_alloc, ca_free, &ca};
+        tu_counter ca = {0, 0};
+        srs_allocator al = tu_counting_allocator(&ca);
         srs_ctx *ctx = srs_ctx_create(&al);
         srs_gen_params p;
         int rc;
-        srs_gen_defaults(&p);
-        p.base = base;
-        p.levels = levels;
+        tu_gen_params(&p, base, levels);
         gen_to_memory(ctx, &p, 0, &rc);
         size_t out = rc == SRS_OK ? ca.peak : 0;
         if (write(fds[1], &out, sizeof out) != sizeof out) _exit(2);

@@ -33,6 +33,14 @@ static void show(const char *what, const srs_hierarchy *h)
                h->nv0, h->nf0, h->why, h->choice);
 }
 
+/* srs_hierarchy_recover of a whole mesh (no level limit), shown on success. */
+static int recover_shown(srs_ctx *ctx, const tmesh *fine, srs_hierarchy *h)
+{
+    int rc = srs_hierarchy_recover(ctx, fine->nv, fine->nf, fine->tri, 0, h);
+    if (rc == SRS_OK) show(tu_cur_name, h);
+    return rc;
+}
+
 static uint64_t rng_state = 20240601;
 static uint64_t rnd(void) { return tu_rand(&rng_state); }
 static double rnd_unit(void) { return (double)(rnd() >> 11) / 9007199254740992.0 * 2 - 1; }
@@ -251,9 +259,8 @@ static void check_deeper(const uint32_t *fv, uint32_t nv, uint32_t nf, unsigned 
     tmesh fine = subdivide_n(&base, N);
     uint32_t *perm = shuffle(&fine);
     srs_hierarchy h;
-    int rc = srs_hierarchy_recover(ctx, fine.nv, fine.nf, fine.tri, 0, &h);
+    int rc = recover_shown(ctx, &fine, &h);
     CHECK_MSG(rc == SRS_OK, "%s", srs_ctx_message(ctx));
-    if (rc == SRS_OK) show(tu_cur_name, &h);
     if (rc == SRS_OK) {
         CHECK_MSG(h.levels == want_levels, "levels %u, want %u (why: %s)", h.levels,
                   want_levels, h.why);
@@ -298,23 +305,11 @@ static void test_icosahedron(void)
     check_recovery(fvbuf, nv, nf, 4);
 }
 
-/* equator 0..K-1, apexes K (top) and K+1: apex valence K */
-static uint32_t bipyramid(uint32_t *fv, uint32_t *nv, uint32_t K)
-{
-    for (uint32_t i = 0; i < K; i++) {
-        uint32_t a = i, b = (i + 1) % K;
-        uint32_t t[6] = {a, b, K, b, a, K + 1};
-        memcpy(fv + 6 * i, t, sizeof t);
-    }
-    *nv = K + 2;
-    return 2 * K;
-}
-
 static void test_bipyramid_high_valence(void)
 {
     uint32_t nv, nf;
     for (uint32_t K = 8; K <= 12; K += 4) {
-        nf = bipyramid(fvbuf, &nv, K);
+        nf = tm_bipyramid(fvbuf, &nv, K);
         check_recovery(fvbuf, nv, nf, 4);
     }
 }
@@ -348,9 +343,8 @@ static void check_ambiguous(const uint32_t *fv, uint32_t nv, uint32_t nf, unsign
         tmesh fine = subdivide_n(&base, N);
         free(shuffle(&fine));
         srs_hierarchy h;
-        int rc = srs_hierarchy_recover(ctx, fine.nv, fine.nf, fine.tri, 0, &h);
+        int rc = recover_shown(ctx, &fine, &h);
         CHECK_MSG(rc == SRS_OK, "%s", srs_ctx_message(ctx));
-        if (rc == SRS_OK) show(tu_cur_name, &h);
         if (rc == SRS_OK) {
             CHECK_MSG(h.levels == N, "trial %d: levels %u, want %u (why: %s)", trial, h.levels,
                       N, h.why);
@@ -444,9 +438,8 @@ static void test_flipped_edge_is_not_semiregular(void)
     CHECK(flip_one_edge(&fine));
     free(shuffle(&fine));
     srs_hierarchy h;
-    int rc = srs_hierarchy_recover(ctx, fine.nv, fine.nf, fine.tri, 0, &h);
+    int rc = recover_shown(ctx, &fine, &h);
     CHECK_MSG(rc == SRS_OK, "%s", srs_ctx_message(ctx));
-    if (rc == SRS_OK) show(tu_cur_name, &h);
     if (rc == SRS_OK) {
         CHECK_MSG(h.levels < 3, "levels %u", h.levels);
         CHECK_MSG(strstr(h.why, "level 1 from the finest") && strstr(h.why, "vertex"), "why '%s'",
@@ -549,23 +542,9 @@ static void test_out_of_memory(void)
 /* Reads a mesh file of the shared data folder through meshio. */
 static int load(srs_ctx *ctx, const char *name, tmesh *out)
 {
-    const char *dir = test_data_dir();
     char path[512];
-    snprintf(path, sizeof path, "%s/%s", dir, name);
-    FILE *f = fopen(path, "rb");
-    if (!f) return 0;
-    fseek(f, 0, SEEK_END);
-    long len = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = malloc((size_t)len);
-    size_t got = fread(buf, 1, (size_t)len, f);
-    fclose(f);
     srs_flatmesh fm;
-    int rc = got == (size_t)len ? srs_mesh_parse(ctx, buf, got, srs_mesh_format_from_name(name),
-                                                 &fm)
-                                : SRS_E_IO;
-    free(buf);
-    if (rc) return 0;
+    if (!test_data_path(path, sizeof path, name) || tu_parse_file(ctx, path, &fm)) return 0;
     out->nv = (uint32_t)fm.nv;
     out->nf = (uint32_t)fm.nf;
     out->pos = malloc(3 * sizeof(double) * out->nv);
@@ -586,9 +565,8 @@ static void check_data_mesh(const char *name, unsigned levels, uint32_t nv0, uin
     if (ok) {
         free(shuffle(&m));
         srs_hierarchy h;
-        int rc = srs_hierarchy_recover(ctx, m.nv, m.nf, m.tri, 0, &h);
+        int rc = recover_shown(ctx, &m, &h);
         CHECK_MSG(rc == SRS_OK, "%s", srs_ctx_message(ctx));
-        if (rc == SRS_OK) show(tu_cur_name, &h);
         if (rc == SRS_OK) {
             CHECK_MSG(h.levels == levels, "%s: levels %u (why: %s)", name, h.levels, h.why);
             CHECK_MSG(h.nv0 == nv0 && h.nf0 == nf0, "base %u/%u", h.nv0, h.nf0);

@@ -13,30 +13,10 @@
 
 /* ---- helpers --------------------------------------------------------------- */
 
-static srs_file *open_bytes(srs_ctx *ctx, const tu_membuf *b)
-{
-    char *path = tu_write_temp(b->data, b->len, ".srm");
-    srs_file *f = NULL;
-    if (path && srs_file_open_path(ctx, path, &f)) f = NULL;
-    if (path) unlink(path);
-    free(path);
-    return f;
-}
-
-static void gen_params(srs_gen_params *p, const char *base, unsigned levels, int refine)
-{
-    srs_gen_defaults(p);
-    p->base = base;
-    p->levels = levels;
-    p->refine = refine;
-    p->amplitude = 0.05;
-    p->seed = 11;
-}
-
 static int gen_bytes(srs_ctx *ctx, const char *base, unsigned levels, int refine, tu_membuf *out)
 {
     srs_gen_params p;
-    gen_params(&p, base, levels, refine);
+    tu_gen_displaced(&p, base, levels, refine, 11);
     return srs_gen_write(ctx, &p, tu_membuf_sink(out));
 }
 
@@ -53,7 +33,7 @@ static int lvl_make(srs_ctx *ctx, const char *base, unsigned j, int refine, lvl 
 {
     memset(L, 0, sizeof *L);
     srs_gen_params p;
-    gen_params(&p, base, j, refine);
+    tu_gen_displaced(&p, base, j, refine, 11);
     int rc = srs_gen_create(ctx, &p, &L->g);
     if (rc) return rc;
     L->m = srs_gen_mesh(L->g);
@@ -82,6 +62,13 @@ static srs_lift_bufs lvl_bufs(lvl *L)
 {
     srs_lift_bufs b = {L->fine, L->coarse, L->coef, L->pt, L->pn};
     return b;
+}
+
+/* srs_optimize_level of level L->j with the default options (the free fit). */
+static int lvl_optimize(srs_ctx *ctx, lvl *L, srs_lift_params *p, srs_optimize_level_report *rep)
+{
+    srs_lift_bufs b = lvl_bufs(L);
+    return srs_optimize_level(ctx, NULL, L->m, L->j, &b, NULL, p, rep, NULL);
 }
 
 static void mean_of(const double *x, uint64_t n, double scale, double out[3])
@@ -122,7 +109,7 @@ static double bbox_diag_of(srs_ctx *ctx, const lvl *L)
 /* forward (optimized) + inverse of a .srm in memory; max error / diagonal */
 static double roundtrip(srs_ctx *ctx, const tu_membuf *srm, srs_optimize_run *run, int *optimized)
 {
-    srs_file *fa = open_bytes(ctx, srm);
+    srs_file *fa = tu_open_membuf(ctx, srm);
     if (!fa) return INFINITY;
     tu_membuf w = {0}, back = {0};
     srs_transform_opts o = srs_transform_defaults();
@@ -130,7 +117,7 @@ static double roundtrip(srs_ctx *ctx, const tu_membuf *srm, srs_optimize_run *ru
     if (run) o.level_fn = srs_optimize_forward_level, o.level_opaque = run;
     double err = INFINITY;
     int rc = srs_transform_forward(ctx, fa, tu_membuf_sink(&w), &o, NULL);
-    srs_file *fw = rc ? NULL : open_bytes(ctx, &w);
+    srs_file *fw = rc ? NULL : tu_open_membuf(ctx, &w);
     *optimized = 0;
     if (fw) {
         for (unsigned j = 1; j <= srs_file_desc(fw)->levels; j++) {
@@ -144,7 +131,7 @@ static double roundtrip(srs_ctx *ctx, const tu_membuf *srm, srs_optimize_run *ru
         }
         rc = srs_transform_inverse(ctx, fw, tu_membuf_sink(&back), NULL, NULL);
     }
-    srs_file *fb = fw && !rc ? open_bytes(ctx, &back) : NULL;
+    srs_file *fb = fw && !rc ? tu_open_membuf(ctx, &back) : NULL;
     if (fb) {
         uint64_t na, nb;
         double *xa = tu_read_all_records(fa, &na), *xb = tu_read_all_records(fb, &nb);
@@ -232,22 +219,16 @@ static void test_roundtrip_generated(void)
 /* the real meshes of ../shared/data, through the importer */
 static void test_roundtrip_shared_data(void)
 {
-    const char *dir = test_data_dir();
-    if (!dir) SKIP("no ../shared/data");
+    if (!test_data_dir()) SKIP("no ../shared/data");
     srs_ctx *ctx = srs_ctx_create(NULL);
     const char *files[] = {"bunny-octa6.off", "bunny-disk3.obj", NULL};
     int done = 0;
     for (int i = 0; files[i]; i++) {
         char path[512];
-        snprintf(path, sizeof path, "%s/%s", dir, files[i]);
-        size_t len;
-        unsigned char *data = tu_read_file(path, &len);
-        if (!data) continue;
-        srs_flatmesh fm;
-        int rc = srs_mesh_parse(ctx, data, len, srs_mesh_format_from_name(path), &fm);
+        test_data_path(path, sizeof path, files[i]);
         tu_membuf srm = {0};
-        srs_import_opts io = {0, 8, 0, 0, 0};
-        if (!rc) rc = srs_import_flatmesh(ctx, &fm, &io, tu_membuf_sink(&srm), NULL);
+        int rc = tu_import_file(ctx, path, &srm);
+        if (rc == -1) continue;
         CHECK_MSG(rc == SRS_OK, "%s: %s", files[i], srs_ctx_message(ctx));
         if (!rc) {
             srs_optimize_run run;
@@ -260,9 +241,7 @@ static void test_roundtrip_shared_data(void)
                    files[i], e, nopt);
             done++;
         }
-        if (!rc) srs_flatmesh_free(ctx, &fm);
         tu_membuf_free(&srm);
-        free(data);
     }
     if (!done) { srs_ctx_free(ctx); SKIP("no mesh of ../shared/data could be read"); }
     srs_ctx_free(ctx);
@@ -308,10 +287,9 @@ static void test_objective_is_coefficient_l1(void)
     srs_ctx *ctx = srs_ctx_create(NULL);
     lvl L;
     CHECK(lvl_make(ctx, "octahedron", 5, SRS_REFINE_LINEAR, &L) == SRS_OK);
-    srs_lift_bufs b = lvl_bufs(&L);
     srs_lift_params p;
     srs_optimize_level_report rep;
-    CHECK(srs_optimize_level(ctx, NULL, L.m, 5, &b, NULL, &p, &rep, NULL) == SRS_OK);
+    CHECK(lvl_optimize(ctx, &L, &p, &rep) == SRS_OK);
     /* sum |c1| + |c2| over optimizable vertices, in file order */
     srs_bfly_ws *ws = srs_bfly_ws_create(ctx, L.m);
     double s = 0;
@@ -373,10 +351,9 @@ static void test_torus_gamma(void)
         lvl L;
         CHECK(lvl_make(ctx, "torus", 5, SRS_REFINE_LINEAR, &L) == SRS_OK);
         if (bumped) bump(&L, 0.2, 0.01);
-        srs_lift_bufs b = lvl_bufs(&L);
         srs_lift_params p;
         srs_optimize_level_report rep;
-        CHECK(srs_optimize_level(ctx, NULL, L.m, 5, &b, NULL, &p, &rep, NULL) == SRS_OK);
+        CHECK(lvl_optimize(ctx, &L, &p, &rep) == SRS_OK);
         CHECK(rep.optimizable == rep.odd); /* really all-regular */
         CHECK_MSG(fabs(rep.gamma.raw - 0.75) <= 1e-12, "bump %d: raw gamma %.17g", bumped, rep.gamma.raw);
         printf("  torus%s: raw gamma %.17g, significance %.3g, %s\n", bumped ? " + bump" : "",
@@ -398,10 +375,9 @@ static void test_mean_preserved(void)
         bump(&L, 0.2, 0.004);
         double mf[3], me[3], diag = bbox_diag_of(ctx, &L);
         mean_fine(&L, mf);
-        srs_lift_bufs b = lvl_bufs(&L);
         srs_lift_params p;
         srs_optimize_level_report rep;
-        CHECK(srs_optimize_level(ctx, NULL, L.m, 5, &b, NULL, &p, &rep, NULL) == SRS_OK);
+        CHECK(lvl_optimize(ctx, &L, &p, &rep) == SRS_OK);
         const srs_gamma_info *g = &rep.gamma;
         CHECK_MSG(g->reason == SRS_GAMMA_FITTED, "%s: reason %s, raw %g, significance %g", bases[i],
                   srs_gamma_reason_name(g->reason), g->raw, g->significance);
@@ -458,10 +434,9 @@ static void test_gamma_rules(void)
         CHECK(lvl_make(ctx, "octahedron", 3, SRS_REFINE_LINEAR, &L) == SRS_OK);
         for (uint64_t i = 0; i < 3 * L.nc; i++) L.coarse[i] = 1.0;
         for (uint64_t i = 0; i < 3 * L.no; i++) L.coef[i] = 1.0;
-        srs_lift_bufs b = lvl_bufs(&L);
         srs_lift_params p;
         srs_optimize_level_report rep;
-        CHECK(srs_optimize_level(ctx, NULL, L.m, 3, &b, NULL, &p, &rep, NULL) == SRS_OK);
+        CHECK(lvl_optimize(ctx, &L, &p, &rep) == SRS_OK);
         CHECK(rep.gamma.reason == SRS_GAMMA_ZERO && p.gamma == 0.75);
         CHECK(rep.fit_n.flat && p.alpha_n.b == 0.125 && p.alpha_t.c == -0.0625);
         lvl_free(&L);
@@ -472,10 +447,9 @@ static void test_gamma_rules(void)
         lvl L;
         CHECK(lvl_make(ctx, "icosahedron", 5, SRS_REFINE_BUTTERFLY, &L) == SRS_OK);
         if (shift) bump(&L, -10, 4 * DBL_EPSILON);
-        srs_lift_bufs b = lvl_bufs(&L);
         srs_lift_params p;
         srs_optimize_level_report rep;
-        CHECK(srs_optimize_level(ctx, NULL, L.m, 5, &b, NULL, &p, &rep, NULL) == SRS_OK);
+        CHECK(lvl_optimize(ctx, &L, &p, &rep) == SRS_OK);
         int want = shift ? SRS_GAMMA_ROUNDING : SRS_GAMMA_ZERO;
         CHECK_MSG(rep.gamma.reason == want, "shift %d: reason %s, significance %g", shift,
                   srs_gamma_reason_name(rep.gamma.reason), rep.gamma.significance);
@@ -491,10 +465,9 @@ static void test_gamma_rules(void)
     {
         lvl L;
         CHECK(lvl_make(ctx, "octahedron", 5, SRS_REFINE_LINEAR, &L) == SRS_OK);
-        srs_lift_bufs b = lvl_bufs(&L);
         srs_lift_params p;
         srs_optimize_level_report rep;
-        CHECK(srs_optimize_level(ctx, NULL, L.m, 5, &b, NULL, &p, &rep, NULL) == SRS_OK);
+        CHECK(lvl_optimize(ctx, &L, &p, &rep) == SRS_OK);
         CHECK_MSG(rep.gamma.reason == SRS_GAMMA_NOISE, "reason %s, significance %g",
                   srs_gamma_reason_name(rep.gamma.reason), rep.gamma.significance);
         lvl_free(&L);
@@ -524,10 +497,9 @@ static void test_gamma_rules(void)
         double delta = 0.02, X = delta * (double)nb;
         for (k = 0; k < L.no; k++)
             if (kind[k]) L.coef[3 * k + 2] += kind[k] == 1 ? delta : -1.1 * X / (double)ni;
-        srs_lift_bufs b = lvl_bufs(&L);
         srs_lift_params p;
         srs_optimize_level_report rep;
-        CHECK(srs_optimize_level(ctx, NULL, L.m, 6, &b, NULL, &p, &rep, NULL) == SRS_OK);
+        CHECK(lvl_optimize(ctx, &L, &p, &rep) == SRS_OK);
         CHECK_MSG(rep.gamma.reason == SRS_GAMMA_RANGE, "reason %s, raw %g, significance %g",
                   srs_gamma_reason_name(rep.gamma.reason), rep.gamma.raw, rep.gamma.significance);
         CHECK(p.gamma == 0.75);
@@ -546,7 +518,7 @@ static void test_threads_identical(void)
     srs_ctx *ctx = srs_ctx_create(NULL);
     tu_membuf a = {0}, ref = {0};
     CHECK(gen_bytes(ctx, "bipyramid:7", 5, SRS_REFINE_LINEAR, &a) == SRS_OK);
-    srs_file *f = open_bytes(ctx, &a);
+    srs_file *f = tu_open_membuf(ctx, &a);
     srs_transform_opts o = srs_transform_defaults();
     o.scheme = SRS_SCHEME_OPTIMIZED;
     CHECK(f && srs_transform_forward(ctx, f, tu_membuf_sink(&ref), &o, NULL) == SRS_OK);

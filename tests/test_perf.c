@@ -11,6 +11,7 @@
 #include "lift.h"
 #include "optimize.h"
 #include "testutil.h"
+#include "util.h"
 #include "topo_meshes.h"
 
 #include <float.h>
@@ -19,13 +20,7 @@
 /* ---- inputs -------------------------------------------------------------- */
 
 static uint64_t rs = 987654321;
-static uint64_t rnd64(void)
-{
-    uint64_t z = (rs += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-}
+static uint64_t rnd64(void) { return tu_rand(&rs); }
 static double urand(void) { return (double)(rnd64() >> 11) / 4503599627370496.0 - 1; }
 
 /* Points of many kinds: random, degenerate (coincident, collinear, folded),
@@ -119,37 +114,14 @@ static void test_frame_batch_bitwise(void)
 
 /* ---- the odd-vertex iterator ----------------------------------------------- */
 
-static uint32_t bipyramid(uint32_t *fv, uint32_t *nv, uint32_t K)
-{
-    for (uint32_t i = 0; i < K; i++) {
-        uint32_t a = i, b = (i + 1) % K;
-        uint32_t t[6] = {a, b, K, b, a, K + 1};
-        memcpy(fv + 6 * i, t, sizeof t);
-    }
-    *nv = K + 2;
-    return 2 * K;
-}
-
 static int mk(srs_ctx *ctx, int which, srs_basemesh *m, const char **name)
 {
     static uint32_t fv[3 * TM_MAX_F];
     static const char *names[] = {"tetra", "octa", "icosa", "torus", "genus2", "disk2", "fan7",
                                   "strip", "cylinder", "bipyr11", NULL};
-    uint32_t nv = 0, nf = 0;
     if (!names[which]) return 1;
     *name = names[which];
-    switch (which) {
-    case 0: nf = tm_tetra(fv, &nv); break;
-    case 1: nf = tm_octa(fv, &nv); break;
-    case 2: nf = tm_icosa(fv, &nv); break;
-    case 3: nf = tm_torus(fv, &nv, 4, 4); break;
-    case 4: nf = tm_genus2(fv, &nv); break;
-    case 5: nf = tm_disk2(fv, &nv, 5); break;
-    case 6: nf = tm_fan(fv, &nv, 7); break;
-    case 7: nf = tm_strip(fv, &nv, 3); break;
-    case 8: nf = tm_cylinder(fv, &nv, 2, 5); break;
-    default: nf = bipyramid(fv, &nv, 11); break;
-    }
+    uint32_t nv, nf = tm_named(names[which], fv, &nv);
     return srs_basemesh_build(ctx, nv, nf, fv, NULL, m) ? -1 : 0;
 }
 

@@ -188,29 +188,22 @@ static void test_svg_errors(void)
 
 /* ---- the sweep ---------------------------------------------------------- */
 
-static srs_file *gen_file(srs_ctx *ctx, const char *base, unsigned levels, char **path)
+static srs_file *gen_file(srs_ctx *ctx, const char *base, unsigned levels)
 {
     srs_gen_params gp;
-    srs_gen_defaults(&gp);
-    gp.base = base;
-    gp.levels = levels;
+    tu_gen_params(&gp, base, levels);
     gp.amplitude = 0.02;
-    tu_membuf m = {0};
-    srs_file *f = NULL;
-    *path = NULL;
-    if (srs_gen_write(ctx, &gp, tu_membuf_sink(&m)) == 0) {
-        *path = tu_write_temp(m.data, m.len, ".srm");
-        if (*path && srs_file_open_path(ctx, *path, &f)) f = NULL;
-    }
-    tu_membuf_free(&m);
-    return f;
+    return tu_gen_file(ctx, &gp, NULL);
 }
 
-static void close_file(srs_file *f, char *path)
+/* The default sweep options with the given rates. */
+static srs_rd_opts rd_opts(const double *rates, size_t n)
 {
-    srs_file_close(f);
-    if (path) unlink(path);
-    free(path);
+    srs_rd_opts o;
+    srs_rd_defaults(&o);
+    o.rates = rates;
+    o.nrates = n;
+    return o;
 }
 
 /* PSNR of the first `bytes` of a stream, decoded and measured without rd.c. */
@@ -261,21 +254,17 @@ static void check_series(const srs_rd_result *r, const double *rates, size_t n, 
 static void test_rd_sweep(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    char *path;
-    srs_file *f = gen_file(ctx, "octahedron", 5, &path);
+    srs_file *f = gen_file(ctx, "octahedron", 5);
     CHECK_MSG(f != NULL, "%s", srs_ctx_message(ctx));
     if (!f) { srs_ctx_free(ctx); return; }
     /* 0.1 bpv of 4098 vertices = 51 bytes: inside the header */
     static const double rates[] = {0.1, 1, 2, 4, 8, 16, 1000};
     size_t n = sizeof rates / sizeof rates[0];
-    srs_rd_opts o;
-    srs_rd_defaults(&o);
-    o.rates = rates;
-    o.nrates = n;
+    srs_rd_opts o = rd_opts(rates, n);
     srs_rd_result r;
     int rc = srs_rd_sweep(ctx, f, &o, &r);
     CHECK_MSG(rc == 0, "%s", srs_ctx_message(ctx));
-    if (rc) { close_file(f, path); srs_ctx_free(ctx); return; }
+    if (rc) { srs_file_close(f); srs_ctx_free(ctx); return; }
     CHECK(r.vertices == 4098 && r.faces == 8192 && r.levels == 5 && r.nrates == n && r.nseries == 2);
     CHECK(r.series[0].scheme == SRS_SCHEME_CLASSICAL && r.series[1].scheme == SRS_SCHEME_OPTIMIZED);
     double diag;
@@ -312,22 +301,18 @@ static void test_rd_sweep(void)
     CHECK(r.nseries == 1 && r.nrates == nd);
     if (r.nseries == 1) check_series(&r, def, nd, 0);
     srs_rd_result_free(ctx, &r);
-    close_file(f, path);
+    srs_file_close(f);
     srs_ctx_free(ctx);
 }
 
 static void test_rd_open_mesh(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    char *path;
-    srs_file *f = gen_file(ctx, "disk", 3, &path);
+    srs_file *f = gen_file(ctx, "disk", 3);
     CHECK_MSG(f != NULL, "%s", srs_ctx_message(ctx));
     if (!f) { srs_ctx_free(ctx); return; }
     static const double rates[] = {2, 4, 8, 12, 100};
-    srs_rd_opts o;
-    srs_rd_defaults(&o);
-    o.rates = rates;
-    o.nrates = 5;
+    srs_rd_opts o = rd_opts(rates, 5);
     srs_rd_result r;
     CHECK_MSG(srs_rd_sweep(ctx, f, &o, &r) == 0, "%s", srs_ctx_message(ctx));
     for (unsigned s = 0; s < r.nseries; s++) {
@@ -335,15 +320,14 @@ static void test_rd_open_mesh(void)
         CHECK(r.series[s].points[4].full && r.series[s].points[4].dist.psnr > 90);
     }
     srs_rd_result_free(ctx, &r);
-    close_file(f, path);
+    srs_file_close(f);
     srs_ctx_free(ctx);
 }
 
 static void test_rd_errors(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    char *path;
-    srs_file *f = gen_file(ctx, "tetrahedron", 2, &path);
+    srs_file *f = gen_file(ctx, "tetrahedron", 2);
     CHECK(f != NULL);
     if (!f) { srs_ctx_free(ctx); return; }
     srs_rd_result r;
@@ -374,43 +358,35 @@ static void test_rd_errors(void)
     tu_membuf srw = {0};
     srs_transform_opts to = srs_transform_defaults();
     CHECK(srs_transform_forward(ctx, f, tu_membuf_sink(&srw), &to, NULL) == 0);
-    char *wpath = tu_write_temp(srw.data, srw.len, ".srw");
-    srs_file *w = NULL;
-    CHECK(wpath && srs_file_open_path(ctx, wpath, &w) == 0);
+    srs_file *w;
+    CHECK(tu_open_temp(ctx, srw.data, srw.len, NULL, &w) == 0);
     if (w) CHECK(srs_rd_sweep(ctx, w, NULL, &r) == SRS_E_KIND && r.nseries == 0);
-    close_file(w, wpath);
+    srs_file_close(w);
     tu_membuf_free(&srw);
     CHECK(strcmp(srs_rd_scheme_name(SRS_SCHEME_OPTIMIZED), "optimized") == 0);
     CHECK(strcmp(srs_rd_scheme_name(7), "?") == 0);
-    close_file(f, path);
+    srs_file_close(f);
     srs_ctx_free(ctx);
 }
 
 /* The real remesh of ../shared/data: the curve is finite and monotone. */
 static void test_rd_bunny(void)
 {
-    const char *dir = test_data_dir();
-    if (!dir) SKIP("../shared/data not found (set SRS_DATA)");
     char p[512];
-    snprintf(p, sizeof p, "%s/bunny-octa6.off", dir);
-    size_t len;
-    unsigned char *txt = tu_read_file(p, &len);
-    if (!txt) SKIP("%s not readable", p);
+    if (!test_data_path(p, sizeof p, "bunny-octa6.off")) SKIP("../shared/data not found (set SRS_DATA)");
     srs_ctx *ctx = srs_ctx_create(NULL);
     srs_flatmesh m = {0, 0, NULL, NULL};
+    int rc = tu_parse_file(ctx, p, &m);
+    if (rc == -1) { srs_ctx_free(ctx); SKIP("%s not readable", p); }
+    CHECK(rc == 0);
     tu_membuf srm = {0};
     srs_import_opts io = {0, 8, 0, 0, 0};
-    CHECK(srs_mesh_parse(ctx, txt, len, SRS_FMT_OFF, &m) == 0);
     CHECK_MSG(srs_import_flatmesh(ctx, &m, &io, tu_membuf_sink(&srm), NULL) == 0, "%s", srs_ctx_message(ctx));
-    char *path = tu_write_temp(srm.data, srm.len, ".srm");
-    srs_file *f = NULL;
-    CHECK(path && srs_file_open_path(ctx, path, &f) == 0);
+    srs_file *f;
+    CHECK(tu_open_temp(ctx, srm.data, srm.len, NULL, &f) == 0);
     if (f) {
         static const double rates[] = {1, 2, 4, 8};
-        srs_rd_opts o;
-        srs_rd_defaults(&o);
-        o.rates = rates;
-        o.nrates = 4;
+        srs_rd_opts o = rd_opts(rates, 4);
         srs_rd_result r;
         CHECK_MSG(srs_rd_sweep(ctx, f, &o, &r) == 0, "%s", srs_ctx_message(ctx));
         CHECK(r.vertices == 16386 && r.nseries == 2);
@@ -420,10 +396,9 @@ static void test_rd_bunny(void)
         }
         srs_rd_result_free(ctx, &r);
     }
-    close_file(f, path);
+    srs_file_close(f);
     tu_membuf_free(&srm);
     srs_flatmesh_free(ctx, &m);
-    free(txt);
     srs_ctx_free(ctx);
 }
 
