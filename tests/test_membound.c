@@ -6,6 +6,7 @@
  * reporting it maps whole arrays between two checks and fails here; on a
  * quiet machine the sampling thread would have hidden it. */
 #include "testutil.h"
+#include "util.h"
 
 #include "analyze.h"
 #include "gen.h"
@@ -122,9 +123,7 @@ static void test_checks_alone_bound_the_resident_set(void)
     int mesh = srs_temp_fd(ctx), wav = srs_temp_fd(ctx), back = srs_temp_fd(ctx);
     CHECK(mesh >= 0 && wav >= 0 && back >= 0);
     srs_gen_params p;
-    srs_gen_defaults(&p);
-    p.base = "octahedron";
-    p.levels = LEVELS;
+    tu_gen_params(&p, "octahedron", LEVELS);
     p.scalar = 4;
     srs_fd_sink ms = {ctx, mesh, 0};
     CHECK(mesh >= 0 && srs_gen_write(ctx, &p, srs_sink_fd(&ms)) == SRS_OK);

@@ -13,25 +13,44 @@ static void sleep_ms(long ms)
     nanosleep(&t, NULL);
 }
 
-/* A 96 MiB spilled store written through its mapping: once the resident set
- * passes the limit the guard drops the pages, and every value reads back. */
+#define QUANTUM ((uint64_t)1 << 20)
+
+/* A context and a pool whose every store goes to a file, guarded with a
+ * limit 16 MiB above the current resident set and checks every QUANTUM
+ * reported bytes; NULL where /proc/self/statm cannot be read. */
+static srs_ctx *spill_fixture(srs_store_pool *pool, uint64_t *limit)
+{
+    uint64_t before = srs_resident_bytes();
+    if (!before) return NULL;
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_store_pool_init(pool, 0);
+    *limit = before + ((uint64_t)16 << 20);
+    CHECK(srs_rss_guard_start_q(ctx, *limit, QUANTUM, &pool->guard) == SRS_OK);
+    return ctx;
+}
+
+/* A 96 MiB spilled store written through its mapping, with no report: the
+ * sampling thread sees the resident set pass the limit and drops the pages,
+ * and every value reads back. The thread may run late on a loaded machine
+ * (that is why the passes check themselves), so the drop is awaited for up
+ * to 5 s rather than a fixed time. */
 static void test_guard_bounds_rss_and_keeps_data(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    uint64_t before = srs_resident_bytes();
-    if (!before) { srs_ctx_free(ctx); SKIP("/proc/self/statm not readable"); }
     srs_store_pool pool;
-    srs_store_pool_init(&pool, 0); /* every store goes to a file */
-    uint64_t limit = before + ((uint64_t)16 << 20);
-    CHECK(srs_rss_guard_start(ctx, limit, &pool.guard) == SRS_OK);
+    uint64_t limit;
+    srs_ctx *ctx = spill_fixture(&pool, &limit);
+    if (!ctx) SKIP("/proc/self/statm not readable");
     srs_store s;
     size_t n = (size_t)96 << 20;
     CHECK(srs_store_alloc(ctx, &pool, n, &s) == SRS_OK && srs_store_is_file(&s));
     if (s.data) {
         uint64_t *v = s.data;
         for (size_t i = 0; i < n / 8; i++) v[i] = i * 0x9e3779b97f4a7c15ull;
-        sleep_ms(50);
         uint64_t after = srs_resident_bytes();
+        for (int w = 0; w < 500 && after >= limit + ((uint64_t)8 << 20); w++) {
+            sleep_ms(10);
+            after = srs_resident_bytes();
+        }
         CHECK_MSG(after < limit + ((uint64_t)8 << 20), "resident %llu MiB, limit %llu MiB",
                   (unsigned long long)(after >> 20), (unsigned long long)(limit >> 20));
         CHECK(srs_rss_guard_trims(pool.guard) > 0);
@@ -62,22 +81,6 @@ static void test_guard_ignores_anonymous_memory(void)
     srs_rss_guard_stop(g);
     srs_rss_guard_stop(NULL);
     srs_ctx_free(ctx);
-}
-
-#define QUANTUM ((uint64_t)1 << 20)
-
-/* A context and a pool whose every store goes to a file, guarded with a
- * limit 16 MiB above the current resident set and checks every QUANTUM
- * reported bytes; NULL where /proc/self/statm cannot be read. */
-static srs_ctx *spill_fixture(srs_store_pool *pool, uint64_t *limit)
-{
-    uint64_t before = srs_resident_bytes();
-    if (!before) return NULL;
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_store_pool_init(pool, 0);
-    *limit = before + ((uint64_t)16 << 20);
-    CHECK(srs_rss_guard_start_q(ctx, *limit, QUANTUM, &pool->guard) == SRS_OK);
-    return ctx;
 }
 
 /* The checks run in the writer itself: with a report per MiB written, the
