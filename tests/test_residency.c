@@ -16,8 +16,8 @@ static void sleep_ms(long ms)
 #define QUANTUM ((uint64_t)1 << 20)
 
 /* A context and a pool whose every store goes to a file, guarded with a
- * limit 16 MiB above the current resident set and checks every QUANTUM
- * reported bytes; NULL where /proc/self/statm cannot be read. */
+ * limit 16 MiB above the current resident set (the guard's floor) and checks
+ * every QUANTUM reported bytes; NULL where /proc/self/statm cannot be read. */
 static srs_ctx *spill_fixture(srs_store_pool *pool, uint64_t *limit)
 {
     uint64_t before = srs_resident_bytes();
@@ -26,6 +26,10 @@ static srs_ctx *spill_fixture(srs_store_pool *pool, uint64_t *limit)
     srs_store_pool_init(pool, 0);
     *limit = before + ((uint64_t)16 << 20);
     CHECK(srs_rss_guard_start_q(ctx, *limit, QUANTUM, &pool->guard) == SRS_OK);
+    /* what is resident now (large under AddressSanitizer) is not the
+     * guard's to drop: without it as the floor, a 64 MiB region would look
+     * unable to pass a limit 16 MiB above 100 MiB of shadow memory */
+    srs_rss_guard_floor(pool->guard, before);
     return ctx;
 }
 
