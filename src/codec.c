@@ -10,7 +10,7 @@
 #include <string.h>
 
 #define SRZ_MAGIC "\x89SRZ\r\n\x1a\n"
-#define SRZ_VERSION_MAJOR 2
+#define SRZ_VERSION_MAJOR 3
 #define SRZ_VERSION_MINOR 0
 #define SRZ_FIXED 88            /* header fields, followed by their checksum */
 #define SRZ_HEADER (SRZ_FIXED + 8)

@@ -221,11 +221,12 @@ typedef struct {
     uint64_t *mag;         /* decoder: bits decoded so far */
     uint8_t *flags;        /* bit c: significant, bit 3 + c: negative */
     int8_t *splane;        /* plane where significant */
+    int8_t *shown;         /* the plane down to which the bits are shown */
     zt_list lip[3], lis[3], lsp[3]; /* all sorted by node number */
     zt_list sig_lip[3], sig_lis[3];  /* found significant in this plane's LIP / LIS pass */
     zt_list lis_out, queue, lip_new; /* scratch of one LIS pass */
-    int applied;           /* A: last plane whose refinements are shown */
     zt_models *mo;
+    int planes;
 } zt;
 
 static inline int lv_of(const zt *z, uint32_t i)
@@ -318,6 +319,7 @@ static int become_significant(zt *z, uint32_t i, int c, int t, zt_list *found)
     if (s < 0) return ZT_STOP;
     z->flags[i] |= (uint8_t)((1u << c) | ((unsigned)s << (3 + c)));
     z->splane[3 * (size_t)i + c] = (int8_t)t;
+    z->shown[3 * (size_t)i + c] = (int8_t)t;
     if (!z->enc) z->mag[3 * (size_t)i + c] = 1ull << t;
     return list_push(z, found, i);
 }
@@ -407,20 +409,6 @@ static int lis_pass(zt *z, int c, int t)
     return merge_into(z, &z->lip[c], &z->lip_new);
 }
 
-static int refine_pass(zt *z, int c, int t)
-{
-    zt_list *L = &z->lsp[c];
-    for (size_t r = 0; r < L->len; r++) {
-        uint32_t i = L->a[r];
-        size_t ic = 3 * (size_t)i + c;
-        int first = z->splane[ic] == t + 1;
-        int bit = code(z, &z->mo->ref[c][lv_of(z, i)][first], z->enc && ((sym_of(z, i, c) >> t) & 1));
-        if (bit < 0) return ZT_STOP;
-        if (!z->enc && bit) z->mag[ic] |= 1ull << t;
-    }
-    return ZT_OK;
-}
-
 /* Reconstruction magnitude (units of q) of a significant coefficient with
  * bits known to plane d. */
 static inline double recon(uint64_t m, int d)
@@ -429,38 +417,84 @@ static inline double recon(uint64_t m, int d)
     return (double)lo + 0.5 * (double)((1ull << d) - 1);
 }
 
-/* Encoder: would showing plane t's refinements lower (or keep) the squared
- * error of the coefficients? Only those significant before plane t change. */
-static int apply_helps(const zt *z, int t)
+/* Encoder: would showing the refinements of LSP entries [from, to) down to
+ * plane t lower (or keep) the squared error of the coefficients? */
+static int apply_helps(const zt *z, const zt_list *L, int c, size_t from, size_t to, int t)
 {
     double delta = 0;
-    for (int c = 0; c < 3; c++)
-        for (size_t r = 0; r < z->lsp[c].len; r++) {
-            size_t ic = 3 * (size_t)z->lsp[c].a[r] + c;
-            double x = z->cq[ic] < 0 ? -z->cq[ic] : z->cq[ic];
-            uint64_t m = srs_zt_symbol(x);
-            int s = z->splane[ic];
-            double before = x - recon(m, s < z->applied ? s : z->applied), after = x - recon(m, t);
-            delta += after * after - before * before;
-        }
+    for (size_t r = from; r < to; r++) {
+        size_t ic = 3 * (size_t)L->a[r] + c;
+        double x = z->cq[ic] < 0 ? -z->cq[ic] : z->cq[ic];
+        uint64_t m = srs_zt_symbol(x);
+        double before = x - recon(m, z->shown[ic]), after = x - recon(m, t);
+        delta += after * after - before * before;
+    }
     return delta <= 0;
 }
 
-static int run_plane(zt *z, int t)
+/*
+ * Refinement bits are shown in groups: after every SRS_ZT_APPLY_GROUP bits
+ * (and at the end of the pass) one decision says whether showing the
+ * pending ones -- those since the last group shown in this pass -- keeps
+ * the squared error from growing. Showing them only at the end of the plane
+ * left the whole refinement pass without any gain (a plateau in the RD
+ * curve); groups make every few bits count while keeping the error
+ * monotone. Pending bits left at the end of the pass wait for the
+ * coefficient's next refinement.
+ */
+static int refine_pass(zt *z, int c, int t)
+{
+    zt_list *L = &z->lsp[c];
+    size_t pend = 0;
+    for (size_t r = 0; r < L->len; r++) {
+        uint32_t i = L->a[r];
+        size_t ic = 3 * (size_t)i + c;
+        int first = z->splane[ic] == t + 1;
+        int bit = code(z, &z->mo->ref[c][lv_of(z, i)][first], z->enc && ((sym_of(z, i, c) >> t) & 1));
+        if (bit < 0) return ZT_STOP;
+        if (!z->enc && bit) z->mag[ic] |= 1ull << t;
+        if ((r + 1) % SRS_ZT_APPLY_GROUP && r + 1 < L->len) continue;
+        bit = code(z, &z->mo->apply, z->enc && apply_helps(z, L, c, pend, r + 1, t));
+        if (bit < 0) return ZT_STOP;
+        if (!bit) continue;
+        for (; pend <= r; pend++) z->shown[3 * (size_t)L->a[pend] + c] = (int8_t)t;
+    }
+    return ZT_OK;
+}
+
+/* After its last plane every bit of component c is shown, whatever the
+ * last decisions said (so the full stream is exact). */
+static void show_all(zt *z, int c)
+{
+    for (size_t r = 0; r < z->lsp[c].len; r++) z->shown[3 * (size_t)z->lsp[c].a[r] + c] = 0;
+}
+
+/*
+ * The plane component c codes at step s (CODER.md §4). The tangential
+ * components lag the normal one: quality is the distance between surfaces,
+ * which a tangential error moves only to second order, so a normal bit
+ * lowers it far more than a tangential bit of the same plane. Coding every
+ * component plane by plane spent about two thirds of each plane on bits the
+ * distance hardly sees, in long bursts (flat stretches of the RD curve).
+ */
+static inline int plane_of(int s, int c) { return c == 2 ? s : s + SRS_ZT_TANGENT_LAG; }
+
+static inline int active(const zt *z, int t) { return t >= 0 && t < z->planes; }
+
+static int run_step(zt *z, int s)
 {
     int rc;
     for (int c = 0; c < 3; c++) {
+        int t = plane_of(s, c);
+        if (!active(z, t)) continue;
         if ((rc = lip_pass(z, c, t))) return rc;
         if ((rc = lis_pass(z, c, t))) return rc;
     }
-    for (int c = 0; c < 3; c++)
+    for (int c = 0; c < 3; c++) {
+        int t = plane_of(s, c);
+        if (!active(z, t)) continue;
         if ((rc = refine_pass(z, c, t))) return rc;
-    if (t == 0 || !(z->lsp[0].len | z->lsp[1].len | z->lsp[2].len)) {
-        z->applied = t; /* the last plane is always shown; nothing to show otherwise */
-    } else {
-        int bit = code(z, &z->mo->apply, z->enc && apply_helps(z, t));
-        if (bit < 0) return ZT_STOP;
-        if (bit) z->applied = t;
+        if (t == 0) show_all(z, c);
     }
     for (int c = 0; c < 3; c++)
         if (merge_into(z, &z->sig_lip[c], &z->sig_lis[c]) || merge_into(z, &z->lsp[c], &z->sig_lip[c]))
@@ -485,6 +519,7 @@ static void zt_free(zt *z)
     srs_free(z->ctx, z->mag);
     srs_free(z->ctx, z->flags);
     srs_free(z->ctx, z->splane);
+    srs_free(z->ctx, z->shown);
     srs_free(z->ctx, z->mo);
 }
 
@@ -494,12 +529,13 @@ static int zt_init(zt *z, srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, i
     z->ctx = ctx;
     z->t = t;
     z->enc = enc;
-    z->applied = (int)planes;
+    z->planes = (int)planes;
     if (planes > SRS_ZT_MAX_PLANES)
         return srs_fail(ctx, SRS_E_ARG, "zerotree: %u bit planes (at most %d)", planes, SRS_ZT_MAX_PLANES);
     size_t n = t->count ? t->count : 1;
     z->flags = srs_calloc(ctx, n, 1);
     z->splane = srs_malloc(ctx, 3 * n);
+    z->shown = srs_malloc(ctx, 3 * n);
     z->mo = srs_malloc(ctx, sizeof *z->mo);
     if (enc) {
         z->dlog = srs_malloc(ctx, 3 * n);
@@ -507,7 +543,7 @@ static int zt_init(zt *z, srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, i
     } else {
         z->mag = srs_calloc(ctx, 3 * n, sizeof *z->mag);
     }
-    if (!z->flags || !z->splane || !z->mo || (enc ? !z->dlog || !z->llog : !z->mag))
+    if (!z->flags || !z->splane || !z->shown || !z->mo || (enc ? !z->dlog || !z->llog : !z->mag))
         return srs_fail(ctx, SRS_E_NOMEM, "out of memory for the coder state of %u nodes", t->count);
     memset(z->splane, -1, 3 * n);
     srs_rc_models_init(&z->mo->sig[0][0][0][0], sizeof *z->mo / sizeof(srs_rc_model));
@@ -542,13 +578,13 @@ static void set_logs(zt *z)
 static int run(zt *z, unsigned planes, srs_zt_stats *st)
 {
     int rc = ZT_OK;
-    unsigned done = 0;
-    for (int t = (int)planes - 1; t >= 0; t--, done++) {
-        if ((rc = run_plane(z, t))) break;
-        srs_progress(z->ctx, z->enc ? "encode plane" : "decode plane", done + 1, planes);
+    unsigned done = 0, lag = planes ? SRS_ZT_TANGENT_LAG : 0, steps = planes + lag;
+    for (int s = (int)planes - 1; s >= -(int)lag; s--, done++) {
+        if ((rc = run_step(z, s))) break;
+        srs_progress(z->ctx, z->enc ? "encode plane" : "decode plane", done + 1, steps);
     }
     if (st) {
-        st->planes_done = done;
+        st->planes_done = done > lag ? done - lag : 0; /* planes every component has finished */
         st->complete = rc == ZT_OK;
         for (int c = 0; c < 3; c++)
             st->significant += z->lsp[c].len + z->sig_lip[c].len + z->sig_lis[c].len;
@@ -588,8 +624,7 @@ int srs_zt_decode(srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, srs_rc_de
             int c = (int)(ic % 3);
             uint8_t f = z.flags[ic / 3];
             if (!((f >> c) & 1)) { out[ic] = 0; continue; }
-            int s = z.splane[ic], d = s < z.applied ? s : z.applied;
-            double v = recon(z.mag[ic], d);
+            double v = recon(z.mag[ic], z.shown[ic]);
             out[ic] = (f >> (3 + c)) & 1 ? -v : v;
         }
     }

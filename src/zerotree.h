@@ -17,25 +17,28 @@
  *
  * Coding. Each of the three components is a scalar in its own SPIHT
  * instance on the same tree (LIP / LIS / LSP per component); bit planes run
- * from planes-1 down to 0 on the integer magnitudes round(|c|/q), each plane
- * doing the three sorting passes, then the three refinement passes, then
- * one "apply" decision (below). Decisions are coded with the adaptive binary
- * coder of rangecoder.h under contexts by kind, component, level and the
- * significance of the parent and of the node's other components.
+ * from planes-1 down to 0 on the integer magnitudes round(|c|/q). The
+ * tangential components (0, 1) lag the normal one (2) by
+ * SRS_ZT_TANGENT_LAG planes: step s codes plane s of the normal component
+ * and plane s + lag of the tangential ones (the surface distance, the
+ * measure of quality, hardly sees a tangential error), each step doing the
+ * sorting passes, then the refinement passes of its components. Decisions
+ * are coded with the adaptive binary coder of rangecoder.h under contexts
+ * by kind, component, level and the significance of the parent and of the
+ * node's other components.
  *
  * Reconstruction (units of q, the sign applied after): a coefficient found
- * significant at plane s whose bits are known down to plane d is the middle
+ * significant at plane s whose bits are shown down to plane d is the middle
  * (lo + hi) / 2 of the integers it can still be, lo = (m >> d) << d,
  * hi = lo + 2^d - 1; insignificant ones are 0. Refinement bits become
- * visible only at the end of a plane, when the encoder's "apply" decision
- * says that showing them does not increase the squared error of the
- * coefficients (the encoder knows them; the decision costs about one bit per
- * plane). The decoder shows d = min(s, A), A the last applied plane; after
- * plane 0 everything is applied. Newly significant coefficients always lower
- * the error. Hence the L2 error of the decoded coefficients never increases
- * with the number of decisions decoded, except possibly at the forced final
- * application (documented), and the full stream gives every coefficient
- * within q/2 of its value.
+ * visible in groups of SRS_ZT_APPLY_GROUP: after each group the encoder's
+ * "apply" decision says whether showing the pending bits does not increase
+ * the squared error of the coefficients (the encoder knows them).
+ * Newly significant coefficients always lower the error. Hence the L2 error
+ * of the decoded coefficients never increases with the number of decisions
+ * decoded, except possibly at the forced showing of every bit after a
+ * component's plane 0 (documented), and the full stream gives every
+ * coefficient within q/2 of its value.
  */
 #ifndef SRS_ZEROTREE_H
 #define SRS_ZEROTREE_H
@@ -46,6 +49,9 @@
 #define SRS_ZT_MAX_LEVELS 30
 #define SRS_ZT_MAX_NODES 0x7FFFFFFFu /* list entries keep a flag in the top bit */
 #define SRS_ZT_MAX_PLANES 62
+/* Both are part of the stream format (CODER.md §4, §6). */
+#define SRS_ZT_APPLY_GROUP 16 /* refinement bits per apply decision */
+#define SRS_ZT_TANGENT_LAG 2  /* planes the tangential components lag the normal one */
 
 /*
  * The children of odd grid point p of level j >= 1, given in the face whose
@@ -89,7 +95,7 @@ static inline unsigned srs_zt_planes_for(uint64_t max_symbol)
 
 typedef struct {
     uint64_t decisions;   /* coded / decoded */
-    unsigned planes_done; /* complete bit planes */
+    unsigned planes_done; /* bit planes complete in all three components */
     int complete;         /* every decision of every plane was coded / decoded */
     uint64_t significant; /* significant components at the end */
 } srs_zt_stats;

@@ -396,7 +396,7 @@ static void test_limits(void)
         {40, 0, 8, SRS_E_FORMAT},            /* q = 0 */
         {48, 99, 4, SRS_E_FORMAT},           /* bit planes */
         {56, UINT64_MAX / 2, 8, SRS_E_TRUNCATED}, /* base section beyond the input */
-        {8, 3, 2, SRS_E_UNSUPPORTED},        /* major version */
+        {8, 2, 2, SRS_E_UNSUPPORTED},        /* major version (2.0: the previous coder) */
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
         unsigned char *d = malloc(buf.len);
