@@ -306,6 +306,114 @@ static void test_zerotrees_compact(void)
     srs_ctx_free(ctx);
 }
 
+/* Encodes cq (3 per node of t) whole; the stream is in *e. */
+static unsigned encode_all(srs_ctx *ctx, const srs_zt_tree *t, const double *cq, srs_rc_enc *e)
+{
+    unsigned planes = planes_of(cq, 3 * (size_t)t->count);
+    srs_rc_enc_init(e, ctx, SIZE_MAX);
+    CHECK(srs_zt_encode(ctx, t, cq, planes, e, NULL) == 0);
+    CHECK(srs_rc_enc_finish(e) == 0);
+    return planes;
+}
+
+/* Squared error of component c after decoding the first len bytes. */
+static double prefix_err(srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, const srs_rc_enc *e,
+                         size_t len, const double *cq, double *out, int c)
+{
+    srs_rc_dec d;
+    srs_rc_dec_init(&d, e->buf, len);
+    CHECK(srs_zt_decode(ctx, t, planes, &d, out, NULL) == 0);
+    double s = 0;
+    for (uint32_t i = 0; i < t->count; i++) {
+        double x = out[3 * (size_t)i + c] - cq[3 * (size_t)i + c];
+        s += x * x;
+    }
+    return s;
+}
+
+/* Refinement bits count as they arrive (in groups of SRS_ZT_APPLY_GROUP),
+ * not at the end of their plane: with every coefficient significant from
+ * the first plane on, the stream is almost all refinement bits, and the
+ * error drops at least every fourth byte. Shown per plane, it would drop
+ * about 3 times per plane (some 30 times in the whole stream). */
+static void test_refinement_groups(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    int nm;
+    tmesh *M = meshes(&nm);
+    srs_basemesh m;
+    CHECK(build(ctx, &M[1], 3, &m) == 0); /* octahedron */
+    srs_zt_tree t;
+    CHECK(srs_zt_tree_build(ctx, &m, 3, &t) == 0);
+    size_t n3 = 3 * (size_t)t.count;
+    double *cq = malloc(n3 * sizeof *cq), *out = malloc(n3 * sizeof *out);
+    uint64_t seed = 11;
+    for (size_t i = 0; i < n3; i++) {
+        double x = 512 + (double)(tu_rand(&seed) % 511);
+        cq[i] = tu_rand(&seed) & 1 ? -x : x;
+    }
+    srs_rc_enc e;
+    unsigned planes = encode_all(ctx, &t, cq, &e);
+    CHECK(planes == 10);
+    size_t drops = 0;
+    double prev = INFINITY;
+    for (size_t len = 0; len <= e.len; len++) {
+        double err = 0;
+        for (int c = 0; c < 3; c++) err += prefix_err(ctx, &t, planes, &e, len, cq, out, c);
+        CHECK_MSG(err <= prev * (1 + 1e-12), "prefix %zu: error %.17g after %.17g", len, err, prev);
+        if (err < prev) drops++;
+        prev = err;
+    }
+    CHECK_MSG(drops >= e.len / 4, "the error drops at %zu of %zu prefix lengths", drops, e.len);
+    CHECK(prev == 0); /* integer coefficients: the full stream is exact */
+    srs_rc_enc_free(&e);
+    free(cq);
+    free(out);
+    srs_zt_tree_free(ctx, &t);
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
+/* The normal component (2) runs SRS_ZT_TANGENT_LAG planes ahead of the
+ * tangential ones: with the three components identically distributed, its
+ * error at any cut of the stream is far below theirs (a lag of 2 planes
+ * divides it by about 16; equal planes would give equal errors). */
+static void test_tangent_lag(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    int nm;
+    tmesh *M = meshes(&nm);
+    srs_basemesh m;
+    CHECK(build(ctx, &M[1], 3, &m) == 0);
+    srs_zt_tree t;
+    CHECK(srs_zt_tree_build(ctx, &m, 4, &t) == 0);
+    size_t n3 = 3 * (size_t)t.count;
+    double *cq = malloc(n3 * sizeof *cq), *out = malloc(n3 * sizeof *out);
+    uint64_t seed = 12;
+    for (uint32_t i = 0; i < t.count; i++)
+        for (int c = 0; c < 3; c++) {
+            double u = ((double)(tu_rand(&seed) >> 11) + 0.5) / 9007199254740992.0;
+            double x = -3000.0 * pow(2.0, -1.0 * (t.level[i] - 1)) * log(u);
+            cq[3 * (size_t)i + c] = tu_rand(&seed) & 1 ? -x : x;
+        }
+    srs_rc_enc e;
+    unsigned planes = encode_all(ctx, &t, cq, &e);
+    for (int k = 1; k <= 4; k++) {
+        size_t len = e.len * (size_t)k / 5;
+        double en = prefix_err(ctx, &t, planes, &e, len, cq, out, 2);
+        double e0 = prefix_err(ctx, &t, planes, &e, len, cq, out, 0);
+        double e1 = prefix_err(ctx, &t, planes, &e, len, cq, out, 1);
+        CHECK_MSG(4 * en < e0 && 4 * en < e1, "prefix %zu of %zu: errors %g %g (tangential), %g (normal)",
+                  len, e.len, e0, e1, en);
+    }
+    srs_rc_enc_free(&e);
+    free(cq);
+    free(out);
+    srs_zt_tree_free(ctx, &t);
+    srs_basemesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+}
+
 int main(void)
 {
     RUN(test_children_partition);
@@ -313,5 +421,7 @@ int main(void)
     RUN(test_coder_closed);
     RUN(test_coder_open);
     RUN(test_zerotrees_compact);
+    RUN(test_refinement_groups);
+    RUN(test_tangent_lag);
     return test_summary();
 }
