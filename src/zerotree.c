@@ -474,7 +474,7 @@ static void show_all(zt *z, int c)
  * components lag the normal one: quality is the distance between surfaces,
  * which a tangential error moves only to second order, so a normal bit
  * lowers it far more than a tangential bit of the same plane. Coding every
- * component plane by plane spent about two thirds of each plane on bits the
+ * component plane by plane spent half to two thirds of each plane on bits the
  * distance hardly sees, in long bursts (flat stretches of the RD curve).
  */
 static inline int plane_of(int s, int c) { return c == 2 ? s : s + SRS_ZT_TANGENT_LAG; }

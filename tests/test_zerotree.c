@@ -306,28 +306,57 @@ static void test_zerotrees_compact(void)
     srs_ctx_free(ctx);
 }
 
-/* Encodes cq (3 per node of t) whole; the stream is in *e. */
-static unsigned encode_all(srs_ctx *ctx, const srs_zt_tree *t, const double *cq, srs_rc_enc *e)
+/* A tree of `levels` on the octahedron with room for its coefficients. */
+typedef struct {
+    srs_ctx *ctx;
+    srs_basemesh m;
+    srs_zt_tree t;
+    size_t n3;
+    double *cq, *out;
+    srs_rc_enc e;
+    unsigned planes;
+} zt_fixture;
+
+static int fixture_open(zt_fixture *f, unsigned levels)
 {
-    unsigned planes = planes_of(cq, 3 * (size_t)t->count);
-    srs_rc_enc_init(e, ctx, SIZE_MAX);
-    CHECK(srs_zt_encode(ctx, t, cq, planes, e, NULL) == 0);
-    CHECK(srs_rc_enc_finish(e) == 0);
-    return planes;
+    int nm;
+    tmesh *M = meshes(&nm);
+    memset(f, 0, sizeof *f);
+    f->ctx = srs_ctx_create(NULL);
+    if (build(f->ctx, &M[1], 3, &f->m) || srs_zt_tree_build(f->ctx, &f->m, levels, &f->t)) return -1;
+    f->n3 = 3 * (size_t)f->t.count;
+    f->cq = malloc(f->n3 * sizeof *f->cq);
+    f->out = malloc(f->n3 * sizeof *f->out);
+    return 0;
+}
+
+/* Encodes f->cq whole into f->e. */
+static void fixture_encode(zt_fixture *f)
+{
+    f->planes = planes_of(f->cq, f->n3);
+    srs_rc_enc_init(&f->e, f->ctx, SIZE_MAX);
+    CHECK(srs_zt_encode(f->ctx, &f->t, f->cq, f->planes, &f->e, NULL) == 0);
+    CHECK(srs_rc_enc_finish(&f->e) == 0);
+}
+
+static void fixture_close(zt_fixture *f)
+{
+    srs_rc_enc_free(&f->e);
+    free(f->cq);
+    free(f->out);
+    srs_zt_tree_free(f->ctx, &f->t);
+    srs_basemesh_free(f->ctx, &f->m);
+    srs_ctx_free(f->ctx);
 }
 
 /* Squared error of component c after decoding the first len bytes. */
-static double prefix_err(srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, const srs_rc_enc *e,
-                         size_t len, const double *cq, double *out, int c)
+static double prefix_err(zt_fixture *f, size_t len, int c)
 {
     srs_rc_dec d;
-    srs_rc_dec_init(&d, e->buf, len);
-    CHECK(srs_zt_decode(ctx, t, planes, &d, out, NULL) == 0);
+    srs_rc_dec_init(&d, f->e.buf, len);
+    CHECK(srs_zt_decode(f->ctx, &f->t, f->planes, &d, f->out, NULL) == 0);
     double s = 0;
-    for (uint32_t i = 0; i < t->count; i++) {
-        double x = out[3 * (size_t)i + c] - cq[3 * (size_t)i + c];
-        s += x * x;
-    }
+    for (size_t ic = (size_t)c; ic < f->n3; ic += 3) s += (f->out[ic] - f->cq[ic]) * (f->out[ic] - f->cq[ic]);
     return s;
 }
 
@@ -338,40 +367,26 @@ static double prefix_err(srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, co
  * about 3 times per plane (some 30 times in the whole stream). */
 static void test_refinement_groups(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    int nm;
-    tmesh *M = meshes(&nm);
-    srs_basemesh m;
-    CHECK(build(ctx, &M[1], 3, &m) == 0); /* octahedron */
-    srs_zt_tree t;
-    CHECK(srs_zt_tree_build(ctx, &m, 3, &t) == 0);
-    size_t n3 = 3 * (size_t)t.count;
-    double *cq = malloc(n3 * sizeof *cq), *out = malloc(n3 * sizeof *out);
+    zt_fixture f;
+    if (fixture_open(&f, 3)) { CHECK_MSG(0, "%s", srs_ctx_message(f.ctx)); fixture_close(&f); return; }
     uint64_t seed = 11;
-    for (size_t i = 0; i < n3; i++) {
+    for (size_t i = 0; i < f.n3; i++) {
         double x = 512 + (double)(tu_rand(&seed) % 511);
-        cq[i] = tu_rand(&seed) & 1 ? -x : x;
+        f.cq[i] = tu_rand(&seed) & 1 ? -x : x;
     }
-    srs_rc_enc e;
-    unsigned planes = encode_all(ctx, &t, cq, &e);
-    CHECK(planes == 10);
+    fixture_encode(&f);
+    CHECK(f.planes == 10);
     size_t drops = 0;
     double prev = INFINITY;
-    for (size_t len = 0; len <= e.len; len++) {
-        double err = 0;
-        for (int c = 0; c < 3; c++) err += prefix_err(ctx, &t, planes, &e, len, cq, out, c);
+    for (size_t len = 0; len <= f.e.len; len++) {
+        double err = prefix_err(&f, len, 0) + prefix_err(&f, len, 1) + prefix_err(&f, len, 2);
         CHECK_MSG(err <= prev * (1 + 1e-12), "prefix %zu: error %.17g after %.17g", len, err, prev);
         if (err < prev) drops++;
         prev = err;
     }
-    CHECK_MSG(drops >= e.len / 4, "the error drops at %zu of %zu prefix lengths", drops, e.len);
+    CHECK_MSG(drops >= f.e.len / 4, "the error drops at %zu of %zu prefix lengths", drops, f.e.len);
     CHECK(prev == 0); /* integer coefficients: the full stream is exact */
-    srs_rc_enc_free(&e);
-    free(cq);
-    free(out);
-    srs_zt_tree_free(ctx, &t);
-    srs_basemesh_free(ctx, &m);
-    srs_ctx_free(ctx);
+    fixture_close(&f);
 }
 
 /* The normal component (2) runs SRS_ZT_TANGENT_LAG planes ahead of the
@@ -380,38 +395,22 @@ static void test_refinement_groups(void)
  * divides it by about 16; equal planes would give equal errors). */
 static void test_tangent_lag(void)
 {
-    srs_ctx *ctx = srs_ctx_create(NULL);
-    int nm;
-    tmesh *M = meshes(&nm);
-    srs_basemesh m;
-    CHECK(build(ctx, &M[1], 3, &m) == 0);
-    srs_zt_tree t;
-    CHECK(srs_zt_tree_build(ctx, &m, 4, &t) == 0);
-    size_t n3 = 3 * (size_t)t.count;
-    double *cq = malloc(n3 * sizeof *cq), *out = malloc(n3 * sizeof *out);
+    zt_fixture f;
+    if (fixture_open(&f, 4)) { CHECK_MSG(0, "%s", srs_ctx_message(f.ctx)); fixture_close(&f); return; }
     uint64_t seed = 12;
-    for (uint32_t i = 0; i < t.count; i++)
-        for (int c = 0; c < 3; c++) {
-            double u = ((double)(tu_rand(&seed) >> 11) + 0.5) / 9007199254740992.0;
-            double x = -3000.0 * pow(2.0, -1.0 * (t.level[i] - 1)) * log(u);
-            cq[3 * (size_t)i + c] = tu_rand(&seed) & 1 ? -x : x;
-        }
-    srs_rc_enc e;
-    unsigned planes = encode_all(ctx, &t, cq, &e);
-    for (int k = 1; k <= 4; k++) {
-        size_t len = e.len * (size_t)k / 5;
-        double en = prefix_err(ctx, &t, planes, &e, len, cq, out, 2);
-        double e0 = prefix_err(ctx, &t, planes, &e, len, cq, out, 0);
-        double e1 = prefix_err(ctx, &t, planes, &e, len, cq, out, 1);
-        CHECK_MSG(4 * en < e0 && 4 * en < e1, "prefix %zu of %zu: errors %g %g (tangential), %g (normal)",
-                  len, e.len, e0, e1, en);
+    for (size_t ic = 0; ic < f.n3; ic++) {
+        double u = ((double)(tu_rand(&seed) >> 11) + 0.5) / 9007199254740992.0;
+        double x = -3000.0 * pow(2.0, 1.0 - f.t.level[ic / 3]) * log(u);
+        f.cq[ic] = tu_rand(&seed) & 1 ? -x : x;
     }
-    srs_rc_enc_free(&e);
-    free(cq);
-    free(out);
-    srs_zt_tree_free(ctx, &t);
-    srs_basemesh_free(ctx, &m);
-    srs_ctx_free(ctx);
+    fixture_encode(&f);
+    for (int k = 1; k <= 4; k++) {
+        size_t len = f.e.len * (size_t)k / 5;
+        double en = prefix_err(&f, len, 2), e0 = prefix_err(&f, len, 0), e1 = prefix_err(&f, len, 1);
+        CHECK_MSG(4 * en < e0 && 4 * en < e1, "prefix %zu of %zu: errors %g %g (tangential), %g (normal)",
+                  len, f.e.len, e0, e1, en);
+    }
+    fixture_close(&f);
 }
 
 int main(void)
