@@ -25,6 +25,9 @@ for t in "$@"; do
     work=$b/corpus/$t; art=$b/artifacts/$t; log=$b/fuzz_$t.log
     mkdir -p "$work" "$art" "fuzz/corpus/$t" "fuzz/regress/$t"
     dict=; [ -f "fuzz/$t.dict" ] && dict="-dict=fuzz/$t.dict"
+    # artifacts of earlier runs stay in $art (they are in fuzz/regress
+    # already): only those newer than this mark are this run's finds
+    mark=$b/.fuzz_$t.start; : > "$mark"
     # -timeout: an input slower than 10 s is a bug (limits keep runs short)
     timeout $((secs + 120)) "$bin" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 \
         -print_final_stats=1 -artifact_prefix="$art/" $dict \
@@ -32,7 +35,7 @@ for t in "$@"; do
     rc=$?
     found=0
     for f in "$art"/crash-* "$art"/leak-* "$art"/timeout-* "$art"/oom-*; do
-        [ -f "$f" ] || continue
+        [ -f "$f" ] && [ "$f" -nt "$mark" ] || continue
         cp "$f" "fuzz/regress/$t/" && found=$((found + 1))
     done
     last=$(grep -E '^#[0-9]+' "$log" | tail -n 1)
