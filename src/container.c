@@ -172,7 +172,7 @@ static int parse_header(srs_ctx *ctx, const uint8_t *b, uint64_t size, r_header 
     h->desc.zstd_level = comp ? (int)srsf_get32(b + SRSF_H_CLEVEL) : 0;
     if (comp && h->desc.zstd_level == 0) h->desc.zstd_level = SRS_ZSTD_LEVEL_DEFAULT;
     h->desc.faces_per_block = srsf_get32(b + SRSF_H_FPB);
-    h->base_len = SRSF_SECTION_HDR + srsf_pad8((uint64_t)h->nv * 24 + (uint64_t)h->nf * 12);
+    h->base_len = srsf_base_section_bytes(h->nv, h->nf);
     /* the least the file can be: uncompressed records must all be present */
     uint64_t least = SRSF_HEADER_BYTES + h->base_len + SRSF_TRAILER_HDR + SRSF_FOOTER_BYTES;
     for (unsigned l = 1; l <= levels && !comp; l++) {

@@ -83,6 +83,13 @@ static inline double srsf_getf64(const uint8_t *p)
 
 static inline uint64_t srsf_pad8(uint64_t x) { return (x + 7) & ~(uint64_t)7; }
 
+/* Length of the base section: its header, then nv float64 positions and nf
+ * uint32 triangles, padded to 8 bytes. */
+static inline uint64_t srsf_base_section_bytes(uint64_t nv, uint64_t nf)
+{
+    return SRSF_SECTION_HDR + srsf_pad8(nv * 24 + nf * 12);
+}
+
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
 #define SRSF_HOST_LE 1
 #else

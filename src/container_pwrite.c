@@ -96,8 +96,7 @@ int srs_pwplan_create(srs_ctx *ctx, const srs_container_desc *desc, const srs_ba
     p->mesh = base;
     p->block_bytes = block_bytes ? block_bytes : SRS_BLOCK_BYTES_DEFAULT;
     p->nparts = nparts;
-    p->base_end = SRSF_HEADER_BYTES + SRSF_SECTION_HDR +
-                  srsf_pad8((uint64_t)base->nv * 24 + (uint64_t)base->nf * 12);
+    p->base_end = SRSF_HEADER_BYTES + srsf_base_section_bytes(base->nv, base->nf);
     p->bounds = srs_malloc(ctx, ((size_t)nparts + 1) * sizeof *p->bounds);
     rc = p->bounds ? plan_levels(p) : SRS_E_NOMEM;
     if (rc) {

@@ -192,8 +192,7 @@ static int w_header(srs_writer *w)
 static int w_base(srs_writer *w)
 {
     const srs_basemesh *m = w->mesh;
-    uint64_t payload = (uint64_t)m->nv * 24 + (uint64_t)m->nf * 12;
-    int rc = w_section_begin(w, SRSF_TAG_BASE, 0, SRSF_SECTION_HDR + srsf_pad8(payload), m->nv,
+    int rc = w_section_begin(w, SRSF_TAG_BASE, 0, srsf_base_section_bytes(m->nv, m->nf), m->nv,
                              m->nf, 0);
     uint8_t buf[4096];
     /* positions and indices go through a small buffer: converts on any host */

@@ -32,6 +32,7 @@ static uint64_t bound(void)
     return BUDGET / 4 * 3 + THREADS * (q + 4 * 2 * 2 * MIB) + 8 * MIB;
 }
 
+/* A "Key:   N kB" line of /proc/self/status, 0 if absent. */
 static uint64_t status_kib(const char *key)
 {
     FILE *f = fopen("/proc/self/status", "r");
@@ -76,7 +77,7 @@ static void check_run(srs_ctx *ctx, const char *name, run_kind kind, int in_fd, 
     srs_transform_report rep;
     memset(&rep, 0, sizeof rep);
     srs_analyze_report *an = kind == RUN_ANALYZE ? calloc(1, sizeof *an) : NULL;
-    uint64_t before = status_kib("VmRSS:") << 10;
+    uint64_t before = srs_resident_bytes();
     CHECK(reset_peak());
     int rc;
     if (kind == RUN_FORWARD) {
@@ -114,7 +115,8 @@ static void test_checks_alone_bound_the_resident_set(void)
 #if defined(__SANITIZE_ADDRESS__)
     SKIP("under AddressSanitizer the resident set is mostly shadow memory");
 #endif
-    if (!status_kib("VmRSS:") || !reset_peak()) SKIP("/proc/self/status or clear_refs unusable");
+    if (!srs_resident_bytes() || !status_kib("VmHWM:") || !reset_peak())
+        SKIP("/proc/self/statm, /proc/self/status or clear_refs unusable");
     srs_ctx *ctx = srs_ctx_create(NULL);
     srs_limits lim = srs_ctx_limits(ctx);
     lim.mem_budget = BUDGET;

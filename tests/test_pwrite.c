@@ -556,6 +556,18 @@ static void test_bad_arguments(void)
     srs_ctx_free(ctx);
 }
 
+/* Rank 0's writer for plan, opened afresh, given level 1's parts: the
+ * result of srs_writer_level_parts (the opening must succeed). */
+static int level1_parts(srs_ctx *ctx, const srs_pwplan *plan, pfile *out, const uint8_t *index,
+                        uint64_t nb, const uint8_t *st)
+{
+    srs_writer *w = NULL;
+    CHECK(srs_writer_open_parts(ctx, pfile_sink(out), plan, &w) == SRS_OK);
+    int rc = w ? srs_writer_level_parts(w, 1, index, nb, st) : SRS_E_GENERIC;
+    srs_writer_free(w);
+    return rc;
+}
+
 /* Rank 0 refuses an index or a hash state that does not describe the
  * parts: a part placed at the wrong offset, a missing block, a chain that
  * skipped a rank. */
@@ -585,20 +597,14 @@ static void test_level_parts_checked(void)
     CHECK(srs_pwpart_hash(part[0], 1, st0) == SRS_OK); /* a chain without rank 1 */
     pfile out = {0};
     srs_writer *w;
-    CHECK(srs_writer_open_parts(ctx, pfile_sink(&out), plan, &w) == SRS_OK);
-    CHECK(srs_writer_level_parts(w, 1, index, nb - 1, st) == SRS_E_ARG);
-    srs_writer_free(w);
-    CHECK(srs_writer_open_parts(ctx, pfile_sink(&out), plan, &w) == SRS_OK);
-    CHECK(srs_writer_level_parts(w, 1, index, nb, st) == SRS_E_ARG);
+    CHECK(level1_parts(ctx, plan, &out, index, nb - 1, st) == SRS_E_ARG);
+    CHECK(level1_parts(ctx, plan, &out, index, nb, st) == SRS_E_ARG);
     CHECK(strstr(srs_ctx_message(ctx), "does not follow") != NULL);
-    srs_writer_free(w);
     /* the index made right (rank 1's entries moved back 8 bytes) */
     for (uint64_t j = 0; j < nb; j++)
         if (srsf_get64(index + 32 * j) > sec + 40 + p0) srsf_put64(index + 32 * j, srsf_get64(index + 32 * j) - 8);
-    CHECK(srs_writer_open_parts(ctx, pfile_sink(&out), plan, &w) == SRS_OK);
-    CHECK(srs_writer_level_parts(w, 1, index, nb, st0) == SRS_E_ARG);
+    CHECK(level1_parts(ctx, plan, &out, index, nb, st0) == SRS_E_ARG);
     CHECK(strstr(srs_ctx_message(ctx), "hash state") != NULL);
-    srs_writer_free(w);
     CHECK(srs_writer_open_parts(ctx, pfile_sink(&out), plan, &w) == SRS_OK);
     CHECK(srs_writer_level_parts(w, 1, index, nb, st) == SRS_OK);
     CHECK(srs_writer_level_parts(w, 1, index, nb, st) == SRS_E_ARG); /* level 2 expected */
