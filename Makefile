@@ -21,20 +21,24 @@ CFLAGS_ALL   := $(WARN) $(OPT) -g -fPIC -fvisibility=hidden -pthread $(CFLAGS)
 LDLIBS_ALL   := -lzstd -lxxhash -lm -pthread $(LDLIBS)
 
 # `make mpi` (MPI=1): the same CLI built with mpicc, the MPI transport of
-# src/dist_mpi.c compiled in (docs/MPI.md).
+# src/pass/ranks_mpi.c compiled in (docs/guide/MPI.md).
 MPI     ?=
 ifeq ($(MPI),1)
 CC           := mpicc
 CPPFLAGS_ALL += -DSRS_WITH_MPI
 endif
 
-LIB_SRC  := $(sort $(wildcard src/*.c))
+LIB_SRC  := $(sort $(wildcard src/*/*.c))
+LIB_HDR  := $(wildcard src/*/*.h)
 LIB_OBJ  := $(LIB_SRC:src/%.c=$(B)/obj/%.o)
 CLI_SRC  := $(sort $(wildcard tools/srstream*.c tools/cli_*.c tools/cmd_*.c))
 CLI_OBJ  := $(CLI_SRC:tools/%.c=$(B)/obj/tools/%.o)
-TEST_SRC := $(sort $(wildcard tests/test_*.c))
-TEST_BIN := $(TEST_SRC:tests/%.c=$(B)/tests/%)
-TESTLIB_SRC := $(sort $(wildcard tests/util_*.c))
+# Unit tests live in tests/<stage>/ (the folders of src/); their binaries
+# all go to $(B)/tests/, beside the oracles they call.
+TEST_SRC := $(sort $(wildcard tests/*/test_*.c))
+TEST_BIN := $(addprefix $(B)/tests/,$(notdir $(TEST_SRC:.c=)))
+TEST_HDR := $(wildcard tests/support/*.h)
+TESTLIB_SRC := $(sort $(wildcard tests/support/util_*.c))
 TESTLIB_OBJ := $(TESTLIB_SRC:tests/%.c=$(B)/obj/tests/%.o)
 
 SONAME := libsrstream.so.$(VERSION_MAJOR)
@@ -66,17 +70,17 @@ deps-mpi:
 mpi: deps-mpi
 	@$(MAKE) --no-print-directory B=build-mpi MPI=1 cli
 
-$(B)/obj/%.o: src/%.c $(wildcard src/*.h) include/srstream.h
+$(B)/obj/%.o: src/%.c $(LIB_HDR) include/srstream.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -c $< -o $@
 
-$(B)/obj/tools/%.o: tools/%.c $(wildcard tools/*.h src/*.h) include/srstream.h
+$(B)/obj/tools/%.o: tools/%.c $(wildcard tools/*.h) $(LIB_HDR) include/srstream.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) -Itools $(CFLAGS_ALL) -c $< -o $@
 
-$(B)/obj/tests/%.o: tests/%.c $(wildcard tests/*.h src/*.h) include/srstream.h
+$(B)/obj/tests/%.o: tests/%.c $(TEST_HDR) $(LIB_HDR) include/srstream.h
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS_ALL) -Itests $(CFLAGS_ALL) -c $< -o $@
+	$(CC) $(CPPFLAGS_ALL) -Itests/support $(CFLAGS_ALL) -c $< -o $@
 
 $(B)/libsrstream.a: $(LIB_OBJ)
 	@rm -f $@
@@ -89,18 +93,21 @@ $(B)/$(SONAME): $(LIB_OBJ)
 $(B)/srstream: $(CLI_OBJ) $(B)/libsrstream.a
 	$(CC) $(CFLAGS_ALL) -o $@ $(CLI_OBJ) $(B)/libsrstream.a $(LDLIBS_ALL)
 
-$(B)/tests/%: $(B)/obj/tests/%.o $(TESTLIB_OBJ) $(B)/libsrstream.a
-	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_ALL) -o $@ $< $(TESTLIB_OBJ) $(B)/libsrstream.a $(LDLIBS_ALL) $(TEST_LDLIBS_$*)
+define test_rule
+$(B)/tests/$(notdir $(1:.c=)): $(B)/obj/$(1:.c=.o) $(TESTLIB_OBJ) $(B)/libsrstream.a
+	@mkdir -p $$(dir $$@)
+	$$(CC) $$(CFLAGS_ALL) -o $$@ $$< $$(TESTLIB_OBJ) $$(B)/libsrstream.a $$(LDLIBS_ALL) $$(TEST_LDLIBS_$(notdir $(1:.c=)))
+endef
+$(foreach t,$(TEST_SRC),$(eval $(call test_rule,$(t))))
 
 TEST_LDLIBS_test_lad := -lglpk
 
 # Test oracles in C++ (OpenMesh).
-$(B)/tests/oracle_openmesh: tests/oracle_openmesh.cpp
+$(B)/tests/oracle_openmesh: tests/oracle/oracle_openmesh.cpp
 	@mkdir -p $(dir $@)
 	$(CXX) -std=c++17 -O2 -o $@ $< -lOpenMeshCore -lOpenMeshTools
 
-oracles: $(if $(wildcard tests/oracle_openmesh.cpp),$(B)/tests/oracle_openmesh)
+oracles: $(if $(wildcard tests/oracle/oracle_openmesh.cpp),$(B)/tests/oracle_openmesh)
 tests: lib cli $(TEST_BIN) oracles
 
 # The whole suite: plain build, then the sanitizer build, one summary line.
@@ -132,8 +139,8 @@ install: all
 	install -m 755 $(B)/srstream $(DESTDIR)$(PREFIX)/bin/
 	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' tools/srstream.pc.in \
 	    > $(DESTDIR)$(PREFIX)/lib/pkgconfig/srstream.pc
-	if [ -f docs/srstream.1 ]; then install -d $(DESTDIR)$(PREFIX)/share/man/man1; \
-	    install -m 644 docs/srstream.1 $(DESTDIR)$(PREFIX)/share/man/man1/; fi
+	if [ -f docs/guide/srstream.1 ]; then install -d $(DESTDIR)$(PREFIX)/share/man/man1; \
+	    install -m 644 docs/guide/srstream.1 $(DESTDIR)$(PREFIX)/share/man/man1/; fi
 
 uninstall:
 	rm -f $(DESTDIR)$(PREFIX)/include/srstream.h $(DESTDIR)$(PREFIX)/lib/libsrstream.* \

@@ -1,4 +1,4 @@
-# bench_mpi.sh -- analyze on 1 and 2 MPI processes (issue 7, docs/MPI.md):
+# bench_mpi.sh -- analyze on 1 and 2 MPI processes (issue 7, docs/guide/MPI.md):
 # time and per-process peak RSS on the 134 M-triangle octahedron, and that
 # the JSON (minus its run line) is the same for P = 1 and 2. Needs
 # build-mpi/srstream (make mpi) and mpirun; skipped otherwise.

@@ -3,7 +3,7 @@
 # draco_decoder at -qp 6..16, -cl 10), both measured with srstream dist
 # against the same original. Prints the curves side by side and writes the
 # plots (SVG, and PNG when rsvg-convert exists) to $RD_OUT (default
-# $B/bench-rd). Figures are printed, never asserted. See docs/RD.md.
+# $B/bench-rd). Figures are printed, never asserted. See docs/notes/RD.md.
 . bench/common.sh
 echo "== rate-distortion: srstream rd vs Draco"
 machine

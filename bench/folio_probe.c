@@ -1,6 +1,6 @@
 /*
  * folio_probe.c -- how much of a shared file mapping one touch brings into
- * the resident set on this kernel (docs/PERF.md, "Memory model"): the
+ * the resident set on this kernel (docs/notes/PERF.md, "Memory model"): the
  * figure behind SRS_RSS_PROBE. Not part of the library or the tests.
  *
  *   cc -O2 -o /tmp/folio_probe bench/folio_probe.c && TMPDIR=. /tmp/folio_probe

@@ -11,8 +11,8 @@
 #ifndef SRS_FUZZ_H
 #define SRS_FUZZ_H
 
-#include "core.h"
-#include "meshio.h"
+#include "core/core.h"
+#include "io/meshio.h"
 
 #include <math.h>
 #include <sys/mman.h>

@@ -1,4 +1,4 @@
-# fuzz.mk -- included by the Makefile. See docs/ROBUSTNESS.md.
+# fuzz.mk -- included by the Makefile. See docs/guide/ROBUSTNESS.md.
 #
 #   make fuzz [FUZZ_SECONDS=60] [FUZZ_TARGETS="srm obj"]
 #       builds every fuzz/fuzz_<t>.c as a libFuzzer binary (clang,
@@ -29,12 +29,12 @@ tests: $(FUZZ_REPLAY_BIN)
 
 $(B)/obj/fuzz/replay_%.o: fuzz/replay.c fuzz/fuzz.h
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS_ALL) -Itests -Ifuzz $(CFLAGS_ALL) -DFUZZ_TARGET='"$*"' \
+	$(CC) $(CPPFLAGS_ALL) -Itests/support -Ifuzz $(CFLAGS_ALL) -DFUZZ_TARGET='"$*"' \
 	    -DFUZZ_DIR='"$(CURDIR)/fuzz"' -c $< -o $@
 
-$(B)/obj/fuzz/fuzz_%.o: fuzz/fuzz_%.c fuzz/fuzz.h $(wildcard src/*.h tests/*.h) include/srstream.h
+$(B)/obj/fuzz/fuzz_%.o: fuzz/fuzz_%.c fuzz/fuzz.h $(LIB_HDR) $(TEST_HDR) include/srstream.h
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS_ALL) -Itests -Ifuzz $(CFLAGS_ALL) -c $< -o $@
+	$(CC) $(CPPFLAGS_ALL) -Itests/support -Ifuzz $(CFLAGS_ALL) -c $< -o $@
 
 $(FUZZ_REPLAY_BIN): $(B)/tests/test_fuzzreplay_%: $(B)/obj/fuzz/replay_%.o $(B)/obj/fuzz/fuzz_%.o \
                     $(TESTLIB_OBJ) $(B)/libsrstream.a
@@ -46,20 +46,20 @@ FUZZ_LIB_OBJ := $(LIB_SRC:src/%.c=$(FUZZ_B)/obj/%.o)
 FUZZ_UTIL_OBJ := $(TESTLIB_SRC:tests/%.c=$(FUZZ_B)/obj/tests/%.o)
 FUZZ_BIN := $(FUZZ_ALL:%=$(FUZZ_B)/fuzz_%)
 
-$(FUZZ_B)/obj/%.o: src/%.c $(wildcard src/*.h) include/srstream.h
+$(FUZZ_B)/obj/%.o: src/%.c $(LIB_HDR) include/srstream.h
 	@mkdir -p $(dir $@)
 	$(FUZZ_CC) $(CPPFLAGS_ALL) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link,$(FUZZ_SAN) -c $< -o $@
 
-$(FUZZ_B)/obj/tests/%.o: tests/%.c $(wildcard tests/*.h src/*.h)
+$(FUZZ_B)/obj/tests/%.o: tests/%.c $(TEST_HDR) $(LIB_HDR)
 	@mkdir -p $(dir $@)
-	$(FUZZ_CC) $(CPPFLAGS_ALL) -Itests $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link,$(FUZZ_SAN) -c $< -o $@
+	$(FUZZ_CC) $(CPPFLAGS_ALL) -Itests/support $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link,$(FUZZ_SAN) -c $< -o $@
 
 $(FUZZ_B)/libsrstream.a: $(FUZZ_LIB_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
 $(FUZZ_BIN): $(FUZZ_B)/fuzz_%: fuzz/fuzz_%.c fuzz/fuzz.h $(FUZZ_UTIL_OBJ) $(FUZZ_B)/libsrstream.a
-	$(FUZZ_CC) $(CPPFLAGS_ALL) -Itests -Ifuzz $(FUZZ_CFLAGS) -fsanitize=fuzzer,$(FUZZ_SAN) \
+	$(FUZZ_CC) $(CPPFLAGS_ALL) -Itests/support -Ifuzz $(FUZZ_CFLAGS) -fsanitize=fuzzer,$(FUZZ_SAN) \
 	    -o $@ $< $(FUZZ_UTIL_OBJ) $(FUZZ_B)/libsrstream.a $(LDLIBS_ALL)
 
 .PHONY: fuzz fuzz-build

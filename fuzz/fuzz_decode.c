@@ -10,12 +10,12 @@
  *  - a decoded set writes as a .srw (srs_coefset_write).
  * The header, base mesh and (complete) coefficient stream are checksummed,
  * so, as in fuzz_srm, each input also runs with its checksums recomputed
- * (repair(); layout: docs/CODER.md, src/codec.c).
+ * (repair(); layout: docs/spec/CODER.md, src/coder/codec.c).
  */
 #include "fuzz.h"
-#include "codec.h"
-#include "checksum.h"
-#include "container_fmt.h" /* little-endian helpers */
+#include "coder/codec.h"
+#include "core/checksum.h"
+#include "container/container_fmt.h" /* little-endian helpers */
 
 #include <string.h>
 

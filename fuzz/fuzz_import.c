@@ -8,7 +8,7 @@
  * every input is replayed identically.
  */
 #include "fuzz.h"
-#include "convert.h"
+#include "convert/convert.h"
 #include "util.h"
 
 #include <string.h>

@@ -12,10 +12,10 @@
  * lets mutations reach the structural checks behind the checksums.
  */
 #include "fuzz.h"
-#include "checksum.h"
-#include "container_fmt.h"
-#include "convert.h"
-#include "transform.h"
+#include "core/checksum.h"
+#include "container/container_fmt.h"
+#include "convert/convert.h"
+#include "pass/transform.h"
 
 #include <fcntl.h>
 #include <string.h>

@@ -183,7 +183,7 @@ typedef struct {
  * .srz streams into memory. Costs one copy (bounded by max_input_bytes),
  * and makes the operation immune to the file being truncated by someone
  * else while it runs, which on a mapping raises SIGBUS and kills the
- * process (docs/ROBUSTNESS.md section 4). A file that shrinks during the
+ * process (docs/guide/ROBUSTNESS.md section 4). A file that shrinks during the
  * copy itself is a clean error (SRS_E_TRUNCATED, or the container's
  * SRS_E_FORMAT / SRS_E_CHECKSUM). Use it for files that other processes
  * may modify. No effect on MEMORY, CALLBACK and non-regular FD inputs,
@@ -381,7 +381,7 @@ typedef struct {
 /*
  * srs_forward: the classical lifted Butterfly transform of a geometry file
  * (.srm) into a wavelet file (.srw): base mesh M^0 + coefficients per level
- * in local frames (docs/TRANSFORM.md). srs_inverse rebuilds the .srm; the
+ * in local frames (docs/spec/TRANSFORM.md). srs_inverse rebuilds the .srm; the
  * round trip reproduces the positions to rounding. Working arrays use the
  * memory budget and spill to temporary files beyond it. Errors: the
  * container's, SRS_E_KIND (wrong kind of input), SRS_E_FORMAT (non-finite
@@ -404,7 +404,7 @@ typedef struct {
 /*
  * Codes a geometry (.srm: classical forward transform first) or wavelet
  * (.srw) file as a progressive .srz stream (zerotree bit planes with an
- * adaptive arithmetic coder, docs/CODER.md): the base mesh first, then
+ * adaptive arithmetic coder, docs/spec/CODER.md): the base mesh first, then
  * coefficients; any prefix of the stream decodes. Memory: O(V) (every
  * coefficient plus the coder's state, about 85 bytes per vertex), not
  * bounded by the memory budget; the stream is built in memory, then
@@ -451,7 +451,7 @@ typedef struct {
 /*
  * Symmetric surface distance between meshes a and b (a .srm counts as its
  * finest level) by area-weighted sampling against a spatial index
- * (docs/DISTANCE.md); deterministic for any thread count. Errors: those of
+ * (docs/spec/DISTANCE.md); deterministic for any thread count. Errors: those of
  * srs_import's parsing or srs_export's container checks, SRS_E_ARG
  * (zero-area surface, non-finite coordinates), SRS_E_NOMEM. Memory: both
  * meshes as flat arrays plus one index. Safe for untrusted input.

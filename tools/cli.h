@@ -2,7 +2,7 @@
  * cli.h -- what the srstream commands share: option parsing helpers, opening
  * inputs and outputs ("-" is stdin/stdout), and uniform error reporting.
  *
- * Exit codes (documented in --help, README.md, docs/CLI.md, docs/srstream.1):
+ * Exit codes (documented in --help, README.md, docs/guide/CLI.md, docs/guide/srstream.1):
  *   0 success, 1 the data or an I/O operation failed, 2 usage error,
  *   128+N killed by signal N (e.g. 130 for Ctrl-C; outputs are removed).
  */
@@ -132,21 +132,21 @@ void cli_buf_release(cli_buf *b);
 struct srs_file;
 int cli_file_open(const char *cmd, srs_ctx *ctx, const char *path, struct srs_file **f);
 
-/* ---- several processes under mpirun (tools/cli_dist.c, docs/MPI.md) ---- */
+/* ---- several processes under mpirun (tools/cli_ranks.c, docs/guide/MPI.md) ---- */
 /* MPI_Init in the `make mpi` build (then stdout and stderr of ranks other
  * than 0 go to /dev/null); -1 on failure. Trivial in the normal build. */
-int cli_dist_init(int *argc, char ***argv);
-int cli_dist_size(void);
-int cli_dist_rank(void);
+int cli_ranks_init(int *argc, char ***argv);
+int cli_ranks_size(void);
+int cli_ranks_rank(void);
 /* Attaches the process group to a new context (several processes only). */
-void cli_dist_attach(srs_ctx *ctx);
+void cli_ranks_attach(srs_ctx *ctx);
 /* Rank 0's path[cap] to every process (a collective); -1 on failure. */
-int cli_dist_share_path(char *path, size_t cap);
-void cli_dist_barrier(void);
+int cli_ranks_share_path(char *path, size_t cap);
+void cli_ranks_barrier(void);
 /* 1 if cmd runs with this many processes (several: analyze, forward, inverse). */
-int cli_dist_command_ok(const char *cmd);
+int cli_ranks_command_ok(const char *cmd);
 /* Per-process peak RSS under -v, MPI_Finalize (MPI_Abort when this process
  * failed alone, so that no other process waits for it); returns rc. */
-int cli_dist_finish(int rc);
+int cli_ranks_finish(int rc);
 
 #endif

@@ -1,7 +1,7 @@
 /* cli_io.c -- outputs renamed into place, whole inputs, container opening. */
 #include "cli.h"
-#include "api_io.h"
-#include "container.h"
+#include "api/api_io.h"
+#include "container/container.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -139,7 +139,7 @@ void cli_buf_release(cli_buf *b)
 
 int cli_file_open(const char *cmd, srs_ctx *ctx, const char *path, srs_file **f)
 {
-    if (cli_dist_size() > 1 && !strcmp(path, "-"))
+    if (cli_ranks_size() > 1 && !strcmp(path, "-"))
         return cli_usage(cmd, "on several processes the input must be a file every process "
                               "can open (not stdin)");
     int rc = strcmp(path, "-") ? srs_file_open_path(ctx, path, f)

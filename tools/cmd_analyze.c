@@ -1,8 +1,8 @@
 /* cmd_analyze.c -- `srstream analyze IN.srm|-`: entropy tables of the classical
- * and the optimized scheme side by side (DESIGN §4, docs/ANALYZE.md). */
+ * and the optimized scheme side by side (DESIGN §4, docs/spec/ANALYZE.md). */
 #include "cmd_transform.h"
 
-#include "analyze.h"
+#include "fit/analyze.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -111,7 +111,7 @@ static void print_json(FILE *o, const char *in, const srs_analyze_report *r, int
     jnum(o, r->reduction);
     fprintf(o, ",\n  \"side_bits\": %.0f,\n", r->side_bits);
     fprintf(o, "  \"run\": {\"threads\": %d, \"processes\": %d, \"seconds\": %.3f, \"peak_rss_kib\": %ld}\n}\n",
-            threads, cli_dist_size(), secs, rss_kib);
+            threads, cli_ranks_size(), secs, rss_kib);
 }
 
 static void print_table(FILE *o, const char *in, const srs_analyze_report *r, int threads,

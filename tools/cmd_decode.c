@@ -1,6 +1,6 @@
 /* cmd_decode.c -- `srstream decode IN.srz -o OUT.{srm,obj,ply,off} [--bytes N] [--level j]`. */
 #include "cli.h"
-#include "codec.h"
+#include "coder/codec.h"
 
 #include <string.h>
 

@@ -1,8 +1,8 @@
 /* cmd_dist.c -- `srstream dist A B`: surface distance and PSNR between two meshes. */
 #include "cli.h"
 
-#include "core.h"
-#include "distance.h"
+#include "core/core.h"
+#include "measure/surfdist.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -18,7 +18,7 @@ static const char dist_help[] =
     "the other (as the MESH tool does). Reports RMS, mean and Hausdorff distance,\n"
     "one-sided (A->B: samples of A against B; B->A) and symmetric (the larger),\n"
     "and PSNR = 20 log10(d / RMS) with d the bounding-box diagonal of A.\n"
-    "One of A, B may be '-' (stdin). Method: docs/DISTANCE.md.\n"
+    "One of A, B may be '-' (stdin). Method: docs/spec/DISTANCE.md.\n"
     "  --samples N   target samples on each surface (K/M/G suffixes allowed)\n"
     "                [10 x its vertex count, at least 10000]\n"
     "  --json        one JSON object on stdout (psnr is the string \"inf\" when\n"
@@ -80,7 +80,7 @@ static int load_input(srs_ctx *ctx, dist_input *in)
     return rc;
 }
 
-static void print_json(const dist_input *a, const dist_input *b, const srs_dist_result *r)
+static void print_json(const dist_input *a, const dist_input *b, const srs_surfdist_result *r)
 {
     printf("{\"a\": ");
     cli_json_str(stdout, a->path);
@@ -109,7 +109,7 @@ static void print_mesh_line(const char *label, const dist_input *in, double area
     putchar('\n');
 }
 
-static void print_text(const dist_input *a, const dist_input *b, const srs_dist_result *r)
+static void print_text(const dist_input *a, const dist_input *b, const srs_surfdist_result *r)
 {
     print_mesh_line("A", a, r->area_a);
     print_mesh_line("B", b, r->area_b);
@@ -130,7 +130,7 @@ int cmd_dist(int argc, char **argv)
     const char *val;
     dist_input in[2];
     int nin = 0, json = 0;
-    srs_dist_opts opts = {0, 0};
+    srs_surfdist_opts opts = {0, 0};
     memset(in, 0, sizeof in);
     for (int i = 1; i < argc; i++) {
         int m;
@@ -138,8 +138,8 @@ int cmd_dist(int argc, char **argv)
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(dist_help, stdout); return CLI_OK; }
         else if (!strcmp(argv[i], "--json")) json = 1;
         else if ((m = cli_opt(argc, argv, &i, "--samples", &val))) {
-            if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > SRS_DIST_SAMPLES_MAX)
-                return cli_usage(CMD, "--samples needs a number 1..%llu", (unsigned long long)SRS_DIST_SAMPLES_MAX);
+            if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > SRS_SURFDIST_SAMPLES_MAX)
+                return cli_usage(CMD, "--samples needs a number 1..%llu", (unsigned long long)SRS_SURFDIST_SAMPLES_MAX);
             opts.samples = u;
         } else if ((m = cli_opt(argc, argv, &i, "-T", &val)) || (m = cli_opt(argc, argv, &i, "--threads", &val))) {
             if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > 1024)
@@ -158,7 +158,7 @@ int cmd_dist(int argc, char **argv)
 
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf(CMD, "out of memory");
-    srs_dist_result r;
+    srs_surfdist_result r;
     int rc = load_input(ctx, &in[0]);
     if (!rc) rc = load_input(ctx, &in[1]);
     if (!rc && srs_mesh_distance(ctx, &in[0].mesh, &in[1].mesh, &opts, &r)) rc = cli_error(CMD, ctx);

@@ -1,7 +1,7 @@
 /* cmd_dump.c -- `srstream dump IN.srw [-o OUT.csv]`: the coefficients as CSV. */
 #include "cmd_transform.h"
 
-#include "patchorder.h"
+#include "mesh/patchorder.h"
 
 #include <stdarg.h>
 #include <stdlib.h>

@@ -1,7 +1,7 @@
 /* cmd_encode.c -- `srstream encode IN.srm|IN.srw -o OUT.srz [--rate BPV | --bytes N]`. */
 #include "cli.h"
-#include "codec.h"
-#include "lift.h"
+#include "coder/codec.h"
+#include "pass/lift.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -9,7 +9,7 @@
 
 static const char encode_help[] =
     "usage: srstream encode IN.srm|IN.srw|- -o OUT.srz|- [options]\n"
-    "Progressive zerotree coding of the wavelet coefficients (docs/CODER.md). A\n"
+    "Progressive zerotree coding of the wavelet coefficients (docs/spec/CODER.md). A\n"
     ".srm is transformed first; a .srw is coded as it is. Any prefix of the\n"
     "output decodes to a coarser mesh.\n"
     "  --scheme classical|optimized  transform of a .srm (default classical;\n"
@@ -20,7 +20,7 @@ static const char encode_help[] =
     "  --q STEP             quantisation step (default: bbox diagonal of M^N / 2^16)\n"
     "  --quant-bits B       q = bbox diagonal of M^N / 2^B (default 16)\n"
     "  --base-bits B        base positions on a grid of their largest extent / 2^B,\n"
-    "                       1..31; 0 = exact float64 (default: from q, docs/CODER.md)\n"
+    "                       1..31; 0 = exact float64 (default: from q, docs/spec/CODER.md)\n"
     "  --json               a JSON summary on stdout (needs -o FILE)\n"
     "Memory: all coefficients in RAM, about 90 bytes per vertex of M^N.\n";
 

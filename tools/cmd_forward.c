@@ -1,6 +1,7 @@
 /* cmd_forward.c -- `srstream forward IN.srm -o OUT.srw`: the classical lifted
  * Butterfly transform; also the options shared with inverse and dump. */
 #include "cmd_transform.h"
+#include "fit/optimize.h"
 
 #include <fcntl.h>
 #include <stdlib.h>
@@ -87,9 +88,9 @@ static int xf_run(const char *cmd, const xf_common *com, const char *in, const c
     /* the kind is checked before the output is created */
     if (srs_file_require_kind(f, kind)) { rc = cli_error(cmd, ctx); goto done; }
     /* on several processes every one writes its part of the output file
-     * that rank 0 created (docs/MPI.md); mpirun forwards stdout through a
+     * that rank 0 created (docs/guide/MPI.md); mpirun forwards stdout through a
      * terminal, unfit for binary data */
-    int root = cli_dist_rank() == 0, multi = cli_dist_size() > 1;
+    int root = cli_ranks_rank() == 0, multi = cli_ranks_size() > 1;
     if (multi && !strcmp(out, "-")) {
         rc = cli_usage(cmd, "on several processes the output must be a file (-o FILE)");
         goto done;
@@ -101,10 +102,10 @@ static int xf_run(const char *cmd, const xf_common *com, const char *in, const c
     if (multi) {
         char path[4096] = "";
         if (root && !rc) snprintf(path, sizeof path, "%s", o.tmp);
-        if (cli_dist_share_path(path, sizeof path) || !path[0]) { rc = CLI_FAIL; goto done; }
+        if (cli_ranks_share_path(path, sizeof path) || !path[0]) { rc = CLI_FAIL; goto done; }
         if (!root) ps.fd = open(path, O_WRONLY);
-        /* SRS_DIST_FUNNEL=1 (tests): rank 0 writes alone, the others stream to it */
-        const char *fun = getenv("SRS_DIST_FUNNEL");
+        /* SRS_RANKS_FUNNEL=1 (tests): rank 0 writes alone, the others stream to it */
+        const char *fun = getenv("SRS_RANKS_FUNNEL");
         if (!fun || strcmp(fun, "1")) po.psink = &pk;
     }
     if (rc) goto done;
@@ -112,7 +113,7 @@ static int xf_run(const char *cmd, const xf_common *com, const char *in, const c
     int frc = fn(ctx, f, srs_sink_fd(&fs), &po, &rep);
     if (!root && ps.fd >= 0) close(ps.fd);
     if (frc) { rc = cli_error(cmd, ctx); goto done; }
-    if (multi) cli_dist_barrier(); /* every part is written and closed */
+    if (multi) cli_ranks_barrier(); /* every part is written and closed */
     if (multi && root) fs.written = (uint64_t)lseek(o.fd, 0, SEEK_END);
     rc = root ? cli_out_commit(cmd, &o) : CLI_OK;
     if (!rc) rc = xf_finish(cmd, in, out, fs.written, json, &rep, xf_now() - t0);
@@ -181,7 +182,8 @@ static int forward_opt(const char *cmd, int argc, char **argv, int *i, srs_trans
     if (!m) return 0;
     if (m < 0 || (strcmp(val, "classical") && strcmp(val, "optimized")))
         return -cli_usage(cmd, "--scheme takes classical or optimized");
-    opts->scheme = strcmp(val, "classical") ? SRS_SCHEME_OPTIMIZED : SRS_SCHEME_CLASSICAL;
+    opts->level_fn = strcmp(val, "classical") ? srs_optimize_forward_level : NULL;
+    opts->level_opaque = NULL;
     return 1;
 }
 

@@ -1,9 +1,9 @@
 /* cmd_gen.c -- `srstream gen`: a deterministic semi-regular mesh to a .srm file. */
 #include "cli.h"
 
-#include "core.h"
-#include "gen.h"
-#include "meshio.h"
+#include "core/core.h"
+#include "convert/gen.h"
+#include "io/meshio.h"
 
 #include <errno.h>
 #include <stdlib.h>

@@ -1,6 +1,6 @@
 /* cmd_info.c -- `srstream info FILE [--verify] [--json]`. */
 #include "cli.h"
-#include "container.h"
+#include "container/container.h"
 
 #include <math.h>
 #include <stdlib.h>

@@ -1,11 +1,11 @@
-/* cmd_rd.c -- `srstream rd IN.srm`: the rate-distortion sweep (src/rd.h) as
- * a table, JSON, and an SVG plot (src/svg.h) that can carry extra curves
+/* cmd_rd.c -- `srstream rd IN.srm`: the rate-distortion sweep (src/measure/rd.h) as
+ * a table, JSON, and an SVG plot (src/measure/svg.h) that can carry extra curves
  * from CSV files (e.g. another coder's). */
 #include "cli.h"
 
-#include "lift.h"
-#include "rd.h"
-#include "svg.h"
+#include "pass/lift.h"
+#include "measure/rd.h"
+#include "measure/svg.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -23,7 +23,7 @@ static const char rd_help[] =
     "Rate: bits per vertex of M^N for the whole prefix (header, base mesh, side\n"
     "information, coefficients): r bpv decodes floor(r V / 8) bytes, or the whole\n"
     "stream when it is shorter (marked '*'). PSNR = 20 log10(diag / RMS), diag =\n"
-    "bounding-box diagonal of IN; RMS and Hausdorff are symmetric. See docs/RD.md.\n"
+    "bounding-box diagonal of IN; RMS and Hausdorff are symmetric. See docs/notes/RD.md.\n"
     "  --rates A,B,...      bits per vertex [0.25,0.5,1,1.5,2,3,4,6,8]\n"
     "  --scheme S           classical, optimized or both [both]\n"
     "  --quant-bits B       stream step q = diag / 2^B [16]\n"
@@ -109,8 +109,8 @@ static int parse_number_opt(int argc, char **argv, int *i, rd_args *a, int *matc
         if (m < 0 || !(a->ro.enc.q = strtod(val, &end), *end == 0 && a->ro.enc.q > 0 && isfinite(a->ro.enc.q)))
             return cli_usage(CMD, "--q needs a positive step");
     } else if ((m = cli_opt(argc, argv, i, "--samples", &val))) {
-        if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > SRS_DIST_SAMPLES_MAX)
-            return cli_usage(CMD, "--samples needs a number 1..%llu", (unsigned long long)SRS_DIST_SAMPLES_MAX);
+        if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > SRS_SURFDIST_SAMPLES_MAX)
+            return cli_usage(CMD, "--samples needs a number 1..%llu", (unsigned long long)SRS_SURFDIST_SAMPLES_MAX);
         a->ro.dist.samples = u;
     } else if ((m = cli_opt(argc, argv, i, "-T", &val)) || (m = cli_opt(argc, argv, i, "--threads", &val))) {
         if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > 1024) return cli_usage(CMD, "-T needs 1..1024");
@@ -280,7 +280,7 @@ static void print_table(const rd_args *a, const srs_rd_result *r)
                        (unsigned long long)(r->series[s].enc.header_bytes + r->series[s].enc.base_bytes));
                 continue;
             }
-            const srs_dist_result *d = &p->dist;
+            const srs_surfdist_result *d = &p->dist;
             if (isinf(d->psnr)) printf(" %10s", "inf");
             else printf(" %10.2f", d->psnr);
             printf(" %12.5e %10.3e %12.5e %10.3e%s\n", d->rms, d->rms / d->diag, d->hausdorff,
@@ -319,7 +319,7 @@ static void json_point(const srs_rd_point *p)
 {
     printf("{\"target_bpv\": %.17g, \"bpv\": %.17g, \"bytes\": %llu, \"full\": %s, \"decoded\": %s", p->target_bpv,
            p->bpv, (unsigned long long)p->bytes, p->full ? "true" : "false", p->decoded ? "true" : "false");
-    const srs_dist_result *d = &p->dist;
+    const srs_surfdist_result *d = &p->dist;
     json_num("psnr", d->psnr);
     json_num("rms", d->rms);
     json_num("rms_rel", p->decoded ? d->rms / d->diag : NAN);

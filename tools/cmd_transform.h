@@ -6,7 +6,7 @@
 #define SRS_CMD_TRANSFORM_H
 
 #include "cli.h"
-#include "transform.h"
+#include "pass/transform.h"
 
 typedef struct {
     int threads;     /* -T N, 0 = not given */

@@ -23,12 +23,13 @@ run_one() {  # label command...
     echo "$label: $line"
     P=$((P + p)); F=$((F + f)); S=$((S + s))
 }
+run_one layout tools/check-layout.sh
 for b in "$@"; do
     for t in "$b"/tests/test_*; do
         [ -x "$t" ] || continue
         run_one "$b/$(basename "$t")" "$t"
     done
-    for t in tests/cli_*.sh; do
+    for t in tests/cli/cli_*.sh; do
         [ -f "$t" ] || continue
         run_one "$b/$(basename "$t")" env SRS="$top/$b/srstream" SRS_BUILD="$top/$b" sh "$t"
     done

@@ -154,7 +154,7 @@ srs_ctx *cli_ctx(void)
         l.max_input_bytes = cli_g.max_input;
         srs_ctx_set_limits(ctx, &l);
     }
-    cli_dist_attach(ctx);
+    cli_ranks_attach(ctx);
     return ctx;
 }
 
@@ -206,8 +206,8 @@ static int run_main(int argc, char **argv);
 
 int main(int argc, char **argv)
 {
-    if (cli_dist_init(&argc, &argv)) return CLI_FAIL;
-    return cli_dist_finish(run_main(argc, argv));
+    if (cli_ranks_init(&argc, &argv)) return CLI_FAIL;
+    return cli_ranks_finish(run_main(argc, argv));
 }
 
 static int run_main(int argc, char **argv)
@@ -227,9 +227,9 @@ static int run_main(int argc, char **argv)
     for (size_t c = 0; c < n_commands; c++)
         if (!strcmp(argv[i], commands[c].name)) {
             cli_g.cmd = commands[c].name;
-            if (!cli_dist_command_ok(argv[i]))
+            if (!cli_ranks_command_ok(argv[i]))
                 return cli_usage(argv[i], "only analyze, forward and inverse run on several "
-                                          "processes (%d here)", cli_dist_size());
+                                          "processes (%d here)", cli_ranks_size());
             int n = strip_globals(argc - i, argv + i);
             if (n < 0) return CLI_USAGE;
             int rc = commands[c].run(n, argv + i);

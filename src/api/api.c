@@ -1,0 +1,255 @@
+/* api.c -- the public operations of srstream.h: each one checks its
+ * arguments, maps the public options onto a module's, and runs the module
+ * between an input (api_io.h) and an output. */
+#include "api/api_io.h"
+#include "convert/convert.h"
+#include "convert/gen.h"
+
+#include <stdio.h>
+#include <string.h>
+
+_Static_assert((int)SRS_FILE_GEOMETRY == (int)SRS_KIND_GEOMETRY &&
+               (int)SRS_FILE_WAVELET == (int)SRS_KIND_WAVELET,
+               "public file kinds are the container's");
+_Static_assert((int)SRS_FORMAT_OBJ == (int)SRS_FMT_OBJ && (int)SRS_FORMAT_PLY == (int)SRS_FMT_PLY &&
+               (int)SRS_FORMAT_OFF == (int)SRS_FMT_OFF && (int)SRS_FORMAT_AUTO == (int)SRS_FMT_AUTO,
+               "public mesh formats are meshio's");
+
+static int start(srs_ctx *ctx)
+{
+    if (!ctx) return SRS_E_ARG;
+    srs_clear_error(ctx);
+    return SRS_OK;
+}
+
+int srs_api_begin(srs_ctx *ctx, const srs_input *in, const srs_output *out)
+{
+    int rc = start(ctx);
+    if (!rc) rc = srs_input_check(ctx, in);
+    if (!rc) rc = srs_output_check(ctx, out);
+    return rc;
+}
+
+int srs_api_begin_in(srs_ctx *ctx, const srs_input *in)
+{
+    int rc = start(ctx);
+    return rc ? rc : srs_input_check(ctx, in);
+}
+
+int srs_api_begin_out(srs_ctx *ctx, const srs_output *out)
+{
+    int rc = start(ctx);
+    return rc ? rc : srs_output_check(ctx, out);
+}
+
+int srs_api_null(srs_ctx *ctx, const char *what)
+{
+    if (!ctx) return SRS_E_ARG;
+    return srs_fail(ctx, SRS_E_ARG, "%s is NULL", what);
+}
+
+/* A public mesh format as meshio's; AUTO takes the extension of `name`
+ * (when given), else stays AUTO (sniffed from the bytes). */
+int srs_api_mesh_format(srs_ctx *ctx, srs_format format, const char *name, srs_mesh_format *fmt)
+{
+    if (format == SRS_FORMAT_AUTO) {
+        *fmt = name ? srs_mesh_format_from_name(name) : SRS_FMT_AUTO;
+        return SRS_OK;
+    }
+    if (format == SRS_FORMAT_OBJ || format == SRS_FORMAT_PLY || format == SRS_FORMAT_OFF) {
+        *fmt = (srs_mesh_format)format;
+        return SRS_OK;
+    }
+    return srs_fail(ctx, SRS_E_ARG, "format %d is not a mesh format (OBJ, PLY, OFF or AUTO)", (int)format);
+}
+
+const char *srs_api_input_path(const srs_input *in)
+{
+    return in->type == SRS_INPUT_PATH ? in->path : NULL;
+}
+
+/* Parses a text mesh input; the message gets the input's name. */
+int srs_api_parse_mesh(srs_ctx *ctx, const srs_input *in, const srs_in_bytes *b, srs_mesh_format fmt,
+                       srs_flatmesh *mesh)
+{
+    int rc = srs_mesh_parse(ctx, b->data, b->len, fmt, mesh);
+    if (rc && in->type == SRS_INPUT_PATH) {
+        char why[sizeof ctx->msg];
+        memcpy(why, ctx->msg, sizeof why);
+        srs_fail(ctx, rc, "%s: %s", in->path, why);
+    }
+    return rc;
+}
+
+/* ---- import ----------------------------------------------------------------- */
+
+int srs_import(srs_ctx *ctx, const srs_input *in, srs_format format, const srs_import_options *opts,
+               srs_output *out)
+{
+    int rc = srs_api_begin(ctx, in, out);
+    if (rc) return rc;
+    srs_import_options o;
+    memset(&o, 0, sizeof o);
+    if (opts) o = *opts;
+    srs_mesh_format fmt = SRS_FMT_AUTO;
+    if ((rc = srs_api_mesh_format(ctx, format, srs_api_input_path(in), &fmt))) return rc;
+    srs_import_opts io = {o.max_levels, o.float32 ? 4 : 8, o.zstd_level, o.faces_per_block,
+                          !o.drop_orig_index};
+    srs_in_bytes b;
+    srs_flatmesh mesh;
+    memset(&mesh, 0, sizeof mesh);
+    if ((rc = srs_in_bytes_load(ctx, in, &b))) return rc;
+    rc = srs_api_parse_mesh(ctx, in, &b, fmt, &mesh);
+    srs_in_bytes_release(ctx, &b); /* the parsed mesh no longer needs the text */
+    srs_out_state st;
+    srs_sink sink;
+    if (!rc && !(rc = srs_out_begin(ctx, out, &st, &sink)))
+        rc = srs_out_end(&st, srs_import_flatmesh(ctx, &mesh, &io, sink, NULL));
+    srs_flatmesh_free(ctx, &mesh);
+    return rc;
+}
+
+/* ---- export ----------------------------------------------------------------- */
+
+int srs_export(srs_ctx *ctx, const srs_input *in, const srs_export_options *opts, srs_output *out)
+{
+    int rc = srs_api_begin(ctx, in, out);
+    if (rc) return rc;
+    srs_export_options o;
+    memset(&o, 0, sizeof o);
+    if (opts) o = *opts;
+    srs_export_opts eo = {o.level, SRS_FMT_OBJ, o.binary, o.original_order};
+    if ((rc = srs_api_mesh_format(ctx, o.format, out->type == SRS_OUTPUT_PATH ? out->path : NULL, &eo.format)))
+        return rc;
+    if (eo.format == SRS_FMT_AUTO) eo.format = SRS_FMT_OBJ;
+    if (eo.binary && eo.format != SRS_FMT_PLY)
+        return srs_fail(ctx, SRS_E_ARG, "binary output is for PLY only");
+    srs_file *f;
+    if ((rc = srs_in_open_file(ctx, in, NULL, &f))) return rc;
+    if (!o.use_level) eo.level = srs_file_desc(f)->levels;
+    srs_out_state st;
+    srs_sink sink;
+    if (!(rc = srs_out_begin(ctx, out, &st, &sink)))
+        rc = srs_out_end(&st, srs_export_mesh(ctx, f, &eo, sink));
+    srs_file_close(f);
+    return rc;
+}
+
+/* ---- generate --------------------------------------------------------------- */
+
+static void gen_params(const srs_generate_options *o, srs_gen_params *p)
+{
+    srs_gen_defaults(p);
+    if (o->base) {
+        p->base = o->base;
+    } else if (o->base_positions) {
+        p->base = NULL;
+        p->base_nv = o->base_vertices;
+        p->base_nf = o->base_faces;
+        p->base_pos = o->base_positions;
+        p->base_tri = o->base_triangles;
+    }
+    if (o->levels) p->levels = o->levels;
+    p->refine = o->butterfly ? SRS_REFINE_BUTTERFLY : SRS_REFINE_LINEAR;
+    p->detail = o->detail;
+    if (o->seed) p->seed = o->seed;
+    if (o->amplitude > 0) p->amplitude = o->amplitude;
+    else if (o->amplitude < 0) p->amplitude = 0;
+    p->octaves = o->octaves;
+    p->scalar = o->float32 ? 4 : 8;
+    p->zstd_level = o->zstd_level;
+    p->faces_per_block = o->faces_per_block;
+}
+
+int srs_generate(srs_ctx *ctx, const srs_generate_options *opts, srs_output *out)
+{
+    int rc = srs_api_begin_out(ctx, out);
+    if (rc) return rc;
+    srs_generate_options o;
+    memset(&o, 0, sizeof o);
+    if (opts) o = *opts;
+    if (!o.base && o.base_positions && (!o.base_triangles || !o.base_faces))
+        return srs_fail(ctx, SRS_E_ARG, "a given base mesh needs base_triangles and base_faces");
+    srs_gen_params p;
+    gen_params(&o, &p);
+    srs_gen *g;
+    if ((rc = srs_gen_create(ctx, &p, &g))) return rc;
+    uint32_t nf = srs_gen_mesh(g)->nf;
+    if (nf > ctx->limits.max_base_faces) {
+        rc = srs_fail(ctx, SRS_E_LIMIT, "base mesh has %u faces (limit %u, max_base_faces)", nf,
+                      ctx->limits.max_base_faces);
+    } else {
+        srs_out_state st;
+        srs_sink sink;
+        if (!(rc = srs_out_begin(ctx, out, &st, &sink))) rc = srs_out_end(&st, srs_gen_write_to(g, sink));
+    }
+    srs_gen_free(g);
+    return rc;
+}
+
+/* ---- info and verify -------------------------------------------------------- */
+
+static void copy_meta(const srs_file *f, const char *key, char *dst, size_t cap)
+{
+    const char *v = srs_file_meta(f, key);
+    snprintf(dst, cap, "%s", v ? v : "");
+}
+
+static void summarize(const srs_file *f, int verified, srs_file_summary *s)
+{
+    const srs_basemesh *m = srs_file_mesh(f);
+    const srs_container_desc *d = srs_file_desc(f);
+    srs_file_stats st;
+    srs_file_stats_get(f, &st);
+    memset(s, 0, sizeof *s);
+    s->kind = d->kind;
+    s->scalar = d->scalar;
+    s->levels = d->levels;
+    s->version_major = st.version_major;
+    s->version_minor = st.version_minor;
+    s->base_vertices = m->nv;
+    s->base_edges = m->ne;
+    s->base_faces = m->nf;
+    s->genus = m->genus;
+    s->boundary_loops = m->boundary_loops;
+    s->components = m->components;
+    s->max_valence = m->max_valence;
+    s->vertices = st.vertices;
+    s->faces = (uint64_t)m->nf << (2 * d->levels);
+    s->file_bytes = st.file_bytes;
+    s->raw_bytes = st.raw_bytes;
+    s->stored_bytes = st.stored_bytes;
+    s->zstd_level = d->zstd_level;
+    s->has_orig_index = srs_file_has_orig_index(f);
+    s->spooled = st.spooled;
+    s->verified = verified;
+    copy_meta(f, "producer", s->producer, sizeof s->producer);
+    copy_meta(f, "hierarchy", s->hierarchy, sizeof s->hierarchy);
+}
+
+static int info_or_verify(srs_ctx *ctx, const srs_input *in, int verify, srs_file_summary *summary)
+{
+    int rc = srs_api_begin_in(ctx, in);
+    if (rc) return rc;
+    srs_file *f;
+    if ((rc = srs_in_open_file(ctx, in, NULL, &f))) return rc;
+    if (verify) rc = srs_file_verify(f);
+    if (!rc && summary) {
+        summarize(f, verify, summary);
+        summary->spooled |= srs_in_copied(in);
+    }
+    srs_file_close(f);
+    return rc;
+}
+
+int srs_info(srs_ctx *ctx, const srs_input *in, srs_file_summary *summary)
+{
+    if (!summary) return srs_api_null(ctx, "summary");
+    return info_or_verify(ctx, in, 0, summary);
+}
+
+int srs_verify(srs_ctx *ctx, const srs_input *in, srs_file_summary *summary)
+{
+    return info_or_verify(ctx, in, 1, summary);
+}
+

@@ -1,0 +1,77 @@
+/* api_distance.c -- srs_distance (srstream.h): two inputs, each a .srm
+ * (its finest level) or a text mesh, measured with surfdist.h. */
+#include "api/api_io.h"
+#include "container/container_fmt.h"
+#include "measure/surfdist.h"
+
+#include <string.h>
+
+/* ---- distance --------------------------------------------------------------- */
+
+/* Does this look like a container? Damaged magics count, so that the
+ * container reader names the damage. */
+static int looks_like_container(const srs_in_bytes *b)
+{
+    const unsigned char *p = b->data;
+    return b->len >= 4 && (p[0] & 0x7f) == (SRSF_MAGIC[0] & 0x7f) && !memcmp(p + 1, SRSF_MAGIC + 1, 3);
+}
+
+/* The surface of one input: the finest level of a .srm, or a text mesh. */
+static int load_surface(srs_ctx *ctx, const srs_input *in, srs_format format, srs_flatmesh *out)
+{
+    memset(out, 0, sizeof *out);
+    srs_in_bytes b;
+    int rc = srs_in_bytes_load(ctx, in, &b);
+    if (rc) return rc;
+    if (format == SRS_FORMAT_SRM || (format == SRS_FORMAT_AUTO && looks_like_container(&b))) {
+        srs_file *f;
+        rc = srs_in_open_file(ctx, in, &b, &f);
+        if (!rc) rc = srs_file_require_kind(f, SRS_KIND_GEOMETRY);
+        if (!rc) rc = srs_file_flatmesh(ctx, f, srs_file_desc(f)->levels, out);
+        srs_file_close(f);
+    } else {
+        srs_mesh_format fmt = SRS_FMT_AUTO;
+        rc = srs_api_mesh_format(ctx, format, srs_api_input_path(in), &fmt);
+        if (!rc) rc = srs_api_parse_mesh(ctx, in, &b, fmt, out);
+    }
+    srs_in_bytes_release(ctx, &b);
+    return rc;
+}
+
+int srs_distance(srs_ctx *ctx, const srs_input *a, const srs_input *b, const srs_distance_options *opts,
+                 srs_distance_result *result)
+{
+    int rc = srs_api_begin_in(ctx, a);
+    if (!rc) rc = srs_input_check(ctx, b);
+    if (rc) return rc;
+    if (!result) return srs_api_null(ctx, "result");
+    srs_distance_options o;
+    memset(&o, 0, sizeof o);
+    if (opts) o = *opts;
+    memset(result, 0, sizeof *result);
+    srs_flatmesh ma, mb;
+    memset(&mb, 0, sizeof mb);
+    rc = load_surface(ctx, a, o.format_a, &ma);
+    if (!rc) rc = load_surface(ctx, b, o.format_b, &mb);
+    srs_surfdist_opts dopts = {o.samples, 0};
+    srs_surfdist_result r;
+    if (!rc) rc = srs_mesh_distance(ctx, &ma, &mb, &dopts, &r);
+    if (!rc) {
+        result->rms = r.rms;
+        result->mean = r.mean;
+        result->hausdorff = r.hausdorff;
+        result->rms_ab = r.rms_ab;
+        result->rms_ba = r.rms_ba;
+        result->mean_ab = r.mean_ab;
+        result->mean_ba = r.mean_ba;
+        result->hausdorff_ab = r.haus_ab;
+        result->hausdorff_ba = r.haus_ba;
+        result->diagonal = r.diag;
+        result->psnr = r.psnr;
+        result->samples_a = r.samples_ab;
+        result->samples_b = r.samples_ba;
+    }
+    srs_flatmesh_free(ctx, &ma);
+    srs_flatmesh_free(ctx, &mb);
+    return rc;
+}

@@ -1,0 +1,73 @@
+/*
+ * api_io.h -- the public srs_input / srs_output descriptors (srstream.h)
+ * turned into what the internal modules take: bytes in memory for the text
+ * mesh parsers, an srs_file for containers, an srs_sink for every writer.
+ * Internal; used by the api*.c files only.
+ */
+#ifndef SRS_API_IO_H
+#define SRS_API_IO_H
+
+#include "container/container.h"
+#include "io/meshio.h"
+
+/* SRS_OK, or SRS_E_ARG naming what is wrong with the descriptor. */
+int srs_input_check(srs_ctx *ctx, const srs_input *in);
+int srs_output_check(srs_ctx *ctx, const srs_output *out);
+
+/* A name for messages: the path, "<fd N>", "<memory>" or "<callback>". */
+const char *srs_input_name(const srs_input *in, char buf[32]);
+
+/* The whole input as bytes: mapped (regular files), borrowed (memory) or
+ * read into a buffer of ctx's allocator (pipes, callbacks). */
+typedef struct {
+    const void *data;
+    size_t len;
+    void *map;      /* munmap(map, len) on release */
+    void *heap;     /* srs_free on release */
+} srs_in_bytes;
+int srs_in_bytes_load(srs_ctx *ctx, const srs_input *in, srs_in_bytes *b);
+void srs_in_bytes_release(srs_ctx *ctx, srs_in_bytes *b);
+
+/* Opens a container from any input (see srstream.h for what each kind
+ * costs). have, when not NULL, holds bytes of `in` already loaded, which are
+ * then used instead of reading the input again. */
+int srs_in_open_file(srs_ctx *ctx, const srs_input *in, const srs_in_bytes *have,
+                     srs_file **out);
+/* Whether srs_in_open_file reads `in` through a temporary copy of its own
+ * (memory, callback, SRS_INPUT_NO_MAP) rather than the caller's file; pipes
+ * are spooled by the container reader, which says so itself. */
+int srs_in_copied(const srs_input *in);
+
+/* One operation's output. begin validates and prepares (PATH: creates the
+ * temporary file) and gives the sink to write to; end commits when rc is
+ * SRS_OK (PATH: rename into place) and otherwise undoes (PATH: unlink,
+ * DYNAMIC: free), returning rc or the commit's error. */
+typedef struct {
+    srs_ctx *ctx;
+    srs_output *out;
+    int fd;         /* PATH: the temporary file; FD: out->fd */
+    char *tmp;      /* PATH: the temporary file's name */
+} srs_out_state;
+int srs_out_begin(srs_ctx *ctx, srs_output *out, srs_out_state *st, srs_sink *sink);
+int srs_out_end(srs_out_state *st, int rc);
+
+/* ---- shared by the operations (api.c, api_transform.c, api_distance.c) -- */
+
+/* Start of every operation: ctx non-NULL (else SRS_E_ARG, nothing recorded),
+ * its error cleared, then the descriptors checked (NULL is SRS_E_ARG). */
+int srs_api_begin(srs_ctx *ctx, const srs_input *in, const srs_output *out);
+int srs_api_begin_in(srs_ctx *ctx, const srs_input *in);
+int srs_api_begin_out(srs_ctx *ctx, const srs_output *out);
+/* SRS_E_ARG "<what> is NULL". */
+int srs_api_null(srs_ctx *ctx, const char *what);
+/* A public mesh format as meshio's; AUTO takes the extension of name (when
+ * not NULL), else stays AUTO (sniffed). SRS_FORMAT_SRM and unknown values
+ * are SRS_E_ARG. */
+int srs_api_mesh_format(srs_ctx *ctx, srs_format format, const char *name, srs_mesh_format *fmt);
+/* in->path for PATH inputs, else NULL. */
+const char *srs_api_input_path(const srs_input *in);
+/* srs_mesh_parse of loaded bytes; a PATH input's name prefixes the message. */
+int srs_api_parse_mesh(srs_ctx *ctx, const srs_input *in, const srs_in_bytes *b, srs_mesh_format fmt,
+                       srs_flatmesh *mesh);
+
+#endif

@@ -1,0 +1,160 @@
+/*
+ * codec.h -- the .srz progressive stream: header, base mesh M^0, then the
+ * wavelet coefficients coded by the zerotree coder (zerotree.h). Any prefix
+ * that holds the header and the base mesh decodes to a coarser
+ * approximation. Byte layout and choices: docs/spec/CODER.md.
+ *
+ * Memory: encoder and decoder hold every coefficient of the mesh in RAM
+ * (a coefficient set, 24 bytes per vertex of M^N) plus the coder's state
+ * (about 60 bytes per vertex): O(V), not bounded by the memory budget.
+ */
+#ifndef SRS_CODEC_H
+#define SRS_CODEC_H
+
+#include "container/container.h"
+#include "io/meshio.h"
+
+/* The content of a .srw in memory: what the coder codes. */
+typedef struct {
+    srs_basemesh base;   /* M^0, with positions */
+    unsigned levels;     /* N */
+    unsigned nparams[SRS_CONTAINER_MAX_LEVELS + 1];
+    double params[SRS_CONTAINER_MAX_LEVELS + 1][SRS_LEVEL_PARAMS_MAX]; /* level params 0..N */
+    double *coef[SRS_CONTAINER_MAX_LEVELS + 1]; /* [1..N]: 3 per record, file order */
+} srs_coefset;
+
+/* A set on a new base mesh (validated by srs_basemesh_build; fv, pos
+ * copied) with all coefficients zero and no params. levels beyond the
+ * context's limits, or M^N above limits.max_vertices, is SRS_E_LIMIT. */
+int srs_coefset_init(srs_ctx *ctx, uint32_t nv, uint32_t nf, const uint32_t *fv,
+                     const double *pos, unsigned levels, srs_coefset *out);
+/* Frees the arrays; the set is left empty. NULL or empty: no-op. */
+void srs_coefset_free(srs_ctx *ctx, srs_coefset *cs);
+/* Reads a wavelet file (SRS_E_KIND for anything else) into a set. */
+int srs_coefset_read(srs_ctx *ctx, srs_file *srw, srs_coefset *out);
+/* Writes levels 0..levels (<= cs->levels) of the set as a .srw (float64,
+ * uncompressed, sequential). */
+int srs_coefset_write(srs_ctx *ctx, const srs_coefset *cs, unsigned levels, srs_sink sink);
+
+/* ---- encoding --------------------------------------------------------- */
+
+#define SRS_CODEC_QUANT_BITS 16
+#define SRS_CODEC_BASE_BITS_MAX 31
+#define SRS_CODEC_BASE_AUTO 255u   /* base_bits from q (srs_srz_base_encode) */
+
+typedef struct {
+    double q;            /* quantisation step; 0 = diag * 2^-quant_bits */
+    double diag;         /* bounding-box diagonal of M^N, used when q == 0 */
+    unsigned quant_bits; /* 1..52 */
+    uint64_t max_bytes;  /* budget for the whole stream; 0 = none */
+    unsigned base_bits;  /* base positions: grid of (largest extent of M^0) /
+                            2^base_bits, 1..31; 0 = exact float64;
+                            SRS_CODEC_BASE_AUTO: from q (docs/spec/CODER.md) */
+} srs_encode_opts;
+
+/* q = 0, diag = 0, quant_bits = 16, no budget, base_bits = auto. */
+void srs_encode_defaults(srs_encode_opts *o);
+
+typedef struct {
+    double q;
+    unsigned planes;         /* bit planes of the magnitudes (0: all zero) */
+    unsigned planes_done;    /* complete planes within the budget */
+    int truncated;           /* the budget cut the coefficient stream */
+    uint64_t decisions;
+    uint64_t header_bytes, base_bytes, payload_bytes, total_bytes;
+    uint64_t vertices;       /* of M^N, for bits per vertex */
+    unsigned base_bits;      /* the grid of the base positions used (0: exact) */
+} srs_encode_report;
+
+/*
+ * Encodes a coefficient set to sink (one sequential write of the stream,
+ * built in memory first). Errors: SRS_E_ARG (q not positive and finite, or
+ * q = 0 with no positive diag; a non-finite coefficient, naming level and
+ * record; a coefficient of 2^62 q or more; a budget smaller than header +
+ * base mesh), SRS_E_LIMIT (more than 2^31 - 1 coefficients), SRS_E_NOMEM.
+ * rep may be NULL.
+ */
+int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts *o, srs_sink sink,
+                     srs_encode_report *rep);
+
+/*
+ * Encodes a container: a wavelet file as is (scheme ignored: the file has
+ * its own), a geometry file after the forward transform with `scheme`
+ * (SRS_SCHEME_CLASSICAL or SRS_SCHEME_OPTIMIZED, lift.h; else SRS_E_ARG).
+ * With o->q == 0 the diagonal of M^N is measured (geometry: from its
+ * records; wavelet: by an inverse walk).
+ * Temporary files go to $TMPDIR.
+ */
+int srs_codec_encode_file(srs_ctx *ctx, srs_file *in, int scheme, const srs_encode_opts *o,
+                          srs_sink sink, srs_encode_report *rep);
+
+/* Bounding-box diagonal of all vertices of a geometry file (SRS_E_KIND
+ * otherwise); reads in bounded memory. */
+int srs_geometry_diag(srs_ctx *ctx, srs_file *srm, double *diag);
+
+/* ---- the base section (codec_base.c) --------------------------------- */
+
+/* Codes the level params 0..levels and M^0 of cs into a new buffer *out
+ * (srs_free) of *len bytes, positions on the grid of *bits (srs_encode_opts;
+ * SRS_CODEC_BASE_AUTO: the smallest B whose step / 2^levels is at most
+ * q / 16), *bits set to the grid used. SRS_E_ARG for *bits beyond
+ * SRS_CODEC_BASE_BITS_MAX (other than auto). */
+int srs_srz_base_encode(srs_ctx *ctx, const srs_coefset *cs, unsigned *bits, double q, uint8_t **out,
+                        size_t *len);
+/* Decodes a complete base section of a mesh with the given (validated)
+ * counts: params into cs->nparams / cs->params for levels 0..cs->levels,
+ * M^0 into *out (srs_basemesh_build's validation). A section that is
+ * malformed or ends early is SRS_E_FORMAT; on failure *out is empty. */
+int srs_srz_base_decode(srs_ctx *ctx, const uint8_t *p, size_t len, uint32_t nv, uint32_t nf,
+                        srs_coefset *cs, srs_basemesh *out);
+
+/* ---- decoding --------------------------------------------------------- */
+
+typedef struct {
+    uint64_t max_bytes;      /* decode only the first max_bytes bytes; 0 = all */
+} srs_decode_opts;
+
+typedef struct {
+    double q;
+    unsigned levels, planes, planes_done;
+    int prefix;              /* the input ends before the coefficient stream does */
+    int complete;            /* every coded decision was decoded */
+    uint64_t decisions;
+    uint64_t header_bytes, base_bytes;
+    uint64_t payload_bytes;  /* as announced by the header */
+    uint64_t payload_used;   /* present in the input */
+} srs_decode_report;
+
+/*
+ * Decodes len bytes (a whole stream or a prefix of one) into *out.
+ *  - Header and base mesh are checksummed: damage there is SRS_E_CHECKSUM,
+ *    malformed fields SRS_E_FORMAT, a .srm/.srw given instead SRS_E_KIND,
+ *    sizes beyond the context's limits SRS_E_LIMIT (checked before any
+ *    allocation), an input ending before the base mesh does SRS_E_TRUNCATED.
+ *  - The coefficient stream: a prefix decodes the decisions it determines
+ *    (rep->prefix = 1); when complete, its checksum is verified
+ *    (SRS_E_CHECKSUM) and bytes after it are SRS_E_FORMAT.
+ *  - On failure *out is empty.
+ */
+int srs_codec_decode(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,
+                     srs_coefset *out, srs_decode_report *rep);
+
+/*
+ * Decodes to geometry: the decoded coefficients of levels 1..level
+ * (level > N means N) through the inverse transform (transform.h) to a
+ * geometry container of M^level on sink, records of `scalar` bytes (4 or 8).
+ */
+int srs_codec_decode_geometry(srs_ctx *ctx, const void *data, size_t len,
+                              const srs_decode_opts *o, unsigned level, int scalar, srs_sink sink,
+                              srs_decode_report *rep);
+
+/*
+ * Decodes to a flat mesh: M^level (as above) in format fmt (OBJ, PLY or
+ * OFF; binary: PLY only), vertices in file order (convert.h's exporter),
+ * through a temporary geometry file in $TMPDIR.
+ */
+int srs_codec_decode_mesh(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,
+                          unsigned level, srs_mesh_format fmt, int binary, srs_sink sink,
+                          srs_decode_report *rep);
+
+#endif

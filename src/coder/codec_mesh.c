@@ -1,0 +1,211 @@
+/* codec_mesh.c -- the codec between meshes and .srz streams: a geometry
+ * file goes through the forward transform before coding, a decoded stream
+ * through the inverse (transform.h). Temporary containers live in unlinked
+ * files in $TMPDIR. See codec.h and docs/spec/CODER.md. */
+#include "coder/codec.h"
+#include "convert/convert.h"
+#include "fit/optimize.h"
+#include "pass/transform.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+/* ---- containers in and out --------------------------------------------------- */
+
+/* A temporary container written by fn, then opened. */
+typedef int (*container_fn)(srs_ctx *ctx, void *arg, srs_sink sink);
+
+static int temp_container(srs_ctx *ctx, container_fn fn, void *arg, int *fd, srs_file **f)
+{
+    *f = NULL;
+    int rc = ((*fd = srs_temp_fd(ctx)) < 0 ? SRS_E_IO : SRS_OK);
+    if (rc) return rc;
+    srs_fd_sink fs = {ctx, *fd, 0};
+    if (!(rc = fn(ctx, arg, srs_sink_fd(&fs)))) rc = srs_file_open_fd(ctx, *fd, f);
+    if (rc) {
+        close(*fd);
+        *fd = -1;
+    }
+    return rc;
+}
+
+int srs_geometry_diag(srs_ctx *ctx, srs_file *srm, double *diag)
+{
+    int rc = srs_file_require_kind(srm, SRS_KIND_GEOMETRY);
+    if (rc) return rc;
+    enum { CH = 8192 };
+    double *buf = srs_malloc(ctx, CH * 3 * sizeof *buf), lo[3], hi[3];
+    if (!buf) return srs_fail(ctx, SRS_E_NOMEM, "out of memory");
+    for (int k = 0; k < 3; k++) { lo[k] = INFINITY; hi[k] = -INFINITY; }
+    const srs_basemesh *m = srs_file_mesh(srm);
+    for (unsigned l = 0; l <= srs_file_desc(srm)->levels && !rc; l++) {
+        uint64_t count = srs_level_new_count(m, l);
+        for (uint64_t at = 0; at < count && !rc; at += CH) {
+            uint64_t n = count - at < CH ? count - at : CH;
+            if ((rc = srs_file_read(srm, l, at, n, buf))) break;
+            for (uint64_t r = 0; r < 3 * n; r++) {
+                int k = (int)(r % 3);
+                lo[k] = fmin(lo[k], buf[r]);
+                hi[k] = fmax(hi[k], buf[r]);
+            }
+        }
+    }
+    srs_free(ctx, buf);
+    if (!rc) *diag = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                          (hi[2] - lo[2]) * (hi[2] - lo[2]));
+    return rc;
+}
+
+typedef struct {
+    unsigned levels;
+    double lo[3], hi[3];
+} walk_box;
+
+static int box_visit(void *opaque, const srs_basemesh *m, unsigned j, const double *coef,
+                     const double *detail, const double *fine)
+{
+    walk_box *b = opaque;
+    (void)coef;
+    (void)detail;
+    if (j != b->levels) return 0;
+    uint64_t n = srs_level_vertex_count(m, j);
+    for (uint64_t r = 0; r < 3 * n; r++) {
+        int k = (int)(r % 3);
+        b->lo[k] = fmin(b->lo[k], fine[r]);
+        b->hi[k] = fmax(b->hi[k], fine[r]);
+    }
+    return 0;
+}
+
+/* Diagonal of M^N of a wavelet file, by the inverse transform. */
+static int wavelet_diag(srs_ctx *ctx, srs_file *srw, double *diag)
+{
+    walk_box b;
+    b.levels = srs_file_desc(srw)->levels;
+    for (int k = 0; k < 3; k++) { b.lo[k] = INFINITY; b.hi[k] = -INFINITY; }
+    if (b.levels == 0) { /* M^0 is the base mesh itself */
+        const srs_basemesh *m = srs_file_mesh(srw);
+        box_visit(&b, m, 0, NULL, NULL, m->pos);
+    } else {
+        srs_transform_opts to = srs_transform_defaults();
+        int rc = srs_transform_walk(ctx, srw, &to, box_visit, &b, NULL);
+        if (rc) return rc;
+    }
+    double s = 0;
+    for (int k = 0; k < 3; k++) s += (b.hi[k] - b.lo[k]) * (b.hi[k] - b.lo[k]);
+    *diag = sqrt(s);
+    return SRS_OK;
+}
+
+typedef struct {
+    srs_file *in;
+    int scheme;
+} forward_arg;
+
+static int forward_fn(srs_ctx *ctx, void *arg, srs_sink sink)
+{
+    forward_arg *a = arg;
+    srs_transform_opts to = srs_transform_defaults();
+    int rc = srs_scheme_select(ctx, a->scheme, &to);
+    return rc ? rc : srs_transform_forward(ctx, a->in, sink, &to, NULL);
+}
+
+int srs_codec_encode_file(srs_ctx *ctx, srs_file *in, int scheme, const srs_encode_opts *o,
+                          srs_sink sink, srs_encode_report *rep)
+{
+    srs_encode_opts eo;
+    if (o) eo = *o;
+    else srs_encode_defaults(&eo);
+    int kind = srs_file_desc(in)->kind, rc = SRS_OK, fd = -1;
+    srs_file *srw = in, *tmp = NULL;
+    if (kind == SRS_KIND_GEOMETRY) {
+        if (scheme != SRS_SCHEME_CLASSICAL && scheme != SRS_SCHEME_OPTIMIZED)
+            return srs_fail(ctx, SRS_E_ARG, "unknown transform scheme %d", scheme);
+        if (eo.q == 0 && (rc = srs_geometry_diag(ctx, in, &eo.diag))) return rc;
+        forward_arg fa = {in, scheme};
+        if ((rc = temp_container(ctx, forward_fn, &fa, &fd, &tmp))) return rc;
+        srw = tmp;
+    } else if (kind == SRS_KIND_WAVELET) {
+        if (eo.q == 0 && (rc = wavelet_diag(ctx, in, &eo.diag))) return rc;
+    } else {
+        return srs_file_require_kind(in, SRS_KIND_GEOMETRY);
+    }
+    srs_coefset cs;
+    rc = srs_coefset_read(ctx, srw, &cs);
+    srs_file_close(tmp);
+    if (fd >= 0) close(fd);
+    if (rc) return rc;
+    rc = srs_codec_encode(ctx, &cs, &eo, sink, rep);
+    srs_coefset_free(ctx, &cs);
+    return rc;
+}
+
+typedef struct {
+    const srs_coefset *cs;
+    unsigned levels;
+} srw_arg;
+
+static int srw_fn(srs_ctx *ctx, void *arg, srs_sink sink)
+{
+    srw_arg *a = arg;
+    return srs_coefset_write(ctx, a->cs, a->levels, sink);
+}
+
+int srs_codec_decode_geometry(srs_ctx *ctx, const void *data, size_t len,
+                              const srs_decode_opts *o, unsigned level, int scalar, srs_sink sink,
+                              srs_decode_report *rep)
+{
+    if (scalar != 4 && scalar != 8) return srs_fail(ctx, SRS_E_ARG, "records of %d bytes (4 or 8)", scalar);
+    srs_coefset cs;
+    int rc = srs_codec_decode(ctx, data, len, o, &cs, rep);
+    if (rc) return rc;
+    srw_arg a = {&cs, level < cs.levels ? level : cs.levels};
+    int fd = -1;
+    srs_file *srw = NULL;
+    rc = temp_container(ctx, srw_fn, &a, &fd, &srw);
+    srs_coefset_free(ctx, &cs);
+    if (rc) return rc;
+    srs_transform_opts to = srs_transform_defaults();
+    to.scalar = scalar;
+    rc = srs_transform_inverse(ctx, srw, sink, &to, NULL);
+    srs_file_close(srw);
+    close(fd);
+    return rc;
+}
+
+typedef struct {
+    const void *data;
+    size_t len;
+    const srs_decode_opts *o;
+    unsigned level;
+    srs_decode_report *rep;
+} geometry_arg;
+
+static int geometry_fn(srs_ctx *ctx, void *arg, srs_sink sink)
+{
+    geometry_arg *a = arg;
+    return srs_codec_decode_geometry(ctx, a->data, a->len, a->o, a->level, 8, sink, a->rep);
+}
+
+int srs_codec_decode_mesh(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,
+                          unsigned level, srs_mesh_format fmt, int binary, srs_sink sink,
+                          srs_decode_report *rep)
+{
+    if (fmt != SRS_FMT_OBJ && fmt != SRS_FMT_PLY && fmt != SRS_FMT_OFF)
+        return srs_fail(ctx, SRS_E_ARG, "flat mesh output must be OBJ, PLY or OFF");
+    geometry_arg a = {data, len, o, level, rep};
+    int fd = -1;
+    srs_file *srm = NULL;
+    int rc = temp_container(ctx, geometry_fn, &a, &fd, &srm);
+    if (rc) return rc;
+    srs_export_opts eo = {srs_file_desc(srm)->levels, fmt, binary, 0};
+    rc = srs_export_mesh(ctx, srm, &eo, sink);
+    srs_file_close(srm);
+    close(fd);
+    return rc;
+}

@@ -1,0 +1,120 @@
+/* import.c -- flat mesh -> .srm: recover the hierarchy, write level sections. */
+#include "convert/convert.h"
+#include "mesh/hierarchy.h"
+#include "mesh/patchorder.h"
+
+#include <string.h>
+
+/* Flat id of M^N -> input vertex, checked to be a bijection. */
+static int invert_grid_points(srs_ctx *ctx, const srs_basemesh *base, unsigned levels,
+                              const srs_hierarchy *h, uint64_t nv, uint32_t **out)
+{
+    uint64_t total = srs_level_vertex_count(base, levels);
+    if (total != nv)
+        return srs_fail(ctx, SRS_E_NOT_SEMIREGULAR,
+                        "hierarchy has %llu vertices but the mesh %llu",
+                        (unsigned long long)total, (unsigned long long)nv);
+    uint32_t *inv = srs_malloc(ctx, nv * sizeof *inv);
+    if (!inv) return SRS_E_NOMEM;
+    memset(inv, 0xff, nv * sizeof *inv);
+    for (uint64_t i = 0; i < nv; i++) {
+        uint64_t id = srs_gp_id(base, levels, h->vertex_gp[i]);
+        if (id >= nv || inv[id] != SRS_NONE) {
+            srs_free(ctx, inv);
+            return srs_fail(ctx, SRS_E_NOT_SEMIREGULAR,
+                            "vertex %llu maps to grid vertex %llu twice or out of range",
+                            (unsigned long long)i, (unsigned long long)id);
+        }
+        inv[id] = (uint32_t)i;
+    }
+    *out = inv;
+    return SRS_OK;
+}
+
+/* Writes levels 1..N in file order; fills orig (file position -> input index). */
+static int write_levels(srs_ctx *ctx, srs_writer *w, const srs_basemesh *base, unsigned levels,
+                        const srs_flatmesh *in, const uint32_t *inv, uint64_t *orig,
+                        srs_gp *pts, double *buf)
+{
+    uint64_t at = base->nv;
+    for (unsigned l = 1; l <= levels; l++) {
+        int rc = srs_writer_level_begin(w, l);
+        if (rc) return rc;
+        unsigned sh = levels - l;
+        for (uint32_t f = 0; f < base->nf; f++) {
+            uint64_t n = srs_patch_level_points(base, l, f, pts);
+            for (uint64_t r = 0; r < n; r++) {
+                srs_gp p = {f, pts[r].u << sh, pts[r].v << sh, pts[r].w << sh};
+                uint32_t src = inv[srs_gp_id(base, levels, p)];
+                memcpy(buf + 3 * r, in->pos + 3 * (size_t)src, 3 * sizeof(double));
+                orig[at++] = src;
+            }
+            if ((rc = srs_writer_put(w, buf, n))) return rc;
+        }
+        if ((rc = srs_writer_level_end(w))) return rc;
+        srs_progress(ctx, "import level", l, levels);
+    }
+    return SRS_OK;
+}
+
+int srs_import_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_import_opts *opts,
+                        srs_sink sink, srs_import_report *rep)
+{
+    srs_hierarchy h;
+    srs_basemesh base;
+    srs_writer *w = NULL;
+    uint32_t *inv = NULL;
+    uint64_t *orig = NULL;
+    srs_gp *pts = NULL;
+    double *buf = NULL, *bpos = NULL;
+    memset(&base, 0, sizeof base);
+    int rc = srs_hierarchy_recover(ctx, in->nv, in->nf, in->tri, opts->max_levels, &h);
+    if (rc) return rc;
+    if (h.levels == 0) {
+        rc = srs_fail(ctx, SRS_E_NOT_SEMIREGULAR, "no subdivision connectivity: %s", h.why);
+        goto done;
+    }
+    bpos = srs_malloc(ctx, (size_t)h.nv0 * 3 * sizeof *bpos);
+    if (!bpos) { rc = SRS_E_NOMEM; goto done; }
+    for (uint32_t b = 0; b < h.nv0; b++)
+        memcpy(bpos + 3 * (size_t)b, in->pos + 3 * (size_t)h.base_vertex[b], 3 * sizeof(double));
+    if ((rc = srs_basemesh_build(ctx, h.nv0, h.nf0, h.base_fv, bpos, &base))) goto done;
+    if ((rc = invert_grid_points(ctx, &base, h.levels, &h, in->nv, &inv))) goto done;
+
+    uint64_t per_patch = srs_patch_level_count(&base, h.levels, 0);
+    for (uint32_t f = 1; f < base.nf; f++) {
+        uint64_t c = srs_patch_level_count(&base, h.levels, f);
+        if (c > per_patch) per_patch = c;
+    }
+    pts = srs_malloc(ctx, per_patch * sizeof *pts);
+    buf = srs_malloc(ctx, per_patch * 3 * sizeof *buf);
+    orig = srs_malloc(ctx, in->nv * sizeof *orig);
+    if (!pts || !buf || !orig) { rc = SRS_E_NOMEM; goto done; }
+    for (uint32_t b = 0; b < base.nv; b++) orig[b] = h.base_vertex[b];
+
+    srs_container_desc desc = {SRS_KIND_GEOMETRY, opts->scalar, h.levels, opts->zstd_level,
+                               opts->faces_per_block};
+    if ((rc = srs_writer_open(ctx, sink, &desc, &base, &w))) goto done;
+    if ((rc = srs_writer_meta(w, "producer", "srstream import " SRS_VERSION_STRING))) goto done;
+    if (h.choice[0] && (rc = srs_writer_meta(w, "hierarchy", h.choice))) goto done;
+    if ((rc = write_levels(ctx, w, &base, h.levels, in, inv, orig, pts, buf))) goto done;
+    if (opts->keep_orig_index && (rc = srs_writer_orig_index(w, orig, in->nv))) goto done;
+    if ((rc = srs_writer_finish(w))) goto done;
+    if (rep) {
+        rep->levels = h.levels;
+        rep->nv0 = h.nv0;
+        rep->nf0 = h.nf0;
+        rep->vertices = in->nv;
+        memcpy(rep->choice, h.choice, sizeof rep->choice);
+    }
+done:
+    srs_writer_free(w);
+    srs_free(ctx, pts);
+    srs_free(ctx, buf);
+    srs_free(ctx, orig);
+    srs_free(ctx, inv);
+    srs_free(ctx, bpos);
+    srs_basemesh_free(ctx, &base);
+    srs_hierarchy_free(ctx, &h);
+    return rc;
+}

@@ -1,0 +1,87 @@
+/*
+ * core.h -- what every module of libsrstream shares: the context, the
+ * allocator wrappers and error reporting. Internal; not installed.
+ */
+#ifndef SRS_CORE_H
+#define SRS_CORE_H
+
+#include "srstream.h"
+#include <stdarg.h>
+#include <stdint.h>
+#include <stddef.h>
+
+#define SRS_NONE UINT32_MAX
+
+struct srs_ctx_s {
+    srs_allocator alloc;
+    srs_limits limits;
+    int threads;
+    int err;
+    char msg[512];
+    srs_progress_fn progress;
+    void *progress_opaque;
+    struct srs_ranks *ranks; /* distributed run (ranks.h); NULL: one process */
+    struct srs_rss_guard *rss; /* resident-set guard of the running operation (residency.h) */
+};
+
+/* Reports progress to the context's callback, if one is set. */
+static inline void srs_progress(srs_ctx *ctx, const char *stage, uint64_t done, uint64_t total)
+{
+    if (ctx->progress) ctx->progress(ctx->progress_opaque, stage, done, total);
+}
+
+/* Allocation through the context's allocator. Sizes that overflow fail. */
+void *srs_malloc(srs_ctx *ctx, size_t size);
+void *srs_calloc(srs_ctx *ctx, size_t count, size_t size);  /* zeroed */
+/* Grows (or shrinks) a block of old_size bytes to new_size; on failure the
+ * old block is left untouched and NULL is returned. */
+void *srs_realloc(srs_ctx *ctx, void *ptr, size_t old_size, size_t new_size);
+void srs_free(srs_ctx *ctx, void *ptr);
+
+/* Records an error on ctx (printf-style message) and returns code, so that a
+ * failing path reads `return srs_fail(ctx, SRS_E_FORMAT, "...", ...);`. */
+int srs_fail(srs_ctx *ctx, int code, const char *fmt, ...)
+#ifdef __GNUC__
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+/* Same as srs_fail, but keeps an earlier, more precise message if the
+ * context already holds an error with the same code. */
+int srs_fail_keep(srs_ctx *ctx, int code, const char *fmt, ...)
+#ifdef __GNUC__
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+void srs_clear_error(srs_ctx *ctx);
+
+/* A byte sink for sequential writers (works on pipes). write returns SRS_OK or
+ * an srs_error (and should set a message on the ctx it was given). */
+typedef struct {
+    int (*write)(void *opaque, const void *buf, size_t len);
+    void *opaque;
+} srs_sink;
+
+/* An already-unlinked read-write temporary file in $TMPDIR (default /tmp):
+ * O_TMPFILE where the file system has it, else mkstemp + unlink, so nothing
+ * is left behind on any exit path. Returns the fd, or -1 with SRS_E_IO set
+ * on ctx. */
+int srs_temp_fd(srs_ctx *ctx);
+
+/* A sink writing to a file descriptor; opaque must point to an srs_fd_sink. */
+typedef struct {
+    srs_ctx *ctx;
+    int fd;
+    uint64_t written;
+} srs_fd_sink;
+int srs_fd_sink_write(void *opaque, const void *buf, size_t len);
+static inline srs_sink srs_sink_fd(srs_fd_sink *s) { srs_sink k = {srs_fd_sink_write, s}; return k; }
+
+/* a*b with overflow detection: returns 0 and sets *out, or -1 on overflow. */
+static inline int srs_mul_size(size_t a, size_t b, size_t *out)
+{
+    if (a != 0 && b > SIZE_MAX / a) return -1;
+    *out = a * b;
+    return 0;
+}
+
+#endif

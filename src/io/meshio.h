@@ -1,0 +1,177 @@
+/*
+ * meshio.h -- flat triangle meshes in the OBJ, PLY and OFF formats: parsing
+ * untrusted input into an indexed mesh, and a streaming writer with bounded
+ * memory. Internal; not installed. Format details: docs/spec/MESHIO.md.
+ */
+#ifndef SRS_MESHIO_H
+#define SRS_MESHIO_H
+
+#include "core/core.h"
+
+/* An indexed triangle mesh: nv positions (x, y, z), nf triangles of 0-based
+ * vertex indices, counter-clockwise as stored in the file. */
+typedef struct {
+    uint64_t nv, nf;
+    double *pos;   /* nv*3 */
+    uint32_t *tri; /* nf*3 */
+} srs_flatmesh;
+
+typedef enum { SRS_FMT_AUTO, SRS_FMT_OBJ, SRS_FMT_PLY, SRS_FMT_OFF } srs_mesh_format;
+
+/* Format from a file name or a bare extension ("x.obj", "PLY", ".off"),
+ * case-insensitive; SRS_FMT_AUTO when not recognised (or NULL). */
+srs_mesh_format srs_mesh_format_from_name(const char *path_or_ext);
+
+/* Format from the first bytes of a file: "ply" line -> PLY, an OFF keyword or
+ * a first line of 2-3 integers -> OFF, a first statement that is an OBJ
+ * keyword -> OBJ; SRS_FMT_AUTO when none fits. Reads at most len bytes. */
+srs_mesh_format srs_mesh_format_sniff(const void *data, size_t len);
+
+/* Parses len bytes (not NUL-terminated; never read past len) in format fmt
+ * (SRS_FMT_AUTO: sniffed). On success *out owns its arrays (free with
+ * srs_flatmesh_free). On failure returns SRS_E_PARSE (malformed data, with
+ * the line or element in the message), SRS_E_LIMIT (more vertices than
+ * ctx->limits.max_vertices or than 32-bit indices can address),
+ * SRS_E_UNSUPPORTED (binary OFF, 4D OFF) or SRS_E_NOMEM, and *out is empty. */
+int srs_mesh_parse(srs_ctx *ctx, const void *data, size_t len, srs_mesh_format fmt,
+                   srs_flatmesh *out);
+void srs_flatmesh_free(srs_ctx *ctx, srs_flatmesh *m);
+
+/*
+ * Streaming writer. Memory is one ~256 KiB buffer whatever the mesh size;
+ * output reaches the sink strictly sequentially. The caller announces the
+ * counts, then gives exactly nv vertices, then exactly nf faces, in any
+ * number of calls, then calls finish. Any misuse (wrong totals, a face
+ * before the last vertex, an index >= nv, a non-finite coordinate) returns
+ * SRS_E_ARG; after a failure every call returns the first error.
+ * Coordinates are written so that parsing gives back the same doubles
+ * bit for bit (text: 17 significant digits; binary PLY: float64).
+ * binary is only valid with SRS_FMT_PLY (binary_little_endian 1.0).
+ */
+typedef struct srs_mesh_writer srs_mesh_writer;
+int srs_mesh_writer_open(srs_ctx *ctx, srs_sink sink, srs_mesh_format fmt, int binary,
+                         uint64_t nv, uint64_t nf, srs_mesh_writer **out);
+int srs_mesh_writer_vertices(srs_mesh_writer *w, const double *xyz, uint64_t n);
+int srs_mesh_writer_faces(srs_mesh_writer *w, const uint32_t *tri, uint64_t n);
+/* Checks the totals and flushes; the writer must still be freed. */
+int srs_mesh_writer_finish(srs_mesh_writer *w);
+void srs_mesh_writer_free(srs_mesh_writer *w);
+
+/* Writes a whole flat mesh (open, vertices, faces, finish, free). */
+int srs_mesh_write(srs_ctx *ctx, srs_sink sink, srs_mesh_format fmt, int binary,
+                   const srs_flatmesh *m);
+
+/* ---- shared by io_obj.c, io_ply.c, io_off.c (io_common.c) --------------- */
+
+/* Longest record (one vertex or face, text or binary) a codec writes. */
+#define SRS_IO_MAX_RECORD 128
+
+/* One format: its parser and the pieces of its writer. header() returns the
+ * header length (at most cap) for the announced counts; vertex() and face()
+ * write one record at p (SRS_IO_MAX_RECORD bytes available) and return the
+ * end. Indices given to face() are 0-based and already validated. */
+typedef struct {
+    const char *name;
+    int (*parse)(srs_ctx *ctx, const char *data, size_t len, srs_flatmesh *out);
+    size_t (*header)(char *buf, size_t cap, int binary, uint64_t nv, uint64_t nf);
+    char *(*vertex)(char *p, int binary, const double *xyz);
+    char *(*face)(char *p, int binary, const uint32_t *t);
+} srs_mesh_codec;
+
+extern const srs_mesh_codec srs_codec_obj, srs_codec_ply, srs_codec_off;
+
+/* Number scanning over [*p, end): results of the srs_scan_* functions. */
+enum {
+    SRS_NUM_OK = 0,
+    SRS_NUM_BAD,       /* not a number */
+    SRS_NUM_NONFINITE, /* nan, inf, or a decimal beyond the double range */
+    SRS_NUM_RANGE,     /* integer out of the int64 range */
+    SRS_NUM_LONG,      /* number text longer than SRS_NUM_MAXLEN */
+    SRS_NUM_NOMEM      /* the C locale for the slow path could not be made */
+};
+#define SRS_NUM_MAXLEN 1024
+
+/* State of the slow (strtod_l) path; zero-initialise, srs_numscan_done after. */
+typedef struct {
+    void *c_locale; /* locale_t, made on first use */
+} srs_numscan;
+void srs_numscan_done(srs_numscan *ns);
+
+/* Parses a decimal floating-point number at *p: [+-]digits[.digits][(e|E)[+-]digits]
+ * (".5" and "5." included), correctly rounded. On SRS_NUM_OK *p is advanced
+ * past it; the caller checks what follows. Never reads at or past end. */
+int srs_scan_double(srs_numscan *ns, const char **p, const char *end, double *out);
+/* Parses [+-]digits into an int64. Same conventions. */
+int srs_scan_int(const char **p, const char *end, int64_t *out);
+/* What went wrong, for messages ("invalid number", ...); and the srs_error
+ * code a scan status maps to (SRS_E_NOMEM or SRS_E_PARSE). */
+const char *srs_num_problem(int status);
+static inline int srs_num_code(int status)
+{
+    return status == SRS_NUM_NOMEM ? SRS_E_NOMEM : SRS_E_PARSE;
+}
+/* Is p at the end of a token: end, blank, newline or a '#' comment? */
+static inline int srs_is_token_end(const char *p, const char *end)
+{
+    return p >= end || *p == ' ' || *p == '\t' || *p == '\r' || *p == '\n' || *p == '\v' ||
+           *p == '\f' || *p == '#';
+}
+/* Scans the rest of a line [p, eol) up to a '#' comment: three coordinates
+ * (scan_xyz), then any further numbers, which are checked and ignored (w,
+ * colours). On failure returns the scan status with *bad at the offending
+ * token, or SRS_NUM_BAD with *bad NULL when coordinates are missing; *got
+ * counts the coordinates read. */
+int srs_scan_xyz(srs_numscan *ns, const char *p, const char *eol, double xyz[3], int *got,
+                 const char **bad);
+int srs_scan_trailing_numbers(srs_numscan *ns, const char *p, const char *eol, const char **bad);
+/* Text of a failed number for messages: up to 24 printable characters of the
+ * token at p (non-printables as '?'), NUL-terminated in buf[32]. */
+const char *srs_token_excerpt(char buf[32], const char *p, const char *end);
+
+/* Whitespace inside a line (space, tab, CR, VT, FF); '\n' ends lines. */
+static inline int srs_is_blank(char c)
+{
+    return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
+}
+static inline const char *srs_skip_blank(const char *p, const char *end)
+{
+    while (p < end && srs_is_blank(*p)) p++;
+    return p;
+}
+/* Start of the line after the one containing p (end if none). */
+const char *srs_next_line(const char *p, const char *end);
+/* End of the line at p: the '\n' or end. */
+const char *srs_line_end(const char *p, const char *end);
+/* Skips a UTF-8 byte order mark. */
+const char *srs_skip_bom(const char *p, const char *end);
+
+/* Writers of numbers: 17 significant digits in the C locale ("%.17g" text that
+ * parses back to the same double), and decimal integers. Return the end. */
+char *srs_put_double(char *p, double v);
+char *srs_put_u64(char *p, uint64_t v);
+/* "x y z" and "3 a b c\n" (OFF and ASCII PLY records). */
+char *srs_put_xyz(char *p, const double *xyz);
+char *srs_put_counted_tri(char *p, const uint32_t *t);
+
+/* Checked uint64 arithmetic: 0 on success, -1 on overflow. */
+static inline int srs_mul_u64(uint64_t a, uint64_t b, uint64_t *out)
+{
+    if (a != 0 && b > UINT64_MAX / a) return -1;
+    *out = a * b;
+    return 0;
+}
+static inline int srs_add_u64(uint64_t a, uint64_t b, uint64_t *out)
+{
+    if (b > UINT64_MAX - a) return -1;
+    *out = a + b;
+    return 0;
+}
+
+/* Checks the announced counts against the limits and allocates out's arrays
+ * (what every parser does once it knows nv and nf). fmt names the format. */
+int srs_flatmesh_alloc(srs_ctx *ctx, const char *fmt, uint64_t nv, uint64_t nf,
+                       srs_flatmesh *out);
+/* Fails with "<fmt>: no faces ..." when nf == 0 (every parser's last check). */
+int srs_flatmesh_check_nonempty(srs_ctx *ctx, const char *fmt, const srs_flatmesh *m);
+
+#endif

@@ -1,0 +1,191 @@
+/* rd.c -- the rate-distortion sweep of rd.h: one embedded stream per
+ * scheme, prefixes decoded through a temporary geometry file, each measured
+ * against the original. */
+#include "measure/rd.h"
+#include "pass/lift.h"
+
+#include <math.h>
+#include <string.h>
+#include <unistd.h>
+
+static const double default_rates[] = {0.25, 0.5, 1, 1.5, 2, 3, 4, 6, 8};
+
+size_t srs_rd_default_rates(const double **rates)
+{
+    *rates = default_rates;
+    return sizeof default_rates / sizeof default_rates[0];
+}
+
+void srs_rd_defaults(srs_rd_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->nrates = srs_rd_default_rates(&o->rates);
+    o->schemes[0] = SRS_SCHEME_CLASSICAL;
+    o->schemes[1] = SRS_SCHEME_OPTIMIZED;
+    o->nschemes = 2;
+    srs_encode_defaults(&o->enc);
+}
+
+const char *srs_rd_scheme_name(int scheme)
+{
+    return scheme == SRS_SCHEME_CLASSICAL ? "classical" : scheme == SRS_SCHEME_OPTIMIZED ? "optimized" : "?";
+}
+
+void srs_rd_result_free(srs_ctx *ctx, srs_rd_result *res)
+{
+    if (!res) return;
+    for (unsigned s = 0; s < res->nseries; s++) srs_free(ctx, res->series[s].points);
+    memset(res, 0, sizeof *res);
+}
+
+static int check_opts(srs_ctx *ctx, const srs_rd_opts *o)
+{
+    if (o->nrates == 0 || !o->rates) return srs_fail(ctx, SRS_E_ARG, "rd: no rate given");
+    if (o->nrates > SRS_RD_MAX_RATES)
+        return srs_fail(ctx, SRS_E_ARG, "rd: %zu rates (at most %d)", o->nrates, SRS_RD_MAX_RATES);
+    for (size_t i = 0; i < o->nrates; i++)
+        if (!(o->rates[i] > 0) || !isfinite(o->rates[i]))
+            return srs_fail(ctx, SRS_E_ARG, "rd: rate %zu (%g bits per vertex) is not positive and finite", i + 1,
+                            o->rates[i]);
+    if (o->nschemes > SRS_RD_MAX_SCHEMES)
+        return srs_fail(ctx, SRS_E_ARG, "rd: %u schemes (at most %d)", o->nschemes, SRS_RD_MAX_SCHEMES);
+    for (unsigned s = 0; s < o->nschemes; s++) {
+        if (o->schemes[s] != SRS_SCHEME_CLASSICAL && o->schemes[s] != SRS_SCHEME_OPTIMIZED)
+            return srs_fail(ctx, SRS_E_ARG, "rd: unknown scheme %d", o->schemes[s]);
+        for (unsigned t = 0; t < s; t++)
+            if (o->schemes[t] == o->schemes[s])
+                return srs_fail(ctx, SRS_E_ARG, "rd: scheme %s given twice", srs_rd_scheme_name(o->schemes[s]));
+    }
+    return SRS_OK;
+}
+
+/* ---- the stream in memory ---------------------------------------------- */
+
+typedef struct {
+    srs_ctx *ctx;
+    unsigned char *p;
+    size_t len, cap;
+} mem_sink;
+
+static int mem_write(void *opaque, const void *buf, size_t len)
+{
+    mem_sink *m = opaque;
+    if (len > SIZE_MAX / 2 - m->len) return srs_fail(m->ctx, SRS_E_NOMEM, "rd: stream too large");
+    if (m->len + len > m->cap) {
+        size_t cap = m->cap ? m->cap : 65536;
+        while (cap < m->len + len) cap *= 2;
+        unsigned char *q = srs_realloc(m->ctx, m->p, m->cap, cap);
+        if (!q) return srs_fail(m->ctx, SRS_E_NOMEM, "rd: out of memory for the stream");
+        m->p = q;
+        m->cap = cap;
+    }
+    memcpy(m->p + m->len, buf, len);
+    m->len += len;
+    return SRS_OK;
+}
+
+/* ---- one point ---------------------------------------------------------- */
+
+/* M^N of the first `bytes` bytes of the stream, as a flat mesh in canonical
+ * order (the order of srs_file_flatmesh on the original, so the two have the
+ * same faces). */
+static int decode_prefix(srs_ctx *ctx, const mem_sink *st, uint64_t bytes, unsigned levels,
+                         srs_flatmesh *out, srs_decode_report *drep)
+{
+    int fd = srs_temp_fd(ctx);
+    if (fd < 0) return srs_ctx_error(ctx);
+    srs_fd_sink fs = {ctx, fd, 0};
+    srs_decode_opts dopt = {0};
+    srs_file *f = NULL;
+    int rc = srs_codec_decode_geometry(ctx, st->p, (size_t)bytes, &dopt, levels, 8, srs_sink_fd(&fs), drep);
+    if (!rc) rc = srs_file_open_fd(ctx, fd, &f);
+    if (!rc) rc = srs_file_flatmesh(ctx, f, levels, out);
+    srs_file_close(f);
+    close(fd);
+    return rc;
+}
+
+static void point_undecoded(srs_rd_point *pt)
+{
+    memset(&pt->dist, 0, sizeof pt->dist);
+    pt->dist.rms = pt->dist.mean = pt->dist.hausdorff = pt->dist.psnr = NAN;
+    pt->dist.rms_ab = pt->dist.rms_ba = pt->dist.mean_ab = pt->dist.mean_ba = NAN;
+    pt->dist.haus_ab = pt->dist.haus_ba = NAN;
+}
+
+static int measure_point(srs_ctx *ctx, const srs_rd_opts *o, const srs_flatmesh *orig, unsigned levels,
+                         const mem_sink *st, const srs_encode_report *er, uint64_t nv, double target,
+                         srs_rd_point *pt)
+{
+    memset(pt, 0, sizeof *pt);
+    pt->target_bpv = target;
+    double want = floor(target * (double)nv / 8);
+    pt->bytes = want >= (double)st->len ? st->len : (uint64_t)want;
+    pt->full = pt->bytes == st->len;
+    pt->bpv = 8.0 * (double)pt->bytes / (double)nv;
+    if (pt->bytes < er->header_bytes + er->base_bytes) {
+        point_undecoded(pt);
+        return SRS_OK;
+    }
+    srs_flatmesh dec = {0, 0, NULL, NULL};
+    srs_decode_report drep;
+    int rc = decode_prefix(ctx, st, pt->bytes, levels, &dec, &drep);
+    if (!rc) rc = srs_mesh_distance(ctx, orig, &dec, &o->dist, &pt->dist);
+    srs_flatmesh_free(ctx, &dec);
+    pt->decoded = !rc;
+    pt->planes_done = drep.planes_done;
+    return rc;
+}
+
+static int sweep_scheme(srs_ctx *ctx, srs_file *srm, const srs_rd_opts *o, const srs_flatmesh *orig,
+                        uint64_t nv, srs_rd_series *se)
+{
+    srs_encode_opts eo = o->enc;
+    eo.max_bytes = 0;
+    mem_sink st = {ctx, NULL, 0, 0};
+    srs_sink sink = {mem_write, &st};
+    int rc = srs_codec_encode_file(ctx, srm, se->scheme, &eo, sink, &se->enc);
+    unsigned levels = srs_file_desc(srm)->levels;
+    for (size_t i = 0; i < o->nrates && !rc; i++)
+        rc = measure_point(ctx, o, orig, levels, &st, &se->enc, nv, o->rates[i], &se->points[i]);
+    srs_free(ctx, st.p);
+    return rc;
+}
+
+int srs_rd_sweep(srs_ctx *ctx, srs_file *srm, const srs_rd_opts *o, srs_rd_result *res)
+{
+    srs_rd_opts op;
+    memset(res, 0, sizeof *res);
+    if (o) op = *o;
+    else srs_rd_defaults(&op);
+    if (!op.rates) op.nrates = srs_rd_default_rates(&op.rates);
+    if (!op.nschemes) {
+        op.schemes[0] = SRS_SCHEME_CLASSICAL;
+        op.schemes[1] = SRS_SCHEME_OPTIMIZED;
+        op.nschemes = 2;
+    }
+    o = &op;
+    int rc = check_opts(ctx, o);
+    if (!rc) rc = srs_file_require_kind(srm, SRS_KIND_GEOMETRY);
+    if (rc) return rc;
+    const srs_basemesh *m = srs_file_mesh(srm);
+    res->levels = srs_file_desc(srm)->levels;
+    res->vertices = srs_level_vertex_count(m, res->levels);
+    res->nrates = o->nrates;
+    srs_flatmesh orig = {0, 0, NULL, NULL};
+    if ((rc = srs_file_flatmesh(ctx, srm, res->levels, &orig))) return rc;
+    res->faces = orig.nf;
+    for (unsigned s = 0; s < o->nschemes && !rc; s++) {
+        srs_rd_series *se = &res->series[s];
+        se->scheme = o->schemes[s];
+        res->nseries = s + 1;
+        if (!(se->points = srs_calloc(ctx, o->nrates, sizeof *se->points)))
+            rc = srs_fail(ctx, SRS_E_NOMEM, "rd: out of memory");
+        else
+            rc = sweep_scheme(ctx, srm, o, &orig, res->vertices, se);
+    }
+    srs_flatmesh_free(ctx, &orig);
+    if (!rc) rc = srs_geometry_diag(ctx, srm, &res->diag);
+    if (rc) srs_rd_result_free(ctx, res);
+    return rc;
+}

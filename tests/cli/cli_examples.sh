@@ -1,0 +1,58 @@
+# cli_examples.sh -- the embedding examples compile against the installed
+# header and the static library, and run: examples/embed_minimal.c (the
+# README's minimal example) and examples/convert_server.c (a thread pool of
+# conversion jobs, each with its own context, checked against a sequential
+# run), the latter also built with ThreadSanitizer from the library sources.
+# $SRS_BUILD is the build directory under test.
+. "$(dirname "$0")/clitest.sh"
+top=$(cd "$(dirname "$0")/../.." && pwd)
+lib="$SRS_BUILD/libsrstream.a"
+CC=${CC:-cc}
+LIBS="-lzstd -lxxhash -lm -pthread"
+
+if [ ! -f "$lib" ]; then
+    fail "no $lib"
+    summary
+    exit 1
+fi
+# A sanitizer build of the library needs the same runtime in the program.
+SAN=
+if nm "$lib" 2>/dev/null | grep -q '__asan_'; then SAN="-fsanitize=address,undefined"; fi
+build() {  # name source -> $T/name
+    $CC -std=c11 -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -O1 -g $SAN \
+        -I"$top/include" "$top/examples/$2" "$lib" $LIBS -o "$T/$1"
+}
+
+check "embed_minimal compiles" build embed_minimal embed_minimal.c
+check "embed_minimal runs" sh -c "'$T/embed_minimal' > '$T/embed.out'"
+check "embed_minimal prints the counts" grep -q "1 level(s), base 4 vertices / 4 faces, 10 vertices" "$T/embed.out"
+
+check "convert_server compiles" build convert_server convert_server.c
+check "convert_server: 4 threads, 20 jobs identical to sequential" "$T/convert_server" -t 4 -n 20 -q
+check_fails "convert_server rejects bad usage" "usage" "$T/convert_server" -t 0
+
+# ThreadSanitizer: the library sources and the server built together with
+# -fsanitize=thread (once, in the plain build: it cannot be mixed with ASan).
+if [ -n "$SAN" ]; then
+    skip "convert_server under ThreadSanitizer (runs in the non-sanitizer build)"
+elif ! echo 'int main(void){return 0;}' | $CC -fsanitize=thread -x c - -o "$T/tsan_probe" 2>/dev/null; then
+    skip "convert_server under ThreadSanitizer: $CC has no -fsanitize=thread"
+else
+    mkdir -p "$T/tsan"
+    TSAN_FLAGS="-std=c11 -O1 -g -fsanitize=thread -pthread -D_GNU_SOURCE -I$top/include -I$top/src"
+    if ls "$top"/src/*/*.c | xargs -P "$(nproc 2>/dev/null || echo 2)" -I{} sh -c \
+           "$CC $TSAN_FLAGS -c {} -o $T/tsan/\$(basename {} .c).o" 2>"$T/tsan.err" &&
+       $CC $TSAN_FLAGS "$top/examples/convert_server.c" "$T"/tsan/*.o $LIBS -o "$T/convert_server_tsan" 2>>"$T/tsan.err"; then
+        ok "convert_server builds with ThreadSanitizer"
+        TSAN_OPTIONS="halt_on_error=1 exitcode=66" "$T/convert_server_tsan" -t 4 -n 20 -l 3 -q >"$T/out" 2>"$T/err"
+        rc=$?
+        if [ $rc -eq 0 ] && ! grep -q "ThreadSanitizer" "$T/err"; then
+            ok "convert_server under ThreadSanitizer: no race, outputs identical"
+        else
+            fail "convert_server under ThreadSanitizer (exit $rc): $(grep -m1 -A12 'WARNING: ThreadSanitizer' "$T/err" | head -c 1500)$(tail -n 3 "$T/err")"
+        fi
+    else
+        fail "convert_server builds with ThreadSanitizer: $(head -c 600 "$T/tsan.err")"
+    fi
+fi
+summary

@@ -1,0 +1,610 @@
+/* test_codec.c -- the .srz stream: round trips on synthetic coefficient
+ * sets (closed and open meshes), every prefix, budgets, damage, limits,
+ * allocation failures; then real meshes through the transform (PSNR). */
+#include "core/checksum.h"
+#include "coder/codec.h"
+#include "pass/lift.h"
+#include "fit/optimize.h"
+#include "faults.h"
+#include "testutil.h"
+#include "topo_meshes.h"
+#include "util.h"
+
+#include <unistd.h>
+
+/* ---- synthetic coefficient sets ------------------------------------------- */
+
+/* A set on mesh fv with Laplacian coefficients whose scale halves per level
+ * (normal component larger), one in 6 exactly zero, and some params. */
+static int synth_set(srs_ctx *ctx, uint32_t nv, uint32_t nf, const uint32_t *fv, unsigned levels,
+                     uint64_t seed, double scale, srs_coefset *cs)
+{
+    double *pos = malloc(3 * sizeof(double) * nv);
+    for (uint32_t i = 0; i < 3 * nv; i++) pos[i] = (double)(tu_rand(&seed) % 100000) / 1000.0;
+    int rc = srs_coefset_init(ctx, nv, nf, fv, pos, levels, cs);
+    free(pos);
+    if (rc) return rc;
+    for (unsigned l = 0; l <= levels; l++) {
+        cs->nparams[l] = l == 0 ? 0 : 8;
+        for (unsigned k = 0; k < cs->nparams[l]; k++) cs->params[l][k] = l + k / 8.0;
+    }
+    for (unsigned l = 1; l <= levels; l++) {
+        uint64_t n = srs_level_new_count(&cs->base, l);
+        for (uint64_t i = 0; i < 3 * n; i++) {
+            double u = ((double)(tu_rand(&seed) >> 11) + 0.5) / 9007199254740992.0;
+            double x = -scale * ldexp(1.0, -(int)l) * log(u) * (i % 3 == 2 ? 1.0 : 0.25);
+            if (tu_rand(&seed) % 6 == 0) x = 0;
+            cs->coef[l][i] = tu_rand(&seed) & 1 ? -x : x;
+        }
+    }
+    return SRS_OK;
+}
+
+static int octa_set(srs_ctx *ctx, unsigned levels, uint64_t seed, srs_coefset *cs)
+{
+    uint32_t fv[3 * TM_MAX_F], nv, nf = tm_octa(fv, &nv);
+    return synth_set(ctx, nv, nf, fv, levels, seed, 1.0, cs);
+}
+
+static int disk_set(srs_ctx *ctx, unsigned levels, uint64_t seed, srs_coefset *cs)
+{
+    uint32_t fv[3 * TM_MAX_F], nv, nf = tm_disk2(fv, &nv, 5);
+    return synth_set(ctx, nv, nf, fv, levels, seed, 1.0, cs);
+}
+
+static int encode_mem_bits(srs_ctx *ctx, const srs_coefset *cs, double q, uint64_t max_bytes,
+                           unsigned base_bits, tu_membuf *out, srs_encode_report *rep)
+{
+    srs_encode_opts o;
+    srs_encode_defaults(&o);
+    o.q = q;
+    o.max_bytes = max_bytes;
+    o.base_bits = base_bits;
+    memset(out, 0, sizeof *out);
+    return srs_codec_encode(ctx, cs, &o, tu_membuf_sink(out), rep);
+}
+
+static int encode_mem(srs_ctx *ctx, const srs_coefset *cs, double q, uint64_t max_bytes, tu_membuf *out,
+                      srs_encode_report *rep)
+{
+    return encode_mem_bits(ctx, cs, q, max_bytes, SRS_CODEC_BASE_AUTO, out, rep);
+}
+
+static double coef_sq_err(const srs_coefset *a, const srs_coefset *b, double *maxerr)
+{
+    double s = 0, mx = 0;
+    for (unsigned l = 1; l <= a->levels; l++)
+        for (uint64_t i = 0; i < 3 * srs_level_new_count(&a->base, l); i++) {
+            double d = a->coef[l][i] - b->coef[l][i];
+            s += d * d;
+            mx = fmax(mx, fabs(d));
+        }
+    if (maxerr) *maxerr = mx;
+    return s;
+}
+
+/* Same connectivity and params; positions within tol (0: bitwise). */
+static int same_base(const srs_coefset *a, const srs_coefset *b, double tol)
+{
+    if (!(a->levels == b->levels && a->base.nv == b->base.nv && a->base.nf == b->base.nf &&
+          !memcmp(a->base.fv, b->base.fv, 12 * (size_t)a->base.nf) &&
+          !memcmp(a->nparams, b->nparams, sizeof a->nparams) && !memcmp(a->params, b->params, sizeof a->params)))
+        return 0;
+    if (tol == 0) return !memcmp(a->base.pos, b->base.pos, 24 * (size_t)a->base.nv);
+    for (size_t i = 0; i < 3 * (size_t)a->base.nv; i++)
+        if (!(fabs(a->base.pos[i] - b->base.pos[i]) <= tol)) return 0;
+    return 1;
+}
+
+/* Half the grid step of base positions at base_bits (0: exact). */
+static double base_tol(const srs_basemesh *m, unsigned base_bits)
+{
+    if (!base_bits) return 0;
+    double ext = 0;
+    for (int k = 0; k < 3; k++) {
+        double lo = INFINITY, hi = -INFINITY;
+        for (uint32_t v = 0; v < m->nv; v++) lo = fmin(lo, m->pos[3 * v + k]), hi = fmax(hi, m->pos[3 * v + k]);
+        ext = fmax(ext, hi - lo);
+    }
+    return ldexp(ext, -(int)base_bits) * (0.5 + 1e-9);
+}
+
+/* Full stream: connectivity and params exact, base positions exact
+ * (base_bits 0) or within half a grid step, every coefficient within q/2. */
+static void check_round_trip_bits(srs_coefset *cs, double q, unsigned base_bits)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    tu_membuf buf;
+    srs_encode_report er;
+    CHECK_MSG(encode_mem_bits(ctx, cs, q, 0, base_bits, &buf, &er) == 0, "%s", srs_ctx_message(ctx));
+    CHECK(er.total_bytes == buf.len && !er.truncated && er.planes > 0 && er.planes_done == er.planes);
+    srs_coefset out;
+    srs_decode_report dr;
+    CHECK_MSG(srs_codec_decode(ctx, buf.data, buf.len, NULL, &out, &dr) == 0, "%s", srs_ctx_message(ctx));
+    CHECK(dr.complete && !dr.prefix && dr.q == q && dr.decisions == er.decisions);
+    double tol = base_tol(&cs->base, base_bits);
+    CHECK_MSG(same_base(cs, &out, tol), "base bits %u", base_bits);
+    double mx;
+    coef_sq_err(cs, &out, &mx);
+    CHECK_MSG(mx <= 0.5 * q * (1 + 1e-12), "max error %g for q %g", mx, q);
+    /* deterministic: the same set codes to the same bytes */
+    tu_membuf again;
+    CHECK(encode_mem_bits(ctx, cs, q, 0, base_bits, &again, NULL) == 0);
+    CHECK(again.len == buf.len && !memcmp(again.data, buf.data, buf.len));
+    tu_membuf_free(&again);
+    srs_coefset_free(ctx, &out);
+    tu_membuf_free(&buf);
+    srs_ctx_free(ctx);
+}
+
+static void check_round_trip(srs_coefset *cs, double q)
+{
+    check_round_trip_bits(cs, q, 0);
+    check_round_trip_bits(cs, q, 24);
+    check_round_trip_bits(cs, q, 7);
+    check_round_trip_bits(cs, q, SRS_CODEC_BASE_BITS_MAX);
+}
+
+static void test_round_trip_closed(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_coefset cs;
+    CHECK(octa_set(ctx, 5, 1, &cs) == 0);
+    check_round_trip(&cs, 1e-4);
+    check_round_trip(&cs, 0.37);
+    srs_coefset_free(ctx, &cs);
+    srs_ctx_free(ctx);
+}
+
+static void test_round_trip_open(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_coefset cs;
+    CHECK(disk_set(ctx, 4, 2, &cs) == 0);
+    check_round_trip(&cs, 3e-5);
+    srs_coefset_free(ctx, &cs);
+    srs_ctx_free(ctx);
+}
+
+/* Level params of lift.h: classical and on-grid optimized ones travel as
+ * flags and small integers (docs/spec/CODER.md §8), anything else as float64;
+ * both decode bitwise. */
+static srs_bfly_weights grid_weights(int kb, int kc)
+{
+    srs_bfly_weights w;
+    w.b = 0.125 + ldexp(kb, -SRS_OPTIMIZE_GRID);
+    w.c = -0.0625 + ldexp(kc, -SRS_OPTIMIZE_GRID);
+    w.a = (1.0 - 2.0 * w.b - 4.0 * w.c) / 2.0;
+    return w;
+}
+
+static uint64_t params_base_bytes(srs_ctx *ctx, srs_coefset *cs, double nudge)
+{
+    srs_lift_params lp[4];
+    lp[1] = srs_lift_classical();
+    lp[2].scheme = lp[3].scheme = SRS_SCHEME_OPTIMIZED;
+    lp[2].alpha_n = grid_weights(-14, -3), lp[2].alpha_t = grid_weights(-100, 55), lp[2].gamma = 0.75;
+    lp[3].alpha_n = grid_weights(7, 0), lp[3].alpha_t = grid_weights(0, -1), lp[3].gamma = 0.7123456789;
+    lp[3].alpha_t.b += nudge; /* off the grid: raw */
+    cs->nparams[0] = 0;
+    for (unsigned l = 1; l <= 3; l++) {
+        srs_lift_params_pack(&lp[l], cs->params[l]);
+        cs->nparams[l] = SRS_LIFT_NPARAMS;
+    }
+    tu_membuf buf;
+    srs_encode_report er;
+    CHECK(encode_mem_bits(ctx, cs, 1e-3, 0, 0, &buf, &er) == 0);
+    srs_coefset out;
+    CHECK_MSG(srs_codec_decode(ctx, buf.data, buf.len, NULL, &out, NULL) == 0, "%s", srs_ctx_message(ctx));
+    CHECK(same_base(cs, &out, 0));
+    srs_coefset_free(ctx, &out);
+    tu_membuf_free(&buf);
+    return er.base_bytes;
+}
+
+static void test_params_compact(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_coefset cs;
+    CHECK(octa_set(ctx, 3, 3, &cs) == 0);
+    uint64_t compact = params_base_bytes(ctx, &cs, 0), raw = params_base_bytes(ctx, &cs, 1e-9);
+    printf("  base section: %llu bytes with on-grid params, %llu with one level raw\n",
+           (unsigned long long)compact, (unsigned long long)raw);
+    CHECK(compact + 50 <= raw); /* a raw level is 8 float64 */
+    CHECK(srs_ctx_error(ctx) == SRS_OK); /* probing raw params leaves no error behind */
+    srs_coefset_free(ctx, &cs);
+    srs_ctx_free(ctx);
+}
+
+/* Every prefix: shorter than header + base mesh is a clean error, longer
+ * decodes; the coefficient error never increases with the length. */
+static void check_every_prefix(srs_coefset *cs, double q)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    tu_membuf buf;
+    srs_encode_report er;
+    CHECK(encode_mem(ctx, cs, q, 0, &buf, &er) == 0);
+    size_t need = er.header_bytes + er.base_bytes;
+    double prev = INFINITY;
+    int bad = 0;
+    for (size_t len = 0; len <= buf.len && !bad; len++) {
+        srs_coefset out;
+        srs_decode_report dr;
+        srs_decode_opts o = {len};
+        /* max_bytes 0 means "all": use the length itself for the empty prefix */
+        int rc = srs_codec_decode(ctx, buf.data, len ? buf.len : 0, len ? &o : NULL, &out, &dr);
+        if (len < need) {
+            CHECK_MSG(rc == SRS_E_TRUNCATED, "prefix %zu: %d %s", len, rc, srs_ctx_message(ctx));
+            CHECK(srs_ctx_message(ctx)[0] != 0);
+            if (rc != SRS_E_TRUNCATED) bad = 1;
+            continue;
+        }
+        CHECK_MSG(rc == 0, "prefix %zu: %s", len, srs_ctx_message(ctx));
+        if (rc) { bad = 1; continue; }
+        CHECK(dr.prefix == (len < buf.len));
+        CHECK(dr.complete == (len == buf.len));
+        double err = coef_sq_err(cs, &out, NULL);
+        CHECK_MSG(err <= prev * (1 + 1e-12), "prefix %zu: error %.17g after %.17g", len, err, prev);
+        if (err > prev * (1 + 1e-12)) bad = 1;
+        prev = err;
+        srs_coefset_free(ctx, &out);
+    }
+    tu_membuf_free(&buf);
+    srs_ctx_free(ctx);
+}
+
+static void test_every_prefix(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_coefset cs;
+    CHECK(octa_set(ctx, 3, 3, &cs) == 0);
+    check_every_prefix(&cs, 2e-3);
+    srs_coefset_free(ctx, &cs);
+    CHECK(disk_set(ctx, 3, 4, &cs) == 0);
+    check_every_prefix(&cs, 1e-3);
+    srs_coefset_free(ctx, &cs);
+    srs_ctx_free(ctx);
+}
+
+/* An encode budget gives a stream of at most that size whose coefficients
+ * are those of the same-size prefix of the unbudgeted stream. */
+static void test_budget(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_coefset cs;
+    CHECK(octa_set(ctx, 4, 5, &cs) == 0);
+    tu_membuf full;
+    srs_encode_report er;
+    CHECK(encode_mem(ctx, &cs, 1e-4, 0, &full, &er) == 0);
+    uint64_t need = er.header_bytes + er.base_bytes;
+    for (int k = 1; k <= 5; k++) {
+        uint64_t budget = need + (full.len - need) * k / 6;
+        tu_membuf cut;
+        srs_encode_report cr;
+        CHECK(encode_mem(ctx, &cs, 1e-4, budget, &cut, &cr) == 0);
+        CHECK_MSG(cut.len == budget && cr.truncated, "budget %llu: %zu bytes", (unsigned long long)budget, cut.len);
+        srs_coefset a, b;
+        srs_decode_opts o = {budget};
+        CHECK(srs_codec_decode(ctx, cut.data, cut.len, NULL, &a, NULL) == 0);
+        CHECK(srs_codec_decode(ctx, full.data, full.len, &o, &b, NULL) == 0);
+        CHECK(coef_sq_err(&a, &b, NULL) == 0);
+        srs_coefset_free(ctx, &a);
+        srs_coefset_free(ctx, &b);
+        tu_membuf_free(&cut);
+    }
+    tu_membuf cut;
+    CHECK(encode_mem(ctx, &cs, 1e-4, need - 1, &cut, NULL) == SRS_E_ARG);
+    CHECK(encode_mem(ctx, &cs, 1e-4, full.len + 100, &cut, NULL) == 0 && cut.len == full.len);
+    tu_membuf_free(&cut);
+    tu_membuf_free(&full);
+    srs_coefset_free(ctx, &cs);
+    srs_ctx_free(ctx);
+}
+
+/* Damage: header and base mesh bytes are checksummed, a damaged complete
+ * coefficient stream is detected, a damaged prefix still decodes to finite
+ * bounded values, and nothing crashes. */
+static void test_damage(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_coefset cs;
+    CHECK(octa_set(ctx, 3, 6, &cs) == 0);
+    tu_membuf buf;
+    srs_encode_report er;
+    CHECK(encode_mem(ctx, &cs, 1e-3, 0, &buf, &er) == 0);
+    unsigned char *d = malloc(buf.len + 16);
+    int bad = 0;
+    for (size_t at = 0; at < buf.len && !bad; at++) {
+        memcpy(d, buf.data, buf.len);
+        d[at] ^= (unsigned char)(1u << (at % 8));
+        srs_coefset out;
+        int rc = srs_codec_decode(ctx, d, buf.len, NULL, &out, NULL);
+        int want = at < er.header_bytes + er.base_bytes ? 1 : 0;
+        if (want || at >= er.header_bytes + er.base_bytes) {
+            CHECK_MSG(rc != 0, "flip at %zu accepted", at);
+            if (rc == 0) { bad = 1; srs_coefset_free(ctx, &out); }
+        }
+        if (at >= er.header_bytes && at < er.header_bytes + er.base_bytes) CHECK(rc == SRS_E_CHECKSUM);
+        if (at >= er.header_bytes + er.base_bytes) {
+            CHECK(rc == SRS_E_CHECKSUM);
+            /* the same damage in a prefix is decoded, bounded */
+            srs_decode_opts o = {buf.len - 1};
+            rc = srs_codec_decode(ctx, d, buf.len, &o, &out, NULL);
+            CHECK(rc == 0);
+            if (rc == 0) {
+                double mx = 0;
+                for (unsigned l = 1; l <= out.levels; l++)
+                    for (uint64_t i = 0; i < 3 * srs_level_new_count(&out.base, l); i++)
+                        mx = fmax(mx, fabs(out.coef[l][i]));
+                CHECK(isfinite(mx) && mx <= ldexp(1e-3, 63));
+                srs_coefset_free(ctx, &out);
+            }
+        }
+    }
+    /* trailing bytes */
+    memcpy(d, buf.data, buf.len);
+    d[buf.len] = 0;
+    srs_coefset out;
+    CHECK(srs_codec_decode(ctx, d, buf.len + 1, NULL, &out, NULL) == SRS_E_FORMAT);
+    /* text-mode damage of the magic: \r\n -> \n */
+    memcpy(d, buf.data, 4);
+    memcpy(d + 4, buf.data + 5, buf.len - 5);
+    CHECK(srs_codec_decode(ctx, d, buf.len - 1, NULL, &out, NULL) == SRS_E_FORMAT);
+    CHECK(strstr(srs_ctx_message(ctx), "text-mode") != NULL);
+    /* a container instead of a stream */
+    memcpy(d, "\x89SRS\r\n\x1a\n", 8);
+    CHECK(srs_codec_decode(ctx, d, buf.len, NULL, &out, NULL) == SRS_E_KIND);
+    /* random bytes, and random bytes behind a valid magic */
+    uint64_t s = 77;
+    for (int trial = 0; trial < 300; trial++) {
+        size_t n = tu_rand(&s) % (buf.len + 1);
+        for (size_t i = 0; i < n; i++) d[i] = (unsigned char)tu_rand(&s);
+        if (trial & 1) memcpy(d, buf.data, n < 8 ? n : 8);
+        CHECK(srs_codec_decode(ctx, d, n, NULL, &out, NULL) != 0);
+    }
+    free(d);
+    tu_membuf_free(&buf);
+    srs_coefset_free(ctx, &cs);
+    srs_ctx_free(ctx);
+}
+
+/* Sets a header field and re-seals the header checksum, as a hostile
+ * producer could. */
+static void reseal(unsigned char *d, size_t off, uint64_t v, int bytes)
+{
+    for (int i = 0; i < bytes; i++) d[off + i] = (unsigned char)(v >> (8 * i));
+    uint32_t h = (uint32_t)d[12] | (uint32_t)d[13] << 8 | (uint32_t)d[14] << 16 | (uint32_t)d[15] << 24;
+    uint64_t sum = srs_checksum(d, h - 8);
+    for (int i = 0; i < 8; i++) d[h - 8 + i] = (unsigned char)(sum >> (8 * i));
+}
+
+/* Announced sizes beyond the limits fail before anything big is allocated. */
+static void test_limits(void)
+{
+    tf_alloc a;
+    tf_alloc_init(&a);
+    srs_ctx *ctx = tf_ctx(&a);
+    srs_coefset cs;
+    CHECK(octa_set(ctx, 2, 7, &cs) == 0);
+    tu_membuf buf;
+    CHECK(encode_mem(ctx, &cs, 1e-3, 0, &buf, NULL) == 0);
+    srs_coefset_free(ctx, &cs);
+    struct { size_t off; uint64_t v; int bytes; int want; } cases[] = {
+        {16, 30, 4, SRS_E_LIMIT},            /* levels: 2^30 segments per edge */
+        {16, 31, 4, SRS_E_LIMIT},            /* beyond the format */
+        {24, 1u << 30, 4, SRS_E_FORMAT},     /* faces inconsistent with vertices and edges */
+        {40, 0, 8, SRS_E_FORMAT},            /* q = 0 */
+        {48, 99, 4, SRS_E_FORMAT},           /* bit planes */
+        {56, UINT64_MAX / 2, 8, SRS_E_TRUNCATED}, /* base section beyond the input */
+        {8, 2, 2, SRS_E_UNSUPPORTED},        /* major version (2.0: the previous coder) */
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        unsigned char *d = malloc(buf.len);
+        memcpy(d, buf.data, buf.len);
+        reseal(d, cases[k].off, cases[k].v, cases[k].bytes);
+        uint64_t before = a.peak_bytes;
+        a.peak_bytes = a.live_bytes;
+        srs_coefset out;
+        int rc = srs_codec_decode(ctx, d, buf.len, NULL, &out, NULL);
+        CHECK_MSG(rc == cases[k].want, "case %zu: %d (%s)", k, rc, srs_ctx_message(ctx));
+        CHECK_MSG(a.peak_bytes - a.live_bytes < 65536, "case %zu allocated %llu bytes", k,
+                  (unsigned long long)(a.peak_bytes - a.live_bytes));
+        a.peak_bytes = before > a.peak_bytes ? before : a.peak_bytes;
+        free(d);
+    }
+    /* the context's own limits */
+    srs_limits lim = srs_ctx_limits(ctx);
+    lim.max_vertices = 50; /* M^2 of the octahedron has 66 */
+    srs_ctx_set_limits(ctx, &lim);
+    srs_coefset out;
+    CHECK(srs_codec_decode(ctx, buf.data, buf.len, NULL, &out, NULL) == SRS_E_LIMIT);
+    tu_membuf_free(&buf);
+    srs_ctx_free(ctx);
+    CHECK(a.live_blocks == 0);
+    tf_alloc_done(&a);
+}
+
+/* Degenerate sets: all coefficients zero (no coefficient stream at all),
+ * no levels, bad arguments. */
+static void test_degenerate(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    uint32_t fv[3 * TM_MAX_F], nv, nf = tm_tetra(fv, &nv);
+    double pos[12] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1};
+    for (unsigned levels = 0; levels <= 2; levels++) {
+        srs_coefset cs, out;
+        CHECK(srs_coefset_init(ctx, nv, nf, fv, pos, levels, &cs) == 0);
+        tu_membuf buf;
+        srs_encode_report er;
+        CHECK(encode_mem(ctx, &cs, 0.5, 0, &buf, &er) == 0);
+        CHECK(er.planes == 0 && er.payload_bytes == 0);
+        CHECK(srs_codec_decode(ctx, buf.data, buf.len, NULL, &out, NULL) == 0);
+        CHECK(same_base(&cs, &out, 0) && coef_sq_err(&cs, &out, NULL) == 0);
+        srs_coefset_free(ctx, &out);
+        tu_membuf_free(&buf);
+        if (levels == 2) {
+            cs.coef[2][7] = NAN;
+            CHECK(encode_mem(ctx, &cs, 0.5, 0, &buf, NULL) == SRS_E_ARG);
+            CHECK(strstr(srs_ctx_message(ctx), "level 2") != NULL);
+            cs.coef[2][7] = 1e300;
+            CHECK(encode_mem(ctx, &cs, 0.5, 0, &buf, NULL) == SRS_E_ARG);
+            cs.coef[2][7] = 1;
+            CHECK(encode_mem(ctx, &cs, -1, 0, &buf, NULL) == SRS_E_ARG);
+            srs_encode_opts o;
+            srs_encode_defaults(&o); /* q = 0 and no diagonal */
+            CHECK(srs_codec_encode(ctx, &cs, &o, tu_membuf_sink(&buf), NULL) == SRS_E_ARG);
+            o.diag = 2.0;
+            srs_encode_report r2;
+            CHECK(srs_codec_encode(ctx, &cs, &o, tu_membuf_sink(&buf), &r2) == 0);
+            CHECK(r2.q == ldexp(2.0, -16));
+            tu_membuf_free(&buf);
+        }
+        srs_coefset_free(ctx, &cs);
+    }
+    srs_ctx_free(ctx);
+}
+
+/* Every allocation failure is reported and leaks nothing. */
+static void test_alloc_failures(void)
+{
+    tf_alloc a;
+    tf_alloc_init(&a);
+    srs_ctx *ctx = tf_ctx(&a);
+    srs_coefset cs;
+    CHECK(disk_set(ctx, 3, 8, &cs) == 0);
+    tu_membuf good;
+    CHECK(encode_mem(ctx, &cs, 1e-3, 0, &good, NULL) == 0);
+    int failures = 0;
+    for (uint64_t k = 1; k < 400; k++) {
+        tu_membuf buf;
+        tf_alloc_arm(&a, k, 0);
+        int rc = encode_mem(ctx, &cs, 1e-3, 0, &buf, NULL);
+        int failed = a.failures > 0;
+        tf_alloc_arm(&a, 0, 0);
+        if (failed) {
+            CHECK(rc == SRS_E_NOMEM);
+            failures++;
+        } else {
+            CHECK(rc == 0 && buf.len == good.len);
+        }
+        tu_membuf_free(&buf);
+        srs_coefset out;
+        tf_alloc_arm(&a, k, 0);
+        rc = srs_codec_decode(ctx, good.data, good.len, NULL, &out, NULL);
+        failed = a.failures > 0;
+        tf_alloc_arm(&a, 0, 0);
+        if (failed) CHECK(rc == SRS_E_NOMEM || rc == SRS_E_TOPOLOGY);
+        if (rc == 0) srs_coefset_free(ctx, &out);
+        else CHECK(failed);
+    }
+    CHECK(failures > 10);
+    tu_membuf_free(&good);
+    srs_coefset_free(ctx, &cs);
+    srs_ctx_free(ctx);
+    CHECK_MSG(a.live_blocks == 0, "%llu blocks leaked", (unsigned long long)a.live_blocks);
+    tf_alloc_done(&a);
+}
+
+/* ---- real meshes through the transform ------------------------------------------ */
+
+#include "convert/gen.h"
+#include "pass/lift.h"
+
+/* RMS vertex error of the stream's first `bytes` bytes against x. */
+static double decoded_rms(srs_ctx *ctx, const tu_membuf *srz, uint64_t bytes, const double *x, uint64_t nv)
+{
+    tu_membuf out = {0};
+    srs_decode_opts o = {bytes};
+    double rms = -1;
+    if (srs_codec_decode_geometry(ctx, srz->data, srz->len, &o, 30, 8, tu_membuf_sink(&out), NULL) == 0) {
+        srs_file *f = tu_open_membuf(ctx, &out);
+        uint64_t n2;
+        double *y = f ? tu_read_all_records(f, &n2) : NULL;
+        if (y && n2 == nv) {
+            double s = 0;
+            for (uint64_t i = 0; i < 3 * nv; i++) s += (x[i] - y[i]) * (x[i] - y[i]);
+            rms = sqrt(s / (double)nv);
+        }
+        free(y);
+        srs_file_close(f);
+    }
+    tu_membuf_free(&out);
+    return rms;
+}
+
+/* gen -> encode (forward transform inside) -> decode (inverse): vertex PSNR
+ * above 100 dB at the default q = diag / 2^16, RMS within q / 2, and the
+ * error never grows with the prefix. */
+static void check_mesh(const char *base, unsigned levels)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_gen_params gp;
+    tu_gen_params(&gp, base, levels);
+    tu_membuf srm = {0}, srz = {0};
+    CHECK_MSG(srs_gen_write(ctx, &gp, tu_membuf_sink(&srm)) == 0, "%s", srs_ctx_message(ctx));
+    srs_file *in = tu_open_membuf(ctx, &srm);
+    CHECK(in != NULL);
+    if (!in) { srs_ctx_free(ctx); return; }
+    uint64_t nv = 0;
+    double *x = tu_read_all_records(in, &nv), diag = tu_bbox_diag(x, nv);
+    srs_encode_report er;
+    int rc = srs_codec_encode_file(ctx, in, SRS_SCHEME_CLASSICAL, NULL, tu_membuf_sink(&srz), &er);
+    CHECK_MSG(rc == 0, "%s: %s", base, srs_ctx_message(ctx));
+    CHECK(er.q == ldexp(diag, -16));
+    double rms = decoded_rms(ctx, &srz, 0, x, nv), psnr = 20 * log10(diag / rms);
+    CHECK_MSG(rms >= 0 && psnr > 100, "%s: vertex PSNR %.2f dB (rms %g)", base, psnr, rms);
+    CHECK_MSG(rms <= 0.5 * er.q, "%s: rms %g above q/2 = %g", base, rms, 0.5 * er.q);
+    double prev = INFINITY;
+    uint64_t start = er.header_bytes + er.base_bytes;
+    for (int k = 0; k <= 24; k++) {
+        uint64_t b = start + (srz.len - start) * k / 24;
+        double e = decoded_rms(ctx, &srz, b, x, nv);
+        CHECK_MSG(e >= 0 && e <= prev * (1 + 1e-9), "%s: %llu bytes: rms %g after %g", base,
+                  (unsigned long long)b, e, prev);
+        prev = e;
+    }
+    CHECK(prev == rms);
+    /* the same through a .srw: encode_file takes wavelet files as they are */
+    srs_encode_opts eo;
+    srs_encode_defaults(&eo);
+    eo.q = er.q;
+    tu_membuf again = {0};
+    CHECK(srs_codec_encode_file(ctx, in, SRS_SCHEME_CLASSICAL, &eo, tu_membuf_sink(&again), NULL) == 0);
+    CHECK(again.len == srz.len && !memcmp(again.data, srz.data, srz.len));
+    tu_membuf_free(&again);
+    /* the optimized scheme: as exact at full rate */
+    srs_encode_report orep;
+    CHECK_MSG(srs_codec_encode_file(ctx, in, SRS_SCHEME_OPTIMIZED, NULL, tu_membuf_sink(&again), &orep) == 0,
+              "%s", srs_ctx_message(ctx));
+    double orms = decoded_rms(ctx, &again, 0, x, nv);
+    CHECK_MSG(orms >= 0 && orms <= 0.5 * orep.q, "%s optimized: rms %g", base, orms);
+    tu_membuf_free(&again);
+    CHECK(srs_codec_encode_file(ctx, in, 99, NULL, tu_membuf_sink(&again), NULL) == SRS_E_ARG);
+    tu_membuf_free(&again);
+    free(x);
+    srs_file_close(in);
+    tu_membuf_free(&srm);
+    tu_membuf_free(&srz);
+    srs_ctx_free(ctx);
+}
+
+static void test_mesh_closed(void) { check_mesh("octahedron", 5); }
+static void test_mesh_open(void) { check_mesh("disk", 4); }
+static void test_mesh_genus1(void) { check_mesh("torus", 4); }
+
+int main(void)
+{
+    RUN(test_mesh_closed);
+    RUN(test_mesh_open);
+    RUN(test_mesh_genus1);
+    RUN(test_round_trip_closed);
+    RUN(test_round_trip_open);
+    RUN(test_params_compact);
+    RUN(test_every_prefix);
+    RUN(test_budget);
+    RUN(test_damage);
+    RUN(test_limits);
+    RUN(test_degenerate);
+    RUN(test_alloc_failures);
+    return test_summary();
+}

@@ -1,0 +1,222 @@
+/* test_residency.c -- the guard drops file-backed pages and keeps their data;
+ * the checks paced by the passes' reports bound the resident set. */
+#include "core/residency.h"
+#include "core/store.h"
+#include "testutil.h"
+
+#include <time.h>
+#include <unistd.h>
+
+static void sleep_ms(long ms)
+{
+    struct timespec t = {ms / 1000, (ms % 1000) * 1000000L};
+    nanosleep(&t, NULL);
+}
+
+#define QUANTUM ((uint64_t)1 << 20)
+
+/* A context and a pool whose every store goes to a file, guarded with a
+ * limit 16 MiB above the current resident set (the guard's floor) and checks
+ * every QUANTUM reported bytes; NULL where /proc/self/statm cannot be read. */
+static srs_ctx *spill_fixture(srs_store_pool *pool, uint64_t *limit)
+{
+    uint64_t before = srs_resident_bytes();
+    if (!before) return NULL;
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_store_pool_init(pool, 0);
+    *limit = before + ((uint64_t)16 << 20);
+    CHECK(srs_rss_guard_start_q(ctx, *limit, QUANTUM, &pool->guard) == SRS_OK);
+    /* what is resident now (large under AddressSanitizer) is not the
+     * guard's to drop: without it as the floor, a 64 MiB region would look
+     * unable to pass a limit 16 MiB above 100 MiB of shadow memory */
+    srs_rss_guard_floor(pool->guard, before);
+    return ctx;
+}
+
+/* A 96 MiB spilled store written through its mapping, with no report: the
+ * sampling thread sees the resident set pass the limit and drops the pages,
+ * and every value reads back. The thread may run late on a loaded machine
+ * (that is why the passes check themselves), so the drop is awaited for up
+ * to 5 s rather than a fixed time. */
+static void test_guard_bounds_rss_and_keeps_data(void)
+{
+    srs_store_pool pool;
+    uint64_t limit;
+    srs_ctx *ctx = spill_fixture(&pool, &limit);
+    if (!ctx) SKIP("/proc/self/statm not readable");
+    srs_store s;
+    size_t n = (size_t)96 << 20;
+    CHECK(srs_store_alloc(ctx, &pool, n, &s) == SRS_OK && srs_store_is_file(&s));
+    if (s.data) {
+        uint64_t *v = s.data;
+        for (size_t i = 0; i < n / 8; i++) v[i] = i * 0x9e3779b97f4a7c15ull;
+        uint64_t after = srs_resident_bytes();
+        for (int w = 0; w < 500 && after >= limit + ((uint64_t)8 << 20); w++) {
+            sleep_ms(10);
+            after = srs_resident_bytes();
+        }
+        CHECK_MSG(after < limit + ((uint64_t)8 << 20), "resident %llu MiB, limit %llu MiB",
+                  (unsigned long long)(after >> 20), (unsigned long long)(limit >> 20));
+        CHECK(srs_rss_guard_trims(pool.guard) > 0);
+        size_t bad = 0;
+        for (size_t i = 0; i < n / 8; i++) bad += v[i] != i * 0x9e3779b97f4a7c15ull;
+        CHECK(bad == 0);
+    }
+    srs_store_free(ctx, &s);
+    srs_rss_guard_stop(pool.guard);
+    srs_ctx_free(ctx);
+}
+
+/* Without a registered region the guard never trims, whatever the RSS. */
+static void test_guard_ignores_anonymous_memory(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_rss_guard *g = NULL;
+    CHECK(srs_rss_guard_start(ctx, 1, &g) == SRS_OK);
+    size_t n = (size_t)8 << 20;
+    unsigned char *p = malloc(n);
+    memset(p, 7, n);
+    sleep_ms(20);
+    CHECK(srs_rss_guard_trims(g) == 0);
+    size_t bad = 0;
+    for (size_t i = 0; i < n; i++) bad += p[i] != 7;
+    CHECK(bad == 0);
+    free(p);
+    srs_rss_guard_stop(g);
+    srs_rss_guard_stop(NULL);
+    srs_ctx_free(ctx);
+}
+
+/* The checks run in the writer itself: with a report per MiB written, the
+ * resident set never passes the limit by more than a couple of quanta, read
+ * right after each step (no sleep, whatever the sampling thread does). */
+static void test_tick_bounds_rss_without_waiting(void)
+{
+    srs_store_pool pool;
+    uint64_t limit, quantum = QUANTUM;
+    srs_ctx *ctx = spill_fixture(&pool, &limit);
+    if (!ctx) SKIP("/proc/self/statm not readable");
+    srs_rss_guard *outer = srs_rss_attach(ctx, pool.guard);
+    srs_store s;
+    size_t n = (size_t)96 << 20, step = (size_t)1 << 20;
+    CHECK(srs_store_alloc(ctx, &pool, n, &s) == SRS_OK && srs_store_is_file(&s));
+    uint64_t worst = 0;
+    if (s.data) {
+        unsigned char *p = s.data;
+        for (size_t off = 0; off < n; off += step) {
+            memset(p + off, (int)(off >> 20) & 0xff, step);
+            srs_rss_touch(ctx, step);
+            uint64_t r = srs_resident_bytes();
+            if (r > worst) worst = r;
+        }
+        CHECK_MSG(worst <= limit + 3 * quantum, "resident %llu KiB, limit %llu KiB",
+                  (unsigned long long)(worst >> 10), (unsigned long long)(limit >> 10));
+        CHECK(srs_rss_guard_checks(pool.guard) >= 90);
+        size_t bad = 0;
+        for (size_t off = 0; off < n; off += 4096) bad += p[off] != ((off >> 20) & 0xff);
+        CHECK(bad == 0);
+    }
+    srs_store_free(ctx, &s);
+    CHECK(srs_rss_attach(ctx, outer) == pool.guard);
+    srs_rss_guard_stop(pool.guard);
+    srs_ctx_free(ctx);
+}
+
+/* With the sampling thread stopped (srs_rss_guard_no_net, for tests of the
+ * passes' reports), writes nobody reports stay resident; the next report
+ * that crosses a quantum samples them (srs_rss_guard_seen) and drops them. */
+static void test_no_net_leaves_only_the_reports(void)
+{
+    srs_store_pool pool;
+    uint64_t limit, quantum = QUANTUM;
+    srs_ctx *ctx = spill_fixture(&pool, &limit);
+    if (!ctx) SKIP("/proc/self/statm not readable");
+    srs_rss_guard_no_net(pool.guard);
+    srs_rss_guard_no_net(pool.guard); /* twice is harmless */
+    srs_store s;
+    size_t n = (size_t)64 << 20;
+    CHECK(srs_store_alloc(ctx, &pool, n, &s) == SRS_OK && srs_store_is_file(&s));
+    if (s.data) {
+        memset(s.data, 3, n);
+        sleep_ms(20); /* time enough for a running thread to drop them */
+        uint64_t full = srs_resident_bytes();
+        CHECK_MSG(full > limit, "resident %llu KiB, limit %llu KiB", (unsigned long long)(full >> 10),
+                  (unsigned long long)(limit >> 10));
+        CHECK(srs_rss_guard_trims(pool.guard) == 0 && srs_rss_guard_seen(pool.guard) == 0);
+        srs_rss_tick(pool.guard, quantum);
+        CHECK(srs_rss_guard_trims(pool.guard) == 1);
+        CHECK(srs_rss_guard_seen(pool.guard) > limit);
+        CHECK(srs_resident_bytes() < limit);
+        CHECK(((unsigned char *)s.data)[n - 1] == 3);
+    }
+    srs_store_free(ctx, &s);
+    srs_rss_guard_stop(pool.guard);
+    srs_ctx_free(ctx);
+}
+
+/* While the floor plus every registered byte fits within the limit, reports
+ * cost no sample; one more registered byte than that, and they do. */
+static void test_no_samples_when_nothing_can_exceed(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_store_pool pool;
+    srs_store_pool_init(&pool, 0);
+    uint64_t limit = (uint64_t)64 << 20, quantum = (uint64_t)1 << 20;
+    CHECK(srs_rss_guard_start_q(ctx, limit, quantum, &pool.guard) == SRS_OK);
+    srs_rss_guard_floor(pool.guard, limit - ((uint64_t)8 << 20));
+    srs_store s;
+    CHECK(srs_store_alloc(ctx, &pool, (size_t)8 << 20, &s) == SRS_OK && srs_store_is_file(&s));
+    for (int i = 0; i < 100; i++) srs_rss_tick(pool.guard, quantum);
+    CHECK(srs_rss_guard_checks(pool.guard) == 0);
+    srs_rss_guard_floor(pool.guard, limit - ((uint64_t)8 << 20) + 1);
+    for (int i = 0; i < 100; i++) srs_rss_tick(pool.guard, quantum);
+    CHECK(srs_rss_guard_checks(pool.guard) >= 90);
+    srs_store_free(ctx, &s);
+    srs_rss_guard_stop(pool.guard);
+    srs_ctx_free(ctx);
+}
+
+/* srs_rss_done drops the pages of a registered range at once and keeps the
+ * data; on memory the guard does not know (the heap) it does nothing. */
+static void test_done_drops_registered_ranges_only(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    if (!srs_resident_bytes()) { srs_ctx_free(ctx); SKIP("/proc/self/statm not readable"); }
+    srs_store_pool pool;
+    srs_store_pool_init(&pool, 0);
+    CHECK(srs_rss_guard_start(ctx, UINT64_MAX, &pool.guard) == SRS_OK);
+    srs_rss_guard *outer = srs_rss_attach(ctx, pool.guard);
+    srs_store s;
+    size_t n = (size_t)32 << 20;
+    CHECK(srs_store_alloc(ctx, &pool, n, &s) == SRS_OK);
+    unsigned char *heap = malloc(n);
+    if (s.data && heap) {
+        memset(s.data, 5, n);
+        memset(heap, 6, n);
+        uint64_t full = srs_resident_bytes();
+        srs_rss_done(ctx, s.data, n);
+        uint64_t dropped = srs_resident_bytes();
+        CHECK_MSG(dropped + ((uint64_t)24 << 20) < full, "resident %llu -> %llu KiB",
+                  (unsigned long long)(full >> 10), (unsigned long long)(dropped >> 10));
+        srs_rss_done(ctx, heap, n);
+        size_t bad = 0;
+        for (size_t i = 0; i < n; i += 512) bad += ((unsigned char *)s.data)[i] != 5 || heap[i] != 6;
+        CHECK(bad == 0);
+    }
+    free(heap);
+    srs_store_free(ctx, &s);
+    srs_rss_attach(ctx, outer);
+    srs_rss_guard_stop(pool.guard);
+    srs_ctx_free(ctx);
+}
+
+int main(void)
+{
+    RUN(test_guard_bounds_rss_and_keeps_data);
+    RUN(test_guard_ignores_anonymous_memory);
+    RUN(test_tick_bounds_rss_without_waiting);
+    RUN(test_done_drops_registered_ranges_only);
+    RUN(test_no_samples_when_nothing_can_exceed);
+    RUN(test_no_net_leaves_only_the_reports);
+    return test_summary();
+}
