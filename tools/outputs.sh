@@ -4,7 +4,6 @@
 # (files, stdout, stderr, exit code) in OUTDIR. Refactors that must not
 # change a byte compare two builds with `diff -r OUT_A OUT_B`; lines that
 # report time or peak RSS are dropped (they differ from run to run).
-# Lines reporting time or peak RSS are dropped (they differ run to run).
 set -u
 S=$1; D=$2; O=$3
 mkdir -p "$O"; cd "$O" || exit 1
