@@ -31,7 +31,7 @@ if ldd "$SRS" 2>/dev/null | grep -q libasan; then levels=8; san=1; fi
 # The process's own floor (text, libraries): a run on a tiny mesh. The
 # bound: floor + budget + 20 MiB. The overshoot is not deterministic: peaks
 # of 10.4-24.9 MiB were seen (24.9 once, in a full `make test`), the
-# session-1 guard alone gave 39.9 and 47.6 MiB here (the 24.9 came before
+# guard of commit ef436ac alone gave 39.9 and 47.6 MiB here (the 24.9 came before
 # the fix of an unreported pass over the top level, which the sampling
 # thread alone had to catch: docs/notes/PERF.md, "The spikes above the bound";
 # tests/pass/test_membound.c now checks the passes' own checks without that
