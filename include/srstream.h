@@ -399,6 +399,16 @@ typedef struct {
                             M^N * 2^-quant_bits */
     unsigned quant_bits; /* 1..52 with q == 0; 0 = default (16) */
     uint64_t max_bytes;  /* cut the stream at this size (rate control); 0 = none */
+    int optimized;       /* geometry input: the optimized scheme (per-level
+                            L1-optimal prediction) instead of the classical
+                            one; a .srw keeps the scheme it was made with */
+    double max_bpv;      /* with max_bytes == 0: cut the stream at
+                            floor(max_bpv * V / 8) bytes, V the vertices of
+                            M^N; 0 = none; negative or non-finite: SRS_E_ARG */
+    int use_base_bits;   /* 0: base positions on the grid chosen from q
+                            (docs/spec/CODER.md); else base_bits: */
+    unsigned base_bits;  /* grid of (largest extent of M^0) / 2^base_bits,
+                            1..SRS_BASE_BITS_MAX; 0 = exact float64 */
 } srs_encode_options;
 
 /*
@@ -419,7 +429,12 @@ typedef struct {
     uint64_t max_bytes; /* decode only this prefix of the input; 0 = all */
     int use_level;      /* 0: rebuild the finest level; else M^level (capped at N) */
     unsigned level;
-    int float32;        /* write float32 records; 0 = float64 */
+    int float32;        /* write float32 records; 0 = float64 (.srm output only,
+                           else SRS_E_ARG) */
+    srs_format format;  /* AUTO: OBJ, PLY or OFF when a PATH output ends in
+                           .obj, .ply or .off, else SRM (the .srm format);
+                           SRS_FORMAT_SRM, _OBJ, _PLY, _OFF: that one */
+    int binary;         /* binary little-endian PLY (PLY only, else SRS_E_ARG) */
 } srs_decode_options;
 
 /*
@@ -437,7 +452,8 @@ SRS_API int srs_decode(srs_ctx *ctx, const srs_input *in, const srs_decode_optio
 /* ---- surface distance ------------------------------------------------- */
 typedef struct {
     srs_format format_a, format_b; /* AUTO: .srm by its magic, else a text mesh */
-    uint64_t samples;   /* area samples per surface; 0 = 10 per vertex, >= 10000 */
+    uint64_t samples;   /* area samples per surface; 0 = 10 per vertex, >= 10000;
+                           at most SRS_DISTANCE_SAMPLES_MAX */
 } srs_distance_options;
 
 typedef struct {
@@ -446,6 +462,11 @@ typedef struct {
     double diagonal;    /* bounding-box diagonal of A, the PSNR reference */
     double psnr;        /* 20 log10(diagonal / rms) dB; +inf when rms == 0 */
     uint64_t samples_a, samples_b;
+    double area_a, area_b;         /* surface areas */
+    uint64_t vertices_a, faces_a;  /* of the measured meshes */
+    uint64_t vertices_b, faces_b;
+    int srm_a, srm_b;              /* the input was a .srm ... */
+    unsigned level_a, level_b;     /* ... and this is its level measured (N) */
 } srs_distance_result;
 
 /*
@@ -458,6 +479,140 @@ typedef struct {
  */
 SRS_API int srs_distance(srs_ctx *ctx, const srs_input *a, const srs_input *b,
                          const srs_distance_options *opts, srs_distance_result *result);
+
+/* ---- coding reports: what srs_encode and srs_decode did --------------- */
+/* Largest srs_encode_options.base_bits. */
+#define SRS_BASE_BITS_MAX 31
+
+typedef struct {
+    uint64_t vertices;       /* of M^N (the bits-per-vertex denominator) */
+    double q;                /* quantisation step used */
+    unsigned planes;         /* bit planes of the magnitudes (0: all zero) */
+    unsigned planes_done;    /* complete planes within the budget */
+    int truncated;           /* the budget cut the coefficient stream */
+    uint64_t decisions;      /* coded binary decisions */
+    uint64_t header_bytes, base_bytes, payload_bytes;
+    uint64_t total_bytes;    /* header + base mesh + coefficients */
+    unsigned base_bits;      /* grid of the base positions (0: exact float64) */
+} srs_encode_summary;
+
+/* srs_encode, and on success *summary says what the stream holds; on
+ * failure *summary is zeroed. summary may be NULL (then it is srs_encode). */
+SRS_API int srs_encode_ex(srs_ctx *ctx, const srs_input *in, const srs_encode_options *opts,
+                          srs_output *out, srs_encode_summary *summary);
+
+typedef struct {
+    double q;                /* quantisation step of the stream */
+    unsigned levels;         /* N of the coded mesh */
+    unsigned level;          /* the level written */
+    unsigned planes, planes_done;
+    int prefix;              /* the input ends before the coefficient stream does */
+    int complete;            /* every coded decision was decoded */
+    uint64_t decisions;      /* binary decisions decoded */
+    uint64_t header_bytes, base_bytes;
+    uint64_t payload_bytes;  /* coefficient bytes announced by the header */
+    uint64_t payload_used;   /* coefficient bytes present in the input */
+} srs_decode_summary;
+
+/* srs_decode, and on success *summary says how much of the stream was
+ * decoded; on failure *summary is zeroed. summary may be NULL (then it is
+ * srs_decode). */
+SRS_API int srs_decode_ex(srs_ctx *ctx, const srs_input *in, const srs_decode_options *opts,
+                          srs_output *out, srs_decode_summary *summary);
+
+/* ---- rate-distortion sweep -------------------------------------------- */
+/* Most rates of one sweep; most samples of srs_distance_options. */
+#define SRS_RD_RATES_MAX 256
+#define SRS_DISTANCE_SAMPLES_MAX 10000000000ull
+/* srs_rd_options.schemes: a set of these (0 = both). */
+enum { SRS_RD_CLASSICAL = 1, SRS_RD_OPTIMIZED = 2 };
+
+typedef struct {
+    const double *rates;  /* target bits per vertex of M^N, each positive and
+                             finite; NULL = 0.25 0.5 1 1.5 2 3 4 6 8 */
+    size_t nrates;        /* 1..SRS_RD_RATES_MAX with rates */
+    unsigned schemes;     /* SRS_RD_* bits; 0 = both (classical first) */
+    double q;             /* stream step; 0 = bbox diagonal * 2^-quant_bits */
+    unsigned quant_bits;  /* 1..52 with q == 0; 0 = default (16) */
+    int use_base_bits;    /* as srs_encode_options */
+    unsigned base_bits;
+    uint64_t samples;     /* as srs_distance_options */
+} srs_rd_options;
+
+typedef struct {
+    double target_bpv;    /* the rate asked for */
+    uint64_t bytes;       /* prefix decoded: floor(target_bpv * V / 8), or
+                             the whole stream when it is shorter */
+    double bpv;           /* 8 * bytes / V: the rate spent */
+    int full;             /* the prefix is the whole stream */
+    int decoded;          /* 0: the prefix ends inside the header and base
+                             mesh (no mesh; dist holds NaN) */
+    unsigned planes_done; /* complete bit planes in the prefix */
+    srs_distance_result dist; /* original (A) against the decoded M^N (B) */
+} srs_rd_sample;
+
+typedef struct {
+    int optimized;              /* the scheme of this curve */
+    const char *scheme;         /* "classical" or "optimized" (static) */
+    srs_encode_summary stream;  /* the whole (untruncated) stream */
+    srs_rd_sample *samples;     /* nrates, in the order of the rates */
+} srs_rd_curve;
+
+typedef struct {
+    uint64_t vertices, faces; /* of M^N */
+    unsigned levels;          /* N */
+    double diagonal;          /* bounding-box diagonal of the input */
+    size_t nrates;
+    unsigned ncurves;         /* 1 or 2 */
+    srs_rd_curve curves[2];
+} srs_rd_summary;
+
+/*
+ * The rate-distortion sweep of a geometry file (.srm; SRS_E_KIND
+ * otherwise): per scheme ONE stream is encoded as srs_encode does, its
+ * prefixes are decoded at each rate, and each decoded M^N is measured
+ * against the input as srs_distance does (docs/notes/RD.md). opts may be
+ * NULL (defaults). Deterministic for any thread count. Errors: SRS_E_ARG
+ * (NULL summary; no rate, more than SRS_RD_RATES_MAX, a rate not positive
+ * and finite, unknown scheme bits, bad q or base_bits), and those of
+ * srs_encode and srs_distance. Memory: one stream, the input and one
+ * decoded mesh as flat arrays, plus the codec's and the distance's O(V).
+ * On success release *summary with srs_rd_summary_free; on failure it is
+ * empty. Safe for untrusted input.
+ */
+SRS_API int srs_rd(srs_ctx *ctx, const srs_input *in, const srs_rd_options *opts, srs_rd_summary *summary);
+/* Frees the samples and empties *summary; NULL ctx or summary: no-op. */
+SRS_API void srs_rd_summary_free(srs_ctx *ctx, srs_rd_summary *summary);
+
+/* ---- line plots (SVG) -------------------------------------------------- */
+#define SRS_PLOT_MAX_SERIES 16
+#define SRS_PLOT_MAX_POINTS 100000
+
+typedef struct {
+    const char *label;   /* legend text (escaped on output); NULL = "" */
+    size_t n;
+    const double *x, *y; /* n points; a non-finite coordinate is not drawn
+                            and breaks the line */
+    int dashed;          /* a dashed line (e.g. a reference curve) */
+} srs_plot_series;
+
+typedef struct {
+    const char *title, *xlabel, *ylabel; /* NULL = none */
+    unsigned width, height;              /* pixels; 0 = 800 x 500 */
+    int x_from_zero, y_from_zero;        /* include 0 in the axis range */
+} srs_plot_options;
+
+/*
+ * Writes a line plot of ns series as one standalone SVG 1.1 document: axes
+ * with round ticks covering every finite point, grid, title, axis labels,
+ * a legend; each series in its own colour and marker (what `srstream rd
+ * --svg` draws). Errors: SRS_E_ARG (NULL opts, series NULL with ns > 0,
+ * more than SRS_PLOT_MAX_SERIES series or SRS_PLOT_MAX_POINTS points in
+ * one, points without x or y, a size outside 200..10000 pixels), SRS_E_NOMEM,
+ * the output's errors.
+ */
+SRS_API int srs_plot_svg(srs_ctx *ctx, const srs_plot_options *opts, const srs_plot_series *series,
+                         size_t ns, srs_output *out);
 
 #ifdef __cplusplus
 }

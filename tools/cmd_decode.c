@@ -1,8 +1,9 @@
 /* cmd_decode.c -- `srstream decode IN.srz -o OUT.{srm,obj,ply,off} [--bytes N] [--level j]`. */
 #include "cli.h"
-#include "coder/codec.h"
+#include "cli_input.h"
 
 #include <string.h>
+#include <strings.h>
 
 static const char decode_help[] =
     "usage: srstream decode IN.srz|- -o OUT|- [options]\n"
@@ -19,18 +20,27 @@ static const char decode_help[] =
 
 typedef struct {
     const char *in, *out;
-    srs_decode_opts dopts;
-    unsigned level;
+    srs_decode_options dopts;
     int srm, binary, scalar, json;
-    srs_mesh_format fmt;
+    srs_format fmt;
 } decode_args;
+
+/* A bare name or the extension of a file name, as the library's text mesh
+ * formats are recognised: case-insensitive. */
+static int ext_is(const char *name, const char *ext)
+{
+    const char *dot = strrchr(name, '.'), *slash = strrchr(name, '/');
+    const char *e = dot && (!slash || dot > slash) ? dot + 1 : name;
+    return !strcasecmp(e, ext);
+}
 
 static int parse_format(const char *name, decode_args *a)
 {
     const char *dot = strrchr(name, '.');
     if (!strcmp(name, "srm") || (dot && !strcmp(dot, ".srm"))) { a->srm = 1; return 0; }
-    a->fmt = srs_mesh_format_from_name(name);
-    return a->fmt == SRS_FMT_AUTO ? -1 : 0;
+    a->fmt = ext_is(name, "obj") ? SRS_FORMAT_OBJ : ext_is(name, "ply") ? SRS_FORMAT_PLY
+           : ext_is(name, "off") ? SRS_FORMAT_OFF : SRS_FORMAT_AUTO;
+    return a->fmt == SRS_FORMAT_AUTO ? -1 : 0;
 }
 
 static int parse(int argc, char **argv, decode_args *a)
@@ -47,7 +57,8 @@ static int parse(int argc, char **argv, decode_args *a)
             a->dopts.max_bytes = u;
         } else if ((m = cli_opt(argc, argv, &i, "--level", &val))) {
             if (m < 0 || cli_parse_u64(val, 0, &u) || u > 30) return cli_usage("decode", "--level needs a number 0..30");
-            a->level = (unsigned)u;
+            a->dopts.use_level = 1;
+            a->dopts.level = (unsigned)u;
         } else if ((m = cli_opt(argc, argv, &i, "--format", &val))) {
             if (m < 0 || parse_format(val, a)) return cli_usage("decode", "--format takes srm, obj, ply or off");
             have_fmt = 1;
@@ -65,7 +76,7 @@ static int parse(int argc, char **argv, decode_args *a)
         else if (parse_format(a->out, a))
             return cli_usage("decode", "cannot tell the format from '%s': say --format srm|obj|ply|off", a->out);
     }
-    if (a->binary && (a->srm || a->fmt != SRS_FMT_PLY)) return cli_usage("decode", "--binary is for PLY only");
+    if (a->binary && (a->srm || a->fmt != SRS_FORMAT_PLY)) return cli_usage("decode", "--binary is for PLY only");
     if (a->scalar && !a->srm) return cli_usage("decode", "--f32/--f64 are for .srm output");
     if (!a->out) return cli_usage("decode", "no output given (-o FILE, or -o - for stdout)");
     return cli_json_check("decode", a->json, a->out);
@@ -75,24 +86,20 @@ int cmd_decode(int argc, char **argv)
 {
     decode_args a;
     memset(&a, 0, sizeof a);
-    a.level = SRS_CONTAINER_MAX_LEVELS;
     int rc = parse(argc, argv, &a);
     if (rc) return rc < 0 ? CLI_OK : rc;
+    a.dopts.format = a.srm ? SRS_FORMAT_SRM : a.fmt;
+    a.dopts.binary = a.binary;
+    a.dopts.float32 = a.scalar == 4;
 
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("decode", "out of memory");
-    cli_buf b;
-    memset(&b, 0, sizeof b);
     cli_out o = CLI_OUT_CLOSED;
-    if ((rc = cli_buf_load("decode", a.in, &b))) goto done;
     if ((rc = cli_out_open("decode", a.out, a.srm || a.binary, &o))) goto done;
-    srs_fd_sink fs = {ctx, o.fd, 0};
-    srs_decode_report rep;
-    int err = a.srm ? srs_codec_decode_geometry(ctx, b.data, b.len, &a.dopts, a.level, a.scalar ? a.scalar : 8,
-                                                srs_sink_fd(&fs), &rep)
-                    : srs_codec_decode_mesh(ctx, b.data, b.len, &a.dopts, a.level, a.fmt, a.binary,
-                                            srs_sink_fd(&fs), &rep);
-    if (err) { rc = cli_error("decode", ctx); goto done; }
+    srs_input in = cli_input(a.in);
+    srs_output out = srs_output_fd(o.fd);
+    srs_decode_summary rep;
+    if (srs_decode_ex(ctx, &in, &a.dopts, &out, &rep)) { rc = cli_input_error("decode", ctx); goto done; }
     if ((rc = cli_out_commit("decode", &o))) goto done;
     cli_note(rep.prefix ? 0 : 1, "decode", "%s: %llu of %llu coefficient bytes, %u of %u bit planes complete, "
                                            "%llu decisions",
@@ -100,7 +107,7 @@ int cmd_decode(int argc, char **argv)
                 (unsigned long long)rep.payload_bytes, rep.planes_done, rep.planes,
                 (unsigned long long)rep.decisions);
     if (a.json)
-        rc = cli_json_summary("decode", a.in, a.out, fs.written,
+        rc = cli_json_summary("decode", a.in, a.out, out.size,
                               "\"complete\": %s, \"payload_used\": %llu, \"payload_bytes\": %llu, "
                               "\"planes\": %u, \"planes_done\": %u, \"decisions\": %llu",
                               rep.complete ? "true" : "false", (unsigned long long)rep.payload_used,
@@ -108,7 +115,6 @@ int cmd_decode(int argc, char **argv)
                               (unsigned long long)rep.decisions);
 done:
     cli_out_abort(&o);
-    cli_buf_release(&b);
     srs_ctx_free(ctx);
     return rc;
 }

@@ -1,7 +1,6 @@
 /* cmd_encode.c -- `srstream encode IN.srm|IN.srw -o OUT.srz [--rate BPV | --bytes N]`. */
 #include "cli.h"
-#include "coder/codec.h"
-#include "pass/lift.h"
+#include "cli_input.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -26,9 +25,8 @@ static const char encode_help[] =
 
 typedef struct {
     const char *in, *out;
-    int scheme, json;
-    double rate;
-    srs_encode_opts eo;
+    int json;
+    srs_encode_options eo;
 } encode_args;
 
 static int parse(int argc, char **argv, encode_args *a)
@@ -44,9 +42,9 @@ static int parse(int argc, char **argv, encode_args *a)
         else if ((m = cli_opt(argc, argv, &i, "--scheme", &val))) {
             if (m < 0 || (strcmp(val, "classical") && strcmp(val, "optimized")))
                 return cli_usage("encode", "--scheme takes classical or optimized");
-            a->scheme = strcmp(val, "classical") ? SRS_SCHEME_OPTIMIZED : SRS_SCHEME_CLASSICAL;
+            a->eo.optimized = strcmp(val, "classical") != 0;
         } else if ((m = cli_opt(argc, argv, &i, "--rate", &val))) {
-            if (m < 0 || !(a->rate = strtod(val, &end), *end == 0 && a->rate > 0 && isfinite(a->rate)))
+            if (m < 0 || !(a->eo.max_bpv = strtod(val, &end), *end == 0 && a->eo.max_bpv > 0 && isfinite(a->eo.max_bpv)))
                 return cli_usage("encode", "--rate needs a positive number of bits per vertex");
         } else if ((m = cli_opt(argc, argv, &i, "--bytes", &val))) {
             if (m < 0 || cli_parse_u64(val, 1, &u) || u == 0) return cli_usage("encode", "--bytes needs a positive size");
@@ -58,15 +56,16 @@ static int parse(int argc, char **argv, encode_args *a)
             if (m < 0 || cli_parse_u64(val, 0, &u) || u < 1 || u > 52) return cli_usage("encode", "--quant-bits takes 1..52");
             a->eo.quant_bits = (unsigned)u;
         } else if ((m = cli_opt(argc, argv, &i, "--base-bits", &val))) {
-            if (m < 0 || cli_parse_u64(val, 0, &u) || u > SRS_CODEC_BASE_BITS_MAX)
-                return cli_usage("encode", "--base-bits takes 0..%d", SRS_CODEC_BASE_BITS_MAX);
+            if (m < 0 || cli_parse_u64(val, 0, &u) || u > SRS_BASE_BITS_MAX)
+                return cli_usage("encode", "--base-bits takes 0..%d", SRS_BASE_BITS_MAX);
+            a->eo.use_base_bits = 1;
             a->eo.base_bits = (unsigned)u;
         } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("encode", "unknown option '%s'", argv[i]);
         else if (!a->in) a->in = argv[i];
         else return cli_usage("encode", "more than one input");
     }
     if (!a->in) return cli_usage("encode", "no input file");
-    if (a->rate && a->eo.max_bytes) return cli_usage("encode", "give --rate or --bytes, not both");
+    if (a->eo.max_bpv && a->eo.max_bytes) return cli_usage("encode", "give --rate or --bytes, not both");
     if (!a->out) return cli_usage("encode", "no output given (-o FILE, or -o - for stdout)");
     return cli_json_check("encode", a->json, a->out);
 }
@@ -75,23 +74,17 @@ int cmd_encode(int argc, char **argv)
 {
     encode_args a;
     memset(&a, 0, sizeof a);
-    a.scheme = SRS_SCHEME_CLASSICAL;
-    srs_encode_defaults(&a.eo);
     int rc = parse(argc, argv, &a);
     if (rc) return rc < 0 ? CLI_OK : rc;
 
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("encode", "out of memory");
-    srs_file *f = NULL;
     cli_out o = CLI_OUT_CLOSED;
-    if ((rc = cli_file_open("encode", ctx, a.in, &f))) goto done;
-    const srs_basemesh *m = srs_file_mesh(f);
-    uint64_t nv = srs_level_vertex_count(m, srs_file_desc(f)->levels);
-    if (a.rate) a.eo.max_bytes = (uint64_t)floor(a.rate * (double)nv / 8);
     if ((rc = cli_out_open("encode", a.out, 1, &o))) goto done;
-    srs_fd_sink fs = {ctx, o.fd, 0};
-    srs_encode_report rep;
-    if (srs_codec_encode_file(ctx, f, a.scheme, &a.eo, srs_sink_fd(&fs), &rep)) { rc = cli_error("encode", ctx); goto done; }
+    srs_input in = cli_input(a.in);
+    srs_output out = srs_output_fd(o.fd);
+    srs_encode_summary rep;
+    if (srs_encode_ex(ctx, &in, &a.eo, &out, &rep)) { rc = cli_input_error("encode", ctx); goto done; }
     if ((rc = cli_out_commit("encode", &o))) goto done;
     cli_note(0, "encode", "%llu vertices, q %.6g, %u/%u bit planes%s; %llu bytes "
                           "(header %llu, base %llu at %u bits, coefficients %llu) = %.4f bits/vertex",
@@ -100,7 +93,7 @@ int cmd_encode(int argc, char **argv)
                 (unsigned long long)rep.header_bytes, (unsigned long long)rep.base_bytes, rep.base_bits,
                 (unsigned long long)rep.payload_bytes, 8.0 * (double)rep.total_bytes / (double)rep.vertices);
     if (a.json)
-        rc = cli_json_summary("encode", a.in, a.out, fs.written,
+        rc = cli_json_summary("encode", a.in, a.out, out.size,
                               "\"vertices\": %llu, \"q\": %.17g, \"planes\": %u, \"planes_done\": %u, "
                               "\"truncated\": %s, \"header_bytes\": %llu, \"base_bytes\": %llu, "
                               "\"payload_bytes\": %llu, \"base_bits\": %u, \"bits_per_vertex\": %.6f",
@@ -110,7 +103,6 @@ int cmd_encode(int argc, char **argv)
                               rep.base_bits, rep.vertices ? 8.0 * (double)rep.total_bytes / (double)rep.vertices : 0.0);
 done:
     cli_out_abort(&o);
-    srs_file_close(f);
     srs_ctx_free(ctx);
     return rc;
 }

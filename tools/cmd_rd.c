@@ -1,19 +1,18 @@
-/* cmd_rd.c -- `srstream rd IN.srm`: the rate-distortion sweep (src/measure/rd.h) as
- * a table, JSON, and an SVG plot (src/measure/svg.h) that can carry extra curves
+/* cmd_rd.c -- `srstream rd IN.srm`: the rate-distortion sweep (srs_rd) as a
+ * table, JSON, and an SVG plot (srs_plot_svg) that can carry extra curves
  * from CSV files (e.g. another coder's). */
 #include "cli.h"
+#include "cli_input.h"
 
-#include "pass/lift.h"
-#include "measure/rd.h"
-#include "measure/svg.h"
-
+#include <errno.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
 #define CMD "rd"
-#define MAX_EXTRA (SRS_SVG_MAX_SERIES - SRS_RD_MAX_SCHEMES)
+#define MAX_SCHEMES 2
+#define MAX_EXTRA (SRS_PLOT_MAX_SERIES - MAX_SCHEMES)
 
 static const char rd_help[] =
     "usage: srstream rd IN.srm|- [options]\n"
@@ -53,8 +52,9 @@ typedef struct {
     const char *extra_files[MAX_EXTRA];
     unsigned nextra_files;
     int json;
-    double rates[SRS_RD_MAX_RATES];
-    srs_rd_opts ro;
+    double rates[SRS_RD_RATES_MAX];
+    srs_rd_options ro;
+    int threads;
     extra_curve extra[MAX_EXTRA];
     unsigned nextra;
 } rd_args;
@@ -69,7 +69,7 @@ static int parse_rates(const char *s, rd_args *a)
         double r = strtod(s, &end);
         if (end == s || !(r > 0) || !isfinite(r) || (*end && *end != ','))
             return cli_usage(CMD, "--rates takes positive bits-per-vertex values separated by commas");
-        if (n == SRS_RD_MAX_RATES) return cli_usage(CMD, "--rates: at most %d rates", SRS_RD_MAX_RATES);
+        if (n == SRS_RD_RATES_MAX) return cli_usage(CMD, "--rates: at most %d rates", SRS_RD_RATES_MAX);
         a->rates[n++] = r;
         s = *end ? end + 1 : end;
     }
@@ -79,15 +79,12 @@ static int parse_rates(const char *s, rd_args *a)
     return CLI_OK;
 }
 
-static int parse_scheme(const char *v, srs_rd_opts *o)
+static int parse_scheme(const char *v, srs_rd_options *o)
 {
-    if (!strcmp(v, "classical")) { o->schemes[0] = SRS_SCHEME_CLASSICAL; o->nschemes = 1; }
-    else if (!strcmp(v, "optimized")) { o->schemes[0] = SRS_SCHEME_OPTIMIZED; o->nschemes = 1; }
-    else if (!strcmp(v, "both")) {
-        o->schemes[0] = SRS_SCHEME_CLASSICAL;
-        o->schemes[1] = SRS_SCHEME_OPTIMIZED;
-        o->nschemes = 2;
-    } else return cli_usage(CMD, "--scheme takes classical, optimized or both");
+    if (!strcmp(v, "classical")) o->schemes = SRS_RD_CLASSICAL;
+    else if (!strcmp(v, "optimized")) o->schemes = SRS_RD_OPTIMIZED;
+    else if (!strcmp(v, "both")) o->schemes = SRS_RD_CLASSICAL | SRS_RD_OPTIMIZED;
+    else return cli_usage(CMD, "--scheme takes classical, optimized or both");
     return CLI_OK;
 }
 
@@ -100,21 +97,22 @@ static int parse_number_opt(int argc, char **argv, int *i, rd_args *a, int *matc
     *matched = 1;
     if ((m = cli_opt(argc, argv, i, "--quant-bits", &val))) {
         if (m < 0 || cli_parse_u64(val, 0, &u) || u < 1 || u > 52) return cli_usage(CMD, "--quant-bits takes 1..52");
-        a->ro.enc.quant_bits = (unsigned)u;
+        a->ro.quant_bits = (unsigned)u;
     } else if ((m = cli_opt(argc, argv, i, "--base-bits", &val))) {
-        if (m < 0 || cli_parse_u64(val, 0, &u) || u > SRS_CODEC_BASE_BITS_MAX)
-            return cli_usage(CMD, "--base-bits takes 0..%d", SRS_CODEC_BASE_BITS_MAX);
-        a->ro.enc.base_bits = (unsigned)u;
+        if (m < 0 || cli_parse_u64(val, 0, &u) || u > SRS_BASE_BITS_MAX)
+            return cli_usage(CMD, "--base-bits takes 0..%d", SRS_BASE_BITS_MAX);
+        a->ro.use_base_bits = 1;
+        a->ro.base_bits = (unsigned)u;
     } else if ((m = cli_opt(argc, argv, i, "--q", &val))) {
-        if (m < 0 || !(a->ro.enc.q = strtod(val, &end), *end == 0 && a->ro.enc.q > 0 && isfinite(a->ro.enc.q)))
+        if (m < 0 || !(a->ro.q = strtod(val, &end), *end == 0 && a->ro.q > 0 && isfinite(a->ro.q)))
             return cli_usage(CMD, "--q needs a positive step");
     } else if ((m = cli_opt(argc, argv, i, "--samples", &val))) {
-        if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > SRS_SURFDIST_SAMPLES_MAX)
-            return cli_usage(CMD, "--samples needs a number 1..%llu", (unsigned long long)SRS_SURFDIST_SAMPLES_MAX);
-        a->ro.dist.samples = u;
+        if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > SRS_DISTANCE_SAMPLES_MAX)
+            return cli_usage(CMD, "--samples needs a number 1..%llu", (unsigned long long)SRS_DISTANCE_SAMPLES_MAX);
+        a->ro.samples = u;
     } else if ((m = cli_opt(argc, argv, i, "-T", &val)) || (m = cli_opt(argc, argv, i, "--threads", &val))) {
         if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > 1024) return cli_usage(CMD, "-T needs 1..1024");
-        a->ro.dist.threads = (int)u;
+        a->threads = (int)u;
     } else *matched = 0;
     return CLI_OK;
 }
@@ -218,19 +216,49 @@ static int csv_line(rd_args *a, const char *s, const char *e, int first, const c
     }
     extra_curve *c = curve_for(a, s, (size_t)(c1 - s));
     if (!c) { cli_errorf(CMD, "%s:%u: more than %d extra curves", path, line, MAX_EXTRA); return -1; }
-    if (c->n >= SRS_SVG_MAX_POINTS || curve_push(c, v[0], v[1])) {
+    if (c->n >= SRS_PLOT_MAX_POINTS || curve_push(c, v[0], v[1])) {
         cli_errorf(CMD, "%s:%u: too many points", path, line);
         return -1;
     }
     return 1;
 }
 
+/* The whole of a CSV file ("-": stdin) in a malloc'ed buffer. */
+static int read_text(const char *path, char **data, size_t *len)
+{
+    FILE *f = strcmp(path, "-") ? fopen(path, "rb") : stdin;
+    if (!f) return cli_errorf(CMD, "cannot open '%s': %s", path, strerror(errno));
+    size_t n = 0, cap = 1 << 16;
+    char *buf = malloc(cap);
+    int rc = buf ? CLI_OK : cli_errorf(CMD, "out of memory reading %s", path);
+    while (!rc) {
+        if (n == cap) {
+            char *nb = cap <= SIZE_MAX / 2 ? realloc(buf, cap * 2) : NULL;
+            if (!nb) { rc = cli_errorf(CMD, "out of memory reading %s", path); break; }
+            buf = nb;
+            cap *= 2;
+        }
+        size_t k = fread(buf + n, 1, cap - n, f);
+        n += k;
+        if (k == 0) {
+            if (ferror(f)) rc = cli_errorf(CMD, "%s: read failed: %s", path, strerror(errno));
+            break;
+        }
+    }
+    if (f != stdin) fclose(f);
+    if (rc) { free(buf); return rc; }
+    *data = buf;
+    *len = n;
+    return CLI_OK;
+}
+
 static int load_extra(rd_args *a, const char *path)
 {
-    cli_buf b;
-    int rc = cli_buf_load(CMD, path, &b);
+    char *text = NULL;
+    size_t len = 0;
+    int rc = read_text(path, &text, &len);
     if (rc) return rc;
-    const char *p = b.data, *end = p + b.len;
+    const char *p = text, *end = p + len;
     unsigned line = 0;
     int first = 1;
     while (p < end && !rc) {
@@ -241,7 +269,7 @@ static int load_extra(rd_args *a, const char *path)
         if (r != 0 || (e > p && *p != '#')) first = 0;
         p = nl ? nl + 1 : end;
     }
-    cli_buf_release(&b);
+    free(text);
     return rc;
 }
 
@@ -255,56 +283,43 @@ static void free_extra(rd_args *a)
 
 /* ---- output ------------------------------------------------------------- */
 
-static void print_table(const rd_args *a, const srs_rd_result *r)
+static void print_table(const rd_args *a, const srs_rd_summary *r)
 {
     printf("input      %s: %llu vertices, %llu faces, %u levels\n", a->in, (unsigned long long)r->vertices,
            (unsigned long long)r->faces, r->levels);
-    printf("reference  PSNR = 20 log10(diag / RMS), diag = %.9g (bounding-box diagonal of the input)\n", r->diag);
-    for (unsigned s = 0; s < r->nseries; s++) {
-        const srs_encode_report *e = &r->series[s].enc;
+    printf("reference  PSNR = 20 log10(diag / RMS), diag = %.9g (bounding-box diagonal of the input)\n", r->diagonal);
+    for (unsigned s = 0; s < r->ncurves; s++) {
+        const srs_encode_summary *e = &r->curves[s].stream;
         printf("stream     %-9s %llu bytes = %.4f bpv (header %llu, base mesh + side info %llu, coefficients "
                "%llu), q %.6g, %u bit planes\n",
-               srs_rd_scheme_name(r->series[s].scheme), (unsigned long long)e->total_bytes,
+               r->curves[s].scheme, (unsigned long long)e->total_bytes,
                8.0 * (double)e->total_bytes / (double)r->vertices, (unsigned long long)e->header_bytes,
                (unsigned long long)e->base_bytes, (unsigned long long)e->payload_bytes, e->q, e->planes);
     }
     printf("\n%-10s %8s %9s %10s %12s %10s %12s %10s\n", "scheme", "bpv", "bytes", "PSNR(dB)", "RMS", "RMS/diag",
            "Hausdorff", "Haus/diag");
-    for (unsigned s = 0; s < r->nseries; s++)
+    for (unsigned s = 0; s < r->ncurves; s++)
         for (size_t i = 0; i < r->nrates; i++) {
-            const srs_rd_point *p = &r->series[s].points[i];
-            printf("%-10s %8.4f %9llu", srs_rd_scheme_name(r->series[s].scheme), p->bpv,
-                   (unsigned long long)p->bytes);
+            const srs_rd_sample *p = &r->curves[s].samples[i];
+            printf("%-10s %8.4f %9llu", r->curves[s].scheme, p->bpv, (unsigned long long)p->bytes);
             if (!p->decoded) {
                 printf("  n/a: the prefix ends inside the header and base mesh (%llu bytes)\n",
-                       (unsigned long long)(r->series[s].enc.header_bytes + r->series[s].enc.base_bytes));
+                       (unsigned long long)(r->curves[s].stream.header_bytes + r->curves[s].stream.base_bytes));
                 continue;
             }
-            const srs_surfdist_result *d = &p->dist;
+            const srs_distance_result *d = &p->dist;
             if (isinf(d->psnr)) printf(" %10s", "inf");
             else printf(" %10.2f", d->psnr);
-            printf(" %12.5e %10.3e %12.5e %10.3e%s\n", d->rms, d->rms / d->diag, d->hausdorff,
-                   d->hausdorff / d->diag, p->full ? " *" : "");
+            printf(" %12.5e %10.3e %12.5e %10.3e%s\n", d->rms, d->rms / d->diagonal, d->hausdorff,
+                   d->hausdorff / d->diagonal, p->full ? " *" : "");
         }
     for (unsigned k = 0; k < a->nextra; k++)
         for (size_t i = 0; i < a->extra[k].n; i++)
             printf("%-10s %8.4f %9s %10.2f\n", a->extra[k].label, a->extra[k].x[i], "-", a->extra[k].y[i]);
     int any_full = 0;
-    for (unsigned s = 0; s < r->nseries; s++)
-        for (size_t i = 0; i < r->nrates; i++) any_full |= r->series[s].points[i].full;
+    for (unsigned s = 0; s < r->ncurves; s++)
+        for (size_t i = 0; i < r->nrates; i++) any_full |= r->curves[s].samples[i].full;
     if (any_full) printf("\n* the whole stream (shorter than the target rate)\n");
-}
-
-static void json_string(const char *s)
-{
-    putchar('"');
-    for (; *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\') printf("\\%c", c);
-        else if (c < 0x20) printf("\\u%04x", c);
-        else putchar(c);
-    }
-    putchar('"');
 }
 
 static void json_num(const char *key, double v)
@@ -315,47 +330,47 @@ static void json_num(const char *key, double v)
     else printf("%.17g", v);
 }
 
-static void json_point(const srs_rd_point *p)
+static void json_point(const srs_rd_sample *p)
 {
     printf("{\"target_bpv\": %.17g, \"bpv\": %.17g, \"bytes\": %llu, \"full\": %s, \"decoded\": %s", p->target_bpv,
            p->bpv, (unsigned long long)p->bytes, p->full ? "true" : "false", p->decoded ? "true" : "false");
-    const srs_surfdist_result *d = &p->dist;
+    const srs_distance_result *d = &p->dist;
     json_num("psnr", d->psnr);
     json_num("rms", d->rms);
-    json_num("rms_rel", p->decoded ? d->rms / d->diag : NAN);
+    json_num("rms_rel", p->decoded ? d->rms / d->diagonal : NAN);
     json_num("mean", d->mean);
     json_num("hausdorff", d->hausdorff);
-    json_num("hausdorff_rel", p->decoded ? d->hausdorff / d->diag : NAN);
+    json_num("hausdorff_rel", p->decoded ? d->hausdorff / d->diagonal : NAN);
     printf(", \"planes_done\": %u}", p->planes_done);
 }
 
-static void print_json(const rd_args *a, const srs_rd_result *r)
+static void print_json(const rd_args *a, const srs_rd_summary *r)
 {
     printf("{\"input\": ");
-    json_string(a->in);
+    cli_json_str(stdout, a->in);
     printf(", \"vertices\": %llu, \"faces\": %llu, \"levels\": %u", (unsigned long long)r->vertices,
            (unsigned long long)r->faces, r->levels);
-    json_num("diag", r->diag);
+    json_num("diag", r->diagonal);
     printf(", \"diag_of\": \"input\", \"series\": [");
-    for (unsigned s = 0; s < r->nseries; s++) {
-        const srs_encode_report *e = &r->series[s].enc;
+    for (unsigned s = 0; s < r->ncurves; s++) {
+        const srs_encode_summary *e = &r->curves[s].stream;
         printf("%s{\"scheme\": \"%s\", \"stream_bytes\": %llu, \"header_bytes\": %llu, \"base_bytes\": %llu, "
                "\"payload_bytes\": %llu",
-               s ? ", " : "", srs_rd_scheme_name(r->series[s].scheme), (unsigned long long)e->total_bytes,
+               s ? ", " : "", r->curves[s].scheme, (unsigned long long)e->total_bytes,
                (unsigned long long)e->header_bytes, (unsigned long long)e->base_bytes,
                (unsigned long long)e->payload_bytes);
         json_num("q", e->q);
         printf(", \"planes\": %u, \"points\": [", e->planes);
         for (size_t i = 0; i < r->nrates; i++) {
             if (i) printf(", ");
-            json_point(&r->series[s].points[i]);
+            json_point(&r->curves[s].samples[i]);
         }
         printf("]}");
     }
     printf("], \"extra\": [");
     for (unsigned k = 0; k < a->nextra; k++) {
         printf("%s{\"label\": ", k ? ", " : "");
-        json_string(a->extra[k].label);
+        cli_json_str(stdout, a->extra[k].label);
         printf(", \"points\": [");
         for (size_t i = 0; i < a->extra[k].n; i++)
             printf("%s{\"bpv\": %.17g, \"psnr\": %.17g}", i ? ", " : "", a->extra[k].x[i], a->extra[k].y[i]);
@@ -364,18 +379,18 @@ static void print_json(const rd_args *a, const srs_rd_result *r)
     printf("]}\n");
 }
 
-static void print_csv(FILE *out, const rd_args *a, const srs_rd_result *r)
+static void print_csv(FILE *out, const rd_args *a, const srs_rd_summary *r)
 {
     fprintf(out, "scheme,target_bpv,bpv,bytes,psnr,rms_rel,hausdorff_rel,full\n");
-    for (unsigned s = 0; s < r->nseries; s++)
+    for (unsigned s = 0; s < r->ncurves; s++)
         for (size_t i = 0; i < r->nrates; i++) {
-            const srs_rd_point *p = &r->series[s].points[i];
-            fprintf(out, "%s,%.17g,%.17g,%llu,", srs_rd_scheme_name(r->series[s].scheme), p->target_bpv, p->bpv,
+            const srs_rd_sample *p = &r->curves[s].samples[i];
+            fprintf(out, "%s,%.17g,%.17g,%llu,", r->curves[s].scheme, p->target_bpv, p->bpv,
                    (unsigned long long)p->bytes);
             if (p->decoded && isinf(p->dist.psnr)) fprintf(out, "inf,0,0,%d\n", p->full);
             else if (p->decoded)
-                fprintf(out, "%.17g,%.17g,%.17g,%d\n", p->dist.psnr, p->dist.rms / p->dist.diag,
-                       p->dist.hausdorff / p->dist.diag, p->full);
+                fprintf(out, "%.17g,%.17g,%.17g,%d\n", p->dist.psnr, p->dist.rms / p->dist.diagonal,
+                       p->dist.hausdorff / p->dist.diagonal, p->full);
             else fprintf(out, ",,,%d\n", p->full);
         }
     for (unsigned k = 0; k < a->nextra; k++)
@@ -385,7 +400,7 @@ static void print_csv(FILE *out, const rd_args *a, const srs_rd_result *r)
 
 /* Outputs are opened before the sweep, so that an existing file (without
  * -f) or an unwritable directory fails at once, not after minutes of work. */
-static int write_csv(const rd_args *a, const srs_rd_result *r, cli_out *o)
+static int write_csv(const rd_args *a, const srs_rd_summary *r, cli_out *o)
 {
     if (o->is_stdout) {
         print_csv(stdout, a, r);
@@ -402,47 +417,44 @@ static int write_csv(const rd_args *a, const srs_rd_result *r, cli_out *o)
     return rc ? rc : cli_out_commit(CMD, o);
 }
 
-static int write_svg(srs_ctx *ctx, const rd_args *a, const srs_rd_result *r, cli_out *o)
+static int write_svg(srs_ctx *ctx, const rd_args *a, const srs_rd_summary *r, cli_out *o)
 {
-    double x[SRS_RD_MAX_SCHEMES][SRS_RD_MAX_RATES], y[SRS_RD_MAX_SCHEMES][SRS_RD_MAX_RATES];
-    char labels[SRS_RD_MAX_SCHEMES][48], title[512];
-    srs_svg_series s[SRS_SVG_MAX_SERIES];
+    double x[MAX_SCHEMES][SRS_RD_RATES_MAX], y[MAX_SCHEMES][SRS_RD_RATES_MAX];
+    char labels[MAX_SCHEMES][48], title[512];
+    srs_plot_series s[SRS_PLOT_MAX_SERIES];
     size_t ns = 0;
-    for (unsigned k = 0; k < r->nseries; k++, ns++) {
+    for (unsigned k = 0; k < r->ncurves && k < MAX_SCHEMES; k++, ns++) {
         for (size_t i = 0; i < r->nrates; i++) {
-            x[k][i] = r->series[k].points[i].bpv;
-            y[k][i] = r->series[k].points[i].decoded ? r->series[k].points[i].dist.psnr : NAN;
+            x[k][i] = r->curves[k].samples[i].bpv;
+            y[k][i] = r->curves[k].samples[i].decoded ? r->curves[k].samples[i].dist.psnr : NAN;
         }
-        snprintf(labels[k], sizeof labels[k], "srstream %s", srs_rd_scheme_name(r->series[k].scheme));
-        s[ns] = (srs_svg_series){labels[k], r->nrates, x[k], y[k], 0};
+        snprintf(labels[k], sizeof labels[k], "srstream %s", r->curves[k].scheme);
+        s[ns] = (srs_plot_series){labels[k], r->nrates, x[k], y[k], 0};
     }
     for (unsigned k = 0; k < a->nextra; k++, ns++)
-        s[ns] = (srs_svg_series){a->extra[k].label, a->extra[k].n, a->extra[k].x, a->extra[k].y, 1};
+        s[ns] = (srs_plot_series){a->extra[k].label, a->extra[k].n, a->extra[k].x, a->extra[k].y, 1};
     const char *base = strrchr(a->in, '/');
     snprintf(title, sizeof title, "Rate-distortion: %s (%llu vertices)", base ? base + 1 : a->in,
              (unsigned long long)r->vertices);
-    srs_svg_plot p = {a->title ? a->title : title, "rate (bits per vertex of the full-resolution mesh)",
-                      "PSNR (dB) = 20 log10(bbox diagonal / RMS)", 0, 0, 1, 0};
-    srs_fd_sink fs = {ctx, o->fd, 0};
-    if (srs_svg_write(ctx, &p, s, ns, srs_sink_fd(&fs))) return cli_error(CMD, ctx);
+    srs_plot_options p = {a->title ? a->title : title, "rate (bits per vertex of the full-resolution mesh)",
+                          "PSNR (dB) = 20 log10(bbox diagonal / RMS)", 0, 0, 1, 0};
+    srs_output out = srs_output_fd(o->fd);
+    if (srs_plot_svg(ctx, &p, s, ns, &out)) return cli_error(CMD, ctx);
     return cli_out_commit(CMD, o);
 }
 
 static int sweep_and_print(srs_ctx *ctx, rd_args *a, cli_out *csv_o, cli_out *svg_o)
 {
-    srs_file *f = NULL;
-    srs_rd_result r;
-    int rc = cli_file_open(CMD, ctx, a->in, &f);
-    if (rc) return rc;
-    if (srs_rd_sweep(ctx, f, &a->ro, &r)) rc = cli_error(CMD, ctx);
-    srs_file_close(f);
-    if (rc) return rc;
+    srs_rd_summary r;
+    srs_input in = cli_input(a->in);
+    if (srs_rd(ctx, &in, &a->ro, &r)) return cli_input_error(CMD, ctx);
+    int rc = CLI_OK;
     if (a->json) print_json(a, &r);
     else if (!csv_o->is_stdout && !svg_o->is_stdout) print_table(a, &r);
     if (fflush(stdout) != 0) rc = cli_errorf(CMD, "cannot write the output");
     if (!rc && a->csv) rc = write_csv(a, &r, csv_o);
     if (!rc && a->svg) rc = write_svg(ctx, a, &r, svg_o);
-    srs_rd_result_free(ctx, &r);
+    srs_rd_summary_free(ctx, &r);
     return rc;
 }
 
@@ -463,16 +475,18 @@ int cmd_rd(int argc, char **argv)
 {
     rd_args *a = calloc(1, sizeof *a);
     if (!a) return cli_errorf(CMD, "out of memory");
-    srs_rd_defaults(&a->ro);
     int rc = parse(argc, argv, a);
     if (rc) { free(a); return rc < 0 ? CLI_OK : rc; }
-    if (!a->ro.dist.threads) {
+    if (!a->threads) {
         long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
-        a->ro.dist.threads = ncpu > 0 ? (int)(ncpu < 1024 ? ncpu : 1024) : 1;
+        a->threads = ncpu > 0 ? (int)(ncpu < 1024 ? ncpu : 1024) : 1;
     }
     srs_ctx *ctx = cli_ctx();
     if (!ctx) rc = cli_errorf(CMD, "out of memory");
-    else rc = run(ctx, a);
+    else {
+        srs_ctx_set_threads(ctx, a->threads);
+        rc = run(ctx, a);
+    }
     srs_ctx_free(ctx);
     free_extra(a);
     free(a);

@@ -1,6 +1,7 @@
 /* api_distance.c -- srs_distance (srstream.h): two inputs, each a .srm
  * (its finest level) or a text mesh, measured with surfdist.h. */
 #include "api/api_io.h"
+#include "api/api_measure.h"
 #include "container/container_fmt.h"
 #include "measure/surfdist.h"
 
@@ -16,8 +17,32 @@ static int looks_like_container(const srs_in_bytes *b)
     return b->len >= 4 && (p[0] & 0x7f) == (SRSF_MAGIC[0] & 0x7f) && !memcmp(p + 1, SRSF_MAGIC + 1, 3);
 }
 
-/* The surface of one input: the finest level of a .srm, or a text mesh. */
-static int load_surface(srs_ctx *ctx, const srs_input *in, srs_format format, srs_flatmesh *out)
+_Static_assert(SRS_DISTANCE_SAMPLES_MAX == SRS_SURFDIST_SAMPLES_MAX, "public and internal sample bounds agree");
+
+void srs_api_distance_result(const srs_surfdist_result *r, srs_distance_result *out)
+{
+    memset(out, 0, sizeof *out);
+    out->rms = r->rms;
+    out->mean = r->mean;
+    out->hausdorff = r->hausdorff;
+    out->rms_ab = r->rms_ab;
+    out->rms_ba = r->rms_ba;
+    out->mean_ab = r->mean_ab;
+    out->mean_ba = r->mean_ba;
+    out->hausdorff_ab = r->haus_ab;
+    out->hausdorff_ba = r->haus_ba;
+    out->diagonal = r->diag;
+    out->psnr = r->psnr;
+    out->samples_a = r->samples_ab;
+    out->samples_b = r->samples_ba;
+    out->area_a = r->area_a;
+    out->area_b = r->area_b;
+}
+
+/* The surface of one input: the finest level of a .srm (*level set, *srm
+ * = 1), or a text mesh. */
+static int load_surface(srs_ctx *ctx, const srs_input *in, srs_format format, srs_flatmesh *out, int *srm,
+                        unsigned *level)
 {
     memset(out, 0, sizeof *out);
     srs_in_bytes b;
@@ -27,7 +52,11 @@ static int load_surface(srs_ctx *ctx, const srs_input *in, srs_format format, sr
         srs_file *f;
         rc = srs_in_open_file(ctx, in, &b, &f);
         if (!rc) rc = srs_file_require_kind(f, SRS_KIND_GEOMETRY);
-        if (!rc) rc = srs_file_flatmesh(ctx, f, srs_file_desc(f)->levels, out);
+        if (!rc) {
+            *srm = 1;
+            *level = srs_file_desc(f)->levels;
+            rc = srs_file_flatmesh(ctx, f, *level, out);
+        }
         srs_file_close(f);
     } else {
         srs_mesh_format fmt = SRS_FMT_AUTO;
@@ -35,7 +64,7 @@ static int load_surface(srs_ctx *ctx, const srs_input *in, srs_format format, sr
         if (!rc) rc = srs_api_parse_mesh(ctx, in, &b, fmt, out);
     }
     srs_in_bytes_release(ctx, &b);
-    return rc;
+    return srs_api_name_failure(ctx, in, rc);
 }
 
 int srs_distance(srs_ctx *ctx, const srs_input *a, const srs_input *b, const srs_distance_options *opts,
@@ -51,25 +80,23 @@ int srs_distance(srs_ctx *ctx, const srs_input *a, const srs_input *b, const srs
     memset(result, 0, sizeof *result);
     srs_flatmesh ma, mb;
     memset(&mb, 0, sizeof mb);
-    rc = load_surface(ctx, a, o.format_a, &ma);
-    if (!rc) rc = load_surface(ctx, b, o.format_b, &mb);
+    int srm_a = 0, srm_b = 0;
+    unsigned level_a = 0, level_b = 0;
+    rc = load_surface(ctx, a, o.format_a, &ma, &srm_a, &level_a);
+    if (!rc) rc = load_surface(ctx, b, o.format_b, &mb, &srm_b, &level_b);
     srs_surfdist_opts dopts = {o.samples, 0};
     srs_surfdist_result r;
     if (!rc) rc = srs_mesh_distance(ctx, &ma, &mb, &dopts, &r);
     if (!rc) {
-        result->rms = r.rms;
-        result->mean = r.mean;
-        result->hausdorff = r.hausdorff;
-        result->rms_ab = r.rms_ab;
-        result->rms_ba = r.rms_ba;
-        result->mean_ab = r.mean_ab;
-        result->mean_ba = r.mean_ba;
-        result->hausdorff_ab = r.haus_ab;
-        result->hausdorff_ba = r.haus_ba;
-        result->diagonal = r.diag;
-        result->psnr = r.psnr;
-        result->samples_a = r.samples_ab;
-        result->samples_b = r.samples_ba;
+        srs_api_distance_result(&r, result);
+        result->vertices_a = ma.nv;
+        result->faces_a = ma.nf;
+        result->vertices_b = mb.nv;
+        result->faces_b = mb.nf;
+        result->srm_a = srm_a;
+        result->srm_b = srm_b;
+        result->level_a = level_a;
+        result->level_b = level_b;
     }
     srs_flatmesh_free(ctx, &ma);
     srs_flatmesh_free(ctx, &mb);
