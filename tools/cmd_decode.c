@@ -2,8 +2,10 @@
 #include "cli.h"
 #include "cli_input.h"
 
+#include <fcntl.h>
 #include <string.h>
 #include <strings.h>
+#include <unistd.h>
 
 static const char decode_help[] =
     "usage: srstream decode IN.srz|- -o OUT|- [options]\n"
@@ -82,6 +84,20 @@ static int parse(int argc, char **argv, decode_args *a)
     return cli_json_check("decode", a->json, a->out);
 }
 
+/* An input file that cannot be opened is reported before the output is
+ * looked at (an existing output, a terminal); the message is the
+ * decoder's, which fails at the same step before writing anything. */
+static int check_input(srs_ctx *ctx, const srs_input *in)
+{
+    if (in->type != SRS_INPUT_PATH) return CLI_OK;
+    int fd = open(in->path, O_RDONLY | O_CLOEXEC);
+    if (fd >= 0) { close(fd); return CLI_OK; }
+    srs_output mem = srs_output_dynamic();
+    int err = srs_decode(ctx, in, NULL, &mem);
+    srs_output_free(ctx, &mem);
+    return err ? cli_input_error("decode", ctx) : CLI_OK;
+}
+
 int cmd_decode(int argc, char **argv)
 {
     decode_args a;
@@ -95,8 +111,9 @@ int cmd_decode(int argc, char **argv)
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("decode", "out of memory");
     cli_out o = CLI_OUT_CLOSED;
-    if ((rc = cli_out_open("decode", a.out, a.srm || a.binary, &o))) goto done;
     srs_input in = cli_input(a.in);
+    if ((rc = check_input(ctx, &in))) goto done;
+    if ((rc = cli_out_open("decode", a.out, a.srm || a.binary, &o))) goto done;
     srs_output out = srs_output_fd(o.fd);
     srs_decode_summary rep;
     if (srs_decode_ex(ctx, &in, &a.dopts, &out, &rep)) { rc = cli_input_error("decode", ctx); goto done; }

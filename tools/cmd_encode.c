@@ -70,6 +70,19 @@ static int parse(int argc, char **argv, encode_args *a)
     return cli_json_check("encode", a->json, a->out);
 }
 
+/* An unreadable or malformed input file is reported before the output is
+ * looked at (an existing output, a terminal). The message is the one the
+ * encoder gives, which fails at the same step without writing. */
+static int check_input(srs_ctx *ctx, const srs_input *in, const srs_encode_options *eo)
+{
+    srs_file_summary sum;
+    if (in->type != SRS_INPUT_PATH || !srs_info(ctx, in, &sum)) return CLI_OK;
+    srs_output mem = srs_output_dynamic();
+    int err = srs_encode(ctx, in, eo, &mem);
+    srs_output_free(ctx, &mem);
+    return err ? cli_input_error("encode", ctx) : CLI_OK;
+}
+
 int cmd_encode(int argc, char **argv)
 {
     encode_args a;
@@ -80,8 +93,9 @@ int cmd_encode(int argc, char **argv)
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("encode", "out of memory");
     cli_out o = CLI_OUT_CLOSED;
-    if ((rc = cli_out_open("encode", a.out, 1, &o))) goto done;
     srs_input in = cli_input(a.in);
+    if ((rc = check_input(ctx, &in, &a.eo))) goto done;
+    if ((rc = cli_out_open("encode", a.out, 1, &o))) goto done;
     srs_output out = srs_output_fd(o.fd);
     srs_encode_summary rep;
     if (srs_encode_ex(ctx, &in, &a.eo, &out, &rep)) { rc = cli_input_error("encode", ctx); goto done; }
