@@ -439,7 +439,8 @@ typedef struct {
 
 /*
  * Decodes a .srz stream, or any prefix of one that holds its header and base
- * mesh, to a geometry file (.srm) of M^level. Header and base mesh are
+ * mesh, to M^level: a geometry file (.srm), or a flat OBJ/PLY/OFF mesh
+ * (opts->format; through a temporary .srm in $TMPDIR). Header and base mesh are
  * checksummed (SRS_E_CHECKSUM), sizes are checked against the limits before
  * allocation (SRS_E_LIMIT), a stream ending inside the base mesh is
  * SRS_E_TRUNCATED, a .srm/.srw given instead SRS_E_KIND; a complete stream's

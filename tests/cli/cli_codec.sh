@@ -106,6 +106,15 @@ check_fails decode_garbage "srz" "$SRS" -f decode "$T/g.srz" -o "$T/x.srm"
 check_fails decode_no_format "format" "$SRS" -f decode "$T/c.srz" -o "$T/x.xyz"
 check_fails decode_binary_obj "PLY only" "$SRS" -f decode "$T/c.srz" --binary -o "$T/x.obj"
 
+# an unreadable input is named before an existing output is refused
+: > "$T/exists.srz"; : > "$T/exists.srm"
+check_fails encode_missing_input_first "cannot open" "$SRS" encode "$T/none.srm" -o "$T/exists.srz"
+check_fails decode_missing_input_first "cannot open" "$SRS" decode "$T/none.srz" -o "$T/exists.srm"
+check_fails encode_stdin_damaged "<stdin>" sh -c "head -c 500 '$T/c.srm' | '$SRS' -f encode - -o '$T/x.srz'"
+# decoding to a text mesh from stdin, the format from the output name
+"$SRS" -f -q decode - -o "$T/x.off" < "$T/c.srz" 2>"$T/err" && head -c 3 "$T/x.off" | grep -q OFF \
+    && ok decode_stdin_off || fail "decode_stdin_off: $(head -c 300 "$T/err")"
+
 # real meshes made elsewhere (open and closed)
 D=$(data_dir)
 if [ -n "$D" ]; then

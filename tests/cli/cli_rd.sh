@@ -85,4 +85,9 @@ check rd_forward "$SRS" forward "$T/m.srm" -o "$T/m.srw"
 check_fails rd_wavelet_input 'geometry\|wavelet\|kind' "$SRS" rd "$T/m.srw"
 check_fails rd_existing_svg 'exists\|-f' "$SRS" rd "$T/m.srm" --rates 4 --svg "$T/p.svg"
 
+check_fails rd_missing_extra "cannot open 'none.csv'" sh -c "cd '$T' && '$SRS' rd m.srm --extra none.csv"
+check_fails rd_stdin_damaged "<stdin>" sh -c "head -c 300 '$T/m.srm' | '$SRS' rd - --rates 1"
+# the extra curves can come from stdin too
+printf 'x,1,40\nx,2,50\n' | "$SRS" rd "$T/m.srm" --rates 1 --samples 10000 --extra - > "$T/out" 2>"$T/err" \
+    && grep -q '^x ' "$T/out" && ok rd_extra_stdin || fail "rd_extra_stdin: $(head -c 300 "$T/err")"
 summary
