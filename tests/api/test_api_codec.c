@@ -4,6 +4,7 @@
  * damaged inputs, and frees that accept NULL. */
 #include "testutil.h"
 #include "util.h"
+#include "faults.h"
 
 #include "srstream.h"
 #include "coder/codec.h"
@@ -413,6 +414,103 @@ static void test_plot_svg(void)
     srs_ctx_free(ctx);
 }
 
+/* Allocation N fails (alone, then with every later one), N = 1, 2, ...:
+ * srs_rd and srs_decode_ex to OBJ return SRS_E_NOMEM with nothing left
+ * allocated and nothing handed out (or, past a best-effort allocation,
+ * the fault-free result), until N passes the last allocation and the run
+ * equals the fault-free one. */
+typedef struct {
+    const srs_output *srm, *srz;
+    double ref;
+} nomem_case;
+
+static int rd_value(srs_ctx *ctx, const nomem_case *c, double *value, int *empty)
+{
+    srs_input in = srs_input_memory(c->srm->data, c->srm->size);
+    const double rates[] = {0.5, 400};
+    srs_rd_options o = {0};
+    o.rates = rates;
+    o.nrates = 2;
+    srs_rd_summary s;
+    int rc = srs_rd(ctx, &in, &o, &s);
+    *empty = s.ncurves == 0 && s.curves[0].samples == NULL;
+    *value = rc ? 0 : s.curves[0].samples[1].dist.psnr + s.curves[1].samples[1].dist.rms +
+                          (double)s.curves[1].stream.total_bytes + s.diagonal + s.curves[0].samples[0].decoded;
+    srs_rd_summary_free(ctx, &s);
+    return rc;
+}
+
+static int decode_value(srs_ctx *ctx, const nomem_case *c, double *value, int *empty)
+{
+    srs_input in = srs_input_memory(c->srz->data, c->srz->size);
+    srs_decode_options o = {0};
+    o.format = SRS_FORMAT_OBJ;
+    srs_output out = srs_output_dynamic();
+    srs_decode_summary s;
+    int rc = srs_decode_ex(ctx, &in, &o, &out, &s);
+    *empty = out.data == NULL && s.decisions == 0;
+    *value = rc ? 0 : (double)out.size + (double)s.decisions;
+    srs_output_free(ctx, &out);
+    return rc;
+}
+
+static void nomem_loop_of(const char *name, int (*fn)(srs_ctx *, const nomem_case *, double *, int *),
+                          nomem_case *c)
+{
+    srs_ctx *c0 = srs_ctx_create(NULL);
+    int e;
+    CHECK_MSG(fn(c0, c, &c->ref, &e) == SRS_OK, "%s: %s", name, srs_ctx_message(c0));
+    srs_ctx_free(c0);
+    CHECK(isfinite(c->ref));
+    tf_alloc a;
+    tf_alloc_init(&a);
+    uint64_t n = 1;
+    for (; n < 100000 && !tu_cur_failed; n++) {
+        int done = 0;
+        for (int sticky = 0; sticky < 2; sticky++) {
+            srs_ctx *ctx = tf_ctx(&a);
+            double v;
+            int empty;
+            tf_alloc_arm(&a, n, sticky);
+            int rc = fn(ctx, c, &v, &empty);
+            uint64_t failures = a.failures;
+            tf_alloc_arm(&a, 0, 0);
+            if (!failures) {
+                CHECK_MSG(rc == SRS_OK && v == c->ref, "%s: N=%llu past the end: %d", name,
+                          (unsigned long long)n, rc);
+                done = 1;
+            } else if (rc == SRS_OK) { /* a best-effort allocation (docs/guide/ROBUSTNESS.md) */
+                CHECK_MSG(v == c->ref, "%s: N=%llu: a different result %.17g vs %.17g", name, (unsigned long long)n, v, c->ref);
+            } else {
+                CHECK_MSG(rc == SRS_E_NOMEM && empty, "%s: N=%llu%s: %d (%s)", name, (unsigned long long)n,
+                          sticky ? " sticky" : "", rc, srs_ctx_message(ctx));
+            }
+            srs_ctx_free(ctx);
+            CHECK_MSG(a.live_blocks == 0, "%s: N=%llu: %llu blocks leaked", name, (unsigned long long)n,
+                      (unsigned long long)a.live_blocks);
+            if (done) break;
+        }
+        if (done) break;
+    }
+    tf_alloc_done(&a);
+    printf("  %s: %llu allocations\n", name, (unsigned long long)n - 1);
+}
+
+static void test_nomem(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_output srm = gen_srm(ctx, "tetrahedron", 2);
+    srs_input in = srs_input_memory(srm.data, srm.size);
+    srs_output z = srs_output_dynamic();
+    CHECK(srs_encode(ctx, &in, NULL, &z) == SRS_OK);
+    nomem_case c = {&srm, &z, 0};
+    nomem_loop_of("srs_rd", rd_value, &c);
+    nomem_loop_of("srs_decode_ex", decode_value, &c);
+    srs_output_free(ctx, &z);
+    srs_output_free(ctx, &srm);
+    srs_ctx_free(ctx);
+}
+
 int main(void)
 {
     RUN(test_encode_ex);
@@ -423,5 +521,6 @@ int main(void)
     RUN(test_rd);
     RUN(test_rd_errors);
     RUN(test_plot_svg);
+    RUN(test_nomem);
     return test_summary();
 }
