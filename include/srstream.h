@@ -459,6 +459,52 @@ typedef struct {
 SRS_API int srs_distance(srs_ctx *ctx, const srs_input *a, const srs_input *b,
                          const srs_distance_options *opts, srs_distance_result *result);
 
+/* ---- remesh: any triangle mesh -> a semi-regular .srm ------------------ */
+typedef struct {
+    unsigned levels;        /* subdivision levels N, 1..10 (0: SRS_E_ARG) */
+    uint64_t base_faces;    /* target faces of the base mesh; 0 = 1 % of the
+                               input's (at least 8) */
+    double base_error;      /* > 0: simplify down to this quadric error
+                               (relative to the input's extent) instead */
+    double weld;            /* merge vertices in the same cell of this size
+                               first (0: exact duplicates only) */
+    unsigned relax_iters;   /* tangential relaxation sweeps per level; 0 = 4 */
+    int no_relax;           /* no relaxation */
+    int float32;            /* store coordinates as float32 */
+    int zstd_level;         /* 0 = uncompressed */
+    int no_measure;         /* skip the surface distance to the input */
+} srs_remesh_options;
+
+typedef struct {
+    uint64_t input_vertices, input_faces; /* after welding and cleaning */
+    uint64_t welded_vertices, dropped_faces;
+    int genus;
+    uint32_t boundary_loops, components;
+    uint32_t base_vertices, base_faces, base_flips;
+    double base_min_angle;  /* degrees */
+    unsigned levels;
+    uint64_t vertices, faces;             /* of M^N */
+    uint64_t ray_hits, closest_point_fallbacks;
+    uint64_t flipped_faces; /* faces of M^N 90 degrees or more off the input's normal */
+    int measured;           /* the four figures below are set */
+    double rms, hausdorff, diagonal, psnr; /* surface distance to the input,
+                               diagonal of the input, 20 log10(diagonal / rms) */
+} srs_remesh_report;
+
+/*
+ * Remeshes any triangle mesh (OBJ/PLY/OFF; polygons are fan-triangulated by
+ * the parsers) into a semi-regular mesh written as a .srm: a base mesh by
+ * quadric simplification with the input's genus, boundary loops and
+ * components, then N levels of 1-to-4 subdivision with every new vertex on
+ * the input surface (docs/spec/REMESH.md). Deterministic. Errors: the
+ * parsers', SRS_E_TOPOLOGY (non-manifold input after welding, naming the
+ * element; no base with the input's topology), SRS_E_ARG (options, empty
+ * or degenerate input), SRS_E_LIMIT, SRS_E_NOMEM, SRS_E_IO. report may be
+ * NULL. Memory: the input, two indexes over it and M^N in RAM.
+ */
+SRS_API int srs_remesh(srs_ctx *ctx, const srs_input *in, srs_format format,
+                       const srs_remesh_options *opts, srs_output *out, srs_remesh_report *report);
+
 #ifdef __cplusplus
 }
 #endif

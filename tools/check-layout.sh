@@ -7,7 +7,7 @@
 # Prints each violation and "N passed, N failed"; exits non-zero on any.
 top=$(cd "$(dirname "$0")/.." && pwd)
 cd "$top" || exit 1
-ORDER="core mesh io container stencil pass convert fit coder measure api"
+ORDER="core mesh io container stencil pass convert fit coder measure remesh api"
 rank() { i=0; for s in $ORDER; do [ "$s" = "$1" ] && { echo $i; return; }; i=$((i + 1)); done; echo -1; }
 P=0; F=0
 bad() { echo "FAIL $*"; F=$((F + 1)); }

@@ -16,6 +16,7 @@ int cmd_import(int argc, char **argv);
 int cmd_export(int argc, char **argv);
 int cmd_gen(int argc, char **argv);
 int cmd_dist(int argc, char **argv);
+int cmd_remesh(int argc, char **argv);
 int cmd_forward(int argc, char **argv);
 int cmd_analyze(int argc, char **argv);
 int cmd_inverse(int argc, char **argv);
@@ -36,6 +37,7 @@ static const cli_command commands[] = {
     {"encode", cmd_encode, "progressive zerotree coding: .srm/.srw -> .srz"},
     {"decode", cmd_decode, "any prefix of a .srz -> mesh (.srm/.obj/.ply/.off)"},
     {"dist", cmd_dist, "surface distance (RMS, mean, Hausdorff) and PSNR of two meshes"},
+    {"remesh", cmd_remesh, "any triangle mesh -> semi-regular .srm (simplify, subdivide, project)"},
     {"rd", cmd_rd, "rate-distortion sweep: bpv vs PSNR/Hausdorff per scheme, table/JSON/SVG"},
 };
 static const size_t n_commands = sizeof commands / sizeof commands[0];

@@ -1,0 +1,294 @@
+/* place.c -- the levels of the remesh on the input surface: every new
+ * vertex of level l is predicted at the midpoint of its parent edge, moved
+ * to the input along the predicted normal (closest point when the line
+ * misses), then relaxed tangentially with the other new vertices of its
+ * level; base-boundary edges follow the input boundary by arc length. */
+#include "remesh/remesh.h"
+#include "mesh/layout.h"
+
+#include <math.h>
+#include <string.h>
+
+enum { K_EVEN = 0, K_FREE = 1, K_BOUNDARY = 2 };
+
+static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+static void normalize3(double *a)
+{
+    double l = sqrt(dot3(a, a));
+    if (l > 0) a[0] /= l, a[1] /= l, a[2] /= l;
+}
+
+static srs_gp grid(uint32_t f, uint32_t n, uint32_t v, uint32_t w)
+{
+    srs_gp p = {f, n - v - w, v, w};
+    return p;
+}
+
+void srs_remesh_level_tris(const srs_basemesh *base, unsigned l, uint32_t *tri)
+{
+    uint32_t n = 1u << l;
+    size_t at = 0;
+    for (uint32_t f = 0; f < base->nf; f++)
+        for (uint32_t v = 0; v < n; v++)
+            for (uint32_t w = 0; v + w < n; w++) {
+                tri[at++] = (uint32_t)srs_gp_id(base, l, grid(f, n, v, w));
+                tri[at++] = (uint32_t)srs_gp_id(base, l, grid(f, n, v + 1, w));
+                tri[at++] = (uint32_t)srs_gp_id(base, l, grid(f, n, v, w + 1));
+                if (v + w + 2 <= n) {
+                    tri[at++] = (uint32_t)srs_gp_id(base, l, grid(f, n, v + 1, w));
+                    tri[at++] = (uint32_t)srs_gp_id(base, l, grid(f, n, v + 1, w + 1));
+                    tri[at++] = (uint32_t)srs_gp_id(base, l, grid(f, n, v, w + 1));
+                }
+            }
+}
+
+/* Area-weighted vertex normals (unit; zero where the area is zero). */
+static void vertex_normals(const double *xyz, uint64_t nv, const uint32_t *tri, uint64_t nf, double *nrm)
+{
+    memset(nrm, 0, nv * 3 * sizeof *nrm);
+    for (uint64_t t = 0; t < nf; t++) {
+        const double *a = xyz + 3 * (size_t)tri[3 * t], *b = xyz + 3 * (size_t)tri[3 * t + 1],
+                     *c = xyz + 3 * (size_t)tri[3 * t + 2];
+        double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+        for (int k = 0; k < 3; k++)
+            for (int j = 0; j < 3; j++) nrm[3 * (size_t)tri[3 * t + k] + j] += n[j];
+    }
+    for (uint64_t v = 0; v < nv; v++) normalize3(nrm + 3 * v);
+}
+
+/* The input point for p: the nearest hit of the line through p along nrm
+ * within tmax on a face oriented like nrm, else the closest point. */
+static void project(const srs_remesh_surface *s, const double p[3], const double nrm[3], double tmax,
+                    double out[3], uint32_t *hint, srs_remesh_info *rep)
+{
+    uint32_t face;
+    if (dot3(nrm, nrm) > 0 && tmax > 0 && srs_raybvh_hit(s->ray, p, nrm, tmax, out, &face)) {
+        *hint = face;
+        if (rep) rep->ray_hits++;
+        return;
+    }
+    srs_bvh_nearest(s->bvh, p, *hint, &face);
+    const uint32_t *t = s->in->tri + 3 * (size_t)face;
+    srs_closest_on_triangle(p, s->in->pos + 3 * (size_t)t[0], s->in->pos + 3 * (size_t)t[1],
+                            s->in->pos + 3 * (size_t)t[2], out);
+    *hint = face;
+    if (rep) rep->ray_fallbacks++;
+}
+
+/* The input boundary path of every base boundary edge: input vertices and
+ * cumulative arc lengths, edge e's path at [start[e], start[e+1]). */
+typedef struct {
+    uint32_t *start; /* ne + 1 */
+    uint32_t *vert;
+    double *len;
+} boundary_paths;
+
+static void paths_free(srs_ctx *ctx, boundary_paths *bp)
+{
+    srs_free(ctx, bp->start);
+    srs_free(ctx, bp->vert);
+    srs_free(ctx, bp->len);
+}
+
+static int paths_build(srs_ctx *ctx, const srs_remesh_surface *s, const srs_basemesh *base, const uint32_t *vmap,
+                       boundary_paths *bp)
+{
+    const srs_basemesh *topo = s->topo;
+    memset(bp, 0, sizeof *bp);
+    bp->start = srs_calloc(ctx, (size_t)base->ne + 1, sizeof *bp->start);
+    size_t cap = (size_t)topo->boundary_edges + base->boundary_edges + 1;
+    bp->vert = srs_malloc(ctx, cap * sizeof *bp->vert);
+    bp->len = srs_malloc(ctx, cap * sizeof *bp->len);
+    if (!bp->start || !bp->vert || !bp->len) return SRS_E_NOMEM;
+    uint32_t at = 0;
+    for (uint32_t e = 0; e < base->ne; e++) {
+        bp->start[e] = at;
+        uint32_t h = base->edge_he[e];
+        if (base->he_opp[h] != SRS_NONE) continue;
+        uint32_t v = vmap[base->fv[h]], b = vmap[base->fv[srs_he_next(h)]];
+        double acc = 0;
+        bp->vert[at] = v, bp->len[at] = 0, at++;
+        while (v != b) {
+            if (at >= cap) return srs_fail(ctx, SRS_E_TOPOLOGY, "base boundary does not follow the input boundary");
+            uint32_t w = topo->fv[srs_he_next(topo->v_he[v])];
+            const double *pv = s->in->pos + 3 * (size_t)v, *pw = s->in->pos + 3 * (size_t)w;
+            double d[3] = {pw[0] - pv[0], pw[1] - pv[1], pw[2] - pv[2]};
+            acc += sqrt(dot3(d, d));
+            bp->vert[at] = w, bp->len[at] = acc, at++;
+            v = w;
+        }
+    }
+    bp->start[base->ne] = at;
+    return SRS_OK;
+}
+
+/* Point at fraction x of base boundary edge e's path. */
+static void path_point(const srs_remesh_surface *s, const boundary_paths *bp, uint32_t e, double x, double out[3])
+{
+    uint32_t lo = bp->start[e], hi = bp->start[e + 1] - 1;
+    double L = x * bp->len[hi];
+    while (hi - lo > 1) {
+        uint32_t mid = lo + (hi - lo) / 2;
+        if (bp->len[mid] <= L) lo = mid;
+        else hi = mid;
+    }
+    double seg = bp->len[hi] - bp->len[lo];
+    double t = seg > 0 ? (L - bp->len[lo]) / seg : 0;
+    if (t < 0) t = 0;
+    if (t > 1) t = 1;
+    const double *a = s->in->pos + 3 * (size_t)bp->vert[lo], *b = s->in->pos + 3 * (size_t)bp->vert[hi];
+    for (int k = 0; k < 3; k++) out[k] = a[k] + t * (b[k] - a[k]);
+}
+
+/* Tangential relaxation of the free vertices: each moves half-way to the
+ * centroid of its neighbours within its tangent plane, then back onto the
+ * input. Jacobi sweeps (all moves from the same positions), so the result
+ * does not depend on the vertex order. */
+static int relax(srs_ctx *ctx, const srs_remesh_surface *s, double *xyz, uint64_t nv, const uint32_t *tri,
+                 uint64_t nf, const uint8_t *kind, uint32_t *hint, unsigned iters, srs_remesh_info *rep)
+{
+    double *nrm = srs_malloc(ctx, nv * 3 * sizeof *nrm);
+    double *sum = srs_malloc(ctx, nv * 4 * sizeof *sum);
+    double *nxt = srs_malloc(ctx, nv * 3 * sizeof *nxt);
+    int rc = SRS_OK;
+    if (!nrm || !sum || !nxt) { rc = SRS_E_NOMEM; goto done; }
+    for (unsigned it = 0; it < iters; it++) {
+        vertex_normals(xyz, nv, tri, nf, nrm);
+        memset(sum, 0, nv * 4 * sizeof *sum);
+        for (uint64_t t = 0; t < nf; t++)
+            for (int k = 0; k < 3; k++) {
+                uint32_t a = tri[3 * t + k], b = tri[3 * t + (k + 1) % 3], c = tri[3 * t + (k + 2) % 3];
+                for (int j = 0; j < 3; j++) sum[4 * (size_t)a + j] += xyz[3 * (size_t)b + j] + xyz[3 * (size_t)c + j];
+                sum[4 * (size_t)a + 3] += 2;
+            }
+        memcpy(nxt, xyz, nv * 3 * sizeof *nxt);
+        for (uint64_t v = 0; v < nv; v++) {
+            if (kind[v] != K_FREE || sum[4 * v + 3] == 0) continue;
+            const double *p = xyz + 3 * v, *n = nrm + 3 * v;
+            double m[3];
+            for (int j = 0; j < 3; j++) m[j] = sum[4 * v + j] / sum[4 * v + 3] - p[j];
+            double mn = dot3(m, n);
+            double q[3];
+            for (int j = 0; j < 3; j++) q[j] = p[j] + 0.5 * (m[j] - mn * n[j]);
+            double step = sqrt(dot3(m, m));
+            project(s, q, n, step, nxt + 3 * v, hint + v, NULL);
+        }
+        memcpy(xyz, nxt, nv * 3 * sizeof *nxt);
+    }
+    (void)rep;
+done:
+    srs_free(ctx, nrm);
+    srs_free(ctx, sum);
+    srs_free(ctx, nxt);
+    return rc;
+}
+
+int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_basemesh *base,
+                     const uint32_t *vmap, unsigned levels, unsigned relax_iters, double *xyz,
+                     srs_remesh_info *rep)
+{
+    boundary_paths bp;
+    double *prev = NULL, *cur = NULL, *pn = NULL;
+    uint32_t *ptri = NULL, *ctri = NULL, *hint = NULL;
+    uint8_t *kind = NULL;
+    int rc = paths_build(ctx, s, base, vmap, &bp);
+    if (rc) goto done;
+    prev = srs_malloc(ctx, (size_t)base->nv * 3 * sizeof *prev);
+    ptri = srs_malloc(ctx, (size_t)base->nf * 3 * sizeof *ptri);
+    if (!prev || !ptri) { rc = SRS_E_NOMEM; goto done; }
+    for (uint32_t v = 0; v < base->nv; v++) memcpy(prev + 3 * (size_t)v, s->in->pos + 3 * (size_t)vmap[v], 3 * sizeof(double));
+    srs_remesh_level_tris(base, 0, ptri);
+    for (unsigned l = 1; l <= levels; l++) {
+        uint64_t pnv = srs_level_vertex_count(base, l - 1), nv = srs_level_vertex_count(base, l);
+        uint64_t pnf = (uint64_t)base->nf << (2 * (l - 1)), nf = (uint64_t)base->nf << (2 * l);
+        uint32_t n = 1u << l;
+        pn = srs_malloc(ctx, pnv * 3 * sizeof *pn);
+        cur = l == levels ? xyz : srs_malloc(ctx, nv * 3 * sizeof *cur);
+        ctri = srs_malloc(ctx, nf * 3 * sizeof *ctri);
+        kind = srs_malloc(ctx, nv);
+        hint = srs_malloc(ctx, nv * sizeof *hint);
+        if (!pn || !cur || !ctri || !kind || !hint) { rc = SRS_E_NOMEM; goto done; }
+        vertex_normals(prev, pnv, ptri, pnf, pn);
+        memset(kind, 0xff, nv);
+        memset(hint, 0xff, nv * sizeof *hint);
+        for (uint32_t f = 0; f < base->nf; f++)
+            for (uint32_t v = 0; v <= n; v++)
+                for (uint32_t w = 0; v + w <= n; w++) {
+                    srs_gp p = grid(f, n, v, w);
+                    uint64_t id = srs_gp_id(base, l, p);
+                    if (kind[id] != 0xff) continue;
+                    double *o = cur + 3 * id;
+                    if (p.u % 2 == 0 && p.v % 2 == 0 && p.w % 2 == 0) {
+                        memcpy(o, prev + 3 * srs_gp_id(base, l - 1, srs_gp_coarsen(p)), 3 * sizeof(double));
+                        kind[id] = K_EVEN;
+                        continue;
+                    }
+                    /* the two odd coordinates move by one towards each parent */
+                    srs_gp a = p, b = p;
+                    if (p.u % 2 == 0) a.v++, a.w--, b.v--, b.w++;
+                    else if (p.v % 2 == 0) a.u++, a.w--, b.u--, b.w++;
+                    else a.u++, a.v--, b.u--, b.v++;
+                    int k = p.w == 0 ? 0 : p.u == 0 ? 1 : p.v == 0 ? 2 : -1;
+                    if (k >= 0 && base->he_opp[3 * f + (uint32_t)k] == SRS_NONE) {
+                        uint32_t t = k == 0 ? p.v : k == 1 ? p.w : p.u;
+                        path_point(s, &bp, base->he_edge[3 * f + (uint32_t)k], (double)t / n, o);
+                        kind[id] = K_BOUNDARY;
+                        continue;
+                    }
+                    const double *pa = prev + 3 * srs_gp_id(base, l - 1, srs_gp_coarsen(a));
+                    const double *pb = prev + 3 * srs_gp_id(base, l - 1, srs_gp_coarsen(b));
+                    const double *na = pn + 3 * srs_gp_id(base, l - 1, srs_gp_coarsen(a));
+                    const double *nb = pn + 3 * srs_gp_id(base, l - 1, srs_gp_coarsen(b));
+                    double mid[3], nrm[3], d[3];
+                    for (int j = 0; j < 3; j++) {
+                        mid[j] = 0.5 * (pa[j] + pb[j]);
+                        nrm[j] = na[j] + nb[j];
+                        d[j] = pa[j] - pb[j];
+                    }
+                    normalize3(nrm);
+                    project(s, mid, nrm, sqrt(dot3(d, d)), o, hint + id, rep);
+                    kind[id] = K_FREE;
+                }
+        srs_remesh_level_tris(base, l, ctri);
+        if (relax_iters && (rc = relax(ctx, s, cur, nv, ctri, nf, kind, hint, relax_iters, rep))) goto done;
+        srs_free(ctx, prev);
+        srs_free(ctx, ptri);
+        srs_free(ctx, pn);
+        srs_free(ctx, kind);
+        srs_free(ctx, hint);
+        pn = NULL, kind = NULL, hint = NULL;
+        prev = cur, ptri = ctri;
+        cur = NULL, ctri = NULL;
+        srs_progress(ctx, "remesh level", l, levels);
+    }
+    if (levels == 0) memcpy(xyz, prev, (size_t)base->nv * 3 * sizeof *xyz);
+done:
+    if (prev != xyz) srs_free(ctx, prev);
+    if (cur != xyz) srs_free(ctx, cur);
+    srs_free(ctx, ptri);
+    srs_free(ctx, ctri);
+    srs_free(ctx, pn);
+    srs_free(ctx, kind);
+    srs_free(ctx, hint);
+    paths_free(ctx, &bp);
+    return rc;
+}
+
+uint64_t srs_remesh_count_flipped(const srs_remesh_surface *s, const double *xyz, const uint32_t *tri, uint64_t nf)
+{
+    uint64_t bad = 0;
+    uint32_t hint = SRS_NONE;
+    for (uint64_t t = 0; t < nf; t++) {
+        const double *a = xyz + 3 * (size_t)tri[3 * t], *b = xyz + 3 * (size_t)tri[3 * t + 1],
+                     *c = xyz + 3 * (size_t)tri[3 * t + 2];
+        double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+        double g[3] = {(a[0] + b[0] + c[0]) / 3, (a[1] + b[1] + c[1]) / 3, (a[2] + b[2] + c[2]) / 3};
+        uint32_t face;
+        srs_bvh_nearest(s->bvh, g, hint, &face);
+        hint = face;
+        if (dot3(n, s->fnormal + 3 * (size_t)face) <= 0) bad++;
+    }
+    return bad;
+}

@@ -1,0 +1,162 @@
+/* remesh.c -- the remesh driver: clean the input, index it, simplify to a
+ * base, place the levels, write the .srm, measure. */
+#include "remesh/remesh.h"
+#include "measure/surfdist.h"
+#include "mesh/layout.h"
+#include "mesh/patchorder.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+/* Levels 1..N in file order from the flat level-N positions. */
+static int write_levels(srs_ctx *ctx, srs_writer *w, const srs_basemesh *base, unsigned levels,
+                        const double *xyz)
+{
+    uint64_t per_patch = 0;
+    for (uint32_t f = 0; f < base->nf; f++) {
+        uint64_t c = srs_patch_level_count(base, levels, f);
+        if (c > per_patch) per_patch = c;
+    }
+    srs_gp *pts = srs_malloc(ctx, per_patch * sizeof *pts);
+    double *buf = srs_malloc(ctx, per_patch * 3 * sizeof *buf);
+    int rc = SRS_OK;
+    if (!pts || !buf) { rc = SRS_E_NOMEM; goto done; }
+    for (unsigned l = 1; l <= levels && !rc; l++) {
+        if ((rc = srs_writer_level_begin(w, l))) break;
+        unsigned sh = levels - l;
+        for (uint32_t f = 0; f < base->nf && !rc; f++) {
+            uint64_t n = srs_patch_level_points(base, l, f, pts);
+            for (uint64_t r = 0; r < n; r++) {
+                srs_gp p = {f, pts[r].u << sh, pts[r].v << sh, pts[r].w << sh};
+                memcpy(buf + 3 * r, xyz + 3 * srs_gp_id(base, levels, p), 3 * sizeof(double));
+            }
+            rc = srs_writer_put(w, buf, n);
+        }
+        if (!rc) rc = srs_writer_level_end(w);
+    }
+done:
+    srs_free(ctx, pts);
+    srs_free(ctx, buf);
+    return rc;
+}
+
+static int face_normals(srs_ctx *ctx, const srs_flatmesh *m, double **out)
+{
+    double *n = srs_malloc(ctx, (size_t)m->nf * 3 * sizeof *n);
+    if (!n) return SRS_E_NOMEM;
+    for (uint64_t t = 0; t < m->nf; t++) {
+        const double *a = m->pos + 3 * (size_t)m->tri[3 * t], *b = m->pos + 3 * (size_t)m->tri[3 * t + 1],
+                     *c = m->pos + 3 * (size_t)m->tri[3 * t + 2];
+        double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        double *o = n + 3 * t;
+        o[0] = u[1] * v[2] - u[2] * v[1];
+        o[1] = u[2] * v[0] - u[0] * v[2];
+        o[2] = u[0] * v[1] - u[1] * v[0];
+        double l = sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
+        if (l > 0) o[0] /= l, o[1] /= l, o[2] /= l;
+    }
+    *out = n;
+    return SRS_OK;
+}
+
+int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_opts *opts,
+                        srs_sink sink, srs_remesh_info *rep)
+{
+    srs_remesh_info r;
+    memset(&r, 0, sizeof r);
+    if (!opts || opts->levels < 1 || opts->levels > SRS_REMESH_MAX_LEVELS)
+        return srs_fail(ctx, SRS_E_ARG, "levels must be 1..%d", SRS_REMESH_MAX_LEVELS);
+    if (opts->levels > ctx->limits.max_levels)
+        return srs_fail(ctx, SRS_E_LIMIT, "%u levels exceed the limit of %u", opts->levels,
+                        (unsigned)ctx->limits.max_levels);
+    if (opts->scalar != 4 && opts->scalar != 8) return srs_fail(ctx, SRS_E_ARG, "scalar must be 4 or 8 bytes");
+    if (!(opts->base_error >= 0) || opts->base_error >= 1)
+        return srs_fail(ctx, SRS_E_ARG, "base error must be in [0, 1)");
+    srs_flatmesh cm, om;
+    srs_basemesh topo, base;
+    memset(&base, 0, sizeof base);
+    memset(&om, 0, sizeof om);
+    srs_bvh *bvh = NULL;
+    srs_raybvh *ray = NULL;
+    double *fn = NULL, *xyz = NULL;
+    uint32_t *vmap = NULL, *tri = NULL;
+    srs_writer *w = NULL;
+    int rc = srs_remesh_clean(ctx, in, opts->weld_eps, &cm, &topo, &r.welded, &r.dropped_faces);
+    if (rc) return rc;
+    r.in_vertices = cm.nv;
+    r.in_faces = cm.nf;
+    r.genus = topo.genus;
+    r.boundary_loops = topo.boundary_loops;
+    r.components = topo.components;
+    if ((rc = face_normals(ctx, &cm, &fn))) goto done;
+    if ((rc = srs_bvh_build(ctx, cm.pos, cm.nv, cm.tri, cm.nf, &bvh))) goto done;
+    if ((rc = srs_raybvh_build(ctx, cm.pos, cm.nv, cm.tri, cm.nf, &ray))) goto done;
+    uint64_t target = opts->base_faces ? opts->base_faces : cm.nf / 100;
+    if (target < 8) target = 8;
+    if (target > ctx->limits.max_base_faces) target = ctx->limits.max_base_faces;
+    srs_progress(ctx, "remesh base", 0, 1);
+    if ((rc = srs_remesh_base(ctx, &cm, &topo, target, opts->base_error, &base, &vmap, &r))) goto done;
+    if (base.nf > ctx->limits.max_base_faces) {
+        rc = srs_fail(ctx, SRS_E_LIMIT, "base mesh of %u faces exceeds the limit of %u", base.nf,
+                      (unsigned)ctx->limits.max_base_faces);
+        goto done;
+    }
+    r.base_vertices = base.nv;
+    r.base_faces = base.nf;
+    r.levels = opts->levels;
+    uint64_t nv = srs_level_vertex_count(&base, opts->levels);
+    uint64_t nf = (uint64_t)base.nf << (2 * opts->levels);
+    if (nv > ctx->limits.max_vertices || nv >= UINT32_MAX || nf > UINT32_MAX / 3) {
+        rc = srs_fail(ctx, SRS_E_LIMIT, "%llu vertices at level %u exceed the limit",
+                      (unsigned long long)nv, opts->levels);
+        goto done;
+    }
+    r.out_vertices = nv;
+    r.out_faces = nf;
+    xyz = srs_malloc(ctx, (size_t)nv * 3 * sizeof *xyz);
+    tri = srs_malloc(ctx, (size_t)nf * 3 * sizeof *tri);
+    if (!xyz || !tri) { rc = SRS_E_NOMEM; goto done; }
+    srs_remesh_surface s = {&cm, &topo, bvh, ray, fn};
+    unsigned iters = opts->no_relax ? 0 : opts->relax_iters ? opts->relax_iters : 4;
+    if ((rc = srs_remesh_place(ctx, &s, &base, vmap, opts->levels, iters, xyz, &r))) goto done;
+    srs_remesh_level_tris(&base, opts->levels, tri);
+    r.flipped_faces = srs_remesh_count_flipped(&s, xyz, tri, nf);
+
+    srs_container_desc desc = {SRS_KIND_GEOMETRY, opts->scalar, opts->levels, opts->zstd_level, 0};
+    if ((rc = srs_writer_open(ctx, sink, &desc, &base, &w))) goto done;
+    if ((rc = srs_writer_meta(w, "producer", "srstream remesh " SRS_VERSION_STRING))) goto done;
+    char note[160];
+    snprintf(note, sizeof note, "base %u faces by quadric simplification, %u levels, relax %u", base.nf,
+             opts->levels, iters);
+    if ((rc = srs_writer_meta(w, "remesh", note))) goto done;
+    if ((rc = write_levels(ctx, w, &base, opts->levels, xyz))) goto done;
+    if ((rc = srs_writer_finish(w))) goto done;
+
+    if (opts->measure) {
+        /* float32 files hold rounded positions: measure what was written */
+        if (opts->scalar == 4)
+            for (uint64_t i = 0; i < nv * 3; i++) xyz[i] = (float)xyz[i];
+        om.nv = nv, om.nf = nf, om.pos = xyz, om.tri = tri;
+        srs_surfdist_result d;
+        if ((rc = srs_mesh_distance(ctx, &cm, &om, NULL, &d))) goto done;
+        r.measured = 1;
+        r.rms = d.rms;
+        r.hausdorff = d.hausdorff;
+        r.diag = d.diag;
+        r.psnr = d.psnr;
+    }
+    if (rep) *rep = r;
+done:
+    srs_writer_free(w);
+    srs_free(ctx, xyz);
+    srs_free(ctx, tri);
+    srs_free(ctx, vmap);
+    srs_free(ctx, fn);
+    srs_bvh_free(ctx, bvh);
+    srs_raybvh_free(ctx, ray);
+    srs_basemesh_free(ctx, &base);
+    srs_basemesh_free(ctx, &topo);
+    srs_flatmesh_free(ctx, &cm);
+    return rc;
+}

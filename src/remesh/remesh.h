@@ -1,0 +1,108 @@
+/*
+ * remesh.h -- any triangle mesh in, a semi-regular mesh out: a base mesh by
+ * quadric simplification of the input, then N levels of 1-to-4 subdivision
+ * whose new vertices are placed on the input surface and relaxed
+ * tangentially. Internal; srs_remesh (srstream.h) and `srstream remesh`
+ * are thin wrappers. Method, limits and figures: docs/spec/REMESH.md.
+ */
+#ifndef SRS_REMESH_H
+#define SRS_REMESH_H
+
+#include "container/container.h"
+#include "io/meshio.h"
+#include "mesh/basemesh.h"
+#include "mesh/bvh.h"
+
+#define SRS_REMESH_MAX_LEVELS 10
+
+typedef struct {
+    unsigned levels;      /* N >= 1 */
+    uint64_t base_faces;  /* target base faces; 0 = 1 % of the input (at least 8) */
+    double base_error;    /* > 0: simplify until this error (fraction of the
+                             bounding-box diagonal) instead of a face count */
+    double weld_eps;      /* vertices closer than this (absolute) are merged;
+                             exact duplicates are always merged */
+    unsigned relax_iters; /* tangential relaxation sweeps per level; 0 = default (4) */
+    int no_relax;         /* skip the relaxation */
+    int scalar;           /* 4 or 8 bytes per coordinate in the .srm */
+    int zstd_level;
+    int measure;          /* compute the surface distance to the input */
+} srs_remesh_opts;
+
+typedef struct {
+    uint64_t in_vertices, in_faces;    /* after welding and cleaning */
+    uint64_t welded, dropped_faces;    /* merged vertices, degenerate faces removed */
+    int genus;
+    uint32_t boundary_loops, components;
+    uint32_t base_vertices, base_faces;
+    uint32_t base_flips;               /* edge flips made on the base */
+    double base_min_angle;             /* smallest base triangle angle, degrees */
+    unsigned levels;
+    uint64_t out_vertices, out_faces;
+    uint64_t ray_hits, ray_fallbacks;  /* placements along the normal / by closest point */
+    uint64_t flipped_faces;            /* output faces > 90 degrees off the input normal */
+    int measured;
+    double rms, hausdorff, diag, psnr; /* symmetric surface distance to the input */
+} srs_remesh_info;
+
+/* Writes the .srm remesh of `in` (not modified) to sink. rep may be NULL.
+ * Errors: SRS_E_TOPOLOGY (non-manifold input, with the element), SRS_E_ARG
+ * (bad options, empty or zero-area input), SRS_E_LIMIT, SRS_E_NOMEM, the
+ * writer's. */
+int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_opts *opts,
+                        srs_sink sink, srs_remesh_info *rep);
+
+/* ---- base.c: input cleaning and the base mesh ------------------------- */
+
+/* Welds vertices (exact duplicates, or within eps when eps > 0), removes
+ * faces repeating a vertex and unreferenced vertices; *out owns new arrays.
+ * The half-edge structure of the result is built into *topo (SRS_E_TOPOLOGY
+ * when it is not an oriented 2-manifold). */
+int srs_remesh_clean(srs_ctx *ctx, const srs_flatmesh *in, double eps, srs_flatmesh *out,
+                     srs_basemesh *topo, uint64_t *welded, uint64_t *dropped);
+
+/* A base mesh of the cleaned input (its vertices are input vertices: vmap
+ * gives the input index of each) with the genus, boundary loops and
+ * components of the input; edge flips remove needles. *vmap is allocated. */
+int srs_remesh_base(srs_ctx *ctx, const srs_flatmesh *in, const srs_basemesh *topo,
+                    uint64_t target_faces, double target_error, srs_basemesh *base,
+                    uint32_t **vmap, srs_remesh_info *rep);
+
+/* ---- raycast.c: nearest ray hit on the input --------------------------- */
+
+typedef struct srs_raybvh srs_raybvh;
+int srs_raybvh_build(srs_ctx *ctx, const double *pos, uint64_t nv, const uint32_t *tri,
+                     uint64_t nf, srs_raybvh **out);
+void srs_raybvh_free(srs_ctx *ctx, srs_raybvh *b);
+/* Hit of the line o + t d (|t| <= tmax, both directions) with the smallest
+ * |t| on a triangle whose normal points the same way as d (dot > 0); returns
+ * 1 and the point / face, or 0. */
+int srs_raybvh_hit(const srs_raybvh *b, const double o[3], const double d[3], double tmax,
+                   double hit[3], uint32_t *face);
+
+/* ---- place.c: levels on the surface ------------------------------------ */
+
+typedef struct {
+    const srs_flatmesh *in;
+    const srs_basemesh *topo;  /* of in */
+    const srs_bvh *bvh;        /* closest points on in */
+    const srs_raybvh *ray;
+    const double *fnormal;     /* in->nf unit face normals */
+} srs_remesh_surface;
+
+/* Positions of M^N in the flat level-N layout (layout.h), xyz of
+ * srs_level_vertex_count(base, N) * 3 doubles; base vertex b is input
+ * vertex vmap[b]. */
+int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_basemesh *base,
+                     const uint32_t *vmap, unsigned levels, unsigned relax_iters, double *xyz,
+                     srs_remesh_info *rep);
+
+/* Triangles of M^l in flat level-l ids, patch by patch (nf * 4^l * 3). */
+void srs_remesh_level_tris(const srs_basemesh *base, unsigned l, uint32_t *tri);
+
+/* Faces of (xyz, tri) whose normal is 90 degrees or more off the normal of
+ * the input face closest to their centroid. */
+uint64_t srs_remesh_count_flipped(const srs_remesh_surface *s, const double *xyz, const uint32_t *tri,
+                                  uint64_t nf);
+
+#endif
