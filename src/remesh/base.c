@@ -268,6 +268,57 @@ done:
 
 /* ---- the base mesh ----------------------------------------------------- */
 
+typedef struct {
+    uint32_t key[3];
+    uint32_t f;
+} face_key;
+
+static int cmp_face_key(const void *pa, const void *pb)
+{
+    const face_key *a = pa, *b = pb;
+    for (int k = 0; k < 3; k++)
+        if (a->key[k] != b->key[k]) return a->key[k] < b->key[k] ? -1 : 1;
+    return a->f < b->f ? -1 : a->f > b->f;
+}
+
+/* meshoptimizer can collapse a thin part into two faces on the same three
+ * vertices, back to back (their edges are then used by four faces): such
+ * pairs enclose no area and are removed. Returns the faces kept. */
+static size_t drop_coincident_faces(srs_ctx *ctx, uint32_t *fv, size_t nf)
+{
+    face_key *k = srs_malloc(ctx, nf * sizeof *k);
+    uint8_t *drop = srs_calloc(ctx, nf, 1);
+    if (!k || !drop) {
+        srs_free(ctx, k);
+        srs_free(ctx, drop);
+        return nf; /* the manifold check then fails as before */
+    }
+    for (size_t f = 0; f < nf; f++) {
+        uint32_t a = fv[3 * f], b = fv[3 * f + 1], c = fv[3 * f + 2], t;
+        if (a > b) t = a, a = b, b = t;
+        if (b > c) t = b, b = c, c = t;
+        if (a > b) t = a, a = b, b = t;
+        k[f].key[0] = a, k[f].key[1] = b, k[f].key[2] = c, k[f].f = (uint32_t)f;
+    }
+    qsort(k, nf, sizeof *k, cmp_face_key);
+    for (size_t i = 0; i < nf;) {
+        size_t j = i + 1;
+        while (j < nf && !memcmp(k[j].key, k[i].key, sizeof k[i].key)) j++;
+        if (j - i > 1)
+            for (size_t q = i; q < j; q++) drop[k[q].f] = 1;
+        i = j;
+    }
+    size_t out = 0;
+    for (size_t f = 0; f < nf; f++)
+        if (!drop[f]) {
+            memmove(fv + 3 * out, fv + 3 * f, 3 * sizeof *fv);
+            out++;
+        }
+    srs_free(ctx, k);
+    srs_free(ctx, drop);
+    return out;
+}
+
 /* One simplification to about target faces (or error); fv/nf get the
  * compacted result, vmap its vertices. */
 static int simplify_once(srs_ctx *ctx, const srs_flatmesh *in, const float *fpos, uint64_t target,
@@ -277,6 +328,7 @@ static int simplify_once(srs_ctx *ctx, const srs_flatmesh *in, const float *fpos
     size_t n = meshopt_simplify(dst, in->tri, (size_t)in->nf * 3, fpos, (size_t)in->nv,
                                 3 * sizeof(float), (size_t)target * 3, error > 0 ? (float)error : 1.0f,
                                 0, NULL);
+    n = 3 * drop_coincident_faces(ctx, dst, n / 3);
     uint32_t nf = (uint32_t)(n / 3);
     if (nf == 0) return SRS_E_TOPOLOGY;
     memset(newid, 0xff, in->nv * sizeof *newid);

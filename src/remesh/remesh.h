@@ -15,6 +15,15 @@
 
 #define SRS_REMESH_MAX_LEVELS 10
 
+/* Without an explicit base size, a remesh is accepted when no input vertex
+ * is farther than this from M^N and no face centroid of M^N farther than
+ * this from the input (fraction of the input's bounding-box diagonal);
+ * else it is redone from a base with 1.5 x the faces, at most
+ * SRS_REMESH_MAX_TRIES times. A part of the input that the simplification
+ * folded away is far from every base face, and no level brings it back. */
+#define SRS_REMESH_MAX_GAP 0.004
+#define SRS_REMESH_MAX_TRIES 6
+
 typedef struct {
     unsigned levels;      /* N >= 1 */
     uint64_t base_faces;  /* target base faces; 0 = 1 % of the input (at least 8) */
@@ -36,6 +45,8 @@ typedef struct {
     uint32_t boundary_loops, components;
     uint32_t base_vertices, base_faces;
     uint32_t base_flips;               /* edge flips made on the base */
+    unsigned tries;                    /* remeshes made (see SRS_REMESH_MAX_GAP) */
+    double gap;                        /* surface_gap of the accepted remesh / diagonal */
     double base_min_angle;             /* smallest base triangle angle, degrees */
     unsigned levels;
     uint64_t out_vertices, out_faces;
