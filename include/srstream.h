@@ -482,11 +482,11 @@ typedef struct {
     uint32_t boundary_loops, components;
     uint32_t base_vertices, base_faces, base_flips;
     double base_min_angle;  /* degrees */
+    uint32_t base_off_surface; /* base faces 90 degrees or more off the input normal */
     unsigned tries;         /* remeshes made: without base_faces/base_error the
-                               base grows by 1.5x until no input vertex and
-                               no face centroid are more than 0.4 % of the
-                               diagonal from the other surface (at most 6) */
-    double gap;             /* that largest distance / diagonal, as accepted */
+                               base grows by 1.5x until the Hausdorff distance
+                               is at most 0.45 % of the diagonal (at most 6) */
+    double gap;             /* that Hausdorff distance / diagonal, as accepted */
     unsigned levels;
     uint64_t vertices, faces;             /* of M^N */
     uint64_t ray_hits, closest_point_fallbacks;

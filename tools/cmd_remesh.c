@@ -50,7 +50,7 @@ static void print_json(const char *in, const char *out, const srs_remesh_report 
            r->components);
     printf(", \"base_vertices\": %u, \"base_faces\": %u, \"base_flips\": %u, \"base_min_angle\": %.6g",
            r->base_vertices, r->base_faces, r->base_flips, r->base_min_angle);
-    printf(", \"tries\": %u, \"gap_per_diag\": %.17g", r->tries, r->gap);
+    printf(", \"base_off_surface\": %u, \"tries\": %u, \"gap_per_diag\": %.17g", r->base_off_surface, r->tries, r->gap);
     printf(", \"levels\": %u, \"vertices\": %llu, \"faces\": %llu", r->levels, (unsigned long long)r->vertices,
            (unsigned long long)r->faces);
     printf(", \"ray_hits\": %llu, \"closest_point_fallbacks\": %llu, \"flipped_faces\": %llu",
@@ -73,8 +73,8 @@ static void print_text(const srs_remesh_report *r)
             (unsigned long long)r->input_vertices, (unsigned long long)r->input_faces,
             (unsigned long long)r->welded_vertices, (unsigned long long)r->dropped_faces, r->genus,
             r->boundary_loops, r->components);
-    fprintf(o, "base    %u vertices, %u faces, %u edge flips, smallest angle %.2f deg (try %u, gap %.4f %% of the diagonal)\n",
-            r->base_vertices, r->base_faces, r->base_flips, r->base_min_angle, r->tries, 100 * r->gap);
+    fprintf(o, "base    %u vertices, %u faces, %u edge flips, smallest angle %.2f deg, %u faces off the input normal; try %u\n",
+            r->base_vertices, r->base_faces, r->base_flips, r->base_min_angle, r->base_off_surface, r->tries);
     fprintf(o, "levels  %u: %llu vertices, %llu faces; %llu placed along the normal, %llu by closest point; "
                "%llu faces flipped\n",
             r->levels, (unsigned long long)r->vertices, (unsigned long long)r->faces,

@@ -40,6 +40,7 @@ int srs_remesh(srs_ctx *ctx, const srs_input *in, srs_format format, const srs_r
         report->base_faces = ri.base_faces;
         report->base_flips = ri.base_flips;
         report->base_min_angle = ri.base_min_angle;
+        report->base_off_surface = ri.base_off_surface;
         report->tries = ri.tries;
         report->gap = ri.gap;
         report->levels = ri.levels;

@@ -195,7 +195,30 @@ static int boundary_paths_ok(const srs_basemesh *base, const uint32_t *vmap, con
  * triangles' smallest angles, the two faces are nearly coplanar (the flip
  * must not change the shape much) and the new edge does not exist yet.
  * Returns the number of flips, or -1 out of memory. */
-static int flip_pass(srs_ctx *ctx, uint32_t nv, uint32_t nf, uint32_t *fv, const double *pos, double *worst)
+/* Is base triangle (a, b, c) 90 degrees or more off the input normal at
+ * its centroid's closest input point (the rule the output is held to)? */
+static int off_surface(const srs_surface_ref *s, const double *a, const double *b, const double *c)
+{
+    double n[3], g[3];
+    tri_normal(a, b, c, n);
+    for (int k = 0; k < 3; k++) g[k] = (a[k] + b[k] + c[k]) / 3;
+    uint32_t face;
+    srs_bvh_nearest(s->bvh, g, SRS_NONE, &face);
+    return dot3(n, s->fnormal + 3 * (size_t)face) <= 0;
+}
+
+/* Base faces off the input normal (off_surface). */
+static uint32_t count_off_surface(const srs_surface_ref *s, uint32_t nf, const uint32_t *fv, const double *pos)
+{
+    uint32_t bad = 0;
+    for (uint32_t f = 0; f < nf; f++)
+        bad += (uint32_t)off_surface(s, pos + 3 * (size_t)fv[3 * f], pos + 3 * (size_t)fv[3 * f + 1],
+                                     pos + 3 * (size_t)fv[3 * f + 2]);
+    return bad;
+}
+
+static int flip_pass(srs_ctx *ctx, const srs_surface_ref *s, uint32_t nv, uint32_t nf, uint32_t *fv,
+                     const double *pos, double *worst)
 {
     srs_basemesh m;
     if (srs_basemesh_build(ctx, nv, nf, fv, NULL, &m)) return -2;
@@ -220,18 +243,26 @@ static int flip_pass(srs_ctx *ctx, uint32_t nv, uint32_t nf, uint32_t *fv, const
         if (c == d || val[a] <= 3 || val[b] <= 3) continue;
         const double *pa = pos + 3 * (size_t)a, *pb = pos + 3 * (size_t)b;
         const double *pc = pos + 3 * (size_t)c, *pd = pos + 3 * (size_t)d;
-        double old = fmin(min_angle(pa, pb, pc), min_angle(pb, pa, pd));
-        if (old >= 25) continue;
-        double nw = fmin(min_angle(pc, pd, pb), min_angle(pd, pc, pa));
-        if (nw <= old + 1e-6) continue;
-        double n1[3], n2[3], n3[3], n4[3];
-        tri_normal(pa, pb, pc, n1);
-        tri_normal(pb, pa, pd, n2);
-        tri_normal(pc, pd, pb, n3);
-        tri_normal(pd, pc, pa, n4);
-        /* coplanar enough, and the new faces face the old way */
-        if (dot3(n1, n2) < cos(40 * M_PI / 180) && old > 2) continue;
-        if (dot3(n3, n1) <= 0.2 || dot3(n3, n2) <= 0.2 || dot3(n4, n1) <= 0.2 || dot3(n4, n2) <= 0.2) continue;
+        /* a face turned against the input is subdivided into a whole
+         * patch turned against it: flips that reduce their number come
+         * first, and no flip may add one */
+        int bad_old = off_surface(s, pa, pb, pc) + off_surface(s, pb, pa, pd);
+        int bad_new = off_surface(s, pc, pd, pb) + off_surface(s, pd, pc, pa);
+        if (bad_new > bad_old) continue;
+        if (bad_new == bad_old) {
+            double old = fmin(min_angle(pa, pb, pc), min_angle(pb, pa, pd));
+            if (old >= 25) continue;
+            double nw = fmin(min_angle(pc, pd, pb), min_angle(pd, pc, pa));
+            if (nw <= old + 1e-6) continue;
+            double n1[3], n2[3], n3[3], n4[3];
+            tri_normal(pa, pb, pc, n1);
+            tri_normal(pb, pa, pd, n2);
+            tri_normal(pc, pd, pb, n3);
+            tri_normal(pd, pc, pa, n4);
+            /* coplanar enough, and the new faces face the old way */
+            if (dot3(n1, n2) < cos(40 * M_PI / 180) && old > 2) continue;
+            if (dot3(n3, n1) <= 0.2 || dot3(n3, n2) <= 0.2 || dot3(n4, n1) <= 0.2 || dot3(n4, n2) <= 0.2) continue;
+        }
         /* the edge c-d must not exist, in the mesh as it was at the start
          * of the pass (m) or among the edges made since */
         int exists = 0;
@@ -346,7 +377,7 @@ static int simplify_once(srs_ctx *ctx, const srs_flatmesh *in, const float *fpos
     return SRS_OK;
 }
 
-int srs_remesh_base(srs_ctx *ctx, const srs_flatmesh *in, const srs_basemesh *topo,
+int srs_remesh_base(srs_ctx *ctx, const srs_flatmesh *in, const srs_basemesh *topo, const srs_surface_ref *sref,
                     uint64_t target_faces, double target_error, srs_basemesh *base,
                     uint32_t **vmap_out, srs_remesh_info *rep)
 {
@@ -379,7 +410,7 @@ int srs_remesh_base(srs_ctx *ctx, const srs_flatmesh *in, const srs_basemesh *to
             uint32_t flips = 0;
             double worst = 0;
             for (int pass = 0; pass < 32; pass++) {
-                int k = flip_pass(ctx, nv, nf, dst, bpos, &worst);
+                int k = flip_pass(ctx, sref, nv, nf, dst, bpos, &worst);
                 if (k == -1) { rc = SRS_E_NOMEM; goto done; }
                 if (k <= 0) break;
                 flips += (uint32_t)k;
@@ -400,6 +431,7 @@ int srs_remesh_base(srs_ctx *ctx, const srs_flatmesh *in, const srs_basemesh *to
                         if (a < m) m = a;
                     }
                     rep->base_min_angle = m;
+                    rep->base_off_surface = count_off_surface(sref, nf, dst, bpos);
                 }
             }
         }

@@ -41,45 +41,6 @@ done:
     return rc;
 }
 
-static double bbox_diag(const srs_flatmesh *m)
-{
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (uint64_t v = 0; v < m->nv; v++)
-        for (int k = 0; k < 3; k++) {
-            double x = m->pos[3 * v + k];
-            if (x < lo[k]) lo[k] = x;
-            if (x > hi[k]) hi[k] = x;
-        }
-    double d[3] = {hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]};
-    return sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-}
-
-/* The larger of two one-sided gaps between the input and M^N (xyz, tri):
- * input vertices to M^N, and centroids of M^N's faces to the input (a
- * face bridging two parts of the input). -1 out of memory. */
-static double surface_gap(srs_ctx *ctx, const srs_flatmesh *in, const srs_bvh *in_bvh, const double *xyz,
-                          uint64_t nv, const uint32_t *tri, uint64_t nf)
-{
-    srs_bvh *b = NULL;
-    if (srs_bvh_build(ctx, xyz, nv, tri, nf, &b)) return -1;
-    double worst = 0;
-    uint32_t hint = SRS_NONE;
-    for (uint64_t v = 0; v < in->nv; v++) {
-        double d2 = srs_bvh_nearest(b, in->pos + 3 * v, hint, &hint);
-        if (d2 > worst) worst = d2;
-    }
-    srs_bvh_free(ctx, b);
-    hint = SRS_NONE;
-    for (uint64_t t = 0; t < nf; t++) {
-        const double *p0 = xyz + 3 * (size_t)tri[3 * t], *p1 = xyz + 3 * (size_t)tri[3 * t + 1],
-                     *p2 = xyz + 3 * (size_t)tri[3 * t + 2];
-        double g[3] = {(p0[0] + p1[0] + p2[0]) / 3, (p0[1] + p1[1] + p2[1]) / 3, (p0[2] + p1[2] + p2[2]) / 3};
-        double d2 = srs_bvh_nearest(in_bvh, g, hint, &hint);
-        if (d2 > worst) worst = d2;
-    }
-    return sqrt(worst);
-}
-
 static int face_normals(srs_ctx *ctx, const srs_flatmesh *m, double **out)
 {
     double *n = srs_malloc(ctx, (size_t)m->nf * 3 * sizeof *n);
@@ -135,8 +96,10 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
     if (target < 8) target = 8;
     if (target > ctx->limits.max_base_faces) target = ctx->limits.max_base_faces;
     int adaptive = !opts->base_faces && !(opts->base_error > 0);
-    double diag = bbox_diag(&cm);
+    srs_surfdist_result dist;
+    int have_dist = 0;
     srs_remesh_surface s = {&cm, &topo, bvh, ray, fn};
+    srs_surface_ref sref = {bvh, fn};
     unsigned iters = opts->no_relax ? 0 : opts->relax_iters ? opts->relax_iters : 4;
     uint64_t nv = 0, nf = 0;
     for (unsigned attempt = 1;; attempt++) {
@@ -147,7 +110,7 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
         srs_free(ctx, tri);
         vmap = NULL, tri = NULL, xyz = NULL;
         r.ray_hits = r.ray_fallbacks = 0;
-        if ((rc = srs_remesh_base(ctx, &cm, &topo, target, opts->base_error, &base, &vmap, &r))) goto done;
+        if ((rc = srs_remesh_base(ctx, &cm, &topo, &sref, target, opts->base_error, &base, &vmap, &r))) goto done;
         if (base.nf > ctx->limits.max_base_faces) {
             rc = srs_fail(ctx, SRS_E_LIMIT, "base mesh of %u faces exceeds the limit of %u", base.nf,
                           (unsigned)ctx->limits.max_base_faces);
@@ -165,12 +128,13 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
         if (!xyz || !tri) { rc = SRS_E_NOMEM; goto done; }
         if ((rc = srs_remesh_place(ctx, &s, &base, vmap, opts->levels, iters, xyz, &r))) goto done;
         srs_remesh_level_tris(&base, opts->levels, tri);
-        double g = surface_gap(ctx, &cm, bvh, xyz, nv, tri, nf);
-        if (g < 0) { rc = SRS_E_NOMEM; goto done; }
-        r.gap = diag > 0 ? g / diag : 0;
         r.tries = attempt;
-        if (!adaptive || r.gap <= SRS_REMESH_MAX_GAP || attempt >= SRS_REMESH_MAX_TRIES || base.nf >= cm.nf / 4)
-            break;
+        if (!adaptive) break;
+        om.nv = nv, om.nf = nf, om.pos = xyz, om.tri = tri;
+        if ((rc = srs_mesh_distance(ctx, &cm, &om, NULL, &dist))) goto done;
+        have_dist = 1;
+        r.gap = dist.hausdorff / dist.diag;
+        if (r.gap <= SRS_REMESH_MAX_GAP || attempt >= SRS_REMESH_MAX_TRIES || base.nf >= cm.nf / 4) break;
         target = (uint64_t)base.nf + base.nf / 2;
     }
     r.base_vertices = base.nv;
@@ -192,16 +156,17 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
 
     if (opts->measure) {
         /* float32 files hold rounded positions: measure what was written */
-        if (opts->scalar == 4)
-            for (uint64_t i = 0; i < nv * 3; i++) xyz[i] = (float)xyz[i];
-        om.nv = nv, om.nf = nf, om.pos = xyz, om.tri = tri;
-        srs_surfdist_result d;
-        if ((rc = srs_mesh_distance(ctx, &cm, &om, NULL, &d))) goto done;
+        if (opts->scalar == 4 || !have_dist) {
+            if (opts->scalar == 4)
+                for (uint64_t i = 0; i < nv * 3; i++) xyz[i] = (float)xyz[i];
+            om.nv = nv, om.nf = nf, om.pos = xyz, om.tri = tri;
+            if ((rc = srs_mesh_distance(ctx, &cm, &om, NULL, &dist))) goto done;
+        }
         r.measured = 1;
-        r.rms = d.rms;
-        r.hausdorff = d.hausdorff;
-        r.diag = d.diag;
-        r.psnr = d.psnr;
+        r.rms = dist.rms;
+        r.hausdorff = dist.hausdorff;
+        r.diag = dist.diag;
+        r.psnr = dist.psnr;
     }
     if (rep) *rep = r;
 done:

@@ -15,13 +15,13 @@
 
 #define SRS_REMESH_MAX_LEVELS 10
 
-/* Without an explicit base size, a remesh is accepted when no input vertex
- * is farther than this from M^N and no face centroid of M^N farther than
- * this from the input (fraction of the input's bounding-box diagonal);
- * else it is redone from a base with 1.5 x the faces, at most
- * SRS_REMESH_MAX_TRIES times. A part of the input that the simplification
- * folded away is far from every base face, and no level brings it back. */
-#define SRS_REMESH_MAX_GAP 0.004
+/* Without an explicit base size, a remesh is accepted when its Hausdorff
+ * distance to the input (surfdist.h, the figure reported) is at most this
+ * fraction of the input's bounding-box diagonal; else it is redone from a
+ * base with 1.5 x the faces, at most SRS_REMESH_MAX_TRIES times. A part of
+ * the input that the simplification folded away is far from every base
+ * face, and no level brings it back. */
+#define SRS_REMESH_MAX_GAP 0.0045
 #define SRS_REMESH_MAX_TRIES 6
 
 typedef struct {
@@ -46,8 +46,9 @@ typedef struct {
     uint32_t base_vertices, base_faces;
     uint32_t base_flips;               /* edge flips made on the base */
     unsigned tries;                    /* remeshes made (see SRS_REMESH_MAX_GAP) */
-    double gap;                        /* surface_gap of the accepted remesh / diagonal */
+    double gap;                        /* Hausdorff / diagonal of the accepted remesh (adaptive base only) */
     double base_min_angle;             /* smallest base triangle angle, degrees */
+    uint32_t base_off_surface;         /* base faces 90 degrees or more off the input normal */
     unsigned levels;
     uint64_t out_vertices, out_faces;
     uint64_t ray_hits, ray_fallbacks;  /* placements along the normal / by closest point */
@@ -65,6 +66,12 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
 
 /* ---- base.c: input cleaning and the base mesh ------------------------- */
 
+/* The input as the base mesh sees it: closest faces and their unit normals. */
+typedef struct {
+    const srs_bvh *bvh;
+    const double *fnormal;
+} srs_surface_ref;
+
 /* Welds vertices (exact duplicates, or within eps when eps > 0), removes
  * faces repeating a vertex and unreferenced vertices; *out owns new arrays.
  * The half-edge structure of the result is built into *topo (SRS_E_TOPOLOGY
@@ -75,7 +82,7 @@ int srs_remesh_clean(srs_ctx *ctx, const srs_flatmesh *in, double eps, srs_flatm
 /* A base mesh of the cleaned input (its vertices are input vertices: vmap
  * gives the input index of each) with the genus, boundary loops and
  * components of the input; edge flips remove needles. *vmap is allocated. */
-int srs_remesh_base(srs_ctx *ctx, const srs_flatmesh *in, const srs_basemesh *topo,
+int srs_remesh_base(srs_ctx *ctx, const srs_flatmesh *in, const srs_basemesh *topo, const srs_surface_ref *sref,
                     uint64_t target_faces, double target_error, srs_basemesh *base,
                     uint32_t **vmap, srs_remesh_info *rep);
 

@@ -23,9 +23,9 @@ typedef struct {
  * on all four. docs/spec/REMESH.md lists the measured values and which
  * targets of the issue are missed (no flipped face; a base of about 1 %). */
 static const mesh_case cases[] = {
-    {"irregular/bunny-7k.obj", 0, 0, 79.5, 0.0045, 0},
-    {"irregular/fat-dragon-16k.obj", 0, 0, 85.0, 0.0055, 0},
-    {"irregular/rocker-arm-10k.obj", 1, 0, 75.5, 0.0050, 1},
+    {"irregular/bunny-7k.obj", 0, 0, 83.0, 0.0045, 0},
+    {"irregular/fat-dragon-16k.obj", 0, 0, 88.5, 0.0045, 0},
+    {"irregular/rocker-arm-10k.obj", 1, 0, 75.5, 0.0045, 1},
     {"irregular/bunny-open-9k.obj", 0, 1, 83.0, 0.0040, 0},
 };
 
@@ -103,6 +103,7 @@ static void check_mesh(const mesh_case *c)
     /* 1 % of the input's faces or more where the adaptive rule needed it
      * (SRS_REMESH_MAX_GAP), never more than a quarter */
     CHECK_MSG(base->nf >= in.nf / 200 && base->nf <= in.nf / 4, "base %u faces", base->nf);
+    CHECK(r.base_off_surface == 0 || r.base_off_surface <= base->nf / 100);
     /* the base as stored passes the validation on its own */
     srs_basemesh again;
     CHECK(srs_basemesh_build(ctx, base->nv, base->nf, base->fv, base->pos, &again) == SRS_OK);
