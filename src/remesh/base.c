@@ -125,7 +125,7 @@ fail:
     return rc;
 }
 
-/* ---- geometry helpers --------------------------------------------------- */
+/* ---- geometry ---------------------------------------------------------- */
 
 static void sub3(const double *a, const double *b, double *o)
 {
