@@ -12,6 +12,16 @@
 
 #define SRS_NONE UINT32_MAX
 
+/* Most subdivision levels of any mesh, file or computation: 2^30 segments
+ * per base edge keep grid coordinates and their sums in 32 bits. */
+#define SRS_MAX_LEVELS 30
+
+/* Switches of the library's tests (testing.h); all 0 in every other run. */
+struct srs_testing {
+    int force_spill;
+    int rss_checks_only;
+};
+
 struct srs_ctx_s {
     srs_allocator alloc;
     srs_limits limits;
@@ -22,6 +32,7 @@ struct srs_ctx_s {
     void *progress_opaque;
     struct srs_ranks *ranks; /* distributed run (ranks.h); NULL: one process */
     struct srs_rss_guard *rss; /* resident-set guard of the running operation (residency.h) */
+    struct srs_testing testing;
 };
 
 /* Reports progress to the context's callback, if one is set. */
@@ -75,6 +86,17 @@ typedef struct {
 } srs_fd_sink;
 int srs_fd_sink_write(void *opaque, const void *buf, size_t len);
 static inline srs_sink srs_sink_fd(srs_fd_sink *s) { srs_sink k = {srs_fd_sink_write, s}; return k; }
+
+/* The next value of the splitmix64 generator with state *state: the one
+ * pseudo-random sequence of the library (seeds, sampling), a pure function of
+ * the state so that results are reproducible. */
+static inline uint64_t srs_splitmix64(uint64_t *state)
+{
+    uint64_t z = (*state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
 
 /* a*b with overflow detection: returns 0 and sets *out, or -1 on overflow. */
 static inline int srs_mul_size(size_t a, size_t b, size_t *out)
