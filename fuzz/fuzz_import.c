@@ -8,7 +8,8 @@
  * every input is replayed identically.
  */
 #include "fuzz.h"
-#include "convert/convert.h"
+#include "convert/import.h"
+#include "convert/export.h"
 #include "util.h"
 
 #include <string.h>

@@ -14,7 +14,7 @@
 #include "fuzz.h"
 #include "core/checksum.h"
 #include "container/container_fmt.h"
-#include "convert/convert.h"
+#include "convert/export.h"
 #include "pass/transform.h"
 
 #include <fcntl.h>

@@ -3,6 +3,7 @@
 
 #include "core/core.h"
 #include "measure/surfdist.h"
+#include "convert/export.h"
 
 #include <math.h>
 #include <stdlib.h>

@@ -1,6 +1,6 @@
 /* cmd_export.c -- `srstream export IN.srm --level j --format obj|ply|off -o OUT`. */
 #include "cli.h"
-#include "convert/convert.h"
+#include "convert/export.h"
 
 #include <string.h>
 

@@ -1,6 +1,6 @@
 /* cmd_import.c -- `srstream import IN.{obj,ply,off} -o OUT.srm`. */
 #include "cli.h"
-#include "convert/convert.h"
+#include "convert/import.h"
 
 #include <string.h>
 

@@ -2,7 +2,8 @@
  * arguments, maps the public options onto a module's, and runs the module
  * between an input (api_io.h) and an output. */
 #include "api/api_io.h"
-#include "convert/convert.h"
+#include "convert/import.h"
+#include "convert/export.h"
 #include "convert/gen.h"
 
 #include <stdio.h>

@@ -3,6 +3,7 @@
 #include "api/api_io.h"
 #include "container/container_fmt.h"
 #include "measure/surfdist.h"
+#include "convert/export.h"
 
 #include <string.h>
 

@@ -2,6 +2,7 @@
  * coefficients (see codec.h and docs/spec/CODER.md). */
 #include "coder/codec.h"
 #include "core/checksum.h"
+#include "core/bytes.h"
 #include "coder/zerotree.h"
 
 #include <math.h>
@@ -16,17 +17,6 @@
 #define SRZ_HEADER (SRZ_FIXED + 8)
 #define SRZ_FLAG_CUT 1u         /* an encode budget cut the coefficient stream */
 #define SRZ_MAX_HEADER 4096   /* later minor versions may append fields */
-
-/* ---- little-endian fields ------------------------------------------------ */
-
-static void put_u16(uint8_t *p, uint16_t v) { p[0] = (uint8_t)v; p[1] = (uint8_t)(v >> 8); }
-static void put_u32(uint8_t *p, uint32_t v) { for (int i = 0; i < 4; i++) p[i] = (uint8_t)(v >> (8 * i)); }
-static void put_u64(uint8_t *p, uint64_t v) { for (int i = 0; i < 8; i++) p[i] = (uint8_t)(v >> (8 * i)); }
-static void put_f64(uint8_t *p, double d) { uint64_t u; memcpy(&u, &d, 8); put_u64(p, u); }
-static uint16_t get_u16(const uint8_t *p) { return (uint16_t)(p[0] | p[1] << 8); }
-static uint32_t get_u32(const uint8_t *p) { uint32_t v = 0; for (int i = 3; i >= 0; i--) v = v << 8 | p[i]; return v; }
-static uint64_t get_u64(const uint8_t *p) { uint64_t v = 0; for (int i = 7; i >= 0; i--) v = v << 8 | p[i]; return v; }
-static double get_f64(const uint8_t *p) { uint64_t u = get_u64(p); double d; memcpy(&d, &u, 8); return d; }
 
 /* ---- coefficient sets ------------------------------------------------------ */
 
@@ -131,22 +121,22 @@ typedef struct {
 static void header_write(uint8_t *b, const srz_header *h)
 {
     memcpy(b, SRZ_MAGIC, 8);
-    put_u16(b + 8, SRZ_VERSION_MAJOR);
-    put_u16(b + 10, SRZ_VERSION_MINOR);
-    put_u32(b + 12, h->header_bytes);
-    put_u32(b + 16, h->levels);
-    put_u32(b + 20, h->nv);
-    put_u32(b + 24, h->nf);
-    put_u32(b + 28, h->ne);
-    put_u64(b + 32, h->nodes);
-    put_f64(b + 40, h->q);
-    put_u32(b + 48, h->planes);
-    put_u32(b + 52, h->flags);
-    put_u64(b + 56, h->base_bytes);
-    put_u64(b + 64, h->base_sum);
-    put_u64(b + 72, h->payload_bytes);
-    put_u64(b + 80, h->payload_sum);
-    put_u64(b + SRZ_FIXED, srs_checksum(b, SRZ_FIXED));
+    srs_put16(b + 8, SRZ_VERSION_MAJOR);
+    srs_put16(b + 10, SRZ_VERSION_MINOR);
+    srs_put32(b + 12, h->header_bytes);
+    srs_put32(b + 16, h->levels);
+    srs_put32(b + 20, h->nv);
+    srs_put32(b + 24, h->nf);
+    srs_put32(b + 28, h->ne);
+    srs_put64(b + 32, h->nodes);
+    srs_putf64(b + 40, h->q);
+    srs_put32(b + 48, h->planes);
+    srs_put32(b + 52, h->flags);
+    srs_put64(b + 56, h->base_bytes);
+    srs_put64(b + 64, h->base_sum);
+    srs_put64(b + 72, h->payload_bytes);
+    srs_put64(b + 80, h->payload_sum);
+    srs_put64(b + SRZ_FIXED, srs_checksum(b, SRZ_FIXED));
 }
 
 static int magic_check(srs_ctx *ctx, const uint8_t *d, size_t len)
@@ -200,31 +190,31 @@ static int header_read(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h
     if (rc) return rc;
     if (len < SRZ_HEADER)
         return srs_fail(ctx, SRS_E_TRUNCATED, "the stream ends inside its header (%zu bytes)", len);
-    if (get_u16(d + 8) != SRZ_VERSION_MAJOR)
-        return srs_fail(ctx, SRS_E_UNSUPPORTED, ".srz version %u.%u (this reader: %u.x)", get_u16(d + 8),
-                        get_u16(d + 10), SRZ_VERSION_MAJOR);
-    h->header_bytes = get_u32(d + 12);
+    if (srs_get16(d + 8) != SRZ_VERSION_MAJOR)
+        return srs_fail(ctx, SRS_E_UNSUPPORTED, ".srz version %u.%u (this reader: %u.x)", srs_get16(d + 8),
+                        srs_get16(d + 10), SRZ_VERSION_MAJOR);
+    h->header_bytes = srs_get32(d + 12);
     if (h->header_bytes < SRZ_HEADER || h->header_bytes > SRZ_MAX_HEADER)
         return srs_fail(ctx, SRS_E_FORMAT, ".srz header size %u is invalid", h->header_bytes);
     if (h->header_bytes > len)
         return srs_fail(ctx, SRS_E_TRUNCATED, "the stream ends inside its header (%zu of %u bytes)", len,
                         h->header_bytes);
-    if (srs_checksum(d, SRZ_FIXED) != get_u64(d + SRZ_FIXED) ||
+    if (srs_checksum(d, SRZ_FIXED) != srs_get64(d + SRZ_FIXED) ||
         (h->header_bytes > SRZ_HEADER &&
-         srs_checksum(d, h->header_bytes - 8) != get_u64(d + h->header_bytes - 8)))
+         srs_checksum(d, h->header_bytes - 8) != srs_get64(d + h->header_bytes - 8)))
         return srs_fail(ctx, SRS_E_CHECKSUM, ".srz header checksum mismatch (damaged header)");
-    h->levels = get_u32(d + 16);
-    h->nv = get_u32(d + 20);
-    h->nf = get_u32(d + 24);
-    h->ne = get_u32(d + 28);
-    h->nodes = get_u64(d + 32);
-    h->q = get_f64(d + 40);
-    h->planes = get_u32(d + 48);
-    h->flags = get_u32(d + 52);
-    h->base_bytes = get_u64(d + 56);
-    h->base_sum = get_u64(d + 64);
-    h->payload_bytes = get_u64(d + 72);
-    h->payload_sum = get_u64(d + 80);
+    h->levels = srs_get32(d + 16);
+    h->nv = srs_get32(d + 20);
+    h->nf = srs_get32(d + 24);
+    h->ne = srs_get32(d + 28);
+    h->nodes = srs_get64(d + 32);
+    h->q = srs_getf64(d + 40);
+    h->planes = srs_get32(d + 48);
+    h->flags = srs_get32(d + 52);
+    h->base_bytes = srs_get64(d + 56);
+    h->base_sum = srs_get64(d + 64);
+    h->payload_bytes = srs_get64(d + 72);
+    h->payload_sum = srs_get64(d + 80);
     return header_check(ctx, h);
 }
 

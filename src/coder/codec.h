@@ -150,7 +150,7 @@ int srs_codec_decode_geometry(srs_ctx *ctx, const void *data, size_t len,
 
 /*
  * Decodes to a flat mesh: M^level (as above) in format fmt (OBJ, PLY or
- * OFF; binary: PLY only), vertices in file order (convert.h's exporter),
+ * OFF; binary: PLY only), vertices in file order (export.h's exporter),
  * through a temporary geometry file in $TMPDIR.
  */
 int srs_codec_decode_mesh(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,

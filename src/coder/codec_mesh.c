@@ -3,7 +3,7 @@
  * through the inverse (transform.h). Temporary containers live in unlinked
  * files in $TMPDIR. See codec.h and docs/spec/CODER.md. */
 #include "coder/codec.h"
-#include "convert/convert.h"
+#include "convert/export.h"
 #include "fit/optimize.h"
 #include "pass/transform.h"
 

@@ -135,8 +135,8 @@ static int tree_alloc(srs_ctx *ctx, srs_zt_tree *t)
 int srs_zt_tree_build(srs_ctx *ctx, const srs_basemesh *m, unsigned levels, srs_zt_tree *t)
 {
     memset(t, 0, sizeof *t);
-    if (levels < 1 || levels > SRS_ZT_MAX_LEVELS)
-        return srs_fail(ctx, SRS_E_ARG, "zerotree: %u levels (1..%d)", levels, SRS_ZT_MAX_LEVELS);
+    if (levels < 1 || levels > SRS_MAX_LEVELS)
+        return srs_fail(ctx, SRS_E_ARG, "zerotree: %u levels (1..%d)", levels, SRS_MAX_LEVELS);
     uint64_t total = srs_level_vertex_count(m, levels) - m->nv;
     if (total > SRS_ZT_MAX_NODES)
         return srs_fail(ctx, SRS_E_LIMIT, "the coder handles at most %u coefficients, this mesh has %llu",

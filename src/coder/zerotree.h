@@ -46,7 +46,6 @@
 #include "mesh/layout.h"
 #include "coder/rangecoder.h"
 
-#define SRS_ZT_MAX_LEVELS 30
 #define SRS_ZT_MAX_NODES 0x7FFFFFFFu /* list entries keep a flag in the top bit */
 #define SRS_ZT_MAX_PLANES 62
 /* Both are part of the stream format (CODER.md §4, §6). */
@@ -65,14 +64,14 @@ unsigned srs_zt_children(const srs_basemesh *m, unsigned j, srs_gp p, srs_gp out
 typedef struct {
     unsigned levels;      /* N */
     uint32_t count;       /* nodes: odd vertices of levels 1..N */
-    uint32_t level_start[SRS_ZT_MAX_LEVELS + 2]; /* [j]: first node of level j, j = 1..N+1 */
+    uint32_t level_start[SRS_MAX_LEVELS + 2]; /* [j]: first node of level j, j = 1..N+1 */
     uint32_t *first_child; /* count + 1 entries */
     uint32_t *parent;      /* UINT32_MAX for roots */
     uint32_t *record;      /* index of the node's record in its level section (file order) */
     uint8_t *level;
 } srs_zt_tree;
 
-/* Builds the trees of a base mesh refined `levels` times (1..30). More than
+/* Builds the trees of a base mesh refined `levels` times (1..SRS_MAX_LEVELS). More than
  * SRS_ZT_MAX_NODES nodes is SRS_E_LIMIT. Memory: 13 bytes per node, plus 17
  * bytes per node of the largest level below N while building. On failure
  * *t is empty. */

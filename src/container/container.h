@@ -34,7 +34,7 @@
 
 enum { SRS_KIND_GEOMETRY = 1, SRS_KIND_WAVELET = 2 };
 
-#define SRS_CONTAINER_MAX_LEVELS 30   /* format cap: 2^30 segments per base edge */
+#define SRS_CONTAINER_MAX_LEVELS SRS_MAX_LEVELS /* the format's cap (core.h) */
 #define SRS_LEVEL_PARAMS_MAX 32       /* doubles of side information per level */
 #define SRS_ZSTD_LEVEL_DEFAULT 3      /* what "compression on" should use */
 #define SRS_FACES_PER_BLOCK_DEFAULT 64 /* automatic blocking: at most this many faces */
@@ -58,7 +58,7 @@ typedef struct srs_writer srs_writer;
  *  - base must stay valid and unchanged until srs_writer_free; base->pos is
  *    required (written as float64 whatever desc->scalar is).
  *  - desc is validated: kind, scalar 4/8 and the zstd level (zstd's range)
- *    are SRS_E_ARG; levels above ctx->limits.max_levels or 30, or a vertex
+ *    are SRS_E_ARG; levels above ctx->limits.max_levels or SRS_MAX_LEVELS, or a vertex
  *    count of M^N above ctx->limits.max_vertices, are SRS_E_LIMIT.
  *  - A sink error is sticky: every later call returns it.
  *  - Blocks (docs/spec/FORMAT.md sections 6 and 12): per level, the faces form

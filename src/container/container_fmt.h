@@ -1,13 +1,14 @@
 /*
  * container_fmt.h -- the on-disk constants of the .srm/.srw container and the
- * little-endian helpers shared by its writer (container_write.c) and reader
- * (container.c). docs/spec/FORMAT.md is the normative description; every number
- * here must match it.
+ * helpers shared by its writer (container_write.c) and reader (container.c)
+ * (the little-endian fields are core/bytes.h's). docs/spec/FORMAT.md is the
+ * normative description; every number here must match it.
  */
 #ifndef SRS_CONTAINER_FMT_H
 #define SRS_CONTAINER_FMT_H
 
 #include "container/container.h"
+#include "core/bytes.h"
 
 #include <string.h>
 
@@ -49,37 +50,15 @@ enum { SRSF_COMP_NONE = 0, SRSF_COMP_ZSTD = 1 };
 #define SRSF_TAG_TRLR SRSF_TAG('T', 'R', 'L', 'R')
 #define SRSF_TAG_BLCK SRSF_TAG('B', 'L', 'C', 'K')
 
-static inline void srsf_put16(uint8_t *p, uint16_t v) { p[0] = (uint8_t)v; p[1] = (uint8_t)(v >> 8); }
-static inline void srsf_put32(uint8_t *p, uint32_t v)
-{
-    for (int i = 0; i < 4; i++) p[i] = (uint8_t)(v >> (8 * i));
-}
-static inline void srsf_put64(uint8_t *p, uint64_t v)
-{
-    for (int i = 0; i < 8; i++) p[i] = (uint8_t)(v >> (8 * i));
-}
-static inline uint16_t srsf_get16(const uint8_t *p) { return (uint16_t)(p[0] | p[1] << 8); }
-static inline uint32_t srsf_get32(const uint8_t *p)
-{
-    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
-}
-static inline uint64_t srsf_get64(const uint8_t *p)
-{
-    return (uint64_t)srsf_get32(p) | (uint64_t)srsf_get32(p + 4) << 32;
-}
-static inline void srsf_putf64(uint8_t *p, double d)
-{
-    uint64_t u;
-    memcpy(&u, &d, 8);
-    srsf_put64(p, u);
-}
-static inline double srsf_getf64(const uint8_t *p)
-{
-    uint64_t u = srsf_get64(p);
-    double d;
-    memcpy(&d, &u, 8);
-    return d;
-}
+/* The container's names for core/bytes.h's fields. */
+#define srsf_put16 srs_put16
+#define srsf_put32 srs_put32
+#define srsf_put64 srs_put64
+#define srsf_get16 srs_get16
+#define srsf_get32 srs_get32
+#define srsf_get64 srs_get64
+#define srsf_putf64 srs_putf64
+#define srsf_getf64 srs_getf64
 
 static inline uint64_t srsf_pad8(uint64_t x) { return (x + 7) & ~(uint64_t)7; }
 

@@ -1,52 +1,11 @@
 /* export.c -- M^j of a .srm as an OBJ/PLY/OFF stream, canonical or input order. */
-#include "convert/convert.h"
+#include "convert/export.h"
+
+#include "mesh/canonical.h"
 
 #include <string.h>
 
 enum { CHUNK = 4096 };
-
-uint64_t srs_canonical_index(const srs_basemesh *m, unsigned j, srs_gp p)
-{
-    unsigned l = srs_gp_level(&p, j);
-    if (l == 0) return srs_gp_id(m, j, p);
-    return srs_level_vertex_count(m, l - 1) + srs_gp_file_index(m, j, p);
-}
-
-uint64_t srs_level_faces_next(const srs_basemesh *m, unsigned j, srs_face_iter *it,
-                              uint32_t *tri, uint64_t cap)
-{
-    uint32_t n = 1u << j;
-    uint64_t k = 0;
-    while (k < cap && it->f < m->nf) {
-        uint32_t f = it->f, v = it->v, w = it->w, u = n - v - w;
-        srs_gp c[3];
-        if (!it->down) {
-            c[0] = (srs_gp){f, u, v, w};
-            c[1] = (srs_gp){f, u - 1, v + 1, w};
-            c[2] = (srs_gp){f, u - 1, v, w + 1};
-        } else {
-            c[0] = (srs_gp){f, u - 1, v + 1, w};
-            c[1] = (srs_gp){f, u - 2, v + 1, w + 1};
-            c[2] = (srs_gp){f, u - 1, v, w + 1};
-        }
-        for (int q = 0; q < 3; q++) tri[3 * k + q] = (uint32_t)srs_canonical_index(m, j, c[q]);
-        k++;
-        /* next triangle: the down one of this cell if it exists, else the next cell */
-        if (!it->down && v + w + 2 <= n) {
-            it->down = 1;
-            continue;
-        }
-        it->down = 0;
-        if (++it->w + it->v >= n) {
-            it->w = 0;
-            if (++it->v >= n) {
-                it->v = 0;
-                it->f++;
-            }
-        }
-    }
-    return k;
-}
 
 static int write_vertices_canonical(srs_file *f, unsigned j, srs_mesh_writer *mw, double *buf)
 {
@@ -162,4 +121,44 @@ int srs_export_mesh(srs_ctx *ctx, srs_file *f, const srs_export_opts *opts, srs_
     srs_free(ctx, tri);
     srs_free(ctx, buf);
     return rc;
+}
+
+/* ---- in memory ------------------------------------------------------------ */
+
+int srs_file_flatmesh(srs_ctx *ctx, srs_file *f, unsigned level, srs_flatmesh *out)
+{
+    memset(out, 0, sizeof *out);
+    const srs_basemesh *m = srs_file_mesh(f);
+    int rc = srs_file_require_kind(f, SRS_KIND_GEOMETRY);
+    if (rc) return rc;
+    if (level > srs_file_desc(f)->levels)
+        return srs_fail(ctx, SRS_E_ARG, "level %u requested but the file has %u levels", level,
+                        srs_file_desc(f)->levels);
+    uint64_t nv = srs_level_vertex_count(m, level), nf = (uint64_t)m->nf << (2 * level);
+    if (nv > UINT32_MAX || nf > UINT32_MAX)
+        return srs_fail(ctx, SRS_E_LIMIT, "M^%u has %llu vertices and %llu faces; 32-bit indices needed",
+                        level, (unsigned long long)nv, (unsigned long long)nf);
+    out->pos = srs_malloc(ctx, (size_t)nv * 3 * sizeof *out->pos);
+    out->tri = srs_malloc(ctx, (size_t)nf * 3 * sizeof *out->tri);
+    if (!out->pos || !out->tri) rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for M^%u (%llu faces)",
+                                              level, (unsigned long long)nf);
+    uint64_t at = 0;
+    for (unsigned l = 0; !rc && l <= level; l++) { /* canonical order: base, then levels 1..j */
+        uint64_t count = srs_level_new_count(m, l);
+        rc = srs_file_read(f, l, 0, count, out->pos + 3 * at);
+        at += count;
+    }
+    srs_face_iter it;
+    memset(&it, 0, sizeof it);
+    for (uint64_t k = 0, got; !rc && k < nf; k += got)
+        if (!(got = srs_level_faces_next(m, level, &it, out->tri + 3 * k, nf - k)))
+            rc = srs_fail(ctx, SRS_E_GENERIC, "M^%u: face iterator ended at %llu of %llu faces", level,
+                          (unsigned long long)k, (unsigned long long)nf);
+    if (rc) {
+        srs_flatmesh_free(ctx, out);
+        return rc;
+    }
+    out->nv = nv;
+    out->nf = nf;
+    return SRS_OK;
 }

@@ -6,9 +6,9 @@
 #include "convert/genbase.h"
 #include "mesh/patchorder.h"
 #include "core/store.h"
+#include "core/pool.h"
 
 #include <math.h>
-#include <pthread.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -16,7 +16,7 @@
 #define GEN_WAVES 2          /* plane waves per octave */
 #define GEN_DEFAULT_OCTAVES 8
 #define GEN_BATCH 65536      /* grid points evaluated per batch (bounded memory) */
-#define GEN_MAX_THREADS 64
+#define GEN_GRAIN 1024      /* grid points per thread at least */
 
 /* A sum of seeded plane waves; |value| <= 1. */
 typedef struct {
@@ -41,15 +41,7 @@ struct srs_gen {
 
 /* ---- seeded noise ------------------------------------------------------ */
 
-static uint64_t splitmix64(uint64_t *s)
-{
-    uint64_t z = (*s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-}
-
-static double unit_rand(uint64_t *s) { return (double)(splitmix64(s) >> 11) * 0x1p-53; }
+static double unit_rand(uint64_t *s) { return (double)(srs_splitmix64(s) >> 11) * 0x1p-53; }
 
 /* Octave k has frequency 2^k times the base (two periods over the bounding-box
  * diagonal) and amplitude 2^-k, normalised so the sum stays within [-1, 1]. */
@@ -264,9 +256,9 @@ static int copy_given_base(srs_ctx *ctx, const srs_gen_params *p, srs_genbase *g
 static int check_params(srs_ctx *ctx, const srs_gen_params *p)
 {
     srs_limits lim = srs_ctx_limits(ctx);
-    if (p->levels > lim.max_levels || p->levels > 30)
+    if (p->levels > lim.max_levels || p->levels > SRS_MAX_LEVELS)
         return srs_fail(ctx, SRS_E_LIMIT, "gen: %u levels exceed the limit of %u", p->levels,
-                        lim.max_levels < 30 ? lim.max_levels : 30);
+                        lim.max_levels < SRS_MAX_LEVELS ? lim.max_levels : SRS_MAX_LEVELS);
     if (p->refine != SRS_REFINE_LINEAR && p->refine != SRS_REFINE_BUTTERFLY)
         return srs_fail(ctx, SRS_E_ARG, "gen: unknown refinement %d", p->refine);
     if (p->scalar != 4 && p->scalar != 8)
@@ -403,37 +395,23 @@ typedef struct {
     unsigned l;
     const srs_gp *gp;
     double *xyz;
-    size_t begin, end;
 } gen_job;
 
-static void *eval_job(void *arg)
+static int eval_range(srs_ctx *ctx, void *arg, uint64_t begin, uint64_t end)
 {
-    gen_job *j = arg;
-    for (size_t i = j->begin; i < j->end; i++) srs_gen_point(j->g, j->l, j->gp[i], j->xyz + 3 * i);
-    return NULL;
+    const gen_job *j = arg;
+    (void)ctx;
+    for (uint64_t i = begin; i < end; i++) srs_gen_point(j->g, j->l, j->gp[i], j->xyz + 3 * i);
+    return SRS_OK;
 }
 
-/* Positions of count grid points of level l. Threads only change speed:
- * every point is a pure function of its grid point. */
-static void eval_batch(const srs_gen *g, unsigned l, const srs_gp *gp, size_t count, double *xyz)
+/* Positions of count grid points of level l, at least GEN_GRAIN points per
+ * thread. Threads only change speed: every point is a pure function of its
+ * grid point. */
+static int eval_batch(const srs_gen *g, unsigned l, const srs_gp *gp, size_t count, double *xyz)
 {
-    int nt = srs_ctx_threads(g->ctx);
-    if (nt > GEN_MAX_THREADS) nt = GEN_MAX_THREADS;
-    if ((size_t)nt > count / 1024) nt = (int)(count / 1024);
-    if (nt < 1) nt = 1;
-    gen_job jobs[GEN_MAX_THREADS];
-    pthread_t tid[GEN_MAX_THREADS];
-    int started[GEN_MAX_THREADS] = {0};
-    for (int t = 0; t < nt; t++) {
-        jobs[t] = (gen_job){g, l, gp, xyz, count * (size_t)t / (size_t)nt,
-                            count * (size_t)(t + 1) / (size_t)nt};
-        if (t > 0) started[t] = pthread_create(&tid[t], NULL, eval_job, &jobs[t]) == 0;
-    }
-    eval_job(&jobs[0]);
-    for (int t = 1; t < nt; t++) {
-        if (started[t]) pthread_join(tid[t], NULL);
-        else eval_job(&jobs[t]); /* no thread available: do it here */
-    }
+    gen_job j = {g, l, gp, xyz};
+    return srs_pool_run(g->ctx, 0, count, GEN_GRAIN, eval_range, &j);
 }
 
 /* ---- flat levels ------------------------------------------------------- */
@@ -516,12 +494,13 @@ int srs_gen_level(srs_gen *g, unsigned l, double *xyz)
 static int flush_batch(srs_gen *g, srs_writer *w, unsigned l, const double *flat, const srs_gp *gp,
                        size_t fill, double *xyz)
 {
+    int rc = SRS_OK;
     if (flat)
         for (size_t i = 0; i < fill; i++)
             memcpy(xyz + 3 * i, flat + 3 * srs_gp_id(&g->m, l, gp[i]), 3 * sizeof *xyz);
     else
-        eval_batch(g, l, gp, fill, xyz);
-    return srs_writer_put(w, xyz, fill);
+        rc = eval_batch(g, l, gp, fill, xyz);
+    return rc ? rc : srs_writer_put(w, xyz, fill);
 }
 
 /* Streams one level section: grid points in file order, in batches. */

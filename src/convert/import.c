@@ -1,5 +1,5 @@
 /* import.c -- flat mesh -> .srm: recover the hierarchy, write level sections. */
-#include "convert/convert.h"
+#include "convert/import.h"
 #include "mesh/hierarchy.h"
 #include "mesh/patchorder.h"
 

@@ -14,7 +14,6 @@ void srs_analyze_defaults(srs_analyze_opts *o)
 {
     memset(o, 0, sizeof *o);
     o->bits = 12;
-    o->xf = srs_transform_defaults();
 }
 
 /* ---- statistics of one level's coefficients -------------------------------- */
@@ -197,7 +196,7 @@ int srs_analyze(srs_ctx *ctx, srs_file *in, const srs_analyze_opts *o, srs_analy
     srs_sink none = {discard, NULL};
     for (int k = 0; k < 2 && !rc; k++) {
         an_state s = {rep, o, k, rep->levels};
-        srs_transform_opts xo = o->xf;
+        srs_transform_opts xo = srs_transform_defaults();
         xo.level_fn = an_level;
         xo.no_output = 1;
         xo.level_opaque = &s;

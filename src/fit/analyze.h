@@ -19,7 +19,6 @@ enum { SRS_AN_CLASSICAL = 0, SRS_AN_OPTIMIZED = 1 };
 typedef struct {
     double step;          /* > 0: absolute quantization step q */
     unsigned bits;        /* step == 0: q = bbox diagonal of M^N / 2^bits (0: 12) */
-    srs_transform_opts xf;/* working arrays (force_spill) */
 } srs_analyze_opts;
 
 /* q absent (bits 12), default transform options. */
@@ -45,7 +44,7 @@ typedef struct {
     double diag;          /* bounding-box diagonal of M^N */
     double step;          /* q used */
     unsigned bits;        /* B when q came from --bits, else 0 */
-    srs_analyze_level level[SRS_CONTAINER_MAX_LEVELS + 1]; /* [1..N] */
+    srs_analyze_level level[SRS_MAX_LEVELS + 1]; /* [1..N] */
     double total_bits[2]; /* sum over levels and components of count x entropy */
     double bpv[2];        /* total_bits / vertices */
     double reduction;     /* (classical - optimized) / classical; 0 if classical is 0 */

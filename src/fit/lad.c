@@ -74,13 +74,7 @@ typedef struct {
 
 /* ---- small helpers ---------------------------------------------------- */
 
-static uint64_t lad_rand(lad *L)
-{
-    uint64_t z = (L->rng += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-}
+static uint64_t lad_rand(lad *L) { return srs_splitmix64(&L->rng); }
 
 /* A pass over the rows has finished rows [k0, k1): where the rows are mapped
  * (a spilled store) their pages leave the resident set behind the pass, and

@@ -236,72 +236,6 @@ static void zero_owned(srs_ctx *ctx, const srs_basemesh *m, unsigned l, double *
     }
 }
 
-/* ---- stencils -------------------------------------------------------------- */
-
-static int gp_in(const int64_t p[3], int64_t lo)
-{
-    return p[0] >= lo && p[1] >= lo && p[2] >= lo;
-}
-
-static uint64_t gp_id3(const srs_basemesh *m, unsigned l, uint32_t f, const int64_t p[3])
-{
-    srs_gp g = {f, (uint32_t)p[0], (uint32_t)p[1], (uint32_t)p[2]};
-    return srs_gp_id(m, l, g);
-}
-
-/* x + y - z, componentwise */
-static void gp_apex(const int64_t *x, const int64_t *y, const int64_t *z, int64_t *out)
-{
-    for (int c = 0; c < 3; c++) out[c] = x[c] + y[c] - z[c];
-}
-
-int srs_optimize_stencil(const srs_basemesh *m, unsigned j, srs_gp gp, srs_bfly_ws *ws,
-                         uint64_t pt[8])
-{
-    uint32_t c[3] = {gp.u, gp.v, gp.w};
-    unsigned e = c[0] % 2 == 0 ? 0 : c[1] % 2 == 0 ? 1 : 2;
-    unsigned e1 = e == 2 ? 0 : e + 1, e2 = e1 == 2 ? 0 : e1 + 1;
-    /* the two faces (Z, X, Y) and (Z', Y, X) of the parent edge at level j-1
-     * (lift.c's parent_interior); a triangle whose corners all lie in the
-     * closed patch is a face of M^{j-1}, so the grid gives the wings */
-    int64_t X[3], Y[3], Z[3], Zp[3];
-    int64_t i0 = c[e], i1 = c[e1], i2 = c[e2];
-    X[e] = Y[e] = i0 / 2;
-    Z[e] = i0 / 2 + 1;
-    Zp[e] = i0 / 2 - 1;
-    X[e1] = Zp[e1] = (i1 + 1) / 2;
-    Y[e1] = Z[e1] = (i1 - 1) / 2;
-    X[e2] = Z[e2] = (i2 - 1) / 2;
-    Y[e2] = Zp[e2] = (i2 + 1) / 2;
-    if (c[0] && c[1] && c[2] && gp_in(X, 1) && gp_in(Y, 1) && gp_in(Zp, 0)) {
-        unsigned l = j - 1;
-        uint64_t ix = gp_id3(m, l, gp.f, X), iy = gp_id3(m, l, gp.f, Y);
-        const int64_t *a0 = X, *a1 = Y, *b0 = Z, *b1 = Zp;
-        if (iy < ix) a0 = Y, a1 = X, b0 = Zp, b1 = Z;
-        int64_t w[4][3];
-        gp_apex(a1, b0, a0, w[0]);
-        gp_apex(b0, a0, a1, w[1]);
-        gp_apex(a0, b1, a1, w[2]);
-        gp_apex(b1, a1, a0, w[3]);
-        int ok = 1;
-        for (int k = 0; k < 4; k++) ok &= gp_in(w[k], 0);
-        if (ok) {
-            pt[0] = ix < iy ? ix : iy;
-            pt[1] = ix < iy ? iy : ix;
-            pt[2] = gp_id3(m, l, gp.f, b0);
-            pt[3] = gp_id3(m, l, gp.f, b1);
-            for (int k = 0; k < 4; k++) pt[4 + k] = gp_id3(m, l, gp.f, w[k]);
-            return 1;
-        }
-    }
-    srs_stencil st;
-    int rc = srs_butterfly_stencil(m, j, gp, ws, &st);
-    if (rc) return -rc;
-    if (!st.optimizable) return 0;
-    memcpy(pt, st.pt, sizeof st.pt);
-    return 1;
-}
-
 /* ---- rows ------------------------------------------------------------------ */
 
 /* Three planes x1 | x2 | y of cap rows each, in one store. */
@@ -408,7 +342,7 @@ static int rows_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
             for (size_t q = 0; q < got; q++) {
                 opt[q] = 1;
                 if (rec[q].fast) memcpy(pt[q], rec[q].pt, sizeof pt[q]);
-                else opt[q] = srs_optimize_stencil(a->m, a->j, rec[q].gp, ws, pt[q]);
+                else opt[q] = srs_butterfly_optimizable(a->m, a->j, rec[q].gp, ws, pt[q]);
                 if (opt[q] < 0) {
                     rc = srs_fail(ctx, -opt[q], "optimize: no stencil at odd vertex %llu of level %u",
                                   (unsigned long long)(k + q), a->j);
@@ -622,7 +556,7 @@ int srs_optimize_level(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m
                        const srs_lift_bufs *b, const srs_optimize_opts *o, srs_lift_params *p,
                        srs_optimize_level_report *rep, srs_lift_stats *st)
 {
-    if (j < 1 || j > ctx->limits.max_levels || j > 30)
+    if (j < 1 || j > ctx->limits.max_levels || j > SRS_MAX_LEVELS)
         return srs_fail(ctx, SRS_E_ARG, "optimize: level %u out of range", j);
     if (!b || !b->fine || !b->coarse || !b->coef || !b->pt)
         return srs_fail(ctx, SRS_E_ARG, "optimize: level %u: missing buffer", j);
@@ -642,7 +576,7 @@ int srs_optimize_forward_level(void *opaque, srs_ctx *ctx, srs_store_pool *pool,
                                srs_lift_params *p, srs_lift_stats *st)
 {
     srs_optimize_run *run = opaque;
-    if (run && j > SRS_CONTAINER_MAX_LEVELS)
+    if (run && j > SRS_MAX_LEVELS)
         return srs_fail(ctx, SRS_E_LIMIT, "optimize: level %u beyond the report", j);
     return srs_optimize_level(ctx, pool, m, j, b, run ? &run->opts : NULL, p,
                               run ? &run->level[j] : NULL, st);

@@ -109,7 +109,7 @@ int srs_optimize_level(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m
 /* State of a whole optimized forward run through transform.h's level hook. */
 typedef struct {
     srs_optimize_opts opts;
-    srs_optimize_level_report level[SRS_CONTAINER_MAX_LEVELS + 1]; /* [1..N] */
+    srs_optimize_level_report level[SRS_MAX_LEVELS + 1]; /* [1..N] */
 } srs_optimize_run;
 
 /* srs_level_forward for srs_transform_opts.level_fn: opaque is an
@@ -129,12 +129,5 @@ int srs_optimize_forward_level(void *opaque, srs_ctx *ctx, srs_store_pool *pool,
  * SRS_E_NOMEM. */
 int srs_optimize_bbox(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double *coarse,
                       const double *coef, double lo[3], double hi[3]);
-
-/* The stencil of odd point gp of level j as the fits use it: 1 and the
- * level-(j-1) ids a0, a1, b0, b1, c0..c3 (canonical, as butterfly.h's pt[])
- * if optimizable, else 0. Inside a patch by arithmetic, elsewhere through
- * srs_butterfly_stencil (ws). Negative: an srs_error code. */
-int srs_optimize_stencil(const srs_basemesh *m, unsigned j, srs_gp gp, srs_bfly_ws *ws,
-                         uint64_t pt[8]);
 
 #endif

@@ -3,6 +3,7 @@
  * against the original. */
 #include "measure/rd.h"
 #include "pass/lift.h"
+#include "convert/export.h"
 
 #include <math.h>
 #include <string.h>

@@ -2,16 +2,14 @@
 #include "measure/surfdist.h"
 
 #include "mesh/bvh.h"
-#include "convert/convert.h"
+#include "core/pool.h"
 
 #include <math.h>
-#include <pthread.h>
-#include <stdatomic.h>
 #include <string.h>
 
 /* Work is split into fixed chunks whose partial sums are reduced in chunk
  * order, so the result does not depend on the number of threads. */
-enum { FACES_PER_CHUNK = 512, MAX_THREADS = 256 };
+enum { FACES_PER_CHUNK = 512 };
 #define LATTICE_MAX 100000u /* k^2 = SRS_SURFDIST_SAMPLES_MAX */
 
 /* ---- sampling ------------------------------------------------------------ */
@@ -95,7 +93,6 @@ typedef struct {
     const uint32_t *owner; /* per vertex of src: the first face using it */
     double density, floor;
     uint64_t chunks;
-    atomic_uint_fast64_t next;
     partial *part;
 } side_job;
 
@@ -176,33 +173,18 @@ static void run_face_chunk(const side_job *jb, uint64_t c, partial *pt)
     }
 }
 
-static void *side_worker(void *arg)
+/* Chunks [c0, c1): each has its own partial, so the reduction in chunk
+ * order does not depend on how the chunks are shared among threads. */
+static int side_range(srs_ctx *ctx, void *arg, uint64_t c0, uint64_t c1)
 {
-    side_job *jb = arg;
-    for (;;) {
-        uint64_t c = atomic_fetch_add(&jb->next, 1);
-        if (c >= jb->chunks) break;
+    const side_job *jb = arg;
+    (void)ctx;
+    for (uint64_t c = c0; c < c1; c++) {
         partial *pt = &jb->part[c];
         pt->maxd = -1;
         run_face_chunk(jb, c, pt);
     }
-    return NULL;
-}
-
-/* Runs the worker on `threads` threads (the caller's included); if a thread
- * cannot be started, the ones that did (or the caller alone) do all chunks. */
-static void run_parallel(side_job *jb, int threads)
-{
-    pthread_t tid[MAX_THREADS];
-    int started = 0;
-    if (threads > MAX_THREADS) threads = MAX_THREADS;
-    if ((uint64_t)threads > jb->chunks) threads = (int)jb->chunks;
-    for (int t = 1; t < threads; t++) {
-        if (pthread_create(&tid[started], NULL, side_worker, jb)) break;
-        started++;
-    }
-    side_worker(jb);
-    for (int t = 0; t < started; t++) pthread_join(tid[t], NULL);
+    return SRS_OK;
 }
 
 typedef struct {
@@ -235,7 +217,6 @@ static int one_side(srs_ctx *ctx, const srs_flatmesh *src, const srs_flatmesh *d
     jb.chunks = (src->nf + FACES_PER_CHUNK - 1) / FACES_PER_CHUNK;
     jb.density = srs_surfdist_density(src_area, opts->samples, src->nv);
     jb.floor = floor;
-    atomic_init(&jb.next, 0);
     int rc = srs_bvh_build(ctx, dst->pos, dst->nv, dst->tri, dst->nf, &bvh);
     if (!rc) rc = vertex_owners(ctx, src, &owner);
     if (!rc && !(jb.part = srs_calloc(ctx, (size_t)jb.chunks, sizeof *jb.part)))
@@ -244,7 +225,9 @@ static int one_side(srs_ctx *ctx, const srs_flatmesh *src, const srs_flatmesh *d
         jb.src = src;
         jb.bvh = bvh;
         jb.owner = owner;
-        run_parallel(&jb, opts->threads > 0 ? opts->threads : srs_ctx_threads(ctx));
+        rc = srs_pool_run(ctx, opts->threads, jb.chunks, 1, side_range, &jb);
+    }
+    if (!rc) {
         partial s = {0, 0, 0, -1, {0, 0, 0}, 0};
         for (uint64_t c = 0; c < jb.chunks; c++) {
             const partial *pt = &jb.part[c];
@@ -356,45 +339,5 @@ int srs_mesh_distance(srs_ctx *ctx, const srs_flatmesh *a, const srs_flatmesh *b
     res->diag = bbox_diagonal(a);
     res->zero_floor = floor;
     res->psnr = res->rms > 0 ? 20 * log10(res->diag / res->rms) : INFINITY;
-    return SRS_OK;
-}
-
-/* ---- .srm input ---------------------------------------------------------- */
-
-int srs_file_flatmesh(srs_ctx *ctx, srs_file *f, unsigned level, srs_flatmesh *out)
-{
-    memset(out, 0, sizeof *out);
-    const srs_basemesh *m = srs_file_mesh(f);
-    int rc = srs_file_require_kind(f, SRS_KIND_GEOMETRY);
-    if (rc) return rc;
-    if (level > srs_file_desc(f)->levels)
-        return srs_fail(ctx, SRS_E_ARG, "level %u requested but the file has %u levels", level,
-                        srs_file_desc(f)->levels);
-    uint64_t nv = srs_level_vertex_count(m, level), nf = (uint64_t)m->nf << (2 * level);
-    if (nv > UINT32_MAX || nf > UINT32_MAX)
-        return srs_fail(ctx, SRS_E_LIMIT, "M^%u has %llu vertices and %llu faces; 32-bit indices needed",
-                        level, (unsigned long long)nv, (unsigned long long)nf);
-    out->pos = srs_malloc(ctx, (size_t)nv * 3 * sizeof *out->pos);
-    out->tri = srs_malloc(ctx, (size_t)nf * 3 * sizeof *out->tri);
-    if (!out->pos || !out->tri) rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for M^%u (%llu faces)",
-                                              level, (unsigned long long)nf);
-    uint64_t at = 0;
-    for (unsigned l = 0; !rc && l <= level; l++) { /* canonical order: base, then levels 1..j */
-        uint64_t count = srs_level_new_count(m, l);
-        rc = srs_file_read(f, l, 0, count, out->pos + 3 * at);
-        at += count;
-    }
-    srs_face_iter it;
-    memset(&it, 0, sizeof it);
-    for (uint64_t k = 0, got; !rc && k < nf; k += got)
-        if (!(got = srs_level_faces_next(m, level, &it, out->tri + 3 * k, nf - k)))
-            rc = srs_fail(ctx, SRS_E_GENERIC, "M^%u: face iterator ended at %llu of %llu faces", level,
-                          (unsigned long long)k, (unsigned long long)nf);
-    if (rc) {
-        srs_flatmesh_free(ctx, out);
-        return rc;
-    }
-    out->nv = nv;
-    out->nf = nf;
     return SRS_OK;
 }

@@ -8,7 +8,6 @@
 #ifndef SRS_SURFDIST_H
 #define SRS_SURFDIST_H
 
-#include "container/container.h"
 #include "io/meshio.h"
 
 /* Default samples per surface: SRS_SURFDIST_SAMPLES_PER_VERTEX x its vertex
@@ -74,12 +73,5 @@ double srs_surfdist_zero_floor(const srs_flatmesh *a, const srs_flatmesh *b);
 
 /* Area of triangle t of m. */
 double srs_surfdist_tri_area(const srs_flatmesh *m, uint64_t t);
-
-/*
- * M^level of a geometry container as a flat mesh in canonical order (as
- * srs_export_mesh writes it). *out owns its arrays (srs_flatmesh_free).
- * Memory: the flat mesh only (positions are read level by level).
- */
-int srs_file_flatmesh(srs_ctx *ctx, srs_file *f, unsigned level, srs_flatmesh *out);
 
 #endif

@@ -15,7 +15,6 @@
 #include "core/residency.h"
 
 #include <math.h>
-#include <pthread.h>
 #include <string.h>
 
 /* ---- parameters --------------------------------------------------------- */
@@ -77,68 +76,6 @@ int srs_lift_plain(const srs_lift_params *p)
     return same_weights(&p->alpha_n, &p->alpha_t);
 }
 
-/* ---- threads ------------------------------------------------------------ */
-
-typedef struct {
-    srs_ctx ctx; /* private copy: errors of concurrent tasks do not race */
-    srs_face_task fn;
-    void *arg;
-    uint32_t f0, f1;
-    int rc;
-} par_job;
-
-static void *par_main(void *p)
-{
-    par_job *jb = p;
-    jb->rc = jb->fn(&jb->ctx, jb->arg, jb->f0, jb->f1);
-    return NULL;
-}
-
-#define PAR_MAX_THREADS 256
-
-int srs_parallel_faces(srs_ctx *ctx, uint32_t nf, srs_face_task fn, void *arg)
-{
-    uint32_t f0, f1; /* this process's faces (all but in a distributed run) */
-    srs_ranks_faces(ctx, nf, &f0, &f1);
-    uint32_t span = f1 - f0;
-    uint32_t t = ctx->threads < 1 ? 1 : (uint32_t)ctx->threads;
-    if (t > PAR_MAX_THREADS) t = PAR_MAX_THREADS;
-    if (t > span) t = span ? span : 1;
-    if (t == 1) return fn(ctx, arg, f0, f1);
-    par_job *jobs = srs_calloc(ctx, t, sizeof *jobs);
-    pthread_t *tid = srs_calloc(ctx, t, sizeof *tid);
-    if (!jobs || !tid) {
-        srs_free(ctx, jobs);
-        srs_free(ctx, tid);
-        return SRS_E_NOMEM;
-    }
-    uint32_t started = 1;
-    for (uint32_t i = 0; i < t; i++) {
-        jobs[i].ctx = *ctx;
-        jobs[i].fn = fn;
-        jobs[i].arg = arg;
-        jobs[i].f0 = f0 + (uint32_t)((uint64_t)span * i / t);
-        jobs[i].f1 = f0 + (uint32_t)((uint64_t)span * (i + 1) / t);
-    }
-    for (uint32_t i = 1; i < t; i++, started++)
-        if (pthread_create(&tid[i], NULL, par_main, &jobs[i])) break;
-    int rc = SRS_OK;
-    if (started < t) {
-        /* run what could not be started here, keeping the same ranges */
-        for (uint32_t i = started; i < t; i++) par_main(&jobs[i]);
-    }
-    par_main(&jobs[0]);
-    for (uint32_t i = 1; i < started; i++) pthread_join(tid[i], NULL);
-    for (uint32_t i = 0; i < t && !rc; i++)
-        if (jobs[i].rc) {
-            rc = jobs[i].rc;
-            srs_fail(ctx, rc, "%s", jobs[i].ctx.msg);
-        }
-    srs_free(ctx, jobs);
-    srs_free(ctx, tid);
-    return rc;
-}
-
 /* ---- flat-layout arithmetic of one level -------------------------------- */
 
 typedef struct {
@@ -170,14 +107,6 @@ static inline uint64_t lvl_row(const lvl *L, uint32_t f, uint32_t v)
 {
     return L->int0 + (uint64_t)f * L->icnt + (uint64_t)(v - 1) * (2 * (uint64_t)L->n - 2 - v) / 2 -
            1;
-}
-
-/* id of grid point (c[0], c[1], c[2]) of face f, interior points by arithmetic */
-static inline uint64_t lvl_id(const lvl *L, uint32_t f, const uint32_t c[3])
-{
-    if (c[0] && c[1] && c[2]) return lvl_row(L, f, c[1]) + c[2];
-    srs_gp p = {f, c[0], c[1], c[2]};
-    return srs_gp_id(L->m, L->l, p);
 }
 
 static inline void add3(double *s, const double *x)
@@ -231,12 +160,13 @@ typedef struct {
     const srs_lift_bufs *b;
     double gamma;
     int inverse;
+    int op;       /* odd_pass's op after a subdivision */
     srs_lift_stats *st;
 } step_arg;
 
 static int check_level(srs_ctx *ctx, unsigned j)
 {
-    if (j < 1 || j > 30 || j > ctx->limits.max_levels)
+    if (j < 1 || j > SRS_MAX_LEVELS || j > ctx->limits.max_levels)
         return srs_fail(ctx, SRS_E_ARG, "lift: level %u out of range", j);
     return SRS_OK;
 }
@@ -315,25 +245,39 @@ int srs_lift_split(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double
     return coarse ? srs_ranks_halo(ctx, m, j - 1, coarse, rc) : srs_ranks_agree(ctx, rc);
 }
 
-/* ---- predict: d = O - P(E) ---------------------------------------------- */
+/* ---- predict: d = O - P(E); merge: O = d + P(E) --------------------------- */
 
-static int predict_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
+/* fine = P(coarse), then odd_pass op with coef: 1 (predict) or 2 (merge). */
+static int subdivide_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 {
     const step_arg *a = arg;
     int rc = srs_butterfly_subdivide(ctx, a->m, a->j, a->an, a->b->coarse, a->b->fine, f0, f1);
-    if (!rc) odd_pass(ctx, a->m, a->j, f0, f1, a->b->fine, a->b->coef, 1);
+    if (!rc) odd_pass(ctx, a->m, a->j, f0, f1, a->b->fine, a->b->coef, a->op);
     return rc;
+}
+
+static int subdivide_step(srs_ctx *ctx, const srs_basemesh *m, unsigned j,
+                          const srs_bfly_weights *an, const double *coarse, const double *coef,
+                          double *fine, int op)
+{
+    int rc = check_level(ctx, j);
+    if (rc) return rc;
+    srs_lift_bufs b = {.fine = fine, .coarse = (double *)coarse, .coef = (double *)coef};
+    step_arg a = {.m = m, .j = j, .an = an, .b = &b, .op = op};
+    rc = srs_parallel_faces(ctx, m->nf, subdivide_task, &a);
+    return srs_ranks_halo(ctx, m, j, fine, rc);
 }
 
 int srs_lift_predict(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *an,
                      const double *coarse, const double *coef, double *fine)
 {
-    int rc = check_level(ctx, j);
-    if (rc) return rc;
-    srs_lift_bufs b = {.fine = fine, .coarse = (double *)coarse, .coef = (double *)coef};
-    step_arg a = {.m = m, .j = j, .an = an, .b = &b};
-    rc = srs_parallel_faces(ctx, m->nf, predict_task, &a);
-    return srs_ranks_halo(ctx, m, j, fine, rc);
+    return subdivide_step(ctx, m, j, an, coarse, coef, fine, 1);
+}
+
+int srs_lift_merge(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *an,
+                   const double *coarse, const double *coef, double *fine)
+{
+    return subdivide_step(ctx, m, j, an, coarse, coef, fine, 2);
 }
 
 /* ---- update: gather of d at the even vertices ----------------------------- */
@@ -423,54 +367,6 @@ int srs_lift_update(srs_ctx *ctx, const srs_basemesh *m, unsigned j, double gamm
 
 /* ---- frames: coefficients <-> details ----------------------------------- */
 
-/* Parent edge (a0, a1) and apexes (b0, b1) of an odd point strictly inside
- * its patch, by arithmetic: both faces of the parent edge lie in the patch.
- * With e the even coordinate and (i, j, k) = (c[e], c[e+1], c[e+2]) at level
- * j, the endpoints are X = (i, j+1, k-1)/2 and Y = (i, j-1, k+1)/2 at level
- * j-1; (Z, X, Y) is counter-clockwise with Z = (i+2, j-1, k-1)/2, and (Z', Y,
- * X) with Z' = (i-2, j+1, k+1)/2. */
-static void parent_interior(const lvl *C, uint32_t f, const uint32_t c[3], uint64_t out[4])
-{
-    unsigned e = c[0] % 2 == 0 ? 0 : c[1] % 2 == 0 ? 1 : 2;
-    unsigned e1 = e == 2 ? 0 : e + 1, e2 = e1 == 2 ? 0 : e1 + 1;
-    uint32_t x[3], y[3], z[3], zz[3];
-    x[e] = y[e] = c[e] / 2;
-    z[e] = c[e] / 2 + 1;
-    zz[e] = c[e] / 2 - 1;
-    x[e1] = zz[e1] = (c[e1] + 1) / 2;
-    y[e1] = z[e1] = (c[e1] - 1) / 2;
-    x[e2] = z[e2] = (c[e2] - 1) / 2;
-    y[e2] = zz[e2] = (c[e2] + 1) / 2;
-    uint64_t ix = lvl_id(C, f, x), iy = lvl_id(C, f, y);
-    if (ix < iy) {
-        out[0] = ix, out[1] = iy, out[2] = lvl_id(C, f, z), out[3] = lvl_id(C, f, zz);
-    } else {
-        out[0] = iy, out[1] = ix, out[2] = lvl_id(C, f, zz), out[3] = lvl_id(C, f, z);
-    }
-}
-
-static int parent_edge(const srs_basemesh *m, unsigned j, const lvl *C, srs_gp p, srs_bfly_ws *ws,
-                       uint64_t out[4])
-{
-    uint32_t c[3] = {p.u, p.v, p.w};
-    if (c[0] && c[1] && c[2]) {
-        parent_interior(C, p.f, c, out);
-        return SRS_OK;
-    }
-    srs_stencil st;
-    int rc = srs_butterfly_stencil(m, j, p, ws, &st);
-    if (rc) return rc;
-    out[0] = st.a0, out[1] = st.a1, out[2] = st.b0, out[3] = st.b1;
-    return SRS_OK;
-}
-
-int srs_lift_parent_edge(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
-                         uint64_t out[4])
-{
-    lvl C = lvl_make(m, j - 1);
-    return parent_edge(m, j, &C, odd, ws, out);
-}
-
 static void to_coef(const srs_frame *fr, const double *d, const double *D, double *c)
 {
     double t[3] = {d[0] - D[0], d[1] - D[1], d[2] - D[2]};
@@ -516,7 +412,6 @@ static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     int plain = srs_lift_plain(a->p), rc = SRS_OK;
     srs_bfly_ws *ws = srs_bfly_ws_create(ctx, m);
     if (!ws) return SRS_E_NOMEM;
-    lvl C = lvl_make(m, a->j - 1);
     srs_odd_rec r[PORDER_CHUNK];
     uint64_t pe[PORDER_CHUNK][4];
     double D[PORDER_CHUNK][3];
@@ -532,7 +427,7 @@ static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
             /* parent edges and corrections first, then the frames as a batch */
             for (size_t q = 0; q < got && !rc; q++) {
                 if (r[q].fast) memcpy(pe[q], r[q].pt, sizeof pe[q]);
-                else rc = parent_edge(m, a->j, &C, r[q].gp, ws, pe[q]);
+                else rc = srs_butterfly_parent_edge(m, a->j, r[q].gp, ws, pe[q]);
                 D[q][0] = D[q][1] = D[q][2] = 0;
                 if (!rc && !plain) rc = correction(m, a->j, M, a->p, &r[q], ws, D[q]);
                 if (rc)
@@ -582,27 +477,6 @@ int srs_lift_frames(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_l
         for (int k = 0; k < 4; k++) st->frame_fallback[k] += v[1 + k];
     }
     return inverse ? srs_ranks_halo(ctx, m, j, b->fine, rc) : rc;
-}
-
-/* ---- merge: O = d + P(E) -------------------------------------------------- */
-
-static int merge_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
-{
-    const step_arg *a = arg;
-    int rc = srs_butterfly_subdivide(ctx, a->m, a->j, a->an, a->b->coarse, a->b->fine, f0, f1);
-    if (!rc) odd_pass(ctx, a->m, a->j, f0, f1, a->b->fine, a->b->coef, 2);
-    return rc;
-}
-
-int srs_lift_merge(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *an,
-                   const double *coarse, const double *coef, double *fine)
-{
-    int rc = check_level(ctx, j);
-    if (rc) return rc;
-    srs_lift_bufs b = {.fine = fine, .coarse = (double *)coarse, .coef = (double *)coef};
-    step_arg a = {.m = m, .j = j, .an = an, .b = &b};
-    rc = srs_parallel_faces(ctx, m->nf, merge_task, &a);
-    return srs_ranks_halo(ctx, m, j, fine, rc);
 }
 
 /* ---- whole levels ------------------------------------------------------- */

@@ -20,7 +20,7 @@
  * M^{j-1}, so a decoder holding M^{j-1} derives the same frames.
  *
  * Threads: every step splits the base faces into ctx->threads contiguous
- * ranges (pthreads). Each vertex is computed by its owner face (butterfly.h's
+ * ranges (parallel.h). Each vertex is computed by its owner face (butterfly.h's
  * ownership rule) from a fixed formula with a fixed summation order, so the
  * results are bitwise identical for any thread count. With more than one
  * thread the context's allocator must be thread-safe (malloc is).
@@ -29,6 +29,7 @@
 #define SRS_LIFT_H
 
 #include "stencil/butterfly.h"
+#include "pass/parallel.h"
 
 enum { SRS_SCHEME_CLASSICAL = 1, SRS_SCHEME_OPTIMIZED = 2 };
 
@@ -119,13 +120,6 @@ int srs_lift_frames(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_l
 int srs_lift_merge(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *an,
                    const double *coarse, const double *coef, double *fine);
 
-/* The canonical parent edge (a0, a1) and apexes (b0, b1) of butterfly.h of
- * odd point `odd` of level j (level-(j-1) flat ids, b1 = UINT64_MAX on a
- * boundary edge): by arithmetic inside a patch, else srs_butterfly_stencil.
- * The frame of the vertex is srs_frame_compute on these points of M^{j-1}. */
-int srs_lift_parent_edge(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
-                         uint64_t out[4]);
-
 /* The flat level-l ids owned by face f (butterfly.h's rule), as up to 7
  * ranges [lo[i], hi[i]) in a fixed order: its base vertices (k = 0..2), the
  * points of its canonical edges, its interior. Returns the range count.
@@ -135,23 +129,9 @@ int srs_lift_parent_edge(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly
 unsigned srs_face_owned(const srs_basemesh *m, unsigned l, uint32_t f, uint64_t lo[7],
                         uint64_t hi[7]);
 
-/* ---- threads ------------------------------------------------------------ */
-
-/* A task over base faces [f0, f1) with a private context. */
-typedef int (*srs_face_task)(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1);
-
 /* What a batch of odd records (srs_odd_iter_next) may bring into the
  * resident set when their stencils are read (residency.h): the fast interior
  * ones read rows in step, the others stencils across base edges, far apart. */
 uint64_t srs_odd_batch_bytes(const srs_odd_rec *r, size_t got);
-
-/* Runs fn over [0, nf) split into min(ctx->threads, nf) contiguous ranges,
- * one thread each (the calling thread runs the first). Each task gets a copy
- * of ctx; the first failing range (lowest faces) reports its error on ctx.
- * In a distributed run planned for nf faces (ranks.h), [0, nf) is replaced
- * by this process's faces: the steps above then compute the vertices this
- * process owns and exchange the halo after each step (collectives: every
- * process calls them in the same order). */
-int srs_parallel_faces(srs_ctx *ctx, uint32_t nf, srs_face_task fn, void *arg);
 
 #endif

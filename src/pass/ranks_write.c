@@ -24,7 +24,7 @@ typedef struct {
     const srs_ranks_records *src;
     double *buf; /* DW_CHUNK records */
     int rank, size;
-    uint64_t total[SRS_CONTAINER_MAX_LEVELS + 2];
+    uint64_t total[SRS_MAX_LEVELS + 2];
 } dwrite;
 
 /* k records from the source into the part */

@@ -41,9 +41,6 @@ typedef struct {
     void *level_opaque;
     int zstd_level;           /* output compression, 0 = none */
     uint32_t faces_per_block; /* 0 = container default */
-    int force_spill;          /* tests: every working array in a temporary file */
-    int rss_checks_only;      /* tests: no sampling thread: the passes' own checks
-                                 alone hold the resident-set bound (residency.h) */
     int no_output;            /* forward: lift only, write nothing (analyze) */
     srs_psink *psink;         /* distributed run (ranks.h): every process writes its
                                  part of the output here, at offsets, and `out` is
@@ -56,7 +53,7 @@ srs_transform_opts srs_transform_defaults(void);
 typedef struct {
     unsigned levels;
     uint64_t vertices;        /* of M^N */
-    srs_lift_stats level[SRS_CONTAINER_MAX_LEVELS + 1]; /* [1..N] */
+    srs_lift_stats level[SRS_MAX_LEVELS + 1]; /* [1..N] */
     uint64_t peak_ram;        /* store bytes in RAM, high-water mark */
     uint64_t peak_file;       /* store bytes in temporary files */
     uint32_t spills;          /* stores that went to temporary files */

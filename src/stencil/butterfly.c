@@ -11,8 +11,9 @@
 #include <math.h>
 #include <string.h>
 
-/* A coarse level deeper than this would overflow the 32-bit grid coordinates. */
-#define BFLY_MAX_LEVEL 30u
+/* The deepest fine level j: its coarse level j - 1 still has 32-bit grid
+ * coordinates. */
+#define BFLY_MAX_J (SRS_MAX_LEVELS + 1u)
 
 struct srs_bfly_ws {
     unsigned cap;   /* ring capacity: max valence of M^{j-1} at any level */
@@ -156,6 +157,42 @@ static srs_gp lattice_step(srs_gp A, int type, int k)
     return b;
 }
 
+/* The canonical order of a table's points when its second endpoint has the
+ * smaller id: a0/a1, b0/b1 and the wings c0/c2, c1/c3 swap. */
+static const int bfly_swap[8] = {1, 0, 3, 2, 6, 7, 4, 5};
+static const int bfly_keep[8] = {0, 1, 2, 3, 4, 5, 6, 7};
+
+int srs_butterfly_patch_points(const srs_basemesh *m, unsigned j, srs_gp odd, unsigned npt,
+                               uint64_t *pt)
+{
+    srs_gp A;
+    int type;
+    if (!odd.u || !odd.v || !odd.w || (type = odd_parent(odd, &A)) < 0) return SRS_BFLY_PATCH_NONE;
+    const bfly_offsets *o = &bfly_off[type];
+    int64_t q[8][3];
+    int full = npt == 8;
+    for (unsigned k = 0; k < 8; k++) {
+        q[k][0] = (int64_t)A.u - o->dv[k] - o->dw[k];
+        q[k][1] = (int64_t)A.v + o->dv[k];
+        q[k][2] = (int64_t)A.w + o->dw[k];
+        /* the two faces of the parent edge lie in the closed patch; the
+         * stencil is the patch's own where the endpoints are strictly inside
+         * (valence 6) and the wings in the closed patch */
+        int64_t lo = k < 2 ? 1 : 0;
+        if (k == 2 || k == 3) continue;
+        if (q[k][0] < lo || q[k][1] < lo || q[k][2] < lo) full = 0;
+    }
+    unsigned n = full ? 8 : 4;
+    uint64_t id[8];
+    for (unsigned k = 0; k < n; k++) {
+        srs_gp p = {odd.f, (uint32_t)q[k][0], (uint32_t)q[k][1], (uint32_t)q[k][2]};
+        id[k] = srs_gp_id(m, j - 1, p);
+    }
+    const int *ord = id[1] < id[0] ? bfly_swap : bfly_keep;
+    for (unsigned k = 0; k < n; k++) pt[k] = id[ord[k]];
+    return full ? SRS_BFLY_PATCH_FULL : SRS_BFLY_PATCH_EDGE;
+}
+
 typedef struct {
     uint64_t *id;
     double *w;
@@ -192,7 +229,7 @@ static void list_krule(bfly_list *l, const bfly_end *e, double *s, double scale)
 int srs_butterfly_stencil(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
                           srs_stencil *st)
 {
-    if (j == 0 || j > BFLY_MAX_LEVEL + 1 || odd.f >= m->nf) return SRS_E_ARG;
+    if (j == 0 || j > BFLY_MAX_J || odd.f >= m->nf) return SRS_E_ARG;
     if ((uint64_t)odd.u + odd.v + odd.w != (uint64_t)1 << j) return SRS_E_ARG;
     srs_gp A;
     int type = odd_parent(odd, &A);
@@ -277,6 +314,29 @@ int srs_butterfly_stencil(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfl
     st->id = ws->id;
     st->w = ws->w;
     return SRS_OK;
+}
+
+int srs_butterfly_parent_edge(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
+                              uint64_t out[4])
+{
+    if (srs_butterfly_patch_points(m, j, odd, 4, out) != SRS_BFLY_PATCH_NONE) return SRS_OK;
+    srs_stencil st;
+    int rc = srs_butterfly_stencil(m, j, odd, ws, &st);
+    if (rc) return rc;
+    out[0] = st.a0, out[1] = st.a1, out[2] = st.b0, out[3] = st.b1;
+    return SRS_OK;
+}
+
+int srs_butterfly_optimizable(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
+                              uint64_t pt[8])
+{
+    if (srs_butterfly_patch_points(m, j, odd, 8, pt) == SRS_BFLY_PATCH_FULL) return 1;
+    srs_stencil st;
+    int rc = srs_butterfly_stencil(m, j, odd, ws, &st);
+    if (rc) return -rc;
+    if (!st.optimizable) return 0;
+    memcpy(pt, st.pt, sizeof st.pt);
+    return 1;
 }
 
 static inline void axpy3(double *o, double w, const double *p)
@@ -424,7 +484,7 @@ int srs_butterfly_predict2(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bf
                            const double *coarse, const srs_bfly_weights *w1,
                            const srs_bfly_weights *w2, double o1[3], double o2[3])
 {
-    if (j == 0 || j > BFLY_MAX_LEVEL + 1 || odd.f >= m->nf) return SRS_E_ARG;
+    if (j == 0 || j > BFLY_MAX_J || odd.f >= m->nf) return SRS_E_ARG;
     bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, w1, coarse, NULL, ws, NULL};
     face_init(&c, odd.f);
     uint64_t pt[8];
@@ -560,10 +620,10 @@ int srs_butterfly_subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j,
                             const srs_bfly_weights *wt, const double *coarse, double *fine,
                             uint32_t face_begin, uint32_t face_end)
 {
-    if (j == 0 || j > BFLY_MAX_LEVEL + 1 || j > ctx->limits.max_levels)
+    if (j == 0 || j > BFLY_MAX_J || j > ctx->limits.max_levels)
         return srs_fail(ctx, SRS_E_ARG, "butterfly: level %u out of range 1..%u", j,
-                        ctx->limits.max_levels < BFLY_MAX_LEVEL + 1 ? ctx->limits.max_levels
-                                                                  : BFLY_MAX_LEVEL + 1);
+                        ctx->limits.max_levels < BFLY_MAX_J ? ctx->limits.max_levels
+                                                                  : BFLY_MAX_J);
     if (face_begin > face_end || face_end > m->nf)
         return srs_fail(ctx, SRS_E_ARG, "butterfly: face range [%u, %u) outside [0, %u)",
                         face_begin, face_end, m->nf);
@@ -584,12 +644,12 @@ int srs_butterfly_subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j,
 
 /* ---- the odd vertices of one patch in file order ---------------------------- */
 
-/* Canonical order of the table's points per type: for types 0 and 1 the
- * table's first endpoint A has the smaller interior id (a larger V or, on
- * one row, a larger W has the larger id); along N2 it is the other one, which
- * swaps a0/a1, b0/b1 and the wings c0/c2, c1/c3. */
-static const int bfly_canon[3][8] = {
-    {0, 1, 2, 3, 4, 5, 6, 7}, {0, 1, 2, 3, 4, 5, 6, 7}, {1, 0, 3, 2, 6, 7, 4, 5}};
+/* Canonical order of the table's points per type, for points strictly
+ * inside the patch (srs_butterfly_patch_points compares the ids instead):
+ * for types 0 and 1 the table's first endpoint A has the smaller interior id
+ * (a larger V or, on one row, a larger W has the larger id); along N2 it is
+ * the other one. */
+static const int *const bfly_canon[3] = {bfly_keep, bfly_keep, bfly_swap};
 
 void srs_odd_iter_init(srs_odd_iter *it, const srs_basemesh *m, unsigned j, uint32_t f,
                        int stencils)

@@ -80,6 +80,38 @@ int srs_butterfly_krule(unsigned K, double *s);
 int srs_butterfly_stencil(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
                           srs_stencil *st);
 
+/*
+ * The stencil geometry of odd point `odd` of level j strictly inside its
+ * patch (u, v, w > 0), by lattice arithmetic in face odd.f; pt holds npt
+ * (4 or 8) ids, canonical as above (those of srs_butterfly_stencil):
+ *  - SRS_BFLY_PATCH_FULL (only with npt == 8): both endpoints of the parent
+ *    edge strictly inside the patch and the four wings in the closed patch;
+ *    the stencil is optimizable and pt[0..7] = a0, a1, b0, b1, c0..c3;
+ *  - SRS_BFLY_PATCH_EDGE: pt[0..3] = a0, a1, b0, b1 only (npt == 4, or some
+ *    wing across a base edge);
+ *  - SRS_BFLY_PATCH_NONE: odd lies on a base edge; pt is untouched.
+ * The one general derivation of a patch's stencils: the row iterators of
+ * srs_butterfly_subdivide and srs_odd_iter are its fast forms.
+ */
+enum { SRS_BFLY_PATCH_NONE = 0, SRS_BFLY_PATCH_EDGE = 1, SRS_BFLY_PATCH_FULL = 2 };
+int srs_butterfly_patch_points(const srs_basemesh *m, unsigned j, srs_gp odd, unsigned npt,
+                               uint64_t *pt);
+
+/* The canonical parent edge (a0, a1) and apexes (b0, b1) of odd point `odd`
+ * of level j (level-(j-1) flat ids, b1 = UINT64_MAX on a boundary edge):
+ * srs_butterfly_patch_points inside a patch, else srs_butterfly_stencil.
+ * The frame of the vertex is srs_frame_compute on these points of M^{j-1}.
+ * SRS_OK or SRS_E_ARG. */
+int srs_butterfly_parent_edge(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
+                              uint64_t out[4]);
+
+/* The stencil of odd point `odd` of level j as the fits use it: 1 and pt[]
+ * (a0, a1, b0, b1, c0..c3, as srs_stencil's pt) if optimizable, else 0;
+ * srs_butterfly_patch_points where it decides, else srs_butterfly_stencil.
+ * Negative: an srs_error code. */
+int srs_butterfly_optimizable(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
+                              uint64_t pt[8]);
+
 /* Prediction of one stencil: optimizable stencils with *wt, the others
  * classically. coarse = flat M^{j-1} positions (xyz per vertex). All regular
  * stencils are summed in one fixed order, a (a0 + a1) + b (b0 + b1) +

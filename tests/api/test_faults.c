@@ -18,10 +18,12 @@
  */
 #include "testutil.h"
 #include "faults.h"
-#include "convert/convert.h"
+#include "convert/import.h"
+#include "convert/export.h"
 #include "fit/analyze.h"
 #include "convert/gen.h"
 #include "pass/transform.h"
+#include "core/testing.h"
 
 #include <dirent.h>
 #include <errno.h>
@@ -174,7 +176,7 @@ static int op_transform(srs_ctx *ctx, srs_sink sink, const void *arg)
 {
     const transform_arg *a = arg;
     srs_transform_opts o = srs_transform_defaults();
-    o.force_spill = a->force_spill;
+    srs_testing_set_force_spill(ctx, a->force_spill);
     srs_file *f = NULL;
     int rc = open_blob(ctx, a->in, &f);
     if (!rc && a->limit_files) tf_fsize_limit(a->fsize);
@@ -456,7 +458,7 @@ static int analyze_value(srs_ctx *ctx, double *value, int spill)
 {
     srs_analyze_opts o;
     srs_analyze_defaults(&o);
-    o.xf.force_spill = spill;
+    srs_testing_set_force_spill(ctx, spill);
     srs_analyze_report rep;
     srs_file *f = NULL;
     int rc = open_blob(ctx, &fx.srm, &f);

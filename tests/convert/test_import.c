@@ -1,5 +1,6 @@
 /* test_import.c -- import -> export -> parse is the identity, in any order. */
-#include "convert/convert.h"
+#include "convert/import.h"
+#include "convert/export.h"
 #include "convert/gen.h"
 #include "testutil.h"
 #include "util.h"

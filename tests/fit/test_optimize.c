@@ -2,9 +2,10 @@
  * inversion, L1 optimality, gamma and its fallback rules, determinism. */
 #include "testutil.h"
 
-#include "convert/convert.h"
+#include "convert/import.h"
 #include "convert/gen.h"
 #include "fit/optimize.h"
+#include "core/testing.h"
 #include "mesh/patchorder.h"
 #include "util.h"
 
@@ -177,7 +178,7 @@ static void test_stencil_matches_butterfly(void)
                         if (gp.u % 2 + gp.v % 2 + gp.w % 2 != 2) continue;
                         uint64_t pt[8];
                         srs_stencil st;
-                        int o = srs_optimize_stencil(L.m, j, gp, ws, pt);
+                        int o = srs_butterfly_optimizable(L.m, j, gp, ws, pt);
                         int rc = srs_butterfly_stencil(L.m, j, gp, ws, &st);
                         total++;
                         if (rc || o < 0 || o != st.optimizable) { bad++; continue; }
@@ -300,7 +301,7 @@ static void test_objective_is_coefficient_l1(void)
         srs_patch_level_points(L.m, 5, f, gp);
         for (uint64_t q = 0; q < cnt; q++, k++) {
             uint64_t pt[8];
-            if (srs_optimize_stencil(L.m, 5, gp[q], ws, pt) == 1)
+            if (srs_butterfly_optimizable(L.m, 5, gp[q], ws, pt) == 1)
                 s += fabs(L.coef[3 * k]) + fabs(L.coef[3 * k + 1]);
         }
         free(gp);
@@ -490,7 +491,7 @@ static void test_gamma_rules(void)
                 uint64_t pt[8];
                 if (srs_butterfly_stencil(L.m, 6, gp[q], ws, &st)) continue;
                 if (st.b1 == UINT64_MAX) kind[k] = 1, nb++;
-                else if (srs_optimize_stencil(L.m, 6, gp[q], ws, pt) == 1) kind[k] = 2, ni++;
+                else if (srs_butterfly_optimizable(L.m, 6, gp[q], ws, pt) == 1) kind[k] = 2, ni++;
             }
             free(gp);
         }
@@ -525,7 +526,7 @@ static void test_threads_identical(void)
     for (int t = 2; t <= 4; t++) {
         tu_membuf w = {0};
         srs_ctx_set_threads(ctx, t);
-        o.force_spill = t == 4;
+        srs_testing_set_force_spill(ctx, t == 4);
         CHECK(srs_transform_forward(ctx, f, tu_membuf_sink(&w), &o, NULL) == SRS_OK);
         CHECK_MSG(w.len == ref.len && memcmp(w.data, ref.data, w.len) == 0, "T=%d differs", t);
         tu_membuf_free(&w);

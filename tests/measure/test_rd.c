@@ -6,7 +6,8 @@
 #include "testutil.h"
 #include "util.h"
 
-#include "convert/convert.h"
+#include "convert/import.h"
+#include "convert/export.h"
 #include "convert/gen.h"
 #include "pass/lift.h"
 #include "measure/rd.h"

@@ -1,7 +1,7 @@
 /* test_distance.c -- point-triangle distance, the BVH, and srs_mesh_distance
  * against brute force and against cases with a known answer. */
 #include "mesh/bvh.h"
-#include "convert/convert.h"
+#include "convert/export.h"
 #include "measure/surfdist.h"
 #include "convert/gen.h"
 #include "testutil.h"

@@ -156,7 +156,7 @@ static void test_parent_edge(void)
             for (uint64_t i = 0; i < k; i++) {
                 uint64_t pe[4];
                 srs_stencil st;
-                int r1 = srs_lift_parent_edge(&me.m, j, gp[i], ws, pe);
+                int r1 = srs_butterfly_parent_edge(&me.m, j, gp[i], ws, pe);
                 int r2 = srs_butterfly_stencil(&me.m, j, gp[i], ws, &st);
                 if (r1 || r2 || pe[0] != st.a0 || pe[1] != st.a1 || pe[2] != st.b0 || pe[3] != st.b1)
                     bad++;
@@ -279,7 +279,7 @@ static void test_frame_coefficients(void)
         double e2 = 0;
         for (uint64_t i = 0; i < cnt; i++) {
             uint64_t pe[4];
-            CHECK(srs_lift_parent_edge(&me.m, j, gp[i], ws, pe) == SRS_OK);
+            CHECK(srs_butterfly_parent_edge(&me.m, j, gp[i], ws, pe) == SRS_OK);
             srs_frame fr;
             srs_frame_compute(c.coarse + 3 * pe[0], c.coarse + 3 * pe[1], c.coarse + 3 * pe[2],
                               pe[3] == UINT64_MAX ? NULL : c.coarse + 3 * pe[3], &fr);

@@ -1,6 +1,6 @@
 /* test_membound.c -- the resident-set bound of docs/notes/PERF.md ("Memory model")
  * rests on the passes' own checks: with the guard's sampling thread stopped
- * (srs_transform_opts.rss_checks_only), forward, inverse and analyze of a
+ * (srs_testing_set_rss_checks_only, core/testing.h), forward, inverse and analyze of a
  * mesh whose working arrays are several times the budget stay within the
  * documented bound. A loop that touches spilled or mapped memory without
  * reporting it maps whole arrays between two checks and fails here; on a
@@ -12,6 +12,7 @@
 #include "convert/gen.h"
 #include "core/residency.h"
 #include "pass/transform.h"
+#include "core/testing.h"
 
 #include <fcntl.h>
 #include <stdint.h>
@@ -72,7 +73,7 @@ static void check_run(srs_ctx *ctx, const char *name, run_kind kind, int in_fd, 
     CHECK_MSG(in != NULL, "%s: cannot open the input: %s", name, srs_ctx_message(ctx));
     if (!in) return;
     srs_transform_opts o = srs_transform_defaults();
-    o.rss_checks_only = 1;
+    srs_testing_set_rss_checks_only(ctx, 1);
     srs_fd_sink fs = {ctx, out_fd, 0};
     srs_transform_report rep;
     memset(&rep, 0, sizeof rep);
@@ -87,7 +88,6 @@ static void check_run(srs_ctx *ctx, const char *name, run_kind kind, int in_fd, 
     } else {
         srs_analyze_opts ao;
         srs_analyze_defaults(&ao);
-        ao.xf = o;
         rc = an ? srs_analyze(ctx, in, &ao, an) : SRS_E_NOMEM;
         if (an) rep = an->xf[1]; /* the optimized run: the fits' passes too */
     }

@@ -2,10 +2,11 @@
 #include "testutil.h"
 #include "util.h"
 
-#include "convert/convert.h"
+#include "convert/import.h"
 #include "convert/gen.h"
 #include "io/meshio.h"
 #include "pass/transform.h"
+#include "core/testing.h"
 
 #include <unistd.h>
 
@@ -213,11 +214,12 @@ static void test_identical_outputs(void)
     CHECK(forward_mem(ctx, &az, NULL, &wz) == SRS_OK);
     CHECK(wz.len == ref.len && memcmp(wz.data, ref.data, wz.len) == 0);
     srs_transform_opts o = srs_transform_defaults();
-    o.force_spill = 1;
+    srs_testing_set_force_spill(ctx, 1);
     CHECK(forward_mem(ctx, &a, &o, &ws) == SRS_OK);
     CHECK(ws.len == ref.len && memcmp(ws.data, ref.data, ws.len) == 0);
     CHECK(inverse_mem(ctx, &ref, &o, &bs) == SRS_OK);
     CHECK(bs.len == iref.len && memcmp(bs.data, iref.data, bs.len) == 0);
+    srs_testing_set_force_spill(ctx, 0);
     /* a budget too small for anything spills every array, same bytes */
     srs_limits lim = srs_ctx_limits(ctx);
     lim.mem_budget = 1024;

@@ -5,9 +5,9 @@
  * with OpenMesh's ModifiedButterflyT through tests/oracle_openmesh.
  */
 #include "stencil/butterfly.h"
+#include "core/pool.h"
 #include "testutil.h"
 
-#include <pthread.h>
 #include <stdint.h>
 #include <sys/stat.h>
 #include <time.h>
@@ -602,21 +602,17 @@ static void test_fast_equals_generic(void)
 }
 
 typedef struct {
-    srs_ctx *ctx;
     const srs_basemesh *m;
     unsigned j;
     const double *C;
     double *F;
-    uint32_t f0, f1;
-    int rc;
 } sub_job;
 
-static void *sub_thread(void *arg)
+static int sub_range(srs_ctx *ctx, void *arg, uint64_t f0, uint64_t f1)
 {
-    sub_job *jb = arg;
-    jb->rc = srs_butterfly_subdivide(jb->ctx, jb->m, jb->j, &SRS_BFLY_CLASSICAL, jb->C, jb->F,
-                                     jb->f0, jb->f1);
-    return NULL;
+    const sub_job *jb = arg;
+    return srs_butterfly_subdivide(ctx, jb->m, jb->j, &SRS_BFLY_CLASSICAL, jb->C, jb->F,
+                                   (uint32_t)f0, (uint32_t)f1);
 }
 
 /* Two threads on disjoint face ranges of one output array give the
@@ -625,7 +621,7 @@ static void test_threads_and_speed(void)
 {
     tmesh *t = malloc(sizeof *t);
     mesh_by_index(2, t);
-    srs_ctx *ctx = srs_ctx_create(NULL), *ctx2 = srs_ctx_create(NULL);
+    srs_ctx *ctx = srs_ctx_create(NULL);
     srs_basemesh m;
     CHECK(build(ctx, t, &m) == 0);
     const unsigned j = 8;
@@ -638,17 +634,12 @@ static void test_threads_and_speed(void)
     double dt = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
     printf("  icosahedron level %u: %llu odd vertices, %.1f M/s (CPU time, one thread)\n", j,
            (unsigned long long)(nf - nc), (double)(nf - nc) / dt * 1e-6);
-    sub_job a = {ctx, &m, j, C, G, 0, 7, -1}, b = {ctx2, &m, j, C, G, 7, m.nf, -1};
-    pthread_t th;
-    CHECK(pthread_create(&th, NULL, sub_thread, &a) == 0);
-    sub_thread(&b);
-    pthread_join(th, NULL);
-    CHECK(a.rc == SRS_OK && b.rc == SRS_OK);
+    sub_job a = {&m, j, C, G};
+    CHECK(srs_pool_run(ctx, 2, m.nf, 1, sub_range, &a) == SRS_OK);
     CHECK(memcmp(F, G, (size_t)nf * 3 * sizeof *F) == 0);
     srs_free(ctx, C), srs_free(ctx, F), srs_free(ctx, G);
     srs_basemesh_free(ctx, &m);
     srs_ctx_free(ctx);
-    srs_ctx_free(ctx2);
     free(t);
 }
 

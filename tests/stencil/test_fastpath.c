@@ -4,8 +4,10 @@
  * srs_frame_compute_reference (frame.c's general path), on random,
  * degenerate, near-threshold and extreme-magnitude inputs; the file-order
  * iterator of butterfly.h (srs_odd_iter) against srs_porder + srs_gp_id,
- * and its row-arithmetic stencils against srs_butterfly_stencil,
- * srs_lift_parent_edge and srs_optimize_stencil on every odd vertex.
+ * and its row-arithmetic stencils against the general lattice derivation
+ * (srs_butterfly_patch_points) and the ring-based srs_butterfly_stencil on
+ * every odd vertex, the lattice derivation against the rings wherever it
+ * decides.
  */
 #include "stencil/frame.h"
 #include "pass/lift.h"
@@ -157,20 +159,33 @@ static void test_odd_iter(void)
                                 bad++;
                         if (r[1][i].fast) bad++;
                         srs_stencil st;
-                        uint64_t pe[4], po8[8];
-                        if (srs_butterfly_stencil(&m, j, gp[i], ws, &st) ||
-                            srs_lift_parent_edge(&m, j, gp[i], ws, pe)) {
+                        uint64_t pe[4], p8[8];
+                        if (srs_butterfly_stencil(&m, j, gp[i], ws, &st)) {
                             bad++;
                             continue;
                         }
-                        int opt = srs_optimize_stencil(&m, j, gp[i], ws, po8);
+                        const uint64_t ring_pe[4] = {st.a0, st.a1, st.b0, st.b1};
+                        int k4 = srs_butterfly_patch_points(&m, j, gp[i], 4, pe);
+                        int k8 = srs_butterfly_patch_points(&m, j, gp[i], 8, p8);
+                        int inside = gp[i].u && gp[i].v && gp[i].w;
+                        /* the lattice decides the parent edge of every point
+                         * inside a patch, the whole stencil where it is the
+                         * patch's own */
+                        if (k4 != (inside ? SRS_BFLY_PATCH_EDGE : SRS_BFLY_PATCH_NONE) ||
+                            (k8 == SRS_BFLY_PATCH_NONE) != !inside)
+                            bad++;
+                        if (k4 && memcmp(pe, ring_pe, sizeof pe)) bad++;
+                        if (k8 && memcmp(p8, ring_pe, sizeof ring_pe)) bad++;
+                        if (k8 == SRS_BFLY_PATCH_FULL &&
+                            (!st.optimizable || memcmp(p8, st.pt, sizeof st.pt)))
+                            bad++;
                         if (!q->fast) {
-                            slow_opt += opt == 1;
+                            slow_opt += k8 == SRS_BFLY_PATCH_FULL;
                             continue;
                         }
                         fast++;
-                        if (!st.optimizable || opt != 1 || memcmp(q->pt, st.pt, sizeof st.pt) ||
-                            memcmp(q->pt, pe, sizeof pe) || memcmp(q->pt, po8, sizeof po8))
+                        if (!st.optimizable || k8 != SRS_BFLY_PATCH_FULL ||
+                            memcmp(q->pt, st.pt, sizeof st.pt) || memcmp(q->pt, p8, sizeof p8))
                             bad++;
                     }
                 }

@@ -73,13 +73,7 @@ unsigned char *tu_read_file(const char *path, size_t *len)
     return buf;
 }
 
-uint64_t tu_rand(uint64_t *state)
-{
-    uint64_t z = (*state += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-}
+uint64_t tu_rand(uint64_t *state) { return srs_splitmix64(state); }
 
 double *tu_read_all_records(srs_file *f, uint64_t *nrec)
 {

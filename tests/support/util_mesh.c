@@ -1,6 +1,6 @@
 /* util_mesh.c -- mesh files read, parsed and imported for the tests (util.h). */
 #include "util.h"
-#include "convert/convert.h"
+#include "convert/import.h"
 #include "io/meshio.h"
 
 #include <stdlib.h>

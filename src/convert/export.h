@@ -1,0 +1,40 @@
+/*
+ * export.h -- M^j of a .srm container as a flat mesh: streamed to an
+ * OBJ/PLY/OFF file (canonical or original vertex order), or in memory.
+ * Internal; the CLI's export command is a thin wrapper.
+ */
+#ifndef SRS_EXPORT_H
+#define SRS_EXPORT_H
+
+#include "container/container.h"
+#include "io/meshio.h"
+
+typedef struct {
+    unsigned level;            /* level of M^j to export (<= levels of the file) */
+    srs_mesh_format format;    /* OBJ, PLY or OFF */
+    int binary;                /* PLY only */
+    int original_order;        /* vertices in the importer's input order */
+} srs_export_opts;
+
+/*
+ * Writes M^level of a geometry container as a flat mesh.
+ *  - Canonical order (the default, mesh/canonical.h): vertices in file order
+ *    (base vertices, then the records of levels 1..level), streamed patch by
+ *    patch in bounded memory; faces patch by patch, each small triangle
+ *    counter-clockwise.
+ *  - original_order: vertices sorted by their input index (the file's
+ *    orig-index section; SRS_E_ARG without it); needs O(V) memory for the
+ *    inverse permutation. Faces keep the canonical order.
+ */
+int srs_export_mesh(srs_ctx *ctx, srs_file *f, const srs_export_opts *opts, srs_sink sink);
+
+/*
+ * M^level of a geometry container as a flat mesh in memory, in canonical
+ * order (as srs_export_mesh writes it). *out owns its arrays
+ * (srs_flatmesh_free). Memory: the flat mesh only (positions are read level
+ * by level). SRS_E_KIND, SRS_E_ARG (no such level), SRS_E_LIMIT (more than
+ * 32-bit indices), SRS_E_NOMEM, or the file's read errors.
+ */
+int srs_file_flatmesh(srs_ctx *ctx, srs_file *f, unsigned level, srs_flatmesh *out);
+
+#endif

@@ -1,0 +1,64 @@
+/*
+ * level_io.h -- the transform's level sections in file order (layout.h,
+ * patchorder.h) <-> its flat level arrays: reading the input, checked finite,
+ * face by face on the threads; feeding the output's records back in file
+ * order. Every access is reported to the resident-set guard (residency.h).
+ * Internal to transform.c; not installed.
+ */
+#ifndef SRS_LEVEL_IO_H
+#define SRS_LEVEL_IO_H
+
+#include "container/container.h"
+#include "core/store.h"
+#include "mesh/patchorder.h"
+#include "pass/parallel.h"
+#include "pass/ranks.h"
+
+#define SRS_LEVEL_CHUNK 4096 /* records per read/write call */
+
+/* SRS_E_FORMAT naming level l and the record (first + index) if one of the
+ * n records r (3 doubles each) is not finite. */
+int srs_level_check_finite(srs_ctx *ctx, const double *r, size_t n, unsigned l, uint64_t first);
+
+/* M^N of a geometry file with N >= 1 as the forward's first input: the evens
+ * (flat M^{N-1}) in X, the level-N records in top (file order is the
+ * forward's order); the halo exchanged in a distributed run. */
+int srs_level_load_geometry(srs_ctx *ctx, srs_file *in, const srs_basemesh *m, unsigned N,
+                            double *X, double *top);
+
+/* This process's records of level j of `in` into coef (file order). */
+int srs_level_read_coef(srs_ctx *ctx, srs_file *in, const srs_basemesh *m, unsigned j,
+                        double *coef);
+
+/* memcpy of n records in bulk steps, each reported. */
+void srs_level_copy_span(srs_ctx *ctx, double *dst, const double *src, uint64_t n);
+
+/* This process's records of one level section, produced in file order for
+ * srs_ranks_funnel and srs_ranks_write: from a flat array through the faces'
+ * enumerations (geometry), or straight from file-order arrays
+ * (coefficients). */
+typedef struct {
+    srs_ctx *ctx;
+    const srs_basemesh *m;
+    unsigned l, N;
+    const double *X;       /* flat M^N, or NULL: records in coef[l] */
+    const srs_store *coef; /* file-order records per level */
+    const double *rec;     /* the next record of coef[l] */
+    uint32_t f0, f1;       /* this process's faces */
+    uint32_t f;            /* the face being enumerated */
+    srs_porder it;
+    uint64_t *ids;
+    srs_gp *gp;
+} srs_level_feed;
+
+/* A feed of this process's records: coefficients (coef, per level) or
+ * geometry (X, flat M^N). SRS_E_NOMEM; srs_level_feed_free in any case. */
+int srs_level_feed_init(srs_ctx *ctx, srs_level_feed *s, const srs_basemesh *m, unsigned N,
+                        const double *X, const srs_store *coef);
+void srs_level_feed_free(srs_level_feed *s);
+/* Starts level section l (opaque: the feed; srs_ranks_records' begin). */
+int srs_level_feed_begin(void *opaque, unsigned l);
+/* The next k records of the section into out (srs_ranks_records' next). */
+int srs_level_feed_next(void *opaque, double *out, size_t k);
+
+#endif
