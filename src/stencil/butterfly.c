@@ -135,7 +135,7 @@ static const bfly_offsets bfly_off[3] = {
  * level j; -1 if p is not odd. Fine (u, v, w) with w even: type 0, A =
  * ((u+1)/2, (v-1)/2, w/2); u even: type 2, A = (u/2, (v+1)/2, (w-1)/2);
  * v even: type 1, A = ((u+1)/2, v/2, (w-1)/2). */
-static int odd_parent(srs_gp p, srs_gp *A)
+static inline int odd_parent(srs_gp p, srs_gp *A)
 {
     unsigned ou = p.u & 1, ov = p.v & 1, ow = p.w & 1;
     if (ou + ov + ow != 2) return -1;
@@ -157,6 +157,13 @@ static srs_gp lattice_step(srs_gp A, int type, int k)
     return b;
 }
 
+/* Offset such that the interior point (v, w) of a patch with n segments has
+ * id interior_start + row_off(n, v) + w. */
+static inline uint64_t row_off(uint64_t n, uint64_t v)
+{
+    return (v - 1) * (2 * n - 2 - v) / 2 - 1;
+}
+
 /* The canonical order of a table's points when its second endpoint has the
  * smaller id: a0/a1, b0/b1 and the wings c0/c2, c1/c3 swap. */
 static const int bfly_swap[8] = {1, 0, 3, 2, 6, 7, 4, 5};
@@ -170,23 +177,38 @@ int srs_butterfly_patch_points(const srs_basemesh *m, unsigned j, srs_gp odd, un
     if (!odd.u || !odd.v || !odd.w || (type = odd_parent(odd, &A)) < 0) return SRS_BFLY_PATCH_NONE;
     const bfly_offsets *o = &bfly_off[type];
     int64_t q[8][3];
-    int full = npt == 8;
-    for (unsigned k = 0; k < 8; k++) {
+    unsigned n = 4;
+    /* the two faces of the parent edge lie in the closed patch; the stencil
+     * is the patch's own where the endpoints are strictly inside (valence 6)
+     * and the wings in the closed patch */
+    for (unsigned k = 0; k < 4; k++) {
         q[k][0] = (int64_t)A.u - o->dv[k] - o->dw[k];
         q[k][1] = (int64_t)A.v + o->dv[k];
         q[k][2] = (int64_t)A.w + o->dw[k];
-        /* the two faces of the parent edge lie in the closed patch; the
-         * stencil is the patch's own where the endpoints are strictly inside
-         * (valence 6) and the wings in the closed patch */
-        int64_t lo = k < 2 ? 1 : 0;
-        if (k == 2 || k == 3) continue;
-        if (q[k][0] < lo || q[k][1] < lo || q[k][2] < lo) full = 0;
     }
-    unsigned n = full ? 8 : 4;
+    if (npt == 8 && q[0][0] > 0 && q[0][1] > 0 && q[0][2] > 0 && q[1][0] > 0 && q[1][1] > 0 &&
+        q[1][2] > 0) {
+        n = 8;
+        for (unsigned k = 4; k < 8 && n == 8; k++) {
+            q[k][0] = (int64_t)A.u - o->dv[k] - o->dw[k];
+            q[k][1] = (int64_t)A.v + o->dv[k];
+            q[k][2] = (int64_t)A.w + o->dw[k];
+            if (q[k][0] < 0 || q[k][1] < 0 || q[k][2] < 0) n = 4;
+        }
+    }
+    int full = n == 8;
     uint64_t id[8];
+    /* interior points by row arithmetic (most of them), the others through
+     * layout.h */
+    uint64_t hm = (uint64_t)1 << (j - 1);
+    uint64_t cin0 = m->nv + (uint64_t)m->ne * (hm - 1) + (uint64_t)odd.f * srs_interior_count(hm);
     for (unsigned k = 0; k < n; k++) {
-        srs_gp p = {odd.f, (uint32_t)q[k][0], (uint32_t)q[k][1], (uint32_t)q[k][2]};
-        id[k] = srs_gp_id(m, j - 1, p);
+        if (q[k][0] > 0 && q[k][1] > 0 && q[k][2] > 0) {
+            id[k] = cin0 + row_off(hm, (uint64_t)q[k][1]) + (uint64_t)q[k][2];
+        } else {
+            srs_gp p = {odd.f, (uint32_t)q[k][0], (uint32_t)q[k][1], (uint32_t)q[k][2]};
+            id[k] = srs_gp_id(m, j - 1, p);
+        }
     }
     const int *ord = id[1] < id[0] ? bfly_swap : bfly_keep;
     for (unsigned k = 0; k < n; k++) pt[k] = id[ord[k]];
@@ -374,13 +396,6 @@ typedef struct {
     srs_bfly_ws *ws;
     const srs_ctx *ctx; /* for the resident-set reports of each row */
 } bfly_face;
-
-/* Offset such that the interior point (v, w) of a patch with n segments has
- * id interior_start + row_off(n, v) + w. */
-static inline uint64_t row_off(uint64_t n, uint64_t v)
-{
-    return (v - 1) * (2 * n - 2 - v) / 2 - 1;
-}
 
 static inline void copy3(double *d, const double *s)
 {
