@@ -4,6 +4,7 @@
 #include "api/api_measure.h"
 #include "container/container_fmt.h"
 #include "measure/surfdist.h"
+#include "convert/export.h"
 
 #include <string.h>
 

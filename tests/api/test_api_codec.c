@@ -9,6 +9,7 @@
 #include "srstream.h"
 #include "coder/codec.h"
 #include "container/container.h"
+#include "convert/export.h"
 #include "measure/rd.h"
 #include "measure/svg.h"
 #include "pass/lift.h"

@@ -5,6 +5,7 @@
 #include "util.h"
 
 #include "container/container.h"
+#include "convert/export.h"
 #include "measure/surfdist.h"
 #include "mesh/bvh.h"
 #include "remesh/remesh.h"
