@@ -271,6 +271,7 @@ typedef struct {
     uint32_t faces_per_block; /* 0 = automatic */
     int drop_orig_index;      /* do not store the input vertex order (which
                                  srs_export's original_order needs) */
+    struct srs_import_result_s *result; /* filled on success when not NULL */
 } srs_import_options;
 
 /*
@@ -327,6 +328,10 @@ typedef struct {
     int float32;        /* store float32; 0 = float64 */
     int zstd_level;     /* 0 = uncompressed */
     uint32_t faces_per_block; /* 0 = automatic */
+    int exact;          /* levels, seed, amplitude and octaves are taken as
+                           given: 0 levels is the base mesh alone, amplitude 0
+                           no displacement (octaves 0 stays 8) */
+    struct srs_generate_result_s *result; /* filled on success when not NULL */
 } srs_generate_options;
 
 /*
@@ -360,6 +365,15 @@ typedef struct {
     char producer[128];       /* "producer" metadata, truncated ("" if none) */
     char hierarchy[160];      /* the importer's note when several level
                                  decompositions were valid ("" if none) */
+    uint32_t valence_histogram[17]; /* base vertices of valence 0..15; [16]: 16 or more */
+    int orig_index_bytes;     /* 0 (no original index), 4 or 8 per entry */
+    struct srs_level_summary_s {
+        uint64_t records;     /* records of the level (level 0: base vertices) */
+        uint32_t blocks, faces_per_block; /* level >= 1 */
+        uint64_t raw_bytes, stored_bytes; /* level >= 1 */
+    } level[31];              /* [0..levels] */
+    int has_bbox;             /* srs_reader_summary with bbox: */
+    double bbox_min[3], bbox_max[3]; /* every vertex of a .srm, M^0 of a .srw */
 } srs_file_summary;
 
 /* Opens a container (validating header, tables, base mesh, block indices)
@@ -376,6 +390,10 @@ typedef struct {
                            srs_forward always writes float64 coefficients */
     int zstd_level;     /* 0 = uncompressed */
     uint32_t faces_per_block; /* 0 = automatic */
+    int scheme;         /* srs_forward: SRS_TRANSFORM_CLASSICAL (0) or
+                           SRS_TRANSFORM_OPTIMIZED; other values SRS_E_ARG.
+                           srs_inverse reads the scheme from the file */
+    struct srs_transform_result_s *result; /* filled on success when not NULL */
 } srs_transform_options;
 
 /*
@@ -392,6 +410,260 @@ SRS_API int srs_forward(srs_ctx *ctx, const srs_input *in, const srs_transform_o
                         srs_output *out);
 SRS_API int srs_inverse(srs_ctx *ctx, const srs_input *in, const srs_transform_options *opts,
                         srs_output *out);
+
+/* ======================================================================
+ * Front-end building blocks: what a program needs besides the operations
+ * to be a complete tool (srstream itself is built on nothing else).
+ * ==================================================================== */
+
+/* ---- committed output files ------------------------------------------- */
+/*
+ * An output file that appears complete or not at all: written to
+ * "<path>.tmp-XXXXXXXXXXXX" next to it, fsync'ed and renamed over path.
+ * SRS_OUTPUT_PATH uses exactly this.
+ *  - srs_commit_open creates the temporary file exclusively with mode 0666
+ *    minus the umask; an existing path is not looked at (it is replaced by
+ *    the rename). On failure *out is NULL, the message names the path and
+ *    errno is that of the failed system call.
+ *  - srs_commit_fd: the temporary file's descriptor, open for writing (owned
+ *    by the handle: do not close it).
+ *  - srs_commit_temp_path: the temporary file's name, valid until finish or
+ *    abort (e.g. for a signal handler that unlinks it).
+ *  - srs_commit_finish: fsync, close, rename; frees c whatever the result.
+ *    On failure the temporary file is removed, path is untouched, errno is
+ *    that of the failed call, and the message is on c's context.
+ *  - srs_commit_abort: close and unlink the temporary file, free c. NULL: no-op.
+ *  - ctx must outlive the handle; NULL ctx, path or out is SRS_E_ARG.
+ */
+typedef struct srs_commit_s srs_commit;
+SRS_API int srs_commit_open(srs_ctx *ctx, const char *path, srs_commit **out);
+SRS_API int srs_commit_fd(const srs_commit *c);
+SRS_API const char *srs_commit_temp_path(const srs_commit *c);
+SRS_API int srs_commit_finish(srs_commit *c);
+SRS_API void srs_commit_abort(srs_commit *c);
+
+/* One level of srs_file_summary.level. */
+typedef struct srs_level_summary_s srs_level_summary;
+
+/* ---- file formats ----------------------------------------------------- */
+typedef enum {
+    SRS_SNIFF_UNKNOWN = 0,
+    SRS_SNIFF_OBJ = 1,
+    SRS_SNIFF_PLY = 2,
+    SRS_SNIFF_OFF = 3,
+    SRS_SNIFF_SRM = 4, /* geometry container */
+    SRS_SNIFF_SRW = 5, /* wavelet container */
+    SRS_SNIFF_SRZ = 6  /* progressive stream */
+} srs_sniffed;
+
+/* What the first len bytes of a file are (len may be short: 32 bytes
+ * decide a container, a few lines a text mesh). Never reads past len;
+ * data may be NULL when len is 0. Containers are told by their magic and
+ * kind field, text meshes by their first statement; anything else, or a
+ * damaged magic, is SRS_SNIFF_UNKNOWN. */
+SRS_API srs_sniffed srs_sniff(const void *data, size_t len);
+/* The mesh format of a file name or bare extension ("x.ply", "off"; case
+ * insensitive): SRS_FORMAT_OBJ, _PLY or _OFF, else SRS_FORMAT_AUTO. NULL
+ * gives SRS_FORMAT_AUTO. */
+SRS_API srs_format srs_format_from_name(const char *name);
+/* The built-in base names of srs_generate_options.base, space-separated,
+ * for help texts; never NULL. */
+SRS_API const char *srs_generate_base_names(void);
+
+/* ---- text meshes in memory -------------------------------------------- */
+typedef struct {
+    uint64_t vertices, faces;
+    double *positions;   /* vertices * 3 */
+    uint32_t *triangles; /* faces * 3, as given */
+} srs_flat_mesh;
+
+/* Parses an OBJ/PLY/OFF input (format as srs_import) into *mesh, allocated
+ * with ctx's allocator. Errors: those of srs_import's parsing (SRS_E_PARSE
+ * with line or element, SRS_E_LIMIT, SRS_E_IO, SRS_E_NOMEM), SRS_E_ARG. On
+ * failure *mesh is zeroed. Safe for untrusted input. */
+SRS_API int srs_mesh_load(srs_ctx *ctx, const srs_input *in, srs_format format, srs_flat_mesh *mesh);
+/* Frees the arrays with ctx's allocator and zeroes *mesh; NULL ctx or
+ * mesh: no-op. */
+SRS_API void srs_mesh_free(srs_ctx *ctx, srs_flat_mesh *mesh);
+
+/* ---- opened containers ------------------------------------------------ */
+/*
+ * A .srm or .srw opened once (validated as srs_info does; a pipe is read
+ * once into a spool) and then used by several calls:
+ *  - srs_reader_open: errors as srs_info; on failure *out is NULL. The
+ *    input's descriptor or memory must stay valid while the reader lives;
+ *    ctx must outlive it and is where every reader call reports.
+ *  - srs_reader_free(NULL) is a no-op.
+ *  - srs_input_reader(r) is an input that any operation taking a container
+ *    (srs_export, srs_forward, srs_inverse, srs_analyze_mesh, srs_encode, srs_verify ...)
+ *    reads without opening the original input again: a path is reopened,
+ *    anything that had to be copied is copied again from the reader's own
+ *    copy. r must outlive the operation.
+ */
+typedef struct srs_reader_s srs_reader;
+SRS_API int srs_reader_open(srs_ctx *ctx, const srs_input *in, srs_reader **out);
+SRS_API void srs_reader_free(srs_reader *r);
+/* srs_input.type of srs_input_reader() descriptors. */
+#define SRS_INPUT_READER 5
+SRS_API srs_input srs_input_reader(const srs_reader *r);
+/* SRS_FILE_GEOMETRY or SRS_FILE_WAVELET; 0 for NULL. */
+SRS_API int srs_reader_kind(const srs_reader *r);
+/* Levels N; 0 for NULL. */
+SRS_API unsigned srs_reader_levels(const srs_reader *r);
+/* SRS_OK if the file is of this kind, else SRS_E_KIND ("a wavelet (.srw)
+ * file was given where a geometry (.srm) file is expected"); NULL r is
+ * SRS_E_ARG. */
+SRS_API int srs_reader_expect(srs_reader *r, int kind);
+
+typedef struct {
+    int verify;  /* check every checksum and decode every block first */
+    int bbox;    /* fill bbox_min / bbox_max: reads every vertex of every
+                    level (geometry) or the base mesh (wavelet) */
+} srs_summary_options;
+
+/* Fills *summary (opts NULL: neither verify nor bbox). Errors: those of
+ * srs_verify when verifying, of reading a block for the bounding box;
+ * SRS_E_ARG for NULL r or summary. */
+SRS_API int srs_reader_summary(srs_reader *r, const srs_summary_options *opts,
+                               srs_file_summary *summary);
+
+/* A batch of rows handed to an srs_rows_fn, at most a few thousand. */
+typedef struct {
+    unsigned level;      /* 1..N: odd vertices of level j; 0: base mesh M^0 */
+    uint64_t count;      /* rows in this batch */
+    const uint64_t *id;  /* vertex identifiers: the original input index when
+                            the file has one, else the flat id in M^N (the
+                            same at every level for a vertex) */
+    const double *xyz;   /* count * 3: level >= 1 the world detail d (.srw),
+                            or the position (.srm); level 0 the position */
+    const double *coef;  /* count * 3: .srw level >= 1 the local coefficients
+                            (t1, t2, n); NULL otherwise */
+} srs_rows;
+/* Non-zero stops the walk; the walk then returns that value. */
+typedef int (*srs_rows_fn)(void *opaque, const srs_rows *rows);
+
+/*
+ * srs_reader_walk: every vertex of the file, levels 1..N in file order
+ * (coarse to fine), then the base vertices (level 0). A .srw is inverted
+ * level by level (memory as srs_inverse, within the budget) to give d and
+ * c; a .srm gives the stored positions. Errors: the file's, SRS_E_NOMEM;
+ * a callback's non-zero value is returned as is.
+ * srs_reader_base_faces: the base mesh's faces (*faces of them, 3 vertex
+ * numbers 0..base_vertices-1 each, counter-clockwise); valid while r lives.
+ */
+SRS_API int srs_reader_walk(srs_reader *r, srs_rows_fn fn, void *opaque);
+SRS_API const uint32_t *srs_reader_base_faces(const srs_reader *r, uint32_t *faces);
+
+/* ---- transform report and scheme -------------------------------------- */
+typedef enum {
+    SRS_TRANSFORM_CLASSICAL = 0, /* Butterfly prediction, update 3/4, gain 2 */
+    SRS_TRANSFORM_OPTIMIZED = 1  /* per-level L1-fitted prediction weights and a
+                                      mean-preserving update (docs/spec/ANALYZE.md) */
+} srs_scheme;
+
+typedef struct {
+    uint64_t coefficients;      /* odd vertices of the level */
+    uint64_t frame_fallbacks[4];/* [0] regular frames, [1] normal fallback,
+                                   [2] tangent fallback, [3] both */
+} srs_transform_level;
+
+typedef struct srs_transform_result_s {
+    unsigned levels;
+    uint64_t vertices;          /* of M^N */
+    srs_transform_level level[31]; /* [1..levels] */
+    uint64_t peak_ram;          /* working arrays in RAM, high-water mark (bytes) */
+    uint64_t peak_file;         /* working arrays in temporary files (bytes) */
+    uint32_t spills;            /* working arrays that went to temporary files */
+} srs_transform_result;
+
+typedef struct srs_import_result_s {
+    uint64_t vertices;          /* of M^N */
+    unsigned levels;
+    uint32_t base_vertices, base_faces;
+    char hierarchy[160];        /* the note when several decompositions were valid */
+} srs_import_result;
+
+typedef struct srs_generate_result_s {
+    unsigned levels;
+    uint64_t vertices, faces;   /* of M^N */
+    uint32_t base_vertices, base_faces;
+} srs_generate_result;
+
+/* ---- analyze: the entropy tables of both schemes ---------------------- */
+typedef struct {
+    double step;    /* > 0: the quantisation step q; 0: from bits */
+    unsigned bits;  /* step == 0: q = bbox diagonal of M^N / 2^bits; 0 = 12 */
+} srs_analyze_options;
+
+typedef struct {
+    double a, b, c;             /* the weights used */
+    double objective;           /* L1 objective at the fit */
+    double objective_classical; /* at the classical weights */
+    double objective_optimum;   /* the exact optimum before rounding */
+    int certified, flat, unique;
+} srs_analysis_fit;
+
+typedef struct {
+    uint64_t count;             /* odd vertices (coefficients per component) */
+    uint64_t optimizable;       /* rows of the normal fit */
+    double entropy[2][3];       /* [scheme][t1, t2, n] bits per coefficient */
+    double l1[2][3];            /* sum of |c| */
+    uint64_t symbols[2][3];     /* distinct quantised values */
+    srs_analysis_fit alpha_n;   /* frames of the pre-update evens E */
+    srs_analysis_fit alpha_t;   /* frames of M^{j-1} */
+    double gamma_raw, gamma_significance, gamma_used;
+    int gamma_reason;           /* 0 fitted, 1 zero, 2 rounding, 3 noise, 4 range, 5 fixed */
+    const char *gamma_reason_name; /* "fitted", ...: a string literal */
+} srs_analysis_level;
+
+typedef struct {
+    unsigned levels;            /* N; level j is "res j" (1 = coarsest) */
+    uint64_t vertices;          /* of M^N */
+    uint32_t base_vertices, base_faces;
+    double diagonal;            /* bounding-box diagonal of M^N */
+    double step;                /* q used */
+    unsigned bits;              /* B when q came from bits, else 0 */
+    srs_analysis_level level[31]; /* [1..levels] */
+    double total_bits[2];       /* [scheme] sum of count x entropy */
+    double bits_per_vertex[2];
+    double reduction;           /* (classical - optimized) / classical */
+    double base_bits;           /* base positions at 64 bits each */
+    double side_bits;           /* optimized side information, 5 x 64 per level */
+    uint64_t peak_ram, peak_file; /* working arrays of the optimized run */
+} srs_analysis;
+
+/*
+ * Runs the classical and the optimized forward transform of a geometry
+ * file side by side without writing (docs/spec/ANALYZE.md) and fills
+ * *report (indexed by srs_scheme). Memory as srs_forward plus the fits'
+ * rows. Errors: the container's, SRS_E_KIND (a .srw), SRS_E_ARG (NULL
+ * report, negative or non-finite step, bits above 52), the fits'
+ * SRS_E_LIMIT. Results do not depend on the thread count. Safe for
+ * untrusted input.
+ */
+SRS_API int srs_analyze_mesh(srs_ctx *ctx, const srs_input *in, const srs_analyze_options *opts,
+                             srs_analysis *report);
+
+/* ---- several processes (MPI) ------------------------------------------ */
+/*
+ * srs_mpi_create(comm, &m): comm points to an MPI_Comm of an initialised MPI
+ * (the caller keeps it alive). Built without MPI (no -DSRS_WITH_MPI):
+ * SRS_E_UNSUPPORTED and *m NULL. srs_ctx_set_mpi attaches m (NULL
+ * detaches) to a context: analyze, forward and inverse then split the base
+ * faces over the processes, which must all make the same calls (docs/guide/MPI.md).
+ * m must outlive the contexts it is attached to. srs_mpi_free(NULL): no-op.
+ * srs_mpi_rank / _size: this process and the count (0 and 1 for NULL).
+ * srs_mpi_agree_failed: every process knows the job failed (so a process
+ * that fails later need not abort the others).
+ */
+typedef struct srs_mpi_s srs_mpi;
+SRS_API int srs_mpi_create(void *comm, srs_mpi **out);
+SRS_API void srs_mpi_free(srs_mpi *m);
+SRS_API int srs_ctx_set_mpi(srs_ctx *ctx, srs_mpi *m);
+SRS_API int srs_mpi_rank(const srs_mpi *m);
+SRS_API int srs_mpi_size(const srs_mpi *m);
+SRS_API void srs_mpi_agree_failed(srs_mpi *m);
+SRS_API int srs_mpi_failure_agreed(const srs_mpi *m);
 
 /* ---- progressive coding: .srm/.srw -> .srz -> .srm -------------------- */
 typedef struct {

@@ -103,10 +103,12 @@ typedef struct {
     int fd;
     int is_stdout;
     char *path; /* final path (NULL for stdout) */
-    char *tmp;  /* temporary path while writing */
+    char *tmp;  /* temporary path while writing (a copy for the signal handler) */
+    srs_commit *commit; /* the library's committed file */
+    srs_ctx *ctx;       /* the commit's context */
 } cli_out;
 /* A cli_out that is not open (what cli_out_abort accepts before any open). */
-#define CLI_OUT_CLOSED {-1, 0, NULL, NULL}
+#define CLI_OUT_CLOSED {-1, 0, NULL, NULL, NULL, NULL}
 
 /* Opens an output. binary outputs refuse a terminal on stdout. Prints the
  * error itself; returns CLI_OK, CLI_FAIL or CLI_USAGE. */
@@ -116,7 +118,47 @@ int cli_out_commit(const char *cmd, cli_out *o);
 /* Removes the temporary file; safe after commit and on a zeroed cli_out. */
 void cli_out_abort(cli_out *o);
 
-/* ---- whole inputs in memory (text mesh formats): mapped when regular,
+/* An srs_output onto a cli_out, for the library's operations. lazy: the
+ * output is opened at the first write (so that the input's errors come
+ * first), else now. Write errors are printed as they happen; after a
+ * failed operation cli_sink_error prints the context's message unless the
+ * sink already printed its own, and returns the exit code. */
+typedef struct {
+    const char *cmd, *path;
+    int binary;
+    cli_out o;
+    int opened;
+    int failed;     /* the exit code of a failure already printed */
+    uint64_t bytes; /* written so far */
+} cli_sink;
+int cli_sink_open(cli_sink *s, const char *cmd, const char *path, int binary, int lazy);
+srs_output cli_sink_output(cli_sink *s);
+int cli_sink_error(cli_sink *s, srs_ctx *ctx);
+/* Opens the output if nothing was written yet, then commits it. */
+int cli_sink_commit(cli_sink *s);
+void cli_sink_abort(cli_sink *s);
+
+/* ---- inputs by name ("-" is stdin) ------------------------------------- */
+typedef struct {
+    srs_input in;     /* a descriptor input */
+    int fd, owned;
+    const char *path; /* as given */
+    const char *name; /* for messages: the path or "<stdin>" */
+} cli_in;
+/* Opens path (prints "cannot open 'PATH': reason"); returns a CLI code. */
+int cli_in_open(const char *cmd, const char *path, cli_in *ci);
+void cli_in_close(cli_in *ci);
+/* Prints the context's error with the library's "<fd N>" replaced by the
+ * input's name; returns CLI_FAIL. */
+int cli_in_error(const char *cmd, srs_ctx *ctx, const cli_in *ci);
+/* Prints a failure to open container `path`: the message, prefixed with
+ * the name unless it holds it already; returns CLI_FAIL. */
+int cli_open_error(const char *cmd, srs_ctx *ctx, const char *path);
+/* Opens a container ("-" = stdin, spooled); prints errors. */
+int cli_reader_open(const char *cmd, srs_ctx *ctx, const char *path, srs_reader **r);
+
+/* ---- tools/cli_legacy.c, for the commands not yet on the public API:
+ * whole inputs in memory (text mesh formats): mapped when regular,
  * read otherwise (within --max-input); "-" is stdin. --------------------- */
 typedef struct {
     const void *data;

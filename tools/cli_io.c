@@ -1,14 +1,12 @@
-/* cli_io.c -- outputs renamed into place, whole inputs, container opening. */
+/* cli_io.c -- outputs committed into place (srs_commit), inputs by name,
+ * containers opened once (srs_reader). */
 #include "cli.h"
-#include "api/api_io.h"
-#include "container/container.h"
 
 #include <errno.h>
 #include <fcntl.h>
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -51,21 +49,21 @@ int cli_out_open(const char *cmd, const char *path, int binary, cli_out *o)
     struct stat st;
     if (!cli_g.force && stat(path, &st) == 0)
         return cli_errorf(cmd, "%s exists (use -f to overwrite)", path);
-    size_t n = strlen(path);
-    o->path = malloc(n + 1);
-    o->tmp = malloc(n + 32);
-    if (!o->path || !o->tmp) { cli_out_abort(o); return cli_errorf(cmd, "out of memory"); }
-    memcpy(o->path, path, n + 1);
-    snprintf(o->tmp, n + 32, "%s.tmp-XXXXXX", path);
-    o->fd = mkstemp(o->tmp);
-    if (o->fd < 0) {
+    o->path = strdup(path);
+    o->ctx = srs_ctx_create(NULL);
+    if (!o->path || !o->ctx) { cli_out_abort(o); return cli_errorf(cmd, "out of memory"); }
+    if (srs_commit_open(o->ctx, path, &o->commit)) {
         int e = errno;
-        free(o->tmp);
-        o->tmp = NULL;
         cli_out_abort(o);
+        if (e == ENOMEM) return cli_errorf(cmd, "out of memory");
         return cli_errorf(cmd, "cannot create %s: %s", path, strerror(e));
     }
-    fchmod(o->fd, 0644);
+    /* the handler gets its own copy: the handle's name is freed on commit */
+    if (!(o->tmp = strdup(srs_commit_temp_path(o->commit)))) {
+        cli_out_abort(o);
+        return cli_errorf(cmd, "out of memory");
+    }
+    o->fd = srs_commit_fd(o->commit);
     pending_tmp = o->tmp;
     return CLI_OK;
 }
@@ -73,83 +71,146 @@ int cli_out_open(const char *cmd, const char *path, int binary, cli_out *o)
 int cli_out_commit(const char *cmd, cli_out *o)
 {
     if (o->is_stdout) return CLI_OK;
-    if (o->fd < 0 || !o->tmp) return CLI_FAIL;
-    int fd = o->fd;
+    if (o->fd < 0 || !o->commit) return CLI_FAIL;
+    srs_commit *c = o->commit;
+    o->commit = NULL;
     o->fd = -1;
-    if (close(fd) != 0 || rename(o->tmp, o->path) != 0) {
-        int e = errno;
+    int rc = srs_commit_finish(c), e = errno;
+    pending_tmp = NULL;
+    if (rc) {
         cli_out_abort(o);
         return cli_errorf(cmd, "cannot write %s: %s", o->path ? o->path : "?", strerror(e));
     }
-    pending_tmp = NULL;
-    free(o->tmp);
-    o->tmp = NULL;
-    free(o->path);
-    o->path = NULL;
+    cli_out_abort(o); /* frees the names and the context */
     return CLI_OK;
 }
 
 void cli_out_abort(cli_out *o)
 {
+    if (o->commit) {
+        srs_commit_abort(o->commit); /* closes o->fd */
+        o->commit = NULL;
+        o->fd = -1;
+    }
     if (!o->is_stdout && o->fd >= 0) close(o->fd);
     o->fd = -1;
-    if (o->tmp) {
-        unlink(o->tmp);
-        if (pending_tmp == o->tmp) pending_tmp = NULL;
-        free(o->tmp);
-    }
+    if (o->tmp && pending_tmp == o->tmp) pending_tmp = NULL;
+    free(o->tmp);
     free(o->path);
     o->tmp = o->path = NULL;
+    srs_ctx_free(o->ctx);
+    o->ctx = NULL;
 }
 
-int cli_buf_load(const char *cmd, const char *path, cli_buf *b)
+/* ---- cli_sink: a cli_out behind an srs_output ------------------------------ */
+
+static int sink_write(void *opaque, const void *buf, size_t len)
 {
-    memset(b, 0, sizeof *b);
-    if (!(b->ctx = cli_ctx())) return cli_errorf(cmd, "out of memory reading %s", path);
-    srs_input in = strcmp(path, "-") ? srs_input_path(path) : srs_input_fd(STDIN_FILENO);
-    srs_in_bytes ib;
-    if (srs_in_bytes_load(b->ctx, &in, &ib)) {
-        const char *msg = srs_ctx_message(b->ctx);
-        int rc;
-        if (strcmp(path, "-")) {
-            rc = cli_errorf(cmd, "%s", msg);
-        } else {
-            if (!strncmp(msg, "<fd 0>: ", 8)) msg += 8; /* the library's name for stdin */
-            rc = cli_errorf(cmd, "<stdin>: %s", msg);
-        }
-        cli_buf_release(b);
-        return rc;
+    cli_sink *s = opaque;
+    if (s->failed) return -1;
+    if (!s->opened) {
+        if ((s->failed = cli_out_open(s->cmd, s->path, s->binary, &s->o))) return -1;
+        s->opened = 1;
     }
-    b->data = ib.data;
-    b->len = ib.len;
-    b->mapped = ib.map;
-    b->heap = ib.heap;
+    const char *p = buf;
+    while (len > 0) {
+        ssize_t k = write(s->o.fd, p, len);
+        if (k < 0) {
+            if (errno == EINTR) continue;
+            s->failed = cli_errorf(s->cmd, "write failed: %s", strerror(errno));
+            return -1;
+        }
+        p += k;
+        len -= (size_t)k;
+        s->bytes += (uint64_t)k;
+    }
+    return 0;
+}
+
+int cli_sink_open(cli_sink *s, const char *cmd, const char *path, int binary, int lazy)
+{
+    memset(s, 0, sizeof *s);
+    s->cmd = cmd;
+    s->path = path;
+    s->binary = binary;
+    s->o = (cli_out)CLI_OUT_CLOSED;
+    if (lazy) return CLI_OK;
+    int rc = cli_out_open(cmd, path, binary, &s->o);
+    if (!rc) s->opened = 1;
+    return rc;
+}
+
+srs_output cli_sink_output(cli_sink *s) { return srs_output_callback(sink_write, s); }
+
+int cli_sink_error(cli_sink *s, srs_ctx *ctx)
+{
+    return s->failed ? s->failed : cli_error(s->cmd, ctx);
+}
+
+int cli_sink_commit(cli_sink *s)
+{
+    if (s->failed) return s->failed;
+    if (!s->opened) {
+        if ((s->failed = cli_out_open(s->cmd, s->path, s->binary, &s->o))) return s->failed;
+        s->opened = 1;
+    }
+    return cli_out_commit(s->cmd, &s->o);
+}
+
+void cli_sink_abort(cli_sink *s) { cli_out_abort(&s->o); }
+
+/* ---- inputs ----------------------------------------------------------------- */
+
+int cli_in_open(const char *cmd, const char *path, cli_in *ci)
+{
+    memset(ci, 0, sizeof *ci);
+    ci->path = path;
+    if (!strcmp(path, "-")) {
+        ci->fd = STDIN_FILENO;
+        ci->name = "<stdin>";
+    } else {
+        ci->fd = open(path, O_RDONLY | O_CLOEXEC);
+        if (ci->fd < 0) return cli_errorf(cmd, "cannot open '%s': %s", path, strerror(errno));
+        ci->owned = 1;
+        ci->name = path;
+    }
+    ci->in = srs_input_fd(ci->fd);
     return CLI_OK;
 }
 
-void cli_buf_release(cli_buf *b)
+void cli_in_close(cli_in *ci)
 {
-    if (b->ctx) {
-        srs_in_bytes ib = {b->data, b->len, b->mapped, b->heap};
-        srs_in_bytes_release(b->ctx, &ib);
-        srs_ctx_free(b->ctx);
-    }
-    memset(b, 0, sizeof *b);
+    if (ci->owned && ci->fd >= 0) close(ci->fd);
+    ci->fd = -1;
+    ci->owned = 0;
 }
 
-int cli_file_open(const char *cmd, srs_ctx *ctx, const char *path, srs_file **f)
+int cli_in_error(const char *cmd, srs_ctx *ctx, const cli_in *ci)
 {
+    const char *msg = srs_ctx_message(ctx);
+    char tag[32];
+    int n = snprintf(tag, sizeof tag, "<fd %d>: ", ci->fd);
+    /* the library names a descriptor input by its number; the user gave a name */
+    if (n > 0 && !strncmp(msg, tag, (size_t)n)) return cli_errorf(cmd, "%s: %s", ci->name, msg + n);
+    return cli_error(cmd, ctx);
+}
+
+int cli_open_error(const char *cmd, srs_ctx *ctx, const char *path)
+{
+    cli_progress_end();
+    const char *msg = srs_ctx_message(ctx);
+    const char *name = strcmp(path, "-") ? path : "<stdin>";
+    if (msg[0] && strstr(msg, name)) fprintf(stderr, "srstream %s: %s\n", cmd, msg);
+    else fprintf(stderr, "srstream %s: %s: %s\n", cmd, name, msg[0] ? msg : srs_error_string(srs_ctx_error(ctx)));
+    return CLI_FAIL;
+}
+
+int cli_reader_open(const char *cmd, srs_ctx *ctx, const char *path, srs_reader **r)
+{
+    *r = NULL;
     if (cli_ranks_size() > 1 && !strcmp(path, "-"))
         return cli_usage(cmd, "on several processes the input must be a file every process "
                               "can open (not stdin)");
-    int rc = strcmp(path, "-") ? srs_file_open_path(ctx, path, f)
-                               : srs_file_open_fd(ctx, STDIN_FILENO, f);
-    if (rc) {
-        const char *msg = srs_ctx_message(ctx);
-        const char *name = strcmp(path, "-") ? path : "<stdin>";
-        if (msg[0] && strstr(msg, name)) fprintf(stderr, "srstream %s: %s\n", cmd, msg);
-        else fprintf(stderr, "srstream %s: %s: %s\n", cmd, name, msg[0] ? msg : srs_error_string(rc));
-        return CLI_FAIL;
-    }
-    return CLI_OK;
+    srs_input in = strcmp(path, "-") ? srs_input_path(path) : srs_input_fd(STDIN_FILENO);
+    return srs_reader_open(ctx, &in, r) ? cli_open_error(cmd, ctx, path) : CLI_OK;
 }

@@ -2,8 +2,6 @@
  * and the optimized scheme side by side (DESIGN §4, docs/spec/ANALYZE.md). */
 #include "cmd_transform.h"
 
-#include "fit/analyze.h"
-
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -39,27 +37,26 @@ static void jarr3(FILE *o, const double *x)
     fputc(']', o);
 }
 
-static void jfit(FILE *o, const char *name, const srs_bfly_weights *w, const srs_lad2_result *f,
-                 const char *frames)
+static void jfit(FILE *o, const char *name, const srs_analysis_fit *f, const char *frames)
 {
     fprintf(o, "      \"%s\": {\"a\": ", name);
-    jnum(o, w->a);
+    jnum(o, f->a);
     fputs(", \"b\": ", o);
-    jnum(o, w->b);
+    jnum(o, f->b);
     fputs(", \"c\": ", o);
-    jnum(o, w->c);
+    jnum(o, f->c);
     fputs(", \"objective\": ", o);
     jnum(o, f->objective);
     fputs(", \"objective_classical\": ", o);
-    jnum(o, f->objective_at_default);
+    jnum(o, f->objective_classical);
     fputs(", \"objective_optimum\": ", o);
-    jnum(o, f->objective_opt);
+    jnum(o, f->objective_optimum);
     fprintf(o, ", \"certified\": %s, \"flat\": %s, \"unique\": %s, \"frames\": \"%s\"},\n",
             f->certified ? "true" : "false", f->flat ? "true" : "false",
             f->unique ? "true" : "false", frames);
 }
 
-static void print_json(FILE *o, const char *in, const srs_analyze_report *r, int threads,
+static void print_json(FILE *o, const char *in, const srs_analysis *r, int threads,
                        double secs, long rss_kib)
 {
     fputs("{\n", o);
@@ -71,31 +68,30 @@ static void print_json(FILE *o, const char *in, const srs_analyze_report *r, int
     fprintf(o, "  \"base\": {\"vertices\": %u, \"faces\": %u, \"bits\": %.0f},\n", r->base_vertices,
             r->base_faces, r->base_bits);
     fputs("  \"diagonal\": ", o);
-    jnum(o, r->diag);
+    jnum(o, r->diagonal);
     fputs(",\n  \"step\": ", o);
     jnum(o, r->step);
     fprintf(o, ",\n  \"step_bits\": %u,\n", r->bits);
     fputs("  \"per_level\": [\n", o);
     for (unsigned j = 1; j <= r->levels; j++) {
-        const srs_analyze_level *L = &r->level[j];
+        const srs_analysis_level *L = &r->level[j];
         fprintf(o, "    {\"res\": %u, \"count\": %llu, \"optimizable\": %llu,\n", j,
                 (unsigned long long)L->count, (unsigned long long)L->optimizable);
         for (int k = 0; k < 2; k++) {
             fprintf(o, "      \"%s\": {\"entropy\": ", k ? "optimized" : "classical");
-            jarr3(o, L->s[k].entropy);
+            jarr3(o, L->entropy[k]);
             fputs(", \"l1\": ", o);
-            jarr3(o, L->s[k].l1);
+            jarr3(o, L->l1[k]);
             fputs("},\n", o);
         }
-        jfit(o, "alpha_n", &L->opt.alpha_n, &L->opt.fit_n, "pre-update evens E");
-        jfit(o, "alpha_t", &L->opt.alpha_t, &L->opt.fit_t, "M^{j-1}");
-        const srs_gamma_info *g = &L->opt.gamma;
+        jfit(o, "alpha_n", &L->alpha_n, "pre-update evens E");
+        jfit(o, "alpha_t", &L->alpha_t, "M^{j-1}");
         fputs("      \"gamma\": {\"raw\": ", o);
-        jnum(o, g->raw);
+        jnum(o, L->gamma_raw);
         fputs(", \"significance\": ", o);
-        jnum(o, g->significance);
-        fprintf(o, ", \"reason\": \"%s\", \"used\": ", srs_gamma_reason_name(g->reason));
-        jnum(o, g->gamma);
+        jnum(o, L->gamma_significance);
+        fprintf(o, ", \"reason\": \"%s\", \"used\": ", L->gamma_reason_name);
+        jnum(o, L->gamma_used);
         fprintf(o, "}}%s\n", j < r->levels ? "," : "");
     }
     fputs("  ],\n", o);
@@ -104,9 +100,9 @@ static void print_json(FILE *o, const char *in, const srs_analyze_report *r, int
     fputs(", \"optimized\": ", o);
     jnum(o, r->total_bits[1]);
     fputs("},\n  \"bits_per_vertex\": {\"classical\": ", o);
-    jnum(o, r->bpv[0]);
+    jnum(o, r->bits_per_vertex[0]);
     fputs(", \"optimized\": ", o);
-    jnum(o, r->bpv[1]);
+    jnum(o, r->bits_per_vertex[1]);
     fputs("},\n  \"reduction\": ", o);
     jnum(o, r->reduction);
     fprintf(o, ",\n  \"side_bits\": %.0f,\n", r->side_bits);
@@ -114,7 +110,7 @@ static void print_json(FILE *o, const char *in, const srs_analyze_report *r, int
             threads, cli_ranks_size(), secs, rss_kib);
 }
 
-static void print_table(FILE *o, const char *in, const srs_analyze_report *r, int threads,
+static void print_table(FILE *o, const char *in, const srs_analysis *r, int threads,
                         double secs, long rss_kib)
 {
     fprintf(o, "%s: %u levels, %llu vertices in M^N (base %u vertices, %u faces)\n",
@@ -122,23 +118,23 @@ static void print_table(FILE *o, const char *in, const srs_analyze_report *r, in
             r->base_vertices, r->base_faces);
     if (r->bits)
         fprintf(o, "quantization step q = %.6g (bounding-box diagonal %.6g / 2^%u)\n", r->step,
-                r->diag, r->bits);
+                r->diagonal, r->bits);
     else
-        fprintf(o, "quantization step q = %.6g (given; bounding-box diagonal %.6g)\n", r->step, r->diag);
+        fprintf(o, "quantization step q = %.6g (given; bounding-box diagonal %.6g)\n", r->step, r->diagonal);
     fputs("\nentropy, bits per coefficient (res 1 = coarsest)\n", o);
     fputs("res     coefs   optimiz. |  classical  t1     t2      n |  optimized  t1     t2      n\n", o);
     for (unsigned j = 1; j <= r->levels; j++) {
-        const srs_analyze_level *L = &r->level[j];
+        const srs_analysis_level *L = &r->level[j];
         fprintf(o, "%3u %9llu %9llu |", j, (unsigned long long)L->count,
                 (unsigned long long)L->optimizable);
         for (int k = 0; k < 2; k++) {
             fputs("        ", o);
-            for (int c = 0; c < 3; c++) fprintf(o, " %6.3f", L->s[k].entropy[c]);
+            for (int c = 0; c < 3; c++) fprintf(o, " %6.3f", L->entropy[k][c]);
             fputs(k ? "\n" : " |", o);
         }
     }
     fprintf(o, "total bits (coefficients only): classical %.0f (%.3f bpv), optimized %.0f (%.3f bpv), "
-            "reduction %.2f %%\n", r->total_bits[0], r->bpv[0], r->total_bits[1], r->bpv[1],
+            "reduction %.2f %%\n", r->total_bits[0], r->bits_per_vertex[0], r->total_bits[1], r->bits_per_vertex[1],
             100.0 * r->reduction);
     fprintf(o, "reported apart: base mesh %.0f bits (%u positions x 3 x 64), side information "
             "%.0f bits (5 x 64 per level, as a .srw stores it; a .srz needs a few bytes)\n",
@@ -150,7 +146,7 @@ static void print_table(FILE *o, const char *in, const srs_analyze_report *r, in
         fprintf(o, "%3u |", j);
         for (int k = 0; k < 2; k++) {
             fputs("          ", o);
-            for (int c = 0; c < 3; c++) fprintf(o, " %12.6g", r->level[j].s[k].l1[c]);
+            for (int c = 0; c < 3; c++) fprintf(o, " %12.6g", r->level[j].l1[k][c]);
             fputs(k ? "\n" : " |", o);
         }
     }
@@ -159,13 +155,11 @@ static void print_table(FILE *o, const char *in, const srs_analyze_report *r, in
           "alpha_n uses the frames of the pre-update evens E, alpha_t those of M^{j-1})\n", o);
     fputs("res filter     a          b           c          F(fit)       F(classical)  cert flat\n", o);
     for (unsigned j = 1; j <= r->levels; j++) {
-        const srs_optimize_level_report *p = &r->level[j].opt;
-        const srs_bfly_weights *w[2] = {&p->alpha_n, &p->alpha_t};
-        const srs_lad2_result *f[2] = {&p->fit_n, &p->fit_t};
+        const srs_analysis_fit *f[2] = {&r->level[j].alpha_n, &r->level[j].alpha_t};
         for (int k = 0; k < 2; k++)
             fprintf(o, "%3u %-7s %10.7f %11.8f %11.8f %12.6g %12.6g  %-4s %s\n", j,
-                    k ? "tang." : "normal", w[k]->a, w[k]->b, w[k]->c, f[k]->objective,
-                    f[k]->objective_at_default, f[k]->certified ? "yes" : "NO",
+                    k ? "tang." : "normal", f[k]->a, f[k]->b, f[k]->c, f[k]->objective,
+                    f[k]->objective_classical, f[k]->certified ? "yes" : "NO",
                     f[k]->flat ? "yes" : "no");
     }
     fputs("classical filter: a = 0.5, b = 0.125, c = -0.0625 at every level\n", o);
@@ -173,21 +167,20 @@ static void print_table(FILE *o, const char *in, const srs_analyze_report *r, in
     fputs("\nupdate weight gamma (mean-preserving, DESIGN 3.4)\n", o);
     fputs("res      raw         significance  reason     used\n", o);
     for (unsigned j = 1; j <= r->levels; j++) {
-        const srs_gamma_info *g = &r->level[j].opt.gamma;
-        fprintf(o, "%3u %14.8g %12.4g   %-9s %.10g\n", j, g->raw, g->significance,
-                srs_gamma_reason_name(g->reason), g->gamma);
+        const srs_analysis_level *L = &r->level[j];
+        fprintf(o, "%3u %14.8g %12.4g   %-9s %.10g\n", j, L->gamma_raw, L->gamma_significance,
+                L->gamma_reason_name, L->gamma_used);
     }
     fprintf(o, "\n%.3f s, peak RSS %.1f MiB, %d thread%s; working arrays (peak) %.1f MiB RAM, "
             "%.1f MiB temporary files\n", secs, rss_kib / 1024.0, threads, threads == 1 ? "" : "s",
-            (double)r->xf[1].peak_ram / 1048576.0, (double)r->xf[1].peak_file / 1048576.0);
+            (double)r->peak_ram / 1048576.0, (double)r->peak_file / 1048576.0);
 }
 
 int cmd_analyze(int argc, char **argv)
 {
     const char *in = NULL, *val;
     xf_common com = {0, 0};
-    srs_analyze_opts opts;
-    srs_analyze_defaults(&opts);
+    srs_analyze_options opts = {0, 12};
     int json = 0;
     for (int i = 1; i < argc; i++) {
         int m;
@@ -213,11 +206,12 @@ int cmd_analyze(int argc, char **argv)
     if (!in) return cli_usage("analyze", "no input file");
     srs_ctx *ctx = xf_ctx(&com);
     if (!ctx) return cli_errorf("analyze", "out of memory");
-    srs_file *f = NULL;
-    srs_analyze_report *rep = calloc(1, sizeof *rep);
+    srs_reader *f = NULL;
+    srs_analysis *rep = calloc(1, sizeof *rep);
     double t0 = xf_now();
-    int rc = rep ? cli_file_open("analyze", ctx, in, &f) : cli_errorf("analyze", "out of memory");
-    if (!rc && srs_analyze(ctx, f, &opts, rep)) rc = cli_error("analyze", ctx);
+    int rc = rep ? cli_reader_open("analyze", ctx, in, &f) : cli_errorf("analyze", "out of memory");
+    srs_input rin = srs_input_reader(f);
+    if (!rc && srs_analyze_mesh(ctx, &rin, &opts, rep)) rc = cli_error("analyze", ctx);
     if (!rc) {
         struct rusage ru;
         getrusage(RUSAGE_SELF, &ru);
@@ -227,7 +221,7 @@ int cmd_analyze(int argc, char **argv)
         if (fflush(stdout)) rc = cli_errorf("analyze", "cannot write the output");
     }
     free(rep);
-    srs_file_close(f);
+    srs_reader_free(f);
     srs_ctx_free(ctx);
     return rc;
 }

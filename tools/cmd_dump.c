@@ -1,11 +1,11 @@
 /* cmd_dump.c -- `srstream dump IN.srw [-o OUT.csv]`: the coefficients as CSV. */
 #include "cmd_transform.h"
 
-#include "mesh/patchorder.h"
-
+#include <errno.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 static const char dump_help[] =
     "usage: srstream dump IN.srw|- [-o OUT.csv|-] [options]\n"
@@ -21,19 +21,31 @@ static const char dump_help[] =
 #define OUTBUF (1 << 20)
 
 typedef struct {
-    srs_ctx *ctx;
-    srs_file *f;
-    srs_fd_sink fs;
+    int fd;
     char *buf;
     size_t len;
-    int rc;
-    uint64_t *orig; /* CHUNK original indices */
+    uint64_t written;
+    int failed;     /* a write failed (printed) */
+    uint64_t *vid;  /* base vertex identifiers, for the faces */
+    uint32_t nv;
 } dumper;
 
 static void flush(dumper *d)
 {
-    if (!d->rc && d->len) d->rc = srs_fd_sink_write(&d->fs, d->buf, d->len);
+    const char *p = d->buf;
+    size_t len = d->len;
     d->len = 0;
+    while (!d->failed && len > 0) {
+        ssize_t k = write(d->fd, p, len);
+        if (k < 0) {
+            if (errno == EINTR) continue;
+            d->failed = cli_errorf("dump", "write failed: %s", strerror(errno));
+            break;
+        }
+        p += k;
+        len -= (size_t)k;
+        d->written += (uint64_t)k;
+    }
 }
 
 static void out(dumper *d, const char *fmt, ...)
@@ -51,62 +63,21 @@ static void out(dumper *d, const char *fmt, ...)
     if (n > 0) d->len += (size_t)n;
 }
 
-#define CHUNK 4096
-
-/* vertex identifiers of file positions [first, first + n) */
-static int ids_at(dumper *d, const srs_basemesh *m, unsigned j, uint64_t first, const srs_gp *gp,
-                  size_t n, uint64_t *ids)
+static int rows(void *opaque, const srs_rows *r)
 {
-    if (srs_file_has_orig_index(d->f)) return srs_file_orig_index(d->f, first, n, ids);
-    unsigned N = srs_file_desc(d->f)->levels, sh = N - j;
-    for (size_t i = 0; i < n; i++) {
-        if (j == 0) { ids[i] = first + i; continue; } /* base vertices: same id at every level */
-        srs_gp p = {gp[i].f, gp[i].u << sh, gp[i].v << sh, gp[i].w << sh};
-        ids[i] = srs_gp_id(m, N, p);
-    }
-    return SRS_OK;
-}
-
-static int visit(void *opaque, const srs_basemesh *m, unsigned j, const double *coef,
-                 const double *detail, const double *fine)
-{
-    (void)fine;
     dumper *d = opaque;
-    srs_gp gp[CHUNK];
-    uint64_t pos = srs_level_vertex_count(m, j - 1), k = 0; /* file position, record */
-    for (uint32_t f = 0; f < m->nf && !d->rc; f++) {
-        srs_porder it;
-        size_t got;
-        srs_porder_init(&it, m, j, f);
-        while (!d->rc && (got = srs_porder_next(&it, gp, CHUNK)) > 0) {
-            if ((d->rc = ids_at(d, m, j, pos, gp, got, d->orig))) break;
-            for (size_t i = 0; i < got; i++, k++) {
-                const double *x = detail + 3 * k, *c = coef + 3 * k;
-                out(d, "%u,%llu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", j,
-                    (unsigned long long)d->orig[i], x[0], x[1], x[2], c[0], c[1], c[2]);
-            }
-            pos += got;
+    for (uint64_t i = 0; i < r->count && !d->failed; i++) {
+        const double *x = r->xyz + 3 * i;
+        if (r->level) {
+            const double *c = r->coef + 3 * i;
+            out(d, "%u,%llu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", r->level,
+                (unsigned long long)r->id[i], x[0], x[1], x[2], c[0], c[1], c[2]);
+        } else {
+            out(d, "0,%llu,%.17g,%.17g,%.17g,,,\n", (unsigned long long)r->id[i], x[0], x[1], x[2]);
+            if (d->nv < UINT32_MAX) d->vid[d->nv++] = r->id[i];
         }
     }
-    return d->rc;
-}
-
-static int dump_base(dumper *d)
-{
-    const srs_basemesh *m = srs_file_mesh(d->f);
-    uint64_t *vid = malloc(((size_t)m->nv + 1) * sizeof *vid);
-    if (!vid) return srs_fail(d->ctx, SRS_E_NOMEM, "out of memory");
-    int rc = ids_at(d, m, 0, 0, NULL, m->nv, vid);
-    for (uint32_t v = 0; v < m->nv && !rc; v++) {
-        double x[3];
-        if ((rc = srs_file_read(d->f, 0, v, 1, x))) break;
-        out(d, "0,%llu,%.17g,%.17g,%.17g,,,\n", (unsigned long long)vid[v], x[0], x[1], x[2]);
-    }
-    for (uint32_t f = 0; f < m->nf && !rc; f++)
-        out(d, "f,%u,%llu,%llu,%llu,,,\n", f, (unsigned long long)vid[m->fv[3 * f]],
-            (unsigned long long)vid[m->fv[3 * f + 1]], (unsigned long long)vid[m->fv[3 * f + 2]]);
-    free(vid);
-    return rc;
+    return d->failed;
 }
 
 int cmd_dump(int argc, char **argv)
@@ -129,31 +100,40 @@ int cmd_dump(int argc, char **argv)
     if (!ctx) return cli_errorf("dump", "out of memory");
     dumper d;
     memset(&d, 0, sizeof d);
-    d.ctx = ctx;
     d.buf = malloc(OUTBUF);
-    d.orig = malloc(CHUNK * sizeof *d.orig);
+    srs_reader *r = NULL;
     cli_out o = CLI_OUT_CLOSED;
+    srs_file_summary sum;
     int rc = CLI_OK;
-    if (!d.buf || !d.orig) { rc = cli_errorf("dump", "out of memory"); goto done; }
-    if ((rc = cli_file_open("dump", ctx, in, &d.f))) goto done;
-    if (srs_file_require_kind(d.f, SRS_KIND_WAVELET)) { rc = cli_error("dump", ctx); goto done; }
+    if (!d.buf) { rc = cli_errorf("dump", "out of memory"); goto done; }
+    if ((rc = cli_reader_open("dump", ctx, in, &r))) goto done;
+    if (srs_reader_expect(r, SRS_FILE_WAVELET) || srs_reader_summary(r, NULL, &sum)) {
+        rc = cli_error("dump", ctx);
+        goto done;
+    }
+    if (!(d.vid = malloc(((size_t)sum.base_vertices + 1) * sizeof *d.vid))) {
+        rc = cli_errorf("dump", "out of memory");
+        goto done;
+    }
     if ((rc = cli_out_open("dump", outp, 0, &o))) goto done;
-    d.fs = (srs_fd_sink){ctx, o.fd, 0};
+    d.fd = o.fd;
     out(&d, "level,vertex,dx,dy,dz,c1,c2,c3\n");
-    srs_transform_opts opts = srs_transform_defaults();
-    int e = srs_transform_walk(ctx, d.f, &opts, visit, &d, NULL);
-    if (!e) e = d.rc;
-    if (!e) e = dump_base(&d);
+    int e = srs_reader_walk(r, rows, &d);
+    uint32_t nf = 0;
+    const uint32_t *fv = srs_reader_base_faces(r, &nf);
+    for (uint32_t f = 0; !e && f < nf && !d.failed; f++)
+        out(&d, "f,%u,%llu,%llu,%llu,,,\n", f, (unsigned long long)d.vid[fv[3 * f]],
+            (unsigned long long)d.vid[fv[3 * f + 1]], (unsigned long long)d.vid[fv[3 * f + 2]]);
     flush(&d);
-    if (!e) e = d.rc;
+    if (d.failed) { rc = d.failed; goto done; }
     if (e) { rc = cli_error("dump", ctx); goto done; }
     rc = cli_out_commit("dump", &o);
-    if (!rc) cli_note(1, "dump", "%llu bytes of CSV", (unsigned long long)d.fs.written);
+    if (!rc) cli_note(1, "dump", "%llu bytes of CSV", (unsigned long long)d.written);
 done:
     cli_out_abort(&o);
-    srs_file_close(d.f);
+    srs_reader_free(r);
     free(d.buf);
-    free(d.orig);
+    free(d.vid);
     srs_ctx_free(ctx);
     return rc;
 }

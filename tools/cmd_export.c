@@ -1,6 +1,5 @@
 /* cmd_export.c -- `srstream export IN.srm --level j --format obj|ply|off -o OUT`. */
 #include "cli.h"
-#include "convert/convert.h"
 
 #include <string.h>
 
@@ -18,7 +17,7 @@ static const char export_help[] =
 int cmd_export(int argc, char **argv)
 {
     const char *in = NULL, *out = NULL, *val;
-    srs_export_opts opts = {UINT32_MAX, SRS_FMT_AUTO, 0, 0};
+    srs_export_options opts = {0};
     int json = 0;
     for (int i = 1; i < argc; i++) {
         int m;
@@ -28,8 +27,9 @@ int cmd_export(int argc, char **argv)
         else if ((m = cli_opt(argc, argv, &i, "--level", &val))) {
             if (m < 0 || cli_parse_u64(val, 0, &u) || u > 30) return cli_usage("export", "--level needs a number 0..30");
             opts.level = (unsigned)u;
+            opts.use_level = 1;
         } else if ((m = cli_opt(argc, argv, &i, "--format", &val))) {
-            if (m < 0 || (opts.format = srs_mesh_format_from_name(val)) == SRS_FMT_AUTO) return cli_usage("export", "--format takes obj, ply or off");
+            if (m < 0 || (opts.format = srs_format_from_name(val)) == SRS_FORMAT_AUTO) return cli_usage("export", "--format takes obj, ply or off");
         } else if ((m = cli_opt(argc, argv, &i, "--order", &val))) {
             if (m < 0 || (strcmp(val, "original") && strcmp(val, "canonical"))) return cli_usage("export", "--order takes canonical or original");
             opts.original_order = !strcmp(val, "original");
@@ -42,29 +42,32 @@ int cmd_export(int argc, char **argv)
     if (!in) return cli_usage("export", "no input file");
     if (!out) return cli_usage("export", "no output given (-o FILE, or -o - for stdout)");
     if (cli_json_check("export", json, out)) return CLI_USAGE;
-    if (opts.format == SRS_FMT_AUTO && out && strcmp(out, "-")) opts.format = srs_mesh_format_from_name(out);
-    if (opts.format == SRS_FMT_AUTO) return cli_usage("export", "say --format obj|ply|off");
-    if (opts.binary && opts.format != SRS_FMT_PLY) return cli_usage("export", "--binary is for PLY only");
+    if (opts.format == SRS_FORMAT_AUTO && out && strcmp(out, "-")) opts.format = srs_format_from_name(out);
+    if (opts.format == SRS_FORMAT_AUTO) return cli_usage("export", "say --format obj|ply|off");
+    if (opts.binary && opts.format != SRS_FORMAT_PLY) return cli_usage("export", "--binary is for PLY only");
 
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("export", "out of memory");
-    srs_file *f = NULL;
-    cli_out o = CLI_OUT_CLOSED;
-    int rc = cli_file_open("export", ctx, in, &f);
+    srs_reader *f = NULL;
+    cli_sink o;
+    cli_sink_open(&o, "export", out, opts.binary, 1);
+    int rc = cli_reader_open("export", ctx, in, &f);
     if (rc) goto done;
-    if (opts.level == UINT32_MAX) opts.level = srs_file_desc(f)->levels;
-    if ((rc = cli_out_open("export", out, opts.binary, &o))) goto done;
-    srs_fd_sink fs = {ctx, o.fd, 0};
-    if (srs_export_mesh(ctx, f, &opts, srs_sink_fd(&fs))) { rc = cli_error("export", ctx); goto done; }
-    rc = cli_out_commit("export", &o);
-    if (!rc) cli_note(1, "export", "level %u, %llu bytes", opts.level, (unsigned long long)fs.written);
+    if (!opts.use_level) opts.level = srs_reader_levels(f);
+    opts.use_level = 1;
+    if ((rc = cli_sink_open(&o, "export", out, opts.binary, 0))) goto done;
+    srs_input rin = srs_input_reader(f);
+    srs_output so = cli_sink_output(&o);
+    if (srs_export(ctx, &rin, &opts, &so)) { rc = cli_sink_error(&o, ctx); goto done; }
+    rc = cli_sink_commit(&o);
+    if (!rc) cli_note(1, "export", "level %u, %llu bytes", opts.level, (unsigned long long)o.bytes);
     if (!rc && json)
-        rc = cli_json_summary("export", in, out, fs.written, "\"level\": %u, \"format\": \"%s\", \"binary\": %s",
-                              opts.level, opts.format == SRS_FMT_PLY ? "ply" : opts.format == SRS_FMT_OFF ? "off" : "obj",
+        rc = cli_json_summary("export", in, out, o.bytes, "\"level\": %u, \"format\": \"%s\", \"binary\": %s",
+                              opts.level, opts.format == SRS_FORMAT_PLY ? "ply" : opts.format == SRS_FORMAT_OFF ? "off" : "obj",
                               opts.binary ? "true" : "false");
 done:
-    cli_out_abort(&o);
-    srs_file_close(f);
+    cli_sink_abort(&o);
+    srs_reader_free(f);
     srs_ctx_free(ctx);
     return rc;
 }

@@ -1,7 +1,6 @@
 /* cmd_forward.c -- `srstream forward IN.srm -o OUT.srw`: the classical lifted
  * Butterfly transform; also the options shared with inverse and dump. */
 #include "cmd_transform.h"
-#include "fit/optimize.h"
 
 #include <fcntl.h>
 #include <stdlib.h>
@@ -49,24 +48,24 @@ double xf_now(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-void xf_report(const char *cmd, const srs_transform_report *rep, double seconds)
+void xf_report(const char *cmd, const srs_transform_result *rep, double seconds)
 {
     cli_progress_end();
     fprintf(stderr, "srstream %s: %u levels, %llu vertices, %.3f s (%.2f M vertices/s)\n", cmd,
             rep->levels, (unsigned long long)rep->vertices, seconds,
             seconds > 0 ? (double)rep->vertices / seconds * 1e-6 : 0.0);
     for (unsigned j = 1; j <= rep->levels; j++) {
-        const srs_lift_stats *s = &rep->level[j];
+        const srs_transform_level *s = &rep->level[j];
         fprintf(stderr, "  level %2u: %llu coefficients; frame fallbacks: normal %llu, tangent %llu, both %llu\n", j,
-                (unsigned long long)s->odd, (unsigned long long)s->frame_fallback[1],
-                (unsigned long long)s->frame_fallback[2], (unsigned long long)s->frame_fallback[3]);
+                (unsigned long long)s->coefficients, (unsigned long long)s->frame_fallbacks[1],
+                (unsigned long long)s->frame_fallbacks[2], (unsigned long long)s->frame_fallbacks[3]);
     }
     fprintf(stderr, "  working arrays: %.1f MiB in RAM, %.1f MiB in temporary files (peaks)\n",
             (double)rep->peak_ram / 1048576.0, (double)rep->peak_file / 1048576.0);
 }
 
 int xf_finish(const char *cmd, const char *in, const char *out, uint64_t bytes, int json,
-              const srs_transform_report *rep, double seconds)
+              const srs_transform_result *rep, double seconds)
 {
     if (cli_g.verbose && !cli_g.quiet) xf_report(cmd, rep, seconds);
     if (!json) return CLI_OK;
@@ -74,19 +73,28 @@ int xf_finish(const char *cmd, const char *in, const char *out, uint64_t bytes, 
                             rep->levels, (unsigned long long)rep->vertices, seconds);
 }
 
+/* The output of a process that is not rank 0 when rank 0 writes alone. */
+static int unused_output(void *opaque, const void *buf, size_t len)
+{
+    (void)opaque, (void)buf, (void)len;
+    return -1;
+}
+
 static int xf_run(const char *cmd, const xf_common *com, const char *in, const char *out, int json,
-                  int kind, xf_fn fn, const srs_transform_opts *opts)
+                  int kind, xf_fn fn, const srs_transform_options *opts)
 {
     srs_ctx *ctx = xf_ctx(com);
     if (!ctx) return cli_errorf(cmd, "out of memory");
-    srs_file *f = NULL;
-    cli_out o = CLI_OUT_CLOSED;
-    srs_transform_report rep;
+    srs_reader *r = NULL;
+    cli_sink sk;
+    cli_sink_open(&sk, cmd, out, 1, 1); /* not opened yet */
+    int part_fd = -1;
+    srs_transform_result res;
     double t0 = xf_now();
-    int rc = cli_file_open(cmd, ctx, in, &f);
+    int rc = cli_reader_open(cmd, ctx, in, &r);
     if (rc) goto done;
     /* the kind is checked before the output is created */
-    if (srs_file_require_kind(f, kind)) { rc = cli_error(cmd, ctx); goto done; }
+    if (srs_reader_expect(r, kind)) { rc = cli_error(cmd, ctx); goto done; }
     /* on several processes every one writes its part of the output file
      * that rank 0 created (docs/guide/MPI.md); mpirun forwards stdout through a
      * terminal, unfit for binary data */
@@ -95,31 +103,32 @@ static int xf_run(const char *cmd, const xf_common *com, const char *in, const c
         rc = cli_usage(cmd, "on several processes the output must be a file (-o FILE)");
         goto done;
     }
-    if (root) rc = cli_out_open(cmd, out, 1, &o);
-    srs_transform_opts po = *opts;
-    srs_fd_psink ps = {ctx, o.fd};
-    srs_psink pk = srs_psink_fd(&ps);
+    if (root) rc = cli_sink_open(&sk, cmd, out, 1, 0);
+    srs_output o = cli_sink_output(&sk);
     if (multi) {
         char path[4096] = "";
-        if (root && !rc) snprintf(path, sizeof path, "%s", o.tmp);
+        if (root && !rc) snprintf(path, sizeof path, "%s", sk.o.tmp);
         if (cli_ranks_share_path(path, sizeof path) || !path[0]) { rc = CLI_FAIL; goto done; }
-        if (!root) ps.fd = open(path, O_WRONLY);
+        part_fd = root ? sk.o.fd : open(path, O_WRONLY);
         /* SRS_RANKS_FUNNEL=1 (tests): rank 0 writes alone, the others stream to it */
         const char *fun = getenv("SRS_RANKS_FUNNEL");
-        if (!fun || strcmp(fun, "1")) po.psink = &pk;
+        if (!fun || strcmp(fun, "1")) o = srs_output_fd(part_fd);
+        else if (!root) o = srs_output_callback(unused_output, NULL);
     }
     if (rc) goto done;
-    srs_fd_sink fs = {ctx, o.fd, 0};
-    int frc = fn(ctx, f, srs_sink_fd(&fs), &po, &rep);
-    if (!root && ps.fd >= 0) close(ps.fd);
-    if (frc) { rc = cli_error(cmd, ctx); goto done; }
+    srs_transform_options po = *opts;
+    po.result = &res;
+    srs_input rin = srs_input_reader(r);
+    int frc = fn(ctx, &rin, &po, &o);
+    if (!root && part_fd >= 0) close(part_fd);
+    if (frc) { rc = cli_sink_error(&sk, ctx); goto done; }
     if (multi) cli_ranks_barrier(); /* every part is written and closed */
-    if (multi && root) fs.written = (uint64_t)lseek(o.fd, 0, SEEK_END);
-    rc = root ? cli_out_commit(cmd, &o) : CLI_OK;
-    if (!rc) rc = xf_finish(cmd, in, out, fs.written, json, &rep, xf_now() - t0);
+    uint64_t bytes = multi && root ? (uint64_t)lseek(sk.o.fd, 0, SEEK_END) : sk.bytes;
+    rc = root ? cli_sink_commit(&sk) : CLI_OK;
+    if (!rc) rc = xf_finish(cmd, in, out, bytes, json, &res, xf_now() - t0);
 done:
-    cli_out_abort(&o);
-    srs_file_close(f);
+    cli_sink_abort(&sk);
+    srs_reader_free(r);
     srs_ctx_free(ctx);
     return rc;
 }
@@ -152,7 +161,7 @@ int xf_main(const char *cmd, int argc, char **argv, const char *help, int kind, 
 {
     const char *in = NULL, *out = NULL, *val;
     xf_common com = {0, 0};
-    srs_transform_opts opts = srs_transform_defaults();
+    srs_transform_options opts = {0};
     int json = 0;
     for (int i = 1; i < argc; i++) {
         int m;
@@ -175,19 +184,18 @@ int xf_main(const char *cmd, int argc, char **argv, const char *help, int kind, 
 }
 
 /* --scheme classical|optimized */
-static int forward_opt(const char *cmd, int argc, char **argv, int *i, srs_transform_opts *opts)
+static int forward_opt(const char *cmd, int argc, char **argv, int *i, srs_transform_options *opts)
 {
     const char *val;
     int m = cli_opt(argc, argv, i, "--scheme", &val);
     if (!m) return 0;
     if (m < 0 || (strcmp(val, "classical") && strcmp(val, "optimized")))
         return -cli_usage(cmd, "--scheme takes classical or optimized");
-    opts->level_fn = strcmp(val, "classical") ? srs_optimize_forward_level : NULL;
-    opts->level_opaque = NULL;
+    opts->scheme = strcmp(val, "classical") ? SRS_TRANSFORM_OPTIMIZED : SRS_TRANSFORM_CLASSICAL;
     return 1;
 }
 
 int cmd_forward(int argc, char **argv)
 {
-    return xf_main("forward", argc, argv, forward_help, SRS_KIND_GEOMETRY, srs_transform_forward, forward_opt);
+    return xf_main("forward", argc, argv, forward_help, SRS_FILE_GEOMETRY, srs_forward, forward_opt);
 }

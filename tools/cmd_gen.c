@@ -1,10 +1,6 @@
 /* cmd_gen.c -- `srstream gen`: a deterministic semi-regular mesh to a .srm file. */
 #include "cli.h"
 
-#include "core/core.h"
-#include "convert/gen.h"
-#include "io/meshio.h"
-
 #include <errno.h>
 #include <stdlib.h>
 #include <string.h>
@@ -48,11 +44,11 @@ static void gen_help(void)
            "  -o OUT             output file; '-' writes to stdout (not a terminal).\n"
            "                     An existing file is kept unless the global -f is given.\n"
            "  --json             a JSON summary on stdout (needs -o FILE)\n",
-           srs_gen_base_names());
+           srs_generate_base_names());
 }
 
 typedef struct {
-    srs_gen_params p;
+    srs_generate_options p;
     const char *base_arg;
     const char *out;
     int threads;
@@ -83,8 +79,8 @@ static int parse_value(gen_opts *o, int argc, char **argv, int *i)
         if (!strcmp(name, "--base")) o->base_arg = val;
         else if (!strcmp(name, "-o")) o->out = val;
         else if (!strcmp(name, "--refine")) {
-            if (!strcmp(val, "linear")) o->p.refine = SRS_REFINE_LINEAR;
-            else if (!strcmp(val, "butterfly")) o->p.refine = SRS_REFINE_BUTTERFLY;
+            if (!strcmp(val, "linear")) o->p.butterfly = 0;
+            else if (!strcmp(val, "butterfly")) o->p.butterfly = 1;
             else return cli_usage(CMD, "--refine expects linear or butterfly, not '%s'", val);
         } else if (!strcmp(name, "--amplitude")) {
             char *end;
@@ -119,7 +115,12 @@ static int parse_value(gen_opts *o, int argc, char **argv, int *i)
 /* Returns CLI_OK, CLI_USAGE, or -1 when --help was printed. */
 static int parse_args(gen_opts *o, int argc, char **argv)
 {
-    srs_gen_defaults(&o->p);
+    /* the defaults of srs_generate, given explicitly: 0 is a value here */
+    memset(&o->p, 0, sizeof o->p);
+    o->p.exact = 1;
+    o->p.levels = 6;
+    o->p.seed = 1;
+    o->p.amplitude = 0.01;
     o->base_arg = "octahedron";
     o->out = NULL;
     o->threads = 0;
@@ -131,8 +132,8 @@ static int parse_args(gen_opts *o, int argc, char **argv)
             gen_help();
             return -1;
         }
-        if (!strcmp(a, "--f32")) o->p.scalar = 4;
-        else if (!strcmp(a, "--f64")) o->p.scalar = 8;
+        if (!strcmp(a, "--f32")) o->p.float32 = 1;
+        else if (!strcmp(a, "--f64")) o->p.float32 = 0;
         else if (!strcmp(a, "--detail")) o->p.detail = 1;
         else if (!strcmp(a, "--json")) o->json = 1;
         else if (!strcmp(a, "--zstd")) o->p.zstd_level = 3;
@@ -146,7 +147,7 @@ static int parse_args(gen_opts *o, int argc, char **argv)
         if (rc) return rc;
     }
     if (!o->out) return cli_usage(CMD, "no output given (-o OUT.srm, or -o - for stdout)");
-    if (o->p.detail && o->p.refine != SRS_REFINE_BUTTERFLY)
+    if (o->p.detail && !o->p.butterfly)
         return cli_usage(CMD, "--detail needs --refine butterfly");
     return cli_json_check(CMD, o->json, o->out);
 }
@@ -154,10 +155,10 @@ static int parse_args(gen_opts *o, int argc, char **argv)
 /* A base given as a file: its name has a mesh extension or a '/'. */
 static int is_base_file(const char *arg)
 {
-    return strchr(arg, '/') || srs_mesh_format_from_name(arg) != SRS_FMT_AUTO;
+    return strchr(arg, '/') || srs_format_from_name(arg) != SRS_FORMAT_AUTO;
 }
 
-static int read_base_file(srs_ctx *ctx, const char *path, srs_flatmesh *fm)
+static int read_base_file(srs_ctx *ctx, const char *path, srs_flat_mesh *fm)
 {
     FILE *fp = fopen(path, "rb");
     if (!fp) return cli_errorf(CMD, "cannot open base mesh '%s': %s", path, strerror(errno));
@@ -174,11 +175,12 @@ static int read_base_file(srs_ctx *ctx, const char *path, srs_flatmesh *fm)
         free(data);
         return cli_errorf(CMD, "cannot read base mesh '%s'", path);
     }
-    int rc = srs_mesh_parse(ctx, data, len, srs_mesh_format_from_name(path), fm);
+    srs_input in = srs_input_memory(data, len);
+    int rc = srs_mesh_load(ctx, &in, srs_format_from_name(path), fm);
     free(data);
     if (rc) return cli_errorf(CMD, "base mesh '%s': %s", path, srs_ctx_message(ctx));
-    if (fm->nv > UINT32_MAX || fm->nf > UINT32_MAX) {
-        srs_flatmesh_free(ctx, fm);
+    if (fm->vertices > UINT32_MAX || fm->faces > UINT32_MAX) {
+        srs_mesh_free(ctx, fm);
         return cli_errorf(CMD, "base mesh '%s' is too large for a base", path);
     }
     return CLI_OK;
@@ -186,34 +188,32 @@ static int read_base_file(srs_ctx *ctx, const char *path, srs_flatmesh *fm)
 
 static int run_gen(srs_ctx *ctx, gen_opts *o)
 {
-    srs_gen *g = NULL;
-    int rc = srs_gen_create(ctx, &o->p, &g);
-    if (rc == SRS_E_ARG) return cli_usage(CMD, "%s", srs_ctx_message(ctx));
-    if (rc) return cli_error(CMD, ctx);
-    cli_out out;
-    if ((rc = cli_out_open(CMD, o->out, 1, &out))) {
-        srs_gen_free(g);
-        return rc;
-    }
+    srs_generate_result res;
+    o->p.result = &res;
+    cli_sink out;
+    /* the options are validated before the first byte, hence before the
+     * output is created */
+    cli_sink_open(&out, CMD, o->out, 1, 1);
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
-    srs_fd_sink fs = {ctx, out.fd, 0};
-    rc = srs_gen_write_to(g, srs_sink_fd(&fs)) ? cli_error(CMD, ctx) : cli_out_commit(CMD, &out);
-    cli_out_abort(&out); /* never leave a partial file behind */
+    srs_output so = cli_sink_output(&out);
+    int rc = srs_generate(ctx, &o->p, &so);
+    if (rc == SRS_E_ARG && !out.failed) rc = cli_usage(CMD, "%s", srs_ctx_message(ctx));
+    else if (rc) rc = cli_sink_error(&out, ctx);
+    else rc = cli_sink_commit(&out);
+    cli_sink_abort(&out); /* never leave a partial file behind */
     clock_gettime(CLOCK_MONOTONIC, &t1);
     if (!rc) {
-        const srs_basemesh *m = srs_gen_mesh(g);
         double secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
-        unsigned long long nv = (unsigned long long)srs_level_vertex_count(m, o->p.levels);
-        unsigned long long nf = (unsigned long long)m->nf << (2 * o->p.levels);
-        cli_note(1, CMD, "%u levels, %llu vertices, %llu triangles, %llu bytes in %.2f s", o->p.levels, nv, nf,
-                 (unsigned long long)fs.written, secs);
+        unsigned long long nv = (unsigned long long)res.vertices;
+        unsigned long long nf = (unsigned long long)res.faces;
+        cli_note(1, CMD, "%u levels, %llu vertices, %llu triangles, %llu bytes in %.2f s", res.levels, nv, nf,
+                 (unsigned long long)out.bytes, secs);
         if (o->json)
-            rc = cli_json_summary(CMD, NULL, o->out, fs.written,
+            rc = cli_json_summary(CMD, NULL, o->out, out.bytes,
                                   "\"levels\": %u, \"vertices\": %llu, \"triangles\": %llu, \"seconds\": %.3f",
-                                  o->p.levels, nv, nf, secs);
+                                  res.levels, nv, nf, secs);
     }
-    srs_gen_free(g);
     return rc;
 }
 
@@ -227,22 +227,22 @@ int cmd_gen(int argc, char **argv)
     if (!ctx) return cli_errorf(CMD, "out of memory");
     long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
     srs_ctx_set_threads(ctx, o.threads ? o.threads : ncpu > 0 ? (int)ncpu : 1);
-    srs_flatmesh fm = {0, 0, NULL, NULL};
+    srs_flat_mesh fm = {0, 0, NULL, NULL};
     if (is_base_file(o.base_arg)) {
         if ((rc = read_base_file(ctx, o.base_arg, &fm))) {
             srs_ctx_free(ctx);
             return rc;
         }
         o.p.base = NULL;
-        o.p.base_nv = (uint32_t)fm.nv;
-        o.p.base_nf = (uint32_t)fm.nf;
-        o.p.base_pos = fm.pos;
-        o.p.base_tri = fm.tri;
+        o.p.base_vertices = (uint32_t)fm.vertices;
+        o.p.base_faces = (uint32_t)fm.faces;
+        o.p.base_positions = fm.positions;
+        o.p.base_triangles = fm.triangles;
     } else {
         o.p.base = o.base_arg;
     }
     rc = run_gen(ctx, &o);
-    srs_flatmesh_free(ctx, &fm);
+    srs_mesh_free(ctx, &fm);
     srs_ctx_free(ctx);
     return rc;
 }

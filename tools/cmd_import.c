@@ -1,6 +1,5 @@
 /* cmd_import.c -- `srstream import IN.{obj,ply,off} -o OUT.srm`. */
 #include "cli.h"
-#include "convert/convert.h"
 
 #include <string.h>
 
@@ -18,8 +17,8 @@ static const char import_help[] =
 int cmd_import(int argc, char **argv)
 {
     const char *in = NULL, *out = NULL, *val;
-    srs_import_opts opts = {0, 8, 0, 0, 1};
-    srs_mesh_format fmt = SRS_FMT_AUTO;
+    srs_import_options opts = {0};
+    srs_format fmt = SRS_FORMAT_AUTO;
     int json = 0;
     for (int i = 1; i < argc; i++) {
         int m;
@@ -30,14 +29,14 @@ int cmd_import(int argc, char **argv)
             if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > 30) return cli_usage("import", "--levels needs a number 1..30");
             opts.max_levels = (unsigned)u;
         } else if ((m = cli_opt(argc, argv, &i, "--format", &val))) {
-            if (m < 0 || (fmt = srs_mesh_format_from_name(val)) == SRS_FMT_AUTO) return cli_usage("import", "--format takes obj, ply or off");
-        } else if (!strcmp(argv[i], "--f32")) opts.scalar = 4;
-        else if (!strcmp(argv[i], "--f64")) opts.scalar = 8;
-        else if (!strcmp(argv[i], "--zstd")) opts.zstd_level = SRS_ZSTD_LEVEL_DEFAULT;
+            if (m < 0 || (fmt = srs_format_from_name(val)) == SRS_FORMAT_AUTO) return cli_usage("import", "--format takes obj, ply or off");
+        } else if (!strcmp(argv[i], "--f32")) opts.float32 = 1;
+        else if (!strcmp(argv[i], "--f64")) opts.float32 = 0;
+        else if (!strcmp(argv[i], "--zstd")) opts.zstd_level = 3;
         else if (!strncmp(argv[i], "--zstd=", 7)) {
             if (cli_parse_u64(argv[i] + 7, 0, &u) || u < 1 || u > 22) return cli_usage("import", "--zstd=L takes 1..22");
             opts.zstd_level = (int)u;
-        } else if (!strcmp(argv[i], "--no-orig-index")) opts.keep_orig_index = 0;
+        } else if (!strcmp(argv[i], "--no-orig-index")) opts.drop_orig_index = 1;
         else if (!strcmp(argv[i], "--json")) json = 1;
         else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("import", "unknown option '%s'", argv[i]);
         else if (!in) in = argv[i];
@@ -47,39 +46,33 @@ int cmd_import(int argc, char **argv)
     if (!out) return cli_usage("import", "no output given (-o FILE, or -o - for stdout)");
     int rc = cli_json_check("import", json, out);
     if (rc) return rc;
-    if (fmt == SRS_FMT_AUTO && strcmp(in, "-")) fmt = srs_mesh_format_from_name(in);
+    if (fmt == SRS_FORMAT_AUTO && strcmp(in, "-")) fmt = srs_format_from_name(in);
 
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("import", "out of memory");
-    cli_buf buf;
-    cli_out o = CLI_OUT_CLOSED;
-    srs_flatmesh mesh;
-    memset(&mesh, 0, sizeof mesh);
-    rc = cli_buf_load("import", in, &buf);
-    if (rc) { srs_ctx_free(ctx); return rc; }
-    if (srs_mesh_parse(ctx, buf.data, buf.len, fmt, &mesh)) {
-        rc = cli_error("import", ctx);
+    cli_in ci;
+    cli_sink o;
+    srs_import_result rep;
+    opts.result = &rep;
+    /* the output is created once the mesh is read and its levels found */
+    cli_sink_open(&o, "import", out, 1, 1);
+    if ((rc = cli_in_open("import", in, &ci))) { srs_ctx_free(ctx); return rc; }
+    srs_output so = cli_sink_output(&o);
+    if (srs_import(ctx, &ci.in, fmt, &opts, &so)) {
+        rc = o.failed ? o.failed : cli_in_error("import", ctx, &ci);
         goto done;
     }
-    if ((rc = cli_out_open("import", out, 1, &o))) goto done;
-    srs_fd_sink fs = {ctx, o.fd, 0};
-    srs_import_report rep;
-    if (srs_import_flatmesh(ctx, &mesh, &opts, srs_sink_fd(&fs), &rep)) {
-        rc = cli_error("import", ctx);
-        goto done;
-    }
-    if ((rc = cli_out_commit("import", &o))) goto done;
+    if ((rc = cli_sink_commit(&o))) goto done;
     cli_note(0, "import", "%llu vertices, %u levels, base %u vertices / %u faces%s%s",
-             (unsigned long long)rep.vertices, rep.levels, rep.nv0, rep.nf0, rep.choice[0] ? "; " : "",
-             rep.choice);
+             (unsigned long long)rep.vertices, rep.levels, rep.base_vertices, rep.base_faces,
+             rep.hierarchy[0] ? "; " : "", rep.hierarchy);
     if (json)
-        rc = cli_json_summary("import", in, out, fs.written,
+        rc = cli_json_summary("import", in, out, o.bytes,
                               "\"vertices\": %llu, \"levels\": %u, \"base_vertices\": %u, \"base_faces\": %u",
-                              (unsigned long long)rep.vertices, rep.levels, rep.nv0, rep.nf0);
+                              (unsigned long long)rep.vertices, rep.levels, rep.base_vertices, rep.base_faces);
 done:
-    cli_out_abort(&o);
-    srs_flatmesh_free(ctx, &mesh);
-    cli_buf_release(&buf);
+    cli_sink_abort(&o);
+    cli_in_close(&ci);
     srs_ctx_free(ctx);
     return rc;
 }

@@ -14,17 +14,17 @@ static const char inverse_help[] =
     "  --json               a JSON summary on stdout (needs -o FILE)\n";
 
 /* --f32 | --f64 */
-static int inverse_opt(const char *cmd, int argc, char **argv, int *i, srs_transform_opts *opts)
+static int inverse_opt(const char *cmd, int argc, char **argv, int *i, srs_transform_options *opts)
 {
     (void)cmd;
     (void)argc;
-    if (!strcmp(argv[*i], "--f32")) opts->scalar = 4;
-    else if (!strcmp(argv[*i], "--f64")) opts->scalar = 8;
+    if (!strcmp(argv[*i], "--f32")) opts->float32 = 1;
+    else if (!strcmp(argv[*i], "--f64")) opts->float32 = 0;
     else return 0;
     return 1;
 }
 
 int cmd_inverse(int argc, char **argv)
 {
-    return xf_main("inverse", argc, argv, inverse_help, SRS_KIND_WAVELET, srs_transform_inverse, inverse_opt);
+    return xf_main("inverse", argc, argv, inverse_help, SRS_FILE_WAVELET, srs_inverse, inverse_opt);
 }

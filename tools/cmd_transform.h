@@ -6,7 +6,6 @@
 #define SRS_CMD_TRANSFORM_H
 
 #include "cli.h"
-#include "pass/transform.h"
 
 typedef struct {
     int threads;     /* -T N, 0 = not given */
@@ -21,21 +20,20 @@ int xf_zstd_opt(const char *cmd, const char *arg, int *level);
 /* A context with the options applied; NULL if out of memory. */
 srs_ctx *xf_ctx(const xf_common *c);
 /* Prints the run's figures to stderr (for -v). */
-void xf_report(const char *cmd, const srs_transform_report *rep, double seconds);
+void xf_report(const char *cmd, const srs_transform_result *rep, double seconds);
 /* After a successful run: the -v report, and the --json summary of an
  * output file when json is set. Returns CLI_OK or CLI_FAIL. */
 int xf_finish(const char *cmd, const char *in, const char *out, uint64_t bytes, int json,
-              const srs_transform_report *rep, double seconds);
+              const srs_transform_result *rep, double seconds);
 /* Monotonic seconds. */
 double xf_now(void);
 
-/* A whole-file transform: srs_transform_forward or srs_transform_inverse. */
-typedef int (*xf_fn)(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_transform_opts *o,
-                     srs_transform_report *rep);
+/* A whole-file transform: srs_forward or srs_inverse. */
+typedef int (*xf_fn)(srs_ctx *ctx, const srs_input *in, const srs_transform_options *o, srs_output *out);
 /* A command's own options: matches argv[*i] (advancing *i past a value)
  * and sets *opts; 1 matched, 0 not its option, -CLI_USAGE on a bad value
  * (message printed). */
-typedef int (*xf_opt_fn)(const char *cmd, int argc, char **argv, int *i, srs_transform_opts *opts);
+typedef int (*xf_opt_fn)(const char *cmd, int argc, char **argv, int *i, srs_transform_options *opts);
 /* A whole transform command (forward, inverse): parses --help (prints help),
  * --json, -T/--mem, --zstd[=L], -o and the input, offering every other
  * argument to `own` first; then runs fn from the input (of container kind

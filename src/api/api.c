@@ -103,9 +103,19 @@ int srs_import(srs_ctx *ctx, const srs_input *in, srs_format format, const srs_i
     srs_in_bytes_release(ctx, &b); /* the parsed mesh no longer needs the text */
     srs_out_state st;
     srs_sink sink;
+    srs_import_report rep;
     if (!rc && !(rc = srs_out_begin(ctx, out, &st, &sink)))
-        rc = srs_out_end(&st, srs_import_flatmesh(ctx, &mesh, &io, sink, NULL));
+        rc = srs_out_end(&st, srs_import_flatmesh(ctx, &mesh, &io, sink, &rep));
     srs_flatmesh_free(ctx, &mesh);
+    if (!rc && o.result) {
+        srs_import_result *r = o.result;
+        memset(r, 0, sizeof *r);
+        r->vertices = rep.vertices;
+        r->levels = rep.levels;
+        r->base_vertices = rep.nv0;
+        r->base_faces = rep.nf0;
+        snprintf(r->hierarchy, sizeof r->hierarchy, "%s", rep.choice);
+    }
     return rc;
 }
 
@@ -149,11 +159,11 @@ static void gen_params(const srs_generate_options *o, srs_gen_params *p)
         p->base_pos = o->base_positions;
         p->base_tri = o->base_triangles;
     }
-    if (o->levels) p->levels = o->levels;
+    if (o->levels || o->exact) p->levels = o->levels;
     p->refine = o->butterfly ? SRS_REFINE_BUTTERFLY : SRS_REFINE_LINEAR;
     p->detail = o->detail;
-    if (o->seed) p->seed = o->seed;
-    if (o->amplitude > 0) p->amplitude = o->amplitude;
+    if (o->seed || o->exact) p->seed = o->seed;
+    if (o->amplitude > 0 || (o->exact && o->amplitude == 0)) p->amplitude = o->amplitude;
     else if (o->amplitude < 0) p->amplitude = 0;
     p->octaves = o->octaves;
     p->scalar = o->float32 ? 4 : 8;
@@ -183,49 +193,21 @@ int srs_generate(srs_ctx *ctx, const srs_generate_options *opts, srs_output *out
         srs_sink sink;
         if (!(rc = srs_out_begin(ctx, out, &st, &sink))) rc = srs_out_end(&st, srs_gen_write_to(g, sink));
     }
+    if (!rc && o.result) {
+        const srs_basemesh *m = srs_gen_mesh(g);
+        srs_generate_result *r = o.result;
+        memset(r, 0, sizeof *r);
+        r->levels = p.levels;
+        r->vertices = srs_level_vertex_count(m, p.levels);
+        r->faces = (uint64_t)m->nf << (2 * p.levels);
+        r->base_vertices = m->nv;
+        r->base_faces = m->nf;
+    }
     srs_gen_free(g);
     return rc;
 }
 
 /* ---- info and verify -------------------------------------------------------- */
-
-static void copy_meta(const srs_file *f, const char *key, char *dst, size_t cap)
-{
-    const char *v = srs_file_meta(f, key);
-    snprintf(dst, cap, "%s", v ? v : "");
-}
-
-static void summarize(const srs_file *f, int verified, srs_file_summary *s)
-{
-    const srs_basemesh *m = srs_file_mesh(f);
-    const srs_container_desc *d = srs_file_desc(f);
-    srs_file_stats st;
-    srs_file_stats_get(f, &st);
-    memset(s, 0, sizeof *s);
-    s->kind = d->kind;
-    s->scalar = d->scalar;
-    s->levels = d->levels;
-    s->version_major = st.version_major;
-    s->version_minor = st.version_minor;
-    s->base_vertices = m->nv;
-    s->base_edges = m->ne;
-    s->base_faces = m->nf;
-    s->genus = m->genus;
-    s->boundary_loops = m->boundary_loops;
-    s->components = m->components;
-    s->max_valence = m->max_valence;
-    s->vertices = st.vertices;
-    s->faces = (uint64_t)m->nf << (2 * d->levels);
-    s->file_bytes = st.file_bytes;
-    s->raw_bytes = st.raw_bytes;
-    s->stored_bytes = st.stored_bytes;
-    s->zstd_level = d->zstd_level;
-    s->has_orig_index = srs_file_has_orig_index(f);
-    s->spooled = st.spooled;
-    s->verified = verified;
-    copy_meta(f, "producer", s->producer, sizeof s->producer);
-    copy_meta(f, "hierarchy", s->hierarchy, sizeof s->hierarchy);
-}
 
 static int info_or_verify(srs_ctx *ctx, const srs_input *in, int verify, srs_file_summary *summary)
 {
@@ -235,7 +217,7 @@ static int info_or_verify(srs_ctx *ctx, const srs_input *in, int verify, srs_fil
     if ((rc = srs_in_open_file(ctx, in, NULL, &f))) return rc;
     if (verify) rc = srs_file_verify(f);
     if (!rc && summary) {
-        summarize(f, verify, summary);
+        srs_api_summarize(f, verify, summary);
         summary->spooled |= srs_in_copied(in);
     }
     srs_file_close(f);

@@ -76,10 +76,11 @@ void srs_output_free(srs_ctx *ctx, srs_output *out)
 
 const char *srs_input_name(const srs_input *in, char buf[32])
 {
-    switch (in->type) {
+    switch ((int)in->type) {
     case SRS_INPUT_PATH: return in->path;
     case SRS_INPUT_FD: snprintf(buf, 32, "<fd %d>", in->fd); return buf;
     case SRS_INPUT_MEMORY: return "<memory>";
+    case SRS_INPUT_READER: return srs_input_name(&((const srs_reader *)in->opaque)->in, buf);
     default: return "<callback>";
     }
 }
@@ -87,7 +88,7 @@ const char *srs_input_name(const srs_input *in, char buf[32])
 int srs_input_check(srs_ctx *ctx, const srs_input *in)
 {
     if (!in) return srs_fail(ctx, SRS_E_ARG, "input descriptor is NULL");
-    switch (in->type) {
+    switch ((int)in->type) {
     case SRS_INPUT_PATH:
         if (!in->path || !in->path[0]) return srs_fail(ctx, SRS_E_ARG, "input path is NULL or empty");
         return SRS_OK;
@@ -99,6 +100,9 @@ int srs_input_check(srs_ctx *ctx, const srs_input *in)
         return SRS_OK;
     case SRS_INPUT_CALLBACK:
         if (!in->read) return srs_fail(ctx, SRS_E_ARG, "input callback descriptor has no read function");
+        return SRS_OK;
+    case SRS_INPUT_READER:
+        if (!in->opaque) return srs_fail(ctx, SRS_E_ARG, "input reader is NULL");
         return SRS_OK;
     default:
         return srs_fail(ctx, SRS_E_ARG, "input descriptor has unknown type %d (use srs_input_*())", (int)in->type);
@@ -289,7 +293,7 @@ static int load_fd(srs_ctx *ctx, const srs_input *in, int fd, srs_in_bytes *b)
 int srs_in_bytes_load(srs_ctx *ctx, const srs_input *in, srs_in_bytes *b)
 {
     memset(b, 0, sizeof *b);
-    switch (in->type) {
+    switch ((int)in->type) {
     case SRS_INPUT_PATH: {
         int fd = open(in->path, O_RDONLY | O_CLOEXEC);
         if (fd < 0) return srs_fail(ctx, SRS_E_IO, "cannot open '%s': %s", in->path, strerror(errno));
@@ -302,6 +306,12 @@ int srs_in_bytes_load(srs_ctx *ctx, const srs_input *in, srs_in_bytes *b)
         b->data = in->size ? in->data : "";
         b->len = in->size;
         return SRS_OK;
+    case SRS_INPUT_READER: {
+        const void *addr;
+        srs_file_mapping(((const srs_reader *)in->opaque)->f, &addr, &b->len);
+        b->data = b->len ? addr : "";
+        return SRS_OK;
+    }
     default: {
         source src;
         source_callback(&src, in);
@@ -385,6 +395,7 @@ static int open_path_copied(srs_ctx *ctx, const srs_input *in, srs_file **out)
 
 int srs_in_copied(const srs_input *in)
 {
+    if (in->type == SRS_INPUT_READER) return ((const srs_reader *)in->opaque)->copied;
     return in->type == SRS_INPUT_MEMORY || in->type == SRS_INPUT_CALLBACK || no_map(in);
 }
 
@@ -394,11 +405,20 @@ int srs_in_open_file(srs_ctx *ctx, const srs_input *in, const srs_in_bytes *have
     /* bytes already read (a drained pipe or callback, a copied file) cannot
      * or need not be read again; they passed max_input_bytes then */
     if (have && have->heap) return open_spooled(ctx, in, have->data, have->len, NULL, out);
-    switch (in->type) {
+    switch ((int)in->type) {
     case SRS_INPUT_PATH:
         return no_map(in) ? open_path_copied(ctx, in, out) : srs_file_open_path(ctx, in->path, out);
     case SRS_INPUT_FD: return open_fd(ctx, in, in->fd, out);
     case SRS_INPUT_MEMORY: return open_spooled(ctx, in, in->size ? in->data : "", in->size, NULL, out);
+    case SRS_INPUT_READER: {
+        const srs_reader *r = in->opaque;
+        if (r->reopen) return srs_in_open_file(ctx, &r->in, NULL, out);
+        /* a pipe or callback cannot be read twice: the reader's own copy is */
+        const void *addr;
+        size_t len;
+        srs_file_mapping(r->f, &addr, &len);
+        return open_spooled(ctx, in, addr, len, NULL, out);
+    }
     default: {
         source src;
         source_callback(&src, in);
@@ -459,30 +479,100 @@ static int out_write(void *opaque, const void *buf, size_t len)
     return SRS_OK;
 }
 
+/* ---- committed output files ------------------------------------------------ */
+
+struct srs_commit_s {
+    srs_ctx *ctx;
+    int fd;
+    char *path;
+    char *tmp;
+};
+
 /* "<path>.tmp-<random>", created exclusively with mode 0666 so that the
  * umask applies (umask() itself cannot be read thread-safely). */
-static int open_temp_output(srs_ctx *ctx, srs_out_state *st)
+int srs_commit_open(srs_ctx *ctx, const char *path, srs_commit **out)
 {
-    const char *path = st->out->path;
+    if (!ctx) return SRS_E_ARG;
+    if (!out) return srs_fail(ctx, SRS_E_ARG, "commit handle pointer is NULL");
+    *out = NULL;
+    if (!path || !path[0]) return srs_fail(ctx, SRS_E_ARG, "output path is NULL or empty");
     size_t n = strlen(path);
-    st->tmp = srs_malloc(ctx, n + 32);
-    if (!st->tmp) return SRS_E_NOMEM;
+    srs_commit *c = srs_malloc(ctx, sizeof *c);
+    char *mem = c ? srs_malloc(ctx, 2 * n + 33) : NULL;
+    if (!mem) {
+        srs_free(ctx, c);
+        return SRS_E_NOMEM;
+    }
+    c->ctx = ctx;
+    c->path = mem;
+    c->tmp = mem + n + 1;
+    memcpy(c->path, path, n + 1);
     struct timespec ts;
     clock_gettime(CLOCK_REALTIME, &ts);
-    uint64_t x = (uint64_t)ts.tv_nsec ^ ((uint64_t)ts.tv_sec << 32) ^ (uint64_t)(uintptr_t)st ^
+    uint64_t x = (uint64_t)ts.tv_nsec ^ ((uint64_t)ts.tv_sec << 32) ^ (uint64_t)(uintptr_t)c ^
                  ((uint64_t)getpid() << 16);
     for (int tries = 0; tries < 100; tries++) {
         x += 0x9e3779b97f4a7c15ull;
         uint64_t z = (x ^ (x >> 31)) * 0xbf58476d1ce4e5b9ull;
-        snprintf(st->tmp, n + 32, "%s.tmp-%012llx", path, (unsigned long long)(z >> 16));
-        st->fd = open(st->tmp, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-        if (st->fd >= 0) return SRS_OK;
+        snprintf(c->tmp, n + 32, "%s.tmp-%012llx", path, (unsigned long long)(z >> 16));
+        c->fd = open(c->tmp, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        if (c->fd >= 0) {
+            *out = c;
+            return SRS_OK;
+        }
         if (errno != EEXIST) break;
     }
     int e = errno;
-    srs_free(ctx, st->tmp);
-    st->tmp = NULL;
-    return srs_fail(ctx, SRS_E_IO, "cannot create '%s': %s", path, strerror(e));
+    srs_free(ctx, mem);
+    srs_free(ctx, c);
+    srs_fail(ctx, SRS_E_IO, "cannot create '%s': %s", path, strerror(e));
+    errno = e;
+    return SRS_E_IO;
+}
+
+int srs_commit_fd(const srs_commit *c) { return c ? c->fd : -1; }
+
+const char *srs_commit_temp_path(const srs_commit *c) { return c ? c->tmp : NULL; }
+
+static void commit_free(srs_commit *c)
+{
+    srs_ctx *ctx = c->ctx;
+    srs_free(ctx, c->path);
+    srs_free(ctx, c);
+}
+
+int srs_commit_finish(srs_commit *c)
+{
+    if (!c) return SRS_E_ARG;
+    srs_ctx *ctx = c->ctx;
+    int rc = SRS_OK, e = 0;
+    /* EINVAL: the file system cannot sync (a pipe-like special file) */
+    if (fsync(c->fd) != 0 && errno != EINVAL) {
+        e = errno;
+        rc = srs_fail(ctx, SRS_E_IO, "cannot write '%s': %s", c->path, strerror(e));
+    }
+    if (close(c->fd) != 0 && !rc) {
+        e = errno;
+        rc = srs_fail(ctx, SRS_E_IO, "cannot write '%s': %s", c->path, strerror(e));
+    }
+    if (!rc && rename(c->tmp, c->path) != 0) {
+        e = errno;
+        rc = srs_fail(ctx, SRS_E_IO, "cannot rename '%s' to '%s': %s", c->tmp, c->path, strerror(e));
+    }
+    if (rc) unlink(c->tmp);
+    commit_free(c);
+    if (rc) errno = e;
+    return rc;
+}
+
+void srs_commit_abort(srs_commit *c)
+{
+    if (!c) return;
+    int e = errno;
+    close(c->fd);
+    unlink(c->tmp);
+    commit_free(c);
+    errno = e;
 }
 
 int srs_out_begin(srs_ctx *ctx, srs_output *out, srs_out_state *st, srs_sink *sink)
@@ -495,7 +585,10 @@ int srs_out_begin(srs_ctx *ctx, srs_output *out, srs_out_state *st, srs_sink *si
     if (rc) return rc;
     out->size = 0;
     if (out->type == SRS_OUTPUT_FD) st->fd = out->fd;
-    if (out->type == SRS_OUTPUT_PATH && (rc = open_temp_output(ctx, st))) return rc;
+    if (out->type == SRS_OUTPUT_PATH) {
+        if ((rc = srs_commit_open(ctx, out->path, &st->commit))) return rc;
+        st->fd = srs_commit_fd(st->commit);
+    }
     sink->write = out_write;
     sink->opaque = st;
     return SRS_OK;
@@ -505,16 +598,10 @@ int srs_out_end(srs_out_state *st, int rc)
 {
     srs_output *o = st->out;
     if (!o) return rc;
-    if (o->type == SRS_OUTPUT_PATH && st->tmp) {
-        if (!rc && fsync(st->fd) != 0 && errno != EINVAL)
-            rc = srs_fail(st->ctx, SRS_E_IO, "cannot write '%s': %s", o->path, strerror(errno));
-        if (close(st->fd) != 0 && !rc)
-            rc = srs_fail(st->ctx, SRS_E_IO, "cannot write '%s': %s", o->path, strerror(errno));
-        if (!rc && rename(st->tmp, o->path) != 0)
-            rc = srs_fail(st->ctx, SRS_E_IO, "cannot rename '%s' to '%s': %s", st->tmp, o->path, strerror(errno));
-        if (rc) unlink(st->tmp);
-        srs_free(st->ctx, st->tmp);
-        st->tmp = NULL;
+    if (o->type == SRS_OUTPUT_PATH && st->commit) {
+        if (rc) srs_commit_abort(st->commit);
+        else rc = srs_commit_finish(st->commit);
+        st->commit = NULL;
     }
     if (rc && o->type == SRS_OUTPUT_DYNAMIC) srs_output_free(st->ctx, o);
     st->out = NULL;

@@ -46,10 +46,24 @@ typedef struct {
     srs_ctx *ctx;
     srs_output *out;
     int fd;         /* PATH: the temporary file; FD: out->fd */
-    char *tmp;      /* PATH: the temporary file's name */
+    srs_commit *commit; /* PATH: the temporary file until commit */
 } srs_out_state;
 int srs_out_begin(srs_ctx *ctx, srs_output *out, srs_out_state *st, srs_sink *sink);
 int srs_out_end(srs_out_state *st, int rc);
+
+/* An opened container (srstream.h: srs_reader_open). An srs_input_reader
+ * descriptor is opened again from `in` when that is the caller's file
+ * (reopen), else copied from f's mapping. */
+struct srs_reader_s {
+    srs_ctx *ctx;
+    srs_file *f;
+    srs_input in;
+    int reopen;
+    int copied;     /* srs_in_copied(in) */
+};
+
+/* The summary of an open file (srs_info, srs_reader_summary). */
+void srs_api_summarize(const srs_file *f, int verified, srs_file_summary *s);
 
 /* ---- shared by the operations (api.c, api_transform.c, api_distance.c) -- */
 
