@@ -212,8 +212,8 @@ typedef enum {
  * Where an operation writes to. Output is always written strictly
  * sequentially (no seek): pipes and sockets work.
  *  - PATH: written to "<path>.tmp-*" in the same directory (mode 0666 minus
- *    the umask) and renamed over path on success; an existing file is
- *    replaced.
+ *    the umask), fsync'ed and renamed over path on success (srs_commit
+ *    below); an existing file is replaced.
  *  - BUFFER: more than capacity bytes is SRS_E_LIMIT (size then tells how
  *    far it got; the operation stops there).
  *  - DYNAMIC: data must be NULL on entry (SRS_E_ARG otherwise: free a
@@ -397,8 +397,8 @@ typedef struct {
 } srs_transform_options;
 
 /*
- * srs_forward: the classical lifted Butterfly transform of a geometry file
- * (.srm) into a wavelet file (.srw): base mesh M^0 + coefficients per level
+ * srs_forward: the lifted Butterfly transform (opts->scheme: classical by
+ * default, or optimized) of a geometry file (.srm) into a wavelet file (.srw): base mesh M^0 + coefficients per level
  * in local frames (docs/spec/TRANSFORM.md). srs_inverse rebuilds the .srm; the
  * round trip reproduces the positions to rounding. Working arrays use the
  * memory budget and spill to temporary files beyond it. Errors: the
@@ -554,6 +554,29 @@ typedef int (*srs_rows_fn)(void *opaque, const srs_rows *rows);
 SRS_API int srs_reader_walk(srs_reader *r, srs_rows_fn fn, void *opaque);
 SRS_API const uint32_t *srs_reader_base_faces(const srs_reader *r, uint32_t *faces);
 
+/*
+ * One level M^j of a .srm as flat arrays, in bounded memory: the vertices in
+ * the canonical order of srs_export (levels 0..j of the file, in file
+ * order), then the faces patch by patch (counter-clockwise, indices into
+ * that vertex order; the same arrays srs_export writes).
+ *  - srs_level_cursor_open: level 0..N of a geometry file (SRS_E_KIND for a
+ *    .srw, SRS_E_ARG beyond N, SRS_E_LIMIT above 2^32 vertices); r must
+ *    outlive the cursor, which reports on r's context. free(NULL): no-op.
+ *  - srs_level_cursor_counts: vertices and faces of M^j (0 for NULL).
+ *  - srs_level_cursor_vertices: the next up to cap positions (3 doubles
+ *    each) into xyz, *got of them; 0 at the end. Errors: the file's
+ *    (SRS_E_CHECKSUM, ...), SRS_E_ARG for NULL arguments.
+ *  - srs_level_cursor_faces: the next up to cap triangles (3 indices each)
+ *    into tri, *got of them; 0 at the end. Vertices and faces are two
+ *    independent sequences: either may be read first, or interleaved.
+ */
+typedef struct srs_level_cursor_s srs_level_cursor;
+SRS_API int srs_level_cursor_open(srs_reader *r, unsigned level, srs_level_cursor **out);
+SRS_API void srs_level_cursor_free(srs_level_cursor *c);
+SRS_API void srs_level_cursor_counts(const srs_level_cursor *c, uint64_t *vertices, uint64_t *faces);
+SRS_API int srs_level_cursor_vertices(srs_level_cursor *c, double *xyz, size_t cap, size_t *got);
+SRS_API int srs_level_cursor_faces(srs_level_cursor *c, uint32_t *tri, size_t cap, size_t *got);
+
 /* ---- transform report and scheme -------------------------------------- */
 typedef enum {
     SRS_TRANSFORM_CLASSICAL = 0, /* Butterfly prediction, update 3/4, gain 2 */
@@ -651,6 +674,9 @@ SRS_API int srs_analyze_mesh(srs_ctx *ctx, const srs_input *in, const srs_analyz
  * SRS_E_UNSUPPORTED and *m NULL. srs_ctx_set_mpi attaches m (NULL
  * detaches) to a context: analyze, forward and inverse then split the base
  * faces over the processes, which must all make the same calls (docs/guide/MPI.md).
+ * With an SRS_OUTPUT_FD output on every process (one regular file they all
+ * see, created by one of them) each process writes its part at its offsets
+ * and out->size stays 0; with any other output rank 0 writes everything.
  * m must outlive the contexts it is attached to. srs_mpi_free(NULL): no-op.
  * srs_mpi_rank / _size: this process and the count (0 and 1 for NULL).
  * srs_mpi_agree_failed: every process knows the job failed (so a process

@@ -3,6 +3,7 @@
  * blocks"). */
 #include "api/api_io.h"
 #include "container/container_fmt.h"
+#include "convert/convert.h"
 #include "convert/gen.h"
 #include "mesh/patchorder.h"
 #include "pass/transform.h"
@@ -278,6 +279,84 @@ int srs_reader_walk(srs_reader *r, srs_rows_fn fn, void *opaque)
     srs_free(ctx, w.ids);
     srs_free(ctx, w.xyz);
     return rc;
+}
+
+/* ---- one level's vertex and face arrays ------------------------------------- */
+
+struct srs_level_cursor_s {
+    srs_reader *r;
+    unsigned level;
+    unsigned vl;        /* the level section being read (0..level) */
+    uint64_t vat;       /* next record in it */
+    srs_face_iter faces;
+};
+
+int srs_level_cursor_open(srs_reader *r, unsigned level, srs_level_cursor **out)
+{
+    if (!r) return SRS_E_ARG;
+    srs_ctx *ctx = r->ctx;
+    srs_clear_error(ctx);
+    if (!out) return srs_api_null(ctx, "cursor pointer");
+    *out = NULL;
+    int rc = srs_file_require_kind(r->f, SRS_KIND_GEOMETRY);
+    if (rc) return rc;
+    unsigned N = srs_file_desc(r->f)->levels;
+    if (level > N) return srs_fail(ctx, SRS_E_ARG, "level %u: the file has levels 0..%u", level, N);
+    if (srs_level_vertex_count(srs_file_mesh(r->f), level) > UINT32_MAX)
+        return srs_fail(ctx, SRS_E_LIMIT, "level %u has more than 2^32 vertices (32-bit face indices)", level);
+    srs_level_cursor *c = srs_malloc(ctx, sizeof *c);
+    if (!c) return SRS_E_NOMEM;
+    memset(c, 0, sizeof *c);
+    c->r = r;
+    c->level = level;
+    *out = c;
+    return SRS_OK;
+}
+
+void srs_level_cursor_free(srs_level_cursor *c)
+{
+    if (c) srs_free(c->r->ctx, c);
+}
+
+void srs_level_cursor_counts(const srs_level_cursor *c, uint64_t *vertices, uint64_t *faces)
+{
+    const srs_basemesh *m = c ? srs_file_mesh(c->r->f) : NULL;
+    if (vertices) *vertices = m ? srs_level_vertex_count(m, c->level) : 0;
+    if (faces) *faces = m ? (uint64_t)m->nf << (2 * c->level) : 0;
+}
+
+int srs_level_cursor_vertices(srs_level_cursor *c, double *xyz, size_t cap, size_t *got)
+{
+    if (!c) return SRS_E_ARG;
+    srs_ctx *ctx = c->r->ctx;
+    srs_clear_error(ctx);
+    if (!got || (!xyz && cap)) return srs_api_null(ctx, !got ? "got" : "xyz");
+    *got = 0;
+    const srs_basemesh *m = srs_file_mesh(c->r->f);
+    while (*got < cap && c->vl <= c->level) {
+        uint64_t count = srs_level_new_count(m, c->vl);
+        if (c->vat >= count) {
+            c->vl++;
+            c->vat = 0;
+            continue;
+        }
+        uint64_t n = count - c->vat < cap - *got ? count - c->vat : cap - *got;
+        int rc = srs_file_read(c->r->f, c->vl, c->vat, n, xyz + 3 * *got);
+        if (rc) return rc;
+        c->vat += n;
+        *got += (size_t)n;
+    }
+    return SRS_OK;
+}
+
+int srs_level_cursor_faces(srs_level_cursor *c, uint32_t *tri, size_t cap, size_t *got)
+{
+    if (!c) return SRS_E_ARG;
+    srs_ctx *ctx = c->r->ctx;
+    srs_clear_error(ctx);
+    if (!got || (!tri && cap)) return srs_api_null(ctx, !got ? "got" : "tri");
+    *got = (size_t)srs_level_faces_next(srs_file_mesh(c->r->f), c->level, &c->faces, tri, cap);
+    return SRS_OK;
 }
 
 /* ---- formats ---------------------------------------------------------------- */

@@ -1,6 +1,7 @@
 # cli_examples.sh -- the embedding examples compile against the installed
 # header and the static library, and run: examples/embed_minimal.c (the
-# README's minimal example) and examples/convert_server.c (a thread pool of
+# README's minimal example), examples/analyze_api.c (its totals against
+# `srstream analyze --json`) and examples/convert_server.c (a thread pool of
 # conversion jobs, each with its own context, checked against a sequential
 # run), the latter also built with ThreadSanitizer from the library sources.
 # $SRS_BUILD is the build directory under test.
@@ -26,6 +27,17 @@ build() {  # name source -> $T/name
 check "embed_minimal compiles" build embed_minimal embed_minimal.c
 check "embed_minimal runs" sh -c "'$T/embed_minimal' > '$T/embed.out'"
 check "embed_minimal prints the counts" grep -q "1 level(s), base 4 vertices / 4 faces, 10 vertices" "$T/embed.out"
+
+check "analyze_api compiles" build analyze_api analyze_api.c
+"$SRS" -q -f gen --levels 4 --refine butterfly --detail -o "$T/an.srm" 2>/dev/null
+check "analyze_api runs" sh -c "'$T/analyze_api' '$T/an.srm' 10 > '$T/an.out'"
+"$SRS" analyze "$T/an.srm" --bits 10 --json > "$T/an.json" 2>/dev/null
+# the totals of the API equal those of the CLI (rounded to whole bits in both)
+want=$(python3 -c 'import json,sys; t=json.load(open(sys.argv[1]))["total_bits"]; print("total_bits classical %.0f optimized %.0f" % (t["classical"], t["optimized"]))' "$T/an.json" 2>/dev/null)
+if [ -n "$want" ] && grep -q "^$want " "$T/an.out"; then ok "analyze_api totals equal srstream analyze --json"
+else fail "analyze_api totals equal srstream analyze --json: want '$want', got '$(tail -n 1 "$T/an.out")'"; fi
+check "analyze_api reads a pipe once" sh -c "'$SRS' gen --levels 3 -o - | '$T/analyze_api' - > '$T/an2.out' && grep -q '^levels 3 ' '$T/an2.out'"
+check_fails "analyze_api rejects a .srw" "SRS_E_KIND" sh -c "'$SRS' forward '$T/an.srm' -o - | '$T/analyze_api' -"
 
 check "convert_server compiles" build convert_server convert_server.c
 check "convert_server: 4 threads, 20 jobs identical to sequential" "$T/convert_server" -t 4 -n 20 -q
