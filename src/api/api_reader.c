@@ -82,7 +82,6 @@ int srs_reader_open(srs_ctx *ctx, const srs_input *in, srs_reader **out)
     memset(r, 0, sizeof *r);
     r->ctx = ctx;
     r->in = *in;
-    r->copied = srs_in_copied(in);
     if ((rc = srs_in_open_file(ctx, in, NULL, &r->f))) {
         srs_free(ctx, r);
         return rc;
@@ -91,7 +90,8 @@ int srs_reader_open(srs_ctx *ctx, const srs_input *in, srs_reader **out)
     int nomap = (in->flags & SRS_INPUT_NO_MAP) != 0;
     r->reopen = !nomap && (in->type == SRS_INPUT_PATH ||
                            (in->type == SRS_INPUT_FD && fstat(in->fd, &st) == 0 && S_ISREG(st.st_mode)));
-    if (in->type == SRS_INPUT_READER) r->reopen = 0; /* its own copy is what it was given */
+    /* what is not reopened is read from a copy (a pipe's spool included) */
+    r->copied = srs_in_copied(in) || !r->reopen;
     *out = r;
     return SRS_OK;
 }

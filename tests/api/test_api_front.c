@@ -3,6 +3,7 @@
  * walk, level cursor, srs_input_reader), the transform scheme and result,
  * srs_analyze_mesh against the internal analyze, and srs_mpi without MPI. */
 #include "testutil.h"
+#include "faults.h"
 
 #include "srstream.h"
 #include "container/container.h"
@@ -367,6 +368,36 @@ static void test_reader_inputs(void)
     srs_ctx_free(ctx);
 }
 
+/* A pipe is spooled once by the reader; operations on srs_input_reader read
+ * the reader's copy and say that it is one. */
+static void test_reader_pipe(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_output srm = srs_output_dynamic();
+    CHECK(gen_mem(ctx, "tetrahedron", 2, &srm) == SRS_OK);
+    CHECK(srm.size < 60000); /* fits in a pipe's buffer: no writer thread needed */
+    int p[2];
+    CHECK(pipe(p) == 0);
+    CHECK(write(p[1], srm.data, srm.size) == (ssize_t)srm.size);
+    close(p[1]);
+    srs_input in = srs_input_fd(p[0]);
+    srs_reader *r = NULL;
+    CHECK(srs_reader_open(ctx, &in, &r) == SRS_OK);
+    srs_file_summary s;
+    CHECK(srs_reader_summary(r, NULL, &s) == SRS_OK && s.spooled);
+    srs_input rin = srs_input_reader(r);
+    for (int k = 0; k < 2; k++) {
+        CHECK(srs_verify(ctx, &rin, &s) == SRS_OK && s.spooled && s.levels == 2);
+        srs_output o = srs_output_dynamic();
+        CHECK(srs_forward(ctx, &rin, NULL, &o) == SRS_OK && o.size > 0);
+        srs_output_free(ctx, &o);
+    }
+    srs_reader_free(r);
+    close(p[0]);
+    srs_output_free(ctx, &srm);
+    srs_ctx_free(ctx);
+}
+
 static void test_import_generate_results(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
@@ -511,6 +542,60 @@ static void test_analyze(void)
     srs_ctx_free(ctx);
 }
 
+static int count_only(void *opaque, const srs_rows *r)
+{
+    *(uint64_t *)opaque += r->count;
+    return 0;
+}
+
+/* Every new entry point frees what it allocated when the allocator fails at
+ * its k-th call, for every k until the call succeeds. */
+static void test_failures_free_everything(void)
+{
+    tf_alloc c;
+    tf_alloc_init(&c);
+    srs_ctx *ctx = tf_ctx(&c);
+    srs_output srm = srs_output_dynamic(), srw = srs_output_dynamic();
+    CHECK(gen_mem(ctx, "octahedron", 2, &srm) == SRS_OK);
+    srs_input in = srs_input_memory(srm.data, srm.size);
+    CHECK(srs_forward(ctx, &in, NULL, &srw) == SRS_OK);
+    srs_input win = srs_input_memory(srw.data, srw.size);
+    long long base = (long long)c.live_bytes;
+    for (int op = 0; op < 4; op++) {
+        int ok = 0;
+        for (long long k = 0; k < 5000 && !ok; k++) {
+            tf_alloc_arm(&c, (uint64_t)k + 1, 1);
+            srs_reader *r = NULL;
+            int rc = srs_reader_open(ctx, op == 2 ? &win : &in, &r);
+            if (!rc && op == 1) {
+                srs_file_summary s;
+                srs_summary_options so = {1, 1};
+                rc = srs_reader_summary(r, &so, &s);
+            } else if (!rc && op == 2) {
+                uint64_t n = 0;
+                rc = srs_reader_walk(r, count_only, &n);
+            } else if (!rc && op == 3) {
+                srs_analysis *a = malloc(sizeof *a);
+                srs_input rin = srs_input_reader(r);
+                rc = srs_analyze_mesh(ctx, &rin, NULL, a);
+                free(a);
+            }
+            srs_reader_free(r);
+            tf_alloc_arm(&c, 0, 0);
+            if (rc == SRS_OK) ok = 1;
+            else CHECK_MSG(rc == SRS_E_NOMEM, "op %d k=%lld: %s %s", op, k, srs_error_name(rc), srs_ctx_message(ctx));
+            CHECK_MSG((long long)c.live_bytes == base, "op %d k=%lld: %lld bytes left", op, k,
+                      (long long)c.live_bytes - base);
+        }
+        CHECK_MSG(ok, "op %d never succeeded", op);
+    }
+    srs_output_free(ctx, &srm);
+    srs_output_free(ctx, &srw);
+    srs_ctx_free(ctx);
+    CHECK(c.live_bytes == 0);
+    tf_alloc_done(&c);
+}
+
 static void test_mpi_unsupported(void)
 {
     srs_mpi *m = (srs_mpi *)1;
@@ -539,8 +624,10 @@ int main(void)
     RUN(test_mesh_load);
     RUN(test_reader);
     RUN(test_reader_inputs);
+    RUN(test_reader_pipe);
     RUN(test_import_generate_results);
     RUN(test_analyze);
+    RUN(test_failures_free_everything);
     RUN(test_mpi_unsupported);
     return test_summary();
 }
