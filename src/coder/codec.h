@@ -14,6 +14,8 @@
 #include "container/container.h"
 #include "io/meshio.h"
 
+#include <limits.h>
+
 /* The content of a .srw in memory: what the coder codes. */
 typedef struct {
     srs_basemesh base;   /* M^0, with positions */
@@ -139,10 +141,19 @@ typedef struct {
 int srs_codec_decode(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,
                      srs_coefset *out, srs_decode_report *rep);
 
+/* `level` of the decoders below: the finest level of the stream, whatever
+ * N. SRS_CONTAINER_MAX_LEVELS means the same (callers that predate this
+ * constant pass it for "finest"; no stream has more levels). */
+#define SRS_CODEC_FINEST UINT_MAX
+
 /*
- * Decodes to geometry: the decoded coefficients of levels 1..level
- * (level > N means N) through the inverse transform (transform.h) to a
- * geometry container of M^level on sink, records of `scalar` bytes (4 or 8).
+ * Decodes to geometry: the decoded coefficients of levels 1..level through
+ * the inverse transform (transform.h) to a geometry container of M^level
+ * on sink, records of `scalar` bytes (4 or 8). M^level is the low-pass
+ * mesh of that level (the forward transform's M^level), scaled back to the
+ * size of M^N (the forward's gain of 2 per level undone); it is not the
+ * subsampled mesh the exporter writes for a level of a .srm. A level above
+ * N (other than SRS_CODEC_FINEST) is SRS_E_ARG.
  */
 int srs_codec_decode_geometry(srs_ctx *ctx, const void *data, size_t len,
                               const srs_decode_opts *o, unsigned level, int scalar, srs_sink sink,

@@ -156,6 +156,22 @@ static int srw_fn(srs_ctx *ctx, void *arg, srs_sink sink)
     return srs_coefset_write(ctx, a->cs, a->levels, sink);
 }
 
+/* Each forward level doubles the coarse positions (M^{j-1} = 2 E'), so the
+ * inverse stopped at level J rebuilds M^J times 2^(N-J). The inverse is
+ * linear and its frames depend on directions only, so scaling M^0 and the
+ * coefficients of levels 1..J by 2^-(N-J) (exact in binary floating point)
+ * scales M^J down to the size of M^N. */
+static void undo_gain(srs_coefset *cs, unsigned level)
+{
+    int e = -(int)(cs->levels - level);
+    if (e == 0) return;
+    for (uint64_t r = 0; r < 3 * (uint64_t)cs->base.nv; r++) cs->base.pos[r] = ldexp(cs->base.pos[r], e);
+    for (unsigned l = 1; l <= level; l++) {
+        uint64_t n = 3 * srs_level_new_count(&cs->base, l);
+        for (uint64_t r = 0; r < n; r++) cs->coef[l][r] = ldexp(cs->coef[l][r], e);
+    }
+}
+
 int srs_codec_decode_geometry(srs_ctx *ctx, const void *data, size_t len,
                               const srs_decode_opts *o, unsigned level, int scalar, srs_sink sink,
                               srs_decode_report *rep)
@@ -164,7 +180,15 @@ int srs_codec_decode_geometry(srs_ctx *ctx, const void *data, size_t len,
     srs_coefset cs;
     int rc = srs_codec_decode(ctx, data, len, o, &cs, rep);
     if (rc) return rc;
-    srw_arg a = {&cs, level < cs.levels ? level : cs.levels};
+    if (level == SRS_CODEC_FINEST || level == SRS_CONTAINER_MAX_LEVELS) {
+        level = cs.levels;
+    } else if (level > cs.levels) {
+        unsigned n = cs.levels;
+        srs_coefset_free(ctx, &cs);
+        return srs_fail(ctx, SRS_E_ARG, "level %u requested but the stream has %u levels", level, n);
+    }
+    undo_gain(&cs, level);
+    srw_arg a = {&cs, level};
     int fd = -1;
     srs_file *srw = NULL;
     rc = temp_container(ctx, srw_fn, &a, &fd, &srw);

@@ -592,8 +592,117 @@ static void test_mesh_closed(void) { check_mesh("octahedron", 5); }
 static void test_mesh_open(void) { check_mesh("disk", 4); }
 static void test_mesh_genus1(void) { check_mesh("torus", 4); }
 
+/* ---- coarse levels: the low-pass mesh at the size of the input ---------------- */
+
+#include "pass/transform.h"
+
+static void bbox_of(const double *x, uint64_t n, double lo[3], double hi[3])
+{
+    for (int k = 0; k < 3; k++) { lo[k] = INFINITY; hi[k] = -INFINITY; }
+    for (uint64_t i = 0; i < n; i++)
+        for (int k = 0; k < 3; k++) {
+            lo[k] = fmin(lo[k], x[3 * i + k]);
+            hi[k] = fmax(hi[k], x[3 * i + k]);
+        }
+}
+
+/* The records of a geometry container written to b (NULL on failure). */
+static double *records_of(srs_ctx *ctx, const tu_membuf *b, uint64_t *n)
+{
+    srs_file *f = tu_open_membuf(ctx, b);
+    double *x = f ? tu_read_all_records(f, n) : NULL;
+    srs_file_close(f);
+    return x;
+}
+
+/* decode --level J of a near-lossless full stream = the forward transform's
+ * M^J (the inverse of the .srw cut at J) / 2^(N-J), and its box is that of
+ * the subsampled level J of the input (what export writes) within 2 %. */
+static void check_coarse_levels(const char *base, unsigned levels)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_gen_params gp;
+    tu_gen_params(&gp, base, levels);
+    tu_membuf srm = {0}, srw = {0}, srz = {0};
+    CHECK_MSG(srs_gen_write(ctx, &gp, tu_membuf_sink(&srm)) == 0, "%s", srs_ctx_message(ctx));
+    srs_file *in = tu_open_membuf(ctx, &srm);
+    CHECK(in != NULL);
+    if (!in) { srs_ctx_free(ctx); return; }
+    uint64_t nv = 0;
+    double *x = tu_read_all_records(in, &nv), diag = tu_bbox_diag(x, nv);
+    srs_transform_opts to = srs_transform_defaults();
+    CHECK(srs_transform_forward(ctx, in, tu_membuf_sink(&srw), &to, NULL) == 0);
+    srs_encode_opts eo;
+    srs_encode_defaults(&eo);
+    eo.quant_bits = 44;
+    eo.base_bits = 0;
+    CHECK_MSG(srs_codec_encode_file(ctx, in, SRS_SCHEME_CLASSICAL, &eo, tu_membuf_sink(&srz), NULL) == 0,
+              "%s", srs_ctx_message(ctx));
+    srs_file *w = tu_open_membuf(ctx, &srw);
+    srs_coefset cs;
+    CHECK(w && srs_coefset_read(ctx, w, &cs) == 0);
+    for (unsigned j = 0; j <= levels; j++) {
+        tu_membuf cut = {0}, fwd = {0}, dec = {0};
+        uint64_t nf = 0, nd = 0, nj = srs_level_vertex_count(&cs.base, j);
+        CHECK(srs_coefset_write(ctx, &cs, j, tu_membuf_sink(&cut)) == 0);
+        srs_file *c = tu_open_membuf(ctx, &cut);
+        CHECK(c && srs_transform_inverse(ctx, c, tu_membuf_sink(&fwd), &to, NULL) == 0);
+        srs_file_close(c);
+        int rc = srs_codec_decode_geometry(ctx, srz.data, srz.len, NULL, j, 8, tu_membuf_sink(&dec), NULL);
+        CHECK_MSG(rc == 0, "%s level %u: %s", base, j, srs_ctx_message(ctx));
+        double *f = records_of(ctx, &fwd, &nf), *d = records_of(ctx, &dec, &nd);
+        CHECK_MSG(f && d && nf == nj && nd == nj, "%s level %u: %llu / %llu records", base, j,
+                  (unsigned long long)nf, (unsigned long long)nd);
+        if (f && d && nf == nj && nd == nj) {
+            double worst = 0, flo[3], fhi[3], xlo[3], xhi[3];
+            for (uint64_t r = 0; r < 3 * nj; r++)
+                worst = fmax(worst, fabs(d[r] - ldexp(f[r], -(int)(levels - j))));
+            CHECK_MSG(worst <= 1e-12 * diag, "%s level %u: off by %g (diagonal %g)", base, j, worst, diag);
+            bbox_of(d, nj, flo, fhi);
+            bbox_of(x, nj, xlo, xhi); /* file order: M^j's vertices come first */
+            for (int k = 0; k < 3 && j >= 2; k++)
+                CHECK_MSG(fabs(flo[k] - xlo[k]) <= 0.02 * diag && fabs(fhi[k] - xhi[k]) <= 0.02 * diag,
+                          "%s level %u axis %d: decoded [%g, %g], exported [%g, %g]", base, j, k, flo[k],
+                          fhi[k], xlo[k], xhi[k]);
+        }
+        free(f);
+        free(d);
+        tu_membuf_free(&cut);
+        tu_membuf_free(&fwd);
+        tu_membuf_free(&dec);
+    }
+    /* the finest level, by name and by the older spelling */
+    tu_membuf a = {0}, b = {0};
+    CHECK(srs_codec_decode_geometry(ctx, srz.data, srz.len, NULL, SRS_CODEC_FINEST, 8, tu_membuf_sink(&a), NULL) == 0);
+    CHECK(srs_codec_decode_geometry(ctx, srz.data, srz.len, NULL, levels, 8, tu_membuf_sink(&b), NULL) == 0);
+    CHECK(a.len == b.len && !memcmp(a.data, b.data, a.len));
+    tu_membuf_free(&a);
+    /* a level the stream does not have fails, in both decoders, and says why */
+    CHECK(srs_codec_decode_geometry(ctx, srz.data, srz.len, NULL, levels + 1, 8, tu_membuf_sink(&a), NULL) == SRS_E_ARG);
+    char want[96];
+    snprintf(want, sizeof want, "level %u requested but the stream has %u levels", levels + 1, levels);
+    CHECK_MSG(strstr(srs_ctx_message(ctx), want), "%s", srs_ctx_message(ctx));
+    CHECK(srs_codec_decode_mesh(ctx, srz.data, srz.len, NULL, levels + 1, SRS_FMT_OBJ, 0, tu_membuf_sink(&a), NULL) == SRS_E_ARG);
+    CHECK(a.len == 0);
+    tu_membuf_free(&a);
+    tu_membuf_free(&b);
+    srs_coefset_free(ctx, &cs);
+    srs_file_close(w);
+    free(x);
+    srs_file_close(in);
+    tu_membuf_free(&srm);
+    tu_membuf_free(&srw);
+    tu_membuf_free(&srz);
+    srs_ctx_free(ctx);
+}
+
+static void test_coarse_closed(void) { check_coarse_levels("octahedron", 5); }
+static void test_coarse_open(void) { check_coarse_levels("disk", 4); }
+
 int main(void)
 {
+    RUN(test_coarse_closed);
+    RUN(test_coarse_open);
     RUN(test_mesh_closed);
     RUN(test_mesh_open);
     RUN(test_mesh_genus1);
