@@ -49,7 +49,7 @@ DEPS_BUILD := /usr/include/zstd.h:libzstd-dev /usr/include/xxhash.h:libxxhash-de
 DEPS_MPI   := /usr/bin/mpicc:libopenmpi-dev /usr/bin/mpirun:openmpi-bin
 DEPS_TEST  := /usr/include/OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh:libopenmesh-dev \
               /usr/include/glpk.h:libglpk-dev /usr/bin/g++:g++ /usr/lib/python3.11/json/__init__.py:python3 /usr/lib/x86_64-linux-gnu/libtsan.so.2:libtsan2 /usr/lib/x86_64-linux-gnu/libasan.so.8:libasan8 \
-              $(DEPS_MPI) /usr/bin/time:time
+              $(DEPS_MPI) /usr/bin/time:time /usr/bin/draco_encoder:draco
 
 .PHONY: all lib cli deps deps-test test check test-fast test-san bench bench-rd install uninstall clean demo tests oracles mpi deps-mpi
 all: deps lib cli

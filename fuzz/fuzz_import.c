@@ -26,7 +26,7 @@ static void check_roundtrip(srs_ctx *ctx, const srs_flatmesh *in, const tu_membu
     FZ_ASSERT(srs_level_vertex_count(srs_file_mesh(f), d->levels) == in->nv);
     srs_export_opts eo = {d->levels, SRS_FMT_PLY, 1, 1};
     tu_membuf ply = {NULL, 0, 0};
-    FZ_ASSERT(srs_export_mesh(ctx, f, &eo, tu_membuf_sink(&ply)) == SRS_OK);
+    FZ_ASSERT(srs_export_mesh_with(ctx, f, &eo, 1, tu_membuf_sink(&ply)) == SRS_OK); /* float64: exact */
     srs_flatmesh back;
     FZ_ASSERT(fz_parse_checked(ctx, ply.data, ply.len, SRS_FMT_PLY, &back) == SRS_OK);
     FZ_ASSERT(back.nv == in->nv && back.nf == in->nf);

@@ -167,5 +167,10 @@ int srs_codec_decode_geometry(srs_ctx *ctx, const void *data, size_t len,
 int srs_codec_decode_mesh(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,
                           unsigned level, srs_mesh_format fmt, int binary, srs_sink sink,
                           srs_decode_report *rep);
+/* The same; PLY coordinates are float64 when ply_float64, else float32
+ * (srs_codec_decode_mesh; meshio.h). */
+int srs_codec_decode_mesh_with(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,
+                               unsigned level, srs_mesh_format fmt, int binary, int ply_float64,
+                               srs_sink sink, srs_decode_report *rep);
 
 #endif

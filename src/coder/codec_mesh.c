@@ -220,6 +220,13 @@ int srs_codec_decode_mesh(srs_ctx *ctx, const void *data, size_t len, const srs_
                           unsigned level, srs_mesh_format fmt, int binary, srs_sink sink,
                           srs_decode_report *rep)
 {
+    return srs_codec_decode_mesh_with(ctx, data, len, o, level, fmt, binary, 0, sink, rep);
+}
+
+int srs_codec_decode_mesh_with(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,
+                               unsigned level, srs_mesh_format fmt, int binary, int ply_float64,
+                               srs_sink sink, srs_decode_report *rep)
+{
     if (fmt != SRS_FMT_OBJ && fmt != SRS_FMT_PLY && fmt != SRS_FMT_OFF)
         return srs_fail(ctx, SRS_E_ARG, "flat mesh output must be OBJ, PLY or OFF");
     geometry_arg a = {data, len, o, level, rep};
@@ -228,7 +235,7 @@ int srs_codec_decode_mesh(srs_ctx *ctx, const void *data, size_t len, const srs_
     int rc = temp_container(ctx, geometry_fn, &a, &fd, &srm);
     if (rc) return rc;
     srs_export_opts eo = {srs_file_desc(srm)->levels, fmt, binary, 0};
-    rc = srs_export_mesh(ctx, srm, &eo, sink);
+    rc = srs_export_mesh_with(ctx, srm, &eo, ply_float64, sink);
     srs_file_close(srm);
     close(fd);
     return rc;

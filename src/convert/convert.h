@@ -53,6 +53,10 @@ typedef struct {
  *    inverse permutation. Faces keep the canonical order.
  */
 int srs_export_mesh(srs_ctx *ctx, srs_file *f, const srs_export_opts *opts, srs_sink sink);
+/* The same; PLY coordinates are float64 (every bit kept) when ply_float64,
+ * else float32 (srs_export_mesh: what PLY readers expect; meshio.h). */
+int srs_export_mesh_with(srs_ctx *ctx, srs_file *f, const srs_export_opts *opts, int ply_float64,
+                         srs_sink sink);
 
 /*
  * The faces of M^j with vertex indices in canonical order (base vertices,

@@ -130,6 +130,12 @@ static int write_vertices_ranked(srs_ctx *ctx, srs_file *f, unsigned j, const ui
 
 int srs_export_mesh(srs_ctx *ctx, srs_file *f, const srs_export_opts *opts, srs_sink sink)
 {
+    return srs_export_mesh_with(ctx, f, opts, 0, sink);
+}
+
+int srs_export_mesh_with(srs_ctx *ctx, srs_file *f, const srs_export_opts *opts, int ply_float64,
+                         srs_sink sink)
+{
     const srs_basemesh *m = srs_file_mesh(f);
     unsigned j = opts->level;
     int rc = srs_file_require_kind(f, SRS_KIND_GEOMETRY);
@@ -152,7 +158,8 @@ int srs_export_mesh(srs_ctx *ctx, srs_file *f, const srs_export_opts *opts, srs_
     tri = srs_malloc(ctx, 3 * CHUNK * sizeof *tri);
     buf = srs_malloc(ctx, 3 * CHUNK * sizeof *buf);
     if (!tri || !buf) rc = SRS_E_NOMEM;
-    if (!rc) rc = srs_mesh_writer_open(ctx, sink, opts->format, opts->binary, nvj, nfj, &mw);
+    srs_mesh_write_opts wo = {opts->format, opts->binary, ply_float64};
+    if (!rc) rc = srs_mesh_writer_open_opts(ctx, sink, &wo, nvj, nfj, &mw);
     if (!rc) rc = rank ? write_vertices_ranked(ctx, f, j, rank, nvj, mw)
                        : write_vertices_canonical(f, j, mw, buf);
     if (!rc) rc = write_faces(m, j, rank, mw, tri);

@@ -463,37 +463,195 @@ int srs_scan_xyz(srs_numscan *ns, const char *p, const char *eol, double xyz[3],
 
 /* ---- number printing ---------------------------------------------------- */
 
-/* printf uses the LC_NUMERIC decimal point of the host application; turn
- * whatever it wrote between the digits back into '.'. */
-static size_t c_locale_fixup(char *s, size_t n)
+/* The shortest decimal that reads back to the same value. printf gives the
+ * correctly rounded 17 (double) or 9 (float) significant digits, which
+ * always identify the value; the shortest decimal is the nearest one with k
+ * digits for the smallest k that reads back, and the nearest k-digit
+ * decimal is the k-digit truncation of those digits or the next one up, so
+ * both are tried for k = 15, 16 (double) or 6, 7, 8 (float), each checked
+ * by parsing it (srs_scan_double: correctly rounded, locale-free). Reading
+ * "%.17g" for 0.125791 gives 0.12579099999999999 (40 % more text); this
+ * gives 0.125791, at the cost of one printf and a few fast parses. */
+
+/* Writes sign, digits d[0..n) (d[0] != '0', no trailing zeros) and decimal
+ * exponent e (value d[0].d[1..] x 10^e) in the shorter of fixed and
+ * exponent notation (fixed on a tie); returns the end. At most 26 bytes. */
+static char *put_digits(char *p, int neg, const char *d, int n, int e)
 {
-    size_t r = 0, w = 0;
-    int in_point = 0;
-    for (; r < n; r++) {
-        char c = s[r];
-        int ok = (c >= '0' && c <= '9') || c == '-' || c == '+' || c == 'e' || c == '.';
-        if (ok) {
-            s[w++] = c;
-            in_point = 0;
-        } else if (!in_point) {
-            s[w++] = '.';
-            in_point = 1;
+    char fx[48], ex[32];
+    int nf = 0, nx = 0;
+    if (e >= 0 && e < 24) {
+        for (int i = 0; i < n || i <= e; i++) {
+            if (i == e + 1) fx[nf++] = '.';
+            fx[nf++] = i < n ? d[i] : '0';
         }
+    } else if (e < 0 && e > -24) {
+        fx[nf++] = '0';
+        fx[nf++] = '.';
+        for (int i = -1; i > e; i--) fx[nf++] = '0';
+        for (int i = 0; i < n; i++) fx[nf++] = d[i];
+    } else {
+        nf = 99;
     }
-    return w;
+    ex[nx++] = d[0];
+    if (n > 1) {
+        ex[nx++] = '.';
+        for (int i = 1; i < n; i++) ex[nx++] = d[i];
+    }
+    ex[nx++] = 'e';
+    unsigned ue = (unsigned)(e < 0 ? -e : e);
+    if (e < 0) ex[nx++] = '-';
+    char t[8];
+    int nt = 0;
+    do {
+        t[nt++] = (char)('0' + ue % 10);
+        ue /= 10;
+    } while (ue);
+    while (nt) ex[nx++] = t[--nt];
+    if (neg) *p++ = '-';
+    const char *src = nf <= nx ? fx : ex;
+    int len = nf <= nx ? nf : nx;
+    memcpy(p, src, (size_t)len);
+    return p + len;
 }
 
-char *srs_put_double(char *p, double v)
+/* The significant digits (prec + 1 of them) and exponent of v from
+ * "%.<prec>e", whatever decimal point the host's locale gives printf. */
+static int sci_digits(double v, int prec, char *d, int *e)
 {
-    /* 17 significant digits identify every double (DBL_DECIMAL_DIG). */
-    int n = snprintf(p, 32, "%.17g", v);
-    if (n < 0 || n >= 32) n = 0; /* cannot happen for finite doubles */
-    for (int i = 0; i < n; i++) {
-        char c = p[i];
-        if (!((c >= '0' && c <= '9') || c == '-' || c == '+' || c == 'e' || c == '.'))
-            return p + c_locale_fixup(p, (size_t)n);
+    char buf[64];
+    int n = snprintf(buf, sizeof buf, "%.*e", prec, v), k = 0, i = 0;
+    if (n <= 0 || n >= (int)sizeof buf) return -1;
+    if (buf[i] == '-') i++;
+    for (; i < n && buf[i] != 'e' && k <= prec; i++)
+        if (buf[i] >= '0' && buf[i] <= '9') d[k++] = buf[i];
+    while (i < n && buf[i] != 'e') i++;
+    if (k != prec + 1 || i >= n) return -1;
+    *e = atoi(buf + i + 1);
+    return 0;
+}
+
+/* The significant digits of a decimal number's text (no sign, point,
+ * exponent, leading or trailing zeros) into out[cap]; their count. */
+static int sig_digits(const char *p, const char *end, char *out, int cap)
+{
+    int n = 0;
+    for (; p < end && *p != 'e' && *p != 'E'; p++)
+        if (*p >= '0' && *p <= '9' && (n > 0 || *p != '0') && n < cap) out[n++] = *p;
+    while (n > 0 && out[n - 1] == '0') n--;
+    return n;
+}
+
+/* Is the decimal [p, end) exactly the double r? (r's exact expansion, which
+ * glibc's printf gives, has the same digits; 80 are more than a float
+ * midpoint can need against a 9-digit decimal.) */
+static int decimal_is_exactly(const char *p, const char *end, double r)
+{
+    char buf[128], a[96], b[96];
+    int n = snprintf(buf, sizeof buf, "%.80e", r);
+    if (n <= 0 || n >= (int)sizeof buf) return 0;
+    int na = sig_digits(p, end, a, 96), nb = sig_digits(buf, buf + n, b, 96);
+    return na == nb && !memcmp(a, b, (size_t)na);
+}
+
+/* Does text [p, end) read back to v (as a double, or as the float v when
+ * is_float)? A float is read as a double and then rounded, which agrees
+ * with a direct float reader (strtof) unless the decimal is within a
+ * double's rounding error of a float midpoint (about 2^-30 of the gap):
+ * there only a decimal that is the midpoint exactly (which then rounds to
+ * even both ways) is taken. */
+static int reads_back(srs_numscan *ns, const char *p, const char *end, double v, int is_float)
+{
+    double r;
+    const char *q = p;
+    if (srs_scan_double(ns, &q, end, &r) != SRS_NUM_OK || q != end) return 0;
+    if (!is_float) return r == v && signbit(r) == signbit(v);
+    float f = (float)v;
+    if ((float)r != f || signbit(r) != signbit(v)) return 0;
+    double up = (double)nextafterf(f, INFINITY) - v, down = v - (double)nextafterf(f, -INFINITY);
+    double gap = r >= v ? up : down;
+    if (fabs(r - v) < 0.5 * gap * (1 - 0x1p-26)) return 1;
+    return fabs(r - v) == 0.5 * gap && decimal_is_exactly(p, end, r);
+}
+
+/* The k-digit decimal below (up = 0) or above (up = 1) the first k of the
+ * digits d, with trailing zeros dropped, written at p; the end. */
+static char *put_candidate(char *p, int neg, const char *d, int k, int e, int up)
+{
+    char c[24];
+    int n = k;
+    memcpy(c, d, (size_t)k);
+    if (up) {
+        int i = k - 1;
+        while (i >= 0 && c[i] == '9') c[i--] = '0';
+        if (i >= 0) {
+            c[i]++;
+        } else {
+            c[0] = '1';
+            e++;
+        }
     }
-    return p + n;
+    while (n > 1 && c[n - 1] == '0') n--;
+    return put_digits(p, neg, c, n, e);
+}
+
+static char *put_shortest(srs_numscan *ns, char *p, double v, int is_float)
+{
+    int neg = signbit(v) != 0;
+    if (v == 0) {
+        if (neg) *p++ = '-';
+        *p++ = '0';
+        return p;
+    }
+    int full = is_float ? 9 : 17, e, e2;
+    char d[24];
+    if (sci_digits(v, full - 1, d, &e)) { /* cannot happen for finite values */
+        int n = snprintf(p, 32, "%.17g", v);
+        return p + (n > 0 && n < 32 ? n : 0);
+    }
+    double m = 2 * frexp(fabs(v), &e2);
+    if (is_float ? fabs(v) < FLT_MIN : fabs(v) < DBL_MIN) {
+        /* subnormal: fewer significant bits, so shorter decimals may do */
+        for (int k = 1; k < full; k++)
+            for (int pass = 0; pass < 2; pass++) {
+                char *end = put_candidate(p, neg, d, k, e, pass ^ (d[k] >= '5'));
+                if (reads_back(ns, p, end, v, is_float)) return end;
+            }
+    } else {
+        /* Half the gap to the next value, in units of the last of the `full`
+         * digits: a candidate further than that from the digits cannot
+         * read back, and is not parsed (most are not, which keeps this
+         * within a small factor of printf alone). The gap below a power of
+         * two is half the gap above, so there the far candidate may do when
+         * the near one does not. */
+        double lead = (d[0] - '0') + (d[1] - '0') / 10.0 + (d[2] - '0' + 1) / 100.0;
+        double half = lead / m * (is_float ? 1e8 / 16777216.0 : 1e16 / 9007199254740992.0);
+        for (int k = is_float ? 6 : 15; k < full; k++) {
+            int tail = 0, span = 1;
+            for (int i = k; i < full; i++, span *= 10) tail = 10 * tail + (d[i] - '0');
+            if ((tail < span - tail ? tail : span - tail) > 1.01 * half + 0.5) continue;
+            /* the digits are rounded themselves: a tail of exactly half the
+             * span does not say which neighbour is nearer */
+            int up = 2 * tail > span, both = 2 * tail == span || m == 1;
+            for (int pass = 0; pass < 1 + both; pass++) {
+                char *end = put_candidate(p, neg, d, k, e, up ^ pass);
+                if (reads_back(ns, p, end, v, is_float)) return end;
+            }
+        }
+    }
+    int n = full;
+    while (n > 1 && d[n - 1] == '0') n--;
+    return put_digits(p, neg, d, n, e);
+}
+
+char *srs_put_double(srs_numscan *ns, char *p, double v)
+{
+    return put_shortest(ns, p, v, 0);
+}
+
+char *srs_put_float(srs_numscan *ns, char *p, float v)
+{
+    return put_shortest(ns, p, (double)v, 1);
 }
 
 char *srs_put_u64(char *p, uint64_t v)
@@ -508,13 +666,13 @@ char *srs_put_u64(char *p, uint64_t v)
     return p;
 }
 
-char *srs_put_xyz(char *p, const double *xyz)
+char *srs_put_xyz(const srs_io_wfmt *f, char *p, const double *xyz)
 {
-    p = srs_put_double(p, xyz[0]);
-    *p++ = ' ';
-    p = srs_put_double(p, xyz[1]);
-    *p++ = ' ';
-    return srs_put_double(p, xyz[2]);
+    for (int k = 0; k < 3; k++) {
+        if (k) *p++ = ' ';
+        p = f->float32 ? srs_put_float(f->ns, p, (float)xyz[k]) : srs_put_double(f->ns, p, xyz[k]);
+    }
+    return p;
 }
 
 char *srs_put_counted_tri(char *p, const uint32_t *t)
@@ -536,7 +694,8 @@ struct srs_mesh_writer {
     srs_ctx *ctx;
     srs_sink sink;
     const srs_mesh_codec *codec;
-    int binary;
+    srs_io_wfmt fmt;
+    srs_numscan ns;
     int err;
     uint64_t nv, nf, done_v, done_f;
     size_t used;
@@ -561,9 +720,26 @@ static int writer_fail(srs_mesh_writer *w, int code, const char *what, unsigned 
     return srs_fail(w->ctx, code, "mesh writer (%s): %s %llu", w->codec->name, what, i);
 }
 
+void srs_mesh_write_defaults(srs_mesh_write_opts *o, srs_mesh_format fmt, int binary)
+{
+    o->format = fmt;
+    o->binary = binary;
+    o->ply_float64 = 0;
+}
+
 int srs_mesh_writer_open(srs_ctx *ctx, srs_sink sink, srs_mesh_format fmt, int binary,
                          uint64_t nv, uint64_t nf, srs_mesh_writer **out)
 {
+    srs_mesh_write_opts o;
+    srs_mesh_write_defaults(&o, fmt, binary);
+    return srs_mesh_writer_open_opts(ctx, sink, &o, nv, nf, out);
+}
+
+int srs_mesh_writer_open_opts(srs_ctx *ctx, srs_sink sink, const srs_mesh_write_opts *o,
+                              uint64_t nv, uint64_t nf, srs_mesh_writer **out)
+{
+    srs_mesh_format fmt = o->format;
+    int binary = o->binary;
     *out = NULL;
     const srs_mesh_codec *c = codec_of(fmt);
     if (!c) return srs_fail(ctx, SRS_E_ARG, "mesh writer: no output format given");
@@ -579,10 +755,12 @@ int srs_mesh_writer_open(srs_ctx *ctx, srs_sink sink, srs_mesh_format fmt, int b
     w->ctx = ctx;
     w->sink = sink;
     w->codec = c;
-    w->binary = binary != 0;
+    w->fmt.binary = binary != 0;
+    w->fmt.float32 = fmt == SRS_FMT_PLY && !o->ply_float64;
+    w->fmt.ns = &w->ns;
     w->nv = nv;
     w->nf = nf;
-    w->used = c->header(w->buf, WRITER_BUF, w->binary, nv, nf);
+    w->used = c->header(w->buf, WRITER_BUF, &w->fmt, nv, nf);
     *out = w;
     return SRS_OK;
 }
@@ -596,8 +774,15 @@ int srs_mesh_writer_vertices(srs_mesh_writer *w, const double *xyz, uint64_t n)
         const double *v = xyz + 3 * i;
         if (!isfinite(v[0]) || !isfinite(v[1]) || !isfinite(v[2]))
             return writer_fail(w, SRS_E_ARG, "non-finite coordinate in vertex", w->done_v);
+        if (w->fmt.float32 && !(isfinite((float)v[0]) && isfinite((float)v[1]) && isfinite((float)v[2]))) {
+            w->err = SRS_E_ARG;
+            return srs_fail(w->ctx, SRS_E_ARG,
+                            "mesh writer (PLY): vertex %llu has a coordinate beyond the float32 range; "
+                            "write float64 PLY",
+                            (unsigned long long)w->done_v);
+        }
         if (WRITER_BUF - w->used < SRS_IO_MAX_RECORD && writer_flush(w)) return w->err;
-        w->used = (size_t)(w->codec->vertex(w->buf + w->used, w->binary, v) - w->buf);
+        w->used = (size_t)(w->codec->vertex(w->buf + w->used, &w->fmt, v) - w->buf);
         w->done_v++;
     }
     return SRS_OK;
@@ -616,7 +801,7 @@ int srs_mesh_writer_faces(srs_mesh_writer *w, const uint32_t *tri, uint64_t n)
         if (t[0] >= w->nv || t[1] >= w->nv || t[2] >= w->nv)
             return writer_fail(w, SRS_E_ARG, "vertex index out of range in face", w->done_f);
         if (WRITER_BUF - w->used < SRS_IO_MAX_RECORD && writer_flush(w)) return w->err;
-        w->used = (size_t)(w->codec->face(w->buf + w->used, w->binary, t) - w->buf);
+        w->used = (size_t)(w->codec->face(w->buf + w->used, w->fmt.binary, t) - w->buf);
         w->done_f++;
     }
     return SRS_OK;
@@ -634,14 +819,24 @@ int srs_mesh_writer_finish(srs_mesh_writer *w)
 
 void srs_mesh_writer_free(srs_mesh_writer *w)
 {
-    if (w) srs_free(w->ctx, w);
+    if (!w) return;
+    srs_numscan_done(&w->ns);
+    srs_free(w->ctx, w);
 }
 
 int srs_mesh_write(srs_ctx *ctx, srs_sink sink, srs_mesh_format fmt, int binary,
                    const srs_flatmesh *m)
 {
+    srs_mesh_write_opts o;
+    srs_mesh_write_defaults(&o, fmt, binary);
+    return srs_mesh_write_with(ctx, sink, &o, m);
+}
+
+int srs_mesh_write_with(srs_ctx *ctx, srs_sink sink, const srs_mesh_write_opts *o,
+                         const srs_flatmesh *m)
+{
     srs_mesh_writer *w;
-    int rc = srs_mesh_writer_open(ctx, sink, fmt, binary, m->nv, m->nf, &w);
+    int rc = srs_mesh_writer_open_opts(ctx, sink, o, m->nv, m->nf, &w);
     if (rc) return rc;
     if (!(rc = srs_mesh_writer_vertices(w, m->pos, m->nv)) &&
         !(rc = srs_mesh_writer_faces(w, m->tri, m->nf)))

@@ -175,20 +175,19 @@ static int obj_parse(srs_ctx *ctx, const char *data, size_t len, srs_flatmesh *o
     return srs_flatmesh_check_nonempty(ctx, "OBJ", out);
 }
 
-static size_t obj_header(char *buf, size_t cap, int binary, uint64_t nv, uint64_t nf)
+static size_t obj_header(char *buf, size_t cap, const srs_io_wfmt *f, uint64_t nv, uint64_t nf)
 {
-    (void)binary;
+    (void)f;
     int n = snprintf(buf, cap, "# srstream: %llu vertices, %llu triangles\n",
                      (unsigned long long)nv, (unsigned long long)nf);
     return n > 0 && (size_t)n < cap ? (size_t)n : 0;
 }
 
-static char *obj_vertex(char *p, int binary, const double *xyz)
+static char *obj_vertex(char *p, const srs_io_wfmt *f, const double *xyz)
 {
-    (void)binary;
     *p++ = 'v';
     *p++ = ' ';
-    p = srs_put_xyz(p, xyz);
+    p = srs_put_xyz(f, p, xyz);
     *p++ = '\n';
     return p;
 }

@@ -201,17 +201,16 @@ static int off_parse(srs_ctx *ctx, const char *data, size_t len, srs_flatmesh *o
     return rc;
 }
 
-static size_t off_header(char *buf, size_t cap, int binary, uint64_t nv, uint64_t nf)
+static size_t off_header(char *buf, size_t cap, const srs_io_wfmt *f, uint64_t nv, uint64_t nf)
 {
-    (void)binary;
+    (void)f;
     int n = snprintf(buf, cap, "OFF\n%llu %llu 0\n", (unsigned long long)nv, (unsigned long long)nf);
     return n > 0 && (size_t)n < cap ? (size_t)n : 0;
 }
 
-static char *off_vertex(char *p, int binary, const double *xyz)
+static char *off_vertex(char *p, const srs_io_wfmt *f, const double *xyz)
 {
-    (void)binary;
-    p = srs_put_xyz(p, xyz);
+    p = srs_put_xyz(f, p, xyz);
     *p++ = '\n';
     return p;
 }

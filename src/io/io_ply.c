@@ -3,6 +3,7 @@
  * every other property and element is read past. */
 #include "io/meshio.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -534,8 +535,13 @@ static int ascii_element(ply_state *s, srs_flatmesh *m, const ply_elem *e)
             const ply_prop *pr = &s->props[e->first + i];
             double v;
             if (pr->ctype) rc = ascii_list(s, m, pr);
-            else if ((rc = ascii_number(s, &v, pr->role == R_SKIP)) == SRS_OK && pr->role != R_SKIP)
+            else if ((rc = ascii_number(s, &v, pr->role == R_SKIP)) == SRS_OK && pr->role != R_SKIP) {
+                /* a float property holds the float nearest the text, as
+                 * in binary PLY (what our float32 writer's shortest text
+                 * means); a value beyond the float range is kept */
+                if (pr->type == T_F32 && fabs(v) <= FLT_MAX) v = (double)(float)v;
                 rc = store_coord(s, m, pr->role, v);
+            }
             if (rc) return rc;
         }
     }
@@ -587,13 +593,14 @@ static int ply_parse(srs_ctx *ctx, const char *data, size_t len, srs_flatmesh *o
 
 /* ---- writer ------------------------------------------------------------- */
 
-static size_t ply_header(char *buf, size_t cap, int binary, uint64_t nv, uint64_t nf)
+static size_t ply_header(char *buf, size_t cap, const srs_io_wfmt *f, uint64_t nv, uint64_t nf)
 {
+    const char *t = f->float32 ? "float" : "double";
     int n = snprintf(buf, cap,
                      "ply\nformat %s 1.0\ncomment srstream\nelement vertex %llu\n"
-                     "property double x\nproperty double y\nproperty double z\n"
+                     "property %s x\nproperty %s y\nproperty %s z\n"
                      "element face %llu\nproperty list uchar uint vertex_indices\nend_header\n",
-                     binary ? "binary_little_endian" : "ascii", (unsigned long long)nv,
+                     f->binary ? "binary_little_endian" : "ascii", (unsigned long long)nv, t, t, t,
                      (unsigned long long)nf);
     return n > 0 && (size_t)n < cap ? (size_t)n : 0;
 }
@@ -604,17 +611,24 @@ static char *put_le(char *p, uint64_t v, unsigned n)
     return p;
 }
 
-static char *ply_vertex(char *p, int binary, const double *xyz)
+static char *ply_vertex(char *p, const srs_io_wfmt *f, const double *xyz)
 {
-    if (!binary) {
-        p = srs_put_xyz(p, xyz);
+    if (!f->binary) {
+        p = srs_put_xyz(f, p, xyz);
         *p++ = '\n';
         return p;
     }
     for (int k = 0; k < 3; k++) {
-        uint64_t u;
-        memcpy(&u, &xyz[k], sizeof u);
-        p = put_le(p, u, 8);
+        if (f->float32) {
+            float x = (float)xyz[k];
+            uint32_t u;
+            memcpy(&u, &x, sizeof u);
+            p = put_le(p, u, 4);
+        } else {
+            uint64_t u;
+            memcpy(&u, &xyz[k], sizeof u);
+            p = put_le(p, u, 8);
+        }
     }
     return p;
 }

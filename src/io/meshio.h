@@ -44,11 +44,26 @@ void srs_flatmesh_free(srs_ctx *ctx, srs_flatmesh *m);
  * number of calls, then calls finish. Any misuse (wrong totals, a face
  * before the last vertex, an index >= nv, a non-finite coordinate) returns
  * SRS_E_ARG; after a failure every call returns the first error.
- * Coordinates are written so that parsing gives back the same doubles
- * bit for bit (text: 17 significant digits; binary PLY: float64).
+ * OBJ and OFF coordinates are the shortest decimals that read back to the
+ * same doubles, so parsing gives back every bit. PLY coordinates are
+ * float32 properties by default (what PLY readers such as Draco's take;
+ * text: the shortest decimal of the float, binary: its bits; a coordinate
+ * beyond the float32 range is SRS_E_ARG), or float64 with ply_float64
+ * (every bit kept, as in OBJ/OFF).
  * binary is only valid with SRS_FMT_PLY (binary_little_endian 1.0).
  */
+typedef struct {
+    srs_mesh_format format;
+    int binary;      /* PLY only */
+    int ply_float64; /* PLY: `property double x` (every bit); 0 = float32 */
+} srs_mesh_write_opts;
+/* format and binary as given, PLY float32. */
+void srs_mesh_write_defaults(srs_mesh_write_opts *o, srs_mesh_format fmt, int binary);
+
 typedef struct srs_mesh_writer srs_mesh_writer;
+int srs_mesh_writer_open_opts(srs_ctx *ctx, srs_sink sink, const srs_mesh_write_opts *o,
+                              uint64_t nv, uint64_t nf, srs_mesh_writer **out);
+/* srs_mesh_writer_open_opts with srs_mesh_write_defaults. */
 int srs_mesh_writer_open(srs_ctx *ctx, srs_sink sink, srs_mesh_format fmt, int binary,
                          uint64_t nv, uint64_t nf, srs_mesh_writer **out);
 int srs_mesh_writer_vertices(srs_mesh_writer *w, const double *xyz, uint64_t n);
@@ -58,6 +73,9 @@ int srs_mesh_writer_finish(srs_mesh_writer *w);
 void srs_mesh_writer_free(srs_mesh_writer *w);
 
 /* Writes a whole flat mesh (open, vertices, faces, finish, free). */
+int srs_mesh_write_with(srs_ctx *ctx, srs_sink sink, const srs_mesh_write_opts *o,
+                        const srs_flatmesh *m);
+/* The same with srs_mesh_write_defaults. */
 int srs_mesh_write(srs_ctx *ctx, srs_sink sink, srs_mesh_format fmt, int binary,
                    const srs_flatmesh *m);
 
@@ -66,6 +84,20 @@ int srs_mesh_write(srs_ctx *ctx, srs_sink sink, srs_mesh_format fmt, int binary,
 /* Longest record (one vertex or face, text or binary) a codec writes. */
 #define SRS_IO_MAX_RECORD 128
 
+/* State of the srs_scan_* slow path (zero-initialise, srs_numscan_done
+ * after); the number printer below checks its output with it. */
+typedef struct {
+    void *c_locale; /* locale_t, made on first use */
+} srs_numscan;
+void srs_numscan_done(srs_numscan *ns);
+
+/* How a writer writes: binary (PLY), float32 coordinates (PLY), and the
+ * number scanner of its round-trip checks. */
+typedef struct {
+    int binary, float32;
+    srs_numscan *ns;
+} srs_io_wfmt;
+
 /* One format: its parser and the pieces of its writer. header() returns the
  * header length (at most cap) for the announced counts; vertex() and face()
  * write one record at p (SRS_IO_MAX_RECORD bytes available) and return the
@@ -73,8 +105,8 @@ int srs_mesh_write(srs_ctx *ctx, srs_sink sink, srs_mesh_format fmt, int binary,
 typedef struct {
     const char *name;
     int (*parse)(srs_ctx *ctx, const char *data, size_t len, srs_flatmesh *out);
-    size_t (*header)(char *buf, size_t cap, int binary, uint64_t nv, uint64_t nf);
-    char *(*vertex)(char *p, int binary, const double *xyz);
+    size_t (*header)(char *buf, size_t cap, const srs_io_wfmt *f, uint64_t nv, uint64_t nf);
+    char *(*vertex)(char *p, const srs_io_wfmt *f, const double *xyz);
     char *(*face)(char *p, int binary, const uint32_t *t);
 } srs_mesh_codec;
 
@@ -91,11 +123,6 @@ enum {
 };
 #define SRS_NUM_MAXLEN 1024
 
-/* State of the slow (strtod_l) path; zero-initialise, srs_numscan_done after. */
-typedef struct {
-    void *c_locale; /* locale_t, made on first use */
-} srs_numscan;
-void srs_numscan_done(srs_numscan *ns);
 
 /* Parses a decimal floating-point number at *p: [+-]digits[.digits][(e|E)[+-]digits]
  * (".5" and "5." included), correctly rounded. On SRS_NUM_OK *p is advanced
@@ -145,12 +172,15 @@ const char *srs_line_end(const char *p, const char *end);
 /* Skips a UTF-8 byte order mark. */
 const char *srs_skip_bom(const char *p, const char *end);
 
-/* Writers of numbers: 17 significant digits in the C locale ("%.17g" text that
- * parses back to the same double), and decimal integers. Return the end. */
-char *srs_put_double(char *p, double v);
+/* Writers of numbers, C locale whatever the host set: the shortest decimal
+ * that reads back (strtod, strtof) to the same double or float (at most 24
+ * bytes: "-1.2345678901234567e-308"), and decimal integers. Return the end. */
+char *srs_put_double(srs_numscan *ns, char *p, double v);
+char *srs_put_float(srs_numscan *ns, char *p, float v);
 char *srs_put_u64(char *p, uint64_t v);
-/* "x y z" and "3 a b c\n" (OFF and ASCII PLY records). */
-char *srs_put_xyz(char *p, const double *xyz);
+/* "x y z" (doubles, or floats when f->float32) and "3 a b c\n" (OFF and
+ * ASCII PLY records). */
+char *srs_put_xyz(const srs_io_wfmt *f, char *p, const double *xyz);
 char *srs_put_counted_tri(char *p, const uint32_t *t);
 
 /* Checked uint64 arithmetic: 0 on success, -1 on overflow. */

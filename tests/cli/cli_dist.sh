@@ -16,12 +16,16 @@ check dist_export_ply "$SRS" export "$T/a.srm" --binary -o "$T/a.ply"
 # json NAME FILE KEY: the value of KEY in a one-object JSON file
 json() { python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])' "$1" "$2"; }
 
-# the same surface: zero distance, infinite PSNR, in every format
-for f in obj off ply; do
+# the same surface: zero distance, infinite PSNR, in the formats that keep
+# every bit (OBJ, OFF); PLY has float32 coordinates: within their rounding
+for f in obj off; do
     check "dist_same_$f" "$SRS" dist "$T/a.srm" "$T/a.$f"
     grep -q '^RMS  *0  *0  *0 ' "$T/out" && grep -q '^PSNR  *inf dB' "$T/out" && ok "dist_same_${f}_zero" \
         || fail "dist_same_${f}_zero: $(cat "$T/out")"
 done
+check dist_same_ply "$SRS" dist "$T/a.srm" "$T/a.ply" --json
+python3 -c 'import json,sys; r = json.load(open(sys.argv[1])); assert r["psnr"] > 130 and r["hausdorff"] < 1e-6 * r["diag"], r' "$T/out" \
+    >"$T/py" 2>&1 && ok dist_same_ply_float32 || fail "dist_same_ply_float32: $(cat "$T/py")"
 check dist_same_json "$SRS" dist "$T/a.obj" "$T/a.srm" --json
 cp "$T/out" "$T/same.json"
 [ "$(json "$T/same.json" psnr)" = inf ] && [ "$(json "$T/same.json" hausdorff)" = 0 ] && [ "$(json "$T/same.json" rms)" = 0 ] && ok dist_same_json_values \

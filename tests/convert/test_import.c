@@ -68,7 +68,7 @@ static int export_parse(srs_file *f, unsigned level, int original, srs_mesh_form
 {
     tu_membuf b = {0};
     srs_export_opts eo = {level, fmt, binary, original};
-    int rc = srs_export_mesh(ctx, f, &eo, tu_membuf_sink(&b));
+    int rc = srs_export_mesh_with(ctx, f, &eo, 1, tu_membuf_sink(&b)); /* PLY: float64, every bit */
     if (!rc) rc = srs_mesh_parse(ctx, b.data, b.len, fmt, out);
     tu_membuf_free(&b);
     return rc;

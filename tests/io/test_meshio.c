@@ -7,6 +7,10 @@
 #include <locale.h>
 #include <stdint.h>
 #include <time.h>
+#include <unistd.h>
+
+#include "container/container.h"
+#include "measure/surfdist.h"
 
 /* ---- helpers ------------------------------------------------------------ */
 
@@ -383,12 +387,12 @@ static int meshes_identical(const srs_flatmesh *a, const srs_flatmesh *b)
     return memcmp(a->tri, b->tri, a->nf * 3 * sizeof(uint32_t)) == 0;
 }
 
+/* The formats that keep every bit of a double (PLY with float64 properties). */
 static const struct {
-    srs_mesh_format fmt;
-    int binary;
+    srs_mesh_write_opts o;
     const char *name;
-} all_formats[] = {{SRS_FMT_OBJ, 0, "obj"}, {SRS_FMT_OFF, 0, "off"},
-                   {SRS_FMT_PLY, 0, "ply ascii"}, {SRS_FMT_PLY, 1, "ply binary"}};
+} all_formats[] = {{{SRS_FMT_OBJ, 0, 0}, "obj"}, {{SRS_FMT_OFF, 0, 0}, "off"},
+                   {{SRS_FMT_PLY, 0, 1}, "ply ascii"}, {{SRS_FMT_PLY, 1, 1}, "ply binary"}};
 
 static void test_roundtrip_bitexact(void)
 {
@@ -398,8 +402,8 @@ static void test_roundtrip_bitexact(void)
     for (size_t f = 0; f < 4; f++) {
         mem_sink ms = {0};
         srs_mesh_writer *w;
-        CHECK(srs_mesh_writer_open(ctx, sink_of(&ms), all_formats[f].fmt, all_formats[f].binary,
-                                   src.nv, src.nf, &w) == SRS_OK);
+        CHECK(srs_mesh_writer_open_opts(ctx, sink_of(&ms), &all_formats[f].o, src.nv, src.nf, &w) ==
+              SRS_OK);
         /* Uneven chunks, including empty ones. */
         for (uint64_t i = 0, k = 0; i < src.nv; i += k) {
             k = rnd() % 3000;
@@ -622,7 +626,7 @@ static void test_fuzz_smoke(void)
     make_random_mesh(&src, 12, 20);
     for (size_t f = 0; f < 4; f++) {
         mem_sink ms = {0};
-        CHECK(srs_mesh_write(ctx, sink_of(&ms), all_formats[f].fmt, all_formats[f].binary, &src) == SRS_OK);
+        CHECK(srs_mesh_write_with(ctx, sink_of(&ms), &all_formats[f].o, &src) == SRS_OK);
         for (int it = 0; it < 4000; it++) {
             size_t n = ms.b.len;
             char *b = malloc(n); /* exact size so ASan sees any overread */
@@ -733,7 +737,7 @@ static void check_real(const char *file, uint64_t nv, uint64_t nf)
     /* Every format gives back the same mesh. */
     for (size_t f = 0; f < 4 && rc == SRS_OK; f++) {
         mem_sink ms = {0};
-        CHECK(srs_mesh_write(ctx, sink_of(&ms), all_formats[f].fmt, all_formats[f].binary, &m) == SRS_OK);
+        CHECK(srs_mesh_write_with(ctx, sink_of(&ms), &all_formats[f].o, &m) == SRS_OK);
         CHECK(srs_mesh_parse(ctx, ms.b.data, ms.b.len, SRS_FMT_AUTO, &back) == SRS_OK);
         CHECK_MSG(meshes_identical(&m, &back), "%s via %s", file, all_formats[f].name);
         srs_flatmesh_free(ctx, &back);
@@ -747,8 +751,236 @@ static void check_real(const char *file, uint64_t nv, uint64_t nf)
 static void test_real_bunny_off(void) { check_real("bunny-octa6.off", 16386, 32768); }
 static void test_real_bunny_obj(void) { check_real("bunny-disk3.obj", 16065, 32000); }
 
-int main(void)
+/* ---- shortest text, float32 PLY, other readers ---------------------------- */
+
+/* Significant digits of a number we printed ("-0.00125" -> 3, "1e20" -> 1). */
+static int sig_digits(const char *t, size_t n)
 {
+    char d[64];
+    int k = 0;
+    for (size_t i = 0; i < n && t[i] != 'e'; i++)
+        if (t[i] >= '0' && t[i] <= '9' && k < 63) d[k++] = t[i];
+    int a = 0;
+    while (a < k && d[a] == '0') a++;
+    while (k > a && d[k - 1] == '0') k--;
+    return k > a ? k - a : 1;
+}
+
+/* The fewest %.Ng digits that strtod (strtof) reads back to v. */
+static int fewest_digits(double v, int is_float)
+{
+    char b[64];
+    for (int k = 1; k < 17; k++) {
+        snprintf(b, sizeof b, "%.*g", k, v);
+        if (is_float ? strtof(b, NULL) == (float)v : same_bits(strtod(b, NULL), v)) return k;
+    }
+    return 17;
+}
+
+static size_t put_one(char *b, double v, int is_float)
+{
+    srs_numscan ns = {0};
+    char *e = is_float ? srs_put_float(&ns, b, (float)v) : srs_put_double(&ns, b, v);
+    srs_numscan_done(&ns);
+    *e = '\0';
+    return (size_t)(e - b);
+}
+
+static void test_shortest_text(void)
+{
+    static const struct {
+        double v;
+        const char *text;
+    } known[] = {{0.125791, "0.125791"}, {0.1, "0.1"}, {-0.0, "-0"}, {0.0, "0"}, {1.0, "1"},
+                 {100, "100"}, {1e16, "1e16"}, {123456, "123456"}, {1.0 / 3.0, "0.3333333333333333"},
+                 {DBL_MAX, "1.7976931348623157e308"}, {DBL_TRUE_MIN, "5e-324"},
+                 {DBL_MIN, "2.2250738585072014e-308"}, {-1.5e-7, "-1.5e-7"}, {0.001, "1e-3"}, {0.01, "0.01"}, {0.125, "0.125"},
+                 {9007199254740993.0, "9007199254740992"}, {5e-5, "5e-5"}, {2.5e-4, "2.5e-4"}, {-1234.5, "-1234.5"}};
+    char b[64];
+    for (size_t i = 0; i < sizeof known / sizeof known[0]; i++) {
+        put_one(b, known[i].v, 0);
+        CHECK_MSG(!strcmp(b, known[i].text), "%.17g: '%s', want '%s'", known[i].v, b, known[i].text);
+    }
+    CHECK(put_one(b, 0.1, 1) && !strcmp(b, "0.1"));
+    CHECK(put_one(b, 16777217.0, 1) && !strcmp(b, "16777216"));
+    CHECK(put_one(b, 1e-45, 1) && !strcmp(b, "1e-45")); /* the smallest subnormal float */
+    CHECK(put_one(b, FLT_MAX, 1) && !strcmp(b, "3.4028235e38"));
+    /* random values of every kind: reads back exactly, with the fewest digits */
+    int longer = 0, n = 0;
+    for (int i = 0; i < 120000; i++) {
+        int kind = i % 6, is_float = kind >= 4;
+        double v = kind == 0 ? random_double()
+                 : kind == 1 ? ldexp((double)(rnd() >> 11), (int)(rnd() % 2150) - 1120)
+                 : kind == 2 ? (double)(int64_t)(rnd() % 2000001) / 1e6 - 1.0
+                 : kind == 3 ? ldexp((double)(rnd() >> 11), -53) * 2 - 1
+                 : kind == 4 ? (double)(float)ldexp((double)(rnd() >> 40), (int)(rnd() % 280) - 160)
+                             : (double)(float)random_double();
+        if (!isfinite(v) || (is_float && !isfinite((float)v))) continue;
+        if (rnd() & 1) v = -v;
+        size_t len = put_one(b, v, is_float);
+        double r = strtod(b, NULL);
+        int exact = is_float ? strtof(b, NULL) == (float)v && signbit(r) == signbit(v) : same_bits(r, v);
+        CHECK_MSG(exact, "%s %.17g printed '%s'", is_float ? "float" : "double", v, b);
+        if (!exact) break;
+        int got = sig_digits(b, len), want = fewest_digits(v, is_float);
+        CHECK_MSG(got <= want, "%.17g: '%s' has %d digits, %d suffice", v, b, got, want);
+        longer += got > want;
+        n++;
+    }
+    CHECK_MSG(n > 100000 && longer == 0, "%d values, %d longer than needed", n, longer);
+}
+
+/* Times the text writer on 1 M vertices: shortest text against %.17g (the
+ * former writer), printed, not asserted. */
+static void test_shortest_speed(void)
+{
+    enum { NV = 1000000 };
+    double *x = malloc(3 * NV * sizeof *x);
+    char *buf = malloc(64 * 3);
+    for (int i = 0; i < 3 * NV; i++) x[i] = i % 2 ? random_double() : (double)(rnd() % 2000001) / 1e6;
+    srs_numscan ns = {0};
+    size_t size[2] = {0, 0};
+    double t[2];
+    for (int pass = 0; pass < 2; pass++) {
+        clock_t c0 = clock();
+        for (int i = 0; i < 3 * NV; i++) {
+            char *e = pass ? srs_put_double(&ns, buf, x[i]) : buf + snprintf(buf, 64, "%.17g", x[i]);
+            size[pass] += (size_t)(e - buf) + 1;
+        }
+        t[pass] = (double)(clock() - c0) / CLOCKS_PER_SEC;
+    }
+    srs_numscan_done(&ns);
+    printf("  1 M vertices (half full-precision, half 6-decimal values): %%.17g %.3f s CPU, %.1f MB; "
+           "shortest %.3f s CPU, %.1f MB\n", t[0], size[0] / 1e6, t[1], size[1] / 1e6);
+    CHECK(size[1] < size[0]);
+    free(x);
+    free(buf);
+}
+
+static int contains(const tu_membuf *b, const char *text)
+{
+    return b->len && memmem(b->data, b->len, text, strlen(text)) != NULL;
+}
+
+static void test_ply_float32(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_flatmesh src = {0}, back;
+    make_random_mesh(&src, 3000, 5000);
+    for (uint64_t i = 0; i < 3 * src.nv; i++) src.pos[i] = ldexp((double)(rnd() >> 11) - 0x1p52, -(int)(rnd() % 60));
+    src.pos[0] = 0.1;
+    src.pos[1] = -0.0;
+    for (int binary = 0; binary < 2; binary++) {
+        mem_sink ms = {0};
+        CHECK(srs_mesh_write(ctx, sink_of(&ms), SRS_FMT_PLY, binary, &src) == SRS_OK);
+        CHECK(contains(&ms.b, "property float x\nproperty float y\nproperty float z\n"));
+        CHECK(srs_mesh_parse(ctx, ms.b.data, ms.b.len, SRS_FMT_PLY, &back) == SRS_OK);
+        int same = back.nv == src.nv && back.nf == src.nf &&
+                   !memcmp(back.tri, src.tri, src.nf * 3 * sizeof(uint32_t));
+        for (uint64_t i = 0; same && i < 3 * src.nv; i++)
+            same = back.pos[i] == (double)(float)src.pos[i] && signbit(back.pos[i]) == signbit(src.pos[i]);
+        CHECK_MSG(same, "%s float32 PLY does not read back as the floats", binary ? "binary" : "ascii");
+        if (!binary) CHECK(contains(&ms.b, "end_header\n0.1 -0 "));
+        if (binary) CHECK(ms.b.len < 3000 * 12 + 5000 * 13 + 300);
+        srs_flatmesh_free(ctx, &back);
+        /* float64 on request: every bit */
+        srs_mesh_write_opts o;
+        srs_mesh_write_defaults(&o, SRS_FMT_PLY, binary);
+        o.ply_float64 = 1;
+        ms.b.len = 0;
+        CHECK(srs_mesh_write_with(ctx, sink_of(&ms), &o, &src) == SRS_OK);
+        CHECK(contains(&ms.b, "property double x\n"));
+        CHECK(srs_mesh_parse(ctx, ms.b.data, ms.b.len, SRS_FMT_PLY, &back) == SRS_OK);
+        CHECK(meshes_identical(&src, &back));
+        srs_flatmesh_free(ctx, &back);
+        free(ms.b.data);
+    }
+    /* beyond the float32 range: refused, and says what to do */
+    src.pos[7] = 1e39;
+    mem_sink ms = {0};
+    CHECK(srs_mesh_write(ctx, sink_of(&ms), SRS_FMT_PLY, 1, &src) == SRS_E_ARG);
+    CHECK_MSG(strstr(srs_ctx_message(ctx), "vertex 2 has a coordinate beyond the float32 range; write float64 PLY"),
+              "%s", srs_ctx_message(ctx));
+    free(ms.b.data);
+    free(src.pos);
+    free(src.tri);
+    srs_ctx_free(ctx);
+}
+
+static const char *g_argv0;
+
+/* A generated semi-regular mesh (gen's default base, 3 levels) as a flat mesh. */
+static int gen_flat(srs_ctx *ctx, srs_flatmesh *m)
+{
+    srs_gen_params p;
+    tu_gen_params(&p, "octahedron", 3);
+    tu_membuf srm = {0};
+    int rc = srs_gen_write(ctx, &p, tu_membuf_sink(&srm));
+    srs_file *f = rc ? NULL : tu_open_membuf(ctx, &srm);
+    rc = f ? srs_file_flatmesh(ctx, f, 3, m) : -1;
+    srs_file_close(f);
+    tu_membuf_free(&srm);
+    return rc;
+}
+
+/* Draco's encoder (Debian's draco_encoder) takes our PLY, binary and ASCII:
+ * it wants float32 or int32 coordinates; OpenMesh's readers take every
+ * format we write. */
+static void test_other_readers(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_flatmesh m = {0};
+    CHECK_MSG(gen_flat(ctx, &m) == 0, "%s", srs_ctx_message(ctx));
+    int have_draco = system("command -v draco_encoder >/dev/null 2>&1") == 0;
+    char oracle[1024] = "";
+    const char *slash = g_argv0 ? strrchr(g_argv0, '/') : NULL;
+    if (slash) snprintf(oracle, sizeof oracle, "%.*s/oracle_openmesh", (int)(slash - g_argv0), g_argv0);
+    int have_om = slash && access(oracle, X_OK) == 0;
+    static const struct {
+        srs_mesh_format fmt;
+        int binary;
+        const char *suffix;
+    } outs[] = {{SRS_FMT_PLY, 1, ".ply"}, {SRS_FMT_PLY, 0, ".ply"}, {SRS_FMT_OBJ, 0, ".obj"}, {SRS_FMT_OFF, 0, ".off"}};
+    for (size_t i = 0; i < sizeof outs / sizeof outs[0] && m.nv; i++) {
+        tu_membuf b = {0};
+        CHECK(srs_mesh_write(ctx, tu_membuf_sink(&b), outs[i].fmt, outs[i].binary, &m) == SRS_OK);
+        char *path = tu_write_temp(b.data, b.len, outs[i].suffix), cmd[3000];
+        CHECK(path != NULL);
+        if (path && have_draco && outs[i].fmt == SRS_FMT_PLY) {
+            snprintf(cmd, sizeof cmd, "draco_encoder -i '%s' -o '%s.drc' >'%s.log' 2>&1", path, path, path);
+            CHECK_MSG(system(cmd) == 0, "draco_encoder refuses our %s PLY (%s.log)", outs[i].binary ? "binary" : "ascii", path);
+            snprintf(cmd, sizeof cmd, "%s.drc", path);
+            remove(cmd);
+            snprintf(cmd, sizeof cmd, "%s.log", path);
+            remove(cmd);
+        }
+        if (path && have_om) {
+            snprintf(cmd, sizeof cmd, "'%s' --count '%s'", oracle, path);
+            FILE *p = popen(cmd, "r");
+            unsigned long long nv = 0, nf = 0;
+            int got = p ? fscanf(p, "%llu %llu", &nv, &nf) : 0;
+            int st = p ? pclose(p) : -1;
+            CHECK_MSG(got == 2 && st == 0 && nv == m.nv && nf == m.nf, "OpenMesh read %s (%s%s): %llu %llu",
+                      path, outs[i].suffix, outs[i].binary ? " binary" : "", nv, nf);
+        }
+        if (path) remove(path);
+        free(path);
+        tu_membuf_free(&b);
+    }
+    srs_flatmesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+    if (!have_draco) SKIP("draco_encoder not found (Debian package draco; make test installs it)");
+    if (!have_om) SKIP("%s not built (make oracles)", oracle[0] ? oracle : "oracle_openmesh");
+}
+
+int main(int argc, char **argv)
+{
+    (void)argc;
+    g_argv0 = argv[0];
+    RUN(test_shortest_text);
+    RUN(test_shortest_speed);
+    RUN(test_ply_float32);
+    RUN(test_other_readers);
     RUN(test_format_names);
     RUN(test_scan_double_exact);
     RUN(test_obj_small);

@@ -215,7 +215,7 @@ static double independent_psnr(srs_ctx *ctx, srs_file *f, int scheme, uint64_t b
     double psnr = NAN;
     unsigned N = srs_file_desc(f)->levels;
     if (srs_codec_encode_file(ctx, f, scheme, NULL, tu_membuf_sink(&srz), NULL) == 0 && bytes <= srz.len &&
-        srs_codec_decode_mesh(ctx, srz.data, bytes, NULL, N, SRS_FMT_PLY, 1, tu_membuf_sink(&ply), NULL) == 0 &&
+        srs_codec_decode_mesh_with(ctx, srz.data, bytes, NULL, N, SRS_FMT_PLY, 1, 1, tu_membuf_sink(&ply), NULL) == 0 &&
         srs_mesh_parse(ctx, ply.data, ply.len, SRS_FMT_PLY, &b) == 0 && srs_file_flatmesh(ctx, f, N, &a) == 0 &&
         srs_mesh_distance(ctx, &a, &b, NULL, &r) == 0)
         psnr = r.psnr;

@@ -671,7 +671,7 @@ static void test_srm_flatmesh_matches_export(void)
             srs_export_opts eo = {l, SRS_FMT_PLY, 1, 0};
             ply.len = 0;
             CHECK(srs_file_flatmesh(ctx, f, l, &direct) == SRS_OK);
-            CHECK(srs_export_mesh(ctx, f, &eo, tu_membuf_sink(&ply)) == SRS_OK);
+            CHECK(srs_export_mesh_with(ctx, f, &eo, 1, tu_membuf_sink(&ply)) == SRS_OK); /* float64 */
             CHECK(srs_mesh_parse(ctx, ply.data, ply.len, SRS_FMT_PLY, &parsed) == SRS_OK);
             CHECK(direct.nv == parsed.nv && direct.nf == parsed.nf);
             if (direct.nv == parsed.nv && direct.nf == parsed.nf) {

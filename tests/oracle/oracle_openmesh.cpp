@@ -7,7 +7,14 @@
 // N times and writes the result as OFF with %.17g coordinates. The reader is
 // our own so that vertex order is exactly the file's: vertex i of the input is
 // vertex i of the output (OpenMesh keeps old vertices and appends new ones).
+//
+//   oracle_openmesh --count IN.{off,obj,ply}
+//
+// Reads the file with OpenMesh's own readers (OpenMesh::IO::read_mesh) and
+// prints "V F X Y Z" (vertex and face counts, the first vertex): the check
+// that another library reads what srstream writes.
 // Exit status: 0 success, 1 bad input or failure, 2 usage.
+#include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 #include <OpenMesh/Tools/Subdivider/Uniform/ModifiedButterFlyT.hh>
 
@@ -163,10 +170,24 @@ bool write_off(const char *path, const Mesh &m)
 
 }  // namespace
 
+// OpenMesh's readers decide what they accept; an empty result is a failure.
+static int count_mode(const char *path)
+{
+    Mesh m;
+    if (!OpenMesh::IO::read_mesh(m, path) || m.n_vertices() == 0) {
+        std::fprintf(stderr, "oracle_openmesh: OpenMesh cannot read %s\n", path);
+        return 1;
+    }
+    Mesh::Point p = m.point(*m.vertices_begin());
+    std::printf("%zu %zu %.17g %.17g %.17g\n", m.n_vertices(), m.n_faces(), p[0], p[1], p[2]);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
+    if (argc == 3 && std::strcmp(argv[1], "--count") == 0) return count_mode(argv[2]);
     if (argc != 4) {
-        std::fprintf(stderr, "usage: oracle_openmesh IN.off|IN.obj N OUT.off\n");
+        std::fprintf(stderr, "usage: oracle_openmesh IN.off|IN.obj N OUT.off | --count IN\n");
         return 2;
     }
     char *end;
