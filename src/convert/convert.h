@@ -23,6 +23,9 @@ typedef struct {
     uint32_t nv0, nf0;
     uint64_t vertices;
     char choice[160]; /* the hierarchy's note when several were valid */
+    char why[512];    /* why the recovery stopped at M^0 (the check of the next
+                         coarser level that failed, or the --levels cut):
+                         for -v */
 } srs_import_report;
 
 /*
@@ -35,6 +38,13 @@ typedef struct {
  */
 int srs_import_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_import_opts *opts,
                         srs_sink sink, srs_import_report *rep);
+/* The same for a mesh read from format fmt: messages about an OBJ input
+ * number its vertices (and faces) from 1, as the file does. A failed
+ * recovery says what to do next: weld an unwelded mesh (a triangle soup,
+ * or many coincident vertices) first; remesh a mesh without subdivision
+ * connectivity, or use it as a base of `gen`. */
+int srs_import_flatmesh_as(srs_ctx *ctx, const srs_flatmesh *in, srs_mesh_format fmt,
+                           const srs_import_opts *opts, srs_sink sink, srs_import_report *rep);
 
 typedef struct {
     unsigned level;            /* level of M^j to export (<= levels of the file) */

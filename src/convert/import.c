@@ -3,11 +3,13 @@
 #include "mesh/hierarchy.h"
 #include "mesh/patchorder.h"
 
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 /* Flat id of M^N -> input vertex, checked to be a bijection. */
 static int invert_grid_points(srs_ctx *ctx, const srs_basemesh *base, unsigned levels,
-                              const srs_hierarchy *h, uint64_t nv, uint32_t **out)
+                              const srs_hierarchy *h, uint64_t nv, uint32_t first, uint32_t **out)
 {
     uint64_t total = srs_level_vertex_count(base, levels);
     if (total != nv)
@@ -23,7 +25,7 @@ static int invert_grid_points(srs_ctx *ctx, const srs_basemesh *base, unsigned l
             srs_free(ctx, inv);
             return srs_fail(ctx, SRS_E_NOT_SEMIREGULAR,
                             "vertex %llu maps to grid vertex %llu twice or out of range",
-                            (unsigned long long)i, (unsigned long long)id);
+                            (unsigned long long)(i + first), (unsigned long long)id);
         }
         inv[id] = (uint32_t)i;
     }
@@ -57,9 +59,82 @@ static int write_levels(srs_ctx *ctx, srs_writer *w, const srs_basemesh *base, u
     return SRS_OK;
 }
 
+static int cmp_pos(const void *a, const void *b)
+{
+    const double *p = *(const double *const *)a, *q = *(const double *const *)b;
+    for (int k = 0; k < 3; k++)
+        if (p[k] != q[k]) return p[k] < q[k] ? -1 : 1;
+    return 0;
+}
+
+/*
+ * An unwelded mesh (a triangle soup: every face with its own three
+ * vertices, or many vertices at the position of another) has no
+ * connectivity to recover, whatever check failed first; then the message
+ * says so ("weld duplicate vertices first"). 0 if the mesh is not one, or
+ * the check could not get its memory.
+ */
+static int unwelded(srs_ctx *ctx, const srs_flatmesh *in, char *what, size_t cap)
+{
+    if (in->nv == 3 * in->nf) {
+        uint8_t *used = srs_calloc(ctx, in->nv, 1);
+        int soup = used != NULL;
+        for (uint64_t i = 0; soup && i < 3 * in->nf; i++) soup = !used[in->tri[i]]++;
+        srs_free(ctx, used);
+        srs_clear_error(ctx);
+        if (soup) {
+            snprintf(what, cap, "the mesh is an unwelded triangle soup (each of its %llu faces has its own "
+                                "3 vertices)",
+                     (unsigned long long)in->nf);
+            return 1;
+        }
+    }
+    if (!in->pos || in->nv < 2) return 0;
+    const double **p = srs_malloc(ctx, in->nv * sizeof *p);
+    if (!p) {
+        srs_clear_error(ctx);
+        return 0;
+    }
+    for (uint64_t i = 0; i < in->nv; i++) p[i] = in->pos + 3 * i;
+    qsort(p, in->nv, sizeof *p, cmp_pos);
+    uint64_t dup = 0;
+    for (uint64_t i = 1; i < in->nv; i++) dup += cmp_pos(&p[i - 1], &p[i]) == 0;
+    srs_free(ctx, p);
+    /* a semi-regular mesh has no coincident vertices; a few can be a fold */
+    if (dup < 3 || dup * 100 < in->nv) return 0;
+    snprintf(what, cap, "%llu of the mesh's %llu vertices lie at the position of another vertex (an "
+                        "unwelded mesh)",
+             (unsigned long long)dup, (unsigned long long)in->nv);
+    return 1;
+}
+
+/* The message of a failed recovery, with what to do next: weld an
+ * unwelded mesh; remesh, or take as a base, a mesh without subdivision
+ * connectivity. `reason` is the check that failed. */
+static int recovery_failed(srs_ctx *ctx, const srs_flatmesh *in, int code, const char *reason)
+{
+    char what[160], r[sizeof ((srs_hierarchy *)0)->why];
+    snprintf(r, sizeof r, "%s", reason);
+    if (unwelded(ctx, in, what, sizeof what))
+        return srs_fail(ctx, code, "%s: weld duplicate vertices first (%s)", what, r);
+    if (code == SRS_E_NOT_SEMIREGULAR)
+        return srs_fail(ctx, code,
+                        "the mesh has no subdivision connectivity: remesh it with `srstream remesh`, "
+                        "or use it as a base with `srstream gen --base FILE` (%s)",
+                        r);
+    return srs_fail(ctx, code, "%s", r);
+}
+
 int srs_import_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_import_opts *opts,
                         srs_sink sink, srs_import_report *rep)
 {
+    return srs_import_flatmesh_as(ctx, in, SRS_FMT_AUTO, opts, sink, rep);
+}
+
+int srs_import_flatmesh_as(srs_ctx *ctx, const srs_flatmesh *in, srs_mesh_format fmt,
+                           const srs_import_opts *opts, srs_sink sink, srs_import_report *rep)
+{
+    uint32_t first = fmt == SRS_FMT_OBJ;
     srs_hierarchy h;
     srs_basemesh base;
     srs_writer *w = NULL;
@@ -68,10 +143,11 @@ int srs_import_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_import_o
     srs_gp *pts = NULL;
     double *buf = NULL, *bpos = NULL;
     memset(&base, 0, sizeof base);
-    int rc = srs_hierarchy_recover(ctx, in->nv, in->nf, in->tri, opts->max_levels, &h);
+    int rc = srs_hierarchy_recover_numbered(ctx, in->nv, in->nf, in->tri, opts->max_levels, first, &h);
+    if (rc == SRS_E_TOPOLOGY) return recovery_failed(ctx, in, rc, srs_ctx_message(ctx));
     if (rc) return rc;
     if (h.levels == 0) {
-        rc = srs_fail(ctx, SRS_E_NOT_SEMIREGULAR, "no subdivision connectivity: %s", h.why);
+        rc = recovery_failed(ctx, in, SRS_E_NOT_SEMIREGULAR, h.why);
         goto done;
     }
     bpos = srs_malloc(ctx, (size_t)h.nv0 * 3 * sizeof *bpos);
@@ -79,7 +155,7 @@ int srs_import_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_import_o
     for (uint32_t b = 0; b < h.nv0; b++)
         memcpy(bpos + 3 * (size_t)b, in->pos + 3 * (size_t)h.base_vertex[b], 3 * sizeof(double));
     if ((rc = srs_basemesh_build(ctx, h.nv0, h.nf0, h.base_fv, bpos, &base))) goto done;
-    if ((rc = invert_grid_points(ctx, &base, h.levels, &h, in->nv, &inv))) goto done;
+    if ((rc = invert_grid_points(ctx, &base, h.levels, &h, in->nv, first, &inv))) goto done;
 
     uint64_t per_patch = srs_patch_level_count(&base, h.levels, 0);
     for (uint32_t f = 1; f < base.nf; f++) {
@@ -106,6 +182,7 @@ int srs_import_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_import_o
         rep->nf0 = h.nf0;
         rep->vertices = in->nv;
         memcpy(rep->choice, h.choice, sizeof rep->choice);
+        memcpy(rep->why, h.why, sizeof rep->why);
     }
 done:
     srs_writer_free(w);

@@ -17,7 +17,7 @@ struct srs_ctx_s {
     srs_limits limits;
     int threads;
     int err;
-    char msg[512];
+    char msg[1024]; /* room for a reason and what to do next, whole */
     srs_progress_fn progress;
     void *progress_opaque;
     struct srs_ranks *ranks; /* distributed run (ranks.h); NULL: one process */

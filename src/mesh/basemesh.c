@@ -29,38 +29,41 @@ static void sort_u64(uint64_t *a, size_t n)
     qsort(a, n, sizeof *a, cmp_u64);
 }
 
-static int check_faces(srs_ctx *ctx, uint32_t nv, uint32_t nf, const uint32_t *fv)
+/* Vertex and face numbers in messages are 0-based plus `nb` (1 for an OBJ
+ * input, whose file counts from 1). */
+static int check_faces(srs_ctx *ctx, uint32_t nv, uint32_t nf, const uint32_t *fv, uint32_t nb)
 {
     for (uint32_t f = 0; f < nf; f++) {
         const uint32_t *c = fv + 3 * (size_t)f;
         for (int k = 0; k < 3; k++)
             if (c[k] >= nv)
                 return srs_fail(ctx, SRS_E_TOPOLOGY,
-                                "vertex index %u in face %u is out of range (nv = %u)", c[k], f,
-                                nv);
+                                "vertex index %u in face %u is out of range (nv = %u)", c[k] + nb,
+                                f + nb, nv);
         if (c[0] == c[1] || c[0] == c[2])
-            return srs_fail(ctx, SRS_E_TOPOLOGY, "face %u repeats vertex %u", f, c[0]);
+            return srs_fail(ctx, SRS_E_TOPOLOGY, "face %u repeats vertex %u", f + nb, c[0] + nb);
         if (c[1] == c[2])
-            return srs_fail(ctx, SRS_E_TOPOLOGY, "face %u repeats vertex %u", f, c[1]);
+            return srs_fail(ctx, SRS_E_TOPOLOGY, "face %u repeats vertex %u", f + nb, c[1] + nb);
     }
     return SRS_OK;
 }
 
 /* Checks one group of half-edges sharing the undirected edge and pairs them. */
-static int pair_group(srs_ctx *ctx, srs_basemesh *m, const uint64_t *g, size_t cnt)
+static int pair_group(srs_ctx *ctx, srs_basemesh *m, const uint64_t *g, size_t cnt, uint32_t nb)
 {
     uint32_t h0 = (uint32_t)g[0];
     uint32_t a = srs_he_from(m, h0), b = srs_he_to(m, h0);
     uint32_t lo = a < b ? a : b, hi = a < b ? b : a;
     if (cnt > 2)
-        return srs_fail(ctx, SRS_E_TOPOLOGY, "edge (%u, %u) is used by %zu faces", lo, hi, cnt);
+        return srs_fail(ctx, SRS_E_TOPOLOGY, "edge (%u, %u) is used by %zu faces", lo + nb, hi + nb,
+                        cnt);
     if (cnt == 1) return SRS_OK;
     uint32_t h1 = (uint32_t)g[1];
     if (srs_he_from(m, h1) == a)
         return srs_fail(ctx, SRS_E_TOPOLOGY,
                         "edge (%u, %u) has the same direction in faces %u and %u "
                         "(inconsistent orientation)",
-                        a, b, h0 / 3, h1 / 3);
+                        a + nb, b + nb, h0 / 3 + nb, h1 / 3 + nb);
     m->he_opp[h0] = h1;
     m->he_opp[h1] = h0;
     return SRS_OK;
@@ -71,7 +74,7 @@ static int pair_group(srs_ctx *ctx, srs_basemesh *m, const uint64_t *g, size_t c
  * endpoint (counting sort), then each small bucket is sorted by the upper
  * endpoint, so a group of equal keys is one undirected edge.
  */
-static int pair_half_edges(srs_ctx *ctx, srs_basemesh *m)
+static int pair_half_edges(srs_ctx *ctx, srs_basemesh *m, uint32_t nb)
 {
     uint32_t nh = 3 * m->nf;
     int rc = SRS_OK;
@@ -102,7 +105,7 @@ static int pair_half_edges(srs_ctx *ctx, srs_basemesh *m)
         for (size_t i = 0; i < cnt && rc == SRS_OK;) {
             size_t j = i + 1;
             while (j < cnt && b[j] >> 32 == b[i] >> 32) j++;
-            rc = pair_group(ctx, m, b + i, j - i);
+            rc = pair_group(ctx, m, b + i, j - i, nb);
             i = j;
         }
     }
@@ -154,7 +157,7 @@ static uint32_t count_fans(srs_ctx *ctx, const srs_basemesh *m, uint32_t v)
     return fans;
 }
 
-static int build_vertices(srs_ctx *ctx, srs_basemesh *m)
+static int build_vertices(srs_ctx *ctx, srs_basemesh *m, uint32_t nb)
 {
     uint32_t nh = 3 * m->nf;
     uint32_t *deg = m->valence; /* out-degree first, valence after */
@@ -168,7 +171,7 @@ static int build_vertices(srs_ctx *ctx, srs_basemesh *m)
     for (uint32_t v = 0; v < m->nv; v++) {
         uint32_t h0 = m->v_he[v];
         if (h0 == SRS_NONE)
-            return srs_fail(ctx, SRS_E_TOPOLOGY, "vertex %u is not used by any face", v);
+            return srs_fail(ctx, SRS_E_TOPOLOGY, "vertex %u is not used by any face", v + nb);
         uint32_t faces = 0, h = h0;
         do {
             faces++;
@@ -176,14 +179,15 @@ static int build_vertices(srs_ctx *ctx, srs_basemesh *m)
         } while (h != SRS_NONE && h != h0 && faces <= deg[v]);
         if (faces != deg[v]) {
             uint32_t fans = count_fans(ctx, m, v);
-            if (!fans) return srs_fail(ctx, SRS_E_NOMEM, "out of memory checking vertex %u", v);
+            if (!fans) return srs_fail(ctx, SRS_E_NOMEM, "out of memory checking vertex %u", v + nb);
             return srs_fail(ctx, SRS_E_TOPOLOGY,
-                            "vertex %u is non-manifold (%u separate fans of faces)", v, fans);
+                            "vertex %u is non-manifold (%u separate fans of faces)", v + nb,
+                            fans);
         }
         m->v_boundary[v] = m->he_opp[h0] == SRS_NONE;
         m->valence[v] = faces + m->v_boundary[v];
         if (!m->v_boundary[v] && m->valence[v] < 3)
-            return srs_fail(ctx, SRS_E_TOPOLOGY, "interior vertex %u has valence %u (< 3)", v,
+            return srs_fail(ctx, SRS_E_TOPOLOGY, "interior vertex %u has valence %u (< 3)", v + nb,
                             m->valence[v]);
         if (m->valence[v] > m->max_valence) m->max_valence = m->valence[v];
     }
@@ -277,7 +281,7 @@ static int alloc_arrays(srs_ctx *ctx, srs_basemesh *m, const double *pos)
 }
 
 static int build(srs_ctx *ctx, uint32_t nv, uint32_t nf, const uint32_t *fv, const double *pos,
-                 srs_basemesh *m)
+                 uint32_t nb, srs_basemesh *m)
 {
     int rc;
     m->nv = nv;
@@ -285,13 +289,13 @@ static int build(srs_ctx *ctx, uint32_t nv, uint32_t nf, const uint32_t *fv, con
     if ((rc = alloc_arrays(ctx, m, pos))) return rc;
     memcpy(m->fv, fv, 3 * (size_t)nf * sizeof *fv);
     if (pos) memcpy(m->pos, pos, 3 * (size_t)nv * sizeof *pos);
-    if ((rc = pair_half_edges(ctx, m))) return rc;
+    if ((rc = pair_half_edges(ctx, m, nb))) return rc;
     uint32_t ne = 0;
     for (uint32_t h = 0; h < 3 * nf; h++) ne += m->he_opp[h] == SRS_NONE || m->he_opp[h] > h;
     m->edge_he = srs_malloc(ctx, (size_t)ne * sizeof *m->edge_he);
     if (!m->edge_he) return srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u edges", ne);
     number_edges(m);
-    if ((rc = build_vertices(ctx, m))) return rc;
+    if ((rc = build_vertices(ctx, m, nb))) return rc;
     if ((rc = count_boundary(ctx, m))) return rc;
     if ((rc = count_components(ctx, m))) return rc;
     compute_genus(m);
@@ -300,6 +304,12 @@ static int build(srs_ctx *ctx, uint32_t nv, uint32_t nf, const uint32_t *fv, con
 
 int srs_basemesh_build(srs_ctx *ctx, uint32_t nv, uint32_t nf, const uint32_t *fv,
                        const double *pos, srs_basemesh *out)
+{
+    return srs_basemesh_build_numbered(ctx, nv, nf, fv, pos, 0, out);
+}
+
+int srs_basemesh_build_numbered(srs_ctx *ctx, uint32_t nv, uint32_t nf, const uint32_t *fv,
+                                const double *pos, uint32_t first, srs_basemesh *out)
 {
     memset(out, 0, sizeof *out);
     if (nf == 0) return srs_fail(ctx, SRS_E_TOPOLOGY, "mesh has no faces");
@@ -310,9 +320,9 @@ int srs_basemesh_build(srs_ctx *ctx, uint32_t nv, uint32_t nf, const uint32_t *f
     if (nv == SRS_NONE || (uint64_t)nv > ctx->limits.max_vertices)
         return srs_fail(ctx, SRS_E_LIMIT, "mesh has %u vertices (limit %llu)", nv,
                         (unsigned long long)ctx->limits.max_vertices);
-    int rc = check_faces(ctx, nv, nf, fv);
+    int rc = check_faces(ctx, nv, nf, fv, first);
     if (rc) return rc;
-    rc = build(ctx, nv, nf, fv, pos, out);
+    rc = build(ctx, nv, nf, fv, pos, first, out);
     if (rc) srs_basemesh_free(ctx, out);
     return rc;
 }

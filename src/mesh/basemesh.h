@@ -62,6 +62,10 @@ static inline int srs_he_is_canonical(const srs_basemesh *m, uint32_t h)
  */
 int srs_basemesh_build(srs_ctx *ctx, uint32_t nv, uint32_t nf, const uint32_t *fv,
                        const double *pos, srs_basemesh *out);
+/* The same; messages number vertices and faces from `first` (1 for a mesh
+ * read from OBJ, so that they are the file's numbers). */
+int srs_basemesh_build_numbered(srs_ctx *ctx, uint32_t nv, uint32_t nf, const uint32_t *fv,
+                                const double *pos, uint32_t first, srs_basemesh *out);
 void srs_basemesh_free(srs_ctx *ctx, srs_basemesh *m);
 
 #endif

@@ -11,7 +11,7 @@
 /* Faces shrink 4x per level and nf < 2^32, so no chain is longer than 16. */
 #define MAX_STEPS 20
 #define STEP_FAIL (-1) /* the step is invalid: not an error, s->why says why */
-#define WHY_LEN 200
+#define WHY_LEN 400 /* a step's reason, one nested reason included */
 
 enum { P_UNKNOWN = 0, P_EVEN = 1, P_ODD = 2 };
 
@@ -34,6 +34,7 @@ typedef struct {
     srs_ctx *ctx;
     const srs_basemesh *m;    /* M^j */
     const uint32_t *input_of; /* input vertex of each vertex of M^j */
+    uint32_t vbase;           /* number of the first input vertex in messages */
     uint8_t *par;             /* nv parity */
     uint32_t *queue, qhead, qtail; /* even vertices whose ring is pending */
     uint32_t *touched, nt;    /* vertices given a parity, for rollback */
@@ -46,6 +47,10 @@ typedef struct {
     step_choice choice;
     char why[WHY_LEN];
 } step_state;
+
+/* The number of vertex v of M^j in messages: its input number, counted
+ * from vbase. */
+static uint32_t vnum(const step_state *s, uint32_t v) { return s->vbase + s->input_of[v]; }
 
 static int stop(step_state *s, const char *fmt, ...)
 #ifdef __GNUC__
@@ -116,24 +121,23 @@ static void assign(step_state *s, uint32_t v, uint8_t p)
 static int visit_odd(step_state *s, uint32_t v, uint32_t o)
 {
     const srs_basemesh *m = s->m;
-    const uint32_t *in = s->input_of;
     if (s->par[o] == P_ODD) return 0;
     if (s->par[o] == P_EVEN) {
         if (can_be_odd(m, o))
-            return stop(s, "vertices %u and %u are adjacent and both even", in[v], in[o]);
+            return stop(s, "vertices %u and %u are adjacent and both even", vnum(s, v), vnum(s, o));
         return stop(s, "vertex %u has valence %u, so it must be even, but it is adjacent to "
-                       "even vertex %u", in[o], m->valence[o], in[v]);
+                       "even vertex %u", vnum(s, o), m->valence[o], vnum(s, v));
     }
     if (!can_be_odd(m, o))
         return stop(s, "%svertex %u has valence %u but its even neighbour %u forces it to be odd",
-                    m->v_boundary[o] ? "boundary " : "", in[o], m->valence[o], in[v]);
+                    m->v_boundary[o] ? "boundary " : "", vnum(s, o), m->valence[o], vnum(s, v));
     uint32_t w = across(m, o, v);
     if (w == SRS_NONE)
         return stop(s, "boundary vertex %u is odd but its even neighbour %u is not next to it "
-                       "along the boundary", in[o], in[v]);
+                       "along the boundary", vnum(s, o), vnum(s, v));
     if (s->par[w] == P_ODD)
         return stop(s, "vertex %u lies across odd vertex %u from even vertex %u, so it must be "
-                       "even, but it is also forced to be odd", in[w], in[o], in[v]);
+                       "even, but it is also forced to be odd", vnum(s, w), vnum(s, o), vnum(s, v));
     assign(s, o, P_ODD);
     s->parent[2 * (size_t)o] = v;
     s->parent[2 * (size_t)o + 1] = w;
@@ -194,8 +198,8 @@ static int seed_region(step_state *s, uint32_t f)
         while (s->nt > nt0) s->par[s->touched[--s->nt]] = P_UNKNOWN;
     }
     return stop(s, "no irregular vertex fixes the parity near vertex %u and none of its %d "
-                   "candidate seeds is consistent (last: %.100s)",
-                s->input_of[m->fv[3 * f]], nc, last);
+                   "candidate seeds is consistent (last: %s)",
+                vnum(s, m->fv[3 * f]), nc, last);
 }
 
 static int find_parity(step_state *s)
@@ -288,9 +292,9 @@ static int build_edge_map(step_state *s, step_map *st)
             if (b[i] >> 32 == b[i - 1] >> 32)
                 return stop(s, "vertices %u and %u are both odd on the edge between even "
                                "vertices %u and %u",
-                            s->input_of[(uint32_t)b[i - 1]], s->input_of[(uint32_t)b[i]],
-                            s->input_of[st->fine_of[v]],
-                            s->input_of[st->fine_of[(uint32_t)(b[i] >> 32)]]);
+                            vnum(s, (uint32_t)b[i - 1]), vnum(s, (uint32_t)b[i]),
+                            vnum(s, st->fine_of[v]),
+                            vnum(s, st->fine_of[(uint32_t)(b[i] >> 32)]));
     }
     return 0;
 }
@@ -298,10 +302,10 @@ static int build_edge_map(step_state *s, step_map *st)
 /* Claims fine face f as a child of one coarse face. */
 static int claim(step_state *s, uint32_t f)
 {
-    const uint32_t *c = s->m->fv + 3 * (size_t)f, *in = s->input_of;
+    const uint32_t *c = s->m->fv + 3 * (size_t)f;
     if (s->claimed[f])
-        return stop(s, "face (%u, %u, %u) is the child of two coarse faces", in[c[0]], in[c[1]],
-                    in[c[2]]);
+        return stop(s, "face (%u, %u, %u) is the child of two coarse faces", vnum(s, c[0]), vnum(s, c[1]),
+                    vnum(s, c[2]));
     s->claimed[f] = 1;
     return 0;
 }
@@ -330,7 +334,6 @@ static uint32_t other_parent(const step_state *s, uint32_t o, uint32_t a)
 static int build_coarse_faces(step_state *s, uint32_t *nf_c)
 {
     const srs_basemesh *m = s->m;
-    const uint32_t *in = s->input_of;
     uint32_t cap = m->nf / 4, n = 0;
     for (uint32_t f = 0; f < m->nf; f++) {
         const uint32_t *c = m->fv + 3 * (size_t)f;
@@ -341,10 +344,10 @@ static int build_coarse_faces(step_state *s, uint32_t *nf_c)
         uint32_t a = s->cid[e], b = other_parent(s, o1, a), cc = other_parent(s, o2, a);
         if (b == SRS_NONE || cc == SRS_NONE)
             return stop(s, "even vertex %u is adjacent to odd vertex %u but is not an end of "
-                           "its parent edge", in[e], in[b == SRS_NONE ? o1 : o2]);
+                           "its parent edge", vnum(s, e), vnum(s, b == SRS_NONE ? o1 : o2));
         if (b == cc)
             return stop(s, "face (%u, %u, %u) would coarsen to a face repeating vertex %u",
-                        in[c[0]], in[c[1]], in[c[2]], in[s->fine_of[b]]);
+                        vnum(s, c[0]), vnum(s, c[1]), vnum(s, c[2]), vnum(s, s->fine_of[b]));
         if (a > b || a > cc) continue;
         if (n == cap)
             return stop(s, "more than %u coarse faces (a quarter of %u)", cap, m->nf);
@@ -354,10 +357,11 @@ static int build_coarse_faces(step_state *s, uint32_t *nf_c)
         if (mid == SRS_NONE || s->par[mid] != P_ODD || other_parent(s, mid, b) != cc)
             return stop(s, "odd vertices %u and %u of face (%u, %u, %u) do not face the odd "
                            "vertex between even vertices %u and %u",
-                        in[o1], in[o2], in[c[0]], in[c[1]], in[c[2]], in[B], in[C]);
+                        vnum(s, o1), vnum(s, o2), vnum(s, c[0]), vnum(s, c[1]), vnum(s, c[2]),
+                        vnum(s, B), vnum(s, C));
         if (!apex_is(s, srs_he_next(hc), B) || !apex_is(s, srs_he_prev(hc), C))
             return stop(s, "the faces around odd vertex %u are not the children of a face "
-                           "(%u, %u, %u)", in[mid], in[e], in[B], in[C]);
+                           "(%u, %u, %u)", vnum(s, mid), vnum(s, e), vnum(s, B), vnum(s, C));
         int rc;
         if ((rc = claim(s, f)) || (rc = claim(s, hc / 3)) ||
             (rc = claim(s, m->he_opp[srs_he_next(hc)] / 3)) ||
@@ -372,7 +376,7 @@ static int build_coarse_faces(step_state *s, uint32_t *nf_c)
         uint32_t f = 0;
         while (f < m->nf && s->claimed[f]) f++;
         return stop(s, "face (%u, %u, %u) is not the child of any coarse face",
-                    in[m->fv[3 * f]], in[m->fv[3 * f + 1]], in[m->fv[3 * f + 2]]);
+                    vnum(s, m->fv[3 * f]), vnum(s, m->fv[3 * f + 1]), vnum(s, m->fv[3 * f + 2]));
     }
     *nf_c = n;
     return 0;
@@ -453,7 +457,7 @@ static int make_coarse(step_state *s, step_map *st, srs_basemesh *coarse)
     release_work(s);
     rc = srs_basemesh_build(s->ctx, nv_c, nf_c, s->cfv, NULL, coarse);
     if (rc == SRS_E_TOPOLOGY || rc == SRS_E_LIMIT) {
-        rc = stop(s, "the coarse mesh is not valid (coarse numbering): %.150s",
+        rc = stop(s, "the coarse mesh is not valid (coarse numbering): %s",
                   srs_ctx_message(s->ctx));
         srs_clear_error(s->ctx);
         return rc;
@@ -471,8 +475,9 @@ static int make_coarse(step_state *s, step_map *st, srs_basemesh *coarse)
  * One coarsening step of M^j (m, with input numbers input_of). Returns SRS_OK
  * with *coarse and *st filled, STEP_FAIL with why filled, or an error.
  */
-static int coarsen(srs_ctx *ctx, const srs_basemesh *m, const uint32_t *input_of, unsigned level,
-                   step_map *st, srs_basemesh *coarse, step_choice *choice, char *why)
+static int coarsen(srs_ctx *ctx, const srs_basemesh *m, const uint32_t *input_of, uint32_t nb,
+                   unsigned level, step_map *st, srs_basemesh *coarse, step_choice *choice,
+                   char *why)
 {
     step_state s;
     memset(&s, 0, sizeof s);
@@ -481,12 +486,13 @@ static int coarsen(srs_ctx *ctx, const srs_basemesh *m, const uint32_t *input_of
     s.ctx = ctx;
     s.m = m;
     s.input_of = input_of;
+    s.vbase = nb;
     int rc;
     if (m->nf % 4)
         rc = stop(&s, "%u faces are not a multiple of 4", m->nf);
     else if (!(rc = step_state_alloc(&s)) && !(rc = find_parity(&s)))
         rc = make_coarse(&s, st, coarse);
-    if (rc == STEP_FAIL) snprintf(why, WHY_LEN, "level %u from the finest: %.170s", level, s.why);
+    if (rc == STEP_FAIL) snprintf(why, SRS_HIERARCHY_WHY, "level %u from the finest: %s", level, s.why);
     if (rc) step_map_free(ctx, st);
     *choice = s.choice;
     step_state_free(&s);
@@ -564,7 +570,7 @@ void srs_hierarchy_free(srs_ctx *ctx, srs_hierarchy *h)
 }
 
 /* The `choice` note: the finest level that needed a seed, and how many did. */
-static void note_choice(srs_hierarchy *out, const step_choice *ch, unsigned S)
+static void note_choice(srs_hierarchy *out, const step_choice *ch, unsigned S, uint32_t nb)
 {
     unsigned n = 0, first = 0;
     for (unsigned i = 0; i < S; i++)
@@ -574,11 +580,11 @@ static void note_choice(srs_hierarchy *out, const step_choice *ch, unsigned S)
     snprintf(out->choice, sizeof out->choice,
              "no irregular vertex at %u of %u levels; level %u from the finest: even seed = "
              "input vertex %u (%s, first consistent); all are equally deep",
-             n, S, first + 1, ch[first].seed_input, what[ch[first].cand]);
+             n, S, first + 1, nb + ch[first].seed_input, what[ch[first].cand]);
 }
 
-static int recover(srs_ctx *ctx, srs_basemesh *cur, uint32_t **input_of, step_map *steps,
-                   unsigned max_levels, srs_hierarchy *out)
+static int recover(srs_ctx *ctx, srs_basemesh *cur, uint32_t **input_of, uint32_t nb,
+                   step_map *steps, unsigned max_levels, srs_hierarchy *out)
 {
     step_choice choice[MAX_STEPS];
     unsigned S = 0;
@@ -595,7 +601,7 @@ static int recover(srs_ctx *ctx, srs_basemesh *cur, uint32_t **input_of, step_ma
             break;
         }
         srs_basemesh coarse;
-        rc = coarsen(ctx, cur, *input_of, S + 1, &steps[S], &coarse, &choice[S], out->why);
+        rc = coarsen(ctx, cur, *input_of, nb, S + 1, &steps[S], &coarse, &choice[S], out->why);
         if (rc == STEP_FAIL) {
             rc = SRS_OK;
             break;
@@ -613,7 +619,7 @@ static int recover(srs_ctx *ctx, srs_basemesh *cur, uint32_t **input_of, step_ma
         srs_basemesh_free(ctx, cur);
         *cur = coarse;
     }
-    note_choice(out, choice, S);
+    note_choice(out, choice, S, nb);
     out->levels = S;
     return rc;
 }
@@ -621,13 +627,19 @@ static int recover(srs_ctx *ctx, srs_basemesh *cur, uint32_t **input_of, step_ma
 int srs_hierarchy_recover(srs_ctx *ctx, uint64_t nv, uint64_t nf, const uint32_t *tri,
                           unsigned max_levels, srs_hierarchy *out)
 {
+    return srs_hierarchy_recover_numbered(ctx, nv, nf, tri, max_levels, 0, out);
+}
+
+int srs_hierarchy_recover_numbered(srs_ctx *ctx, uint64_t nv, uint64_t nf, const uint32_t *tri,
+                                   unsigned max_levels, uint32_t first, srs_hierarchy *out)
+{
     memset(out, 0, sizeof *out);
     if (nv >= SRS_NONE || nf >= SRS_NONE)
         return srs_fail(ctx, SRS_E_LIMIT, "mesh of %llu vertices and %llu faces exceeds 32-bit "
                                           "indices", (unsigned long long)nv,
                         (unsigned long long)nf);
     srs_basemesh cur;
-    int rc = srs_basemesh_build(ctx, (uint32_t)nv, (uint32_t)nf, tri, NULL, &cur);
+    int rc = srs_basemesh_build_numbered(ctx, (uint32_t)nv, (uint32_t)nf, tri, NULL, first, &cur);
     if (rc) return rc;
     step_map steps[MAX_STEPS];
     memset(steps, 0, sizeof steps);
@@ -638,7 +650,7 @@ int srs_hierarchy_recover(srs_ctx *ctx, uint64_t nv, uint64_t nf, const uint32_t
         goto done;
     }
     for (uint32_t v = 0; v < nv; v++) input_of[v] = v;
-    if ((rc = recover(ctx, &cur, &input_of, steps, max_levels, out))) goto done;
+    if ((rc = recover(ctx, &cur, &input_of, first, steps, max_levels, out))) goto done;
     out->nv0 = cur.nv;
     out->nf0 = cur.nf;
     out->base_fv = cur.fv; /* the base's faces, already in base numbers */

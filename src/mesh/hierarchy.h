@@ -9,6 +9,8 @@
 
 #include "mesh/layout.h"
 
+#define SRS_HIERARCHY_WHY 512
+
 typedef struct {
     unsigned levels;       /* N: the input is M^N */
     uint32_t nv0, nf0;     /* size of the base M^0 */
@@ -20,9 +22,10 @@ typedef struct {
                               (layout.h); any face for shared points */
     char choice[160];      /* "" unless several decompositions were valid:
                               which one was taken (docs/spec/HIERARCHY.md) */
-    char why[200];         /* why the coarsening stopped at M^0: the failing
-                              check of the next step, naming input vertices
-                              or faces, or the max_levels cut */
+    char why[SRS_HIERARCHY_WHY]; /* why the coarsening stopped at M^0: the
+                              failing check of the next step, naming input
+                              vertices or faces, or the max_levels cut; whole
+                              sentences (never cut) */
 } srs_hierarchy;
 
 /*
@@ -43,6 +46,10 @@ typedef struct {
  */
 int srs_hierarchy_recover(srs_ctx *ctx, uint64_t nv, uint64_t nf, const uint32_t *tri,
                           unsigned max_levels, srs_hierarchy *out);
+/* The same; messages and `why` number input vertices and faces from
+ * `first` (1 for a mesh read from OBJ: the file's numbers). */
+int srs_hierarchy_recover_numbered(srs_ctx *ctx, uint64_t nv, uint64_t nf, const uint32_t *tri,
+                                   unsigned max_levels, uint32_t first, srs_hierarchy *out);
 void srs_hierarchy_free(srs_ctx *ctx, srs_hierarchy *h);
 
 #endif

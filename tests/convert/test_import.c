@@ -228,9 +228,82 @@ static void test_rejects_flat_and_nonmanifold(void)
     tu_membuf_free(&b);
 }
 
+/* A failed recovery says what to do next, in whole sentences. */
+static void test_messages_say_what_to_do(void)
+{
+    double pos[6 * 3] = {1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1};
+    uint32_t tri[8 * 3] = {0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5};
+    srs_flatmesh m = {6, 8, pos, tri};
+    srs_import_opts o = {0, 8, 0, 0, 1};
+    tu_membuf b = {0};
+    CHECK(srs_import_flatmesh(ctx, &m, &o, tu_membuf_sink(&b), NULL) == SRS_E_NOT_SEMIREGULAR);
+    const char *msg = srs_ctx_message(ctx);
+    CHECK_MSG(strstr(msg, "the mesh has no subdivision connectivity: remesh it with `srstream remesh`, "
+                          "or use it as a base with `srstream gen --base FILE` (level 1 from the finest: ") &&
+                  msg[strlen(msg) - 1] == ')',
+              "%s", msg);
+
+    /* a triangle soup: every face with its own three vertices */
+    srs_flatmesh g;
+    CHECK(generated_flat("octahedron", 2, &g) == SRS_OK);
+    srs_flatmesh soup = {3 * g.nf, g.nf, malloc(g.nf * 9 * sizeof(double)), malloc(g.nf * 3 * sizeof(uint32_t))};
+    for (uint64_t i = 0; i < 3 * g.nf; i++) {
+        memcpy(soup.pos + 3 * i, g.pos + 3 * (size_t)g.tri[i], 3 * sizeof(double));
+        soup.tri[i] = (uint32_t)i;
+    }
+    int rc = srs_import_flatmesh(ctx, &soup, &o, tu_membuf_sink(&b), NULL);
+    msg = srs_ctx_message(ctx);
+    CHECK_MSG(rc != SRS_OK && strstr(msg, "the mesh is an unwelded triangle soup (each of its 128 faces has its own 3 "
+                                          "vertices): weld duplicate vertices first ("),
+              "%d %s", rc, msg);
+    /* partly welded: many vertices where another one is (the soup's
+     * vertices, with the faces of the first half welded back) */
+    for (uint64_t i = 0; i < 3 * g.nf / 2; i++) soup.tri[i] = g.tri[i];
+    soup.nv = 3 * g.nf;
+    rc = srs_import_flatmesh(ctx, &soup, &o, tu_membuf_sink(&b), NULL);
+    msg = srs_ctx_message(ctx);
+    CHECK_MSG(rc != SRS_OK && strstr(msg, "vertices lie at the position of another vertex (an unwelded mesh): weld "
+                                          "duplicate vertices first ("),
+              "%d %s", rc, msg);
+    free(soup.pos);
+    free(soup.tri);
+
+    /* OBJ input: vertices numbered from 1, as in the file */
+    uint32_t nm[3 * 3] = {0, 1, 2, 1, 0, 3, 0, 1, 4};
+    srs_flatmesh m2 = {5, 3, pos, nm};
+    CHECK(srs_import_flatmesh(ctx, &m2, &o, tu_membuf_sink(&b), NULL) == SRS_E_TOPOLOGY);
+    CHECK_MSG(strstr(srs_ctx_message(ctx), "edge (0, 1) is used by 3 faces"), "%s", srs_ctx_message(ctx));
+    CHECK(srs_import_flatmesh_as(ctx, &m2, SRS_FMT_OBJ, &o, tu_membuf_sink(&b), NULL) == SRS_E_TOPOLOGY);
+    CHECK_MSG(strstr(srs_ctx_message(ctx), "edge (1, 2) is used by 3 faces"), "%s", srs_ctx_message(ctx));
+    const char *obj = "v 1 0 0\nv -1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nv 0 0 -1\n"
+                      "f 1 3 5\nf 3 2 5\nf 2 4 5\nf 4 1 5\nf 3 1 6\nf 2 3 6\nf 4 2 6\nf 1 4 6\n";
+    srs_flatmesh om;
+    CHECK(srs_mesh_parse(ctx, obj, strlen(obj), SRS_FMT_OBJ, &om) == SRS_OK);
+    char w0[600], w1[600];
+    CHECK(srs_import_flatmesh_as(ctx, &om, SRS_FMT_OFF, &o, tu_membuf_sink(&b), NULL) == SRS_E_NOT_SEMIREGULAR);
+    snprintf(w0, sizeof w0, "%s", srs_ctx_message(ctx));
+    CHECK(srs_import_flatmesh_as(ctx, &om, SRS_FMT_OBJ, &o, tu_membuf_sink(&b), NULL) == SRS_E_NOT_SEMIREGULAR);
+    snprintf(w1, sizeof w1, "%s", srs_ctx_message(ctx));
+    CHECK_MSG(strstr(w0, "vertex 0") && !strstr(w1, "vertex 0") && strcmp(w0, w1), "%s | %s", w0, w1);
+    srs_flatmesh_free(ctx, &om);
+    CHECK(b.len == 0);
+
+    /* the report says why the recovery stopped where it did */
+    srs_import_report rep;
+    memset(&rep, 0, sizeof rep);
+    CHECK(srs_import_flatmesh(ctx, &g, &o, tu_membuf_sink(&b), &rep) == SRS_OK && rep.levels == 2);
+    CHECK_MSG(strstr(rep.why, "level 3 from the finest: "), "%s", rep.why);
+    o.max_levels = 1;
+    CHECK(srs_import_flatmesh(ctx, &g, &o, tu_membuf_sink(&b), &rep) == SRS_OK && rep.levels == 1);
+    CHECK_MSG(strstr(rep.why, "kept the 1 finest levels"), "%s", rep.why);
+    srs_flatmesh_free(ctx, &g);
+    tu_membuf_free(&b);
+}
+
 int main(void)
 {
     ctx = srs_ctx_create(NULL);
+    RUN(test_messages_say_what_to_do);
     RUN(test_data_octa6_shuffled);
     RUN(test_data_disk3_shuffled);
     RUN(test_generated_bases_shuffled);

@@ -452,6 +452,58 @@ static void test_flipped_edge_is_not_semiregular(void)
     srs_ctx_free(ctx);
 }
 
+static int numbers_in(const char *t, unsigned long *out, int cap)
+{
+    int n = 0;
+    for (const char *p = t; *p && n < cap;) {
+        if (*p >= '0' && *p <= '9') {
+            char *end;
+            out[n++] = strtoul(p, &end, 10);
+            p = end;
+        } else {
+            p++;
+        }
+    }
+    return n;
+}
+
+/* Vertex numbers in the reasons follow the input's numbering (from 1 for
+ * OBJ), and a reason is never cut: every vertex number of the 0-based
+ * reason appears one higher in the 1-based one, and both end whole. */
+static void test_reasons_numbered_and_whole(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    uint32_t nv, nf = tm_icosa(fvbuf, &nv);
+    tmesh base = make_base(fvbuf, nv, nf);
+    tmesh fine = subdivide_n(&base, 3);
+    CHECK(flip_one_edge(&fine));
+    free(shuffle(&fine));
+    srs_hierarchy h0, h1;
+    CHECK(srs_hierarchy_recover(ctx, fine.nv, fine.nf, fine.tri, 0, &h0) == SRS_OK);
+    CHECK(srs_hierarchy_recover_numbered(ctx, fine.nv, fine.nf, fine.tri, 0, 1, &h1) == SRS_OK);
+    CHECK(h0.levels == h1.levels);
+    /* the same reason, its vertex numbers one higher (level and valence
+     * numbers unchanged) */
+    unsigned long a0[64], a1[64];
+    int k0 = numbers_in(h0.why, a0, 64), k1 = numbers_in(h1.why, a1, 64), shifted = 0, same = k0 == k1;
+    for (int i = 0; same && i < k0; i++) {
+        same = a1[i] == a0[i] || a1[i] == a0[i] + 1;
+        shifted += a1[i] == a0[i] + 1;
+    }
+    CHECK_MSG(same && shifted > 0, "0-based '%s' vs 1-based '%s'", h0.why, h1.why);
+    size_t n0 = strlen(h0.why), n1 = strlen(h1.why);
+    CHECK(n0 > 0 && n1 > 0 && n0 < sizeof h0.why - 1 && n1 < sizeof h1.why - 1);
+    srs_hierarchy_free(ctx, &h0);
+    srs_hierarchy_free(ctx, &h1);
+    /* a topology error of the input also numbers from 1 */
+    uint32_t nm[3 * 3] = {0, 1, 2, 1, 0, 3, 0, 1, 4};
+    CHECK(srs_hierarchy_recover_numbered(ctx, 5, 3, nm, 0, 1, &h1) == SRS_E_TOPOLOGY);
+    CHECK_MSG(strstr(srs_ctx_message(ctx), "edge (1, 2) is used by 3 faces"), "%s", srs_ctx_message(ctx));
+    tmesh_free(&fine);
+    tmesh_free(&base);
+    srs_ctx_free(ctx);
+}
+
 /* A mesh without subdivision connectivity: levels 0, base = input, a reason. */
 static void test_flat_icosahedron_has_no_levels(void)
 {
@@ -596,6 +648,7 @@ int main(void)
     RUN(test_torus_plus_octahedron);
     RUN(test_max_levels);
     RUN(test_flipped_edge_is_not_semiregular);
+    RUN(test_reasons_numbered_and_whole);
     RUN(test_flat_icosahedron_has_no_levels);
     RUN(test_invalid_input_is_rejected);
     RUN(test_out_of_memory);
