@@ -25,7 +25,8 @@ static void check_roundtrip(srs_ctx *ctx, const srs_flatmesh *in, const tu_membu
     const srs_container_desc *d = srs_file_desc(f);
     FZ_ASSERT(d->levels == rep->levels && d->levels >= 1);
     FZ_ASSERT(srs_level_vertex_count(srs_file_mesh(f), d->levels) == in->nv);
-    srs_export_opts eo = {d->levels, SRS_FMT_PLY, 1, 1};
+    srs_export_opts eo = {.level = d->levels, .format = SRS_FMT_PLY, .binary = 1, .original_order = 1,
+                          .ply_float64 = 1}; /* exact */
     tu_membuf ply = {NULL, 0, 0};
     FZ_ASSERT(srs_export_mesh(ctx, f, &eo, tu_membuf_sink(&ply)) == SRS_OK);
     srs_flatmesh back;

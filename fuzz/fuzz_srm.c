@@ -112,7 +112,7 @@ static void consume(srs_ctx *ctx, srs_file *f)
 {
     uint64_t bytes = 0;
     if (srs_file_desc(f)->kind == SRS_KIND_GEOMETRY) {
-        srs_export_opts eo = {srs_file_desc(f)->levels, SRS_FMT_PLY, 1, srs_file_has_orig_index(f)};
+        srs_export_opts eo = {srs_file_desc(f)->levels, SRS_FMT_PLY, 1, srs_file_has_orig_index(f), 0};
         if (srs_export_mesh(ctx, f, &eo, fz_null_sink(&bytes)) == SRS_OK) FZ_ASSERT(bytes > 0);
         FZ_ASSERT(srs_file_require_kind(f, SRS_KIND_WAVELET) == SRS_E_KIND);
     } else {

@@ -297,6 +297,11 @@ typedef struct {
     int binary;         /* binary little-endian PLY (PLY only, else SRS_E_ARG) */
     int original_order; /* vertices in the order given to srs_import (needs
                            the file's original-index section; O(V) memory) */
+    int ply_float64;    /* PLY coordinates as float64, every bit kept; 0 =
+                           float32, what PLY readers (Draco, ...) expect; a
+                           coordinate beyond the float32 range is then
+                           SRS_E_ARG. OBJ and OFF always print the shortest
+                           text that reads back to the stored value. */
 } srs_export_options;
 
 /*
@@ -604,6 +609,9 @@ typedef struct srs_import_result_s {
     unsigned levels;
     uint32_t base_vertices, base_faces;
     char hierarchy[160];        /* the note when several decompositions were valid */
+    char why[512];              /* why the recovery stopped at M^0: the check of
+                                   the next coarser level that failed, or the
+                                   max_levels cut */
 } srs_import_result;
 
 typedef struct srs_generate_result_s {
@@ -725,7 +733,9 @@ SRS_API int srs_encode(srs_ctx *ctx, const srs_input *in, const srs_encode_optio
 
 typedef struct {
     uint64_t max_bytes; /* decode only this prefix of the input; 0 = all */
-    int use_level;      /* 0: rebuild the finest level; else M^level (capped at N) */
+    int use_level;      /* 0: rebuild the finest level; else M^level, the
+                           low-pass mesh of that level at the size of the
+                           input (docs/spec/CODER.md); above N is SRS_E_ARG */
     unsigned level;
     int float32;        /* write float32 records; 0 = float64 (.srm output only,
                            else SRS_E_ARG) */
@@ -733,6 +743,7 @@ typedef struct {
                            .obj, .ply or .off, else SRM (the .srm format);
                            SRS_FORMAT_SRM, _OBJ, _PLY, _OFF: that one */
     int binary;         /* binary little-endian PLY (PLY only, else SRS_E_ARG) */
+    int ply_float64;    /* PLY output: as srs_export_options.ply_float64 */
 } srs_decode_options;
 
 /*

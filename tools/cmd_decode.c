@@ -16,7 +16,10 @@ static const char decode_help[] =
     "  --format srm|obj|ply|off  output format (default: from the output name;\n"
     "                       srm on stdout)\n"
     "  --binary             binary little-endian PLY\n"
-    "  --f32 | --f64        .srm records as float32 or float64 (default)\n"
+    "  --f32 | --f64        coordinate precision: .srm records (default f64) or\n"
+    "                       PLY properties (default f32, what PLY readers expect;\n"
+    "                       --f64 keeps every bit); OBJ/OFF text is always the\n"
+    "                       shortest that reads back to the decoded value\n"
     "  --json               a JSON summary on stdout (needs -o FILE)\n"
     "A prefix is reported on stderr (unless -q); a whole stream only with -v.\n";
 
@@ -79,7 +82,8 @@ static int parse(int argc, char **argv, decode_args *a)
             return cli_usage("decode", "cannot tell the format from '%s': say --format srm|obj|ply|off", a->out);
     }
     if (a->binary && (a->srm || a->fmt != SRS_FORMAT_PLY)) return cli_usage("decode", "--binary is for PLY only");
-    if (a->scalar && !a->srm) return cli_usage("decode", "--f32/--f64 are for .srm output");
+    if (a->scalar && !a->srm && a->fmt != SRS_FORMAT_PLY)
+        return cli_usage("decode", "--f32/--f64 are for .srm and PLY output");
     if (!a->out) return cli_usage("decode", "no output given (-o FILE, or -o - for stdout)");
     return cli_json_check("decode", a->json, a->out);
 }
@@ -106,7 +110,8 @@ int cmd_decode(int argc, char **argv)
     if (rc) return rc < 0 ? CLI_OK : rc;
     a.dopts.format = a.srm ? SRS_FORMAT_SRM : a.fmt;
     a.dopts.binary = a.binary;
-    a.dopts.float32 = a.scalar == 4;
+    a.dopts.float32 = a.srm && a.scalar == 4;
+    a.dopts.ply_float64 = !a.srm && a.scalar == 8;
 
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("decode", "out of memory");

@@ -9,6 +9,9 @@ static const char export_help[] =
     "  --level J            level to export (default: the finest)\n"
     "  --format obj|ply|off output format (default: from the output name)\n"
     "  --binary             binary little-endian PLY\n"
+    "  --f32 | --f64        PLY coordinates as float32 (default, what PLY readers\n"
+    "                       expect) or float64 (every bit kept); OBJ/OFF text is\n"
+    "                       always the shortest that reads back to the stored value\n"
     "  --order canonical|original\n"
     "                       vertex order: file order (default, bounded memory) or\n"
     "                       the order of the mesh given to import (O(V) memory)\n"
@@ -18,7 +21,7 @@ int cmd_export(int argc, char **argv)
 {
     const char *in = NULL, *out = NULL, *val;
     srs_export_options opts = {0};
-    int json = 0;
+    int json = 0, precision = 0;
     for (int i = 1; i < argc; i++) {
         int m;
         uint64_t u;
@@ -34,6 +37,8 @@ int cmd_export(int argc, char **argv)
             if (m < 0 || (strcmp(val, "original") && strcmp(val, "canonical"))) return cli_usage("export", "--order takes canonical or original");
             opts.original_order = !strcmp(val, "original");
         } else if (!strcmp(argv[i], "--binary")) opts.binary = 1;
+        else if (!strcmp(argv[i], "--f32")) precision = 4;
+        else if (!strcmp(argv[i], "--f64")) precision = 8;
         else if (!strcmp(argv[i], "--json")) json = 1;
         else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("export", "unknown option '%s'", argv[i]);
         else if (!in) in = argv[i];
@@ -45,6 +50,8 @@ int cmd_export(int argc, char **argv)
     if (opts.format == SRS_FORMAT_AUTO && out && strcmp(out, "-")) opts.format = srs_format_from_name(out);
     if (opts.format == SRS_FORMAT_AUTO) return cli_usage("export", "say --format obj|ply|off");
     if (opts.binary && opts.format != SRS_FORMAT_PLY) return cli_usage("export", "--binary is for PLY only");
+    if (precision && opts.format != SRS_FORMAT_PLY) return cli_usage("export", "--f32/--f64 are for PLY only");
+    opts.ply_float64 = precision == 8;
 
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("export", "out of memory");

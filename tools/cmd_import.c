@@ -66,6 +66,7 @@ int cmd_import(int argc, char **argv)
     cli_note(0, "import", "%llu vertices, %u levels, base %u vertices / %u faces%s%s",
              (unsigned long long)rep.vertices, rep.levels, rep.base_vertices, rep.base_faces,
              rep.hierarchy[0] ? "; " : "", rep.hierarchy);
+    if (rep.why[0]) cli_note(1, "import", "level recovery stopped: %s", rep.why);
     if (json)
         rc = cli_json_summary("import", in, out, o.bytes,
                               "\"vertices\": %llu, \"levels\": %u, \"base_vertices\": %u, \"base_faces\": %u",

@@ -106,7 +106,7 @@ int srs_import(srs_ctx *ctx, const srs_input *in, srs_format format, const srs_i
     srs_sink sink;
     srs_import_report rep;
     if (!rc && !(rc = srs_out_begin(ctx, out, &st, &sink)))
-        rc = srs_out_end(&st, srs_import_flatmesh(ctx, &mesh, &io, sink, &rep));
+        rc = srs_out_end(&st, srs_import_flatmesh_as(ctx, &mesh, fmt, &io, sink, &rep));
     srs_flatmesh_free(ctx, &mesh);
     if (!rc && o.result) {
         srs_import_result *r = o.result;
@@ -116,6 +116,7 @@ int srs_import(srs_ctx *ctx, const srs_input *in, srs_format format, const srs_i
         r->base_vertices = rep.nv0;
         r->base_faces = rep.nf0;
         snprintf(r->hierarchy, sizeof r->hierarchy, "%s", rep.choice);
+        snprintf(r->why, sizeof r->why, "%s", rep.why);
     }
     return rc;
 }
@@ -129,7 +130,8 @@ int srs_export(srs_ctx *ctx, const srs_input *in, const srs_export_options *opts
     srs_export_options o;
     memset(&o, 0, sizeof o);
     if (opts) o = *opts;
-    srs_export_opts eo = {o.level, SRS_FMT_OBJ, o.binary, o.original_order};
+    srs_export_opts eo = {.level = o.level, .format = SRS_FMT_OBJ, .binary = o.binary,
+                          .original_order = o.original_order, .ply_float64 = o.ply_float64};
     if ((rc = srs_api_mesh_format(ctx, o.format, out->type == SRS_OUTPUT_PATH ? out->path : NULL, &eo.format)))
         return rc;
     if (eo.format == SRS_FMT_AUTO) eo.format = SRS_FMT_OBJ;

@@ -120,7 +120,8 @@ int srs_decode_ex(srs_ctx *ctx, const srs_input *in, const srs_decode_options *o
     srs_mesh_format fmt;
     if ((rc = decode_format(ctx, &o, out, &srm, &fmt))) return rc;
     srs_decode_opts dopts = {o.max_bytes};
-    unsigned level = o.use_level ? o.level : SRS_CONTAINER_MAX_LEVELS;
+    srs_export_opts mo = {.format = fmt, .binary = o.binary, .ply_float64 = o.ply_float64};
+    unsigned level = o.use_level ? o.level : SRS_CODEC_FINEST;
     srs_in_bytes b;
     if ((rc = srs_in_bytes_load(ctx, in, &b))) return rc;
     srs_out_state st;
@@ -129,8 +130,7 @@ int srs_decode_ex(srs_ctx *ctx, const srs_input *in, const srs_decode_options *o
     if (!(rc = srs_out_begin(ctx, out, &st, &sink)))
         rc = srs_out_end(&st, srm ? srs_codec_decode_geometry(ctx, b.data, b.len, &dopts, level,
                                                               o.float32 ? 4 : 8, sink, &rep)
-                                  : srs_codec_decode_mesh(ctx, b.data, b.len, &dopts, level, fmt, o.binary,
-                                                          sink, &rep));
+                                  : srs_codec_decode_mesh(ctx, b.data, b.len, &dopts, level, &mo, sink, &rep));
     srs_in_bytes_release(ctx, &b);
     if (!rc && summary) {
         summary->q = rep.q;

@@ -12,7 +12,10 @@
 #define SRS_CODEC_H
 
 #include "container/container.h"
+#include "convert/export.h"
 #include "io/meshio.h"
+
+#include <limits.h>
 
 /* The content of a .srw in memory: what the coder codes. */
 typedef struct {
@@ -139,22 +142,31 @@ typedef struct {
 int srs_codec_decode(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,
                      srs_coefset *out, srs_decode_report *rep);
 
+/* `level` of the decoders below: the finest level of the stream, whatever
+ * N. */
+#define SRS_CODEC_FINEST UINT_MAX
+
 /*
- * Decodes to geometry: the decoded coefficients of levels 1..level
- * (level > N means N) through the inverse transform (transform.h) to a
- * geometry container of M^level on sink, records of `scalar` bytes (4 or 8).
+ * Decodes to geometry: the decoded coefficients of levels 1..level through
+ * the inverse transform (transform.h) to a geometry container of M^level
+ * on sink, records of `scalar` bytes (4 or 8). M^level is the low-pass
+ * mesh of that level (the forward transform's M^level), scaled back to the
+ * size of M^N (the forward's gain of 2 per level undone); it is not the
+ * subsampled mesh the exporter writes for a level of a .srm. A level above
+ * N (other than SRS_CODEC_FINEST) is SRS_E_ARG.
  */
 int srs_codec_decode_geometry(srs_ctx *ctx, const void *data, size_t len,
                               const srs_decode_opts *o, unsigned level, int scalar, srs_sink sink,
                               srs_decode_report *rep);
 
 /*
- * Decodes to a flat mesh: M^level (as above) in format fmt (OBJ, PLY or
- * OFF; binary: PLY only), vertices in file order (export.h's exporter),
- * through a temporary geometry file in $TMPDIR.
+ * Decodes to a flat mesh: M^level (as above) written as export.h's
+ * exporter writes a level (mesh->format OBJ, PLY or OFF, binary and
+ * ply_float64 as there; mesh->level and original_order are ignored),
+ * vertices in file order, through a temporary geometry file in $TMPDIR.
  */
 int srs_codec_decode_mesh(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,
-                          unsigned level, srs_mesh_format fmt, int binary, srs_sink sink,
+                          unsigned level, const srs_export_opts *mesh, srs_sink sink,
                           srs_decode_report *rep);
 
 #endif

@@ -14,6 +14,8 @@ typedef struct {
     srs_mesh_format format;    /* OBJ, PLY or OFF */
     int binary;                /* PLY only */
     int original_order;        /* vertices in the importer's input order */
+    int ply_float64;           /* PLY coordinates as float64 (every bit kept);
+                                  0: float32, what PLY readers expect (meshio.h) */
 } srs_export_opts;
 
 /*

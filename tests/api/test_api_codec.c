@@ -175,15 +175,15 @@ static void test_decode_ex(void)
         srs_decode_summary s;
         CHECK_MSG(srs_decode_ex(ctx, &zi, &o, &d, &s) == SRS_OK, "case %zu: %s", k, srs_ctx_message(ctx));
         srs_decode_opts dopts = {o.max_bytes};
-        unsigned level = o.use_level ? o.level : SRS_CONTAINER_MAX_LEVELS;
+        unsigned level = o.use_level ? o.level : SRS_CODEC_FINEST;
         tu_membuf ref = {0};
         srs_decode_report r;
         static const srs_mesh_format fmts[] = {SRS_FMT_AUTO, SRS_FMT_OBJ, SRS_FMT_PLY, SRS_FMT_OFF};
+        srs_export_opts mo = {.format = fmts[o.format], .binary = o.binary, .ply_float64 = o.ply_float64};
         int rc = o.format == SRS_FORMAT_AUTO || o.format == SRS_FORMAT_SRM
                      ? srs_codec_decode_geometry(ctx, z.data, z.size, &dopts, level, o.float32 ? 4 : 8,
                                                  tu_membuf_sink(&ref), &r)
-                     : srs_codec_decode_mesh(ctx, z.data, z.size, &dopts, level, fmts[o.format], o.binary,
-                                             tu_membuf_sink(&ref), &r);
+                     : srs_codec_decode_mesh(ctx, z.data, z.size, &dopts, level, &mo, tu_membuf_sink(&ref), &r);
         CHECK(rc == SRS_OK);
         CHECK_MSG(same(d.data, d.size, ref.data, ref.len), "case %zu: %zu vs %zu bytes", k, d.size, ref.len);
         CHECK(s.q == r.q && s.levels == r.levels && s.planes == r.planes && s.planes_done == r.planes_done);

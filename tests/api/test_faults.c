@@ -294,7 +294,7 @@ static int make_fixture(void)
     fault_op gen = {"gen", op_gen, &gp, OUT_CONTAINER};
     blob g = {NULL, 0};
     if (reference(&gen, &g)) return -1;
-    export_arg ea = {&g, {2, SRS_FMT_OBJ, 0, 0}};
+    export_arg ea = {&g, {2, SRS_FMT_OBJ, 0, 0, 0}};
     fault_op ex = {"export", op_export, &ea, OUT_BYTES};
     int rc = reference(&ex, &fx.obj);
     free(g.data);
@@ -330,9 +330,9 @@ static void test_import_faults(void)
 
 static void test_export_faults(void)
 {
-    export_arg orig = {&fx.srm, {2, SRS_FMT_PLY, 0, 1}};
-    export_arg zbin = {&fx.srmz, {2, SRS_FMT_PLY, 1, 0}};
-    export_arg off1 = {&fx.srmz, {1, SRS_FMT_OFF, 0, 0}};
+    export_arg orig = {&fx.srm, {2, SRS_FMT_PLY, 0, 1, 0}};
+    export_arg zbin = {&fx.srmz, {2, SRS_FMT_PLY, 1, 0, 0}};
+    export_arg off1 = {&fx.srmz, {1, SRS_FMT_OFF, 0, 0, 0}};
     fault_op ops[] = {{"export-original-order", op_export, &orig, OUT_BYTES},
                       {"export-zstd-binary", op_export, &zbin, OUT_BYTES},
                       {"export-off-level1", op_export, &off1, OUT_BYTES}};

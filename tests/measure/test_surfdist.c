@@ -668,7 +668,7 @@ static void test_srm_flatmesh_matches_export(void)
     if (f) {
         for (unsigned l = 0; l <= 3; l++) {
             srs_flatmesh direct = {0}, parsed = {0};
-            srs_export_opts eo = {l, SRS_FMT_PLY, 1, 0};
+            srs_export_opts eo = {.level = l, .format = SRS_FMT_PLY, .binary = 1, .ply_float64 = 1};
             ply.len = 0;
             CHECK(srs_file_flatmesh(ctx, f, l, &direct) == SRS_OK);
             CHECK(srs_export_mesh(ctx, f, &eo, tu_membuf_sink(&ply)) == SRS_OK);
