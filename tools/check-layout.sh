@@ -3,7 +3,9 @@
 #  1. src/ folders form one order (the data flow): a file includes headers of
 #     its own folder and of folders before it, never of a later one;
 #  2. tools/ and examples/ are clients of the public header: they include
-#     only srstream.h, system headers and their own folder's headers.
+#     only srstream.h, system headers and their own folder's headers;
+#  3. README.md's layout table names every source file of src/ in the row
+#     of its folder.
 # Prints each violation and "N passed, N failed"; exits non-zero on any.
 top=$(cd "$(dirname "$0")/.." && pwd)
 cd "$top" || exit 1
@@ -38,6 +40,12 @@ for f in tools/*.c tools/*.h examples/*.c; do
         bad "$f: includes \"$h\" (a client of srstream.h includes no internal header)"; ok=0
     done
     [ $ok = 1 ] && P=$((P + 1))
+done
+layout=$(sed -n '/^## Layout of the source/,/^## /p' README.md)
+for f in src/*/*.c; do
+    d=$(dirname "$f"); b=$(basename "$f")
+    if echo "$layout" | grep "^| \`$d/\`" | grep -q "\`$b\`"; then P=$((P + 1))
+    else bad "README.md: the layout row of $d/ does not name $b"; fi
 done
 echo "$P passed, $F failed"
 [ "$F" = 0 ]
