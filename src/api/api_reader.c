@@ -121,37 +121,6 @@ int srs_reader_expect(srs_reader *r, int kind)
     return srs_file_require_kind(r->f, kind);
 }
 
-/* Bounding box of every stored vertex (geometry: all levels; wavelet: M^0). */
-static int file_bbox(srs_ctx *ctx, srs_file *f, double lo[3], double hi[3])
-{
-    const srs_basemesh *m = srs_file_mesh(f);
-    unsigned top = srs_file_desc(f)->kind == SRS_KIND_GEOMETRY ? srs_file_desc(f)->levels : 0;
-    enum { CH = 8192 };
-    double *buf = srs_malloc(ctx, CH * 3 * sizeof *buf);
-    if (!buf) return SRS_E_NOMEM;
-    for (int k = 0; k < 3; k++) {
-        lo[k] = INFINITY;
-        hi[k] = -INFINITY;
-    }
-    for (unsigned l = 0; l <= top; l++) {
-        uint64_t count = srs_level_new_count(m, l);
-        for (uint64_t at = 0; at < count; at += CH) {
-            uint64_t n = count - at < CH ? count - at : CH;
-            int rc = srs_file_read(f, l, at, n, buf);
-            if (rc) {
-                srs_free(ctx, buf);
-                return rc;
-            }
-            for (uint64_t r = 0; r < 3 * n; r++) {
-                int k = (int)(r % 3);
-                if (buf[r] < lo[k]) lo[k] = buf[r];
-                if (buf[r] > hi[k]) hi[k] = buf[r];
-            }
-        }
-    }
-    srs_free(ctx, buf);
-    return SRS_OK;
-}
 
 int srs_reader_summary(srs_reader *r, const srs_summary_options *opts, srs_file_summary *summary)
 {
@@ -162,7 +131,7 @@ int srs_reader_summary(srs_reader *r, const srs_summary_options *opts, srs_file_
     if (opts) o = *opts;
     int rc = o.verify ? srs_file_verify(r->f) : SRS_OK;
     double lo[3], hi[3];
-    if (!rc && o.bbox) rc = file_bbox(r->ctx, r->f, lo, hi);
+    if (!rc && o.bbox) rc = srs_file_bbox(r->ctx, r->f, lo, hi);
     if (rc) return rc;
     srs_api_summarize(r->f, o.verify, summary);
     summary->spooled |= r->copied;

@@ -36,26 +36,9 @@ static int temp_container(srs_ctx *ctx, container_fn fn, void *arg, int *fd, srs
 
 int srs_geometry_diag(srs_ctx *ctx, srs_file *srm, double *diag)
 {
+    double lo[3], hi[3];
     int rc = srs_file_require_kind(srm, SRS_KIND_GEOMETRY);
-    if (rc) return rc;
-    enum { CH = 8192 };
-    double *buf = srs_malloc(ctx, CH * 3 * sizeof *buf), lo[3], hi[3];
-    if (!buf) return srs_fail(ctx, SRS_E_NOMEM, "out of memory");
-    for (int k = 0; k < 3; k++) { lo[k] = INFINITY; hi[k] = -INFINITY; }
-    const srs_basemesh *m = srs_file_mesh(srm);
-    for (unsigned l = 0; l <= srs_file_desc(srm)->levels && !rc; l++) {
-        uint64_t count = srs_level_new_count(m, l);
-        for (uint64_t at = 0; at < count && !rc; at += CH) {
-            uint64_t n = count - at < CH ? count - at : CH;
-            if ((rc = srs_file_read(srm, l, at, n, buf))) break;
-            for (uint64_t r = 0; r < 3 * n; r++) {
-                int k = (int)(r % 3);
-                lo[k] = fmin(lo[k], buf[r]);
-                hi[k] = fmax(hi[k], buf[r]);
-            }
-        }
-    }
-    srs_free(ctx, buf);
+    if (!rc) rc = srs_file_bbox(ctx, srm, lo, hi);
     if (!rc) *diag = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
                           (hi[2] - lo[2]) * (hi[2] - lo[2]));
     return rc;

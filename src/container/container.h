@@ -167,6 +167,10 @@ int srs_file_read(srs_file *f, unsigned l, uint64_t first, uint64_t count, doubl
  * l >= 1 (the patch's odd vertices of level l in file order). O(1) lookup;
  * a patch bigger than a block spans consecutive blocks. */
 int srs_file_read_patch(srs_file *f, unsigned l, uint32_t face, double *out);
+/* Bounding box of the stored positions: every level of a geometry file, M^0
+ * (the base section) of a wavelet file; lo = +inf, hi = -inf when there
+ * are none. Reads in chunks (bounded memory). */
+int srs_file_bbox(srs_ctx *ctx, srs_file *f, double lo[3], double hi[3]);
 
 /* Side information of level l: copies up to SRS_LEVEL_PARAMS_MAX doubles to p
  * and sets *n (0 when the level has none). */
