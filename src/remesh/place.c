@@ -184,6 +184,110 @@ done:
     return rc;
 }
 
+/* A face of (xyz, tri) breaking the output rule: its normal 90 degrees or
+ * more off the normal of the input face closest to its centroid (zero area
+ * counts as broken). */
+static int face_off(const srs_remesh_surface *s, const double *xyz, const uint32_t *t, uint32_t *hint)
+{
+    const double *a = xyz + 3 * (size_t)t[0], *b = xyz + 3 * (size_t)t[1], *c = xyz + 3 * (size_t)t[2];
+    double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+    double g[3] = {(a[0] + b[0] + c[0]) / 3, (a[1] + b[1] + c[1]) / 3, (a[2] + b[2] + c[2]) / 3};
+    uint32_t face;
+    srs_bvh_nearest(s->bvh, g, *hint, &face);
+    *hint = face;
+    return dot3(n, s->fnormal + 3 * (size_t)face) <= 0;
+}
+
+/* Untangling after the relaxation of a level. A fold appears where a
+ * coarse face is steep with respect to the input: the projections of
+ * neighbouring predictions cross. Each free vertex of a broken face is
+ * moved, one at a time, to the candidate that leaves the fewest broken
+ * faces in its one-ring (if fewer than now): its ring's centroid moved onto
+ * the input along its predicted normal, then blends of its position, its
+ * prediction and the ring's centroid. The prediction (the midpoint of the parent edge) lies in the
+ * parent face, so where a whole neighbourhood falls back to it the
+ * children are coplanar with an unbroken parent; the candidates on the
+ * input come first to keep the distance small. */
+enum { NCAND = 8 };
+
+static int untangle(srs_ctx *ctx, const srs_remesh_surface *s, double *xyz, uint64_t nv, const uint32_t *tri,
+                    uint64_t nf, const uint8_t *kind, const double *pred, uint32_t *hint)
+{
+    uint32_t *start = srs_calloc(ctx, (size_t)nv + 1, sizeof *start);
+    uint32_t *vf = srs_malloc(ctx, (size_t)nf * 3 * sizeof *vf);
+    uint8_t *off = srs_malloc(ctx, (size_t)nf);
+    int rc = SRS_OK;
+    if (!start || !vf || !off) { rc = SRS_E_NOMEM; goto done; }
+    for (uint64_t i = 0; i < nf * 3; i++) start[tri[i] + 1]++;
+    for (uint64_t v = 0; v < nv; v++) start[v + 1] += start[v];
+    for (uint64_t i = 0; i < nf * 3; i++) vf[start[tri[i]]++] = (uint32_t)(i / 3);
+    for (uint64_t v = nv; v > 0; v--) start[v] = start[v - 1];
+    start[0] = 0;
+    uint64_t left = 0;
+    for (uint64_t t = 0; t < nf; t++) {
+        uint32_t h = hint[tri[3 * t]];
+        left += off[t] = (uint8_t)face_off(s, xyz, tri + 3 * t, &h);
+    }
+    for (unsigned round = 0; round < 32 && left; round++) {
+        int moved = 0;
+        for (uint64_t v = 0; v < nv; v++) {
+            if (kind[v] != K_FREE) continue;
+            unsigned bad = 0;
+            for (uint32_t i = start[v]; i < start[v + 1]; i++) bad += off[vf[i]];
+            if (!bad) continue;
+            double *p = xyz + 3 * v, keep[3], ring[3] = {0, 0, 0}, cand[NCAND][3];
+            memcpy(keep, p, sizeof keep);
+            unsigned cnt = 0;
+            for (uint32_t i = start[v]; i < start[v + 1]; i++)
+                for (int k = 0; k < 3; k++) {
+                    uint32_t w = tri[3 * (size_t)vf[i] + k];
+                    if (w == v) continue;
+                    for (int j = 0; j < 3; j++) ring[j] += xyz[3 * (size_t)w + j];
+                    cnt++;
+                }
+            if (!cnt) continue;
+            for (int j = 0; j < 3; j++) ring[j] /= cnt;
+            uint32_t face = hint[v];
+            double d[3] = {ring[0] - keep[0], ring[1] - keep[1], ring[2] - keep[2]};
+            project(s, ring, pred + 6 * v + 3, 4 * sqrt(dot3(d, d)), cand[0], &face, NULL);
+            static const double toward[NCAND - 1][2] = {{0.5, 0}, {0, 0.5}, {1, 0}, {0, 1}, {0.5, 0.5}, {0, 0.25}, {0.25, 0}};
+            for (int c = 1; c < NCAND; c++)
+                for (int j = 0; j < 3; j++)
+                    cand[c][j] = keep[j] + toward[c - 1][0] * (pred[6 * v + j] - keep[j]) +
+                                 toward[c - 1][1] * (ring[j] - keep[j]);
+            int best = -1;
+            unsigned best_bad = bad;
+            for (int c = 0; c < NCAND; c++) {
+                memcpy(p, cand[c], sizeof keep);
+                unsigned b = 0;
+                for (uint32_t i = start[v]; i < start[v + 1]; i++) {
+                    uint32_t h = hint[v];
+                    b += (unsigned)face_off(s, xyz, tri + 3 * (size_t)vf[i], &h);
+                }
+                if (b < best_bad) best = c, best_bad = b;
+                if (!b) break;
+            }
+            memcpy(p, best >= 0 ? cand[best] : keep, sizeof keep);
+            if (best < 0) continue;
+            if (best == 0) hint[v] = face;
+            moved = 1;
+            for (uint32_t i = start[v]; i < start[v + 1]; i++) {
+                uint32_t t = vf[i], h = hint[v];
+                uint8_t o = (uint8_t)face_off(s, xyz, tri + 3 * (size_t)t, &h);
+                left = left - off[t] + o;
+                off[t] = o;
+            }
+        }
+        if (!moved) break;
+    }
+done:
+    srs_free(ctx, start);
+    srs_free(ctx, vf);
+    srs_free(ctx, off);
+    return rc;
+}
+
 int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_basemesh *base,
                      const uint32_t *vmap, unsigned levels, unsigned relax_iters, double *xyz,
                      srs_remesh_info *rep)
@@ -192,6 +296,7 @@ int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_baseme
     double *prev = NULL, *cur = NULL, *pn = NULL;
     uint32_t *ptri = NULL, *ctri = NULL, *hint = NULL;
     uint8_t *kind = NULL;
+    double *pred = NULL;
     int rc = paths_build(ctx, s, base, vmap, &bp);
     if (rc) goto done;
     prev = srs_malloc(ctx, (size_t)base->nv * 3 * sizeof *prev);
@@ -208,7 +313,8 @@ int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_baseme
         ctri = srs_malloc(ctx, nf * 3 * sizeof *ctri);
         kind = srs_malloc(ctx, nv);
         hint = srs_malloc(ctx, nv * sizeof *hint);
-        if (!pn || !cur || !ctri || !kind || !hint) { rc = SRS_E_NOMEM; goto done; }
+        pred = srs_malloc(ctx, nv * 6 * sizeof *pred);
+        if (!pn || !cur || !ctri || !kind || !hint || !pred) { rc = SRS_E_NOMEM; goto done; }
         vertex_normals(prev, pnv, ptri, pnf, pn);
         memset(kind, 0xff, nv);
         memset(hint, 0xff, nv * sizeof *hint);
@@ -248,16 +354,20 @@ int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_baseme
                     }
                     normalize3(nrm);
                     project(s, mid, nrm, sqrt(dot3(d, d)), o, hint + id, rep);
+                    memcpy(pred + 6 * id, mid, sizeof mid);
+                    memcpy(pred + 6 * id + 3, nrm, sizeof nrm);
                     kind[id] = K_FREE;
                 }
         srs_remesh_level_tris(base, l, ctri);
         if (relax_iters && (rc = relax(ctx, s, cur, nv, ctri, nf, kind, hint, relax_iters, rep))) goto done;
+        if ((rc = untangle(ctx, s, cur, nv, ctri, nf, kind, pred, hint))) goto done;
         srs_free(ctx, prev);
         srs_free(ctx, ptri);
         srs_free(ctx, pn);
         srs_free(ctx, kind);
         srs_free(ctx, hint);
-        pn = NULL, kind = NULL, hint = NULL;
+        srs_free(ctx, pred);
+        pn = NULL, kind = NULL, hint = NULL, pred = NULL;
         prev = cur, ptri = ctri;
         cur = NULL, ctri = NULL;
         srs_progress(ctx, "remesh level", l, levels);
@@ -271,6 +381,7 @@ done:
     srs_free(ctx, pn);
     srs_free(ctx, kind);
     srs_free(ctx, hint);
+    srs_free(ctx, pred);
     paths_free(ctx, &bp);
     return rc;
 }

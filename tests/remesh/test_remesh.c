@@ -24,10 +24,10 @@ typedef struct {
  * on all four. docs/spec/REMESH.md lists the measured values and which
  * targets of the issue are missed (no flipped face; a base of about 1 %). */
 static const mesh_case cases[] = {
-    {"irregular/bunny-7k.obj", 0, 0, 83.0, 0.0045, 0},
-    {"irregular/fat-dragon-16k.obj", 0, 0, 88.5, 0.0045, 0},
-    {"irregular/rocker-arm-10k.obj", 1, 0, 75.5, 0.0045, 1},
-    {"irregular/bunny-open-9k.obj", 0, 1, 83.0, 0.0040, 0},
+    {"irregular/bunny-7k.obj", 0, 0, 83.0, 0.0020, 0},
+    {"irregular/fat-dragon-16k.obj", 0, 0, 86.5, 0.0025, 0},
+    {"irregular/rocker-arm-10k.obj", 1, 0, 78.5, 0.0030, 1},
+    {"irregular/bunny-open-9k.obj", 0, 1, 82.5, 0.0018, 0},
 };
 
 static srs_remesh_opts default_opts(unsigned levels)
