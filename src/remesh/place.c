@@ -2,7 +2,8 @@
  * vertex of level l is predicted at the midpoint of its parent edge, moved
  * to the input along the predicted normal (closest point when the line
  * misses), then relaxed tangentially with the other new vertices of its
- * level; base-boundary edges follow the input boundary by arc length. */
+ * level and untangled where a face turned against the input; base-boundary
+ * edges follow the input boundary by arc length. */
 #include "remesh/remesh.h"
 #include "mesh/layout.h"
 
