@@ -69,7 +69,9 @@ static uint64_t count_flipped(srs_ctx *ctx, const srs_flatmesh *in, const srs_fl
     return bad;
 }
 
-static void check_mesh(const mesh_case *c)
+/* The checks at `levels` levels: PSNR at least psnr_min, at most a
+ * fraction flipped_max of the faces flipped. */
+static void check_levels(const mesh_case *c, unsigned levels, double psnr_min, double flipped_max)
 {
     char path[512];
     if (!test_data_path(path, sizeof path, c->name)) SKIP("shared data folder absent (../shared/data)");
@@ -82,13 +84,13 @@ static void check_mesh(const mesh_case *c)
     CHECK(srs_basemesh_build(ctx, (uint32_t)in.nv, (uint32_t)in.nf, in.tri, NULL, &topo) == SRS_OK);
     CHECK(topo.genus == c->genus && topo.boundary_loops == c->loops);
 
-    srs_remesh_opts o = default_opts(4);
+    srs_remesh_opts o = default_opts(levels);
     srs_remesh_info r;
     tu_membuf a = {0}, b = {0};
     int rc = srs_remesh_flatmesh(ctx, &in, &o, tu_membuf_sink(&a), &r);
     CHECK_MSG(rc == SRS_OK, "%s", srs_ctx_message(ctx));
     if (rc) goto out;
-    if (c->twice) { /* the same bytes twice */
+    if (c->twice && levels == 4) { /* the same bytes twice */
         CHECK(srs_remesh_flatmesh(ctx, &in, &o, tu_membuf_sink(&b), NULL) == SRS_OK);
         CHECK(a.len == b.len && !memcmp(a.data, b.data, a.len));
     }
@@ -97,7 +99,7 @@ static void check_mesh(const mesh_case *c)
     CHECK(f != NULL);
     if (!f) goto out;
     const srs_basemesh *base = srs_file_mesh(f);
-    CHECK(srs_file_desc(f)->levels == 4);
+    CHECK(srs_file_desc(f)->levels == levels);
     CHECK(base->genus == topo.genus);
     CHECK(base->boundary_loops == topo.boundary_loops);
     CHECK(base->components == topo.components);
@@ -111,20 +113,21 @@ static void check_mesh(const mesh_case *c)
     srs_basemesh_free(ctx, &again);
 
     srs_flatmesh m;
-    CHECK(srs_file_flatmesh(ctx, f, 4, &m) == SRS_OK);
+    CHECK(srs_file_flatmesh(ctx, f, levels, &m) == SRS_OK);
     uint64_t flipped = count_flipped(ctx, &in, &m);
     srs_surfdist_result d;
     CHECK(srs_mesh_distance(ctx, &in, &m, NULL, &d) == SRS_OK);
-    printf("  %s: base %u faces, 4 levels: PSNR %.2f dB, Hausdorff %.4f %% of diag, %llu of %llu faces flipped "
+    printf("  %s: base %u faces, %u levels: PSNR %.2f dB, Hausdorff %.4f %% of diag, %llu of %llu faces flipped "
            "(the remesher counts %llu)\n",
-           c->name, base->nf, d.psnr, 100 * d.hausdorff / d.diag, (unsigned long long)flipped,
+           c->name, base->nf, levels, d.psnr, 100 * d.hausdorff / d.diag, (unsigned long long)flipped,
            (unsigned long long)m.nf, (unsigned long long)r.flipped_faces);
     CHECK_NEAR(d.psnr, r.psnr, 1e-9);
     CHECK(flipped == r.flipped_faces);
-    CHECK_MSG(d.psnr >= c->psnr4, "PSNR %.2f < %.2f", d.psnr, c->psnr4);
-    CHECK_MSG(d.psnr >= 75, "PSNR %.2f below the issue's 75 dB", d.psnr);
+    CHECK_MSG(d.psnr >= psnr_min, "PSNR %.2f < %.2f", d.psnr, psnr_min);
+    double asked = levels >= 5 ? 82 : 75;
+    CHECK_MSG(d.psnr >= asked, "PSNR %.2f below the issue's %.0f dB", d.psnr, asked);
     CHECK_MSG(d.hausdorff <= 0.005 * d.diag, "Hausdorff %.5f of diag", d.hausdorff / d.diag);
-    CHECK_MSG(flipped <= c->flipped4 * (double)m.nf, "%llu flipped", (unsigned long long)flipped);
+    CHECK_MSG(flipped <= flipped_max * (double)m.nf, "%llu flipped", (unsigned long long)flipped);
     srs_flatmesh_free(ctx, &m);
     srs_file_close(f);
 out:
@@ -135,10 +138,16 @@ out:
     srs_ctx_free(ctx);
 }
 
+static void check_mesh(const mesh_case *c) { check_levels(c, 4, c->psnr4, c->flipped4); }
+
 static void test_bunny7k(void) { check_mesh(&cases[0]); }
 static void test_fat_dragon(void) { check_mesh(&cases[1]); }
 static void test_rocker_arm(void) { check_mesh(&cases[2]); }
 static void test_bunny_open(void) { check_mesh(&cases[3]); }
+/* 5 levels on the two meshes fast enough for the suite (measured 87.9 and
+ * 84.9 dB, 0.11 % and 0.19 % of the faces flipped) */
+static void test_bunny7k_5(void) { check_levels(&cases[0], 5, 87.3, 0.0013); }
+static void test_rocker_arm_5(void) { check_levels(&cases[2], 5, 84.4, 0.0022); }
 
 /* ---- bad input ---------------------------------------------------------- */
 
@@ -268,5 +277,7 @@ int main(void)
     RUN(test_fat_dragon);
     RUN(test_rocker_arm);
     RUN(test_bunny_open);
+    RUN(test_bunny7k_5);
+    RUN(test_rocker_arm_5);
     return test_summary();
 }
