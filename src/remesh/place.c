@@ -206,11 +206,14 @@ static int face_off(const srs_remesh_surface *s, const double *xyz, const uint32
  * moved, one at a time, to the candidate that leaves the fewest broken
  * faces in its one-ring (if fewer than now): its ring's centroid moved onto
  * the input along its predicted normal, then blends of its position, its
- * prediction and the ring's centroid. The prediction (the midpoint of the parent edge) lies in the
- * parent face, so where a whole neighbourhood falls back to it the
- * children are coplanar with an unbroken parent; the candidates on the
- * input come first to keep the distance small. */
+ * prediction and the ring's centroid. The prediction (the midpoint of the
+ * parent edge) lies in the parent face, so where a whole neighbourhood
+ * falls back to it the children are coplanar with an unbroken parent; the
+ * candidate on the input comes first to keep the distance small. pred
+ * holds each free vertex's prediction and predicted normal (6 doubles). */
 enum { NCAND = 8 };
+/* blend weights towards the prediction and towards the ring's centroid */
+static const double toward[NCAND - 1][2] = {{0.5, 0}, {0, 0.5}, {1, 0}, {0, 1}, {0.5, 0.5}, {0, 0.25}, {0.25, 0}};
 
 static int untangle(srs_ctx *ctx, const srs_remesh_surface *s, double *xyz, uint64_t nv, const uint32_t *tri,
                     uint64_t nf, const uint8_t *kind, const double *pred, uint32_t *hint)
@@ -252,7 +255,6 @@ static int untangle(srs_ctx *ctx, const srs_remesh_surface *s, double *xyz, uint
             uint32_t face = hint[v];
             double d[3] = {ring[0] - keep[0], ring[1] - keep[1], ring[2] - keep[2]};
             project(s, ring, pred + 6 * v + 3, 4 * sqrt(dot3(d, d)), cand[0], &face, NULL);
-            static const double toward[NCAND - 1][2] = {{0.5, 0}, {0, 0.5}, {1, 0}, {0, 1}, {0.5, 0.5}, {0, 0.25}, {0.25, 0}};
             for (int c = 1; c < NCAND; c++)
                 for (int j = 0; j < 3; j++)
                     cand[c][j] = keep[j] + toward[c - 1][0] * (pred[6 * v + j] - keep[j]) +
