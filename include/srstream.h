@@ -612,7 +612,17 @@ typedef struct srs_import_result_s {
     char why[512];              /* why the recovery stopped at M^0: the check of
                                    the next coarser level that failed, or the
                                    max_levels cut */
+    unsigned dropped;           /* SRS_DROPPED_* bits: what the input held
+                                   that a .srm does not keep */
 } srs_import_result;
+
+/* srs_import_result.dropped: the reader met these and skipped them, since
+ * srstream keeps positions and triangles only (docs/spec/MESHIO.md). */
+#define SRS_DROPPED_NORMALS   1u /* OBJ vn, PLY nx ny nz, NOFF */
+#define SRS_DROPPED_TEXCOORDS 2u /* OBJ vt, PLY u v / s t / texture_*, STOFF */
+#define SRS_DROPPED_COLOURS   4u /* PLY red green blue alpha, COFF, OFF face colours, OBJ v x y z r g b */
+#define SRS_DROPPED_OTHER     8u /* further values and elements: OBJ w, materials, lines, points;
+                                    other PLY properties and elements; other OFF values */
 
 typedef struct srs_generate_result_s {
     unsigned levels;

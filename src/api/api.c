@@ -107,6 +107,7 @@ int srs_import(srs_ctx *ctx, const srs_input *in, srs_format format, const srs_i
     srs_import_report rep;
     if (!rc && !(rc = srs_out_begin(ctx, out, &st, &sink)))
         rc = srs_out_end(&st, srs_import_flatmesh_as(ctx, &mesh, fmt, &io, sink, &rep));
+    unsigned dropped = mesh.dropped;
     srs_flatmesh_free(ctx, &mesh);
     if (!rc && o.result) {
         srs_import_result *r = o.result;
@@ -117,6 +118,7 @@ int srs_import(srs_ctx *ctx, const srs_input *in, srs_format format, const srs_i
         r->base_faces = rep.nf0;
         snprintf(r->hierarchy, sizeof r->hierarchy, "%s", rep.choice);
         snprintf(r->why, sizeof r->why, "%s", rep.why);
+        r->dropped = dropped;
     }
     return rc;
 }

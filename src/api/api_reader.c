@@ -418,7 +418,7 @@ int srs_mesh_load(srs_ctx *ctx, const srs_input *in, srs_format format, srs_flat
 void srs_mesh_free(srs_ctx *ctx, srs_flat_mesh *mesh)
 {
     if (!ctx || !mesh) return;
-    srs_flatmesh fm = {mesh->vertices, mesh->faces, mesh->positions, mesh->triangles};
+    srs_flatmesh fm = {mesh->vertices, mesh->faces, mesh->positions, mesh->triangles, 0};
     srs_flatmesh_free(ctx, &fm);
     memset(mesh, 0, sizeof *mesh);
 }

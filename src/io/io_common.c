@@ -441,6 +441,17 @@ int srs_scan_trailing_numbers(srs_numscan *ns, const char *p, const char *eol, c
     return SRS_NUM_OK;
 }
 
+unsigned srs_count_tokens(const char *p, const char *eol)
+{
+    unsigned n = 0;
+    for (;;) {
+        p = srs_skip_blank(p, eol);
+        if (p == eol || *p == '#') return n;
+        n++;
+        while (p < eol && !srs_is_blank(*p)) p++;
+    }
+}
+
 int srs_scan_xyz(srs_numscan *ns, const char *p, const char *eol, double xyz[3], int *got,
                  const char **bad)
 {

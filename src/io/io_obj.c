@@ -50,6 +50,17 @@ static int is_ignored(const char *k, size_t n)
     return 0;
 }
 
+/* What skipping statement k loses: names, groups and smoothing groups say
+ * nothing about the surface, a material library only matters with usemtl. */
+static unsigned dropped_by(const char *k, size_t n)
+{
+    if (n == 2 && k[0] == 'v' && k[1] == 'n') return SRS_DROPPED_NORMALS;
+    if (n == 2 && k[0] == 'v' && k[1] == 't') return SRS_DROPPED_TEXCOORDS;
+    if ((n == 1 && (*k == 'o' || *k == 'g' || *k == 's')) || (n == 6 && !memcmp(k, "mtllib", 6)))
+        return 0;
+    return SRS_DROPPED_OTHER;
+}
+
 static int parse_vertex(obj_state *s, const char *p, const char *eol)
 {
     double xyz[3];
@@ -59,6 +70,9 @@ static int parse_vertex(obj_state *s, const char *p, const char *eol)
         return obj_fail(s, SRS_E_PARSE, "vertex has %d coordinates (x y z needed)", got);
     if (st != SRS_NUM_OK) return num_fail(s, st, bad, eol);
     if (s->iv >= s->m->nv) return obj_fail(s, SRS_E_GENERIC, "vertex count changed");
+    unsigned extra = srs_count_tokens(p, eol) - 3;
+    /* "v x y z r g b" is the common colour extension; one more value is w */
+    if (extra) s->m->dropped |= extra == 3 || extra == 4 ? SRS_DROPPED_COLOURS : SRS_DROPPED_OTHER;
     memcpy(s->m->pos + 3 * s->iv, xyz, sizeof xyz);
     s->iv++;
     return SRS_OK;
@@ -135,7 +149,10 @@ static int parse_line(obj_state *s, const char *p, const char *eol)
     size_t n = (size_t)(k - p);
     if (n == 1 && *p == 'v') return parse_vertex(s, k, eol);
     if (n == 1 && *p == 'f') return parse_face(s, k, eol);
-    if (is_ignored(p, n)) return SRS_OK;
+    if (is_ignored(p, n)) {
+        s->m->dropped |= dropped_by(p, n);
+        return SRS_OK;
+    }
     char tok[32];
     return obj_fail(s, SRS_E_PARSE, "unknown statement '%s'", srs_token_excerpt(tok, p, eol));
 }

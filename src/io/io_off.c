@@ -12,6 +12,7 @@ typedef struct {
     const char *p, *end; /* the unread rest of the file */
     uint64_t line, next_line;
     const char *ls, *le; /* the current content line, comment cut */
+    unsigned dropped;    /* SRS_DROPPED_* */
 } off_state;
 
 static int off_fail(off_state *s, int code, const char *fmt, ...)
@@ -65,9 +66,9 @@ static int check_keyword(off_state *s, const char *k, size_t n)
                         srs_token_excerpt(tok, k, s->le));
     }
     n -= 3;
-    if (i + 2 <= n && memcmp(k + i, "ST", 2) == 0) i += 2;
-    if (i < n && k[i] == 'C') i++;
-    if (i < n && k[i] == 'N') i++;
+    if (i + 2 <= n && memcmp(k + i, "ST", 2) == 0) i += 2, s->dropped |= SRS_DROPPED_TEXCOORDS;
+    if (i < n && k[i] == 'C') i++, s->dropped |= SRS_DROPPED_COLOURS;
+    if (i < n && k[i] == 'N') i++, s->dropped |= SRS_DROPPED_NORMALS;
     if (i < n && (k[i] == '4' || k[i] == 'n'))
         return off_fail(s, SRS_E_UNSUPPORTED, "%.*sOFF (not 3-dimensional) is not supported",
                         (int)n, k);
@@ -139,7 +140,11 @@ static int parse_vertex(off_state *s, double *xyz, uint64_t i, uint64_t nv)
     if (st != SRS_NUM_OK && !bad)
         return off_fail(s, SRS_E_PARSE, "vertex %llu has %d coordinates (x y z needed)",
                         (unsigned long long)i, got);
-    return st != SRS_NUM_OK ? num_fail(s, st, bad) : SRS_OK;
+    if (st != SRS_NUM_OK) return num_fail(s, st, bad);
+    /* values the keyword does not announce (a plain OFF with colours) */
+    unsigned extra = s->dropped ? 0 : srs_count_tokens(s->ls, s->le) - 3;
+    if (extra) s->dropped |= extra == 3 || extra == 4 ? SRS_DROPPED_COLOURS : SRS_DROPPED_OTHER;
+    return SRS_OK;
 }
 
 static int parse_face(off_state *s, uint32_t *t, uint64_t j, uint64_t nf, uint64_t nv)
@@ -171,6 +176,7 @@ static int parse_face(off_state *s, uint32_t *t, uint64_t j, uint64_t nf, uint64
         if (k >= 0) t[k] = (uint32_t)v;
     }
     /* Face colours may follow. */
+    if (srs_skip_blank(p, s->le) < s->le) s->dropped |= SRS_DROPPED_COLOURS;
     int st = srs_scan_trailing_numbers(&s->ns, p, s->le, &bad);
     return st != SRS_NUM_OK ? num_fail(s, st, bad) : SRS_OK;
 }
@@ -190,13 +196,14 @@ static int parse_body(off_state *s, srs_flatmesh *m)
 static int off_parse(srs_ctx *ctx, const char *data, size_t len, srs_flatmesh *out)
 {
     const char *end = data + len;
-    off_state s = {ctx, {NULL}, srs_skip_bom(data, end), end, 0, 1, NULL, NULL};
+    off_state s = {ctx, {NULL}, srs_skip_bom(data, end), end, 0, 1, NULL, NULL, 0};
     uint64_t nv = 0, nf = 0;
     int rc = parse_header(&s, &nv, &nf);
     if (!rc) rc = check_room(&s, nv, nf);
     if (!rc) rc = srs_flatmesh_alloc(ctx, "OFF", nv, nf, out);
     if (!rc) rc = parse_body(&s, out);
     if (!rc) rc = srs_flatmesh_check_nonempty(ctx, "OFF", out);
+    if (!rc) out->dropped = s.dropped;
     srs_numscan_done(&s.ns);
     return rc;
 }

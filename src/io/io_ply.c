@@ -41,6 +41,7 @@ typedef struct {
     const ply_elem *cur;          /* element and row being read, for messages */
     uint64_t row;
     uint64_t nv;
+    unsigned dropped; /* SRS_DROPPED_* */
 } ply_state;
 
 static int vfail(ply_state *s, int code, const char *where, const char *fmt, va_list ap)
@@ -169,6 +170,20 @@ static int prop_role(const ply_elem *e, int list, const char *w, size_t n)
     return R_SKIP;
 }
 
+/* The usual names of per-vertex and per-face attributes. */
+static unsigned dropped_kind(const char *w, size_t n)
+{
+    static const char *const normals[] = {"nx", "ny", "nz", "normal_x", "normal_y", "normal_z", NULL};
+    static const char *const uvs[] = {"u", "v", "s", "t", "texture_u", "texture_v", "texture_s",
+                                      "texture_t", "texcoord", "texcoord_u", "texcoord_v", NULL};
+    static const char *const colours[] = {"red", "green", "blue", "alpha", "r", "g", "b", "a",
+                                          "diffuse_red", "diffuse_green", "diffuse_blue", NULL};
+    for (int i = 0; normals[i]; i++) if (word_is(w, n, normals[i])) return SRS_DROPPED_NORMALS;
+    for (int i = 0; uvs[i]; i++) if (word_is(w, n, uvs[i])) return SRS_DROPPED_TEXCOORDS;
+    for (int i = 0; colours[i]; i++) if (word_is(w, n, colours[i])) return SRS_DROPPED_COLOURS;
+    return SRS_DROPPED_OTHER;
+}
+
 static int add_property(ply_state *s, const char *p, const char *eol)
 {
     const char *w;
@@ -194,6 +209,8 @@ static int add_property(ply_state *s, const char *p, const char *eol)
         if (pr.role != R_SKIP && s->props[i].role == pr.role)
             return header_fail(s, "property '%.*s' declared twice", (int)n, w);
     if (srs_skip_blank(p, eol) != eol) return header_fail(s, "unexpected text after the property name");
+    if (pr.role == R_SKIP && e->count)
+        s->dropped |= e->kind == K_OTHER ? SRS_DROPPED_OTHER : dropped_kind(w, n);
     if (grow(s, (void **)&s->props, &s->cap_props, s->nprops, sizeof *s->props)) return SRS_E_NOMEM;
     s->props[s->nprops++] = pr;
     e->nprops++;
@@ -584,6 +601,7 @@ static int ply_parse(srs_ctx *ctx, const char *data, size_t len, srs_flatmesh *o
              !(rc = srs_flatmesh_alloc(ctx, "PLY", s.nv, find_kind(&s, K_FACE)->count, out))) {
         rc = parse_body(&s, out);
     }
+    if (!rc) out->dropped = s.dropped;
     if (!rc) rc = srs_flatmesh_check_nonempty(ctx, "PLY", out);
     srs_numscan_done(&s.ns);
     srs_free(ctx, s.props);

@@ -14,6 +14,7 @@ typedef struct {
     uint64_t nv, nf;
     double *pos;   /* nv*3 */
     uint32_t *tri; /* nf*3 */
+    unsigned dropped; /* SRS_DROPPED_* bits: what the parser skipped */
 } srs_flatmesh;
 
 typedef enum { SRS_FMT_AUTO, SRS_FMT_OBJ, SRS_FMT_PLY, SRS_FMT_OFF } srs_mesh_format;
@@ -150,6 +151,8 @@ static inline int srs_is_token_end(const char *p, const char *end)
  * counts the coordinates read. */
 int srs_scan_xyz(srs_numscan *ns, const char *p, const char *eol, double xyz[3], int *got,
                  const char **bad);
+/* Tokens on [p, eol) before a '#' comment. */
+unsigned srs_count_tokens(const char *p, const char *eol);
 int srs_scan_trailing_numbers(srs_numscan *ns, const char *p, const char *eol, const char **bad);
 /* Text of a failed number for messages: up to 24 printable characters of the
  * token at p (non-printables as '?'), NUL-terminated in buf[32]. */

@@ -128,7 +128,7 @@ static int measure_point(srs_ctx *ctx, const srs_rd_opts *o, const srs_flatmesh 
         point_undecoded(pt);
         return SRS_OK;
     }
-    srs_flatmesh dec = {0, 0, NULL, NULL};
+    srs_flatmesh dec = {0, 0, NULL, NULL, 0};
     srs_decode_report drep;
     int rc = decode_prefix(ctx, st, pt->bytes, levels, &dec, &drep);
     if (!rc) rc = srs_mesh_distance(ctx, orig, &dec, &o->dist, &pt->dist);
@@ -173,7 +173,7 @@ int srs_rd_sweep(srs_ctx *ctx, srs_file *srm, const srs_rd_opts *o, srs_rd_resul
     res->levels = srs_file_desc(srm)->levels;
     res->vertices = srs_level_vertex_count(m, res->levels);
     res->nrates = o->nrates;
-    srs_flatmesh orig = {0, 0, NULL, NULL};
+    srs_flatmesh orig = {0, 0, NULL, NULL, 0};
     if ((rc = srs_file_flatmesh(ctx, srm, res->levels, &orig))) return rc;
     res->faces = orig.nf;
     for (unsigned s = 0; s < o->nschemes && !rc; s++) {

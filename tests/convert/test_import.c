@@ -79,7 +79,7 @@ static int export_parse(srs_file *f, unsigned level, int original, srs_mesh_form
 /* import (shuffled) -> export in original order -> parse == the shuffled input. */
 static void check_roundtrip(const srs_flatmesh *orig, uint64_t seed, unsigned min_levels, int zstd)
 {
-    srs_flatmesh m = {orig->nv, orig->nf, malloc(orig->nv * 24), malloc(orig->nf * 12)};
+    srs_flatmesh m = {orig->nv, orig->nf, malloc(orig->nv * 24), malloc(orig->nf * 12), 0};
     memcpy(m.pos, orig->pos, orig->nv * 24);
     memcpy(m.tri, orig->tri, orig->nf * 12);
     shuffle_mesh(&m, seed);
@@ -216,7 +216,7 @@ static void test_rejects_flat_and_nonmanifold(void)
     /* the octahedron itself has no level */
     double pos[6 * 3] = {1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1};
     uint32_t tri[8 * 3] = {0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5};
-    srs_flatmesh m = {6, 8, pos, tri};
+    srs_flatmesh m = {6, 8, pos, tri, 0};
     srs_import_opts o = {0, 8, 0, 0, 1};
     tu_membuf b = {0};
     CHECK(srs_import_flatmesh(ctx, &m, &o, tu_membuf_sink(&b), NULL) == SRS_E_NOT_SEMIREGULAR);
@@ -224,7 +224,7 @@ static void test_rejects_flat_and_nonmanifold(void)
     CHECK(b.len == 0);
     /* three faces on one edge */
     uint32_t nm[3 * 3] = {0, 1, 2, 1, 0, 3, 0, 1, 4};
-    srs_flatmesh m2 = {5, 3, pos, nm};
+    srs_flatmesh m2 = {5, 3, pos, nm, 0};
     CHECK(srs_import_flatmesh(ctx, &m2, &o, tu_membuf_sink(&b), NULL) == SRS_E_TOPOLOGY);
     CHECK(b.len == 0);
     tu_membuf_free(&b);
@@ -235,7 +235,7 @@ static void test_messages_say_what_to_do(void)
 {
     double pos[6 * 3] = {1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1};
     uint32_t tri[8 * 3] = {0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5};
-    srs_flatmesh m = {6, 8, pos, tri};
+    srs_flatmesh m = {6, 8, pos, tri, 0};
     srs_import_opts o = {0, 8, 0, 0, 1};
     tu_membuf b = {0};
     CHECK(srs_import_flatmesh(ctx, &m, &o, tu_membuf_sink(&b), NULL) == SRS_E_NOT_SEMIREGULAR);
@@ -248,7 +248,7 @@ static void test_messages_say_what_to_do(void)
     /* a triangle soup: every face with its own three vertices */
     srs_flatmesh g;
     CHECK(generated_flat("octahedron", 2, &g) == SRS_OK);
-    srs_flatmesh soup = {3 * g.nf, g.nf, malloc(g.nf * 9 * sizeof(double)), malloc(g.nf * 3 * sizeof(uint32_t))};
+    srs_flatmesh soup = {3 * g.nf, g.nf, malloc(g.nf * 9 * sizeof(double)), malloc(g.nf * 3 * sizeof(uint32_t)), 0};
     for (uint64_t i = 0; i < 3 * g.nf; i++) {
         memcpy(soup.pos + 3 * i, g.pos + 3 * (size_t)g.tri[i], 3 * sizeof(double));
         soup.tri[i] = (uint32_t)i;
@@ -272,7 +272,7 @@ static void test_messages_say_what_to_do(void)
 
     /* OBJ input: vertices numbered from 1, as in the file */
     uint32_t nm[3 * 3] = {0, 1, 2, 1, 0, 3, 0, 1, 4};
-    srs_flatmesh m2 = {5, 3, pos, nm};
+    srs_flatmesh m2 = {5, 3, pos, nm, 0};
     CHECK(srs_import_flatmesh(ctx, &m2, &o, tu_membuf_sink(&b), NULL) == SRS_E_TOPOLOGY);
     CHECK_MSG(strstr(srs_ctx_message(ctx), "edge (0, 1) is used by 3 faces"), "%s", srs_ctx_message(ctx));
     CHECK(srs_import_flatmesh_as(ctx, &m2, SRS_FMT_OBJ, &o, tu_membuf_sink(&b), NULL) == SRS_E_TOPOLOGY);

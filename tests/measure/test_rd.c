@@ -211,7 +211,7 @@ static srs_rd_opts rd_opts(const double *rates, size_t n)
 static double independent_psnr(srs_ctx *ctx, srs_file *f, int scheme, uint64_t bytes)
 {
     tu_membuf srz = {0}, ply = {0};
-    srs_flatmesh a = {0, 0, NULL, NULL}, b = {0, 0, NULL, NULL};
+    srs_flatmesh a = {0}, b = {0};
     srs_surfdist_result r;
     double psnr = NAN;
     unsigned N = srs_file_desc(f)->levels;
@@ -378,7 +378,7 @@ static void test_rd_bunny(void)
     char p[512];
     if (!test_data_path(p, sizeof p, "bunny-octa6.off")) SKIP("../shared/data not found (set SRS_DATA)");
     srs_ctx *ctx = srs_ctx_create(NULL);
-    srs_flatmesh m = {0, 0, NULL, NULL};
+    srs_flatmesh m = {0, 0, NULL, NULL, 0};
     int rc = tu_parse_file(ctx, p, &m);
     if (rc == -1) { srs_ctx_free(ctx); SKIP("%s not readable", p); }
     CHECK(rc == 0);

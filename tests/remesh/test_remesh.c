@@ -165,7 +165,7 @@ static void test_soup_is_welded(void)
         memcpy(pos + 3 * i, octa_pos + 3 * octa_tri[i], 3 * sizeof(double));
         tri[i] = (uint32_t)i;
     }
-    srs_flatmesh m = {24, 8, pos, tri};
+    srs_flatmesh m = {24, 8, pos, tri, 0};
     srs_remesh_info r;
     CHECK_MSG(run(ctx, &m, 0, &r) == SRS_OK, "%s", srs_ctx_message(ctx));
     CHECK(r.welded == 18 && r.in_vertices == 6 && r.genus == 0 && r.base_faces == 8);
@@ -188,7 +188,7 @@ static void test_nonmanifold_edge(void)
     uint32_t tri[27];
     memcpy(tri, octa_tri, sizeof octa_tri);
     tri[24] = 0, tri[25] = 2, tri[26] = 6;
-    srs_flatmesh m = {7, 9, pos, tri};
+    srs_flatmesh m = {7, 9, pos, tri, 0};
     srs_remesh_info r;
     CHECK(run(ctx, &m, 0, &r) == SRS_E_TOPOLOGY);
     CHECK(strstr(srs_ctx_message(ctx), "manifold") != NULL);
@@ -211,7 +211,7 @@ static void test_nonmanifold_vertex(void)
         /* mirror so that vertex 0 (x = 1) of the copy is its (-1) corner */
         tri[24 + i] = v == 1 ? 0 : v == 0 ? 6 : 5 + v;
     }
-    srs_flatmesh m = {11, 16, pos, tri};
+    srs_flatmesh m = {11, 16, pos, tri, 0};
     srs_remesh_info r;
     CHECK(run(ctx, &m, 0, &r) == SRS_E_TOPOLOGY);
     srs_ctx_free(ctx);
@@ -221,17 +221,17 @@ static void test_degenerate_and_empty(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
     uint32_t tri[6] = {0, 0, 1, 1, 2, 2};
-    srs_flatmesh m = {6, 2, (double *)octa_pos, tri};
+    srs_flatmesh m = {6, 2, (double *)octa_pos, tri, 0};
     srs_remesh_info r;
     CHECK(run(ctx, &m, 0, &r) == SRS_E_ARG);
     m.nf = 0;
     CHECK(run(ctx, &m, 0, &r) == SRS_E_ARG);
     /* an out-of-range index */
     uint32_t bad[3] = {0, 1, 9};
-    srs_flatmesh m2 = {6, 1, (double *)octa_pos, bad};
+    srs_flatmesh m2 = {6, 1, (double *)octa_pos, bad, 0};
     CHECK(run(ctx, &m2, 0, &r) == SRS_E_ARG);
     /* bad options */
-    srs_flatmesh oc = {6, 8, (double *)octa_pos, (uint32_t *)octa_tri};
+    srs_flatmesh oc = {6, 8, (double *)octa_pos, (uint32_t *)octa_tri, 0};
     srs_remesh_opts o = default_opts(0);
     tu_membuf out = {0};
     CHECK(srs_remesh_flatmesh(ctx, &oc, &o, tu_membuf_sink(&out), NULL) == SRS_E_ARG);
@@ -249,7 +249,7 @@ static void test_small_closed(void)
     uint32_t tri[27];
     memcpy(tri, octa_tri, sizeof octa_tri);
     tri[24] = 1, tri[25] = 1, tri[26] = 3;
-    srs_flatmesh m = {6, 9, (double *)octa_pos, tri};
+    srs_flatmesh m = {6, 9, (double *)octa_pos, tri, 0};
     srs_remesh_info r;
     CHECK_MSG(run(ctx, &m, 0, &r) == SRS_OK, "%s", srs_ctx_message(ctx));
     CHECK(r.dropped_faces == 1 && r.base_faces == 8 && r.out_faces == 8 * 16);
