@@ -174,4 +174,24 @@ int cli_ranks_command_ok(const char *cmd);
  * failed alone, so that no other process waits for it); returns rc. */
 int cli_ranks_finish(int rc);
 
+
+/* ---- guidance (tools/cli_guard.c) --------------------------------------- */
+/* Bits of srs_sniffed kinds a command reads. */
+#define CLI_WANT(k) (1u << (k))
+#define CLI_WANT_MESH (CLI_WANT(SRS_SNIFF_OBJ) | CLI_WANT(SRS_SNIFF_PLY) | CLI_WANT(SRS_SNIFF_OFF))
+/* A file input whose first bytes are a kind outside want: prints "PATH is
+ * a .srz stream: run `srstream decode` first" (or what else fits) and
+ * returns CLI_FAIL; CLI_OK otherwise, and for stdin (read once, by the
+ * library) or a file that cannot be opened (the command says why). */
+int cli_guard_input(const char *cmd, const char *path, unsigned want);
+/* An output name ending in an extension srstream reads (srm srw srz obj
+ * ply off) outside writes (space-separated, the first is the one named in
+ * the message) is a usage error unless the format was given explicitly. */
+int cli_guard_output(const char *cmd, const char *path, const char *writes, int explicit_format);
+/* The usage error for a second input argument: "did you mean -o ARG?". */
+int cli_guard_second_input(const char *cmd, const char *arg);
+/* "CMD: dropped vertex normals and ... (srstream keeps positions only)"
+ * for srs_import_result.dropped bits; nothing when 0. */
+void cli_note_dropped(const char *cmd, unsigned dropped);
+
 #endif

@@ -204,6 +204,7 @@ int cmd_analyze(int argc, char **argv)
         else return cli_usage("analyze", "more than one input");
     }
     if (!in) return cli_usage("analyze", "no input file");
+    if (cli_guard_input("analyze", in, CLI_WANT(SRS_SNIFF_SRM))) return CLI_FAIL;
     srs_ctx *ctx = xf_ctx(&com);
     if (!ctx) return cli_errorf("analyze", "out of memory");
     srs_reader *f = NULL;

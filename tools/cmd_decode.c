@@ -73,6 +73,7 @@ static int parse(int argc, char **argv, decode_args *a)
         else if (!strcmp(argv[i], "--f64")) a->scalar = 8;
         else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("decode", "unknown option '%s'", argv[i]);
         else if (!a->in) a->in = argv[i];
+        else if (!a->out) return cli_guard_second_input("decode", argv[i]);
         else return cli_usage("decode", "more than one input");
     }
     if (!a->in) return cli_usage("decode", "no input file");
@@ -85,6 +86,7 @@ static int parse(int argc, char **argv, decode_args *a)
     if (a->scalar && !a->srm && a->fmt != SRS_FORMAT_PLY)
         return cli_usage("decode", "--f32/--f64 are for .srm and PLY output");
     if (!a->out) return cli_usage("decode", "no output given (-o FILE, or -o - for stdout)");
+    if (cli_guard_input("decode", a->in, CLI_WANT(SRS_SNIFF_SRZ))) return CLI_FAIL;
     return cli_json_check("decode", a->json, a->out);
 }
 

@@ -102,6 +102,8 @@ int cmd_dist(int argc, char **argv)
     }
     if (nin < 2) return cli_usage(CMD, "needs two meshes A and B");
     if (!strcmp(path[0], "-") && !strcmp(path[1], "-")) return cli_usage(CMD, "only one input can be stdin");
+    for (int k = 0; k < 2; k++)
+        if (cli_guard_input(CMD, path[k], CLI_WANT_MESH | CLI_WANT(SRS_SNIFF_SRM))) return CLI_FAIL;
     if (!threads) {
         long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
         threads = ncpu > 0 ? (int)(ncpu < 1024 ? ncpu : 1024) : 1;

@@ -96,6 +96,7 @@ int cmd_dump(int argc, char **argv)
         else return cli_usage("dump", "more than one input");
     }
     if (!in) return cli_usage("dump", "no input file");
+    if (cli_guard_input("dump", in, CLI_WANT(SRS_SNIFF_SRW))) return CLI_FAIL;
     srs_ctx *ctx = xf_ctx(&com);
     if (!ctx) return cli_errorf("dump", "out of memory");
     dumper d;

@@ -20,6 +20,7 @@ static const char encode_help[] =
     "  --quant-bits B       q = bbox diagonal of M^N / 2^B (default 16)\n"
     "  --base-bits B        base positions on a grid of their largest extent / 2^B,\n"
     "                       1..31; 0 = exact float64 (default: from q, docs/spec/CODER.md)\n"
+    "  --format srz         the output is a .srz whatever its name\n"
     "  --json               a JSON summary on stdout (needs -o FILE)\n"
     "Memory: all coefficients in RAM, about 90 bytes per vertex of M^N.\n";
 
@@ -27,6 +28,7 @@ typedef struct {
     const char *in, *out;
     int json;
     srs_encode_options eo;
+    int out_fmt; /* --format srz */
 } encode_args;
 
 static int parse(int argc, char **argv, encode_args *a)
@@ -39,6 +41,10 @@ static int parse(int argc, char **argv, encode_args *a)
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(encode_help, stdout); return -1; }
         else if ((m = cli_opt(argc, argv, &i, "-o", &val))) { if (m < 0) return cli_usage("encode", "-o needs a value"); a->out = val; }
         else if (!strcmp(argv[i], "--json")) a->json = 1;
+        else if ((m = cli_opt(argc, argv, &i, "--format", &val))) {
+            if (m < 0 || strcmp(val, "srz")) return cli_usage("encode", "--format takes srz (the one format encode writes)");
+            a->out_fmt = 1;
+        }
         else if ((m = cli_opt(argc, argv, &i, "--scheme", &val))) {
             if (m < 0 || (strcmp(val, "classical") && strcmp(val, "optimized")))
                 return cli_usage("encode", "--scheme takes classical or optimized");
@@ -62,11 +68,14 @@ static int parse(int argc, char **argv, encode_args *a)
             a->eo.base_bits = (unsigned)u;
         } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("encode", "unknown option '%s'", argv[i]);
         else if (!a->in) a->in = argv[i];
+        else if (!a->out) return cli_guard_second_input("encode", argv[i]);
         else return cli_usage("encode", "more than one input");
     }
     if (!a->in) return cli_usage("encode", "no input file");
     if (a->eo.max_bpv && a->eo.max_bytes) return cli_usage("encode", "give --rate or --bytes, not both");
     if (!a->out) return cli_usage("encode", "no output given (-o FILE, or -o - for stdout)");
+    if (cli_guard_output("encode", a->out, "srz", a->out_fmt)) return CLI_USAGE;
+    if (cli_guard_input("encode", a->in, CLI_WANT(SRS_SNIFF_SRM) | CLI_WANT(SRS_SNIFF_SRW))) return CLI_FAIL;
     return cli_json_check("encode", a->json, a->out);
 }
 

@@ -42,11 +42,14 @@ int cmd_export(int argc, char **argv)
         else if (!strcmp(argv[i], "--json")) json = 1;
         else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("export", "unknown option '%s'", argv[i]);
         else if (!in) in = argv[i];
+        else if (!out) return cli_guard_second_input("export", argv[i]);
         else return cli_usage("export", "more than one input");
     }
     if (!in) return cli_usage("export", "no input file");
     if (!out) return cli_usage("export", "no output given (-o FILE, or -o - for stdout)");
     if (cli_json_check("export", json, out)) return CLI_USAGE;
+    if (cli_guard_output("export", out, "obj ply off", opts.format != SRS_FORMAT_AUTO)) return CLI_USAGE;
+    if (cli_guard_input("export", in, CLI_WANT(SRS_SNIFF_SRM))) return CLI_FAIL;
     if (opts.format == SRS_FORMAT_AUTO && out && strcmp(out, "-")) opts.format = srs_format_from_name(out);
     if (opts.format == SRS_FORMAT_AUTO) return cli_usage("export", "say --format obj|ply|off");
     if (opts.binary && opts.format != SRS_FORMAT_PLY) return cli_usage("export", "--binary is for PLY only");

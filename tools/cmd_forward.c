@@ -143,6 +143,7 @@ static const char forward_help[] =
     "  --zstd[=L]           compress the output (zstd level L, default 3)\n"
     "  --scheme S           classical (default) or optimized: per-level L1-optimal\n"
     "                       prediction weights and mean-preserving update (ANALYZE.md)\n"
+    "  --format srw         the output is a .srw whatever its name\n"
     "  --json               a JSON summary on stdout (needs -o FILE)\n";
 
 int xf_zstd_opt(const char *cmd, const char *a, int *level)
@@ -162,7 +163,8 @@ int xf_main(const char *cmd, int argc, char **argv, const char *help, int kind, 
     const char *in = NULL, *out = NULL, *val;
     xf_common com = {0, 0};
     srs_transform_options opts = {0};
-    int json = 0;
+    int json = 0, out_fmt = 0;
+    const char *writes = kind == SRS_FILE_GEOMETRY ? "srw" : "srm";
     for (int i = 1; i < argc; i++) {
         int m;
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(help, stdout); return CLI_OK; }
@@ -173,13 +175,19 @@ int xf_main(const char *cmd, int argc, char **argv, const char *help, int kind, 
         if ((m = cli_opt(argc, argv, &i, "-o", &val))) {
             if (m < 0) return cli_usage(cmd, "-o needs a value");
             out = val;
+        } else if ((m = cli_opt(argc, argv, &i, "--format", &val))) {
+            if (m < 0 || strcmp(val, writes)) return cli_usage(cmd, "--format takes %s (the one format %s writes)", writes, cmd);
+            out_fmt = 1;
         } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage(cmd, "unknown option '%s'", argv[i]);
         else if (!in) in = argv[i];
+        else if (!out) return cli_guard_second_input(cmd, argv[i]);
         else return cli_usage(cmd, "more than one input");
     }
     if (!in) return cli_usage(cmd, "no input file");
     if (!out) return cli_usage(cmd, "no output given (-o FILE, or -o - for stdout)");
     if (cli_json_check(cmd, json, out)) return CLI_USAGE;
+    if (cli_guard_output(cmd, out, writes, out_fmt)) return CLI_USAGE;
+    if (cli_guard_input(cmd, in, CLI_WANT(kind == SRS_FILE_GEOMETRY ? SRS_SNIFF_SRM : SRS_SNIFF_SRW))) return CLI_FAIL;
     return xf_run(cmd, &com, in, out, json, kind, fn, &opts);
 }
 

@@ -7,7 +7,8 @@ static const char import_help[] =
     "usage: srstream import IN.{obj,ply,off}|- -o OUT.srm|- [options]\n"
     "Recovers the subdivision connectivity of a flat triangle mesh (any vertex\n"
     "and face order) and writes it as a .srm container.\n"
-    "  --format obj|ply|off  input format (default: from the name, else sniffed)\n"
+    "  --format obj|ply|off  input format (default: from the name, else sniffed);\n"
+    "                        srm: the output is a .srm whatever its name\n"
     "  --levels N            keep only the N finest levels (default: all)\n"
     "  --f32 | --f64         stored precision (default f64)\n"
     "  --zstd[=L]            compress blocks with zstd level L (default 3)\n"
@@ -19,7 +20,7 @@ int cmd_import(int argc, char **argv)
     const char *in = NULL, *out = NULL, *val;
     srs_import_options opts = {0};
     srs_format fmt = SRS_FORMAT_AUTO;
-    int json = 0;
+    int json = 0, out_fmt = 0;
     for (int i = 1; i < argc; i++) {
         int m;
         uint64_t u;
@@ -29,6 +30,7 @@ int cmd_import(int argc, char **argv)
             if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > 30) return cli_usage("import", "--levels needs a number 1..30");
             opts.max_levels = (unsigned)u;
         } else if ((m = cli_opt(argc, argv, &i, "--format", &val))) {
+            if (m > 0 && !strcmp(val, "srm")) { out_fmt = 1; continue; }
             if (m < 0 || (fmt = srs_format_from_name(val)) == SRS_FORMAT_AUTO) return cli_usage("import", "--format takes obj, ply or off");
         } else if (!strcmp(argv[i], "--f32")) opts.float32 = 1;
         else if (!strcmp(argv[i], "--f64")) opts.float32 = 0;
@@ -40,12 +42,14 @@ int cmd_import(int argc, char **argv)
         else if (!strcmp(argv[i], "--json")) json = 1;
         else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("import", "unknown option '%s'", argv[i]);
         else if (!in) in = argv[i];
+        else if (!out) return cli_guard_second_input("import", argv[i]);
         else return cli_usage("import", "more than one input");
     }
     if (!in) return cli_usage("import", "no input mesh");
     if (!out) return cli_usage("import", "no output given (-o FILE, or -o - for stdout)");
     int rc = cli_json_check("import", json, out);
-    if (rc) return rc;
+    if (rc || (rc = cli_guard_output("import", out, "srm", out_fmt))) return rc;
+    if ((rc = cli_guard_input("import", in, CLI_WANT_MESH))) return rc;
     if (fmt == SRS_FORMAT_AUTO && strcmp(in, "-")) fmt = srs_format_from_name(in);
 
     srs_ctx *ctx = cli_ctx();
@@ -63,6 +67,7 @@ int cmd_import(int argc, char **argv)
         goto done;
     }
     if ((rc = cli_sink_commit(&o))) goto done;
+    cli_note_dropped("import", rep.dropped);
     cli_note(0, "import", "%llu vertices, %u levels, base %u vertices / %u faces%s%s",
              (unsigned long long)rep.vertices, rep.levels, rep.base_vertices, rep.base_faces,
              rep.hierarchy[0] ? "; " : "", rep.hierarchy);

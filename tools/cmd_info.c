@@ -108,6 +108,7 @@ int cmd_info(int argc, char **argv)
         else return cli_usage("info", "more than one input");
     }
     if (!in) return cli_usage("info", "no input file");
+    if (cli_guard_input("info", in, CLI_WANT(SRS_SNIFF_SRM) | CLI_WANT(SRS_SNIFF_SRW))) return CLI_FAIL;
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("info", "out of memory");
     srs_reader *f = NULL;

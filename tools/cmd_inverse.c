@@ -11,6 +11,7 @@ static const char inverse_help[] =
     "  --f32                float32 records\n"
     XF_COMMON_HELP
     "  --zstd[=L]           compress the output (zstd level L, default 3)\n"
+    "  --format srm         the output is a .srm whatever its name\n"
     "  --json               a JSON summary on stdout (needs -o FILE)\n";
 
 /* --f32 | --f64 */

@@ -150,6 +150,7 @@ static int parse(int argc, char **argv, rd_args *a)
         else return cli_usage(CMD, "more than one input");
     }
     if (!a->in) return cli_usage(CMD, "no input file");
+    if (cli_guard_input(CMD, a->in, CLI_WANT(SRS_SNIFF_SRM))) return CLI_FAIL;
     int n_stdout = (a->svg && !strcmp(a->svg, "-")) + (a->csv && !strcmp(a->csv, "-")) + a->json;
     if (n_stdout > 1) return cli_usage(CMD, "only one of --json, --csv -, --svg - can use stdout");
     return CLI_OK;

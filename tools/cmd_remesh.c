@@ -26,6 +26,7 @@ static const char remesh_help[] =
     "  --relax K        tangential relaxation sweeps per level [4]; --no-relax: none\n"
     "  --f32            float32 coordinates; --zstd[=L] compressed blocks [L = 3]\n"
     "  --no-measure     skip the surface distance\n"
+    "  --format srm     the output is a .srm whatever its name\n"
     "  --json           the report as one JSON object on stdout (needs -o FILE)\n";
 
 static int parse_double(const char *s, double *out)
@@ -88,7 +89,7 @@ static void print_text(const srs_remesh_report *r)
 int cmd_remesh(int argc, char **argv)
 {
     const char *val, *inpath = NULL, *outpath = NULL;
-    int json = 0, have_levels = 0;
+    int json = 0, have_levels = 0, out_fmt = 0;
     srs_remesh_options opts;
     memset(&opts, 0, sizeof opts);
     for (int i = 1; i < argc; i++) {
@@ -107,6 +108,9 @@ int cmd_remesh(int argc, char **argv)
         } else if ((m = cli_opt(argc, argv, &i, "-o", &val)) || (m = cli_opt(argc, argv, &i, "--output", &val))) {
             if (m < 0) return cli_usage(CMD, "-o needs a file name");
             outpath = val;
+        } else if ((m = cli_opt(argc, argv, &i, "--format", &val))) {
+            if (m < 0 || strcmp(val, "srm")) return cli_usage(CMD, "--format takes srm (the one format remesh writes)");
+            out_fmt = 1;
         } else if ((m = cli_opt(argc, argv, &i, "--levels", &val))) {
             if (m < 0 || cli_parse_u64(val, 0, &u) || u < 1 || u > 10) return cli_usage(CMD, "--levels needs a number 1..10");
             opts.levels = (unsigned)u;
@@ -126,6 +130,7 @@ int cmd_remesh(int argc, char **argv)
             opts.relax_iters = (unsigned)u;
         } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage(CMD, "unknown option '%s'", argv[i]);
         else if (!inpath) inpath = argv[i];
+        else if (!outpath) return cli_guard_second_input(CMD, argv[i]);
         else return cli_usage(CMD, "more than one input");
     }
     if (!inpath) return cli_usage(CMD, "needs an input mesh");
@@ -133,7 +138,8 @@ int cmd_remesh(int argc, char **argv)
     if (!have_levels) return cli_usage(CMD, "needs --levels N");
     if (opts.base_faces && opts.base_error > 0) return cli_usage(CMD, "--base-faces and --base-error exclude each other");
     int rc = cli_json_check(CMD, json, outpath);
-    if (rc) return rc;
+    if (rc || (rc = cli_guard_output(CMD, outpath, "srm", out_fmt))) return rc;
+    if ((rc = cli_guard_input(CMD, inpath, CLI_WANT_MESH))) return rc;
     cli_out o = CLI_OUT_CLOSED;
     if ((rc = cli_out_open(CMD, outpath, 1, &o))) return rc;
     srs_ctx *ctx = cli_ctx();

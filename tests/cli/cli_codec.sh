@@ -90,7 +90,7 @@ p=$(psnr "$T/o.srm" "$T/opt.srm")
 ge "$p" 100 && ok "optimized_psnr ($p dB)" || fail "optimized_psnr: $p"
 check_fails scheme_unknown "classical or optimized" "$SRS" -f encode "$T/c.srm" --scheme nope -o "$T/x.srz"
 check_fails decode_a_srm "not a .srz" "$SRS" -f decode "$T/c.srm" -o "$T/x.srm"
-check_fails encode_a_srz "magic" "$SRS" -f encode "$T/c.srz" -o "$T/x.srz"
+check_fails encode_a_srz "srz stream: run .srstream decode." "$SRS" -f encode "$T/c.srz" -o "$T/x.srz"
 check_fails decode_empty "empty" sh -c "'$SRS' -f decode - -o '$T/x.srm' < /dev/null"
 check_fails decode_in_header "ends inside" sh -c "head -c 50 '$T/c.srz' | '$SRS' -f decode - -o '$T/x.srm'"
 check_fails decode_in_base "ends inside the base" sh -c "head -c 120 '$T/c.srz' | '$SRS' -f decode - -o '$T/x.srm'"

@@ -48,7 +48,7 @@ printf '\377' | dd of="$T/flip.srm" bs=1 seek=$((size / 2)) conv=notrunc 2>/dev/
 check_fails "flipped byte found by --verify" "checksum\|format" $SRS info --verify "$T/flip.srm"
 sed 's/$/\r/' "$T/ico2.srm" > "$T/crlf.srm" 2>/dev/null
 check_fails "text-mode damage" "text\|magic" $SRS info "$T/crlf.srm"
-check_fails "mesh text given to info" "magic\|format" $SRS info "$T/ico.obj"
+check_fails "mesh text given to info" "OBJ mesh, not a container: run .srstream import." $SRS info "$T/ico.obj"
 check_fails "missing file" "No such file\|cannot open" $SRS info "$T/nope.srm"
 check_fails "unknown option" "unknown option" $SRS import --frobnicate "$T/ico.obj"
 summary
