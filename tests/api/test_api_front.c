@@ -426,7 +426,22 @@ static void test_import_generate_results(void)
     srs_output back = srs_output_dynamic();
     CHECK(srs_import(ctx, &oin, SRS_FORMAT_OBJ, &io, &back) == SRS_OK);
     CHECK(ir.vertices == 162 && ir.levels == 2 && ir.base_vertices == 12 && ir.base_faces == 20);
+    CHECK(ir.dropped == 0);
     srs_output_free(ctx, &back);
+    /* the same mesh with a normal in front: the result says it was dropped */
+    size_t nlen = obj.size + 9;
+    char *withn = malloc(nlen);
+    CHECK(withn != NULL);
+    if (withn) {
+        memcpy(withn, "vn 0 0 1\n", 9);
+        memcpy(withn + 9, obj.data, obj.size);
+        srs_input nin = srs_input_memory(withn, nlen);
+        srs_output back2 = srs_output_dynamic();
+        CHECK(srs_import(ctx, &nin, SRS_FORMAT_OBJ, &io, &back2) == SRS_OK);
+        CHECK(ir.vertices == 162 && ir.dropped == SRS_DROPPED_NORMALS);
+        srs_output_free(ctx, &back2);
+        free(withn);
+    }
     srs_output_free(ctx, &obj);
 
     /* scheme: optimized differs from classical and inverts back; bad values */

@@ -974,6 +974,55 @@ static void test_other_readers(void)
     if (!have_om) SKIP("%s not built (make oracles)", oracle[0] ? oracle : "oracle_openmesh");
 }
 
+/* ---- what the readers skip ---------------------------------------------- */
+
+static unsigned dropped_of(const char *text, srs_mesh_format fmt)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_flatmesh m;
+    int rc = parse_str(ctx, text, fmt, &m);
+    CHECK_MSG(rc == SRS_OK, "%s", srs_ctx_message(ctx));
+    unsigned d = rc ? 0xffu : m.dropped;
+    srs_flatmesh_free(ctx, &m);
+    srs_ctx_free(ctx);
+    return d;
+}
+
+static void test_dropped(void)
+{
+    const char *tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    CHECK(dropped_of(tri, SRS_FMT_OBJ) == 0);
+    CHECK(dropped_of("o a\ng b\ns 1\nmtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", SRS_FMT_OBJ) == 0);
+    CHECK(dropped_of("vn 0 0 1\nvt 0 0\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1/1 2/1/1 3/1/1\n", SRS_FMT_OBJ) ==
+          (SRS_DROPPED_NORMALS | SRS_DROPPED_TEXCOORDS));
+    CHECK(dropped_of("v 0 0 0 1 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", SRS_FMT_OBJ) == SRS_DROPPED_COLOURS);
+    CHECK(dropped_of("v 0 0 0 1\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n", SRS_FMT_OBJ) == SRS_DROPPED_OTHER);
+    CHECK(dropped_of("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", SRS_FMT_OFF) == 0);
+    CHECK(dropped_of("COFF\n3 1 0\n0 0 0 1 1 1 1\n1 0 0 1 1 1 1\n0 1 0 1 1 1 1\n3 0 1 2\n", SRS_FMT_OFF) ==
+          SRS_DROPPED_COLOURS);
+    CHECK(dropped_of("NOFF\n3 1 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n3 0 1 2\n", SRS_FMT_OFF) ==
+          SRS_DROPPED_NORMALS);
+    CHECK(dropped_of("STOFF\n3 1 0\n0 0 0 0 0\n1 0 0 1 0\n0 1 0 0 1\n3 0 1 2\n", SRS_FMT_OFF) ==
+          SRS_DROPPED_TEXCOORDS);
+    CHECK(dropped_of("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2 255 0 0\n", SRS_FMT_OFF) == SRS_DROPPED_COLOURS);
+    const char *ply_head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                           "property float z\n";
+    char buf[1024];
+    snprintf(buf, sizeof buf, "%selement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+             "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", ply_head);
+    CHECK(dropped_of(buf, SRS_FMT_PLY) == 0);
+    snprintf(buf, sizeof buf, "%sproperty float nx\nproperty float ny\nproperty float nz\nproperty float u\n"
+             "property float v\nproperty uchar red\nproperty float quality\n"
+             "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+             "0 0 0 0 0 1 0 0 9 1\n1 0 0 0 0 1 1 0 9 1\n0 1 0 0 0 1 0 1 9 1\n3 0 1 2\n", ply_head);
+    CHECK(dropped_of(buf, SRS_FMT_PLY) ==
+          (SRS_DROPPED_NORMALS | SRS_DROPPED_TEXCOORDS | SRS_DROPPED_COLOURS | SRS_DROPPED_OTHER));
+    /* an element with no rows holds nothing to lose */
+    snprintf(buf, sizeof buf, "%selement face 1\nproperty list uchar int vertex_indices\nelement edge 0\n"
+             "property int vertex1\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", ply_head);
+    CHECK(dropped_of(buf, SRS_FMT_PLY) == 0);
+}
+
 int main(int argc, char **argv)
 {
     (void)argc;
@@ -983,6 +1032,7 @@ int main(int argc, char **argv)
     RUN(test_ply_float32);
     RUN(test_other_readers);
     RUN(test_format_names);
+    RUN(test_dropped);
     RUN(test_scan_double_exact);
     RUN(test_obj_small);
     RUN(test_off_small);
