@@ -814,10 +814,17 @@ typedef struct {
     uint64_t header_bytes, base_bytes, payload_bytes;
     uint64_t total_bytes;    /* header + base mesh + coefficients */
     unsigned base_bits;      /* grid of the base positions (0: exact float64) */
+    uint64_t min_bytes;      /* header + base mesh: the smallest budget (max_bytes,
+                                or max_bpv * vertices / 8) that encodes. Also
+                                filled, with vertices, header_bytes and
+                                base_bytes, when srs_encode_ex fails with
+                                SRS_E_ARG because the budget is below it */
 } srs_encode_summary;
 
 /* srs_encode, and on success *summary says what the stream holds; on
- * failure *summary is zeroed. summary may be NULL (then it is srs_encode). */
+ * failure *summary is zeroed, except for a budget below header + base mesh
+ * (SRS_E_ARG): then min_bytes, vertices, header_bytes and base_bytes say
+ * what the least budget is. summary may be NULL (then it is srs_encode). */
 SRS_API int srs_encode_ex(srs_ctx *ctx, const srs_input *in, const srs_encode_options *opts,
                           srs_output *out, srs_encode_summary *summary);
 

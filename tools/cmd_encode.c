@@ -79,17 +79,51 @@ static int parse(int argc, char **argv, encode_args *a)
     return cli_json_check("encode", a->json, a->out);
 }
 
+/* A budget below what the header and base mesh take: the least rate, in
+ * the unit the user gave, and in the JSON summary. */
+static int budget_error(const encode_args *a, const srs_encode_summary *s)
+{
+    /* rounded up, so that the rate shown is one that encodes */
+    double min_bpv = ceil(8e6 * (double)s->min_bytes / (double)(s->vertices ? s->vertices : 1)) / 1e6;
+    if (a->eo.max_bpv > 0)
+        cli_errorf("encode", "--rate %g is below the header and base mesh: at least %.6g bits per vertex (%llu bytes: header %llu, "
+                             "base mesh %llu, for %llu vertices)", a->eo.max_bpv, min_bpv,
+                   (unsigned long long)s->min_bytes, (unsigned long long)s->header_bytes,
+                   (unsigned long long)s->base_bytes, (unsigned long long)s->vertices);
+    else
+        cli_errorf("encode", "--bytes %llu is below the header and base mesh: at least %llu bytes (header %llu, base mesh %llu; "
+                             "%.6g bits per vertex)", (unsigned long long)a->eo.max_bytes,
+                   (unsigned long long)s->min_bytes, (unsigned long long)s->header_bytes,
+                   (unsigned long long)s->base_bytes, min_bpv);
+    if (a->json) {
+        printf("{\"command\": \"encode\", \"input\": ");
+        cli_json_str(stdout, a->in);
+        printf(", \"error\": \"budget below the header and base mesh\", \"vertices\": %llu, "
+               "\"min_bytes\": %llu, \"min_bpv\": %.6f}\n",
+               (unsigned long long)s->vertices, (unsigned long long)s->min_bytes, min_bpv);
+        fflush(stdout);
+    }
+    return CLI_FAIL;
+}
+
+static int encode_error(const encode_args *a, srs_ctx *ctx, const srs_encode_summary *s)
+{
+    if (srs_ctx_error(ctx) == SRS_E_ARG && s->min_bytes) return budget_error(a, s);
+    return cli_input_error("encode", ctx);
+}
+
 /* An unreadable or malformed input file is reported before the output is
  * looked at (an existing output, a terminal). The message is the one the
  * encoder gives, which fails at the same step without writing. */
-static int check_input(srs_ctx *ctx, const srs_input *in, const srs_encode_options *eo)
+static int check_input(srs_ctx *ctx, const srs_input *in, const encode_args *a)
 {
     srs_file_summary sum;
     if (in->type != SRS_INPUT_PATH || !srs_info(ctx, in, &sum)) return CLI_OK;
     srs_output mem = srs_output_dynamic();
-    int err = srs_encode(ctx, in, eo, &mem);
+    srs_encode_summary s;
+    int err = srs_encode_ex(ctx, in, &a->eo, &mem, &s);
     srs_output_free(ctx, &mem);
-    return err ? cli_input_error("encode", ctx) : CLI_OK;
+    return err ? encode_error(a, ctx, &s) : CLI_OK;
 }
 
 int cmd_encode(int argc, char **argv)
@@ -103,11 +137,11 @@ int cmd_encode(int argc, char **argv)
     if (!ctx) return cli_errorf("encode", "out of memory");
     cli_out o = CLI_OUT_CLOSED;
     srs_input in = cli_input(a.in);
-    if ((rc = check_input(ctx, &in, &a.eo))) goto done;
+    if ((rc = check_input(ctx, &in, &a))) goto done;
     if ((rc = cli_out_open("encode", a.out, 1, &o))) goto done;
     srs_output out = srs_output_fd(o.fd);
     srs_encode_summary rep;
-    if (srs_encode_ex(ctx, &in, &a.eo, &out, &rep)) { rc = cli_input_error("encode", ctx); goto done; }
+    if (srs_encode_ex(ctx, &in, &a.eo, &out, &rep)) { rc = encode_error(&a, ctx, &rep); goto done; }
     if ((rc = cli_out_commit("encode", &o))) goto done;
     cli_note(0, "encode", "%llu vertices, q %.6g, %u/%u bit planes%s; %llu bytes "
                           "(header %llu, base %llu at %u bits, coefficients %llu) = %.4f bits/vertex",

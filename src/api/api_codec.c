@@ -25,6 +25,7 @@ void srs_api_encode_summary(const srs_encode_report *r, srs_encode_summary *s)
     s->payload_bytes = r->payload_bytes;
     s->total_bytes = r->total_bytes;
     s->base_bits = r->base_bits;
+    s->min_bytes = r->min_bytes;
 }
 
 int srs_api_encode_opts(srs_ctx *ctx, const srs_encode_options *opts, srs_encode_opts *eo)
@@ -68,15 +69,19 @@ int srs_encode_ex(srs_ctx *ctx, const srs_input *in, const srs_encode_options *o
     if (opts && opts->max_bpv > 0 && !opts->max_bytes) {
         uint64_t nv = srs_level_vertex_count(srs_file_mesh(f), srs_file_desc(f)->levels);
         eo.max_bytes = (uint64_t)floor(opts->max_bpv * (double)nv / 8);
+        if (eo.max_bytes == 0) eo.max_bytes = 1; /* 0 would mean no budget at all */
     }
     int scheme = opts && opts->optimized ? SRS_SCHEME_OPTIMIZED : SRS_SCHEME_CLASSICAL;
     srs_out_state st;
     srs_sink sink;
     srs_encode_report rep;
+    memset(&rep, 0, sizeof rep);
     if (!(rc = srs_out_begin(ctx, out, &st, &sink)))
         rc = srs_out_end(&st, srs_codec_encode_file(ctx, f, scheme, &eo, sink, &rep));
     srs_file_close(f);
-    if (!rc && summary) srs_api_encode_summary(&rep, summary);
+    /* a budget below the minimum still says what the minimum is */
+    if (summary && (!rc || (rc == SRS_E_ARG && rep.min_bytes && eo.max_bytes < rep.min_bytes)))
+        srs_api_encode_summary(&rep, summary);
     return rc;
 }
 

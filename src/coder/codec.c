@@ -316,6 +316,14 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
     if (o->max_bytes) {
         if (o->max_bytes < h.header_bytes + base_len) {
             srs_free(ctx, base);
+            if (rep) {
+                memset(rep, 0, sizeof *rep);
+                rep->header_bytes = h.header_bytes;
+                rep->base_bytes = base_len;
+                rep->min_bytes = h.header_bytes + base_len;
+                rep->vertices = srs_level_vertex_count(&cs->base, cs->levels);
+                rep->base_bits = base_bits;
+            }
             return srs_fail(ctx, SRS_E_ARG, "a budget of %llu bytes is below the header and base mesh (%llu bytes)",
                             (unsigned long long)o->max_bytes, (unsigned long long)(h.header_bytes + base_len));
         }
@@ -357,6 +365,7 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
         rep->total_bytes = h.header_bytes + base_len + pay_len;
         rep->vertices = srs_level_vertex_count(&cs->base, cs->levels);
         rep->base_bits = base_bits;
+        rep->min_bytes = h.header_bytes + base_len;
     }
     srs_rc_enc_free(&e);
     srs_free(ctx, hdr);

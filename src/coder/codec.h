@@ -67,6 +67,9 @@ typedef struct {
     uint64_t header_bytes, base_bytes, payload_bytes, total_bytes;
     uint64_t vertices;       /* of M^N, for bits per vertex */
     unsigned base_bits;      /* the grid of the base positions used (0: exact) */
+    uint64_t min_bytes;      /* header + base: the least budget; also set, with
+                                vertices, header_bytes and base_bytes, when
+                                the budget is below it */
 } srs_encode_report;
 
 /*

@@ -134,6 +134,19 @@ static void test_encode_errors(void)
     o.max_bpv = 0;
     o.max_bytes = 10; /* below header + base mesh */
     CHECK(srs_encode_ex(ctx, &in, &o, &z, &s) == SRS_E_ARG && z.data == NULL && s.total_bytes == 0);
+    /* ... but the summary says the least budget, and that budget encodes */
+    CHECK(s.min_bytes > 10 && s.min_bytes == s.header_bytes + s.base_bytes && s.vertices > 0);
+    uint64_t least = s.min_bytes, nv = s.vertices;
+    o.max_bytes = least - 1;
+    CHECK(srs_encode_ex(ctx, &in, &o, &z, &s) == SRS_E_ARG && s.min_bytes == least);
+    o.max_bytes = least;
+    CHECK(srs_encode_ex(ctx, &in, &o, &z, &s) == SRS_OK && s.min_bytes == least && s.total_bytes == least);
+    srs_output_free(ctx, &z);
+    o.max_bytes = 0;
+    o.max_bpv = 8.0 * (double)least / (double)nv / 2;
+    CHECK(srs_encode_ex(ctx, &in, &o, &z, &s) == SRS_E_ARG && s.min_bytes == least && s.vertices == nv);
+    o.max_bpv = 0;
+    z = srs_output_dynamic();
     /* truncated and damaged containers fail with the container's code, naming the input */
     srs_input cut = srs_input_memory(srm.data, srm.size / 2);
     CHECK(srs_encode_ex(ctx, &cut, NULL, &z, &s) != SRS_OK && z.data == NULL);

@@ -79,4 +79,14 @@ check "nothing dropped, nothing said" sh -c "! grep -q dropped '$T/err'"
 $SRS -q import "$T/n.obj" -o "$T/q.srm" 2>"$T/err"
 check "-q: nothing said" test ! -s "$T/err"
 
+# a budget below the header and base mesh says the least rate, and --json has it
+check_rc "rate below the minimum" 1 "rate 0.001 is below the header and base mesh: at least [0-9.]* bits per vertex ([0-9]* bytes" $SRS encode "$T/a.srm" -o "$T/b.srz" --rate 0.001
+check_rc "bytes below the minimum" 1 "bytes 10 is below the header and base mesh: at least [0-9]* bytes" $SRS encode "$T/a.srm" -o "$T/b.srz" --bytes 10
+check_rc "by stdin too" 1 "at least [0-9.]* bits per vertex" sh -c "$SRS encode - -o '$T/b.srz' --rate 0.001 < '$T/a.srm'"
+$SRS encode "$T/a.srm" -o "$T/b.srz" --rate 0.001 --json > "$T/j" 2>/dev/null
+minbpv=$(sed -n 's/.*"min_bpv": \([0-9.]*\).*/\1/p' "$T/j")
+check "json has min_bpv" test -n "$minbpv"
+check "the minimum rate encodes" $SRS encode "$T/a.srm" -o "$T/b.srz" --rate "$minbpv"
+[ -e "$T/x.srz" ] && fail "no output on a budget failure"
+
 summary
