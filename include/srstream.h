@@ -612,7 +612,17 @@ typedef struct srs_import_result_s {
     char why[512];              /* why the recovery stopped at M^0: the check of
                                    the next coarser level that failed, or the
                                    max_levels cut */
+    unsigned dropped;           /* SRS_DROPPED_* bits: what the input held
+                                   that a .srm does not keep */
 } srs_import_result;
+
+/* srs_import_result.dropped: the reader met these and skipped them, since
+ * srstream keeps positions and triangles only (docs/spec/MESHIO.md). */
+#define SRS_DROPPED_NORMALS   1u /* OBJ vn, PLY nx ny nz, NOFF */
+#define SRS_DROPPED_TEXCOORDS 2u /* OBJ vt, PLY u v / s t / texture_*, STOFF */
+#define SRS_DROPPED_COLOURS   4u /* PLY red green blue alpha, COFF, OFF face colours, OBJ v x y z r g b */
+#define SRS_DROPPED_OTHER     8u /* further values and elements: OBJ w, materials, lines, points;
+                                    other PLY properties and elements; other OFF values */
 
 typedef struct srs_generate_result_s {
     unsigned levels;
@@ -804,10 +814,17 @@ typedef struct {
     uint64_t header_bytes, base_bytes, payload_bytes;
     uint64_t total_bytes;    /* header + base mesh + coefficients */
     unsigned base_bits;      /* grid of the base positions (0: exact float64) */
+    uint64_t min_bytes;      /* header + base mesh: the smallest budget (max_bytes,
+                                or max_bpv * vertices / 8) that encodes. Also
+                                filled, with vertices, header_bytes and
+                                base_bytes, when srs_encode_ex fails with
+                                SRS_E_ARG because the budget is below it */
 } srs_encode_summary;
 
 /* srs_encode, and on success *summary says what the stream holds; on
- * failure *summary is zeroed. summary may be NULL (then it is srs_encode). */
+ * failure *summary is zeroed, except for a budget below header + base mesh
+ * (SRS_E_ARG): then min_bytes, vertices, header_bytes and base_bytes say
+ * what the least budget is. summary may be NULL (then it is srs_encode). */
 SRS_API int srs_encode_ex(srs_ctx *ctx, const srs_input *in, const srs_encode_options *opts,
                           srs_output *out, srs_encode_summary *summary);
 
