@@ -43,7 +43,7 @@ draco_curve() {
         if "$SRS" dist "$W/$name.srm" "$W/d.ply" --json > "$W/d.json" 2> "$W/d.err"; then
             psnr=$(sed 's/.*"psnr": \([^,]*\),.*/\1/' "$W/d.json")
             haus=$(sed 's/.*"hausdorff": \([^,]*\),.*/\1/; s/"//g' "$W/d.json")
-            diag=$(sed 's/.*"diag": \([^,]*\),.*/\1/' "$W/d.json")
+            diag=$(sed 's/.*"diagonal": \([^,]*\),.*/\1/' "$W/d.json")
             bpv=$(awk -v b="$bytes" -v n="$nv" 'BEGIN { printf "%.6f", 8 * b / n }')
             echo "Draco -cl 10,$bpv,$psnr" >> "$W/$name.draco.csv"
             printf '%s ' "$q" >> "$W/$name.draco.qp"

@@ -174,4 +174,33 @@ int cli_ranks_command_ok(const char *cmd);
  * failed alone, so that no other process waits for it); returns rc. */
 int cli_ranks_finish(int rc);
 
+/* ---- options every command spells the same way (tools/cli_opts.c) ------ */
+/* Upper bound of -T; the default is the online CPU count, capped by it. */
+#define CLI_THREADS_MAX 1024
+#define CLI_THREADS_HELP \
+    "  -T N, --threads N    worker threads, 1..1024 (default: all online CPUs);\n" \
+    "                       results do not depend on it\n"
+/* -T N / --threads N at argv[*i]: 1 taken (*threads set), 0 not this
+ * option, -CLI_USAGE on a bad or missing value (message printed). */
+int cli_threads_opt(const char *cmd, int argc, char **argv, int *i, int *threads);
+/* threads, or when 0 (not given) the online CPU count capped by CLI_THREADS_MAX. */
+int cli_threads(int threads);
+/* --step Q (alias --q) and --bits B (alias --quant-bits), the quantisation
+ * step as an absolute value or as the bounding-box diagonal / 2^B: 1 taken
+ * (--step sets *step; --bits sets *bits and clears *step, so the last one
+ * given wins), 0 not these options, -CLI_USAGE on a bad value (printed). */
+int cli_step_opt(const char *cmd, int argc, char **argv, int *i, double *step, unsigned *bits);
+/* The help lines of --step / --bits, with the command's default B. */
+#define CLI_STEP_HELP(B) \
+    "  --step Q             quantisation step (absolute; alias --q)\n" \
+    "  --bits B             step = bounding-box diagonal of M^N / 2^B, 1..52\n" \
+    "                       (default " #B "; alias --quant-bits)\n"
+/* The context's message without a leading "CMD: " (some library messages
+ * name the operation, which is the command's name here). */
+const char *cli_message(const char *cmd, srs_ctx *ctx);
+/* one if n == 1, else many: "1 level", "2 levels". */
+const char *cli_plural(uint64_t n, const char *one, const char *many);
+/* The largest level count the commands accept: the context's max_levels. */
+unsigned cli_max_levels(void);
+
 #endif

@@ -11,7 +11,7 @@ srs_input cli_input(const char *path)
 
 int cli_input_error(const char *cmd, srs_ctx *ctx)
 {
-    const char *msg = srs_ctx_message(ctx);
+    const char *msg = cli_message(cmd, ctx);
     static const char fd0[] = "<fd 0>: ";
     if (strncmp(msg, fd0, sizeof fd0 - 1)) return cli_error(cmd, ctx);
     return cli_errorf(cmd, "<stdin>: %s", msg + sizeof fd0 - 1);

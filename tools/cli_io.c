@@ -30,7 +30,7 @@ static void install_handlers(void)
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
     signal(SIGHUP, on_signal);
-    signal(SIGPIPE, SIG_IGN); /* EPIPE is reported as an I/O error instead */
+    signal(SIGPIPE, on_signal); /* a closed reader (| head) ends us as it ends any writer */
 }
 
 int cli_out_open(const char *cmd, const char *path, int binary, cli_out *o)
@@ -187,7 +187,7 @@ void cli_in_close(cli_in *ci)
 
 int cli_in_error(const char *cmd, srs_ctx *ctx, const cli_in *ci)
 {
-    const char *msg = srs_ctx_message(ctx);
+    const char *msg = cli_message(cmd, ctx);
     char tag[32];
     int n = snprintf(tag, sizeof tag, "<fd %d>: ", ci->fd);
     /* the library names a descriptor input by its number; the user gave a name */
@@ -198,7 +198,7 @@ int cli_in_error(const char *cmd, srs_ctx *ctx, const cli_in *ci)
 int cli_open_error(const char *cmd, srs_ctx *ctx, const char *path)
 {
     cli_progress_end();
-    const char *msg = srs_ctx_message(ctx);
+    const char *msg = cli_message(cmd, ctx);
     const char *name = strcmp(path, "-") ? path : "<stdin>";
     if (msg[0] && strstr(msg, name)) fprintf(stderr, "srstream %s: %s\n", cmd, msg);
     else fprintf(stderr, "srstream %s: %s: %s\n", cmd, name, msg[0] ? msg : srs_error_string(srs_ctx_error(ctx)));

@@ -15,8 +15,7 @@ static const char analyze_help[] =
     "entropy of the quantized coefficients, their L1 norms, the L1 fits of the\n"
     "optimized filters (weights, objectives, certificate), gamma (raw,\n"
     "significance, fallback reason, used) and the estimated total bits.\n"
-    "  --step Q             quantization step (absolute)\n"
-    "  --bits B             q = bounding-box diagonal of M^N / 2^B (default 12)\n"
+    CLI_STEP_HELP(12)
     "  --json               machine-readable output\n"
     XF_COMMON_HELP;
 
@@ -110,12 +109,12 @@ static void print_json(FILE *o, const char *in, const srs_analysis *r, int threa
             threads, cli_ranks_size(), secs, rss_kib);
 }
 
-static void print_table(FILE *o, const char *in, const srs_analysis *r, int threads,
-                        double secs, long rss_kib)
+static void print_table(FILE *o, const char *in, const srs_analysis *r)
 {
-    fprintf(o, "%s: %u levels, %llu vertices in M^N (base %u vertices, %u faces)\n",
-            strcmp(in, "-") ? in : "(stdin)", r->levels, (unsigned long long)r->vertices,
-            r->base_vertices, r->base_faces);
+    fprintf(o, "%s: %u %s, %llu vertices in M^N (base %u vertices, %u %s)\n",
+            strcmp(in, "-") ? in : "(stdin)", r->levels, cli_plural(r->levels, "level", "levels"),
+            (unsigned long long)r->vertices, r->base_vertices, r->base_faces,
+            cli_plural(r->base_faces, "face", "faces"));
     if (r->bits)
         fprintf(o, "quantization step q = %.6g (bounding-box diagonal %.6g / 2^%u)\n", r->step,
                 r->diagonal, r->bits);
@@ -171,14 +170,11 @@ static void print_table(FILE *o, const char *in, const srs_analysis *r, int thre
         fprintf(o, "%3u %14.8g %12.4g   %-9s %.10g\n", j, L->gamma_raw, L->gamma_significance,
                 L->gamma_reason_name, L->gamma_used);
     }
-    fprintf(o, "\n%.3f s, peak RSS %.1f MiB, %d thread%s; working arrays (peak) %.1f MiB RAM, "
-            "%.1f MiB temporary files\n", secs, rss_kib / 1024.0, threads, threads == 1 ? "" : "s",
-            (double)r->peak_ram / 1048576.0, (double)r->peak_file / 1048576.0);
 }
 
 int cmd_analyze(int argc, char **argv)
 {
-    const char *in = NULL, *val;
+    const char *in = NULL;
     xf_common com = {0, 0};
     srs_analyze_options opts = {0, 12};
     int json = 0;
@@ -187,18 +183,8 @@ int cmd_analyze(int argc, char **argv)
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(analyze_help, stdout); return CLI_OK; }
         if ((m = xf_common_opt("analyze", argc, argv, &i, &com))) { if (m < 0) return -m; continue; }
         if (!strcmp(argv[i], "--json")) json = 1;
-        else if ((m = cli_opt(argc, argv, &i, "--step", &val))) {
-            char *end;
-            double q = m > 0 ? strtod(val, &end) : 0;
-            if (m < 0 || *end || !(q > 0) || !isfinite(q))
-                return cli_usage("analyze", "--step needs a positive number");
-            opts.step = q;
-        } else if ((m = cli_opt(argc, argv, &i, "--bits", &val))) {
-            uint64_t b;
-            if (m < 0 || cli_parse_u64(val, 0, &b) || b < 1 || b > 52)
-                return cli_usage("analyze", "--bits needs an integer 1..52");
-            opts.bits = (unsigned)b;
-            opts.step = 0;
+        else if ((m = cli_step_opt("analyze", argc, argv, &i, &opts.step, &opts.bits))) {
+            if (m < 0) return -m;
         } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("analyze", "unknown option '%s'", argv[i]);
         else if (!in) in = argv[i];
         else return cli_usage("analyze", "more than one input");
@@ -215,10 +201,16 @@ int cmd_analyze(int argc, char **argv)
     if (!rc) {
         struct rusage ru;
         getrusage(RUSAGE_SELF, &ru);
-        int threads = com.threads ? com.threads : 1;
-        if (json) print_json(stdout, in, rep, threads, xf_now() - t0, ru.ru_maxrss);
-        else print_table(stdout, in, rep, threads, xf_now() - t0, ru.ru_maxrss);
+        int threads = cli_threads(com.threads);
+        double secs = xf_now() - t0;
+        if (json) print_json(stdout, in, rep, threads, secs, ru.ru_maxrss);
+        else print_table(stdout, in, rep);
         if (fflush(stdout)) rc = cli_errorf("analyze", "cannot write the output");
+        /* differs from run to run, so not among the results on stdout */
+        else cli_note(0, "analyze", "%.3f s, peak RSS %.1f MiB, %d thread%s; working arrays (peak) "
+                      "%.1f MiB RAM, %.1f MiB temporary files", secs, ru.ru_maxrss / 1024.0, threads,
+                      threads == 1 ? "" : "s", (double)rep->peak_ram / 1048576.0,
+                      (double)rep->peak_file / 1048576.0);
     }
     free(rep);
     srs_reader_free(f);

@@ -21,12 +21,13 @@ static const char decode_help[] =
     "                       --f64 keeps every bit); OBJ/OFF text is always the\n"
     "                       shortest that reads back to the decoded value\n"
     "  --json               a JSON summary on stdout (needs -o FILE)\n"
+    CLI_THREADS_HELP
     "A prefix is reported on stderr (unless -q); a whole stream only with -v.\n";
 
 typedef struct {
     const char *in, *out;
     srs_decode_options dopts;
-    int srm, binary, scalar, json;
+    int srm, binary, scalar, json, threads;
     srs_format fmt;
 } decode_args;
 
@@ -61,7 +62,8 @@ static int parse(int argc, char **argv, decode_args *a)
             if (m < 0 || cli_parse_u64(val, 1, &u) || u == 0) return cli_usage("decode", "--bytes needs a positive size");
             a->dopts.max_bytes = u;
         } else if ((m = cli_opt(argc, argv, &i, "--level", &val))) {
-            if (m < 0 || cli_parse_u64(val, 0, &u) || u > 30) return cli_usage("decode", "--level needs a number 0..30");
+            if (m < 0 || cli_parse_u64(val, 0, &u) || u > cli_max_levels())
+                return cli_usage("decode", "--level needs a number 0..%u", cli_max_levels());
             a->dopts.use_level = 1;
             a->dopts.level = (unsigned)u;
         } else if ((m = cli_opt(argc, argv, &i, "--format", &val))) {
@@ -71,6 +73,7 @@ static int parse(int argc, char **argv, decode_args *a)
         else if (!strcmp(argv[i], "--json")) a->json = 1;
         else if (!strcmp(argv[i], "--f32")) a->scalar = 4;
         else if (!strcmp(argv[i], "--f64")) a->scalar = 8;
+        else if ((m = cli_threads_opt("decode", argc, argv, &i, &a->threads))) { if (m < 0) return -m; }
         else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("decode", "unknown option '%s'", argv[i]);
         else if (!a->in) a->in = argv[i];
         else return cli_usage("decode", "more than one input");
@@ -115,6 +118,7 @@ int cmd_decode(int argc, char **argv)
 
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("decode", "out of memory");
+    srs_ctx_set_threads(ctx, cli_threads(a.threads));
     cli_out o = CLI_OUT_CLOSED;
     srs_input in = cli_input(a.in);
     if ((rc = check_input(ctx, &in))) goto done;
@@ -123,11 +127,12 @@ int cmd_decode(int argc, char **argv)
     srs_decode_summary rep;
     if (srs_decode_ex(ctx, &in, &a.dopts, &out, &rep)) { rc = cli_input_error("decode", ctx); goto done; }
     if ((rc = cli_out_commit("decode", &o))) goto done;
-    cli_note(rep.prefix ? 0 : 1, "decode", "%s: %llu of %llu coefficient bytes, %u of %u bit planes complete, "
-                                           "%llu decisions",
+    cli_note(rep.prefix ? 0 : 1, "decode", "%s: %llu of %llu coefficient bytes, %u of %u bit %s complete, "
+                                           "%llu %s",
                 rep.complete ? "complete" : "prefix", (unsigned long long)rep.payload_used,
                 (unsigned long long)rep.payload_bytes, rep.planes_done, rep.planes,
-                (unsigned long long)rep.decisions);
+                cli_plural(rep.planes, "plane", "planes"), (unsigned long long)rep.decisions,
+                cli_plural(rep.decisions, "decision", "decisions"));
     if (a.json)
         rc = cli_json_summary("decode", a.in, a.out, out.size,
                               "\"complete\": %s, \"payload_used\": %llu, \"payload_bytes\": %llu, "

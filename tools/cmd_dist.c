@@ -19,9 +19,9 @@ static const char dist_help[] =
     "One of A, B may be '-' (stdin). Method: docs/spec/DISTANCE.md.\n"
     "  --samples N   target samples on each surface (K/M/G suffixes allowed)\n"
     "                [10 x its vertex count, at least 10000]\n"
-    "  --json        one JSON object on stdout (psnr is the string \"inf\" when\n"
-    "                RMS is 0)\n"
-    "  -T, --threads N  worker threads [all CPUs]; results do not depend on it\n";
+    "  --json        one JSON object on stdout (psnr is null when RMS is 0)\n"
+    "  -T N, --threads N  worker threads, 1..1024 [all online CPUs]; results do\n"
+    "                   not depend on it\n";
 
 /* A container by its extension; the library sniffs every other input
  * (a container's magic, else a text mesh by extension or content). */
@@ -41,9 +41,9 @@ static void print_json(const char *a, const char *b, const srs_distance_result *
     printf(", \"rms_ab\": %.17g, \"rms_ba\": %.17g, \"mean_ab\": %.17g, \"mean_ba\": %.17g",
            r->rms_ab, r->rms_ba, r->mean_ab, r->mean_ba);
     printf(", \"hausdorff_ab\": %.17g, \"hausdorff_ba\": %.17g", r->hausdorff_ab, r->hausdorff_ba);
-    if (isinf(r->psnr)) printf(", \"psnr\": \"inf\"");
+    if (isinf(r->psnr)) printf(", \"psnr\": null");
     else printf(", \"psnr\": %.17g", r->psnr);
-    printf(", \"diag\": %.17g, \"diag_of\": \"A\"", r->diagonal);
+    printf(", \"diagonal\": %.17g, \"diagonal_of\": \"A\"", r->diagonal);
     printf(", \"samples_ab\": %llu, \"samples_ba\": %llu", (unsigned long long)r->samples_a,
            (unsigned long long)r->samples_b);
     printf(", \"area_a\": %.17g, \"area_b\": %.17g", r->area_a, r->area_b);
@@ -55,8 +55,8 @@ static void print_json(const char *a, const char *b, const srs_distance_result *
 static void print_mesh_line(const char *label, const char *path, uint64_t nv, uint64_t nf, double area,
                             int srm, unsigned level)
 {
-    printf("%s %s: %llu vertices, %llu faces, area %.9g", label, path, (unsigned long long)nv,
-           (unsigned long long)nf, area);
+    printf("%s %s: %llu %s, %llu %s, area %.9g", label, path, (unsigned long long)nv,
+           cli_plural(nv, "vertex", "vertices"), (unsigned long long)nf, cli_plural(nf, "face", "faces"), area);
     if (srm) printf(" (level %u of the .srm)", level);
     putchar('\n');
 }
@@ -92,20 +92,15 @@ int cmd_dist(int argc, char **argv)
             if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > SRS_DISTANCE_SAMPLES_MAX)
                 return cli_usage(CMD, "--samples needs a number 1..%llu", (unsigned long long)SRS_DISTANCE_SAMPLES_MAX);
             opts.samples = u;
-        } else if ((m = cli_opt(argc, argv, &i, "-T", &val)) || (m = cli_opt(argc, argv, &i, "--threads", &val))) {
-            if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > 1024)
-                return cli_usage(CMD, "-T needs a number of threads 1..1024");
-            threads = (int)u;
+        } else if ((m = cli_threads_opt(CMD, argc, argv, &i, &threads))) {
+            if (m < 0) return -m;
         } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage(CMD, "unknown option '%s'", argv[i]);
         else if (nin < 2) path[nin++] = argv[i];
         else return cli_usage(CMD, "more than two inputs");
     }
     if (nin < 2) return cli_usage(CMD, "needs two meshes A and B");
     if (!strcmp(path[0], "-") && !strcmp(path[1], "-")) return cli_usage(CMD, "only one input can be stdin");
-    if (!threads) {
-        long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
-        threads = ncpu > 0 ? (int)(ncpu < 1024 ? ncpu : 1024) : 1;
-    }
+    threads = cli_threads(threads);
 
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf(CMD, "out of memory");

@@ -16,16 +16,16 @@ static const char encode_help[] =
     "                       srstream forward --help); a .srw keeps its own\n"
     "  --rate BPV           stop at BPV bits per vertex of M^N (whole stream)\n"
     "  --bytes N            stop at N bytes (whole stream; K/M/G suffixes)\n"
-    "  --q STEP             quantisation step (default: bbox diagonal of M^N / 2^16)\n"
-    "  --quant-bits B       q = bbox diagonal of M^N / 2^B (default 16)\n"
+    CLI_STEP_HELP(16)
     "  --base-bits B        base positions on a grid of their largest extent / 2^B,\n"
     "                       1..31; 0 = exact float64 (default: from q, docs/spec/CODER.md)\n"
     "  --json               a JSON summary on stdout (needs -o FILE)\n"
+    CLI_THREADS_HELP
     "Memory: all coefficients in RAM, about 90 bytes per vertex of M^N.\n";
 
 typedef struct {
     const char *in, *out;
-    int json;
+    int json, threads;
     srs_encode_options eo;
 } encode_args;
 
@@ -49,17 +49,15 @@ static int parse(int argc, char **argv, encode_args *a)
         } else if ((m = cli_opt(argc, argv, &i, "--bytes", &val))) {
             if (m < 0 || cli_parse_u64(val, 1, &u) || u == 0) return cli_usage("encode", "--bytes needs a positive size");
             a->eo.max_bytes = u;
-        } else if ((m = cli_opt(argc, argv, &i, "--q", &val))) {
-            if (m < 0 || !(a->eo.q = strtod(val, &end), *end == 0 && a->eo.q > 0 && isfinite(a->eo.q)))
-                return cli_usage("encode", "--q needs a positive step");
-        } else if ((m = cli_opt(argc, argv, &i, "--quant-bits", &val))) {
-            if (m < 0 || cli_parse_u64(val, 0, &u) || u < 1 || u > 52) return cli_usage("encode", "--quant-bits takes 1..52");
-            a->eo.quant_bits = (unsigned)u;
+        } else if ((m = cli_step_opt("encode", argc, argv, &i, &a->eo.q, &a->eo.quant_bits))) {
+            if (m < 0) return -m;
         } else if ((m = cli_opt(argc, argv, &i, "--base-bits", &val))) {
             if (m < 0 || cli_parse_u64(val, 0, &u) || u > SRS_BASE_BITS_MAX)
                 return cli_usage("encode", "--base-bits takes 0..%d", SRS_BASE_BITS_MAX);
             a->eo.use_base_bits = 1;
             a->eo.base_bits = (unsigned)u;
+        } else if ((m = cli_threads_opt("encode", argc, argv, &i, &a->threads))) {
+            if (m < 0) return -m;
         } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("encode", "unknown option '%s'", argv[i]);
         else if (!a->in) a->in = argv[i];
         else return cli_usage("encode", "more than one input");
@@ -92,6 +90,7 @@ int cmd_encode(int argc, char **argv)
 
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("encode", "out of memory");
+    srs_ctx_set_threads(ctx, cli_threads(a.threads));
     cli_out o = CLI_OUT_CLOSED;
     srs_input in = cli_input(a.in);
     if ((rc = check_input(ctx, &in, &a.eo))) goto done;
@@ -100,15 +99,15 @@ int cmd_encode(int argc, char **argv)
     srs_encode_summary rep;
     if (srs_encode_ex(ctx, &in, &a.eo, &out, &rep)) { rc = cli_input_error("encode", ctx); goto done; }
     if ((rc = cli_out_commit("encode", &o))) goto done;
-    cli_note(0, "encode", "%llu vertices, q %.6g, %u/%u bit planes%s; %llu bytes "
+    cli_note(0, "encode", "%llu vertices, step %.6g, %u/%u bit %s%s; %llu bytes "
                           "(header %llu, base %llu at %u bits, coefficients %llu) = %.4f bits/vertex",
                 (unsigned long long)rep.vertices, rep.q, rep.planes_done, rep.planes,
-                rep.truncated ? " (budget reached)" : "", (unsigned long long)rep.total_bytes,
+                cli_plural(rep.planes, "plane", "planes"), rep.truncated ? " (budget reached)" : "", (unsigned long long)rep.total_bytes,
                 (unsigned long long)rep.header_bytes, (unsigned long long)rep.base_bytes, rep.base_bits,
                 (unsigned long long)rep.payload_bytes, 8.0 * (double)rep.total_bytes / (double)rep.vertices);
     if (a.json)
         rc = cli_json_summary("encode", a.in, a.out, out.size,
-                              "\"vertices\": %llu, \"q\": %.17g, \"planes\": %u, \"planes_done\": %u, "
+                              "\"vertices\": %llu, \"step\": %.17g, \"planes\": %u, \"planes_done\": %u, "
                               "\"truncated\": %s, \"header_bytes\": %llu, \"base_bytes\": %llu, "
                               "\"payload_bytes\": %llu, \"base_bits\": %u, \"bits_per_vertex\": %.6f",
                               (unsigned long long)rep.vertices, rep.q, rep.planes, rep.planes_done,

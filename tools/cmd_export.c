@@ -28,7 +28,8 @@ int cmd_export(int argc, char **argv)
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(export_help, stdout); return CLI_OK; }
         else if ((m = cli_opt(argc, argv, &i, "-o", &val))) { if (m < 0) return cli_usage("export", "-o needs a value"); out = val; }
         else if ((m = cli_opt(argc, argv, &i, "--level", &val))) {
-            if (m < 0 || cli_parse_u64(val, 0, &u) || u > 30) return cli_usage("export", "--level needs a number 0..30");
+            if (m < 0 || cli_parse_u64(val, 0, &u) || u > cli_max_levels())
+                return cli_usage("export", "--level needs a number 0..%u", cli_max_levels());
             opts.level = (unsigned)u;
             opts.use_level = 1;
         } else if ((m = cli_opt(argc, argv, &i, "--format", &val))) {

@@ -13,12 +13,7 @@ int xf_common_opt(const char *cmd, int argc, char **argv, int *i, xf_common *c)
     const char *val;
     int m;
     uint64_t u;
-    if ((m = cli_opt(argc, argv, i, "-T", &val)) || (m = cli_opt(argc, argv, i, "--threads", &val))) {
-        if (m < 0 || cli_parse_u64(val, 0, &u) || u < 1 || u > 256)
-            return -cli_usage(cmd, "-T needs a thread count 1..256");
-        c->threads = (int)u;
-        return 1;
-    }
+    if ((m = cli_threads_opt(cmd, argc, argv, i, &c->threads))) return m;
     if ((m = cli_opt(argc, argv, i, "--mem", &val))) {
         if (m < 0 || cli_parse_u64(val, 1, &u) || u == 0)
             return -cli_usage(cmd, "--mem needs a size such as 512M or 2G");
@@ -32,7 +27,7 @@ srs_ctx *xf_ctx(const xf_common *c)
 {
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return NULL;
-    if (c->threads) srs_ctx_set_threads(ctx, c->threads);
+    srs_ctx_set_threads(ctx, cli_threads(c->threads));
     if (c->mem) {
         srs_limits l = srs_ctx_limits(ctx);
         l.mem_budget = c->mem;
@@ -51,8 +46,8 @@ double xf_now(void)
 void xf_report(const char *cmd, const srs_transform_result *rep, double seconds)
 {
     cli_progress_end();
-    fprintf(stderr, "srstream %s: %u levels, %llu vertices, %.3f s (%.2f M vertices/s)\n", cmd,
-            rep->levels, (unsigned long long)rep->vertices, seconds,
+    fprintf(stderr, "srstream %s: %u %s, %llu vertices, %.3f s (%.2f M vertices/s)\n", cmd,
+            rep->levels, cli_plural(rep->levels, "level", "levels"), (unsigned long long)rep->vertices, seconds,
             seconds > 0 ? (double)rep->vertices / seconds * 1e-6 : 0.0);
     for (unsigned j = 1; j <= rep->levels; j++) {
         const srs_transform_level *s = &rep->level[j];

@@ -39,8 +39,8 @@ static void gen_help(void)
            "  --f32 | --f64      record precision [--f64]\n"
            "  --zstd[=L]         zstd-compress blocks (level L) [off; L = 3]\n"
            "  --faces-per-block N  faces per block [automatic]\n"
-           "  --threads N        threads evaluating positions [all CPUs]; the output\n"
-           "                     does not depend on it\n"
+           "  -T N, --threads N  threads evaluating positions, 1..1024 [all online\n"
+           "                     CPUs]; the output does not depend on it\n"
            "  -o OUT             output file; '-' writes to stdout (not a terminal).\n"
            "                     An existing file is kept unless the global -f is given.\n"
            "  --json             a JSON summary on stdout (needs -o FILE)\n",
@@ -68,7 +68,7 @@ static int parse_value(gen_opts *o, int argc, char **argv, int *i)
     const char *a = argv[*i], *val = NULL;
     static const char *const with_value[] = {"--base", "--levels", "--refine", "--seed",
                                              "--amplitude", "--octaves", "--faces-per-block",
-                                             "--threads", "-o", NULL};
+                                             "-o", NULL};
     uint64_t u;
     int rc = CLI_OK;
     for (int k = 0; with_value[k]; k++) {
@@ -93,7 +93,7 @@ static int parse_value(gen_opts *o, int argc, char **argv, int *i)
             if ((rc = parse_uint(name, val, UINT64_MAX, &u))) return rc;
             o->p.seed = u;
         } else if (!strcmp(name, "--levels")) {
-            if ((rc = parse_uint(name, val, 30, &u))) return rc;
+            if ((rc = parse_uint(name, val, cli_max_levels(), &u))) return rc;
             o->p.levels = (unsigned)u;
         } else if (!strcmp(name, "--octaves")) {
             if ((rc = parse_uint(name, val, 16, &u))) return rc;
@@ -102,10 +102,6 @@ static int parse_value(gen_opts *o, int argc, char **argv, int *i)
         } else if (!strcmp(name, "--faces-per-block")) {
             if ((rc = parse_uint(name, val, UINT32_MAX, &u))) return rc;
             o->p.faces_per_block = (uint32_t)u;
-        } else {
-            if ((rc = parse_uint(name, val, 1024, &u))) return rc;
-            if (u == 0) return cli_usage(CMD, "--threads must be at least 1");
-            o->threads = (int)u;
         }
         return CLI_OK;
     }
@@ -143,6 +139,9 @@ static int parse_args(gen_opts *o, int argc, char **argv)
             if (end == a + 7 || *end || lv < 1 || lv > 22)
                 return cli_usage(CMD, "--zstd=L expects a level from 1 to 22, not '%s'", a + 7);
             o->p.zstd_level = (int)lv;
+        } else if ((rc = cli_threads_opt(CMD, argc, argv, &i, &o->threads))) {
+            if (rc < 0) return -rc;
+            rc = CLI_OK;
         } else rc = parse_value(o, argc, argv, &i);
         if (rc) return rc;
     }
@@ -198,7 +197,7 @@ static int run_gen(srs_ctx *ctx, gen_opts *o)
     clock_gettime(CLOCK_MONOTONIC, &t0);
     srs_output so = cli_sink_output(&out);
     int rc = srs_generate(ctx, &o->p, &so);
-    if (rc == SRS_E_ARG && !out.failed) rc = cli_usage(CMD, "%s", srs_ctx_message(ctx));
+    if (rc == SRS_E_ARG && !out.failed) rc = cli_usage(CMD, "%s", cli_message(CMD, ctx));
     else if (rc) rc = cli_sink_error(&out, ctx);
     else rc = cli_sink_commit(&out);
     cli_sink_abort(&out); /* never leave a partial file behind */
@@ -207,11 +206,11 @@ static int run_gen(srs_ctx *ctx, gen_opts *o)
         double secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
         unsigned long long nv = (unsigned long long)res.vertices;
         unsigned long long nf = (unsigned long long)res.faces;
-        cli_note(1, CMD, "%u levels, %llu vertices, %llu triangles, %llu bytes in %.2f s", res.levels, nv, nf,
-                 (unsigned long long)out.bytes, secs);
+        cli_note(1, CMD, "%u %s, %llu vertices, %llu faces, %llu bytes in %.2f s", res.levels,
+                 cli_plural(res.levels, "level", "levels"), nv, nf, (unsigned long long)out.bytes, secs);
         if (o->json)
             rc = cli_json_summary(CMD, NULL, o->out, out.bytes,
-                                  "\"levels\": %u, \"vertices\": %llu, \"triangles\": %llu, \"seconds\": %.3f",
+                                  "\"levels\": %u, \"vertices\": %llu, \"faces\": %llu, \"seconds\": %.3f",
                                   res.levels, nv, nf, secs);
     }
     return rc;
@@ -225,8 +224,7 @@ int cmd_gen(int argc, char **argv)
     if (rc) return rc;
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf(CMD, "out of memory");
-    long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
-    srs_ctx_set_threads(ctx, o.threads ? o.threads : ncpu > 0 ? (int)ncpu : 1);
+    srs_ctx_set_threads(ctx, cli_threads(o.threads));
     srs_flat_mesh fm = {0, 0, NULL, NULL};
     if (is_base_file(o.base_arg)) {
         if ((rc = read_base_file(ctx, o.base_arg, &fm))) {

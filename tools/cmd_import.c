@@ -26,7 +26,8 @@ int cmd_import(int argc, char **argv)
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { fputs(import_help, stdout); return CLI_OK; }
         else if ((m = cli_opt(argc, argv, &i, "-o", &val))) { if (m < 0) return cli_usage("import", "-o needs a value"); out = val; }
         else if ((m = cli_opt(argc, argv, &i, "--levels", &val))) {
-            if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > 30) return cli_usage("import", "--levels needs a number 1..30");
+            if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > cli_max_levels())
+                return cli_usage("import", "--levels needs a number 1..%u", cli_max_levels());
             opts.max_levels = (unsigned)u;
         } else if ((m = cli_opt(argc, argv, &i, "--format", &val))) {
             if (m < 0 || (fmt = srs_format_from_name(val)) == SRS_FORMAT_AUTO) return cli_usage("import", "--format takes obj, ply or off");
@@ -63,8 +64,9 @@ int cmd_import(int argc, char **argv)
         goto done;
     }
     if ((rc = cli_sink_commit(&o))) goto done;
-    cli_note(0, "import", "%llu vertices, %u levels, base %u vertices / %u faces%s%s",
-             (unsigned long long)rep.vertices, rep.levels, rep.base_vertices, rep.base_faces,
+    cli_note(0, "import", "%llu vertices, %u %s, base %u vertices / %u %s%s%s",
+             (unsigned long long)rep.vertices, rep.levels, cli_plural(rep.levels, "level", "levels"),
+             rep.base_vertices, rep.base_faces, cli_plural(rep.base_faces, "face", "faces"),
              rep.hierarchy[0] ? "; " : "", rep.hierarchy);
     if (rep.why[0]) cli_note(1, "import", "level recovery stopped: %s", rep.why);
     if (json)

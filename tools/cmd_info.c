@@ -23,6 +23,13 @@ static uint64_t level_vertices(const srs_file_summary *s, unsigned l)
     return n;
 }
 
+static double bbox_diagonal(const srs_file_summary *st)
+{
+    const double *lo = st->bbox_min, *hi = st->bbox_max;
+    return sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                (hi[2] - lo[2]) * (hi[2] - lo[2]));
+}
+
 static void print_text(const srs_file_summary *st, int verified)
 {
     const uint32_t *hist = st->valence_histogram;
@@ -38,10 +45,8 @@ static void print_text(const srs_file_summary *st, int verified)
         if (hist[k]) printf(" %s%d:%u", k == VAL_HIST - 1 ? ">=" : "", k, hist[k]);
     printf("  (max %u)\n", st->max_valence);
     printf("bbox        [%.6g %.6g %.6g] - [%.6g %.6g %.6g], diagonal %.6g%s\n", lo[0], lo[1], lo[2],
-           hi[0], hi[1], hi[2],
-           sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
-                (hi[2] - lo[2]) * (hi[2] - lo[2])),
-           st->kind == SRS_FILE_GEOMETRY ? "" : " (base mesh M^0 only)");
+           hi[0], hi[1], hi[2], bbox_diagonal(st),
+           st->kind == SRS_FILE_GEOMETRY ? " (finest level M^N)" : " (base mesh M^0 only)");
     printf("level    vertices        faces  new records  blocks  faces/block      raw bytes   stored bytes  ratio\n");
     for (unsigned l = 0; l <= st->levels; l++) {
         uint64_t nv = level_vertices(st, l), nf = (uint64_t)st->base_faces << (2 * l);
@@ -65,11 +70,13 @@ static void print_text(const srs_file_summary *st, int verified)
     if (verified) printf("verify      all checksums and blocks OK\n");
 }
 
-static void print_json(const srs_file_summary *st, int verified)
+static void print_json(const char *in, const srs_file_summary *st, int verified)
 {
     const uint32_t *hist = st->valence_histogram;
     const double *lo = st->bbox_min, *hi = st->bbox_max;
-    printf("{\"kind\":\"%s\",\"scalar\":%d,\"levels\":%u,\"version\":\"%u.%u\",", st->kind == SRS_FILE_GEOMETRY ? "geometry" : "wavelet",
+    fputs("{\"input\":", stdout);
+    cli_json_str(stdout, strcmp(in, "-") ? in : "(stdin)");
+    printf(",\"kind\":\"%s\",\"scalar\":%d,\"levels\":%u,\"version\":\"%u.%u\",", st->kind == SRS_FILE_GEOMETRY ? "geometry" : "wavelet",
            st->scalar, st->levels, st->version_major, st->version_minor);
     printf("\"base\":{\"vertices\":%u,\"edges\":%u,\"faces\":%u,\"genus\":%d,\"boundary_loops\":%u,\"components\":%u,\"max_valence\":%u,\"valence_histogram\":{",
            st->base_vertices, st->base_edges, st->base_faces, st->genus, st->boundary_loops, st->components, st->max_valence);
@@ -78,6 +85,9 @@ static void print_json(const srs_file_summary *st, int verified)
         if (hist[k]) { printf("%s\"%s%d\":%u", first ? "" : ",", k == VAL_HIST - 1 ? ">=" : "", k, hist[k]); first = 0; }
     printf("}},\"bbox\":{\"min\":[%.17g,%.17g,%.17g],\"max\":[%.17g,%.17g,%.17g]},", lo[0], lo[1], lo[2],
            hi[0], hi[1], hi[2]);
+    /* a .srw stores positions of the base only; the finer levels are details */
+    printf("\"bbox_of\":\"%s\",\"diagonal\":%.17g,", st->kind == SRS_FILE_GEOMETRY ? "M^N" : "M^0",
+           bbox_diagonal(st));
     printf("\"level\":[");
     for (unsigned l = 0; l <= st->levels; l++) {
         const srs_level_summary *ls = &st->level[l];
@@ -116,7 +126,7 @@ int cmd_info(int argc, char **argv)
     srs_summary_options so = {verify, 1};
     srs_file_summary st;
     if (srs_reader_summary(f, &so, &st)) { rc = cli_error("info", ctx); goto done; }
-    if (json) print_json(&st, verify);
+    if (json) print_json(in, &st, verify);
     else print_text(&st, verify);
 done:
     srs_reader_free(f);

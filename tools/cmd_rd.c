@@ -25,11 +25,12 @@ static const char rd_help[] =
     "bounding-box diagonal of IN; RMS and Hausdorff are symmetric. See docs/notes/RD.md.\n"
     "  --rates A,B,...      bits per vertex [0.25,0.5,1,1.5,2,3,4,6,8]\n"
     "  --scheme S           classical, optimized or both [both]\n"
-    "  --quant-bits B       stream step q = diag / 2^B [16]\n"
+    "  --bits B             stream step q = diag / 2^B, 1..52 [16]; alias --quant-bits\n"
     "  --base-bits B        base positions on a grid of extent / 2^B [from q]; 0 exact\n"
-    "  --q STEP             stream step q (absolute)\n"
+    "  --step Q             stream step q (absolute); alias --q\n"
     "  --samples N          distance samples per surface [10 x vertices, >= 10000]\n"
-    "  -T, --threads N      worker threads [all CPUs]; results do not depend on it\n"
+    "  -T N, --threads N    worker threads, 1..1024 [all online CPUs]; results do\n"
+    "                       not depend on it\n"
     "  --json               one JSON object on stdout instead of the table\n"
     "  --csv FILE           also CSV rows to FILE ('-': stdout, instead of the\n"
     "                       table): scheme,target_bpv,bpv,bytes,psnr,rms_rel,\n"
@@ -93,26 +94,20 @@ static int parse_number_opt(int argc, char **argv, int *i, rd_args *a, int *matc
     const char *val;
     int m;
     uint64_t u;
-    char *end;
     *matched = 1;
-    if ((m = cli_opt(argc, argv, i, "--quant-bits", &val))) {
-        if (m < 0 || cli_parse_u64(val, 0, &u) || u < 1 || u > 52) return cli_usage(CMD, "--quant-bits takes 1..52");
-        a->ro.quant_bits = (unsigned)u;
+    if ((m = cli_step_opt(CMD, argc, argv, i, &a->ro.q, &a->ro.quant_bits))) {
+        if (m < 0) return -m;
     } else if ((m = cli_opt(argc, argv, i, "--base-bits", &val))) {
         if (m < 0 || cli_parse_u64(val, 0, &u) || u > SRS_BASE_BITS_MAX)
             return cli_usage(CMD, "--base-bits takes 0..%d", SRS_BASE_BITS_MAX);
         a->ro.use_base_bits = 1;
         a->ro.base_bits = (unsigned)u;
-    } else if ((m = cli_opt(argc, argv, i, "--q", &val))) {
-        if (m < 0 || !(a->ro.q = strtod(val, &end), *end == 0 && a->ro.q > 0 && isfinite(a->ro.q)))
-            return cli_usage(CMD, "--q needs a positive step");
     } else if ((m = cli_opt(argc, argv, i, "--samples", &val))) {
         if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > SRS_DISTANCE_SAMPLES_MAX)
             return cli_usage(CMD, "--samples needs a number 1..%llu", (unsigned long long)SRS_DISTANCE_SAMPLES_MAX);
         a->ro.samples = u;
-    } else if ((m = cli_opt(argc, argv, i, "-T", &val)) || (m = cli_opt(argc, argv, i, "--threads", &val))) {
-        if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > 1024) return cli_usage(CMD, "-T needs 1..1024");
-        a->threads = (int)u;
+    } else if ((m = cli_threads_opt(CMD, argc, argv, i, &a->threads))) {
+        if (m < 0) return -m;
     } else *matched = 0;
     return CLI_OK;
 }
@@ -285,16 +280,17 @@ static void free_extra(rd_args *a)
 
 static void print_table(const rd_args *a, const srs_rd_summary *r)
 {
-    printf("input      %s: %llu vertices, %llu faces, %u levels\n", a->in, (unsigned long long)r->vertices,
-           (unsigned long long)r->faces, r->levels);
+    printf("input      %s: %llu vertices, %llu faces, %u %s\n", a->in, (unsigned long long)r->vertices,
+           (unsigned long long)r->faces, r->levels, cli_plural(r->levels, "level", "levels"));
     printf("reference  PSNR = 20 log10(diag / RMS), diag = %.9g (bounding-box diagonal of the input)\n", r->diagonal);
     for (unsigned s = 0; s < r->ncurves; s++) {
         const srs_encode_summary *e = &r->curves[s].stream;
         printf("stream     %-9s %llu bytes = %.4f bpv (header %llu, base mesh + side info %llu, coefficients "
-               "%llu), q %.6g, %u bit planes\n",
+               "%llu), q %.6g, %u bit %s\n",
                r->curves[s].scheme, (unsigned long long)e->total_bytes,
                8.0 * (double)e->total_bytes / (double)r->vertices, (unsigned long long)e->header_bytes,
-               (unsigned long long)e->base_bytes, (unsigned long long)e->payload_bytes, e->q, e->planes);
+               (unsigned long long)e->base_bytes, (unsigned long long)e->payload_bytes, e->q, e->planes,
+               cli_plural(e->planes, "plane", "planes"));
     }
     printf("\n%-10s %8s %9s %10s %12s %10s %12s %10s\n", "scheme", "bpv", "bytes", "PSNR(dB)", "RMS", "RMS/diag",
            "Hausdorff", "Haus/diag");
@@ -326,7 +322,7 @@ static void json_num(const char *key, double v)
 {
     printf(", \"%s\": ", key);
     if (isnan(v)) printf("null");
-    else if (isinf(v)) printf("\"inf\"");
+    else if (isinf(v)) printf("null");
     else printf("%.17g", v);
 }
 
@@ -350,16 +346,16 @@ static void print_json(const rd_args *a, const srs_rd_summary *r)
     cli_json_str(stdout, a->in);
     printf(", \"vertices\": %llu, \"faces\": %llu, \"levels\": %u", (unsigned long long)r->vertices,
            (unsigned long long)r->faces, r->levels);
-    json_num("diag", r->diagonal);
-    printf(", \"diag_of\": \"input\", \"series\": [");
+    json_num("diagonal", r->diagonal);
+    printf(", \"diagonal_of\": \"input\", \"series\": [");
     for (unsigned s = 0; s < r->ncurves; s++) {
         const srs_encode_summary *e = &r->curves[s].stream;
-        printf("%s{\"scheme\": \"%s\", \"stream_bytes\": %llu, \"header_bytes\": %llu, \"base_bytes\": %llu, "
+        printf("%s{\"scheme\": \"%s\", \"bytes\": %llu, \"header_bytes\": %llu, \"base_bytes\": %llu, "
                "\"payload_bytes\": %llu",
                s ? ", " : "", r->curves[s].scheme, (unsigned long long)e->total_bytes,
                (unsigned long long)e->header_bytes, (unsigned long long)e->base_bytes,
                (unsigned long long)e->payload_bytes);
-        json_num("q", e->q);
+        json_num("step", e->q);
         printf(", \"planes\": %u, \"points\": [", e->planes);
         for (size_t i = 0; i < r->nrates; i++) {
             if (i) printf(", ");
@@ -478,8 +474,7 @@ int cmd_rd(int argc, char **argv)
     int rc = parse(argc, argv, a);
     if (rc) { free(a); return rc < 0 ? CLI_OK : rc; }
     if (!a->threads) {
-        long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
-        a->threads = ncpu > 0 ? (int)(ncpu < 1024 ? ncpu : 1024) : 1;
+        a->threads = cli_threads(0);
     }
     srs_ctx *ctx = cli_ctx();
     if (!ctx) rc = cli_errorf(CMD, "out of memory");

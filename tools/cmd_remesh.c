@@ -57,8 +57,8 @@ static void print_json(const char *in, const char *out, const srs_remesh_report 
            (unsigned long long)r->ray_hits, (unsigned long long)r->closest_point_fallbacks,
            (unsigned long long)r->flipped_faces);
     if (r->measured) {
-        printf(", \"rms\": %.17g, \"hausdorff\": %.17g, \"diag\": %.17g", r->rms, r->hausdorff, r->diagonal);
-        if (isinf(r->psnr)) printf(", \"psnr\": \"inf\"");
+        printf(", \"rms\": %.17g, \"hausdorff\": %.17g, \"diagonal\": %.17g", r->rms, r->hausdorff, r->diagonal);
+        if (isinf(r->psnr)) printf(", \"psnr\": null");
         else printf(", \"psnr\": %.17g", r->psnr);
         printf(", \"hausdorff_per_diag\": %.17g", r->hausdorff / r->diagonal);
     }
@@ -69,10 +69,11 @@ static void print_text(const srs_remesh_report *r)
 {
     FILE *o = stderr;
     fprintf(o, "input   %llu vertices, %llu faces (%llu vertices welded, %llu degenerate faces dropped); "
-               "genus %d, %u boundary loops, %u components\n",
+               "genus %d, %u boundary %s, %u %s\n",
             (unsigned long long)r->input_vertices, (unsigned long long)r->input_faces,
             (unsigned long long)r->welded_vertices, (unsigned long long)r->dropped_faces, r->genus,
-            r->boundary_loops, r->components);
+            r->boundary_loops, cli_plural(r->boundary_loops, "loop", "loops"), r->components,
+            cli_plural(r->components, "component", "components"));
     fprintf(o, "base    %u vertices, %u faces, %u edge flips, smallest angle %.2f deg, %u faces off the input normal; try %u\n",
             r->base_vertices, r->base_faces, r->base_flips, r->base_min_angle, r->base_off_surface, r->tries);
     fprintf(o, "levels  %u: %llu vertices, %llu faces; %llu placed along the normal, %llu by closest point; "

@@ -42,7 +42,7 @@ typedef int (*xf_opt_fn)(const char *cmd, int argc, char **argv, int *i, srs_tra
 int xf_main(const char *cmd, int argc, char **argv, const char *help, int kind, xf_fn fn, xf_opt_fn own);
 
 #define XF_COMMON_HELP \
-    "  -T N, --threads N    worker threads (default 1); results do not depend on it\n" \
+    CLI_THREADS_HELP \
     "  --mem SIZE           working-memory budget, e.g. 512M (default 256M); larger\n" \
     "                       arrays go to unlinked temporary files in $TMPDIR\n"
 

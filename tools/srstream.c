@@ -5,6 +5,7 @@
 #include "cli.h"
 
 #include <errno.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -75,7 +76,7 @@ int cli_error(const char *cmd, srs_ctx *ctx)
 {
     cli_progress_end();
     int code = ctx ? srs_ctx_error(ctx) : SRS_E_NOMEM;
-    const char *msg = ctx ? srs_ctx_message(ctx) : "";
+    const char *msg = ctx ? cli_message(cmd, ctx) : "";
     fprintf(stderr, "srstream %s: %s%s%s\n", cmd, msg[0] ? msg : srs_error_string(code),
             msg[0] ? "" : "", "");
     return CLI_FAIL;
@@ -216,6 +217,13 @@ static int run_main(int argc, char **argv)
 {
     int i = 1;
     cli_g.progress = -1;
+    /* A closed stdout (`srstream dump x.srw | head`) ends the command quietly
+     * with 128+SIGPIPE, even when the parent ignored or blocked the signal. */
+    sigset_t pipe_set;
+    sigemptyset(&pipe_set);
+    sigaddset(&pipe_set, SIGPIPE);
+    sigprocmask(SIG_UNBLOCK, &pipe_set, NULL);
+    signal(SIGPIPE, SIG_DFL);
     for (; i < argc && argv[i][0] == '-' && argv[i][1]; i++) {
         const char *a = argv[i];
         int m;

@@ -13,10 +13,16 @@ check analyze_help "$SRS" analyze --help
 check analyze_text "$SRS" analyze "$T/a.srm"
 cp "$T/out" "$T/text"
 for pat in "res" "classical" "optimized" "total bits" "bpv" "reduction" "raw" "significance" \
-           "reason" "used" "pre-update evens E" "cert" "L1 norms" "peak RSS" "side information"; do
+           "reason" "used" "pre-update evens E" "cert" "L1 norms" "side information"; do
     grep -q -- "$pat" "$T/text" && ok "text has '$pat'" || fail "text lacks '$pat'"
 done
 # one gamma line per level: res, raw, significance, a reason name, the gamma used
+# the run's figures (time, RSS, threads) are on stderr, never among the results
+grep -q "peak RSS" "$T/text" && fail "text holds the run line" || ok "text without the run line"
+grep -q "^srstream analyze: .* s, peak RSS .*, [0-9]* threads*; working arrays" "$T/err" && ok "run line on stderr" \
+    || fail "run line on stderr: $(head -c 200 "$T/err")"
+check analyze_text_q "$SRS" -q analyze "$T/a.srm"
+cmp -s "$T/out" "$T/text" && [ ! -s "$T/err" ] && ok "analyze -q: same stdout, nothing on stderr" || fail "analyze -q"
 n=$(grep -cE '^ +[1-5] +[-0-9.e+]+ +[0-9.e+-]+ +(fitted|zero|rounding|noise|range) +[0-9.]+$' "$T/text")
 [ "$n" -eq 5 ] && ok "five gamma lines" || fail "five gamma lines: found $n"
 

@@ -24,11 +24,11 @@ for f in obj off; do
         || fail "dist_same_${f}_zero: $(cat "$T/out")"
 done
 check dist_same_ply "$SRS" dist "$T/a.srm" "$T/a.ply" --json
-python3 -c 'import json,sys; r = json.load(open(sys.argv[1])); assert r["psnr"] > 130 and r["hausdorff"] < 1e-6 * r["diag"], r' "$T/out" \
+python3 -c 'import json,sys; r = json.load(open(sys.argv[1])); assert r["psnr"] > 130 and r["hausdorff"] < 1e-6 * r["diagonal"], r' "$T/out" \
     >"$T/py" 2>&1 && ok dist_same_ply_float32 || fail "dist_same_ply_float32: $(cat "$T/py")"
 check dist_same_json "$SRS" dist "$T/a.obj" "$T/a.srm" --json
 cp "$T/out" "$T/same.json"
-[ "$(json "$T/same.json" psnr)" = inf ] && [ "$(json "$T/same.json" hausdorff)" = 0 ] && [ "$(json "$T/same.json" rms)" = 0 ] && ok dist_same_json_values \
+[ "$(json "$T/same.json" psnr)" = None ] && [ "$(json "$T/same.json" hausdorff)" = 0 ] && [ "$(json "$T/same.json" rms)" = 0 ] && ok dist_same_json_values \
     || fail "dist_same_json_values: $(cat "$T/same.json")"
 
 # two different surfaces: the symmetric values are the larger one-sided ones,
@@ -41,7 +41,7 @@ r = json.load(open(sys.argv[1]))
 assert r["rms"] > 0 and r["rms"] == max(r["rms_ab"], r["rms_ba"]), r
 assert r["mean"] == max(r["mean_ab"], r["mean_ba"]) and r["hausdorff"] == max(r["hausdorff_ab"], r["hausdorff_ba"])
 assert r["mean"] <= r["rms"] <= r["hausdorff"]
-assert r["diag_of"] == "A" and abs(r["psnr"] - 20 * math.log10(r["diag"] / r["rms"])) < 1e-9
+assert r["diagonal_of"] == "A" and abs(r["psnr"] - 20 * math.log10(r["diagonal"] / r["rms"])) < 1e-9
 assert r["samples_ab"] >= 5000 and r["faces_a"] == 512 and r["vertices_a"] == 258
 EOF
 check dist_ba_json "$SRS" dist "$T/b.srm" "$T/a.srm" --json

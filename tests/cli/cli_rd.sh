@@ -60,13 +60,13 @@ if python3 -c 'import json' 2>/dev/null; then
     python3 -c '
 import json, sys
 d = json.load(open(sys.argv[1]))
-assert d["vertices"] == 1026 and d["diag_of"] == "input", d
+assert d["vertices"] == 1026 and d["diagonal_of"] == "input" and d["diagonal"] > 0, d
 s = d["series"]
 assert [x["scheme"] for x in s] == ["classical", "optimized"], s
 for x in s:
     p = x["points"]
-    assert p[0]["bytes"] == 513 and p[1]["full"] and p[1]["bytes"] == x["stream_bytes"], p
-    assert p[1]["psnr"] == "inf" or p[1]["psnr"] >= p[0]["psnr"], p
+    assert p[0]["bytes"] == 513 and p[1]["full"] and p[1]["bytes"] == x["bytes"] and x["step"] > 0, p
+    assert p[1]["psnr"] is None or p[1]["psnr"] >= p[0]["psnr"], p
 ' "$T/out" 2> "$T/err" && ok rd_json_fields || fail "rd_json_fields: $(tail -n 2 "$T/err")"
 else
     skip "rd_json_fields: python3 json not available"
