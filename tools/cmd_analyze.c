@@ -74,7 +74,7 @@ static void print_json(FILE *o, const char *in, const srs_analysis *r, int threa
     fputs("  \"per_level\": [\n", o);
     for (unsigned j = 1; j <= r->levels; j++) {
         const srs_analysis_level *L = &r->level[j];
-        fprintf(o, "    {\"res\": %u, \"count\": %llu, \"optimizable\": %llu,\n", j,
+        fprintf(o, "    {\"level\": %u, \"count\": %llu, \"optimizable\": %llu,\n", j,
                 (unsigned long long)L->count, (unsigned long long)L->optimizable);
         for (int k = 0; k < 2; k++) {
             fprintf(o, "      \"%s\": {\"entropy\": ", k ? "optimized" : "classical");

@@ -88,7 +88,7 @@ static void print_json(const char *in, const srs_file_summary *st, int verified)
     /* a .srw stores positions of the base only; the finer levels are details */
     printf("\"bbox_of\":\"%s\",\"diagonal\":%.17g,", st->kind == SRS_FILE_GEOMETRY ? "M^N" : "M^0",
            bbox_diagonal(st));
-    printf("\"level\":[");
+    printf("\"per_level\":[");
     for (unsigned l = 0; l <= st->levels; l++) {
         const srs_level_summary *ls = &st->level[l];
         printf("%s{\"level\":%u,\"vertices\":%llu,\"faces\":%llu", l ? "," : "", l,

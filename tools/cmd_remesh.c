@@ -50,7 +50,7 @@ static void print_json(const char *in, const char *out, const srs_remesh_report 
            r->components);
     printf(", \"base_vertices\": %u, \"base_faces\": %u, \"base_flips\": %u, \"base_min_angle\": %.6g",
            r->base_vertices, r->base_faces, r->base_flips, r->base_min_angle);
-    printf(", \"base_off_surface\": %u, \"tries\": %u, \"gap_per_diag\": %.17g", r->base_off_surface, r->tries, r->gap);
+    printf(", \"base_off_surface\": %u, \"tries\": %u, \"gap_per_diagonal\": %.17g", r->base_off_surface, r->tries, r->gap);
     printf(", \"levels\": %u, \"vertices\": %llu, \"faces\": %llu", r->levels, (unsigned long long)r->vertices,
            (unsigned long long)r->faces);
     printf(", \"ray_hits\": %llu, \"closest_point_fallbacks\": %llu, \"flipped_faces\": %llu",
@@ -60,7 +60,7 @@ static void print_json(const char *in, const char *out, const srs_remesh_report 
         printf(", \"rms\": %.17g, \"hausdorff\": %.17g, \"diagonal\": %.17g", r->rms, r->hausdorff, r->diagonal);
         if (isinf(r->psnr)) printf(", \"psnr\": null");
         else printf(", \"psnr\": %.17g", r->psnr);
-        printf(", \"hausdorff_per_diag\": %.17g", r->hausdorff / r->diagonal);
+        printf(", \"hausdorff_per_diagonal\": %.17g", r->hausdorff / r->diagonal);
     }
     printf("}\n");
 }

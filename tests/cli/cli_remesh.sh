@@ -21,7 +21,7 @@ python3 - "$T/r.json" <<'EOF' >"$T/py" 2>&1 && ok remesh_json_values || fail "re
 import json, sys
 r = json.load(open(sys.argv[1]))
 assert r["command"] == "remesh" and r["levels"] == 2 and r["genus"] == 0, r
-assert r["faces"] == 16 * r["base_faces"] and r["psnr"] > 40 and r["hausdorff_per_diag"] < 0.05, r
+assert r["faces"] == 16 * r["base_faces"] and r["psnr"] > 40 and r["hausdorff_per_diagonal"] < 0.05, r
 EOF
 cmp -s "$T/r.srm" "$T/r2.srm" && ok remesh_deterministic || fail remesh_deterministic
 
@@ -83,7 +83,7 @@ check remesh_soup "$SRS" remesh "$T/soup.obj" -o "$T/soup.srm" --levels 1 --base
 D=$(data_dir)
 if [ -n "$D" ] && [ -f "$D/irregular/rocker-arm-10k.obj" ]; then
     check remesh_rocker "$SRS" remesh "$D/irregular/rocker-arm-10k.obj" -o "$T/rk.srm" --levels 3 --json
-    python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert r["genus"]==1 and r["psnr"]>70 and r["hausdorff_per_diag"]<0.005, r' "$T/out" \
+    python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert r["genus"]==1 and r["psnr"]>70 and r["hausdorff_per_diagonal"]<0.005, r' "$T/out" \
         && ok remesh_rocker_quality || fail "remesh_rocker_quality: $(cat "$T/out")"
 else
     skip "remesh_rocker: shared data folder absent (../shared/data)"

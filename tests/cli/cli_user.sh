@@ -31,9 +31,11 @@ grep -q '^srstream analyze: [0-9.]* s, peak RSS' "$T/err" && ok "analyze: run li
 [ ! -s "$T/err" ] && ok "analyze -q: nothing on stderr" || fail "analyze -q: $(head -c 200 "$T/err")"
 "$SRS" analyze "$T/o.srm" --json 2>/dev/null | python3 -c '
 import json, sys
-r = json.load(sys.stdin)["run"]
+d = json.load(sys.stdin)
+r = d["run"]
 assert set(r) >= {"threads", "seconds", "peak_rss_kib"} and r["threads"] >= 1, r
-' && ok "analyze --json: run figures kept" || fail "analyze --json: run figures"
+assert [L["level"] for L in d["per_level"]] == list(range(1, d["levels"] + 1)), d["per_level"]
+' && ok "analyze --json: run figures kept, per_level[].level" || fail "analyze --json: run figures, per_level"
 
 # ---- a closed stdout: quiet, 141 (128 + SIGPIPE) -------------------------------
 # $1 name, $2 "big" (more than a pipe holds: must die of SIGPIPE) or "small"
@@ -129,6 +131,7 @@ lo, hi = r["bbox"]["min"], r["bbox"]["max"]
 assert r["input"] == sys.argv[2], r["input"]
 assert abs(r["diagonal"] - math.dist(lo, hi)) <= 1e-12 * r["diagonal"], r
 assert r["bbox_of"] == ("M^N" if r["kind"] == "geometry" else "M^0"), r
+assert [L["level"] for L in r["per_level"]] == list(range(r["levels"] + 1)), r
 ' "$T/j" "$T/$f" && ok "info --json $f: input, diagonal, bbox_of" || fail "info --json $f: $(head -c 300 "$T/j")"
 done
 
