@@ -30,7 +30,9 @@ static void install_handlers(void)
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
     signal(SIGHUP, on_signal);
-    signal(SIGPIPE, on_signal); /* a closed reader (| head) ends us as it ends any writer */
+    /* a closed reader (| head) ends us as it ends any writer; under mpirun a
+     * dead peer's socket must not kill the survivors, so EPIPE is an error */
+    signal(SIGPIPE, cli_ranks_size() > 1 ? SIG_IGN : on_signal);
 }
 
 int cli_out_open(const char *cmd, const char *path, int binary, cli_out *o)

@@ -209,6 +209,14 @@ static int run_main(int argc, char **argv);
 
 int main(int argc, char **argv)
 {
+    /* A closed stdout (`srstream dump x.srw | head`) ends the command quietly
+     * with 128+SIGPIPE, even when the parent ignored or blocked the signal
+     * (before MPI_Init, which may install its own handling). */
+    sigset_t pipe_set;
+    sigemptyset(&pipe_set);
+    sigaddset(&pipe_set, SIGPIPE);
+    sigprocmask(SIG_UNBLOCK, &pipe_set, NULL);
+    signal(SIGPIPE, SIG_DFL);
     if (cli_ranks_init(&argc, &argv)) return CLI_FAIL;
     return cli_ranks_finish(run_main(argc, argv));
 }
@@ -217,13 +225,6 @@ static int run_main(int argc, char **argv)
 {
     int i = 1;
     cli_g.progress = -1;
-    /* A closed stdout (`srstream dump x.srw | head`) ends the command quietly
-     * with 128+SIGPIPE, even when the parent ignored or blocked the signal. */
-    sigset_t pipe_set;
-    sigemptyset(&pipe_set);
-    sigaddset(&pipe_set, SIGPIPE);
-    sigprocmask(SIG_UNBLOCK, &pipe_set, NULL);
-    signal(SIGPIPE, SIG_DFL);
     for (; i < argc && argv[i][0] == '-' && argv[i][1]; i++) {
         const char *a = argv[i];
         int m;

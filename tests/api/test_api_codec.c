@@ -161,7 +161,7 @@ static void test_decode_ex(void)
     srs_input zi = srs_input_memory(z.data, z.size);
     struct { srs_format fmt; int binary, float32, use_level; unsigned level; uint64_t max_bytes; } cases[] = {
         {SRS_FORMAT_AUTO, 0, 0, 0, 0, 0},   {SRS_FORMAT_SRM, 0, 1, 1, 2, 0}, {SRS_FORMAT_OBJ, 0, 0, 0, 0, 0},
-        {SRS_FORMAT_PLY, 1, 0, 1, 3, 2000}, {SRS_FORMAT_PLY, 0, 0, 0, 0, 0}, {SRS_FORMAT_OFF, 0, 0, 1, 9, 1500},
+        {SRS_FORMAT_PLY, 1, 0, 1, 3, 2000}, {SRS_FORMAT_PLY, 0, 0, 0, 0, 0}, {SRS_FORMAT_OFF, 0, 0, 1, 4, 1500},
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
         srs_decode_options o = {0};

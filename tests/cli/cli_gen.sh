@@ -59,7 +59,7 @@ cmp -s "$T/a.srm" "$T/b.srm" && fail "gen_force_overwrote: unchanged" || ok gen_
 check_fails gen_unknown_base "unknown base" "$SRS" gen --base dodecahedron -o "$T/x.srm"
 check_fails gen_no_output "no output" "$SRS" gen
 check_fails gen_bad_levels "levels" "$SRS" gen --levels many -o "$T/x.srm"
-check_fails gen_too_many_levels "limit" "$SRS" gen --levels 20 -o "$T/x.srm"
+check_fails gen_too_many_levels "from 0 to 16" "$SRS" gen --levels 20 -o "$T/x.srm"
 check_fails gen_bad_refine "refine" "$SRS" gen --refine cubic -o "$T/x.srm"
 check_fails gen_bad_amplitude "amplitude" "$SRS" gen --amplitude 2 -o "$T/x.srm"
 check_fails gen_detail_linear "butterfly" "$SRS" gen --detail -o "$T/x.srm"

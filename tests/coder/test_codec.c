@@ -516,7 +516,7 @@ static double decoded_rms(srs_ctx *ctx, const tu_membuf *srz, uint64_t bytes, co
     tu_membuf out = {0};
     srs_decode_opts o = {bytes};
     double rms = -1;
-    if (srs_codec_decode_geometry(ctx, srz->data, srz->len, &o, 30, 8, tu_membuf_sink(&out), NULL) == 0) {
+    if (srs_codec_decode_geometry(ctx, srz->data, srz->len, &o, SRS_CODEC_FINEST, 8, tu_membuf_sink(&out), NULL) == 0) {
         srs_file *f = tu_open_membuf(ctx, &out);
         uint64_t n2;
         double *y = f ? tu_read_all_records(f, &n2) : NULL;
