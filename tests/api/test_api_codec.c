@@ -179,7 +179,9 @@ static void test_decode_ex(void)
         tu_membuf ref = {0};
         srs_decode_report r;
         static const srs_mesh_format fmts[] = {SRS_FMT_AUTO, SRS_FMT_OBJ, SRS_FMT_PLY, SRS_FMT_OFF};
-        srs_export_opts mo = {.format = fmts[o.format], .binary = o.binary, .ply_float64 = o.ply_float64};
+        /* SRS_FORMAT_SRM (4) has no mesh format; it takes the geometry branch below */
+        srs_export_opts mo = {.format = o.format < 4 ? fmts[o.format] : SRS_FMT_AUTO, .binary = o.binary,
+                              .ply_float64 = o.ply_float64};
         int rc = o.format == SRS_FORMAT_AUTO || o.format == SRS_FORMAT_SRM
                      ? srs_codec_decode_geometry(ctx, z.data, z.size, &dopts, level, o.float32 ? 4 : 8,
                                                  tu_membuf_sink(&ref), &r)
