@@ -64,7 +64,7 @@ int xf_finish(const char *cmd, const char *in, const char *out, uint64_t bytes, 
 {
     if (cli_g.verbose && !cli_g.quiet) xf_report(cmd, rep, seconds);
     if (!json) return CLI_OK;
-    return cli_json_summary(cmd, in, out, bytes, "\"levels\": %u, \"vertices\": %llu, \"seconds\": %.3f",
+    return cli_json_summary(cmd, in, out, bytes, "\"levels\": %u, \"vertices\": %llu, \"run\": {\"seconds\": %.3f}",
                             rep->levels, (unsigned long long)rep->vertices, seconds);
 }
 

@@ -210,7 +210,7 @@ static int run_gen(srs_ctx *ctx, gen_opts *o)
                  cli_plural(res.levels, "level", "levels"), nv, nf, (unsigned long long)out.bytes, secs);
         if (o->json)
             rc = cli_json_summary(CMD, NULL, o->out, out.bytes,
-                                  "\"levels\": %u, \"vertices\": %llu, \"faces\": %llu, \"seconds\": %.3f",
+                                  "\"levels\": %u, \"vertices\": %llu, \"faces\": %llu, \"run\": {\"seconds\": %.3f}",
                                   res.levels, nv, nf, secs);
     }
     return rc;

@@ -107,6 +107,12 @@ assert r["threads"] == min(os.cpu_count(), 1024) or r["threads"] == len(os.sched
 "$SRS" -q gen --base octahedron --levels 2 -f -o "$T/g.srm" --json > "$T/j" &&
 python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert r["faces"] == 128 and "triangles" not in r, r' "$T/j" \
     && ok "gen --json: faces" || fail "gen --json: faces: $(cat "$T/j")"
+for c in "gen --base octahedron --levels 2" "forward $T/o.srm" "inverse $T/o.srw"; do
+    # shellcheck disable=SC2086
+    "$SRS" -q $c -f -o "$T/s.out" --json > "$T/j" &&
+    python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert "seconds" not in r and r["run"]["seconds"] >= 0, r' "$T/j" \
+        && ok "${c%% *} --json: the time under run" || fail "${c%% *} --json: $(cat "$T/j")"
+done
 "$SRS" -q encode "$T/d.srm" -f -o "$T/e.srz" --json > "$T/j" &&
 python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert r["step"] > 0 and "q" not in r, r' "$T/j" \
     && ok "encode --json: step" || fail "encode --json: step: $(cat "$T/j")"
