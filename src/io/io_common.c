@@ -855,3 +855,11 @@ int srs_mesh_write_with(srs_ctx *ctx, srs_sink sink, const srs_mesh_write_opts *
     srs_mesh_writer_free(w);
     return rc;
 }
+
+int srs_mesh_fail_linev(srs_ctx *ctx, int code, const char *fmt_name, uint64_t line,
+                        const char *fmt, va_list ap)
+{
+    char msg[400];
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    return srs_fail(ctx, code, "%s line %llu: %s", fmt_name, (unsigned long long)line, msg);
+}

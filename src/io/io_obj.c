@@ -21,12 +21,11 @@ static int obj_fail(obj_state *s, int code, const char *fmt, ...)
     ;
 static int obj_fail(obj_state *s, int code, const char *fmt, ...)
 {
-    char msg[400];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
+    int rc = srs_mesh_fail_linev(s->ctx, code, "OBJ", s->line, fmt, ap);
     va_end(ap);
-    return srs_fail(s->ctx, code, "OBJ line %llu: %s", (unsigned long long)s->line, msg);
+    return rc;
 }
 
 static int num_fail(obj_state *s, int st, const char *p, const char *eol)

@@ -22,12 +22,11 @@ static int off_fail(off_state *s, int code, const char *fmt, ...)
     ;
 static int off_fail(off_state *s, int code, const char *fmt, ...)
 {
-    char msg[400];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
+    int rc = srs_mesh_fail_linev(s->ctx, code, "OFF", s->line, fmt, ap);
     va_end(ap);
-    return srs_fail(s->ctx, code, "OFF line %llu: %s", (unsigned long long)s->line, msg);
+    return rc;
 }
 
 static int num_fail(off_state *s, int st, const char *t)

@@ -8,6 +8,8 @@
 
 #include "core/core.h"
 
+#include <stdarg.h>
+
 /* An indexed triangle mesh: nv positions (x, y, z), nf triangles of 0-based
  * vertex indices, counter-clockwise as stored in the file. */
 typedef struct {
@@ -206,5 +208,8 @@ int srs_flatmesh_alloc(srs_ctx *ctx, const char *fmt, uint64_t nv, uint64_t nf,
                        srs_flatmesh *out);
 /* Fails with "<fmt>: no faces ..." when nf == 0 (every parser's last check). */
 int srs_flatmesh_check_nonempty(srs_ctx *ctx, const char *fmt, const srs_flatmesh *m);
+/* Fails with "<fmt> line <line>: <message>" (the line-based parsers' errors). */
+int srs_mesh_fail_linev(srs_ctx *ctx, int code, const char *fmt_name, uint64_t line,
+                        const char *fmt, va_list ap);
 
 #endif
