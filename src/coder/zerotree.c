@@ -578,11 +578,12 @@ static void set_logs(zt *z)
 static int run(zt *z, unsigned planes, srs_zt_stats *st)
 {
     int rc = ZT_OK;
-    unsigned done = 0, lag = planes ? SRS_ZT_TANGENT_LAG : 0, steps = planes + lag;
+    unsigned done = 0, lag = planes ? SRS_ZT_TANGENT_LAG : 0;
     for (int s = (int)planes - 1; s >= -(int)lag; s--, done++) {
         if ((rc = run_step(z, s))) break;
-        srs_progress(z->ctx, z->enc ? "encode plane" : "decode plane", done + 1, steps);
+        srs_progress(z->ctx, z->enc ? "encode plane" : "decode plane", done + 1 > lag ? done + 1 - lag : 0, planes);
     }
+    if (rc == ZT_STOP) srs_progress(z->ctx, z->enc ? "encode plane" : "decode plane", planes, planes); /* budget */
     if (st) {
         st->planes_done = done > lag ? done - lag : 0; /* planes every component has finished */
         st->complete = rc == ZT_OK;

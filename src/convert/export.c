@@ -7,7 +7,7 @@
 
 enum { CHUNK = 4096 };
 
-static int write_vertices_canonical(srs_file *f, unsigned j, srs_mesh_writer *mw, double *buf)
+static int write_vertices_canonical(srs_file *f, unsigned j, srs_mesh_writer *mw, double *buf, srs_meter *pm)
 {
     for (unsigned l = 0; l <= j; l++) {
         uint64_t count = srs_level_new_count(srs_file_mesh(f), l);
@@ -16,6 +16,7 @@ static int write_vertices_canonical(srs_file *f, unsigned j, srs_mesh_writer *mw
             int rc = srs_file_read(f, l, at, n, buf);
             if (!rc) rc = srs_mesh_writer_vertices(mw, buf, n);
             if (rc) return rc;
+            srs_meter_add(pm, n);
         }
     }
     return SRS_OK;
@@ -23,7 +24,7 @@ static int write_vertices_canonical(srs_file *f, unsigned j, srs_mesh_writer *mw
 
 /* The faces of M^j, patch by patch; remap (may be NULL) renumbers vertices. */
 static int write_faces(const srs_basemesh *m, unsigned j, const uint32_t *remap,
-                       srs_mesh_writer *mw, uint32_t *tri)
+                       srs_mesh_writer *mw, uint32_t *tri, srs_meter *pm)
 {
     srs_face_iter it = {0, 0, 0, 0};
     uint64_t k;
@@ -32,6 +33,7 @@ static int write_faces(const srs_basemesh *m, unsigned j, const uint32_t *remap,
             for (uint64_t q = 0; q < 3 * k; q++) tri[q] = remap[tri[q]];
         int rc = srs_mesh_writer_faces(mw, tri, k);
         if (rc) return rc;
+        srs_meter_add(pm, k);
     }
     return SRS_OK;
 }
@@ -112,11 +114,15 @@ int srs_export_mesh(srs_ctx *ctx, srs_file *f, const srs_export_opts *opts, srs_
     buf = srs_malloc(ctx, 3 * CHUNK * sizeof *buf);
     if (!tri || !buf) rc = SRS_E_NOMEM;
     srs_mesh_write_opts wo = {opts->format, opts->binary, opts->ply_float64};
+    srs_meter pm; /* vertices and faces written */
+    srs_meter_begin(&pm, ctx, "export elements", nvj + nfj);
     if (!rc) rc = srs_mesh_writer_open_opts(ctx, sink, &wo, nvj, nfj, &mw);
     if (!rc) rc = rank ? write_vertices_ranked(ctx, f, j, rank, nvj, mw)
-                       : write_vertices_canonical(f, j, mw, buf);
-    if (!rc) rc = write_faces(m, j, rank, mw, tri);
+                       : write_vertices_canonical(f, j, mw, buf, &pm);
+    if (!rc) srs_meter_at(&pm, nvj);
+    if (!rc) rc = write_faces(m, j, rank, mw, tri, &pm);
     if (!rc) rc = srs_mesh_writer_finish(mw);
+    if (!rc) srs_meter_end(&pm);
     srs_mesh_writer_free(mw);
     srs_free(ctx, rank);
     srs_free(ctx, tri);

@@ -505,7 +505,7 @@ static int flush_batch(srs_gen *g, srs_writer *w, unsigned l, const double *flat
 
 /* Streams one level section: grid points in file order, in batches. */
 static int write_level(srs_gen *g, srs_writer *w, unsigned l, const double *flat, srs_gp *gp,
-                       double *xyz)
+                       double *xyz, srs_meter *pm)
 {
     int rc = srs_writer_level_begin(w, l);
     size_t fill = 0, got;
@@ -516,21 +516,22 @@ static int write_level(srs_gen *g, srs_writer *w, unsigned l, const double *flat
             fill += got;
             if (fill == GEN_BATCH) {
                 rc = flush_batch(g, w, l, flat, gp, fill, xyz);
+                srs_meter_add(pm, fill);
                 fill = 0;
             }
         }
     }
     if (!rc && fill) rc = flush_batch(g, w, l, flat, gp, fill, xyz);
     if (!rc) rc = srs_writer_level_end(w);
-    if (!rc) srs_progress(g->ctx, "gen level", l, g->p.levels);
+    if (!rc) srs_meter_add(pm, fill);
     return rc;
 }
 
-static int write_levels(srs_gen *g, srs_writer *w, srs_gp *gp, double *xyz)
+static int write_levels(srs_gen *g, srs_writer *w, srs_gp *gp, double *xyz, srs_meter *pm)
 {
     int rc = SRS_OK;
     if (g->p.refine == SRS_REFINE_LINEAR || g->p.levels == 0) {
-        for (unsigned l = 1; l <= g->p.levels && !rc; l++) rc = write_level(g, w, l, NULL, gp, xyz);
+        for (unsigned l = 1; l <= g->p.levels && !rc; l++) rc = write_level(g, w, l, NULL, gp, xyz, pm);
         return rc;
     }
     /* two flat levels, in RAM within the memory budget, else in temporary
@@ -550,7 +551,7 @@ static int write_levels(srs_gen *g, srs_writer *w, srs_gp *gp, double *xyz)
     for (unsigned j = 1; j <= N && !rc; j++) {
         double *next = cur == big.data ? small.data : big.data;
         rc = butterfly_step(g, j, cur, next);
-        if (!rc) rc = write_level(g, w, j, next, gp, xyz);
+        if (!rc) rc = write_level(g, w, j, next, gp, xyz, pm);
         cur = next;
     }
     srs_store_free(g->ctx, &big);
@@ -581,8 +582,12 @@ int srs_gen_write_to(srs_gen *g, srs_sink sink)
                  g->p.octaves ? g->p.octaves : GEN_DEFAULT_OCTAVES);
         rc = srs_writer_meta(w, "producer", note);
     }
-    if (!rc) rc = write_levels(g, w, gp, xyz);
+    srs_meter pm; /* in vertices written: the levels' times go as their sizes */
+    srs_meter_begin(&pm, g->ctx, "gen vertices",
+                    srs_level_vertex_count(&g->m, g->p.levels) - srs_level_vertex_count(&g->m, 0));
+    if (!rc) rc = write_levels(g, w, gp, xyz, &pm);
     if (!rc) rc = srs_writer_finish(w);
+    if (!rc) srs_meter_end(&pm);
     srs_writer_free(w);
     srs_free(g->ctx, gp);
     srs_free(g->ctx, xyz);

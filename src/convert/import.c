@@ -39,6 +39,8 @@ static int write_levels(srs_ctx *ctx, srs_writer *w, const srs_basemesh *base, u
                         srs_gp *pts, double *buf)
 {
     uint64_t at = base->nv;
+    srs_meter pm;
+    srs_meter_begin(&pm, ctx, "import vertices", in->nv - base->nv);
     for (unsigned l = 1; l <= levels; l++) {
         int rc = srs_writer_level_begin(w, l);
         if (rc) return rc;
@@ -52,10 +54,11 @@ static int write_levels(srs_ctx *ctx, srs_writer *w, const srs_basemesh *base, u
                 orig[at++] = src;
             }
             if ((rc = srs_writer_put(w, buf, n))) return rc;
+            srs_meter_add(&pm, n);
         }
         if ((rc = srs_writer_level_end(w))) return rc;
-        srs_progress(ctx, "import level", l, levels);
     }
+    srs_meter_end(&pm);
     return SRS_OK;
 }
 

@@ -89,6 +89,55 @@ void srs_ctx_set_progress(srs_ctx *ctx, srs_progress_fn fn, void *opaque)
     ctx->progress_opaque = fn ? opaque : NULL;
 }
 
+void srs_meter_begin(srs_meter *m, srs_ctx *ctx, const char *stage, uint64_t total)
+{
+    *m = (srs_meter){.ctx = ctx, .stage = stage, .total = total, .done = 0, .next = total / 128 + 1, .shown = 0};
+    srs_progress(ctx, stage, 0, total);
+}
+
+void srs_meter_at(srs_meter *m, uint64_t done)
+{
+    if (done > m->total) done = m->total;
+    if (done <= m->done) return;
+    m->done = done;
+    if (done < m->next && done < m->total) return;
+    m->next = done + m->total / 128 + 1;
+    m->shown = done;
+    srs_progress(m->ctx, m->stage, done, m->total);
+}
+
+void srs_meter_add(srs_meter *m, uint64_t units)
+{
+    srs_meter_at(m, m->done + (units < m->total - m->done ? units : m->total - m->done));
+}
+
+void srs_meter_end(srs_meter *m)
+{
+    m->done = m->total;
+    if (m->shown == m->total) return; /* the last step was the end */
+    m->shown = m->total;
+    srs_progress(m->ctx, m->stage, m->total, m->total);
+}
+
+struct srs_progress_span srs_progress_span(srs_ctx *ctx, srs_meter *m, uint64_t from, uint64_t to)
+{
+    struct srs_progress_span outer = ctx->span;
+    ctx->span.m = m;
+    ctx->span.from = from;
+    ctx->span.to = to < from ? from : to;
+    return outer;
+}
+
+void srs_progress_span_end(srs_ctx *ctx, struct srs_progress_span outer) { ctx->span = outer; }
+
+void srs_progress_within(srs_ctx *ctx, uint64_t k, uint64_t n)
+{
+    srs_meter *m = ctx->span.m;
+    if (!m || !n) return;
+    uint64_t w = ctx->span.to - ctx->span.from;
+    srs_meter_at(m, ctx->span.from + (uint64_t)((double)w * (k < n ? k : n) / n));
+}
+
 void *srs_malloc(srs_ctx *ctx, size_t size)
 {
     void *p = ctx->alloc.alloc(ctx->alloc.opaque, size ? size : 1);

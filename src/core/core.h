@@ -33,6 +33,10 @@ struct srs_ctx_s {
     struct srs_ranks *ranks; /* distributed run (ranks.h); NULL: one process */
     struct srs_rss_guard *rss; /* resident-set guard of the running operation (residency.h) */
     struct srs_testing testing;
+    struct srs_progress_span {
+        struct srs_meter *m;   /* the stage whose current step runs; NULL: none */
+        uint64_t from, to;     /* the step's units */
+    } span;
 };
 
 /* Reports progress to the context's callback, if one is set. */
@@ -40,6 +44,38 @@ static inline void srs_progress(srs_ctx *ctx, const char *stage, uint64_t done, 
 {
     if (ctx->progress) ctx->progress(ctx->progress_opaque, stage, done, total);
 }
+
+/*
+ * A stage counted in units of work (bytes, vertices, samples), so that the
+ * bar moves with the time spent, not with a count of unequal steps.
+ * srs_meter_begin reports 0 of total, srs_meter_at the units done so far
+ * (kept non-decreasing, and reported only after about 1/128 of the total
+ * since the last report: a caller may call it per chunk), srs_meter_end
+ * total of total. Once per stage, not per vertex.
+ */
+typedef struct srs_meter {
+    srs_ctx *ctx;
+    const char *stage;
+    uint64_t total, done, next;
+    uint64_t shown; /* done of the last report */
+} srs_meter;
+void srs_meter_begin(srs_meter *m, srs_ctx *ctx, const char *stage, uint64_t total);
+void srs_meter_at(srs_meter *m, uint64_t done);
+void srs_meter_end(srs_meter *m);
+/* Adds units to what m has done (srs_meter_at(m, done + units)). */
+void srs_meter_add(srs_meter *m, uint64_t units);
+
+/*
+ * Steps inside a step: srs_progress_span tells ctx that units [from, to) of
+ * m are running, so that code deeper down which cannot know the whole (a
+ * fit inside a level of the transform, a parser) reports k of its n parts
+ * with srs_progress_within. It returns the span it replaces, which the
+ * caller puts back with srs_progress_span_end before it returns, whatever
+ * happened (spans nest: an encode inside a sweep).
+ */
+struct srs_progress_span srs_progress_span(srs_ctx *ctx, srs_meter *m, uint64_t from, uint64_t to);
+void srs_progress_span_end(srs_ctx *ctx, struct srs_progress_span outer);
+void srs_progress_within(srs_ctx *ctx, uint64_t k, uint64_t n);
 
 /* Allocation through the context's allocator. Sizes that overflow fail. */
 void *srs_malloc(srs_ctx *ctx, size_t size);

@@ -166,7 +166,6 @@ static int an_level(void *opaque, srs_ctx *ctx, srs_store_pool *pool, const srs_
     }
     L->count = srs_level_new_count(m, j);
     if (!rc) rc = level_stats(ctx, m, j, b->coef, r->step, &L->s[s->scheme]);
-    if (!rc) srs_progress(ctx, s->scheme == SRS_AN_CLASSICAL ? "analyze classical level" : "analyze optimized level", s->N - j + 1, s->N);
     return rc;
 }
 
@@ -200,6 +199,7 @@ int srs_analyze(srs_ctx *ctx, srs_file *in, const srs_analyze_opts *o, srs_analy
         xo.level_fn = an_level;
         xo.no_output = 1;
         xo.level_opaque = &s;
+        xo.stage = k == SRS_AN_CLASSICAL ? "analyze classical vertices" : "analyze optimized vertices";
         rc = srs_transform_forward(ctx, in, none, &xo, &rep->xf[k]);
     }
     if (rc) return rc;

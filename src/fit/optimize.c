@@ -499,9 +499,11 @@ static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, 
     /* 1. alpha_n on the pre-update frames of E */
     rows_arg ra = {m, j, 0, b->coarse, b->coef, NULL, NULL, &r};
     rc = rows_build(ctx, &ra);
+    if (!rc) srs_progress_within(ctx, 2, 10); /* parts of the level's time (9-level octahedron) */
     double bd[2] = {cl.b, cl.c};
     const double zero[2] = {0, 0};
     if (!rc) rc = fit_rows(ctx, pool, &r, bd, zero, R, &rep->tol_n, &rep->fit_n);
+    if (!rc) srs_progress_within(ctx, 3, 10);
     rep->optimizable = r.n;
     srs_bfly_weights an = rep->fit_n.flat ? cl : weights_bc(rep->fit_n.beta[0], rep->fit_n.beta[1]);
     if (o->fix_alpha_n) an = o->alpha_n;
@@ -526,6 +528,7 @@ static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, 
         if (o->fix_gamma) g->gamma = o->gamma, g->reason = SRS_GAMMA_FIXED;
         rc = srs_lift_update(ctx, m, j, g->gamma, 0, b->fine, b->coarse);
     }
+    if (!rc) srs_progress_within(ctx, 5, 10);
 
     /* 4. alpha_t on the frames of M^{j-1}: unknowns (b_t - b_n, c_t - c_n) */
     srs_bfly_weights at_ = cl;
@@ -533,9 +536,11 @@ static int level_run(srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, 
         rows_arg rt = {m, j, 1, NULL, NULL, b->coarse, b->fine, &r};
         rc = rows_build(ctx, &rt);
     }
+    if (!rc) srs_progress_within(ctx, 7, 10);
     double bt[2] = {cl.b - an.b, cl.c - an.c};
     const double bn[2] = {an.b, an.c};
     if (!rc) rc = fit_rows(ctx, pool, &r, bt, bn, R, &rep->tol_t, &rep->fit_t);
+    if (!rc) srs_progress_within(ctx, 9, 10);
     if (!rc && !rep->fit_t.flat)
         at_ = weights_bc(an.b + rep->fit_t.beta[0], an.c + rep->fit_t.beta[1]);
     if (o->fix_alpha_t) at_ = o->alpha_t;

@@ -111,9 +111,21 @@ int srs_mesh_parse(srs_ctx *ctx, const void *data, size_t len, srs_mesh_format f
         return srs_fail(ctx, SRS_E_PARSE,
                         "mesh format not recognised (expected OBJ, PLY or OFF)");
     }
+    srs_meter pm;
+    srs_meter_begin(&pm, ctx, "parse bytes", len);
+    struct srs_progress_span outer = srs_progress_span(ctx, &pm, 0, len);
     int rc = c->parse(ctx, len ? data : "", len, out);
+    srs_progress_span_end(ctx, outer);
     if (rc != SRS_OK) srs_flatmesh_free(ctx, out);
+    else srs_meter_end(&pm);
     return rc;
+}
+
+void srs_parse_at(srs_ctx *ctx, const char *p, const char *end)
+{
+    /* the span of srs_mesh_parse counts bytes up to its end */
+    uint64_t left = (uint64_t)(end - p);
+    if (ctx->span.m && left <= ctx->span.to) srs_meter_at(ctx->span.m, ctx->span.to - left);
 }
 
 void srs_flatmesh_free(srs_ctx *ctx, srs_flatmesh *m)

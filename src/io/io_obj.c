@@ -184,6 +184,7 @@ static int obj_parse(srs_ctx *ctx, const char *data, size_t len, srs_flatmesh *o
         const char *eol = srs_line_end(p, end);
         rc = parse_line(&s, p, eol);
         p = eol + (eol < end);
+        if (!(s.line & 4095)) srs_parse_at(ctx, p, end);
     }
     srs_numscan_done(&s.ns);
     if (rc) return rc;

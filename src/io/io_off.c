@@ -183,8 +183,14 @@ static int parse_face(off_state *s, uint32_t *t, uint64_t j, uint64_t nf, uint64
 static int parse_body(off_state *s, srs_flatmesh *m)
 {
     int rc = SRS_OK;
-    for (uint64_t i = 0; i < m->nv && !rc; i++) rc = parse_vertex(s, m->pos + 3 * i, i, m->nv);
-    for (uint64_t j = 0; j < m->nf && !rc; j++) rc = parse_face(s, m->tri + 3 * j, j, m->nf, m->nv);
+    for (uint64_t i = 0; i < m->nv && !rc; i++) {
+        rc = parse_vertex(s, m->pos + 3 * i, i, m->nv);
+        if (!(i & 4095)) srs_parse_at(s->ctx, s->p, s->end);
+    }
+    for (uint64_t j = 0; j < m->nf && !rc; j++) {
+        rc = parse_face(s, m->tri + 3 * j, j, m->nf, m->nv);
+        if (!(j & 4095)) srs_parse_at(s->ctx, s->p, s->end);
+    }
     if (rc) return rc;
     if (next_content(s))
         return off_fail(s, SRS_E_PARSE, "data after the last face (%llu vertices, %llu faces announced)",

@@ -561,6 +561,7 @@ static int ascii_element(ply_state *s, srs_flatmesh *m, const ply_elem *e)
             }
             if (rc) return rc;
         }
+        if (!(s->row & 4095)) srs_parse_at(s->ctx, s->p, s->end);
     }
     return SRS_OK;
 }
@@ -576,6 +577,7 @@ static int parse_body(ply_state *s, srs_flatmesh *m)
         /* Only the vertex and face elements have roles that store into m. */
         rc = s->format == F_ASCII ? ascii_element(s, m, e) : bin_element(s, m, e);
         if (rc) return rc;
+        srs_parse_at(s->ctx, s->p, s->end);
     }
     s->cur = NULL;
     if (s->format == F_ASCII) {

@@ -38,6 +38,9 @@ srs_mesh_format srs_mesh_format_sniff(const void *data, size_t len);
  * SRS_E_UNSUPPORTED (binary OFF, 4D OFF) or SRS_E_NOMEM, and *out is empty. */
 int srs_mesh_parse(srs_ctx *ctx, const void *data, size_t len, srs_mesh_format fmt,
                    srs_flatmesh *out);
+/* A parser is at p of the input that ends at end: progress of the "parse
+ * bytes" stage of srs_mesh_parse (call it every thousand rows or so). */
+void srs_parse_at(srs_ctx *ctx, const char *p, const char *end);
 void srs_flatmesh_free(srs_ctx *ctx, srs_flatmesh *m);
 
 /*

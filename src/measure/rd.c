@@ -139,7 +139,7 @@ static int measure_point(srs_ctx *ctx, const srs_rd_opts *o, const srs_flatmesh 
 }
 
 static int sweep_scheme(srs_ctx *ctx, srs_file *srm, const srs_rd_opts *o, const srs_flatmesh *orig,
-                        uint64_t nv, srs_rd_series *se)
+                        uint64_t nv, srs_rd_series *se, srs_meter *pm)
 {
     srs_encode_opts eo = o->enc;
     eo.max_bytes = 0;
@@ -148,7 +148,8 @@ static int sweep_scheme(srs_ctx *ctx, srs_file *srm, const srs_rd_opts *o, const
     int rc = srs_codec_encode_file(ctx, srm, se->scheme, &eo, sink, &se->enc);
     unsigned levels = srs_file_desc(srm)->levels;
     for (size_t i = 0; i < o->nrates && !rc; i++)
-        rc = measure_point(ctx, o, orig, levels, &st, &se->enc, nv, o->rates[i], &se->points[i]);
+        if (!(rc = measure_point(ctx, o, orig, levels, &st, &se->enc, nv, o->rates[i], &se->points[i])))
+            srs_meter_add(pm, 1);
     srs_free(ctx, st.p);
     return rc;
 }
@@ -176,6 +177,8 @@ int srs_rd_sweep(srs_ctx *ctx, srs_file *srm, const srs_rd_opts *o, srs_rd_resul
     srs_flatmesh orig = {0, 0, NULL, NULL, 0};
     if ((rc = srs_file_flatmesh(ctx, srm, res->levels, &orig))) return rc;
     res->faces = orig.nf;
+    srs_meter pm; /* rate points measured, of every scheme; each shows its own stages too */
+    srs_meter_begin(&pm, ctx, "rd points", (uint64_t)o->nschemes * o->nrates);
     for (unsigned s = 0; s < o->nschemes && !rc; s++) {
         srs_rd_series *se = &res->series[s];
         se->scheme = o->schemes[s];
@@ -183,8 +186,9 @@ int srs_rd_sweep(srs_ctx *ctx, srs_file *srm, const srs_rd_opts *o, srs_rd_resul
         if (!(se->points = srs_calloc(ctx, o->nrates, sizeof *se->points)))
             rc = srs_fail(ctx, SRS_E_NOMEM, "rd: out of memory");
         else
-            rc = sweep_scheme(ctx, srm, o, &orig, res->vertices, se);
+            rc = sweep_scheme(ctx, srm, o, &orig, res->vertices, se, &pm);
     }
+    if (!rc) srs_meter_end(&pm);
     srs_flatmesh_free(ctx, &orig);
     if (!rc) rc = srs_geometry_diag(ctx, srm, &res->diag);
     if (rc) srs_rd_result_free(ctx, res);

@@ -93,6 +93,7 @@ typedef struct {
     const uint32_t *owner; /* per vertex of src: the first face using it */
     double density, floor;
     uint64_t chunks;
+    uint64_t first; /* chunk 0 of the running batch */
     partial *part;
 } side_job;
 
@@ -179,7 +180,7 @@ static int side_range(srs_ctx *ctx, void *arg, uint64_t c0, uint64_t c1)
 {
     const side_job *jb = arg;
     (void)ctx;
-    for (uint64_t c = c0; c < c1; c++) {
+    for (uint64_t c = jb->first + c0; c < jb->first + c1; c++) {
         partial *pt = &jb->part[c];
         pt->maxd = -1;
         run_face_chunk(jb, c, pt);
@@ -208,7 +209,8 @@ static int vertex_owners(srs_ctx *ctx, const srs_flatmesh *m, uint32_t **out)
 
 /* Samples of src measured against dst. */
 static int one_side(srs_ctx *ctx, const srs_flatmesh *src, const srs_flatmesh *dst,
-                    const srs_surfdist_opts *opts, double src_area, double floor, side_result *out)
+                    const srs_surfdist_opts *opts, double src_area, double floor, side_result *out,
+                    srs_meter *pm)
 {
     srs_bvh *bvh = NULL;
     uint32_t *owner = NULL;
@@ -225,7 +227,14 @@ static int one_side(srs_ctx *ctx, const srs_flatmesh *src, const srs_flatmesh *d
         jb.src = src;
         jb.bvh = bvh;
         jb.owner = owner;
-        rc = srs_pool_run(ctx, opts->threads, jb.chunks, 1, side_range, &jb);
+        /* in batches, for progress between them; each chunk keeps its own
+         * partial, so the batches change nothing in the result */
+        uint64_t batch = jb.chunks / 16 + 1;
+        for (jb.first = 0; !rc && jb.first < jb.chunks; jb.first += batch) {
+            uint64_t n = jb.chunks - jb.first < batch ? jb.chunks - jb.first : batch;
+            rc = srs_pool_run(ctx, opts->threads, n, 1, side_range, &jb);
+            srs_meter_add(pm, n * FACES_PER_CHUNK);
+        }
     }
     if (!rc) {
         partial s = {0, 0, 0, -1, {0, 0, 0}, 0};
@@ -318,9 +327,13 @@ int srs_mesh_distance(srs_ctx *ctx, const srs_flatmesh *a, const srs_flatmesh *b
     if (!rc) rc = check_surface(ctx, b, "B", &area_b);
     side_result ab, ba;
     double floor = rc ? 0 : srs_surfdist_zero_floor(a, b);
-    if (!rc) rc = one_side(ctx, a, b, &o, area_a, floor, &ab);
-    if (!rc) rc = one_side(ctx, b, a, &o, area_b, floor, &ba);
+    srs_meter pm; /* the faces sampled, of both sides */
+    if (!rc) srs_meter_begin(&pm, ctx, "dist faces", a->nf + b->nf);
+    if (!rc) rc = one_side(ctx, a, b, &o, area_a, floor, &ab, &pm);
+    if (!rc) srs_meter_at(&pm, a->nf);
+    if (!rc) rc = one_side(ctx, b, a, &o, area_b, floor, &ba, &pm);
     if (rc) return rc;
+    srs_meter_end(&pm);
     res->rms_ab = ab.rms;
     res->rms_ba = ba.rms;
     res->mean_ab = ab.mean;

@@ -490,8 +490,10 @@ static int coarsen(srs_ctx *ctx, const srs_basemesh *m, const uint32_t *input_of
     int rc;
     if (m->nf % 4)
         rc = stop(&s, "%u faces are not a multiple of 4", m->nf);
-    else if (!(rc = step_state_alloc(&s)) && !(rc = find_parity(&s)))
+    else if (!(rc = step_state_alloc(&s)) && !(rc = find_parity(&s))) {
+        srs_progress_within(ctx, 1, 2); /* parity and the coarse mesh take about as long */
         rc = make_coarse(&s, st, coarse);
+    }
     if (rc == STEP_FAIL) snprintf(why, SRS_HIERARCHY_WHY, "level %u from the finest: %s", level, s.why);
     if (rc) step_map_free(ctx, st);
     *choice = s.choice;
@@ -584,7 +586,7 @@ static void note_choice(srs_hierarchy *out, const step_choice *ch, unsigned S, u
 }
 
 static int recover(srs_ctx *ctx, srs_basemesh *cur, uint32_t **input_of, uint32_t nb,
-                   step_map *steps, unsigned max_levels, srs_hierarchy *out)
+                   step_map *steps, unsigned max_levels, srs_hierarchy *out, srs_meter *pm, uint64_t *at)
 {
     step_choice choice[MAX_STEPS];
     unsigned S = 0;
@@ -601,7 +603,11 @@ static int recover(srs_ctx *ctx, srs_basemesh *cur, uint32_t **input_of, uint32_
             break;
         }
         srs_basemesh coarse;
+        uint64_t w = cur->nf; /* a step's time goes as its faces */
+        struct srs_progress_span outer = srs_progress_span(ctx, pm, *at, *at + w);
         rc = coarsen(ctx, cur, *input_of, nb, S + 1, &steps[S], &coarse, &choice[S], out->why);
+        srs_progress_span_end(ctx, outer);
+        if (rc == SRS_OK) srs_meter_at(pm, *at += w);
         if (rc == STEP_FAIL) {
             rc = SRS_OK;
             break;
@@ -638,9 +644,17 @@ int srs_hierarchy_recover_numbered(srs_ctx *ctx, uint64_t nv, uint64_t nf, const
         return srs_fail(ctx, SRS_E_LIMIT, "mesh of %llu vertices and %llu faces exceeds 32-bit "
                                           "indices", (unsigned long long)nv,
                         (unsigned long long)nf);
+    /* units: faces of the input (its adjacency), then of each mesh coarsened
+     * (at most nf/4 + nf/16 + ...: where the recovery stops is not known) */
+    uint64_t units = nf;
+    for (uint64_t n = nf; n && n % 4 == 0; n /= 4) units += n;
+    srs_meter pm;
+    srs_meter_begin(&pm, ctx, "import recover", units);
     srs_basemesh cur;
     int rc = srs_basemesh_build_numbered(ctx, (uint32_t)nv, (uint32_t)nf, tri, NULL, first, &cur);
     if (rc) return rc;
+    uint64_t at = nf; /* units done */
+    srs_meter_at(&pm, at);
     step_map steps[MAX_STEPS];
     memset(steps, 0, sizeof steps);
     uint32_t *input_of = srs_malloc(ctx, (size_t)nv * sizeof *input_of);
@@ -650,7 +664,7 @@ int srs_hierarchy_recover_numbered(srs_ctx *ctx, uint64_t nv, uint64_t nf, const
         goto done;
     }
     for (uint32_t v = 0; v < nv; v++) input_of[v] = v;
-    if ((rc = recover(ctx, &cur, &input_of, first, steps, max_levels, out))) goto done;
+    if ((rc = recover(ctx, &cur, &input_of, first, steps, max_levels, out, &pm, &at))) goto done;
     out->nv0 = cur.nv;
     out->nf0 = cur.nf;
     out->base_fv = cur.fv; /* the base's faces, already in base numbers */
@@ -664,6 +678,7 @@ int srs_hierarchy_recover_numbered(srs_ctx *ctx, uint64_t nv, uint64_t nf, const
         goto done;
     }
     rc = assign_grid_points(ctx, out->nf0, out->base_fv, steps, out->levels, out->vertex_gp);
+    if (!rc) srs_meter_end(&pm);
 done:
     for (unsigned i = 0; i < MAX_STEPS; i++) step_map_free(ctx, &steps[i]);
     srs_free(ctx, input_of);

@@ -494,7 +494,9 @@ int srs_lift_forward(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_
     int rc = check_bufs(ctx, j, b);
     if (st) memset(st, 0, sizeof *st);
     if (!rc) rc = srs_lift_predict(ctx, m, j, &p->alpha_n, b->coarse, b->coef, b->fine);
+    if (!rc) srs_progress_within(ctx, 10, 20); /* parts of the level's time (9-level octahedron) */
     if (!rc) rc = srs_lift_update(ctx, m, j, p->gamma, 0, b->fine, b->coarse);
+    if (!rc) srs_progress_within(ctx, 11, 20);
     if (!rc) rc = srs_lift_frames(ctx, m, j, p, 0, b, st);
     return rc;
 }
@@ -505,7 +507,9 @@ int srs_lift_inverse(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_
     int rc = check_bufs(ctx, j, b);
     if (st) memset(st, 0, sizeof *st);
     if (!rc) rc = srs_lift_frames(ctx, m, j, p, 1, b, st);
+    if (!rc) srs_progress_within(ctx, 7, 10);
     if (!rc) rc = srs_lift_update(ctx, m, j, p->gamma, 1, b->fine, b->coarse);
+    if (!rc) srs_progress_within(ctx, 8, 10);
     if (!rc) rc = srs_lift_merge(ctx, m, j, &p->alpha_n, b->coarse, b->coef, b->fine);
     return rc;
 }

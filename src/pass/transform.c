@@ -108,6 +108,14 @@ static void report_fill(srs_transform_report *rep, const work *wk, unsigned N, u
     rep->rss_seen = srs_rss_guard_seen(wk->pool.guard);
 }
 
+/* Coefficients of levels 1..N: the units of the transforms' progress. */
+static uint64_t coef_count(const srs_basemesh *m, unsigned N)
+{
+    uint64_t n = 0;
+    for (unsigned j = 1; j <= N; j++) n += srs_level_new_count(m, j);
+    return n;
+}
+
 static int check_levels(srs_ctx *ctx, unsigned N)
 {
     if (N > SRS_MAX_LEVELS)
@@ -146,6 +154,9 @@ int srs_transform_forward(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
     const double *m0 = wk.A.data;
     if (!rc && N == 0) rc = srs_file_read(in, 0, 0, m->nv, wk.A.data);
     if (!rc && N > 0) rc = srs_level_load_geometry(ctx, in, m, N, wk.C.data, wk.coef[N].data);
+    srs_meter pm;
+    srs_meter_begin(&pm, ctx, o->stage ? o->stage : "forward vertices", coef_count(m, N));
+    uint64_t at = 0; /* coefficients of the levels done */
     for (unsigned j = N; j >= 1 && !rc; j--) {
         srs_lift_bufs b;
         work_bufs(&wk, N, j, &b);
@@ -153,13 +164,17 @@ int srs_transform_forward(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
         /* below the top level, M^j is the coarse result of level j+1 */
         if (j < N) rc = srs_lift_split(ctx, m, j, b.fine, b.coarse, b.coef);
         srs_lift_stats *st = rep ? &rep->level[j] : NULL;
+        uint64_t w = srs_level_new_count(m, j);
+        struct srs_progress_span outer = srs_progress_span(ctx, &pm, at, at + w); /* the level's steps */
         if (!rc && lf) rc = lf(o->level_opaque, ctx, &wk.pool, m, j, &b, &par[j], st);
         else if (!rc) rc = srs_lift_forward(ctx, m, j, &par[j], &b, st);
+        srs_progress_span_end(ctx, outer);
         /* not touched again until written: let a spilled level leave RSS */
         srs_store_drop(&wk.coef[j], 0, wk.coef[j].bytes);
         m0 = b.coarse;
-        if (!o->level_fn) srs_progress(ctx, "forward level", N - j + 1, N); /* hooks report their own */
+        if (!rc) srs_meter_at(&pm, at += w);
     }
+    if (!rc) srs_meter_end(&pm);
     if (!o->no_output) {
         /* the writer keeps a pointer to the base: M^0 outlives it in wk
          * (every process holds all of M^0: the halo has every base vertex) */
@@ -196,7 +211,7 @@ static int read_params(srs_ctx *ctx, srs_file *in, unsigned N, srs_lift_params *
 
 /* The inverse into wk (M^N ends in the array returned through *mn). */
 static int inverse_core(srs_ctx *ctx, srs_file *in, work *wk, srs_level_visit fn, void *opaque,
-                        srs_transform_report *rep, const double **mn)
+                        const char *stage, srs_transform_report *rep, const double **mn)
 {
     int rc = srs_file_require_kind(in, SRS_KIND_WAVELET);
     if (rc) return rc;
@@ -218,17 +233,24 @@ static int inverse_core(srs_ctx *ctx, srs_file *in, work *wk, srs_level_visit fn
     if (!rc) rc = srs_file_read(in, 0, 0, m->nv, m0);
     if (!rc) rc = srs_level_check_finite(ctx, m0, m->nv, 0, 0);
     *mn = m0;
+    srs_meter pm;
+    srs_meter_begin(&pm, ctx, stage ? stage : "inverse vertices", coef_count(m, N));
+    uint64_t at = 0;
     for (unsigned j = 1; j <= N && !rc; j++) {
         srs_lift_bufs b;
         work_bufs(wk, N, j, &b);
         b.coef = wk->coef[0].data;
         rc = srs_level_read_coef(ctx, in, m, j, b.coef);
         if (!rc && fn) srs_level_copy_span(ctx, wk->coef[1].data, b.coef, srs_level_new_count(m, j));
+        uint64_t w = srs_level_new_count(m, j);
+        struct srs_progress_span outer = srs_progress_span(ctx, &pm, at, at + w);
         if (!rc) rc = srs_lift_inverse(ctx, m, j, &par[j], &b, rep ? &rep->level[j] : NULL);
+        srs_progress_span_end(ctx, outer);
         if (!rc && fn) rc = fn(opaque, m, j, wk->coef[1].data, b.coef, b.fine);
         *mn = b.fine;
-        srs_progress(ctx, "inverse level", j, N);
+        if (!rc) srs_meter_at(&pm, at += w);
     }
+    if (!rc) srs_meter_end(&pm);
     report_fill(rep, wk, N, srs_level_vertex_count(m, N));
     return rc;
 }
@@ -244,7 +266,7 @@ int srs_transform_inverse(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
     work wk;
     work_init(ctx, &wk, in);
     const double *mn = NULL;
-    int rc = inverse_core(ctx, in, &wk, NULL, NULL, rep, &mn);
+    int rc = inverse_core(ctx, in, &wk, NULL, NULL, o->stage, rep, &mn);
     if (!rc) {
         const srs_basemesh *m = srs_file_mesh(in);
         unsigned N = srs_file_desc(in)->levels;
@@ -271,7 +293,7 @@ int srs_transform_walk(srs_ctx *ctx, srs_file *in, const srs_transform_opts *o,
     work wk;
     work_init(ctx, &wk, in);
     const double *mn;
-    int rc = inverse_core(ctx, in, &wk, fn, opaque, rep, &mn);
+    int rc = inverse_core(ctx, in, &wk, fn, opaque, o->stage, rep, &mn);
     work_free(ctx, &wk);
     srs_ranks_unplan(ctx);
     return rc;

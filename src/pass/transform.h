@@ -45,6 +45,8 @@ typedef struct {
     srs_psink *psink;         /* distributed run (ranks.h): every process writes its
                                  part of the output here, at offsets, and `out` is
                                  unused; NULL: rank 0 writes `out` sequentially */
+    const char *stage;        /* progress stage, counted in coefficients; NULL =
+                                 "forward vertices" / "inverse vertices" */
 } srs_transform_opts;
 
 /* Defaults: float64, uncompressed, automatic blocks. */

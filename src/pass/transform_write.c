@@ -7,9 +7,17 @@
 
 #include "pass/ranks_write.h"
 
+typedef struct {
+    srs_writer *w;
+    srs_meter *pm; /* records written */
+} put_target;
+
 static int put_records(void *opaque, const void *buf, size_t k)
 {
-    return srs_writer_put(opaque, buf, k);
+    put_target *t = opaque;
+    int rc = srs_writer_put(t->w, buf, k);
+    if (!rc) srs_meter_add(t->pm, k);
+    return rc;
 }
 
 static int feed_src(void *opaque, void *buf, size_t k)
@@ -22,6 +30,11 @@ static int write_levels(srs_ctx *ctx, srs_writer *w, srs_level_feed *lf, unsigne
                         const srs_lift_params *params, int rc)
 {
     const srs_basemesh *m = lf->m;
+    uint64_t total = 0;
+    for (unsigned l = 1; l <= N; l++) total += srs_level_new_count(m, l); /* what rank 0 writes */
+    srs_meter pm;
+    srs_meter_begin(&pm, ctx, "write records", total);
+    put_target pt = {w, &pm};
     for (unsigned l = 1; l <= N; l++) {
         if (!rc && w && params) {
             double pk[SRS_LIFT_NPARAMS];
@@ -31,9 +44,10 @@ static int write_levels(srs_ctx *ctx, srs_writer *w, srs_level_feed *lf, unsigne
         if (!rc && w) rc = srs_writer_level_begin(w, l);
         if (!rc) rc = srs_level_feed_begin(lf, l);
         uint64_t cnt = srs_patch_level_start(m, l, lf->f1) - srs_patch_level_start(m, l, lf->f0);
-        rc = srs_ranks_funnel(ctx, cnt, 24, feed_src, lf, put_records, w, rc);
+        rc = srs_ranks_funnel(ctx, cnt, 24, feed_src, lf, put_records, &pt, rc);
         if (!rc && w) rc = srs_writer_level_end(w);
     }
+    if (!rc) srs_meter_end(&pm);
     return rc;
 }
 

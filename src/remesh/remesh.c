@@ -103,7 +103,7 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
     unsigned iters = opts->no_relax ? 0 : opts->relax_iters ? opts->relax_iters : 4;
     uint64_t nv = 0, nf = 0;
     for (unsigned attempt = 1;; attempt++) {
-        srs_progress(ctx, "remesh base", attempt, SRS_REMESH_MAX_TRIES);
+        srs_progress(ctx, "remesh tries", attempt - 1, SRS_REMESH_MAX_TRIES);
         srs_basemesh_free(ctx, &base);
         srs_free(ctx, vmap);
         srs_free(ctx, xyz);
@@ -137,6 +137,7 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
         if (r.gap <= SRS_REMESH_MAX_GAP || attempt >= SRS_REMESH_MAX_TRIES || base.nf >= cm.nf / 4) break;
         target = (uint64_t)base.nf + base.nf / 2;
     }
+    srs_progress(ctx, "remesh tries", SRS_REMESH_MAX_TRIES, SRS_REMESH_MAX_TRIES); /* none more needed */
     r.base_vertices = base.nv;
     r.base_faces = base.nf;
     r.levels = opts->levels;
