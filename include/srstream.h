@@ -96,13 +96,37 @@ SRS_API const char *srs_ctx_message(const srs_ctx *ctx);
 /* Code of the last failure on this context (SRS_OK if none). */
 SRS_API int srs_ctx_error(const srs_ctx *ctx);
 
-/* Progress of a long operation. stage names what is counted ("forward
- * level", "gen level", "import level", "encode plane", "analyze classical
- * level", ...; a string literal, valid during the call), done of total steps
- * (done may be 0, meaning the stage starts; done == total: it ended). Called
- * on the thread that called the library, between steps, a few times per
- * level or bit plane (never per vertex), so it may print directly; it must
- * not call back into the library with the same ctx. */
+/* Progress of a long operation. stage names what is counted (a string
+ * literal, valid during the call), done of total units of it: done == 0
+ * starts the stage, done never decreases and total stays the same within
+ * it, and done == total ends it (also when a byte budget or a failed level
+ * search stops the work early); a stage may then run again (once per rate
+ * point, per decode). Stages, in units of work so that done follows the
+ * time spent:
+ *   "parse bytes"          bytes of a text mesh parsed (import, distance, remesh)
+ *   "import recover"       faces examined by the level recovery (the input's,
+ *                          then each coarser mesh's; ends when it stops)
+ *   "import vertices"      vertices written, levels 1..N
+ *   "export elements"      vertices, then faces, written
+ *   "gen vertices"         vertices written, levels 1..N
+ *   "forward vertices", "inverse vertices"   coefficients lifted, level by
+ *                          level with steps inside each (forward, inverse,
+ *                          encode, decode, rd)
+ *   "analyze classical vertices", "analyze optimized vertices"   the same
+ *                          for analyze's two runs, with steps inside the fits
+ *   "write records"        records of a transform's output container written
+ *   "encode plane", "decode plane"   bit planes complete (of the report's
+ *                          planes; a budget or prefix that stops at
+ *                          planes_done jumps from there to the end)
+ *   "dist faces"           faces sampled, both directions (distance, rd, remesh)
+ *   "rd points"            rate points measured, over the schemes
+ *   "remesh tries", "remesh level"   base meshes tried (of at most 6; ends
+ *                          when one is accepted), levels placed per try
+ * Stages of an inner operation run inside an outer one (rd: each point
+ * decodes and measures). Called on the thread that called the library,
+ * between steps, at most a few hundred times per stage (never per vertex),
+ * so it may print directly; it must not call back into the library with the
+ * same ctx. */
 typedef void (*srs_progress_fn)(void *opaque, const char *stage, uint64_t done, uint64_t total);
 /* Installs (fn non-NULL) or removes (fn NULL) the progress callback. */
 SRS_API void srs_ctx_set_progress(srs_ctx *ctx, srs_progress_fn fn, void *opaque);

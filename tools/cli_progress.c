@@ -42,7 +42,7 @@ void cli_progress_cb(void *opaque, const char *stage, uint64_t done, uint64_t to
     memset(bar, ' ', BAR_WIDTH);
     memset(bar, '=', fill);
     bar[BAR_WIDTH] = '\0';
-    /* "gen: gen level 3/8" reads better as "gen: level 3/8" */
+    /* "gen: gen vertices 3/8" reads better as "gen: vertices 3/8" */
     size_t cl = cli_g.cmd ? strlen(cli_g.cmd) : 0;
     if (stage && cl && !strncmp(stage, cli_g.cmd, cl) && stage[cl] == ' ') stage += cl + 1;
     char buf[256];

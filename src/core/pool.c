@@ -34,6 +34,7 @@ int srs_pool_run(srs_ctx *ctx, int threads, uint64_t n, uint64_t grain, srs_pool
     }
     for (uint64_t i = 0; i < t; i++) {
         jobs[i].ctx = *ctx;
+        jobs[i].ctx.span.m = NULL; /* steps inside a span are the calling thread's to report */
         jobs[i].fn = fn;
         jobs[i].arg = arg;
         /* floor(n i / t) without the product's overflow */

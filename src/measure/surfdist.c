@@ -233,7 +233,8 @@ static int one_side(srs_ctx *ctx, const srs_flatmesh *src, const srs_flatmesh *d
         for (jb.first = 0; !rc && jb.first < jb.chunks; jb.first += batch) {
             uint64_t n = jb.chunks - jb.first < batch ? jb.chunks - jb.first : batch;
             rc = srs_pool_run(ctx, opts->threads, n, 1, side_range, &jb);
-            srs_meter_add(pm, n * FACES_PER_CHUNK);
+            uint64_t end = (jb.first + n) * FACES_PER_CHUNK; /* the last chunk may be short */
+            srs_meter_add(pm, (end < src->nf ? end : src->nf) - jb.first * FACES_PER_CHUNK);
         }
     }
     if (!rc) {

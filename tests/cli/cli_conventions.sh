@@ -87,10 +87,10 @@ if script -qec true /dev/null >/dev/null 2>&1; then
     done <"$T/binary_cmds"
     # progress on by default when stderr is a terminal (stdout to a file)
     script -qec "$SRS gen --levels 5 -o $T/tty.srm" /dev/null </dev/null >"$T/tty" 2>&1
-    grep -q "level 5/5" "$T/tty" && ok "progress shown on a terminal" || fail "no progress on a terminal: $(head -c 200 "$T/tty")"
+    grep -q "gen: vertices 4092/4092" "$T/tty" && ok "progress shown on a terminal" || fail "no progress on a terminal: $(head -c 200 "$T/tty")"
     rm -f "$T/tty.srm"
     script -qec "$SRS -q gen --levels 5 -o $T/tty.srm" /dev/null </dev/null >"$T/tty" 2>&1
-    grep -q "level" "$T/tty" && fail "-q still shows progress on a terminal" || ok "-q hides progress on a terminal"
+    grep -q "gen: vertices" "$T/tty" && fail "-q still shows progress on a terminal" || ok "-q hides progress on a terminal"
 else
     skip "terminal checks: script(1) cannot allocate a pty"
 fi
@@ -156,7 +156,7 @@ rm -f "$T"/big.srm*
 
 # ---- progress --------------------------------------------------------------------
 rc_is "--progress gen" 0 $SRS --progress gen --levels 4 -o "$T/pg.srm"
-grep -q "gen: level 4/4 \[=*\] 100%" "$T/err" && ok "--progress prints a bar on stderr" || fail "--progress: '$(head -c 200 "$T/err")'"
+grep -q "gen: vertices 1020/1020 \[=*\] 100%" "$T/err" && ok "--progress prints a bar on stderr" || fail "--progress: '$(head -c 200 "$T/err")'"
 [ -s "$T/out" ] && fail "--progress wrote to stdout"
 rc_is "--no-progress gen" 0 $SRS --progress --no-progress gen --levels 4 -o "$T/pg2.srm"
 [ -s "$T/err" ] && fail "--no-progress: stderr '$(head -c 200 "$T/err")'" || ok "--no-progress prints nothing"
@@ -164,15 +164,15 @@ rc_is "default gen (stderr not a terminal)" 0 $SRS gen --levels 4 -o "$T/pg3.srm
 [ -s "$T/err" ] && fail "progress on a non-terminal by default: '$(head -c 200 "$T/err")'" || ok "no progress when stderr is not a terminal"
 cmp -s "$T/pg.srm" "$T/pg3.srm" && ok "progress does not change the output" || fail "progress changed the output"
 rc_is "--progress after the command" 0 $SRS forward "$T/a.srm" -o "$T/pf.srw" --progress
-grep -q "forward: level 4/4" "$T/err" && ok "forward progress" || fail "forward progress: '$(head -c 200 "$T/err")'"
+grep -q "forward: vertices 1020/1020" "$T/err" && ok "forward progress" || fail "forward progress: '$(head -c 200 "$T/err")'"
 rc_is "inverse --progress" 0 $SRS --progress inverse "$T/a.srw" -o "$T/pi.srm"
-grep -q "inverse: level 4/4" "$T/err" && ok "inverse progress" || fail "inverse progress: '$(head -c 200 "$T/err")'"
+grep -q "inverse: vertices 1020/1020" "$T/err" && ok "inverse progress" || fail "inverse progress: '$(head -c 200 "$T/err")'"
 rc_is "encode --progress" 0 $SRS --progress -q encode "$T/a.srm" -o "$T/pe.srz"
 grep -q "encode: plane" "$T/err" && ok "encode progress (bit planes; --progress beats -q)" || fail "encode progress: '$(head -c 200 "$T/err")'"
 rc_is "analyze --progress" 0 $SRS --progress analyze "$T/a.srm"
-grep -q "analyze: optimized level 4/4" "$T/err" && ok "analyze progress" || fail "analyze progress: '$(head -c 200 "$T/err")'"
+grep -q "analyze: optimized vertices 1020/1020" "$T/err" && ok "analyze progress" || fail "analyze progress: '$(head -c 200 "$T/err")'"
 rc_is "import --progress" 0 $SRS --progress -q import "$T/a.obj" -o "$T/pim.srm"
-grep -q "import: level 4/4" "$T/err" && ok "import progress" || fail "import progress: '$(head -c 200 "$T/err")'"
+grep -q "import: vertices 1020/1020" "$T/err" && ok "import progress" || fail "import progress: '$(head -c 200 "$T/err")'"
 
 # ---- -q and -v ---------------------------------------------------------------------
 rc_is "import (chatter)" 0 $SRS import "$T/a.obj" -o "$T/q1.srm"
