@@ -11,7 +11,14 @@ int64_t srs_quantize(double c, double q)
     const double lim = 4611686018427387904.0; /* 2^62 */
     if (!(x < lim)) return x != x ? 0 : (int64_t)lim; /* NaN -> 0 */
     if (!(x > -lim)) return -(int64_t)lim;
-    return (int64_t)llround(x);
+    /* llround without the library call (one per coefficient and component in
+     * analyze): below 2^52 the truncation t and the fraction x - t are exact,
+     * so rounding half away from zero is one comparison; above, x is an
+     * integer. Same result as llround for every finite x. */
+    if (fabs(x) >= 4503599627370496.0) return (int64_t)x;
+    int64_t t = (int64_t)x;
+    double r = x - (double)t;
+    return t + (r >= 0.5) - (r <= -0.5);
 }
 
 static size_t slot_of(int64_t s, size_t cap)

@@ -338,29 +338,6 @@ int srs_butterfly_stencil(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfl
     return SRS_OK;
 }
 
-int srs_butterfly_parent_edge(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
-                              uint64_t out[4])
-{
-    if (srs_butterfly_patch_points(m, j, odd, 4, out) != SRS_BFLY_PATCH_NONE) return SRS_OK;
-    srs_stencil st;
-    int rc = srs_butterfly_stencil(m, j, odd, ws, &st);
-    if (rc) return rc;
-    out[0] = st.a0, out[1] = st.a1, out[2] = st.b0, out[3] = st.b1;
-    return SRS_OK;
-}
-
-int srs_butterfly_optimizable(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
-                              uint64_t pt[8])
-{
-    if (srs_butterfly_patch_points(m, j, odd, 8, pt) == SRS_BFLY_PATCH_FULL) return 1;
-    srs_stencil st;
-    int rc = srs_butterfly_stencil(m, j, odd, ws, &st);
-    if (rc) return -rc;
-    if (!st.optimizable) return 0;
-    memcpy(pt, st.pt, sizeof st.pt);
-    return 1;
-}
-
 static inline void axpy3(double *o, double w, const double *p)
 {
     o[0] += w * p[0];
@@ -450,26 +427,32 @@ static int chart_id(const bfly_face *c, const int64_t q[3], uint64_t *id)
  * endpoints are interior of valence 6 (an endpoint on a boundary base edge
  * always has a wing beyond the boundary, which chart_id refuses), and every
  * stencil face lies in the star of an endpoint, which one unfolding covers.
- * Otherwise (near corners, near the boundary) the generic ring-based stencil.
- * The corner test is a safeguard: the star of a corner never unfolds.
+ * Then pt[] holds the eight points in face f's lattice order (bfly_off: not
+ * canonical; the sum of srs_bfly_eval8 does not see the difference) and the
+ * result is 1; otherwise 0 (near corners, near the boundary). The corner test
+ * is a safeguard: the star of a corner never unfolds.
  */
-static int border_stencil(bfly_face *c, srs_gp p, uint64_t pt[8], srs_stencil *st)
+static int unfolded_stencil(const bfly_face *c, srs_gp p, uint64_t pt[8])
 {
     srs_gp A;
     int type = odd_parent(p, &A);
+    if (type < 0) return 0;
     srs_gp B = lattice_step(A, type, 1);
     const uint32_t hm = (uint32_t)c->hm;
-    int corner = A.u == hm || A.v == hm || A.w == hm || B.u == hm || B.v == hm || B.w == hm;
-    if (!corner) {
-        const bfly_offsets *o = &bfly_off[type];
-        int ok = 1;
-        for (int k = 0; k < 8 && ok; k++) {
-            int64_t q[3] = {(int64_t)A.u - o->dv[k] - o->dw[k], (int64_t)A.v + o->dv[k],
-                            (int64_t)A.w + o->dw[k]};
-            ok = chart_id(c, q, &pt[k]);
-        }
-        if (ok) return 1;
+    if (A.u == hm || A.v == hm || A.w == hm || B.u == hm || B.v == hm || B.w == hm) return 0;
+    const bfly_offsets *o = &bfly_off[type];
+    for (int k = 0; k < 8; k++) {
+        int64_t q[3] = {(int64_t)A.u - o->dv[k] - o->dw[k], (int64_t)A.v + o->dv[k],
+                        (int64_t)A.w + o->dw[k]};
+        if (!chart_id(c, q, &pt[k])) return 0;
     }
+    return 1;
+}
+
+/* unfolded_stencil, else the generic ring-based stencil (0) */
+static int border_stencil(bfly_face *c, srs_gp p, uint64_t pt[8], srs_stencil *st)
+{
+    if (unfolded_stencil(c, p, pt)) return 1;
     int rc = srs_butterfly_stencil(c->m, c->j, p, c->ws, st);
     return rc ? -rc : 0;
 }
@@ -493,6 +476,57 @@ static void face_init(bfly_face *c, uint32_t f)
     c->f = f;
     c->fin0 = m->nv + (uint64_t)m->ne * (c->n - 1) + (uint64_t)f * srs_interior_count(c->n);
     c->cin0 = m->nv + (uint64_t)m->ne * (c->hm - 1) + (uint64_t)f * srs_interior_count(c->hm);
+}
+
+/*
+ * The stencil of odd point `odd` across a base edge on the unfolded lattice
+ * (unfolded_stencil), in the canonical order of srs_butterfly_stencil: the
+ * lattice order of face odd.f has a0 = A, b0 ccw of the edge; the canonical
+ * one has a0 = the endpoint with the smaller id, so the points swap as a
+ * patch's own do (bfly_swap), which keeps b0 counter-clockwise. 1 and pt[],
+ * or 0 where the generic stencil decides. Saves the two rings of
+ * srs_butterfly_stencil for most points near a base edge.
+ */
+static int unfolded_canonical(const srs_basemesh *m, unsigned j, srs_gp odd, uint64_t pt[8])
+{
+    if (j == 0 || j > BFLY_MAX_J || odd.f >= m->nf) return 0;
+    if ((uint64_t)odd.u + odd.v + odd.w != (uint64_t)1 << j) return 0;
+    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, NULL, NULL, NULL, NULL, NULL};
+    face_init(&c, odd.f);
+    uint64_t q[8];
+    if (!unfolded_stencil(&c, odd, q)) return 0;
+    const int *ord = q[1] < q[0] ? bfly_swap : bfly_keep;
+    for (int k = 0; k < 8; k++) pt[k] = q[ord[k]];
+    return 1;
+}
+
+int srs_butterfly_parent_edge(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
+                              uint64_t out[4])
+{
+    if (srs_butterfly_patch_points(m, j, odd, 4, out) != SRS_BFLY_PATCH_NONE) return SRS_OK;
+    uint64_t pt[8];
+    if (unfolded_canonical(m, j, odd, pt)) {
+        memcpy(out, pt, 4 * sizeof *out);
+        return SRS_OK;
+    }
+    srs_stencil st;
+    int rc = srs_butterfly_stencil(m, j, odd, ws, &st);
+    if (rc) return rc;
+    out[0] = st.a0, out[1] = st.a1, out[2] = st.b0, out[3] = st.b1;
+    return SRS_OK;
+}
+
+int srs_butterfly_optimizable(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
+                              uint64_t pt[8])
+{
+    if (srs_butterfly_patch_points(m, j, odd, 8, pt) == SRS_BFLY_PATCH_FULL) return 1;
+    if (unfolded_canonical(m, j, odd, pt)) return 1;
+    srs_stencil st;
+    int rc = srs_butterfly_stencil(m, j, odd, ws, &st);
+    if (rc) return -rc;
+    if (!st.optimizable) return 0;
+    memcpy(pt, st.pt, sizeof st.pt);
+    return 1;
 }
 
 int srs_butterfly_predict2(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,

@@ -99,7 +99,9 @@ int srs_butterfly_patch_points(const srs_basemesh *m, unsigned j, srs_gp odd, un
 
 /* The canonical parent edge (a0, a1) and apexes (b0, b1) of odd point `odd`
  * of level j (level-(j-1) flat ids, b1 = UINT64_MAX on a boundary edge):
- * srs_butterfly_patch_points inside a patch, else srs_butterfly_stencil.
+ * srs_butterfly_patch_points inside a patch, else the lattice unfolded
+ * across one base edge (srs_butterfly_subdivide's), else
+ * srs_butterfly_stencil; the same points on every path.
  * The frame of the vertex is srs_frame_compute on these points of M^{j-1}.
  * SRS_OK or SRS_E_ARG. */
 int srs_butterfly_parent_edge(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
@@ -107,7 +109,8 @@ int srs_butterfly_parent_edge(const srs_basemesh *m, unsigned j, srs_gp odd, srs
 
 /* The stencil of odd point `odd` of level j as the fits use it: 1 and pt[]
  * (a0, a1, b0, b1, c0..c3, as srs_stencil's pt) if optimizable, else 0;
- * srs_butterfly_patch_points where it decides, else srs_butterfly_stencil.
+ * srs_butterfly_patch_points where it decides, else the unfolded lattice as
+ * srs_butterfly_parent_edge, else srs_butterfly_stencil.
  * Negative: an srs_error code. */
 int srs_butterfly_optimizable(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bfly_ws *ws,
                               uint64_t pt[8]);

@@ -23,6 +23,31 @@ static void test_quantize_rounding(void)
     }
 }
 
+/* srs_quantize rounds without llround: the same integer as llround(c / q)
+ * for halves, their neighbours, large and random magnitudes */
+static void test_quantize_is_llround(void)
+{
+    uint64_t st = 11, bad = 0, n = 0;
+    const double big[] = {4503599627370495.5, 4503599627370496.0, 4503599627370497.0,
+                          9007199254740993.0, 1e17, 0.49999999999999994, 2.5, -2.5, 0.0, -0.0};
+    for (size_t i = 0; i < sizeof big / sizeof big[0]; i++, n++)
+        for (int sgn = -1; sgn <= 1; sgn += 2)
+            bad += srs_quantize(sgn * big[i], 1.0) != (int64_t)llround(sgn * big[i]);
+    for (int i = 0; i < 200000; i++, n++) {
+        /* halves k + 1/2 and their neighbours at many scales */
+        double k = (double)(int64_t)(tu_rand(&st) % 4000001) - 2000000.0;
+        double e = ldexp(1.0, (int)(tu_rand(&st) % 40));
+        double x = (k + 0.5) * e, y = nextafter(x, 0), z = nextafter(x, 2 * x);
+        bad += srs_quantize(x, 1.0) != (int64_t)llround(x);
+        bad += srs_quantize(y, 1.0) != (int64_t)llround(y);
+        bad += srs_quantize(z, 1.0) != (int64_t)llround(z);
+        double c = ((double)(int64_t)(tu_rand(&st) >> 11) - 4503599627370496.0) * 1e-9, q = 0.0137;
+        bad += srs_quantize(c, q) != (int64_t)llround(c / q);
+    }
+    CHECK_MSG(bad == 0, "%llu of %llu differ from llround", (unsigned long long)bad,
+              (unsigned long long)n);
+}
+
 static void test_entropy_values(void)
 {
     srs_histo h = {0};
@@ -66,6 +91,7 @@ int main(void)
 {
     ctx = srs_ctx_create(NULL);
     RUN(test_quantize_rounding);
+    RUN(test_quantize_is_llround);
     RUN(test_entropy_values);
     RUN(test_merge_order);
     srs_ctx_free(ctx);

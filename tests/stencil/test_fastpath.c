@@ -130,7 +130,7 @@ static int mk(srs_ctx *ctx, int which, srs_basemesh *m, const char **name)
 static void test_odd_iter(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    uint64_t fast_total = 0, all_total = 0;
+    uint64_t fast_total = 0, all_total = 0, unfolded = 0;
     srs_basemesh m;
     const char *name;
     for (int mi = 0; mk(ctx, mi, &m, &name) != 1; mi++) {
@@ -179,6 +179,17 @@ static void test_odd_iter(void)
                         if (k8 == SRS_BFLY_PATCH_FULL &&
                             (!st.optimizable || memcmp(p8, st.pt, sizeof st.pt)))
                             bad++;
+                        /* the fits' and the frames' entry points, which try
+                         * the unfolded lattice across a base edge before the
+                         * rings: the generic stencil's answer, bitwise */
+                        uint64_t o8[8], oe[4];
+                        int opt = srs_butterfly_optimizable(&m, j, gp[i], ws, o8);
+                        if (opt != st.optimizable || (opt && memcmp(o8, st.pt, sizeof o8)))
+                            bad++;
+                        if (srs_butterfly_parent_edge(&m, j, gp[i], ws, oe) ||
+                            memcmp(oe, ring_pe, sizeof oe))
+                            bad++;
+                        unfolded += opt && k8 != SRS_BFLY_PATCH_FULL;
                         if (!q->fast) {
                             slow_opt += k8 == SRS_BFLY_PATCH_FULL;
                             continue;
@@ -204,8 +215,12 @@ static void test_odd_iter(void)
         srs_bfly_ws_free(ctx, ws);
         srs_basemesh_free(ctx, &m);
     }
-    printf("  %llu odd vertices, %llu by row arithmetic\n", (unsigned long long)all_total,
-           (unsigned long long)fast_total);
+    /* the unfolded path must have been taken, or the comparison proves nothing */
+    CHECK_MSG(unfolded > all_total / 20, "%llu unfolded optimizable stencils",
+              (unsigned long long)unfolded);
+    printf("  %llu odd vertices, %llu by row arithmetic, %llu optimizable across a base edge\n",
+           (unsigned long long)all_total, (unsigned long long)fast_total,
+           (unsigned long long)unfolded);
     srs_ctx_free(ctx);
 }
 
