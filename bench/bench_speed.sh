@@ -80,6 +80,19 @@ if command -v valgrind > /dev/null 2>&1; then
         analyze) n=$(ir "$SRS" analyze -T 1 --mem "$MEM" "$W/c.srm") ;;
         esac
         [ -n "$n" ] && echo "  callgrind $op -T 1, $CV vertices: $(awk -v n="$n" -v v="$CV" 'BEGIN { printf "%.1f M instructions, %.0f per vertex", n / 1e6, n / v }')"
+        # -T 2 with one profile per thread: the calling thread runs its half
+        # of every pass and everything serial; total / its count bounds the
+        # -T 2 speed-up (instructions only: page faults and memory stalls
+        # come on top)
+        rm -f "$W"/cgt.out*
+        case $op in
+        forward) valgrind --tool=callgrind --separate-threads=yes --callgrind-out-file="$W/cgt.out" "$SRS" -f forward -T 2 --mem "$MEM" "$W/c.srm" -o "$W/c2.srw" ;;
+        inverse) valgrind --tool=callgrind --separate-threads=yes --callgrind-out-file="$W/cgt.out" "$SRS" -f inverse -T 2 --mem "$MEM" "$W/c.srw" -o "$W/c2.srm" ;;
+        analyze) valgrind --tool=callgrind --separate-threads=yes --callgrind-out-file="$W/cgt.out" "$SRS" analyze -T 2 --mem "$MEM" "$W/c.srm" ;;
+        esac > /dev/null 2>&1
+        cat "$W"/cgt.out-* 2>/dev/null | awk -v op="$op" '/^summary:/ { t += $2; if ($2 > mx) mx = $2 }
+            END { if (mx > 0) printf "    -T 2: the busiest thread runs %.1f M of %.1f M instructions: speed-up at most %.2fx\n", mx / 1e6, t / 1e6, t / mx }'
+        rm -f "$W"/cgt.out*
     done
     rm -f "$W"/c*.sr? "$W/cg.out"
 else

@@ -21,6 +21,7 @@ static void empty_store(srs_store *s, srs_store_pool *pool)
     s->data = NULL;
     s->bytes = 0;
     s->fd = -1;
+    s->view = 0;
     s->pool = pool;
 }
 
@@ -120,9 +121,35 @@ int srs_store_resize(srs_ctx *ctx, srs_store *s, size_t bytes)
     return SRS_OK;
 }
 
+int srs_store_view(srs_ctx *ctx, const srs_store *parent, size_t offset, size_t bytes,
+                   srs_store *out)
+{
+    empty_store(out, parent->pool);
+    if (offset > parent->bytes || bytes > parent->bytes - offset)
+        return srs_fail(ctx, SRS_E_ARG, "store view [%zu, +%zu) outside a store of %zu bytes",
+                        offset, bytes, parent->bytes);
+    if (bytes == 0) return SRS_OK;
+    out->data = (char *)parent->data + offset;
+    out->bytes = bytes;
+    out->fd = parent->fd;
+    out->view = 1;
+    return SRS_OK;
+}
+
+size_t srs_store_view_align(size_t offset)
+{
+    size_t page = (size_t)sysconf(_SC_PAGESIZE), rec = 3 * sizeof(double), a = rec;
+    while (a % page) a += rec; /* lcm(record, page): 3 pages of 4 KiB */
+    return (offset + a - 1) / a * a;
+}
+
 void srs_store_free(srs_ctx *ctx, srs_store *s)
 {
     if (!s->data) return;
+    if (s->view) {
+        empty_store(s, s->pool);
+        return;
+    }
     if (s->fd >= 0) {
         if (s->pool) srs_rss_guard_remove(s->pool->guard, s->data);
         munmap(s->data, s->bytes);
@@ -142,7 +169,8 @@ void srs_store_drop(srs_store *s, size_t offset, size_t len)
     size_t page = (size_t)sysconf(_SC_PAGESIZE);
     size_t lo = (offset + page - 1) / page * page;
     size_t hi = (offset + len) / page * page;
-    if (offset + len == s->bytes) hi = (s->bytes + page - 1) / page * page;
+    /* the last partial page of a mapping is the store's alone, not a view's */
+    if (offset + len == s->bytes && !s->view) hi = (s->bytes + page - 1) / page * page;
     if (hi <= lo) return;
     /* On a shared file mapping MADV_DONTNEED only unmaps: the data stays in
      * the page cache or the file, and the next access faults it back in. */

@@ -35,6 +35,7 @@ typedef struct {
     void *data;           /* NULL for an empty or freed store */
     size_t bytes;
     int fd;               /* temporary file, -1 for a RAM store */
+    int view;             /* aliases part of another store (srs_store_view) */
     srs_store_pool *pool;
 } srs_store;
 
@@ -58,6 +59,20 @@ int srs_store_alloc_xyz(srs_ctx *ctx, srs_store_pool *pool, uint64_t count, srs_
  * is unchanged. */
 int srs_store_resize(srs_ctx *ctx, srs_store *s, size_t bytes);
 
+/*
+ * A store aliasing bytes [offset, offset + bytes) of `parent`, for arrays
+ * that take the place of a part of the parent nothing uses any more: its
+ * pages are in memory already (no fresh pages to fault in and zero) and in
+ * the budget already (the view is not accounted). Freeing a view only
+ * empties it; dropping it drops that range of a spilled parent. The parent
+ * must outlive it. SRS_E_ARG if the range is outside the parent.
+ */
+int srs_store_view(srs_ctx *ctx, const srs_store *parent, size_t offset, size_t bytes,
+                   srs_store *out);
+/* The smallest multiple of 3 doubles (one record) and of the page size at or
+ * above `offset`: view offsets there keep a view's records whole and its
+ * drops page-aligned. */
+size_t srs_store_view_align(size_t offset);
 /* Frees the store (and removes its file); a freed or empty store is a no-op. */
 void srs_store_free(srs_ctx *ctx, srs_store *s);
 

@@ -95,6 +95,28 @@ static void work_bufs(work *wk, unsigned N, unsigned j, srs_lift_bufs *b)
     b->pn = NULL;
 }
 
+/* The coefficient arrays of a forward. Below the top level they live in
+ * A's tail: after level N, A is only ever M^{N-2} or coarser (work_bufs), and
+ * its remaining records (15/16 of it) were touched at level N already, so the
+ * lower levels fault in no fresh pages and add nothing to the budget. A
+ * spilled A keeps its own pages only (out of core, the lower levels stay
+ * separate stores, in RAM where they fit). */
+static int coef_stores(srs_ctx *ctx, work *wk, const srs_basemesh *m, unsigned N)
+{
+    int rc = N ? srs_store_alloc_xyz(ctx, &wk->pool, srs_level_new_count(m, N), &wk->coef[N]) : 0;
+    size_t at = N >= 2 ? srs_store_view_align(24 * srs_level_vertex_count(m, N - 2)) : 0;
+    for (unsigned j = N - 1; j >= 1 && j < N && !rc; j--) {
+        size_t bytes = 24 * srs_level_new_count(m, j);
+        if (!srs_store_is_file(&wk->A) && at <= wk->A.bytes && bytes <= wk->A.bytes - at) {
+            rc = srs_store_view(ctx, &wk->A, at, bytes, &wk->coef[j]);
+            at = srs_store_view_align(at + bytes);
+        } else {
+            rc = srs_store_alloc_xyz(ctx, &wk->pool, srs_level_new_count(m, j), &wk->coef[j]);
+        }
+    }
+    return rc;
+}
+
 static void report_fill(srs_transform_report *rep, const work *wk, unsigned N, uint64_t nvert)
 {
     if (!rep) return;
@@ -141,8 +163,7 @@ int srs_transform_forward(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
     work_init(ctx, &wk, in);
     rc = srs_ranks_plan(ctx, m, N);
     if (!rc) rc = work_levels(ctx, &wk, m, N, correction);
-    for (unsigned j = N; j >= 1 && !rc; j--)
-        rc = srs_store_alloc_xyz(ctx, &wk.pool, srs_level_new_count(m, j), &wk.coef[j]);
+    rc = rc ? rc : coef_stores(ctx, &wk, m, N);
     const double *m0 = wk.A.data;
     if (!rc && N == 0) rc = srs_file_read(in, 0, 0, m->nv, wk.A.data);
     if (!rc && N > 0) rc = srs_level_load_geometry(ctx, in, m, N, wk.C.data, wk.coef[N].data);

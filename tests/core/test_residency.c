@@ -210,8 +210,50 @@ static void test_done_drops_registered_ranges_only(void)
     srs_ctx_free(ctx);
 }
 
+/* A view aliases its parent's bytes without being accounted, is freed
+ * without touching the parent, drops only its own pages of a spilled parent
+ * (the data stays), and refuses ranges outside the parent. */
+static void test_store_view(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_store_pool pool;
+    srs_store_pool_init(&pool, (uint64_t)64 << 20);
+    srs_store p, v, bad;
+    size_t n = (size_t)4 << 20, at = srs_store_view_align(1000);
+    CHECK(at >= 1000 && at % 24 == 0 && at % (size_t)sysconf(_SC_PAGESIZE) == 0);
+    CHECK(srs_store_alloc(ctx, &pool, n, &p) == SRS_OK && p.data);
+    uint64_t ram = pool.ram_bytes;
+    CHECK(srs_store_view(ctx, &p, at, 24 * 1000, &v) == SRS_OK);
+    CHECK((char *)v.data == (char *)p.data + at && v.bytes == 24000 && pool.ram_bytes == ram);
+    ((double *)v.data)[5] = 2.5;
+    CHECK(((double *)p.data)[at / 8 + 5] == 2.5);
+    CHECK(srs_store_view(ctx, &p, n - 8, 16, &bad) == SRS_E_ARG && !bad.data);
+    srs_store_free(ctx, &v);
+    CHECK(!v.data && pool.ram_bytes == ram);
+    ((double *)p.data)[0] = 1; /* the parent is still there */
+    srs_store_free(ctx, &p);
+    CHECK(pool.ram_bytes == 0);
+    /* spilled parent: a drop of the view keeps its data and the parent's */
+    pool.force_file = 1;
+    CHECK(srs_store_alloc(ctx, &pool, n, &p) == SRS_OK && srs_store_is_file(&p));
+    if (p.data) {
+        double *d = p.data;
+        for (size_t i = 0; i < n / 8; i++) d[i] = (double)i;
+        CHECK(srs_store_view(ctx, &p, at, n / 2, &v) == SRS_OK && srs_store_is_file(&v));
+        srs_store_drop(&v, 0, v.bytes);
+        size_t wrong = 0;
+        for (size_t i = 0; i < n / 8; i++) wrong += d[i] != (double)i;
+        CHECK(wrong == 0);
+        srs_store_free(ctx, &v);
+        srs_store_free(ctx, &p);
+    }
+    CHECK(pool.file_bytes == 0);
+    srs_ctx_free(ctx);
+}
+
 int main(void)
 {
+    RUN(test_store_view);
     RUN(test_guard_bounds_rss_and_keeps_data);
     RUN(test_guard_ignores_anonymous_memory);
     RUN(test_tick_bounds_rss_without_waiting);
