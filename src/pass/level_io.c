@@ -181,52 +181,68 @@ void srs_level_copy_span(srs_ctx *ctx, double *dst, const double *src, uint64_t 
     }
 }
 
+typedef struct {
+    const srs_level_feed *s;
+    uint64_t base; /* level-l file index of the first face's first record */
+} order_arg;
+
+/* Records of faces [f0, f1) of level section s->l, in file order, from flat
+ * s->X into s->scratch at their positions in the section. */
+static int order_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
+{
+    const order_arg *a = arg;
+    const srs_level_feed *s = a->s;
+    uint64_t *ids = srs_malloc(ctx, SRS_LEVEL_CHUNK * sizeof *ids);
+    srs_gp *gp = srs_malloc(ctx, SRS_LEVEL_CHUNK * sizeof *gp);
+    int rc = ids && gp ? SRS_OK : SRS_E_NOMEM;
+    for (uint32_t f = f0; f < f1 && !rc; f++) {
+        double *out = s->scratch + 3 * (srs_patch_level_start(s->m, s->l, f) - a->base);
+        srs_porder it;
+        size_t got;
+        srs_porder_init(&it, s->m, s->l, f);
+        while ((got = next_ids(s->m, s->l, s->N, &it, gp, ids, SRS_LEVEL_CHUNK)) > 0) {
+            copy_ids(ctx, (double *)s->X, out, ids, got, 0);
+            out += 3 * got;
+        }
+    }
+    srs_free(ctx, ids);
+    srs_free(ctx, gp);
+    return rc;
+}
+
 int srs_level_feed_begin(void *opaque, unsigned l)
 {
     srs_level_feed *s = opaque;
     s->l = l;
-    s->f = s->f0;
-    if (s->coef) s->rec = (const double *)s->coef[l].data + 3 * srs_patch_level_start(s->m, l, s->f0);
-    if (s->X && s->f < s->f1) srs_porder_init(&s->it, s->m, l, s->f);
-    return SRS_OK;
+    uint64_t base = srs_patch_level_start(s->m, l, s->f0);
+    if (!s->X) {
+        s->rec = (const double *)s->coef[l].data + 3 * base;
+        return SRS_OK;
+    }
+    if (srs_patch_level_start(s->m, l, s->f1) - base > s->scratch_cap)
+        return srs_fail(s->ctx, SRS_E_ARG, "level %u: the feed's scratch is too small", l);
+    /* srs_parallel_faces runs over this process's faces, [f0, f1) */
+    order_arg a = {s, base};
+    s->rec = s->scratch;
+    return srs_parallel_faces(s->ctx, s->m->nf, order_task, &a);
 }
 
 int srs_level_feed_next(void *opaque, double *out, size_t k)
 {
     srs_level_feed *s = opaque;
-    if (!s->X) {
-        memcpy(out, s->rec, k * 24);
-        srs_rss_touch(s->ctx, k * 24);
-        srs_rss_done(s->ctx, s->rec, k * 24); /* written out: not read again */
-        s->rec += 3 * k;
-        return SRS_OK;
-    }
-    while (k > 0 && s->f < s->f1) {
-        size_t want = k < SRS_LEVEL_CHUNK ? k : SRS_LEVEL_CHUNK;
-        size_t got = next_ids(s->m, s->l, s->N, &s->it, s->gp, s->ids, want);
-        copy_ids(s->ctx, (double *)s->X, out, s->ids, got, 0);
-        out += 3 * got;
-        k -= got;
-        if (got < want && ++s->f < s->f1) srs_porder_init(&s->it, s->m, s->l, s->f);
-    }
-    if (k == 0) return SRS_OK;
-    return srs_fail(s->ctx, SRS_E_GENERIC, "level %u: fewer records than the faces' count", s->l);
+    memcpy(out, s->rec, k * 24);
+    srs_rss_touch(s->ctx, k * 24);
+    srs_rss_done(s->ctx, s->rec, k * 24); /* written out: not read again */
+    s->rec += 3 * k;
+    return SRS_OK;
 }
 
-int srs_level_feed_init(srs_ctx *ctx, srs_level_feed *s, const srs_basemesh *m, unsigned N,
-                        const double *X, const srs_store *coef)
+void srs_level_feed_init(srs_ctx *ctx, srs_level_feed *s, const srs_basemesh *m, unsigned N,
+                         const double *X, double *scratch, uint64_t cap, const srs_store *coef)
 {
     memset(s, 0, sizeof *s);
     s->ctx = ctx, s->m = m, s->N = N, s->X = X, s->coef = coef;
+    s->scratch = scratch;
+    s->scratch_cap = scratch ? cap : 0;
     srs_ranks_faces(ctx, m->nf, &s->f0, &s->f1);
-    if (!X) return SRS_OK;
-    s->ids = srs_malloc(ctx, SRS_LEVEL_CHUNK * sizeof *s->ids);
-    s->gp = srs_malloc(ctx, SRS_LEVEL_CHUNK * sizeof *s->gp);
-    return s->ids && s->gp ? SRS_OK : SRS_E_NOMEM;
-}
-
-void srs_level_feed_free(srs_level_feed *s)
-{
-    srs_free(s->ctx, s->ids);
-    srs_free(s->ctx, s->gp);
 }

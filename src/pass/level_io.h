@@ -34,31 +34,31 @@ int srs_level_read_coef(srs_ctx *ctx, srs_file *in, const srs_basemesh *m, unsig
 void srs_level_copy_span(srs_ctx *ctx, double *dst, const double *src, uint64_t n);
 
 /* This process's records of one level section, produced in file order for
- * srs_ranks_funnel and srs_ranks_write: from a flat array through the faces'
- * enumerations (geometry), or straight from file-order arrays
- * (coefficients). */
+ * srs_ranks_funnel and srs_ranks_write: straight from file-order arrays
+ * (coefficients), or (geometry) from a flat array into a scratch array in
+ * file order at srs_level_feed_begin, every thread enumerating its faces
+ * there (the faces' enumerations, ids and scattered copies are the costly
+ * part of writing a geometry; done face by face on the writing thread they
+ * were serial). */
 typedef struct {
     srs_ctx *ctx;
     const srs_basemesh *m;
     unsigned l, N;
     const double *X;       /* flat M^N, or NULL: records in coef[l] */
     const srs_store *coef; /* file-order records per level */
-    const double *rec;     /* the next record of coef[l] */
+    double *scratch;       /* geometry: room for this process's records of a level */
+    uint64_t scratch_cap;  /* records it holds */
+    const double *rec;     /* the next record to feed */
     uint32_t f0, f1;       /* this process's faces */
-    uint32_t f;            /* the face being enumerated */
-    srs_porder it;
-    uint64_t *ids;
-    srs_gp *gp;
 } srs_level_feed;
-
-/* A feed of this process's records: coefficients (coef, per level) or
- * geometry (X, flat M^N). SRS_E_NOMEM; srs_level_feed_free in any case. */
-int srs_level_feed_init(srs_ctx *ctx, srs_level_feed *s, const srs_basemesh *m, unsigned N,
-                        const double *X, const srs_store *coef);
-void srs_level_feed_free(srs_level_feed *s);
-/* Starts level section l (opaque: the feed; srs_ranks_records' begin). */
+/* A feed of this process's records: coefficients (X NULL, coef per level) or
+ * geometry (X = flat M^N, scratch of cap records: e.g. a working array the
+ * run is done with, at least the largest level's records). */
+void srs_level_feed_init(srs_ctx *ctx, srs_level_feed *s, const srs_basemesh *m, unsigned N,
+                         const double *X, double *scratch, uint64_t cap, const srs_store *coef);
+/* Starts level section l (opaque: the feed; srs_ranks_records' begin);
+ * SRS_E_ARG if a geometry level does not fit the scratch, SRS_E_NOMEM. */
 int srs_level_feed_begin(void *opaque, unsigned l);
 /* The next k records of the section into out (srs_ranks_records' next). */
 int srs_level_feed_next(void *opaque, double *out, size_t k);
-
 #endif

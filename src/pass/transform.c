@@ -189,9 +189,8 @@ int srs_transform_forward(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
         srs_container_desc d = {SRS_KIND_WAVELET, 8, N, o->zstd_level, o->faces_per_block};
         srs_transform_tail t = {ctx, in, N, srs_level_vertex_count(m, N), par};
         srs_level_feed feed;
-        if (srs_level_feed_init(ctx, &feed, m, N, NULL, wk.coef)) rc = rc ? rc : SRS_E_NOMEM;
+        srs_level_feed_init(ctx, &feed, m, N, NULL, NULL, 0, wk.coef);
         rc = srs_transform_write_output(ctx, out, o, &d, &base, &feed, &t, rc);
-        srs_level_feed_free(&feed);
     }
     report_fill(rep, &wk, N, srs_level_vertex_count(m, N));
     work_free(ctx, &wk);
@@ -274,9 +273,10 @@ int srs_transform_inverse(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
         srs_container_desc d = {SRS_KIND_GEOMETRY, o->scalar, N, o->zstd_level, o->faces_per_block};
         srs_transform_tail t = {ctx, in, N, srs_level_vertex_count(m, N), NULL};
         srs_level_feed feed;
-        rc = srs_level_feed_init(ctx, &feed, m, N, mn, NULL);
+        /* coef[0] is done with and holds the largest level */
+        srs_level_feed_init(ctx, &feed, m, N, mn, wk.coef[0].data, N ? srs_level_new_count(m, N) : 0,
+                            NULL);
         rc = srs_transform_write_output(ctx, out, o, &d, &base, &feed, &t, rc);
-        srs_level_feed_free(&feed);
     }
     work_free(ctx, &wk);
     srs_ranks_unplan(ctx);
