@@ -17,7 +17,7 @@ CXX     ?= c++
 OPT     ?= -O2
 WARN    := -std=c11 -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes
 CPPFLAGS_ALL := -Iinclude -Isrc -D_GNU_SOURCE -DSRS_BUILDING
-CFLAGS_ALL   := $(WARN) $(OPT) -g -fPIC -fvisibility=hidden -pthread $(CFLAGS)
+CFLAGS_ALL   := $(WARN) $(OPT) -g -fPIC -fvisibility=hidden -pthread -ffp-contract=off $(CFLAGS)
 LDLIBS_ALL   := -lzstd -lxxhash -lmeshoptimizer -lm -pthread $(LDLIBS)
 
 # `make mpi` (MPI=1): the same CLI built with mpicc, the MPI transport of

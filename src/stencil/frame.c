@@ -378,18 +378,162 @@ static int frame_pair(const double *const a0[2], const double *const a1[2],
 }
 #endif
 
-void srs_frame_batch(const double *P, const uint64_t (*q)[4], size_t n, srs_frame *fr, int *code)
+/* ---- batches: four frames per pass (AVX2, chosen at run time) ------------- */
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define SRS_FRAME_HAVE_AVX2 1
+#include <immintrin.h>
+
+#define V4 __attribute__((target("avx2"))) static inline
+typedef __m256d v4;
+
+V4 v4 v4_cross_x(v4 ay, v4 az, v4 by, v4 bz)
+{
+    return _mm256_sub_pd(_mm256_mul_pd(ay, bz), _mm256_mul_pd(az, by));
+}
+
+V4 v4 v4_dot(v4 ax, v4 ay, v4 az, v4 bx, v4 by, v4 bz)
+{
+    return _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(ax, bx), _mm256_mul_pd(ay, by)),
+                         _mm256_mul_pd(az, bz));
+}
+
+V4 v4 v4_load(const double *const x[4], int c)
+{
+    return _mm256_set_pd(x[3][c], x[2][c], x[1][c], x[0][c]); /* lane k: x[k] */
+}
+
+/*
+ * frame_pair on four frames: lane by lane the same IEEE operations in the
+ * same order as srs_frame_compute's fast path (no fused multiply-add: the
+ * target adds AVX2 only, and the build contracts nothing), so bitwise the
+ * same frames. Returns 0 when any frame needs anything but the fast path.
+ */
+__attribute__((target("avx2"))) static int frame_quad(const double *const a0[4],
+                                                      const double *const a1[4],
+                                                      const double *const b0[4],
+                                                      const double *const b1[4], srs_frame fr[4])
+{
+    const v4 sign = _mm256_set1_pd(-0.0);
+    v4 e[3], p[3], q[3];
+    for (int c = 0; c < 3; c++) {
+        v4 x0 = v4_load(a0, c), x1 = v4_load(a1, c);
+        e[c] = _mm256_sub_pd(x1, x0);
+        p[c] = _mm256_sub_pd(v4_load(b0, c), x0);
+        q[c] = _mm256_sub_pd(v4_load(b1, c), x1);
+    }
+    v4 fin = _mm256_setzero_pd(), big = _mm256_setzero_pd();
+    for (int c = 0; c < 3; c++) {
+        v4 ae = _mm256_andnot_pd(sign, e[c]), ap = _mm256_andnot_pd(sign, p[c]),
+           aq = _mm256_andnot_pd(sign, q[c]);
+        fin = _mm256_add_pd(fin, _mm256_add_pd(_mm256_add_pd(ae, ap), aq));
+        big = _mm256_max_pd(big, _mm256_max_pd(ae, _mm256_max_pd(ap, aq)));
+    }
+    double fb[4], bb[4], sc[4];
+    _mm256_storeu_pd(fb, _mm256_sub_pd(fin, fin));
+    _mm256_storeu_pd(bb, big);
+    for (int k = 0; k < 4; k++) {
+        if (fb[k] != 0) return 0;
+        if ((sc[k] = fast_scale(bb[k])) == 0) return 0;
+    }
+    v4 s = _mm256_loadu_pd(sc);
+    for (int c = 0; c < 3; c++) {
+        e[c] = _mm256_mul_pd(e[c], s);
+        p[c] = _mm256_mul_pd(p[c], s);
+        q[c] = _mm256_mul_pd(q[c], s);
+    }
+    v4 f[3] = {_mm256_xor_pd(e[0], sign), _mm256_xor_pd(e[1], sign), _mm256_xor_pd(e[2], sign)};
+    v4 n[3];
+    n[0] = _mm256_add_pd(v4_cross_x(e[1], e[2], p[1], p[2]), v4_cross_x(f[1], f[2], q[1], q[2]));
+    n[1] = _mm256_add_pd(v4_cross_x(e[2], e[0], p[2], p[0]), v4_cross_x(f[2], f[0], q[2], q[0]));
+    n[2] = _mm256_add_pd(v4_cross_x(e[0], e[1], p[0], p[1]), v4_cross_x(f[0], f[1], q[0], q[1]));
+    v4 e2 = v4_dot(e[0], e[1], e[2], e[0], e[1], e[2]);
+    v4 q01 = _mm256_add_pd(v4_dot(p[0], p[1], p[2], p[0], p[1], p[2]),
+                           v4_dot(q[0], q[1], q[2], q[0], q[1], q[2]));
+    v4 ln2 = v4_dot(n[0], n[1], n[2], n[0], n[1], n[2]);
+    const v4 vmin = _mm256_set1_pd(FAST_MIN);
+    v4 ok = _mm256_and_pd(
+        _mm256_and_pd(_mm256_cmp_pd(e2, vmin, _CMP_GE_OQ), _mm256_cmp_pd(q01, vmin, _CMP_GE_OQ)),
+        _mm256_cmp_pd(ln2, _mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(FAST_NORMAL), e2), q01),
+                      _CMP_GT_OQ));
+    if (_mm256_movemask_pd(ok) != 15) return 0;
+    v4 ln = _mm256_sqrt_pd(ln2);
+    for (int c = 0; c < 3; c++) n[c] = _mm256_div_pd(n[c], ln);
+    v4 t[3] = {e[0], e[1], e[2]};
+    for (int pass = 0; pass < 2; pass++) {
+        v4 d = v4_dot(t[0], t[1], t[2], n[0], n[1], n[2]);
+        for (int c = 0; c < 3; c++) t[c] = _mm256_sub_pd(t[c], _mm256_mul_pd(d, n[c]));
+    }
+    v4 lt2 = v4_dot(t[0], t[1], t[2], t[0], t[1], t[2]);
+    ok = _mm256_and_pd(_mm256_cmp_pd(e2, vmin, _CMP_GE_OQ),
+                       _mm256_cmp_pd(lt2, _mm256_mul_pd(_mm256_set1_pd(FAST_TANGENT), e2), _CMP_GT_OQ));
+    if (_mm256_movemask_pd(ok) != 15) return 0;
+    v4 lt = _mm256_sqrt_pd(lt2);
+    for (int c = 0; c < 3; c++) t[c] = _mm256_div_pd(t[c], lt);
+    v4 u[3];
+    u[0] = v4_cross_x(n[1], n[2], t[1], t[2]);
+    u[1] = v4_cross_x(n[2], n[0], t[2], t[0]);
+    u[2] = v4_cross_x(n[0], n[1], t[0], t[1]);
+    v4 lu = _mm256_sqrt_pd(v4_dot(u[0], u[1], u[2], u[0], u[1], u[2]));
+    for (int c = 0; c < 3; c++) {
+        double x[4], y[4], z[4];
+        _mm256_storeu_pd(x, n[c]);
+        _mm256_storeu_pd(y, t[c]);
+        _mm256_storeu_pd(z, _mm256_div_pd(u[c], lu));
+        for (int k = 0; k < 4; k++) fr[k].n[c] = x[k], fr[k].t1[c] = y[k], fr[k].t2[c] = z[k];
+    }
+    return 1;
+}
+#endif
+
+/* the points of frame i of a batch; b1 NULL without one */
+static void batch_points(const double *P, const uint64_t (*q)[4], size_t i, const double **a0,
+                         const double **a1, const double **b0, const double **b1)
+{
+    *a0 = P + 3 * q[i][0];
+    *a1 = P + 3 * q[i][1];
+    *b0 = P + 3 * q[i][2];
+    *b1 = q[i][3] == UINT64_MAX ? NULL : P + 3 * q[i][3];
+}
+
+int srs_frame_batch_paths(void)
+{
+    int paths = 1 << SRS_FRAME_PATH_SCALAR;
+#if defined(__SSE2__)
+    paths |= 1 << SRS_FRAME_PATH_SSE2;
+#endif
+#ifdef SRS_FRAME_HAVE_AVX2
+    if (__builtin_cpu_supports("avx2")) paths |= 1 << SRS_FRAME_PATH_AVX2;
+#endif
+    return paths;
+}
+
+void srs_frame_batch_on(int path, const double *P, const uint64_t (*q)[4], size_t n,
+                        srs_frame *fr, int *code)
 {
     size_t i = 0;
-#if defined(__SSE2__)
-    for (; i + 1 < n; i += 2) {
-        const double *a0[2], *a1[2], *b0[2], *b1[2];
-        for (int k = 0; k < 2; k++) {
-            a0[k] = P + 3 * q[i + k][0];
-            a1[k] = P + 3 * q[i + k][1];
-            b0[k] = P + 3 * q[i + k][2];
-            b1[k] = q[i + k][3] == UINT64_MAX ? NULL : P + 3 * q[i + k][3];
+    int paths = srs_frame_batch_paths();
+    while (path > SRS_FRAME_PATH_SCALAR && !(paths & (1 << path))) path--;
+#ifdef SRS_FRAME_HAVE_AVX2
+    for (; path == SRS_FRAME_PATH_AVX2 && i + 3 < n; i += 4) {
+        const double *a0[4], *a1[4], *b0[4], *b1[4];
+        int all_b1 = 1;
+        for (int k = 0; k < 4; k++) {
+            batch_points(P, q, i + k, &a0[k], &a1[k], &b0[k], &b1[k]);
+            all_b1 &= b1[k] != NULL;
         }
+        if (all_b1 && frame_quad(a0, a1, b0, b1, fr + i)) {
+            for (int k = 0; k < 4; k++) code[i + k] = SRS_FRAME_REGULAR;
+            continue;
+        }
+        for (int k = 0; k < 4; k++)
+            code[i + k] = srs_frame_compute(a0[k], a1[k], b0[k], b1[k], fr + i + k);
+    }
+#endif
+#if defined(__SSE2__)
+    for (; path != SRS_FRAME_PATH_SCALAR && i + 1 < n; i += 2) {
+        const double *a0[2], *a1[2], *b0[2], *b1[2];
+        for (int k = 0; k < 2; k++) batch_points(P, q, i + k, &a0[k], &a1[k], &b0[k], &b1[k]);
         if (b1[0] && b1[1] && frame_pair(a0, a1, b0, b1, fr + i)) {
             code[i] = code[i + 1] = SRS_FRAME_REGULAR;
             continue;
@@ -397,7 +541,14 @@ void srs_frame_batch(const double *P, const uint64_t (*q)[4], size_t n, srs_fram
         for (int k = 0; k < 2; k++) code[i + k] = srs_frame_compute(a0[k], a1[k], b0[k], b1[k], fr + i + k);
     }
 #endif
-    for (; i < n; i++)
-        code[i] = srs_frame_compute(P + 3 * q[i][0], P + 3 * q[i][1], P + 3 * q[i][2],
-                                    q[i][3] == UINT64_MAX ? NULL : P + 3 * q[i][3], fr + i);
+    for (; i < n; i++) {
+        const double *a0, *a1, *b0, *b1;
+        batch_points(P, q, i, &a0, &a1, &b0, &b1);
+        code[i] = srs_frame_compute(a0, a1, b0, b1, fr + i);
+    }
+}
+
+void srs_frame_batch(const double *P, const uint64_t (*q)[4], size_t n, srs_frame *fr, int *code)
+{
+    srs_frame_batch_on(SRS_FRAME_PATH_AVX2, P, q, n, fr, code);
 }

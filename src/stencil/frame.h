@@ -63,9 +63,20 @@ int srs_frame_compute_reference(const double a0[3], const double a1[3], const do
 
 /* The frames of n odd vertices at once, frame i on the points P + 3 q[i][k]
  * (a0, a1, b0, b1; q[i][3] == UINT64_MAX: no b1), with fr[i] and code[i]
- * bitwise those of srs_frame_compute. Faster: two frames share each pass
- * (SSE2), so their square roots and divisions overlap. */
+ * bitwise those of srs_frame_compute. Faster: four (AVX2) or two (SSE2)
+ * frames share each pass, so their square roots and divisions overlap. */
 void srs_frame_batch(const double *P, const uint64_t (*q)[4], size_t n, srs_frame *fr, int *code);
+
+/* The code paths of srs_frame_batch, which takes the widest this CPU runs
+ * (AVX2 is detected at run time, SSE2 is x86-64's baseline): four frames per
+ * pass, two, or one. Each gives every frame bitwise as srs_frame_compute. */
+enum { SRS_FRAME_PATH_SCALAR = 0, SRS_FRAME_PATH_SSE2 = 1, SRS_FRAME_PATH_AVX2 = 2 };
+/* Bit p set: path p runs on this CPU (the scalar one always). */
+int srs_frame_batch_paths(void);
+/* srs_frame_batch on the given path or the widest available below it (tests
+ * compare the paths on the same input). */
+void srs_frame_batch_on(int path, const double *P, const uint64_t (*q)[4], size_t n,
+                        srs_frame *fr, int *code);
 
 /* Components of v in the frame: c = (t1.v, t2.v, n.v). */
 static inline void srs_frame_to_local(const srs_frame *fr, const double v[3], double c[3])

@@ -100,17 +100,28 @@ static void test_frame_batch_bitwise(void)
             q[i][0] = 4 * i, q[i][1] = 4 * i + 1, q[i][2] = 4 * i + 2;
             q[i][3] = hb ? 4 * i + 3 : UINT64_MAX;
         }
-        memset(f, 0x5a, sizeof f);
-        srs_frame_batch(P, (const uint64_t(*)[4])q, n, f, code);
-        for (size_t i = 0; i < n; i++, total++) {
-            srs_frame g;
-            memset(&g, 0x5a, sizeof g);
-            const double *b1 = q[i][3] == UINT64_MAX ? NULL : P + 3 * q[i][3];
-            int cg = srs_frame_compute_reference(P + 3 * q[i][0], P + 3 * q[i][1], P + 3 * q[i][2], b1, &g);
-            if (cg != code[i] || memcmp(&g, &f[i], sizeof g)) diff++;
+        /* every path this CPU runs (scalar, SSE2, AVX2) and the default one,
+         * each against the reference frame by frame */
+        for (int path = -1; path <= SRS_FRAME_PATH_AVX2; path++) {
+            if (path >= 0 && !(srs_frame_batch_paths() & (1 << path))) continue;
+            memset(f, 0x5a, sizeof f);
+            if (path < 0) srs_frame_batch(P, (const uint64_t(*)[4])q, n, f, code);
+            else srs_frame_batch_on(path, P, (const uint64_t(*)[4])q, n, f, code);
+            for (size_t i = 0; i < n; i++, total++) {
+                srs_frame g;
+                memset(&g, 0x5a, sizeof g);
+                const double *b1 = q[i][3] == UINT64_MAX ? NULL : P + 3 * q[i][3];
+                int cg = srs_frame_compute_reference(P + 3 * q[i][0], P + 3 * q[i][1],
+                                                     P + 3 * q[i][2], b1, &g);
+                if (cg != code[i] || memcmp(&g, &f[i], sizeof g)) diff++;
+            }
         }
     }
-    printf("  %ld frames in batches, %ld differences\n", total, diff);
+    int paths = srs_frame_batch_paths();
+    printf("  %ld frames in batches on paths%s%s%s, %ld differences\n", total,
+           paths & 1 << SRS_FRAME_PATH_SCALAR ? " scalar" : "",
+           paths & 1 << SRS_FRAME_PATH_SSE2 ? " sse2" : "",
+           paths & 1 << SRS_FRAME_PATH_AVX2 ? " avx2" : "", diff);
     CHECK(diff == 0);
 }
 
