@@ -30,12 +30,16 @@ echo "  mesh: gen --base (level 0 of bunny-disk3) --levels $LV --refine butterfl
 
 # best WHAT T CMD...: best of REPS wall times of CMD (and its user+sys), with
 # the control on 1 and 2 threads run between the repetitions
-ctl1=999; ctl2=999
+# (each pair's 2 x t1 / t2: two threads' throughput over one thread's, the
+# lowest and highest pair of the whole script)
+ctl_lo=999; ctl_hi=0
 best() {
     what=$1; shift; bw=999; bc=0
     for rep in $(seq "$REPS"); do
-        c=$("$W/spin" 1); ctl1=$(awk -v a="$ctl1" -v b="$c" 'BEGIN { print (b < a) ? b : a }')
-        c=$("$W/spin" 2); ctl2=$(awk -v a="$ctl2" -v b="$c" 'BEGIN { print (b < a) ? b : a }')
+        c1=$("$W/spin" 1); c2=$("$W/spin" 2)
+        r=$(awk -v a="$c1" -v b="$c2" 'BEGIN { printf "%.2f", 2 * a / b }')
+        ctl_lo=$(awk -v a="$ctl_lo" -v b="$r" 'BEGIN { print (b < a) ? b : a }')
+        ctl_hi=$(awk -v a="$ctl_hi" -v b="$r" 'BEGIN { print (b > a) ? b : a }')
         /usr/bin/time -f '%e %U %S' -o "$W/time" "$@" > /dev/null 2> "$W/stderr" ||
             { echo "  $what: FAILED: $(tail -n 3 "$W/stderr")"; return 1; }
         read -r e u s < "$W/time"
@@ -52,7 +56,7 @@ for T in 1 2; do
     best "analyze_T$T" "$SRS" analyze -T $T --mem "$MEM" "$W/m.srm"
 done
 cmp -s "$W/m.srm" "$W/back.srm" && echo "  (inverse of forward: byte-identical .srm)"
-echo "  control (bench/spin.c, best of $REPS): 1 thread $ctl1 s, 2 threads $ctl2 s: 2 threads give $(awk -v a="$ctl1" -v b="$ctl2" 'BEGIN { printf "%.2f", 2 * a / b }')x one thread's throughput"
+echo "  control (bench/spin.c, 1 then 2 threads before each run): 2 threads gave ${ctl_lo}x to ${ctl_hi}x one thread's throughput"
 for op in forward inverse analyze; do
     eval "t1=\$T_${op}_T1 t2=\$T_${op}_T2"
     echo "  $op -T 2 / -T 1 speed-up: $(awk -v a="$t1" -v b="$t2" 'BEGIN { if (b > 0) printf "%.2f", a / b }')x"
