@@ -100,17 +100,28 @@ static void test_frame_batch_bitwise(void)
             q[i][0] = 4 * i, q[i][1] = 4 * i + 1, q[i][2] = 4 * i + 2;
             q[i][3] = hb ? 4 * i + 3 : UINT64_MAX;
         }
-        memset(f, 0x5a, sizeof f);
-        srs_frame_batch(P, (const uint64_t(*)[4])q, n, f, code);
-        for (size_t i = 0; i < n; i++, total++) {
-            srs_frame g;
-            memset(&g, 0x5a, sizeof g);
-            const double *b1 = q[i][3] == UINT64_MAX ? NULL : P + 3 * q[i][3];
-            int cg = srs_frame_compute_reference(P + 3 * q[i][0], P + 3 * q[i][1], P + 3 * q[i][2], b1, &g);
-            if (cg != code[i] || memcmp(&g, &f[i], sizeof g)) diff++;
+        /* every path this CPU runs (scalar, SSE2, AVX2) and the default one,
+         * each against the reference frame by frame */
+        for (int path = -1; path <= SRS_FRAME_PATH_AVX2; path++) {
+            if (path >= 0 && !(srs_frame_batch_paths() & (1 << path))) continue;
+            memset(f, 0x5a, sizeof f);
+            if (path < 0) srs_frame_batch(P, (const uint64_t(*)[4])q, n, f, code);
+            else srs_frame_batch_on(path, P, (const uint64_t(*)[4])q, n, f, code);
+            for (size_t i = 0; i < n; i++, total++) {
+                srs_frame g;
+                memset(&g, 0x5a, sizeof g);
+                const double *b1 = q[i][3] == UINT64_MAX ? NULL : P + 3 * q[i][3];
+                int cg = srs_frame_compute_reference(P + 3 * q[i][0], P + 3 * q[i][1],
+                                                     P + 3 * q[i][2], b1, &g);
+                if (cg != code[i] || memcmp(&g, &f[i], sizeof g)) diff++;
+            }
         }
     }
-    printf("  %ld frames in batches, %ld differences\n", total, diff);
+    int paths = srs_frame_batch_paths();
+    printf("  %ld frames in batches on paths%s%s%s, %ld differences\n", total,
+           paths & 1 << SRS_FRAME_PATH_SCALAR ? " scalar" : "",
+           paths & 1 << SRS_FRAME_PATH_SSE2 ? " sse2" : "",
+           paths & 1 << SRS_FRAME_PATH_AVX2 ? " avx2" : "", diff);
     CHECK(diff == 0);
 }
 
@@ -130,7 +141,7 @@ static int mk(srs_ctx *ctx, int which, srs_basemesh *m, const char **name)
 static void test_odd_iter(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    uint64_t fast_total = 0, all_total = 0;
+    uint64_t fast_total = 0, all_total = 0, unfolded = 0;
     srs_basemesh m;
     const char *name;
     for (int mi = 0; mk(ctx, mi, &m, &name) != 1; mi++) {
@@ -179,6 +190,17 @@ static void test_odd_iter(void)
                         if (k8 == SRS_BFLY_PATCH_FULL &&
                             (!st.optimizable || memcmp(p8, st.pt, sizeof st.pt)))
                             bad++;
+                        /* the fits' and the frames' entry points, which try
+                         * the unfolded lattice across a base edge before the
+                         * rings: the generic stencil's answer, bitwise */
+                        uint64_t o8[8], oe[4];
+                        int opt = srs_butterfly_optimizable(&m, j, gp[i], ws, o8);
+                        if (opt != st.optimizable || (opt && memcmp(o8, st.pt, sizeof o8)))
+                            bad++;
+                        if (srs_butterfly_parent_edge(&m, j, gp[i], ws, oe) ||
+                            memcmp(oe, ring_pe, sizeof oe))
+                            bad++;
+                        unfolded += opt && k8 != SRS_BFLY_PATCH_FULL;
                         if (!q->fast) {
                             slow_opt += k8 == SRS_BFLY_PATCH_FULL;
                             continue;
@@ -204,8 +226,12 @@ static void test_odd_iter(void)
         srs_bfly_ws_free(ctx, ws);
         srs_basemesh_free(ctx, &m);
     }
-    printf("  %llu odd vertices, %llu by row arithmetic\n", (unsigned long long)all_total,
-           (unsigned long long)fast_total);
+    /* the unfolded path must have been taken, or the comparison proves nothing */
+    CHECK_MSG(unfolded > all_total / 20, "%llu unfolded optimizable stencils",
+              (unsigned long long)unfolded);
+    printf("  %llu odd vertices, %llu by row arithmetic, %llu optimizable across a base edge\n",
+           (unsigned long long)all_total, (unsigned long long)fast_total,
+           (unsigned long long)unfolded);
     srs_ctx_free(ctx);
 }
 
