@@ -195,30 +195,44 @@ static int boundary_paths_ok(const srs_basemesh *base, const uint32_t *vmap, con
  * triangles' smallest angles, the two faces are nearly coplanar (the flip
  * must not change the shape much) and the new edge does not exist yet.
  * Returns the number of flips, or -1 out of memory. */
-/* Is base triangle (a, b, c) 90 degrees or more off the input normal at
- * its centroid's closest input point (the rule the output is held to)? */
-static int off_surface(const srs_surface_ref *s, const double *a, const double *b, const double *c)
+/* Is base triangle (a, b, c) (indices into pos) turned against the input?
+ * Its normal must be within 90 degrees of the input normal at the closest
+ * input points of its centroid and of three points near its corners, and
+ * of the input's vertex normal (vn) at each corner: the children at a
+ * corner converge to the projection of the face onto the tangent plane
+ * there, so a face turned against the corner's normal gives an upside-down
+ * corner face at every level. With vn NULL only the centroid is checked
+ * (the rule the output is held to). */
+static int off_surface(const srs_surface_ref *s, const double *pos, const double *vn, uint32_t ia, uint32_t ib,
+                       uint32_t ic)
 {
-    double n[3], g[3];
+    const double *a = pos + 3 * (size_t)ia, *b = pos + 3 * (size_t)ib, *c = pos + 3 * (size_t)ic;
+    double n[3];
     tri_normal(a, b, c, n);
-    for (int k = 0; k < 3; k++) g[k] = (a[k] + b[k] + c[k]) / 3;
-    uint32_t face;
-    srs_bvh_nearest(s->bvh, g, SRS_NONE, &face);
-    return dot3(n, s->fnormal + 3 * (size_t)face) <= 0;
+    if (vn && (dot3(n, vn + 3 * (size_t)ia) <= 0 || dot3(n, vn + 3 * (size_t)ib) <= 0 || dot3(n, vn + 3 * (size_t)ic) <= 0))
+        return 1;
+    static const double wt[4][3] = {{1. / 3, 1. / 3, 1. / 3}, {0.8, 0.1, 0.1}, {0.1, 0.8, 0.1}, {0.1, 0.1, 0.8}};
+    for (int q = 0; q < (vn ? 4 : 1); q++) {
+        double g[3];
+        for (int k = 0; k < 3; k++) g[k] = wt[q][0] * a[k] + wt[q][1] * b[k] + wt[q][2] * c[k];
+        uint32_t face;
+        srs_bvh_nearest(s->bvh, g, SRS_NONE, &face);
+        if (dot3(n, s->fnormal + 3 * (size_t)face) <= 0) return 1;
+    }
+    return 0;
 }
 
-/* Base faces off the input normal (off_surface). */
+/* Base faces breaking the output's rule (off_surface at the centroid
+ * only, vn NULL), for the report. */
 static uint32_t count_off_surface(const srs_surface_ref *s, uint32_t nf, const uint32_t *fv, const double *pos)
 {
     uint32_t bad = 0;
-    for (uint32_t f = 0; f < nf; f++)
-        bad += (uint32_t)off_surface(s, pos + 3 * (size_t)fv[3 * f], pos + 3 * (size_t)fv[3 * f + 1],
-                                     pos + 3 * (size_t)fv[3 * f + 2]);
+    for (uint32_t f = 0; f < nf; f++) bad += (uint32_t)off_surface(s, pos, NULL, fv[3 * f], fv[3 * f + 1], fv[3 * f + 2]);
     return bad;
 }
 
 static int flip_pass(srs_ctx *ctx, const srs_surface_ref *s, uint32_t nv, uint32_t nf, uint32_t *fv,
-                     const double *pos, double *worst)
+                     const double *pos, const double *vn, double *worst)
 {
     srs_basemesh m;
     if (srs_basemesh_build(ctx, nv, nf, fv, NULL, &m)) return -2;
@@ -246,8 +260,8 @@ static int flip_pass(srs_ctx *ctx, const srs_surface_ref *s, uint32_t nv, uint32
         /* a face turned against the input is subdivided into a whole
          * patch turned against it: flips that reduce their number come
          * first, and no flip may add one */
-        int bad_old = off_surface(s, pa, pb, pc) + off_surface(s, pb, pa, pd);
-        int bad_new = off_surface(s, pc, pd, pb) + off_surface(s, pd, pc, pa);
+        int bad_old = off_surface(s, pos, vn, a, b, c) + off_surface(s, pos, vn, b, a, d);
+        int bad_new = off_surface(s, pos, vn, c, d, b) + off_surface(s, pos, vn, d, c, a);
         if (bad_new > bad_old) continue;
         if (bad_new == bad_old) {
             double old = fmin(min_angle(pa, pb, pc), min_angle(pb, pa, pd));
@@ -387,7 +401,7 @@ int srs_remesh_base(srs_ctx *ctx, const srs_flatmesh *in, const srs_basemesh *to
     uint32_t *dst = srs_malloc(ctx, (size_t)in->nf * 3 * sizeof *dst);
     uint32_t *newid = srs_malloc(ctx, (size_t)in->nv * sizeof *newid);
     uint8_t *is_base = srs_calloc(ctx, in->nv, 1);
-    double *bpos = NULL;
+    double *bpos = NULL, *bvn = NULL;
     uint32_t *vmap = NULL;
     int rc = SRS_OK;
     if (!fpos || !dst || !newid || !is_base) { rc = SRS_E_NOMEM; goto done; }
@@ -404,13 +418,18 @@ int srs_remesh_base(srs_ctx *ctx, const srs_flatmesh *in, const srs_basemesh *to
         if (rc == SRS_E_NOMEM) goto done;
         if (rc == SRS_OK) {
             srs_free(ctx, bpos);
+            srs_free(ctx, bvn);
             bpos = srs_malloc(ctx, (size_t)nv * 3 * sizeof *bpos);
-            if (!bpos) { rc = SRS_E_NOMEM; goto done; }
-            for (uint32_t v = 0; v < nv; v++) memcpy(bpos + 3 * (size_t)v, in->pos + 3 * (size_t)vmap[v], 3 * sizeof(double));
+            bvn = srs_malloc(ctx, (size_t)nv * 3 * sizeof *bvn);
+            if (!bpos || !bvn) { rc = SRS_E_NOMEM; goto done; }
+            for (uint32_t v = 0; v < nv; v++) {
+                memcpy(bpos + 3 * (size_t)v, in->pos + 3 * (size_t)vmap[v], 3 * sizeof(double));
+                memcpy(bvn + 3 * (size_t)v, sref->vnormal + 3 * (size_t)vmap[v], 3 * sizeof(double));
+            }
             uint32_t flips = 0;
             double worst = 0;
             for (int pass = 0; pass < 32; pass++) {
-                int k = flip_pass(ctx, sref, nv, nf, dst, bpos, &worst);
+                int k = flip_pass(ctx, sref, nv, nf, dst, bpos, bvn, &worst);
                 if (k == -1) { rc = SRS_E_NOMEM; goto done; }
                 if (k <= 0) break;
                 flips += (uint32_t)k;
@@ -459,6 +478,7 @@ done:
     srs_free(ctx, newid);
     srs_free(ctx, is_base);
     srs_free(ctx, bpos);
+    srs_free(ctx, bvn);
     srs_free(ctx, vmap);
     return rc;
 }

@@ -10,7 +10,10 @@
 #include <math.h>
 #include <string.h>
 
-enum { K_EVEN = 0, K_FREE = 1, K_BOUNDARY = 2 };
+/* K_EVEN: a vertex of a coarser level that stays (base vertices and base
+ * boundary edges); K_OLD: one of a coarser level that was free there; it
+ * may still move in push (no finer level exists yet that depends on it). */
+enum { K_EVEN = 0, K_FREE = 1, K_BOUNDARY = 2, K_OLD = 3 };
 
 static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 static void normalize3(double *a)
@@ -211,6 +214,200 @@ static int face_off(const srs_remesh_surface *s, const double *xyz, const uint32
  * falls back to it the children are coplanar with an unbroken parent; the
  * candidate on the input comes first to keep the distance small. pred
  * holds each free vertex's prediction and predicted normal (6 doubles). */
+/* Broken faces around v (vf[start[v] .. start[v+1]) are its faces). */
+static unsigned ring_bad(const srs_remesh_surface *s, const double *xyz, const uint32_t *tri, const uint32_t *start,
+                         const uint32_t *vf, uint64_t v, const uint32_t *hint)
+{
+    unsigned b = 0;
+    for (uint32_t i = start[v]; i < start[v + 1]; i++) {
+        uint32_t h = hint[v];
+        b += (unsigned)face_off(s, xyz, tri + 3 * (size_t)vf[i], &h);
+    }
+    return b;
+}
+
+static void ring_refresh(const srs_remesh_surface *s, const double *xyz, const uint32_t *tri, const uint32_t *start,
+                         const uint32_t *vf, uint64_t v, const uint32_t *hint, uint8_t *off, uint64_t *left)
+{
+    for (uint32_t i = start[v]; i < start[v + 1]; i++) {
+        uint32_t t = vf[i], h = hint[v];
+        uint8_t o = (uint8_t)face_off(s, xyz, tri + 3 * (size_t)t, &h);
+        *left = *left - off[t] + o;
+        off[t] = o;
+    }
+}
+
+/* What the single-vertex moves of untangle leave: folds spanning several
+ * free vertices. Their region (the free vertices of the broken faces, and
+ * `rings` rings of free vertices around them) falls back to the
+ * predictions, where each child face is coplanar with its parent, which is
+ * unbroken; then each vertex walks back towards the surface point it had,
+ * as far as its one-ring stays no worse (the whole way, 3/4, 1/2, ... of
+ * it), in rounds until nothing moves. No move raises the count, so the
+ * region ends at most as broken as its predictions; it is widened while
+ * faces stay broken. */
+static const double walk[] = {1, 0.75, 0.5, 0.25, 0.125, 0.0625};
+
+static int unfold(srs_ctx *ctx, const srs_remesh_surface *s, double *xyz, uint64_t nv, const uint32_t *tri,
+                  const uint8_t *kind, const double *pred, const uint32_t *hint, const uint32_t *start,
+                  const uint32_t *vf, uint8_t *off, uint64_t *left)
+{
+    uint8_t *mark = srs_malloc(ctx, (size_t)nv);
+    double *surf = srs_malloc(ctx, (size_t)nv * 3 * sizeof *surf);
+    if (!mark || !surf) {
+        srs_free(ctx, mark);
+        srs_free(ctx, surf);
+        return SRS_E_NOMEM;
+    }
+    memcpy(surf, xyz, (size_t)nv * 3 * sizeof *surf);
+    for (unsigned rings = 1; rings <= 8 && *left; rings++) {
+        memset(mark, 0, (size_t)nv);
+        for (uint64_t v = 0; v < nv; v++) {
+            if (kind[v] != K_FREE) continue;
+            for (uint32_t i = start[v]; i < start[v + 1]; i++)
+                if (off[vf[i]]) { mark[v] = 1; break; }
+        }
+        for (unsigned r = 1; r <= rings; r++)
+            for (uint64_t v = 0; v < nv; v++) {
+                if (mark[v] != r) continue;
+                for (uint32_t i = start[v]; i < start[v + 1]; i++)
+                    for (int k = 0; k < 3; k++) {
+                        uint32_t w = tri[3 * (size_t)vf[i] + k];
+                        if (kind[w] == K_FREE && !mark[w]) mark[w] = (uint8_t)(r + 1);
+                    }
+            }
+        for (uint64_t v = 0; v < nv; v++)
+            if (mark[v]) memcpy(xyz + 3 * v, pred + 6 * v, 3 * sizeof(double));
+        for (uint64_t v = 0; v < nv; v++)
+            if (mark[v]) ring_refresh(s, xyz, tri, start, vf, v, hint, off, left);
+        for (unsigned round = 0; round < 16; round++) {
+            int moved = 0;
+            for (uint64_t v = 0; v < nv; v++) {
+                if (!mark[v]) continue;
+                double *p = xyz + 3 * v, keep[3];
+                const double *q = pred + 6 * v, *g = surf + 3 * v;
+                memcpy(keep, p, sizeof keep);
+                unsigned now = ring_bad(s, xyz, tri, start, vf, v, hint);
+                for (size_t c = 0; c < sizeof walk / sizeof walk[0]; c++) {
+                    double x[3];
+                    for (int j = 0; j < 3; j++) x[j] = q[j] + walk[c] * (g[j] - q[j]);
+                    if (!memcmp(x, keep, sizeof x)) break; /* already this far */
+                    memcpy(p, x, sizeof x);
+                    if (ring_bad(s, xyz, tri, start, vf, v, hint) <= now) {
+                        moved = 1;
+                        break;
+                    }
+                    memcpy(p, keep, sizeof keep);
+                }
+                if (memcmp(p, keep, sizeof keep)) ring_refresh(s, xyz, tri, start, vf, v, hint, off, left);
+                if (!memcmp(p, g, sizeof keep)) mark[v] = 0;
+            }
+            if (!moved) break;
+        }
+    }
+    srs_free(ctx, mark);
+    srs_free(ctx, surf);
+    return SRS_OK;
+}
+
+/* Face t's orientation against the input: the dot product of its
+ * (unnormalised) normal with the unit normal N of the input face closest
+ * to its centroid; broken when <= 0. */
+static double face_side(const srs_remesh_surface *s, const double *xyz, const uint32_t *t, uint32_t *hint,
+                        double N[3])
+{
+    const double *a = xyz + 3 * (size_t)t[0], *b = xyz + 3 * (size_t)t[1], *c = xyz + 3 * (size_t)t[2];
+    double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+    double g[3] = {(a[0] + b[0] + c[0]) / 3, (a[1] + b[1] + c[1]) / 3, (a[2] + b[2] + c[2]) / 3};
+    uint32_t face;
+    srs_bvh_nearest(s->bvh, g, *hint, &face);
+    *hint = face;
+    if (N) memcpy(N, s->fnormal + 3 * (size_t)face, 3 * sizeof *N);
+    return dot3(n, s->fnormal + 3 * (size_t)face);
+}
+
+/* Broken faces around v and the sum of their (negative) sides. */
+static unsigned ring_score(const srs_remesh_surface *s, const double *xyz, const uint32_t *tri, const uint32_t *start,
+                           const uint32_t *vf, uint64_t v, const uint32_t *hint, double *neg)
+{
+    unsigned b = 0;
+    *neg = 0;
+    for (uint32_t i = start[v]; i < start[v + 1]; i++) {
+        uint32_t h = hint[v];
+        double d = face_side(s, xyz, tri + 3 * (size_t)vf[i], &h, NULL);
+        if (d <= 0) b++, *neg -= d;
+    }
+    return b;
+}
+
+/* The last resort for what unfold leaves: each free vertex of a broken
+ * face is pushed along the gradient of the broken faces' sides (across the
+ * edge it has crossed, in the plane of the input normal), by steps of a
+ * fraction of its ring's size, on the input (closest point) or off it;
+ * a move is kept when it leaves fewer broken faces around the vertex, or
+ * as many with less negative side, so a fold over several vertices
+ * shrinks step by step. */
+static void push(const srs_remesh_surface *s, double *xyz, uint64_t nv, const uint32_t *tri, const uint8_t *kind,
+                 uint32_t *hint, const uint32_t *start, const uint32_t *vf, uint8_t *off, uint64_t *left)
+{
+    static const double steps[] = {0.5, 0.25, 1, 0.125, 0.0625};
+    for (unsigned round = 0; round < 64 && *left; round++) {
+        int moved = 0;
+        for (uint64_t v = 0; v < nv; v++) {
+            if (kind[v] != K_FREE && kind[v] != K_OLD) continue;
+            unsigned bad = 0;
+            for (uint32_t i = start[v]; i < start[v + 1]; i++) bad += off[vf[i]];
+            if (!bad) continue;
+            double *p = xyz + 3 * v, keep[3], d[3] = {0, 0, 0}, len = 0;
+            unsigned cnt = 0;
+            memcpy(keep, p, sizeof keep);
+            for (uint32_t i = start[v]; i < start[v + 1]; i++) {
+                const uint32_t *t = tri + 3 * (size_t)vf[i];
+                int at = t[0] == v ? 0 : t[1] == v ? 1 : 2;
+                const double *pj = xyz + 3 * (size_t)t[(at + 1) % 3], *pk = xyz + 3 * (size_t)t[(at + 2) % 3];
+                double e[3] = {pj[0] - p[0], pj[1] - p[1], pj[2] - p[2]};
+                len += sqrt(dot3(e, e)), cnt++;
+                if (!off[vf[i]]) continue;
+                double N[3];
+                uint32_t h = hint[v];
+                face_side(s, xyz, t, &h, N);
+                double w[3] = {pk[0] - pj[0], pk[1] - pj[1], pk[2] - pj[2]};
+                d[0] += N[1] * w[2] - N[2] * w[1];
+                d[1] += N[2] * w[0] - N[0] * w[2];
+                d[2] += N[0] * w[1] - N[1] * w[0];
+            }
+            double dl = sqrt(dot3(d, d));
+            if (!cnt || dl == 0) continue;
+            len /= cnt;
+            double neg, best_neg;
+            unsigned best_bad = ring_score(s, xyz, tri, start, vf, v, hint, &best_neg);
+            double best[3];
+            int found = 0;
+            for (size_t k = 0; k < sizeof steps / sizeof steps[0]; k++)
+                for (int onto = 1; onto >= 0; onto--) {
+                    double q[3];
+                    for (int j = 0; j < 3; j++) q[j] = keep[j] + steps[k] * len * d[j] / dl;
+                    if (onto) {
+                        uint32_t h = hint[v];
+                        project(s, q, d, 0, p, &h, NULL);
+                    } else
+                        memcpy(p, q, sizeof q);
+                    unsigned b = ring_score(s, xyz, tri, start, vf, v, hint, &neg);
+                    if (b < best_bad || (b == best_bad && b > 0 && neg < 0.999 * best_neg)) {
+                        best_bad = b, best_neg = neg, found = 1;
+                        memcpy(best, p, sizeof best);
+                    }
+                }
+            memcpy(p, found ? best : keep, sizeof keep);
+            if (!found) continue;
+            moved = 1;
+            ring_refresh(s, xyz, tri, start, vf, v, hint, off, left);
+        }
+        if (!moved) break;
+    }
+}
+
 enum { NCAND = 8 };
 /* blend weights towards the prediction and towards the ring's centroid */
 static const double toward[NCAND - 1][2] = {{0.5, 0}, {0, 0.5}, {1, 0}, {0, 1}, {0.5, 0.5}, {0, 0.25}, {0.25, 0}};
@@ -284,6 +481,8 @@ static int untangle(srs_ctx *ctx, const srs_remesh_surface *s, double *xyz, uint
         }
         if (!moved) break;
     }
+    if (left) rc = unfold(ctx, s, xyz, nv, tri, kind, pred, hint, start, vf, off, &left);
+    if (!rc && left) push(s, xyz, nv, tri, kind, hint, start, vf, off, &left);
 done:
     srs_free(ctx, start);
     srs_free(ctx, vf);
@@ -298,7 +497,7 @@ int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_baseme
     boundary_paths bp;
     double *prev = NULL, *cur = NULL, *pn = NULL;
     uint32_t *ptri = NULL, *ctri = NULL, *hint = NULL;
-    uint8_t *kind = NULL;
+    uint8_t *kind = NULL, *pkind = NULL;
     double *pred = NULL;
     int rc = paths_build(ctx, s, base, vmap, &bp);
     if (rc) goto done;
@@ -329,8 +528,9 @@ int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_baseme
                     if (kind[id] != 0xff) continue;
                     double *o = cur + 3 * id;
                     if (p.u % 2 == 0 && p.v % 2 == 0 && p.w % 2 == 0) {
-                        memcpy(o, prev + 3 * srs_gp_id(base, l - 1, srs_gp_coarsen(p)), 3 * sizeof(double));
-                        kind[id] = K_EVEN;
+                        uint64_t cid = srs_gp_id(base, l - 1, srs_gp_coarsen(p));
+                        memcpy(o, prev + 3 * cid, 3 * sizeof(double));
+                        kind[id] = pkind && (pkind[cid] == K_FREE || pkind[cid] == K_OLD) ? K_OLD : K_EVEN;
                         continue;
                     }
                     /* the two odd coordinates move by one towards each parent */
@@ -367,7 +567,8 @@ int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_baseme
         srs_free(ctx, prev);
         srs_free(ctx, ptri);
         srs_free(ctx, pn);
-        srs_free(ctx, kind);
+        srs_free(ctx, pkind);
+        pkind = kind;
         srs_free(ctx, hint);
         srs_free(ctx, pred);
         pn = NULL, kind = NULL, hint = NULL, pred = NULL;
@@ -383,6 +584,7 @@ done:
     srs_free(ctx, ctri);
     srs_free(ctx, pn);
     srs_free(ctx, kind);
+    srs_free(ctx, pkind);
     srs_free(ctx, hint);
     srs_free(ctx, pred);
     paths_free(ctx, &bp);

@@ -41,10 +41,16 @@ done:
     return rc;
 }
 
-static int face_normals(srs_ctx *ctx, const srs_flatmesh *m, double **out)
+/* Unit face normals, and unit area-weighted vertex normals. */
+static int face_normals(srs_ctx *ctx, const srs_flatmesh *m, double **out, double **vout)
 {
     double *n = srs_malloc(ctx, (size_t)m->nf * 3 * sizeof *n);
-    if (!n) return SRS_E_NOMEM;
+    double *vn = srs_calloc(ctx, (size_t)m->nv * 3, sizeof *vn);
+    if (!n || !vn) {
+        srs_free(ctx, n);
+        srs_free(ctx, vn);
+        return SRS_E_NOMEM;
+    }
     for (uint64_t t = 0; t < m->nf; t++) {
         const double *a = m->pos + 3 * (size_t)m->tri[3 * t], *b = m->pos + 3 * (size_t)m->tri[3 * t + 1],
                      *c = m->pos + 3 * (size_t)m->tri[3 * t + 2];
@@ -53,10 +59,17 @@ static int face_normals(srs_ctx *ctx, const srs_flatmesh *m, double **out)
         o[0] = u[1] * v[2] - u[2] * v[1];
         o[1] = u[2] * v[0] - u[0] * v[2];
         o[2] = u[0] * v[1] - u[1] * v[0];
+        for (int k = 0; k < 3; k++)
+            for (int j = 0; j < 3; j++) vn[3 * (size_t)m->tri[3 * t + k] + j] += o[j];
         double l = sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
         if (l > 0) o[0] /= l, o[1] /= l, o[2] /= l;
     }
+    for (uint64_t v = 0; v < m->nv; v++) {
+        double *o = vn + 3 * v, l = sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
+        if (l > 0) o[0] /= l, o[1] /= l, o[2] /= l;
+    }
     *out = n;
+    *vout = vn;
     return SRS_OK;
 }
 
@@ -79,7 +92,7 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
     memset(&om, 0, sizeof om);
     srs_bvh *bvh = NULL;
     srs_raybvh *ray = NULL;
-    double *fn = NULL, *xyz = NULL;
+    double *fn = NULL, *vn = NULL, *xyz = NULL;
     uint32_t *vmap = NULL, *tri = NULL;
     srs_writer *w = NULL;
     int rc = srs_remesh_clean(ctx, in, opts->weld_eps, &cm, &topo, &r.welded, &r.dropped_faces);
@@ -89,7 +102,7 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
     r.genus = topo.genus;
     r.boundary_loops = topo.boundary_loops;
     r.components = topo.components;
-    if ((rc = face_normals(ctx, &cm, &fn))) goto done;
+    if ((rc = face_normals(ctx, &cm, &fn, &vn))) goto done;
     if ((rc = srs_bvh_build(ctx, cm.pos, cm.nv, cm.tri, cm.nf, &bvh))) goto done;
     if ((rc = srs_raybvh_build(ctx, cm.pos, cm.nv, cm.tri, cm.nf, &ray))) goto done;
     uint64_t target = opts->base_faces ? opts->base_faces : cm.nf / 100;
@@ -99,7 +112,7 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
     srs_surfdist_result dist;
     int have_dist = 0;
     srs_remesh_surface s = {&cm, &topo, bvh, ray, fn};
-    srs_surface_ref sref = {bvh, fn};
+    srs_surface_ref sref = {bvh, fn, vn};
     unsigned iters = opts->no_relax ? 0 : opts->relax_iters ? opts->relax_iters : 4;
     uint64_t nv = 0, nf = 0;
     for (unsigned attempt = 1;; attempt++) {
@@ -175,6 +188,7 @@ done:
     srs_free(ctx, tri);
     srs_free(ctx, vmap);
     srs_free(ctx, fn);
+    srs_free(ctx, vn);
     srs_bvh_free(ctx, bvh);
     srs_raybvh_free(ctx, ray);
     srs_basemesh_free(ctx, &base);

@@ -66,10 +66,12 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
 
 /* ---- base.c: input cleaning and the base mesh ------------------------- */
 
-/* The input as the base mesh sees it: closest faces and their unit normals. */
+/* The input as the base mesh sees it: closest faces, their unit normals,
+ * and the unit area-weighted vertex normals. */
 typedef struct {
     const srs_bvh *bvh;
     const double *fnormal;
+    const double *vnormal;
 } srs_surface_ref;
 
 /* Welds vertices (exact duplicates, or within eps when eps > 0), removes
