@@ -188,10 +188,11 @@ done:
     return rc;
 }
 
-/* A face of (xyz, tri) breaking the output rule: its normal 90 degrees or
- * more off the normal of the input face closest to its centroid (zero area
- * counts as broken). */
-static int face_off(const srs_remesh_surface *s, const double *xyz, const uint32_t *t, uint32_t *hint)
+/* Face t's orientation against the input: the dot product of its
+ * (unnormalised) normal with the unit normal N of the input face closest
+ * to its centroid; broken when <= 0. */
+static double face_side(const srs_remesh_surface *s, const double *xyz, const uint32_t *t, uint32_t *hint,
+                        double N[3])
 {
     const double *a = xyz + 3 * (size_t)t[0], *b = xyz + 3 * (size_t)t[1], *c = xyz + 3 * (size_t)t[2];
     double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
@@ -200,7 +201,16 @@ static int face_off(const srs_remesh_surface *s, const double *xyz, const uint32
     uint32_t face;
     srs_bvh_nearest(s->bvh, g, *hint, &face);
     *hint = face;
-    return dot3(n, s->fnormal + 3 * (size_t)face) <= 0;
+    if (N) memcpy(N, s->fnormal + 3 * (size_t)face, 3 * sizeof *N);
+    return dot3(n, s->fnormal + 3 * (size_t)face);
+}
+
+/* A face of (xyz, tri) breaking the output rule: its normal 90 degrees or
+ * more off the normal of the input face closest to its centroid (zero area
+ * counts as broken). */
+static int face_off(const srs_remesh_surface *s, const double *xyz, const uint32_t *t, uint32_t *hint)
+{
+    return face_side(s, xyz, t, hint, NULL) <= 0;
 }
 
 /* Untangling after the relaxation of a level. A fold appears where a
@@ -214,16 +224,26 @@ static int face_off(const srs_remesh_surface *s, const double *xyz, const uint32
  * falls back to it the children are coplanar with an unbroken parent; the
  * candidate on the input comes first to keep the distance small. pred
  * holds each free vertex's prediction and predicted normal (6 doubles). */
+/* Broken faces around v and the sum of their (negative) sides. */
+static unsigned ring_score(const srs_remesh_surface *s, const double *xyz, const uint32_t *tri, const uint32_t *start,
+                           const uint32_t *vf, uint64_t v, const uint32_t *hint, double *neg)
+{
+    unsigned b = 0;
+    *neg = 0;
+    for (uint32_t i = start[v]; i < start[v + 1]; i++) {
+        uint32_t h = hint[v];
+        double d = face_side(s, xyz, tri + 3 * (size_t)vf[i], &h, NULL);
+        if (d <= 0) b++, *neg -= d;
+    }
+    return b;
+}
+
 /* Broken faces around v (vf[start[v] .. start[v+1]) are its faces). */
 static unsigned ring_bad(const srs_remesh_surface *s, const double *xyz, const uint32_t *tri, const uint32_t *start,
                          const uint32_t *vf, uint64_t v, const uint32_t *hint)
 {
-    unsigned b = 0;
-    for (uint32_t i = start[v]; i < start[v + 1]; i++) {
-        uint32_t h = hint[v];
-        b += (unsigned)face_off(s, xyz, tri + 3 * (size_t)vf[i], &h);
-    }
-    return b;
+    double neg;
+    return ring_score(s, xyz, tri, start, vf, v, hint, &neg);
 }
 
 static void ring_refresh(const srs_remesh_surface *s, const double *xyz, const uint32_t *tri, const uint32_t *start,
@@ -308,37 +328,6 @@ static int unfold(srs_ctx *ctx, const srs_remesh_surface *s, double *xyz, uint64
     srs_free(ctx, mark);
     srs_free(ctx, surf);
     return SRS_OK;
-}
-
-/* Face t's orientation against the input: the dot product of its
- * (unnormalised) normal with the unit normal N of the input face closest
- * to its centroid; broken when <= 0. */
-static double face_side(const srs_remesh_surface *s, const double *xyz, const uint32_t *t, uint32_t *hint,
-                        double N[3])
-{
-    const double *a = xyz + 3 * (size_t)t[0], *b = xyz + 3 * (size_t)t[1], *c = xyz + 3 * (size_t)t[2];
-    double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-    double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
-    double g[3] = {(a[0] + b[0] + c[0]) / 3, (a[1] + b[1] + c[1]) / 3, (a[2] + b[2] + c[2]) / 3};
-    uint32_t face;
-    srs_bvh_nearest(s->bvh, g, *hint, &face);
-    *hint = face;
-    if (N) memcpy(N, s->fnormal + 3 * (size_t)face, 3 * sizeof *N);
-    return dot3(n, s->fnormal + 3 * (size_t)face);
-}
-
-/* Broken faces around v and the sum of their (negative) sides. */
-static unsigned ring_score(const srs_remesh_surface *s, const double *xyz, const uint32_t *tri, const uint32_t *start,
-                           const uint32_t *vf, uint64_t v, const uint32_t *hint, double *neg)
-{
-    unsigned b = 0;
-    *neg = 0;
-    for (uint32_t i = start[v]; i < start[v + 1]; i++) {
-        uint32_t h = hint[v];
-        double d = face_side(s, xyz, tri + 3 * (size_t)vf[i], &h, NULL);
-        if (d <= 0) b++, *neg -= d;
-    }
-    return b;
 }
 
 /* The last resort for what unfold leaves: each free vertex of a broken
@@ -460,11 +449,7 @@ static int untangle(srs_ctx *ctx, const srs_remesh_surface *s, double *xyz, uint
             unsigned best_bad = bad;
             for (int c = 0; c < NCAND; c++) {
                 memcpy(p, cand[c], sizeof keep);
-                unsigned b = 0;
-                for (uint32_t i = start[v]; i < start[v + 1]; i++) {
-                    uint32_t h = hint[v];
-                    b += (unsigned)face_off(s, xyz, tri + 3 * (size_t)vf[i], &h);
-                }
+                unsigned b = ring_bad(s, xyz, tri, start, vf, v, hint);
                 if (b < best_bad) best = c, best_bad = b;
                 if (!b) break;
             }
@@ -472,12 +457,7 @@ static int untangle(srs_ctx *ctx, const srs_remesh_surface *s, double *xyz, uint
             if (best < 0) continue;
             if (best == 0) hint[v] = face;
             moved = 1;
-            for (uint32_t i = start[v]; i < start[v + 1]; i++) {
-                uint32_t t = vf[i], h = hint[v];
-                uint8_t o = (uint8_t)face_off(s, xyz, tri + 3 * (size_t)t, &h);
-                left = left - off[t] + o;
-                off[t] = o;
-            }
+            ring_refresh(s, xyz, tri, start, vf, v, hint, off, &left);
         }
         if (!moved) break;
     }
@@ -595,16 +575,6 @@ uint64_t srs_remesh_count_flipped(const srs_remesh_surface *s, const double *xyz
 {
     uint64_t bad = 0;
     uint32_t hint = SRS_NONE;
-    for (uint64_t t = 0; t < nf; t++) {
-        const double *a = xyz + 3 * (size_t)tri[3 * t], *b = xyz + 3 * (size_t)tri[3 * t + 1],
-                     *c = xyz + 3 * (size_t)tri[3 * t + 2];
-        double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-        double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
-        double g[3] = {(a[0] + b[0] + c[0]) / 3, (a[1] + b[1] + c[1]) / 3, (a[2] + b[2] + c[2]) / 3};
-        uint32_t face;
-        srs_bvh_nearest(s->bvh, g, hint, &face);
-        hint = face;
-        if (dot3(n, s->fnormal + 3 * (size_t)face) <= 0) bad++;
-    }
+    for (uint64_t t = 0; t < nf; t++) bad += (uint64_t)face_off(s, xyz, tri + 3 * t, &hint);
     return bad;
 }

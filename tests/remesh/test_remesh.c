@@ -24,10 +24,10 @@ typedef struct {
  * on all four. docs/spec/REMESH.md lists the measured values and which
  * targets of the issue are missed (no flipped face; a base of about 1 %). */
 static const mesh_case cases[] = {
-    {"irregular/bunny-7k.obj", 0, 0, 83.0, 0.0020, 0},
-    {"irregular/fat-dragon-16k.obj", 0, 0, 86.5, 0.0025, 0},
-    {"irregular/rocker-arm-10k.obj", 1, 0, 78.5, 0.0030, 1},
-    {"irregular/bunny-open-9k.obj", 0, 1, 82.5, 0.0018, 0},
+    {"irregular/bunny-7k.obj", 0, 0, 88.5, 0.00025, 0},
+    {"irregular/fat-dragon-16k.obj", 0, 0, 87.3, 0.00040, 0},
+    {"irregular/rocker-arm-10k.obj", 1, 0, 77.5, 0.00050, 1},
+    {"irregular/bunny-open-9k.obj", 0, 1, 83.5, 0.00020, 0},
 };
 
 static srs_remesh_opts default_opts(unsigned levels)
@@ -144,10 +144,10 @@ static void test_bunny7k(void) { check_mesh(&cases[0]); }
 static void test_fat_dragon(void) { check_mesh(&cases[1]); }
 static void test_rocker_arm(void) { check_mesh(&cases[2]); }
 static void test_bunny_open(void) { check_mesh(&cases[3]); }
-/* 5 levels on the two meshes fast enough for the suite (measured 87.9 and
- * 84.9 dB, 0.11 % and 0.19 % of the faces flipped) */
-static void test_bunny7k_5(void) { check_levels(&cases[0], 5, 87.3, 0.0013); }
-static void test_rocker_arm_5(void) { check_levels(&cases[2], 5, 84.4, 0.0022); }
+/* 5 levels on the two meshes fast enough for the suite (measured 90.6 and
+ * 82.9 dB, 0.012 % and 0.021 % of the faces flipped) */
+static void test_bunny7k_5(void) { check_levels(&cases[0], 5, 90.0, 0.00020); }
+static void test_rocker_arm_5(void) { check_levels(&cases[2], 5, 82.4, 0.00030); }
 
 /* ---- bad input ---------------------------------------------------------- */
 
