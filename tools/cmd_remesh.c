@@ -11,7 +11,8 @@
 static const char remesh_help[] =
     "usage: srstream remesh IN.{obj,ply,off}|- -o OUT.srm|- --levels N\n"
     "                       [--base-faces F | --base-error E] [--weld EPS]\n"
-    "                       [--relax K | --no-relax] [--f32] [--zstd[=L]] [--no-measure] [--json]\n"
+    "                       [--predict butterfly|midpoint] [--relax K | --no-relax]\n"
+    "                       [--f32] [--zstd[=L]] [--no-measure] [--json]\n"
     "Remeshes a triangle mesh (polygons are triangulated) into a semi-regular\n"
     "mesh: a base mesh by quadric simplification with the input's genus,\n"
     "boundary loops and components, refined N times by 1-to-4 subdivision with\n"
@@ -23,6 +24,9 @@ static const char remesh_help[] =
     "  --base-error E   simplify to quadric error E (fraction of the extent) instead\n"
     "  --weld EPS       merge vertices in the same cell of size EPS first\n"
     "                   [exact duplicates only]\n"
+    "  --predict P      where a new vertex starts before it is moved onto the input:\n"
+    "                   butterfly (the Butterfly rule on the previous level) or\n"
+    "                   midpoint (of its parent edge) [butterfly]\n"
     "  --relax K        tangential relaxation sweeps per level [4]; --no-relax: none\n"
     "  --f32            float32 coordinates; --zstd[=L] compressed blocks [L = 3]\n"
     "  --no-measure     skip the surface distance\n"
@@ -126,6 +130,10 @@ int cmd_remesh(int argc, char **argv)
         } else if ((m = cli_opt(argc, argv, &i, "--weld", &val))) {
             if (m < 0 || parse_double(val, &d)) return cli_usage(CMD, "--weld needs a distance >= 0");
             opts.weld = d;
+        } else if ((m = cli_opt(argc, argv, &i, "--predict", &val))) {
+            if (m < 0 || (strcmp(val, "butterfly") && strcmp(val, "midpoint")))
+                return cli_usage(CMD, "--predict takes butterfly or midpoint");
+            opts.midpoint = !strcmp(val, "midpoint");
         } else if ((m = cli_opt(argc, argv, &i, "--relax", &val))) {
             if (m < 0 || cli_parse_u64(val, 0, &u) || u < 1 || u > 100) return cli_usage(CMD, "--relax needs a number 1..100");
             opts.relax_iters = (unsigned)u;

@@ -25,6 +25,14 @@ assert r["faces"] == 16 * r["base_faces"] and r["psnr"] > 40 and r["hausdorff_pe
 EOF
 cmp -s "$T/r.srm" "$T/r2.srm" && ok remesh_deterministic || fail remesh_deterministic
 
+# --predict midpoint starts the new vertices elsewhere: another valid remesh
+check remesh_midpoint "$SRS" remesh "$T/g.obj" -o "$T/r3.srm" --levels 2 --base-faces 40 --predict midpoint --json
+cp "$T/out" "$T/r3.json"
+python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert r["faces"] == 16 * r["base_faces"] and r["psnr"] > 40, r' \
+    "$T/r3.json" >"$T/py" 2>&1 && ok remesh_midpoint_values || fail "remesh_midpoint_values: $(cat "$T/py")"
+cmp -s "$T/r.srm" "$T/r3.srm" && fail "remesh_midpoint_differs: same bytes as butterfly" || ok remesh_midpoint_differs
+grep -aq "midpoint prediction" "$T/r3.srm" && grep -aq "butterfly prediction" "$T/r.srm" && ok remesh_prediction_meta || fail remesh_prediction_meta
+
 # pipes: stdin in, stdout out
 "$SRS" remesh - -o - --levels 1 --base-faces 40 --no-measure <"$T/g.obj" >"$T/p.srm" 2>"$T/err" \
     && "$SRS" info "$T/p.srm" >/dev/null 2>&1 && ok remesh_pipes || fail "remesh_pipes: $(cat "$T/err")"
@@ -35,7 +43,8 @@ check_fails remesh_exists "exists" "$SRS" remesh "$T/g.obj" -o "$T/r.srm" --leve
 # usage errors exit 2
 k=0
 for args in "--levels 2" "$T/g.obj --levels 2" "$T/g.obj -o $T/u.srm" "$T/g.obj -o $T/u.srm --levels 11" \
-            "$T/g.obj -o $T/u.srm --levels 2 --base-faces 10 --base-error 0.01" "$T/g.obj -o $T/u.srm --levels 2 --bogus"; do
+            "$T/g.obj -o $T/u.srm --levels 2 --base-faces 10 --base-error 0.01" "$T/g.obj -o $T/u.srm --levels 2 --bogus" \
+            "$T/g.obj -o $T/u.srm --levels 2 --predict spline"; do
     k=$((k + 1))
     "$SRS" remesh $args >/dev/null 2>&1; rc=$?
     [ $rc -eq 2 ] && ok "remesh_usage_$k" || fail "remesh_usage_$k: remesh $args: exit $rc"
