@@ -955,8 +955,9 @@ typedef struct {
     int float32;            /* store coordinates as float32 */
     int zstd_level;         /* 0 = uncompressed */
     int no_measure;         /* skip the surface distance to the input */
-    int midpoint;           /* predict each new vertex at its parent edge's
-                               midpoint; 0 = by the Butterfly rule */
+    int butterfly;          /* predict each new vertex by the Butterfly rule
+                               on the previous level; 0 = at its parent
+                               edge's midpoint */
 } srs_remesh_options;
 
 typedef struct {

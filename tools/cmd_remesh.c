@@ -11,7 +11,7 @@
 static const char remesh_help[] =
     "usage: srstream remesh IN.{obj,ply,off}|- -o OUT.srm|- --levels N\n"
     "                       [--base-faces F | --base-error E] [--weld EPS]\n"
-    "                       [--predict butterfly|midpoint] [--relax K | --no-relax]\n"
+    "                       [--predict midpoint|butterfly] [--relax K | --no-relax]\n"
     "                       [--f32] [--zstd[=L]] [--no-measure] [--json]\n"
     "Remeshes a triangle mesh (polygons are triangulated) into a semi-regular\n"
     "mesh: a base mesh by quadric simplification with the input's genus,\n"
@@ -25,8 +25,8 @@ static const char remesh_help[] =
     "  --weld EPS       merge vertices in the same cell of size EPS first\n"
     "                   [exact duplicates only]\n"
     "  --predict P      where a new vertex starts before it is moved onto the input:\n"
-    "                   butterfly (the Butterfly rule on the previous level) or\n"
-    "                   midpoint (of its parent edge) [butterfly]\n"
+    "                   midpoint (of its parent edge) or butterfly (the Butterfly\n"
+    "                   rule on the previous level) [midpoint]\n"
     "  --relax K        tangential relaxation sweeps per level [4]; --no-relax: none\n"
     "  --f32            float32 coordinates; --zstd[=L] compressed blocks [L = 3]\n"
     "  --no-measure     skip the surface distance\n"
@@ -132,8 +132,8 @@ int cmd_remesh(int argc, char **argv)
             opts.weld = d;
         } else if ((m = cli_opt(argc, argv, &i, "--predict", &val))) {
             if (m < 0 || (strcmp(val, "butterfly") && strcmp(val, "midpoint")))
-                return cli_usage(CMD, "--predict takes butterfly or midpoint");
-            opts.midpoint = !strcmp(val, "midpoint");
+                return cli_usage(CMD, "--predict takes midpoint or butterfly");
+            opts.butterfly = !strcmp(val, "butterfly");
         } else if ((m = cli_opt(argc, argv, &i, "--relax", &val))) {
             if (m < 0 || cli_parse_u64(val, 0, &u) || u < 1 || u > 100) return cli_usage(CMD, "--relax needs a number 1..100");
             opts.relax_iters = (unsigned)u;

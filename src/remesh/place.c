@@ -14,9 +14,6 @@
 /* K_EVEN: a vertex of a coarser level that stays (base vertices and base
  * boundary edges); K_OLD: one of a coarser level that was free there; it
  * may still move in push (no finer level exists yet that depends on it). */
-/* sin 5 degrees */
-#define SRS_REMESH_SLIVER_SIN 0.0872
-
 enum { K_EVEN = 0, K_FREE = 1, K_BOUNDARY = 2, K_OLD = 3 };
 
 static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
@@ -206,15 +203,7 @@ static double face_side(const srs_remesh_surface *s, const double *xyz, const ui
     srs_bvh_nearest(s->bvh, g, *hint, &face);
     *hint = face;
     if (N) memcpy(N, s->fnormal + 3 * (size_t)face, 3 * sizeof *N);
-    double d = dot3(n, s->fnormal + 3 * (size_t)face);
-    if (d > 0 && s->min_sin > 0) {
-        double w[3] = {c[0] - b[0], c[1] - b[1], c[2] - b[2]};
-        double lu = dot3(u, u), lv = dot3(v, v), lw = dot3(w, w), a2 = dot3(n, n);
-        /* sin^2 of the smallest angle (at the corner opposite the shortest edge) */
-        double m = lu < lv ? (lu < lw ? a2 / (lv * lw) : a2 / (lu * lv)) : (lv < lw ? a2 / (lu * lw) : a2 / (lu * lv));
-        if (!(m >= s->min_sin * s->min_sin)) return 0;
-    }
-    return d;
+    return dot3(n, s->fnormal + 3 * (size_t)face);
 }
 
 /* A face of (xyz, tri) breaking the output rule: its normal 90 degrees or
@@ -483,7 +472,7 @@ done:
 }
 
 int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_basemesh *base,
-                     const uint32_t *vmap, unsigned levels, unsigned relax_iters, int midpoint, double *xyz,
+                     const uint32_t *vmap, unsigned levels, unsigned relax_iters, int butterfly, double *xyz,
                      srs_remesh_info *rep)
 {
     boundary_paths bp;
@@ -511,7 +500,7 @@ int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_baseme
         pred = srs_malloc(ctx, nv * 6 * sizeof *pred);
         if (!pn || !cur || !ctri || !kind || !hint || !pred) { rc = SRS_E_NOMEM; goto done; }
         vertex_normals(prev, pnv, ptri, pnf, pn);
-        if (!midpoint) {
+        if (butterfly) {
             bf = srs_malloc(ctx, nv * 3 * sizeof *bf);
             if (!bf) { rc = SRS_E_NOMEM; goto done; }
             if ((rc = srs_butterfly_subdivide(ctx, base, l, &SRS_BFLY_CLASSICAL, prev, bf, 0, base->nf))) goto done;
@@ -561,12 +550,7 @@ int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_baseme
                 }
         srs_remesh_level_tris(base, l, ctri);
         if (relax_iters && (rc = relax(ctx, s, cur, nv, ctri, nf, kind, hint, relax_iters, rep))) goto done;
-        /* below the last level a sliver counts as broken too: the children
-         * of a sliver (a corner whose two edges have come together) fold
-         * at the next level, and no later move undoes it */
-        srs_remesh_surface sl = *s;
-        sl.min_sin = l < levels ? SRS_REMESH_SLIVER_SIN : 0;
-        if ((rc = untangle(ctx, &sl, cur, nv, ctri, nf, kind, pred, hint))) goto done;
+        if ((rc = untangle(ctx, s, cur, nv, ctri, nf, kind, pred, hint))) goto done;
         srs_free(ctx, prev);
         srs_free(ctx, ptri);
         srs_free(ctx, pn);

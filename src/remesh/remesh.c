@@ -111,7 +111,7 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
     int adaptive = !opts->base_faces && !(opts->base_error > 0);
     srs_surfdist_result dist;
     int have_dist = 0;
-    srs_remesh_surface s = {.in = &cm, .topo = &topo, .bvh = bvh, .ray = ray, .fnormal = fn, .min_sin = 0};
+    srs_remesh_surface s = {&cm, &topo, bvh, ray, fn};
     srs_surface_ref sref = {bvh, fn, vn};
     unsigned iters = opts->no_relax ? 0 : opts->relax_iters ? opts->relax_iters : 4;
     uint64_t nv = 0, nf = 0;
@@ -139,7 +139,7 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
         xyz = srs_malloc(ctx, (size_t)nv * 3 * sizeof *xyz);
         tri = srs_malloc(ctx, (size_t)nf * 3 * sizeof *tri);
         if (!xyz || !tri) { rc = SRS_E_NOMEM; goto done; }
-        if ((rc = srs_remesh_place(ctx, &s, &base, vmap, opts->levels, iters, opts->midpoint, xyz, &r))) goto done;
+        if ((rc = srs_remesh_place(ctx, &s, &base, vmap, opts->levels, iters, opts->butterfly, xyz, &r))) goto done;
         srs_remesh_level_tris(&base, opts->levels, tri);
         r.tries = attempt;
         if (!adaptive) break;
@@ -162,7 +162,7 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
     if ((rc = srs_writer_meta(w, "producer", "srstream remesh " SRS_VERSION_STRING))) goto done;
     char note[160];
     snprintf(note, sizeof note, "base %u faces by quadric simplification, %u levels, %s prediction, relax %u",
-             base.nf, opts->levels, opts->midpoint ? "midpoint" : "butterfly", iters);
+             base.nf, opts->levels, opts->butterfly ? "butterfly" : "midpoint", iters);
     if ((rc = srs_writer_meta(w, "remesh", note))) goto done;
     if ((rc = write_levels(ctx, w, &base, opts->levels, xyz))) goto done;
     if ((rc = srs_writer_finish(w))) goto done;

@@ -36,7 +36,7 @@ typedef struct {
     int scalar;           /* 4 or 8 bytes per coordinate in the .srm */
     int zstd_level;
     int measure;          /* compute the surface distance to the input */
-    int midpoint;         /* predict at the parent edge's midpoint, not by Butterfly */
+    int butterfly;        /* predict by the Butterfly rule, not at the parent edge's midpoint */
 } srs_remesh_opts;
 
 typedef struct {
@@ -109,17 +109,15 @@ typedef struct {
     const srs_bvh *bvh;        /* closest points on in */
     const srs_raybvh *ray;
     const double *fnormal;     /* in->nf unit face normals */
-    double min_sin;            /* > 0: the untangling also counts faces whose
-                                  smallest angle's sine is below this */
 } srs_remesh_surface;
 
 /* Positions of M^N in the flat level-N layout (layout.h), xyz of
  * srs_level_vertex_count(base, N) * 3 doubles; base vertex b is input
- * vertex vmap[b]. New vertices start from the Butterfly prediction of the
- * previous level, or from their parent edge's midpoint when midpoint is
+ * vertex vmap[b]. New vertices start from their parent edge's midpoint,
+ * or from the Butterfly prediction on the previous level when butterfly is
  * set. */
 int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_basemesh *base,
-                     const uint32_t *vmap, unsigned levels, unsigned relax_iters, int midpoint, double *xyz,
+                     const uint32_t *vmap, unsigned levels, unsigned relax_iters, int butterfly, double *xyz,
                      srs_remesh_info *rep);
 
 /* Triangles of M^l in flat level-l ids, patch by patch (nf * 4^l * 3). */

@@ -25,13 +25,13 @@ assert r["faces"] == 16 * r["base_faces"] and r["psnr"] > 40 and r["hausdorff_pe
 EOF
 cmp -s "$T/r.srm" "$T/r2.srm" && ok remesh_deterministic || fail remesh_deterministic
 
-# --predict midpoint starts the new vertices elsewhere: another valid remesh
-check remesh_midpoint "$SRS" remesh "$T/g.obj" -o "$T/r3.srm" --levels 2 --base-faces 40 --predict midpoint --json
+# --predict butterfly starts the new vertices elsewhere: another valid remesh
+check remesh_butterfly "$SRS" remesh "$T/g.obj" -o "$T/r3.srm" --levels 2 --base-faces 40 --predict butterfly --json
 cp "$T/out" "$T/r3.json"
 python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert r["faces"] == 16 * r["base_faces"] and r["psnr"] > 40, r' \
-    "$T/r3.json" >"$T/py" 2>&1 && ok remesh_midpoint_values || fail "remesh_midpoint_values: $(cat "$T/py")"
-cmp -s "$T/r.srm" "$T/r3.srm" && fail "remesh_midpoint_differs: same bytes as butterfly" || ok remesh_midpoint_differs
-grep -aq "midpoint prediction" "$T/r3.srm" && grep -aq "butterfly prediction" "$T/r.srm" && ok remesh_prediction_meta || fail remesh_prediction_meta
+    "$T/r3.json" >"$T/py" 2>&1 && ok remesh_butterfly_values || fail "remesh_butterfly_values: $(cat "$T/py")"
+cmp -s "$T/r.srm" "$T/r3.srm" && fail "remesh_butterfly_differs: same bytes as midpoint" || ok remesh_butterfly_differs
+grep -aq "butterfly prediction" "$T/r3.srm" && grep -aq "midpoint prediction" "$T/r.srm" && ok remesh_prediction_meta || fail remesh_prediction_meta
 
 # pipes: stdin in, stdout out
 "$SRS" remesh - -o - --levels 1 --base-faces 40 --no-measure <"$T/g.obj" >"$T/p.srm" 2>"$T/err" \
