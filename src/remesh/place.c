@@ -1,9 +1,11 @@
 /* place.c -- the levels of the remesh on the input surface: every new
- * vertex of level l is predicted at the midpoint of its parent edge, moved
- * to the input along the predicted normal (closest point when the line
- * misses), then relaxed tangentially with the other new vertices of its
- * level and untangled where a face turned against the input; base-boundary
- * edges follow the input boundary by arc length. */
+ * vertex of level l is predicted at the midpoint of its parent edge (or by
+ * the Butterfly rule), moved to the input along the predicted normal
+ * (closest point when the line misses), then relaxed tangentially with the
+ * other new vertices of its level and untangled where a face turned
+ * against the input (single moves, fall back to the midpoints and walk
+ * back, push); base-boundary edges follow the input boundary by arc
+ * length. */
 #include "remesh/remesh.h"
 #include "mesh/layout.h"
 #include "stencil/butterfly.h"
