@@ -36,6 +36,7 @@ typedef struct {
     int scalar;           /* 4 or 8 bytes per coordinate in the .srm */
     int zstd_level;
     int measure;          /* compute the surface distance to the input */
+    int butterfly;        /* predict by the Butterfly rule, not at the parent edge's midpoint */
 } srs_remesh_opts;
 
 typedef struct {
@@ -66,10 +67,12 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
 
 /* ---- base.c: input cleaning and the base mesh ------------------------- */
 
-/* The input as the base mesh sees it: closest faces and their unit normals. */
+/* The input as the base mesh sees it: closest faces, their unit normals,
+ * and the unit area-weighted vertex normals. */
 typedef struct {
     const srs_bvh *bvh;
     const double *fnormal;
+    const double *vnormal;
 } srs_surface_ref;
 
 /* Welds vertices (exact duplicates, or within eps when eps > 0), removes
@@ -110,9 +113,11 @@ typedef struct {
 
 /* Positions of M^N in the flat level-N layout (layout.h), xyz of
  * srs_level_vertex_count(base, N) * 3 doubles; base vertex b is input
- * vertex vmap[b]. */
+ * vertex vmap[b]. New vertices start from their parent edge's midpoint,
+ * or from the Butterfly prediction on the previous level when butterfly is
+ * set. */
 int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_basemesh *base,
-                     const uint32_t *vmap, unsigned levels, unsigned relax_iters, double *xyz,
+                     const uint32_t *vmap, unsigned levels, unsigned relax_iters, int butterfly, double *xyz,
                      srs_remesh_info *rep);
 
 /* Triangles of M^l in flat level-l ids, patch by patch (nf * 4^l * 3). */
