@@ -296,17 +296,24 @@ typedef struct {
     srs_format format;  /* AUTO: from a PATH output's extension, else OBJ */
     int binary;         /* binary little-endian PLY (PLY only, else SRS_E_ARG) */
     int original_order; /* vertices in the order given to srs_import (needs
-                           the file's original-index section; O(V) memory) */
+                           the file's original-index section) */
     int ply_float64;    /* PLY coordinates as float64, every bit kept; 0 =
                            float32, what PLY readers (Draco, ...) expect; a
                            coordinate beyond the float32 range is then
                            SRS_E_ARG. OBJ and OFF always print the shortest
                            text that reads back to the stored value. */
+    int shuffled_order; /* vertices and faces each in a pseudo-random order
+                           that only shuffle_seed determines (inputs for
+                           testing importers); excludes original_order */
+    uint64_t shuffle_seed;
 } srs_export_options;
 
 /*
- * Writes M^level of a geometry container as a flat mesh. Canonical order
- * streams patch by patch in bounded memory. Errors: the container's
+ * Writes M^level of a geometry container as a flat mesh. Every order stays
+ * within the context's memory budget: canonical order streams patch by
+ * patch; the original and the shuffled orders reorder through temporary
+ * files beyond the budget (about 32 bytes per vertex, unlinked at
+ * creation). Errors: the container's
  * (SRS_E_FORMAT, _CHECKSUM, _TRUNCATED, _LIMIT, _KIND for a .srw), SRS_E_ARG
  * for bad options, SRS_E_IO. Safe for untrusted input.
  */

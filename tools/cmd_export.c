@@ -12,16 +12,21 @@ static const char export_help[] =
     "  --f32 | --f64        PLY coordinates as float32 (default, what PLY readers\n"
     "                       expect) or float64 (every bit kept); OBJ/OFF text is\n"
     "                       always the shortest that reads back to the stored value\n"
-    "  --order canonical|original\n"
-    "                       vertex order: file order (default, bounded memory) or\n"
-    "                       the order of the mesh given to import (O(V) memory)\n"
+    "  --order canonical|original|shuffled\n"
+    "                       vertex order: file order (default), the order of the\n"
+    "                       mesh given to import, or vertices and faces in a\n"
+    "                       pseudo-random order fixed by --seed (default 1)\n"
+    "  --seed S             the shuffled order's seed\n"
+    "  --mem SIZE           working memory, e.g. 64M (default 256M); beyond it the\n"
+    "                       original and shuffled orders use temporary files\n"
     "  --json               a JSON summary on stdout (needs -o FILE)\n";
 
 int cmd_export(int argc, char **argv)
 {
     const char *in = NULL, *out = NULL, *val;
     srs_export_options opts = {0};
-    int json = 0, precision = 0;
+    int json = 0, precision = 0, seeded = 0;
+    uint64_t seed = 1, mem = 0;
     for (int i = 1; i < argc; i++) {
         int m;
         uint64_t u;
@@ -35,8 +40,16 @@ int cmd_export(int argc, char **argv)
         } else if ((m = cli_opt(argc, argv, &i, "--format", &val))) {
             if (m < 0 || (opts.format = srs_format_from_name(val)) == SRS_FORMAT_AUTO) return cli_usage("export", "--format takes obj, ply or off");
         } else if ((m = cli_opt(argc, argv, &i, "--order", &val))) {
-            if (m < 0 || (strcmp(val, "original") && strcmp(val, "canonical"))) return cli_usage("export", "--order takes canonical or original");
+            if (m < 0 || (strcmp(val, "original") && strcmp(val, "canonical") && strcmp(val, "shuffled")))
+                return cli_usage("export", "--order takes canonical, original or shuffled");
             opts.original_order = !strcmp(val, "original");
+            opts.shuffled_order = !strcmp(val, "shuffled");
+        } else if ((m = cli_opt(argc, argv, &i, "--seed", &val))) {
+            if (m < 0 || cli_parse_u64(val, 0, &seed)) return cli_usage("export", "--seed needs a number");
+            seeded = 1;
+        } else if ((m = cli_opt(argc, argv, &i, "--mem", &val))) {
+            if (m < 0 || cli_parse_u64(val, 1, &mem) || mem == 0)
+                return cli_usage("export", "--mem needs a size such as 512M or 2G");
         } else if (!strcmp(argv[i], "--binary")) opts.binary = 1;
         else if (!strcmp(argv[i], "--f32")) precision = 4;
         else if (!strcmp(argv[i], "--f64")) precision = 8;
@@ -56,9 +69,16 @@ int cmd_export(int argc, char **argv)
     if (opts.binary && opts.format != SRS_FORMAT_PLY) return cli_usage("export", "--binary is for PLY only");
     if (precision && opts.format != SRS_FORMAT_PLY) return cli_usage("export", "--f32/--f64 are for PLY only");
     opts.ply_float64 = precision == 8;
+    if (seeded && !opts.shuffled_order) return cli_usage("export", "--seed is for --order shuffled only");
+    opts.shuffle_seed = seed;
 
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("export", "out of memory");
+    if (mem) {
+        srs_limits l = srs_ctx_limits(ctx);
+        l.mem_budget = mem;
+        srs_ctx_set_limits(ctx, &l);
+    }
     srs_reader *f = NULL;
     cli_sink o;
     cli_sink_open(&o, "export", out, opts.binary, 1);

@@ -133,7 +133,8 @@ int srs_export(srs_ctx *ctx, const srs_input *in, const srs_export_options *opts
     memset(&o, 0, sizeof o);
     if (opts) o = *opts;
     srs_export_opts eo = {.level = o.level, .format = SRS_FMT_OBJ, .binary = o.binary,
-                          .original_order = o.original_order, .ply_float64 = o.ply_float64};
+                          .original_order = o.original_order, .ply_float64 = o.ply_float64,
+                          .shuffled = o.shuffled_order, .seed = o.shuffle_seed};
     if ((rc = srs_api_mesh_format(ctx, o.format, out->type == SRS_OUTPUT_PATH ? out->path : NULL, &eo.format)))
         return rc;
     if (eo.format == SRS_FMT_AUTO) eo.format = SRS_FMT_OBJ;

@@ -14,6 +14,9 @@ typedef struct {
     srs_mesh_format format;    /* OBJ, PLY or OFF */
     int binary;                /* PLY only */
     int original_order;        /* vertices in the importer's input order */
+    int shuffled;              /* vertices and faces in a pseudo-random order
+                                  fixed by seed (inputs for testing importers) */
+    uint64_t seed;
     int ply_float64;           /* PLY coordinates as float64 (every bit kept);
                                   0: float32, what PLY readers expect (meshio.h) */
 } srs_export_opts;
@@ -25,8 +28,15 @@ typedef struct {
  *    patch in bounded memory; faces patch by patch, each small triangle
  *    counter-clockwise.
  *  - original_order: vertices sorted by their input index (the file's
- *    orig-index section; SRS_E_ARG without it); needs O(V) memory for the
- *    inverse permutation. Faces keep the canonical order.
+ *    orig-index section; SRS_E_ARG without it, SRS_E_FORMAT if it is not a
+ *    permutation, found before anything is written). Faces keep the
+ *    canonical order.
+ *  - shuffled: vertices and faces each in a pseudo-random order that only
+ *    seed determines (a keyed permutation); excludes original_order.
+ *  - Memory within ctx's budget for every order: the two reorderings go
+ *    through rank-range buckets (reorder.h) and a 4-byte rank per vertex,
+ *    in temporary files beyond the budget; the input's mapped pages are
+ *    dropped as for a transform.
  */
 int srs_export_mesh(srs_ctx *ctx, srs_file *f, const srs_export_opts *opts, srs_sink sink);
 
