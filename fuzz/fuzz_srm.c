@@ -112,8 +112,18 @@ static void consume(srs_ctx *ctx, srs_file *f)
 {
     uint64_t bytes = 0;
     if (srs_file_desc(f)->kind == SRS_KIND_GEOMETRY) {
-        srs_export_opts eo = {srs_file_desc(f)->levels, SRS_FMT_PLY, 1, srs_file_has_orig_index(f), 0};
-        if (srs_export_mesh(ctx, f, &eo, fz_null_sink(&bytes)) == SRS_OK) FZ_ASSERT(bytes > 0);
+        srs_export_opts eo = {.level = srs_file_desc(f)->levels, .format = SRS_FMT_PLY, .binary = 1,
+                              .original_order = srs_file_has_orig_index(f)};
+        if (srs_export_mesh(ctx, f, &eo, fz_null_sink(&bytes)) == SRS_OK) {
+            FZ_ASSERT(bytes > 0);
+            /* the same order through many small buckets: the same length */
+            srs_limits keep = srs_ctx_limits(ctx), tiny = keep;
+            tiny.mem_budget = 4096;
+            srs_ctx_set_limits(ctx, &tiny);
+            uint64_t again = 0;
+            if (srs_export_mesh(ctx, f, &eo, fz_null_sink(&again)) == SRS_OK) FZ_ASSERT(again == bytes);
+            srs_ctx_set_limits(ctx, &keep);
+        }
         FZ_ASSERT(srs_file_require_kind(f, SRS_KIND_WAVELET) == SRS_E_KIND);
     } else {
         srs_transform_opts to = srs_transform_defaults();

@@ -112,12 +112,19 @@ static int op_import(srs_ctx *ctx, srs_sink sink, const void *arg)
 typedef struct {
     const blob *in;
     srs_export_opts eo;
+    int spill; /* every store in a temporary file, buckets of a few vertices */
 } export_arg;
 
 static int op_export(srs_ctx *ctx, srs_sink sink, const void *arg)
 {
     const export_arg *a = arg;
     srs_file *f = NULL;
+    if (a->spill) {
+        srs_testing_set_force_spill(ctx, 1);
+        srs_limits l = srs_ctx_limits(ctx);
+        l.mem_budget = 1024; /* gathers of 128 bytes: 5 vertices, 10 faces */
+        srs_ctx_set_limits(ctx, &l);
+    }
     int rc = open_blob(ctx, a->in, &f);
     if (!rc) rc = srs_export_mesh(ctx, f, &a->eo, sink);
     srs_file_close(f);
@@ -294,7 +301,7 @@ static int make_fixture(void)
     fault_op gen = {"gen", op_gen, &gp, OUT_CONTAINER};
     blob g = {NULL, 0};
     if (reference(&gen, &g)) return -1;
-    export_arg ea = {&g, {2, SRS_FMT_OBJ, 0, 0, 0}};
+    export_arg ea = {&g, {.level = 2, .format = SRS_FMT_OBJ}, 0};
     fault_op ex = {"export", op_export, &ea, OUT_BYTES};
     int rc = reference(&ex, &fx.obj);
     free(g.data);
@@ -330,12 +337,19 @@ static void test_import_faults(void)
 
 static void test_export_faults(void)
 {
-    export_arg orig = {&fx.srm, {2, SRS_FMT_PLY, 0, 1, 0}};
-    export_arg zbin = {&fx.srmz, {2, SRS_FMT_PLY, 1, 0, 0}};
-    export_arg off1 = {&fx.srmz, {1, SRS_FMT_OFF, 0, 0, 0}};
+    export_arg orig = {&fx.srm, {.level = 2, .format = SRS_FMT_PLY, .original_order = 1}, 0};
+    export_arg zbin = {&fx.srmz, {.level = 2, .format = SRS_FMT_PLY, .binary = 1}, 0};
+    export_arg off1 = {&fx.srmz, {.level = 1, .format = SRS_FMT_OFF}, 0};
+    /* the bucketed reorderings (reorder.h), their stores in temporary files */
+    export_arg origs = {&fx.srm, {.level = 2, .format = SRS_FMT_PLY, .original_order = 1}, 1};
+    export_arg orig1 = {&fx.srm, {.level = 1, .format = SRS_FMT_OBJ, .original_order = 1}, 1};
+    export_arg shuf = {&fx.srmz, {.level = 2, .format = SRS_FMT_OFF, .shuffled = 1, .seed = 3}, 1};
     fault_op ops[] = {{"export-original-order", op_export, &orig, OUT_BYTES},
                       {"export-zstd-binary", op_export, &zbin, OUT_BYTES},
-                      {"export-off-level1", op_export, &off1, OUT_BYTES}};
+                      {"export-off-level1", op_export, &off1, OUT_BYTES},
+                      {"export-original-spill", op_export, &origs, OUT_BYTES},
+                      {"export-original-level1-spill", op_export, &orig1, OUT_BYTES},
+                      {"export-shuffled-spill", op_export, &shuf, OUT_BYTES}};
     for (size_t i = 0; i < sizeof ops / sizeof ops[0]; i++) fault_all(&ops[i]);
 }
 
@@ -703,12 +717,18 @@ static void test_tmpdir_removed(void)
     transform_arg fws = {&fx.srm, 0, 1, 0, 0}, ivs = {&fx.srw, 1, 1, 0, 0};
     fault_op fw = {"forward-spill", op_transform, &fws, OUT_CONTAINER};
     fault_op iv = {"inverse-spill", op_transform, &ivs, OUT_CONTAINER};
+    export_arg eo = {&fx.srm, {.level = 2, .format = SRS_FMT_PLY, .original_order = 1}, 1};
+    export_arg es = {&fx.srm, {.level = 2, .format = SRS_FMT_OBJ, .shuffled = 1, .seed = 9}, 1};
+    fault_op xo = {"export-original-spill", op_export, &eo, OUT_BYTES};
+    fault_op xs = {"export-shuffled-spill", op_export, &es, OUT_BYTES};
     CHECK(need_srw() == 0);
     if (tu_cur_failed) return;
     tf_tmpdir_gone();
     os_fault(&spool, "$TMPDIR removed", SRS_E_IO);
     os_fault(&fw, "$TMPDIR removed", SRS_E_IO);
     os_fault(&iv, "$TMPDIR removed", SRS_E_IO);
+    os_fault(&xo, "$TMPDIR removed", SRS_E_IO);
+    os_fault(&xs, "$TMPDIR removed", SRS_E_IO);
     tf_tmpdir_restore();
 }
 
@@ -736,6 +756,16 @@ static void test_file_size_limit(void)
             ta.fsize = k;
             os_fault(&op, what, SRS_E_IO);
         }
+    }
+    /* the export's bucket files: a full disk while they are reserved */
+    export_arg ea = {&fx.srm, {.level = 2, .format = SRS_FMT_OBJ, .original_order = 1}, 1};
+    fault_op xo = {"export-original-spill", op_export, &ea, OUT_BYTES};
+    for (uint64_t k = 0; k < 4096; k = k ? 4 * k : 64) {
+        char what[64];
+        snprintf(what, sizeof what, "RLIMIT_FSIZE=%llu", (unsigned long long)k);
+        tf_fsize_limit(k);
+        os_fault(&xo, what, SRS_E_IO);
+        tf_fsize_unlimit();
     }
     /* once lifted, the same operations succeed */
     srs_ctx *ctx = srs_ctx_create(NULL);
