@@ -2,7 +2,7 @@
 #include "convert/export.h"
 
 #include "convert/reorder.h"
-#include "core/residency.h"
+#include "core/budget.h"
 #include "mesh/canonical.h"
 
 #include <string.h>
@@ -42,42 +42,6 @@ static int write_faces(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const ui
 }
 
 /* ---- within the memory budget ---------------------------------------------- */
-
-/* An export's working memory, split as a transform run's (docs/notes/PERF.md,
- * "Memory model"): half the budget for the pool's RAM stores; the guard
- * drops mapped pages (the input file, spilled stores) once the resident set
- * passes 3/4 of it. */
-typedef struct {
-    srs_store_pool pool;
-    const void *in_map;   /* the input's mapping, registered with the guard */
-    srs_rss_guard *outer; /* ctx's guard before this export */
-} ex_work;
-
-static void ex_work_init(srs_ctx *ctx, ex_work *wk, const srs_file *f)
-{
-    uint64_t budget = ctx->limits.mem_budget;
-    memset(wk, 0, sizeof *wk);
-    srs_store_pool_init(&wk->pool, budget / 2);
-    wk->pool.force_file = ctx->testing.force_spill;
-    /* best effort: without a guard (out of memory) the export is merely unguarded */
-    if (srs_rss_guard_start_q(ctx, budget / 4 * 3, budget / 32, &wk->pool.guard) == SRS_OK) {
-        srs_rss_guard_floor(wk->pool.guard, budget / 2);
-        if (ctx->testing.rss_checks_only) srs_rss_guard_no_net(wk->pool.guard);
-        size_t len;
-        srs_file_mapping(f, &wk->in_map, &len);
-        if (srs_rss_guard_add(wk->pool.guard, wk->in_map, len)) wk->in_map = NULL;
-    }
-    srs_clear_error(ctx);
-    wk->outer = srs_rss_attach(ctx, wk->pool.guard);
-}
-
-static void ex_work_free(srs_ctx *ctx, ex_work *wk)
-{
-    srs_rss_guard_remove(wk->pool.guard, wk->in_map);
-    srs_rss_attach(ctx, wk->outer);
-    srs_rss_guard_stop(wk->pool.guard);
-    wk->pool.guard = NULL;
-}
 
 /* What one reordering may gather in RAM at a time: an eighth of the budget. */
 static uint64_t gather_bytes(const srs_ctx *ctx) { return ctx->limits.mem_budget / 8; }
@@ -253,7 +217,7 @@ static int write_faces_ranked(srs_ctx *ctx, const srs_basemesh *m, unsigned j, c
 /* Original (orig non-NULL) or shuffled order: the vertices through a
  * reordering, the faces renumbered by a table of ranks (and shuffled
  * through another reordering). */
-static int write_ordered(srs_ctx *ctx, srs_file *f, const srs_export_opts *opts, ex_work *wk,
+static int write_ordered(srs_ctx *ctx, srs_file *f, const srs_export_opts *opts, srs_budget *wk,
                          const orig_ranks *orig, uint64_t nvj, uint64_t nfj, srs_mesh_writer *mw,
                          double *buf, uint32_t *tri)
 {
@@ -293,8 +257,12 @@ int srs_export_mesh(srs_ctx *ctx, srs_file *f, const srs_export_opts *opts, srs_
     if (nvj > UINT32_MAX)
         return srs_fail(ctx, SRS_E_LIMIT, "M^%u has %llu vertices; mesh formats take 32-bit indices",
                         j, (unsigned long long)nvj);
-    ex_work wk;
-    ex_work_init(ctx, &wk, f);
+    srs_budget wk; /* the input's mapped pages are dropped as a transform's are */
+    srs_budget_begin(ctx, &wk);
+    const void *map;
+    size_t maplen;
+    srs_file_mapping(f, &map, &maplen);
+    srs_budget_add_map(&wk, map, maplen);
     orig_ranks orig;
     srs_store_alloc(ctx, &wk.pool, 0, &orig.bits);
     srs_store_alloc(ctx, &wk.pool, 0, &orig.below);
@@ -309,20 +277,18 @@ int srs_export_mesh(srs_ctx *ctx, srs_file *f, const srs_export_opts *opts, srs_
                               idx, &orig);
     srs_mesh_write_opts wo = {opts->format, opts->binary, opts->ply_float64};
     if (!rc) rc = srs_mesh_writer_open_opts(ctx, sink, &wo, nvj, nfj, &mw);
-    if (rc) {
-    } else if (opts->original_order || opts->shuffled) {
+    int ordered = opts->original_order || opts->shuffled;
+    if (!rc && ordered)
         rc = write_ordered(ctx, f, opts, &wk, opts->original_order ? &orig : NULL, nvj, nfj, mw, buf, tri);
-    } else {
-        rc = write_vertices_canonical(ctx, f, j, mw, buf);
-        if (!rc) rc = write_faces(ctx, m, j, NULL, mw, tri);
-    }
+    if (!rc && !ordered) rc = write_vertices_canonical(ctx, f, j, mw, buf);
+    if (!rc && !ordered) rc = write_faces(ctx, m, j, NULL, mw, tri);
     if (!rc) rc = srs_mesh_writer_finish(mw);
     srs_mesh_writer_free(mw);
     orig_ranks_free(ctx, &orig);
     srs_free(ctx, tri);
     srs_free(ctx, buf);
     srs_free(ctx, idx);
-    ex_work_free(ctx, &wk);
+    srs_budget_end(ctx, &wk);
     return rc;
 }
 
