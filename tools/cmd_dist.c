@@ -10,7 +10,7 @@
 #define CMD "dist"
 
 static const char dist_help[] =
-    "usage: srstream dist A B [--samples N] [--json] [-T N]\n"
+    "usage: srstream dist A B [--samples N] [--json] [-T N] [--mem SIZE]\n"
     "Symmetric surface distance between two triangle meshes (.obj .ply .off, or\n"
     ".srm: its finest level), by area-weighted sampling of each surface against\n"
     "the other (as the MESH tool does). Reports RMS, mean and Hausdorff distance,\n"
@@ -21,7 +21,10 @@ static const char dist_help[] =
     "                [10 x its vertex count, at least 10000]\n"
     "  --json        one JSON object on stdout (psnr is null when RMS is 0)\n"
     "  -T N, --threads N  worker threads, 1..1024 [all online CPUs]; results do\n"
-    "                   not depend on it\n";
+    "                   not depend on it\n"
+    "  --mem SIZE    working memory, e.g. 64M [256M]: beyond it a .srm input's\n"
+    "                arrays and the spatial index go to temporary files (the\n"
+    "                results do not change); text meshes are held in memory\n";
 
 /* A container by its extension; the library sniffs every other input
  * (a container's magic, else a text mesh by extension or content). */
@@ -81,6 +84,7 @@ int cmd_dist(int argc, char **argv)
 {
     const char *val, *path[2] = {NULL, NULL};
     int nin = 0, json = 0, threads = 0;
+    uint64_t mem = 0;
     srs_distance_options opts;
     memset(&opts, 0, sizeof opts);
     for (int i = 1; i < argc; i++) {
@@ -92,6 +96,9 @@ int cmd_dist(int argc, char **argv)
             if (m < 0 || cli_parse_u64(val, 0, &u) || u == 0 || u > SRS_DISTANCE_SAMPLES_MAX)
                 return cli_usage(CMD, "--samples needs a number 1..%llu", (unsigned long long)SRS_DISTANCE_SAMPLES_MAX);
             opts.samples = u;
+        } else if ((m = cli_opt(argc, argv, &i, "--mem", &val))) {
+            if (m < 0 || cli_parse_u64(val, 1, &mem) || mem == 0)
+                return cli_usage(CMD, "--mem needs a size such as 512M or 2G");
         } else if ((m = cli_threads_opt(CMD, argc, argv, &i, &threads))) {
             if (m < 0) return -m;
         } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage(CMD, "unknown option '%s'", argv[i]);
@@ -107,6 +114,11 @@ int cmd_dist(int argc, char **argv)
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf(CMD, "out of memory");
     srs_ctx_set_threads(ctx, threads);
+    if (mem) {
+        srs_limits l = srs_ctx_limits(ctx);
+        l.mem_budget = mem;
+        srs_ctx_set_limits(ctx, &l);
+    }
     opts.format_a = input_format(path[0]);
     opts.format_b = input_format(path[1]);
     srs_input a = cli_input(path[0]), b = cli_input(path[1]);

@@ -5,6 +5,7 @@
 #include "container/container_fmt.h"
 #include "measure/surfdist.h"
 #include "convert/export.h"
+#include "core/budget.h"
 
 #include <string.h>
 
@@ -40,12 +41,31 @@ void srs_api_distance_result(const srs_surfdist_result *r, srs_distance_result *
     out->area_b = r->area_b;
 }
 
+/* One input's surface: a .srm's arrays in stores of the operation's pool
+ * (spilled beyond the budget), a text mesh's as the parser made them. */
+typedef struct {
+    srs_flatmesh m;
+    srs_store pos, tri; /* a .srm: m points into them */
+} surface;
+
+static void surface_free(srs_ctx *ctx, surface *s)
+{
+    if (s->pos.pool) {
+        srs_store_free(ctx, &s->pos);
+        srs_store_free(ctx, &s->tri);
+        memset(&s->m, 0, sizeof s->m);
+    } else {
+        srs_flatmesh_free(ctx, &s->m);
+    }
+}
+
 /* The surface of one input: the finest level of a .srm (*level set, *srm
  * = 1), or a text mesh. */
-static int load_surface(srs_ctx *ctx, const srs_input *in, srs_format format, srs_flatmesh *out, int *srm,
-                        unsigned *level)
+static int load_surface(srs_ctx *ctx, const srs_input *in, srs_format format, srs_store_pool *pool, surface *s,
+                        int *srm, unsigned *level)
 {
-    memset(out, 0, sizeof *out);
+    memset(s, 0, sizeof *s);
+    srs_flatmesh *out = &s->m;
     srs_in_bytes b;
     int rc = srs_in_bytes_load(ctx, in, &b);
     if (rc) return rc;
@@ -56,7 +76,7 @@ static int load_surface(srs_ctx *ctx, const srs_input *in, srs_format format, sr
         if (!rc) {
             *srm = 1;
             *level = srs_file_desc(f)->levels;
-            rc = srs_file_flatmesh(ctx, f, *level, out);
+            rc = srs_file_flatmesh_pool(ctx, f, *level, pool, &s->pos, &s->tri, out);
         }
         srs_file_close(f);
     } else {
@@ -79,15 +99,18 @@ int srs_distance(srs_ctx *ctx, const srs_input *a, const srs_input *b, const srs
     memset(&o, 0, sizeof o);
     if (opts) o = *opts;
     memset(result, 0, sizeof *result);
-    srs_flatmesh ma, mb;
-    memset(&mb, 0, sizeof mb);
+    surface sa, sb;
+    memset(&sb, 0, sizeof sb);
     int srm_a = 0, srm_b = 0;
     unsigned level_a = 0, level_b = 0;
-    rc = load_surface(ctx, a, o.format_a, &ma, &srm_a, &level_a);
-    if (!rc) rc = load_surface(ctx, b, o.format_b, &mb, &srm_b, &level_b);
+    srs_budget wk; /* the results do not depend on where the arrays live */
+    srs_budget_begin(ctx, &wk);
+    rc = load_surface(ctx, a, o.format_a, &wk.pool, &sa, &srm_a, &level_a);
+    if (!rc) rc = load_surface(ctx, b, o.format_b, &wk.pool, &sb, &srm_b, &level_b);
+    srs_flatmesh ma = sa.m, mb = sb.m;
     srs_surfdist_opts dopts = {o.samples, 0};
     srs_surfdist_result r;
-    if (!rc) rc = srs_mesh_distance(ctx, &ma, &mb, &dopts, &r);
+    if (!rc) rc = srs_mesh_distance_pool(ctx, &wk.pool, &ma, &mb, &dopts, &r);
     if (!rc) {
         srs_api_distance_result(&r, result);
         result->vertices_a = ma.nv;
@@ -99,7 +122,8 @@ int srs_distance(srs_ctx *ctx, const srs_input *a, const srs_input *b, const srs
         result->level_a = level_a;
         result->level_b = level_b;
     }
-    srs_flatmesh_free(ctx, &ma);
-    srs_flatmesh_free(ctx, &mb);
+    surface_free(ctx, &sa);
+    surface_free(ctx, &sb);
+    srs_budget_end(ctx, &wk);
     return rc;
 }

@@ -294,40 +294,89 @@ int srs_export_mesh(srs_ctx *ctx, srs_file *f, const srs_export_opts *opts, srs_
 
 /* ---- in memory ------------------------------------------------------------ */
 
-int srs_file_flatmesh(srs_ctx *ctx, srs_file *f, unsigned level, srs_flatmesh *out)
+/* The counts of M^level, checked; SRS_OK or the error. */
+static int flat_counts(srs_ctx *ctx, srs_file *f, unsigned level, uint64_t *nv, uint64_t *nf)
 {
-    memset(out, 0, sizeof *out);
     const srs_basemesh *m = srs_file_mesh(f);
     int rc = srs_file_require_kind(f, SRS_KIND_GEOMETRY);
     if (rc) return rc;
     if (level > srs_file_desc(f)->levels)
         return srs_fail(ctx, SRS_E_ARG, "level %u requested but the file has %u levels", level,
                         srs_file_desc(f)->levels);
-    uint64_t nv = srs_level_vertex_count(m, level), nf = (uint64_t)m->nf << (2 * level);
-    if (nv > UINT32_MAX || nf > UINT32_MAX)
+    *nv = srs_level_vertex_count(m, level);
+    *nf = (uint64_t)m->nf << (2 * level);
+    if (*nv > UINT32_MAX || *nf > UINT32_MAX)
         return srs_fail(ctx, SRS_E_LIMIT, "M^%u has %llu vertices and %llu faces; 32-bit indices needed",
-                        level, (unsigned long long)nv, (unsigned long long)nf);
-    out->pos = srs_malloc(ctx, (size_t)nv * 3 * sizeof *out->pos);
-    out->tri = srs_malloc(ctx, (size_t)nf * 3 * sizeof *out->tri);
-    if (!out->pos || !out->tri) rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for M^%u (%llu faces)",
-                                              level, (unsigned long long)nf);
+                        level, (unsigned long long)*nv, (unsigned long long)*nf);
+    return SRS_OK;
+}
+
+/* Positions (canonical order: base, then levels 1..j) and faces of M^level
+ * into pos[3 nv] and tri[3 nf], in reported steps (either may be spilled). */
+static int flat_fill(srs_ctx *ctx, srs_file *f, unsigned level, uint64_t nf, double *pos, uint32_t *tri)
+{
+    const srs_basemesh *m = srs_file_mesh(f);
     uint64_t at = 0;
-    for (unsigned l = 0; !rc && l <= level; l++) { /* canonical order: base, then levels 1..j */
+    int rc = SRS_OK;
+    for (unsigned l = 0; !rc && l <= level; l++) {
         uint64_t count = srs_level_new_count(m, l);
-        rc = srs_file_read(f, l, 0, count, out->pos + 3 * at);
+        for (uint64_t k = 0; !rc && k < count; k += CHUNK) {
+            uint64_t n = count - k < CHUNK ? count - k : CHUNK;
+            rc = srs_file_read(f, l, k, n, pos + 3 * (at + k));
+            srs_rss_touch(ctx, 2 * n * 3 * sizeof *pos);
+        }
         at += count;
     }
     srs_face_iter it;
     memset(&it, 0, sizeof it);
-    for (uint64_t k = 0, got; !rc && k < nf; k += got)
-        if (!(got = srs_level_faces_next(m, level, &it, out->tri + 3 * k, nf - k)))
+    for (uint64_t k = 0, got; !rc && k < nf; k += got) {
+        if (!(got = srs_level_faces_next(m, level, &it, tri + 3 * k, nf - k < CHUNK ? nf - k : CHUNK)))
             rc = srs_fail(ctx, SRS_E_GENERIC, "M^%u: face iterator ended at %llu of %llu faces", level,
                           (unsigned long long)k, (unsigned long long)nf);
+        srs_rss_touch(ctx, got * 3 * sizeof *tri);
+    }
+    return rc;
+}
+
+int srs_file_flatmesh(srs_ctx *ctx, srs_file *f, unsigned level, srs_flatmesh *out)
+{
+    memset(out, 0, sizeof *out);
+    uint64_t nv, nf;
+    int rc = flat_counts(ctx, f, level, &nv, &nf);
+    if (rc) return rc;
+    out->pos = srs_malloc(ctx, (size_t)nv * 3 * sizeof *out->pos);
+    out->tri = srs_malloc(ctx, (size_t)nf * 3 * sizeof *out->tri);
+    if (!out->pos || !out->tri) rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for M^%u (%llu faces)",
+                                              level, (unsigned long long)nf);
+    if (!rc) rc = flat_fill(ctx, f, level, nf, out->pos, out->tri);
     if (rc) {
         srs_flatmesh_free(ctx, out);
         return rc;
     }
     out->nv = nv;
     out->nf = nf;
+    return SRS_OK;
+}
+
+int srs_file_flatmesh_pool(srs_ctx *ctx, srs_file *f, unsigned level, srs_store_pool *pool, srs_store *pos,
+                           srs_store *tri, srs_flatmesh *out)
+{
+    memset(out, 0, sizeof *out);
+    srs_store_alloc(ctx, pool, 0, pos);
+    srs_store_alloc(ctx, pool, 0, tri);
+    uint64_t nv, nf;
+    int rc = flat_counts(ctx, f, level, &nv, &nf);
+    if (!rc) rc = srs_store_alloc_xyz(ctx, pool, nv, pos);
+    if (!rc) rc = srs_store_alloc(ctx, pool, (size_t)nf * 3 * sizeof(uint32_t), tri);
+    if (!rc) rc = flat_fill(ctx, f, level, nf, pos->data, tri->data);
+    if (rc) {
+        srs_store_free(ctx, pos);
+        srs_store_free(ctx, tri);
+        return rc;
+    }
+    out->nv = nv;
+    out->nf = nf;
+    out->pos = pos->data;
+    out->tri = tri->data;
     return SRS_OK;
 }

@@ -7,6 +7,7 @@
 #define SRS_EXPORT_H
 
 #include "container/container.h"
+#include "core/store.h"
 #include "io/meshio.h"
 
 typedef struct {
@@ -48,5 +49,10 @@ int srs_export_mesh(srs_ctx *ctx, srs_file *f, const srs_export_opts *opts, srs_
  * 32-bit indices), SRS_E_NOMEM, or the file's read errors.
  */
 int srs_file_flatmesh(srs_ctx *ctx, srs_file *f, unsigned level, srs_flatmesh *out);
+/* The same with the arrays in stores of pool (temporary files beyond its
+ * budget): *out points into *pos and *tri, which the caller frees
+ * (srs_store_free), not *out. On failure both stores are empty. */
+int srs_file_flatmesh_pool(srs_ctx *ctx, srs_file *f, unsigned level, srs_store_pool *pool, srs_store *pos,
+                           srs_store *tri, srs_flatmesh *out);
 
 #endif

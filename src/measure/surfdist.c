@@ -3,6 +3,7 @@
 
 #include "mesh/bvh.h"
 #include "core/pool.h"
+#include "core/store.h"
 
 #include <math.h>
 #include <string.h>
@@ -178,11 +179,13 @@ static void run_face_chunk(const side_job *jb, uint64_t c, partial *pt)
 static int side_range(srs_ctx *ctx, void *arg, uint64_t c0, uint64_t c1)
 {
     const side_job *jb = arg;
-    (void)ctx;
     for (uint64_t c = c0; c < c1; c++) {
         partial *pt = &jb->part[c];
         pt->maxd = -1;
         run_face_chunk(jb, c, pt);
+        /* the meshes and the BVH may be spilled: about what a chunk reads
+         * (its faces, their corners, the leaves its samples visit) */
+        srs_rss_touch(ctx, FACES_PER_CHUNK * 256 + pt->n * 64);
     }
     return SRS_OK;
 }
@@ -195,36 +198,41 @@ typedef struct {
 /* The Hausdorff distance also looks at the vertices: each is measured with
  * the first face that uses it, next to that face's samples (a good hint),
  * and unreferenced vertices, not on the surface, are left out. */
-static int vertex_owners(srs_ctx *ctx, const srs_flatmesh *m, uint32_t **out)
+static int vertex_owners(srs_ctx *ctx, const srs_flatmesh *m, srs_store *st)
 {
-    uint32_t *owner = srs_malloc(ctx, ((size_t)m->nv ? (size_t)m->nv : 1) * sizeof *owner);
-    if (!owner) return srs_fail(ctx, SRS_E_NOMEM, "distance: out of memory");
-    memset(owner, 0xff, (size_t)m->nv * sizeof *owner);
-    for (uint64_t t = m->nf; t-- > 0;)
+    int rc = srs_store_alloc(ctx, st->pool, ((size_t)m->nv ? (size_t)m->nv : 1) * sizeof(uint32_t), st);
+    if (rc) return rc == SRS_E_IO ? rc : srs_fail(ctx, SRS_E_NOMEM, "distance: out of memory");
+    uint32_t *owner = st->data;
+    srs_rss_memset(ctx, owner, 0xff, (size_t)m->nv * sizeof *owner);
+    for (uint64_t t = m->nf; t-- > 0;) {
         for (int j = 0; j < 3; j++) owner[m->tri[3 * t + j]] = (uint32_t)t;
-    *out = owner;
+        if (t % 65536 == 0) srs_rss_touch(ctx, 65536 * 24);
+    }
     return SRS_OK;
 }
 
 /* Samples of src measured against dst. */
-static int one_side(srs_ctx *ctx, const srs_flatmesh *src, const srs_flatmesh *dst,
+static int one_side(srs_ctx *ctx, srs_store_pool *pool, const srs_flatmesh *src, const srs_flatmesh *dst,
                     const srs_surfdist_opts *opts, double src_area, double floor, side_result *out)
 {
     srs_bvh *bvh = NULL;
-    uint32_t *owner = NULL;
+    srs_store_pool heap;
+    srs_store_pool_init(&heap, UINT64_MAX); /* no pool: every store on the heap */
+    srs_store owner;
+    srs_store_alloc(ctx, pool ? pool : &heap, 0, &owner);
     side_job jb;
     memset(&jb, 0, sizeof jb);
     jb.chunks = (src->nf + FACES_PER_CHUNK - 1) / FACES_PER_CHUNK;
     jb.density = srs_surfdist_density(src_area, opts->samples, src->nv);
     jb.floor = floor;
-    int rc = srs_bvh_build(ctx, dst->pos, dst->nv, dst->tri, dst->nf, &bvh);
+    int rc = srs_bvh_build_pool(ctx, pool, dst->pos, dst->nv, dst->tri, dst->nf, &bvh);
     if (!rc) rc = vertex_owners(ctx, src, &owner);
     if (!rc && !(jb.part = srs_calloc(ctx, (size_t)jb.chunks, sizeof *jb.part)))
         rc = srs_fail(ctx, SRS_E_NOMEM, "distance: out of memory");
     if (!rc) {
         jb.src = src;
         jb.bvh = bvh;
-        jb.owner = owner;
+        jb.owner = owner.data;
         rc = srs_pool_run(ctx, opts->threads, jb.chunks, 1, side_range, &jb);
     }
     if (!rc) {
@@ -248,7 +256,7 @@ static int one_side(srs_ctx *ctx, const srs_flatmesh *src, const srs_flatmesh *d
         out->samples = s.n;
     }
     srs_free(ctx, jb.part);
-    srs_free(ctx, owner);
+    srs_store_free(ctx, &owner);
     srs_bvh_free(ctx, bvh);
     return rc;
 }
@@ -261,6 +269,7 @@ static int check_surface(srs_ctx *ctx, const srs_flatmesh *m, const char *name, 
         return srs_fail(ctx, SRS_E_ARG, "distance: mesh %s has no faces", name);
     if (m->nf >= UINT32_MAX || m->nv > UINT32_MAX)
         return srs_fail(ctx, SRS_E_ARG, "distance: mesh %s is too large for 32-bit indices", name);
+    srs_rss_touch(ctx, m->nv * 24 + m->nf * 12); /* the passes below, at most twice each */
     for (uint64_t i = 0; i < 3 * m->nv; i++)
         if (!isfinite(m->pos[i]))
             return srs_fail(ctx, SRS_E_ARG, "distance: mesh %s vertex %llu has a non-finite coordinate",
@@ -307,6 +316,12 @@ static double bbox_diagonal(const srs_flatmesh *m)
 int srs_mesh_distance(srs_ctx *ctx, const srs_flatmesh *a, const srs_flatmesh *b,
                       const srs_surfdist_opts *opts, srs_surfdist_result *res)
 {
+    return srs_mesh_distance_pool(ctx, NULL, a, b, opts, res);
+}
+
+int srs_mesh_distance_pool(srs_ctx *ctx, srs_store_pool *pool, const srs_flatmesh *a, const srs_flatmesh *b,
+                           const srs_surfdist_opts *opts, srs_surfdist_result *res)
+{
     srs_surfdist_opts o = {0, 0};
     if (opts) o = *opts;
     memset(res, 0, sizeof *res);
@@ -318,8 +333,8 @@ int srs_mesh_distance(srs_ctx *ctx, const srs_flatmesh *a, const srs_flatmesh *b
     if (!rc) rc = check_surface(ctx, b, "B", &area_b);
     side_result ab, ba;
     double floor = rc ? 0 : srs_surfdist_zero_floor(a, b);
-    if (!rc) rc = one_side(ctx, a, b, &o, area_a, floor, &ab);
-    if (!rc) rc = one_side(ctx, b, a, &o, area_b, floor, &ba);
+    if (!rc) rc = one_side(ctx, pool, a, b, &o, area_a, floor, &ab);
+    if (!rc) rc = one_side(ctx, pool, b, a, &o, area_b, floor, &ba);
     if (rc) return rc;
     res->rms_ab = ab.rms;
     res->rms_ba = ba.rms;

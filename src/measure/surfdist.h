@@ -47,6 +47,14 @@ typedef struct {
 int srs_mesh_distance(srs_ctx *ctx, const srs_flatmesh *a, const srs_flatmesh *b,
                       const srs_surfdist_opts *opts, srs_surfdist_result *res);
 
+typedef struct srs_store_pool srs_store_pool;
+/* The same (the same bits) with the BVH, its build's scratch and the vertex
+ * table in stores of pool (core/store.h), in temporary files beyond its
+ * budget; the passes report what they touch to ctx's resident-set guard.
+ * pool NULL: srs_mesh_distance. Also SRS_E_IO (a temporary file). */
+int srs_mesh_distance_pool(srs_ctx *ctx, srs_store_pool *pool, const srs_flatmesh *a, const srs_flatmesh *b,
+                           const srs_surfdist_opts *opts, srs_surfdist_result *res);
+
 /* ---- the sampling rule, exposed for tests and for other estimators ----- */
 
 /* Lattice size k of a triangle of area `area` on a surface sampled at

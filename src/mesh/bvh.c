@@ -1,6 +1,8 @@
 /* bvh.c -- exact point-triangle distance and nearest-triangle queries. */
 #include "mesh/bvh.h"
 
+#include "core/store.h"
+
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
@@ -33,6 +35,7 @@ struct srs_bvh {
     bvh_node *node;
     uint32_t *perm;
     bvh_sphere *sph; /* nf, indexed like perm */
+    srs_store st[3]; /* srs_bvh_build_pool: node, perm, sph; else empty */
 };
 
 /* ---- point-triangle distance ------------------------------------------- */
@@ -337,34 +340,68 @@ static void centroids_and_origin(srs_bvh *b, double *cen)
     for (int k = 0; k < 3; k++) b->origin[k] = 0.5 * lo[k] + 0.5 * hi[k];
 }
 
+/* The arrays of a BVH of nf triangles and nn nodes, and the build's
+ * centroids (3 per triangle): from pool when given (zeroed), else the heap. */
+static int bvh_arrays(srs_ctx *ctx, srs_store_pool *pool, srs_bvh *b, uint64_t nf, uint64_t nn,
+                      srs_store *cen)
+{
+    if (!pool) {
+        b->node = srs_calloc(ctx, (size_t)nn, sizeof *b->node);
+        b->perm = srs_calloc(ctx, (size_t)nf, sizeof *b->perm);
+        b->sph = srs_calloc(ctx, (size_t)nf, sizeof *b->sph);
+        cen->data = srs_calloc(ctx, (size_t)nf, 3 * sizeof(double));
+        return b->node && b->perm && b->sph && cen->data ? SRS_OK : SRS_E_NOMEM;
+    }
+    size_t bytes[4] = {(size_t)nn * sizeof *b->node, (size_t)nf * sizeof *b->perm, (size_t)nf * sizeof *b->sph,
+                       (size_t)nf * 3 * sizeof(double)};
+    srs_store *st[4] = {&b->st[0], &b->st[1], &b->st[2], cen};
+    for (int i = 0; i < 4; i++) {
+        int rc = srs_store_alloc(ctx, pool, bytes[i], st[i]);
+        if (rc) return rc;
+        srs_rss_memset(ctx, st[i]->data, 0, bytes[i]);
+    }
+    b->node = b->st[0].data;
+    b->perm = b->st[1].data;
+    b->sph = b->st[2].data;
+    return SRS_OK;
+}
+
 int srs_bvh_build(srs_ctx *ctx, const double *pos, uint64_t nv, const uint32_t *tri,
                   uint64_t nf, srs_bvh **out)
+{
+    return srs_bvh_build_pool(ctx, NULL, pos, nv, tri, nf, out);
+}
+
+int srs_bvh_build_pool(srs_ctx *ctx, srs_store_pool *pool, const double *pos, uint64_t nv,
+                       const uint32_t *tri, uint64_t nf, srs_bvh **out)
 {
     *out = NULL;
     int rc = check_mesh(ctx, nv, tri, nf);
     if (rc) return rc;
     srs_bvh *b = srs_calloc(ctx, 1, sizeof *b);
-    uint64_t nn = node_count(nf);
-    double *cen = srs_calloc(ctx, (size_t)nf, 3 * sizeof *cen);
+    srs_store cen;
+    memset(&cen, 0, sizeof cen);
+    cen.fd = -1;
     if (b) {
-        b->node = srs_calloc(ctx, (size_t)nn, sizeof *b->node);
-        b->perm = srs_calloc(ctx, (size_t)nf, sizeof *b->perm);
-        b->sph = srs_calloc(ctx, (size_t)nf, sizeof *b->sph);
+        for (int i = 0; i < 3; i++) b->st[i].fd = -1;
+        rc = bvh_arrays(ctx, pool, b, nf, node_count(nf), &cen);
     }
-    if (!b || !cen || !b->node || !b->perm || !b->sph) {
-        srs_free(ctx, cen);
+    if (!b || rc) {
+        if (pool) srs_store_free(ctx, &cen);
+        else srs_free(ctx, cen.data);
         srs_bvh_free(ctx, b);
-        return srs_fail(ctx, SRS_E_NOMEM, "spatial index: out of memory for %llu triangles",
-                        (unsigned long long)nf);
+        return rc == SRS_E_IO ? rc : srs_fail(ctx, SRS_E_NOMEM, "spatial index: out of memory for %llu triangles",
+                                              (unsigned long long)nf);
     }
     b->pos = pos;
     b->tri = tri;
     b->nf = (uint32_t)nf;
     for (uint32_t f = 0; f < b->nf; f++) b->perm[f] = f;
-    centroids_and_origin(b, cen);
-    build_state s = {b, cen, 0};
+    centroids_and_origin(b, cen.data);
+    build_state s = {b, cen.data, 0};
     build_node(&s, 0, b->nf, 1);
-    srs_free(ctx, cen);
+    if (pool) srs_store_free(ctx, &cen);
+    else srs_free(ctx, cen.data);
     leaf_spheres(b);
     if (b->depth >= STACK_MAX) { /* median splits give depth ~log2(nf): unreachable */
         srs_bvh_free(ctx, b);
@@ -377,9 +414,13 @@ int srs_bvh_build(srs_ctx *ctx, const double *pos, uint64_t nv, const uint32_t *
 void srs_bvh_free(srs_ctx *ctx, srs_bvh *b)
 {
     if (!b) return;
-    srs_free(ctx, b->node);
-    srs_free(ctx, b->perm);
-    srs_free(ctx, b->sph);
+    if (b->st[0].pool || b->st[1].pool || b->st[2].pool) {
+        for (int i = 0; i < 3; i++) srs_store_free(ctx, &b->st[i]);
+    } else {
+        srs_free(ctx, b->node);
+        srs_free(ctx, b->perm);
+        srs_free(ctx, b->sph);
+    }
     srs_free(ctx, b);
 }
 

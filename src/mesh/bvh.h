@@ -43,6 +43,14 @@ int srs_bvh_build(srs_ctx *ctx, const double *pos, uint64_t nv, const uint32_t *
                   uint64_t nf, srs_bvh **out);
 void srs_bvh_free(srs_ctx *ctx, srs_bvh *b);
 
+typedef struct srs_store_pool srs_store_pool;
+/* The same BVH (the same queries give the same bits) with its arrays and the
+ * build's scratch in stores of pool (core/store.h): in temporary files
+ * beyond the pool's budget. pool NULL: srs_bvh_build. SRS_E_IO when a
+ * temporary file cannot be made. */
+int srs_bvh_build_pool(srs_ctx *ctx, srs_store_pool *pool, const double *pos, uint64_t nv,
+                       const uint32_t *tri, uint64_t nf, srs_bvh **out);
+
 /*
  * Squared distance from p to the nearest triangle; *face gets its index
  * (the lowest index among exact ties is not guaranteed, only the distance

@@ -467,6 +467,12 @@ static int api_distance(srs_ctx *ctx, double *value)
     *value = rc ? 0 : r.rms + r.hausdorff;
     return rc;
 }
+/* the .srm's arrays, the spatial index and the vertex table in temporary files */
+static int api_distance_spill(srs_ctx *ctx, double *value)
+{
+    srs_testing_set_force_spill(ctx, 1);
+    return api_distance(ctx, value);
+}
 
 static int analyze_value(srs_ctx *ctx, double *value, int spill)
 {
@@ -671,6 +677,7 @@ static void test_api_faults(void)
     }
     api_value_loop("srs_verify", api_verify);
     api_value_loop("srs_distance", api_distance);
+    api_value_loop("srs_distance-spill", api_distance_spill);
     free(srw.data);
     free(srz.data);
     srw.data = srz.data = NULL;
@@ -729,6 +736,12 @@ static void test_tmpdir_removed(void)
     os_fault(&iv, "$TMPDIR removed", SRS_E_IO);
     os_fault(&xo, "$TMPDIR removed", SRS_E_IO);
     os_fault(&xs, "$TMPDIR removed", SRS_E_IO);
+    srs_ctx *dc = srs_ctx_create(NULL);
+    double v;
+    int drc = dc ? api_distance_spill(dc, &v) : SRS_E_NOMEM;
+    CHECK_MSG(drc == SRS_E_IO && srs_ctx_message(dc)[0], "srs_distance-spill with $TMPDIR removed: %s '%s'",
+              srs_error_name(drc), dc ? srs_ctx_message(dc) : "");
+    srs_ctx_free(dc);
     tf_tmpdir_restore();
 }
 

@@ -597,6 +597,48 @@ static void test_symmetric_and_deterministic(void)
     srs_ctx_free(ctx);
 }
 
+/* With the BVH and the vertex table in temporary files, the same bits for
+ * any thread count; a .srm's arrays loaded into spilled stores are the
+ * in-memory ones. */
+static void test_spilled_is_identical(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_flatmesh a = {0}, b = {0};
+    CHECK(make_blob(ctx, 30, 40, 1.0, 0.02, 4, &a) == 0);
+    CHECK(make_blob(ctx, 25, 37, 1.0, 0.02, 5, &b) == 0);
+    srs_surfdist_result ram, sp1, sp2;
+    srs_surfdist_opts o1 = {0, 1}, o2 = {0, 2};
+    CHECK(srs_mesh_distance(ctx, &a, &b, &o1, &ram) == SRS_OK);
+    srs_store_pool pool;
+    srs_store_pool_init(&pool, 1 << 20);
+    pool.force_file = 1;
+    CHECK(srs_mesh_distance_pool(ctx, &pool, &a, &b, &o1, &sp1) == SRS_OK);
+    CHECK(srs_mesh_distance_pool(ctx, &pool, &a, &b, &o2, &sp2) == SRS_OK);
+    CHECK(pool.spills >= 2 && pool.file_bytes == 0 && pool.ram_bytes == 0);
+    CHECK(memcmp(&ram, &sp1, sizeof ram) == 0);
+    CHECK(memcmp(&ram, &sp2, sizeof ram) == 0);
+    srs_flatmesh_free(ctx, &a);
+    srs_flatmesh_free(ctx, &b);
+    srs_gen_params p;
+    tu_gen_params(&p, "bipyramid:5", 3);
+    srs_file *f = tu_gen_file(ctx, &p, NULL);
+    CHECK(f != NULL);
+    for (unsigned l = 0; f && l <= 3; l++) {
+        srs_flatmesh heap, sp;
+        srs_store ps, ts;
+        CHECK(srs_file_flatmesh(ctx, f, l, &heap) == SRS_OK);
+        CHECK(srs_file_flatmesh_pool(ctx, f, l, &pool, &ps, &ts, &sp) == SRS_OK);
+        CHECK(srs_store_is_file(&ps) && srs_store_is_file(&ts));
+        CHECK(heap.nv == sp.nv && heap.nf == sp.nf && !memcmp(heap.pos, sp.pos, 24 * heap.nv) &&
+              !memcmp(heap.tri, sp.tri, 12 * heap.nf));
+        srs_flatmesh_free(ctx, &heap);
+        srs_store_free(ctx, &ps);
+        srs_store_free(ctx, &ts);
+    }
+    srs_file_close(f);
+    srs_ctx_free(ctx);
+}
+
 static void test_degenerate_faces(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
@@ -728,6 +770,7 @@ int main(void)
     RUN(test_shifted_grid);
     RUN(test_sphere_scaled);
     RUN(test_symmetric_and_deterministic);
+    RUN(test_spilled_is_identical);
     RUN(test_degenerate_faces);
     RUN(test_errors);
     RUN(test_srm_flatmesh_matches_export);
