@@ -801,8 +801,11 @@ typedef struct {
  * finest level) by area-weighted sampling against a spatial index
  * (docs/spec/DISTANCE.md); deterministic for any thread count. Errors: those of
  * srs_import's parsing or srs_export's container checks, SRS_E_ARG
- * (zero-area surface, non-finite coordinates), SRS_E_NOMEM. Memory: both
- * meshes as flat arrays plus one index. Safe for untrusted input.
+ * (zero-area surface, non-finite coordinates), SRS_E_NOMEM, SRS_E_IO (a
+ * temporary file). Memory: both meshes as flat arrays plus one index; a
+ * .srm input's arrays, the index and its scratch within the context's
+ * memory budget (temporary files beyond it, the same results bit for bit);
+ * a text mesh's arrays as parsed, in memory. Safe for untrusted input.
  */
 SRS_API int srs_distance(srs_ctx *ctx, const srs_input *a, const srs_input *b,
                          const srs_distance_options *opts, srs_distance_result *result);
