@@ -108,6 +108,9 @@ SRS_API int srs_ctx_error(const srs_ctx *ctx);
  *                          then each coarser mesh's; ends when it stops)
  *   "import vertices"      vertices written, levels 1..N
  *   "export elements"      vertices, then faces, written
+ *   "export vertices", "export faces"   buckets of the reordering written
+ *                          (original or shuffled order; faces in the original
+ *                          order: faces written)
  *   "gen vertices"         vertices written, levels 1..N
  *   "forward vertices", "inverse vertices"   coefficients lifted, level by
  *                          level with steps inside each (forward, inverse,
@@ -320,17 +323,24 @@ typedef struct {
     srs_format format;  /* AUTO: from a PATH output's extension, else OBJ */
     int binary;         /* binary little-endian PLY (PLY only, else SRS_E_ARG) */
     int original_order; /* vertices in the order given to srs_import (needs
-                           the file's original-index section; O(V) memory) */
+                           the file's original-index section) */
     int ply_float64;    /* PLY coordinates as float64, every bit kept; 0 =
                            float32, what PLY readers (Draco, ...) expect; a
                            coordinate beyond the float32 range is then
                            SRS_E_ARG. OBJ and OFF always print the shortest
                            text that reads back to the stored value. */
+    int shuffled_order; /* vertices and faces each in a pseudo-random order
+                           that only shuffle_seed determines (inputs for
+                           testing importers); excludes original_order */
+    uint64_t shuffle_seed;
 } srs_export_options;
 
 /*
- * Writes M^level of a geometry container as a flat mesh. Canonical order
- * streams patch by patch in bounded memory. Errors: the container's
+ * Writes M^level of a geometry container as a flat mesh. Every order stays
+ * within the context's memory budget: canonical order streams patch by
+ * patch; the original and the shuffled orders reorder through temporary
+ * files beyond the budget (about 32 bytes per vertex, unlinked at
+ * creation). Errors: the container's
  * (SRS_E_FORMAT, _CHECKSUM, _TRUNCATED, _LIMIT, _KIND for a .srw), SRS_E_ARG
  * for bad options, SRS_E_IO. Safe for untrusted input.
  */
@@ -818,8 +828,11 @@ typedef struct {
  * finest level) by area-weighted sampling against a spatial index
  * (docs/spec/DISTANCE.md); deterministic for any thread count. Errors: those of
  * srs_import's parsing or srs_export's container checks, SRS_E_ARG
- * (zero-area surface, non-finite coordinates), SRS_E_NOMEM. Memory: both
- * meshes as flat arrays plus one index. Safe for untrusted input.
+ * (zero-area surface, non-finite coordinates), SRS_E_NOMEM, SRS_E_IO (a
+ * temporary file). Memory: both meshes as flat arrays plus one index; a
+ * .srm input's arrays, the index and its scratch within the context's
+ * memory budget (temporary files beyond it, the same results bit for bit);
+ * a text mesh's arrays as parsed, in memory. Safe for untrusted input.
  */
 SRS_API int srs_distance(srs_ctx *ctx, const srs_input *a, const srs_input *b,
                          const srs_distance_options *opts, srs_distance_result *result);
