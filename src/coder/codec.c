@@ -3,7 +3,9 @@
 #include "coder/codec.h"
 #include "core/checksum.h"
 #include "core/bytes.h"
+#include "coder/pcrd.h"
 #include "coder/zerotree.h"
+#include "core/pool.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -11,12 +13,18 @@
 #include <string.h>
 
 #define SRZ_MAGIC "\x89SRZ\r\n\x1a\n"
-#define SRZ_VERSION_MAJOR 3
+#define SRZ_VERSION_MAJOR 4
 #define SRZ_VERSION_MINOR 0
-#define SRZ_FIXED 88            /* header fields, followed by their checksum */
+#define SRZ_FIXED 120           /* header fields, followed by their checksum */
 #define SRZ_HEADER (SRZ_FIXED + 8)
 #define SRZ_FLAG_CUT 1u         /* an encode budget cut the coefficient stream */
-#define SRZ_MAX_HEADER 4096   /* later minor versions may append fields */
+#define SRZ_MAX_HEADER 4096     /* later minor versions may append fields */
+#define SRZ_MAX_LAYERS 64
+/* Layers: cumulative payload targets a factor SRZ_LAYER_RATIO apart, the
+ * smallest at least SRZ_LAYER_MIN bytes per block (a layer's table costs
+ * one or two bytes per block it touches). */
+#define SRZ_LAYER_RATIO 1.1892071150027210667 /* 2^(1/4) */
+#define SRZ_LAYER_MIN 24
 
 /* ---- coefficient sets ------------------------------------------------------ */
 
@@ -113,8 +121,8 @@ int srs_coefset_write(srs_ctx *ctx, const srs_coefset *cs, unsigned levels, srs_
 /* ---- header ----------------------------------------------------------------- */
 
 typedef struct {
-    uint32_t header_bytes, levels, nv, nf, ne, planes, flags;
-    uint64_t nodes, base_bytes, base_sum, payload_bytes, payload_sum;
+    uint32_t header_bytes, levels, nv, nf, ne, planes, flags, lag, split, blocks, layers;
+    uint64_t nodes, base_bytes, base_sum, index_bytes, index_sum, payload_bytes, payload_sum;
     double q;
 } srz_header;
 
@@ -132,10 +140,16 @@ static void header_write(uint8_t *b, const srz_header *h)
     srs_putf64(b + 40, h->q);
     srs_put32(b + 48, h->planes);
     srs_put32(b + 52, h->flags);
-    srs_put64(b + 56, h->base_bytes);
-    srs_put64(b + 64, h->base_sum);
-    srs_put64(b + 72, h->payload_bytes);
-    srs_put64(b + 80, h->payload_sum);
+    srs_put32(b + 56, h->lag);
+    srs_put32(b + 60, h->split);
+    srs_put32(b + 64, h->blocks);
+    srs_put32(b + 68, h->layers);
+    srs_put64(b + 72, h->base_bytes);
+    srs_put64(b + 80, h->base_sum);
+    srs_put64(b + 88, h->index_bytes);
+    srs_put64(b + 96, h->index_sum);
+    srs_put64(b + 104, h->payload_bytes);
+    srs_put64(b + 112, h->payload_sum);
     srs_put64(b + SRZ_FIXED, srs_checksum(b, SRZ_FIXED));
 }
 
@@ -179,6 +193,14 @@ static int header_check(srs_ctx *ctx, const srz_header *h)
     if (!(h->q > 0) || !isfinite(h->q) || h->planes > SRS_ZT_MAX_PLANES ||
         !isfinite(ldexp(h->q, (int)h->planes + 1)))
         return srs_fail(ctx, SRS_E_FORMAT, ".srz header: invalid q %g or %u bit planes", h->q, h->planes);
+    if (h->lag > SRS_ZT_MAX_LAG)
+        return srs_fail(ctx, SRS_E_FORMAT, ".srz header: tangential lag %u (0..%d)", h->lag, SRS_ZT_MAX_LAG);
+    if (h->nodes == 0 ? h->blocks || h->split || h->layers
+                      : h->split < 1 || h->split > h->levels || h->blocks < 1 || h->blocks > h->nodes)
+        return srs_fail(ctx, SRS_E_FORMAT, ".srz header: %u blocks split at level %u for %llu coefficients",
+                        h->blocks, h->split, (unsigned long long)h->nodes);
+    if (h->layers > SRZ_MAX_LAYERS)
+        return srs_fail(ctx, SRS_E_FORMAT, ".srz header: %u quality layers (at most %d)", h->layers, SRZ_MAX_LAYERS);
     return SRS_OK;
 }
 
@@ -188,11 +210,14 @@ static int header_read(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h
 {
     int rc = magic_check(ctx, d, len);
     if (rc) return rc;
-    if (len < SRZ_HEADER)
+    if (len < 12)
         return srs_fail(ctx, SRS_E_TRUNCATED, "the stream ends inside its header (%zu bytes)", len);
     if (srs_get16(d + 8) != SRZ_VERSION_MAJOR)
-        return srs_fail(ctx, SRS_E_UNSUPPORTED, ".srz version %u.%u (this reader: %u.x)", srs_get16(d + 8),
+        return srs_fail(ctx, SRS_E_UNSUPPORTED, ".srz version %u.%u stream: this reader reads version %u.x "
+                                                "(encode the mesh again)", srs_get16(d + 8),
                         srs_get16(d + 10), SRZ_VERSION_MAJOR);
+    if (len < SRZ_HEADER)
+        return srs_fail(ctx, SRS_E_TRUNCATED, "the stream ends inside its header (%zu bytes)", len);
     h->header_bytes = srs_get32(d + 12);
     if (h->header_bytes < SRZ_HEADER || h->header_bytes > SRZ_MAX_HEADER)
         return srs_fail(ctx, SRS_E_FORMAT, ".srz header size %u is invalid", h->header_bytes);
@@ -211,11 +236,116 @@ static int header_read(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h
     h->q = srs_getf64(d + 40);
     h->planes = srs_get32(d + 48);
     h->flags = srs_get32(d + 52);
-    h->base_bytes = srs_get64(d + 56);
-    h->base_sum = srs_get64(d + 64);
-    h->payload_bytes = srs_get64(d + 72);
-    h->payload_sum = srs_get64(d + 80);
+    h->lag = srs_get32(d + 56);
+    h->split = srs_get32(d + 60);
+    h->blocks = srs_get32(d + 64);
+    h->layers = srs_get32(d + 68);
+    h->base_bytes = srs_get64(d + 72);
+    h->base_sum = srs_get64(d + 80);
+    h->index_bytes = srs_get64(d + 88);
+    h->index_sum = srs_get64(d + 96);
+    h->payload_bytes = srs_get64(d + 104);
+    h->payload_sum = srs_get64(d + 112);
     return header_check(ctx, h);
+}
+
+/* ---- varints (LEB128: 7 bits a byte, low first) ----------------------------- */
+
+static size_t varint_len(uint64_t v)
+{
+    size_t n = 1;
+    while (v >= 0x80) { v >>= 7; n++; }
+    return n;
+}
+
+static uint8_t *varint_put(uint8_t *p, uint64_t v)
+{
+    while (v >= 0x80) { *p++ = (uint8_t)(v | 0x80); v >>= 7; }
+    *p++ = (uint8_t)v;
+    return p;
+}
+
+/* 1: read into *v; 0: the input ends first; -1: malformed (more than 64
+ * bits, or a redundant last byte). */
+static int varint_get(const uint8_t *p, size_t n, size_t *at, uint64_t *v)
+{
+    uint64_t x = 0;
+    for (unsigned k = 0; k < 10; k++) {
+        if (*at >= n) return 0;
+        uint8_t b = p[(*at)++];
+        if (k == 9 && b > 1) return -1;
+        x |= (uint64_t)(b & 0x7F) << (7 * k);
+        if (!(b & 0x80)) {
+            if (k && !b) return -1;
+            *v = x;
+            return 1;
+        }
+    }
+    return -1;
+}
+
+/* ---- blocks ----------------------------------------------------------------- */
+
+/*
+ * Blocks are groups of whole coding trees: consecutive level-`split`
+ * nodes with all their descendants. With split > 1 one more block, the
+ * first, holds levels 1..split-1 (the trees cut above the split). The
+ * encoder picks the lowest split whose subtrees average at most the target
+ * size, then as many consecutive subtrees per block as fit the target.
+ */
+typedef struct {
+    unsigned split;
+    uint32_t count;
+    uint32_t *roots; /* per block */
+} blk_part;
+
+static int part_choose(srs_ctx *ctx, const srs_zt_tree *t, uint32_t target, blk_part *bp)
+{
+    memset(bp, 0, sizeof *bp);
+    if (!t->count) return SRS_OK;
+    unsigned k = 1;
+    for (;;) {
+        uint32_t n = t->level_start[k + 1] - t->level_start[k], below = t->count - t->level_start[k];
+        if (k == t->levels || below / n <= target) break;
+        k++;
+    }
+    uint32_t n = t->level_start[k + 1] - t->level_start[k];
+    uint32_t avg = (t->count - t->level_start[k]) / n, per = avg >= target ? 1 : target / (avg ? avg : 1);
+    uint32_t nb = (n + per - 1) / per + (k > 1);
+    if (!(bp->roots = srs_malloc(ctx, nb * sizeof *bp->roots)))
+        return srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u blocks", nb);
+    bp->split = k;
+    bp->count = nb;
+    uint32_t b = 0;
+    if (k > 1) bp->roots[b++] = t->level_start[2];
+    for (uint32_t r = 0; r < n; r += per) bp->roots[b++] = n - r < per ? n - r : per;
+    return SRS_OK;
+}
+
+/* Block b as a forest of t: levels, first root (a node number of t). */
+static void part_block(const blk_part *bp, const srs_zt_tree *t, uint32_t b, const uint32_t *first, unsigned *j0,
+                       unsigned *jl, uint32_t *a)
+{
+    if (bp->split > 1 && b == 0) {
+        *j0 = 1;
+        *jl = bp->split - 1;
+        *a = 0;
+    } else {
+        *j0 = bp->split;
+        *jl = t->levels;
+        *a = t->level_start[bp->split] + first[b];
+    }
+}
+
+/* first[b]: block b's first root among its level's nodes. */
+static void part_firsts(const blk_part *bp, uint32_t *first)
+{
+    uint32_t at = 0;
+    for (uint32_t b = 0; b < bp->count; b++) {
+        if (bp->split > 1 && b == 0) { first[0] = 0; continue; }
+        first[b] = at;
+        at += bp->roots[b];
+    }
 }
 
 /* ---- encoding -------------------------------------------------------------- */
@@ -225,53 +355,262 @@ void srs_encode_defaults(srs_encode_opts *o)
     memset(o, 0, sizeof *o);
     o->quant_bits = SRS_CODEC_QUANT_BITS;
     o->base_bits = SRS_CODEC_BASE_AUTO;
+    o->tangent_lag = SRS_ZT_TANGENT_LAG;
 }
 
-/* The coefficients in tree order and units of q; *planes from the largest. */
-static int gather_cq(srs_ctx *ctx, const srs_coefset *cs, const srs_zt_tree *t, double q, double **out,
+/* A coded block: its stream and the hull of its truncation points. */
+typedef struct {
+    uint8_t *buf;
+    size_t len;
+    unsigned planes;
+    srs_zt_point *pt;
+    double *slope;
+    size_t npt;
+} blk_coded;
+
+typedef struct {
+    const srs_coefset *cs;
+    const srs_zt_tree *t;
+    const blk_part *bp;
+    const uint32_t *first;
+    double q;
+    unsigned lag;
+    blk_coded *out;
+    uint32_t from;
+} enc_arg;
+
+/* A block's coefficients in its tree order and units of q; *planes from
+ * the largest. */
+static int gather_cq(srs_ctx *ctx, const srs_coefset *cs, const srs_zt_tree *t, double q, double *cq,
                      unsigned *planes)
 {
-    double *cq = srs_malloc(ctx, 3 * (size_t)t->count * sizeof *cq + 1);
-    if (!cq) return srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u coefficients", t->count);
     const double limit = ldexp(1.0, SRS_ZT_MAX_PLANES) - 1;
     uint64_t top = 0;
     for (uint32_t i = 0; i < t->count; i++) {
         const double *c = cs->coef[t->level[i]] + 3 * (size_t)t->record[i];
         for (int k = 0; k < 3; k++) {
             double x = c[k] / q;
-            if (!isfinite(c[k]) || fabs(x) >= limit) {
-                srs_free(ctx, cq);
+            if (!isfinite(c[k]) || fabs(x) >= limit)
                 return srs_fail(ctx, SRS_E_ARG, "coefficient %u of level %u record %u is %s", k + 1,
                                 t->level[i], t->record[i],
                                 isfinite(c[k]) ? "2^62 q or more (q too small)" : "not finite");
-            }
             cq[3 * (size_t)i + k] = x;
             uint64_t s = srs_zt_symbol(x);
             if (s > top) top = s;
         }
     }
-    *out = cq;
     *planes = srs_zt_planes_for(top);
     return SRS_OK;
 }
 
-/* Codes the coefficients into e (planes = 0: nothing to code). */
-static int code_coefficients(srs_ctx *ctx, const srs_coefset *cs, double q, srs_rc_enc *e,
-                             unsigned *planes, srs_zt_stats *st)
+static int encode_block(srs_ctx *ctx, const enc_arg *a, uint32_t b)
 {
-    memset(st, 0, sizeof *st);
-    *planes = 0;
-    st->complete = 1;
-    if (cs->levels == 0) return SRS_OK;
+    blk_coded *o = &a->out[b];
+    unsigned j0, jl;
+    uint32_t r0;
+    part_block(a->bp, a->t, b, a->first, &j0, &jl, &r0);
     srs_zt_tree t;
-    double *cq = NULL;
-    int rc = srs_zt_tree_build(ctx, &cs->base, cs->levels, &t);
-    if (!rc) rc = gather_cq(ctx, cs, &t, q, &cq, planes);
-    if (!rc && *planes) rc = srs_zt_encode(ctx, &t, cq, *planes, e, st);
-    if (!rc && *planes) rc = srs_rc_enc_finish(e);
+    int rc = srs_zt_subtree(ctx, a->t, j0, r0, r0 + a->bp->roots[b], jl, &t);
+    if (rc) return rc;
+    double *cq = srs_malloc(ctx, 3 * (size_t)t.count * sizeof *cq);
+    srs_rc_enc e;
+    srs_rc_enc_init(&e, ctx, SIZE_MAX);
+    srs_zt_trace tr = {NULL, 0, 0};
+    if (!cq) rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u coefficients", t.count);
+    if (!rc) rc = gather_cq(ctx, a->cs, &t, a->q, cq, &o->planes);
+    if (!rc && o->planes) rc = srs_zt_encode(ctx, &t, cq, o->planes, a->lag, &e, &tr, NULL);
+    if (!rc && o->planes) rc = srs_rc_enc_finish(&e);
+    if (!rc && o->planes) {
+        for (size_t i = 0; i < tr.len; i++)
+            if (tr.a[i].bytes > e.len) tr.a[i].bytes = e.len;
+        tr.a[tr.len - 1].bytes = e.len;
+        if (!(o->slope = srs_malloc(ctx, tr.len * sizeof *o->slope)))
+            rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for a truncation table");
+    }
+    if (!rc && o->planes) {
+        o->npt = srs_pcrd_hull(tr.a, tr.len, o->slope);
+        o->pt = tr.a;
+        tr.a = NULL;
+        o->buf = e.buf;
+        o->len = e.len;
+        e.buf = NULL;
+    }
+    srs_free(ctx, tr.a);
+    srs_rc_enc_free(&e);
     srs_free(ctx, cq);
     srs_zt_tree_free(ctx, &t);
     return rc;
+}
+
+static int encode_range(srs_ctx *ctx, void *arg, uint64_t begin, uint64_t end)
+{
+    const enc_arg *a = arg;
+    for (uint64_t b = begin; b < end; b++) {
+        int rc = encode_block(ctx, a, a->from + (uint32_t)b);
+        if (rc) return rc;
+    }
+    return SRS_OK;
+}
+
+/* Runs fn on blocks [0, nb) on the context's threads, a batch at a time so
+ * that progress is reported from the calling thread. */
+static int run_blocks(srs_ctx *ctx, const char *stage, uint32_t nb, srs_pool_fn fn, void *arg, uint32_t *from)
+{
+    uint32_t batch = 16 * (uint32_t)(ctx->threads > 1 ? ctx->threads : 1);
+    srs_progress(ctx, stage, 0, nb);
+    for (uint32_t b = 0; b < nb; b += batch) {
+        *from = b;
+        uint32_t n = nb - b < batch ? nb - b : batch;
+        int rc = srs_pool_run(ctx, 0, n, 1, fn, arg);
+        if (rc) return rc;
+        srs_progress(ctx, stage, b + n, nb);
+    }
+    return SRS_OK;
+}
+
+/* ---- rate allocation --------------------------------------------------------- */
+
+typedef struct {
+    const blk_coded *blk;
+    uint32_t nb;
+    double *slopes; /* every finite hull slope, decreasing, distinct */
+    size_t nslopes;
+    unsigned nlayers;
+    size_t *cut;    /* [layer * nb + block]: hull point ending the block's data in that layer */
+} blk_alloc;
+
+static uint64_t bytes_at(const blk_alloc *al, double lambda, size_t *cut)
+{
+    uint64_t sum = 0;
+    for (uint32_t b = 0; b < al->nb; b++) {
+        const blk_coded *k = &al->blk[b];
+        size_t i = k->npt ? srs_pcrd_pick(k->slope, k->npt, lambda) : 0;
+        if (cut) cut[b] = i;
+        if (k->npt) sum += k->pt[i].bytes;
+    }
+    return sum;
+}
+
+static int cmp_desc(const void *x, const void *y)
+{
+    double a = *(const double *)x, b = *(const double *)y;
+    return a < b ? 1 : a > b ? -1 : 0;
+}
+
+static int slopes_collect(srs_ctx *ctx, blk_alloc *al)
+{
+    size_t n = 0;
+    for (uint32_t b = 0; b < al->nb; b++) n += al->blk[b].npt ? al->blk[b].npt - 1 : 0;
+    if (!(al->slopes = srs_malloc(ctx, (n ? n : 1) * sizeof *al->slopes)))
+        return srs_fail(ctx, SRS_E_NOMEM, "out of memory for %zu truncation slopes", n);
+    n = 0;
+    for (uint32_t b = 0; b < al->nb; b++)
+        for (size_t i = 1; i < al->blk[b].npt; i++) al->slopes[n++] = al->blk[b].slope[i];
+    qsort(al->slopes, n, sizeof *al->slopes, cmp_desc);
+    size_t w = 0;
+    for (size_t i = 0; i < n; i++)
+        if (!w || al->slopes[i] != al->slopes[w - 1]) al->slopes[w++] = al->slopes[i];
+    al->nslopes = w;
+    return SRS_OK;
+}
+
+/* The index k (-1: none) of the smallest slope threshold, among the first
+ * `upto` + 1, whose data fits `target` bytes: bisection over the tables. */
+static long fit_slope(const blk_alloc *al, long upto, uint64_t target)
+{
+    long lo = -1, hi = upto + 1; /* slope lo fits (-1: the empty allocation), hi does not */
+    while (hi - lo > 1) {
+        long mid = lo + (hi - lo) / 2;
+        if (bytes_at(al, al->slopes[mid], NULL) <= target) lo = mid;
+        else hi = mid;
+    }
+    return lo;
+}
+
+static double slope_of(const blk_alloc *al, long k) { return k < 0 ? INFINITY : al->slopes[k]; }
+
+/* The layers for a final threshold index kf (or everything: kf = nslopes,
+ * lambda -inf): cumulative targets a ratio apart below the final data,
+ * each met by its own threshold; layers adding nothing are dropped. Fills
+ * al->cut and al->nlayers; returns the bytes of the layer tables. */
+static uint64_t layers_plan(blk_alloc *al, long kf)
+{
+    double lam_f = kf >= (long)al->nslopes ? -INFINITY : slope_of(al, kf);
+    uint64_t total = bytes_at(al, lam_f, NULL);
+    double lam[SRZ_MAX_LAYERS];
+    unsigned n = 0;
+    if (total > 0) {
+        double floor_bytes = (double)SRZ_LAYER_MIN * al->nb, r = (double)total;
+        unsigned want = 1;
+        /* one block: its chunks follow each other whatever the layers */
+        while (al->nb > 1 && want < SRZ_MAX_LAYERS && r / SRZ_LAYER_RATIO >= floor_bytes) {
+            r /= SRZ_LAYER_RATIO;
+            want++;
+        }
+        long upto = kf >= (long)al->nslopes ? (long)al->nslopes - 1 : kf;
+        for (unsigned l = 0; l + 1 < want; l++, r *= SRZ_LAYER_RATIO) {
+            long k = fit_slope(al, upto, (uint64_t)r);
+            if (k >= 0 && (!n || slope_of(al, k) < lam[n - 1])) lam[n++] = slope_of(al, k);
+        }
+        if (!n || lam_f < lam[n - 1]) lam[n++] = lam_f;
+    }
+    al->nlayers = n;
+    uint64_t tables = 0;
+    for (unsigned l = 0; l < n; l++) {
+        size_t *cut = al->cut + (size_t)l * al->nb;
+        bytes_at(al, lam[l], cut);
+        uint64_t m = 0, t = 0;
+        long prev = -1;
+        for (uint32_t b = 0; b < al->nb; b++) {
+            uint64_t from = l ? al->blk[b].pt ? al->blk[b].pt[cut[(long)b - (long)al->nb]].bytes : 0 : 0;
+            uint64_t to = al->blk[b].npt ? al->blk[b].pt[cut[b]].bytes : 0;
+            if (to > from) {
+                m++;
+                t += varint_len((uint64_t)((long)b - prev - 1)) + varint_len(to - from);
+                prev = b;
+            }
+        }
+        /* every block present: no gaps */
+        tables += varint_len(m) + (m == al->nb ? t - m : t);
+    }
+    return tables;
+}
+
+/* The layer tables and chunks (CODER.md §8.3) into out (exactly the size
+ * layers_plan gave plus the data). */
+static uint8_t *layers_write(const blk_alloc *al, uint8_t *p)
+{
+    for (unsigned l = 0; l < al->nlayers; l++) {
+        const size_t *cut = al->cut + (size_t)l * al->nb;
+        uint64_t m = 0;
+        for (uint32_t b = 0; b < al->nb; b++) {
+            const blk_coded *k = &al->blk[b];
+            uint64_t from = l && k->npt ? k->pt[cut[(long)b - (long)al->nb]].bytes : 0;
+            uint64_t to = k->npt ? k->pt[cut[b]].bytes : 0;
+            m += to > from;
+        }
+        p = varint_put(p, m);
+        long prev = -1;
+        for (uint32_t b = 0; b < al->nb; b++) {
+            const blk_coded *k = &al->blk[b];
+            uint64_t from = l && k->npt ? k->pt[cut[(long)b - (long)al->nb]].bytes : 0;
+            uint64_t to = k->npt ? k->pt[cut[b]].bytes : 0;
+            if (to <= from) continue;
+            if (m != al->nb) p = varint_put(p, (uint64_t)((long)b - prev - 1));
+            p = varint_put(p, to - from);
+            prev = b;
+        }
+        for (uint32_t b = 0; b < al->nb; b++) {
+            const blk_coded *k = &al->blk[b];
+            uint64_t from = l && k->npt ? k->pt[cut[(long)b - (long)al->nb]].bytes : 0;
+            uint64_t to = k->npt ? k->pt[cut[b]].bytes : 0;
+            if (to > from) {
+                memcpy(p, k->buf + from, (size_t)(to - from));
+                p += to - from;
+            }
+        }
+    }
+    return p;
 }
 
 static int step_of(srs_ctx *ctx, const srs_encode_opts *o, double *q)
@@ -289,13 +628,140 @@ static int step_of(srs_ctx *ctx, const srs_encode_opts *o, double *q)
     return SRS_OK;
 }
 
+static void blocks_free(srs_ctx *ctx, blk_coded *blk, uint32_t nb)
+{
+    for (uint32_t b = 0; blk && b < nb; b++) {
+        srs_free(ctx, blk[b].buf);
+        srs_free(ctx, blk[b].pt);
+        srs_free(ctx, blk[b].slope);
+    }
+    srs_free(ctx, blk);
+}
+
+/* The block table (CODER.md §8.2): per block its roots and bit planes. */
+static size_t index_write(const blk_part *bp, const blk_coded *blk, uint8_t *p)
+{
+    uint8_t *s = p;
+    for (uint32_t b = 0; b < bp->count; b++) {
+        p = varint_put(p, bp->roots[b]);
+        p = varint_put(p, blk[b].planes);
+    }
+    return (size_t)(p - s);
+}
+
+typedef struct {
+    srz_header h;
+    uint8_t *base, *index;
+    size_t base_len, index_len;
+    blk_part bp;
+    blk_coded *blk;
+    blk_alloc al;
+} enc_state;
+
+static void enc_state_free(srs_ctx *ctx, enc_state *s)
+{
+    srs_free(ctx, s->base);
+    srs_free(ctx, s->index);
+    blocks_free(ctx, s->blk, s->bp.count);
+    srs_free(ctx, s->bp.roots);
+    srs_free(ctx, s->al.slopes);
+    srs_free(ctx, s->al.cut);
+}
+
+/* Codes every block and fills the block table. */
+static int code_blocks(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts *o, enc_state *s)
+{
+    if (cs->levels == 0) return SRS_OK;
+    srs_zt_tree t;
+    int rc = srs_zt_tree_build(ctx, &cs->base, cs->levels, &t);
+    if (rc) return rc;
+    uint32_t *first = NULL;
+    rc = part_choose(ctx, &t, o->block_coefs ? o->block_coefs : SRS_CODEC_BLOCK_COEFS, &s->bp);
+    if (!rc && !(first = srs_malloc(ctx, (s->bp.count + 1) * sizeof *first)))
+        rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u blocks", s->bp.count);
+    if (!rc && !(s->blk = srs_calloc(ctx, s->bp.count + 1, sizeof *s->blk)))
+        rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u blocks", s->bp.count);
+    if (!rc) {
+        part_firsts(&s->bp, first);
+        enc_arg a = {cs, &t, &s->bp, first, s->h.q, s->h.lag, s->blk, 0};
+        rc = run_blocks(ctx, "encode block", s->bp.count, encode_range, &a, &a.from);
+    }
+    srs_free(ctx, first);
+    srs_zt_tree_free(ctx, &t);
+    if (rc) return rc;
+    for (uint32_t b = 0; b < s->bp.count; b++)
+        if (s->blk[b].planes > s->h.planes) s->h.planes = s->blk[b].planes;
+    s->index_len = 20 * (size_t)s->bp.count;
+    if (!(s->index = srs_malloc(ctx, s->index_len + 1))) return srs_fail(ctx, SRS_E_NOMEM, "out of memory");
+    s->index_len = index_write(&s->bp, s->blk, s->index);
+    s->al.blk = s->blk;
+    s->al.nb = s->bp.count;
+    if ((rc = slopes_collect(ctx, &s->al))) return rc;
+    if (!(s->al.cut = srs_malloc(ctx, SRZ_MAX_LAYERS * (size_t)(s->bp.count + 1) * sizeof *s->al.cut)))
+        return srs_fail(ctx, SRS_E_NOMEM, "out of memory for the layers of %u blocks", s->bp.count);
+    return SRS_OK;
+}
+
+/* The final threshold: everything without a budget, else the smallest
+ * slope whose stream, layer tables included, fits. Returns the payload
+ * bytes, the plan left in s->al. */
+static uint64_t allocate(enc_state *s, uint64_t fixed, uint64_t budget)
+{
+    blk_alloc *al = &s->al;
+    long kf = (long)al->nslopes;
+    uint64_t tables = layers_plan(al, kf);
+    uint64_t data = bytes_at(al, -INFINITY, NULL);
+    if (budget && fixed + tables + data > budget) {
+        long lo = -1, hi = (long)al->nslopes; /* lo fits (-1: nothing), hi does not */
+        while (hi - lo > 1) {
+            long mid = lo + (hi - lo) / 2;
+            uint64_t tb = layers_plan(al, mid), d = bytes_at(al, al->slopes[mid], NULL);
+            if (fixed + tb + d <= budget) lo = mid;
+            else hi = mid;
+        }
+        kf = lo;
+        tables = layers_plan(al, kf);
+        data = bytes_at(al, slope_of(al, kf), NULL);
+    }
+    return tables + data;
+}
+
 static int write_stream(srs_sink sink, const uint8_t *hdr, size_t hl, const uint8_t *base, size_t bl,
-                        const uint8_t *pay, size_t pl)
+                        const uint8_t *index, size_t il, const uint8_t *pay, size_t pl)
 {
     int rc = sink.write(sink.opaque, hdr, hl);
     if (!rc) rc = sink.write(sink.opaque, base, bl);
+    if (!rc && il) rc = sink.write(sink.opaque, index, il);
     if (!rc && pl) rc = sink.write(sink.opaque, pay, pl);
     return rc;
+}
+
+static void report_of(const enc_state *s, const srs_coefset *cs, unsigned base_bits, srs_encode_report *rep)
+{
+    memset(rep, 0, sizeof *rep);
+    rep->q = s->h.q;
+    rep->planes = s->h.planes;
+    rep->header_bytes = s->h.header_bytes;
+    rep->base_bytes = s->base_len;
+    rep->index_bytes = s->index_len;
+    rep->payload_bytes = s->index_len + s->h.payload_bytes;
+    rep->total_bytes = s->h.header_bytes + s->base_len + s->index_len + s->h.payload_bytes;
+    rep->vertices = srs_level_vertex_count(&cs->base, cs->levels);
+    rep->base_bits = base_bits;
+    rep->min_bytes = s->h.header_bytes + s->base_len + s->index_len;
+    rep->blocks = s->bp.count;
+    rep->layers = s->al.nlayers;
+    rep->planes_done = s->h.planes;
+    const size_t *cut = s->al.nlayers ? s->al.cut + (size_t)(s->al.nlayers - 1) * s->al.nb : NULL;
+    for (uint32_t b = 0; b < s->bp.count; b++) {
+        const blk_coded *k = &s->blk[b];
+        if (!k->npt) continue;
+        const srs_zt_point *p = &k->pt[cut ? cut[b] : 0];
+        unsigned done = s->h.planes - k->planes + p->planes_done;
+        if (done < rep->planes_done) rep->planes_done = done;
+        rep->decisions += p->decisions;
+        if (p != &k->pt[k->npt - 1]) rep->truncated = 1;
+    }
 }
 
 int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts *o, srs_sink sink,
@@ -303,95 +769,263 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
 {
     srs_encode_opts def;
     if (!o) { srs_encode_defaults(&def); o = &def; }
-    srz_header h;
-    memset(&h, 0, sizeof h);
-    int rc = step_of(ctx, o, &h.q);
+    enc_state s;
+    memset(&s, 0, sizeof s);
+    int rc = step_of(ctx, o, &s.h.q);
     if (rc) return rc;
-    uint8_t *base = NULL, *hdr = NULL;
-    size_t base_len = 0;
+    if (o->tangent_lag > SRS_ZT_MAX_LAG)
+        return srs_fail(ctx, SRS_E_ARG, "tangential lag %u (0..%d)", o->tangent_lag, SRS_ZT_MAX_LAG);
+    s.h.lag = o->tangent_lag;
+    s.h.header_bytes = SRZ_HEADER;
     unsigned base_bits = o->base_bits;
-    if ((rc = srs_srz_base_encode(ctx, cs, &base_bits, h.q, &base, &base_len))) return rc;
-    h.header_bytes = SRZ_HEADER;
-    size_t stop_at = SIZE_MAX;
-    if (o->max_bytes) {
-        if (o->max_bytes < h.header_bytes + base_len) {
-            srs_free(ctx, base);
-            if (rep) {
-                memset(rep, 0, sizeof *rep);
-                rep->header_bytes = h.header_bytes;
-                rep->base_bytes = base_len;
-                rep->min_bytes = h.header_bytes + base_len;
-                rep->vertices = srs_level_vertex_count(&cs->base, cs->levels);
-                rep->base_bits = base_bits;
-            }
-            return srs_fail(ctx, SRS_E_ARG, "a budget of %llu bytes is below the header and base mesh (%llu bytes)",
-                            (unsigned long long)o->max_bytes, (unsigned long long)(h.header_bytes + base_len));
-        }
-        stop_at = (size_t)(o->max_bytes - h.header_bytes - base_len);
+    if ((rc = srs_srz_base_encode(ctx, cs, &base_bits, s.h.q, &s.base, &s.base_len))) return rc;
+    /* the least stream needs no coefficient: refuse before coding any */
+    if (o->max_bytes && o->max_bytes < s.h.header_bytes + s.base_len) {
+        if (rep) report_of(&s, cs, base_bits, rep);
+        enc_state_free(ctx, &s);
+        return srs_fail(ctx, SRS_E_ARG, "a budget of %llu bytes is below the header and base mesh (%llu bytes)",
+                        (unsigned long long)o->max_bytes, (unsigned long long)(s.h.header_bytes + s.base_len));
     }
-    srs_rc_enc e;
-    srs_rc_enc_init(&e, ctx, stop_at);
-    srs_zt_stats st;
-    unsigned planes;
-    rc = code_coefficients(ctx, cs, h.q, &e, &planes, &st);
-    size_t pay_len = e.len < stop_at ? e.len : stop_at;
-    if (!rc && !(hdr = srs_malloc(ctx, h.header_bytes)))
-        rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory");
+    uint8_t *hdr = NULL, *pay = NULL;
+    rc = code_blocks(ctx, cs, o, &s);
+    uint64_t fixed = s.h.header_bytes + s.base_len + s.index_len;
+    if (!rc && o->max_bytes && o->max_bytes < fixed) {
+        if (rep) report_of(&s, cs, base_bits, rep);
+        rc = srs_fail(ctx, SRS_E_ARG, "a budget of %llu bytes is below the header, base mesh and block table (%llu bytes)",
+                      (unsigned long long)o->max_bytes, (unsigned long long)fixed);
+        enc_state_free(ctx, &s);
+        return rc;
+    }
+    uint64_t pay_len = 0;
+    if (!rc) pay_len = s.bp.count ? allocate(&s, fixed, o->max_bytes) : 0;
+    if (!rc && (!(hdr = srs_malloc(ctx, s.h.header_bytes)) || !(pay = srs_malloc(ctx, (size_t)pay_len + 1))))
+        rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for a stream of %llu bytes", (unsigned long long)pay_len);
     if (!rc) {
-        h.levels = cs->levels;
-        h.nv = cs->base.nv;
-        h.nf = cs->base.nf;
-        h.ne = cs->base.ne;
-        h.nodes = srs_level_vertex_count(&cs->base, cs->levels) - cs->base.nv;
-        h.planes = planes;
-        h.flags = st.complete && pay_len == e.len ? 0 : SRZ_FLAG_CUT;
-        h.base_bytes = base_len;
-        h.base_sum = srs_checksum(base, base_len);
-        h.payload_bytes = pay_len;
-        h.payload_sum = srs_checksum(e.buf, pay_len);
-        header_write(hdr, &h);
-        rc = write_stream(sink, hdr, h.header_bytes, base, base_len, e.buf, pay_len);
+        size_t w = (size_t)(layers_write(&s.al, pay) - pay);
+        if (w != pay_len) rc = srs_fail(ctx, SRS_E_GENERIC, "internal: %zu layer bytes, %llu planned", w,
+                                        (unsigned long long)pay_len);
     }
-    if (!rc && rep) {
-        memset(rep, 0, sizeof *rep);
-        rep->q = h.q;
-        rep->planes = planes;
-        rep->planes_done = st.planes_done;
-        rep->truncated = h.flags & SRZ_FLAG_CUT ? 1 : 0;
-        rep->decisions = st.decisions;
-        rep->header_bytes = h.header_bytes;
-        rep->base_bytes = base_len;
-        rep->payload_bytes = pay_len;
-        rep->total_bytes = h.header_bytes + base_len + pay_len;
-        rep->vertices = srs_level_vertex_count(&cs->base, cs->levels);
-        rep->base_bits = base_bits;
-        rep->min_bytes = h.header_bytes + base_len;
+    if (!rc) {
+        srz_header *h = &s.h;
+        h->levels = cs->levels;
+        h->nv = cs->base.nv;
+        h->nf = cs->base.nf;
+        h->ne = cs->base.ne;
+        h->nodes = srs_level_vertex_count(&cs->base, cs->levels) - cs->base.nv;
+        h->split = s.bp.split;
+        h->blocks = s.bp.count;
+        h->layers = s.al.nlayers;
+        h->base_bytes = s.base_len;
+        h->base_sum = srs_checksum(s.base, s.base_len);
+        h->index_bytes = s.index_len;
+        h->index_sum = srs_checksum(s.index, s.index_len);
+        h->payload_bytes = pay_len;
+        h->payload_sum = srs_checksum(pay, (size_t)pay_len);
+        srs_encode_report r;
+        report_of(&s, cs, base_bits, &r);
+        h->flags = r.truncated ? SRZ_FLAG_CUT : 0;
+        header_write(hdr, h);
+        rc = write_stream(sink, hdr, h->header_bytes, s.base, s.base_len, s.index, s.index_len, pay, (size_t)pay_len);
+        if (!rc && rep) *rep = r;
     }
-    srs_rc_enc_free(&e);
     srs_free(ctx, hdr);
-    srs_free(ctx, base);
+    srs_free(ctx, pay);
+    enc_state_free(ctx, &s);
     return rc;
 }
 
 /* ---- decoding -------------------------------------------------------------- */
 
-/* Decodes the coefficient stream p[0..n) into cs (levels >= 1). */
-static int decode_coefficients(srs_ctx *ctx, const uint8_t *p, size_t n, unsigned planes, double q,
-                               srs_coefset *cs, srs_zt_stats *st)
+typedef struct {
+    srz_header h;
+    blk_part bp;
+    uint32_t *first;
+    uint8_t *planes;    /* per block */
+    uint64_t *at, *got; /* per block: its bytes in `data`, how many */
+    uint8_t *data;
+} dec_state;
+
+static void dec_state_free(srs_ctx *ctx, dec_state *s)
 {
+    srs_free(ctx, s->bp.roots);
+    srs_free(ctx, s->first);
+    srs_free(ctx, s->planes);
+    srs_free(ctx, s->at);
+    srs_free(ctx, s->got);
+    srs_free(ctx, s->data);
+}
+
+/* Parses the block table against the header and the tree. */
+static int index_read(srs_ctx *ctx, const uint8_t *p, size_t n, const srs_zt_tree *t, dec_state *s)
+{
+    uint32_t nb = s->h.blocks, k = s->h.split;
+    s->bp.split = k;
+    s->bp.count = nb;
+    s->bp.roots = srs_malloc(ctx, (size_t)nb * sizeof *s->bp.roots + 1);
+    s->first = srs_malloc(ctx, (size_t)nb * sizeof *s->first + 1);
+    s->planes = srs_malloc(ctx, (size_t)nb + 1);
+    s->at = srs_calloc(ctx, (size_t)nb + 1, sizeof *s->at);
+    s->got = srs_calloc(ctx, (size_t)nb + 1, sizeof *s->got);
+    if (!s->bp.roots || !s->first || !s->planes || !s->at || !s->got)
+        return srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u blocks", nb);
+    uint64_t want = t->level_start[k + 1] - t->level_start[k], sum = 0;
+    size_t at = 0;
+    for (uint32_t b = 0; b < nb; b++) {
+        uint64_t r, pl;
+        if (varint_get(p, n, &at, &r) != 1 || varint_get(p, n, &at, &pl) != 1)
+            return srs_fail(ctx, SRS_E_FORMAT, ".srz block table: entry %u is malformed", b);
+        uint64_t need = k > 1 && b == 0 ? t->level_start[2] : 0;
+        if (r == 0 || (need && r != need) || r > want - (need ? 0 : sum) || pl > s->h.planes)
+            return srs_fail(ctx, SRS_E_FORMAT, ".srz block table: block %u has %llu trees and %llu bit planes", b,
+                            (unsigned long long)r, (unsigned long long)pl);
+        if (!need) sum += r;
+        s->bp.roots[b] = (uint32_t)r;
+        s->planes[b] = (uint8_t)pl;
+    }
+    if (sum != want || at != n || (k > 1 && nb < 2))
+        return srs_fail(ctx, SRS_E_FORMAT, ".srz block table: its blocks cover %llu of the %llu trees",
+                        (unsigned long long)sum, (unsigned long long)want);
+    part_firsts(&s->bp, s->first);
+    return SRS_OK;
+}
+
+/*
+ * Walks the layers present in p[0..n) (n <= the announced payload): each
+ * block's chunks, in layer order, gathered into s->data (the first pass
+ * counts, the second copies). A layer table or chunk that goes beyond the
+ * announced payload, or names a block twice or out of order, is
+ * SRS_E_FORMAT; the input ending early is a prefix, and a complete payload
+ * must hold exactly the announced layers.
+ */
+static int layers_read(srs_ctx *ctx, const uint8_t *p, size_t n, dec_state *s)
+{
+    const uint64_t total = s->h.payload_bytes;
+    uint32_t nb = s->h.blocks;
+    uint32_t *eb = srs_malloc(ctx, (size_t)nb * sizeof *eb);
+    uint64_t *el = srs_malloc(ctx, (size_t)nb * sizeof *el);
+    int rc = SRS_OK;
+    if (!eb || !el || !(s->data = srs_malloc(ctx, n + 1))) {
+        rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %zu bytes of %u blocks", n, nb);
+        goto done;
+    }
+    for (int pass = 0; pass < 2; pass++) {
+        uint64_t at = 0;
+        unsigned l;
+        if (pass) { /* the blocks' bytes one after the other */
+            uint64_t o = 0;
+            for (uint32_t b = 0; b < nb; b++) { s->at[b] = o; o += s->got[b]; s->got[b] = 0; }
+        }
+        for (l = 0; l < s->h.layers && at < n; l++) {
+            size_t q = (size_t)at;
+            uint64_t m, gap = 0, len, data = 0;
+            int r = varint_get(p, n, &q, &m), cut = r == 0;
+            if (r < 0 || (r > 0 && (m == 0 || m > nb))) goto bad;
+            uint64_t next = 0; /* the first block the next entry may name */
+            for (uint64_t i = 0; !cut && i < m; i++) {
+                if (m != nb && (r = varint_get(p, n, &q, &gap)) <= 0) { if (r < 0) goto bad; cut = 1; break; }
+                if ((r = varint_get(p, n, &q, &len)) <= 0) { if (r < 0) goto bad; cut = 1; break; }
+                if (gap >= nb - next || len == 0 || len > total) goto bad;
+                eb[i] = (uint32_t)(next + gap);
+                el[i] = len;
+                next += gap + 1;
+                if ((data += len) > total) goto bad;
+            }
+            if (cut) break; /* the input ends inside this table */
+            if (q > total || data > total - q) goto bad;
+            uint64_t dat = q;
+            for (uint64_t i = 0; i < m; i++) {
+                uint64_t have = dat < n ? (n - dat < el[i] ? n - dat : el[i]) : 0;
+                if (pass) memcpy(s->data + s->at[eb[i]] + s->got[eb[i]], p + dat, (size_t)have);
+                s->got[eb[i]] += have;
+                dat += el[i];
+            }
+            at = dat;
+        }
+        if (n == total && (at != total || l != s->h.layers)) {
+            rc = srs_fail(ctx, SRS_E_FORMAT, ".srz: the coefficient stream holds %u of %u layers in %llu of %llu bytes",
+                          l, s->h.layers, (unsigned long long)(at < total ? at : total), (unsigned long long)total);
+            goto done;
+        }
+    }
+    goto done;
+bad:
+    rc = srs_fail(ctx, SRS_E_FORMAT, ".srz: a malformed layer table or one beyond the coefficient stream");
+done:
+    srs_free(ctx, eb);
+    srs_free(ctx, el);
+    return rc;
+}
+
+typedef struct {
+    const srs_zt_tree *t;
+    dec_state *s;
+    srs_coefset *cs;
+    srs_zt_stats *st; /* per block */
+    uint32_t from;
+} dec_arg;
+
+static int decode_block(srs_ctx *ctx, const dec_arg *a, uint32_t b)
+{
+    dec_state *s = a->s;
+    srs_zt_stats *st = &a->st[b];
+    memset(st, 0, sizeof *st);
+    st->complete = 1;
+    if (!s->planes[b]) return SRS_OK; /* all zero: the set was cleared */
+    unsigned j0, jl;
+    uint32_t r0;
+    part_block(&s->bp, a->t, b, s->first, &j0, &jl, &r0);
     srs_zt_tree t;
-    int rc = srs_zt_tree_build(ctx, &cs->base, cs->levels, &t);
+    int rc = srs_zt_subtree(ctx, a->t, j0, r0, r0 + s->bp.roots[b], jl, &t);
     if (rc) return rc;
-    double *out = srs_malloc(ctx, 3 * (size_t)t.count * sizeof *out + 1);
+    double *out = srs_malloc(ctx, 3 * (size_t)t.count * sizeof *out);
     if (!out) rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u coefficients", t.count);
     srs_rc_dec d;
-    srs_rc_dec_init(&d, p, n);
-    if (!rc) rc = srs_zt_decode(ctx, &t, planes, &d, out, st);
+    srs_rc_dec_init(&d, s->data + s->at[b], (size_t)s->got[b]);
+    if (!rc) rc = srs_zt_decode(ctx, &t, s->planes[b], s->h.lag, &d, out, st);
     for (uint32_t i = 0; !rc && i < t.count; i++) {
-        double *c = cs->coef[t.level[i]] + 3 * (size_t)t.record[i];
-        for (int k = 0; k < 3; k++) c[k] = out[3 * (size_t)i + k] * q;
+        double *c = a->cs->coef[t.level[i]] + 3 * (size_t)t.record[i];
+        for (int k = 0; k < 3; k++) c[k] = out[3 * (size_t)i + k] * s->h.q;
     }
     srs_free(ctx, out);
+    srs_zt_tree_free(ctx, &t);
+    return rc;
+}
+
+static int decode_range(srs_ctx *ctx, void *arg, uint64_t begin, uint64_t end)
+{
+    const dec_arg *a = arg;
+    for (uint64_t b = begin; b < end; b++) {
+        int rc = decode_block(ctx, a, a->from + (uint32_t)b);
+        if (rc) return rc;
+    }
+    return SRS_OK;
+}
+
+static int decode_blocks(srs_ctx *ctx, const uint8_t *p, size_t avail, dec_state *s, srs_coefset *out,
+                         srs_decode_report *rep)
+{
+    srs_zt_tree t;
+    int rc = srs_zt_tree_build(ctx, &out->base, out->levels, &t);
+    if (rc) return rc;
+    srs_zt_stats *st = NULL;
+    if (!(rc = index_read(ctx, p, (size_t)s->h.index_bytes, &t, s)))
+        rc = layers_read(ctx, p + s->h.index_bytes, avail, s);
+    if (!rc && !(st = srs_calloc(ctx, s->h.blocks + 1, sizeof *st)))
+        rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u blocks", s->h.blocks);
+    if (!rc) {
+        dec_arg a = {&t, s, out, st, 0};
+        rc = run_blocks(ctx, "decode block", s->h.blocks, decode_range, &a, &a.from);
+    }
+    if (!rc) {
+        rep->planes_done = s->h.planes;
+        for (uint32_t b = 0; b < s->h.blocks; b++) {
+            unsigned done = s->h.planes - s->planes[b] + st[b].planes_done;
+            if (done < rep->planes_done) rep->planes_done = done;
+            rep->decisions += st[b].decisions;
+            if (!st[b].complete) rep->complete = 0;
+        }
+    }
+    srs_free(ctx, st);
     srs_zt_tree_free(ctx, &t);
     return rc;
 }
@@ -421,31 +1055,36 @@ static int decode_body(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h
         return srs_fail(ctx, SRS_E_FORMAT, ".srz header says %u base edges, the base mesh has %u", h->ne,
                         out->base.ne);
     at += (size_t)h->base_bytes;
-    size_t avail = len - at;
+    if (h->index_bytes > len - at)
+        return srs_fail(ctx, SRS_E_TRUNCATED, "the stream ends inside the block table (%zu of %llu bytes)",
+                        len - at, (unsigned long long)h->index_bytes);
+    if (srs_checksum(d + at, (size_t)h->index_bytes) != h->index_sum)
+        return srs_fail(ctx, SRS_E_CHECKSUM, ".srz block table checksum mismatch (damaged block table)");
+    size_t avail = len - at - (size_t)h->index_bytes;
     if (avail > h->payload_bytes)
         return srs_fail(ctx, SRS_E_FORMAT, "%llu unexpected bytes after the coefficient stream",
                         (unsigned long long)(avail - h->payload_bytes));
-    if (avail == h->payload_bytes && srs_checksum(d + at, avail) != h->payload_sum)
+    if (avail == h->payload_bytes && srs_checksum(d + at + h->index_bytes, avail) != h->payload_sum)
         return srs_fail(ctx, SRS_E_CHECKSUM, "the coefficient stream is damaged (checksum mismatch); "
                                              "a shorter prefix (--bytes) decodes without this check");
-    srs_zt_stats st;
-    memset(&st, 0, sizeof st);
-    st.complete = 1;
-    if (h->levels > 0 && h->planes > 0)
-        rc = decode_coefficients(ctx, d + at, avail, h->planes, h->q, out, &st);
-    if (rep) {
-        rep->q = h->q;
-        rep->levels = h->levels;
-        rep->planes = h->planes;
-        rep->planes_done = st.planes_done;
-        rep->prefix = avail < h->payload_bytes;
-        rep->complete = st.complete;
-        rep->decisions = st.decisions;
-        rep->header_bytes = h->header_bytes;
-        rep->base_bytes = h->base_bytes;
-        rep->payload_bytes = h->payload_bytes;
-        rep->payload_used = avail;
-    }
+    rep->complete = 1;
+    dec_state s;
+    memset(&s, 0, sizeof s);
+    s.h = *h;
+    if (h->blocks) rc = decode_blocks(ctx, d + at, avail, &s, out, rep);
+    dec_state_free(ctx, &s);
+    rep->q = h->q;
+    rep->levels = h->levels;
+    rep->planes = h->planes;
+    rep->prefix = avail < h->payload_bytes;
+    rep->header_bytes = h->header_bytes;
+    rep->base_bytes = h->base_bytes;
+    rep->index_bytes = h->index_bytes;
+    rep->payload_bytes = h->index_bytes + h->payload_bytes;
+    rep->payload_used = h->index_bytes + avail;
+    rep->blocks = h->blocks;
+    rep->layers = h->layers;
+    rep->tangent_lag = h->lag;
     return rc;
 }
 
@@ -453,10 +1092,12 @@ int srs_codec_decode(srs_ctx *ctx, const void *data, size_t len, const srs_decod
                      srs_coefset *out, srs_decode_report *rep)
 {
     memset(out, 0, sizeof *out);
-    if (rep) memset(rep, 0, sizeof *rep);
+    srs_decode_report r;
+    memset(&r, 0, sizeof r);
     if (o && o->max_bytes && o->max_bytes < len) len = (size_t)o->max_bytes;
     srz_header h;
-    int rc = decode_body(ctx, data, len, &h, out, rep);
+    int rc = decode_body(ctx, data, len, &h, out, &r);
     if (rc) srs_coefset_free(ctx, out);
+    if (rep) *rep = r;
     return rc;
 }

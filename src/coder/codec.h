@@ -4,9 +4,15 @@
  * that holds the header and the base mesh decodes to a coarser
  * approximation. Byte layout and choices: docs/spec/CODER.md.
  *
+ * The coefficients are coded in blocks (groups of whole coding trees),
+ * each an independent embedded bit-plane stream; rate allocation picks a
+ * truncation point per block from their recorded (bytes, distortion)
+ * tables, and the stream holds the blocks' chunks in quality layers.
+ *
  * Memory: encoder and decoder hold every coefficient of the mesh in RAM
- * (a coefficient set, 24 bytes per vertex of M^N) plus the coder's state
- * (about 60 bytes per vertex): O(V), not bounded by the memory budget.
+ * (a coefficient set, 24 bytes per vertex of M^N, and the trees) plus, per
+ * block being coded, its coder state: O(V), not bounded by the memory
+ * budget.
  */
 #ifndef SRS_CODEC_H
 #define SRS_CODEC_H
@@ -44,6 +50,7 @@ int srs_coefset_write(srs_ctx *ctx, const srs_coefset *cs, unsigned levels, srs_
 #define SRS_CODEC_QUANT_BITS 16
 #define SRS_CODEC_BASE_BITS_MAX 31
 #define SRS_CODEC_BASE_AUTO 255u   /* base_bits from q (srs_srz_base_encode) */
+#define SRS_CODEC_BLOCK_COEFS 16384 /* coefficients a block aims at */
 
 typedef struct {
     double q;            /* quantisation step; 0 = diag * 2^-quant_bits */
@@ -53,9 +60,12 @@ typedef struct {
     unsigned base_bits;  /* base positions: grid of (largest extent of M^0) /
                             2^base_bits, 1..31; 0 = exact float64;
                             SRS_CODEC_BASE_AUTO: from q (docs/spec/CODER.md) */
+    unsigned tangent_lag; /* planes the tangential components lag, 0..2 */
+    uint32_t block_coefs; /* coefficients a block aims at; 0 = SRS_CODEC_BLOCK_COEFS */
 } srs_encode_opts;
 
-/* q = 0, diag = 0, quant_bits = 16, no budget, base_bits = auto. */
+/* q = 0, diag = 0, quant_bits = 16, no budget, base_bits = auto,
+ * tangent_lag = 2, block_coefs = 0. */
 void srs_encode_defaults(srs_encode_opts *o);
 
 typedef struct {
@@ -67,18 +77,26 @@ typedef struct {
     uint64_t header_bytes, base_bytes, payload_bytes, total_bytes;
     uint64_t vertices;       /* of M^N, for bits per vertex */
     unsigned base_bits;      /* the grid of the base positions used (0: exact) */
-    uint64_t min_bytes;      /* header + base: the least budget; also set, with
-                                vertices, header_bytes and base_bytes, when
-                                the budget is below it */
+    uint64_t min_bytes;      /* header + base (+ block table once known): the
+                                least budget; also set, with vertices,
+                                header_bytes and base_bytes, when the budget
+                                is below it */
+    uint64_t index_bytes;    /* the block table (counted in payload_bytes too) */
+    uint32_t blocks;
+    unsigned layers;
 } srs_encode_report;
 
 /*
  * Encodes a coefficient set to sink (one sequential write of the stream,
- * built in memory first). Errors: SRS_E_ARG (q not positive and finite, or
- * q = 0 with no positive diag; a non-finite coefficient, naming level and
- * record; a coefficient of 2^62 q or more; a budget smaller than header +
- * base mesh), SRS_E_LIMIT (more than 2^31 - 1 coefficients), SRS_E_NOMEM.
- * rep may be NULL.
+ * built in memory first). The blocks are coded on the context's threads;
+ * the stream does not depend on their number. With a budget, one slope
+ * threshold over all blocks' truncation tables (bisection) gives the
+ * largest stream within it. Progress: stage "encode block", blocks coded.
+ * Errors: SRS_E_ARG (q not positive and finite, or q = 0 with no positive
+ * diag; a non-finite coefficient, naming level and record; a coefficient
+ * of 2^62 q or more; a budget smaller than header + base mesh + block
+ * table; tangent_lag > 2), SRS_E_LIMIT (more than 2^31 - 1 coefficients),
+ * SRS_E_NOMEM. rep may be NULL.
  */
 int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts *o, srs_sink sink,
                      srs_encode_report *rep);
@@ -127,8 +145,11 @@ typedef struct {
     int complete;            /* every coded decision was decoded */
     uint64_t decisions;
     uint64_t header_bytes, base_bytes;
-    uint64_t payload_bytes;  /* as announced by the header */
-    uint64_t payload_used;   /* present in the input */
+    uint64_t index_bytes;    /* the block table */
+    uint64_t payload_bytes;  /* block table + layers, as announced by the header */
+    uint64_t payload_used;   /* of those, present in the input */
+    uint32_t blocks;
+    unsigned layers, tangent_lag;
 } srs_decode_report;
 
 /*
@@ -137,9 +158,15 @@ typedef struct {
  *    malformed fields SRS_E_FORMAT, a .srm/.srw given instead SRS_E_KIND,
  *    sizes beyond the context's limits SRS_E_LIMIT (checked before any
  *    allocation), an input ending before the base mesh does SRS_E_TRUNCATED.
- *  - The coefficient stream: a prefix decodes the decisions it determines
- *    (rep->prefix = 1); when complete, its checksum is verified
- *    (SRS_E_CHECKSUM) and bytes after it are SRS_E_FORMAT.
+ *  - The block table is checksummed and must be complete (SRS_E_TRUNCATED).
+ *  - The coefficient stream: a prefix decodes, in every block, the
+ *    decisions its chunks determine (rep->prefix = 1); when complete, its
+ *    checksum is verified (SRS_E_CHECKSUM) and bytes after it are
+ *    SRS_E_FORMAT. Layer tables are validated against the announced length
+ *    before use (SRS_E_FORMAT).
+ *  - A .srz 3.0 (or other major version) stream is SRS_E_UNSUPPORTED,
+ *    naming the version.
+ *  - Blocks are decoded on the context's threads (stage "decode block").
  *  - On failure *out is empty.
  */
 int srs_codec_decode(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,

@@ -2,6 +2,7 @@
 #include "coder/zerotree.h"
 #include "mesh/patchorder.h"
 
+#include <math.h>
 #include <string.h>
 
 /* ---- trees ------------------------------------------------------------- */
@@ -143,6 +144,7 @@ int srs_zt_tree_build(srs_ctx *ctx, const srs_basemesh *m, unsigned levels, srs_
                         SRS_ZT_MAX_NODES, (unsigned long long)total);
     t->levels = levels;
     t->count = (uint32_t)total;
+    t->roots = (uint32_t)srs_level_new_count(m, 1);
     t->level_start[1] = 0;
     for (unsigned j = 1; j <= levels; j++)
         t->level_start[j + 1] = t->level_start[j] + (uint32_t)srs_level_new_count(m, j);
@@ -189,6 +191,50 @@ int srs_zt_tree_build(srs_ctx *ctx, const srs_basemesh *m, unsigned levels, srs_
     return SRS_OK;
 }
 
+/* A block's forest: the nodes of levels j0..jl under the level-j0 nodes
+ * [a, b) of t, renumbered in t's order. The nodes of each level form one
+ * range of t (the children of a range of parents are a range), so the
+ * local arrays are t's shifted by one offset per level. */
+int srs_zt_subtree(srs_ctx *ctx, const srs_zt_tree *t, unsigned j0, uint32_t a, uint32_t b, unsigned jl,
+                   srs_zt_tree *out)
+{
+    memset(out, 0, sizeof *out);
+    if (j0 < 1 || jl < j0 || jl > t->levels || a >= b || a < t->level_start[j0] || b > t->level_start[j0 + 1])
+        return srs_fail(ctx, SRS_E_ARG, "zerotree: no forest at levels %u..%u, nodes %u..%u", j0, jl, a, b);
+    uint32_t s[SRS_MAX_LEVELS + 2], e[SRS_MAX_LEVELS + 2];
+    s[j0] = a;
+    e[j0] = b;
+    uint64_t count = 0;
+    for (unsigned j = j0; j <= jl; j++) {
+        out->level_start[j] = (uint32_t)count;
+        count += e[j] - s[j];
+        if (j < jl) {
+            s[j + 1] = t->first_child[s[j]];
+            e[j + 1] = t->first_child[e[j]];
+        }
+    }
+    out->level_start[jl + 1] = (uint32_t)count;
+    out->levels = jl;
+    out->count = (uint32_t)count;
+    out->roots = b - a;
+    if (tree_alloc(ctx, out)) {
+        srs_zt_tree_free(ctx, out);
+        return srs_fail(ctx, SRS_E_NOMEM, "out of memory for a block of %llu coefficients", (unsigned long long)count);
+    }
+    for (unsigned j = j0; j <= jl; j++) {
+        uint32_t o = out->level_start[j];
+        for (uint32_t i = s[j]; i < e[j]; i++) {
+            uint32_t k = o + (i - s[j]);
+            out->record[k] = t->record[i];
+            out->level[k] = t->level[i];
+            out->parent[k] = j == j0 ? UINT32_MAX : t->parent[i] - s[j - 1] + out->level_start[j - 1];
+            out->first_child[k] = j == jl ? out->count : t->first_child[i] - s[j + 1] + out->level_start[j + 1];
+        }
+    }
+    out->first_child[out->count] = out->count;
+    return SRS_OK;
+}
+
 /* ---- the coder ---------------------------------------------------------- */
 
 enum { LV = 12 };       /* level classes of the contexts: 1..11, 12+ */
@@ -226,7 +272,12 @@ typedef struct {
     zt_list sig_lip[3], sig_lis[3];  /* found significant in this plane's LIP / LIS pass */
     zt_list lis_out, queue, lip_new; /* scratch of one LIS pass */
     zt_models *mo;
-    int planes;
+    int planes, lag;
+    srs_zt_trace *trace;   /* encoder: truncation points, or NULL */
+    double dist;           /* encoder: weighted squared error of the decoder's reconstruction */
+    double w[3];           /* its weights per component */
+    unsigned steps_done;
+    int trace_err;
 } zt;
 
 static inline int lv_of(const zt *z, uint32_t i)
@@ -250,12 +301,45 @@ static inline int is_sig(const zt *z, uint32_t i, int c) { return (z->flags[i] >
 
 static inline int ilog2_or_neg(uint64_t x) { return x ? 63 - __builtin_clzll(x) : -1; }
 
+static unsigned planes_done_of(const zt *z)
+{
+    return z->steps_done > (unsigned)z->lag ? z->steps_done - (unsigned)z->lag : 0;
+}
+
+/* Records the state after the decisions coded so far: the bytes a decoder
+ * needs to determine them all (the bytes out, those held for a carry, and
+ * the four bytes of low: every continuation of the final stream's prefix of
+ * that length lies inside the current interval), and the distortion. */
+static int trace_point(zt *z)
+{
+    srs_zt_trace *tr = z->trace;
+    if (tr->len == tr->cap) {
+        size_t cap = tr->cap ? 2 * tr->cap : 256;
+        srs_zt_point *na = srs_realloc(z->ctx, tr->a, tr->cap * sizeof *na, cap * sizeof *na);
+        if (!na) {
+            z->trace_err = srs_fail(z->ctx, SRS_E_NOMEM, "out of memory for %zu truncation points", cap);
+            return -1;
+        }
+        tr->a = na;
+        tr->cap = cap;
+    }
+    const srs_rc_enc *e = z->e;
+    srs_zt_point *p = &tr->a[tr->len++];
+    p->decisions = e->decisions;
+    p->bytes = e->decisions ? e->len + e->pending + 4 - (e->started ? 0 : 1) : 0;
+    p->dist = z->dist;
+    p->planes_done = planes_done_of(z);
+    return 0;
+}
+
 /* One decision: the encoder codes `bit`, the decoder returns what the stream
- * says. -1: stop (the decoder's input ends, or the encoder's budget is met). */
+ * says. -1: stop (the decoder's input ends, the encoder's budget is met or
+ * its truncation table cannot grow). */
 static inline int code(zt *z, srs_rc_model *m, int bit)
 {
     if (z->enc) {
         if (srs_rc_enc_full(z->e)) return -1;
+        if (z->trace && (z->e->decisions % SRS_ZT_TRACE_EVERY) == 0 && trace_point(z)) return -1;
         srs_rc_encode(z->e, m, bit);
         return bit;
     }
@@ -310,6 +394,14 @@ static int merge_into(zt *z, zt_list *dst, zt_list *src)
  * sortedness costs one merge per list and plane.
  */
 
+/* Reconstruction magnitude (units of q) of a significant coefficient with
+ * bits known to plane d. */
+static inline double recon(uint64_t m, int d)
+{
+    uint64_t lo = (m >> d) << d;
+    return (double)lo + 0.5 * (double)((1ull << d) - 1);
+}
+
 /* Node i's component c tested significant at plane t: its sign, then it
  * joins `found` (merged into the LSP at the end of the plane). */
 static int become_significant(zt *z, uint32_t i, int c, int t, zt_list *found)
@@ -321,6 +413,11 @@ static int become_significant(zt *z, uint32_t i, int c, int t, zt_list *found)
     z->splane[3 * (size_t)i + c] = (int8_t)t;
     z->shown[3 * (size_t)i + c] = (int8_t)t;
     if (!z->enc) z->mag[3 * (size_t)i + c] = 1ull << t;
+    else {
+        double x = z->cq[3 * (size_t)i + c], r = recon(srs_zt_symbol(x), t);
+        x = x < 0 ? -x : x;
+        z->dist += z->w[c] * ((x - r) * (x - r) - x * x);
+    }
     return list_push(z, found, i);
 }
 
@@ -409,17 +506,9 @@ static int lis_pass(zt *z, int c, int t)
     return merge_into(z, &z->lip[c], &z->lip_new);
 }
 
-/* Reconstruction magnitude (units of q) of a significant coefficient with
- * bits known to plane d. */
-static inline double recon(uint64_t m, int d)
-{
-    uint64_t lo = (m >> d) << d;
-    return (double)lo + 0.5 * (double)((1ull << d) - 1);
-}
-
-/* Encoder: would showing the refinements of LSP entries [from, to) down to
- * plane t lower (or keep) the squared error of the coefficients? */
-static int apply_helps(const zt *z, const zt_list *L, int c, size_t from, size_t to, int t)
+/* Encoder: the change of the squared error of the coefficients if the
+ * refinements of LSP entries [from, to) were shown down to plane t. */
+static double apply_delta(const zt *z, const zt_list *L, int c, size_t from, size_t to, int t)
 {
     double delta = 0;
     for (size_t r = from; r < to; r++) {
@@ -429,7 +518,7 @@ static int apply_helps(const zt *z, const zt_list *L, int c, size_t from, size_t
         double before = x - recon(m, z->shown[ic]), after = x - recon(m, t);
         delta += after * after - before * before;
     }
-    return delta <= 0;
+    return delta;
 }
 
 /*
@@ -454,9 +543,11 @@ static int refine_pass(zt *z, int c, int t)
         if (bit < 0) return ZT_STOP;
         if (!z->enc && bit) z->mag[ic] |= 1ull << t;
         if ((r + 1) % SRS_ZT_APPLY_GROUP && r + 1 < L->len) continue;
-        bit = code(z, &z->mo->apply, z->enc && apply_helps(z, L, c, pend, r + 1, t));
+        double delta = z->enc ? apply_delta(z, L, c, pend, r + 1, t) : 0;
+        bit = code(z, &z->mo->apply, z->enc && delta <= 0);
         if (bit < 0) return ZT_STOP;
         if (!bit) continue;
+        z->dist += z->w[c] * delta;
         for (; pend <= r; pend++) z->shown[3 * (size_t)L->a[pend] + c] = (int8_t)t;
     }
     return ZT_OK;
@@ -466,7 +557,9 @@ static int refine_pass(zt *z, int c, int t)
  * last decisions said (so the full stream is exact). */
 static void show_all(zt *z, int c)
 {
-    for (size_t r = 0; r < z->lsp[c].len; r++) z->shown[3 * (size_t)z->lsp[c].a[r] + c] = 0;
+    zt_list *L = &z->lsp[c];
+    if (z->enc) z->dist += z->w[c] * apply_delta(z, L, c, 0, L->len, 0);
+    for (size_t r = 0; r < L->len; r++) z->shown[3 * (size_t)L->a[r] + c] = 0;
 }
 
 /*
@@ -477,7 +570,7 @@ static void show_all(zt *z, int c)
  * component plane by plane spent half to two thirds of each plane on bits the
  * distance hardly sees, in long bursts (flat stretches of the RD curve).
  */
-static inline int plane_of(int s, int c) { return c == 2 ? s : s + SRS_ZT_TANGENT_LAG; }
+static inline int plane_of(const zt *z, int s, int c) { return c == 2 ? s : s + z->lag; }
 
 static inline int active(const zt *z, int t) { return t >= 0 && t < z->planes; }
 
@@ -485,13 +578,13 @@ static int run_step(zt *z, int s)
 {
     int rc;
     for (int c = 0; c < 3; c++) {
-        int t = plane_of(s, c);
+        int t = plane_of(z, s, c);
         if (!active(z, t)) continue;
         if ((rc = lip_pass(z, c, t))) return rc;
         if ((rc = lis_pass(z, c, t))) return rc;
     }
     for (int c = 0; c < 3; c++) {
-        int t = plane_of(s, c);
+        int t = plane_of(z, s, c);
         if (!active(z, t)) continue;
         if ((rc = refine_pass(z, c, t))) return rc;
         if (t == 0) show_all(z, c);
@@ -523,15 +616,18 @@ static void zt_free(zt *z)
     srs_free(z->ctx, z->mo);
 }
 
-static int zt_init(zt *z, srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, int enc)
+static int zt_init(zt *z, srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, unsigned lag, int enc)
 {
     memset(z, 0, sizeof *z);
     z->ctx = ctx;
     z->t = t;
     z->enc = enc;
     z->planes = (int)planes;
+    z->lag = (int)lag;
     if (planes > SRS_ZT_MAX_PLANES)
         return srs_fail(ctx, SRS_E_ARG, "zerotree: %u bit planes (at most %d)", planes, SRS_ZT_MAX_PLANES);
+    if (lag > SRS_ZT_MAX_LAG)
+        return srs_fail(ctx, SRS_E_ARG, "zerotree: a tangential lag of %u planes (at most %d)", lag, SRS_ZT_MAX_LAG);
     size_t n = t->count ? t->count : 1;
     z->flags = srs_calloc(ctx, n, 1);
     z->splane = srs_malloc(ctx, 3 * n);
@@ -547,11 +643,10 @@ static int zt_init(zt *z, srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, i
         return srs_fail(ctx, SRS_E_NOMEM, "out of memory for the coder state of %u nodes", t->count);
     memset(z->splane, -1, 3 * n);
     srs_rc_models_init(&z->mo->sig[0][0][0][0], sizeof *z->mo / sizeof(srs_rc_model));
-    uint32_t roots = t->level_start[2];
     for (int c = 0; c < 3; c++)
-        for (uint32_t i = 0; i < roots; i++) {
+        for (uint32_t i = 0; i < t->roots; i++) {
             if (list_push(z, &z->lip[c], i)) return SRS_E_NOMEM;
-            if (t->levels > 1 && list_push(z, &z->lis[c], i)) return SRS_E_NOMEM;
+            if (has_children(z, i) && list_push(z, &z->lis[c], i)) return SRS_E_NOMEM;
         }
     return SRS_OK;
 }
@@ -578,13 +673,12 @@ static void set_logs(zt *z)
 static int run(zt *z, unsigned planes, srs_zt_stats *st)
 {
     int rc = ZT_OK;
-    unsigned done = 0, lag = planes ? SRS_ZT_TANGENT_LAG : 0, steps = planes + lag;
-    for (int s = (int)planes - 1; s >= -(int)lag; s--, done++) {
+    if (!planes) z->lag = 0;
+    for (int s = (int)planes - 1; s >= -z->lag; s--, z->steps_done++)
         if ((rc = run_step(z, s))) break;
-        srs_progress(z->ctx, z->enc ? "encode plane" : "decode plane", done + 1, steps);
-    }
+    if (z->trace_err) return z->trace_err;
     if (st) {
-        st->planes_done = done > lag ? done - lag : 0; /* planes every component has finished */
+        st->planes_done = planes_done_of(z); /* planes every component has finished */
         st->complete = rc == ZT_OK;
         for (int c = 0; c < 3; c++)
             st->significant += z->lsp[c].len + z->sig_lip[c].len + z->sig_lis[c].len;
@@ -593,28 +687,36 @@ static int run(zt *z, unsigned planes, srs_zt_stats *st)
     return rc == ZT_ERR ? srs_ctx_error(z->ctx) : SRS_OK;
 }
 
-int srs_zt_encode(srs_ctx *ctx, const srs_zt_tree *t, const double *cq, unsigned planes,
-                  srs_rc_enc *rc, srs_zt_stats *st)
+int srs_zt_encode(srs_ctx *ctx, const srs_zt_tree *t, const double *cq, unsigned planes, unsigned lag,
+                  srs_rc_enc *rc, srs_zt_trace *trace, srs_zt_stats *st)
 {
     zt z;
     if (st) memset(st, 0, sizeof *st);
-    int err = zt_init(&z, ctx, t, planes, 1);
+    int err = zt_init(&z, ctx, t, planes, lag, 1);
     if (!err) {
         z.e = rc;
         z.cq = cq;
+        z.trace = trace;
+        if (trace) trace->len = 0;
+        z.w[0] = z.w[1] = ldexp(1.0, -2 * (int)lag);
+        z.w[2] = 1;
+        for (size_t ic = 0; ic < 3 * (size_t)t->count; ic++) z.dist += z.w[ic % 3] * cq[ic] * cq[ic];
         set_logs(&z);
         err = run(&z, planes, st);
+        if (!err && trace) { /* the last point: everything coded (after srs_rc_enc_finish) */
+            if (trace_point(&z)) err = z.trace_err;
+        }
     }
     zt_free(&z);
     return err;
 }
 
-int srs_zt_decode(srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, srs_rc_dec *rc,
+int srs_zt_decode(srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, unsigned lag, srs_rc_dec *rc,
                   double *out, srs_zt_stats *st)
 {
     zt z;
     if (st) memset(st, 0, sizeof *st);
-    int err = zt_init(&z, ctx, t, planes, 0);
+    int err = zt_init(&z, ctx, t, planes, lag, 0);
     if (!err) {
         z.d = rc;
         err = run(&z, planes, st);

@@ -18,8 +18,8 @@
  * Coding. Each of the three components is a scalar in its own SPIHT
  * instance on the same tree (LIP / LIS / LSP per component); bit planes run
  * from planes-1 down to 0 on the integer magnitudes round(|c|/q). The
- * tangential components (0, 1) lag the normal one (2) by
- * SRS_ZT_TANGENT_LAG planes: step s codes plane s of the normal component
+ * tangential components (0, 1) lag the normal one (2) by lag planes
+ * (a stream parameter, by default SRS_ZT_TANGENT_LAG): step s codes plane s of the normal component
  * and plane s + lag of the tangential ones (the surface distance, the
  * measure of quality, hardly sees a tangential error), each step doing the
  * sorting passes, then the refinement passes of its components. Decisions
@@ -50,7 +50,9 @@
 #define SRS_ZT_MAX_PLANES 62
 /* Both are part of the stream format (CODER.md §4, §6). */
 #define SRS_ZT_APPLY_GROUP 16 /* refinement bits per apply decision */
-#define SRS_ZT_TANGENT_LAG 2  /* planes the tangential components lag the normal one */
+#define SRS_ZT_TANGENT_LAG 2  /* default planes the tangential components lag the normal one */
+#define SRS_ZT_MAX_LAG 2
+#define SRS_ZT_TRACE_EVERY 32 /* decisions between recorded truncation points */
 
 /*
  * The children of odd grid point p of level j >= 1, given in the face whose
@@ -64,6 +66,7 @@ unsigned srs_zt_children(const srs_basemesh *m, unsigned j, srs_gp p, srs_gp out
 typedef struct {
     unsigned levels;      /* N */
     uint32_t count;       /* nodes: odd vertices of levels 1..N */
+    uint32_t roots;       /* nodes 0..roots-1 are the roots (one level) */
     uint32_t level_start[SRS_MAX_LEVELS + 2]; /* [j]: first node of level j, j = 1..N+1 */
     uint32_t *first_child; /* count + 1 entries */
     uint32_t *parent;      /* UINT32_MAX for roots */
@@ -77,6 +80,12 @@ typedef struct {
  * *t is empty. */
 int srs_zt_tree_build(srs_ctx *ctx, const srs_basemesh *m, unsigned levels, srs_zt_tree *t);
 void srs_zt_tree_free(srs_ctx *ctx, srs_zt_tree *t);
+/* The forest of the levels j0..jl under the level-j0 nodes [a, b) of t (a
+ * block, CODER.md), numbered in t's order restricted to it; its roots have
+ * no parent and its level-jl nodes no children. level_start is valid for
+ * j0..jl+1. */
+int srs_zt_subtree(srs_ctx *ctx, const srs_zt_tree *t, unsigned j0, uint32_t a, uint32_t b, unsigned jl,
+                   srs_zt_tree *out);
 
 /* Quantised magnitude round(|x|) (halves away from zero) of a coefficient
  * x given in units of q; |x| must be below 2^SRS_ZT_MAX_PLANES. */
@@ -99,22 +108,41 @@ typedef struct {
     uint64_t significant; /* significant components at the end */
 } srs_zt_stats;
 
+/* A truncation point of an encoded stream: after `decisions` decisions,
+ * any prefix of at least `bytes` bytes of the final stream determines them
+ * all, and the decoder's reconstruction then has the weighted squared error
+ * `dist` (units of q^2; tangential components weighted 4^-lag). */
+typedef struct {
+    uint64_t decisions, bytes;
+    double dist;
+    unsigned planes_done;
+} srs_zt_point;
+
+typedef struct {
+    srs_zt_point *a; /* srs_free on the coder's ctx */
+    size_t len, cap;
+} srs_zt_trace;
+
 /*
  * Encodes coefficients cq (3 per node, tree order, in units of q: c / q;
  * every |cq| < 2^planes - 0.5, i.e. srs_zt_symbol < 2^planes) with `planes`
  * bit planes. Stops early, leaving st->complete = 0, once the encoder has
- * stop_at final bytes (srs_rc_enc_init). Errors: SRS_E_NOMEM (lists),
- * SRS_E_ARG (planes > SRS_ZT_MAX_PLANES).
+ * stop_at final bytes (srs_rc_enc_init). lag: planes the tangential
+ * components lag the normal one (0..SRS_ZT_MAX_LAG). trace (or NULL) gets a
+ * point every SRS_ZT_TRACE_EVERY decisions, the first at 0 bytes, the last
+ * after every decision: its bytes are a bound until the caller sets them to
+ * the length srs_rc_enc_finish leaves. Errors: SRS_E_NOMEM (lists, trace),
+ * SRS_E_ARG (planes > SRS_ZT_MAX_PLANES, lag > SRS_ZT_MAX_LAG).
  */
-int srs_zt_encode(srs_ctx *ctx, const srs_zt_tree *t, const double *cq, unsigned planes,
-                  srs_rc_enc *rc, srs_zt_stats *st);
+int srs_zt_encode(srs_ctx *ctx, const srs_zt_tree *t, const double *cq, unsigned planes, unsigned lag,
+                  srs_rc_enc *rc, srs_zt_trace *trace, srs_zt_stats *st);
 
 /*
  * Decodes what rc determines and writes the reconstruction (units of q,
  * signed) of every node into out (3 per node, tree order); nodes never found
  * significant get 0. A stream that ends early is not an error.
  */
-int srs_zt_decode(srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, srs_rc_dec *rc,
+int srs_zt_decode(srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, unsigned lag, srs_rc_dec *rc,
                   double *out, srs_zt_stats *st);
 
 #endif

@@ -224,7 +224,8 @@ static void check_every_prefix(srs_coefset *cs, double q)
     tu_membuf buf;
     srs_encode_report er;
     CHECK(encode_mem(ctx, cs, q, 0, &buf, &er) == 0);
-    size_t need = er.header_bytes + er.base_bytes;
+    size_t need = er.min_bytes; /* header, base mesh and block table */
+    CHECK(need == er.header_bytes + er.base_bytes + er.index_bytes);
     double prev = INFINITY;
     int bad = 0;
     for (size_t len = 0; len <= buf.len && !bad; len++) {
@@ -266,8 +267,9 @@ static void test_every_prefix(void)
     srs_ctx_free(ctx);
 }
 
-/* An encode budget gives a stream of at most that size whose coefficients
- * are those of the same-size prefix of the unbudgeted stream. */
+/* An encode budget gives a stream of at most that size, close to it (rate
+ * allocation leaves less than a truncation step of the largest block), whose
+ * error falls as the budget grows and which decodes completely. */
 static void test_budget(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
@@ -276,20 +278,24 @@ static void test_budget(void)
     tu_membuf full;
     srs_encode_report er;
     CHECK(encode_mem(ctx, &cs, 1e-4, 0, &full, &er) == 0);
-    uint64_t need = er.header_bytes + er.base_bytes;
+    uint64_t need = er.min_bytes;
+    double prev = INFINITY;
     for (int k = 1; k <= 5; k++) {
         uint64_t budget = need + (full.len - need) * k / 6;
         tu_membuf cut;
         srs_encode_report cr;
         CHECK(encode_mem(ctx, &cs, 1e-4, budget, &cut, &cr) == 0);
-        CHECK_MSG(cut.len == budget && cr.truncated, "budget %llu: %zu bytes", (unsigned long long)budget, cut.len);
-        srs_coefset a, b;
-        srs_decode_opts o = {budget};
-        CHECK(srs_codec_decode(ctx, cut.data, cut.len, NULL, &a, NULL) == 0);
-        CHECK(srs_codec_decode(ctx, full.data, full.len, &o, &b, NULL) == 0);
-        CHECK(coef_sq_err(&a, &b, NULL) == 0);
+        CHECK_MSG(cut.len <= budget && cut.len + (full.len - need) / 8 >= budget && cr.truncated,
+                  "budget %llu: %zu bytes", (unsigned long long)budget, cut.len);
+        CHECK(cr.total_bytes == cut.len && cr.planes_done <= cr.planes);
+        srs_coefset a;
+        srs_decode_report dr;
+        CHECK(srs_codec_decode(ctx, cut.data, cut.len, NULL, &a, &dr) == 0);
+        CHECK(!dr.prefix);
+        double e = coef_sq_err(&cs, &a, NULL);
+        CHECK_MSG(e < prev, "budget %llu: error %g after %g", (unsigned long long)budget, e, prev);
+        prev = e;
         srs_coefset_free(ctx, &a);
-        srs_coefset_free(ctx, &b);
         tu_membuf_free(&cut);
     }
     tu_membuf cut;
@@ -319,18 +325,15 @@ static void test_damage(void)
         d[at] ^= (unsigned char)(1u << (at % 8));
         srs_coefset out;
         int rc = srs_codec_decode(ctx, d, buf.len, NULL, &out, NULL);
-        int want = at < er.header_bytes + er.base_bytes ? 1 : 0;
-        if (want || at >= er.header_bytes + er.base_bytes) {
-            CHECK_MSG(rc != 0, "flip at %zu accepted", at);
-            if (rc == 0) { bad = 1; srs_coefset_free(ctx, &out); }
-        }
-        if (at >= er.header_bytes && at < er.header_bytes + er.base_bytes) CHECK(rc == SRS_E_CHECKSUM);
-        if (at >= er.header_bytes + er.base_bytes) {
-            CHECK(rc == SRS_E_CHECKSUM);
-            /* the same damage in a prefix is decoded, bounded */
+        CHECK_MSG(rc != 0, "flip at %zu accepted", at);
+        if (rc == 0) { bad = 1; srs_coefset_free(ctx, &out); }
+        if (at >= er.header_bytes) CHECK(rc == SRS_E_CHECKSUM);
+        if (at >= er.min_bytes) {
+            /* the same damage in a prefix is decoded, bounded, or a layer
+             * table it hits is refused */
             srs_decode_opts o = {buf.len - 1};
             rc = srs_codec_decode(ctx, d, buf.len, &o, &out, NULL);
-            CHECK(rc == 0);
+            CHECK_MSG(rc == 0 || rc == SRS_E_FORMAT, "flip at %zu: %d %s", at, rc, srs_ctx_message(ctx));
             if (rc == 0) {
                 double mx = 0;
                 for (unsigned l = 1; l <= out.levels; l++)
@@ -395,8 +398,14 @@ static void test_limits(void)
         {24, 1u << 30, 4, SRS_E_FORMAT},     /* faces inconsistent with vertices and edges */
         {40, 0, 8, SRS_E_FORMAT},            /* q = 0 */
         {48, 99, 4, SRS_E_FORMAT},           /* bit planes */
-        {56, UINT64_MAX / 2, 8, SRS_E_TRUNCATED}, /* base section beyond the input */
-        {8, 2, 2, SRS_E_UNSUPPORTED},        /* major version (2.0: the previous coder) */
+        {56, 3, 4, SRS_E_FORMAT},            /* tangential lag */
+        {60, 9, 4, SRS_E_FORMAT},            /* split level beyond N */
+        {64, 0xFFFFFFFFu, 4, SRS_E_FORMAT},  /* more blocks than coefficients */
+        {68, 65, 4, SRS_E_FORMAT},           /* quality layers */
+        {72, UINT64_MAX / 2, 8, SRS_E_TRUNCATED}, /* base section beyond the input */
+        {88, UINT64_MAX / 2, 8, SRS_E_TRUNCATED}, /* block table beyond the input */
+        {8, 3, 2, SRS_E_UNSUPPORTED},        /* major version (3.0: the whole-mesh coder) */
+        {8, 2, 2, SRS_E_UNSUPPORTED},        /* major version (2.0) */
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
         unsigned char *d = malloc(buf.len);
@@ -407,6 +416,8 @@ static void test_limits(void)
         srs_coefset out;
         int rc = srs_codec_decode(ctx, d, buf.len, NULL, &out, NULL);
         CHECK_MSG(rc == cases[k].want, "case %zu: %d (%s)", k, rc, srs_ctx_message(ctx));
+        if (cases[k].off == 8 && cases[k].v == 3)
+            CHECK_MSG(strstr(srs_ctx_message(ctx), "srz version 3.0") != NULL, "%s", srs_ctx_message(ctx));
         CHECK_MSG(a.peak_bytes - a.live_bytes < 65536, "case %zu allocated %llu bytes", k,
                   (unsigned long long)(a.peak_bytes - a.live_bytes));
         a.peak_bytes = before > a.peak_bytes ? before : a.peak_bytes;
@@ -437,7 +448,7 @@ static void test_degenerate(void)
         tu_membuf buf;
         srs_encode_report er;
         CHECK(encode_mem(ctx, &cs, 0.5, 0, &buf, &er) == 0);
-        CHECK(er.planes == 0 && er.payload_bytes == 0);
+        CHECK(er.planes == 0 && er.payload_bytes == er.index_bytes && er.layers == 0);
         CHECK(srs_codec_decode(ctx, buf.data, buf.len, NULL, &out, NULL) == 0);
         CHECK(same_base(&cs, &out, 0) && coef_sq_err(&cs, &out, NULL) == 0);
         srs_coefset_free(ctx, &out);
@@ -555,7 +566,7 @@ static void check_mesh(const char *base, unsigned levels)
     CHECK_MSG(rms >= 0 && psnr > 100, "%s: vertex PSNR %.2f dB (rms %g)", base, psnr, rms);
     CHECK_MSG(rms <= 0.5 * er.q, "%s: rms %g above q/2 = %g", base, rms, 0.5 * er.q);
     double prev = INFINITY;
-    uint64_t start = er.header_bytes + er.base_bytes;
+    uint64_t start = er.min_bytes;
     for (int k = 0; k <= 24; k++) {
         uint64_t b = start + (srz.len - start) * k / 24;
         double e = decoded_rms(ctx, &srz, b, x, nv);
@@ -699,8 +710,141 @@ static void check_coarse_levels(const char *base, unsigned levels)
 static void test_coarse_closed(void) { check_coarse_levels("octahedron", 5); }
 static void test_coarse_open(void) { check_coarse_levels("disk", 4); }
 
+/* Encodes with explicit block size, lag and thread count. */
+static int encode_blocks(srs_ctx *ctx, const srs_coefset *cs, double q, uint64_t max_bytes, uint32_t block,
+                         unsigned lag, tu_membuf *out, srs_encode_report *rep)
+{
+    srs_encode_opts o;
+    srs_encode_defaults(&o);
+    o.q = q;
+    o.max_bytes = max_bytes;
+    o.block_coefs = block;
+    o.tangent_lag = lag;
+    memset(out, 0, sizeof *out);
+    return srs_codec_encode(ctx, cs, &o, tu_membuf_sink(out), rep);
+}
+
+/* Many blocks (split below level 1 too): round trip to q/2, every prefix
+ * decodes with an error that does not grow, streams identical for 1, 2 and
+ * 3 threads (encode and decode), budgets met, each lag a header field. */
+static void test_blocks(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_coefset cs;
+    CHECK(octa_set(ctx, 5, 9, &cs) == 0);
+    for (int v = 0; v < 3; v++) {
+        uint32_t block = v == 0 ? 64 : v == 1 ? 300 : 1000000;
+        tu_membuf one, many;
+        srs_encode_report r1, r3;
+        srs_ctx_set_threads(ctx, 1);
+        CHECK(encode_blocks(ctx, &cs, 1e-4, 0, block, 2, &one, &r1) == 0);
+        srs_ctx_set_threads(ctx, 3);
+        CHECK(encode_blocks(ctx, &cs, 1e-4, 0, block, 2, &many, &r3) == 0);
+        CHECK_MSG(one.len == many.len && !memcmp(one.data, many.data, one.len), "block %u: threads change the stream", block);
+        CHECK(v == 2 ? r1.blocks == 1 && r1.layers == 1 : r1.blocks > 4 && r1.layers > 4);
+        CHECK(!r1.truncated && r1.planes_done == r1.planes);
+        srs_coefset a, b;
+        double mx = 0;
+        CHECK(srs_codec_decode(ctx, one.data, one.len, NULL, &a, NULL) == 0);
+        srs_ctx_set_threads(ctx, 1);
+        CHECK(srs_codec_decode(ctx, one.data, one.len, NULL, &b, NULL) == 0);
+        CHECK(coef_sq_err(&a, &b, NULL) == 0);
+        coef_sq_err(&cs, &a, &mx);
+        CHECK_MSG(mx <= 0.5e-4 * (1 + 1e-9), "block %u: max error %g", block, mx);
+        srs_coefset_free(ctx, &a);
+        srs_coefset_free(ctx, &b);
+        /* prefixes: the error does not grow */
+        double prev = INFINITY;
+        for (int k = 0; k <= 40; k++) {
+            srs_decode_opts o = {r1.min_bytes + (one.len - r1.min_bytes) * (uint64_t)k / 40};
+            srs_decode_report dr;
+            CHECK(srs_codec_decode(ctx, one.data, one.len, &o, &a, &dr) == 0);
+            double e = coef_sq_err(&cs, &a, NULL);
+            CHECK_MSG(e <= prev * (1 + 1e-9), "block %u: prefix %llu: %g after %g", block,
+                      (unsigned long long)o.max_bytes, e, prev);
+            CHECK(dr.prefix == (k < 40) && dr.blocks == r1.blocks);
+            prev = e;
+            srs_coefset_free(ctx, &a);
+        }
+        /* budgets */
+        for (int k = 1; k <= 3; k++) {
+            uint64_t budget = r1.min_bytes + (one.len - r1.min_bytes) * (uint64_t)k / 4;
+            tu_membuf cut;
+            srs_encode_report cr;
+            CHECK(encode_blocks(ctx, &cs, 1e-4, budget, block, 2, &cut, &cr) == 0);
+            CHECK_MSG(cut.len <= budget, "block %u: %zu bytes for a budget of %llu", block, cut.len,
+                      (unsigned long long)budget);
+            CHECK(srs_codec_decode(ctx, cut.data, cut.len, NULL, &a, NULL) == 0);
+            srs_coefset_free(ctx, &a);
+            tu_membuf_free(&cut);
+        }
+        tu_membuf_free(&one);
+        tu_membuf_free(&many);
+    }
+    /* the lag is the encoder's choice, carried by the header */
+    for (unsigned lag = 0; lag <= 2; lag++) {
+        tu_membuf buf;
+        srs_encode_report er;
+        srs_decode_report dr;
+        CHECK(encode_blocks(ctx, &cs, 1e-4, 0, 300, lag, &buf, &er) == 0);
+        srs_coefset a;
+        double mx = 0;
+        CHECK(srs_codec_decode(ctx, buf.data, buf.len, NULL, &a, &dr) == 0);
+        CHECK(dr.tangent_lag == lag);
+        coef_sq_err(&cs, &a, &mx);
+        CHECK(mx <= 0.5e-4 * (1 + 1e-9));
+        srs_coefset_free(ctx, &a);
+        tu_membuf_free(&buf);
+    }
+    tu_membuf buf;
+    CHECK(encode_blocks(ctx, &cs, 1e-4, 0, 300, 3, &buf, NULL) == SRS_E_ARG);
+    tu_membuf_free(&buf);
+    srs_coefset_free(ctx, &cs);
+    srs_ctx_free(ctx);
+}
+
+/* Progress: the encode and decode stages reach done == total, with a
+ * budget too. */
+typedef struct {
+    uint64_t done, total;
+    int calls;
+} prog;
+
+static void on_progress(void *opaque, const char *stage, uint64_t done, uint64_t total)
+{
+    prog *p = opaque;
+    if (strcmp(stage, "encode block") && strcmp(stage, "decode block")) return;
+    p->done = done;
+    p->total = total;
+    p->calls++;
+}
+
+static void test_progress(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    prog p = {0, 0, 0};
+    srs_ctx_set_progress(ctx, on_progress, &p);
+    srs_coefset cs;
+    CHECK(octa_set(ctx, 5, 10, &cs) == 0);
+    tu_membuf buf;
+    srs_encode_report er;
+    CHECK(encode_blocks(ctx, &cs, 1e-4, 3000, 200, 2, &buf, &er) == 0);
+    CHECK(p.calls >= 2 && p.done == p.total && p.total == er.blocks && er.truncated);
+    p.calls = 0;
+    srs_coefset a;
+    srs_decode_opts o = {buf.len / 2};
+    CHECK(srs_codec_decode(ctx, buf.data, buf.len, &o, &a, NULL) == 0);
+    CHECK(p.calls >= 2 && p.done == p.total && p.total == er.blocks);
+    srs_coefset_free(ctx, &a);
+    tu_membuf_free(&buf);
+    srs_coefset_free(ctx, &cs);
+    srs_ctx_free(ctx);
+}
+
 int main(void)
 {
+    RUN(test_blocks);
+    RUN(test_progress);
     RUN(test_coarse_closed);
     RUN(test_coarse_open);
     RUN(test_mesh_closed);

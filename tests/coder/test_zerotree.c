@@ -214,13 +214,13 @@ static void check_coder(srs_ctx *ctx, const srs_basemesh *m, unsigned N, uint64_
     srs_rc_enc e;
     srs_rc_enc_init(&e, ctx, SIZE_MAX);
     srs_zt_stats st;
-    CHECK(srs_zt_encode(ctx, &t, cq, planes, &e, &st) == 0);
+    CHECK(srs_zt_encode(ctx, &t, cq, planes, SRS_ZT_TANGENT_LAG, &e, NULL, &st) == 0);
     CHECK(st.complete && st.planes_done == planes);
     CHECK(srs_rc_enc_finish(&e) == 0);
     srs_rc_dec d;
     srs_rc_dec_init(&d, e.buf, e.len);
     srs_zt_stats ds;
-    CHECK(srs_zt_decode(ctx, &t, planes, &d, out, &ds) == 0);
+    CHECK(srs_zt_decode(ctx, &t, planes, SRS_ZT_TANGENT_LAG, &d, out, &ds) == 0);
     CHECK(ds.complete && ds.decisions == st.decisions);
     int exact = 1;
     for (size_t i = 0; i < n3; i++) {
@@ -233,7 +233,7 @@ static void check_coder(srs_ctx *ctx, const srs_basemesh *m, unsigned N, uint64_
     size_t step = every_prefix ? 1 : e.len / 97 + 1;
     for (size_t len = 0;; len = len + step < e.len ? len + step : e.len) {
         srs_rc_dec_init(&d, e.buf, len);
-        CHECK(srs_zt_decode(ctx, &t, planes, &d, out, &ds) == 0);
+        CHECK(srs_zt_decode(ctx, &t, planes, SRS_ZT_TANGENT_LAG, &d, out, &ds) == 0);
         double err = sq_err(out, cq, n3);
         CHECK_MSG(err <= prev * (1 + 1e-12), "N=%u prefix %zu: error %.17g after %.17g", N, len, err, prev);
         CHECK(ds.complete == (len == e.len));
@@ -296,7 +296,7 @@ static void test_zerotrees_compact(void)
     for (uint32_t i = 0; i < t.level_start[3]; i++) cq[3 * i + 2] = (double)(tu_rand(&s) % 1000) - 500;
     srs_rc_enc e;
     srs_rc_enc_init(&e, ctx, SIZE_MAX);
-    CHECK(srs_zt_encode(ctx, &t, cq, planes_of(cq, n3), &e, NULL) == 0);
+    CHECK(srs_zt_encode(ctx, &t, cq, planes_of(cq, n3), SRS_ZT_TANGENT_LAG, &e, NULL, NULL) == 0);
     CHECK(srs_rc_enc_finish(&e) == 0);
     CHECK_MSG(e.len * 8 < n3 / 10, "%zu bytes for %zu components", e.len, n3);
     srs_rc_enc_free(&e);
@@ -335,7 +335,7 @@ static void fixture_encode(zt_fixture *f)
 {
     f->planes = planes_of(f->cq, f->n3);
     srs_rc_enc_init(&f->e, f->ctx, SIZE_MAX);
-    CHECK(srs_zt_encode(f->ctx, &f->t, f->cq, f->planes, &f->e, NULL) == 0);
+    CHECK(srs_zt_encode(f->ctx, &f->t, f->cq, f->planes, SRS_ZT_TANGENT_LAG, &f->e, NULL, NULL) == 0);
     CHECK(srs_rc_enc_finish(&f->e) == 0);
 }
 
@@ -354,7 +354,7 @@ static double prefix_err(zt_fixture *f, size_t len, int c)
 {
     srs_rc_dec d;
     srs_rc_dec_init(&d, f->e.buf, len);
-    CHECK(srs_zt_decode(f->ctx, &f->t, f->planes, &d, f->out, NULL) == 0);
+    CHECK(srs_zt_decode(f->ctx, &f->t, f->planes, SRS_ZT_TANGENT_LAG, &d, f->out, NULL) == 0);
     double s = 0;
     for (size_t ic = (size_t)c; ic < f->n3; ic += 3) s += (f->out[ic] - f->cq[ic]) * (f->out[ic] - f->cq[ic]);
     return s;

@@ -1,0 +1,28 @@
+/* pcrd.c -- convex hulls of truncation tables (see pcrd.h). */
+#include "coder/pcrd.h"
+
+#include <math.h>
+
+static double seg_slope(const srs_zt_point *a, const srs_zt_point *b)
+{
+    return (a->dist - b->dist) / (double)(b->bytes - a->bytes);
+}
+
+size_t srs_pcrd_hull(srs_zt_point *p, size_t n, double *slope)
+{
+    size_t h = 0;
+    for (size_t i = 0; i < n; i++) {
+        srs_zt_point q = p[i];
+        if (h > 0 && q.bytes <= p[h - 1].bytes) {
+            if (h == 1) { /* the start stays: it is the empty truncation */
+                if (q.bytes == p[0].bytes && q.dist < p[0].dist) p[0] = q;
+                continue;
+            }
+            h--;
+        }
+        while (h >= 2 && seg_slope(&p[h - 2], &p[h - 1]) <= seg_slope(&p[h - 1], &q)) h--;
+        p[h++] = q;
+    }
+    for (size_t i = 0; i < h; i++) slope[i] = i ? seg_slope(&p[i - 1], &p[i]) : INFINITY;
+    return h;
+}
