@@ -49,3 +49,7 @@ $S -f -q encode "$t/bip7.srm" -o decode/bip7.srz
 $S -f -q encode "$t/oct2imp.srm" -o decode/oct2imp.srz
 $S -f -q encode "$t/torus1z.srm" --bytes 400 -o decode/torus1_cut400.srz
 $S -f -q encode "$t/ico1z.srm" --base-bits 6 -o decode/ico1_bits6.srz
+# several blocks (a split below level 1) and layers, within a budget; lag 0
+$S -q gen --base octahedron --levels 7 -o "$t/oct7.srm"
+$S -f -q encode "$t/oct7.srm" --bytes 6000 -o decode/oct7_bytes6000.srz
+$S -f -q encode "$t/disk2.srm" --tangent-lag 0 -o decode/disk2_lag0.srz

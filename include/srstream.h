@@ -725,6 +725,10 @@ typedef struct {
                             (docs/spec/CODER.md); else base_bits: */
     unsigned base_bits;  /* grid of (largest extent of M^0) / 2^base_bits,
                             1..SRS_BASE_BITS_MAX; 0 = exact float64 */
+    int use_tangent_lag; /* 0: the default lag of 2 planes; else tangent_lag: */
+    unsigned tangent_lag; /* planes the tangential coefficient components lag
+                            the normal one, 0..2 (a header field of the
+                            stream; 0 for vertex accuracy); beyond: SRS_E_ARG */
 } srs_encode_options;
 
 /*

@@ -19,9 +19,13 @@ static const char encode_help[] =
     CLI_STEP_HELP(16)
     "  --base-bits B        base positions on a grid of their largest extent / 2^B,\n"
     "                       1..31; 0 = exact float64 (default: from q, docs/spec/CODER.md)\n"
+    "  --tangent-lag L      planes the tangential components lag the normal one,\n"
+    "                       0..2 (default 2; 0 for vertex accuracy)\n"
     "  --format srz         the output is a .srz whatever its name\n"
     "  --json               a JSON summary on stdout (needs -o FILE)\n"
     CLI_THREADS_HELP
+    "Blocks of whole coding trees are coded independently (on -T threads, the\n"
+    "stream the same for any count); a budget is met by rate allocation.\n"
     "Memory: all coefficients in RAM, about 90 bytes per vertex of M^N.\n";
 
 typedef struct {
@@ -62,6 +66,10 @@ static int parse(int argc, char **argv, encode_args *a)
                 return cli_usage("encode", "--base-bits takes 0..%d", SRS_BASE_BITS_MAX);
             a->eo.use_base_bits = 1;
             a->eo.base_bits = (unsigned)u;
+        } else if ((m = cli_opt(argc, argv, &i, "--tangent-lag", &val))) {
+            if (m < 0 || cli_parse_u64(val, 0, &u) || u > 2) return cli_usage("encode", "--tangent-lag takes 0, 1 or 2");
+            a->eo.use_tangent_lag = 1;
+            a->eo.tangent_lag = (unsigned)u;
         } else if ((m = cli_threads_opt("encode", argc, argv, &i, &a->threads))) {
             if (m < 0) return -m;
         } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("encode", "unknown option '%s'", argv[i]);

@@ -40,6 +40,11 @@ int srs_api_encode_opts(srs_ctx *ctx, const srs_encode_options *opts, srs_encode
             return srs_fail(ctx, SRS_E_ARG, "base_bits %u is beyond %d", opts->base_bits, SRS_BASE_BITS_MAX);
         eo->base_bits = opts->base_bits;
     }
+    if (opts->use_tangent_lag) {
+        if (opts->tangent_lag > 2)
+            return srs_fail(ctx, SRS_E_ARG, "tangent_lag %u is beyond 2", opts->tangent_lag);
+        eo->tangent_lag = opts->tangent_lag;
+    }
     if (!(opts->max_bpv >= 0) || !isfinite(opts->max_bpv))
         return srs_fail(ctx, SRS_E_ARG, "max_bpv %g is not a non-negative finite rate", opts->max_bpv);
     return SRS_OK;

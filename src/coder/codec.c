@@ -764,6 +764,18 @@ static void report_of(const enc_state *s, const srs_coefset *cs, unsigned base_b
     }
 }
 
+/* A budget below the least stream: what that least stream takes. */
+static void floor_report(const enc_state *s, const srs_coefset *cs, unsigned base_bits, srs_encode_report *rep)
+{
+    memset(rep, 0, sizeof *rep);
+    rep->header_bytes = s->h.header_bytes;
+    rep->base_bytes = s->base_len;
+    rep->index_bytes = s->index_len;
+    rep->min_bytes = s->h.header_bytes + s->base_len + s->index_len;
+    rep->vertices = srs_level_vertex_count(&cs->base, cs->levels);
+    rep->base_bits = base_bits;
+}
+
 int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts *o, srs_sink sink,
                      srs_encode_report *rep)
 {
@@ -779,19 +791,12 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
     s.h.header_bytes = SRZ_HEADER;
     unsigned base_bits = o->base_bits;
     if ((rc = srs_srz_base_encode(ctx, cs, &base_bits, s.h.q, &s.base, &s.base_len))) return rc;
-    /* the least stream needs no coefficient: refuse before coding any */
-    if (o->max_bytes && o->max_bytes < s.h.header_bytes + s.base_len) {
-        if (rep) report_of(&s, cs, base_bits, rep);
-        enc_state_free(ctx, &s);
-        return srs_fail(ctx, SRS_E_ARG, "a budget of %llu bytes is below the header and base mesh (%llu bytes)",
-                        (unsigned long long)o->max_bytes, (unsigned long long)(s.h.header_bytes + s.base_len));
-    }
     uint8_t *hdr = NULL, *pay = NULL;
     rc = code_blocks(ctx, cs, o, &s);
     uint64_t fixed = s.h.header_bytes + s.base_len + s.index_len;
     if (!rc && o->max_bytes && o->max_bytes < fixed) {
-        if (rep) report_of(&s, cs, base_bits, rep);
-        rc = srs_fail(ctx, SRS_E_ARG, "a budget of %llu bytes is below the header, base mesh and block table (%llu bytes)",
+        if (rep) floor_report(&s, cs, base_bits, rep);
+        rc = srs_fail(ctx, SRS_E_ARG, "a budget of %llu bytes is below the header and base mesh (%llu bytes with the block table)",
                       (unsigned long long)o->max_bytes, (unsigned long long)fixed);
         enc_state_free(ctx, &s);
         return rc;

@@ -53,7 +53,17 @@ check "encode deterministic" sh -c "'$SRS' -f -q encode '$T/c.srm' -o - | cmp - 
 check encode_bytes "$SRS" -f -q encode "$T/c.srm" --bytes 3000 -o "$T/b3.srz"
 [ "$(wc -c < "$T/b3.srz")" -le 3000 ] && ok encode_bytes_size || fail "encode_bytes_size: $(wc -c < "$T/b3.srz")"
 check decode_budgeted "$SRS" -f -q decode "$T/b3.srz" -o "$T/b3.srm"
-check "budget == prefix" sh -c "'$SRS' -f -q decode '$T/c.srz' --bytes 3000 -o - | cmp - '$T/b3.srm'"
+check "budget: threads" sh -c "'$SRS' -f -q encode '$T/c.srm' --bytes 3000 -T 2 -o - | cmp - '$T/b3.srz'"
+check "encode -T 1 == -T 2" sh -c "'$SRS' -f -q encode '$T/c.srm' -T 1 -o - | cmp - '$T/c.srz'"
+for lag in 0 1; do
+    check "encode_lag$lag" "$SRS" -f -q encode "$T/c.srm" --tangent-lag $lag -o "$T/lag$lag.srz"
+    check "decode_lag$lag" "$SRS" -f -q decode "$T/lag$lag.srz" -o "$T/lag$lag.srm"
+    cmp -s "$T/lag$lag.srz" "$T/c.srz" && fail "lag $lag: the same stream as lag 2" || ok "lag $lag: its own stream"
+done
+check_fails encode_lag3 "--tangent-lag takes 0, 1 or 2" "$SRS" -f encode "$T/c.srm" --tangent-lag 3 -o "$T/x.srz"
+# a .srz 3.0 stream is refused, naming its version (the version precedes the checksum)
+cp "$T/c.srz" "$T/v3.srz"; printf '\003' | dd of="$T/v3.srz" bs=1 seek=8 conv=notrunc 2>/dev/null
+check_fails decode_v3 "srz version 3.0" "$SRS" -f decode "$T/v3.srz" -o "$T/x.srm"
 check encode_rate "$SRS" -f -q encode "$T/c.srm" --rate 1.5 -o "$T/r.srz"
 v=4098 # vertices of M^5 of the octahedron
 [ "$(wc -c < "$T/r.srz")" -le $((v * 3 / 2 / 8)) ] && ok encode_rate_size || fail "encode_rate_size: $(wc -c < "$T/r.srz") bytes for $v vertices at 1.5 bpv"
@@ -93,7 +103,7 @@ check_fails decode_a_srm "not a .srz" "$SRS" -f decode "$T/c.srm" -o "$T/x.srm"
 check_fails encode_a_srz "srz stream: run .srstream decode." "$SRS" -f encode "$T/c.srz" -o "$T/x.srz"
 check_fails decode_empty "empty" sh -c "'$SRS' -f decode - -o '$T/x.srm' < /dev/null"
 check_fails decode_in_header "ends inside" sh -c "head -c 50 '$T/c.srz' | '$SRS' -f decode - -o '$T/x.srm'"
-check_fails decode_in_base "ends inside the base" sh -c "head -c 120 '$T/c.srz' | '$SRS' -f decode - -o '$T/x.srm'"
+check_fails decode_in_base "ends inside the base" sh -c "head -c 150 '$T/c.srz' | '$SRS' -f decode - -o '$T/x.srm'"
 cp "$T/c.srz" "$T/d.srz"; printf 'X' | dd of="$T/d.srz" bs=1 seek=20 conv=notrunc 2>/dev/null
 check_fails decode_damaged_header "checksum" "$SRS" -f decode "$T/d.srz" -o "$T/x.srm"
 cp "$T/c.srz" "$T/d.srz"; printf 'XYZ' | dd of="$T/d.srz" bs=1 seek=$((len - 100)) conv=notrunc 2>/dev/null
