@@ -10,16 +10,16 @@ static double seg_slope(const srs_zt_point *a, const srs_zt_point *b)
 
 size_t srs_pcrd_hull(srs_zt_point *p, size_t n, double *slope)
 {
-    size_t h = 0;
+    /* a decoder given some bytes gets the last point of that byte count:
+     * only those are candidates */
+    size_t m = 0;
     for (size_t i = 0; i < n; i++) {
+        if (m > 0 && p[i].bytes <= p[m - 1].bytes) m--;
+        p[m++] = p[i];
+    }
+    size_t h = 0;
+    for (size_t i = 0; i < m; i++) {
         srs_zt_point q = p[i];
-        if (h > 0 && q.bytes <= p[h - 1].bytes) {
-            if (h == 1) { /* the start stays: it is the empty truncation */
-                if (q.bytes == p[0].bytes && q.dist < p[0].dist) p[0] = q;
-                continue;
-            }
-            h--;
-        }
         while (h >= 2 && seg_slope(&p[h - 2], &p[h - 1]) <= seg_slope(&p[h - 1], &q)) h--;
         p[h++] = q;
     }
