@@ -36,25 +36,22 @@ static int empty_set(const srs_coefset *cs)
     return cs->base.nf == 0 && cs->base.fv == NULL;
 }
 
-enum { SRZ_FIXED = 120, SRZ_HEADER = 128 };
+enum { SRZ_HEADER = 92 };
 
 static int inside(uint64_t n, uint64_t off, uint64_t len) { return off <= n && len <= n - off; }
 
-/* Best effort: base, block table and payload checksums (header fields),
- * then the fixed header's checksum, then the extended header's. */
+/* Best effort: base and layer stream checksums (header fields), then the
+ * header's own (it covers the block table). */
 static void repair(uint8_t *d, size_t n)
 {
     if (n < SRZ_HEADER) return;
-    uint64_t hb = srsf_get32(d + 12), bb = srsf_get64(d + 72), ib = srsf_get64(d + 88), pb = srsf_get64(d + 104);
+    uint64_t hb = srsf_get32(d + 12), bb = srsf_get64(d + 52), pb = srsf_get64(d + 68);
+    if (hb < SRZ_HEADER || hb > n) return;
     if (inside(n, hb, bb)) {
-        srsf_put64(d + 80, srs_checksum(d + hb, (size_t)bb));
-        if (inside(n, hb + bb, ib)) {
-            srsf_put64(d + 96, srs_checksum(d + hb + bb, (size_t)ib));
-            if (inside(n, hb + bb + ib, pb)) srsf_put64(d + 112, srs_checksum(d + hb + bb + ib, (size_t)pb));
-        }
+        srsf_put64(d + 60, srs_checksum(d + hb, (size_t)bb));
+        if (inside(n, hb + bb, pb)) srsf_put64(d + 76, srs_checksum(d + hb + bb, (size_t)pb));
     }
-    srsf_put64(d + SRZ_FIXED, srs_checksum(d, SRZ_FIXED));
-    if (hb > SRZ_HEADER && hb <= n) srsf_put64(d + hb - 8, srs_checksum(d, (size_t)hb - 8));
+    srsf_put64(d + hb - 8, srs_checksum(d, (size_t)hb - 8));
 }
 
 static void run(const uint8_t *data, size_t size)

@@ -15,10 +15,10 @@
 #define SRZ_MAGIC "\x89SRZ\r\n\x1a\n"
 #define SRZ_VERSION_MAJOR 4
 #define SRZ_VERSION_MINOR 0
-#define SRZ_FIXED 120           /* header fields, followed by their checksum */
-#define SRZ_HEADER (SRZ_FIXED + 8)
+#define SRZ_FIXED 84            /* header fields, followed by the block table */
+#define SRZ_HEADER (SRZ_FIXED + 8) /* and the header's checksum */
 #define SRZ_FLAG_CUT 1u         /* an encode budget cut the coefficient stream */
-#define SRZ_MAX_HEADER 4096     /* later minor versions may append fields */
+#define SRZ_ENTRY_MAX 20        /* bytes of a block table entry: two varints */
 #define SRZ_MAX_LAYERS 64
 /* Layers: cumulative payload targets a factor SRZ_LAYER_RATIO apart, the
  * smallest at least SRZ_LAYER_MIN bytes per block (a layer's table costs
@@ -122,10 +122,13 @@ int srs_coefset_write(srs_ctx *ctx, const srs_coefset *cs, unsigned levels, srs_
 
 typedef struct {
     uint32_t header_bytes, levels, nv, nf, ne, planes, flags, lag, split, blocks, layers;
-    uint64_t nodes, base_bytes, base_sum, index_bytes, index_sum, payload_bytes, payload_sum;
+    uint64_t nodes; /* not stored: from the counts */
+    uint64_t base_bytes, base_sum, index_bytes, payload_bytes, payload_sum;
     double q;
 } srz_header;
 
+/* The header with the block table (index_bytes of it at b + SRZ_FIXED),
+ * then the checksum of both. */
 static void header_write(uint8_t *b, const srz_header *h)
 {
     memcpy(b, SRZ_MAGIC, 8);
@@ -136,21 +139,18 @@ static void header_write(uint8_t *b, const srz_header *h)
     srs_put32(b + 20, h->nv);
     srs_put32(b + 24, h->nf);
     srs_put32(b + 28, h->ne);
-    srs_put64(b + 32, h->nodes);
-    srs_putf64(b + 40, h->q);
-    srs_put32(b + 48, h->planes);
-    srs_put32(b + 52, h->flags);
-    srs_put32(b + 56, h->lag);
-    srs_put32(b + 60, h->split);
-    srs_put32(b + 64, h->blocks);
-    srs_put32(b + 68, h->layers);
-    srs_put64(b + 72, h->base_bytes);
-    srs_put64(b + 80, h->base_sum);
-    srs_put64(b + 88, h->index_bytes);
-    srs_put64(b + 96, h->index_sum);
-    srs_put64(b + 104, h->payload_bytes);
-    srs_put64(b + 112, h->payload_sum);
-    srs_put64(b + SRZ_FIXED, srs_checksum(b, SRZ_FIXED));
+    srs_putf64(b + 32, h->q);
+    b[40] = (uint8_t)h->planes;
+    b[41] = (uint8_t)h->flags;
+    b[42] = (uint8_t)h->lag;
+    b[43] = (uint8_t)h->split;
+    srs_put32(b + 44, h->blocks);
+    srs_put32(b + 48, h->layers);
+    srs_put64(b + 52, h->base_bytes);
+    srs_put64(b + 60, h->base_sum);
+    srs_put64(b + 68, h->payload_bytes);
+    srs_put64(b + 76, h->payload_sum);
+    srs_put64(b + h->header_bytes - 8, srs_checksum(b, h->header_bytes - 8));
 }
 
 static int magic_check(srs_ctx *ctx, const uint8_t *d, size_t len)
@@ -170,7 +170,7 @@ static int magic_check(srs_ctx *ctx, const uint8_t *d, size_t len)
 }
 
 /* Header fields against each other and the context's limits. */
-static int header_check(srs_ctx *ctx, const srz_header *h)
+static int header_check(srs_ctx *ctx, srz_header *h)
 {
     srs_limits lim = srs_ctx_limits(ctx);
     if (h->nf == 0 || h->nv < 3 || h->nv > 3 * (uint64_t)h->nf || 2 * (uint64_t)h->ne < 3 * (uint64_t)h->nf ||
@@ -183,9 +183,7 @@ static int header_check(srs_ctx *ctx, const srz_header *h)
     if (rc) return rc;
     uint64_t v = 0;
     vertices_checked(h->nv, h->ne, h->nf, h->levels, &v); /* cannot overflow: check_size passed */
-    if (h->nodes != v - h->nv)
-        return srs_fail(ctx, SRS_E_FORMAT, ".srz header: %llu coefficients announced, the mesh has %llu",
-                        (unsigned long long)h->nodes, (unsigned long long)(v - h->nv));
+    h->nodes = v - h->nv;
     if (h->nodes > SRS_ZT_MAX_NODES)
         return srs_fail(ctx, SRS_E_LIMIT, "%llu coefficients exceed the coder's limit of %u",
                         (unsigned long long)h->nodes, SRS_ZT_MAX_NODES);
@@ -201,11 +199,15 @@ static int header_check(srs_ctx *ctx, const srz_header *h)
                         h->blocks, h->split, (unsigned long long)h->nodes);
     if (h->layers > SRZ_MAX_LAYERS)
         return srs_fail(ctx, SRS_E_FORMAT, ".srz header: %u quality layers (at most %d)", h->layers, SRZ_MAX_LAYERS);
+    if (h->header_bytes - SRZ_HEADER > (uint64_t)h->blocks * SRZ_ENTRY_MAX)
+        return srs_fail(ctx, SRS_E_FORMAT, ".srz header: %u bytes for a table of %u blocks", h->header_bytes,
+                        h->blocks);
     return SRS_OK;
 }
 
-/* Parses and validates the header. A longer header (a later minor version)
- * is accepted: its checksum covers it, its extra fields are ignored. */
+/* Parses and validates the header; the block table is parsed later
+ * (index_read), from [SRZ_FIXED, header_bytes - 8), under the header's
+ * checksum. */
 static int header_read(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h)
 {
     int rc = magic_check(ctx, d, len);
@@ -219,33 +221,31 @@ static int header_read(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h
     if (len < SRZ_HEADER)
         return srs_fail(ctx, SRS_E_TRUNCATED, "the stream ends inside its header (%zu bytes)", len);
     h->header_bytes = srs_get32(d + 12);
-    if (h->header_bytes < SRZ_HEADER || h->header_bytes > SRZ_MAX_HEADER)
+    /* a table entry is at most SRZ_ENTRY_MAX bytes: checked against the
+     * block count below, once the checksum holds */
+    if (h->header_bytes < SRZ_HEADER)
         return srs_fail(ctx, SRS_E_FORMAT, ".srz header size %u is invalid", h->header_bytes);
     if (h->header_bytes > len)
         return srs_fail(ctx, SRS_E_TRUNCATED, "the stream ends inside its header (%zu of %u bytes)", len,
                         h->header_bytes);
-    if (srs_checksum(d, SRZ_FIXED) != srs_get64(d + SRZ_FIXED) ||
-        (h->header_bytes > SRZ_HEADER &&
-         srs_checksum(d, h->header_bytes - 8) != srs_get64(d + h->header_bytes - 8)))
+    if (srs_checksum(d, h->header_bytes - 8) != srs_get64(d + h->header_bytes - 8))
         return srs_fail(ctx, SRS_E_CHECKSUM, ".srz header checksum mismatch (damaged header)");
     h->levels = srs_get32(d + 16);
     h->nv = srs_get32(d + 20);
     h->nf = srs_get32(d + 24);
     h->ne = srs_get32(d + 28);
-    h->nodes = srs_get64(d + 32);
-    h->q = srs_getf64(d + 40);
-    h->planes = srs_get32(d + 48);
-    h->flags = srs_get32(d + 52);
-    h->lag = srs_get32(d + 56);
-    h->split = srs_get32(d + 60);
-    h->blocks = srs_get32(d + 64);
-    h->layers = srs_get32(d + 68);
-    h->base_bytes = srs_get64(d + 72);
-    h->base_sum = srs_get64(d + 80);
-    h->index_bytes = srs_get64(d + 88);
-    h->index_sum = srs_get64(d + 96);
-    h->payload_bytes = srs_get64(d + 104);
-    h->payload_sum = srs_get64(d + 112);
+    h->q = srs_getf64(d + 32);
+    h->planes = d[40];
+    h->flags = d[41];
+    h->lag = d[42];
+    h->split = d[43];
+    h->blocks = srs_get32(d + 44);
+    h->layers = srs_get32(d + 48);
+    h->base_bytes = srs_get64(d + 52);
+    h->base_sum = srs_get64(d + 60);
+    h->payload_bytes = srs_get64(d + 68);
+    h->payload_sum = srs_get64(d + 76);
+    h->index_bytes = h->header_bytes - SRZ_HEADER;
     return header_check(ctx, h);
 }
 
@@ -727,11 +727,10 @@ static uint64_t allocate(enc_state *s, uint64_t fixed, uint64_t budget)
 }
 
 static int write_stream(srs_sink sink, const uint8_t *hdr, size_t hl, const uint8_t *base, size_t bl,
-                        const uint8_t *index, size_t il, const uint8_t *pay, size_t pl)
+                        const uint8_t *pay, size_t pl)
 {
     int rc = sink.write(sink.opaque, hdr, hl);
     if (!rc) rc = sink.write(sink.opaque, base, bl);
-    if (!rc && il) rc = sink.write(sink.opaque, index, il);
     if (!rc && pl) rc = sink.write(sink.opaque, pay, pl);
     return rc;
 }
@@ -744,11 +743,11 @@ static void report_of(const enc_state *s, const srs_coefset *cs, unsigned base_b
     rep->header_bytes = s->h.header_bytes;
     rep->base_bytes = s->base_len;
     rep->index_bytes = s->index_len;
-    rep->payload_bytes = s->index_len + s->h.payload_bytes;
-    rep->total_bytes = s->h.header_bytes + s->base_len + s->index_len + s->h.payload_bytes;
+    rep->payload_bytes = s->h.payload_bytes;
+    rep->total_bytes = s->h.header_bytes + s->base_len + s->h.payload_bytes;
     rep->vertices = srs_level_vertex_count(&cs->base, cs->levels);
     rep->base_bits = base_bits;
-    rep->min_bytes = s->h.header_bytes + s->base_len + s->index_len;
+    rep->min_bytes = s->h.header_bytes + s->base_len;
     rep->blocks = s->bp.count;
     rep->layers = s->al.nlayers;
     rep->planes_done = s->h.planes;
@@ -771,7 +770,7 @@ static void floor_report(const enc_state *s, const srs_coefset *cs, unsigned bas
     rep->header_bytes = s->h.header_bytes;
     rep->base_bytes = s->base_len;
     rep->index_bytes = s->index_len;
-    rep->min_bytes = s->h.header_bytes + s->base_len + s->index_len;
+    rep->min_bytes = s->h.header_bytes + s->base_len;
     rep->vertices = srs_level_vertex_count(&cs->base, cs->levels);
     rep->base_bits = base_bits;
 }
@@ -788,15 +787,16 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
     if (o->tangent_lag > SRS_ZT_MAX_LAG)
         return srs_fail(ctx, SRS_E_ARG, "tangential lag %u (0..%d)", o->tangent_lag, SRS_ZT_MAX_LAG);
     s.h.lag = o->tangent_lag;
-    s.h.header_bytes = SRZ_HEADER;
+    s.h.header_bytes = SRZ_HEADER; /* the block table joins it once coded */
     unsigned base_bits = o->base_bits;
     if ((rc = srs_srz_base_encode(ctx, cs, &base_bits, s.h.q, &s.base, &s.base_len))) return rc;
     uint8_t *hdr = NULL, *pay = NULL;
     rc = code_blocks(ctx, cs, o, &s);
-    uint64_t fixed = s.h.header_bytes + s.base_len + s.index_len;
+    s.h.header_bytes = SRZ_HEADER + (uint32_t)s.index_len;
+    uint64_t fixed = s.h.header_bytes + s.base_len;
     if (!rc && o->max_bytes && o->max_bytes < fixed) {
         if (rep) floor_report(&s, cs, base_bits, rep);
-        rc = srs_fail(ctx, SRS_E_ARG, "a budget of %llu bytes is below the header and base mesh (%llu bytes with the block table)",
+        rc = srs_fail(ctx, SRS_E_ARG, "a budget of %llu bytes is below the header and base mesh (%llu bytes)",
                       (unsigned long long)o->max_bytes, (unsigned long long)fixed);
         enc_state_free(ctx, &s);
         return rc;
@@ -816,21 +816,19 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
         h->nv = cs->base.nv;
         h->nf = cs->base.nf;
         h->ne = cs->base.ne;
-        h->nodes = srs_level_vertex_count(&cs->base, cs->levels) - cs->base.nv;
         h->split = s.bp.split;
         h->blocks = s.bp.count;
         h->layers = s.al.nlayers;
         h->base_bytes = s.base_len;
         h->base_sum = srs_checksum(s.base, s.base_len);
-        h->index_bytes = s.index_len;
-        h->index_sum = srs_checksum(s.index, s.index_len);
         h->payload_bytes = pay_len;
         h->payload_sum = srs_checksum(pay, (size_t)pay_len);
         srs_encode_report r;
         report_of(&s, cs, base_bits, &r);
         h->flags = r.truncated ? SRZ_FLAG_CUT : 0;
+        if (s.index_len) memcpy(hdr + SRZ_FIXED, s.index, s.index_len);
         header_write(hdr, h);
-        rc = write_stream(sink, hdr, h->header_bytes, s.base, s.base_len, s.index, s.index_len, pay, (size_t)pay_len);
+        rc = write_stream(sink, hdr, h->header_bytes, s.base, s.base_len, pay, (size_t)pay_len);
         if (!rc && rep) *rep = r;
     }
     srs_free(ctx, hdr);
@@ -1006,15 +1004,15 @@ static int decode_range(srs_ctx *ctx, void *arg, uint64_t begin, uint64_t end)
     return SRS_OK;
 }
 
-static int decode_blocks(srs_ctx *ctx, const uint8_t *p, size_t avail, dec_state *s, srs_coefset *out,
-                         srs_decode_report *rep)
+static int decode_blocks(srs_ctx *ctx, const uint8_t *table, const uint8_t *p, size_t avail, dec_state *s,
+                         srs_coefset *out, srs_decode_report *rep)
 {
     srs_zt_tree t;
     int rc = srs_zt_tree_build(ctx, &out->base, out->levels, &t);
     if (rc) return rc;
     srs_zt_stats *st = NULL;
-    if (!(rc = index_read(ctx, p, (size_t)s->h.index_bytes, &t, s)))
-        rc = layers_read(ctx, p + s->h.index_bytes, avail, s);
+    if (!(rc = index_read(ctx, table, (size_t)s->h.index_bytes, &t, s)))
+        rc = layers_read(ctx, p, avail, s);
     if (!rc && !(st = srs_calloc(ctx, s->h.blocks + 1, sizeof *st)))
         rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u blocks", s->h.blocks);
     if (!rc) {
@@ -1060,23 +1058,18 @@ static int decode_body(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h
         return srs_fail(ctx, SRS_E_FORMAT, ".srz header says %u base edges, the base mesh has %u", h->ne,
                         out->base.ne);
     at += (size_t)h->base_bytes;
-    if (h->index_bytes > len - at)
-        return srs_fail(ctx, SRS_E_TRUNCATED, "the stream ends inside the block table (%zu of %llu bytes)",
-                        len - at, (unsigned long long)h->index_bytes);
-    if (srs_checksum(d + at, (size_t)h->index_bytes) != h->index_sum)
-        return srs_fail(ctx, SRS_E_CHECKSUM, ".srz block table checksum mismatch (damaged block table)");
-    size_t avail = len - at - (size_t)h->index_bytes;
+    size_t avail = len - at;
     if (avail > h->payload_bytes)
         return srs_fail(ctx, SRS_E_FORMAT, "%llu unexpected bytes after the coefficient stream",
                         (unsigned long long)(avail - h->payload_bytes));
-    if (avail == h->payload_bytes && srs_checksum(d + at + h->index_bytes, avail) != h->payload_sum)
+    if (avail == h->payload_bytes && srs_checksum(d + at, avail) != h->payload_sum)
         return srs_fail(ctx, SRS_E_CHECKSUM, "the coefficient stream is damaged (checksum mismatch); "
                                              "a shorter prefix (--bytes) decodes without this check");
     rep->complete = 1;
     dec_state s;
     memset(&s, 0, sizeof s);
     s.h = *h;
-    if (h->blocks) rc = decode_blocks(ctx, d + at, avail, &s, out, rep);
+    if (h->blocks) rc = decode_blocks(ctx, d + SRZ_FIXED, d + at, avail, &s, out, rep);
     dec_state_free(ctx, &s);
     rep->q = h->q;
     rep->levels = h->levels;
@@ -1085,8 +1078,8 @@ static int decode_body(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h
     rep->header_bytes = h->header_bytes;
     rep->base_bytes = h->base_bytes;
     rep->index_bytes = h->index_bytes;
-    rep->payload_bytes = h->index_bytes + h->payload_bytes;
-    rep->payload_used = h->index_bytes + avail;
+    rep->payload_bytes = h->payload_bytes;
+    rep->payload_used = avail;
     rep->blocks = h->blocks;
     rep->layers = h->layers;
     rep->tangent_lag = h->lag;

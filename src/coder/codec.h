@@ -77,11 +77,10 @@ typedef struct {
     uint64_t header_bytes, base_bytes, payload_bytes, total_bytes;
     uint64_t vertices;       /* of M^N, for bits per vertex */
     unsigned base_bits;      /* the grid of the base positions used (0: exact) */
-    uint64_t min_bytes;      /* header + base (+ block table once known): the
-                                least budget; also set, with vertices,
-                                header_bytes and base_bytes, when the budget
-                                is below it */
-    uint64_t index_bytes;    /* the block table (counted in payload_bytes too) */
+    uint64_t min_bytes;      /* header + base: the least budget; also set, with
+                                vertices, header_bytes and base_bytes, when
+                                the budget is below it */
+    uint64_t index_bytes;    /* the block table (counted in header_bytes) */
     uint32_t blocks;
     unsigned layers;
 } srs_encode_report;
@@ -94,8 +93,8 @@ typedef struct {
  * largest stream within it. Progress: stage "encode block", blocks coded.
  * Errors: SRS_E_ARG (q not positive and finite, or q = 0 with no positive
  * diag; a non-finite coefficient, naming level and record; a coefficient
- * of 2^62 q or more; a budget smaller than header + base mesh + block
- * table; tangent_lag > 2), SRS_E_LIMIT (more than 2^31 - 1 coefficients),
+ * of 2^62 q or more; a budget smaller than the header (with the block
+ * table) and base mesh; tangent_lag > 2), SRS_E_LIMIT (more than 2^31 - 1 coefficients),
  * SRS_E_NOMEM. rep may be NULL.
  */
 int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts *o, srs_sink sink,
@@ -145,8 +144,8 @@ typedef struct {
     int complete;            /* every coded decision was decoded */
     uint64_t decisions;
     uint64_t header_bytes, base_bytes;
-    uint64_t index_bytes;    /* the block table */
-    uint64_t payload_bytes;  /* block table + layers, as announced by the header */
+    uint64_t index_bytes;    /* the block table (counted in header_bytes) */
+    uint64_t payload_bytes;  /* the layers, as announced by the header */
     uint64_t payload_used;   /* of those, present in the input */
     uint32_t blocks;
     unsigned layers, tangent_lag;
@@ -158,7 +157,7 @@ typedef struct {
  *    malformed fields SRS_E_FORMAT, a .srm/.srw given instead SRS_E_KIND,
  *    sizes beyond the context's limits SRS_E_LIMIT (checked before any
  *    allocation), an input ending before the base mesh does SRS_E_TRUNCATED.
- *  - The block table is checksummed and must be complete (SRS_E_TRUNCATED).
+ *  - The block table is part of the header (same checksum).
  *  - The coefficient stream: a prefix decodes, in every block, the
  *    decisions its chunks determine (rep->prefix = 1); when complete, its
  *    checksum is verified (SRS_E_CHECKSUM) and bytes after it are

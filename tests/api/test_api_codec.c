@@ -135,7 +135,7 @@ static void test_encode_errors(void)
     o.max_bytes = 10; /* below header + base mesh */
     CHECK(srs_encode_ex(ctx, &in, &o, &z, &s) == SRS_E_ARG && z.data == NULL && s.total_bytes == 0);
     /* ... but the summary says the least budget, and that budget encodes */
-    CHECK(s.min_bytes > 10 && s.min_bytes >= s.header_bytes + s.base_bytes && s.vertices > 0);
+    CHECK(s.min_bytes > 10 && s.min_bytes == s.header_bytes + s.base_bytes && s.vertices > 0);
     uint64_t least = s.min_bytes, nv = s.vertices;
     o.max_bytes = least - 1;
     CHECK(srs_encode_ex(ctx, &in, &o, &z, &s) == SRS_E_ARG && s.min_bytes == least);

@@ -224,8 +224,8 @@ static void check_every_prefix(srs_coefset *cs, double q)
     tu_membuf buf;
     srs_encode_report er;
     CHECK(encode_mem(ctx, cs, q, 0, &buf, &er) == 0);
-    size_t need = er.min_bytes; /* header, base mesh and block table */
-    CHECK(need == er.header_bytes + er.base_bytes + er.index_bytes);
+    size_t need = er.min_bytes; /* header (with the block table) and base mesh */
+    CHECK(need == er.header_bytes + er.base_bytes && er.header_bytes == 92 + er.index_bytes);
     double prev = INFINITY;
     int bad = 0;
     for (size_t len = 0; len <= buf.len && !bad; len++) {
@@ -396,14 +396,14 @@ static void test_limits(void)
         {16, 30, 4, SRS_E_LIMIT},            /* levels: 2^30 segments per edge */
         {16, 31, 4, SRS_E_LIMIT},            /* beyond the format */
         {24, 1u << 30, 4, SRS_E_FORMAT},     /* faces inconsistent with vertices and edges */
-        {40, 0, 8, SRS_E_FORMAT},            /* q = 0 */
-        {48, 99, 4, SRS_E_FORMAT},           /* bit planes */
-        {56, 3, 4, SRS_E_FORMAT},            /* tangential lag */
-        {60, 9, 4, SRS_E_FORMAT},            /* split level beyond N */
-        {64, 0xFFFFFFFFu, 4, SRS_E_FORMAT},  /* more blocks than coefficients */
-        {68, 65, 4, SRS_E_FORMAT},           /* quality layers */
-        {72, UINT64_MAX / 2, 8, SRS_E_TRUNCATED}, /* base section beyond the input */
-        {88, UINT64_MAX / 2, 8, SRS_E_TRUNCATED}, /* block table beyond the input */
+        {32, 0, 8, SRS_E_FORMAT},            /* q = 0 */
+        {40, 99, 1, SRS_E_FORMAT},           /* bit planes */
+        {42, 3, 1, SRS_E_FORMAT},            /* tangential lag */
+        {43, 9, 1, SRS_E_FORMAT},            /* split level beyond N */
+        {44, 0xFFFFFFFFu, 4, SRS_E_FORMAT},  /* more blocks than coefficients */
+        {44, 2, 4, SRS_E_FORMAT},            /* a table of one block for two */
+        {48, 65, 4, SRS_E_FORMAT},           /* quality layers */
+        {52, UINT64_MAX / 2, 8, SRS_E_TRUNCATED}, /* base section beyond the input */
         {8, 3, 2, SRS_E_UNSUPPORTED},        /* major version (3.0: the whole-mesh coder) */
         {8, 2, 2, SRS_E_UNSUPPORTED},        /* major version (2.0) */
     };
@@ -448,7 +448,7 @@ static void test_degenerate(void)
         tu_membuf buf;
         srs_encode_report er;
         CHECK(encode_mem(ctx, &cs, 0.5, 0, &buf, &er) == 0);
-        CHECK(er.planes == 0 && er.payload_bytes == er.index_bytes && er.layers == 0);
+        CHECK(er.planes == 0 && er.payload_bytes == 0 && er.layers == 0);
         CHECK(srs_codec_decode(ctx, buf.data, buf.len, NULL, &out, NULL) == 0);
         CHECK(same_base(&cs, &out, 0) && coef_sq_err(&cs, &out, NULL) == 0);
         srs_coefset_free(ctx, &out);
