@@ -363,9 +363,11 @@ typedef struct {
     uint8_t *buf;
     size_t len;
     unsigned planes;
-    srs_zt_point *pt;
+    srs_zt_point *pt;    /* the hull of the truncation points */
     double *slope;
     size_t npt;
+    srs_zt_point *raw;   /* every recorded point (filling a budget) */
+    size_t nraw;
 } blk_coded;
 
 typedef struct {
@@ -424,10 +426,13 @@ static int encode_block(srs_ctx *ctx, const enc_arg *a, uint32_t b)
         for (size_t i = 0; i < tr.len; i++)
             if (tr.a[i].bytes > e.len) tr.a[i].bytes = e.len;
         tr.a[tr.len - 1].bytes = e.len;
-        if (!(o->slope = srs_malloc(ctx, tr.len * sizeof *o->slope)))
+        if (!(o->slope = srs_malloc(ctx, tr.len * sizeof *o->slope)) ||
+            !(o->raw = srs_malloc(ctx, tr.len * sizeof *o->raw)))
             rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for a truncation table");
     }
     if (!rc && o->planes) {
+        memcpy(o->raw, tr.a, tr.len * sizeof *o->raw);
+        o->nraw = tr.len;
         o->npt = srs_pcrd_hull(tr.a, tr.len, o->slope);
         o->pt = tr.a;
         tr.a = NULL;
@@ -477,7 +482,42 @@ typedef struct {
     size_t nslopes;
     unsigned nlayers;
     size_t *cut;    /* [layer * nb + block]: hull point ending the block's data in that layer */
+    const srs_zt_point **fin; /* with a budget: the last layer's end of each block
+                                 when it goes past the hull (NULL: the cut) */
 } blk_alloc;
+
+/* Where block b's data ends after layer l (NULL: the block has no stream). */
+static const srs_zt_point *layer_point(const blk_alloc *al, unsigned l, uint32_t b)
+{
+    const blk_coded *k = &al->blk[b];
+    if (!k->npt) return NULL;
+    if (al->fin && l + 1 == al->nlayers && al->fin[b]) return al->fin[b];
+    return &k->pt[al->cut[(size_t)l * al->nb + b]];
+}
+
+static uint64_t layer_to(const blk_alloc *al, unsigned l, uint32_t b)
+{
+    const srs_zt_point *p = layer_point(al, l, b);
+    return p ? p->bytes : 0;
+}
+
+static uint64_t layer_from(const blk_alloc *al, unsigned l, uint32_t b) { return l ? layer_to(al, l - 1, b) : 0; }
+
+/* Bytes of layer l's table. */
+static uint64_t layer_table(const blk_alloc *al, unsigned l)
+{
+    uint64_t m = 0, t = 0;
+    long prev = -1;
+    for (uint32_t b = 0; b < al->nb; b++) {
+        uint64_t from = layer_from(al, l, b), to = layer_to(al, l, b);
+        if (to > from) {
+            m++;
+            t += varint_len((uint64_t)((long)b - prev - 1)) + varint_len(to - from);
+            prev = b;
+        }
+    }
+    return varint_len(m) + (m == al->nb ? t - m : t); /* every block present: no gaps */
+}
 
 static uint64_t bytes_at(const blk_alloc *al, double lambda, size_t *cut)
 {
@@ -555,57 +595,94 @@ static uint64_t layers_plan(blk_alloc *al, long kf)
         if (!n || lam_f < lam[n - 1]) lam[n++] = lam_f;
     }
     al->nlayers = n;
+    if (al->fin) memset(al->fin, 0, al->nb * sizeof *al->fin);
+    for (unsigned l = 0; l < n; l++) bytes_at(al, lam[l], al->cut + (size_t)l * al->nb);
     uint64_t tables = 0;
-    for (unsigned l = 0; l < n; l++) {
-        size_t *cut = al->cut + (size_t)l * al->nb;
-        bytes_at(al, lam[l], cut);
-        uint64_t m = 0, t = 0;
-        long prev = -1;
-        for (uint32_t b = 0; b < al->nb; b++) {
-            uint64_t from = l ? al->blk[b].pt ? al->blk[b].pt[cut[(long)b - (long)al->nb]].bytes : 0 : 0;
-            uint64_t to = al->blk[b].npt ? al->blk[b].pt[cut[b]].bytes : 0;
-            if (to > from) {
-                m++;
-                t += varint_len((uint64_t)((long)b - prev - 1)) + varint_len(to - from);
-                prev = b;
-            }
-        }
-        /* every block present: no gaps */
-        tables += varint_len(m) + (m == al->nb ? t - m : t);
-    }
+    for (unsigned l = 0; l < n; l++) tables += layer_table(al, l);
     return tables;
 }
 
-/* The layer tables and chunks (CODER.md §8.3) into out (exactly the size
- * layers_plan gave plus the data). */
+/* Data of the last layer's end in every block. */
+static uint64_t final_data(const blk_alloc *al)
+{
+    uint64_t d = 0;
+    for (uint32_t b = 0; al->nlayers && b < al->nb; b++) d += layer_to(al, al->nlayers - 1, b);
+    return d;
+}
+
+/*
+ * A budget met by hull points leaves up to a hull step unused (hundreds of
+ * bytes on a block of a few thousand coefficients). The rest goes to the
+ * blocks in order: each block's last layer is extended to the furthest of
+ * its recorded points that fits what is left, its table entry's growth
+ * counted at its largest. Returns the tables' bytes.
+ */
+static uint64_t fill_budget(blk_alloc *al, uint64_t fixed, uint64_t budget, uint64_t tables)
+{
+    uint64_t used = fixed + tables + final_data(al);
+    if (used >= budget || !al->fin) return tables;
+    uint64_t left = budget - used;
+    int added = 0;
+    if (!al->nlayers) { /* nothing fitted the hull: one layer from the start */
+        al->nlayers = 1;
+        memset(al->cut, 0, al->nb * sizeof *al->cut);
+        left -= left < 1 ? left : 1; /* the layer's block count */
+    }
+    unsigned l = al->nlayers - 1;
+    for (uint32_t b = 0; b < al->nb && left > 0; b++) {
+        const blk_coded *k = &al->blk[b];
+        if (!k->npt) continue;
+        uint64_t from = layer_from(al, l, b), cur = layer_to(al, l, b);
+        /* the furthest raw point within cur + left, its entry's cost aside */
+        size_t lo = 0, hi = k->nraw;
+        while (hi - lo > 1) {
+            size_t mid = lo + (hi - lo) / 2;
+            if (k->raw[mid].bytes <= cur + left) lo = mid;
+            else hi = mid;
+        }
+        for (size_t j = lo + 1; j-- > 0;) {
+            const srs_zt_point *p = &k->raw[j];
+            if (p->bytes <= cur) break;
+            uint64_t grow = p->bytes - cur, entry = cur > from ? varint_len(p->bytes - from) - varint_len(cur - from)
+                                                              : 1 + varint_len(al->nb) + varint_len(p->bytes - from);
+            if (grow + entry > left) continue;
+            al->fin[b] = p;
+            left -= grow + entry;
+            added = 1;
+            break;
+        }
+    }
+    if (!added && al->nlayers == 1 && final_data(al) == 0) al->nlayers = 0;
+    uint64_t t = 0;
+    for (unsigned i = 0; i < al->nlayers; i++) t += layer_table(al, i);
+    if (fixed + t + final_data(al) > budget) { /* cannot happen: the bounds above */
+        memset(al->fin, 0, al->nb * sizeof *al->fin);
+        t = 0;
+        for (unsigned i = 0; i < al->nlayers; i++) t += layer_table(al, i);
+    }
+    return t;
+}
+
+/* The layer tables and chunks (CODER.md §8.2) into p (exactly the size
+ * planned: tables plus data). */
 static uint8_t *layers_write(const blk_alloc *al, uint8_t *p)
 {
     for (unsigned l = 0; l < al->nlayers; l++) {
-        const size_t *cut = al->cut + (size_t)l * al->nb;
         uint64_t m = 0;
-        for (uint32_t b = 0; b < al->nb; b++) {
-            const blk_coded *k = &al->blk[b];
-            uint64_t from = l && k->npt ? k->pt[cut[(long)b - (long)al->nb]].bytes : 0;
-            uint64_t to = k->npt ? k->pt[cut[b]].bytes : 0;
-            m += to > from;
-        }
+        for (uint32_t b = 0; b < al->nb; b++) m += layer_to(al, l, b) > layer_from(al, l, b);
         p = varint_put(p, m);
         long prev = -1;
         for (uint32_t b = 0; b < al->nb; b++) {
-            const blk_coded *k = &al->blk[b];
-            uint64_t from = l && k->npt ? k->pt[cut[(long)b - (long)al->nb]].bytes : 0;
-            uint64_t to = k->npt ? k->pt[cut[b]].bytes : 0;
+            uint64_t from = layer_from(al, l, b), to = layer_to(al, l, b);
             if (to <= from) continue;
             if (m != al->nb) p = varint_put(p, (uint64_t)((long)b - prev - 1));
             p = varint_put(p, to - from);
             prev = b;
         }
         for (uint32_t b = 0; b < al->nb; b++) {
-            const blk_coded *k = &al->blk[b];
-            uint64_t from = l && k->npt ? k->pt[cut[(long)b - (long)al->nb]].bytes : 0;
-            uint64_t to = k->npt ? k->pt[cut[b]].bytes : 0;
+            uint64_t from = layer_from(al, l, b), to = layer_to(al, l, b);
             if (to > from) {
-                memcpy(p, k->buf + from, (size_t)(to - from));
+                memcpy(p, al->blk[b].buf + from, (size_t)(to - from));
                 p += to - from;
             }
         }
@@ -634,6 +711,7 @@ static void blocks_free(srs_ctx *ctx, blk_coded *blk, uint32_t nb)
         srs_free(ctx, blk[b].buf);
         srs_free(ctx, blk[b].pt);
         srs_free(ctx, blk[b].slope);
+        srs_free(ctx, blk[b].raw);
     }
     srs_free(ctx, blk);
 }
@@ -666,6 +744,7 @@ static void enc_state_free(srs_ctx *ctx, enc_state *s)
     srs_free(ctx, s->bp.roots);
     srs_free(ctx, s->al.slopes);
     srs_free(ctx, s->al.cut);
+    srs_free(ctx, s->al.fin);
 }
 
 /* Codes every block and fills the block table. */
@@ -697,6 +776,8 @@ static int code_blocks(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opt
     s->al.blk = s->blk;
     s->al.nb = s->bp.count;
     if ((rc = slopes_collect(ctx, &s->al))) return rc;
+    if (o->max_bytes && !(s->al.fin = srs_calloc(ctx, s->bp.count + 1, sizeof *s->al.fin)))
+        return srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u blocks", s->bp.count);
     if (!(s->al.cut = srs_malloc(ctx, SRZ_MAX_LAYERS * (size_t)(s->bp.count + 1) * sizeof *s->al.cut)))
         return srs_fail(ctx, SRS_E_NOMEM, "out of memory for the layers of %u blocks", s->bp.count);
     return SRS_OK;
@@ -720,8 +801,8 @@ static uint64_t allocate(enc_state *s, uint64_t fixed, uint64_t budget)
             else hi = mid;
         }
         kf = lo;
-        tables = layers_plan(al, kf);
-        data = bytes_at(al, slope_of(al, kf), NULL);
+        tables = fill_budget(al, fixed, budget, layers_plan(al, kf));
+        data = final_data(al);
     }
     return tables + data;
 }
@@ -751,15 +832,14 @@ static void report_of(const enc_state *s, const srs_coefset *cs, unsigned base_b
     rep->blocks = s->bp.count;
     rep->layers = s->al.nlayers;
     rep->planes_done = s->h.planes;
-    const size_t *cut = s->al.nlayers ? s->al.cut + (size_t)(s->al.nlayers - 1) * s->al.nb : NULL;
     for (uint32_t b = 0; b < s->bp.count; b++) {
         const blk_coded *k = &s->blk[b];
         if (!k->npt) continue;
-        const srs_zt_point *p = &k->pt[cut ? cut[b] : 0];
+        const srs_zt_point *p = s->al.nlayers ? layer_point(&s->al, s->al.nlayers - 1, b) : &k->pt[0];
         unsigned done = s->h.planes - k->planes + p->planes_done;
         if (done < rep->planes_done) rep->planes_done = done;
         rep->decisions += p->decisions;
-        if (p != &k->pt[k->npt - 1]) rep->truncated = 1;
+        if (p->decisions != k->pt[k->npt - 1].decisions) rep->truncated = 1;
     }
 }
 

@@ -267,9 +267,9 @@ static void test_every_prefix(void)
     srs_ctx_free(ctx);
 }
 
-/* An encode budget gives a stream of at most that size, close to it (rate
- * allocation leaves less than a truncation step of the largest block), whose
- * error falls as the budget grows and which decodes completely. */
+/* An encode budget gives a stream of at most that size and within a few
+ * bytes of it (the hull's threshold, then the rest to the blocks), whose
+ * error falls as the budget grows. */
 static void test_budget(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
@@ -285,7 +285,7 @@ static void test_budget(void)
         tu_membuf cut;
         srs_encode_report cr;
         CHECK(encode_mem(ctx, &cs, 1e-4, budget, &cut, &cr) == 0);
-        CHECK_MSG(cut.len <= budget && cut.len + (full.len - need) / 8 >= budget && cr.truncated,
+        CHECK_MSG(cut.len <= budget && cut.len + 64 >= budget && cr.truncated,
                   "budget %llu: %zu bytes", (unsigned long long)budget, cut.len);
         CHECK(cr.total_bytes == cut.len && cr.planes_done <= cr.planes);
         srs_coefset a;
@@ -772,8 +772,9 @@ static void test_blocks(void)
             tu_membuf cut;
             srs_encode_report cr;
             CHECK(encode_blocks(ctx, &cs, 1e-4, budget, block, 2, &cut, &cr) == 0);
-            CHECK_MSG(cut.len <= budget, "block %u: %zu bytes for a budget of %llu", block, cut.len,
-                      (unsigned long long)budget);
+            /* the hull, then the rest of the budget to the blocks in order */
+            CHECK_MSG(cut.len <= budget && cut.len + 64 >= budget, "block %u: %zu bytes for a budget of %llu",
+                      block, cut.len, (unsigned long long)budget);
             CHECK(srs_codec_decode(ctx, cut.data, cut.len, NULL, &a, NULL) == 0);
             srs_coefset_free(ctx, &a);
             tu_membuf_free(&cut);
