@@ -831,6 +831,7 @@ static void report_of(const enc_state *s, const srs_coefset *cs, unsigned base_b
     rep->min_bytes = s->h.header_bytes + s->base_len;
     rep->blocks = s->bp.count;
     rep->layers = s->al.nlayers;
+    rep->split = s->bp.split;
     rep->planes_done = s->h.planes;
     for (uint32_t b = 0; b < s->bp.count; b++) {
         const blk_coded *k = &s->blk[b];

@@ -82,7 +82,7 @@ typedef struct {
                                 the budget is below it */
     uint64_t index_bytes;    /* the block table (counted in header_bytes) */
     uint32_t blocks;
-    unsigned layers;
+    unsigned layers, split; /* split: the level of the blocks' roots (CODER.md) */
 } srs_encode_report;
 
 /*

@@ -476,27 +476,47 @@ static void test_degenerate(void)
 }
 
 /* Every allocation failure is reported and leaks nothing. */
-static void test_alloc_failures(void)
+/* Encodes with explicit block size and lag. */
+static int encode_blocks(srs_ctx *ctx, const srs_coefset *cs, double q, uint64_t max_bytes, uint32_t block,
+                         unsigned lag, tu_membuf *out, srs_encode_report *rep)
+{
+    srs_encode_opts o;
+    srs_encode_defaults(&o);
+    o.q = q;
+    o.max_bytes = max_bytes;
+    o.block_coefs = block;
+    o.tangent_lag = lag;
+    memset(out, 0, sizeof *out);
+    return srs_codec_encode(ctx, cs, &o, tu_membuf_sink(out), rep);
+}
+
+/* Every allocation of encode and decode failing in turn: SRS_E_NOMEM and
+ * nothing leaked, one block and several (a top block, layers, a budget:
+ * the rate allocation's tables), on two threads too (the blocks' workers). */
+static void check_alloc_failures(int octa, uint32_t block, uint64_t budget, int threads, uint64_t upto)
 {
     tf_alloc a;
     tf_alloc_init(&a);
     srs_ctx *ctx = tf_ctx(&a);
+    srs_ctx_set_threads(ctx, threads);
     srs_coefset cs;
-    CHECK(disk_set(ctx, 3, 8, &cs) == 0);
+    CHECK((octa ? octa_set(ctx, 4, 8, &cs) : disk_set(ctx, 3, 8, &cs)) == 0);
     tu_membuf good;
-    CHECK(encode_mem(ctx, &cs, 1e-3, 0, &good, NULL) == 0);
+    srs_encode_report er;
+    CHECK(encode_blocks(ctx, &cs, 1e-3, budget, block, 2, &good, &er) == 0);
+    CHECK(octa ? er.split == 3 && er.blocks > 2 : er.split == 1);
     int failures = 0;
-    for (uint64_t k = 1; k < 400; k++) {
+    for (uint64_t k = 1; k < upto; k++) {
         tu_membuf buf;
         tf_alloc_arm(&a, k, 0);
-        int rc = encode_mem(ctx, &cs, 1e-3, 0, &buf, NULL);
+        int rc = encode_blocks(ctx, &cs, 1e-3, budget, block, 2, &buf, NULL);
         int failed = a.failures > 0;
         tf_alloc_arm(&a, 0, 0);
         if (failed) {
-            CHECK(rc == SRS_E_NOMEM);
+            CHECK_MSG(rc == SRS_E_NOMEM, "block %u, allocation %llu: %d", block, (unsigned long long)k, rc);
             failures++;
         } else {
-            CHECK(rc == 0 && buf.len == good.len);
+            CHECK(rc == 0 && buf.len == good.len && !memcmp(buf.data, good.data, buf.len));
         }
         tu_membuf_free(&buf);
         srs_coefset out;
@@ -514,6 +534,13 @@ static void test_alloc_failures(void)
     srs_ctx_free(ctx);
     CHECK_MSG(a.live_blocks == 0, "%llu blocks leaked", (unsigned long long)a.live_blocks);
     tf_alloc_done(&a);
+}
+
+static void test_alloc_failures(void)
+{
+    check_alloc_failures(0, 0, 0, 1, 400);
+    check_alloc_failures(1, 20, 0, 1, 700);
+    check_alloc_failures(1, 20, 1500, 2, 700);
 }
 
 /* ---- real meshes through the transform ------------------------------------------ */
@@ -710,20 +737,6 @@ static void check_coarse_levels(const char *base, unsigned levels)
 static void test_coarse_closed(void) { check_coarse_levels("octahedron", 5); }
 static void test_coarse_open(void) { check_coarse_levels("disk", 4); }
 
-/* Encodes with explicit block size, lag and thread count. */
-static int encode_blocks(srs_ctx *ctx, const srs_coefset *cs, double q, uint64_t max_bytes, uint32_t block,
-                         unsigned lag, tu_membuf *out, srs_encode_report *rep)
-{
-    srs_encode_opts o;
-    srs_encode_defaults(&o);
-    o.q = q;
-    o.max_bytes = max_bytes;
-    o.block_coefs = block;
-    o.tangent_lag = lag;
-    memset(out, 0, sizeof *out);
-    return srs_codec_encode(ctx, cs, &o, tu_membuf_sink(out), rep);
-}
-
 /* Many blocks (split below level 1 too): round trip to q/2, every prefix
  * decodes with an error that does not grow, streams identical for 1, 2 and
  * 3 threads (encode and decode), budgets met, each lag a header field. */
@@ -741,7 +754,8 @@ static void test_blocks(void)
         srs_ctx_set_threads(ctx, 3);
         CHECK(encode_blocks(ctx, &cs, 1e-4, 0, block, 2, &many, &r3) == 0);
         CHECK_MSG(one.len == many.len && !memcmp(one.data, many.data, one.len), "block %u: threads change the stream", block);
-        CHECK(v == 2 ? r1.blocks == 1 && r1.layers == 1 : r1.blocks > 4 && r1.layers > 4);
+        CHECK(v == 2 ? r1.blocks == 1 && r1.layers == 1 && r1.split == 1 : r1.blocks > 4 && r1.layers > 4);
+        CHECK(v != 0 || r1.split == 3); /* a top block of levels 1..2 */
         CHECK(!r1.truncated && r1.planes_done == r1.planes);
         srs_coefset a, b;
         double mx = 0;
