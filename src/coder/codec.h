@@ -50,7 +50,7 @@ int srs_coefset_write(srs_ctx *ctx, const srs_coefset *cs, unsigned levels, srs_
 #define SRS_CODEC_QUANT_BITS 16
 #define SRS_CODEC_BASE_BITS_MAX 31
 #define SRS_CODEC_BASE_AUTO 255u   /* base_bits from q (srs_srz_base_encode) */
-#define SRS_CODEC_BLOCK_COEFS 16384 /* coefficients a block aims at */
+#define SRS_CODEC_BLOCK_COEFS 65536 /* coefficients a block aims at */
 
 typedef struct {
     double q;            /* quantisation step; 0 = diag * 2^-quant_bits */
