@@ -168,7 +168,7 @@ grep -q "forward: level 4/4" "$T/err" && ok "forward progress" || fail "forward 
 rc_is "inverse --progress" 0 $SRS --progress inverse "$T/a.srw" -o "$T/pi.srm"
 grep -q "inverse: level 4/4" "$T/err" && ok "inverse progress" || fail "inverse progress: '$(head -c 200 "$T/err")'"
 rc_is "encode --progress" 0 $SRS --progress -q encode "$T/a.srm" -o "$T/pe.srz"
-grep -q "encode: plane" "$T/err" && ok "encode progress (bit planes; --progress beats -q)" || fail "encode progress: '$(head -c 200 "$T/err")'"
+grep -q "encode: block 1/1" "$T/err" && ok "encode progress (coefficient blocks; --progress beats -q)" || fail "encode progress: '$(head -c 200 "$T/err")'"
 rc_is "analyze --progress" 0 $SRS --progress analyze "$T/a.srm"
 grep -q "analyze: optimized level 4/4" "$T/err" && ok "analyze progress" || fail "analyze progress: '$(head -c 200 "$T/err")'"
 rc_is "import --progress" 0 $SRS --progress -q import "$T/a.obj" -o "$T/pim.srm"
