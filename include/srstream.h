@@ -733,9 +733,12 @@ typedef struct {
 
 /*
  * Codes a geometry (.srm: classical forward transform first) or wavelet
- * (.srw) file as a progressive .srz stream (zerotree bit planes with an
- * adaptive arithmetic coder, docs/spec/CODER.md): the base mesh first, then
- * coefficients; any prefix of the stream decodes. Memory: O(V) (every
+ * (.srw) file as a progressive .srz 4.0 stream (zerotree bit planes with an
+ * adaptive arithmetic coder in independent blocks of whole coding trees,
+ * quality layers, docs/spec/CODER.md): the base mesh first, then
+ * coefficients; any prefix of the stream decodes. A budget is met by rate
+ * allocation over the blocks; blocks are coded on the context's threads,
+ * the stream the same for any count. Memory: O(V) (every
  * coefficient plus the coder's state, about 85 bytes per vertex), not
  * bounded by the memory budget; the stream is built in memory, then
  * written in one sequential pass. Errors: the container's, SRS_E_ARG (bad
