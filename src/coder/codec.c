@@ -378,7 +378,6 @@ typedef struct {
     double q;
     unsigned lag;
     blk_coded *out;
-    uint32_t from;
 } enc_arg;
 
 /* A block's coefficients in its tree order and units of q; *planes from
@@ -405,8 +404,9 @@ static int gather_cq(srs_ctx *ctx, const srs_coefset *cs, const srs_zt_tree *t, 
     return SRS_OK;
 }
 
-static int encode_block(srs_ctx *ctx, const enc_arg *a, uint32_t b)
+static int encode_block(srs_ctx *ctx, const void *arg, uint32_t b)
 {
+    const enc_arg *a = arg;
     blk_coded *o = &a->out[b];
     unsigned j0, jl;
     uint32_t r0;
@@ -447,11 +447,20 @@ static int encode_block(srs_ctx *ctx, const enc_arg *a, uint32_t b)
     return rc;
 }
 
-static int encode_range(srs_ctx *ctx, void *arg, uint64_t begin, uint64_t end)
+/* The work on one block; blocks are independent. */
+typedef int (*blk_fn)(srs_ctx *ctx, const void *arg, uint32_t b);
+
+typedef struct {
+    blk_fn fn;
+    const void *arg;
+    uint32_t from;
+} blk_batch;
+
+static int batch_range(srs_ctx *ctx, void *arg, uint64_t begin, uint64_t end)
 {
-    const enc_arg *a = arg;
+    const blk_batch *r = arg;
     for (uint64_t b = begin; b < end; b++) {
-        int rc = encode_block(ctx, a, a->from + (uint32_t)b);
+        int rc = r->fn(ctx, r->arg, r->from + (uint32_t)b);
         if (rc) return rc;
     }
     return SRS_OK;
@@ -459,14 +468,15 @@ static int encode_range(srs_ctx *ctx, void *arg, uint64_t begin, uint64_t end)
 
 /* Runs fn on blocks [0, nb) on the context's threads, a batch at a time so
  * that progress is reported from the calling thread. */
-static int run_blocks(srs_ctx *ctx, const char *stage, uint32_t nb, srs_pool_fn fn, void *arg, uint32_t *from)
+static int run_blocks(srs_ctx *ctx, const char *stage, uint32_t nb, blk_fn fn, const void *arg)
 {
     uint32_t batch = 16 * (uint32_t)(ctx->threads > 1 ? ctx->threads : 1);
+    blk_batch r = {fn, arg, 0};
     srs_progress(ctx, stage, 0, nb);
     for (uint32_t b = 0; b < nb; b += batch) {
-        *from = b;
+        r.from = b;
         uint32_t n = nb - b < batch ? nb - b : batch;
-        int rc = srs_pool_run(ctx, 0, n, 1, fn, arg);
+        int rc = srs_pool_run(ctx, 0, n, 1, batch_range, &r);
         if (rc) return rc;
         srs_progress(ctx, stage, b + n, nb);
     }
@@ -762,8 +772,8 @@ static int code_blocks(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opt
         rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u blocks", s->bp.count);
     if (!rc) {
         part_firsts(&s->bp, first);
-        enc_arg a = {cs, &t, &s->bp, first, s->h.q, s->h.lag, s->blk, 0};
-        rc = run_blocks(ctx, "encode block", s->bp.count, encode_range, &a, &a.from);
+        enc_arg a = {cs, &t, &s->bp, first, s->h.q, s->h.lag, s->blk};
+        rc = run_blocks(ctx, "encode block", s->bp.count, encode_block, &a);
     }
     srs_free(ctx, first);
     srs_zt_tree_free(ctx, &t);
@@ -1045,11 +1055,11 @@ typedef struct {
     dec_state *s;
     srs_coefset *cs;
     srs_zt_stats *st; /* per block */
-    uint32_t from;
 } dec_arg;
 
-static int decode_block(srs_ctx *ctx, const dec_arg *a, uint32_t b)
+static int decode_block(srs_ctx *ctx, const void *arg, uint32_t b)
 {
+    const dec_arg *a = arg;
     dec_state *s = a->s;
     srs_zt_stats *st = &a->st[b];
     memset(st, 0, sizeof *st);
@@ -1075,16 +1085,6 @@ static int decode_block(srs_ctx *ctx, const dec_arg *a, uint32_t b)
     return rc;
 }
 
-static int decode_range(srs_ctx *ctx, void *arg, uint64_t begin, uint64_t end)
-{
-    const dec_arg *a = arg;
-    for (uint64_t b = begin; b < end; b++) {
-        int rc = decode_block(ctx, a, a->from + (uint32_t)b);
-        if (rc) return rc;
-    }
-    return SRS_OK;
-}
-
 static int decode_blocks(srs_ctx *ctx, const uint8_t *table, const uint8_t *p, size_t avail, dec_state *s,
                          srs_coefset *out, srs_decode_report *rep)
 {
@@ -1097,8 +1097,8 @@ static int decode_blocks(srs_ctx *ctx, const uint8_t *table, const uint8_t *p, s
     if (!rc && !(st = srs_calloc(ctx, s->h.blocks + 1, sizeof *st)))
         rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u blocks", s->h.blocks);
     if (!rc) {
-        dec_arg a = {&t, s, out, st, 0};
-        rc = run_blocks(ctx, "decode block", s->h.blocks, decode_range, &a, &a.from);
+        dec_arg a = {&t, s, out, st};
+        rc = run_blocks(ctx, "decode block", s->h.blocks, decode_block, &a);
     }
     if (!rc) {
         rep->planes_done = s->h.planes;

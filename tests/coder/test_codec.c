@@ -3,6 +3,7 @@
  * allocation failures; then real meshes through the transform (PSNR). */
 #include "core/checksum.h"
 #include "coder/codec.h"
+#include "coder/zerotree.h"
 #include "pass/lift.h"
 #include "fit/optimize.h"
 #include "faults.h"
@@ -52,16 +53,26 @@ static int disk_set(srs_ctx *ctx, unsigned levels, uint64_t seed, srs_coefset *c
     return synth_set(ctx, nv, nf, fv, levels, seed, 1.0, cs);
 }
 
-static int encode_mem_bits(srs_ctx *ctx, const srs_coefset *cs, double q, uint64_t max_bytes,
-                           unsigned base_bits, tu_membuf *out, srs_encode_report *rep)
+/* Encodes into out with the defaults but for q, the budget, the base grid,
+ * the block size and the lag. */
+static int encode_full(srs_ctx *ctx, const srs_coefset *cs, double q, uint64_t max_bytes, unsigned base_bits,
+                       uint32_t block, unsigned lag, tu_membuf *out, srs_encode_report *rep)
 {
     srs_encode_opts o;
     srs_encode_defaults(&o);
     o.q = q;
     o.max_bytes = max_bytes;
     o.base_bits = base_bits;
+    o.block_coefs = block;
+    o.tangent_lag = lag;
     memset(out, 0, sizeof *out);
     return srs_codec_encode(ctx, cs, &o, tu_membuf_sink(out), rep);
+}
+
+static int encode_mem_bits(srs_ctx *ctx, const srs_coefset *cs, double q, uint64_t max_bytes,
+                           unsigned base_bits, tu_membuf *out, srs_encode_report *rep)
+{
+    return encode_full(ctx, cs, q, max_bytes, base_bits, 0, SRS_ZT_TANGENT_LAG, out, rep);
 }
 
 static int encode_mem(srs_ctx *ctx, const srs_coefset *cs, double q, uint64_t max_bytes, tu_membuf *out,
@@ -480,14 +491,7 @@ static void test_degenerate(void)
 static int encode_blocks(srs_ctx *ctx, const srs_coefset *cs, double q, uint64_t max_bytes, uint32_t block,
                          unsigned lag, tu_membuf *out, srs_encode_report *rep)
 {
-    srs_encode_opts o;
-    srs_encode_defaults(&o);
-    o.q = q;
-    o.max_bytes = max_bytes;
-    o.block_coefs = block;
-    o.tangent_lag = lag;
-    memset(out, 0, sizeof *out);
-    return srs_codec_encode(ctx, cs, &o, tu_membuf_sink(out), rep);
+    return encode_full(ctx, cs, q, max_bytes, SRS_CODEC_BASE_AUTO, block, lag, out, rep);
 }
 
 /* Every allocation of encode and decode failing in turn: SRS_E_NOMEM and
