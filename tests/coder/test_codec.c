@@ -496,7 +496,7 @@ static int encode_blocks(srs_ctx *ctx, const srs_coefset *cs, double q, uint64_t
 
 /* Every allocation of encode and decode failing in turn: SRS_E_NOMEM and
  * nothing leaked, one block and several (a top block, layers, a budget:
- * the rate allocation's tables), on two threads too (the blocks' workers). */
+ * the rate allocation's tables), on two threads too. */
 static void check_alloc_failures(int octa, uint32_t block, uint64_t budget, int threads, uint64_t upto)
 {
     tf_alloc a;
