@@ -118,9 +118,9 @@ SRS_API int srs_ctx_error(const srs_ctx *ctx);
  *   "analyze classical vertices", "analyze optimized vertices"   the same
  *                          for analyze's two runs, with steps inside the fits
  *   "write records"        records of a transform's output container written
- *   "encode plane", "decode plane"   bit planes complete (of the report's
- *                          planes; a budget or prefix that stops at
- *                          planes_done jumps from there to the end)
+ *   "encode block", "decode block"   coefficient blocks coded (of the
+ *                          summary's blocks; ends at blocks with a budget
+ *                          or a prefix too)
  *   "dist faces"           faces sampled, both directions (distance, rd, remesh)
  *   "rd points"            rate points measured, over the schemes
  *   "remesh tries", "remesh level"   base meshes tried (of at most 6; ends
@@ -759,13 +759,20 @@ typedef struct {
                             (docs/spec/CODER.md); else base_bits: */
     unsigned base_bits;  /* grid of (largest extent of M^0) / 2^base_bits,
                             1..SRS_BASE_BITS_MAX; 0 = exact float64 */
+    int use_tangent_lag; /* 0: the default lag of 2 planes; else tangent_lag: */
+    unsigned tangent_lag; /* planes the tangential coefficient components lag
+                            the normal one, 0..2 (a header field of the
+                            stream; 0 for vertex accuracy); beyond: SRS_E_ARG */
 } srs_encode_options;
 
 /*
  * Codes a geometry (.srm: classical forward transform first) or wavelet
- * (.srw) file as a progressive .srz stream (zerotree bit planes with an
- * adaptive arithmetic coder, docs/spec/CODER.md): the base mesh first, then
- * coefficients; any prefix of the stream decodes. Memory: O(V) (every
+ * (.srw) file as a progressive .srz 4.0 stream (zerotree bit planes with an
+ * adaptive arithmetic coder in independent blocks of whole coding trees,
+ * quality layers, docs/spec/CODER.md): the base mesh first, then
+ * coefficients; any prefix of the stream decodes. A budget is met by rate
+ * allocation over the blocks; blocks are coded on the context's threads,
+ * the stream the same for any count. Memory: O(V) (every
  * coefficient plus the coder's state, about 85 bytes per vertex), not
  * bounded by the memory budget; the stream is built in memory, then
  * written in one sequential pass. Errors: the container's, SRS_E_ARG (bad
@@ -856,6 +863,8 @@ typedef struct {
                                 filled, with vertices, header_bytes and
                                 base_bytes, when srs_encode_ex fails with
                                 SRS_E_ARG because the budget is below it */
+    uint32_t blocks;         /* coefficient blocks coded (the "encode block" total) */
+    unsigned layers;         /* quality layers in the stream */
 } srs_encode_summary;
 
 /* srs_encode, and on success *summary says what the stream holds; on
@@ -876,6 +885,8 @@ typedef struct {
     uint64_t header_bytes, base_bytes;
     uint64_t payload_bytes;  /* coefficient bytes announced by the header */
     uint64_t payload_used;   /* coefficient bytes present in the input */
+    uint32_t blocks;         /* coefficient blocks of the stream (the "decode block" total) */
+    unsigned layers;         /* quality layers of the stream */
 } srs_decode_summary;
 
 /* srs_decode, and on success *summary says how much of the stream was

@@ -26,6 +26,8 @@ void srs_api_encode_summary(const srs_encode_report *r, srs_encode_summary *s)
     s->total_bytes = r->total_bytes;
     s->base_bits = r->base_bits;
     s->min_bytes = r->min_bytes;
+    s->blocks = r->blocks;
+    s->layers = r->layers;
 }
 
 int srs_api_encode_opts(srs_ctx *ctx, const srs_encode_options *opts, srs_encode_opts *eo)
@@ -39,6 +41,11 @@ int srs_api_encode_opts(srs_ctx *ctx, const srs_encode_options *opts, srs_encode
         if (opts->base_bits > SRS_BASE_BITS_MAX)
             return srs_fail(ctx, SRS_E_ARG, "base_bits %u is beyond %d", opts->base_bits, SRS_BASE_BITS_MAX);
         eo->base_bits = opts->base_bits;
+    }
+    if (opts->use_tangent_lag) {
+        if (opts->tangent_lag > 2)
+            return srs_fail(ctx, SRS_E_ARG, "tangent_lag %u is beyond 2", opts->tangent_lag);
+        eo->tangent_lag = opts->tangent_lag;
     }
     if (!(opts->max_bpv >= 0) || !isfinite(opts->max_bpv))
         return srs_fail(ctx, SRS_E_ARG, "max_bpv %g is not a non-negative finite rate", opts->max_bpv);
@@ -150,6 +157,8 @@ int srs_decode_ex(srs_ctx *ctx, const srs_input *in, const srs_decode_options *o
         summary->base_bytes = rep.base_bytes;
         summary->payload_bytes = rep.payload_bytes;
         summary->payload_used = rep.payload_used;
+        summary->blocks = rep.blocks;
+        summary->layers = rep.layers;
     }
     return rc;
 }

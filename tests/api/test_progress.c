@@ -253,16 +253,17 @@ static void test_codec(void)
         srs_output z = srs_output_dynamic();
         spy_reset();
         CHECK_MSG(srs_encode_ex(ctx, &in, &eo, &z, &es) == SRS_OK, "%s", srs_ctx_message(ctx));
-        static const char *const en[] = {"forward vertices", "encode plane", NULL};
+        /* a mesh this small is one block: the block stage only starts and ends */
+        static const char *const en[] = {"forward vertices", NULL};
         expect_stages("encode", en, 3);
         stage_view v = {0};
-        check_calls("encode", "encode plane", &v);
+        check_calls("encode", "encode block", &v);
         CHECK(es.truncated == (k == 1));
-        CHECK_MSG(v.last_total == es.planes, "total %llu, %u planes", (unsigned long long)v.last_total, es.planes);
-        /* a budget ends the planes early: the bar then jumps to the end */
-        uint64_t reached = es.planes_done < es.planes ? v.before_last_done : v.last_done;
-        CHECK_MSG(reached == es.planes_done, "%llu reached, %u planes done", (unsigned long long)reached,
-                  es.planes_done);
+        /* every block is coded before the rate allocation cuts them, so the
+         * stage ends at the summary's blocks with a budget too */
+        CHECK_MSG(es.blocks >= 1 && v.last_total == es.blocks && v.last_done == es.blocks, "total %llu, %u blocks",
+                  (unsigned long long)v.last_total, es.blocks);
+        CHECK(es.layers >= 1);
         CHECK(es.truncated ? es.planes_done < es.planes : es.planes_done == es.planes);
 
         /* the whole stream, then a prefix of it (what --bytes decodes) */
@@ -275,14 +276,12 @@ static void test_codec(void)
             srs_output back = srs_output_dynamic();
             spy_reset();
             CHECK_MSG(srs_decode_ex(ctx, &zin, &d, &back, &ds) == SRS_OK, "%s", srs_ctx_message(ctx));
-            static const char *const de[] = {"decode plane", "inverse vertices", NULL};
+            static const char *const de[] = {"inverse vertices", NULL};
             expect_stages("decode", de, 3);
             stage_view dv = {0};
-            check_calls("decode", "decode plane", &dv);
-            CHECK(dv.last_total == ds.planes);
-            uint64_t dreached = ds.planes_done < ds.planes ? dv.before_last_done : dv.last_done;
-            CHECK_MSG(dreached == ds.planes_done, "%llu reached, %u planes done", (unsigned long long)dreached,
-                      ds.planes_done);
+            check_calls("decode", "decode block", &dv);
+            CHECK_MSG(dv.last_total == ds.blocks && dv.last_done == ds.blocks && ds.blocks == es.blocks,
+                      "total %llu, %u blocks", (unsigned long long)dv.last_total, ds.blocks);
             CHECK(p == 0 || ds.planes_done < ds.planes);
             srs_output_free(ctx, &back);
         }
@@ -325,8 +324,11 @@ static void test_rd(void)
     srs_rd_summary s;
     spy_reset();
     CHECK_MSG(srs_rd(ctx, &in, &o, &s) == SRS_OK, "%s", srs_ctx_message(ctx));
-    static const char *const st[] = {"rd points", "dist faces", "decode plane", NULL};
+    static const char *const st[] = {"rd points", "dist faces", NULL};
     expect_stages("rd", st, 3);
+    stage_view bv = {0}; /* one block: started and ended, once per point */
+    check_calls("rd", "decode block", &bv);
+    CHECK_MSG(bv.runs == 2 * 3, "decode block: %u runs", bv.runs);
     stage_view v = {0};
     check_calls("rd", "rd points", &v);
     CHECK_MSG(v.runs == 1 && v.last_total == 2 * 3, "%u runs, total %llu", v.runs,

@@ -60,10 +60,10 @@ one dist - 0 dist "$T/g.srm" "$T/g.off" --json
 one rd - 1 rd "$T/g.srm" --rates 1,4 --samples 20000 --json
 one remesh "$T/x.srm" 1 -f remesh "$T/g.off" --levels 2 --base-faces 64 -o "$T/x.srm"
 
-# a prefix decode ends its plane stage at 100% although the planes stop early
+# a prefix decode ends its block stage at 100% although the blocks' bit planes stop early
 $SRS --progress -f decode "$T/g.srz" --bytes 6000 -o "$T/x.srm" 2>"$T/p.err" >/dev/null
-bars "$T/p.err" | grep -q '^decode: plane .* 100%$' && ok "decode --bytes: the plane stage reaches 100%" ||
-    fail "decode --bytes: plane stage ends at '$(bars "$T/p.err" | grep plane | tail -n 1)'"
+bars "$T/p.err" | grep -q '^decode: block .* 100%$' && ok "decode --bytes: the block stage reaches 100%" ||
+    fail "decode --bytes: block stage ends at '$(bars "$T/p.err" | grep block | tail -n 1)'"
 
 # on a terminal: a bar by default, none with -q (script(1) gives the command a tty)
 if command -v script >/dev/null 2>&1; then
