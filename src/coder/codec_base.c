@@ -1,84 +1,17 @@
 /*
- * codec_base.c -- the .srz base section (docs/spec/CODER.md §8): the level params,
- * the connectivity and the positions of M^0, coded with the adaptive binary
- * range coder of rangecoder.h. Encoder and decoder share every function
- * (a `bio` codes in either direction), so they cannot disagree.
+ * codec_base.c -- the .srz base section (docs/spec/BASECODE.md): the level
+ * params, the connectivity, order and positions of M^0, coded with the
+ * adaptive binary range coder of rangecoder.h. Encoder and decoder share
+ * every function (a srs_bio codes in either direction), so they cannot
+ * disagree.
  */
 #include "coder/codec.h"
 #include "pass/lift.h"
 #include "fit/optimize.h"
-#include "coder/rangecoder.h"
+#include "coder/basecode.h"
 
 #include <math.h>
 #include <string.h>
-
-/* ---- bits in either direction ------------------------------------------------ */
-
-typedef struct {
-    int enc;
-    srs_rc_enc *e;
-    srs_rc_dec *d;
-    int bad; /* decoder: the section ended (or held an impossible value) */
-} bio;
-
-static int bio_bit(bio *b, srs_rc_model *m, int bit)
-{
-    if (b->enc) {
-        srs_rc_encode(b->e, m, bit);
-        return bit;
-    }
-    int r = srs_rc_decode(b->d, m);
-    if (r < 0) b->bad = 1;
-    return r > 0;
-}
-
-/* n equiprobable bits of v, most significant first (1 bit each). */
-static uint64_t bio_raw(bio *b, uint64_t v, unsigned n)
-{
-    uint64_t r = 0;
-    for (unsigned i = n; i-- > 0;) {
-        srs_rc_model m;
-        srs_rc_model_init(&m);
-        r |= (uint64_t)bio_bit(b, &m, (int)((v >> i) & 1)) << i;
-    }
-    return r;
-}
-
-static double bio_f64(bio *b, double x)
-{
-    uint64_t u;
-    memcpy(&u, &x, 8);
-    u = bio_raw(b, u, 64);
-    memcpy(&x, &u, 8);
-    return x;
-}
-
-/* Exp-Golomb with an adaptive unary prefix: n = bit length of v + 1, minus
- * one, in unary (models u[min(i, EG - 1)]), then the n bits below the
- * leading one, equiprobable. v < 2^63. */
-enum { EG = 24 };
-static uint64_t bio_uint(bio *b, srs_rc_model u[EG], uint64_t v)
-{
-    unsigned n = 0;
-    if (b->enc) {
-        n = 63u - (unsigned)__builtin_clzll(v + 1);
-        for (unsigned i = 0; i <= n; i++) bio_bit(b, &u[i < EG ? i : EG - 1], i < n);
-    } else {
-        while (bio_bit(b, &u[n < EG ? n : EG - 1], 1) && !b->bad)
-            if (++n > 62) { b->bad = 1; return 0; }
-    }
-    return ((1ull << n) | bio_raw(b, v + 1, n)) - 1;
-}
-
-static uint64_t zz64(int64_t k) { return k < 0 ? 2 * (uint64_t)(-(k + 1)) + 1 : 2 * (uint64_t)k; }
-static int64_t unzz64(uint64_t z) { return z & 1 ? -(int64_t)(z >> 1) - 1 : (int64_t)(z >> 1); }
-
-static int64_t bio_int(bio *b, srs_rc_model u[EG], int64_t k) { return unzz64(bio_uint(b, u, zz64(k))); }
-
-static unsigned bits_for(uint64_t n) /* bits to write any value < n */
-{
-    return n > 1 ? 64u - (unsigned)__builtin_clzll(n - 1) : 0u;
-}
 
 /* ---- level params -------------------------------------------------------------- */
 
@@ -123,27 +56,27 @@ static int params_kind(srs_ctx *ctx, unsigned l, const double *p, unsigned n, in
 }
 
 typedef struct {
-    srs_rc_model count[EG], kind[2], gflag, k[EG];
+    srs_rc_model count[SRS_BIO_EG], kind[2], gflag, k[SRS_BIO_EG];
 } param_models;
 
-static void code_params(bio *b, srs_ctx *ctx, param_models *pm, unsigned l, unsigned *n, double *p)
+static void code_params(srs_bio *b, srs_ctx *ctx, param_models *pm, unsigned l, unsigned *n, double *p)
 {
-    *n = (unsigned)bio_uint(b, pm->count, *n);
+    *n = (unsigned)srs_bio_uint(b, pm->count, *n);
     if (*n > SRS_LEVEL_PARAMS_MAX) { b->bad = 1; return; }
     int64_t k[4] = {0, 0, 0, 0};
     int gdef = 0, kind = b->enc ? params_kind(ctx, l, p, *n, k, &gdef) : 0;
     if (*n == SRS_LIFT_NPARAMS) {
-        if (bio_bit(b, &pm->kind[0], kind != 0)) kind = 1 + bio_bit(b, &pm->kind[1], kind == 2);
+        if (srs_bio_bit(b, &pm->kind[0], kind != 0)) kind = 1 + srs_bio_bit(b, &pm->kind[1], kind == 2);
         else kind = 0;
     }
     if (kind == 0) {
-        for (unsigned i = 0; i < *n; i++) p[i] = bio_f64(b, p[i]);
+        for (unsigned i = 0; i < *n; i++) p[i] = srs_bio_f64(b, p[i]);
         return;
     }
     srs_lift_params lp = srs_lift_classical();
     if (kind == 2) {
         const srs_bfly_weights cl = SRS_BFLY_CLASSICAL;
-        for (int i = 0; i < 4; i++) k[i] = bio_int(b, pm->k, k[i]);
+        for (int i = 0; i < 4; i++) k[i] = srs_bio_int(b, pm->k, k[i]);
         for (int i = 0; i < 4; i++)
             if (k[i] <= -K_MAX || k[i] >= K_MAX) { b->bad = 1; return; }
         srs_bfly_weights *w[2] = {&lp.alpha_n, &lp.alpha_t};
@@ -153,148 +86,9 @@ static void code_params(bio *b, srs_ctx *ctx, param_models *pm, unsigned l, unsi
             w[i]->a = weight_a(w[i]->b, w[i]->c);
         }
         lp.scheme = SRS_SCHEME_OPTIMIZED;
-        if (!bio_bit(b, &pm->gflag, gdef)) lp.gamma = bio_f64(b, b->enc ? p[7] : 0);
+        if (!srs_bio_bit(b, &pm->gflag, gdef)) lp.gamma = srs_bio_f64(b, b->enc ? p[7] : 0);
     }
     if (!b->enc) srs_lift_params_pack(&lp, p);
-}
-
-/* ---- connectivity -------------------------------------------------------------- */
-
-/*
- * Faces in file order, corners in order. Each corner is either one of a
- * short candidate list built from the edges of the faces already coded, or
- * a raw index: x (first corner) raw; y among x's neighbours; z among the
- * common neighbours of x and y, then the other neighbours of x, then of y.
- * Lists: most recently linked neighbour first, at most NCAND entries, so a
- * corner costs O(NCAND) whatever the valences.
- */
-enum { NCAND = 16, NCAND_BITS = 4 };
-
-typedef struct {
-    uint32_t nv;
-    int32_t *head;    /* nv: first neighbour entry, -1 none */
-    uint32_t *nb;     /* entry: the neighbour */
-    int32_t *next;    /* entry: the next entry of the same vertex */
-    uint32_t used, cap;
-    uint64_t *set;    /* undirected edges (lo << 32 | hi) + 1, open addressing; 0 empty */
-    uint64_t mask;
-    srs_rc_model in[3][2], idx[3][1u << NCAND_BITS];
-} conn;
-
-static uint64_t edge_key(uint32_t a, uint32_t b)
-{
-    return a < b ? ((uint64_t)a << 32 | b) + 1 : ((uint64_t)b << 32 | a) + 1;
-}
-
-static uint64_t *edge_slot(const conn *c, uint64_t key)
-{
-    uint64_t h = key * 0x9E3779B97F4A7C15ull;
-    for (uint64_t i = h >> 20;; i++) {
-        uint64_t *s = &c->set[i & c->mask];
-        if (*s == 0 || *s == key) return s;
-    }
-}
-
-static int has_edge(const conn *c, uint32_t a, uint32_t b) { return *edge_slot(c, edge_key(a, b)) != 0; }
-
-static void link(conn *c, uint32_t a, uint32_t b)
-{
-    uint64_t *s = edge_slot(c, edge_key(a, b));
-    if (*s || a == b || c->used + 2 > c->cap) return;
-    *s = edge_key(a, b);
-    c->nb[c->used] = b, c->next[c->used] = c->head[a], c->head[a] = (int32_t)c->used++;
-    c->nb[c->used] = a, c->next[c->used] = c->head[b], c->head[b] = (int32_t)c->used++;
-}
-
-static int conn_init(srs_ctx *ctx, conn *c, uint32_t nv, uint32_t nf)
-{
-    memset(c, 0, sizeof *c);
-    c->nv = nv;
-    c->cap = 6 * nf;
-    uint64_t slots = 1;
-    while (slots < 2 * (uint64_t)3 * nf + 2) slots <<= 1;
-    c->mask = slots - 1;
-    c->head = srs_malloc(ctx, (size_t)nv * sizeof *c->head);
-    c->nb = srs_malloc(ctx, (size_t)c->cap * sizeof *c->nb);
-    c->next = srs_malloc(ctx, (size_t)c->cap * sizeof *c->next);
-    c->set = srs_calloc(ctx, (size_t)slots, sizeof *c->set);
-    if (!c->head || !c->nb || !c->next || !c->set) return srs_fail(ctx, SRS_E_NOMEM, "out of memory coding the base connectivity");
-    memset(c->head, 0xff, (size_t)nv * sizeof *c->head);
-    srs_rc_models_init(&c->in[0][0], sizeof c->in / sizeof(srs_rc_model));
-    srs_rc_models_init(&c->idx[0][0], sizeof c->idx / sizeof(srs_rc_model));
-    return SRS_OK;
-}
-
-static void conn_free(srs_ctx *ctx, conn *c)
-{
-    srs_free(ctx, c->head);
-    srs_free(ctx, c->nb);
-    srs_free(ctx, c->next);
-    srs_free(ctx, c->set);
-}
-
-static unsigned add_cand(uint32_t *cand, unsigned n, uint32_t v)
-{
-    for (unsigned i = 0; i < n; i++)
-        if (cand[i] == v) return n;
-    cand[n] = v;
-    return n + 1;
-}
-
-/* Candidates for a corner: the first NCAND neighbours of a (and of b if
- * b != a), common ones first; never a or b themselves. */
-static unsigned candidates(const conn *c, uint32_t a, uint32_t b, uint32_t *cand)
-{
-    unsigned n = 0, k = 0;
-    if (a != b)
-        for (int32_t e = c->head[a]; e >= 0 && k < NCAND; e = c->next[e], k++)
-            if (c->nb[e] != b && has_edge(c, c->nb[e], b)) n = add_cand(cand, n, c->nb[e]);
-    for (int pass = 0; pass < (a != b ? 2 : 1); pass++) {
-        k = 0;
-        for (int32_t e = c->head[pass ? b : a]; e >= 0 && k < NCAND && n < NCAND; e = c->next[e], k++)
-            if (c->nb[e] != a && c->nb[e] != b) n = add_cand(cand, n, c->nb[e]);
-    }
-    return n;
-}
-
-static uint32_t code_corner(bio *b, conn *c, int role, const uint32_t *cand, unsigned n, uint32_t v)
-{
-    unsigned at = 0;
-    if (b->enc)
-        while (at < n && cand[at] != v) at++;
-    if (n && bio_bit(b, &c->in[role][n > 1], at < n)) {
-        unsigned bits = bits_for(n), node = 1;
-        uint32_t i = 0;
-        for (unsigned q = bits; q-- > 0;) {
-            int bit = bio_bit(b, &c->idx[role][node], (int)((at >> q) & 1));
-            i |= (uint32_t)bit << q;
-            node = 2 * node + (unsigned)bit;
-            if (node >= (1u << NCAND_BITS)) node = (1u << NCAND_BITS) - 1;
-        }
-        if (i >= n) { b->bad = 1; return 0; }
-        return cand[i];
-    }
-    uint32_t r = (uint32_t)bio_raw(b, v, bits_for(c->nv));
-    if (r >= c->nv) { b->bad = 1; return 0; }
-    return r;
-}
-
-static int code_faces(srs_ctx *ctx, bio *b, uint32_t nv, uint32_t nf, uint32_t *fv)
-{
-    conn c;
-    int rc = conn_init(ctx, &c, nv, nf);
-    uint32_t cand[NCAND];
-    for (uint32_t f = 0; !rc && f < nf && !b->bad; f++) {
-        uint32_t *t = fv + 3 * (size_t)f;
-        t[0] = code_corner(b, &c, 0, cand, 0, t[0]);
-        t[1] = code_corner(b, &c, 1, cand, candidates(&c, t[0], t[0], cand), t[1]);
-        t[2] = code_corner(b, &c, 2, cand, candidates(&c, t[0], t[1], cand), t[2]);
-        link(&c, t[0], t[1]);
-        link(&c, t[1], t[2]);
-        link(&c, t[2], t[0]);
-    }
-    conn_free(ctx, &c);
-    return rc;
 }
 
 /* ---- positions ----------------------------------------------------------------- */
@@ -345,7 +139,7 @@ static void predict(const srs_basemesh *m, const int64_t *K, uint32_t v, int64_t
 }
 
 typedef struct {
-    srs_rc_model bits[EG], res[3][EG];
+    srs_rc_model bits[SRS_BIO_EG], res[3][SRS_BIO_EG];
 } pos_models;
 
 /* Lower corner and largest extent of the base positions. */
@@ -387,21 +181,21 @@ static unsigned auto_bits(const srs_basemesh *m, unsigned levels, double q)
 
 /* m has its connectivity; the encoder's m->pos is read, the decoder's
  * (allocated by the caller) written. */
-static int code_positions(srs_ctx *ctx, bio *b, srs_basemesh *m, unsigned *B)
+static int code_positions(srs_ctx *ctx, srs_bio *b, srs_basemesh *m, unsigned *B)
 {
     pos_models pm;
     srs_rc_models_init(&pm.bits[0], sizeof pm / sizeof(srs_rc_model));
-    *B = (unsigned)bio_uint(b, pm.bits, *B);
+    *B = (unsigned)srs_bio_uint(b, pm.bits, *B);
     size_t nc = 3 * (size_t)m->nv;
     if (*B == 0) { /* exact */
-        for (size_t i = 0; i < nc && !b->bad; i++) m->pos[i] = bio_f64(b, m->pos[i]);
+        for (size_t i = 0; i < nc && !b->bad; i++) m->pos[i] = srs_bio_f64(b, m->pos[i]);
         return SRS_OK;
     }
     if (*B > SRS_CODEC_BASE_BITS_MAX) { b->bad = 1; return SRS_OK; }
     double lo[3] = {0, 0, 0}, step = 0;
     if (b->enc) grid_of(m, *B, lo, &step);
-    for (int k = 0; k < 3; k++) lo[k] = bio_f64(b, lo[k]);
-    step = bio_f64(b, step);
+    for (int k = 0; k < 3; k++) lo[k] = srs_bio_f64(b, lo[k]);
+    step = srs_bio_f64(b, step);
     if (!isfinite(lo[0]) || !isfinite(lo[1]) || !isfinite(lo[2]) || !(step > 0) || !isfinite(step)) {
         b->bad = 1;
         return SRS_OK;
@@ -418,7 +212,7 @@ static int code_positions(srs_ctx *ctx, bio *b, srs_basemesh *m, unsigned *B)
                 double x = nearbyint((m->pos[i] - lo[k]) / step);
                 q = x < 0 ? 0 : x > (double)top ? top : (int64_t)x;
             }
-            q = pr[k] + bio_int(b, pm.res[k], q - pr[k]);
+            q = pr[k] + srs_bio_int(b, pm.res[k], q - pr[k]);
             if (q < 0 || q > top) { b->bad = 1; break; }
             K[i] = q;
             if (!b->enc) m->pos[i] = lo[k] + (double)q * step;
@@ -426,6 +220,65 @@ static int code_positions(srs_ctx *ctx, bio *b, srs_basemesh *m, unsigned *B)
     }
     srs_free(ctx, K);
     return SRS_OK;
+}
+
+/* ---- connectivity, order, positions ---------------------------------------------- */
+
+/*
+ * M^0 after the level params: the connectivity in traversal order
+ * (basecode_conn.c), the permutations back to the coded set's order
+ * (basecode_order.c), then the positions in traversal order, predicted over
+ * the traversal's faces (vertices then come in the order in which a
+ * parallelogram is nearly always there to predict them). Encoder: src is
+ * the base, out unused. Decoder: src NULL, *out built in the coded set's
+ * order (srs_basemesh_build's validation).
+ */
+static int code_mesh(srs_ctx *ctx, srs_bio *b, const srs_basemesh *src, uint32_t nv, uint32_t nf, unsigned *B,
+                     srs_basemesh *out)
+{
+    uint32_t *fvn = srs_malloc(ctx, 3 * (size_t)nf * sizeof *fvn), *fvo = srs_malloc(ctx, 3 * (size_t)nf * sizeof *fvo);
+    uint32_t *vmap = srs_malloc(ctx, (size_t)nv * sizeof *vmap), *fmap = srs_malloc(ctx, (size_t)nf * sizeof *fmap);
+    uint8_t *frot = srs_malloc(ctx, nf);
+    double *pos = srs_malloc(ctx, 3 * (size_t)nv * sizeof *pos);
+    srs_basemesh tm;
+    memset(&tm, 0, sizeof tm);
+    int rc = fvn && fvo && vmap && fmap && frot && pos ? SRS_OK : srs_fail(ctx, SRS_E_NOMEM, "out of memory for the base mesh");
+    if (!rc) rc = srs_basecode_conn(ctx, b, src, nv, nf, fvn, vmap, fmap, frot);
+    srs_rc_model om[3];
+    srs_rc_models_init(om, 3);
+    if (!rc && !b->bad) rc = srs_basecode_perm(ctx, b, &om[0], nv, vmap);
+    if (!rc && !b->bad) rc = srs_basecode_perm(ctx, b, &om[1], nf, fmap);
+    if (!rc && !b->bad) srs_basecode_rot(b, &om[2], nf, frot);
+    if (!rc && b->bad) rc = srs_fail(ctx, SRS_E_FORMAT, ".srz base section: invalid level params or connectivity");
+    if (!rc && src)
+        for (uint32_t i = 0; i < nv; i++) memcpy(pos + 3 * (size_t)i, src->pos + 3 * (size_t)vmap[i], 3 * sizeof *pos);
+    if (!rc) rc = srs_basemesh_build(ctx, nv, nf, fvn, NULL, &tm);
+    if (!rc) {
+        tm.pos = pos; /* the encoder's, or the decoder's to fill */
+        rc = code_positions(ctx, b, &tm, B);
+        tm.pos = NULL;
+        for (size_t i = 0; !rc && !b->bad && !src && i < 3 * (size_t)nv; i++)
+            if (!isfinite(pos[i])) b->bad = 1;
+        if (!rc && b->bad) rc = srs_fail(ctx, SRS_E_FORMAT, ".srz base section: invalid base positions");
+    }
+    if (!rc && !src) {
+        double *po = srs_malloc(ctx, 3 * (size_t)nv * sizeof *po);
+        rc = po ? SRS_OK : srs_fail(ctx, SRS_E_NOMEM, "out of memory for the base mesh");
+        for (uint32_t i = 0; !rc && i < nf; i++)
+            for (uint32_t k = 0; k < 3; k++)
+                fvo[3 * (size_t)fmap[i] + (frot[i] + k) % 3] = vmap[fvn[3 * (size_t)i + k]];
+        for (uint32_t i = 0; !rc && i < nv; i++) memcpy(po + 3 * (size_t)vmap[i], pos + 3 * (size_t)i, 3 * sizeof *po);
+        if (!rc) rc = srs_basemesh_build(ctx, nv, nf, fvo, po, out);
+        srs_free(ctx, po);
+    }
+    srs_basemesh_free(ctx, &tm);
+    srs_free(ctx, fvn);
+    srs_free(ctx, fvo);
+    srs_free(ctx, vmap);
+    srs_free(ctx, fmap);
+    srs_free(ctx, frot);
+    srs_free(ctx, pos);
+    return rc;
 }
 
 /* ---- the section --------------------------------------------------------------- */
@@ -439,7 +292,7 @@ int srs_srz_base_encode(srs_ctx *ctx, const srs_coefset *cs, unsigned *bits, dou
         return srs_fail(ctx, SRS_E_ARG, "base position bits %u (0..%d)", base_bits, SRS_CODEC_BASE_BITS_MAX);
     srs_rc_enc e;
     srs_rc_enc_init(&e, ctx, SIZE_MAX);
-    bio b = {1, &e, NULL, 0};
+    srs_bio b = {1, &e, NULL, 0};
     param_models pm;
     srs_rc_models_init(&pm.count[0], sizeof pm / sizeof(srs_rc_model));
     for (unsigned l = 0; l <= cs->levels; l++) {
@@ -448,15 +301,7 @@ int srs_srz_base_encode(srs_ctx *ctx, const srs_coefset *cs, unsigned *bits, dou
         memcpy(p, cs->params[l], sizeof p);
         code_params(&b, ctx, &pm, l, &n, p);
     }
-    srs_basemesh *m = (srs_basemesh *)&cs->base; /* only read when encoding */
-    uint32_t *fv = srs_malloc(ctx, 3 * (size_t)m->nf * sizeof *fv);
-    int rc = fv ? SRS_OK : srs_fail(ctx, SRS_E_NOMEM, "out of memory coding the base mesh");
-    if (!rc) {
-        memcpy(fv, m->fv, 3 * (size_t)m->nf * sizeof *fv);
-        rc = code_faces(ctx, &b, m->nv, m->nf, fv);
-    }
-    srs_free(ctx, fv);
-    if (!rc) rc = code_positions(ctx, &b, m, &base_bits);
+    int rc = code_mesh(ctx, &b, &cs->base, cs->base.nv, cs->base.nf, &base_bits, NULL);
     if (!rc) rc = srs_rc_enc_finish(&e);
     if (rc) {
         srs_rc_enc_free(&e);
@@ -473,28 +318,12 @@ int srs_srz_base_decode(srs_ctx *ctx, const uint8_t *p, size_t len, uint32_t nv,
     memset(out, 0, sizeof *out);
     srs_rc_dec d;
     srs_rc_dec_init(&d, p, len);
-    bio b = {0, NULL, &d, 0};
+    srs_bio b = {0, NULL, &d, 0};
     param_models pm;
     srs_rc_models_init(&pm.count[0], sizeof pm / sizeof(srs_rc_model));
     for (unsigned l = 0; l <= cs->levels && !b.bad; l++)
         code_params(&b, ctx, &pm, l, &cs->nparams[l], cs->params[l]);
-    uint32_t *fv = srs_malloc(ctx, 3 * (size_t)nf * sizeof *fv);
-    double *pos = srs_malloc(ctx, 3 * (size_t)nv * sizeof *pos);
-    int rc = fv && pos ? SRS_OK : srs_fail(ctx, SRS_E_NOMEM, "out of memory for the base mesh");
-    if (!rc && !b.bad) rc = code_faces(ctx, &b, nv, nf, fv);
-    if (!rc && b.bad) rc = srs_fail(ctx, SRS_E_FORMAT, ".srz base section: invalid level params or connectivity");
-    if (!rc) rc = srs_basemesh_build(ctx, nv, nf, fv, NULL, out);
-    srs_free(ctx, fv);
-    if (!rc) {
-        unsigned B = 0;
-        out->pos = pos;
-        pos = NULL;
-        rc = code_positions(ctx, &b, out, &B);
-        for (size_t i = 0; !rc && !b.bad && i < 3 * (size_t)nv; i++)
-            if (!isfinite(out->pos[i])) b.bad = 1;
-        if (!rc && b.bad) rc = srs_fail(ctx, SRS_E_FORMAT, ".srz base section: invalid base positions");
-        if (rc) srs_basemesh_free(ctx, out);
-    }
-    srs_free(ctx, pos);
-    return rc;
+    if (b.bad) return srs_fail(ctx, SRS_E_FORMAT, ".srz base section: invalid level params or connectivity");
+    unsigned B = 0;
+    return code_mesh(ctx, &b, NULL, nv, nf, &B, out);
 }
