@@ -289,10 +289,63 @@ static void test_shared(void)
     if (!done) SKIP("no mesh of ../shared/data could be read");
 }
 
+/* The whole section from damaged bytes: an error or a valid mesh, never a
+ * crash or a read out of bounds (ASan build); every shorter prefix is an
+ * error. */
+static void test_section_damage(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    const char *bases[] = {"disk", "torus", "octahedron", NULL};
+    for (int i = 0; bases[i]; i++) {
+        srs_basemesh m;
+        CHECK(tu_builtin_mesh(ctx, bases[i], &m) == 0);
+        srs_coefset cs;
+        CHECK(srs_coefset_init(ctx, m.nv, m.nf, m.fv, m.pos, 2, &cs) == 0);
+        uint8_t *sec = NULL;
+        size_t len = 0;
+        unsigned bits = SRS_CODEC_BASE_AUTO;
+        CHECK(srs_srz_base_encode(ctx, &cs, &bits, 1e-4, &sec, &len) == 0);
+        uint64_t seed = 11;
+        int errors = 0;
+        for (int trial = 0; trial < 200; trial++) {
+            uint8_t *x = malloc(len);
+            memcpy(x, sec, len);
+            for (int k = 0; k < 1 + trial % 3; k++) x[tu_rand(&seed) % len] ^= (uint8_t)(1 + tu_rand(&seed) % 255);
+            srs_coefset dcs;
+            memset(&dcs, 0, sizeof dcs);
+            dcs.levels = 2;
+            srs_basemesh out;
+            int rc = srs_srz_base_decode(ctx, x, len, m.nv, m.nf, &dcs, &out);
+            if (rc) {
+                errors++;
+                CHECK(rc == SRS_E_FORMAT || rc == SRS_E_TOPOLOGY);
+                CHECK(out.nv == 0 && out.fv == NULL);
+            } else {
+                CHECK(out.nv == m.nv && out.nf == m.nf && out.pos);
+            }
+            srs_basemesh_free(ctx, &out);
+            free(x);
+        }
+        CHECK(errors > 0);
+        for (size_t cut = 0; cut < len; cut++) {
+            srs_coefset dcs;
+            memset(&dcs, 0, sizeof dcs);
+            dcs.levels = 2;
+            srs_basemesh out;
+            CHECK(srs_srz_base_decode(ctx, sec, cut, m.nv, m.nf, &dcs, &out) == SRS_E_FORMAT);
+        }
+        srs_free(ctx, sec);
+        srs_coefset_free(ctx, &cs);
+        srs_basemesh_free(ctx, &m);
+    }
+    srs_ctx_free(ctx);
+}
+
 int main(void)
 {
     RUN(test_generated);
     RUN(test_order);
     RUN(test_shared);
+    RUN(test_section_damage);
     return test_summary();
 }
