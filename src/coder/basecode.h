@@ -8,6 +8,7 @@
 #define SRS_BASECODE_H
 
 #include "coder/rangecoder.h"
+#include "container/container.h"
 #include "mesh/basemesh.h"
 
 #include <string.h>
@@ -124,5 +125,19 @@ int srs_basecode_perm(srs_ctx *ctx, srs_bio *b, srs_rc_model *ident, uint32_t n,
 /* Codes n rotations (0..2): a flag for all zero, else each with two
  * adaptive models. */
 void srs_basecode_rot(srs_bio *b, srs_rc_model *allzero, uint32_t n, uint8_t *r);
+
+/* ---- relabelling (basecode_relabel.c) ---------------------------------- */
+
+/*
+ * Writes to sink the geometry container in (SRS_E_KIND for anything else)
+ * with its base in the traversal order of srs_basecode_conn: base vertices,
+ * faces and corner rotations renumbered, and every level's records moved to
+ * the file order of the new base. It is the same mesh up to a permutation of
+ * its vertices (positions copied bit for bit, float64, uncompressed; level
+ * params, original indices and meta pairs are not kept), and its base section
+ * in a .srz codes the order in three decisions. Memory: the records of one
+ * level, twice. SRS_E_NOMEM, the reader's and the writer's errors.
+ */
+int srs_geometry_relabel(srs_ctx *ctx, srs_file *in, srs_sink sink);
 
 #endif

@@ -4,6 +4,9 @@
  * meshes, with the bits per face they cost. */
 #include "coder/basecode.h"
 #include "coder/codec.h"
+#include "convert/gen.h"
+#include "mesh/canonical.h"
+#include "pass/lift.h"
 #include "testutil.h"
 #include "topo_meshes.h"
 #include "util.h"
@@ -289,6 +292,116 @@ static void test_shared(void)
     if (!done) SKIP("no mesh of ../shared/data could be read");
 }
 
+static int cmpn(const double *x, const double *y, int n)
+{
+    for (int i = 0; i < n; i++)
+        if (x[i] != y[i]) return x[i] < y[i] ? -1 : 1;
+    return 0;
+}
+static int cmp3(const double *x, const double *y) { return cmpn(x, y, 3); }
+static int cmp9(const void *a, const void *b) { return cmpn(a, b, 9); }
+
+/* The triangles of M^N as position triples, each rotated to start at its
+ * smallest corner, sorted: equal for two numberings of one mesh. */
+static double *triangle_set(srs_file *f, uint64_t *nt)
+{
+    const srs_basemesh *m = srs_file_mesh(f);
+    unsigned L = srs_file_desc(f)->levels;
+    uint64_t nrec = 0;
+    double *x = tu_read_all_records(f, &nrec);
+    *nt = (uint64_t)m->nf << (2 * L);
+    double *t = malloc(72 * (size_t)*nt);
+    uint32_t tri[3];
+    srs_face_iter it;
+    memset(&it, 0, sizeof it);
+    uint64_t k = 0;
+    while (x && k < *nt && srs_level_faces_next(m, L, &it, tri, 1) == 1) {
+        int r = 0;
+        for (int c = 1; c < 3; c++)
+            if (cmp3(x + 3 * (size_t)tri[c], x + 3 * (size_t)tri[r]) < 0) r = c;
+        for (int c = 0; c < 3; c++) memcpy(t + 9 * k + 3 * c, x + 3 * (size_t)tri[(r + c) % 3], 24);
+        k++;
+    }
+    free(x);
+    if (k != *nt) { free(t); return NULL; }
+    qsort(t, *nt, 72, cmp9);
+    return t;
+}
+
+/* Relabelled to the traversal order, a geometry file is the same mesh
+ * (same triangles, positions bit for bit), relabelling it again changes
+ * nothing, and its base section spends nothing on the order. */
+static void check_relabel(srs_ctx *ctx, const char *name, const tu_membuf *srm)
+{
+    tu_membuf r1 = {0}, r2 = {0}, z0 = {0}, z1 = {0};
+    srs_file *in = tu_open_membuf(ctx, srm);
+    CHECK(in != NULL);
+    if (!in) return;
+    CHECK_MSG(srs_geometry_relabel(ctx, in, tu_membuf_sink(&r1)) == 0, "%s: %s", name, srs_ctx_message(ctx));
+    srs_file *f1 = tu_open_membuf(ctx, &r1);
+    CHECK(f1 != NULL);
+    if (f1) {
+        CHECK(srs_geometry_relabel(ctx, f1, tu_membuf_sink(&r2)) == 0);
+        CHECK_MSG(r2.len == r1.len && !memcmp(r1.data, r2.data, r1.len), "%s: relabelling is not idempotent", name);
+        uint64_t n0 = 0, n1 = 0;
+        double *t0 = triangle_set(in, &n0), *t1 = triangle_set(f1, &n1);
+        CHECK_MSG(t0 && t1 && n0 == n1 && !memcmp(t0, t1, 72 * (size_t)n0), "%s: relabelled mesh differs", name);
+        free(t0), free(t1);
+        /* the traversal of the relabelled base is the identity */
+        const srs_basemesh *mr = srs_file_mesh(f1);
+        uint32_t *fvn = malloc(12 * (size_t)mr->nf), *vmap = malloc(4 * (size_t)mr->nv), *fmap = malloc(4 * (size_t)mr->nf);
+        uint8_t *frot = malloc(mr->nf);
+        srs_rc_enc e;
+        srs_rc_enc_init(&e, ctx, SIZE_MAX);
+        srs_bio be = {1, &e, NULL, 0};
+        CHECK(srs_basecode_conn(ctx, &be, mr, mr->nv, mr->nf, fvn, vmap, fmap, frot) == 0);
+        int ident = !memcmp(fvn, mr->fv, 12 * (size_t)mr->nf);
+        for (uint32_t i = 0; i < mr->nv; i++) ident &= vmap[i] == i;
+        for (uint32_t i = 0; i < mr->nf; i++) ident &= fmap[i] == i && frot[i] == 0;
+        CHECK_MSG(ident, "%s: relabelled base is not in traversal order", name);
+        srs_rc_enc_free(&e);
+        free(fvn), free(vmap), free(fmap), free(frot);
+        srs_encode_report e0, e1;
+        CHECK(srs_codec_encode_file(ctx, in, SRS_SCHEME_CLASSICAL, NULL, tu_membuf_sink(&z0), &e0) == 0);
+        CHECK(srs_codec_encode_file(ctx, f1, SRS_SCHEME_CLASSICAL, NULL, tu_membuf_sink(&z1), &e1) == 0);
+        /* the decoder's base is the relabelled one, exactly */
+        srs_coefset out;
+        CHECK(srs_codec_decode(ctx, z1.data, z1.len, NULL, &out, NULL) == 0);
+        const srs_basemesh *m1 = srs_file_mesh(f1);
+        CHECK(out.base.nv == m1->nv && out.base.nf == m1->nf && !memcmp(out.base.fv, m1->fv, 12 * (size_t)m1->nf));
+        srs_coefset_free(ctx, &out);
+        printf("  %-28s base section %llu bytes in the input order, %llu relabelled\n", name,
+               (unsigned long long)e0.base_bytes, (unsigned long long)e1.base_bytes);
+        CHECK(e1.base_bytes <= e0.base_bytes);
+        srs_file_close(f1);
+    }
+    srs_file_close(in);
+    tu_membuf_free(&r1), tu_membuf_free(&r2), tu_membuf_free(&z0), tu_membuf_free(&z1);
+}
+
+static void test_relabel(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    const char *bases[] = {"disk", "torus", "bipyramid:7", NULL};
+    for (int i = 0; bases[i]; i++) {
+        srs_gen_params gp;
+        tu_gen_displaced(&gp, bases[i], 3, SRS_REFINE_BUTTERFLY, 5);
+        tu_membuf srm = {0};
+        CHECK(srs_gen_write(ctx, &gp, tu_membuf_sink(&srm)) == 0);
+        check_relabel(ctx, bases[i], &srm);
+        tu_membuf_free(&srm);
+    }
+    const char *files[] = {"bunny-disk3.obj", "torusknot4.off", NULL};
+    for (int i = 0; test_data_dir() && files[i]; i++) {
+        char path[512];
+        test_data_path(path, sizeof path, files[i]);
+        tu_membuf srm = {0};
+        if (tu_import_file(ctx, path, &srm) == SRS_OK) check_relabel(ctx, files[i], &srm);
+        tu_membuf_free(&srm);
+    }
+    srs_ctx_free(ctx);
+}
+
 /* The whole section from damaged bytes: an error or a valid mesh, never a
  * crash or a read out of bounds (ASan build); every shorter prefix is an
  * error. */
@@ -347,5 +460,6 @@ int main(void)
     RUN(test_order);
     RUN(test_shared);
     RUN(test_section_damage);
+    RUN(test_relabel);
     return test_summary();
 }
