@@ -135,8 +135,9 @@ void srs_basecode_rot(srs_bio *b, srs_rc_model *allzero, uint32_t n, uint8_t *r)
  * the file order of the new base. It is the same mesh up to a permutation of
  * its vertices (positions copied bit for bit, float64, uncompressed; level
  * params, original indices and meta pairs are not kept), and its base section
- * in a .srz codes the order in three decisions. Memory: the records of one
- * level, twice. SRS_E_NOMEM, the reader's and the writer's errors.
+ * in a .srz codes the order in three decisions. Memory: five patches of
+ * records (a face at a time, reading the old file's patches by random
+ * access). SRS_E_NOMEM, the reader's and the writer's errors.
  */
 int srs_geometry_relabel(srs_ctx *ctx, srs_file *in, srs_sink sink);
 

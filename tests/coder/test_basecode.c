@@ -386,6 +386,7 @@ static void test_relabel(void)
     for (int i = 0; bases[i]; i++) {
         srs_gen_params gp;
         tu_gen_displaced(&gp, bases[i], 3, SRS_REFINE_BUTTERFLY, 5);
+        if (i == 1) gp.scalar = 4, gp.zstd_level = 3, gp.faces_per_block = 2; /* float32, blocks, zstd */
         tu_membuf srm = {0};
         CHECK(srs_gen_write(ctx, &gp, tu_membuf_sink(&srm)) == 0);
         check_relabel(ctx, bases[i], &srm);
