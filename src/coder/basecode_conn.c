@@ -169,8 +169,7 @@ static uint32_t list_at(const uint32_t *head, const uint32_t *nx, uint32_t v, ui
     return x;
 }
 
-#include <stdio.h>
-#define INTERNAL(ctx) (fprintf(stderr, "INTERNAL line %d\n", __LINE__), 0) + srs_fail(ctx, SRS_E_GENERIC, "internal: base connectivity traversal out of step with the mesh")
+#define INTERNAL(ctx) srs_fail(ctx, SRS_E_GENERIC, "internal: base connectivity traversal out of step with the mesh")
 
 int srs_basecode_conn(srs_ctx *ctx, srs_bio *b, const srs_basemesh *m, uint32_t nv, uint32_t nf,
                       uint32_t *fv, uint32_t *vmap, uint32_t *fmap, uint8_t *frot)
