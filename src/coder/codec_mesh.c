@@ -2,6 +2,7 @@
  * file goes through the forward transform before coding, a decoded stream
  * through the inverse (transform.h). Temporary containers live in unlinked
  * files in $TMPDIR. See codec.h and docs/spec/CODER.md. */
+#include "coder/basecode.h"
 #include "coder/codec.h"
 #include "convert/export.h"
 #include "fit/optimize.h"
@@ -98,6 +99,8 @@ static int forward_fn(srs_ctx *ctx, void *arg, srs_sink sink)
     return rc ? rc : srs_transform_forward(ctx, a->in, sink, &to, NULL);
 }
 
+static int relabel_fn(srs_ctx *ctx, void *arg, srs_sink sink) { return srs_geometry_relabel(ctx, arg, sink); }
+
 int srs_codec_encode_file(srs_ctx *ctx, srs_file *in, int scheme, const srs_encode_opts *o,
                           srs_sink sink, srs_encode_report *rep)
 {
@@ -110,8 +113,17 @@ int srs_codec_encode_file(srs_ctx *ctx, srs_file *in, int scheme, const srs_enco
         if (scheme != SRS_SCHEME_CLASSICAL && scheme != SRS_SCHEME_OPTIMIZED)
             return srs_fail(ctx, SRS_E_ARG, "unknown transform scheme %d", scheme);
         if (eo.q == 0 && (rc = srs_geometry_diag(ctx, in, &eo.diag))) return rc;
-        forward_arg fa = {in, scheme};
-        if ((rc = temp_container(ctx, forward_fn, &fa, &fd, &tmp))) return rc;
+        /* the base in its traversal order, so that the base section need not
+         * code the input's order (docs/spec/BASECODE.md §3): the stream
+         * decodes to the input up to a permutation of its vertices */
+        int rfd = -1;
+        srs_file *rel = NULL;
+        if ((rc = temp_container(ctx, relabel_fn, in, &rfd, &rel))) return rc;
+        forward_arg fa = {rel, scheme};
+        rc = temp_container(ctx, forward_fn, &fa, &fd, &tmp);
+        srs_file_close(rel);
+        close(rfd);
+        if (rc) return rc;
         srw = tmp;
     } else if (kind == SRS_KIND_WAVELET) {
         if (eo.q == 0 && (rc = wavelet_diag(ctx, in, &eo.diag))) return rc;

@@ -2,6 +2,7 @@
  * sets (closed and open meshes), every prefix, budgets, damage, limits,
  * allocation failures; then real meshes through the transform (PSNR). */
 #include "core/checksum.h"
+#include "coder/basecode.h"
 #include "coder/codec.h"
 #include "coder/zerotree.h"
 #include "pass/lift.h"
@@ -574,6 +575,17 @@ static double decoded_rms(srs_ctx *ctx, const tu_membuf *srz, uint64_t bytes, co
     return rms;
 }
 
+/* The encoder codes a geometry file in its base traversal order
+ * (srs_geometry_relabel), so a decode equals the relabelled input vertex by
+ * vertex: gen into srm, then the relabelled copy into rl, opened. */
+static srs_file *open_relabelled(srs_ctx *ctx, const tu_membuf *srm, tu_membuf *rl)
+{
+    srs_file *f = tu_open_membuf(ctx, srm);
+    int rc = f ? srs_geometry_relabel(ctx, f, tu_membuf_sink(rl)) : SRS_E_GENERIC;
+    srs_file_close(f);
+    return rc ? NULL : tu_open_membuf(ctx, rl);
+}
+
 /* gen -> encode (forward transform inside) -> decode (inverse): vertex PSNR
  * above 100 dB at the default q = diag / 2^16, RMS within q / 2, and the
  * error never grows with the prefix. */
@@ -582,9 +594,9 @@ static void check_mesh(const char *base, unsigned levels)
     srs_ctx *ctx = srs_ctx_create(NULL);
     srs_gen_params gp;
     tu_gen_params(&gp, base, levels);
-    tu_membuf srm = {0}, srz = {0};
+    tu_membuf srm = {0}, srz = {0}, rl = {0};
     CHECK_MSG(srs_gen_write(ctx, &gp, tu_membuf_sink(&srm)) == 0, "%s", srs_ctx_message(ctx));
-    srs_file *in = tu_open_membuf(ctx, &srm);
+    srs_file *in = open_relabelled(ctx, &srm, &rl);
     CHECK(in != NULL);
     if (!in) { srs_ctx_free(ctx); return; }
     uint64_t nv = 0;
@@ -592,6 +604,15 @@ static void check_mesh(const char *base, unsigned levels)
     srs_encode_report er;
     int rc = srs_codec_encode_file(ctx, in, SRS_SCHEME_CLASSICAL, NULL, tu_membuf_sink(&srz), &er);
     CHECK_MSG(rc == 0, "%s: %s", base, srs_ctx_message(ctx));
+    {   /* the input as generated and its relabelled copy give the same stream */
+        tu_membuf srz0 = {0};
+        srs_file *in0 = tu_open_membuf(ctx, &srm);
+        CHECK(in0 && srs_codec_encode_file(ctx, in0, SRS_SCHEME_CLASSICAL, NULL, tu_membuf_sink(&srz0), NULL) == 0);
+        CHECK_MSG(srz0.len == srz.len && !memcmp(srz0.data, srz.data, srz.len), "%s: %zu / %zu bytes", base,
+                  (size_t)srz0.len, (size_t)srz.len);
+        srs_file_close(in0);
+        tu_membuf_free(&srz0);
+    }
     CHECK(er.q == ldexp(diag, -16));
     double rms = decoded_rms(ctx, &srz, 0, x, nv), psnr = 20 * log10(diag / rms);
     CHECK_MSG(rms >= 0 && psnr > 100, "%s: vertex PSNR %.2f dB (rms %g)", base, psnr, rms);
@@ -626,6 +647,7 @@ static void check_mesh(const char *base, unsigned levels)
     free(x);
     srs_file_close(in);
     tu_membuf_free(&srm);
+    tu_membuf_free(&rl);
     tu_membuf_free(&srz);
     srs_ctx_free(ctx);
 }
@@ -665,9 +687,9 @@ static void check_coarse_levels(const char *base, unsigned levels)
     srs_ctx *ctx = srs_ctx_create(NULL);
     srs_gen_params gp;
     tu_gen_params(&gp, base, levels);
-    tu_membuf srm = {0}, srw = {0}, srz = {0};
+    tu_membuf srm = {0}, srw = {0}, srz = {0}, rl = {0};
     CHECK_MSG(srs_gen_write(ctx, &gp, tu_membuf_sink(&srm)) == 0, "%s", srs_ctx_message(ctx));
-    srs_file *in = tu_open_membuf(ctx, &srm);
+    srs_file *in = open_relabelled(ctx, &srm, &rl);
     CHECK(in != NULL);
     if (!in) { srs_ctx_free(ctx); return; }
     uint64_t nv = 0;
@@ -733,6 +755,7 @@ static void check_coarse_levels(const char *base, unsigned levels)
     free(x);
     srs_file_close(in);
     tu_membuf_free(&srm);
+    tu_membuf_free(&rl);
     tu_membuf_free(&srw);
     tu_membuf_free(&srz);
     srs_ctx_free(ctx);
