@@ -6,6 +6,7 @@
  */
 #include "pass/transform.h"
 
+#include "core/budget.h"
 #include "pass/level_io.h"
 #include "pass/transform_write.h"
 
@@ -24,52 +25,34 @@ srs_transform_opts srs_transform_defaults(void)
 /* The level arrays of a run: A and C alternate as fine / coarse (A holds
  * M^N, C M^{N-1}; each later level fits in the one just released). */
 typedef struct {
-    srs_store_pool pool;
+    srs_budget bud; /* the pool and the guard; the input's mapping registered */
     srs_store A, C, PT;
     srs_store coef[SRS_MAX_LEVELS + 1];
-    const void *in_map; /* the input's mapping, registered with the guard */
-    srs_rss_guard *outer; /* ctx's guard before this run */
 } work;
 
-/* The memory budget covers everything resident (docs/notes/PERF.md, "Memory
- * model"): half of it is the pool for anonymous memory, the working arrays
- * in RAM and the LAD fits' scratch alike; the guard drops mapped pages
- * (spilled arrays, the input file) once the resident set passes 3/4 of the
- * budget, checked every budget/32 bytes that the passes report. The last
- * quarter covers what the threads touch between two checks, and the heap
- * outside the pool (base mesh, per-task buffers). */
+/* One budget for the run (core/budget.h); the input file is one of the
+ * mappings its guard may drop. */
 static void work_init(srs_ctx *ctx, work *wk, const srs_file *in)
 {
-    uint64_t budget = ctx->limits.mem_budget;
     memset(wk, 0, sizeof *wk);
-    srs_store_pool_init(&wk->pool, budget / 2);
-    wk->pool.force_file = ctx->testing.force_spill;
-    /* Best effort: without a guard (out of memory) the run is merely unguarded. */
-    if (srs_rss_guard_start_q(ctx, budget / 4 * 3, budget / 32, &wk->pool.guard) == SRS_OK) {
-        srs_rss_guard_floor(wk->pool.guard, budget / 2); /* the pool's RAM share */
-        if (ctx->testing.rss_checks_only) srs_rss_guard_no_net(wk->pool.guard);
-        size_t len;
-        srs_file_mapping(in, &wk->in_map, &len);
-        if (srs_rss_guard_add(wk->pool.guard, wk->in_map, len)) wk->in_map = NULL;
-    }
-    srs_clear_error(ctx);
-    wk->outer = srs_rss_attach(ctx, wk->pool.guard);
+    srs_budget_begin(ctx, &wk->bud);
+    const void *map;
+    size_t len;
+    srs_file_mapping(in, &map, &len);
+    srs_budget_add_map(&wk->bud, map, len);
     srs_store *all[] = {&wk->A, &wk->C, &wk->PT};
-    for (size_t i = 0; i < sizeof all / sizeof all[0]; i++) srs_store_alloc(ctx, &wk->pool, 0, all[i]);
+    for (size_t i = 0; i < sizeof all / sizeof all[0]; i++) srs_store_alloc(ctx, &wk->bud.pool, 0, all[i]);
     for (unsigned l = 0; l <= SRS_MAX_LEVELS; l++)
-        srs_store_alloc(ctx, &wk->pool, 0, &wk->coef[l]);
+        srs_store_alloc(ctx, &wk->bud.pool, 0, &wk->coef[l]);
 }
 
 static void work_free(srs_ctx *ctx, work *wk)
 {
-    srs_rss_guard_remove(wk->pool.guard, wk->in_map);
     srs_store_free(ctx, &wk->A);
     srs_store_free(ctx, &wk->C);
     srs_store_free(ctx, &wk->PT);
     for (unsigned l = 0; l <= SRS_MAX_LEVELS; l++) srs_store_free(ctx, &wk->coef[l]);
-    srs_rss_attach(ctx, wk->outer);
-    srs_rss_guard_stop(wk->pool.guard);
-    wk->pool.guard = NULL;
+    srs_budget_end(ctx, &wk->bud);
 }
 
 /* Allocates the level arrays for N levels; with a correction (optimized or
@@ -79,9 +62,9 @@ static int work_levels(srs_ctx *ctx, work *wk, const srs_basemesh *m, unsigned N
 {
     uint64_t vn = srs_level_vertex_count(m, N);
     uint64_t vc = N > 0 ? srs_level_vertex_count(m, N - 1) : 0;
-    int rc = srs_store_alloc_xyz(ctx, &wk->pool, vn, &wk->A);
-    if (!rc && N > 0) rc = srs_store_alloc_xyz(ctx, &wk->pool, vc, &wk->C);
-    if (!rc && N > 0 && correction) rc = srs_store_alloc_xyz(ctx, &wk->pool, vc, &wk->PT);
+    int rc = srs_store_alloc_xyz(ctx, &wk->bud.pool, vn, &wk->A);
+    if (!rc && N > 0) rc = srs_store_alloc_xyz(ctx, &wk->bud.pool, vc, &wk->C);
+    if (!rc && N > 0 && correction) rc = srs_store_alloc_xyz(ctx, &wk->bud.pool, vc, &wk->PT);
     return rc;
 }
 
@@ -103,7 +86,7 @@ static void work_bufs(work *wk, unsigned N, unsigned j, srs_lift_bufs *b)
  * separate stores, in RAM where they fit). */
 static int coef_stores(srs_ctx *ctx, work *wk, const srs_basemesh *m, unsigned N)
 {
-    int rc = N ? srs_store_alloc_xyz(ctx, &wk->pool, srs_level_new_count(m, N), &wk->coef[N]) : 0;
+    int rc = N ? srs_store_alloc_xyz(ctx, &wk->bud.pool, srs_level_new_count(m, N), &wk->coef[N]) : 0;
     size_t at = N >= 2 ? srs_store_view_align(24 * srs_level_vertex_count(m, N - 2)) : 0;
     for (unsigned j = N - 1; j >= 1 && j < N && !rc; j--) {
         size_t bytes = 24 * srs_level_new_count(m, j);
@@ -111,7 +94,7 @@ static int coef_stores(srs_ctx *ctx, work *wk, const srs_basemesh *m, unsigned N
             rc = srs_store_view(ctx, &wk->A, at, bytes, &wk->coef[j]);
             at = srs_store_view_align(at + bytes);
         } else {
-            rc = srs_store_alloc_xyz(ctx, &wk->pool, srs_level_new_count(m, j), &wk->coef[j]);
+            rc = srs_store_alloc_xyz(ctx, &wk->bud.pool, srs_level_new_count(m, j), &wk->coef[j]);
         }
     }
     return rc;
@@ -122,12 +105,12 @@ static void report_fill(srs_transform_report *rep, const work *wk, unsigned N, u
     if (!rep) return;
     rep->levels = N;
     rep->vertices = nvert;
-    rep->peak_ram = wk->pool.peak_ram;
-    rep->peak_file = wk->pool.peak_file;
-    rep->spills = wk->pool.spills;
-    rep->rss_checks = srs_rss_guard_checks(wk->pool.guard);
-    rep->rss_trims = srs_rss_guard_trims(wk->pool.guard);
-    rep->rss_seen = srs_rss_guard_seen(wk->pool.guard);
+    rep->peak_ram = wk->bud.pool.peak_ram;
+    rep->peak_file = wk->bud.pool.peak_file;
+    rep->spills = wk->bud.pool.spills;
+    rep->rss_checks = srs_rss_guard_checks(wk->bud.pool.guard);
+    rep->rss_trims = srs_rss_guard_trims(wk->bud.pool.guard);
+    rep->rss_seen = srs_rss_guard_seen(wk->bud.pool.guard);
 }
 
 /* Coefficients of levels 1..N: the units of the transforms' progress. */
@@ -187,7 +170,7 @@ int srs_transform_forward(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
         srs_lift_stats *st = rep ? &rep->level[j] : NULL;
         uint64_t w = srs_level_new_count(m, j);
         struct srs_progress_span outer = srs_progress_span(ctx, &pm, at, at + w); /* the level's steps */
-        if (!rc && lf) rc = lf(o->level_opaque, ctx, &wk.pool, m, j, &b, &par[j], st);
+        if (!rc && lf) rc = lf(o->level_opaque, ctx, &wk.bud.pool, m, j, &b, &par[j], st);
         else if (!rc) rc = srs_lift_forward(ctx, m, j, &par[j], &b, st);
         srs_progress_span_end(ctx, outer);
         /* not touched again until written: let a spilled level leave RSS */
@@ -246,8 +229,8 @@ static int inverse_core(srs_ctx *ctx, srs_file *in, work *wk, srs_level_visit fn
     /* coef[0]: the coefficients of the current level (then its d);
      * coef[1]: a copy of c for the visitor */
     uint64_t top = N ? srs_level_new_count(m, N) : 0;
-    if (!rc) rc = srs_store_alloc_xyz(ctx, &wk->pool, top, &wk->coef[0]);
-    if (!rc && fn) rc = srs_store_alloc_xyz(ctx, &wk->pool, top, &wk->coef[1]);
+    if (!rc) rc = srs_store_alloc_xyz(ctx, &wk->bud.pool, top, &wk->coef[0]);
+    if (!rc && fn) rc = srs_store_alloc_xyz(ctx, &wk->bud.pool, top, &wk->coef[1]);
     /* M^0 goes where level 1's coarse array lives */
     double *m0 = N == 0 ? wk->A.data : ((N - 1) % 2 == 0 ? wk->C.data : wk->A.data);
     if (!rc) rc = srs_file_read(in, 0, 0, m->nv, m0);
