@@ -118,6 +118,9 @@ SRS_API int srs_ctx_error(const srs_ctx *ctx);
  *   "analyze classical vertices", "analyze optimized vertices"   the same
  *                          for analyze's two runs, with steps inside the fits
  *   "write records"        records of a transform's output container written
+ *                          (also the decoder's wavelet file before its inverse)
+ *   "read records"         coefficient records read whole (encode of a .srw or
+ *                          after a forward transform)
  *   "encode block", "decode block"   coefficient blocks coded (of the
  *                          summary's blocks; ends at blocks with a budget
  *                          or a prefix too)

@@ -82,6 +82,9 @@ int srs_coefset_init(srs_ctx *ctx, uint32_t nv, uint32_t nf, const uint32_t *fv,
     return SRS_OK;
 }
 
+/* Records per progress step of a set read or written whole. */
+enum { RECORDS_PER_STEP = 1 << 16 };
+
 int srs_coefset_read(srs_ctx *ctx, srs_file *srw, srs_coefset *out)
 {
     memset(out, 0, sizeof *out);
@@ -90,11 +93,19 @@ int srs_coefset_read(srs_ctx *ctx, srs_file *srw, srs_coefset *out)
     const srs_basemesh *m = srs_file_mesh(srw);
     unsigned levels = srs_file_desc(srw)->levels;
     if ((rc = srs_coefset_init(ctx, m->nv, m->nf, m->fv, m->pos, levels, out))) return rc;
+    srs_meter pm; /* a whole mesh's records take seconds to read */
+    srs_meter_begin(&pm, ctx, "read records", srs_level_vertex_count(m, levels) - m->nv);
     for (unsigned l = 0; l <= levels && !rc; l++) {
         rc = srs_file_level_params(srw, l, out->params[l], &out->nparams[l]);
-        if (!rc && l > 0) rc = srs_file_read(srw, l, 0, srs_level_new_count(m, l), out->coef[l]);
+        uint64_t n = l > 0 ? srs_level_new_count(m, l) : 0;
+        for (uint64_t at = 0; !rc && at < n; at += RECORDS_PER_STEP) {
+            uint64_t k = n - at < RECORDS_PER_STEP ? n - at : RECORDS_PER_STEP;
+            rc = srs_file_read(srw, l, at, k, out->coef[l] + 3 * at);
+            srs_meter_add(&pm, k);
+        }
     }
     if (rc) srs_coefset_free(ctx, out);
+    else srs_meter_end(&pm);
     return rc;
 }
 
@@ -108,12 +119,20 @@ int srs_coefset_write(srs_ctx *ctx, const srs_coefset *cs, unsigned levels, srs_
     if (rc) return rc;
     for (unsigned l = 0; l <= levels && !rc; l++)
         if (cs->nparams[l]) rc = srs_writer_level_params(w, l, cs->params[l], cs->nparams[l]);
+    srs_meter pm;
+    srs_meter_begin(&pm, ctx, "write records", srs_level_vertex_count(&cs->base, levels) - cs->base.nv);
     for (unsigned l = 1; l <= levels && !rc; l++) {
-        if (!(rc = srs_writer_level_begin(w, l)) &&
-            !(rc = srs_writer_put(w, cs->coef[l], srs_level_new_count(&cs->base, l))))
-            rc = srs_writer_level_end(w);
+        uint64_t n = srs_level_new_count(&cs->base, l);
+        rc = srs_writer_level_begin(w, l);
+        for (uint64_t at = 0; !rc && at < n; at += RECORDS_PER_STEP) {
+            uint64_t k = n - at < RECORDS_PER_STEP ? n - at : RECORDS_PER_STEP;
+            rc = srs_writer_put(w, cs->coef[l] + 3 * at, k);
+            srs_meter_add(&pm, k);
+        }
+        if (!rc) rc = srs_writer_level_end(w);
     }
     if (!rc) rc = srs_writer_finish(w);
+    if (!rc) srs_meter_end(&pm);
     srs_writer_free(w);
     return rc;
 }
