@@ -7,10 +7,6 @@
 . "$(dirname "$0")/clitest.sh"
 
 [ -x /usr/bin/time ] || { skip "/usr/bin/time missing (Debian package time)"; summary; exit; }
-peak() {
-    TMPDIR="$T/tmp" /usr/bin/time -f "%M %x" -o "$T/peak" "$@" >"$T/peak.out" 2>/dev/null
-    cat "$T/peak"
-}
 mkdir -p "$T/tmp"
 levels=8
 if ldd "$SRS" 2>/dev/null | grep -q libasan; then levels=6; san=1; fi
@@ -21,13 +17,8 @@ if ldd "$SRS" 2>/dev/null | grep -q libasan; then levels=6; san=1; fi
 
 set -- $(peak "$SRS" dist --json "$T/s.srm" "$T/s.srm")
 floor=$1
-limit=$((floor + 24576 + 12288))
 for t in 2; do
-    set -- $(peak "$SRS" dist -T $t --json --mem 24M "$T/a.srm" "$T/b.srm")
-    if [ "$2" != 0 ]; then fail "dist -T $t --mem 24M: exit $2"
-    elif [ -n "${san:-}" ]; then skip "dist -T $t --mem 24M: peak $1 KiB not compared under AddressSanitizer"
-    elif [ "$1" -gt "$limit" ]; then fail "dist -T $t --mem 24M: peak $1 KiB > $limit KiB (floor $floor KiB + 24 MiB + 12 MiB)"
-    else ok "dist -T $t --mem 24M ($1 KiB, floor $floor KiB)"; fi
+    check_peak "dist -T $t --mem 24M" 24 12 "$SRS" dist -T $t --json --mem 24M "$T/a.srm" "$T/b.srm"
     check "dist -T $t --mem 24M == in RAM, every digit" cmp "$T/ram.json" "$T/peak.out"
 done
 

@@ -7,10 +7,6 @@
 . "$(dirname "$0")/clitest.sh"
 
 [ -x /usr/bin/time ] || { skip "/usr/bin/time missing (Debian package time)"; summary; exit; }
-peak() {
-    TMPDIR="$T/tmp" /usr/bin/time -f "%M %x" -o "$T/peak" "$@" >/dev/null 2>&1
-    cat "$T/peak"
-}
 mkdir -p "$T/tmp"
 levels=9
 if ldd "$SRS" 2>/dev/null | grep -q libasan; then levels=7; san=1; fi
@@ -24,18 +20,9 @@ if ldd "$SRS" 2>/dev/null | grep -q libasan; then levels=7; san=1; fi
 # the bound of cli_mem.sh: floor (a run on a tiny mesh) + budget + 20 MiB
 set -- $(peak "$SRS" export --binary "$T/s.srm" -o "$T/s.ply")
 floor=$1
-limit=$((floor + 8192 + 20480))
-check_peak() {  # NAME CMD...
-    n=$1; shift
-    set -- $(peak "$@")
-    if [ "$2" != 0 ]; then fail "$n: exit $2"
-    elif [ -n "${san:-}" ]; then skip "$n: peak $1 KiB not compared under AddressSanitizer"
-    elif [ "$1" -gt "$limit" ]; then fail "$n: peak $1 KiB > $limit KiB (floor $floor KiB + 8 MiB + 20 MiB)"
-    else ok "$n ($1 KiB, floor $floor KiB)"; fi
-}
-check_peak "export --order original --mem 8M" "$SRS" export --mem 8M --order original --binary "$T/i.srm" -o "$T/o8.ply"
+check_peak "export --order original --mem 8M" 8 20 "$SRS" export --mem 8M --order original --binary "$T/i.srm" -o "$T/o8.ply"
 check "original order: same bytes at 8M as at the default budget" cmp "$T/ram.ply" "$T/o8.ply"
-check_peak "export --order shuffled --mem 8M" "$SRS" export --mem 8M --order shuffled --seed 5 --binary "$T/m.srm" -o "$T/sh8.ply"
+check_peak "export --order shuffled --mem 8M" 8 20 "$SRS" export --mem 8M --order shuffled --seed 5 --binary "$T/m.srm" -o "$T/sh8.ply"
 check "shuffled order: same bytes at 8M" cmp "$T/sh.ply" "$T/sh8.ply"
 # the original order of the import gives back the shuffled input's vertices
 # (the header and vertex section of the binary PLY; faces stay canonical)

@@ -8,14 +8,6 @@
 
 [ -x /usr/bin/time ] || { skip "/usr/bin/time missing (Debian package time)"; summary; exit; }
 
-# peak KiB of a command run with TMPDIR=$T/tmp, and its exit code. GNU time
-# forks and execs, so the count is the command's own (after exec the kernel
-# starts a new high-water mark).
-peak() {
-    TMPDIR="$T/tmp" /usr/bin/time -f "%M %x" -o "$T/peak" "$@" >/dev/null 2>&1
-    cat "$T/peak"
-}
-
 mkdir -p "$T/tmp"
 # Under AddressSanitizer the peak is mostly shadow memory and the allocator's
 # quarantine, not the library's: there the spilled paths run on a smaller
@@ -41,23 +33,13 @@ if ldd "$SRS" 2>/dev/null | grep -q libasan; then levels=8; san=1; fi
 # 1 MiB quanta between checks and the heap outside the pool (docs/notes/PERF.md).
 set -- $(peak "$SRS" forward "$T/s.srm" -o "$T/s.srw")
 floor=$1
-limit=$((floor + 8192 + 20480))
-
-check_peak() {  # NAME CMD...
-    n=$1; shift
-    set -- $(peak "$@")
-    if [ "$2" != 0 ]; then fail "$n: exit $2"
-    elif [ -n "${san:-}" ]; then skip "$n: peak $1 KiB not compared under AddressSanitizer"
-    elif [ "$1" -gt "$limit" ]; then fail "$n: peak $1 KiB > $limit KiB (floor $floor KiB + 8 MiB + 20 MiB)"
-    else ok "$n ($1 KiB, floor $floor KiB)"; fi
-}
 
 # both cores busy: the checks run in the passes, so a late thread cannot
 # let the resident set run ahead
 busy() { sh -c 'while :; do :; done' & }
 busy; b1=$!; busy; b2=$!
-check_peak "forward --mem 8M, cores busy" "$SRS" forward -T 2 --mem 8M "$T/m.srm" -o "$T/b.srw"
-check_peak "inverse --mem 8M, cores busy" "$SRS" inverse --mem 8M "$T/b.srw" -o "$T/b.srm"
+check_peak "forward --mem 8M, cores busy" 8 20 "$SRS" forward -T 2 --mem 8M "$T/m.srm" -o "$T/b.srw"
+check_peak "inverse --mem 8M, cores busy" 8 20 "$SRS" inverse --mem 8M "$T/b.srw" -o "$T/b.srm"
 kill $b1 $b2 2>/dev/null; wait $b1 $b2 2>/dev/null
 check "-T 2 spilled == -T 1 in RAM" cmp "$T/ram.srw" "$T/b.srw"
 
