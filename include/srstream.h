@@ -759,7 +759,9 @@ typedef struct {
                             floor(max_bpv * V / 8) bytes, V the vertices of
                             M^N; 0 = none; negative or non-finite: SRS_E_ARG */
     int use_base_bits;   /* 0: base positions on the grid chosen from q
-                            (docs/spec/CODER.md); else base_bits: */
+                            (docs/spec/CODER.md), or with a budget on a
+                            .srm by the decoded result (BASECODE.md
+                            §4.1); else base_bits: */
     unsigned base_bits;  /* grid of (largest extent of M^0) / 2^base_bits,
                             1..SRS_BASE_BITS_MAX; 0 = exact float64 */
     int use_tangent_lag; /* 0: the default lag of 2 planes; else tangent_lag: */

@@ -18,7 +18,9 @@ static const char encode_help[] =
     "  --bytes N            stop at N bytes (whole stream; K/M/G suffixes)\n"
     CLI_STEP_HELP(16)
     "  --base-bits B        base positions on a grid of their largest extent / 2^B,\n"
-    "                       1..31; 0 = exact float64 (default: from q, docs/spec/CODER.md)\n"
+    "                       1..31; 0 = exact float64 (default: with --rate/--bytes\n"
+    "                       on a .srm, the grid whose decoded surface is nearest\n"
+    "                       of a search, docs/spec/BASECODE.md; else from q)\n"
     "  --tangent-lag L      planes the tangential components lag the normal one,\n"
     "                       0..2 (default 2; 0 for vertex accuracy)\n"
     "  --format srz         the output is a .srz whatever its name\n"

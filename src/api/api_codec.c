@@ -4,6 +4,7 @@
 #include "api/api_io.h"
 #include "api/api_measure.h"
 #include "coder/codec.h"
+#include "measure/choose.h"
 #include "pass/lift.h"
 
 #include <math.h>
@@ -83,8 +84,13 @@ int srs_encode_ex(srs_ctx *ctx, const srs_input *in, const srs_encode_options *o
     srs_sink sink;
     srs_encode_report rep;
     memset(&rep, 0, sizeof rep);
+    /* a budget on a geometry file: the base grid, unless given, is chosen
+     * by the coded result (docs/spec/BASECODE.md §4.1) */
+    int choose = eo.max_bytes && eo.base_bits == SRS_CODEC_BASE_AUTO &&
+                 srs_file_desc(f)->kind == SRS_KIND_GEOMETRY;
     if (!(rc = srs_out_begin(ctx, out, &st, &sink)))
-        rc = srs_out_end(&st, srs_codec_encode_file(ctx, f, scheme, &eo, sink, &rep));
+        rc = srs_out_end(&st, choose ? srs_choose_encode(ctx, f, &scheme, 1, &eo, NULL, sink, &rep, NULL)
+                                     : srs_codec_encode_file(ctx, f, scheme, &eo, sink, &rep));
     srs_file_close(f);
     /* a budget below the minimum still says what the minimum is */
     if (summary && (!rc || (rc == SRS_E_ARG && rep.min_bytes && eo.max_bytes < rep.min_bytes)))

@@ -111,6 +111,12 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
 int srs_codec_encode_file(srs_ctx *ctx, srs_file *in, int scheme, const srs_encode_opts *o,
                           srs_sink sink, srs_encode_report *rep);
 
+/* The coefficient set srs_codec_encode_file codes `in` from (a geometry
+ * file relabelled and transformed with `scheme`, a wavelet file as is),
+ * into *cs (srs_coefset_free); with eo->q == 0, eo->diag is measured as
+ * there. Errors as srs_codec_encode_file's; on failure *cs is empty. */
+int srs_codec_prepare(srs_ctx *ctx, srs_file *in, int scheme, srs_encode_opts *eo, srs_coefset *cs);
+
 /* Bounding-box diagonal of all vertices of a geometry file (SRS_E_KIND
  * otherwise); reads in bounded memory. */
 int srs_geometry_diag(srs_ctx *ctx, srs_file *srm, double *diag);

@@ -101,18 +101,15 @@ static int forward_fn(srs_ctx *ctx, void *arg, srs_sink sink)
 
 static int relabel_fn(srs_ctx *ctx, void *arg, srs_sink sink) { return srs_geometry_relabel(ctx, arg, sink); }
 
-int srs_codec_encode_file(srs_ctx *ctx, srs_file *in, int scheme, const srs_encode_opts *o,
-                          srs_sink sink, srs_encode_report *rep)
+int srs_codec_prepare(srs_ctx *ctx, srs_file *in, int scheme, srs_encode_opts *eo, srs_coefset *cs)
 {
-    srs_encode_opts eo;
-    if (o) eo = *o;
-    else srs_encode_defaults(&eo);
+    memset(cs, 0, sizeof *cs);
     int kind = srs_file_desc(in)->kind, rc = SRS_OK, fd = -1;
     srs_file *srw = in, *tmp = NULL;
     if (kind == SRS_KIND_GEOMETRY) {
         if (scheme != SRS_SCHEME_CLASSICAL && scheme != SRS_SCHEME_OPTIMIZED)
             return srs_fail(ctx, SRS_E_ARG, "unknown transform scheme %d", scheme);
-        if (eo.q == 0 && (rc = srs_geometry_diag(ctx, in, &eo.diag))) return rc;
+        if (eo->q == 0 && (rc = srs_geometry_diag(ctx, in, &eo->diag))) return rc;
         /* the base in its traversal order, so that the base section need not
          * code the input's order (docs/spec/BASECODE.md §3): the stream
          * decodes to the input up to a permutation of its vertices */
@@ -126,14 +123,24 @@ int srs_codec_encode_file(srs_ctx *ctx, srs_file *in, int scheme, const srs_enco
         if (rc) return rc;
         srw = tmp;
     } else if (kind == SRS_KIND_WAVELET) {
-        if (eo.q == 0 && (rc = wavelet_diag(ctx, in, &eo.diag))) return rc;
+        if (eo->q == 0 && (rc = wavelet_diag(ctx, in, &eo->diag))) return rc;
     } else {
         return srs_file_require_kind(in, SRS_KIND_GEOMETRY);
     }
-    srs_coefset cs;
-    rc = srs_coefset_read(ctx, srw, &cs);
+    rc = srs_coefset_read(ctx, srw, cs);
     srs_file_close(tmp);
     if (fd >= 0) close(fd);
+    return rc;
+}
+
+int srs_codec_encode_file(srs_ctx *ctx, srs_file *in, int scheme, const srs_encode_opts *o,
+                          srs_sink sink, srs_encode_report *rep)
+{
+    srs_encode_opts eo;
+    if (o) eo = *o;
+    else srs_encode_defaults(&eo);
+    srs_coefset cs;
+    int rc = srs_codec_prepare(ctx, in, scheme, &eo, &cs);
     if (rc) return rc;
     rc = srs_codec_encode(ctx, &cs, &eo, sink, rep);
     srs_coefset_free(ctx, &cs);

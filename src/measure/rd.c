@@ -2,6 +2,7 @@
  * scheme, prefixes decoded through a temporary geometry file, each measured
  * against the original. */
 #include "measure/rd.h"
+#include "measure/choose.h"
 #include "pass/lift.h"
 #include "convert/export.h"
 
@@ -87,25 +88,6 @@ static int mem_write(void *opaque, const void *buf, size_t len)
 
 /* ---- one point ---------------------------------------------------------- */
 
-/* M^N of the first `bytes` bytes of the stream, as a flat mesh in canonical
- * order (the order of srs_file_flatmesh on the original, so the two have the
- * same faces). */
-static int decode_prefix(srs_ctx *ctx, const mem_sink *st, uint64_t bytes, unsigned levels,
-                         srs_flatmesh *out, srs_decode_report *drep)
-{
-    int fd = srs_temp_fd(ctx);
-    if (fd < 0) return srs_ctx_error(ctx);
-    srs_fd_sink fs = {ctx, fd, 0};
-    srs_decode_opts dopt = {0};
-    srs_file *f = NULL;
-    int rc = srs_codec_decode_geometry(ctx, st->p, (size_t)bytes, &dopt, levels, 8, srs_sink_fd(&fs), drep);
-    if (!rc) rc = srs_file_open_fd(ctx, fd, &f);
-    if (!rc) rc = srs_file_flatmesh(ctx, f, levels, out);
-    srs_file_close(f);
-    close(fd);
-    return rc;
-}
-
 static void point_undecoded(srs_rd_point *pt)
 {
     memset(&pt->dist, 0, sizeof pt->dist);
@@ -130,7 +112,7 @@ static int measure_point(srs_ctx *ctx, const srs_rd_opts *o, const srs_flatmesh 
     }
     srs_flatmesh dec = {0, 0, NULL, NULL, 0};
     srs_decode_report drep;
-    int rc = decode_prefix(ctx, st, pt->bytes, levels, &dec, &drep);
+    int rc = srs_decode_flatmesh(ctx, st->p, pt->bytes, levels, &dec, &drep);
     if (!rc) rc = srs_mesh_distance(ctx, orig, &dec, &o->dist, &pt->dist);
     srs_flatmesh_free(ctx, &dec);
     pt->decoded = !rc;

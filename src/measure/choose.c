@@ -1,0 +1,205 @@
+/* choose.c -- the encoder's choices by the coded result (choose.h): every
+ * candidate stream is built in memory, decoded and measured; only the best
+ * is kept. */
+#include "measure/choose.h"
+#include "convert/export.h"
+#include "pass/lift.h"
+
+#include <math.h>
+#include <string.h>
+#include <unistd.h>
+
+int srs_decode_flatmesh(srs_ctx *ctx, const uint8_t *stream, uint64_t bytes, unsigned level,
+                        srs_flatmesh *out, srs_decode_report *rep)
+{
+    int fd = srs_temp_fd(ctx);
+    if (fd < 0) return srs_ctx_error(ctx);
+    srs_fd_sink fs = {ctx, fd, 0};
+    srs_decode_opts dopt = {0};
+    srs_file *f = NULL;
+    int rc = srs_codec_decode_geometry(ctx, stream, (size_t)bytes, &dopt, level, 8, srs_sink_fd(&fs), rep);
+    if (!rc) rc = srs_file_open_fd(ctx, fd, &f);
+    if (!rc) rc = srs_file_flatmesh(ctx, f, level, out);
+    srs_file_close(f);
+    close(fd);
+    return rc;
+}
+
+typedef struct {
+    srs_ctx *ctx;
+    uint8_t *p;
+    size_t len, cap;
+} buf_sink;
+
+static int buf_write(void *opaque, const void *data, size_t len)
+{
+    buf_sink *m = opaque;
+    if (len > SIZE_MAX / 2 - m->len) return srs_fail(m->ctx, SRS_E_NOMEM, "choose: stream too large");
+    if (m->len + len > m->cap) {
+        size_t cap = m->cap ? m->cap : 4096;
+        while (cap < m->len + len) cap *= 2;
+        uint8_t *q = srs_realloc(m->ctx, m->p, m->cap, cap);
+        if (!q) return srs_fail(m->ctx, SRS_E_NOMEM, "choose: out of memory for a stream");
+        m->p = q;
+        m->cap = cap;
+    }
+    memcpy(m->p + m->len, data, len);
+    m->len += len;
+    return SRS_OK;
+}
+
+typedef struct {
+    srs_ctx *ctx;
+    const srs_flatmesh *orig;
+    const srs_surfdist_opts *dist;
+    unsigned levels;
+    srs_meter *pm;
+    /* the best so far */
+    buf_sink best;
+    srs_encode_report best_rep;
+    srs_choice choice;
+    int have;
+    /* the floor of the smallest base that did not fit */
+    srs_encode_report floor;
+    int have_floor;
+} search;
+
+enum { NO_FIT = 1 };
+/* The grid search's most candidates: the q grid, every second grid below
+ * it, two neighbours. */
+enum { CANDIDATES_MAX = 1 + SRS_CODEC_BASE_BITS_MAX / 2 + 2 }; /* eval: the candidate's base does not fit the budget */
+
+/* Encodes, decodes and measures one candidate; *rms its distance. */
+static int eval(search *s, const srs_coefset *cs, int scheme, const srs_encode_opts *o, unsigned bits,
+                double *rms, unsigned *used_bits)
+{
+    srs_ctx *ctx = s->ctx;
+    srs_encode_opts eo = *o;
+    eo.base_bits = bits;
+    buf_sink st = {ctx, NULL, 0, 0};
+    srs_encode_report rep;
+    memset(&rep, 0, sizeof rep);
+    int rc = srs_codec_encode(ctx, cs, &eo, (srs_sink){buf_write, &st}, &rep);
+    srs_meter_add(s->pm, 1);
+    *used_bits = rep.base_bits;
+    if (rc == SRS_E_ARG && rep.min_bytes && eo.max_bytes < rep.min_bytes) {
+        srs_free(ctx, st.p);
+        if (!s->have_floor || rep.min_bytes < s->floor.min_bytes) s->floor = rep;
+        s->have_floor = 1;
+        srs_clear_error(ctx);
+        return NO_FIT;
+    }
+    srs_flatmesh dec = {0, 0, NULL, NULL, 0};
+    srs_decode_report drep;
+    srs_surfdist_result d;
+    if (!rc) rc = srs_decode_flatmesh(ctx, st.p, st.len, s->levels, &dec, &drep);
+    if (!rc) rc = srs_mesh_distance(ctx, s->orig, &dec, s->dist, &d);
+    srs_flatmesh_free(ctx, &dec);
+    s->choice.candidates++;
+    if (!rc) {
+        *rms = d.rms;
+        if (!s->have || d.rms < s->choice.rms) {
+            srs_free(ctx, s->best.p);
+            s->best = st;
+            st.p = NULL;
+            s->best_rep = rep;
+            s->choice.scheme = scheme;
+            s->choice.base_bits = rep.base_bits;
+            s->choice.rms = d.rms;
+            s->have = 1;
+        }
+    }
+    srs_free(ctx, st.p);
+    return rc;
+}
+
+/* The grid search of one scheme's coefficient set (choose.h). */
+static int search_bits(search *s, const srs_coefset *cs, int scheme, const srs_encode_opts *o)
+{
+    if (o->base_bits != SRS_CODEC_BASE_AUTO) {
+        double r;
+        unsigned u;
+        int rc = eval(s, cs, scheme, o, o->base_bits, &r, &u);
+        return rc == NO_FIT ? SRS_OK : rc;
+    }
+    double val[SRS_CODEC_BASE_BITS_MAX + 1];
+    for (unsigned b = 0; b <= SRS_CODEC_BASE_BITS_MAX; b++) val[b] = NAN; /* NaN: not tried or no fit */
+    unsigned top;
+    double r = NAN;
+    int rc = eval(s, cs, scheme, o, SRS_CODEC_BASE_AUTO, &r, &top);
+    if (rc > NO_FIT || rc < 0) return rc;
+    if (top == 0 || top > SRS_CODEC_BASE_BITS_MAX) return SRS_OK; /* exact positions: nothing to search */
+    if (!rc) val[top] = r;
+    unsigned bestb = rc ? 0 : top, worse = 0;
+    for (unsigned b = top; b > 2 && worse < 2;) {
+        b -= 2;
+        rc = eval(s, cs, scheme, o, b, &r, &(unsigned){0});
+        if (rc == NO_FIT) continue;
+        if (rc) return rc;
+        val[b] = r;
+        if (!bestb || r < val[bestb]) {
+            bestb = b;
+            worse = 0;
+        } else {
+            worse++;
+        }
+    }
+    if (!bestb) { /* nothing fitted at the even steps: the smallest grid */
+        rc = eval(s, cs, scheme, o, 1, &r, &(unsigned){0});
+        return rc == NO_FIT ? SRS_OK : rc;
+    }
+    for (int d = -1; d <= 1; d += 2) {
+        unsigned b = (unsigned)((int)bestb + d);
+        if (b < 1 || b > top || !isnan(val[b])) continue;
+        rc = eval(s, cs, scheme, o, b, &r, &(unsigned){0});
+        if (rc == NO_FIT) continue;
+        if (rc) return rc;
+    }
+    return SRS_OK;
+}
+
+int srs_choose_encode(srs_ctx *ctx, srs_file *srm, const int *schemes, unsigned nschemes,
+                      const srs_encode_opts *o, const srs_surfdist_opts *dist, srs_sink sink,
+                      srs_encode_report *rep, srs_choice *choice)
+{
+    if (rep) memset(rep, 0, sizeof *rep);
+    if (choice) memset(choice, 0, sizeof *choice);
+    int rc = srs_file_require_kind(srm, SRS_KIND_GEOMETRY);
+    if (rc) return rc;
+    if (!o->max_bytes) return srs_fail(ctx, SRS_E_ARG, "choose: no budget to choose for");
+    if (nschemes < 1 || nschemes > 2) return srs_fail(ctx, SRS_E_ARG, "choose: %u schemes (1 or 2)", nschemes);
+    srs_surfdist_opts dd;
+    memset(&dd, 0, sizeof dd);
+    search s;
+    memset(&s, 0, sizeof s);
+    s.ctx = ctx;
+    s.dist = dist ? dist : &dd;
+    s.levels = srs_file_desc(srm)->levels;
+    srs_flatmesh orig = {0, 0, NULL, NULL, 0};
+    if ((rc = srs_file_flatmesh(ctx, srm, s.levels, &orig))) return rc;
+    s.orig = &orig;
+    srs_meter pm; /* candidates, at most CANDIDATES_MAX a scheme (usually about 8) */
+    srs_meter_begin(&pm, ctx, "choose candidates",
+                    (uint64_t)nschemes * (o->base_bits == SRS_CODEC_BASE_AUTO ? CANDIDATES_MAX : 1));
+    s.pm = &pm;
+    for (unsigned k = 0; k < nschemes && !rc; k++) {
+        srs_encode_opts eo = *o;
+        srs_coefset cs;
+        if ((rc = srs_codec_prepare(ctx, srm, schemes[k], &eo, &cs))) break;
+        rc = search_bits(&s, &cs, schemes[k], &eo);
+        srs_coefset_free(ctx, &cs);
+    }
+    srs_flatmesh_free(ctx, &orig);
+    if (!rc && !s.have) {
+        if (rep && s.have_floor) *rep = s.floor;
+        rc = srs_fail(ctx, SRS_E_ARG, "a budget of %llu bytes is below the header and base mesh (%llu bytes)",
+                      (unsigned long long)o->max_bytes, (unsigned long long)s.floor.min_bytes);
+    } else if (!rc) {
+        rc = sink.write(sink.opaque, s.best.p, s.best.len);
+        if (!rc && rep) *rep = s.best_rep;
+        if (!rc && choice) *choice = s.choice;
+    }
+    if (!rc) srs_meter_end(&pm);
+    srs_free(ctx, s.best.p);
+    return rc;
+}

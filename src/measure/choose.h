@@ -1,0 +1,47 @@
+/*
+ * choose.h -- encoder choices judged by the coded result (docs/spec/
+ * BASECODE.md §4.1): for an encode with a budget, candidate streams are
+ * encoded, decoded and measured against the original with
+ * srs_mesh_distance, and the one of least surface distance is kept. What
+ * is chosen: the grid of the base positions (when the caller leaves it to
+ * the encoder) and the transform scheme among those given. Internal; not
+ * installed.
+ */
+#ifndef SRS_CHOOSE_H
+#define SRS_CHOOSE_H
+
+#include "coder/codec.h"
+#include "measure/surfdist.h"
+
+/* M^level of the first `bytes` bytes of a .srz stream as a flat mesh in
+ * canonical order (the order srs_file_flatmesh gives the original, so the
+ * two have the same faces), through a temporary geometry file. */
+int srs_decode_flatmesh(srs_ctx *ctx, const uint8_t *stream, uint64_t bytes, unsigned level,
+                        srs_flatmesh *out, srs_decode_report *rep);
+
+typedef struct {
+    int scheme;          /* of the stream kept */
+    unsigned base_bits;  /* its base grid */
+    double rms;          /* its symmetric RMS surface distance to the original */
+    unsigned candidates; /* streams encoded and measured */
+} srs_choice;
+
+/*
+ * Encodes geometry file srm (SRS_E_KIND otherwise) within o->max_bytes
+ * (> 0, else SRS_E_ARG) to sink: for each of schemes[0..nschemes) (1 or 2
+ * of SRS_SCHEME_*), and, when o->base_bits is SRS_CODEC_BASE_AUTO, for the
+ * grids B searched below the one chosen from q, a stream is encoded,
+ * decoded and measured (dist, default sampling when NULL); the stream of
+ * least RMS is written (ties: the first, scheme order then higher B). The
+ * grid search steps B down by 2 from the q grid while the distance falls
+ * (or the base does not fit), stops two steps past the best, then tries
+ * the best's neighbours. If no candidate fits the budget, SRS_E_ARG with
+ * rep (when not NULL) as srs_codec_encode's floor report of the smallest
+ * base tried. rep: the stream written; choice may be NULL. Progress:
+ * stage "choose candidates", plus each candidate's own stages.
+ */
+int srs_choose_encode(srs_ctx *ctx, srs_file *srm, const int *schemes, unsigned nschemes,
+                      const srs_encode_opts *o, const srs_surfdist_opts *dist, srs_sink sink,
+                      srs_encode_report *rep, srs_choice *choice);
+
+#endif

@@ -1,0 +1,44 @@
+#!/bin/sh
+# cli_shallow.sh -- coding shallow meshes (2 levels over a base of a few
+# hundred faces, the shared meshes exported at level 2), where the base
+# mesh takes most of the stream (docs/spec/BASECODE.md §4.1, §5):
+#  - with a budget, the encoder's own base grid is within 0.05 dB (surface
+#    PSNR, as `dist` measures it) of the best fixed --base-bits at every
+#    rate of a sweep.
+. "$(dirname "$0")/clitest.sh"
+SRS=${SRS:-build/srstream}
+psnr() { "$SRS" dist "$1" "$2" --json 2>/dev/null | sed -n 's/.*"psnr": \([-0-9.e+]*\).*/\1/p'; }
+ge() { awk -v x="$1" -v y="$2" 'BEGIN { exit !(x + 0 >= y + 0) }'; }
+# the PSNR of IN.srm encoded with the options after it, or "none" when it
+# does not encode (a base that does not fit the budget)
+coded() {
+    i=$1; shift
+    "$SRS" -f -q encode "$i" -o "$T/c.srz" "$@" 2>/dev/null || { echo none; return; }
+    "$SRS" -f -q decode "$T/c.srz" -o "$T/c.srm" 2>/dev/null || { echo fail; return; }
+    psnr "$i" "$T/c.srm"
+}
+
+D=$(data_dir)
+if [ -z "$D" ]; then
+    skip "shallow meshes: no ../shared/data"
+    summary
+    exit
+fi
+for f in bunny-disk3.obj torusknot4.off; do
+    n=${f%.*}
+    "$SRS" -f -q import "$D/$f" -o "$T/$n.srm" && "$SRS" -f -q export "$T/$n.srm" --level 2 -o "$T/$n-l2.obj" &&
+        "$SRS" -f -q import "$T/$n-l2.obj" -o "$T/$n-l2.srm" || { fail "shallow $n"; continue; }
+    m=$T/$n-l2.srm
+    for r in 2 4 12; do
+        a=$(coded "$m" --rate $r) best=none bb=
+        for b in 6 7 8 9 10 11 12 13 14 15 16; do
+            p=$(coded "$m" --rate $r --base-bits $b)
+            [ "$p" = none ] && continue
+            if [ "$best" = none ] || ge "$p" "$best"; then best=$p bb=$b; fi
+        done
+        awk -v a="$a" -v b="$best" 'BEGIN { exit !(b != "none" && a + 0 >= b - 0.05) }' \
+            && ok "${n}_auto_grid_${r}bpv ($a dB; best fixed $best dB at $bb bits)" \
+            || fail "${n}_auto_grid_${r}bpv: $a dB < best fixed $best dB at $bb bits - 0.05"
+    done
+done
+summary
