@@ -15,7 +15,6 @@
 #include "fuzz.h"
 #include "coder/codec.h"
 #include "core/checksum.h"
-#include "container/container_fmt.h" /* little-endian helpers */
 
 #include <string.h>
 
@@ -36,22 +35,47 @@ static int empty_set(const srs_coefset *cs)
     return cs->base.nf == 0 && cs->base.fv == NULL;
 }
 
-enum { SRZ_HEADER = 92 };
-
 static int inside(uint64_t n, uint64_t off, uint64_t len) { return off <= n && len <= n - off; }
 
+/* A varint at *at within n bytes (0: none). */
+static int vget(const uint8_t *d, size_t n, size_t *at, uint64_t *v)
+{
+    *v = 0;
+    for (unsigned k = 0; k < 10 && *at < n; k++) {
+        uint8_t b = d[(*at)++];
+        *v |= (uint64_t)(b & 0x7F) << (7 * k);
+        if (!(b & 0x80)) return 1;
+    }
+    return 0;
+}
+
+static void put_sum(uint8_t *p, uint64_t sum)
+{
+    for (int i = 0; i < 4; i++) p[i] = (uint8_t)(sum >> (8 * i));
+}
+
 /* Best effort: base and layer stream checksums (header fields), then the
- * header's own (it covers the block table). */
+ * header's own (it covers the block table). The .srz 4.1 header: magic and
+ * version (12 bytes), varints header_bytes, levels, nv, nf, ne, q (8),
+ * planes and flags (1 each), varints split, blocks, layers, base_bytes,
+ * payload_bytes, then the base and payload checksums (4 each), the block
+ * table, the header checksum (4). */
 static void repair(uint8_t *d, size_t n)
 {
-    if (n < SRZ_HEADER) return;
-    uint64_t hb = srsf_get32(d + 12), bb = srsf_get64(d + 52), pb = srsf_get64(d + 68);
-    if (hb < SRZ_HEADER || hb > n) return;
+    size_t at = 12;
+    uint64_t hb, v, bb, pb;
+    if (!vget(d, n, &at, &hb) || hb > n || hb < 16) return;
+    for (int k = 0; k < 4; k++)
+        if (!vget(d, hb, &at, &v)) return;
+    at += 10;
+    for (int k = 0; k < 3; k++)
+        if (!vget(d, hb, &at, &v)) return;
+    if (!vget(d, hb, &at, &bb) || !vget(d, hb, &at, &pb) || at + 8 > hb - 4) return;
     if (inside(n, hb, bb)) {
-        srsf_put64(d + 60, srs_checksum(d + hb, (size_t)bb));
-        if (inside(n, hb + bb, pb)) srsf_put64(d + 76, srs_checksum(d + hb + bb, (size_t)pb));
+        put_sum(d + at, srs_checksum(d + hb, (size_t)bb));
+        if (inside(n, hb + bb, pb)) put_sum(d + at + 4, srs_checksum(d + hb + bb, (size_t)pb));
     }
-    srsf_put64(d + hb - 8, srs_checksum(d, (size_t)hb - 8));
+    put_sum(d + hb - 4, srs_checksum(d, (size_t)hb - 4));
 }
 
 static void run(const uint8_t *data, size_t size)

@@ -14,9 +14,11 @@
 
 #define SRZ_MAGIC "\x89SRZ\r\n\x1a\n"
 #define SRZ_VERSION_MAJOR 4
-#define SRZ_VERSION_MINOR 0
-#define SRZ_FIXED 84            /* header fields, followed by the block table */
-#define SRZ_HEADER (SRZ_FIXED + 8) /* and the header's checksum */
+#define SRZ_VERSION_MINOR 1
+#define SRZ_PREFIX 12           /* magic and version, the same in every version */
+#define SRZ_SUM 4               /* a checksum: the low 32 bits of srs_checksum */
+/* the least header: the prefix, one-byte varints and bytes, q, three checksums */
+#define SRZ_HEADER_MIN (SRZ_PREFIX + 11 + 8 + 3 * SRZ_SUM)
 #define SRZ_FLAG_CUT 1u         /* an encode budget cut the coefficient stream */
 #define SRZ_ENTRY_MAX 20        /* bytes of a block table entry: two varints */
 #define SRZ_MAX_LAYERS 64
@@ -137,39 +139,109 @@ int srs_coefset_write(srs_ctx *ctx, const srs_coefset *cs, unsigned levels, srs_
     return rc;
 }
 
+/* ---- varints (LEB128: 7 bits a byte, low first) ----------------------------- */
+
+static size_t varint_len(uint64_t v)
+{
+    size_t n = 1;
+    while (v >= 0x80) { v >>= 7; n++; }
+    return n;
+}
+
+static uint8_t *varint_put(uint8_t *p, uint64_t v)
+{
+    while (v >= 0x80) { *p++ = (uint8_t)(v | 0x80); v >>= 7; }
+    *p++ = (uint8_t)v;
+    return p;
+}
+
+/* 1: read into *v; 0: the input ends first; -1: malformed (more than 64
+ * bits, or a redundant last byte). */
+static int varint_get(const uint8_t *p, size_t n, size_t *at, uint64_t *v)
+{
+    uint64_t x = 0;
+    for (unsigned k = 0; k < 10; k++) {
+        if (*at >= n) return 0;
+        uint8_t b = p[(*at)++];
+        if (k == 9 && b > 1) return -1;
+        x |= (uint64_t)(b & 0x7F) << (7 * k);
+        if (!(b & 0x80)) {
+            if (k && !b) return -1;
+            *v = x;
+            return 1;
+        }
+    }
+    return -1;
+}
+
 /* ---- header ----------------------------------------------------------------- */
 
 typedef struct {
     uint32_t header_bytes, levels, nv, nf, ne, planes, flags, lag, split, blocks, layers;
     uint64_t nodes; /* not stored: from the counts */
-    uint64_t base_bytes, base_sum, index_bytes, payload_bytes, payload_sum;
+    uint64_t base_bytes, index_bytes, payload_bytes;
+    uint32_t base_sum, payload_sum;
+    uint32_t index_at; /* not stored: where the block table starts */
     double q;
 } srz_header;
 
-/* The header with the block table (index_bytes of it at b + SRZ_FIXED),
- * then the checksum of both. */
-static void header_write(uint8_t *b, const srz_header *h)
+static uint32_t sum32(const void *p, size_t n) { return (uint32_t)srs_checksum(p, n); }
+
+static void put_sum(uint8_t *p, uint32_t v)
+{
+    for (int i = 0; i < SRZ_SUM; i++) p[i] = (uint8_t)(v >> (8 * i));
+}
+
+static uint32_t get_sum(const uint8_t *p)
+{
+    uint32_t v = 0;
+    for (int i = 0; i < SRZ_SUM; i++) v |= (uint32_t)p[i] << (8 * i);
+    return v;
+}
+
+/* The fields after header_bytes, up to the block table (CODER.md §8). */
+static uint8_t *fields_put(uint8_t *p, const srz_header *h)
+{
+    p = varint_put(p, h->levels);
+    p = varint_put(p, h->nv);
+    p = varint_put(p, h->nf);
+    p = varint_put(p, h->ne);
+    srs_putf64(p, h->q);
+    p += 8;
+    *p++ = (uint8_t)h->planes;
+    *p++ = (uint8_t)(h->flags | h->lag << 1);
+    p = varint_put(p, h->split);
+    p = varint_put(p, h->blocks);
+    p = varint_put(p, h->layers);
+    p = varint_put(p, h->base_bytes);
+    p = varint_put(p, h->payload_bytes);
+    put_sum(p, h->base_sum);
+    put_sum(p + SRZ_SUM, h->payload_sum);
+    return p + 2 * SRZ_SUM;
+}
+
+/* Sets h->header_bytes and h->index_at for its fields and an index of
+ * h->index_bytes (header_bytes is a varint inside the header it counts). */
+static void header_size(srz_header *h)
+{
+    uint8_t tmp[128];
+    uint64_t f = (uint64_t)(fields_put(tmp, h) - tmp), hb = SRZ_PREFIX + 1 + f + h->index_bytes + SRZ_SUM;
+    while (SRZ_PREFIX + varint_len(hb) + f + h->index_bytes + SRZ_SUM != hb)
+        hb = SRZ_PREFIX + varint_len(hb) + f + h->index_bytes + SRZ_SUM;
+    h->header_bytes = (uint32_t)hb;
+    h->index_at = (uint32_t)(SRZ_PREFIX + varint_len(hb) + f);
+}
+
+/* The header (h->header_bytes bytes, header_size) with the block table
+ * `index`, then the checksum of both. */
+static void header_write(uint8_t *b, const srz_header *h, const uint8_t *index)
 {
     memcpy(b, SRZ_MAGIC, 8);
     srs_put16(b + 8, SRZ_VERSION_MAJOR);
     srs_put16(b + 10, SRZ_VERSION_MINOR);
-    srs_put32(b + 12, h->header_bytes);
-    srs_put32(b + 16, h->levels);
-    srs_put32(b + 20, h->nv);
-    srs_put32(b + 24, h->nf);
-    srs_put32(b + 28, h->ne);
-    srs_putf64(b + 32, h->q);
-    b[40] = (uint8_t)h->planes;
-    b[41] = (uint8_t)h->flags;
-    b[42] = (uint8_t)h->lag;
-    b[43] = (uint8_t)h->split;
-    srs_put32(b + 44, h->blocks);
-    srs_put32(b + 48, h->layers);
-    srs_put64(b + 52, h->base_bytes);
-    srs_put64(b + 60, h->base_sum);
-    srs_put64(b + 68, h->payload_bytes);
-    srs_put64(b + 76, h->payload_sum);
-    srs_put64(b + h->header_bytes - 8, srs_checksum(b, h->header_bytes - 8));
+    uint8_t *p = fields_put(varint_put(b + SRZ_PREFIX, h->header_bytes), h);
+    if (h->index_bytes) memcpy(p, index, (size_t)h->index_bytes);
+    put_sum(b + h->header_bytes - SRZ_SUM, sum32(b, h->header_bytes - SRZ_SUM));
 }
 
 static int magic_check(srs_ctx *ctx, const uint8_t *d, size_t len)
@@ -218,89 +290,68 @@ static int header_check(srs_ctx *ctx, srz_header *h)
                         h->blocks, h->split, (unsigned long long)h->nodes);
     if (h->layers > SRZ_MAX_LAYERS)
         return srs_fail(ctx, SRS_E_FORMAT, ".srz header: %u quality layers (at most %d)", h->layers, SRZ_MAX_LAYERS);
-    if (h->header_bytes - SRZ_HEADER > (uint64_t)h->blocks * SRZ_ENTRY_MAX)
+    if (h->index_bytes > (uint64_t)h->blocks * SRZ_ENTRY_MAX)
         return srs_fail(ctx, SRS_E_FORMAT, ".srz header: %u bytes for a table of %u blocks", h->header_bytes,
                         h->blocks);
     return SRS_OK;
 }
 
+/* A varint field of the header within [at, end) that must fit 32 bits. */
+static int field32(const uint8_t *d, size_t end, size_t *at, uint32_t *v)
+{
+    uint64_t x;
+    if (varint_get(d, end, at, &x) != 1 || x > UINT32_MAX) return -1;
+    *v = (uint32_t)x;
+    return 0;
+}
+
 /* Parses and validates the header; the block table is parsed later
- * (index_read), from [SRZ_FIXED, header_bytes - 8), under the header's
- * checksum. */
+ * (index_read), from [index_at, header_bytes - SRZ_SUM), under the
+ * header's checksum. */
 static int header_read(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h)
 {
     int rc = magic_check(ctx, d, len);
     if (rc) return rc;
-    if (len < 12)
+    if (len < SRZ_PREFIX)
         return srs_fail(ctx, SRS_E_TRUNCATED, "the stream ends inside its header (%zu bytes)", len);
-    if (srs_get16(d + 8) != SRZ_VERSION_MAJOR)
-        return srs_fail(ctx, SRS_E_UNSUPPORTED, ".srz version %u.%u stream: this reader reads version %u.x "
-                                                "(encode the mesh again)", srs_get16(d + 8),
-                        srs_get16(d + 10), SRZ_VERSION_MAJOR);
-    if (len < SRZ_HEADER)
-        return srs_fail(ctx, SRS_E_TRUNCATED, "the stream ends inside its header (%zu bytes)", len);
-    h->header_bytes = srs_get32(d + 12);
+    unsigned major = srs_get16(d + 8), minor = srs_get16(d + 10);
+    if (major != SRZ_VERSION_MAJOR || minor != SRZ_VERSION_MINOR)
+        return srs_fail(ctx, SRS_E_UNSUPPORTED, ".srz version %u.%u stream: this reader reads version %u.%u "
+                                                "(encode the mesh again)", major, minor, SRZ_VERSION_MAJOR,
+                        SRZ_VERSION_MINOR);
+    size_t at = SRZ_PREFIX;
+    uint64_t hb;
+    int r = varint_get(d, len, &at, &hb);
+    if (r == 0) return srs_fail(ctx, SRS_E_TRUNCATED, "the stream ends inside its header (%zu bytes)", len);
     /* a table entry is at most SRZ_ENTRY_MAX bytes: checked against the
      * block count below, once the checksum holds */
-    if (h->header_bytes < SRZ_HEADER)
-        return srs_fail(ctx, SRS_E_FORMAT, ".srz header size %u is invalid", h->header_bytes);
+    if (r < 0 || hb < SRZ_HEADER_MIN || hb > UINT32_MAX)
+        return srs_fail(ctx, SRS_E_FORMAT, ".srz header size is invalid");
+    h->header_bytes = (uint32_t)hb;
     if (h->header_bytes > len)
         return srs_fail(ctx, SRS_E_TRUNCATED, "the stream ends inside its header (%zu of %u bytes)", len,
                         h->header_bytes);
-    if (srs_checksum(d, h->header_bytes - 8) != srs_get64(d + h->header_bytes - 8))
+    size_t end = h->header_bytes - SRZ_SUM;
+    if (sum32(d, end) != get_sum(d + end))
         return srs_fail(ctx, SRS_E_CHECKSUM, ".srz header checksum mismatch (damaged header)");
-    h->levels = srs_get32(d + 16);
-    h->nv = srs_get32(d + 20);
-    h->nf = srs_get32(d + 24);
-    h->ne = srs_get32(d + 28);
-    h->q = srs_getf64(d + 32);
-    h->planes = d[40];
-    h->flags = d[41];
-    h->lag = d[42];
-    h->split = d[43];
-    h->blocks = srs_get32(d + 44);
-    h->layers = srs_get32(d + 48);
-    h->base_bytes = srs_get64(d + 52);
-    h->base_sum = srs_get64(d + 60);
-    h->payload_bytes = srs_get64(d + 68);
-    h->payload_sum = srs_get64(d + 76);
-    h->index_bytes = h->header_bytes - SRZ_HEADER;
+    if (field32(d, end, &at, &h->levels) || field32(d, end, &at, &h->nv) || field32(d, end, &at, &h->nf) ||
+        field32(d, end, &at, &h->ne) || end - at < 10)
+        return srs_fail(ctx, SRS_E_FORMAT, ".srz header: malformed fields");
+    h->q = srs_getf64(d + at);
+    h->planes = d[at + 8];
+    h->flags = d[at + 9] & SRZ_FLAG_CUT;
+    h->lag = d[at + 9] >> 1;
+    at += 10;
+    if (field32(d, end, &at, &h->split) || field32(d, end, &at, &h->blocks) || field32(d, end, &at, &h->layers) ||
+        varint_get(d, end, &at, &h->base_bytes) != 1 || varint_get(d, end, &at, &h->payload_bytes) != 1 ||
+        end - at < 2 * SRZ_SUM)
+        return srs_fail(ctx, SRS_E_FORMAT, ".srz header: malformed fields");
+    h->base_sum = get_sum(d + at);
+    h->payload_sum = get_sum(d + at + SRZ_SUM);
+    at += 2 * SRZ_SUM;
+    h->index_at = (uint32_t)at;
+    h->index_bytes = end - at;
     return header_check(ctx, h);
-}
-
-/* ---- varints (LEB128: 7 bits a byte, low first) ----------------------------- */
-
-static size_t varint_len(uint64_t v)
-{
-    size_t n = 1;
-    while (v >= 0x80) { v >>= 7; n++; }
-    return n;
-}
-
-static uint8_t *varint_put(uint8_t *p, uint64_t v)
-{
-    while (v >= 0x80) { *p++ = (uint8_t)(v | 0x80); v >>= 7; }
-    *p++ = (uint8_t)v;
-    return p;
-}
-
-/* 1: read into *v; 0: the input ends first; -1: malformed (more than 64
- * bits, or a redundant last byte). */
-static int varint_get(const uint8_t *p, size_t n, size_t *at, uint64_t *v)
-{
-    uint64_t x = 0;
-    for (unsigned k = 0; k < 10; k++) {
-        if (*at >= n) return 0;
-        uint8_t b = p[(*at)++];
-        if (k == 9 && b > 1) return -1;
-        x |= (uint64_t)(b & 0x7F) << (7 * k);
-        if (!(b & 0x80)) {
-            if (k && !b) return -1;
-            *v = x;
-            return 1;
-        }
-    }
-    return -1;
 }
 
 /* ---- blocks ----------------------------------------------------------------- */
@@ -758,6 +809,7 @@ static size_t index_write(const blk_part *bp, const blk_coded *blk, uint8_t *p)
 
 typedef struct {
     srz_header h;
+    uint64_t min_header; /* the header with no payload: min_bytes */
     uint8_t *base, *index;
     size_t base_len, index_len;
     blk_part bp;
@@ -857,7 +909,7 @@ static void report_of(const enc_state *s, const srs_coefset *cs, unsigned base_b
     rep->total_bytes = s->h.header_bytes + s->base_len + s->h.payload_bytes;
     rep->vertices = srs_level_vertex_count(&cs->base, cs->levels);
     rep->base_bits = base_bits;
-    rep->min_bytes = s->h.header_bytes + s->base_len;
+    rep->min_bytes = s->min_header + s->base_len;
     rep->blocks = s->bp.count;
     rep->layers = s->al.nlayers;
     rep->split = s->bp.split;
@@ -880,7 +932,7 @@ static void floor_report(const enc_state *s, const srs_coefset *cs, unsigned bas
     rep->header_bytes = s->h.header_bytes;
     rep->base_bytes = s->base_len;
     rep->index_bytes = s->index_len;
-    rep->min_bytes = s->h.header_bytes + s->base_len;
+    rep->min_bytes = s->min_header + s->base_len;
     rep->vertices = srs_level_vertex_count(&cs->base, cs->levels);
     rep->base_bits = base_bits;
 }
@@ -897,13 +949,24 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
     if (o->tangent_lag > SRS_ZT_MAX_LAG)
         return srs_fail(ctx, SRS_E_ARG, "tangential lag %u (0..%d)", o->tangent_lag, SRS_ZT_MAX_LAG);
     s.h.lag = o->tangent_lag;
-    s.h.header_bytes = SRZ_HEADER; /* the block table joins it once coded */
     unsigned base_bits = o->base_bits;
     if ((rc = srs_srz_base_encode(ctx, cs, &base_bits, s.h.q, &s.base, &s.base_len))) return rc;
     uint8_t *hdr = NULL, *pay = NULL;
     rc = code_blocks(ctx, cs, o, &s);
-    s.h.header_bytes = SRZ_HEADER + (uint32_t)s.index_len;
-    uint64_t fixed = s.h.header_bytes + s.base_len;
+    srz_header *h = &s.h;
+    h->levels = cs->levels;
+    h->nv = cs->base.nv;
+    h->nf = cs->base.nf;
+    h->ne = cs->base.ne;
+    h->split = s.bp.split;
+    h->blocks = s.bp.count;
+    h->base_bytes = s.base_len;
+    h->index_bytes = s.index_len;
+    /* the least header: no payload; the allocation reserves the header of
+     * the largest payload the budget leaves (varints grow with it) */
+    header_size(h);
+    s.min_header = h->header_bytes;
+    uint64_t fixed = h->header_bytes + s.base_len;
     if (!rc && o->max_bytes && o->max_bytes < fixed) {
         if (rep) floor_report(&s, cs, base_bits, rep);
         rc = srs_fail(ctx, SRS_E_ARG, "a budget of %llu bytes is below the header and base mesh (%llu bytes)",
@@ -911,9 +974,20 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
         enc_state_free(ctx, &s);
         return rc;
     }
+    if (o->max_bytes) {
+        h->payload_bytes = o->max_bytes - fixed;
+        h->layers = SRZ_MAX_LAYERS;
+        header_size(h);
+        fixed = h->header_bytes + s.base_len;
+    }
     uint64_t pay_len = 0;
     if (!rc) pay_len = s.bp.count ? allocate(&s, fixed, o->max_bytes) : 0;
-    if (!rc && (!(hdr = srs_malloc(ctx, s.h.header_bytes)) || !(pay = srs_malloc(ctx, (size_t)pay_len + 1))))
+    if (!rc) {
+        h->layers = s.al.nlayers;
+        h->payload_bytes = pay_len;
+        header_size(h);
+    }
+    if (!rc && (!(hdr = srs_malloc(ctx, h->header_bytes)) || !(pay = srs_malloc(ctx, (size_t)pay_len + 1))))
         rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for a stream of %llu bytes", (unsigned long long)pay_len);
     if (!rc) {
         size_t w = (size_t)(layers_write(&s.al, pay) - pay);
@@ -921,23 +995,12 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
                                         (unsigned long long)pay_len);
     }
     if (!rc) {
-        srz_header *h = &s.h;
-        h->levels = cs->levels;
-        h->nv = cs->base.nv;
-        h->nf = cs->base.nf;
-        h->ne = cs->base.ne;
-        h->split = s.bp.split;
-        h->blocks = s.bp.count;
-        h->layers = s.al.nlayers;
-        h->base_bytes = s.base_len;
-        h->base_sum = srs_checksum(s.base, s.base_len);
-        h->payload_bytes = pay_len;
-        h->payload_sum = srs_checksum(pay, (size_t)pay_len);
+        h->base_sum = sum32(s.base, s.base_len);
+        h->payload_sum = sum32(pay, (size_t)pay_len);
         srs_encode_report r;
         report_of(&s, cs, base_bits, &r);
         h->flags = r.truncated ? SRZ_FLAG_CUT : 0;
-        if (s.index_len) memcpy(hdr + SRZ_FIXED, s.index, s.index_len);
-        header_write(hdr, h);
+        header_write(hdr, h, s.index);
         rc = write_stream(sink, hdr, h->header_bytes, s.base, s.base_len, pay, (size_t)pay_len);
         if (!rc && rep) *rep = r;
     }
@@ -1142,7 +1205,7 @@ static int decode_body(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h
     if (h->base_bytes > len - at)
         return srs_fail(ctx, SRS_E_TRUNCATED, "the stream ends inside the base mesh (%zu of %llu bytes)",
                         len - at, (unsigned long long)h->base_bytes);
-    if (srs_checksum(d + at, (size_t)h->base_bytes) != h->base_sum)
+    if (sum32(d + at, (size_t)h->base_bytes) != h->base_sum)
         return srs_fail(ctx, SRS_E_CHECKSUM, ".srz base mesh checksum mismatch (damaged base mesh)");
     srs_basemesh base;
     srs_coefset params;
@@ -1162,14 +1225,14 @@ static int decode_body(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h
     if (avail > h->payload_bytes)
         return srs_fail(ctx, SRS_E_FORMAT, "%llu unexpected bytes after the coefficient stream",
                         (unsigned long long)(avail - h->payload_bytes));
-    if (avail == h->payload_bytes && srs_checksum(d + at, avail) != h->payload_sum)
+    if (avail == h->payload_bytes && sum32(d + at, avail) != h->payload_sum)
         return srs_fail(ctx, SRS_E_CHECKSUM, "the coefficient stream is damaged (checksum mismatch); "
                                              "a shorter prefix (--bytes) decodes without this check");
     rep->complete = 1;
     dec_state s;
     memset(&s, 0, sizeof s);
     s.h = *h;
-    if (h->blocks) rc = decode_blocks(ctx, d + SRZ_FIXED, d + at, avail, &s, out, rep);
+    if (h->blocks) rc = decode_blocks(ctx, d + h->index_at, d + at, avail, &s, out, rep);
     dec_state_free(ctx, &s);
     rep->q = h->q;
     rep->levels = h->levels;

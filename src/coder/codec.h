@@ -77,7 +77,9 @@ typedef struct {
     uint64_t header_bytes, base_bytes, payload_bytes, total_bytes;
     uint64_t vertices;       /* of M^N, for bits per vertex */
     unsigned base_bits;      /* the grid of the base positions used (0: exact) */
-    uint64_t min_bytes;      /* header + base: the least budget; also set, with
+    uint64_t min_bytes;      /* header + base: the least budget (the header of
+                                an empty payload: a stream's own header_bytes
+                                may be a few bytes more); also set, with
                                 vertices, header_bytes and base_bytes, when
                                 the budget is below it */
     uint64_t index_bytes;    /* the block table (counted in header_bytes) */
@@ -169,7 +171,7 @@ typedef struct {
  *    checksum is verified (SRS_E_CHECKSUM) and bytes after it are
  *    SRS_E_FORMAT. Layer tables are validated against the announced length
  *    before use (SRS_E_FORMAT).
- *  - A .srz 3.0 (or other major version) stream is SRS_E_UNSUPPORTED,
+ *  - A stream of any version but 4.1 (3.0, 4.0, ...) is SRS_E_UNSUPPORTED,
  *    naming the version.
  *  - Blocks are decoded on the context's threads (stage "decode block").
  *  - On failure *out is empty.

@@ -10,6 +10,7 @@
 #include "fit/optimize.h"
 #include "coder/basecode.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -139,7 +140,7 @@ static void predict(const srs_basemesh *m, const int64_t *K, uint32_t v, int64_t
 }
 
 typedef struct {
-    srs_rc_model bits[SRS_BIO_EG], res[3][SRS_BIO_EG];
+    srs_rc_model bits[SRS_BIO_EG], res[3][SRS_BIO_EG], compact, lo[SRS_BIO_EG];
 } pos_models;
 
 /* Lower corner and largest extent of the base positions. */
@@ -163,6 +164,32 @@ static void grid_of(const srs_basemesh *m, unsigned B, double lo[3], double *ste
 {
     double ext = extent_of(m, lo);
     *step = ext > 0 ? ldexp(ext, -(int)B) : 1.0;
+}
+
+#define LO_MAX ((int64_t)1 << 29) /* |L| below it: L step is exact in binary64 */
+
+/*
+ * The compact grid (BASECODE.md §4): step = the largest extent / 2^B
+ * rounded up to a float32, lo = L step with L = floor(lower corner / step),
+ * k in [0, 2^B + 1] (lo lies up to a step below the corner). Four bytes and
+ * three small integers instead of 32 bytes. 0 when the step is not a
+ * normal float32 or L too large (a mesh far from the origin for its size):
+ * then the float64 grid.
+ */
+static int grid_compact(const srs_basemesh *m, unsigned B, int64_t L[3], double *step)
+{
+    double lo[3], st;
+    grid_of(m, B, lo, &st);
+    float f = (float)st;
+    if (!((double)f >= st)) f = nextafterf(f, INFINITY);
+    if (!(f >= FLT_MIN) || !isfinite(f)) return 0;
+    *step = f;
+    for (int k = 0; k < 3; k++) {
+        double x = floor(lo[k] / *step);
+        if (!(fabs(x) < (double)LO_MAX)) return 0;
+        L[k] = (int64_t)x;
+    }
+    return 1;
 }
 
 /*
@@ -193,14 +220,31 @@ static int code_positions(srs_ctx *ctx, srs_bio *b, srs_basemesh *m, unsigned *B
     }
     if (*B > SRS_CODEC_BASE_BITS_MAX) { b->bad = 1; return SRS_OK; }
     double lo[3] = {0, 0, 0}, step = 0;
-    if (b->enc) grid_of(m, *B, lo, &step);
-    for (int k = 0; k < 3; k++) lo[k] = srs_bio_f64(b, lo[k]);
-    step = srs_bio_f64(b, step);
-    if (!isfinite(lo[0]) || !isfinite(lo[1]) || !isfinite(lo[2]) || !(step > 0) || !isfinite(step)) {
+    int64_t L[3] = {0, 0, 0}, top = (int64_t)1 << *B;
+    int compact = b->enc ? grid_compact(m, *B, L, &step) : 0;
+    if (srs_bio_bit(b, &pm.compact, compact)) {
+        float f = (float)step;
+        uint32_t u;
+        memcpy(&u, &f, sizeof u);
+        u = (uint32_t)srs_bio_raw(b, u, 32);
+        memcpy(&f, &u, sizeof f);
+        step = f;
+        for (int k = 0; k < 3; k++) {
+            L[k] = srs_bio_int(b, pm.lo, L[k]);
+            if (L[k] <= -LO_MAX || L[k] >= LO_MAX) b->bad = 1;
+            lo[k] = (double)L[k] * step;
+        }
+        top++;
+    } else {
+        if (b->enc) grid_of(m, *B, lo, &step);
+        for (int k = 0; k < 3; k++) lo[k] = srs_bio_f64(b, lo[k]);
+        step = srs_bio_f64(b, step);
+    }
+    if (b->bad || !isfinite(lo[0]) || !isfinite(lo[1]) || !isfinite(lo[2]) || !(step > 0) || !isfinite(step)) {
         b->bad = 1;
         return SRS_OK;
     }
-    int64_t *K = srs_malloc(ctx, nc * sizeof *K), top = (int64_t)1 << *B;
+    int64_t *K = srs_malloc(ctx, nc * sizeof *K);
     if (!K) return srs_fail(ctx, SRS_E_NOMEM, "out of memory for the base positions");
     for (uint32_t v = 0; v < m->nv && !b->bad; v++) {
         int64_t pr[3];

@@ -236,8 +236,10 @@ static void check_every_prefix(srs_coefset *cs, double q)
     tu_membuf buf;
     srs_encode_report er;
     CHECK(encode_mem(ctx, cs, q, 0, &buf, &er) == 0);
-    size_t need = er.min_bytes; /* header (with the block table) and base mesh */
-    CHECK(need == er.header_bytes + er.base_bytes && er.header_bytes == 92 + er.index_bytes);
+    size_t need = er.header_bytes + er.base_bytes; /* header (with the block table) and base mesh */
+    /* side information of a few dozen bytes; the least budget's header has
+     * no payload to count (varints) */
+    CHECK(er.min_bytes <= need && er.min_bytes + 4 >= need && er.header_bytes <= 64 + er.index_bytes);
     double prev = INFINITY;
     int bad = 0;
     for (size_t len = 0; len <= buf.len && !bad; len++) {
@@ -340,7 +342,7 @@ static void test_damage(void)
         CHECK_MSG(rc != 0, "flip at %zu accepted", at);
         if (rc == 0) { bad = 1; srs_coefset_free(ctx, &out); }
         if (at >= er.header_bytes) CHECK(rc == SRS_E_CHECKSUM);
-        if (at >= er.min_bytes) {
+        if (at >= er.header_bytes + er.base_bytes) {
             /* the same damage in a prefix is decoded, bounded, or a layer
              * table it hits is refused */
             srs_decode_opts o = {buf.len - 1};
@@ -383,14 +385,72 @@ static void test_damage(void)
     srs_ctx_free(ctx);
 }
 
-/* Sets a header field and re-seals the header checksum, as a hostile
- * producer could. */
-static void reseal(unsigned char *d, size_t off, uint64_t v, int bytes)
+/* The .srz 4.1 header (docs/spec/CODER.md §8) as fields, to rewrite one
+ * and re-seal the checksum as a hostile producer could: after the 12-byte
+ * magic and version, header_bytes, levels, nv, nf, ne (varints), q
+ * (float64), planes, flags | lag << 1 (bytes), split, blocks, layers,
+ * base_bytes, payload_bytes (varints), the base and payload checksums (4
+ * bytes each), the block table, the header checksum (4 bytes). */
+enum { F_HB, F_LEVELS, F_NV, F_NF, F_NE, F_Q, F_PLANES, F_FLAGS, F_SPLIT, F_BLOCKS, F_LAYERS, F_BASE, F_PAYLOAD,
+       F_BSUM, F_PSUM, F_COUNT };
+
+static size_t vget(const unsigned char *d, size_t at, uint64_t *v)
 {
-    for (int i = 0; i < bytes; i++) d[off + i] = (unsigned char)(v >> (8 * i));
-    uint32_t h = (uint32_t)d[12] | (uint32_t)d[13] << 8 | (uint32_t)d[14] << 16 | (uint32_t)d[15] << 24;
-    uint64_t sum = srs_checksum(d, h - 8);
-    for (int i = 0; i < 8; i++) d[h - 8 + i] = (unsigned char)(sum >> (8 * i));
+    *v = 0;
+    for (unsigned k = 0;; k++) {
+        *v |= (uint64_t)(d[at] & 0x7F) << (7 * k);
+        if (!(d[at++] & 0x80)) return at;
+    }
+}
+
+static size_t vput(unsigned char *d, size_t at, uint64_t v)
+{
+    while (v >= 0x80) { d[at++] = (unsigned char)(v | 0x80); v >>= 7; }
+    d[at++] = (unsigned char)v;
+    return at;
+}
+
+/* A copy of the n-byte stream d with header field f set to v (q: its bits),
+ * re-sealed; *out_n its length. */
+/* The fields of header d into x; returns where the block table starts. */
+static size_t fields(const unsigned char *d, uint64_t x[F_COUNT])
+{
+    size_t at = 12;
+    for (int k = 0; k < F_COUNT; k++) {
+        if (k == F_Q) { x[k] = 0; for (int i = 0; i < 8; i++) x[k] |= (uint64_t)d[at + i] << (8 * i); at += 8; }
+        else if (k == F_PLANES || k == F_FLAGS) x[k] = d[at++];
+        else if (k == F_BSUM || k == F_PSUM) { x[k] = 0; for (int i = 0; i < 4; i++) x[k] |= (uint64_t)d[at + i] << (8 * i); at += 4; }
+        else at = vget(d, at, &x[k]);
+    }
+    return at;
+}
+
+static unsigned char *rewrite(const unsigned char *d, size_t n, int f, uint64_t v, size_t *out_n)
+{
+    uint64_t x[F_COUNT];
+    size_t at = fields(d, x);
+    size_t table = (size_t)x[F_HB] - 4 - at, table_at = at;
+    x[f] = v;
+    unsigned char *o = malloc(n + 128);
+    memcpy(o, d, 12);
+    for (int pass = 0; pass < 3; pass++) { /* header_bytes counts its own varint */
+        at = vput(o, 12, x[F_HB]);
+        for (int k = 1; k < F_COUNT; k++) {
+            if (k == F_Q) { for (int i = 0; i < 8; i++) o[at++] = (unsigned char)(x[k] >> (8 * i)); }
+            else if (k == F_PLANES || k == F_FLAGS) o[at++] = (unsigned char)x[k];
+            else if (k == F_BSUM || k == F_PSUM) { for (int i = 0; i < 4; i++) o[at++] = (unsigned char)(x[k] >> (8 * i)); }
+            else at = vput(o, at, x[k]);
+        }
+        if (f != F_HB) x[F_HB] = at + table + 4;
+    }
+    memcpy(o + at, d + table_at, table);
+    at += table;
+    uint64_t sum = srs_checksum(o, at);
+    for (int i = 0; i < 4; i++) o[at++] = (unsigned char)(sum >> (8 * i));
+    size_t old_hb = table_at + table + 4;
+    memcpy(o + at, d + old_hb, n - old_hb);
+    *out_n = at + n - old_hb;
+    return o;
 }
 
 /* Announced sizes beyond the limits fail before anything big is allocated. */
@@ -404,36 +464,60 @@ static void test_limits(void)
     tu_membuf buf;
     CHECK(encode_mem(ctx, &cs, 1e-3, 0, &buf, NULL) == 0);
     srs_coefset_free(ctx, &cs);
-    struct { size_t off; uint64_t v; int bytes; int want; } cases[] = {
-        {16, 30, 4, SRS_E_LIMIT},            /* levels: 2^30 segments per edge */
-        {16, 31, 4, SRS_E_LIMIT},            /* beyond the format */
-        {24, 1u << 30, 4, SRS_E_FORMAT},     /* faces inconsistent with vertices and edges */
-        {32, 0, 8, SRS_E_FORMAT},            /* q = 0 */
-        {40, 99, 1, SRS_E_FORMAT},           /* bit planes */
-        {42, 3, 1, SRS_E_FORMAT},            /* tangential lag */
-        {43, 9, 1, SRS_E_FORMAT},            /* split level beyond N */
-        {44, 0xFFFFFFFFu, 4, SRS_E_FORMAT},  /* more blocks than coefficients */
-        {44, 2, 4, SRS_E_FORMAT},            /* a table of one block for two */
-        {48, 65, 4, SRS_E_FORMAT},           /* quality layers */
-        {52, UINT64_MAX / 2, 8, SRS_E_TRUNCATED}, /* base section beyond the input */
-        {8, 3, 2, SRS_E_UNSUPPORTED},        /* major version (3.0: the whole-mesh coder) */
-        {8, 2, 2, SRS_E_UNSUPPORTED},        /* major version (2.0) */
+    struct { int f; uint64_t v; int want; } cases[] = {
+        {F_LEVELS, 30, SRS_E_LIMIT},         /* levels: 2^30 segments per edge */
+        {F_LEVELS, 31, SRS_E_LIMIT},         /* beyond the format */
+        {F_LEVELS, 1ull << 32, SRS_E_FORMAT}, /* beyond 32 bits */
+        {F_NF, 1u << 30, SRS_E_FORMAT},      /* faces inconsistent with vertices and edges */
+        {F_Q, 0, SRS_E_FORMAT},              /* q = 0 */
+        {F_PLANES, 99, SRS_E_FORMAT},        /* bit planes */
+        {F_FLAGS, 3 << 1, SRS_E_FORMAT},     /* tangential lag */
+        {F_SPLIT, 9, SRS_E_FORMAT},          /* split level beyond N */
+        {F_BLOCKS, 0xFFFFFFFFu, SRS_E_FORMAT}, /* more blocks than coefficients */
+        {F_BLOCKS, 2, SRS_E_FORMAT},         /* a table of one block for two */
+        {F_LAYERS, 65, SRS_E_FORMAT},        /* quality layers */
+        {F_BASE, UINT64_MAX / 2, SRS_E_TRUNCATED}, /* base section beyond the input */
+        {F_HB, 20, SRS_E_FORMAT},            /* a header smaller than its fields */
+        {F_HB, 1u << 20, SRS_E_TRUNCATED},   /* a header beyond the input */
+        {-3, 0, SRS_E_UNSUPPORTED},          /* version 3.0 (the whole-mesh coder) */
+        {-2, 0, SRS_E_UNSUPPORTED},          /* version 2.0 */
+        {-4, 0, SRS_E_UNSUPPORTED},          /* version 4.0 (the header of fixed fields) */
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
-        unsigned char *d = malloc(buf.len);
-        memcpy(d, buf.data, buf.len);
-        reseal(d, cases[k].off, cases[k].v, cases[k].bytes);
+        size_t n = buf.len;
+        unsigned char *d;
+        if (cases[k].f < 0) { /* the version, in front of the checksum */
+            d = malloc(n);
+            memcpy(d, buf.data, n);
+            d[8] = (unsigned char)-cases[k].f;
+            d[10] = 0;
+        } else {
+            d = rewrite(buf.data, buf.len, cases[k].f, cases[k].v, &n);
+        }
         uint64_t before = a.peak_bytes;
         a.peak_bytes = a.live_bytes;
         srs_coefset out;
-        int rc = srs_codec_decode(ctx, d, buf.len, NULL, &out, NULL);
+        int rc = srs_codec_decode(ctx, d, n, NULL, &out, NULL);
         CHECK_MSG(rc == cases[k].want, "case %zu: %d (%s)", k, rc, srs_ctx_message(ctx));
-        if (cases[k].off == 8 && cases[k].v == 3)
-            CHECK_MSG(strstr(srs_ctx_message(ctx), "srz version 3.0") != NULL, "%s", srs_ctx_message(ctx));
+        if (cases[k].f < 0) {
+            char want[32];
+            snprintf(want, sizeof want, "srz version %d.0", -cases[k].f);
+            CHECK_MSG(strstr(srs_ctx_message(ctx), want) != NULL, "%s", srs_ctx_message(ctx));
+        }
         CHECK_MSG(a.peak_bytes - a.live_bytes < 65536, "case %zu allocated %llu bytes", k,
                   (unsigned long long)(a.peak_bytes - a.live_bytes));
         a.peak_bytes = before > a.peak_bytes ? before : a.peak_bytes;
         free(d);
+    }
+    { /* the rewriting itself: each field set to its own value gives the stream back */
+        uint64_t x[F_COUNT];
+        fields(buf.data, x);
+        for (int f = 0; f < F_COUNT; f++) {
+            size_t n;
+            unsigned char *d = rewrite(buf.data, buf.len, f, x[f], &n);
+            CHECK_MSG(n == buf.len && !memcmp(d, buf.data, n), "field %d rewritten to itself", f);
+            free(d);
+        }
     }
     /* the context's own limits */
     srs_limits lim = srs_ctx_limits(ctx);
@@ -618,7 +702,7 @@ static void check_mesh(const char *base, unsigned levels)
     CHECK_MSG(rms >= 0 && psnr > 100, "%s: vertex PSNR %.2f dB (rms %g)", base, psnr, rms);
     CHECK_MSG(rms <= 0.5 * er.q, "%s: rms %g above q/2 = %g", base, rms, 0.5 * er.q);
     double prev = INFINITY;
-    uint64_t start = er.min_bytes;
+    uint64_t start = er.header_bytes + er.base_bytes; /* the least prefix that decodes */
     for (int k = 0; k <= 24; k++) {
         uint64_t b = start + (srz.len - start) * k / 24;
         double e = decoded_rms(ctx, &srz, b, x, nv);
@@ -797,7 +881,8 @@ static void test_blocks(void)
         /* prefixes: the error does not grow */
         double prev = INFINITY;
         for (int k = 0; k <= 40; k++) {
-            srs_decode_opts o = {r1.min_bytes + (one.len - r1.min_bytes) * (uint64_t)k / 40};
+            uint64_t least = r1.header_bytes + r1.base_bytes;
+            srs_decode_opts o = {least + (one.len - least) * (uint64_t)k / 40};
             srs_decode_report dr;
             CHECK(srs_codec_decode(ctx, one.data, one.len, &o, &a, &dr) == 0);
             double e = coef_sq_err(&cs, &a, NULL);
