@@ -4,7 +4,8 @@
 # mesh takes most of the stream (docs/spec/BASECODE.md §4.1, §5):
 #  - with a budget, the encoder's own base grid is within 0.05 dB (surface
 #    PSNR, as `dist` measures it) of the best fixed --base-bits at every
-#    rate of a sweep.
+#    rate of a sweep;
+#  - the smallest rate: 1.5 bits per vertex decodes at 55 dB or more.
 . "$(dirname "$0")/clitest.sh"
 SRS=${SRS:-build/srstream}
 psnr() { "$SRS" dist "$1" "$2" --json 2>/dev/null | sed -n 's/.*"psnr": \([-0-9.e+]*\).*/\1/p'; }
@@ -29,6 +30,12 @@ for f in bunny-disk3.obj torusknot4.off; do
     "$SRS" -f -q import "$D/$f" -o "$T/$n.srm" && "$SRS" -f -q export "$T/$n.srm" --level 2 -o "$T/$n-l2.obj" &&
         "$SRS" -f -q import "$T/$n-l2.obj" -o "$T/$n-l2.srm" || { fail "shallow $n"; continue; }
     m=$T/$n-l2.srm
+    # the smallest rate (docs/spec/BASECODE.md §5)
+    p=$(coded "$m" --rate 1.5)
+    bytes=$(wc -c < "$T/c.srz")
+    v=$("$SRS" dist "$m" "$m" --json | sed -n 's/.*"vertices_a": \([0-9]*\).*/\1/p')
+    ge "$p" 55 && [ $((bytes * 8 * 2)) -le $((v * 3)) ] && ok "${n}_1.5bpv ($p dB, $bytes bytes for $v vertices)" ||
+        fail "${n}_1.5bpv: $p dB for $bytes bytes, $v vertices"
     for r in 2 4 12; do
         a=$(coded "$m" --rate $r) best=none bb=
         for b in 6 7 8 9 10 11 12 13 14 15 16; do
