@@ -747,6 +747,8 @@ SRS_API void srs_mpi_agree_failed(srs_mpi *m);
 SRS_API int srs_mpi_failure_agreed(const srs_mpi *m);
 
 /* ---- progressive coding: .srm/.srw -> .srz -> .srm -------------------- */
+/* srs_encode_options.optimized: choose the scheme by the coded result */
+#define SRS_ENCODE_SCHEME_AUTO (-1)
 typedef struct {
     double q;            /* quantisation step; 0 = default: bbox diagonal of
                             M^N * 2^-quant_bits */
@@ -754,7 +756,9 @@ typedef struct {
     uint64_t max_bytes;  /* cut the stream at this size (rate control); 0 = none */
     int optimized;       /* geometry input: the optimized scheme (per-level
                             L1-optimal prediction) instead of the classical
-                            one; a .srw keeps the scheme it was made with */
+                            one; SRS_ENCODE_SCHEME_AUTO: the one whose
+                            stream is better (BASECODE.md §4.2); a .srw
+                            keeps the scheme it was made with */
     double max_bpv;      /* with max_bytes == 0: cut the stream at
                             floor(max_bpv * V / 8) bytes, V the vertices of
                             M^N; 0 = none; negative or non-finite: SRS_E_ARG */
@@ -870,6 +874,10 @@ typedef struct {
                                 SRS_E_ARG because the budget is below it */
     uint32_t blocks;         /* coefficient blocks coded (the "encode block" total) */
     unsigned layers;         /* quality layers in the stream */
+    int optimized;           /* a .srm: 1 if coded after the optimized
+                                transform, 0 the classical (with
+                                SRS_ENCODE_SCHEME_AUTO: the one chosen); a
+                                .srw (its own scheme): -1 */
 } srs_encode_summary;
 
 /* srs_encode, and on success *summary says what the stream holds; on

@@ -11,7 +11,9 @@ static const char encode_help[] =
     "Progressive zerotree coding of the wavelet coefficients (docs/spec/CODER.md). A\n"
     ".srm is transformed first; a .srw is coded as it is. Any prefix of the\n"
     "output decodes to a coarser mesh.\n"
-    "  --scheme classical|optimized  transform of a .srm (default classical;\n"
+    "  --scheme auto|classical|optimized  transform of a .srm (default auto:\n"
+    "                       the scheme whose stream is better, judged by the\n"
+    "                       decoded surface within --rate/--bytes, else by size;\n"
     "                       optimized: per-level L1-optimal prediction, see\n"
     "                       srstream forward --help); a .srw keeps its own\n"
     "  --rate BPV           stop at BPV bits per vertex of M^N (whole stream)\n"
@@ -52,9 +54,9 @@ static int parse(int argc, char **argv, encode_args *a)
             a->out_fmt = 1;
         }
         else if ((m = cli_opt(argc, argv, &i, "--scheme", &val))) {
-            if (m < 0 || (strcmp(val, "classical") && strcmp(val, "optimized")))
-                return cli_usage("encode", "--scheme takes classical or optimized");
-            a->eo.optimized = strcmp(val, "classical") != 0;
+            if (m < 0 || (strcmp(val, "classical") && strcmp(val, "optimized") && strcmp(val, "auto")))
+                return cli_usage("encode", "--scheme takes auto, classical or optimized");
+            a->eo.optimized = !strcmp(val, "auto") ? SRS_ENCODE_SCHEME_AUTO : strcmp(val, "classical") != 0;
         } else if ((m = cli_opt(argc, argv, &i, "--rate", &val))) {
             if (m < 0 || !(a->eo.max_bpv = strtod(val, &end), *end == 0 && a->eo.max_bpv > 0 && isfinite(a->eo.max_bpv)))
                 return cli_usage("encode", "--rate needs a positive number of bits per vertex");
@@ -138,6 +140,7 @@ int cmd_encode(int argc, char **argv)
 {
     encode_args a;
     memset(&a, 0, sizeof a);
+    a.eo.optimized = SRS_ENCODE_SCHEME_AUTO;
     int rc = parse(argc, argv, &a);
     if (rc) return rc < 0 ? CLI_OK : rc;
 
@@ -162,11 +165,12 @@ int cmd_encode(int argc, char **argv)
         rc = cli_json_summary("encode", a.in, a.out, out.size,
                               "\"vertices\": %llu, \"step\": %.17g, \"planes\": %u, \"planes_done\": %u, "
                               "\"truncated\": %s, \"header_bytes\": %llu, \"base_bytes\": %llu, "
-                              "\"payload_bytes\": %llu, \"base_bits\": %u, \"bits_per_vertex\": %.6f",
+                              "\"payload_bytes\": %llu, \"base_bits\": %u, \"bits_per_vertex\": %.6f%s",
                               (unsigned long long)rep.vertices, rep.q, rep.planes, rep.planes_done,
                               rep.truncated ? "true" : "false", (unsigned long long)rep.header_bytes,
                               (unsigned long long)rep.base_bytes, (unsigned long long)rep.payload_bytes,
-                              rep.base_bits, rep.vertices ? 8.0 * (double)rep.total_bytes / (double)rep.vertices : 0.0);
+                              rep.base_bits, rep.vertices ? 8.0 * (double)rep.total_bytes / (double)rep.vertices : 0.0,
+                              rep.optimized < 0 ? "" : rep.optimized ? ", \"scheme\": \"optimized\"" : ", \"scheme\": \"classical\"");
 done:
     cli_out_abort(&o);
     srs_ctx_free(ctx);

@@ -79,22 +79,30 @@ int srs_encode_ex(srs_ctx *ctx, const srs_input *in, const srs_encode_options *o
         eo.max_bytes = (uint64_t)floor(opts->max_bpv * (double)nv / 8);
         if (eo.max_bytes == 0) eo.max_bytes = 1; /* 0 would mean no budget at all */
     }
-    int scheme = opts && opts->optimized ? SRS_SCHEME_OPTIMIZED : SRS_SCHEME_CLASSICAL;
+    int autos = opts && opts->optimized == SRS_ENCODE_SCHEME_AUTO, geometry = srs_file_desc(f)->kind == SRS_KIND_GEOMETRY;
+    int scheme = opts && opts->optimized && !autos ? SRS_SCHEME_OPTIMIZED : SRS_SCHEME_CLASSICAL;
+    const int both[2] = {SRS_SCHEME_CLASSICAL, SRS_SCHEME_OPTIMIZED};
     srs_out_state st;
     srs_sink sink;
     srs_encode_report rep;
     memset(&rep, 0, sizeof rep);
-    /* a budget on a geometry file: the base grid, unless given, is chosen
-     * by the coded result (docs/spec/BASECODE.md §4.1) */
-    int choose = eo.max_bytes && eo.base_bits == SRS_CODEC_BASE_AUTO &&
-                 srs_file_desc(f)->kind == SRS_KIND_GEOMETRY;
+    /* a geometry file: the base grid within a budget, unless given, and the
+     * scheme when asked, are chosen by the coded result
+     * (docs/spec/BASECODE.md §4.1, §4.2) */
+    int choose = geometry && ((eo.max_bytes && eo.base_bits == SRS_CODEC_BASE_AUTO) || autos);
+    srs_choice ch;
+    memset(&ch, 0, sizeof ch);
+    ch.scheme = scheme;
     if (!(rc = srs_out_begin(ctx, out, &st, &sink)))
-        rc = srs_out_end(&st, choose ? srs_choose_encode(ctx, f, &scheme, 1, &eo, NULL, sink, &rep, NULL)
+        rc = srs_out_end(&st, choose ? srs_choose_encode(ctx, f, autos ? both : &scheme, autos ? 2 : 1, &eo, NULL,
+                                                         sink, &rep, &ch)
                                      : srs_codec_encode_file(ctx, f, scheme, &eo, sink, &rep));
     srs_file_close(f);
     /* a budget below the minimum still says what the minimum is */
-    if (summary && (!rc || (rc == SRS_E_ARG && rep.min_bytes && eo.max_bytes < rep.min_bytes)))
+    if (summary && (!rc || (rc == SRS_E_ARG && rep.min_bytes && eo.max_bytes < rep.min_bytes))) {
         srs_api_encode_summary(&rep, summary);
+        summary->optimized = !geometry ? -1 : ch.scheme == SRS_SCHEME_OPTIMIZED;
+    }
     return rc;
 }
 

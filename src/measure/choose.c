@@ -113,6 +113,30 @@ static int eval(search *s, const srs_coefset *cs, int scheme, const srs_encode_o
     return rc;
 }
 
+/* Without a budget: the full stream of the set, kept if shorter than the
+ * best so far (its distortion is that of q whatever the scheme). */
+static int shortest(search *s, const srs_coefset *cs, int scheme, const srs_encode_opts *o)
+{
+    srs_ctx *ctx = s->ctx;
+    buf_sink st = {ctx, NULL, 0, 0};
+    srs_encode_report rep;
+    int rc = srs_codec_encode(ctx, cs, o, (srs_sink){buf_write, &st}, &rep);
+    srs_meter_add(s->pm, 1);
+    s->choice.candidates++;
+    if (!rc && (!s->have || st.len < s->best.len)) {
+        srs_free(ctx, s->best.p);
+        s->best = st;
+        st.p = NULL;
+        s->best_rep = rep;
+        s->choice.scheme = scheme;
+        s->choice.base_bits = rep.base_bits;
+        s->choice.rms = NAN;
+        s->have = 1;
+    }
+    srs_free(ctx, st.p);
+    return rc;
+}
+
 /* The grid search of one scheme's coefficient set (choose.h). */
 static int search_bits(search *s, const srs_coefset *cs, int scheme, const srs_encode_opts *o)
 {
@@ -166,7 +190,6 @@ int srs_choose_encode(srs_ctx *ctx, srs_file *srm, const int *schemes, unsigned 
     if (choice) memset(choice, 0, sizeof *choice);
     int rc = srs_file_require_kind(srm, SRS_KIND_GEOMETRY);
     if (rc) return rc;
-    if (!o->max_bytes) return srs_fail(ctx, SRS_E_ARG, "choose: no budget to choose for");
     if (nschemes < 1 || nschemes > 2) return srs_fail(ctx, SRS_E_ARG, "choose: %u schemes (1 or 2)", nschemes);
     srs_surfdist_opts dd;
     memset(&dd, 0, sizeof dd);
@@ -176,17 +199,17 @@ int srs_choose_encode(srs_ctx *ctx, srs_file *srm, const int *schemes, unsigned 
     s.dist = dist ? dist : &dd;
     s.levels = srs_file_desc(srm)->levels;
     srs_flatmesh orig = {0, 0, NULL, NULL, 0};
-    if ((rc = srs_file_flatmesh(ctx, srm, s.levels, &orig))) return rc;
+    if (o->max_bytes && (rc = srs_file_flatmesh(ctx, srm, s.levels, &orig))) return rc;
     s.orig = &orig;
     srs_meter pm; /* candidates, at most CANDIDATES_MAX a scheme (usually about 8) */
     srs_meter_begin(&pm, ctx, "choose candidates",
-                    (uint64_t)nschemes * (o->base_bits == SRS_CODEC_BASE_AUTO ? CANDIDATES_MAX : 1));
+                    (uint64_t)nschemes * (o->max_bytes && o->base_bits == SRS_CODEC_BASE_AUTO ? CANDIDATES_MAX : 1));
     s.pm = &pm;
     for (unsigned k = 0; k < nschemes && !rc; k++) {
         srs_encode_opts eo = *o;
         srs_coefset cs;
         if ((rc = srs_codec_prepare(ctx, srm, schemes[k], &eo, &cs))) break;
-        rc = search_bits(&s, &cs, schemes[k], &eo);
+        rc = o->max_bytes ? search_bits(&s, &cs, schemes[k], &eo) : shortest(&s, &cs, schemes[k], &eo);
         srs_coefset_free(ctx, &cs);
     }
     srs_flatmesh_free(ctx, &orig);

@@ -22,14 +22,16 @@ int srs_decode_flatmesh(srs_ctx *ctx, const uint8_t *stream, uint64_t bytes, uns
 typedef struct {
     int scheme;          /* of the stream kept */
     unsigned base_bits;  /* its base grid */
-    double rms;          /* its symmetric RMS surface distance to the original */
+    double rms;          /* its symmetric RMS surface distance to the original
+                            (NaN without a budget: not measured) */
     unsigned candidates; /* streams encoded and measured */
 } srs_choice;
 
 /*
- * Encodes geometry file srm (SRS_E_KIND otherwise) within o->max_bytes
- * (> 0, else SRS_E_ARG) to sink: for each of schemes[0..nschemes) (1 or 2
- * of SRS_SCHEME_*), and, when o->base_bits is SRS_CODEC_BASE_AUTO, for the
+ * Encodes geometry file srm (SRS_E_KIND otherwise) to sink. Without a
+ * budget (o->max_bytes 0), the shortest full stream of schemes[0..nschemes)
+ * (1 or 2 of SRS_SCHEME_*; ties: the first), its rms NaN. Within a budget:
+ * for each scheme, and, when o->base_bits is SRS_CODEC_BASE_AUTO, for the
  * grids B searched below the one chosen from q, a stream is encoded,
  * decoded and measured (dist, default sampling when NULL); the stream of
  * least RMS is written (ties: the first, scheme order then higher B). The

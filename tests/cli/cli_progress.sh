@@ -1,7 +1,8 @@
 # cli_progress.sh -- the progress bar of every long command (docs/guide/CLI.md,
 # "Progress"): --progress draws "CMD: STAGE d/t [===] p%" lines on stderr and
-# ends at 100 %, each stage ends at 100 % before the next one starts (rd and
-# remesh nest stages: only their last line is checked), nothing of it
+# ends at 100 %, each stage ends at 100 % before the next one starts (rd,
+# remesh and a .srm's encode, whose scheme and base grid are chosen among
+# candidate streams, nest stages: only their last line is checked), nothing of it
 # reaches stdout, stdout and the output files are byte-identical with and
 # without it, and on a terminal the bar is shown by default and not with -q.
 # $SRS is the binary under test.
@@ -52,8 +53,8 @@ one forward "$T/x.srw" 0 -f forward "$T/g.srm" -o "$T/x.srw" --json
 one "forward optimized" "$T/x.srw" 0 -f forward "$T/g.srm" --scheme optimized -o "$T/x.srw"
 one inverse "$T/x.srm" 0 -f inverse "$T/x.srw" -o "$T/x.srm"
 one analyze - 0 analyze "$T/g.srm" --json
-one encode "$T/x.srz" 0 -f encode "$T/g.srm" -o "$T/x.srz" --json
-one "encode --bytes" "$T/x.srz" 0 -f encode "$T/g.srm" --bytes 6000 -o "$T/x.srz" --json
+one encode "$T/x.srz" 1 -f encode "$T/g.srm" -o "$T/x.srz" --json
+one "encode --bytes" "$T/x.srz" 1 -f encode "$T/g.srm" --bytes 6000 -o "$T/x.srz" --json
 one decode "$T/x.srm" 0 -f decode "$T/g.srz" -o "$T/x.srm" --json
 one "decode --bytes" "$T/x.obj" 0 -f decode "$T/g.srz" --bytes 6000 -o "$T/x.obj"
 one dist - 0 dist "$T/g.srm" "$T/g.off" --json

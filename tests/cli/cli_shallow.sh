@@ -5,7 +5,9 @@
 #  - with a budget, the encoder's own base grid is within 0.05 dB (surface
 #    PSNR, as `dist` measures it) of the best fixed --base-bits at every
 #    rate of a sweep;
-#  - the smallest rate: 1.5 bits per vertex decodes at 55 dB or more.
+#  - the smallest rate: 1.5 bits per vertex decodes at 55 dB or more;
+#  - --scheme auto (the default) is within 0.05 dB of the better of
+#    classical and optimized at each rate tried (a deep mesh too).
 . "$(dirname "$0")/clitest.sh"
 SRS=${SRS:-build/srstream}
 psnr() { "$SRS" dist "$1" "$2" --json 2>/dev/null | sed -n 's/.*"psnr": \([-0-9.e+]*\).*/\1/p'; }
@@ -37,9 +39,9 @@ for f in bunny-disk3.obj torusknot4.off; do
     ge "$p" 55 && [ $((bytes * 8 * 2)) -le $((v * 3)) ] && ok "${n}_1.5bpv ($p dB, $bytes bytes for $v vertices)" ||
         fail "${n}_1.5bpv: $p dB for $bytes bytes, $v vertices"
     for r in 2 4 12; do
-        a=$(coded "$m" --rate $r) best=none bb=
+        a=$(coded "$m" --rate $r --scheme classical) best=none bb=
         for b in 6 7 8 9 10 11 12 13 14 15 16; do
-            p=$(coded "$m" --rate $r --base-bits $b)
+            p=$(coded "$m" --rate $r --base-bits $b --scheme classical)
             [ "$p" = none ] && continue
             if [ "$best" = none ] || ge "$p" "$best"; then best=$p bb=$b; fi
         done
@@ -47,5 +49,21 @@ for f in bunny-disk3.obj torusknot4.off; do
             && ok "${n}_auto_grid_${r}bpv ($a dB; best fixed $best dB at $bb bits)" \
             || fail "${n}_auto_grid_${r}bpv: $a dB < best fixed $best dB at $bb bits - 0.05"
     done
+    # the scheme: auto at or above both (each with its own grid)
+    for r in 2 6; do
+        c=$(coded "$m" --rate $r --scheme classical) o=$(coded "$m" --rate $r --scheme optimized)
+        a=$(coded "$m" --rate $r)
+        awk -v a="$a" -v c="$c" -v o="$o" 'BEGIN { exit !(a + 0 >= c - 0.05 && a + 0 >= o - 0.05) }' \
+            && ok "${n}_auto_scheme_${r}bpv ($a dB; classical $c, optimized $o)" \
+            || fail "${n}_auto_scheme_${r}bpv: $a dB; classical $c, optimized $o"
+    done
 done
+# a deep mesh where the schemes cross (docs/notes/RD.md §5.2): classical
+# is ahead at 0.5 bpv
+"$SRS" -f -q import "$D/bunny-octa6.off" -o "$T/o6.srm" || fail "import bunny-octa6"
+c=$(coded "$T/o6.srm" --rate 0.5 --scheme classical) o=$(coded "$T/o6.srm" --rate 0.5 --scheme optimized)
+a=$(coded "$T/o6.srm" --rate 0.5)
+awk -v a="$a" -v c="$c" -v o="$o" 'BEGIN { exit !(a + 0 >= c - 0.05 && a + 0 >= o - 0.05) }' \
+    && ok "bunny-octa6_auto_scheme_0.5bpv ($a dB; classical $c, optimized $o)" \
+    || fail "bunny-octa6_auto_scheme_0.5bpv: $a dB; classical $c, optimized $o"
 summary
