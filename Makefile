@@ -127,6 +127,7 @@ bench: all
 
 bench-rd: all
 	@sh bench/bench_rd.sh
+	@sh bench/bench_rd_shallow.sh
 	@sh bench/bench_remesh_rd.sh
 
 demo: all

@@ -25,21 +25,15 @@ int srs_decode_flatmesh(srs_ctx *ctx, const uint8_t *stream, uint64_t bytes, uns
     return rc;
 }
 
-typedef struct {
-    srs_ctx *ctx;
-    uint8_t *p;
-    size_t len, cap;
-} buf_sink;
-
-static int buf_write(void *opaque, const void *data, size_t len)
+int srs_mem_write(void *opaque, const void *data, size_t len)
 {
-    buf_sink *m = opaque;
-    if (len > SIZE_MAX / 2 - m->len) return srs_fail(m->ctx, SRS_E_NOMEM, "choose: stream too large");
+    srs_mem_sink *m = opaque;
+    if (len > SIZE_MAX / 2 - m->len) return srs_fail(m->ctx, SRS_E_NOMEM, "a stream too large for memory");
     if (m->len + len > m->cap) {
         size_t cap = m->cap ? m->cap : 4096;
         while (cap < m->len + len) cap *= 2;
         uint8_t *q = srs_realloc(m->ctx, m->p, m->cap, cap);
-        if (!q) return srs_fail(m->ctx, SRS_E_NOMEM, "choose: out of memory for a stream");
+        if (!q) return srs_fail(m->ctx, SRS_E_NOMEM, "out of memory for a stream of %zu bytes", m->len + len);
         m->p = q;
         m->cap = cap;
     }
@@ -55,7 +49,7 @@ typedef struct {
     unsigned levels;
     srs_meter *pm;
     /* the best so far */
-    buf_sink best;
+    srs_mem_sink best;
     srs_encode_report best_rep;
     srs_choice choice;
     int have;
@@ -69,6 +63,19 @@ enum { NO_FIT = 1 };
  * it, two neighbours. */
 enum { CANDIDATES_MAX = 1 + SRS_CODEC_BASE_BITS_MAX / 2 + 2 }; /* eval: the candidate's base does not fit the budget */
 
+/* The candidate in *st becomes the best (st is emptied). */
+static void keep(search *s, srs_mem_sink *st, const srs_encode_report *rep, int scheme, double rms)
+{
+    srs_free(s->ctx, s->best.p);
+    s->best = *st;
+    st->p = NULL;
+    s->best_rep = *rep;
+    s->choice.scheme = scheme;
+    s->choice.base_bits = rep->base_bits;
+    s->choice.rms = rms;
+    s->have = 1;
+}
+
 /* Encodes, decodes and measures one candidate; *rms its distance. */
 static int eval(search *s, const srs_coefset *cs, int scheme, const srs_encode_opts *o, unsigned bits,
                 double *rms, unsigned *used_bits)
@@ -76,10 +83,10 @@ static int eval(search *s, const srs_coefset *cs, int scheme, const srs_encode_o
     srs_ctx *ctx = s->ctx;
     srs_encode_opts eo = *o;
     eo.base_bits = bits;
-    buf_sink st = {ctx, NULL, 0, 0};
+    srs_mem_sink st = {ctx, NULL, 0, 0};
     srs_encode_report rep;
     memset(&rep, 0, sizeof rep);
-    int rc = srs_codec_encode(ctx, cs, &eo, (srs_sink){buf_write, &st}, &rep);
+    int rc = srs_codec_encode(ctx, cs, &eo, (srs_sink){srs_mem_write, &st}, &rep);
     srs_meter_add(s->pm, 1);
     *used_bits = rep.base_bits;
     if (rc == SRS_E_ARG && rep.min_bytes && eo.max_bytes < rep.min_bytes) {
@@ -98,16 +105,7 @@ static int eval(search *s, const srs_coefset *cs, int scheme, const srs_encode_o
     s->choice.candidates++;
     if (!rc) {
         *rms = d.rms;
-        if (!s->have || d.rms < s->choice.rms) {
-            srs_free(ctx, s->best.p);
-            s->best = st;
-            st.p = NULL;
-            s->best_rep = rep;
-            s->choice.scheme = scheme;
-            s->choice.base_bits = rep.base_bits;
-            s->choice.rms = d.rms;
-            s->have = 1;
-        }
+        if (!s->have || d.rms < s->choice.rms) keep(s, &st, &rep, scheme, d.rms);
     }
     srs_free(ctx, st.p);
     return rc;
@@ -118,21 +116,12 @@ static int eval(search *s, const srs_coefset *cs, int scheme, const srs_encode_o
 static int shortest(search *s, const srs_coefset *cs, int scheme, const srs_encode_opts *o)
 {
     srs_ctx *ctx = s->ctx;
-    buf_sink st = {ctx, NULL, 0, 0};
+    srs_mem_sink st = {ctx, NULL, 0, 0};
     srs_encode_report rep;
-    int rc = srs_codec_encode(ctx, cs, o, (srs_sink){buf_write, &st}, &rep);
+    int rc = srs_codec_encode(ctx, cs, o, (srs_sink){srs_mem_write, &st}, &rep);
     srs_meter_add(s->pm, 1);
     s->choice.candidates++;
-    if (!rc && (!s->have || st.len < s->best.len)) {
-        srs_free(ctx, s->best.p);
-        s->best = st;
-        st.p = NULL;
-        s->best_rep = rep;
-        s->choice.scheme = scheme;
-        s->choice.base_bits = rep.base_bits;
-        s->choice.rms = NAN;
-        s->have = 1;
-    }
+    if (!rc && (!s->have || st.len < s->best.len)) keep(s, &st, &rep, scheme, NAN);
     srs_free(ctx, st.p);
     return rc;
 }

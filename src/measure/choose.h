@@ -19,6 +19,15 @@
 int srs_decode_flatmesh(srs_ctx *ctx, const uint8_t *stream, uint64_t bytes, unsigned level,
                         srs_flatmesh *out, srs_decode_report *rep);
 
+/* A stream built in memory: srs_mem_write appends to p (srs_free it),
+ * growing it as needed; for srs_sink {srs_mem_write, &m}. */
+typedef struct {
+    srs_ctx *ctx;
+    uint8_t *p;
+    size_t len, cap;
+} srs_mem_sink;
+int srs_mem_write(void *opaque, const void *data, size_t len);
+
 typedef struct {
     int scheme;          /* of the stream kept */
     unsigned base_bits;  /* its base grid */

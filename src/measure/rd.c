@@ -61,31 +61,6 @@ static int check_opts(srs_ctx *ctx, const srs_rd_opts *o)
     return SRS_OK;
 }
 
-/* ---- the stream in memory ---------------------------------------------- */
-
-typedef struct {
-    srs_ctx *ctx;
-    unsigned char *p;
-    size_t len, cap;
-} mem_sink;
-
-static int mem_write(void *opaque, const void *buf, size_t len)
-{
-    mem_sink *m = opaque;
-    if (len > SIZE_MAX / 2 - m->len) return srs_fail(m->ctx, SRS_E_NOMEM, "rd: stream too large");
-    if (m->len + len > m->cap) {
-        size_t cap = m->cap ? m->cap : 65536;
-        while (cap < m->len + len) cap *= 2;
-        unsigned char *q = srs_realloc(m->ctx, m->p, m->cap, cap);
-        if (!q) return srs_fail(m->ctx, SRS_E_NOMEM, "rd: out of memory for the stream");
-        m->p = q;
-        m->cap = cap;
-    }
-    memcpy(m->p + m->len, buf, len);
-    m->len += len;
-    return SRS_OK;
-}
-
 /* ---- one point ---------------------------------------------------------- */
 
 static void point_undecoded(srs_rd_point *pt)
@@ -97,7 +72,7 @@ static void point_undecoded(srs_rd_point *pt)
 }
 
 static int measure_point(srs_ctx *ctx, const srs_rd_opts *o, const srs_flatmesh *orig, unsigned levels,
-                         const mem_sink *st, const srs_encode_report *er, uint64_t nv, double target,
+                         const srs_mem_sink *st, const srs_encode_report *er, uint64_t nv, double target,
                          srs_rd_point *pt)
 {
     memset(pt, 0, sizeof *pt);
@@ -125,8 +100,8 @@ static int sweep_scheme(srs_ctx *ctx, srs_file *srm, const srs_rd_opts *o, const
 {
     srs_encode_opts eo = o->enc;
     eo.max_bytes = 0;
-    mem_sink st = {ctx, NULL, 0, 0};
-    srs_sink sink = {mem_write, &st};
+    srs_mem_sink st = {ctx, NULL, 0, 0};
+    srs_sink sink = {srs_mem_write, &st};
     int rc = srs_codec_encode_file(ctx, srm, se->scheme, &eo, sink, &se->enc);
     unsigned levels = srs_file_desc(srm)->levels;
     for (size_t i = 0; i < o->nrates && !rc; i++)

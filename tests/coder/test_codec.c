@@ -968,6 +968,48 @@ static void test_progress(void)
     srs_ctx_free(ctx);
 }
 
+/* The base grid (CODER.md §8.4): near the origin the compact grid (a
+ * binary32 step, integer offsets) keeps every position within half a step
+ * of its input and costs about 22 bytes less than four float64; a mesh far
+ * from the origin for its size falls back to the float64 grid and is as
+ * accurate. */
+static void test_base_grid(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    size_t len[2] = {0, 0};
+    for (int far = 0; far < 2; far++) {
+        srs_coefset cs;
+        CHECK(octa_set(ctx, 2, 3, &cs) == 0);
+        double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+        for (uint32_t v = 0; v < cs.base.nv; v++)
+            for (int k = 0; k < 3; k++) {
+                if (far) cs.base.pos[3 * v + k] += 1e12;
+                lo[k] = fmin(lo[k], cs.base.pos[3 * v + k]);
+                hi[k] = fmax(hi[k], cs.base.pos[3 * v + k]);
+            }
+        double ext = fmax(hi[0] - lo[0], fmax(hi[1] - lo[1], hi[2] - lo[2]));
+        for (unsigned B = 4; B <= 20; B += 8) {
+            tu_membuf buf;
+            srs_encode_report er;
+            CHECK(encode_mem_bits(ctx, &cs, 1e-3, 0, B, &buf, &er) == 0 && er.base_bits == B);
+            if (B == 20) len[far] = er.base_bytes;
+            srs_coefset out;
+            CHECK(srs_codec_decode(ctx, buf.data, buf.len, NULL, &out, NULL) == 0);
+            double mx = 0;
+            for (uint32_t i = 0; i < 3 * cs.base.nv; i++) mx = fmax(mx, fabs(out.base.pos[i] - cs.base.pos[i]));
+            /* half a step, the compact step rounded up to a binary32 */
+            CHECK_MSG(mx <= 0.5 * ldexp(ext, -(int)B) * (1 + 1e-6) + (far ? 1e12 * 0x1p-52 : 0),
+                      "far %d, B %u: error %g, step %g", far, B, mx, ldexp(ext, -(int)B));
+            srs_coefset_free(ctx, &out);
+            tu_membuf_free(&buf);
+        }
+        srs_coefset_free(ctx, &cs);
+    }
+    /* the float64 grid (lo and step) takes 32 bytes, the compact one about 10 */
+    CHECK_MSG(len[0] + 15 <= len[1], "base section %zu bytes near the origin, %zu far", len[0], len[1]);
+    srs_ctx_free(ctx);
+}
+
 int main(void)
 {
     RUN(test_blocks);
@@ -980,6 +1022,7 @@ int main(void)
     RUN(test_round_trip_closed);
     RUN(test_round_trip_open);
     RUN(test_params_compact);
+    RUN(test_base_grid);
     RUN(test_every_prefix);
     RUN(test_budget);
     RUN(test_damage);
