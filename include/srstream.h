@@ -1026,10 +1026,15 @@ typedef struct {
     unsigned levels;
     uint64_t vertices, faces;             /* of M^N */
     uint64_t ray_hits, closest_point_fallbacks;
-    uint64_t flipped_faces; /* faces of M^N 90 degrees or more off the input's normal */
+    uint64_t flipped_faces; /* faces of M^N 90 degrees or more off the input's
+                               normal: always 0 (a remesh with folds is refused) */
     int measured;           /* the four figures below are set */
     double rms, hausdorff, diagonal, psnr; /* surface distance to the input,
                                diagonal of the input, 20 log10(diagonal / rms) */
+    int butterfly;          /* the prediction used: 1 Butterfly, 0 midpoint (the
+                               other than requested when that one left folds) */
+    unsigned relax;         /* relaxation sweeps per level used: relax_iters, or
+                               half of them when both predictions left folds */
 } srs_remesh_report;
 
 /*
@@ -1039,7 +1044,8 @@ typedef struct {
  * components, then N levels of 1-to-4 subdivision with every new vertex on
  * the input surface (docs/spec/REMESH.md). Deterministic. Errors: the
  * parsers', SRS_E_TOPOLOGY (non-manifold input after welding, naming the
- * element; no base with the input's topology), SRS_E_ARG (options, empty
+ * element; no base with the input's topology; a remesh whose faces still
+ * fold over the input after both predictions, nothing written), SRS_E_ARG (options, empty
  * or degenerate input), SRS_E_LIMIT, SRS_E_NOMEM, SRS_E_IO. report may be
  * NULL. Memory: the input, two indexes over it and M^N in RAM.
  */

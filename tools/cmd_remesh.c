@@ -26,7 +26,8 @@ static const char remesh_help[] =
     "                   [exact duplicates only]\n"
     "  --predict P      where a new vertex starts before it is moved onto the input:\n"
     "                   midpoint (of its parent edge) or butterfly (the Butterfly\n"
-    "                   rule on the previous level) [midpoint]\n"
+    "                   rule on the previous level) [midpoint]; where it leaves\n"
+    "                   folds: the other, then both at half the --relax sweeps\n"
     "  --relax K        tangential relaxation sweeps per level [4]; --no-relax: none\n"
     "  --f32            float32 coordinates; --zstd[=L] compressed blocks [L = 3]\n"
     "  --no-measure     skip the surface distance\n"
@@ -56,7 +57,8 @@ static void print_json(const char *in, const char *out, const srs_remesh_report 
     printf(", \"base_vertices\": %u, \"base_faces\": %u, \"base_flips\": %u, \"base_min_angle\": %.6g",
            r->base_vertices, r->base_faces, r->base_flips, r->base_min_angle);
     printf(", \"base_off_surface\": %u, \"tries\": %u, \"gap_per_diagonal\": %.17g", r->base_off_surface, r->tries, r->gap);
-    printf(", \"levels\": %u, \"vertices\": %llu, \"faces\": %llu", r->levels, (unsigned long long)r->vertices,
+    printf(", \"levels\": %u, \"predict\": \"%s\", \"relax\": %u, \"vertices\": %llu, \"faces\": %llu",
+           r->levels, r->butterfly ? "butterfly" : "midpoint", r->relax, (unsigned long long)r->vertices,
            (unsigned long long)r->faces);
     printf(", \"ray_hits\": %llu, \"closest_point_fallbacks\": %llu, \"flipped_faces\": %llu",
            (unsigned long long)r->ray_hits, (unsigned long long)r->closest_point_fallbacks,
@@ -81,9 +83,10 @@ static void print_text(const srs_remesh_report *r)
             cli_plural(r->components, "component", "components"));
     fprintf(o, "base    %u vertices, %u faces, %u edge flips, smallest angle %.2f deg, %u faces off the input normal; try %u\n",
             r->base_vertices, r->base_faces, r->base_flips, r->base_min_angle, r->base_off_surface, r->tries);
-    fprintf(o, "levels  %u: %llu vertices, %llu faces; %llu placed along the normal, %llu by closest point; "
-               "%llu faces flipped\n",
-            r->levels, (unsigned long long)r->vertices, (unsigned long long)r->faces,
+    fprintf(o, "levels  %u (%s prediction, relax %u): %llu vertices, %llu faces; %llu placed along the normal, "
+               "%llu by closest point; %llu faces flipped\n",
+            r->levels, r->butterfly ? "butterfly" : "midpoint", r->relax, (unsigned long long)r->vertices,
+            (unsigned long long)r->faces,
             (unsigned long long)r->ray_hits, (unsigned long long)r->closest_point_fallbacks,
             (unsigned long long)r->flipped_faces);
     if (r->measured)

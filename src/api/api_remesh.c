@@ -55,6 +55,8 @@ int srs_remesh(srs_ctx *ctx, const srs_input *in, srs_format format, const srs_r
         report->hausdorff = ri.hausdorff;
         report->diagonal = ri.diag;
         report->psnr = ri.psnr;
+        report->butterfly = ri.butterfly;
+        report->relax = ri.relax;
     }
     return rc;
 }

@@ -13,10 +13,12 @@
 #include <math.h>
 #include <string.h>
 
-/* K_EVEN: a vertex of a coarser level that stays (base vertices and base
- * boundary edges); K_OLD: one of a coarser level that was free there; it
- * may still move in push (no finer level exists yet that depends on it). */
-enum { K_EVEN = 0, K_FREE = 1, K_BOUNDARY = 2, K_OLD = 3 };
+/* K_EVEN: a vertex of a coarser level that stays (base boundary vertices
+ * and base boundary edges); K_OLD: one of a coarser level that was free
+ * there; it may still move in push (no finer level exists yet that
+ * depends on it); K_BASE: an interior base vertex, which push may move
+ * too (the base is written after the levels, from their positions). */
+enum { K_EVEN = 0, K_FREE = 1, K_BOUNDARY = 2, K_OLD = 3, K_BASE = 4 };
 
 static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 static void normalize3(double *a)
@@ -193,7 +195,10 @@ done:
 
 /* Face t's orientation against the input: the dot product of its
  * (unnormalised) normal with the unit normal N of the input face closest
- * to its centroid; broken when <= 0. */
+ * to its centroid; broken when <= 0. Where the closest point is on an
+ * input edge or vertex, several faces are as close (which one a query
+ * returns depends on its start): the worst of them counts, so that the
+ * rule holds whichever is taken. */
 static double face_side(const srs_remesh_surface *s, const double *xyz, const uint32_t *t, uint32_t *hint,
                         double N[3])
 {
@@ -202,10 +207,44 @@ static double face_side(const srs_remesh_surface *s, const double *xyz, const ui
     double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
     double g[3] = {(a[0] + b[0] + c[0]) / 3, (a[1] + b[1] + c[1]) / 3, (a[2] + b[2] + c[2]) / 3};
     uint32_t face;
-    srs_bvh_nearest(s->bvh, g, *hint, &face);
+    double d2 = srs_bvh_nearest(s->bvh, g, *hint, &face);
     *hint = face;
-    if (N) memcpy(N, s->fnormal + 3 * (size_t)face, 3 * sizeof *N);
-    return dot3(n, s->fnormal + 3 * (size_t)face);
+    uint32_t worst = face;
+    double side = dot3(n, s->fnormal + 3 * (size_t)face);
+    const double *ip = s->in->pos;
+    const uint32_t *ft = s->in->tri + 3 * (size_t)face;
+    double q[3], e2 = 0;
+    srs_closest_on_triangle(g, ip + 3 * (size_t)ft[0], ip + 3 * (size_t)ft[1], ip + 3 * (size_t)ft[2], q);
+    for (int k = 0; k < 3; k++) {
+        const double *p0 = ip + 3 * (size_t)ft[k], *p1 = ip + 3 * (size_t)ft[(k + 1) % 3];
+        double w[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
+        if (dot3(w, w) > e2) e2 = dot3(w, w);
+    }
+    double tol = 1e-12 * e2, near_edge = 0;
+    for (int k = 0; k < 3 && !near_edge; k++) {
+        double r[3];
+        near_edge = srs_closest_on_segment(q, ip + 3 * (size_t)ft[k], ip + 3 * (size_t)ft[(k + 1) % 3], r) <= tol;
+    }
+    if (near_edge) {
+        const srs_basemesh *topo = s->topo;
+        for (int k = 0; k < 3; k++) {
+            uint32_t h0 = topo->v_he[ft[k]], h = h0, guard = 0;
+            do {
+                uint32_t f = h / 3;
+                if (f != face) {
+                    const uint32_t *o = s->in->tri + 3 * (size_t)f;
+                    double r[3];
+                    double df = srs_closest_on_triangle(g, ip + 3 * (size_t)o[0], ip + 3 * (size_t)o[1],
+                                                        ip + 3 * (size_t)o[2], r);
+                    double sf = dot3(n, s->fnormal + 3 * (size_t)f);
+                    if (df <= d2 + 1e-9 * d2 + tol && sf < side) side = sf, worst = f;
+                }
+                h = topo->he_opp[srs_he_prev(h)];
+            } while (h != h0 && h != SRS_NONE && ++guard < 1u << 20);
+        }
+    }
+    if (N) memcpy(N, s->fnormal + 3 * (size_t)worst, 3 * sizeof *N);
+    return side;
 }
 
 /* A face of (xyz, tri) breaking the output rule: its normal 90 degrees or
@@ -333,25 +372,34 @@ static int unfold(srs_ctx *ctx, const srs_remesh_surface *s, double *xyz, uint64
     return SRS_OK;
 }
 
-/* The last resort for what unfold leaves: each free vertex of a broken
- * face is pushed along the gradient of the broken faces' sides (across the
- * edge it has crossed, in the plane of the input normal), by steps of a
- * fraction of its ring's size, on the input (closest point) or off it;
- * a move is kept when it leaves fewer broken faces around the vertex, or
+/* The last resort for what unfold leaves: each movable vertex of a broken
+ * face (free, of a coarser level, or an interior base vertex) is pushed
+ * along the gradient of the broken faces' sides (across the edge it has
+ * crossed, in the plane of the input normal), by steps of a fraction of
+ * its ring's size, on the input (closest point) or off it; where that
+ * finds nothing, along the gradient turned about the input normal by
+ * +-45 and +-90 degrees; then to its ring's centroid or half-way there.
+ * A move is kept when it leaves fewer broken faces around the vertex, or
  * as many with less negative side, so a fold over several vertices
- * shrinks step by step. */
+ * shrinks step by step. An interior base vertex matters most: where two
+ * base edges' polylines come together near it, the corner face between
+ * them is a sliver turned over, which a small move of the base vertex
+ * across it undoes without touching any other face. */
 static void push(const srs_remesh_surface *s, double *xyz, uint64_t nv, const uint32_t *tri, const uint8_t *kind,
                  uint32_t *hint, const uint32_t *start, const uint32_t *vf, uint8_t *off, uint64_t *left)
 {
-    static const double steps[] = {0.5, 0.25, 1, 0.125, 0.0625};
+    static const double steps[] = {0.5, 0.25, 1, 0.125, 0.0625, 0.03125};
+    /* the gradient first, then turned about the input normal by +-45 and +-90 degrees */
+    static const double turn[][2] = {{1, 0}, {0.70710678118654752, 0.70710678118654752},
+                                     {0.70710678118654752, -0.70710678118654752}, {0, 1}, {0, -1}};
     for (unsigned round = 0; round < 64 && *left; round++) {
         int moved = 0;
         for (uint64_t v = 0; v < nv; v++) {
-            if (kind[v] != K_FREE && kind[v] != K_OLD) continue;
+            if (kind[v] != K_FREE && kind[v] != K_OLD && kind[v] != K_BASE) continue;
             unsigned bad = 0;
             for (uint32_t i = start[v]; i < start[v + 1]; i++) bad += off[vf[i]];
             if (!bad) continue;
-            double *p = xyz + 3 * v, keep[3], d[3] = {0, 0, 0}, len = 0;
+            double *p = xyz + 3 * v, keep[3], d[3] = {0, 0, 0}, len = 0, Ns[3] = {0, 0, 0}, ctr[3] = {0, 0, 0};
             unsigned cnt = 0;
             memcpy(keep, p, sizeof keep);
             for (uint32_t i = start[v]; i < start[v + 1]; i++) {
@@ -360,10 +408,12 @@ static void push(const srs_remesh_surface *s, double *xyz, uint64_t nv, const ui
                 const double *pj = xyz + 3 * (size_t)t[(at + 1) % 3], *pk = xyz + 3 * (size_t)t[(at + 2) % 3];
                 double e[3] = {pj[0] - p[0], pj[1] - p[1], pj[2] - p[2]};
                 len += sqrt(dot3(e, e)), cnt++;
+                for (int j = 0; j < 3; j++) ctr[j] += pj[j];
                 if (!off[vf[i]]) continue;
                 double N[3];
                 uint32_t h = hint[v];
                 face_side(s, xyz, t, &h, N);
+                for (int j = 0; j < 3; j++) Ns[j] += N[j];
                 double w[3] = {pk[0] - pj[0], pk[1] - pj[1], pk[2] - pj[2]};
                 d[0] += N[1] * w[2] - N[2] * w[1];
                 d[1] += N[2] * w[0] - N[0] * w[2];
@@ -376,21 +426,42 @@ static void push(const srs_remesh_surface *s, double *xyz, uint64_t nv, const ui
             unsigned best_bad = ring_score(s, xyz, tri, start, vf, v, hint, &best_neg);
             double best[3];
             int found = 0;
-            for (size_t k = 0; k < sizeof steps / sizeof steps[0]; k++)
-                for (int onto = 1; onto >= 0; onto--) {
-                    double q[3];
-                    for (int j = 0; j < 3; j++) q[j] = keep[j] + steps[k] * len * d[j] / dl;
-                    if (onto) {
-                        uint32_t h = hint[v];
-                        project(s, q, d, 0, p, &h, NULL);
-                    } else
-                        memcpy(p, q, sizeof q);
-                    unsigned b = ring_score(s, xyz, tri, start, vf, v, hint, &neg);
-                    if (b < best_bad || (b == best_bad && b > 0 && neg < 0.999 * best_neg)) {
-                        best_bad = b, best_neg = neg, found = 1;
-                        memcpy(best, p, sizeof best);
+            normalize3(Ns);
+            for (int j = 0; j < 3; j++) d[j] /= dl;
+            double dn = dot3(d, Ns), dt[3] = {d[0] - dn * Ns[0], d[1] - dn * Ns[1], d[2] - dn * Ns[2]}, side[3];
+            side[0] = Ns[1] * dt[2] - Ns[2] * dt[1];
+            side[1] = Ns[2] * dt[0] - Ns[0] * dt[2];
+            side[2] = Ns[0] * dt[1] - Ns[1] * dt[0];
+            /* the turned directions only where the gradient finds nothing */
+            for (size_t r = 0; r < sizeof turn / sizeof turn[0] && !(found && r > 0); r++)
+                for (size_t k = 0; k < sizeof steps / sizeof steps[0]; k++)
+                    for (int onto = 1; onto >= 0; onto--) {
+                        double q[3], dir[3];
+                        for (int j = 0; j < 3; j++) {
+                            dir[j] = r ? turn[r][0] * dt[j] + turn[r][1] * side[j] : d[j];
+                            q[j] = keep[j] + steps[k] * len * dir[j];
+                        }
+                        if (onto) {
+                            uint32_t h = hint[v];
+                            project(s, q, dir, 0, p, &h, NULL);
+                        } else
+                            memcpy(p, q, sizeof q);
+                        unsigned b = ring_score(s, xyz, tri, start, vf, v, hint, &neg);
+                        if (b < best_bad || (b == best_bad && b > 0 && neg < 0.999 * best_neg)) {
+                            best_bad = b, best_neg = neg, found = 1;
+                            memcpy(best, p, sizeof best);
+                        }
                     }
+            /* the ring's centroid (and half-way to it), off the input: inside
+             * the kernel of a star-shaped ring, where every face of it turns right */
+            for (int c = 0; c < 2 && best_bad; c++) {
+                for (int j = 0; j < 3; j++) p[j] = keep[j] + (c ? 0.5 : 1) * (ctr[j] / cnt - keep[j]);
+                unsigned b = ring_score(s, xyz, tri, start, vf, v, hint, &neg);
+                if (b < best_bad || (b == best_bad && b > 0 && neg < 0.999 * best_neg)) {
+                    best_bad = b, best_neg = neg, found = 1;
+                    memcpy(best, p, sizeof best);
                 }
+            }
             memcpy(p, found ? best : keep, sizeof keep);
             if (!found) continue;
             moved = 1;
@@ -422,50 +493,55 @@ static int untangle(srs_ctx *ctx, const srs_remesh_surface *s, double *xyz, uint
         uint32_t h = hint[tri[3 * t]];
         left += off[t] = (uint8_t)face_off(s, xyz, tri + 3 * t, &h);
     }
-    for (unsigned round = 0; round < 32 && left; round++) {
-        int moved = 0;
-        for (uint64_t v = 0; v < nv; v++) {
-            if (kind[v] != K_FREE) continue;
-            unsigned bad = 0;
-            for (uint32_t i = start[v]; i < start[v + 1]; i++) bad += off[vf[i]];
-            if (!bad) continue;
-            double *p = xyz + 3 * v, keep[3], ring[3] = {0, 0, 0}, cand[NCAND][3];
-            memcpy(keep, p, sizeof keep);
-            unsigned cnt = 0;
-            for (uint32_t i = start[v]; i < start[v + 1]; i++)
-                for (int k = 0; k < 3; k++) {
-                    uint32_t w = tri[3 * (size_t)vf[i] + k];
-                    if (w == v) continue;
-                    for (int j = 0; j < 3; j++) ring[j] += xyz[3 * (size_t)w + j];
-                    cnt++;
+    /* each stage can leave what an earlier one then removes: repeat while the count falls */
+    for (unsigned cycle = 0; cycle < 4 && left; cycle++) {
+        uint64_t before = left;
+        for (unsigned round = 0; round < 32 && left; round++) {
+            int moved = 0;
+            for (uint64_t v = 0; v < nv; v++) {
+                if (kind[v] != K_FREE) continue;
+                unsigned bad = 0;
+                for (uint32_t i = start[v]; i < start[v + 1]; i++) bad += off[vf[i]];
+                if (!bad) continue;
+                double *p = xyz + 3 * v, keep[3], ring[3] = {0, 0, 0}, cand[NCAND][3];
+                memcpy(keep, p, sizeof keep);
+                unsigned cnt = 0;
+                for (uint32_t i = start[v]; i < start[v + 1]; i++)
+                    for (int k = 0; k < 3; k++) {
+                        uint32_t w = tri[3 * (size_t)vf[i] + k];
+                        if (w == v) continue;
+                        for (int j = 0; j < 3; j++) ring[j] += xyz[3 * (size_t)w + j];
+                        cnt++;
+                    }
+                if (!cnt) continue;
+                for (int j = 0; j < 3; j++) ring[j] /= cnt;
+                uint32_t face = hint[v];
+                double d[3] = {ring[0] - keep[0], ring[1] - keep[1], ring[2] - keep[2]};
+                project(s, ring, pred + 6 * v + 3, 4 * sqrt(dot3(d, d)), cand[0], &face, NULL);
+                for (int c = 1; c < NCAND; c++)
+                    for (int j = 0; j < 3; j++)
+                        cand[c][j] = keep[j] + toward[c - 1][0] * (pred[6 * v + j] - keep[j]) +
+                                     toward[c - 1][1] * (ring[j] - keep[j]);
+                int best = -1;
+                unsigned best_bad = bad;
+                for (int c = 0; c < NCAND; c++) {
+                    memcpy(p, cand[c], sizeof keep);
+                    unsigned b = ring_bad(s, xyz, tri, start, vf, v, hint);
+                    if (b < best_bad) best = c, best_bad = b;
+                    if (!b) break;
                 }
-            if (!cnt) continue;
-            for (int j = 0; j < 3; j++) ring[j] /= cnt;
-            uint32_t face = hint[v];
-            double d[3] = {ring[0] - keep[0], ring[1] - keep[1], ring[2] - keep[2]};
-            project(s, ring, pred + 6 * v + 3, 4 * sqrt(dot3(d, d)), cand[0], &face, NULL);
-            for (int c = 1; c < NCAND; c++)
-                for (int j = 0; j < 3; j++)
-                    cand[c][j] = keep[j] + toward[c - 1][0] * (pred[6 * v + j] - keep[j]) +
-                                 toward[c - 1][1] * (ring[j] - keep[j]);
-            int best = -1;
-            unsigned best_bad = bad;
-            for (int c = 0; c < NCAND; c++) {
-                memcpy(p, cand[c], sizeof keep);
-                unsigned b = ring_bad(s, xyz, tri, start, vf, v, hint);
-                if (b < best_bad) best = c, best_bad = b;
-                if (!b) break;
+                memcpy(p, best >= 0 ? cand[best] : keep, sizeof keep);
+                if (best < 0) continue;
+                if (best == 0) hint[v] = face;
+                moved = 1;
+                ring_refresh(s, xyz, tri, start, vf, v, hint, off, &left);
             }
-            memcpy(p, best >= 0 ? cand[best] : keep, sizeof keep);
-            if (best < 0) continue;
-            if (best == 0) hint[v] = face;
-            moved = 1;
-            ring_refresh(s, xyz, tri, start, vf, v, hint, off, &left);
+            if (!moved) break;
         }
-        if (!moved) break;
+        if (left && (rc = unfold(ctx, s, xyz, nv, tri, kind, pred, hint, start, vf, off, &left))) break;
+        if (left) push(s, xyz, nv, tri, kind, hint, start, vf, off, &left);
+        if (left >= before) break;
     }
-    if (left) rc = unfold(ctx, s, xyz, nv, tri, kind, pred, hint, start, vf, off, &left);
-    if (!rc && left) push(s, xyz, nv, tri, kind, hint, start, vf, off, &left);
 done:
     srs_free(ctx, start);
     srs_free(ctx, vf);
@@ -519,7 +595,9 @@ int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_baseme
                     if (p.u % 2 == 0 && p.v % 2 == 0 && p.w % 2 == 0) {
                         uint64_t cid = srs_gp_id(base, l - 1, srs_gp_coarsen(p));
                         memcpy(o, prev + 3 * cid, 3 * sizeof(double));
-                        kind[id] = pkind && (pkind[cid] == K_FREE || pkind[cid] == K_OLD) ? K_OLD : K_EVEN;
+                        kind[id] = pkind && (pkind[cid] == K_FREE || pkind[cid] == K_OLD) ? K_OLD
+                                   : id < base->nv && !base->v_boundary[id]            ? K_BASE
+                                                                                       : K_EVEN;
                         continue;
                     }
                     /* the two odd coordinates move by one towards each parent */

@@ -111,7 +111,7 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
     int adaptive = !opts->base_faces && !(opts->base_error > 0);
     srs_surfdist_result dist;
     int have_dist = 0;
-    srs_remesh_surface s = {&cm, &topo, bvh, ray, fn};
+    srs_remesh_surface s = {&cm, &topo, bvh, ray, fn, vn};
     srs_surface_ref sref = {bvh, fn, vn};
     unsigned iters = opts->no_relax ? 0 : opts->relax_iters ? opts->relax_iters : 4;
     uint64_t nv = 0, nf = 0;
@@ -139,15 +139,29 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
         xyz = srs_malloc(ctx, (size_t)nv * 3 * sizeof *xyz);
         tri = srs_malloc(ctx, (size_t)nf * 3 * sizeof *tri);
         if (!xyz || !tri) { rc = SRS_E_NOMEM; goto done; }
-        if ((rc = srs_remesh_place(ctx, &s, &base, vmap, opts->levels, iters, opts->butterfly, xyz, &r))) goto done;
         srs_remesh_level_tris(&base, opts->levels, tri);
+        /* Folds the untangling leaves depend on where the lines start and
+         * how far the relaxation moved them: the requested prediction first,
+         * then the other one, then both with half the relaxation sweeps, on
+         * the same base; the first without folds is taken. */
+        for (int variant = 0; variant < (iters >= 2 ? 4 : 2); variant++) {
+            r.butterfly = variant & 1 ? !opts->butterfly : !!opts->butterfly;
+            r.relax = variant >= 2 ? iters / 2 : iters;
+            r.ray_hits = r.ray_fallbacks = 0;
+            if ((rc = srs_remesh_place(ctx, &s, &base, vmap, opts->levels, r.relax, r.butterfly, xyz, &r))) goto done;
+            if (!(r.flipped_faces = srs_remesh_count_flipped(&s, xyz, tri, nf))) break;
+        }
+        /* the untangling may have moved interior base vertices (on the input) */
+        memcpy(base.pos, xyz, (size_t)base.nv * 3 * sizeof *xyz);
         r.tries = attempt;
         if (!adaptive) break;
         om.nv = nv, om.nf = nf, om.pos = xyz, om.tri = tri;
         if ((rc = srs_mesh_distance(ctx, &cm, &om, NULL, &dist))) goto done;
         have_dist = 1;
         r.gap = dist.hausdorff / dist.diag;
-        if (r.gap <= SRS_REMESH_MAX_GAP || attempt >= SRS_REMESH_MAX_TRIES || base.nf >= cm.nf / 4) break;
+        if ((r.gap <= SRS_REMESH_MAX_GAP && !r.flipped_faces) || attempt >= SRS_REMESH_MAX_TRIES ||
+            base.nf >= cm.nf / 4)
+            break;
         target = (uint64_t)base.nf + base.nf / 2;
     }
     srs_progress(ctx, "remesh tries", SRS_REMESH_MAX_TRIES, SRS_REMESH_MAX_TRIES); /* none more needed */
@@ -156,14 +170,20 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
     r.levels = opts->levels;
     r.out_vertices = nv;
     r.out_faces = nf;
-    r.flipped_faces = srs_remesh_count_flipped(&s, xyz, tri, nf);
+    if (r.flipped_faces) {
+        rc = srs_fail(ctx, SRS_E_TOPOLOGY,
+                      "%llu face%s of the remesh fold over the input (normal 90 degrees or more off the input's) "
+                      "with either prediction: nothing written; try another --base-faces or --levels",
+                      (unsigned long long)r.flipped_faces, r.flipped_faces == 1 ? "" : "s");
+        goto done;
+    }
 
     srs_container_desc desc = {SRS_KIND_GEOMETRY, opts->scalar, opts->levels, opts->zstd_level, 0};
     if ((rc = srs_writer_open(ctx, sink, &desc, &base, &w))) goto done;
     if ((rc = srs_writer_meta(w, "producer", "srstream remesh " SRS_VERSION_STRING))) goto done;
     char note[160];
     snprintf(note, sizeof note, "base %u faces by quadric simplification, %u levels, %s prediction, relax %u",
-             base.nf, opts->levels, opts->butterfly ? "butterfly" : "midpoint", iters);
+             base.nf, opts->levels, r.butterfly ? "butterfly" : "midpoint", r.relax);
     if ((rc = srs_writer_meta(w, "remesh", note))) goto done;
     if ((rc = write_levels(ctx, w, &base, opts->levels, xyz))) goto done;
     if ((rc = srs_writer_finish(w))) goto done;

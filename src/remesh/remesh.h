@@ -54,6 +54,10 @@ typedef struct {
     uint64_t out_vertices, out_faces;
     uint64_t ray_hits, ray_fallbacks;  /* placements along the normal / by closest point */
     uint64_t flipped_faces;            /* output faces > 90 degrees off the input normal */
+    int butterfly;                     /* the prediction used: the requested one, or the
+                                          other when the requested one left folds */
+    unsigned relax;                    /* relaxation sweeps per level used (the requested
+                                          number, or half of it when that left folds) */
     int measured;
     double rms, hausdorff, diag, psnr; /* symmetric surface distance to the input */
 } srs_remesh_info;
@@ -109,6 +113,7 @@ typedef struct {
     const srs_bvh *bvh;        /* closest points on in */
     const srs_raybvh *ray;
     const double *fnormal;     /* in->nf unit face normals */
+    const double *vnormal;     /* in->nv unit area-weighted vertex normals */
 } srs_remesh_surface;
 
 /* Positions of M^N in the flat level-N layout (layout.h), xyz of
