@@ -1034,7 +1034,7 @@ typedef struct {
     int butterfly;          /* the prediction used: 1 Butterfly, 0 midpoint (the
                                other than requested when that one left folds) */
     unsigned relax;         /* relaxation sweeps per level used: relax_iters, or
-                               half of them when both predictions left folds */
+                               half of them, or 0, when both predictions left folds */
 } srs_remesh_report;
 
 /*
@@ -1045,7 +1045,7 @@ typedef struct {
  * the input surface (docs/spec/REMESH.md). Deterministic. Errors: the
  * parsers', SRS_E_TOPOLOGY (non-manifold input after welding, naming the
  * element; no base with the input's topology; a remesh whose faces still
- * fold over the input after both predictions, nothing written), SRS_E_ARG (options, empty
+ * fold over the input with every variant, nothing written), SRS_E_ARG (options, empty
  * or degenerate input), SRS_E_LIMIT, SRS_E_NOMEM, SRS_E_IO. report may be
  * NULL. Memory: the input, two indexes over it and M^N in RAM.
  */

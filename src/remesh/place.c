@@ -435,7 +435,7 @@ static void push(const srs_remesh_surface *s, double *xyz, uint64_t nv, const ui
             /* the turned directions only where the gradient finds nothing */
             for (size_t r = 0; r < sizeof turn / sizeof turn[0] && !(found && r > 0); r++)
                 for (size_t k = 0; k < sizeof steps / sizeof steps[0]; k++)
-                    for (int onto = 1; onto >= 0; onto--) {
+                    for (int onto = 1; onto >= (kind[v] == K_BASE); onto--) {
                         double q[3], dir[3];
                         for (int j = 0; j < 3; j++) {
                             dir[j] = r ? turn[r][0] * dt[j] + turn[r][1] * side[j] : d[j];
@@ -453,9 +453,16 @@ static void push(const srs_remesh_surface *s, double *xyz, uint64_t nv, const ui
                         }
                     }
             /* the ring's centroid (and half-way to it), off the input: inside
-             * the kernel of a star-shaped ring, where every face of it turns right */
+             * the kernel of a star-shaped ring, where every face of it turns right
+             * (base vertices: their closest input points) */
             for (int c = 0; c < 2 && best_bad; c++) {
                 for (int j = 0; j < 3; j++) p[j] = keep[j] + (c ? 0.5 : 1) * (ctr[j] / cnt - keep[j]);
+                if (kind[v] == K_BASE) { /* base vertices stay on the input */
+                    double q[3];
+                    uint32_t h = hint[v];
+                    memcpy(q, p, sizeof q);
+                    project(s, q, Ns, 0, p, &h, NULL);
+                }
                 unsigned b = ring_score(s, xyz, tri, start, vf, v, hint, &neg);
                 if (b < best_bad || (b == best_bad && b > 0 && neg < 0.999 * best_neg)) {
                     best_bad = b, best_neg = neg, found = 1;

@@ -116,7 +116,9 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
     unsigned iters = opts->no_relax ? 0 : opts->relax_iters ? opts->relax_iters : 4;
     uint64_t nv = 0, nf = 0;
     for (unsigned attempt = 1;; attempt++) {
-        srs_progress(ctx, "remesh tries", attempt - 1, SRS_REMESH_MAX_TRIES);
+        /* tries past SRS_REMESH_MAX_TRIES (folds only) stay at the last step */
+        srs_progress(ctx, "remesh tries", attempt <= SRS_REMESH_MAX_TRIES ? attempt - 1 : SRS_REMESH_MAX_TRIES - 1,
+                     SRS_REMESH_MAX_TRIES);
         srs_basemesh_free(ctx, &base);
         srs_free(ctx, vmap);
         srs_free(ctx, xyz);
@@ -142,26 +144,34 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
         srs_remesh_level_tris(&base, opts->levels, tri);
         /* Folds the untangling leaves depend on where the lines start and
          * how far the relaxation moved them: the requested prediction first,
-         * then the other one, then both with half the relaxation sweeps, on
-         * the same base; the first without folds is taken. */
-        for (int variant = 0; variant < (iters >= 2 ? 4 : 2); variant++) {
+         * then the other one, then both with half the relaxation sweeps,
+         * then both without relaxation, on the same base; the first without
+         * folds is taken. A base the Hausdorff rule rejects anyway gets no
+         * variants; one that only folds is followed by larger ones, up to
+         * SRS_REMESH_MAX_FOLD_TRIES in all. */
+        int last = !adaptive || attempt >= SRS_REMESH_MAX_TRIES || base.nf >= cm.nf / 4, grow = 0;
+        have_dist = 0;
+        for (int variant = 0; variant < (iters >= 2 ? 6 : iters ? 4 : 2); variant++) {
             r.butterfly = variant & 1 ? !opts->butterfly : !!opts->butterfly;
-            r.relax = variant >= 2 ? iters / 2 : iters;
+            r.relax = variant >= 4 ? 0 : variant >= 2 ? (iters >= 2 ? iters / 2 : 0) : iters;
             r.ray_hits = r.ray_fallbacks = 0;
             if ((rc = srs_remesh_place(ctx, &s, &base, vmap, opts->levels, r.relax, r.butterfly, xyz, &r))) goto done;
-            if (!(r.flipped_faces = srs_remesh_count_flipped(&s, xyz, tri, nf))) break;
+            r.flipped_faces = srs_remesh_count_flipped(&s, xyz, tri, nf);
+            if (adaptive && (variant == 0 || !r.flipped_faces)) {
+                om.nv = nv, om.nf = nf, om.pos = xyz, om.tri = tri;
+                if ((rc = srs_mesh_distance(ctx, &cm, &om, NULL, &dist))) goto done;
+                have_dist = 1;
+                r.gap = dist.hausdorff / dist.diag;
+                if (variant == 0 && r.gap > SRS_REMESH_MAX_GAP && !last) { grow = 1; break; }
+            }
+            if (!r.flipped_faces) break;
         }
+        if (adaptive && !last && r.gap > SRS_REMESH_MAX_GAP) grow = 1;
+        if (adaptive && r.flipped_faces && attempt < SRS_REMESH_MAX_FOLD_TRIES && base.nf < cm.nf / 4) grow = 1;
         /* the untangling may have moved interior base vertices (on the input) */
         memcpy(base.pos, xyz, (size_t)base.nv * 3 * sizeof *xyz);
         r.tries = attempt;
-        if (!adaptive) break;
-        om.nv = nv, om.nf = nf, om.pos = xyz, om.tri = tri;
-        if ((rc = srs_mesh_distance(ctx, &cm, &om, NULL, &dist))) goto done;
-        have_dist = 1;
-        r.gap = dist.hausdorff / dist.diag;
-        if ((r.gap <= SRS_REMESH_MAX_GAP && !r.flipped_faces) || attempt >= SRS_REMESH_MAX_TRIES ||
-            base.nf >= cm.nf / 4)
-            break;
+        if (!grow) break;
         target = (uint64_t)base.nf + base.nf / 2;
     }
     srs_progress(ctx, "remesh tries", SRS_REMESH_MAX_TRIES, SRS_REMESH_MAX_TRIES); /* none more needed */
@@ -173,7 +183,7 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
     if (r.flipped_faces) {
         rc = srs_fail(ctx, SRS_E_TOPOLOGY,
                       "%llu face%s of the remesh fold over the input (normal 90 degrees or more off the input's) "
-                      "with either prediction: nothing written; try another --base-faces or --levels",
+                      "with every variant: nothing written; try another --base-faces or --levels",
                       (unsigned long long)r.flipped_faces, r.flipped_faces == 1 ? "" : "s");
         goto done;
     }

@@ -23,6 +23,8 @@
  * face, and no level brings it back. */
 #define SRS_REMESH_MAX_GAP 0.0045
 #define SRS_REMESH_MAX_TRIES 6
+/* tries in all when the last ones were within the gap but folded (remesh.c) */
+#define SRS_REMESH_MAX_FOLD_TRIES 9
 
 typedef struct {
     unsigned levels;      /* N >= 1 */
@@ -57,7 +59,7 @@ typedef struct {
     int butterfly;                     /* the prediction used: the requested one, or the
                                           other when the requested one left folds */
     unsigned relax;                    /* relaxation sweeps per level used (the requested
-                                          number, or half of it when that left folds) */
+                                          number, or half of it, or 0, when that left folds) */
     int measured;
     double rms, hausdorff, diag, psnr; /* symmetric surface distance to the input */
 } srs_remesh_info;

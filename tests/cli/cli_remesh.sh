@@ -22,6 +22,7 @@ import json, sys
 r = json.load(open(sys.argv[1]))
 assert r["command"] == "remesh" and r["levels"] == 2 and r["genus"] == 0, r
 assert r["faces"] == 16 * r["base_faces"] and r["psnr"] > 40 and r["hausdorff_per_diagonal"] < 0.05, r
+assert r["flipped_faces"] == 0 and r["predict"] == "midpoint" and r["relax"] == 4, r
 EOF
 cmp -s "$T/r.srm" "$T/r2.srm" && ok remesh_deterministic || fail remesh_deterministic
 
