@@ -220,7 +220,8 @@ static double face_side(const srs_remesh_surface *s, const double *xyz, const ui
         double w[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
         if (dot3(w, w) > e2) e2 = dot3(w, w);
     }
-    double tol = 1e-12 * e2, near_edge = 0;
+    double tol = 1e-12 * e2;
+    int near_edge = 0;
     for (int k = 0; k < 3 && !near_edge; k++) {
         double r[3];
         near_edge = srs_closest_on_segment(q, ip + 3 * (size_t)ft[k], ip + 3 * (size_t)ft[(k + 1) % 3], r) <= tol;
