@@ -12,6 +12,7 @@
  */
 #include "fit/lad.h"
 
+#include "core/pool.h"
 #include "core/residency.h"
 #include "core/store.h"
 
@@ -40,6 +41,7 @@
 #define LAD_WARM_MAX ((size_t)1 << 20)
 #define LAD_FOLDS 2           /* reduced problems tried before the plain descent */
 #define LAD_DROP 65536        /* rows between drops of the pages a pass left behind */
+#define LAD_WAVE (LAD_DROP / LAD_BLOCK) /* most blocks of one parallel step of a pass */
 
 #define LAD_PI 3.14159265358979323846
 
@@ -47,6 +49,20 @@ typedef struct {
     double t, w;
     size_t k;
 } lad_item;
+
+/* What one LAD_BLOCK block of rows contributes to a pass (lad_pass). */
+typedef struct {
+    double v[5];     /* the pass's sums over the block */
+    double best;     /* first pass: largest |x_k|_1 of the block, at row kbest */
+    size_t kbest;
+    size_t nz;       /* scan: the block's zero rows, in its part of the zero buffer */
+} lad_part;
+
+/* A zero row of a scan and its terms of the zonotope matrix. */
+typedef struct {
+    size_t k;
+    double m[3];
+} lad_zrow;
 
 typedef struct {
     srs_ctx *ctx;
@@ -70,6 +86,9 @@ typedef struct {
      * (G = sum of sign(r_k) x_k over them); zero for a plain fit. */
     double G[2];
     int passes;
+    size_t wave;              /* blocks per parallel step (1: one thread) */
+    lad_part *part;           /* wave entries */
+    lad_zrow *zr;             /* wave * LAD_BLOCK entries */
 } lad;
 
 /* ---- small helpers ---------------------------------------------------- */
@@ -203,42 +222,182 @@ typedef struct {
     double S[2];     /* sum of sign(r_k) x_k over the non-zero rows */
 } lad_point;
 
+/*
+ * The residual passes run on the thread pool, a wave of up to L->wave blocks
+ * at a time: each block's sums (and the scan's zero rows with their
+ * zonotope terms) are computed in parallel, then the calling thread adds
+ * them up in block and row order, exactly the additions one thread makes
+ * (sums within a block, blocks added in order; the zonotope matrix summed
+ * row by row), so the fit has the same bits for every thread count.
+ */
+typedef struct lad_wave lad_wave;
+struct lad_wave {
+    const lad *L;
+    const double *b;        /* the vertex of the pass */
+    const size_t *basis;    /* scan: the basis rows */
+    size_t blk0;            /* the wave's first block */
+    int (*block)(srs_ctx *ctx, const lad_wave *w, size_t i, size_t k0, size_t k1);
+};
+
+static int lad_wave_main(srs_ctx *ctx, void *arg, uint64_t begin, uint64_t end)
+{
+    const lad_wave *w = arg;
+    for (uint64_t i = begin; i < end; i++) {
+        size_t k0 = (w->blk0 + (size_t)i) * LAD_BLOCK;
+        size_t k1 = w->L->n - k0 > LAD_BLOCK ? k0 + LAD_BLOCK : w->L->n;
+        int rc = w->block(ctx, w, (size_t)i, k0, k1);
+        if (rc) return rc;
+    }
+    return SRS_OK;
+}
+
+/* Runs w's block function over every block, wave by wave; merge adds block i
+ * of the wave (rows k0..k1) to the pass's result. */
+static int lad_pass(lad *L, lad_wave *w, int (*merge)(lad *L, const lad_wave *w, size_t i, void *acc),
+                    void *acc)
+{
+    if (!L->part) {
+        size_t wave = 1;
+        if (L->ctx->threads > 1) {
+            /* a wave's zero buffer is 32 KiB per block: at most 1/128 of the budget */
+            uint64_t fit = L->ctx->limits.mem_budget / ((uint64_t)128 * LAD_BLOCK * sizeof(lad_zrow));
+            wave = fit < LAD_WAVE ? (size_t)fit : LAD_WAVE;
+            if (wave < 1) wave = 1;
+        }
+        L->part = srs_malloc(L->ctx, wave * sizeof *L->part);
+        L->zr = srs_malloc(L->ctx, wave * LAD_BLOCK * sizeof *L->zr);
+        if (!L->part || !L->zr) return SRS_E_NOMEM;
+        L->wave = wave;
+    }
+    size_t nblk = (L->n + LAD_BLOCK - 1) / LAD_BLOCK;
+    for (size_t b0 = 0; b0 < nblk; b0 += L->wave) {
+        size_t nb = nblk - b0 < L->wave ? nblk - b0 : L->wave;
+        w->blk0 = b0;
+        int rc = srs_pool_run(L->ctx, 0, nb, 1, lad_wave_main, w);
+        for (size_t i = 0; i < nb && !rc; i++) {
+            rc = merge(L, w, i, acc);
+            size_t k1 = (b0 + i + 1) * LAD_BLOCK;
+            lad_block_done(L, k1 < L->n ? k1 : L->n);
+        }
+        if (rc) return rc;
+    }
+    L->passes++;
+    return SRS_OK;
+}
+
+/* First pass, one block: validation, F, S, the flat rule's scale, sum |x|_1
+ * and the row of the largest |x_k|_1. */
+static int lad_first_block(srs_ctx *ctx, const lad_wave *w, size_t i, size_t k0, size_t k1)
+{
+    const lad *L = w->L;
+    const double *b = w->b;
+    lad_part *pa = &L->part[i];
+    double f = 0, s0 = 0, s1 = 0, c = 0, a = 0, best = -1;
+    size_t kb = SIZE_MAX;
+    for (size_t k = k0; k < k1; k++) {
+        double xa = L->x1[k], xb = L->x2[k], yk = L->y[k];
+        if (!(fabs(xa) <= LAD_MAXVAL && fabs(xb) <= LAD_MAXVAL && fabs(yk) <= LAD_MAXVAL))
+            return srs_fail(ctx, SRS_E_ARG,
+                            "LAD row %zu: value not finite or beyond 1e150 (%g, %g, %g)", k, xa,
+                            xb, yk);
+        double r = yk - (xa * b[0] + xb * b[1]);
+        double s = fabs(yk) + fabs(xa * b[0]) + fabs(xb * b[1]);
+        double nx = fabs(xa) + fabs(xb);
+        f += fabs(r);
+        c += s;
+        a += nx;
+        if (nx > best) { best = nx; kb = k; }
+        if (fabs(r) <= LAD_ZTOL * s) continue;
+        double sg = copysign(1.0, r);
+        s0 += sg * xa;
+        s1 += sg * xb;
+    }
+    pa->v[0] = f, pa->v[1] = s0, pa->v[2] = s1, pa->v[3] = c, pa->v[4] = a;
+    pa->best = best;
+    pa->kbest = kb;
+    return SRS_OK;
+}
+
+typedef struct {
+    double v[5], best;
+    size_t kmax;
+} lad_first_acc;
+
+static int lad_first_merge(lad *L, const lad_wave *w, size_t i, void *acc)
+{
+    (void)w;
+    lad_first_acc *A = acc;
+    const lad_part *pa = &L->part[i];
+    for (int q = 0; q < 5; q++) A->v[q] += pa->v[q];
+    if (pa->best > A->best) { A->best = pa->best; A->kmax = pa->kbest; }
+    return SRS_OK;
+}
+
 /* Validates the rows and measures what the fit needs at beta_default. */
 static int lad_first_pass(lad *L, const double b[2], lad_point *pt, double *scale,
                           size_t *kmax)
 {
-    double F = 0, S0 = 0, S1 = 0, sc = 0, ax = 0, best = -1;
+    lad_first_acc A = {{0, 0, 0, 0, 0}, -1, SIZE_MAX};
+    lad_wave w = {L, b, NULL, 0, lad_first_block};
     *kmax = SIZE_MAX;
-    for (size_t k0 = 0; k0 < L->n; k0 += LAD_BLOCK) {
-        size_t k1 = L->n - k0 > LAD_BLOCK ? k0 + LAD_BLOCK : L->n;
-        double f = 0, s0 = 0, s1 = 0, c = 0, a = 0;
-        for (size_t k = k0; k < k1; k++) {
-            double xa = L->x1[k], xb = L->x2[k], yk = L->y[k];
-            if (!(fabs(xa) <= LAD_MAXVAL && fabs(xb) <= LAD_MAXVAL && fabs(yk) <= LAD_MAXVAL))
-                return srs_fail(L->ctx, SRS_E_ARG,
-                                "LAD row %zu: value not finite or beyond 1e150 (%g, %g, %g)", k,
-                                xa, xb, yk);
-            double r = yk - (xa * b[0] + xb * b[1]);
-            double s = fabs(yk) + fabs(xa * b[0]) + fabs(xb * b[1]);
-            double nx = fabs(xa) + fabs(xb);
-            f += fabs(r);
-            c += s;
-            a += nx;
-            if (nx > best) { best = nx; *kmax = k; }
-            if (fabs(r) <= LAD_ZTOL * s) continue;
-            double sg = copysign(1.0, r);
-            s0 += sg * xa;
-            s1 += sg * xb;
+    int rc = lad_pass(L, &w, lad_first_merge, &A);
+    if (rc) return rc;
+    *kmax = A.kmax;
+    pt->F = A.v[0];
+    pt->S[0] = A.v[1];
+    pt->S[1] = A.v[2];
+    *scale = A.v[3];
+    L->sum_absx = A.v[4];
+    return SRS_OK;
+}
+
+/* Residual pass, one block: F, S over the non-zero rows, and the zero rows
+ * with their zonotope terms. */
+static int lad_scan_block(srs_ctx *ctx, const lad_wave *w, size_t i, size_t k0, size_t k1)
+{
+    (void)ctx;
+    const lad *L = w->L;
+    const double *b = w->b;
+    lad_part *pa = &L->part[i];
+    lad_zrow *zr = L->zr + i * LAD_BLOCK;
+    double f = 0, s0 = 0, s1 = 0;
+    size_t nz = 0;
+    for (size_t k = k0; k < k1; k++) {
+        double xa = L->x1[k], xb = L->x2[k];
+        double r = L->y[k] - (xa * b[0] + xb * b[1]);
+        f += fabs(r);
+        if (lad_is_zero(L, k, b, w->basis, r)) {
+            /* a zero row with x = 0 changes nothing anywhere */
+            if (xa == 0 && xb == 0) continue;
+            double nx = hypot(xa, xb);
+            zr[nz++] = (lad_zrow){k, {xa * xa / nx, xa * xb / nx, xb * xb / nx}};
+            continue;
         }
-        F += f; S0 += s0; S1 += s1; sc += c; ax += a;
-        lad_block_done(L, k1);
+        double sg = copysign(1.0, r);
+        s0 += sg * xa;
+        s1 += sg * xb;
     }
-    pt->F = F;
-    pt->S[0] = S0;
-    pt->S[1] = S1;
-    *scale = sc;
-    L->sum_absx = ax;
-    L->passes++;
+    pa->v[0] = f, pa->v[1] = s0, pa->v[2] = s1;
+    pa->nz = nz;
+    return SRS_OK;
+}
+
+static int lad_scan_merge(lad *L, const lad_wave *w, size_t i, void *acc)
+{
+    (void)w;
+    double *A = acc;
+    const lad_part *pa = &L->part[i];
+    const lad_zrow *zr = L->zr + i * LAD_BLOCK;
+    for (size_t q = 0; q < pa->nz; q++) {
+        L->zm[0] += zr[q].m[0];
+        L->zm[1] += zr[q].m[1];
+        L->zm[2] += zr[q].m[2];
+        if (L->z_n++ < LAD_Z_KEEP) {
+            int rc = lad_z_push(L, zr[q].k);
+            if (rc) return rc;
+        }
+    }
+    for (int q = 0; q < 3; q++) A[q] += pa->v[q];
     return SRS_OK;
 }
 
@@ -246,40 +405,15 @@ static int lad_first_pass(lad *L, const double b[2], lad_point *pt, double *scal
  * the zero rows (basis rows always count as zero). */
 static int lad_scan(lad *L, const double b[2], const size_t basis[2], lad_point *pt)
 {
-    double F = 0, S0 = 0, S1 = 0;
+    double A[3] = {0, 0, 0};
     L->z_n = L->z_len = 0;
     L->zm[0] = L->zm[1] = L->zm[2] = 0;
-    for (size_t k0 = 0; k0 < L->n; k0 += LAD_BLOCK) {
-        size_t k1 = L->n - k0 > LAD_BLOCK ? k0 + LAD_BLOCK : L->n;
-        double f = 0, s0 = 0, s1 = 0;
-        for (size_t k = k0; k < k1; k++) {
-            double xa = L->x1[k], xb = L->x2[k];
-            double r = L->y[k] - (xa * b[0] + xb * b[1]);
-            f += fabs(r);
-            if (lad_is_zero(L, k, b, basis, r)) {
-                /* a zero row with x = 0 changes nothing anywhere */
-                if (xa == 0 && xb == 0) continue;
-                double nx = hypot(xa, xb);
-                L->zm[0] += xa * xa / nx;
-                L->zm[1] += xa * xb / nx;
-                L->zm[2] += xb * xb / nx;
-                if (L->z_n++ < LAD_Z_KEEP) {
-                    int rc = lad_z_push(L, k);
-                    if (rc) return rc;
-                }
-                continue;
-            }
-            double sg = copysign(1.0, r);
-            s0 += sg * xa;
-            s1 += sg * xb;
-        }
-        F += f; S0 += s0; S1 += s1;
-        lad_block_done(L, k1);
-    }
-    pt->F = F - (L->G[0] * b[0] + L->G[1] * b[1]);
-    pt->S[0] = S0 + L->G[0];
-    pt->S[1] = S1 + L->G[1];
-    L->passes++;
+    lad_wave w = {L, b, basis, 0, lad_scan_block};
+    int rc = lad_pass(L, &w, lad_scan_merge, A);
+    if (rc) return rc;
+    pt->F = A[0] - (L->G[0] * b[0] + L->G[1] * b[1]);
+    pt->S[0] = A[1] + L->G[0];
+    pt->S[1] = A[2] + L->G[1];
     return SRS_OK;
 }
 
@@ -687,6 +821,8 @@ static int lad_init(lad *L, srs_ctx *ctx, srs_store_pool *pool, const double *x1
 
 static void lad_release(lad *L)
 {
+    srs_free(L->ctx, L->part);
+    srs_free(L->ctx, L->zr);
     srs_store_free(L->ctx, &L->smp_st);
     srs_store_free(L->ctx, &L->buf_st);
     srs_store_free(L->ctx, &L->z_st);

@@ -442,6 +442,61 @@ static void test_many_zero_rows_sweep(void)
     rows_free(&r);
 }
 
+/* The residual passes run on the thread pool (lad.c, lad_pass); the fit must
+ * have the same bits on any thread count and budget-sized wave: every field
+ * of the result, the passes, the error of a bad row. The many-zero-rows case
+ * also lists more zero rows than the scan keeps. */
+static int fit_on(int threads, uint64_t budget, const rows *r, srs_lad2_result *res, char *msg)
+{
+    srs_ctx *c = srs_ctx_create(NULL);
+    srs_ctx_set_threads(c, threads);
+    srs_limits lim = srs_ctx_limits(c);
+    lim.mem_budget = budget;
+    srs_ctx_set_limits(c, &lim);
+    const double bd[2] = {0.5, -0.5};
+    int rc = srs_lad2_fit(c, r->x1, r->x2, r->y, r->n, bd, res);
+    snprintf(msg, 256, "%s", rc ? srs_ctx_message(c) : "");
+    srs_ctx_free(c);
+    return rc;
+}
+
+static void test_threads_same_bits(void)
+{
+    for (int kind = 0; kind <= N_KINDS; kind++) {
+        rows r;
+        if (kind < N_KINDS) {
+            r = make_rows(kind == N_EXACT ? 300000 : 150000, kind, 90 + kind);
+        } else { /* 100000 zero rows through one point, and noise */
+            r = rows_alloc(100200);
+            rs = 78;
+            for (size_t k = 0; k < r.n; k++) {
+                r.x1[k] = k < 100000 ? 1 : gauss();
+                r.x2[k] = k < 100000 ? ldexp(floor(urand() * 8192) - 4096, -20) : gauss();
+                r.y[k] = k < 100000 ? 0.5 * r.x1[k] + 0.25 * r.x2[k] : gauss();
+            }
+        }
+        srs_lad2_result a, b;
+        char ma[256], mb[256];
+        int ra = fit_on(1, 256 << 20, &r, &a, ma);
+        CHECK(ra == SRS_OK && a.certified);
+        const int th[] = {2, 3, 2};
+        const uint64_t bu[] = {256 << 20, 256 << 20, 16 << 20};
+        for (int v = 0; v < 3; v++) {
+            srs_lad2_result base = a;
+            if (bu[v] != 256 << 20) CHECK(fit_on(1, bu[v], &r, &base, ma) == SRS_OK);
+            CHECK(fit_on(th[v], bu[v], &r, &b, mb) == ra);
+            CHECK_MSG(memcmp(&base, &b, sizeof a) == 0, "%s: %d threads, budget %llu: results differ",
+                      kind < N_KINDS ? kind_name[kind] : "zero rows", th[v], (unsigned long long)bu[v]);
+        }
+        /* a bad row deep in the second wave: the same error, the same row */
+        r.y[r.n - 1000] = NAN;
+        ra = fit_on(1, 256 << 20, &r, &a, ma);
+        CHECK(ra == SRS_E_ARG && fit_on(2, 256 << 20, &r, &b, mb) == SRS_E_ARG);
+        CHECK_MSG(strcmp(ma, mb) == 0, "'%s' vs '%s'", ma, mb);
+        rows_free(&r);
+    }
+}
+
 static double now(void)
 {
     struct timespec ts;
@@ -483,6 +538,7 @@ int main(void)
     RUN(test_small_budget_same_result);
     RUN(test_presolve_vs_glpk);
     RUN(test_many_zero_rows_sweep);
+    RUN(test_threads_same_bits);
     RUN(test_large);
     srs_ctx_free(ctx);
     return test_summary();
