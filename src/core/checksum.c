@@ -5,6 +5,15 @@
  * state has a 64-byte alignment requirement and a layout that is only stable
  * within one build: inlining lets us place the state in memory from the
  * context's allocator (aligned by hand) instead of XXH3_createState's malloc.
+ *
+ * The inline copy is built for SSE2 only (what -O2 allows on x86-64);
+ * libxxhash also exports its run-time dispatch (SSE2, AVX2 or AVX-512,
+ * chosen by the CPU: one hash, the same bits on every path), which hashes
+ * the output's blocks and sections in about half the instructions. The
+ * one-shot hash has no state and always takes it; the streaming update works
+ * on the state laid out here, so a hasher takes it only when a self-test at
+ * creation shows that the library updates that layout as the inline code
+ * does (it would not if the library were another version than the header).
  */
 #define XXH_INLINE_ALL
 #include <xxhash.h>
@@ -14,15 +23,48 @@
 #include <stdint.h>
 #include <string.h>
 
+#if defined(__x86_64__) && !defined(SRS_NO_XXH_DISPATCH)
+/* from libxxhash (xxh_x86dispatch.h, which XXH_INLINE_ALL cannot include) */
+extern XXH64_hash_t XXH3_64bits_dispatch(const void *input, size_t len);
+extern XXH_errorcode XXH3_64bits_update_dispatch(XXH3_state_t *state, const void *input,
+                                                 size_t len);
+#define HASH_ONESHOT XXH3_64bits_dispatch
+#define HASH_DISPATCH 1
+#else
+#define HASH_ONESHOT XXH3_64bits
+#define HASH_DISPATCH 0
+#endif
+
 struct srs_hasher {
     void *raw;            /* what srs_malloc returned */
     XXH3_state_t *state;  /* 64-byte aligned inside raw */
+    int dispatch;         /* updates through libxxhash's dispatch */
 };
 
 uint64_t srs_checksum(const void *p, size_t n)
 {
     static const unsigned char empty = 0;
-    return XXH3_64bits(n ? p : &empty, n);
+    return HASH_ONESHOT(n ? p : &empty, n);
+}
+
+/* 1 when libxxhash's streaming update gives the inline digest on this state:
+ * a long input in uneven pieces through the dispatch, against the inline
+ * one-shot hash (the accumulators, stripe count and buffer all take part). */
+static int dispatch_agrees(XXH3_state_t *s)
+{
+#if HASH_DISPATCH
+    unsigned char buf[5000];
+    uint64_t x = 0x9E3779B97F4A7C15ull;
+    for (size_t i = 0; i < sizeof buf; i++) x = x * 6364136223846793005ull + 1, buf[i] = (unsigned char)(x >> 56);
+    XXH3_INITSTATE(s);
+    XXH3_64bits_reset(s);
+    const size_t cut[] = {0, 7, 300, 1500, 4099, sizeof buf};
+    for (int i = 0; i < 5; i++) XXH3_64bits_update_dispatch(s, buf + cut[i], cut[i + 1] - cut[i]);
+    return XXH3_64bits_digest(s) == XXH3_64bits(buf, sizeof buf);
+#else
+    (void)s;
+    return 0;
+#endif
 }
 
 srs_hasher *srs_hasher_create(srs_ctx *ctx)
@@ -36,6 +78,7 @@ srs_hasher *srs_hasher_create(srs_ctx *ctx)
     }
     uintptr_t a = ((uintptr_t)h->raw + 63) & ~(uintptr_t)63;
     h->state = (XXH3_state_t *)a;
+    h->dispatch = dispatch_agrees(h->state);
     srs_hasher_reset(h);
     return h;
 }
@@ -48,6 +91,12 @@ void srs_hasher_reset(srs_hasher *h)
 
 void srs_hasher_update(srs_hasher *h, const void *p, size_t n)
 {
+#if HASH_DISPATCH
+    if (n && h->dispatch) {
+        XXH3_64bits_update_dispatch(h->state, p, n);
+        return;
+    }
+#endif
     if (n) XXH3_64bits_update(h->state, p, n);
 }
 
