@@ -388,15 +388,24 @@ static int lad_scan_merge(lad *L, const lad_wave *w, size_t i, void *acc)
     double *A = acc;
     const lad_part *pa = &L->part[i];
     const lad_zrow *zr = L->zr + i * LAD_BLOCK;
+    /* the first LAD_Z_KEEP zero rows are listed */
+    size_t keep = L->z_n < LAD_Z_KEEP ? LAD_Z_KEEP - L->z_n : 0;
+    if (keep > pa->nz) keep = pa->nz;
+    if (L->z_len + keep > L->z_cap) {
+        size_t cap = L->z_cap ? L->z_cap : 64;
+        while (cap < L->z_len + keep) cap *= 2;
+        void *p = L->z;
+        int rc = lad_grow(L, &L->z_st, &p, &L->z_cap, cap, sizeof *L->z);
+        if (rc) return rc;
+        L->z = p;
+    }
+    for (size_t q = 0; q < keep; q++) L->z[L->z_len++] = zr[q].k;
     for (size_t q = 0; q < pa->nz; q++) {
         L->zm[0] += zr[q].m[0];
         L->zm[1] += zr[q].m[1];
         L->zm[2] += zr[q].m[2];
-        if (L->z_n++ < LAD_Z_KEEP) {
-            int rc = lad_z_push(L, zr[q].k);
-            if (rc) return rc;
-        }
     }
+    L->z_n += pa->nz;
     for (int q = 0; q < 3; q++) A[q] += pa->v[q];
     return SRS_OK;
 }

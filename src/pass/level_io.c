@@ -227,13 +227,18 @@ int srs_level_feed_begin(void *opaque, unsigned l)
     return srs_parallel_faces(s->ctx, s->m->nf, order_task, &a);
 }
 
+void srs_level_feed_skip(srs_level_feed *s, size_t k)
+{
+    srs_rss_touch(s->ctx, k * 24);
+    srs_rss_done(s->ctx, s->rec, k * 24); /* written out: not read again */
+    s->rec += 3 * k;
+}
+
 int srs_level_feed_next(void *opaque, double *out, size_t k)
 {
     srs_level_feed *s = opaque;
     memcpy(out, s->rec, k * 24);
-    srs_rss_touch(s->ctx, k * 24);
-    srs_rss_done(s->ctx, s->rec, k * 24); /* written out: not read again */
-    s->rec += 3 * k;
+    srs_level_feed_skip(s, k);
     return SRS_OK;
 }
 

@@ -61,4 +61,8 @@ void srs_level_feed_init(srs_ctx *ctx, srs_level_feed *s, const srs_basemesh *m,
 int srs_level_feed_begin(void *opaque, unsigned l);
 /* The next k records of the section into out (srs_ranks_records' next). */
 int srs_level_feed_next(void *opaque, double *out, size_t k);
+/* The same records in place, for a writer in this process: put the next k
+ * records from s->rec, then srs_level_feed_skip(s, k) (reports the read and
+ * lets the pages go). */
+void srs_level_feed_skip(srs_level_feed *s, size_t k);
 #endif

@@ -24,6 +24,9 @@ static int feed_src(void *opaque, void *buf, size_t k)
 {
     return srs_level_feed_next(opaque, buf, k);
 }
+/* Records per put when the writer reads them in place (as the funnel's 1 MiB). */
+#define PUT_RECORDS ((((size_t)1 << 20)) / 24)
+
 /* Levels 1..N of every process, in file order, through rank 0's sequential
  * writer w (NULL elsewhere); before level l, params[l] if given. */
 static int write_levels(srs_ctx *ctx, srs_writer *w, srs_level_feed *lf, unsigned N,
@@ -44,7 +47,15 @@ static int write_levels(srs_ctx *ctx, srs_writer *w, srs_level_feed *lf, unsigne
         if (!rc && w) rc = srs_writer_level_begin(w, l);
         if (!rc) rc = srs_level_feed_begin(lf, l);
         uint64_t cnt = srs_patch_level_start(m, l, lf->f1) - srs_patch_level_start(m, l, lf->f0);
-        rc = srs_ranks_funnel(ctx, cnt, 24, feed_src, lf, put_records, &pt, rc);
+        if (srs_ranks_multi(ctx)) {
+            rc = srs_ranks_funnel(ctx, cnt, 24, feed_src, lf, put_records, &pt, rc);
+        } else { /* one process: the writer copies from the feed's records, no funnel buffer */
+            for (uint64_t done = 0; done < cnt && !rc; done += PUT_RECORDS) {
+                size_t k = cnt - done < PUT_RECORDS ? (size_t)(cnt - done) : PUT_RECORDS;
+                rc = put_records(&pt, lf->rec, k);
+                srs_level_feed_skip(lf, k);
+            }
+        }
         if (!rc && w) rc = srs_writer_level_end(w);
     }
     if (!rc) srs_meter_end(&pm);
