@@ -131,7 +131,7 @@ int srs_decode_ex(srs_ctx *ctx, const srs_input *in, const srs_decode_options *o
     int srm;
     srs_mesh_format fmt;
     if ((rc = decode_format(ctx, &o, out, &srm, &fmt))) return rc;
-    srs_decode_opts dopts = {o.max_bytes};
+    srs_decode_opts dopts = {.max_bytes = o.max_bytes};
     srs_export_opts mo = {.format = fmt, .binary = o.binary, .ply_float64 = o.ply_float64};
     unsigned level = o.use_level ? o.level : SRS_CODEC_FINEST;
     srs_in_bytes b;

@@ -4,6 +4,7 @@
 #include "core/checksum.h"
 #include "core/bytes.h"
 #include "coder/pcrd.h"
+#include "coder/region.h"
 #include "coder/zerotree.h"
 #include "core/pool.h"
 
@@ -956,6 +957,8 @@ typedef struct {
     uint8_t *planes;    /* per block */
     uint64_t *at, *got; /* per block: its bytes in `data`, how many */
     uint8_t *data;
+    uint8_t *need;      /* per block, with a box: read it (NULL: every block) */
+    uint64_t read;      /* layer stream bytes looked at: tables and chunks read */
 } dec_state;
 
 static void dec_state_free(srs_ctx *ctx, dec_state *s)
@@ -966,6 +969,7 @@ static void dec_state_free(srs_ctx *ctx, dec_state *s)
     srs_free(ctx, s->at);
     srs_free(ctx, s->got);
     srs_free(ctx, s->data);
+    srs_free(ctx, s->need);
 }
 
 /* Parses the block table against the header and the tree. */
@@ -1043,12 +1047,15 @@ static int layers_read(srs_ctx *ctx, const uint8_t *p, size_t n, dec_state *s)
                 next += gap + 1;
                 if ((data += len) > total) goto bad;
             }
+            if (pass) s->read += q - at;
             if (cut) break; /* the input ends inside this table */
             if (q > total || data > total - q) goto bad;
             uint64_t dat = q;
             for (uint64_t i = 0; i < m; i++) {
                 uint64_t have = dat < n ? (n - dat < el[i] ? n - dat : el[i]) : 0;
+                if (s->need && !s->need[eb[i]]) have = 0; /* skipped, never read */
                 if (pass) memcpy(s->data + s->at[eb[i]] + s->got[eb[i]], p + dat, (size_t)have);
+                if (pass) s->read += have;
                 s->got[eb[i]] += have;
                 dat += el[i];
             }
@@ -1083,7 +1090,7 @@ static int decode_block(srs_ctx *ctx, const void *arg, uint32_t b)
     srs_zt_stats *st = &a->st[b];
     memset(st, 0, sizeof *st);
     st->complete = 1;
-    if (!s->planes[b]) return SRS_OK; /* all zero: the set was cleared */
+    if (!s->planes[b] || (s->need && !s->need[b])) return SRS_OK; /* zero: the set was cleared */
     unsigned j0, jl;
     uint32_t r0;
     part_block(&s->bp, a->t, b, s->first, &j0, &jl, &r0);
@@ -1104,15 +1111,49 @@ static int decode_block(srs_ctx *ctx, const void *arg, uint32_t b)
     return rc;
 }
 
-static int decode_blocks(srs_ctx *ctx, const uint8_t *table, const uint8_t *p, size_t avail, dec_state *s,
-                         srs_coefset *out, srs_decode_report *rep)
+/*
+ * s->need for box (CODER.md §8.5): a block is read when one of its nodes
+ * is needed. A block's nodes are one run per level: its roots, then the
+ * children of a run, which are a run.
+ */
+static int blocks_needed(srs_ctx *ctx, const srs_zt_tree *t, const double *box, const srs_basemesh *m,
+                         dec_state *s, srs_decode_report *rep)
+{
+    uint8_t *sel = srs_malloc(ctx, (size_t)m->nf + 1), *node = srs_malloc(ctx, (size_t)t->count + 1);
+    int rc = SRS_OK;
+    if (!sel || !node || !(s->need = srs_calloc(ctx, (size_t)s->bp.count + 1, 1))) {
+        rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for a region of %u base faces", m->nf);
+        goto done;
+    }
+    rep->region_faces = srs_region_select(m, t->levels, box, box + 3, sel);
+    if ((rc = srs_region_nodes(ctx, m, t, sel, node))) goto done;
+    for (uint32_t b = 0; b < s->bp.count; b++) {
+        unsigned j0, jl;
+        uint32_t a;
+        part_block(&s->bp, t, b, s->first, &j0, &jl, &a);
+        uint32_t e = a + s->bp.roots[b];
+        for (unsigned j = j0; j <= jl && !s->need[b]; j++) {
+            for (uint32_t i = a; i < e; i++)
+                if (node[i]) { s->need[b] = 1; break; }
+            if (j < jl) { uint32_t na = t->first_child[a], ne = t->first_child[e]; a = na; e = ne; }
+        }
+    }
+done:
+    srs_free(ctx, sel);
+    srs_free(ctx, node);
+    return rc;
+}
+
+static int decode_blocks(srs_ctx *ctx, const uint8_t *table, const uint8_t *p, size_t avail, const double *box,
+                         dec_state *s, srs_coefset *out, srs_decode_report *rep)
 {
     srs_zt_tree t;
     int rc = srs_zt_tree_build(ctx, &out->base, out->levels, &t);
     if (rc) return rc;
     srs_zt_stats *st = NULL;
-    if (!(rc = index_read(ctx, table, (size_t)s->h.index_bytes, &t, s)))
-        rc = layers_read(ctx, p, avail, s);
+    rc = index_read(ctx, table, (size_t)s->h.index_bytes, &t, s);
+    if (!rc && box) rc = blocks_needed(ctx, &t, box, &out->base, s, rep);
+    if (!rc) rc = layers_read(ctx, p, avail, s);
     if (!rc && !(st = srs_calloc(ctx, s->h.blocks + 1, sizeof *st)))
         rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u blocks", s->h.blocks);
     if (!rc) {
@@ -1126,6 +1167,7 @@ static int decode_blocks(srs_ctx *ctx, const uint8_t *table, const uint8_t *p, s
             if (done < rep->planes_done) rep->planes_done = done;
             rep->decisions += st[b].decisions;
             if (!st[b].complete) rep->complete = 0;
+            rep->blocks_read += !s->need || s->need[b];
         }
     }
     srs_free(ctx, st);
@@ -1133,8 +1175,8 @@ static int decode_blocks(srs_ctx *ctx, const uint8_t *table, const uint8_t *p, s
     return rc;
 }
 
-static int decode_body(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h, srs_coefset *out,
-                       srs_decode_report *rep)
+static int decode_body(srs_ctx *ctx, const uint8_t *d, size_t len, const double *box, srz_header *h,
+                       srs_coefset *out, srs_decode_report *rep)
 {
     int rc = header_read(ctx, d, len, h);
     if (rc) return rc;
@@ -1162,14 +1204,15 @@ static int decode_body(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h
     if (avail > h->payload_bytes)
         return srs_fail(ctx, SRS_E_FORMAT, "%llu unexpected bytes after the coefficient stream",
                         (unsigned long long)(avail - h->payload_bytes));
-    if (avail == h->payload_bytes && srs_checksum(d + at, avail) != h->payload_sum)
+    if (!box && avail == h->payload_bytes && srs_checksum(d + at, avail) != h->payload_sum)
         return srs_fail(ctx, SRS_E_CHECKSUM, "the coefficient stream is damaged (checksum mismatch); "
                                              "a shorter prefix (--bytes) decodes without this check");
     rep->complete = 1;
     dec_state s;
     memset(&s, 0, sizeof s);
     s.h = *h;
-    if (h->blocks) rc = decode_blocks(ctx, d + SRZ_FIXED, d + at, avail, &s, out, rep);
+    if (h->blocks) rc = decode_blocks(ctx, d + SRZ_FIXED, d + at, avail, box, &s, out, rep);
+    rep->bytes_read = at + (box ? s.read : avail);
     dec_state_free(ctx, &s);
     rep->q = h->q;
     rep->levels = h->levels;
@@ -1194,7 +1237,7 @@ int srs_codec_decode(srs_ctx *ctx, const void *data, size_t len, const srs_decod
     memset(&r, 0, sizeof r);
     if (o && o->max_bytes && o->max_bytes < len) len = (size_t)o->max_bytes;
     srz_header h;
-    int rc = decode_body(ctx, data, len, &h, out, &r);
+    int rc = decode_body(ctx, data, len, o ? o->box : NULL, &h, out, &r);
     if (rc) srs_coefset_free(ctx, out);
     if (rep) *rep = r;
     return rc;

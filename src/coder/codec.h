@@ -135,6 +135,10 @@ int srs_srz_base_decode(srs_ctx *ctx, const uint8_t *p, size_t len, uint32_t nv,
 
 typedef struct {
     uint64_t max_bytes;      /* decode only the first max_bytes bytes; 0 = all */
+    const double *box;       /* NULL: every block; else xmin, ymin, zmin, xmax,
+                                ymax, zmax: only the blocks the base faces
+                                this box selects need (region.h, CODER.md
+                                §8.5); the others decode as zero */
 } srs_decode_opts;
 
 typedef struct {
@@ -149,6 +153,10 @@ typedef struct {
     uint64_t payload_used;   /* of those, present in the input */
     uint32_t blocks;
     unsigned layers, tangent_lag;
+    uint64_t bytes_read;     /* of the input: header, base, the layer tables and
+                                the chunks of the blocks decoded */
+    uint32_t blocks_read;    /* blocks decoded (with a box: the ones it needs) */
+    uint32_t region_faces;   /* with a box: the base faces it selects */
 } srs_decode_report;
 
 /*
@@ -166,6 +174,10 @@ typedef struct {
  *  - A .srz 3.0 (or other major version) stream is SRS_E_UNSUPPORTED,
  *    naming the version.
  *  - Blocks are decoded on the context's threads (stage "decode block").
+ *  - With o->box, only the blocks holding a coefficient that the selected
+ *    faces' patches depend on are read and decoded (every other
+ *    coefficient is zero); the layer stream's checksum is then not
+ *    verified (that would read it all), as for a prefix.
  *  - On failure *out is empty.
  */
 int srs_codec_decode(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,
@@ -197,5 +209,23 @@ int srs_codec_decode_geometry(srs_ctx *ctx, const void *data, size_t len,
 int srs_codec_decode_mesh(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,
                           unsigned level, const srs_export_opts *mesh, srs_sink sink,
                           srs_decode_report *rep);
+
+/*
+ * Decodes the region of o->box (required, else SRS_E_ARG): the patches, at
+ * level `level` (as above), of the base faces whose base triangle at the
+ * size of M^N has a bounding box meeting the box (srs_region_select), as a
+ * flat mesh in memory: their triangles in canonical order (patch by patch,
+ * base faces in order), their vertices in file order, numbered from 0.
+ * vid (or NULL) gets the vertex's index in the flat mesh of the whole of
+ * M^level (srs_codec_decode_mesh's order), srs_free. Every vertex equals
+ * the whole decode's (CODER.md §8.5). A box meeting no face gives an empty
+ * mesh (0 vertices, 0 faces).
+ */
+int srs_codec_decode_region(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,
+                            unsigned level, srs_flatmesh *out, uint64_t **vid, srs_decode_report *rep);
+/* The same written as mesh->format (OBJ, PLY or OFF) on sink. */
+int srs_codec_decode_region_mesh(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,
+                                 unsigned level, const srs_export_opts *mesh, srs_sink sink,
+                                 srs_decode_report *rep);
 
 #endif

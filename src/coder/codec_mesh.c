@@ -4,6 +4,7 @@
  * files in $TMPDIR. See codec.h and docs/spec/CODER.md. */
 #include "coder/basecode.h"
 #include "coder/codec.h"
+#include "coder/region.h"
 #include "convert/export.h"
 #include "fit/optimize.h"
 #include "pass/transform.h"
@@ -167,6 +168,9 @@ static void undo_gain(srs_coefset *cs, unsigned level)
     }
 }
 
+/* M^level of a decoded set through the inverse to sink; frees cs. */
+static int inverse_of(srs_ctx *ctx, srs_coefset *cs, unsigned level, int scalar, srs_sink sink);
+
 int srs_codec_decode_geometry(srs_ctx *ctx, const void *data, size_t len,
                               const srs_decode_opts *o, unsigned level, int scalar, srs_sink sink,
                               srs_decode_report *rep)
@@ -174,7 +178,14 @@ int srs_codec_decode_geometry(srs_ctx *ctx, const void *data, size_t len,
     if (scalar != 4 && scalar != 8) return srs_fail(ctx, SRS_E_ARG, "records of %d bytes (4 or 8)", scalar);
     srs_coefset cs;
     int rc = srs_codec_decode(ctx, data, len, o, &cs, rep);
-    if (rc) return rc;
+    return rc ? rc : inverse_of(ctx, &cs, level, scalar, sink);
+}
+
+static int inverse_of(srs_ctx *ctx, srs_coefset *cs_in, unsigned level, int scalar, srs_sink sink)
+{
+    srs_coefset cs = *cs_in;
+    int rc;
+    memset(cs_in, 0, sizeof *cs_in);
     if (level == SRS_CODEC_FINEST) {
         level = cs.levels;
     } else if (level > cs.levels) {
@@ -229,5 +240,122 @@ int srs_codec_decode_mesh(srs_ctx *ctx, const void *data, size_t len, const srs_
     rc = srs_export_mesh(ctx, srm, &eo, sink);
     srs_file_close(srm);
     close(fd);
+    return rc;
+}
+
+/* ---- a region ------------------------------------------------------------------ */
+
+typedef struct {
+    srs_coefset *cs;
+    unsigned level;
+} inverse_arg;
+
+static int inverse_fn(srs_ctx *ctx, void *arg, srs_sink sink)
+{
+    inverse_arg *a = arg;
+    return inverse_of(ctx, a->cs, a->level, 8, sink);
+}
+
+/* Keeps the triangles of the selected patches (canonical order: 4^level
+ * per base face, faces in order) and their vertices, renumbered in order. */
+static int keep_patches(srs_ctx *ctx, srs_flatmesh *m, const uint8_t *sel, uint32_t nf0, unsigned level,
+                        uint64_t **vid)
+{
+    uint64_t per = (uint64_t)1 << (2 * level);
+    if (m->nf != per * nf0)
+        return srs_fail(ctx, SRS_E_GENERIC, "internal: %llu triangles for %u patches of level %u",
+                        (unsigned long long)m->nf, nf0, level);
+    uint32_t *map = srs_malloc(ctx, ((size_t)m->nv + 1) * sizeof *map);
+    if (!map) return srs_fail(ctx, SRS_E_NOMEM, "out of memory for %llu vertices", (unsigned long long)m->nv);
+    for (uint64_t v = 0; v < m->nv; v++) map[v] = SRS_NONE;
+    uint64_t nf = 0;
+    for (uint64_t t = 0; t < m->nf; t++) {
+        if (!sel[t / per]) continue;
+        for (int k = 0; k < 3; k++) {
+            uint32_t v = m->tri[3 * t + k];
+            map[v] = 0;
+            m->tri[3 * nf + k] = v;
+        }
+        nf++;
+    }
+    uint64_t nv = 0;
+    for (uint64_t v = 0; v < m->nv; v++)
+        if (map[v] != SRS_NONE) {
+            memmove(m->pos + 3 * nv, m->pos + 3 * v, 3 * sizeof *m->pos);
+            map[v] = (uint32_t)nv++;
+        }
+    int rc = SRS_OK;
+    if (vid) {
+        if (!(*vid = srs_malloc(ctx, ((size_t)nv + 1) * sizeof **vid))) {
+            rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %llu vertices", (unsigned long long)nv);
+        } else {
+            for (uint64_t v = 0; v < m->nv; v++)
+                if (map[v] != SRS_NONE) (*vid)[map[v]] = v;
+        }
+    }
+    for (uint64_t i = 0; i < 3 * nf; i++) m->tri[i] = map[m->tri[i]];
+    m->nv = nv;
+    m->nf = nf;
+    srs_free(ctx, map);
+    return rc;
+}
+
+int srs_codec_decode_region(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,
+                            unsigned level, srs_flatmesh *out, uint64_t **vid, srs_decode_report *rep)
+{
+    memset(out, 0, sizeof *out);
+    if (vid) *vid = NULL;
+    if (!o || !o->box) return srs_fail(ctx, SRS_E_ARG, "a region decode needs a box");
+    for (int a = 0; a < 3; a++)
+        if (!(o->box[a] <= o->box[a + 3]))
+            return srs_fail(ctx, SRS_E_ARG, "box: the minimum %g is above the maximum %g (or not a number)",
+                            o->box[a], o->box[a + 3]);
+    srs_coefset cs;
+    srs_decode_report r;
+    int rc = srs_codec_decode(ctx, data, len, o, &cs, &r);
+    if (rc) return rc;
+    uint32_t nf0 = cs.base.nf;
+    uint8_t *sel = srs_malloc(ctx, (size_t)nf0 + 1);
+    if (!sel) {
+        srs_coefset_free(ctx, &cs);
+        return srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u base faces", nf0);
+    }
+    /* the decoder's selection, before the base is scaled for a level */
+    r.region_faces = srs_region_select(&cs.base, cs.levels, o->box, o->box + 3, sel);
+    unsigned lv = level == SRS_CODEC_FINEST ? cs.levels : level;
+    inverse_arg a = {&cs, level};
+    int fd = -1;
+    srs_file *srm = NULL;
+    rc = temp_container(ctx, inverse_fn, &a, &fd, &srm);
+    srs_coefset_free(ctx, &cs);
+    if (!rc) rc = srs_file_flatmesh(ctx, srm, lv, out);
+    if (!rc) rc = keep_patches(ctx, out, sel, nf0, lv, vid);
+    srs_file_close(srm);
+    if (fd >= 0) close(fd);
+    srs_free(ctx, sel);
+    if (rc) {
+        srs_flatmesh_free(ctx, out);
+        if (vid) { srs_free(ctx, *vid); *vid = NULL; }
+        return rc;
+    }
+    if (rep) *rep = r;
+    return SRS_OK;
+}
+
+int srs_codec_decode_region_mesh(srs_ctx *ctx, const void *data, size_t len, const srs_decode_opts *o,
+                                 unsigned level, const srs_export_opts *mesh, srs_sink sink,
+                                 srs_decode_report *rep)
+{
+    srs_mesh_format fmt = mesh->format;
+    if (fmt != SRS_FMT_OBJ && fmt != SRS_FMT_PLY && fmt != SRS_FMT_OFF)
+        return srs_fail(ctx, SRS_E_ARG, "a region decodes to a flat mesh: OBJ, PLY or OFF");
+    srs_flatmesh m;
+    int rc = srs_codec_decode_region(ctx, data, len, o, level, &m, NULL, rep);
+    if (rc) return rc;
+    srs_mesh_write_opts wo;
+    srs_mesh_write_defaults(&wo, fmt, mesh->binary);
+    wo.ply_float64 = mesh->ply_float64;
+    rc = srs_mesh_write_with(ctx, sink, &wo, &m);
+    srs_flatmesh_free(ctx, &m);
     return rc;
 }

@@ -187,7 +187,7 @@ static void test_decode_ex(void)
         srs_output d = srs_output_dynamic();
         srs_decode_summary s;
         CHECK_MSG(srs_decode_ex(ctx, &zi, &o, &d, &s) == SRS_OK, "case %zu: %s", k, srs_ctx_message(ctx));
-        srs_decode_opts dopts = {o.max_bytes};
+        srs_decode_opts dopts = {.max_bytes = o.max_bytes};
         unsigned level = o.use_level ? o.level : SRS_CODEC_FINEST;
         tu_membuf ref = {0};
         srs_decode_report r;

@@ -243,7 +243,7 @@ static void check_every_prefix(srs_coefset *cs, double q)
     for (size_t len = 0; len <= buf.len && !bad; len++) {
         srs_coefset out;
         srs_decode_report dr;
-        srs_decode_opts o = {len};
+        srs_decode_opts o = {.max_bytes = len};
         /* max_bytes 0 means "all": use the length itself for the empty prefix */
         int rc = srs_codec_decode(ctx, buf.data, len ? buf.len : 0, len ? &o : NULL, &out, &dr);
         if (len < need) {
@@ -343,7 +343,7 @@ static void test_damage(void)
         if (at >= er.min_bytes) {
             /* the same damage in a prefix is decoded, bounded, or a layer
              * table it hits is refused */
-            srs_decode_opts o = {buf.len - 1};
+            srs_decode_opts o = {.max_bytes = buf.len - 1};
             rc = srs_codec_decode(ctx, d, buf.len, &o, &out, NULL);
             CHECK_MSG(rc == 0 || rc == SRS_E_FORMAT, "flip at %zu: %d %s", at, rc, srs_ctx_message(ctx));
             if (rc == 0) {
@@ -557,7 +557,7 @@ static void test_alloc_failures(void)
 static double decoded_rms(srs_ctx *ctx, const tu_membuf *srz, uint64_t bytes, const double *x, uint64_t nv)
 {
     tu_membuf out = {0};
-    srs_decode_opts o = {bytes};
+    srs_decode_opts o = {.max_bytes = bytes};
     double rms = -1;
     if (srs_codec_decode_geometry(ctx, srz->data, srz->len, &o, SRS_CODEC_FINEST, 8, tu_membuf_sink(&out), NULL) == 0) {
         srs_file *f = tu_open_membuf(ctx, &out);
@@ -797,7 +797,7 @@ static void test_blocks(void)
         /* prefixes: the error does not grow */
         double prev = INFINITY;
         for (int k = 0; k <= 40; k++) {
-            srs_decode_opts o = {r1.min_bytes + (one.len - r1.min_bytes) * (uint64_t)k / 40};
+            srs_decode_opts o = {.max_bytes = r1.min_bytes + (one.len - r1.min_bytes) * (uint64_t)k / 40};
             srs_decode_report dr;
             CHECK(srs_codec_decode(ctx, one.data, one.len, &o, &a, &dr) == 0);
             double e = coef_sq_err(&cs, &a, NULL);
@@ -874,7 +874,7 @@ static void test_progress(void)
     CHECK(p.calls >= 2 && p.done == p.total && p.total == er.blocks && er.truncated);
     p.calls = 0;
     srs_coefset a;
-    srs_decode_opts o = {buf.len / 2};
+    srs_decode_opts o = {.max_bytes = buf.len / 2};
     CHECK(srs_codec_decode(ctx, buf.data, buf.len, &o, &a, NULL) == 0);
     CHECK(p.calls >= 2 && p.done == p.total && p.total == er.blocks);
     srs_coefset_free(ctx, &a);
