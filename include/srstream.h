@@ -798,6 +798,9 @@ typedef struct {
                            SRS_FORMAT_SRM, _OBJ, _PLY, _OFF: that one */
     int binary;         /* binary little-endian PLY (PLY only, else SRS_E_ARG) */
     int ply_float64;    /* PLY output: as srs_export_options.ply_float64 */
+    int use_box;        /* 1: decode only the region of box (below) */
+    double box[6];      /* xmin, ymin, zmin, xmax, ymax, zmax, in the
+                           coordinates of the input mesh; min <= max */
 } srs_decode_options;
 
 /*
@@ -812,6 +815,18 @@ typedef struct {
  */
 SRS_API int srs_decode(srs_ctx *ctx, const srs_input *in, const srs_decode_options *opts,
                        srs_output *out);
+/*
+ * With opts->use_box, srs_decode writes a region (docs/spec/CODER.md §8.5):
+ * the patches at M^level of the base faces whose base triangle (M^0 at the
+ * size of the input) has a bounding box meeting the box, as a flat OBJ, PLY
+ * or OFF mesh (SRS_E_ARG for .srm output, or a box with a minimum above its
+ * maximum or not a number): their triangles patch by patch, the vertices
+ * in the whole decode's order, each equal to the whole decode's vertex.
+ * Only the blocks whose coefficients those patches depend on are read
+ * (srs_decode_summary.bytes_read); the layer stream's checksum is not
+ * verified (it would read every byte). A box meeting no face writes an
+ * empty mesh.
+ */
 
 /* ---- surface distance ------------------------------------------------- */
 typedef struct {
@@ -890,6 +905,10 @@ typedef struct {
     uint64_t payload_used;   /* coefficient bytes present in the input */
     uint32_t blocks;         /* coefficient blocks of the stream (the "decode block" total) */
     unsigned layers;         /* quality layers of the stream */
+    uint64_t bytes_read;     /* input bytes read: header, base mesh, layer tables
+                                and the chunks of the blocks decoded */
+    uint32_t blocks_read;    /* blocks decoded (a region: those it needs) */
+    uint32_t region_faces;   /* a region: the base faces its box selects */
 } srs_decode_summary;
 
 /* srs_decode, and on success *summary says how much of the stream was

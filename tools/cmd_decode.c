@@ -1,8 +1,10 @@
-/* cmd_decode.c -- `srstream decode IN.srz -o OUT.{srm,obj,ply,off} [--bytes N] [--level j]`. */
+/* cmd_decode.c -- `srstream decode IN.srz -o OUT.{srm,obj,ply,off} [--bytes N] [--level j] [--box B]`. */
 #include "cli.h"
 #include "cli_input.h"
 
 #include <fcntl.h>
+#include <math.h>
+#include <stdlib.h>
 #include <string.h>
 #include <strings.h>
 #include <unistd.h>
@@ -13,6 +15,11 @@ static const char decode_help[] =
     "head -c N) through the inverse transform to a mesh.\n"
     "  --bytes N            decode only the first N bytes (K/M/G suffixes)\n"
     "  --level J            output level J (default: the finest)\n"
+    "  --box XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX\n"
+    "                       only the patches of the base faces whose base\n"
+    "                       triangle's bounding box meets the box, read from\n"
+    "                       the blocks they need (OBJ/PLY/OFF output); the bytes\n"
+    "                       read are reported on stderr\n"
     "  --format srm|obj|ply|off  output format (default: from the output name;\n"
     "                       srm on stdout)\n"
     "  --binary             binary little-endian PLY\n"
@@ -49,6 +56,20 @@ static int parse_format(const char *name, decode_args *a)
     return a->fmt == SRS_FORMAT_AUTO ? -1 : 0;
 }
 
+/* Six finite numbers, comma-separated, each minimum at most its maximum. */
+static int parse_box(const char *s, double box[6])
+{
+    for (int k = 0; k < 6; k++) {
+        char *end;
+        box[k] = strtod(s, &end);
+        if (end == s || !isfinite(box[k]) || *end != (k < 5 ? ',' : 0)) return -1;
+        s = end + 1;
+    }
+    for (int k = 0; k < 3; k++)
+        if (box[k] > box[k + 3]) return -1;
+    return 0;
+}
+
 static int parse(int argc, char **argv, decode_args *a)
 {
     const char *val;
@@ -66,6 +87,10 @@ static int parse(int argc, char **argv, decode_args *a)
                 return cli_usage("decode", "--level needs a number 0..%u", cli_max_levels());
             a->dopts.use_level = 1;
             a->dopts.level = (unsigned)u;
+        } else if ((m = cli_opt(argc, argv, &i, "--box", &val))) {
+            if (m < 0 || parse_box(val, a->dopts.box))
+                return cli_usage("decode", "--box needs XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX (finite, each min <= max)");
+            a->dopts.use_box = 1;
         } else if ((m = cli_opt(argc, argv, &i, "--format", &val))) {
             if (m < 0 || parse_format(val, a)) return cli_usage("decode", "--format takes srm, obj, ply or off");
             have_fmt = 1;
@@ -86,6 +111,8 @@ static int parse(int argc, char **argv, decode_args *a)
             return cli_usage("decode", "cannot tell the format from '%s': say --format srm|obj|ply|off", a->out);
     }
     if (a->binary && (a->srm || a->fmt != SRS_FORMAT_PLY)) return cli_usage("decode", "--binary is for PLY only");
+    if (a->dopts.use_box && a->srm)
+        return cli_usage("decode", "--box writes a flat mesh: an output .obj/.ply/.off or --format obj|ply|off");
     if (a->scalar && !a->srm && a->fmt != SRS_FORMAT_PLY)
         return cli_usage("decode", "--f32/--f64 are for .srm and PLY output");
     if (!a->out) return cli_usage("decode", "no output given (-o FILE, or -o - for stdout)");
@@ -135,7 +162,20 @@ int cmd_decode(int argc, char **argv)
                 (unsigned long long)rep.payload_bytes, rep.planes_done, rep.planes,
                 cli_plural(rep.planes, "plane", "planes"), (unsigned long long)rep.decisions,
                 cli_plural(rep.decisions, "decision", "decisions"));
-    if (a.json)
+    if (a.dopts.use_box)
+        cli_note(0, "decode", "region: %u base %s, %u of %u blocks, %llu of %llu bytes read",
+                 rep.region_faces, cli_plural(rep.region_faces, "face", "faces"), rep.blocks_read, rep.blocks, (unsigned long long)rep.bytes_read,
+                 (unsigned long long)(rep.header_bytes + rep.base_bytes + rep.payload_used));
+    if (a.json && a.dopts.use_box)
+        rc = cli_json_summary("decode", a.in, a.out, out.size,
+                              "\"complete\": %s, \"payload_used\": %llu, \"payload_bytes\": %llu, "
+                              "\"planes\": %u, \"planes_done\": %u, \"decisions\": %llu, "
+                              "\"region_faces\": %u, \"blocks_read\": %u, \"blocks\": %u, \"bytes_read\": %llu",
+                              rep.complete ? "true" : "false", (unsigned long long)rep.payload_used,
+                              (unsigned long long)rep.payload_bytes, rep.planes, rep.planes_done,
+                              (unsigned long long)rep.decisions, rep.region_faces, rep.blocks_read, rep.blocks,
+                              (unsigned long long)rep.bytes_read);
+    else if (a.json)
         rc = cli_json_summary("decode", a.in, a.out, out.size,
                               "\"complete\": %s, \"payload_used\": %llu, \"payload_bytes\": %llu, "
                               "\"planes\": %u, \"planes_done\": %u, \"decisions\": %llu",

@@ -116,6 +116,7 @@ static int decode_format(srs_ctx *ctx, const srs_decode_options *o, const srs_ou
     }
     if (o->binary && *fmt != SRS_FMT_PLY) return srs_fail(ctx, SRS_E_ARG, "binary output is for PLY only");
     if (o->float32 && !*srm) return srs_fail(ctx, SRS_E_ARG, "float32 records are for .srm output only");
+    if (o->use_box && *srm) return srs_fail(ctx, SRS_E_ARG, "a region decodes to a flat mesh: OBJ, PLY or OFF");
     return SRS_OK;
 }
 
@@ -131,7 +132,7 @@ int srs_decode_ex(srs_ctx *ctx, const srs_input *in, const srs_decode_options *o
     int srm;
     srs_mesh_format fmt;
     if ((rc = decode_format(ctx, &o, out, &srm, &fmt))) return rc;
-    srs_decode_opts dopts = {.max_bytes = o.max_bytes};
+    srs_decode_opts dopts = {.max_bytes = o.max_bytes, .box = o.use_box ? o.box : NULL};
     srs_export_opts mo = {.format = fmt, .binary = o.binary, .ply_float64 = o.ply_float64};
     unsigned level = o.use_level ? o.level : SRS_CODEC_FINEST;
     srs_in_bytes b;
@@ -142,6 +143,7 @@ int srs_decode_ex(srs_ctx *ctx, const srs_input *in, const srs_decode_options *o
     if (!(rc = srs_out_begin(ctx, out, &st, &sink)))
         rc = srs_out_end(&st, srm ? srs_codec_decode_geometry(ctx, b.data, b.len, &dopts, level,
                                                               o.float32 ? 4 : 8, sink, &rep)
+                              : o.use_box ? srs_codec_decode_region_mesh(ctx, b.data, b.len, &dopts, level, &mo, sink, &rep)
                                   : srs_codec_decode_mesh(ctx, b.data, b.len, &dopts, level, &mo, sink, &rep));
     srs_in_bytes_release(ctx, &b);
     if (!rc && summary) {
@@ -159,6 +161,9 @@ int srs_decode_ex(srs_ctx *ctx, const srs_input *in, const srs_decode_options *o
         summary->payload_used = rep.payload_used;
         summary->blocks = rep.blocks;
         summary->layers = rep.layers;
+        summary->bytes_read = rep.bytes_read;
+        summary->blocks_read = rep.blocks_read;
+        summary->region_faces = rep.region_faces;
     }
     return rc;
 }

@@ -1163,11 +1163,12 @@ static int decode_blocks(srs_ctx *ctx, const uint8_t *table, const uint8_t *p, s
     if (!rc) {
         rep->planes_done = s->h.planes;
         for (uint32_t b = 0; b < s->h.blocks; b++) {
+            if (s->need && !s->need[b]) continue; /* not read: no planes to speak of */
             unsigned done = s->h.planes - s->planes[b] + st[b].planes_done;
             if (done < rep->planes_done) rep->planes_done = done;
             rep->decisions += st[b].decisions;
             if (!st[b].complete) rep->complete = 0;
-            rep->blocks_read += !s->need || s->need[b];
+            rep->blocks_read++;
         }
     }
     srs_free(ctx, st);

@@ -266,6 +266,71 @@ static void test_large_base(void) { check_large_base(0, 256); }
 static void test_large_base_split(void) { check_large_base(0, 8); }
 static void test_large_open(void) { check_large_base(1, 64); }
 
+/* The meshes of ../shared/data in blocks of several sizes: the bytes a
+ * cube of side s x the diagonal reads, centred on base vertices (M^0 at
+ * the size of the input), against the stream; every region checked. */
+static void test_shared_blocks(void)
+{
+    if (!test_data_dir()) SKIP("no ../shared/data");
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    const char *files[] = {"bunny-disk3.obj", "bunny-octa6.off", "torusknot4.off"};
+    const uint32_t sizes[] = {0, 4096, 1024, 256};
+    const double sides[] = {0.05, 0.1, 0.2};
+    printf("  mesh             block  blocks   bytes | side 0.05: faces read | 0.1: faces read | 0.2: faces read\n");
+    for (int fi = 0; fi < 3; fi++) {
+        char path[512];
+        test_data_path(path, sizeof path, files[fi]);
+        tu_membuf srm = {0};
+        if (tu_import_file(ctx, path, &srm) != SRS_OK) { CHECK_MSG(0, "%s: %s", files[fi], srs_ctx_message(ctx)); continue; }
+        srs_file *in = tu_open_membuf(ctx, &srm);
+        for (int si = 0; in && si < 4; si++) {
+            srs_encode_opts eo;
+            srs_encode_defaults(&eo);
+            eo.block_coefs = sizes[si];
+            tu_membuf srz = {0};
+            srs_encode_report er;
+            int rc = srs_codec_encode_file(ctx, in, SRS_SCHEME_CLASSICAL, &eo, tu_membuf_sink(&srz), &er);
+            CHECK_MSG(rc == 0, "%s: %s", files[fi], srs_ctx_message(ctx));
+            srs_coefset cs;
+            srs_flatmesh w;
+            if (rc || srs_codec_decode(ctx, srz.data, srz.len, NULL, &cs, NULL)) { tu_membuf_free(&srz); continue; }
+            if (whole_mesh(ctx, &srz, 0, &w)) { CHECK(0); srs_coefset_free(ctx, &cs); tu_membuf_free(&srz); continue; }
+            double lo[3], hi[3];
+            bbox(&w, lo, hi);
+            double diag = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                               (hi[2] - lo[2]) * (hi[2] - lo[2]));
+            printf("  %-16s %5u %7u %7zu", files[fi], sizes[si] ? sizes[si] : SRS_CODEC_BLOCK_COEFS, er.blocks,
+                   (size_t)srz.len);
+            for (int di = 0; di < 3; di++) {
+                double faces = 0, read = 0;
+                const int centres = 4;
+                for (int c = 0; c < centres; c++) {
+                    const double *v = cs.base.pos + 3 * (size_t)((uint64_t)c * cs.base.nv / centres);
+                    double box[6];
+                    for (int k = 0; k < 3; k++) {
+                        double x = ldexp(v[k], -(int)cs.levels);
+                        box[k] = x - 0.5 * sides[di] * diag;
+                        box[k + 3] = x + 0.5 * sides[di] * diag;
+                    }
+                    char what[96];
+                    snprintf(what, sizeof what, "%s, blocks of %u, box %d/%d", files[fi], sizes[si], di, c);
+                    region_seen r = check_box(ctx, &srz, 0, &w, box, diag, what);
+                    faces += r.faces;
+                    read += r.total ? (double)r.bytes_read / (double)r.total : 0;
+                }
+                printf(" | %5.1f %5.1f %%", faces / centres, 100 * read / centres);
+            }
+            printf("\n");
+            srs_flatmesh_free(ctx, &w);
+            srs_coefset_free(ctx, &cs);
+            tu_membuf_free(&srz);
+        }
+        srs_file_close(in);
+        tu_membuf_free(&srm);
+    }
+    srs_ctx_free(ctx);
+}
+
 /* Bad boxes and a missing one. */
 static void test_bad_box(void)
 {
@@ -316,5 +381,6 @@ int main(void)
     RUN(test_large_base);
     RUN(test_large_base_split);
     RUN(test_large_open);
+    RUN(test_shared_blocks);
     return test_summary();
 }
