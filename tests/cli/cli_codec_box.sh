@@ -66,6 +66,15 @@ boxes() {
     region "$bn.edge" "$T/$bn.srz" "$blv" "$T/$bn.full.obj" "$ebox"
     [ "$(jnum region_faces "$T/$bn.edge.json")" -ge 2 ] && ok "$bn: a box across a base edge selects both faces" ||
         fail "$bn: a box across a base edge selects $(jnum region_faces "$T/$bn.edge.json") faces"
+    # threads do not change a region; a coarser level is the whole decode's too
+    check "$bn: a region on 2 threads" sh -c "'$SRS' -q decode -T 2 '$T/$bn.srz' --box '$x0,$y0,$z0,$cx,$y1,$z1' --format obj -o - | cmp - '$T/$bn.half.obj'"
+    check "$bn: decode level 1" "$SRS" -f -q decode "$T/$bn.srz" --level 1 -o "$T/$bn.l1.obj"
+    check "$bn: a region of level 1" "$SRS" -f -q decode "$T/$bn.srz" --level 1 --box "$x0,$y0,$z0,$cx,$y1,$z1" -o "$T/$bn.rl1.obj"
+    grep '^v ' "$T/$bn.rl1.obj" | sort -u > "$T/$bn.rl1.v"
+    grep '^v ' "$T/$bn.l1.obj" | sort -u > "$T/$bn.l1.v"
+    [ -s "$T/$bn.rl1.v" ] && [ "$(comm -23 "$T/$bn.rl1.v" "$T/$bn.l1.v" | wc -l)" = 0 ] &&
+        [ "$(grep -c '^f ' "$T/$bn.rl1.obj")" = $(($(jnum region_faces "$T/$bn.half.json") * 4)) ] &&
+        ok "$bn: the level-1 region is the level-1 decode's" || fail "$bn: the level-1 region differs"
     # a prefix: the region of the prefix's whole decode
     bb=$(($(wc -c < "$T/$bn.srz") / 2))
     check "$bn: decode prefix" "$SRS" -f -q decode "$T/$bn.srz" --bytes $bb -o "$T/$bn.pfull.obj"
