@@ -5,6 +5,7 @@
 #include "coder/codec.h"
 #include "coder/region.h"
 #include "coder/zerotree.h"
+#include "faults.h"
 #include "pass/lift.h"
 #include "testutil.h"
 #include "topo_meshes.h"
@@ -331,6 +332,86 @@ static void test_shared_blocks(void)
     srs_ctx_free(ctx);
 }
 
+/* Every allocation of a region decode failing in turn: SRS_E_NOMEM and
+ * nothing leaked; the first run that meets no failure gives the region. */
+static void test_alloc_failures(void)
+{
+    tf_alloc a;
+    tf_alloc_init(&a);
+    srs_ctx *ctx = tf_ctx(&a);
+    static uint32_t fv[3 * TM_MAX_F];
+    uint32_t nv, nf = tm_torus(fv, &nv, 30, 8);
+    const unsigned levels = 2;
+    double *pos = malloc(3 * sizeof(double) * nv);
+    for (uint32_t i = 0; i < 30; i++)
+        for (uint32_t j = 0; j < 8; j++) {
+            double u = 2 * M_PI * i / 30, v = 2 * M_PI * j / 8, r = 3 + cos(v);
+            double *p = pos + 3 * (i * 8 + j);
+            p[0] = ldexp(r * cos(u), (int)levels);
+            p[1] = ldexp(r * sin(u), (int)levels);
+            p[2] = ldexp(sin(v), (int)levels);
+        }
+    srs_coefset cs;
+    int rc = srs_coefset_init(ctx, nv, nf, fv, pos, levels, &cs);
+    free(pos);
+    CHECK(rc == 0);
+    srs_lift_params lp = srs_lift_classical();
+    for (unsigned l = 1; !rc && l <= levels; l++) {
+        cs.nparams[l] = SRS_LIFT_NPARAMS;
+        srs_lift_params_pack(&lp, cs.params[l]);
+        uint64_t n = srs_level_new_count(&cs.base, l), seed = 5 + l;
+        for (uint64_t i = 0; i < 3 * n; i++) cs.coef[l][i] = 0.01 * ((double)(tu_rand(&seed) % 201) / 100.0 - 1);
+    }
+    srs_encode_opts eo;
+    srs_encode_defaults(&eo);
+    eo.q = 1e-4;
+    eo.block_coefs = 16;
+    tu_membuf srz = {0};
+    srs_encode_report er;
+    CHECK(!rc && srs_codec_encode(ctx, &cs, &eo, tu_membuf_sink(&srz), &er) == 0);
+    const double *c = cs.base.pos;
+    double box[6] = {ldexp(c[0], -(int)levels), ldexp(c[1], -(int)levels), ldexp(c[2], -(int)levels), 0, 0, 0};
+    for (int k = 0; k < 3; k++) { box[k + 3] = box[k] + 0.01; box[k] -= 0.01; }
+    srs_decode_opts o = {.box = box};
+    srs_flatmesh ref;
+    CHECK(srs_codec_decode_region(ctx, srz.data, srz.len, &o, SRS_CODEC_FINEST, &ref, NULL, NULL) == 0);
+    int failures = 0, done = 0;
+    for (uint64_t k = 1; k < 5000 && !done; k++) {
+        srs_flatmesh m;
+        uint64_t *vid = NULL;
+        srs_decode_report rep;
+        tf_alloc_arm(&a, k, 0);
+        rc = srs_codec_decode_region(ctx, srz.data, srz.len, &o, SRS_CODEC_FINEST, &m, &vid, &rep);
+        int failed = a.failures > 0;
+        tf_alloc_arm(&a, 0, 0);
+        if (failed && rc) {
+            CHECK_MSG(rc == SRS_E_NOMEM || rc == SRS_E_TOPOLOGY, "allocation %llu: %d", (unsigned long long)k, rc);
+            CHECK(m.pos == NULL && vid == NULL);
+            failures++;
+        } else if (failed) { /* a failure some part recovers from (a store going to a file) */
+            CHECK(m.nv == ref.nv && m.nf == ref.nf && !memcmp(m.pos, ref.pos, 3 * m.nv * sizeof *m.pos) &&
+                  !memcmp(m.tri, ref.tri, 3 * m.nf * sizeof *m.tri));
+        } else {
+            CHECK_MSG(rc == 0, "%s", srs_ctx_message(ctx));
+            CHECK_MSG(rep.region_faces > 0 && rep.blocks_read < rep.blocks && m.nf == (uint64_t)rep.region_faces << 4,
+                      "%u faces, %u of %u blocks, %llu triangles", rep.region_faces, rep.blocks_read, rep.blocks,
+                      (unsigned long long)m.nf);
+            done = 1;
+        }
+        if (rc == 0) {
+            srs_flatmesh_free(ctx, &m);
+            srs_free(ctx, vid);
+        }
+    }
+    CHECK_MSG(done && failures > 20, "%d failures, done %d", failures, done);
+    srs_flatmesh_free(ctx, &ref);
+    tu_membuf_free(&srz);
+    srs_coefset_free(ctx, &cs);
+    srs_ctx_free(ctx);
+    CHECK_MSG(a.live_blocks == 0, "%llu blocks leaked", (unsigned long long)a.live_blocks);
+    tf_alloc_done(&a);
+}
+
 /* Bad boxes and a missing one. */
 static void test_bad_box(void)
 {
@@ -373,6 +454,7 @@ int main(void)
 {
     RUN(test_rings);
     RUN(test_bad_box);
+    RUN(test_alloc_failures);
     RUN(test_gen_one_block);
     RUN(test_gen_octahedron);
     RUN(test_gen_disk);
