@@ -442,6 +442,89 @@ static void test_bad_box(void)
     srs_ctx_free(ctx);
 }
 
+/* The rings a coefficient reaches, measured: on a 30 x 8 torus base with
+ * random coefficients, one interior coefficient of face g raised by 1 per
+ * level; the base faces whose patch vertices change are at most
+ * srs_region_rings(j) rings from g (the bound of CODER.md §8.5). */
+static void test_reach(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    static uint32_t fv[3 * TM_MAX_F];
+    uint32_t nv, nf = tm_torus(fv, &nv, 30, 8);
+    const unsigned levels = 4;
+    double *pos = malloc(3 * sizeof(double) * nv);
+    for (uint32_t i = 0; i < 30; i++)
+        for (uint32_t j = 0; j < 8; j++) {
+            double u = 2 * M_PI * i / 30, v = 2 * M_PI * j / 8, r = 3 + cos(v);
+            double *p = pos + 3 * (i * 8 + j);
+            p[0] = ldexp(r * cos(u), (int)levels);
+            p[1] = ldexp(r * sin(u), (int)levels);
+            p[2] = ldexp(sin(v), (int)levels);
+        }
+    srs_coefset cs;
+    int rc = srs_coefset_init(ctx, nv, nf, fv, pos, levels, &cs);
+    free(pos);
+    CHECK(rc == 0);
+    if (rc) { srs_ctx_free(ctx); return; }
+    srs_lift_params lp = srs_lift_classical();
+    for (unsigned l = 1; l <= levels; l++) {
+        cs.nparams[l] = SRS_LIFT_NPARAMS;
+        srs_lift_params_pack(&lp, cs.params[l]);
+        uint64_t n = srs_level_new_count(&cs.base, l), seed = 11 + l;
+        for (uint64_t i = 0; i < 3 * n; i++)
+            cs.coef[l][i] = ldexp(0.02, (int)levels - 2 * (int)l) * ((double)(tu_rand(&seed) % 2001) / 1000.0 - 1);
+    }
+    /* ring distances from g over shared vertices */
+    const uint32_t g = 15 * 16 + 7;
+    uint32_t dist[480];
+    for (uint32_t f = 0; f < nf; f++) dist[f] = f == g ? 0 : UINT32_MAX;
+    for (uint32_t r = 0; r < nf; r++) {
+        int changed = 0;
+        for (uint32_t f = 0; f < nf; f++)
+            for (uint32_t h = 0; h < nf; h++) {
+                if (dist[h] != r || dist[f] <= r + 1) continue;
+                for (int a = 0; a < 9; a++)
+                    if (fv[3 * f + a / 3] == fv[3 * h + a % 3]) { dist[f] = r + 1; changed = 1; break; }
+            }
+        if (!changed) break;
+    }
+    srs_encode_opts eo;
+    srs_encode_defaults(&eo);
+    eo.q = 1e-9;
+    eo.base_bits = 0;
+    srs_flatmesh w[2];
+    memset(w, 0, sizeof w);
+    for (unsigned j = 0; j <= levels; j++) {
+        uint64_t r = srs_patch_level_start(&cs.base, j ? j : 1, g) + srs_patch_level_count(&cs.base, j ? j : 1, g) - 1;
+        for (int k = 0; j && k < 3; k++) cs.coef[j][3 * r + k] += 1.0; /* j = 0: the reference */
+        tu_membuf srz = {0};
+        rc = srs_codec_encode(ctx, &cs, &eo, tu_membuf_sink(&srz), NULL);
+        if (!rc) rc = whole_mesh(ctx, &srz, 0, &w[j ? 1 : 0]);
+        tu_membuf_free(&srz);
+        for (int k = 0; j && k < 3; k++) cs.coef[j][3 * r + k] -= 1.0;
+        CHECK_MSG(rc == 0, "%s", srs_ctx_message(ctx));
+        if (rc) break;
+        if (!j) continue;
+        uint64_t per = (uint64_t)1 << (2 * levels);
+        uint32_t reach = 0, moved = 0;
+        for (uint64_t t = 0; t < w[0].nf; t++)
+            for (int k = 0; k < 9; k++) {
+                uint32_t v = w[0].tri[3 * t + k / 3];
+                if (w[1].pos[3 * v + k % 3] != w[0].pos[3 * v + k % 3]) {
+                    moved = 1;
+                    if (dist[t / per] > reach) reach = dist[t / per];
+                }
+            }
+        printf("  level %u: a coefficient moves vertices %u rings away (bound %u)\n", j, reach,
+               srs_region_rings(j));
+        CHECK_MSG(moved && reach <= srs_region_rings(j), "level %u: %u rings", j, reach);
+        srs_flatmesh_free(ctx, &w[1]);
+    }
+    srs_flatmesh_free(ctx, &w[0]);
+    srs_coefset_free(ctx, &cs);
+    srs_ctx_free(ctx);
+}
+
 /* The reach: every level at least one ring, coarser levels more. */
 static void test_rings(void)
 {
@@ -453,6 +536,7 @@ static void test_rings(void)
 int main(void)
 {
     RUN(test_rings);
+    RUN(test_reach);
     RUN(test_bad_box);
     RUN(test_alloc_failures);
     RUN(test_gen_one_block);
