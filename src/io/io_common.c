@@ -3,6 +3,8 @@
  * buffered streaming writer. */
 #include "io/meshio.h"
 
+#include "core/residency.h"
+
 #include <float.h>
 #include <locale.h>
 #include <math.h>
@@ -99,10 +101,9 @@ srs_mesh_format srs_mesh_format_sniff(const void *data, size_t len)
     return SRS_FMT_AUTO;
 }
 
-int srs_mesh_parse(srs_ctx *ctx, const void *data, size_t len, srs_mesh_format fmt,
-                   srs_flatmesh *out)
+static int parse_into(srs_ctx *ctx, const void *data, size_t len, srs_mesh_format fmt,
+                      const srs_parse_dest *d)
 {
-    memset(out, 0, sizeof *out);
     if (!data && len) return srs_fail(ctx, SRS_E_ARG, "mesh parse: NULL data");
     if (fmt == SRS_FMT_AUTO) fmt = srs_mesh_format_sniff(data, len);
     const srs_mesh_codec *c = codec_of(fmt);
@@ -114,10 +115,35 @@ int srs_mesh_parse(srs_ctx *ctx, const void *data, size_t len, srs_mesh_format f
     srs_meter pm;
     srs_meter_begin(&pm, ctx, "parse bytes", len);
     struct srs_progress_span outer = srs_progress_span(ctx, &pm, 0, len);
-    int rc = c->parse(ctx, len ? data : "", len, out);
+    int rc = c->parse(ctx, len ? data : "", len, d);
     srs_progress_span_end(ctx, outer);
+    if (rc == SRS_OK) srs_meter_end(&pm);
+    return rc;
+}
+
+int srs_mesh_parse(srs_ctx *ctx, const void *data, size_t len, srs_mesh_format fmt,
+                   srs_flatmesh *out)
+{
+    memset(out, 0, sizeof *out);
+    srs_parse_dest d = {.m = out, .pool = NULL, .pos = NULL, .tri = NULL};
+    int rc = parse_into(ctx, data, len, fmt, &d);
     if (rc != SRS_OK) srs_flatmesh_free(ctx, out);
-    else srs_meter_end(&pm);
+    return rc;
+}
+
+int srs_mesh_parse_pool(srs_ctx *ctx, const void *data, size_t len, srs_mesh_format fmt,
+                        srs_store_pool *pool, srs_store *pos, srs_store *tri, srs_flatmesh *out)
+{
+    memset(out, 0, sizeof *out);
+    srs_store_alloc(ctx, pool, 0, pos);
+    srs_store_alloc(ctx, pool, 0, tri);
+    srs_parse_dest d = {.m = out, .pool = pool, .pos = pos, .tri = tri};
+    int rc = parse_into(ctx, data, len, fmt, &d);
+    if (rc != SRS_OK) {
+        srs_store_free(ctx, pos);
+        srs_store_free(ctx, tri);
+        memset(out, 0, sizeof *out);
+    }
     return rc;
 }
 
@@ -125,7 +151,15 @@ void srs_parse_at(srs_ctx *ctx, const char *p, const char *end)
 {
     /* the span of srs_mesh_parse counts bytes up to its end */
     uint64_t left = (uint64_t)(end - p);
-    if (ctx->span.m && left <= ctx->span.to) srs_meter_at(ctx->span.m, ctx->span.to - left);
+    srs_meter *m = ctx->span.m;
+    if (m && left <= ctx->span.to) {
+        uint64_t at = ctx->span.to - left, before = m->done;
+        /* the input read and the arrays written since the last call, which
+         * may all be mapped (a file input, spilled stores): at most three
+         * bytes for every byte of input (binary PLY: 12 -> 24) */
+        if (at > before) srs_rss_touch(ctx, 3 * (at - before));
+        srs_meter_at(m, at);
+    }
 }
 
 void srs_flatmesh_free(srs_ctx *ctx, srs_flatmesh *m)
@@ -137,8 +171,9 @@ void srs_flatmesh_free(srs_ctx *ctx, srs_flatmesh *m)
 }
 
 int srs_flatmesh_alloc(srs_ctx *ctx, const char *fmt, uint64_t nv, uint64_t nf,
-                       srs_flatmesh *out)
+                       const srs_parse_dest *d)
 {
+    srs_flatmesh *out = d->m;
     uint64_t maxv = ctx->limits.max_vertices;
     if (nv > maxv)
         return srs_fail(ctx, SRS_E_LIMIT,
@@ -152,6 +187,19 @@ int srs_flatmesh_alloc(srs_ctx *ctx, const char *fmt, uint64_t nv, uint64_t nf,
     if (nv > SIZE_MAX / (3 * sizeof(double)) || nf > SIZE_MAX / (3 * sizeof(uint32_t)))
         return srs_fail(ctx, SRS_E_LIMIT, "%s: %llu vertices and %llu faces do not fit in memory",
                         fmt, (unsigned long long)nv, (unsigned long long)nf);
+    if (d->pool) {
+        int rc = srs_store_alloc_xyz(ctx, d->pool, nv, d->pos);
+        if (!rc) rc = srs_store_alloc(ctx, d->pool, (size_t)nf * 3 * sizeof(uint32_t), d->tri);
+        if (rc) {
+            srs_store_free(ctx, d->pos);
+            return rc;
+        }
+        out->pos = d->pos->data;
+        out->tri = d->tri->data;
+        out->nv = nv;
+        out->nf = nf;
+        return SRS_OK;
+    }
     /* Every parser fills every entry: no need to zero. */
     out->pos = srs_malloc(ctx, (size_t)nv * 3 * sizeof(double));
     out->tri = srs_malloc(ctx, (size_t)nf * 3 * sizeof(uint32_t));

@@ -2,6 +2,8 @@
  * statement is recognised and ignored. */
 #include "io/meshio.h"
 
+#include "core/residency.h"
+
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -157,10 +159,16 @@ static int parse_line(obj_state *s, const char *p, const char *eol)
 }
 
 /* Must agree with parse_line on what a vertex and a face statement are. */
-static void count_statements(const char *p, const char *end, uint64_t *nv, uint64_t *nf)
+static void count_statements(srs_ctx *ctx, const char *p, const char *end, uint64_t *nv,
+                             uint64_t *nf)
 {
-    uint64_t v = 0, f = 0;
+    uint64_t v = 0, f = 0, lines = 0;
+    const char *told = p;
     while (p < end) {
+        if (!(++lines & 4095)) { /* a mapped input is read twice: reported both times */
+            srs_rss_touch(ctx, (uint64_t)(p - told));
+            told = p;
+        }
         p = srs_skip_blank(p, end);
         if (end - p >= 2 && srs_is_blank(p[1])) {
             v += *p == 'v';
@@ -172,12 +180,13 @@ static void count_statements(const char *p, const char *end, uint64_t *nv, uint6
     *nf = f;
 }
 
-static int obj_parse(srs_ctx *ctx, const char *data, size_t len, srs_flatmesh *out)
+static int obj_parse(srs_ctx *ctx, const char *data, size_t len, const srs_parse_dest *d)
 {
+    srs_flatmesh *out = d->m;
     const char *end = data + len, *p = srs_skip_bom(data, end);
     uint64_t nv = 0, nf = 0;
-    count_statements(p, end, &nv, &nf);
-    int rc = srs_flatmesh_alloc(ctx, "OBJ", nv, nf, out);
+    count_statements(ctx, p, end, &nv, &nf);
+    int rc = srs_flatmesh_alloc(ctx, "OBJ", nv, nf, d);
     if (rc) return rc;
     obj_state s = {ctx, {NULL}, out, 1, 0, 0};
     for (; p < end && rc == SRS_OK; s.line++) {

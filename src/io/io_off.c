@@ -198,14 +198,15 @@ static int parse_body(off_state *s, srs_flatmesh *m)
     return SRS_OK;
 }
 
-static int off_parse(srs_ctx *ctx, const char *data, size_t len, srs_flatmesh *out)
+static int off_parse(srs_ctx *ctx, const char *data, size_t len, const srs_parse_dest *d)
 {
+    srs_flatmesh *out = d->m;
     const char *end = data + len;
     off_state s = {ctx, {NULL}, srs_skip_bom(data, end), end, 0, 1, NULL, NULL, 0};
     uint64_t nv = 0, nf = 0;
     int rc = parse_header(&s, &nv, &nf);
     if (!rc) rc = check_room(&s, nv, nf);
-    if (!rc) rc = srs_flatmesh_alloc(ctx, "OFF", nv, nf, out);
+    if (!rc) rc = srs_flatmesh_alloc(ctx, "OFF", nv, nf, d);
     if (!rc) rc = parse_body(&s, out);
     if (!rc) rc = srs_flatmesh_check_nonempty(ctx, "OFF", out);
     if (!rc) out->dropped = s.dropped;

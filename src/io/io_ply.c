@@ -590,8 +590,9 @@ static int parse_body(ply_state *s, srs_flatmesh *m)
     return SRS_OK;
 }
 
-static int ply_parse(srs_ctx *ctx, const char *data, size_t len, srs_flatmesh *out)
+static int ply_parse(srs_ctx *ctx, const char *data, size_t len, const srs_parse_dest *d)
 {
+    srs_flatmesh *out = d->m;
     const char *end = data + len;
     ply_state s;
     memset(&s, 0, sizeof s);
@@ -600,7 +601,7 @@ static int ply_parse(srs_ctx *ctx, const char *data, size_t len, srs_flatmesh *o
     if (len < 4 || memcmp(data, "ply", 3) != 0 || (data[3] != '\n' && data[3] != '\r'))
         rc = srs_fail(ctx, SRS_E_PARSE, "PLY: missing 'ply' magic line");
     else if (!(rc = parse_header(&s, data, end)) && !(rc = check_layout(&s)) &&
-             !(rc = srs_flatmesh_alloc(ctx, "PLY", s.nv, find_kind(&s, K_FACE)->count, out))) {
+             !(rc = srs_flatmesh_alloc(ctx, "PLY", s.nv, find_kind(&s, K_FACE)->count, d))) {
         rc = parse_body(&s, out);
     }
     if (!rc) out->dropped = s.dropped;

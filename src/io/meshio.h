@@ -7,6 +7,7 @@
 #define SRS_MESHIO_H
 
 #include "core/core.h"
+#include "core/store.h"
 
 #include <stdarg.h>
 
@@ -42,6 +43,32 @@ int srs_mesh_parse(srs_ctx *ctx, const void *data, size_t len, srs_mesh_format f
  * bytes" stage of srs_mesh_parse (call it every thousand rows or so). */
 void srs_parse_at(srs_ctx *ctx, const char *p, const char *end);
 void srs_flatmesh_free(srs_ctx *ctx, srs_flatmesh *m);
+
+/*
+ * srs_mesh_parse with the arrays in stores of pool (RAM within its budget,
+ * unlinked temporary files beyond it): *out points into *pos and *tri,
+ * which the caller frees (srs_store_free), not *out -- the conventions of
+ * srs_file_flatmesh_pool, so that one loader serves text meshes and .srm
+ * files alike. Every parser reads data front to back and fills both arrays
+ * front to back, and reports what it touched (srs_rss_touch): with data a
+ * file mapping registered with the operation's guard (budget.h), the
+ * resident set stays within the budget whatever the mesh size. On failure
+ * both stores are empty and *out is zeroed. Errors as srs_mesh_parse, plus
+ * SRS_E_IO for a temporary file that cannot be made or grown.
+ */
+int srs_mesh_parse_pool(srs_ctx *ctx, const void *data, size_t len, srs_mesh_format fmt,
+                        srs_store_pool *pool, srs_store *pos, srs_store *tri, srs_flatmesh *out);
+
+/*
+ * Copies everything readable from fd (a pipe, a terminal, a socket: what
+ * cannot be mapped) into an unlinked temporary file in $TMPDIR and maps it
+ * read-only: *map, *len (munmap(*map, *len) when done; nothing when *len is
+ * 0, *map then ""). More than max_bytes (0: no limit) is SRS_E_LIMIT.
+ * Memory: one 1 MiB buffer; the temporary file takes the input's size on
+ * disk until the mapping goes. Failures (SRS_E_IO naming the directory or
+ * the errno, SRS_E_LIMIT, SRS_E_NOMEM) leave nothing behind.
+ */
+int srs_mesh_spool_fd(srs_ctx *ctx, int fd, uint64_t max_bytes, const void **map, size_t *len);
 
 /*
  * Streaming writer. Memory is one ~256 KiB buffer whatever the mesh size;
@@ -108,9 +135,17 @@ typedef struct {
  * header length (at most cap) for the announced counts; vertex() and face()
  * write one record at p (SRS_IO_MAX_RECORD bytes available) and return the
  * end. Indices given to face() are 0-based and already validated. */
+/* Where a parser's arrays go: ctx's allocator (pool NULL), or stores of
+ * pool, *pos and *tri (srs_mesh_parse_pool). */
+typedef struct {
+    srs_flatmesh *m;
+    srs_store_pool *pool;
+    srs_store *pos, *tri;
+} srs_parse_dest;
+
 typedef struct {
     const char *name;
-    int (*parse)(srs_ctx *ctx, const char *data, size_t len, srs_flatmesh *out);
+    int (*parse)(srs_ctx *ctx, const char *data, size_t len, const srs_parse_dest *d);
     size_t (*header)(char *buf, size_t cap, const srs_io_wfmt *f, uint64_t nv, uint64_t nf);
     char *(*vertex)(char *p, const srs_io_wfmt *f, const double *xyz);
     char *(*face)(char *p, int binary, const uint32_t *t);
@@ -205,10 +240,10 @@ static inline int srs_add_u64(uint64_t a, uint64_t b, uint64_t *out)
     return 0;
 }
 
-/* Checks the announced counts against the limits and allocates out's arrays
+/* Checks the announced counts against the limits and allocates d's arrays
  * (what every parser does once it knows nv and nf). fmt names the format. */
 int srs_flatmesh_alloc(srs_ctx *ctx, const char *fmt, uint64_t nv, uint64_t nf,
-                       srs_flatmesh *out);
+                       const srs_parse_dest *d);
 /* Fails with "<fmt>: no faces ..." when nf == 0 (every parser's last check). */
 int srs_flatmesh_check_nonempty(srs_ctx *ctx, const char *fmt, const srs_flatmesh *m);
 /* Fails with "<fmt> line <line>: <message>" (the line-based parsers' errors). */
