@@ -34,6 +34,8 @@ typedef struct {
     srs_ctx *ctx;
     const srs_basemesh *m;    /* M^j */
     const uint32_t *input_of; /* input vertex of each vertex of M^j */
+    const uint32_t *fkey;     /* input face of each face of M^j that orders it
+                                 (NULL: the face's own number) */
     uint32_t vbase;           /* number of the first input vertex in messages */
     uint8_t *par;             /* nv parity */
     uint32_t *queue, qhead, qtail; /* even vertices whose ring is pending */
@@ -44,6 +46,7 @@ typedef struct {
     uint8_t *claimed;         /* nf: fine face is a child of a coarse face */
     const uint32_t *fine_of;  /* the step map's, once numbered */
     uint32_t *cfv;            /* coarse faces */
+    uint32_t *cfkey;          /* their order keys */
     step_choice choice;
     char why[WHY_LEN];
 } step_state;
@@ -51,6 +54,9 @@ typedef struct {
 /* The number of vertex v of M^j in messages: its input number, counted
  * from vbase. */
 static uint32_t vnum(const step_state *s, uint32_t v) { return s->vbase + s->input_of[v]; }
+
+/* Where face f of M^j comes in the order of the input's faces. */
+static uint32_t fkey_of(const step_state *s, uint32_t f) { return s->fkey ? s->fkey[f] : f; }
 
 static int stop(step_state *s, const char *fmt, ...)
 #ifdef __GNUC__
@@ -202,16 +208,50 @@ static int seed_region(step_state *s, uint32_t f)
                 vnum(s, m->fv[3 * f]), nc, last);
 }
 
+static int face_unknown(const step_state *s, uint32_t f)
+{
+    const uint32_t *c = s->m->fv + 3 * (size_t)f;
+    return !s->par[c[0]] || !s->par[c[1]] || !s->par[c[2]];
+}
+
+static void sort_u64(uint64_t *a, size_t n);
+
+/* The faces in the order of their keys (key << 32 | face), when the keys
+ * are not already increasing; NULL with *sorted set when they are. */
+static int key_order(step_state *s, uint64_t **out, int *sorted)
+{
+    const srs_basemesh *m = s->m;
+    *out = NULL;
+    *sorted = 1;
+    for (uint32_t f = 1; f < m->nf && *sorted; f++) *sorted = fkey_of(s, f - 1) < fkey_of(s, f);
+    if (*sorted) return SRS_OK;
+    uint64_t *o = srs_malloc(s->ctx, (size_t)m->nf * sizeof *o);
+    if (!o) return srs_fail(s->ctx, SRS_E_NOMEM, "out of memory ordering %u faces", m->nf);
+    for (uint32_t f = 0; f < m->nf; f++) o[f] = (uint64_t)fkey_of(s, f) << 32 | f;
+    sort_u64(o, m->nf);
+    *out = o;
+    return SRS_OK;
+}
+
+/* Regions that no irregular vertex reached are seeded at their first face
+ * in the input's face order, whatever the numbering of the mesh. */
 static int find_parity(step_state *s)
 {
     const srs_basemesh *m = s->m;
     for (uint32_t v = 0; v < m->nv; v++)
         if (!can_be_odd(m, v)) assign(s, v, P_EVEN);
     int rc = propagate(s);
-    for (uint32_t f = 0; f < m->nf && !rc; f++) {
-        const uint32_t *c = m->fv + 3 * (size_t)f;
-        if (!s->par[c[0]] || !s->par[c[1]] || !s->par[c[2]]) rc = seed_region(s, f);
+    uint32_t f = 0;
+    while (!rc && f < m->nf && !face_unknown(s, f)) f++;
+    if (rc || f == m->nf) return rc;
+    uint64_t *order;
+    int sorted;
+    if ((rc = key_order(s, &order, &sorted))) return rc;
+    for (uint32_t i = 0; i < m->nf && !rc; i++) {
+        f = sorted ? i : (uint32_t)order[i];
+        if (face_unknown(s, f)) rc = seed_region(s, f);
     }
+    srs_free(s->ctx, order);
     return rc;
 }
 
@@ -348,7 +388,11 @@ static int build_coarse_faces(step_state *s, uint32_t *nf_c)
         if (b == cc)
             return stop(s, "face (%u, %u, %u) would coarsen to a face repeating vertex %u",
                         vnum(s, c[0]), vnum(s, c[1]), vnum(s, c[2]), vnum(s, s->fine_of[b]));
-        if (a > b || a > cc) continue;
+        /* the corner of the lowest input number: one of the four, and the
+         * coarse face's first corner */
+        uint32_t ia = s->input_of[e], ib = s->input_of[s->fine_of[b]],
+                 ic = s->input_of[s->fine_of[cc]];
+        if (ia > ib || ia > ic) continue;
         if (n == cap)
             return stop(s, "more than %u coarse faces (a quarter of %u)", cap, m->nf);
         uint32_t B = s->fine_of[b], C = s->fine_of[cc];
@@ -370,11 +414,14 @@ static int build_coarse_faces(step_state *s, uint32_t *nf_c)
         s->cfv[3 * n] = a;
         s->cfv[3 * n + 1] = b;
         s->cfv[3 * n + 2] = cc;
+        s->cfkey[n] = fkey_of(s, f); /* coarse faces come in the order of this child */
         n++;
     }
     if (4 * (uint64_t)n != m->nf) {
-        uint32_t f = 0;
-        while (f < m->nf && s->claimed[f]) f++;
+        uint32_t f = 0, best = SRS_NONE;
+        for (uint32_t g = 0; g < m->nf; g++)
+            if (!s->claimed[g] && (best == SRS_NONE || fkey_of(s, g) < fkey_of(s, best))) best = g;
+        f = best;
         return stop(s, "face (%u, %u, %u) is not the child of any coarse face",
                     vnum(s, m->fv[3 * f]), vnum(s, m->fv[3 * f + 1]), vnum(s, m->fv[3 * f + 2]));
     }
@@ -410,6 +457,7 @@ static void step_state_free(step_state *s)
 {
     release_work(s);
     srs_free(s->ctx, s->cfv);
+    srs_free(s->ctx, s->cfkey);
 }
 
 static int step_state_alloc(step_state *s)
@@ -424,8 +472,9 @@ static int step_state_alloc(step_state *s)
     s->parent = srs_malloc(ctx, 2 * nv * sizeof *s->parent);
     s->claimed = srs_calloc(ctx, nf, 1);
     s->cfv = srs_malloc(ctx, (nf / 4) * 3 * sizeof *s->cfv);
+    s->cfkey = srs_malloc(ctx, (nf / 4 ? nf / 4 : 1) * sizeof *s->cfkey);
     if (!s->par || !s->queue || !s->touched || !s->nb || !s->cid || !s->parent ||
-        !s->claimed || !s->cfv)
+        !s->claimed || !s->cfv || !s->cfkey)
         return srs_fail(ctx, SRS_E_NOMEM, "out of memory coarsening a mesh of %zu vertices", nv);
     return SRS_OK;
 }
@@ -475,9 +524,9 @@ static int make_coarse(step_state *s, step_map *st, srs_basemesh *coarse)
  * One coarsening step of M^j (m, with input numbers input_of). Returns SRS_OK
  * with *coarse and *st filled, STEP_FAIL with why filled, or an error.
  */
-static int coarsen(srs_ctx *ctx, const srs_basemesh *m, const uint32_t *input_of, uint32_t nb,
-                   unsigned level, step_map *st, srs_basemesh *coarse, step_choice *choice,
-                   char *why)
+static int coarsen(srs_ctx *ctx, const srs_basemesh *m, const uint32_t *input_of,
+                   const uint32_t *fkey, uint32_t nb, unsigned level, step_map *st,
+                   srs_basemesh *coarse, uint32_t **cfkey, step_choice *choice, char *why)
 {
     step_state s;
     memset(&s, 0, sizeof s);
@@ -486,6 +535,7 @@ static int coarsen(srs_ctx *ctx, const srs_basemesh *m, const uint32_t *input_of
     s.ctx = ctx;
     s.m = m;
     s.input_of = input_of;
+    s.fkey = fkey;
     s.vbase = nb;
     int rc;
     if (m->nf % 4)
@@ -496,6 +546,10 @@ static int coarsen(srs_ctx *ctx, const srs_basemesh *m, const uint32_t *input_of
     }
     if (rc == STEP_FAIL) snprintf(why, SRS_HIERARCHY_WHY, "level %u from the finest: %s", level, s.why);
     if (rc) step_map_free(ctx, st);
+    else {
+        *cfkey = s.cfkey; /* the coarse faces' keys go with them */
+        s.cfkey = NULL;
+    }
     *choice = s.choice;
     step_state_free(&s);
     return rc;
@@ -585,7 +639,35 @@ static void note_choice(srs_hierarchy *out, const step_choice *ch, unsigned S, u
              n, S, first + 1, nb + ch[first].seed_input, what[ch[first].cand]);
 }
 
-static int recover(srs_ctx *ctx, srs_basemesh *cur, uint32_t **input_of, uint32_t nb,
+/* What goes down the levels with the vertices and faces of M^j. */
+typedef struct {
+    uint32_t *input_of;   /* vertex: input number */
+    uint32_t *mesh_of;    /* vertex: number in the mesh given (keyed recovery; else NULL) */
+    const uint32_t *fkey; /* face: order key; NULL: the face's number */
+    uint32_t *own_fkey;   /* fkey when it is ours to free */
+} numbering;
+
+static void numbering_free(srs_ctx *ctx, numbering *n)
+{
+    srs_free(ctx, n->input_of);
+    srs_free(ctx, n->mesh_of);
+    srs_free(ctx, n->own_fkey);
+    memset(n, 0, sizeof *n);
+}
+
+/* A vertex array of M^j as one of M^(j-1): a[fine_of[c]] for each c. */
+static int map_down(srs_ctx *ctx, const step_map *st, uint32_t **a)
+{
+    if (!*a) return SRS_OK;
+    uint32_t *c = srs_malloc(ctx, (size_t)st->nv * sizeof *c);
+    if (!c) return srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u vertex numbers", st->nv);
+    for (uint32_t v = 0; v < st->nv; v++) c[v] = (*a)[st->fine_of[v]];
+    srs_free(ctx, *a);
+    *a = c;
+    return SRS_OK;
+}
+
+static int recover(srs_ctx *ctx, srs_basemesh *cur, numbering *num, uint32_t nb,
                    step_map *steps, unsigned max_levels, srs_hierarchy *out, srs_meter *pm, uint64_t *at)
 {
     step_choice choice[MAX_STEPS];
@@ -603,9 +685,11 @@ static int recover(srs_ctx *ctx, srs_basemesh *cur, uint32_t **input_of, uint32_
             break;
         }
         srs_basemesh coarse;
+        uint32_t *cfkey = NULL;
         uint64_t w = cur->nf; /* a step's time goes as its faces */
         struct srs_progress_span outer = srs_progress_span(ctx, pm, *at, *at + w);
-        rc = coarsen(ctx, cur, *input_of, nb, S + 1, &steps[S], &coarse, &choice[S], out->why);
+        rc = coarsen(ctx, cur, num->input_of, num->fkey, nb, S + 1, &steps[S], &coarse, &cfkey,
+                     &choice[S], out->why);
         srs_progress_span_end(ctx, outer);
         if (rc == SRS_OK) srs_meter_at(pm, *at += w);
         if (rc == STEP_FAIL) {
@@ -613,15 +697,13 @@ static int recover(srs_ctx *ctx, srs_basemesh *cur, uint32_t **input_of, uint32_
             break;
         }
         if (rc) return rc;
+        srs_free(ctx, num->own_fkey);
+        num->fkey = num->own_fkey = cfkey;
         step_map *st = &steps[S++];
-        uint32_t *in_c = srs_malloc(ctx, (size_t)st->nv * sizeof *in_c);
-        if (!in_c) {
+        if ((rc = map_down(ctx, st, &num->input_of)) || (rc = map_down(ctx, st, &num->mesh_of))) {
             srs_basemesh_free(ctx, &coarse);
-            return srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u vertex numbers", st->nv);
+            return rc;
         }
-        for (uint32_t c = 0; c < st->nv; c++) in_c[c] = (*input_of)[st->fine_of[c]];
-        srs_free(ctx, *input_of);
-        *input_of = in_c;
         srs_basemesh_free(ctx, cur);
         *cur = coarse;
     }
@@ -630,14 +712,68 @@ static int recover(srs_ctx *ctx, srs_basemesh *cur, uint32_t **input_of, uint32_
     return rc;
 }
 
-int srs_hierarchy_recover(srs_ctx *ctx, uint64_t nv, uint64_t nf, const uint32_t *tri,
-                          unsigned max_levels, srs_hierarchy *out)
+static int increasing(const uint32_t *a, uint32_t n)
 {
-    return srs_hierarchy_recover_numbered(ctx, nv, nf, tri, max_levels, 0, out);
+    for (uint32_t i = 1; a && i < n; i++)
+        if (a[i - 1] >= a[i]) return 0;
+    return 1;
 }
 
-int srs_hierarchy_recover_numbered(srs_ctx *ctx, uint64_t nv, uint64_t nf, const uint32_t *tri,
-                                   unsigned max_levels, uint32_t first, srs_hierarchy *out)
+/*
+ * The base as the input's numbers make it, whatever the numbering of the
+ * mesh recovered: vertices by increasing input number, faces in the order
+ * of their keys (each already starting at its corner of lowest input
+ * number); then the grid points of every vertex relative to those faces.
+ * A mesh in the input's own numbering is already so: its faces are taken
+ * over as they are.
+ */
+static int finish_base(srs_ctx *ctx, srs_basemesh *cur, const numbering *num,
+                       const step_map *steps, uint64_t nv, srs_hierarchy *out)
+{
+    uint32_t n0 = cur->nv, f0 = cur->nf;
+    int as_is = !num->mesh_of && increasing(num->input_of, n0) && increasing(num->fkey, f0);
+    uint64_t *o = as_is ? NULL : srs_malloc(ctx, (size_t)(n0 > f0 ? n0 : f0) * sizeof *o);
+    uint32_t *rank = as_is ? NULL : srs_malloc(ctx, (size_t)n0 * sizeof *rank);
+    out->vertex_gp = srs_malloc(ctx, (size_t)nv * sizeof *out->vertex_gp);
+    out->nv0 = n0;
+    out->nf0 = f0;
+    int rc = SRS_OK;
+    if (as_is) {
+        out->base_fv = cur->fv;
+        cur->fv = NULL;
+        out->base_vertex = num->input_of; /* taken: the caller's copy is cleared */
+    } else {
+        out->base_fv = srs_malloc(ctx, (size_t)f0 * 3 * sizeof *out->base_fv);
+        out->base_vertex = srs_malloc(ctx, (size_t)n0 * sizeof *out->base_vertex);
+    }
+    if ((!as_is && (!o || !rank)) || !out->base_fv || !out->base_vertex || !out->vertex_gp) {
+        rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %llu grid points", (unsigned long long)nv);
+        goto done;
+    }
+    if (as_is) return assign_grid_points(ctx, f0, out->base_fv, steps, out->levels, out->vertex_gp);
+    for (uint32_t c = 0; c < n0; c++) o[c] = (uint64_t)num->input_of[c] << 32 | c;
+    sort_u64(o, n0);
+    for (uint32_t i = 0; i < n0; i++) {
+        uint32_t c = (uint32_t)o[i];
+        rank[c] = i;
+        out->base_vertex[i] = num->mesh_of ? num->mesh_of[c] : num->input_of[c];
+    }
+    for (uint32_t f = 0; f < f0; f++) o[f] = (uint64_t)(num->fkey ? num->fkey[f] : f) << 32 | f;
+    sort_u64(o, f0);
+    for (uint32_t i = 0; i < f0; i++)
+        memcpy(out->base_fv + 3 * (size_t)i, cur->fv + 3 * (size_t)(uint32_t)o[i], 3 * sizeof(uint32_t));
+    /* the grid points in the numbers of the coarsest step, then the faces in base numbers */
+    rc = assign_grid_points(ctx, f0, out->base_fv, steps, out->levels, out->vertex_gp);
+    for (size_t k = 0; k < 3 * (size_t)f0; k++) out->base_fv[k] = rank[out->base_fv[k]];
+done:
+    srs_free(ctx, o);
+    srs_free(ctx, rank);
+    return rc;
+}
+
+static int recover_all(srs_ctx *ctx, uint64_t nv, uint64_t nf, const uint32_t *tri,
+                       const uint32_t *vkey, const uint32_t *fkey, unsigned max_levels,
+                       uint32_t first, srs_hierarchy *out)
 {
     memset(out, 0, sizeof *out);
     if (nv >= SRS_NONE || nf >= SRS_NONE)
@@ -657,32 +793,43 @@ int srs_hierarchy_recover_numbered(srs_ctx *ctx, uint64_t nv, uint64_t nf, const
     srs_meter_at(&pm, at);
     step_map steps[MAX_STEPS];
     memset(steps, 0, sizeof steps);
-    uint32_t *input_of = srs_malloc(ctx, (size_t)nv * sizeof *input_of);
-    if (!input_of) {
+    numbering num = {.input_of = srs_malloc(ctx, (size_t)nv * sizeof(uint32_t)),
+                     .mesh_of = vkey ? srs_malloc(ctx, (size_t)nv * sizeof(uint32_t)) : NULL,
+                     .fkey = fkey, .own_fkey = NULL};
+    if (!num.input_of || (vkey && !num.mesh_of)) {
         rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %llu vertices",
                       (unsigned long long)nv);
         goto done;
     }
-    for (uint32_t v = 0; v < nv; v++) input_of[v] = v;
-    if ((rc = recover(ctx, &cur, &input_of, first, steps, max_levels, out, &pm, &at))) goto done;
-    out->nv0 = cur.nv;
-    out->nf0 = cur.nf;
-    out->base_fv = cur.fv; /* the base's faces, already in base numbers */
-    cur.fv = NULL;
-    out->base_vertex = input_of;
-    input_of = NULL;
-    out->vertex_gp = srs_malloc(ctx, (size_t)nv * sizeof *out->vertex_gp);
-    if (!out->vertex_gp) {
-        rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %llu grid points",
-                      (unsigned long long)nv);
-        goto done;
-    }
-    rc = assign_grid_points(ctx, out->nf0, out->base_fv, steps, out->levels, out->vertex_gp);
+    for (uint32_t v = 0; v < nv; v++) num.input_of[v] = vkey ? vkey[v] : v;
+    for (uint32_t v = 0; vkey && v < nv; v++) num.mesh_of[v] = v;
+    if ((rc = recover(ctx, &cur, &num, first, steps, max_levels, out, &pm, &at))) goto done;
+    rc = finish_base(ctx, &cur, &num, steps, nv, out);
+    if (out->base_vertex == num.input_of) num.input_of = NULL; /* taken over */
     if (!rc) srs_meter_end(&pm);
 done:
     for (unsigned i = 0; i < MAX_STEPS; i++) step_map_free(ctx, &steps[i]);
-    srs_free(ctx, input_of);
+    numbering_free(ctx, &num);
     srs_basemesh_free(ctx, &cur);
     if (rc) srs_hierarchy_free(ctx, out);
     return rc;
+}
+
+int srs_hierarchy_recover(srs_ctx *ctx, uint64_t nv, uint64_t nf, const uint32_t *tri,
+                          unsigned max_levels, srs_hierarchy *out)
+{
+    return recover_all(ctx, nv, nf, tri, NULL, NULL, max_levels, 0, out);
+}
+
+int srs_hierarchy_recover_numbered(srs_ctx *ctx, uint64_t nv, uint64_t nf, const uint32_t *tri,
+                                   unsigned max_levels, uint32_t first, srs_hierarchy *out)
+{
+    return recover_all(ctx, nv, nf, tri, NULL, NULL, max_levels, first, out);
+}
+
+int srs_hierarchy_recover_keyed(srs_ctx *ctx, uint64_t nv, uint64_t nf, const uint32_t *tri,
+                                const uint32_t *vkey, const uint32_t *fkey, unsigned max_levels,
+                                uint32_t first, srs_hierarchy *out)
+{
+    return recover_all(ctx, nv, nf, tri, vkey, fkey, max_levels, first, out);
 }

@@ -50,6 +50,23 @@ int srs_hierarchy_recover(srs_ctx *ctx, uint64_t nv, uint64_t nf, const uint32_t
  * `first` (1 for a mesh read from OBJ: the file's numbers). */
 int srs_hierarchy_recover_numbered(srs_ctx *ctx, uint64_t nv, uint64_t nf, const uint32_t *tri,
                                    unsigned max_levels, uint32_t first, srs_hierarchy *out);
+/*
+ * The same on a renumbered copy of the input (convert/locality.h): vertex v
+ * of this mesh is input vertex vkey[v], face f is input face fkey[f] with
+ * its corners in the input's rotation (vkey a permutation of 0..nv-1, fkey
+ * of 0..nf-1). Every decision is taken by input numbers -- base vertices by
+ * increasing input number, base faces in the order of the input's faces,
+ * each starting at its corner of lowest input number, seeds at the first
+ * face in input order -- so the hierarchy is the one the input gives:
+ * base_fv and choice equal, base_vertex[b] the vertex of this mesh that is
+ * input vertex base_vertex[b] there, vertex_gp indexed by this mesh's
+ * vertices (srs_gp_id equal). `why` names the same vertices when the same
+ * check fails first (the traversal order may find another failure first).
+ * Memory: 8 bytes per vertex more than srs_hierarchy_recover.
+ */
+int srs_hierarchy_recover_keyed(srs_ctx *ctx, uint64_t nv, uint64_t nf, const uint32_t *tri,
+                                const uint32_t *vkey, const uint32_t *fkey, unsigned max_levels,
+                                uint32_t first, srs_hierarchy *out);
 void srs_hierarchy_free(srs_ctx *ctx, srs_hierarchy *h);
 
 #endif
