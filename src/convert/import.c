@@ -9,7 +9,8 @@
 
 /* Flat id of M^N -> input vertex, checked to be a bijection. */
 static int invert_grid_points(srs_ctx *ctx, const srs_basemesh *base, unsigned levels,
-                              const srs_hierarchy *h, uint64_t nv, uint32_t first, uint32_t **out)
+                              const srs_hierarchy *h, uint64_t nv, uint32_t first,
+                              const uint32_t *vin, uint32_t **out)
 {
     uint64_t total = srs_level_vertex_count(base, levels);
     if (total != nv)
@@ -25,7 +26,8 @@ static int invert_grid_points(srs_ctx *ctx, const srs_basemesh *base, unsigned l
             srs_free(ctx, inv);
             return srs_fail(ctx, SRS_E_NOT_SEMIREGULAR,
                             "vertex %llu maps to grid vertex %llu twice or out of range",
-                            (unsigned long long)(i + first), (unsigned long long)id);
+                            (unsigned long long)((vin ? vin[i] : i) + first),
+                            (unsigned long long)id);
         }
         inv[id] = (uint32_t)i;
     }
@@ -35,8 +37,8 @@ static int invert_grid_points(srs_ctx *ctx, const srs_basemesh *base, unsigned l
 
 /* Writes levels 1..N in file order; fills orig (file position -> input index). */
 static int write_levels(srs_ctx *ctx, srs_writer *w, const srs_basemesh *base, unsigned levels,
-                        const srs_flatmesh *in, const uint32_t *inv, uint64_t *orig,
-                        srs_gp *pts, double *buf)
+                        const srs_flatmesh *in, const uint32_t *vin, const uint32_t *inv,
+                        uint64_t *orig, srs_gp *pts, double *buf)
 {
     uint64_t at = base->nv;
     srs_meter pm;
@@ -51,7 +53,7 @@ static int write_levels(srs_ctx *ctx, srs_writer *w, const srs_basemesh *base, u
                 srs_gp p = {f, pts[r].u << sh, pts[r].v << sh, pts[r].w << sh};
                 uint32_t src = inv[srs_gp_id(base, levels, p)];
                 memcpy(buf + 3 * r, in->pos + 3 * (size_t)src, 3 * sizeof(double));
-                orig[at++] = src;
+                orig[at++] = vin ? vin[src] : src;
             }
             if ((rc = srs_writer_put(w, buf, n))) return rc;
             srs_meter_add(&pm, n);
@@ -134,8 +136,11 @@ int srs_import_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_import_o
     return srs_import_flatmesh_as(ctx, in, SRS_FMT_AUTO, opts, sink, rep);
 }
 
-int srs_import_flatmesh_as(srs_ctx *ctx, const srs_flatmesh *in, srs_mesh_format fmt,
-                           const srs_import_opts *opts, srs_sink sink, srs_import_report *rep)
+/* vin, fin: NULL, or the input numbers of in's vertices and faces (a
+ * renumbered input, locality.h). */
+static int import_mesh(srs_ctx *ctx, const srs_flatmesh *in, const uint32_t *vin, const uint32_t *fin,
+                       srs_mesh_format fmt, const srs_import_opts *opts, srs_sink sink,
+                       srs_import_report *rep)
 {
     uint32_t first = fmt == SRS_FMT_OBJ;
     srs_hierarchy h;
@@ -146,7 +151,9 @@ int srs_import_flatmesh_as(srs_ctx *ctx, const srs_flatmesh *in, srs_mesh_format
     srs_gp *pts = NULL;
     double *buf = NULL, *bpos = NULL;
     memset(&base, 0, sizeof base);
-    int rc = srs_hierarchy_recover_numbered(ctx, in->nv, in->nf, in->tri, opts->max_levels, first, &h);
+    int rc = vin ? srs_hierarchy_recover_keyed(ctx, in->nv, in->nf, in->tri, vin, fin, opts->max_levels,
+                                               first, &h)
+                 : srs_hierarchy_recover_numbered(ctx, in->nv, in->nf, in->tri, opts->max_levels, first, &h);
     if (rc == SRS_E_TOPOLOGY) return recovery_failed(ctx, in, rc, srs_ctx_message(ctx));
     if (rc) return rc;
     if (h.levels == 0) {
@@ -158,7 +165,7 @@ int srs_import_flatmesh_as(srs_ctx *ctx, const srs_flatmesh *in, srs_mesh_format
     for (uint32_t b = 0; b < h.nv0; b++)
         memcpy(bpos + 3 * (size_t)b, in->pos + 3 * (size_t)h.base_vertex[b], 3 * sizeof(double));
     if ((rc = srs_basemesh_build(ctx, h.nv0, h.nf0, h.base_fv, bpos, &base))) goto done;
-    if ((rc = invert_grid_points(ctx, &base, h.levels, &h, in->nv, first, &inv))) goto done;
+    if ((rc = invert_grid_points(ctx, &base, h.levels, &h, in->nv, first, vin, &inv))) goto done;
 
     uint64_t per_patch = srs_patch_level_count(&base, h.levels, 0);
     for (uint32_t f = 1; f < base.nf; f++) {
@@ -169,14 +176,14 @@ int srs_import_flatmesh_as(srs_ctx *ctx, const srs_flatmesh *in, srs_mesh_format
     buf = srs_malloc(ctx, per_patch * 3 * sizeof *buf);
     orig = srs_malloc(ctx, in->nv * sizeof *orig);
     if (!pts || !buf || !orig) { rc = SRS_E_NOMEM; goto done; }
-    for (uint32_t b = 0; b < base.nv; b++) orig[b] = h.base_vertex[b];
+    for (uint32_t b = 0; b < base.nv; b++) orig[b] = vin ? vin[h.base_vertex[b]] : h.base_vertex[b];
 
     srs_container_desc desc = {SRS_KIND_GEOMETRY, opts->scalar, h.levels, opts->zstd_level,
                                opts->faces_per_block};
     if ((rc = srs_writer_open(ctx, sink, &desc, &base, &w))) goto done;
     if ((rc = srs_writer_meta(w, "producer", "srstream import " SRS_VERSION_STRING))) goto done;
     if (h.choice[0] && (rc = srs_writer_meta(w, "hierarchy", h.choice))) goto done;
-    if ((rc = write_levels(ctx, w, &base, h.levels, in, inv, orig, pts, buf))) goto done;
+    if ((rc = write_levels(ctx, w, &base, h.levels, in, vin, inv, orig, pts, buf))) goto done;
     if (opts->keep_orig_index && (rc = srs_writer_orig_index(w, orig, in->nv))) goto done;
     if ((rc = srs_writer_finish(w))) goto done;
     if (rep) {
@@ -197,4 +204,16 @@ done:
     srs_basemesh_free(ctx, &base);
     srs_hierarchy_free(ctx, &h);
     return rc;
+}
+
+int srs_import_flatmesh_as(srs_ctx *ctx, const srs_flatmesh *in, srs_mesh_format fmt,
+                           const srs_import_opts *opts, srs_sink sink, srs_import_report *rep)
+{
+    return import_mesh(ctx, in, NULL, NULL, fmt, opts, sink, rep);
+}
+
+int srs_import_local(srs_ctx *ctx, const srs_local_mesh *lm, srs_mesh_format fmt,
+                     const srs_import_opts *opts, srs_sink sink, srs_import_report *rep)
+{
+    return import_mesh(ctx, &lm->m, lm->vin.data, lm->fin.data, fmt, opts, sink, rep);
 }

@@ -7,6 +7,7 @@
 #define SRS_IMPORT_H
 
 #include "container/container.h"
+#include "convert/locality.h"
 #include "io/meshio.h"
 
 typedef struct {
@@ -44,5 +45,12 @@ int srs_import_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_import_o
  * connectivity, or use it as a base of `gen`. */
 int srs_import_flatmesh_as(srs_ctx *ctx, const srs_flatmesh *in, srs_mesh_format fmt,
                            const srs_import_opts *opts, srs_sink sink, srs_import_report *rep);
+/* The same for an input renumbered for locality (srs_mesh_localize): the
+ * recovery takes its decisions by the input numbers lm keeps
+ * (srs_hierarchy_recover_keyed), so the .srm is byte for byte the one
+ * srs_import_flatmesh_as writes for the input itself, orig_index included.
+ * Memory: that of srs_import_flatmesh_as plus 8 bytes per vertex. */
+int srs_import_local(srs_ctx *ctx, const srs_local_mesh *lm, srs_mesh_format fmt,
+                     const srs_import_opts *opts, srs_sink sink, srs_import_report *rep);
 
 #endif
