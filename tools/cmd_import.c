@@ -13,6 +13,9 @@ static const char import_help[] =
     "  --f32 | --f64         stored precision (default f64)\n"
     "  --zstd[=L]            compress blocks with zstd level L (default 3)\n"
     "  --no-orig-index       do not store the input vertex order\n"
+    "  --mem SIZE            working memory, e.g. 64M (default 256M); a mesh whose\n"
+    "                        import needs more is imported out of core through\n"
+    "                        temporary files, giving the same .srm\n"
     "  --json                a JSON summary on stdout (needs -o FILE)\n";
 
 int cmd_import(int argc, char **argv)
@@ -21,6 +24,7 @@ int cmd_import(int argc, char **argv)
     srs_import_options opts = {0};
     srs_format fmt = SRS_FORMAT_AUTO;
     int json = 0, out_fmt = 0;
+    uint64_t mem = 0;
     for (int i = 1; i < argc; i++) {
         int m;
         uint64_t u;
@@ -33,6 +37,9 @@ int cmd_import(int argc, char **argv)
         } else if ((m = cli_opt(argc, argv, &i, "--format", &val))) {
             if (m > 0 && !strcmp(val, "srm")) { out_fmt = 1; continue; }
             if (m < 0 || (fmt = srs_format_from_name(val)) == SRS_FORMAT_AUTO) return cli_usage("import", "--format takes obj, ply or off");
+        } else if ((m = cli_opt(argc, argv, &i, "--mem", &val))) {
+            if (m < 0 || cli_parse_u64(val, 1, &mem) || mem == 0)
+                return cli_usage("import", "--mem needs a size such as 512M or 2G");
         } else if (!strcmp(argv[i], "--f32")) opts.float32 = 1;
         else if (!strcmp(argv[i], "--f64")) opts.float32 = 0;
         else if (!strcmp(argv[i], "--zstd")) opts.zstd_level = 3;
@@ -55,6 +62,11 @@ int cmd_import(int argc, char **argv)
 
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("import", "out of memory");
+    if (mem) {
+        srs_limits l = srs_ctx_limits(ctx);
+        l.mem_budget = mem;
+        srs_ctx_set_limits(ctx, &l);
+    }
     cli_in ci;
     cli_sink o;
     srs_import_result rep;

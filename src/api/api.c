@@ -3,11 +3,14 @@
  * between an input (api_io.h) and an output. */
 #include "api/api_io.h"
 #include "convert/import.h"
+#include "convert/import_ooc.h"
+#include "core/budget.h"
 #include "convert/export.h"
 #include "convert/gen.h"
 
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
 
 _Static_assert((int)SRS_FILE_GEOMETRY == (int)SRS_KIND_GEOMETRY &&
                (int)SRS_FILE_WAVELET == (int)SRS_KIND_WAVELET,
@@ -96,19 +99,54 @@ int srs_import(srs_ctx *ctx, const srs_input *in, srs_format format, const srs_i
     if ((rc = srs_api_mesh_format(ctx, format, srs_api_input_path(in), &fmt))) return rc;
     srs_import_opts io = {o.max_levels, o.float32 ? 4 : 8, o.zstd_level, o.faces_per_block,
                           !o.drop_orig_index};
+    /* within the budget (docs/spec/MESHIO.md, "Out of core"): a pipe is
+     * spooled to a temporary file, the mapped text streamed into the
+     * operation's pool, and the import goes out of core when it would not fit */
+    srs_budget bud;
+    srs_budget_begin(ctx, &bud);
     srs_in_bytes b;
+    memset(&b, 0, sizeof b);
+    struct stat fst;
+    if (in->type == SRS_INPUT_FD && fstat(in->fd, &fst) == 0 && !S_ISREG(fst.st_mode)) {
+        const void *map;
+        char nb[32];
+        rc = srs_mesh_spool_fd(ctx, in->fd, srs_input_name(in, nb), ctx->limits.max_input_bytes, &map,
+                               &b.len);
+        b.data = map;
+        b.map = b.len ? (void *)map : NULL;
+    } else {
+        rc = srs_in_bytes_load(ctx, in, &b);
+    }
     srs_flatmesh mesh;
+    srs_store pos, tri;
     memset(&mesh, 0, sizeof mesh);
-    if ((rc = srs_in_bytes_load(ctx, in, &b))) return rc;
-    rc = srs_api_parse_mesh(ctx, in, &b, fmt, &mesh);
-    srs_in_bytes_release(ctx, &b); /* the parsed mesh no longer needs the text */
+    srs_store_alloc(ctx, &bud.pool, 0, &pos);
+    tri = pos;
+    if (!rc) {
+        srs_budget_add_map(&bud, b.map, b.len);
+        rc = srs_mesh_parse_pool(ctx, b.data, b.len, fmt, &bud.pool, &pos, &tri, &mesh);
+        if (rc && in->type == SRS_INPUT_PATH) {
+            char why[sizeof ctx->msg];
+            memcpy(why, ctx->msg, sizeof why);
+            srs_fail(ctx, rc, "%s: %s", in->path, why);
+        }
+        srs_rss_guard_remove(bud.pool.guard, b.map);
+        bud.maps[0] = NULL;
+        srs_in_bytes_release(ctx, &b); /* the parsed mesh no longer needs the text */
+    }
+    srs_import_stage stage;
+    memset(&stage, 0, sizeof stage);
     srs_out_state st;
     srs_sink sink;
     srs_import_report rep;
+    if (!rc) rc = srs_import_stage_begin(ctx, &bud.pool, &mesh, &pos, &tri, &stage);
     if (!rc && !(rc = srs_out_begin(ctx, out, &st, &sink)))
-        rc = srs_out_end(&st, srs_import_flatmesh_as(ctx, &mesh, fmt, &io, sink, &rep));
+        rc = srs_out_end(&st, srs_import_stage_write(ctx, &stage, fmt, &io, sink, &rep));
     unsigned dropped = mesh.dropped;
-    srs_flatmesh_free(ctx, &mesh);
+    srs_import_stage_end(ctx, &stage);
+    srs_store_free(ctx, &pos);
+    srs_store_free(ctx, &tri);
+    srs_budget_end(ctx, &bud);
     if (!rc && o.result) {
         srs_import_result *r = o.result;
         memset(r, 0, sizeof *r);

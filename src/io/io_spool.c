@@ -26,18 +26,21 @@ static int write_all(srs_ctx *ctx, int fd, const char *p, size_t n)
     return SRS_OK;
 }
 
-static int copy_in(srs_ctx *ctx, int in, int out, uint64_t max_bytes, char *buf, uint64_t *total)
+static int copy_in(srs_ctx *ctx, int in, const char *name, int out, uint64_t max_bytes, char *buf,
+                   uint64_t *total)
 {
     uint64_t n = 0;
     for (;;) {
         ssize_t k = read(in, buf, SPOOL_CHUNK);
         if (k < 0 && errno == EINTR) continue;
-        if (k < 0) return srs_fail(ctx, SRS_E_IO, "cannot read the input: %s", strerror(errno));
+        if (k < 0)
+            return srs_fail(ctx, SRS_E_IO, "%s: read failed at byte %llu: %s", name,
+                            (unsigned long long)n, strerror(errno));
         if (k == 0) break;
         n += (uint64_t)k;
         if (max_bytes && n > max_bytes)
-            return srs_fail(ctx, SRS_E_LIMIT, "input larger than %llu bytes (max_input_bytes)",
-                            (unsigned long long)max_bytes);
+            return srs_fail(ctx, SRS_E_LIMIT, "%s: input exceeds the limit of %llu bytes (max_input_bytes)",
+                            name, (unsigned long long)max_bytes);
         int rc = write_all(ctx, out, buf, (size_t)k);
         if (rc) return rc;
     }
@@ -45,7 +48,8 @@ static int copy_in(srs_ctx *ctx, int in, int out, uint64_t max_bytes, char *buf,
     return SRS_OK;
 }
 
-int srs_mesh_spool_fd(srs_ctx *ctx, int fd, uint64_t max_bytes, const void **map, size_t *len)
+int srs_mesh_spool_fd(srs_ctx *ctx, int fd, const char *name, uint64_t max_bytes, const void **map,
+                      size_t *len)
 {
     *map = "";
     *len = 0;
@@ -54,7 +58,7 @@ int srs_mesh_spool_fd(srs_ctx *ctx, int fd, uint64_t max_bytes, const void **map
     int t = srs_temp_fd(ctx); /* unlinked at creation: nothing outlives the mapping */
     int rc = t < 0 ? SRS_E_IO : SRS_OK;
     uint64_t n = 0;
-    if (!rc) rc = copy_in(ctx, fd, t, max_bytes, buf, &n);
+    if (!rc) rc = copy_in(ctx, fd, name, t, max_bytes, buf, &n);
     srs_free(ctx, buf);
     if (!rc && n > SIZE_MAX) rc = srs_fail(ctx, SRS_E_LIMIT, "input too large to map");
     if (!rc && n) {

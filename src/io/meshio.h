@@ -63,12 +63,14 @@ int srs_mesh_parse_pool(srs_ctx *ctx, const void *data, size_t len, srs_mesh_for
  * Copies everything readable from fd (a pipe, a terminal, a socket: what
  * cannot be mapped) into an unlinked temporary file in $TMPDIR and maps it
  * read-only: *map, *len (munmap(*map, *len) when done; nothing when *len is
- * 0, *map then ""). More than max_bytes (0: no limit) is SRS_E_LIMIT.
+ * 0, *map then ""). More than max_bytes (0: no limit) is SRS_E_LIMIT; name
+ * (such as "<fd 0>") begins the messages about the input.
  * Memory: one 1 MiB buffer; the temporary file takes the input's size on
  * disk until the mapping goes. Failures (SRS_E_IO naming the directory or
  * the errno, SRS_E_LIMIT, SRS_E_NOMEM) leave nothing behind.
  */
-int srs_mesh_spool_fd(srs_ctx *ctx, int fd, uint64_t max_bytes, const void **map, size_t *len);
+int srs_mesh_spool_fd(srs_ctx *ctx, int fd, const char *name, uint64_t max_bytes, const void **map,
+                      size_t *len);
 
 /*
  * Streaming writer. Memory is one ~256 KiB buffer whatever the mesh size;

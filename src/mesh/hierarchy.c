@@ -234,7 +234,10 @@ static int key_order(step_state *s, uint64_t **out, int *sorted)
 }
 
 /* Regions that no irregular vertex reached are seeded at their first face
- * in the input's face order, whatever the numbering of the mesh. */
+ * in the input's face order, whatever the numbering of the mesh. Faces
+ * numbered out of that order are searched for the least key (a scan per
+ * region: meshes have few all-regular regions, and this needs no memory),
+ * and sorted by key once there are more than a few. */
 static int find_parity(step_state *s)
 {
     const srs_basemesh *m = s->m;
@@ -244,8 +247,16 @@ static int find_parity(step_state *s)
     uint32_t f = 0;
     while (!rc && f < m->nf && !face_unknown(s, f)) f++;
     if (rc || f == m->nf) return rc;
+    int sorted = 1;
+    for (uint32_t g = 1; g < m->nf && sorted; g++) sorted = fkey_of(s, g - 1) < fkey_of(s, g);
+    for (unsigned scans = 0; !sorted && scans < 16; scans++) {
+        uint32_t best = SRS_NONE;
+        for (uint32_t g = 0; g < m->nf; g++)
+            if (face_unknown(s, g) && (best == SRS_NONE || fkey_of(s, g) < fkey_of(s, best))) best = g;
+        if (best == SRS_NONE) return SRS_OK;
+        if ((rc = seed_region(s, best))) return rc;
+    }
     uint64_t *order;
-    int sorted;
     if ((rc = key_order(s, &order, &sorted))) return rc;
     for (uint32_t i = 0; i < m->nf && !rc; i++) {
         f = sorted ? i : (uint32_t)order[i];

@@ -140,7 +140,7 @@ static void test_failures_leave_nothing(void)
     CHECK(pipe(fds) == 0);
     CHECK(write(fds[1], "v 0 0 0\n", 8) == 8);
     close(fds[1]);
-    CHECK(srs_mesh_spool_fd(ctx, fds[0], 0, &map, &len) == SRS_E_IO && len == 0);
+    CHECK(srs_mesh_spool_fd(ctx, fds[0], "<pipe>", 0, &map, &len) == SRS_E_IO && len == 0);
     close(fds[0]);
     if (saved) setenv("TMPDIR", saved, 1);
     else unsetenv("TMPDIR");
@@ -183,7 +183,7 @@ static void test_spool(void)
     CHECK(fd >= 0);
     const void *map = NULL;
     size_t len = 0;
-    CHECK(srs_mesh_spool_fd(ctx, fd, 0, &map, &len) == SRS_OK);
+    CHECK(srs_mesh_spool_fd(ctx, fd, "<pipe>", 0, &map, &len) == SRS_OK);
     close(fd);
     int st;
     waitpid(child, &st, 0);
@@ -201,12 +201,12 @@ static void test_spool(void)
     if (len) munmap((void *)map, len);
     /* a limit below the size, and an empty pipe */
     fd = pipe_of(&b, &child);
-    CHECK(srs_mesh_spool_fd(ctx, fd, b.len - 1, &map, &len) == SRS_E_LIMIT && len == 0);
+    CHECK(srs_mesh_spool_fd(ctx, fd, "<pipe>", b.len - 1, &map, &len) == SRS_E_LIMIT && len == 0);
     close(fd);
     waitpid(child, &st, 0);
     tu_membuf e = {NULL, 0, 0};
     fd = pipe_of(&e, &child);
-    CHECK(srs_mesh_spool_fd(ctx, fd, 0, &map, &len) == SRS_OK && len == 0 && map);
+    CHECK(srs_mesh_spool_fd(ctx, fd, "<pipe>", 0, &map, &len) == SRS_OK && len == 0 && map);
     close(fd);
     waitpid(child, &st, 0);
     tu_membuf_free(&b);
