@@ -1,0 +1,29 @@
+# bench_import_mem.sh -- import within --mem (issue 14, item 1): a shuffled
+# 4.2 M-vertex mesh as binary PLY and as OBJ, imported in memory (--mem 2G)
+# and out of core (--mem 64M) on the same input in the same run (import is single-threaded). Wall
+# time is I/O-bound and noisy on a shared machine: CPU time (user + system)
+# is printed too, and the rates are of CPU time.
+. bench/common.sh
+echo "== import: in memory and out of core (--mem 64M), shuffled input"
+machine
+# octahedron, 10 levels: 4,194,306 vertices, 8,388,608 triangles
+"$SRS" -f gen --base octahedron --levels 10 -o "$W/m.srm" 2>/dev/null || { echo "  gen failed"; exit 0; }
+V=4194306
+"$SRS" -f export --order shuffled --seed 1 --binary "$W/m.srm" -o "$W/s.ply" 2>/dev/null || { echo "  export failed"; exit 0; }
+"$SRS" -f export --order shuffled --seed 1 "$W/m.srm" -o "$W/s.obj" 2>/dev/null || { echo "  export failed"; exit 0; }
+rm -f "$W/m.srm"
+cpu() { awk '{printf "%.2f", $3 + $4}' "$W/time2"; }
+run() {  # LABEL CMD...: wall, CPU, peak RSS
+    label=$1; shift
+    /usr/bin/time -f '%e %M %U %S' -o "$W/time2" "$@" >/dev/null 2>"$W/stderr" || {
+        echo "  $label: FAILED: $(tail -n 3 "$W/stderr")"; return 1; }
+    echo "  $label: $(awk '{print $1}' "$W/time2") s wall, $(cpu) s CPU ($(rate $V "$(cpu)") M vertices/s of CPU), peak RSS $(awk '{printf "%.1f", $2/1024}' "$W/time2") MiB"
+}
+for f in ply obj; do
+    run "import $f, in memory (--mem 2G)" "$SRS" -f import --mem 2G "$W/s.$f" -o "$W/ram.srm"
+    run "import $f, out of core (--mem 64M)" "$SRS" -f import --mem 64M "$W/s.$f" -o "$W/ooc.srm"
+    cmp -s "$W/ram.srm" "$W/ooc.srm" && echo "  same bytes" || echo "  BYTES DIFFER"
+    rm -f "$W/ram.srm" "$W/ooc.srm"
+done
+echo "  input: binary PLY $(wc -c <"$W/s.ply") bytes, OBJ $(wc -c <"$W/s.obj") bytes"
+rm -f "$W/s.ply" "$W/s.obj"
