@@ -4,8 +4,11 @@
  * the import succeeds its output must be a valid container: it opens, passes
  * srs_file_verify, has the input's vertex count, and exporting its finest
  * level in the original vertex order gives back the input positions bit for
- * bit. The options (compression, block size) follow from the input size, so
- * every input is replayed identically.
+ * bit. The out-of-core path must agree: parsing into spilled stores gives
+ * the same arrays (or the same error), and the mesh renumbered by external
+ * sorts and imported keyed by input numbers gives the same code and, on
+ * success, the same bytes. The options (compression, block size) follow
+ * from the input size, so every input is replayed identically.
  */
 #include "fuzz.h"
 #include "convert/import.h"
@@ -38,6 +41,32 @@ static void check_roundtrip(srs_ctx *ctx, const srs_flatmesh *in, const tu_membu
     srs_file_close(f);
 }
 
+/* The out-of-core import of m (its stores all in temporary files) against
+ * the in-memory one's code rc and output ref. */
+static void check_out_of_core(srs_ctx *ctx, const uint8_t *data, size_t size, const srs_flatmesh *m,
+                              const srs_import_opts *o, int rc, const tu_membuf *ref)
+{
+    srs_store_pool pool;
+    srs_store_pool_init(&pool, 0);
+    pool.force_file = 1;
+    srs_store pos, tri;
+    srs_flatmesh pm;
+    FZ_ASSERT(srs_mesh_parse_pool(ctx, data, size, SRS_FMT_AUTO, &pool, &pos, &tri, &pm) == SRS_OK);
+    FZ_ASSERT(pm.nv == m->nv && pm.nf == m->nf && pm.dropped == m->dropped);
+    FZ_ASSERT(!memcmp(pm.pos, m->pos, m->nv * 24) && !memcmp(pm.tri, m->tri, m->nf * 12));
+    srs_local_mesh lm;
+    FZ_ASSERT(srs_mesh_localize(ctx, &pool, 0, &pm, &lm) == SRS_OK);
+    srs_store_free(ctx, &pos);
+    srs_store_free(ctx, &tri);
+    tu_membuf out = {NULL, 0, 0};
+    int rc2 = srs_import_local(ctx, &lm, SRS_FMT_AUTO, o, tu_membuf_sink(&out), NULL);
+    FZ_ASSERT(rc2 == rc);
+    if (rc == SRS_OK) FZ_ASSERT(out.len == ref->len && !memcmp(out.data, ref->data, out.len));
+    tu_membuf_free(&out);
+    srs_local_mesh_free(ctx, &lm);
+    FZ_ASSERT(pool.file_bytes == 0);
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     srs_ctx *ctx = fz_ctx(1000000);
@@ -49,6 +78,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         int rc = srs_import_flatmesh(ctx, &m, &o, tu_membuf_sink(&out), &rep);
         if (rc == SRS_OK) check_roundtrip(ctx, &m, &out, &rep);
         else FZ_ASSERT(srs_ctx_error(ctx) == rc && srs_ctx_message(ctx)[0]);
+        if (rc != SRS_E_NOMEM) check_out_of_core(ctx, data, size, &m, &o, rc, &out);
         tu_membuf_free(&out);
     }
     srs_flatmesh_free(ctx, &m);

@@ -2,6 +2,7 @@
 #include "convert/import.h"
 #include "mesh/hierarchy.h"
 #include "mesh/patchorder.h"
+#include "core/residency.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,6 +22,7 @@ static int invert_grid_points(srs_ctx *ctx, const srs_basemesh *base, unsigned l
     if (!inv) return SRS_E_NOMEM;
     memset(inv, 0xff, nv * sizeof *inv);
     for (uint64_t i = 0; i < nv; i++) {
+        if (!(i % SRS_RSS_STRIDE)) srs_rss_touch(ctx, SRS_RSS_STRIDE * 32);
         uint64_t id = srs_gp_id(base, levels, h->vertex_gp[i]);
         if (id >= nv || inv[id] != SRS_NONE) {
             srs_free(ctx, inv);
@@ -56,6 +58,7 @@ static int write_levels(srs_ctx *ctx, srs_writer *w, const srs_basemesh *base, u
                 orig[at++] = vin ? vin[src] : src;
             }
             if ((rc = srs_writer_put(w, buf, n))) return rc;
+            srs_rss_touch(ctx, n * 64); /* inv, positions, orig: spilled out of core */
             srs_meter_add(&pm, n);
         }
         if ((rc = srs_writer_level_end(w))) return rc;

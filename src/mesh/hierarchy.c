@@ -3,6 +3,8 @@
  * The algorithm, its checks and its guarantees: docs/spec/HIERARCHY.md. */
 #include "mesh/hierarchy.h"
 
+#include "core/residency.h"
+
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -155,6 +157,9 @@ static int visit_odd(step_state *s, uint32_t v, uint32_t o)
 static int propagate(step_state *s)
 {
     while (s->qhead < s->qtail) {
+        /* the arrays may be spilled (an import out of core): each ring
+         * touches a few of their cache lines */
+        if (!(s->qhead % SRS_RSS_STRIDE)) srs_rss_touch(s->ctx, SRS_RSS_STRIDE * 256);
         uint32_t v = s->queue[s->qhead++];
         uint32_t k = ring(s->m, v, s->nb, s->m->max_valence + 1);
         for (uint32_t i = 0; i < k; i++) {
@@ -387,6 +392,7 @@ static int build_coarse_faces(step_state *s, uint32_t *nf_c)
     const srs_basemesh *m = s->m;
     uint32_t cap = m->nf / 4, n = 0;
     for (uint32_t f = 0; f < m->nf; f++) {
+        if (!(f % SRS_RSS_STRIDE)) srs_rss_touch(s->ctx, SRS_RSS_STRIDE * 256);
         const uint32_t *c = m->fv + 3 * (size_t)f;
         int k = s->par[c[0]] == P_EVEN ? 0 : s->par[c[1]] == P_EVEN ? 1
                 : s->par[c[2]] == P_EVEN ? 2 : -1;
@@ -580,6 +586,9 @@ static int assign_grid_points(srs_ctx *ctx, uint32_t nf0, const uint32_t *fv0,
 {
     tri_job stack[3 * MAX_STEPS + 4];
     for (uint32_t f = 0; f < nf0; f++) {
+        /* a base face's patch: its vertices' grid points and step-map probes */
+        uint64_t patch = (uint64_t)1 << (2 * S);
+        srs_rss_touch(ctx, patch * 64);
         unsigned top = 0;
         tri_job t = {0, {fv0[3 * f], fv0[3 * f + 1], fv0[3 * f + 2]},
                      {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};

@@ -109,6 +109,25 @@ static int op_import(srs_ctx *ctx, srs_sink sink, const void *arg)
     return rc;
 }
 
+/* The out-of-core import: the mesh renumbered by external sorts whose
+ * stores are all temporary files, then imported keyed by input numbers. */
+static int op_import_local(srs_ctx *ctx, srs_sink sink, const void *arg)
+{
+    const srs_import_opts *o = arg;
+    srs_store_pool pool;
+    srs_store_pool_init(&pool, 0);
+    pool.force_file = 1;
+    srs_flatmesh m;
+    srs_local_mesh lm;
+    memset(&lm, 0, sizeof lm);
+    int rc = srs_mesh_parse(ctx, fx.obj.data, fx.obj.len, SRS_FMT_OBJ, &m);
+    if (!rc) rc = srs_mesh_localize(ctx, &pool, 0, &m, &lm);
+    if (!rc) rc = srs_import_local(ctx, &lm, SRS_FMT_OBJ, o, sink, NULL);
+    srs_local_mesh_free(ctx, &lm);
+    srs_flatmesh_free(ctx, &m);
+    return rc;
+}
+
 typedef struct {
     const blob *in;
     srs_export_opts eo;
@@ -331,8 +350,10 @@ static void test_import_faults(void)
     srs_import_opts plain = {0, 8, 0, 0, 1}, packed = {1, 4, 3, 2, 0};
     fault_op a = {"import", op_import, &plain, OUT_CONTAINER};
     fault_op b = {"import-zstd-f32-levels1", op_import, &packed, OUT_CONTAINER};
+    fault_op c = {"import-local", op_import_local, &plain, OUT_CONTAINER};
     fault_all(&a);
     fault_all(&b);
+    fault_all(&c);
 }
 
 static void test_export_faults(void)
@@ -455,6 +476,13 @@ static int api_verify(srs_ctx *ctx, double *value)
     int rc = srs_verify(ctx, &in, &sum);
     *value = rc ? 0 : (double)sum.vertices + (double)sum.stored_bytes;
     return rc;
+}
+
+/* srs_import out of core (the testing switch takes that path at any size) */
+static int api_import_ooc(srs_ctx *ctx, const srs_input *in, srs_output *out)
+{
+    srs_testing_set_force_spill(ctx, 1);
+    return api_import(ctx, in, out);
 }
 
 static int api_distance(srs_ctx *ctx, double *value)
@@ -666,7 +694,8 @@ static void test_api_faults(void)
     if (!srw.data && api_reference(&fw, &srw)) CHECK_MSG(0, "no .srw to start from");
     if (!srz.data && api_reference(&en, &srz)) CHECK_MSG(0, "no .srz to start from");
     if (tu_cur_failed) return;
-    const api_op ops[] = {{"srs_import", api_import, &fx.obj}, {"srs_export", api_export, &fx.srm},
+    const api_op ops[] = {{"srs_import", api_import, &fx.obj}, {"srs_import-ooc", api_import_ooc, &fx.obj},
+                          {"srs_export", api_export, &fx.srm},
                           {"srs_generate", api_generate, NULL}, fw,
                           {"srs_inverse", api_inverse, &srw}, en,
                           {"srs_decode", api_decode, &srz}};

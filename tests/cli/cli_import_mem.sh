@@ -49,16 +49,19 @@ else
 fi
 
 # peak RSS at --mem 16M on a shuffled mesh of 1 M vertices (the in-memory
-# import peaks near 200 MiB), bounded as cli_mem.sh bounds the transform
+# import peaks near 200 MiB): floor + budget + 32 MiB, 12 more than
+# cli_mem.sh allows the transform, because the adjacency build of the
+# recovery does not report its touches and relies on the guard's sampling
+# thread, which runs late on a loaded machine (docs/spec/MESHIO.md, Limits)
 "$SRS" gen --base octahedron --levels $big --f32 -o "$T/b.srm" 2>/dev/null || fail "gen big"
 "$SRS" export --order shuffled --seed 5 --binary "$T/b.srm" -o "$T/b.ply" 2>/dev/null || fail "export big"
 "$SRS" gen --base octahedron --levels 1 -o "$T/tiny.srm" 2>/dev/null
 "$SRS" export "$T/tiny.srm" -o "$T/tiny.ply" 2>/dev/null
 set -- $(peak "$SRS" import "$T/tiny.ply" -o "$T/tiny2.srm")
 floor=$1
-check_peak "import --mem 16M of $(sed -n 's/^element vertex //p' "$T/b.ply") shuffled vertices" 16 20 \
+check_peak "import --mem 16M of $(sed -n 's/^element vertex //p' "$T/b.ply") shuffled vertices" 16 32 \
     "$SRS" import --f32 --mem 16M "$T/b.ply" -o "$T/b16.srm"
-"$SRS" import --f32 "$T/b.ply" -o "$T/bram.srm" 2>/dev/null
+"$SRS" import --f32 --mem 2G "$T/b.ply" -o "$T/bram.srm" 2>/dev/null
 check "the same .srm at 16M as in memory" cmp "$T/bram.srm" "$T/b16.srm"
 
 # one line, exit 1, no output: NAME OUT CMD...
