@@ -12,16 +12,9 @@ V=4194306
 "$SRS" -f export --order shuffled --seed 1 --binary "$W/m.srm" -o "$W/s.ply" 2>/dev/null || { echo "  export failed"; exit 0; }
 "$SRS" -f export --order shuffled --seed 1 "$W/m.srm" -o "$W/s.obj" 2>/dev/null || { echo "  export failed"; exit 0; }
 rm -f "$W/m.srm"
-cpu() { awk '{printf "%.2f", $3 + $4}' "$W/time2"; }
-run() {  # LABEL CMD...: wall, CPU, peak RSS
-    label=$1; shift
-    /usr/bin/time -f '%e %M %U %S' -o "$W/time2" "$@" >/dev/null 2>"$W/stderr" || {
-        echo "  $label: FAILED: $(tail -n 3 "$W/stderr")"; return 1; }
-    echo "  $label: $(awk '{print $1}' "$W/time2") s wall, $(cpu) s CPU ($(rate $V "$(cpu)") M vertices/s of CPU), peak RSS $(awk '{printf "%.1f", $2/1024}' "$W/time2") MiB"
-}
 for f in ply obj; do
-    run "import $f, in memory (--mem 2G)" "$SRS" -f import --mem 2G "$W/s.$f" -o "$W/ram.srm"
-    run "import $f, out of core (--mem 64M)" "$SRS" -f import --mem 64M "$W/s.$f" -o "$W/ooc.srm"
+    run_cpu "import $f, in memory (--mem 2G)" "$SRS" -f import --mem 2G "$W/s.$f" -o "$W/ram.srm"
+    run_cpu "import $f, out of core (--mem 64M)" "$SRS" -f import --mem 64M "$W/s.$f" -o "$W/ooc.srm"
     cmp -s "$W/ram.srm" "$W/ooc.srm" && echo "  same bytes" || echo "  BYTES DIFFER"
     rm -f "$W/ram.srm" "$W/ooc.srm"
 done

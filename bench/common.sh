@@ -22,3 +22,13 @@ measure() {
 
 # rate COUNT SECS -> millions per second
 rate() { awk -v n="$1" -v s="$2" 'BEGIN { if (s > 0) printf "%.2f", n / s / 1e6; else print "inf" }'; }
+
+# run_cpu LABEL CMD...: wall time, CPU time (user + system), millions of
+# vertices per CPU second for $V vertices, and peak RSS of CMD.
+cpu() { awk '{printf "%.2f", $3 + $4}' "$W/time2"; }
+run_cpu() {
+    label=$1; shift
+    /usr/bin/time -f '%e %M %U %S' -o "$W/time2" "$@" >/dev/null 2>"$W/stderr" || {
+        echo "  $label: FAILED: $(tail -n 3 "$W/stderr")"; return 1; }
+    echo "  $label: $(awk '{print $1}' "$W/time2") s wall, $(cpu) s CPU ($(rate $V "$(cpu)") M vertices/s of CPU), peak RSS $(awk '{printf "%.1f", $2/1024}' "$W/time2") MiB"
+}
