@@ -804,6 +804,9 @@ typedef struct {
                            SRS_FORMAT_SRM, _OBJ, _PLY, _OFF: that one */
     int binary;         /* binary little-endian PLY (PLY only, else SRS_E_ARG) */
     int ply_float64;    /* PLY output: as srs_export_options.ply_float64 */
+    int use_box;        /* 1: decode only the region of box (below) */
+    double box[6];      /* xmin, ymin, zmin, xmax, ymax, zmax, in the
+                           coordinates of the input mesh; min <= max */
 } srs_decode_options;
 
 /*
@@ -818,6 +821,18 @@ typedef struct {
  */
 SRS_API int srs_decode(srs_ctx *ctx, const srs_input *in, const srs_decode_options *opts,
                        srs_output *out);
+/*
+ * With opts->use_box, srs_decode writes a region (docs/spec/CODER.md §8.5):
+ * the patches at M^level of the base faces whose base triangle (M^0 at the
+ * size of the input) has a bounding box meeting the box, as a flat OBJ, PLY
+ * or OFF mesh (SRS_E_ARG for .srm output, or a box with a minimum above its
+ * maximum or not a number): their triangles patch by patch, the vertices
+ * in the whole decode's order, each equal to the whole decode's vertex.
+ * Only the blocks whose coefficients those patches depend on are read
+ * (srs_decode_summary.bytes_read); the layer stream's checksum is not
+ * verified (it would read every byte). A box meeting no face writes an
+ * empty mesh.
+ */
 
 /* ---- surface distance ------------------------------------------------- */
 typedef struct {
@@ -900,6 +915,10 @@ typedef struct {
     uint64_t payload_used;   /* coefficient bytes present in the input */
     uint32_t blocks;         /* coefficient blocks of the stream (the "decode block" total) */
     unsigned layers;         /* quality layers of the stream */
+    uint64_t bytes_read;     /* input bytes read: header, base mesh, layer tables
+                                and the chunks of the blocks decoded */
+    uint32_t blocks_read;    /* blocks decoded (a region: those it needs) */
+    uint32_t region_faces;   /* a region: the base faces its box selects */
 } srs_decode_summary;
 
 /* srs_decode, and on success *summary says how much of the stream was
@@ -1036,10 +1055,15 @@ typedef struct {
     unsigned levels;
     uint64_t vertices, faces;             /* of M^N */
     uint64_t ray_hits, closest_point_fallbacks;
-    uint64_t flipped_faces; /* faces of M^N 90 degrees or more off the input's normal */
+    uint64_t flipped_faces; /* faces of M^N 90 degrees or more off the input's
+                               normal: always 0 (a remesh with folds is refused) */
     int measured;           /* the four figures below are set */
     double rms, hausdorff, diagonal, psnr; /* surface distance to the input,
                                diagonal of the input, 20 log10(diagonal / rms) */
+    int butterfly;          /* the prediction used: 1 Butterfly, 0 midpoint (the
+                               other than requested when that one left folds) */
+    unsigned relax;         /* relaxation sweeps per level used: relax_iters, or
+                               half of them, or 0, when both predictions left folds */
 } srs_remesh_report;
 
 /*
@@ -1049,7 +1073,8 @@ typedef struct {
  * components, then N levels of 1-to-4 subdivision with every new vertex on
  * the input surface (docs/spec/REMESH.md). Deterministic. Errors: the
  * parsers', SRS_E_TOPOLOGY (non-manifold input after welding, naming the
- * element; no base with the input's topology), SRS_E_ARG (options, empty
+ * element; no base with the input's topology; a remesh whose faces still
+ * fold over the input with every variant, nothing written), SRS_E_ARG (options, empty
  * or degenerate input), SRS_E_LIMIT, SRS_E_NOMEM, SRS_E_IO. report may be
  * NULL. Memory: the input, two indexes over it and M^N in RAM.
  */

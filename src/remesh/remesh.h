@@ -23,6 +23,8 @@
  * face, and no level brings it back. */
 #define SRS_REMESH_MAX_GAP 0.0045
 #define SRS_REMESH_MAX_TRIES 6
+/* tries in all when the last ones were within the gap but folded (remesh.c) */
+#define SRS_REMESH_MAX_FOLD_TRIES 9
 
 typedef struct {
     unsigned levels;      /* N >= 1 */
@@ -54,6 +56,10 @@ typedef struct {
     uint64_t out_vertices, out_faces;
     uint64_t ray_hits, ray_fallbacks;  /* placements along the normal / by closest point */
     uint64_t flipped_faces;            /* output faces > 90 degrees off the input normal */
+    int butterfly;                     /* the prediction used: the requested one, or the
+                                          other when the requested one left folds */
+    unsigned relax;                    /* relaxation sweeps per level used (the requested
+                                          number, or half of it, or 0, when that left folds) */
     int measured;
     double rms, hausdorff, diag, psnr; /* symmetric surface distance to the input */
 } srs_remesh_info;
@@ -109,6 +115,7 @@ typedef struct {
     const srs_bvh *bvh;        /* closest points on in */
     const srs_raybvh *ray;
     const double *fnormal;     /* in->nf unit face normals */
+    const double *vnormal;     /* in->nv unit area-weighted vertex normals */
 } srs_remesh_surface;
 
 /* Positions of M^N in the flat level-N layout (layout.h), xyz of

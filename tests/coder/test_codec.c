@@ -245,7 +245,7 @@ static void check_every_prefix(srs_coefset *cs, double q)
     for (size_t len = 0; len <= buf.len && !bad; len++) {
         srs_coefset out;
         srs_decode_report dr;
-        srs_decode_opts o = {len};
+        srs_decode_opts o = {.max_bytes = len};
         /* max_bytes 0 means "all": use the length itself for the empty prefix */
         int rc = srs_codec_decode(ctx, buf.data, len ? buf.len : 0, len ? &o : NULL, &out, &dr);
         if (len < need) {
@@ -345,7 +345,7 @@ static void test_damage(void)
         if (at >= er.header_bytes + er.base_bytes) {
             /* the same damage in a prefix is decoded, bounded, or a layer
              * table it hits is refused */
-            srs_decode_opts o = {buf.len - 1};
+            srs_decode_opts o = {.max_bytes = buf.len - 1};
             rc = srs_codec_decode(ctx, d, buf.len, &o, &out, NULL);
             CHECK_MSG(rc == 0 || rc == SRS_E_FORMAT, "flip at %zu: %d %s", at, rc, srs_ctx_message(ctx));
             if (rc == 0) {
@@ -641,7 +641,7 @@ static void test_alloc_failures(void)
 static double decoded_rms(srs_ctx *ctx, const tu_membuf *srz, uint64_t bytes, const double *x, uint64_t nv)
 {
     tu_membuf out = {0};
-    srs_decode_opts o = {bytes};
+    srs_decode_opts o = {.max_bytes = bytes};
     double rms = -1;
     if (srs_codec_decode_geometry(ctx, srz->data, srz->len, &o, SRS_CODEC_FINEST, 8, tu_membuf_sink(&out), NULL) == 0) {
         srs_file *f = tu_open_membuf(ctx, &out);
@@ -882,7 +882,7 @@ static void test_blocks(void)
         double prev = INFINITY;
         for (int k = 0; k <= 40; k++) {
             uint64_t least = r1.header_bytes + r1.base_bytes;
-            srs_decode_opts o = {least + (one.len - least) * (uint64_t)k / 40};
+            srs_decode_opts o = {.max_bytes = least + (one.len - least) * (uint64_t)k / 40};
             srs_decode_report dr;
             CHECK(srs_codec_decode(ctx, one.data, one.len, &o, &a, &dr) == 0);
             double e = coef_sq_err(&cs, &a, NULL);
@@ -959,7 +959,7 @@ static void test_progress(void)
     CHECK(p.calls >= 2 && p.done == p.total && p.total == er.blocks && er.truncated);
     p.calls = 0;
     srs_coefset a;
-    srs_decode_opts o = {buf.len / 2};
+    srs_decode_opts o = {.max_bytes = buf.len / 2};
     CHECK(srs_codec_decode(ctx, buf.data, buf.len, &o, &a, NULL) == 0);
     CHECK(p.calls >= 2 && p.done == p.total && p.total == er.blocks);
     srs_coefset_free(ctx, &a);
