@@ -7,6 +7,9 @@
 #include <math.h>
 #include <stddef.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 enum { LEAF_MAX = 4, STACK_MAX = 64 };
 
@@ -97,25 +100,29 @@ static double closest_on_edges(const double p[3], const double a[3], const doubl
     return best;
 }
 
-static inline double at_point(const double p[3], const double v[3], double q[3])
-{
-    memcpy(q, v, 3 * sizeof *q);
-    return dist2(p, v);
-}
-
-double srs_closest_on_triangle(const double p[3], const double a[3], const double b[3],
-                               const double c[3], double q[3])
+/* The one implementation of the point-triangle distance: with q NULL the
+ * closest point is not stored (the distance is computed by exactly the same
+ * operations), for the queries, where it is inlined. */
+static inline __attribute__((always_inline)) double closest_tri(const double p[3], const double a[3],
+                                                                const double b[3], const double c[3],
+                                                                double *q)
 {
     double tmp[3], ab[3], ac[3], ap[3], bp[3], cp[3], bc[3];
-    if (!q) q = tmp;
     sub3(ab, b, a);
     sub3(ac, c, a);
     sub3(ap, p, a);
     double d1 = dot3(ab, ap), d2 = dot3(ac, ap);
-    if (d1 <= 0 && d2 <= 0) return at_point(p, a, q);
+    if (d1 <= 0 && d2 <= 0) {
+        if (q) memcpy(q, a, 3 * sizeof *q);
+        return dist2(p, a);
+    }
     sub3(bp, p, b);
     double d3 = dot3(ab, bp), d4 = dot3(ac, bp);
-    if (d3 >= 0 && d4 <= d3) return at_point(p, b, q);
+    if (d3 >= 0 && d4 <= d3) {
+        if (q) memcpy(q, b, 3 * sizeof *q);
+        return dist2(p, b);
+    }
+    if (!q) q = tmp;
     double vc = d1 * d4 - d3 * d2;
     if (vc <= 0 && d1 >= 0 && d3 <= 0) {
         double den = d1 - d3; /* |ab|^2 */
@@ -125,7 +132,10 @@ double srs_closest_on_triangle(const double p[3], const double a[3], const doubl
     }
     sub3(cp, p, c);
     double d5 = dot3(ab, cp), d6 = dot3(ac, cp);
-    if (d6 >= 0 && d5 <= d6) return at_point(p, c, q);
+    if (d6 >= 0 && d5 <= d6) {
+        if (q != tmp) memcpy(q, c, 3 * sizeof *q);
+        return dist2(p, c);
+    }
     double vb = d5 * d2 - d1 * d6;
     if (vb <= 0 && d2 >= 0 && d6 <= 0) {
         double den = d2 - d6; /* |ac|^2 */
@@ -151,16 +161,22 @@ double srs_closest_on_triangle(const double p[3], const double a[3], const doubl
     double nn = dot3(n, n);
     if (!(nn > 1e-16 * dot3(ab, ab) * dot3(ac, ac))) return closest_on_edges(p, a, b, c, q);
     double h = dot3(n, ap);
-    axpy3(q, p, -h / nn, n);
+    if (q != tmp) axpy3(q, p, -h / nn, n);
     return h * h / nn;
+}
+
+double srs_closest_on_triangle(const double p[3], const double a[3], const double b[3],
+                               const double c[3], double q[3])
+{
+    double tmp[3];
+    return closest_tri(p, a, b, c, q ? q : tmp);
 }
 
 static inline double tri_d2(const srs_bvh *b, uint32_t f, const double p[3])
 {
     const uint32_t *t = b->tri + 3 * (size_t)f;
-    double q[3];
-    return srs_closest_on_triangle(p, b->pos + 3 * (size_t)t[0], b->pos + 3 * (size_t)t[1],
-                                   b->pos + 3 * (size_t)t[2], q);
+    return closest_tri(p, b->pos + 3 * (size_t)t[0], b->pos + 3 * (size_t)t[1], b->pos + 3 * (size_t)t[2],
+                       NULL);
 }
 
 /* ---- build --------------------------------------------------------------- */
@@ -433,15 +449,27 @@ static inline double dmax(double a, double b) { return a > b ? a : b; }
 
 /* Squared distance between a node's box and the box [lo, hi] of the query
  * points (lo == hi for one point): a lower bound for every one of them.
- * Branch-free: at most one of the two differences is positive. */
+ * Branch-free: at most one of the two differences is positive. With SSE2
+ * (every x86-64) x and y go in one register; the operations and their
+ * order are those of the plain loop, so the bits are the same. */
 static inline double box_d2(const bvh_node *nd, const double lo[3], const double hi[3])
 {
+#if defined(__SSE2__)
+    __m128d nlo = _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64((const __m128i *)nd->lo)));
+    __m128d nhi = _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64((const __m128i *)nd->hi)));
+    __m128d t = _mm_max_pd(_mm_max_pd(_mm_sub_pd(nlo, _mm_loadu_pd(hi)), _mm_sub_pd(_mm_loadu_pd(lo), nhi)),
+                           _mm_setzero_pd());
+    t = _mm_mul_pd(t, t);
+    double tz = dmax(dmax((double)nd->lo[2] - hi[2], lo[2] - (double)nd->hi[2]), 0.0);
+    return (_mm_cvtsd_f64(t) + _mm_cvtsd_f64(_mm_unpackhi_pd(t, t))) + tz * tz;
+#else
     double d2 = 0;
     for (int k = 0; k < 3; k++) {
         double t = dmax(dmax((double)nd->lo[k] - hi[k], lo[k] - (double)nd->hi[k]), 0.0);
         d2 += t * t;
     }
     return d2;
+#endif
 }
 
 /* One point against the triangles of a leaf: a triangle whose bounding
