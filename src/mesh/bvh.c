@@ -472,6 +472,20 @@ static inline double box_d2(const bvh_node *nd, const double lo[3], const double
 #endif
 }
 
+/* Squared distance from q to the centre of s (as box_d2, SSE2 when there). */
+static inline double sphere_d2(const bvh_sphere *s, const double q[3])
+{
+#if defined(__SSE2__)
+    __m128d d = _mm_sub_pd(_mm_loadu_pd(q), _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64((const __m128i *)s->c))));
+    d = _mm_mul_pd(d, d);
+    double dz = q[2] - s->c[2];
+    return (_mm_cvtsd_f64(d) + _mm_cvtsd_f64(_mm_unpackhi_pd(d, d))) + dz * dz;
+#else
+    double dx = q[0] - s->c[0], dy = q[1] - s->c[1], dz = q[2] - s->c[2];
+    return dx * dx + dy * dy + dz * dz;
+#endif
+}
+
 /* One point against the triangles of a leaf: a triangle whose bounding
  * sphere lies farther than the current best is skipped without computing
  * its distance. */
@@ -480,9 +494,8 @@ static inline void leaf_point(const srs_bvh *b, const bvh_node *nd, const double
 {
     for (uint32_t k = nd->a; k < nd->a + nd->n; k++) {
         const bvh_sphere *s = &b->sph[k];
-        double dx = q[0] - s->c[0], dy = q[1] - s->c[1], dz = q[2] - s->c[2];
         double reach = s->r + *sbest;
-        if (dx * dx + dy * dy + dz * dz > reach * reach) continue;
+        if (sphere_d2(s, q) > reach * reach) continue;
         uint32_t f = b->perm[k];
         double d = tri_d2(b, f, p);
         if (d < *best) {
