@@ -197,32 +197,40 @@ static float round_up(double x)
     return (double)f < x ? nextafterf(f, INFINITY) : f;
 }
 
+/* A triangle during the build: its centroid beside its index, moved with
+ * it, so that the selections read their keys in sequence instead of
+ * through the permutation (the build was bound by those cache misses). */
+typedef struct {
+    double c[3];
+    uint32_t f, pad;
+} build_item;
+
 typedef struct {
     srs_bvh *b;
-    const double *cen; /* 3 per triangle */
+    build_item *it; /* nf, in the order perm will get */
     int axis;
 } build_state;
 
 /* Strict total order on triangles along an axis: centroid, then index, so
  * that equal centroids never stall the selection. */
-static inline int before(const build_state *s, uint32_t x, uint32_t y)
+static inline int before(int axis, const build_item *x, const build_item *y)
 {
-    double a = s->cen[3 * (size_t)x + s->axis], c = s->cen[3 * (size_t)y + s->axis];
-    return a < c || (a == c && x < y);
+    double a = x->c[axis], c = y->c[axis];
+    return a < c || (a == c && x->f < y->f);
 }
 
 /* Wirth's selection: v[k] becomes the k-th smallest, smaller ones before it. */
-static void select_kth(const build_state *s, uint32_t *v, ptrdiff_t n, ptrdiff_t k)
+static void select_kth(int axis, build_item *v, ptrdiff_t n, ptrdiff_t k)
 {
     ptrdiff_t l = 0, r = n - 1;
     while (l < r) {
-        uint32_t x = v[k];
+        build_item x = v[k];
         ptrdiff_t i = l, j = r;
         do {
-            while (before(s, v[i], x)) i++;
-            while (before(s, x, v[j])) j--;
+            while (before(axis, &v[i], &x)) i++;
+            while (before(axis, &x, &v[j])) j--;
             if (i <= j) {
-                uint32_t t = v[i];
+                build_item t = v[i];
                 v[i] = v[j];
                 v[j] = t;
                 i++;
@@ -272,11 +280,11 @@ static void leaf_spheres(srs_bvh *b)
     }
 }
 
-static int longest_centroid_axis(const build_state *s, const uint32_t *v, uint32_t n)
+static int longest_centroid_axis(const build_item *v, uint32_t n)
 {
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (uint32_t i = 0; i < n; i++) {
-        const double *c = s->cen + 3 * (size_t)v[i];
+        const double *c = v[i].c;
         for (int k = 0; k < 3; k++) {
             if (c[k] < lo[k]) lo[k] = c[k];
             if (c[k] > hi[k]) hi[k] = c[k];
@@ -298,12 +306,13 @@ static uint32_t build_node(build_state *s, uint32_t first, uint32_t n, unsigned 
     if (n <= LEAF_MAX) {
         nd->a = first;
         nd->n = n;
+        for (uint32_t i = first; i < first + n; i++) b->perm[i] = s->it[i].f;
         leaf_bounds(b, nd, first, n);
         return id;
     }
-    s->axis = longest_centroid_axis(s, b->perm + first, n);
+    s->axis = longest_centroid_axis(s->it + first, n);
     uint32_t half = n / 2;
-    select_kth(s, b->perm + first, n, half);
+    select_kth(s->axis, s->it + first, n, half);
     build_node(s, first, half, depth + 1);
     uint32_t right = build_node(s, first + half, n - half, depth + 1);
     nd = &b->node[id]; /* (the array does not move, but keep the re-read explicit) */
@@ -338,11 +347,12 @@ static int check_mesh(srs_ctx *ctx, uint64_t nv, const uint32_t *tri, uint64_t n
     return SRS_OK;
 }
 
-static void centroids_and_origin(srs_bvh *b, double *cen)
+static void centroids_and_origin(srs_bvh *b, build_item *it)
 {
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (uint32_t f = 0; f < b->nf; f++) {
-        double *c = cen + 3 * (size_t)f;
+        it[f].f = f;
+        double *c = it[f].c;
         c[0] = c[1] = c[2] = 0;
         for (int j = 0; j < 3; j++) {
             const double *v = b->pos + 3 * (size_t)b->tri[3 * (size_t)f + j];
@@ -357,7 +367,7 @@ static void centroids_and_origin(srs_bvh *b, double *cen)
 }
 
 /* The arrays of a BVH of nf triangles and nn nodes, and the build's
- * centroids (3 per triangle): from pool when given (zeroed), else the heap. */
+ * items (build_item): from pool when given (zeroed), else the heap. */
 static int bvh_arrays(srs_ctx *ctx, srs_store_pool *pool, srs_bvh *b, uint64_t nf, uint64_t nn,
                       srs_store *cen)
 {
@@ -365,11 +375,11 @@ static int bvh_arrays(srs_ctx *ctx, srs_store_pool *pool, srs_bvh *b, uint64_t n
         b->node = srs_calloc(ctx, (size_t)nn, sizeof *b->node);
         b->perm = srs_calloc(ctx, (size_t)nf, sizeof *b->perm);
         b->sph = srs_calloc(ctx, (size_t)nf, sizeof *b->sph);
-        cen->data = srs_calloc(ctx, (size_t)nf, 3 * sizeof(double));
+        cen->data = srs_calloc(ctx, (size_t)nf, sizeof(build_item));
         return b->node && b->perm && b->sph && cen->data ? SRS_OK : SRS_E_NOMEM;
     }
     size_t bytes[4] = {(size_t)nn * sizeof *b->node, (size_t)nf * sizeof *b->perm, (size_t)nf * sizeof *b->sph,
-                       (size_t)nf * 3 * sizeof(double)};
+                       (size_t)nf * sizeof(build_item)};
     srs_store *st[4] = {&b->st[0], &b->st[1], &b->st[2], cen};
     for (int i = 0; i < 4; i++) {
         int rc = srs_store_alloc(ctx, pool, bytes[i], st[i]);
@@ -412,7 +422,6 @@ int srs_bvh_build_pool(srs_ctx *ctx, srs_store_pool *pool, const double *pos, ui
     b->pos = pos;
     b->tri = tri;
     b->nf = (uint32_t)nf;
-    for (uint32_t f = 0; f < b->nf; f++) b->perm[f] = f;
     centroids_and_origin(b, cen.data);
     build_state s = {b, cen.data, 0};
     build_node(&s, 0, b->nf, 1);
