@@ -497,15 +497,17 @@ static inline double sphere_d2(const bvh_sphere *s, const double q[3])
 
 /* One point against the triangles of a leaf: a triangle whose bounding
  * sphere lies farther than the current best is skipped without computing
- * its distance. */
+ * its distance, and so is the hint, whose distance the best already holds
+ * (the same value, so skipping it changes no bit). */
 static inline void leaf_point(const srs_bvh *b, const bvh_node *nd, const double q[3], const double p[3],
-                              double *best, double *sbest, uint32_t *face)
+                              uint32_t hint, double *best, double *sbest, uint32_t *face)
 {
     for (uint32_t k = nd->a; k < nd->a + nd->n; k++) {
         const bvh_sphere *s = &b->sph[k];
         double reach = s->r + *sbest;
         if (sphere_d2(s, q) > reach * reach) continue;
         uint32_t f = b->perm[k];
+        if (f == hint) continue;
         double d = tri_d2(b, f, p);
         if (d < *best) {
             *best = d;
@@ -524,6 +526,7 @@ typedef struct {
     double lo[3], hi[3];
     double *best, sbest[SRS_BVH_PACKET];
     uint32_t *face;
+    uint32_t hint; /* its distance is in every best from the start; SRS_NONE */
     unsigned n;
 } query;
 
@@ -532,7 +535,7 @@ typedef double (*leaf_fn)(const srs_bvh *b, const bvh_node *nd, query *qy);
 
 static inline double leaf_one(const srs_bvh *b, const bvh_node *nd, query *qy)
 {
-    leaf_point(b, nd, qy->q[0], qy->p[0], qy->best, qy->sbest, qy->face);
+    leaf_point(b, nd, qy->q[0], qy->p[0], qy->hint, qy->best, qy->sbest, qy->face);
     return qy->best[0];
 }
 
@@ -541,7 +544,7 @@ static inline double leaf_packet(const srs_bvh *b, const bvh_node *nd, query *qy
     double worst = 0;
     for (unsigned i = 0; i < qy->n; i++) {
         if (box_d2(nd, qy->q[i], qy->q[i]) < qy->best[i])
-            leaf_point(b, nd, qy->q[i], qy->p[i], &qy->best[i], &qy->sbest[i], &qy->face[i]);
+            leaf_point(b, nd, qy->q[i], qy->p[i], qy->hint, &qy->best[i], &qy->sbest[i], &qy->face[i]);
         worst = dmax(worst, qy->best[i]);
     }
     return worst;
@@ -600,6 +603,7 @@ static double query_init(const srs_bvh *b, const double (*p)[3], unsigned n, uin
     qy->n = n;
     qy->best = d2;
     qy->face = face;
+    qy->hint = hint < b->nf ? hint : SRS_NONE;
     for (int k = 0; k < 3; k++) qy->lo[k] = INFINITY, qy->hi[k] = -INFINITY;
     for (unsigned i = 0; i < n; i++) {
         sub3(qy->q[i], p[i], b->origin);
