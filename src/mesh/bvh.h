@@ -34,8 +34,8 @@ typedef struct srs_bvh srs_bvh;
  * parent), bounds stored as float rounded outwards so they always contain
  * their triangles. pos and tri are referenced, not copied: they must outlive
  * the BVH. Memory: 32 bytes per node (about nf/2 nodes) + 20 bytes per
- * triangle (index, bounding sphere); 24 bytes per triangle more during the
- * build.
+ * triangle (index, bounding sphere); 32 bytes per triangle more during the
+ * build (each triangle's centroid beside its index).
  * Fails with SRS_E_ARG when nf == 0, nf or nv exceed 32-bit indexing, or an
  * index is >= nv; SRS_E_NOMEM.
  */

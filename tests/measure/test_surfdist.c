@@ -306,7 +306,7 @@ static void check_bvh_against_brute(srs_ctx *ctx, const srs_flatmesh *m, uint64_
     if (!b) return;
     CHECK(srs_bvh_nodes(b) <= m->nf && srs_bvh_depth(b) < 64);
     uint64_t s = seed;
-    int bad = 0, bad_packet = 0;
+    int bad = 0, bad_packet = 0, bad_bits = 0;
     uint32_t hint = SRS_NONE;
     for (int it = 0; it < 400; it++) {
         double p[SRS_BVH_PACKET][3], pd2[SRS_BVH_PACKET];
@@ -325,11 +325,19 @@ static void check_bvh_against_brute(srs_ctx *ctx, const srs_flatmesh *m, uint64_
             /* the face returned really is at that distance */
             else if (srs_closest_on_triangle(p[i], corner(m, f, 0), corner(m, f, 1), corner(m, f, 2), NULL) != got) bad++;
             if (!(fabs(pd2[i] - ref) <= 1e-12 * ref) || pf[i] >= m->nf) bad_packet++;
+            /* pruning by lower bounds only and one distance function: the
+             * minimum itself, bit for bit, whatever the order of the visit */
+            if (got != ref || pd2[i] != ref) bad_bits++;
+            double q[3];
+            if (f < m->nf &&
+                srs_closest_on_triangle(p[i], corner(m, f, 0), corner(m, f, 1), corner(m, f, 2), q) != got)
+                bad_bits++;
             hint = f;
         }
     }
     CHECK_MSG(bad == 0, "%d single queries differ from brute force", bad);
     CHECK_MSG(bad_packet == 0, "%d packet queries differ from brute force", bad_packet);
+    CHECK_MSG(bad_bits == 0, "%d queries not bitwise equal to the brute-force minimum", bad_bits);
     srs_bvh_free(ctx, b);
 }
 
