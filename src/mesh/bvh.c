@@ -100,29 +100,25 @@ static double closest_on_edges(const double p[3], const double a[3], const doubl
     return best;
 }
 
-/* The one implementation of the point-triangle distance: with q NULL the
- * closest point is not stored (the distance is computed by exactly the same
- * operations), for the queries, where it is inlined. */
-static inline __attribute__((always_inline)) double closest_tri(const double p[3], const double a[3],
-                                                                const double b[3], const double c[3],
-                                                                double *q)
+static inline double at_point(const double p[3], const double v[3], double q[3])
+{
+    memcpy(q, v, 3 * sizeof *q);
+    return dist2(p, v);
+}
+
+double srs_closest_on_triangle(const double p[3], const double a[3], const double b[3],
+                               const double c[3], double q[3])
 {
     double tmp[3], ab[3], ac[3], ap[3], bp[3], cp[3], bc[3];
+    if (!q) q = tmp;
     sub3(ab, b, a);
     sub3(ac, c, a);
     sub3(ap, p, a);
     double d1 = dot3(ab, ap), d2 = dot3(ac, ap);
-    if (d1 <= 0 && d2 <= 0) {
-        if (q) memcpy(q, a, 3 * sizeof *q);
-        return dist2(p, a);
-    }
+    if (d1 <= 0 && d2 <= 0) return at_point(p, a, q);
     sub3(bp, p, b);
     double d3 = dot3(ab, bp), d4 = dot3(ac, bp);
-    if (d3 >= 0 && d4 <= d3) {
-        if (q) memcpy(q, b, 3 * sizeof *q);
-        return dist2(p, b);
-    }
-    if (!q) q = tmp;
+    if (d3 >= 0 && d4 <= d3) return at_point(p, b, q);
     double vc = d1 * d4 - d3 * d2;
     if (vc <= 0 && d1 >= 0 && d3 <= 0) {
         double den = d1 - d3; /* |ab|^2 */
@@ -132,10 +128,7 @@ static inline __attribute__((always_inline)) double closest_tri(const double p[3
     }
     sub3(cp, p, c);
     double d5 = dot3(ab, cp), d6 = dot3(ac, cp);
-    if (d6 >= 0 && d5 <= d6) {
-        if (q != tmp) memcpy(q, c, 3 * sizeof *q);
-        return dist2(p, c);
-    }
+    if (d6 >= 0 && d5 <= d6) return at_point(p, c, q);
     double vb = d5 * d2 - d1 * d6;
     if (vb <= 0 && d2 >= 0 && d6 <= 0) {
         double den = d2 - d6; /* |ac|^2 */
@@ -161,22 +154,16 @@ static inline __attribute__((always_inline)) double closest_tri(const double p[3
     double nn = dot3(n, n);
     if (!(nn > 1e-16 * dot3(ab, ab) * dot3(ac, ac))) return closest_on_edges(p, a, b, c, q);
     double h = dot3(n, ap);
-    if (q != tmp) axpy3(q, p, -h / nn, n);
+    axpy3(q, p, -h / nn, n);
     return h * h / nn;
-}
-
-double srs_closest_on_triangle(const double p[3], const double a[3], const double b[3],
-                               const double c[3], double q[3])
-{
-    double tmp[3];
-    return closest_tri(p, a, b, c, q ? q : tmp);
 }
 
 static inline double tri_d2(const srs_bvh *b, uint32_t f, const double p[3])
 {
     const uint32_t *t = b->tri + 3 * (size_t)f;
-    return closest_tri(p, b->pos + 3 * (size_t)t[0], b->pos + 3 * (size_t)t[1], b->pos + 3 * (size_t)t[2],
-                       NULL);
+    double q[3];
+    return srs_closest_on_triangle(p, b->pos + 3 * (size_t)t[0], b->pos + 3 * (size_t)t[1],
+                                   b->pos + 3 * (size_t)t[2], q);
 }
 
 /* ---- build --------------------------------------------------------------- */
