@@ -7,6 +7,9 @@
 #include <math.h>
 #include <stddef.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 enum { LEAF_MAX = 4, STACK_MAX = 64 };
 
@@ -181,32 +184,40 @@ static float round_up(double x)
     return (double)f < x ? nextafterf(f, INFINITY) : f;
 }
 
+/* A triangle during the build: its centroid beside its index, moved with
+ * it, so that the selections read their keys in sequence instead of
+ * through the permutation (the build was bound by those cache misses). */
+typedef struct {
+    double c[3];
+    uint32_t f, pad;
+} build_item;
+
 typedef struct {
     srs_bvh *b;
-    const double *cen; /* 3 per triangle */
+    build_item *it; /* nf, in the order perm will get */
     int axis;
 } build_state;
 
 /* Strict total order on triangles along an axis: centroid, then index, so
  * that equal centroids never stall the selection. */
-static inline int before(const build_state *s, uint32_t x, uint32_t y)
+static inline int before(int axis, const build_item *x, const build_item *y)
 {
-    double a = s->cen[3 * (size_t)x + s->axis], c = s->cen[3 * (size_t)y + s->axis];
-    return a < c || (a == c && x < y);
+    double a = x->c[axis], c = y->c[axis];
+    return a < c || (a == c && x->f < y->f);
 }
 
 /* Wirth's selection: v[k] becomes the k-th smallest, smaller ones before it. */
-static void select_kth(const build_state *s, uint32_t *v, ptrdiff_t n, ptrdiff_t k)
+static void select_kth(int axis, build_item *v, ptrdiff_t n, ptrdiff_t k)
 {
     ptrdiff_t l = 0, r = n - 1;
     while (l < r) {
-        uint32_t x = v[k];
+        build_item x = v[k];
         ptrdiff_t i = l, j = r;
         do {
-            while (before(s, v[i], x)) i++;
-            while (before(s, x, v[j])) j--;
+            while (before(axis, &v[i], &x)) i++;
+            while (before(axis, &x, &v[j])) j--;
             if (i <= j) {
-                uint32_t t = v[i];
+                build_item t = v[i];
                 v[i] = v[j];
                 v[j] = t;
                 i++;
@@ -256,11 +267,11 @@ static void leaf_spheres(srs_bvh *b)
     }
 }
 
-static int longest_centroid_axis(const build_state *s, const uint32_t *v, uint32_t n)
+static int longest_centroid_axis(const build_item *v, uint32_t n)
 {
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (uint32_t i = 0; i < n; i++) {
-        const double *c = s->cen + 3 * (size_t)v[i];
+        const double *c = v[i].c;
         for (int k = 0; k < 3; k++) {
             if (c[k] < lo[k]) lo[k] = c[k];
             if (c[k] > hi[k]) hi[k] = c[k];
@@ -282,12 +293,13 @@ static uint32_t build_node(build_state *s, uint32_t first, uint32_t n, unsigned 
     if (n <= LEAF_MAX) {
         nd->a = first;
         nd->n = n;
+        for (uint32_t i = first; i < first + n; i++) b->perm[i] = s->it[i].f;
         leaf_bounds(b, nd, first, n);
         return id;
     }
-    s->axis = longest_centroid_axis(s, b->perm + first, n);
+    s->axis = longest_centroid_axis(s->it + first, n);
     uint32_t half = n / 2;
-    select_kth(s, b->perm + first, n, half);
+    select_kth(s->axis, s->it + first, n, half);
     build_node(s, first, half, depth + 1);
     uint32_t right = build_node(s, first + half, n - half, depth + 1);
     nd = &b->node[id]; /* (the array does not move, but keep the re-read explicit) */
@@ -322,11 +334,12 @@ static int check_mesh(srs_ctx *ctx, uint64_t nv, const uint32_t *tri, uint64_t n
     return SRS_OK;
 }
 
-static void centroids_and_origin(srs_bvh *b, double *cen)
+static void centroids_and_origin(srs_bvh *b, build_item *it)
 {
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (uint32_t f = 0; f < b->nf; f++) {
-        double *c = cen + 3 * (size_t)f;
+        it[f].f = f;
+        double *c = it[f].c;
         c[0] = c[1] = c[2] = 0;
         for (int j = 0; j < 3; j++) {
             const double *v = b->pos + 3 * (size_t)b->tri[3 * (size_t)f + j];
@@ -341,7 +354,7 @@ static void centroids_and_origin(srs_bvh *b, double *cen)
 }
 
 /* The arrays of a BVH of nf triangles and nn nodes, and the build's
- * centroids (3 per triangle): from pool when given (zeroed), else the heap. */
+ * items (build_item): from pool when given (zeroed), else the heap. */
 static int bvh_arrays(srs_ctx *ctx, srs_store_pool *pool, srs_bvh *b, uint64_t nf, uint64_t nn,
                       srs_store *cen)
 {
@@ -349,11 +362,11 @@ static int bvh_arrays(srs_ctx *ctx, srs_store_pool *pool, srs_bvh *b, uint64_t n
         b->node = srs_calloc(ctx, (size_t)nn, sizeof *b->node);
         b->perm = srs_calloc(ctx, (size_t)nf, sizeof *b->perm);
         b->sph = srs_calloc(ctx, (size_t)nf, sizeof *b->sph);
-        cen->data = srs_calloc(ctx, (size_t)nf, 3 * sizeof(double));
+        cen->data = srs_calloc(ctx, (size_t)nf, sizeof(build_item));
         return b->node && b->perm && b->sph && cen->data ? SRS_OK : SRS_E_NOMEM;
     }
     size_t bytes[4] = {(size_t)nn * sizeof *b->node, (size_t)nf * sizeof *b->perm, (size_t)nf * sizeof *b->sph,
-                       (size_t)nf * 3 * sizeof(double)};
+                       (size_t)nf * sizeof(build_item)};
     srs_store *st[4] = {&b->st[0], &b->st[1], &b->st[2], cen};
     for (int i = 0; i < 4; i++) {
         int rc = srs_store_alloc(ctx, pool, bytes[i], st[i]);
@@ -396,7 +409,6 @@ int srs_bvh_build_pool(srs_ctx *ctx, srs_store_pool *pool, const double *pos, ui
     b->pos = pos;
     b->tri = tri;
     b->nf = (uint32_t)nf;
-    for (uint32_t f = 0; f < b->nf; f++) b->perm[f] = f;
     centroids_and_origin(b, cen.data);
     build_state s = {b, cen.data, 0};
     build_node(&s, 0, b->nf, 1);
@@ -433,29 +445,56 @@ static inline double dmax(double a, double b) { return a > b ? a : b; }
 
 /* Squared distance between a node's box and the box [lo, hi] of the query
  * points (lo == hi for one point): a lower bound for every one of them.
- * Branch-free: at most one of the two differences is positive. */
+ * Branch-free: at most one of the two differences is positive. With SSE2
+ * (every x86-64) x and y go in one register; the operations and their
+ * order are those of the plain loop, so the bits are the same. */
 static inline double box_d2(const bvh_node *nd, const double lo[3], const double hi[3])
 {
+#if defined(__SSE2__)
+    __m128d nlo = _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64((const __m128i *)nd->lo)));
+    __m128d nhi = _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64((const __m128i *)nd->hi)));
+    __m128d t = _mm_max_pd(_mm_max_pd(_mm_sub_pd(nlo, _mm_loadu_pd(hi)), _mm_sub_pd(_mm_loadu_pd(lo), nhi)),
+                           _mm_setzero_pd());
+    t = _mm_mul_pd(t, t);
+    double tz = dmax(dmax((double)nd->lo[2] - hi[2], lo[2] - (double)nd->hi[2]), 0.0);
+    return (_mm_cvtsd_f64(t) + _mm_cvtsd_f64(_mm_unpackhi_pd(t, t))) + tz * tz;
+#else
     double d2 = 0;
     for (int k = 0; k < 3; k++) {
         double t = dmax(dmax((double)nd->lo[k] - hi[k], lo[k] - (double)nd->hi[k]), 0.0);
         d2 += t * t;
     }
     return d2;
+#endif
+}
+
+/* Squared distance from q to the centre of s (as box_d2, SSE2 when there). */
+static inline double sphere_d2(const bvh_sphere *s, const double q[3])
+{
+#if defined(__SSE2__)
+    __m128d d = _mm_sub_pd(_mm_loadu_pd(q), _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64((const __m128i *)s->c))));
+    d = _mm_mul_pd(d, d);
+    double dz = q[2] - s->c[2];
+    return (_mm_cvtsd_f64(d) + _mm_cvtsd_f64(_mm_unpackhi_pd(d, d))) + dz * dz;
+#else
+    double dx = q[0] - s->c[0], dy = q[1] - s->c[1], dz = q[2] - s->c[2];
+    return dx * dx + dy * dy + dz * dz;
+#endif
 }
 
 /* One point against the triangles of a leaf: a triangle whose bounding
  * sphere lies farther than the current best is skipped without computing
- * its distance. */
+ * its distance, and so is the hint, whose distance the best already holds
+ * (the same value, so skipping it changes no bit). */
 static inline void leaf_point(const srs_bvh *b, const bvh_node *nd, const double q[3], const double p[3],
-                              double *best, double *sbest, uint32_t *face)
+                              uint32_t hint, double *best, double *sbest, uint32_t *face)
 {
     for (uint32_t k = nd->a; k < nd->a + nd->n; k++) {
         const bvh_sphere *s = &b->sph[k];
-        double dx = q[0] - s->c[0], dy = q[1] - s->c[1], dz = q[2] - s->c[2];
         double reach = s->r + *sbest;
-        if (dx * dx + dy * dy + dz * dz > reach * reach) continue;
+        if (sphere_d2(s, q) > reach * reach) continue;
         uint32_t f = b->perm[k];
+        if (f == hint) continue;
         double d = tri_d2(b, f, p);
         if (d < *best) {
             *best = d;
@@ -474,6 +513,7 @@ typedef struct {
     double lo[3], hi[3];
     double *best, sbest[SRS_BVH_PACKET];
     uint32_t *face;
+    uint32_t hint; /* its distance is in every best from the start; SRS_NONE */
     unsigned n;
 } query;
 
@@ -482,7 +522,7 @@ typedef double (*leaf_fn)(const srs_bvh *b, const bvh_node *nd, query *qy);
 
 static inline double leaf_one(const srs_bvh *b, const bvh_node *nd, query *qy)
 {
-    leaf_point(b, nd, qy->q[0], qy->p[0], qy->best, qy->sbest, qy->face);
+    leaf_point(b, nd, qy->q[0], qy->p[0], qy->hint, qy->best, qy->sbest, qy->face);
     return qy->best[0];
 }
 
@@ -491,7 +531,7 @@ static inline double leaf_packet(const srs_bvh *b, const bvh_node *nd, query *qy
     double worst = 0;
     for (unsigned i = 0; i < qy->n; i++) {
         if (box_d2(nd, qy->q[i], qy->q[i]) < qy->best[i])
-            leaf_point(b, nd, qy->q[i], qy->p[i], &qy->best[i], &qy->sbest[i], &qy->face[i]);
+            leaf_point(b, nd, qy->q[i], qy->p[i], qy->hint, &qy->best[i], &qy->sbest[i], &qy->face[i]);
         worst = dmax(worst, qy->best[i]);
     }
     return worst;
@@ -550,6 +590,7 @@ static double query_init(const srs_bvh *b, const double (*p)[3], unsigned n, uin
     qy->n = n;
     qy->best = d2;
     qy->face = face;
+    qy->hint = hint < b->nf ? hint : SRS_NONE;
     for (int k = 0; k < 3; k++) qy->lo[k] = INFINITY, qy->hi[k] = -INFINITY;
     for (unsigned i = 0; i < n; i++) {
         sub3(qy->q[i], p[i], b->origin);
