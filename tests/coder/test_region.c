@@ -332,17 +332,14 @@ static void test_shared_blocks(void)
     srs_ctx_free(ctx);
 }
 
-/* Every allocation of a region decode failing in turn: SRS_E_NOMEM and
- * nothing leaked; the first run that meets no failure gives the region. */
-static void test_alloc_failures(void)
+/* The coefficient set of a 30 x 8 torus base with `levels` levels, its
+ * positions scaled by 2^levels; its faces in fv[0 .. 3 * *nf). */
+static int torus_coefset(srs_ctx *ctx, unsigned levels, srs_coefset *cs, uint32_t fv[3 * TM_MAX_F], uint32_t *nf)
 {
-    tf_alloc a;
-    tf_alloc_init(&a);
-    srs_ctx *ctx = tf_ctx(&a);
-    static uint32_t fv[3 * TM_MAX_F];
-    uint32_t nv, nf = tm_torus(fv, &nv, 30, 8);
-    const unsigned levels = 2;
+    uint32_t nv;
+    *nf = tm_torus(fv, &nv, 30, 8);
     double *pos = malloc(3 * sizeof(double) * nv);
+    if (!pos) return SRS_E_NOMEM;
     for (uint32_t i = 0; i < 30; i++)
         for (uint32_t j = 0; j < 8; j++) {
             double u = 2 * M_PI * i / 30, v = 2 * M_PI * j / 8, r = 3 + cos(v);
@@ -351,9 +348,23 @@ static void test_alloc_failures(void)
             p[1] = ldexp(r * sin(u), (int)levels);
             p[2] = ldexp(sin(v), (int)levels);
         }
-    srs_coefset cs;
-    int rc = srs_coefset_init(ctx, nv, nf, fv, pos, levels, &cs);
+    int rc = srs_coefset_init(ctx, nv, *nf, fv, pos, levels, cs);
     free(pos);
+    return rc;
+}
+
+/* Every allocation of a region decode failing in turn: SRS_E_NOMEM and
+ * nothing leaked; the first run that meets no failure gives the region. */
+static void test_alloc_failures(void)
+{
+    tf_alloc a;
+    tf_alloc_init(&a);
+    srs_ctx *ctx = tf_ctx(&a);
+    const unsigned levels = 2;
+    static uint32_t fv[3 * TM_MAX_F];
+    uint32_t nf;
+    srs_coefset cs;
+    int rc = torus_coefset(ctx, levels, &cs, fv, &nf);
     CHECK(rc == 0);
     srs_lift_params lp = srs_lift_classical();
     for (unsigned l = 1; !rc && l <= levels; l++) {
@@ -449,21 +460,11 @@ static void test_bad_box(void)
 static void test_reach(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
-    static uint32_t fv[3 * TM_MAX_F];
-    uint32_t nv, nf = tm_torus(fv, &nv, 30, 8);
     const unsigned levels = 4;
-    double *pos = malloc(3 * sizeof(double) * nv);
-    for (uint32_t i = 0; i < 30; i++)
-        for (uint32_t j = 0; j < 8; j++) {
-            double u = 2 * M_PI * i / 30, v = 2 * M_PI * j / 8, r = 3 + cos(v);
-            double *p = pos + 3 * (i * 8 + j);
-            p[0] = ldexp(r * cos(u), (int)levels);
-            p[1] = ldexp(r * sin(u), (int)levels);
-            p[2] = ldexp(sin(v), (int)levels);
-        }
+    static uint32_t fv[3 * TM_MAX_F];
+    uint32_t nf;
     srs_coefset cs;
-    int rc = srs_coefset_init(ctx, nv, nf, fv, pos, levels, &cs);
-    free(pos);
+    int rc = torus_coefset(ctx, levels, &cs, fv, &nf);
     CHECK(rc == 0);
     if (rc) { srs_ctx_free(ctx); return; }
     srs_lift_params lp = srs_lift_classical();
