@@ -757,7 +757,8 @@ typedef struct {
     int optimized;       /* geometry input: the optimized scheme (per-level
                             L1-optimal prediction) instead of the classical
                             one; SRS_ENCODE_SCHEME_AUTO: the one whose
-                            stream is better (BASECODE.md §4.2); a .srw
+                            stream is better (BASECODE.md §4.2), classical
+                            above 262,144 vertices; a .srw
                             keeps the scheme it was made with */
     double max_bpv;      /* with max_bytes == 0: cut the stream at
                             floor(max_bpv * V / 8) bytes, V the vertices of

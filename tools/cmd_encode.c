@@ -14,6 +14,7 @@ static const char encode_help[] =
     "  --scheme auto|classical|optimized  transform of a .srm (default auto:\n"
     "                       the scheme whose stream is better, judged by the\n"
     "                       decoded surface within --rate/--bytes, else by size;\n"
+    "                       classical above 262,144 vertices;\n"
     "                       optimized: per-level L1-optimal prediction, see\n"
     "                       srstream forward --help); a .srw keeps its own\n"
     "  --rate BPV           stop at BPV bits per vertex of M^N (whole stream)\n"

@@ -74,8 +74,8 @@ int srs_encode_ex(srs_ctx *ctx, const srs_input *in, const srs_encode_options *o
     if ((rc = srs_api_encode_opts(ctx, opts, &eo))) return rc;
     srs_file *f;
     if ((rc = srs_in_open_file(ctx, in, NULL, &f))) return srs_api_name_failure(ctx, in, rc);
+    uint64_t nv = srs_level_vertex_count(srs_file_mesh(f), srs_file_desc(f)->levels);
     if (opts && opts->max_bpv > 0 && !opts->max_bytes) {
-        uint64_t nv = srs_level_vertex_count(srs_file_mesh(f), srs_file_desc(f)->levels);
         eo.max_bytes = (uint64_t)floor(opts->max_bpv * (double)nv / 8);
         if (eo.max_bytes == 0) eo.max_bytes = 1; /* 0 would mean no budget at all */
     }
@@ -88,8 +88,10 @@ int srs_encode_ex(srs_ctx *ctx, const srs_input *in, const srs_encode_options *o
     memset(&rep, 0, sizeof rep);
     /* a geometry file: the base grid within a budget, unless given, and the
      * scheme when asked, are chosen by the coded result
-     * (docs/spec/BASECODE.md §4.1, §4.2) */
-    int choose = geometry && ((eo.max_bytes && eo.base_bits == SRS_CODEC_BASE_AUTO) || autos);
+     * (docs/spec/BASECODE.md §4.1, §4.2), on meshes small enough for the
+     * trial encodes; a larger one is coded once, classical and from q */
+    int choose = geometry && nv <= SRS_CHOOSE_VERTICES_MAX &&
+                 ((eo.max_bytes && eo.base_bits == SRS_CODEC_BASE_AUTO) || autos);
     srs_choice ch;
     memset(&ch, 0, sizeof ch);
     ch.scheme = scheme;

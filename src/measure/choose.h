@@ -28,6 +28,13 @@ typedef struct {
 } srs_mem_sink;
 int srs_mem_write(void *opaque, const void *data, size_t len);
 
+/* The most vertices (of M^N) for which the encoder judges by the coded
+ * result. Every candidate is held in memory, decoded and measured, so the
+ * search costs a few dozen encodes, decodes and distances; beyond this the
+ * caller codes once (classical scheme, grid from q), which keeps encode
+ * within its memory budget and at one encode's time. */
+#define SRS_CHOOSE_VERTICES_MAX 262144u
+
 typedef struct {
     int scheme;          /* of the stream kept */
     unsigned base_bits;  /* its base grid */

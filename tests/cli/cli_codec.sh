@@ -144,4 +144,18 @@ else
     skip "real meshes: no ../shared/data"
 fi
 
+# --scheme auto judges by the coded result only up to 262,144 vertices
+# (BASECODE.md §4.2, size limit): at 262,146 it is the classical stream,
+# byte for byte, within a budget; at 65,538 it measures candidates
+"$SRS" gen --levels 8 -o "$T/big.srm" 2>/dev/null || fail "gen levels 8"
+"$SRS" -f -q encode "$T/big.srm" --rate 2 -o "$T/big-auto.srz" --json > "$T/big.json" 2>/dev/null || fail "encode auto 262146"
+"$SRS" -f -q encode "$T/big.srm" --rate 2 --scheme classical -o "$T/big-cl.srz" 2>/dev/null || fail "encode classical 262146"
+cmp -s "$T/big-auto.srz" "$T/big-cl.srz" && grep -q '"scheme": "classical"' "$T/big.json" &&
+    ok "auto_above_limit_is_classical" || fail "auto_above_limit_is_classical: $(cat "$T/big.json")"
+"$SRS" gen --levels 7 -o "$T/mid.srm" 2>/dev/null || fail "gen levels 7"
+"$SRS" -f -q --progress encode "$T/mid.srm" --rate 2 -o "$T/mid.srz" 2>"$T/mid.err" || fail "encode auto 65538"
+grep -q 'candidates' "$T/mid.err" && ok "auto_below_limit_measures_candidates" ||
+    fail "auto_below_limit_measures_candidates: $(tail -c 300 "$T/mid.err")"
+rm -f "$T/big.srm" "$T/big-auto.srz" "$T/big-cl.srz" "$T/mid.srm" "$T/mid.srz"
+
 summary
