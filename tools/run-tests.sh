@@ -8,8 +8,10 @@ P=0; F=0; S=0
 log=$(mktemp); trap 'rm -f "$log"' EXIT
 run_one() {  # label command...
     label=$1; shift
+    t0=$(date +%s)
     "$@" >"$log" 2>&1
     rc=$?
+    secs=$(( $(date +%s) - t0 ))
     line=$(grep -E '^[0-9]+ passed, [0-9]+ failed' "$log" | tail -n 1)
     if [ -z "$line" ]; then
         echo "FAIL $label: no summary line (exit $rc)"; tail -n 20 "$log"; F=$((F + 1)); return
@@ -20,7 +22,7 @@ run_one() {  # label command...
     if [ "$rc" != 0 ] && [ "$f" = 0 ]; then f=1; echo "FAIL $label: exit $rc"; fi
     grep -E '^(FAIL|skip) ' "$log" | sed "s|^|  [$label] |"
     if [ "$f" != 0 ]; then tail -n 30 "$log" | sed "s|^|  [$label] |"; fi
-    echo "$label: $line"
+    echo "$label: $line (${secs} s)"
     P=$((P + p)); F=$((F + f)); S=$((S + s))
 }
 run_one layout tools/check-layout.sh

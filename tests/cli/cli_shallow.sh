@@ -21,6 +21,13 @@ coded() {
     psnr "$i" "$T/c.srm"
 }
 
+# The sanitizer build runs the same paths on a shorter sweep: the full one
+# is about compression, which the plain build asserts.
+grid_rates="2 4 12" grid_bits="6 7 8 9 10 11 12 13 14 15 16" scheme_rates="2 6" san=0
+if ldd "$SRS" 2>/dev/null | grep -q libasan; then
+    grid_rates=2 grid_bits="8 9 10" scheme_rates=2 san=1
+fi
+
 D=$(data_dir)
 if [ -z "$D" ]; then
     skip "shallow meshes: no ../shared/data"
@@ -38,9 +45,9 @@ for f in bunny-disk3.obj torusknot4.off; do
     v=$("$SRS" dist "$m" "$m" --json | sed -n 's/.*"vertices_a": \([0-9]*\).*/\1/p')
     ge "$p" 55 && [ $((bytes * 8 * 2)) -le $((v * 3)) ] && ok "${n}_1.5bpv ($p dB, $bytes bytes for $v vertices)" ||
         fail "${n}_1.5bpv: $p dB for $bytes bytes, $v vertices"
-    for r in 2 4 12; do
+    for r in $grid_rates; do
         a=$(coded "$m" --rate $r --scheme classical) best=none bb=
-        for b in 6 7 8 9 10 11 12 13 14 15 16; do
+        for b in $grid_bits; do
             p=$(coded "$m" --rate $r --base-bits $b --scheme classical)
             [ "$p" = none ] && continue
             if [ "$best" = none ] || ge "$p" "$best"; then best=$p bb=$b; fi
@@ -50,7 +57,7 @@ for f in bunny-disk3.obj torusknot4.off; do
             || fail "${n}_auto_grid_${r}bpv: $a dB < best fixed $best dB at $bb bits - 0.05"
     done
     # the scheme: auto at or above both (each with its own grid)
-    for r in 2 6; do
+    for r in $scheme_rates; do
         c=$(coded "$m" --rate $r --scheme classical) o=$(coded "$m" --rate $r --scheme optimized)
         a=$(coded "$m" --rate $r)
         awk -v a="$a" -v c="$c" -v o="$o" 'BEGIN { exit !(a + 0 >= c - 0.05 && a + 0 >= o - 0.05) }' \
@@ -60,6 +67,11 @@ for f in bunny-disk3.obj torusknot4.off; do
 done
 # a deep mesh where the schemes cross (docs/notes/RD.md §5.2): classical
 # is ahead at 0.5 bpv
+if [ $san = 1 ]; then
+    skip "bunny-octa6 scheme choice in the sanitizer build (asserted in the plain build)"
+    summary
+    exit
+fi
 "$SRS" -f -q import "$D/bunny-octa6.off" -o "$T/o6.srm" || fail "import bunny-octa6"
 c=$(coded "$T/o6.srm" --rate 0.5 --scheme classical) o=$(coded "$T/o6.srm" --rate 0.5 --scheme optimized)
 a=$(coded "$T/o6.srm" --rate 0.5)

@@ -162,13 +162,22 @@ out:
 
 static void check_mesh(const mesh_case *c) { check_levels(c, 4, c->psnr4); }
 
-static void test_bunny7k(void) { check_mesh(&cases[0]); }
-static void test_fat_dragon(void) { check_mesh(&cases[1]); }
+/* The sanitizer build remeshes one shared mesh (the paths are the same for
+ * all); the quality of every mesh is asserted in the plain build, where a
+ * remesh is several times faster. */
+#if defined(__SANITIZE_ADDRESS__)
+#define PLAIN_BUILD_ONLY() SKIP("quality on this mesh is asserted in the plain build (sanitizer build: one mesh)")
+#else
+#define PLAIN_BUILD_ONLY() ((void)0)
+#endif
+
+static void test_bunny7k(void) { PLAIN_BUILD_ONLY(); check_mesh(&cases[0]); }
+static void test_fat_dragon(void) { PLAIN_BUILD_ONLY(); check_mesh(&cases[1]); }
 static void test_rocker_arm(void) { check_mesh(&cases[2]); }
-static void test_bunny_open(void) { check_mesh(&cases[3]); }
+static void test_bunny_open(void) { PLAIN_BUILD_ONLY(); check_mesh(&cases[3]); }
 /* 5 levels on the two meshes fast enough for the suite */
-static void test_bunny7k_5(void) { check_levels(&cases[0], 5, PSNR_BUNNY5); }
-static void test_rocker_arm_5(void) { check_levels(&cases[2], 5, PSNR_ROCKER5); }
+static void test_bunny7k_5(void) { PLAIN_BUILD_ONLY(); check_levels(&cases[0], 5, PSNR_BUNNY5); }
+static void test_rocker_arm_5(void) { PLAIN_BUILD_ONLY(); check_levels(&cases[2], 5, PSNR_ROCKER5); }
 
 /* ---- bad input ---------------------------------------------------------- */
 
