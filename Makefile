@@ -48,11 +48,13 @@ DEPS_BUILD := /usr/include/zstd.h:libzstd-dev /usr/include/xxhash.h:libxxhash-de
               /usr/include/meshoptimizer.h:libmeshoptimizer-dev \
               /usr/bin/pkg-config:pkg-config
 DEPS_MPI   := /usr/bin/mpicc:libopenmpi-dev /usr/bin/mpirun:openmpi-bin
+# the benchmarks: GNU time, callgrind's instruction counts, Draco for bench-rd
+DEPS_BENCH := /usr/bin/time:time /usr/bin/valgrind:valgrind /usr/bin/draco_encoder:draco
 DEPS_TEST  := /usr/include/OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh:libopenmesh-dev \
               /usr/include/glpk.h:libglpk-dev /usr/bin/g++:g++ /usr/lib/python3.11/json/__init__.py:python3 /usr/lib/x86_64-linux-gnu/libtsan.so.2:libtsan2 /usr/lib/x86_64-linux-gnu/libasan.so.8:libasan8 \
               $(DEPS_MPI) /usr/bin/time:time /usr/bin/draco_encoder:draco
 
-.PHONY: all lib cli deps deps-test test check test-fast test-san bench bench-rd install uninstall clean demo tests oracles mpi deps-mpi
+.PHONY: all lib cli deps deps-test test check test-fast test-san bench bench-rd install uninstall clean demo tests oracles mpi deps-mpi deps-bench
 all: deps lib cli
 
 lib: $(B)/libsrstream.a $(B)/$(SONAME)
@@ -66,6 +68,8 @@ deps-test:
 	@tools/install-deps.sh $(DEPS_BUILD) $(DEPS_TEST)
 deps-mpi:
 	@tools/install-deps.sh $(DEPS_BUILD) $(DEPS_MPI)
+deps-bench:
+	@tools/install-deps.sh $(DEPS_BUILD) $(DEPS_BENCH)
 
 # build-mpi/srstream: run it as `mpirun -n P build-mpi/srstream analyze ...`
 mpi: deps-mpi
@@ -122,10 +126,10 @@ check: test
 test-fast: tests
 	@tools/run-tests.sh $(B)
 
-bench: all
+bench: all deps-bench
 	@bench/run.sh $(B)
 
-bench-rd: all
+bench-rd: all deps-bench
 	@sh bench/bench_rd.sh
 	@sh bench/bench_rd_shallow.sh
 	@sh bench/bench_remesh_rd.sh

@@ -9,7 +9,7 @@
 [ -x /usr/bin/time ] || { skip "/usr/bin/time missing (Debian package time)"; summary; exit; }
 mkdir -p "$T/tmp"
 levels=8
-if ldd "$SRS" 2>/dev/null | grep -q libasan; then levels=6; san=1; fi
+if [ -n "$san" ]; then levels=6; fi
 "$SRS" gen --base octahedron --levels $levels --f32 -o "$T/a.srm" 2>/dev/null || fail "gen a"
 "$SRS" gen --base octahedron --levels $levels --seed 2 --f32 -o "$T/b.srm" 2>/dev/null || fail "gen b"
 "$SRS" gen --base octahedron --levels 2 --f32 -o "$T/s.srm" 2>/dev/null || fail "gen small"

@@ -11,7 +11,7 @@
 mkdir -p "$T/tmp"
 export TMPDIR="$T/tmp"
 big=9
-if ldd "$SRS" 2>/dev/null | grep -q libasan; then big=7; san=1; fi
+if [ -n "$san" ]; then big=7; fi
 
 # same bytes: IN [format] -- at the default budget and at 1M (out of core
 # from 4096 vertices)

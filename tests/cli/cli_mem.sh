@@ -13,7 +13,7 @@ mkdir -p "$T/tmp"
 # quarantine, not the library's: there the spilled paths run on a smaller
 # mesh for their own checks, and the peaks are not compared.
 levels=10
-if ldd "$SRS" 2>/dev/null | grep -q libasan; then levels=8; san=1; fi
+if [ -n "$san" ]; then levels=8; fi
 # octahedron, 10 levels: M^N 1 M vertices; forward holds M^N (25 MB), M^{N-1}
 # and the coefficients of every level (25 MB) at once, float64
 "$SRS" gen --base octahedron --levels $levels --f32 -o "$T/m.srm" 2>/dev/null || fail "gen"

@@ -23,10 +23,8 @@ coded() {
 
 # The sanitizer build runs the same paths on a shorter sweep: the full one
 # is about compression, which the plain build asserts.
-grid_rates="2 4 12" grid_bits="6 7 8 9 10 11 12 13 14 15 16" scheme_rates="2 6" san=0
-if ldd "$SRS" 2>/dev/null | grep -q libasan; then
-    grid_rates=2 grid_bits="8 9 10" scheme_rates=2 san=1
-fi
+grid_rates="2 4 12" grid_bits="6 7 8 9 10 11 12 13 14 15 16" scheme_rates="2 6"
+if [ -n "$san" ]; then grid_rates=2 grid_bits="8 9 10" scheme_rates=2; fi
 
 D=$(data_dir)
 if [ -z "$D" ]; then
@@ -67,7 +65,7 @@ for f in bunny-disk3.obj torusknot4.off; do
 done
 # a deep mesh where the schemes cross (docs/notes/RD.md §5.2): classical
 # is ahead at 0.5 bpv
-if [ $san = 1 ]; then
+if [ -n "$san" ]; then
     skip "bunny-octa6 scheme choice in the sanitizer build (asserted in the plain build)"
     summary
     exit

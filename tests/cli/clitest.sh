@@ -33,5 +33,8 @@ check_peak() {
     elif [ "$1" -gt "$lim" ]; then fail "$n: peak $1 KiB > $lim KiB (floor $floor KiB + $bud MiB + $mar MiB)"
     else ok "$n ($1 KiB, floor $floor KiB)"; fi
 }
+# san=1 when $SRS is a sanitizer build: its peaks are mostly shadow memory
+# (check_peak skips them) and the slow sweeps run shorter.
+san=; if ldd "${SRS:-}" 2>/dev/null | grep -q libasan; then san=1; fi
 data_dir() { for d in "${SRS_DATA:-}" ../shared/data; do [ -n "$d" ] && [ -f "$d/README.md" ] && { echo "$d"; return; }; done; }
 summary() { echo "$_p passed, $_f failed, $_s skipped"; [ $_f -eq 0 ]; }
