@@ -892,8 +892,13 @@ typedef struct {
     unsigned layers;         /* quality layers in the stream */
     int optimized;           /* a .srm: 1 if coded after the optimized
                                 transform, 0 the classical (with
-                                SRS_ENCODE_SCHEME_AUTO: the one chosen); a
+                                SRS_ENCODE_SCHEME_AUTO: the one chosen; 1
+                                also for auto's kinds per level); a
                                 .srw (its own scheme): -1 */
+    uint32_t fitted_levels;  /* 0 unless SRS_ENCODE_SCHEME_AUTO chose a kind
+                                per level (docs/notes/RD.md §5d): then bit j
+                                set when level j was lifted with fitted
+                                weights, classical otherwise (optimized 1) */
 } srs_encode_summary;
 
 /* srs_encode, and on success *summary says what the stream holds; on
@@ -932,8 +937,10 @@ SRS_API int srs_decode_ex(srs_ctx *ctx, const srs_input *in, const srs_decode_op
 /* Most rates of one sweep; most samples of srs_distance_options. */
 #define SRS_RD_RATES_MAX 256
 #define SRS_DISTANCE_SAMPLES_MAX 10000000000ull
-/* srs_rd_options.schemes: a set of these (0 = both). */
-enum { SRS_RD_CLASSICAL = 1, SRS_RD_OPTIMIZED = 2 };
+/* srs_rd_options.schemes: a set of these (0 = classical and optimized).
+ * SRS_RD_AUTO: encode's SRS_ENCODE_SCHEME_AUTO at each rate, one encode
+ * per rate within its budget (not prefixes of one stream). */
+enum { SRS_RD_CLASSICAL = 1, SRS_RD_OPTIMIZED = 2, SRS_RD_AUTO = 4 };
 
 typedef struct {
     const double *rates;  /* target bits per vertex of M^N, each positive and
@@ -957,12 +964,16 @@ typedef struct {
                              mesh (no mesh; dist holds NaN) */
     unsigned planes_done; /* complete bit planes in the prefix */
     srs_distance_result dist; /* original (A) against the decoded M^N (B) */
+    int optimized;        /* the stream's scheme as srs_encode_summary's
+                             (the auto curve: the one kept at this rate) */
+    uint32_t fitted_levels; /* as srs_encode_summary's */
 } srs_rd_sample;
 
 typedef struct {
-    int optimized;              /* the scheme of this curve */
-    const char *scheme;         /* "classical" or "optimized" (static) */
-    srs_encode_summary stream;  /* the whole (untruncated) stream */
+    int optimized;              /* the scheme of this curve; -1 auto */
+    const char *scheme;         /* "classical", "optimized" or "auto" (static) */
+    srs_encode_summary stream;  /* the whole (untruncated) stream; auto: the
+                                   stream of the highest rate that decodes */
     srs_rd_sample *samples;     /* nrates, in the order of the rates */
 } srs_rd_curve;
 
@@ -971,14 +982,16 @@ typedef struct {
     unsigned levels;          /* N */
     double diagonal;          /* bounding-box diagonal of the input */
     size_t nrates;
-    unsigned ncurves;         /* 1 or 2 */
-    srs_rd_curve curves[2];
+    unsigned ncurves;         /* 1 to 3, in the order classical, optimized, auto */
+    srs_rd_curve curves[3];
 } srs_rd_summary;
 
 /*
  * The rate-distortion sweep of a geometry file (.srm; SRS_E_KIND
  * otherwise): per scheme ONE stream is encoded as srs_encode does, its
- * prefixes are decoded at each rate, and each decoded M^N is measured
+ * prefixes are decoded at each rate (SRS_RD_AUTO: at each rate the stream
+ * srs_encode with SRS_ENCODE_SCHEME_AUTO and that budget gives, decoded
+ * whole), and each decoded M^N is measured
  * against the input as srs_distance does (docs/notes/RD.md). opts may be
  * NULL (defaults). Deterministic for any thread count. Errors: SRS_E_ARG
  * (NULL summary; no rate, more than SRS_RD_RATES_MAX, a rate not positive

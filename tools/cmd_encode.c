@@ -162,6 +162,18 @@ int cmd_encode(int argc, char **argv)
                 cli_plural(rep.planes, "plane", "planes"), rep.truncated ? " (budget reached)" : "", (unsigned long long)rep.total_bytes,
                 (unsigned long long)rep.header_bytes, (unsigned long long)rep.base_bytes, rep.base_bits,
                 (unsigned long long)rep.payload_bytes, 8.0 * (double)rep.total_bytes / (double)rep.vertices);
+    /* the scheme; auto's kinds per level as the list of fitted levels */
+    char scheme[200];
+    if (rep.optimized < 0) scheme[0] = 0;
+    else if (!rep.fitted_levels)
+        snprintf(scheme, sizeof scheme, ", \"scheme\": \"%s\"", rep.optimized ? "optimized" : "classical");
+    else {
+        size_t n = (size_t)snprintf(scheme, sizeof scheme, ", \"scheme\": \"per-level\", \"fitted_levels\": [");
+        for (unsigned j = 1; j < 32; j++)
+            if (rep.fitted_levels >> j & 1)
+                n += (size_t)snprintf(scheme + n, sizeof scheme - n, "%s%u", scheme[n - 1] == '[' ? "" : ", ", j);
+        snprintf(scheme + n, sizeof scheme - n, "]");
+    }
     if (a.json)
         rc = cli_json_summary("encode", a.in, a.out, out.size,
                               "\"vertices\": %llu, \"step\": %.17g, \"planes\": %u, \"planes_done\": %u, "
@@ -171,7 +183,7 @@ int cmd_encode(int argc, char **argv)
                               rep.truncated ? "true" : "false", (unsigned long long)rep.header_bytes,
                               (unsigned long long)rep.base_bytes, (unsigned long long)rep.payload_bytes,
                               rep.base_bits, rep.vertices ? 8.0 * (double)rep.total_bytes / (double)rep.vertices : 0.0,
-                              rep.optimized < 0 ? "" : rep.optimized ? ", \"scheme\": \"optimized\"" : ", \"scheme\": \"classical\"");
+                              scheme);
 done:
     cli_out_abort(&o);
     srs_ctx_free(ctx);

@@ -11,7 +11,7 @@
 #include <unistd.h>
 
 #define CMD "rd"
-#define MAX_SCHEMES 2
+#define MAX_SCHEMES 3
 #define MAX_EXTRA (SRS_PLOT_MAX_SERIES - MAX_SCHEMES)
 
 static const char rd_help[] =
@@ -24,7 +24,10 @@ static const char rd_help[] =
     "stream when it is shorter (marked '*'). PSNR = 20 log10(diag / RMS), diag =\n"
     "bounding-box diagonal of IN; RMS and Hausdorff are symmetric. See docs/notes/RD.md.\n"
     "  --rates A,B,...      bits per vertex [0.25,0.5,1,1.5,2,3,4,6,8]\n"
-    "  --scheme S           classical, optimized or both [both]\n"
+    "  --scheme S,...       classical, optimized, auto (encode's default: at\n"
+    "                       each rate its own encode --rate, both schemes tried,\n"
+    "                       the nearer kept, then kinds per level), both\n"
+    "                       (classical,optimized) or all [both]\n"
     "  --bits B             stream step q = diag / 2^B, 1..52 [16]; alias --quant-bits\n"
     "  --base-bits B        base positions on a grid of extent / 2^B [from q]; 0 exact\n"
     "  --step Q             stream step q (absolute); alias --q\n"
@@ -80,13 +83,39 @@ static int parse_rates(const char *s, rd_args *a)
     return CLI_OK;
 }
 
+/* A comma list of classical, optimized, auto, both, all; the curves come
+ * in that order whatever the list's. */
 static int parse_scheme(const char *v, srs_rd_options *o)
 {
-    if (!strcmp(v, "classical")) o->schemes = SRS_RD_CLASSICAL;
-    else if (!strcmp(v, "optimized")) o->schemes = SRS_RD_OPTIMIZED;
-    else if (!strcmp(v, "both")) o->schemes = SRS_RD_CLASSICAL | SRS_RD_OPTIMIZED;
-    else return cli_usage(CMD, "--scheme takes classical, optimized or both");
+    static const struct { const char *name; unsigned bits; } names[] = {
+        {"classical", SRS_RD_CLASSICAL},
+        {"optimized", SRS_RD_OPTIMIZED},
+        {"auto", SRS_RD_AUTO},
+        {"both", SRS_RD_CLASSICAL | SRS_RD_OPTIMIZED},
+        {"all", SRS_RD_CLASSICAL | SRS_RD_OPTIMIZED | SRS_RD_AUTO},
+    };
+    o->schemes = 0;
+    for (const char *p = v;;) {
+        size_t n = strcspn(p, ",");
+        unsigned k = 0;
+        while (k < sizeof names / sizeof names[0] && (strlen(names[k].name) != n || memcmp(names[k].name, p, n))) k++;
+        if (k == sizeof names / sizeof names[0])
+            return cli_usage(CMD, "--scheme takes classical, optimized, auto, both or all (or a comma list)");
+        o->schemes |= names[k].bits;
+        if (!p[n]) break;
+        p += n + 1;
+    }
     return CLI_OK;
+}
+
+/* What the auto curve kept at one rate, e.g. "optimized" or "per-level 2,3". */
+static const char *kept(const srs_rd_sample *p, char *buf, size_t size)
+{
+    if (!p->fitted_levels) return p->optimized ? "optimized" : "classical";
+    size_t n = (size_t)snprintf(buf, size, "per-level");
+    for (unsigned j = 1; j < 32 && n < size; j++)
+        if (p->fitted_levels >> j & 1) n += (size_t)snprintf(buf + n, size - n, "%c%u", buf[n - 1] == 'l' ? ' ' : ',', j);
+    return buf;
 }
 
 static int parse_number_opt(int argc, char **argv, int *i, rd_args *a, int *matched)
@@ -286,6 +315,11 @@ static void print_table(const rd_args *a, const srs_rd_summary *r)
     printf("reference  PSNR = 20 log10(diag / RMS), diag = %.9g (bounding-box diagonal of the input)\n", r->diagonal);
     for (unsigned s = 0; s < r->ncurves; s++) {
         const srs_encode_summary *e = &r->curves[s].stream;
+        if (r->curves[s].optimized < 0) {
+            printf("stream     %-9s one per rate: encode --rate R, both schemes and kinds per level tried, the "
+                   "nearest kept\n", r->curves[s].scheme);
+            continue;
+        }
         printf("stream     %-9s %llu bytes = %.4f bpv (header %llu, base mesh + side info %llu, coefficients "
                "%llu), q %.6g, %u bit %s\n",
                r->curves[s].scheme, (unsigned long long)e->total_bytes,
@@ -299,6 +333,11 @@ static void print_table(const rd_args *a, const srs_rd_summary *r)
         for (size_t i = 0; i < r->nrates; i++) {
             const srs_rd_sample *p = &r->curves[s].samples[i];
             printf("%-10s %8.4f %9llu", r->curves[s].scheme, p->bpv, (unsigned long long)p->bytes);
+            char buf[128];
+            if (!p->decoded && r->curves[s].optimized < 0) {
+                printf("  n/a: the budget is below the header and base mesh\n");
+                continue;
+            }
             if (!p->decoded) {
                 printf("  n/a: the prefix ends inside the header and base mesh (%llu bytes)\n",
                        (unsigned long long)(r->curves[s].stream.header_bytes + r->curves[s].stream.base_bytes));
@@ -307,8 +346,10 @@ static void print_table(const rd_args *a, const srs_rd_summary *r)
             const srs_distance_result *d = &p->dist;
             if (isinf(d->psnr)) printf(" %10s", "inf");
             else printf(" %10.2f", d->psnr);
-            printf(" %12.5e %10.3e %12.5e %10.3e%s\n", d->rms, d->rms / d->diagonal, d->hausdorff,
+            printf(" %12.5e %10.3e %12.5e %10.3e%s", d->rms, d->rms / d->diagonal, d->hausdorff,
                    d->hausdorff / d->diagonal, p->full ? " *" : "");
+            if (r->curves[s].optimized < 0) printf("  %s", kept(p, buf, sizeof buf));
+            printf("\n");
         }
     for (unsigned k = 0; k < a->nextra; k++)
         for (size_t i = 0; i < a->extra[k].n; i++)
@@ -327,7 +368,7 @@ static void json_num(const char *key, double v)
     else printf("%.17g", v);
 }
 
-static void json_point(const srs_rd_sample *p)
+static void json_point(const srs_rd_curve *c, const srs_rd_sample *p)
 {
     printf("{\"target_bpv\": %.17g, \"bpv\": %.17g, \"bytes\": %llu, \"full\": %s, \"decoded\": %s", p->target_bpv,
            p->bpv, (unsigned long long)p->bytes, p->full ? "true" : "false", p->decoded ? "true" : "false");
@@ -338,7 +379,10 @@ static void json_point(const srs_rd_sample *p)
     json_num("mean", d->mean);
     json_num("hausdorff", d->hausdorff);
     json_num("hausdorff_rel", p->decoded ? d->hausdorff / d->diagonal : NAN);
-    printf(", \"planes_done\": %u}", p->planes_done);
+    printf(", \"planes_done\": %u", p->planes_done);
+    char buf[128];
+    if (c->optimized < 0 && p->decoded) printf(", \"kept\": \"%s\"", kept(p, buf, sizeof buf));
+    printf("}");
 }
 
 static void print_json(const rd_args *a, const srs_rd_summary *r)
@@ -360,7 +404,7 @@ static void print_json(const rd_args *a, const srs_rd_summary *r)
         printf(", \"planes\": %u, \"points\": [", e->planes);
         for (size_t i = 0; i < r->nrates; i++) {
             if (i) printf(", ");
-            json_point(&r->curves[s].samples[i]);
+            json_point(&r->curves[s], &r->curves[s].samples[i]);
         }
         printf("]}");
     }

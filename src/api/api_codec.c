@@ -99,11 +99,14 @@ int srs_encode_ex(srs_ctx *ctx, const srs_input *in, const srs_encode_options *o
         rc = srs_out_end(&st, choose ? srs_choose_encode(ctx, f, autos ? both : &scheme, autos ? 2 : 1, &eo, NULL,
                                                          sink, &rep, &ch)
                                      : srs_codec_encode_file(ctx, f, scheme, &eo, sink, &rep));
+    unsigned n = srs_file_desc(f)->levels;
     srs_file_close(f);
     /* a budget below the minimum still says what the minimum is */
     if (summary && (!rc || (rc == SRS_E_ARG && rep.min_bytes && eo.max_bytes < rep.min_bytes))) {
         srs_api_encode_summary(&rep, summary);
         summary->optimized = !geometry ? -1 : ch.scheme == SRS_SCHEME_OPTIMIZED;
+        if (geometry && choose && ch.fitted && ch.fitted != (uint32_t)((1ull << (n < 31 ? n + 1 : 32)) - 2))
+            summary->fitted_levels = ch.fitted;
     }
     return rc;
 }

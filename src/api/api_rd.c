@@ -16,7 +16,7 @@ _Static_assert(SRS_PLOT_MAX_POINTS == SRS_SVG_MAX_POINTS, "public and internal p
 void srs_rd_summary_free(srs_ctx *ctx, srs_rd_summary *summary)
 {
     if (!ctx || !summary) return;
-    for (unsigned s = 0; s < summary->ncurves && s < 2; s++) srs_free(ctx, summary->curves[s].samples);
+    for (unsigned s = 0; s < summary->ncurves && s < 3; s++) srs_free(ctx, summary->curves[s].samples);
     memset(summary, 0, sizeof *summary);
 }
 
@@ -28,11 +28,12 @@ static int rd_opts(srs_ctx *ctx, const srs_rd_options *opts, srs_rd_opts *ro)
         ro->rates = opts->rates;
         ro->nrates = opts->nrates;
     } else if (opts->nrates) return srs_fail(ctx, SRS_E_ARG, "nrates %zu without rates", opts->nrates);
-    if (opts->schemes & ~(unsigned)(SRS_RD_CLASSICAL | SRS_RD_OPTIMIZED))
+    if (opts->schemes & ~(unsigned)(SRS_RD_CLASSICAL | SRS_RD_OPTIMIZED | SRS_RD_AUTO))
         return srs_fail(ctx, SRS_E_ARG, "unknown scheme bits 0x%x", opts->schemes);
     ro->nschemes = 0;
     if (opts->schemes & SRS_RD_CLASSICAL) ro->schemes[ro->nschemes++] = SRS_SCHEME_CLASSICAL;
     if (opts->schemes & SRS_RD_OPTIMIZED) ro->schemes[ro->nschemes++] = SRS_SCHEME_OPTIMIZED;
+    if (opts->schemes & SRS_RD_AUTO) ro->schemes[ro->nschemes++] = SRS_RD_SCHEME_AUTO;
     srs_encode_options eo;
     memset(&eo, 0, sizeof eo);
     eo.q = opts->q;
@@ -46,7 +47,7 @@ static int rd_opts(srs_ctx *ctx, const srs_rd_options *opts, srs_rd_opts *ro)
 
 static void copy_curve(const srs_rd_result *r, const srs_rd_series *se, srs_rd_curve *c)
 {
-    c->optimized = se->scheme == SRS_SCHEME_OPTIMIZED;
+    c->optimized = se->scheme == SRS_RD_SCHEME_AUTO ? -1 : se->scheme == SRS_SCHEME_OPTIMIZED;
     c->scheme = srs_rd_scheme_name(se->scheme);
     srs_api_encode_summary(&se->enc, &c->stream);
     for (size_t i = 0; i < r->nrates; i++) {
@@ -58,6 +59,9 @@ static void copy_curve(const srs_rd_result *r, const srs_rd_series *se, srs_rd_c
         o->full = p->full;
         o->decoded = p->decoded;
         o->planes_done = p->planes_done;
+        o->optimized = p->scheme == SRS_SCHEME_OPTIMIZED;
+        uint32_t all = (uint32_t)((1ull << (r->levels < 31 ? r->levels + 1 : 32)) - 2);
+        o->fitted_levels = p->fitted && p->fitted != all ? p->fitted : 0;
         srs_api_distance_result(&p->dist, &o->dist);
         o->dist.vertices_a = o->dist.vertices_b = r->vertices;
         o->dist.faces_a = o->dist.faces_b = r->faces;

@@ -119,6 +119,13 @@ int srs_codec_encode_file(srs_ctx *ctx, srs_file *in, int scheme, const srs_enco
  * there. Errors as srs_codec_encode_file's; on failure *cs is empty. */
 int srs_codec_prepare(srs_ctx *ctx, srs_file *in, int scheme, srs_encode_opts *eo, srs_coefset *cs);
 
+/* As srs_codec_prepare for a geometry file, with a kind per level: level j
+ * (1..31) lifted with fitted weights (the optimized scheme's
+ * srs_optimize_forward_level) when bit j of `fitted` is set, classical
+ * otherwise; SRS_E_ARG for a mask of 0 or with bit 0. The level params
+ * record each level's kind, so the stream decodes as any other. */
+int srs_codec_prepare_levels(srs_ctx *ctx, srs_file *in, uint32_t fitted, srs_encode_opts *eo, srs_coefset *cs);
+
 /* Bounding-box diagonal of all vertices of a geometry file (SRS_E_KIND
  * otherwise); reads in bounded memory. */
 int srs_geometry_diag(srs_ctx *ctx, srs_file *srm, double *diag);

@@ -90,19 +90,34 @@ static int wavelet_diag(srs_ctx *ctx, srs_file *srw, double *diag)
 typedef struct {
     srs_file *in;
     int scheme;
+    uint32_t fitted; /* nonzero: per-level kinds (srs_codec_prepare_levels) */
 } forward_arg;
+
+/* Level j fitted when bit j of the mask is set, classical otherwise. */
+static int mixed_level(void *opaque, srs_ctx *ctx, srs_store_pool *pool, const srs_basemesh *m, unsigned j,
+                       const srs_lift_bufs *b, srs_lift_params *p, srs_lift_stats *st)
+{
+    const forward_arg *a = opaque;
+    if (j < 32 && (a->fitted >> j & 1)) return srs_optimize_forward_level(NULL, ctx, pool, m, j, b, p, st);
+    *p = srs_lift_classical();
+    return srs_lift_forward(ctx, m, j, p, b, st);
+}
 
 static int forward_fn(srs_ctx *ctx, void *arg, srs_sink sink)
 {
     forward_arg *a = arg;
     srs_transform_opts to = srs_transform_defaults();
     int rc = srs_scheme_select(ctx, a->scheme, &to);
+    if (!rc && a->fitted) {
+        to.level_fn = mixed_level;
+        to.level_opaque = a;
+    }
     return rc ? rc : srs_transform_forward(ctx, a->in, sink, &to, NULL);
 }
 
 static int relabel_fn(srs_ctx *ctx, void *arg, srs_sink sink) { return srs_geometry_relabel(ctx, arg, sink); }
 
-int srs_codec_prepare(srs_ctx *ctx, srs_file *in, int scheme, srs_encode_opts *eo, srs_coefset *cs)
+static int prepare(srs_ctx *ctx, srs_file *in, int scheme, uint32_t fitted, srs_encode_opts *eo, srs_coefset *cs)
 {
     memset(cs, 0, sizeof *cs);
     int kind = srs_file_desc(in)->kind, rc = SRS_OK, fd = -1;
@@ -117,7 +132,7 @@ int srs_codec_prepare(srs_ctx *ctx, srs_file *in, int scheme, srs_encode_opts *e
         int rfd = -1;
         srs_file *rel = NULL;
         if ((rc = temp_container(ctx, relabel_fn, in, &rfd, &rel))) return rc;
-        forward_arg fa = {rel, scheme};
+        forward_arg fa = {rel, scheme, fitted};
         rc = temp_container(ctx, forward_fn, &fa, &fd, &tmp);
         srs_file_close(rel);
         close(rfd);
@@ -132,6 +147,18 @@ int srs_codec_prepare(srs_ctx *ctx, srs_file *in, int scheme, srs_encode_opts *e
     srs_file_close(tmp);
     if (fd >= 0) close(fd);
     return rc;
+}
+
+int srs_codec_prepare(srs_ctx *ctx, srs_file *in, int scheme, srs_encode_opts *eo, srs_coefset *cs)
+{
+    return prepare(ctx, in, scheme, 0, eo, cs);
+}
+
+int srs_codec_prepare_levels(srs_ctx *ctx, srs_file *in, uint32_t fitted, srs_encode_opts *eo, srs_coefset *cs)
+{
+    memset(cs, 0, sizeof *cs);
+    if (!fitted || (fitted & 1)) return srs_fail(ctx, SRS_E_ARG, "per-level kinds: mask 0x%x (levels 1..31)", fitted);
+    return prepare(ctx, in, SRS_SCHEME_OPTIMIZED, fitted, eo, cs);
 }
 
 int srs_codec_encode_file(srs_ctx *ctx, srs_file *in, int scheme, const srs_encode_opts *o,

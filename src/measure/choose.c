@@ -48,6 +48,7 @@ typedef struct {
     const srs_surfdist_opts *dist;
     unsigned levels;
     srs_meter *pm;
+    uint32_t fitted; /* the levels fitted in the candidate being measured */
     /* the best so far */
     srs_mem_sink best;
     srs_encode_report best_rep;
@@ -63,6 +64,9 @@ enum { NO_FIT = 1 };
  * it, two neighbours. */
 enum { CANDIDATES_MAX = 1 + SRS_CODEC_BASE_BITS_MAX / 2 + 2 }; /* eval: the candidate's base does not fit the budget */
 
+/* The levels 1..N as a mask (bit j: level j). */
+static uint32_t all_levels(unsigned n) { return n ? (uint32_t)((1ull << (n + 1)) - 2) : 0; }
+
 /* The candidate in *st becomes the best (st is emptied). */
 static void keep(search *s, srs_mem_sink *st, const srs_encode_report *rep, int scheme, double rms)
 {
@@ -71,6 +75,7 @@ static void keep(search *s, srs_mem_sink *st, const srs_encode_report *rep, int 
     st->p = NULL;
     s->best_rep = *rep;
     s->choice.scheme = scheme;
+    s->choice.fitted = s->fitted;
     s->choice.base_bits = rep->base_bits;
     s->choice.rms = rms;
     s->have = 1;
@@ -171,6 +176,32 @@ static int search_bits(search *s, const srs_coefset *cs, int scheme, const srs_e
     return SRS_OK;
 }
 
+/* auto's per-level kinds (choose.h): from the coarsest level up, each
+ * level's kind flipped in the best stream so far, coded at its grid, kept
+ * if nearer. At most N candidates, one forward transform and one encode,
+ * decode and distance each; a flip back to a whole scheme is skipped (that
+ * one was searched already). */
+static int search_levels(search *s, srs_file *srm, const srs_encode_opts *o)
+{
+    uint32_t all = all_levels(s->levels), mask = s->choice.scheme == SRS_SCHEME_OPTIMIZED ? all : 0;
+    for (unsigned j = 1; j <= s->levels && j < 32; j++) {
+        uint32_t cand = mask ^ (uint32_t)1 << j;
+        if (cand == 0 || cand == all) continue;
+        srs_encode_opts eo = *o;
+        srs_coefset cs;
+        int rc = srs_codec_prepare_levels(s->ctx, srm, cand, &eo, &cs);
+        if (rc) return rc;
+        double before = s->choice.rms, r;
+        s->fitted = cand;
+        rc = eval(s, &cs, SRS_SCHEME_OPTIMIZED, &eo, s->choice.base_bits, &r, &(unsigned){0});
+        srs_coefset_free(s->ctx, &cs);
+        if (rc == NO_FIT) continue;
+        if (rc) return rc;
+        if (s->choice.rms < before) mask = cand;
+    }
+    return SRS_OK;
+}
+
 int srs_choose_encode(srs_ctx *ctx, srs_file *srm, const int *schemes, unsigned nschemes,
                       const srs_encode_opts *o, const srs_surfdist_opts *dist, srs_sink sink,
                       srs_encode_report *rep, srs_choice *choice)
@@ -190,17 +221,22 @@ int srs_choose_encode(srs_ctx *ctx, srs_file *srm, const int *schemes, unsigned 
     srs_flatmesh orig = {0, 0, NULL, NULL, 0};
     if (o->max_bytes && (rc = srs_file_flatmesh(ctx, srm, s.levels, &orig))) return rc;
     s.orig = &orig;
-    srs_meter pm; /* candidates, at most CANDIDATES_MAX a scheme (usually about 8) */
+    /* per-level kinds: with both schemes, a budget, and levels to mix */
+    int levels = nschemes == 2 && o->max_bytes && s.levels >= 2;
+    srs_meter pm; /* candidates: at most CANDIDATES_MAX a scheme (usually about 8), N per-level */
     srs_meter_begin(&pm, ctx, "choose candidates",
-                    (uint64_t)nschemes * (o->max_bytes && o->base_bits == SRS_CODEC_BASE_AUTO ? CANDIDATES_MAX : 1));
+                    (uint64_t)nschemes * (o->max_bytes && o->base_bits == SRS_CODEC_BASE_AUTO ? CANDIDATES_MAX : 1) +
+                        (levels ? s.levels : 0));
     s.pm = &pm;
     for (unsigned k = 0; k < nschemes && !rc; k++) {
         srs_encode_opts eo = *o;
         srs_coefset cs;
         if ((rc = srs_codec_prepare(ctx, srm, schemes[k], &eo, &cs))) break;
+        s.fitted = schemes[k] == SRS_SCHEME_OPTIMIZED ? all_levels(s.levels) : 0;
         rc = o->max_bytes ? search_bits(&s, &cs, schemes[k], &eo) : shortest(&s, &cs, schemes[k], &eo);
         srs_coefset_free(ctx, &cs);
     }
+    if (!rc && levels && s.have) rc = search_levels(&s, srm, o);
     srs_flatmesh_free(ctx, &orig);
     if (!rc && !s.have) {
         if (rep && s.have_floor) *rep = s.floor;

@@ -41,6 +41,9 @@ typedef struct {
     double rms;          /* its symmetric RMS surface distance to the original
                             (NaN without a budget: not measured) */
     unsigned candidates; /* streams encoded and measured */
+    uint32_t fitted;     /* levels with fitted weights (bit j: level j; 0 for
+                            the classical scheme, bits 1..N for the optimized
+                            one, others: per-level kinds) */
 } srs_choice;
 
 /*
@@ -55,7 +58,11 @@ typedef struct {
  * (or the base does not fit), stops two steps past the best, then tries
  * the best's neighbours. If no candidate fits the budget, SRS_E_ARG with
  * rep (when not NULL) as srs_codec_encode's floor report of the smallest
- * base tried. rep: the stream written; choice may be NULL. Progress:
+ * base tried. With two schemes, a budget and N >= 2 levels, kinds per
+ * level follow (auto, docs/notes/RD.md §5d): from level 1 (coarsest) to N,
+ * the best stream's kind at level j is flipped (classical <-> fitted), the
+ * result coded at the best's grid and kept if nearer; at most N more
+ * candidates, none that is a whole scheme again. rep: the stream written; choice may be NULL. Progress:
  * stage "choose candidates", plus each candidate's own stages.
  */
 int srs_choose_encode(srs_ctx *ctx, srs_file *srm, const int *schemes, unsigned nschemes,

@@ -30,7 +30,10 @@ void srs_rd_defaults(srs_rd_opts *o)
 
 const char *srs_rd_scheme_name(int scheme)
 {
-    return scheme == SRS_SCHEME_CLASSICAL ? "classical" : scheme == SRS_SCHEME_OPTIMIZED ? "optimized" : "?";
+    return scheme == SRS_SCHEME_CLASSICAL   ? "classical"
+           : scheme == SRS_SCHEME_OPTIMIZED ? "optimized"
+           : scheme == SRS_RD_SCHEME_AUTO   ? "auto"
+                                            : "?";
 }
 
 void srs_rd_result_free(srs_ctx *ctx, srs_rd_result *res)
@@ -52,7 +55,8 @@ static int check_opts(srs_ctx *ctx, const srs_rd_opts *o)
     if (o->nschemes > SRS_RD_MAX_SCHEMES)
         return srs_fail(ctx, SRS_E_ARG, "rd: %u schemes (at most %d)", o->nschemes, SRS_RD_MAX_SCHEMES);
     for (unsigned s = 0; s < o->nschemes; s++) {
-        if (o->schemes[s] != SRS_SCHEME_CLASSICAL && o->schemes[s] != SRS_SCHEME_OPTIMIZED)
+        if (o->schemes[s] != SRS_SCHEME_CLASSICAL && o->schemes[s] != SRS_SCHEME_OPTIMIZED &&
+            o->schemes[s] != SRS_RD_SCHEME_AUTO)
             return srs_fail(ctx, SRS_E_ARG, "rd: unknown scheme %d", o->schemes[s]);
         for (unsigned t = 0; t < s; t++)
             if (o->schemes[t] == o->schemes[s])
@@ -71,14 +75,13 @@ static void point_undecoded(srs_rd_point *pt)
     pt->dist.haus_ab = pt->dist.haus_ba = NAN;
 }
 
-static int measure_point(srs_ctx *ctx, const srs_rd_opts *o, const srs_flatmesh *orig, unsigned levels,
-                         const srs_mem_sink *st, const srs_encode_report *er, uint64_t nv, double target,
-                         srs_rd_point *pt)
+/* The first `bytes` bytes of the stream in st (at most its length). */
+static int measure_prefix(srs_ctx *ctx, const srs_rd_opts *o, const srs_flatmesh *orig, unsigned levels,
+                          const srs_mem_sink *st, const srs_encode_report *er, uint64_t nv, uint64_t bytes,
+                          srs_rd_point *pt)
 {
     memset(pt, 0, sizeof *pt);
-    pt->target_bpv = target;
-    double want = floor(target * (double)nv / 8);
-    pt->bytes = want >= (double)st->len ? st->len : (uint64_t)want;
+    pt->bytes = bytes;
     pt->full = pt->bytes == st->len;
     pt->bpv = 8.0 * (double)pt->bytes / (double)nv;
     if (pt->bytes < er->header_bytes + er->base_bytes) {
@@ -95,18 +98,89 @@ static int measure_point(srs_ctx *ctx, const srs_rd_opts *o, const srs_flatmesh 
     return rc;
 }
 
+static int measure_point(srs_ctx *ctx, const srs_rd_opts *o, const srs_flatmesh *orig, unsigned levels,
+                         const srs_mem_sink *st, const srs_encode_report *er, uint64_t nv, double target,
+                         srs_rd_point *pt)
+{
+    double want = floor(target * (double)nv / 8);
+    int rc = measure_prefix(ctx, o, orig, levels, st, er, nv, want >= (double)st->len ? st->len : (uint64_t)want, pt);
+    pt->target_bpv = target;
+    return rc;
+}
+
+/* One rate of the auto series: encode's choice within the budget, decoded
+ * whole and measured. A budget below header and base mesh leaves the point
+ * undecoded, with bytes the floor. */
+static int auto_point(srs_ctx *ctx, srs_file *srm, const srs_rd_opts *o, const srs_flatmesh *orig,
+                      unsigned levels, uint64_t nv, double target, srs_rd_point *pt, srs_encode_report *er)
+{
+    static const int both[2] = {SRS_SCHEME_CLASSICAL, SRS_SCHEME_OPTIMIZED};
+    srs_encode_opts eo = o->enc;
+    double want = floor(target * (double)nv / 8);
+    eo.max_bytes = want >= 1 ? (uint64_t)want : 1; /* 0 would mean no budget */
+    srs_mem_sink st = {ctx, NULL, 0, 0};
+    srs_sink sink = {srs_mem_write, &st};
+    srs_encode_report rep;
+    memset(&rep, 0, sizeof rep);
+    srs_choice ch;
+    memset(&ch, 0, sizeof ch);
+    ch.scheme = SRS_SCHEME_CLASSICAL;
+    int rc = nv <= SRS_CHOOSE_VERTICES_MAX
+                 ? srs_choose_encode(ctx, srm, both, 2, &eo, &o->dist, sink, &rep, &ch)
+                 : srs_codec_encode_file(ctx, srm, SRS_SCHEME_CLASSICAL, &eo, sink, &rep);
+    if (rc == SRS_E_ARG && rep.min_bytes && eo.max_bytes < rep.min_bytes) { /* the base does not fit */
+        srs_clear_error(ctx);
+        memset(pt, 0, sizeof *pt);
+        pt->target_bpv = target;
+        pt->bytes = eo.max_bytes;
+        pt->bpv = 8.0 * (double)pt->bytes / (double)nv;
+        pt->scheme = SRS_RD_SCHEME_AUTO;
+        point_undecoded(pt);
+        srs_free(ctx, st.p);
+        return SRS_OK;
+    }
+    if (!rc) rc = measure_prefix(ctx, o, orig, levels, &st, &rep, nv, st.len, pt);
+    if (!rc) {
+        pt->target_bpv = target;
+        pt->full = !rep.truncated;
+        pt->scheme = ch.scheme;
+        pt->fitted = ch.fitted;
+        *er = rep;
+    }
+    srs_free(ctx, st.p);
+    return rc;
+}
+
 static int sweep_scheme(srs_ctx *ctx, srs_file *srm, const srs_rd_opts *o, const srs_flatmesh *orig,
                         uint64_t nv, srs_rd_series *se, srs_meter *pm)
 {
+    unsigned levels = srs_file_desc(srm)->levels;
+    if (se->scheme == SRS_RD_SCHEME_AUTO) {
+        int rc = SRS_OK;
+        double top = -1;
+        for (size_t i = 0; i < o->nrates && !rc; i++) {
+            srs_encode_report er;
+            memset(&er, 0, sizeof er);
+            if (!(rc = auto_point(ctx, srm, o, orig, levels, nv, o->rates[i], &se->points[i], &er))) {
+                if (se->points[i].decoded && o->rates[i] > top) {
+                    top = o->rates[i];
+                    se->enc = er;
+                }
+                srs_meter_add(pm, 1);
+            }
+        }
+        return rc;
+    }
     srs_encode_opts eo = o->enc;
     eo.max_bytes = 0;
     srs_mem_sink st = {ctx, NULL, 0, 0};
     srs_sink sink = {srs_mem_write, &st};
     int rc = srs_codec_encode_file(ctx, srm, se->scheme, &eo, sink, &se->enc);
-    unsigned levels = srs_file_desc(srm)->levels;
     for (size_t i = 0; i < o->nrates && !rc; i++)
-        if (!(rc = measure_point(ctx, o, orig, levels, &st, &se->enc, nv, o->rates[i], &se->points[i])))
+        if (!(rc = measure_point(ctx, o, orig, levels, &st, &se->enc, nv, o->rates[i], &se->points[i]))) {
+            se->points[i].scheme = se->scheme;
             srs_meter_add(pm, 1);
+        }
     srs_free(ctx, st.p);
     return rc;
 }

@@ -20,12 +20,18 @@
 #include "measure/surfdist.h"
 
 #define SRS_RD_MAX_RATES 256
-#define SRS_RD_MAX_SCHEMES 2
+#define SRS_RD_MAX_SCHEMES 3
+/* A series of encode's auto choice (choose.h), one encode per rate rather
+ * than prefixes of one stream: for each rate r, srs_choose_encode of both
+ * schemes within floor(r V / 8) bytes (then kinds per level), as `encode
+ * --rate r` does; above SRS_CHOOSE_VERTICES_MAX vertices one classical
+ * encode within that budget, as encode's. */
+#define SRS_RD_SCHEME_AUTO (-1)
 
 typedef struct {
     const double *rates;  /* target bits per vertex, each positive and finite; NULL = the defaults */
     size_t nrates;
-    int schemes[SRS_RD_MAX_SCHEMES]; /* SRS_SCHEME_* (lift.h) */
+    int schemes[SRS_RD_MAX_SCHEMES]; /* SRS_SCHEME_* (lift.h) or SRS_RD_SCHEME_AUTO */
     unsigned nschemes;    /* 0 = classical and optimized */
     srs_encode_opts enc;  /* q / quant_bits of the stream; max_bytes is ignored */
     srs_surfdist_opts dist;
@@ -45,12 +51,15 @@ typedef struct {
     int full;            /* the prefix is the whole stream */
     int decoded;         /* 0: the prefix ends before the base mesh does (no mesh; dist is NaN) */
     unsigned planes_done;/* complete bit planes in the prefix */
+    int scheme;          /* SRS_SCHEME_* of the stream (auto: the one kept) */
+    uint32_t fitted;     /* auto: kinds per level as srs_choice.fitted; else 0 */
     srs_surfdist_result dist;
 } srs_rd_point;
 
 typedef struct {
-    int scheme;
-    srs_encode_report enc;   /* the stream (untruncated) */
+    int scheme;              /* SRS_SCHEME_* or SRS_RD_SCHEME_AUTO */
+    srs_encode_report enc;   /* the stream (untruncated); auto: that of the
+                                highest rate's stream */
     srs_rd_point *points;    /* one per rate, in the order of opts->rates */
 } srs_rd_series;
 
@@ -76,7 +85,7 @@ int srs_rd_sweep(srs_ctx *ctx, srs_file *srm, const srs_rd_opts *o, srs_rd_resul
 /* Frees the points; NULL or empty: no-op. */
 void srs_rd_result_free(srs_ctx *ctx, srs_rd_result *res);
 
-/* "classical", "optimized", or "?" */
+/* "classical", "optimized", "auto", or "?" */
 const char *srs_rd_scheme_name(int scheme);
 
 #endif

@@ -353,6 +353,62 @@ static void test_rd(void)
     srs_ctx_free(ctx);
 }
 
+/* The auto curve: at each rate what srs_encode_ex with SRS_ENCODE_SCHEME_AUTO
+ * and that budget gives (the same stream's size and choice; its decode
+ * measured by srs_distance), one encode per rate. */
+static void test_rd_auto(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_output srm = gen_srm(ctx, "octahedron", 4);
+    srs_input in = srs_input_memory(srm.data, srm.size);
+    const double rates[] = {0.05, 1.5, 4, 200};
+    srs_rd_options o = {0};
+    o.rates = rates;
+    o.nrates = 4;
+    o.schemes = SRS_RD_CLASSICAL | SRS_RD_AUTO;
+    srs_rd_summary s;
+    CHECK_MSG(srs_rd(ctx, &in, &o, &s) == SRS_OK, "%s", srs_ctx_message(ctx));
+    CHECK(s.ncurves == 2 && s.curves[0].optimized == 0 && s.curves[1].optimized == -1);
+    CHECK(s.ncurves == 2 && !strcmp(s.curves[1].scheme, "auto"));
+    for (size_t i = 0; i < 4 && s.ncurves == 2; i++) {
+        const srs_rd_sample *p = &s.curves[1].samples[i];
+        srs_encode_options eo = {0};
+        eo.optimized = SRS_ENCODE_SCHEME_AUTO;
+        eo.max_bpv = rates[i];
+        srs_output z = srs_output_dynamic();
+        srs_encode_summary es;
+        int rc = srs_encode_ex(ctx, &in, &eo, &z, &es);
+        CHECK_MSG(p->target_bpv == rates[i] && p->decoded == (rc == SRS_OK), "rate %g: rc %d", rates[i], rc);
+        if (rc == SRS_OK && p->decoded) {
+            CHECK_MSG(p->bytes == z.size && p->optimized == es.optimized && p->fitted_levels == es.fitted_levels,
+                      "rate %g: %llu vs %zu bytes", rates[i], (unsigned long long)p->bytes, z.size);
+            CHECK(p->full == !es.truncated && p->bytes * 8 <= rates[i] * (double)s.vertices);
+            srs_input zi = srs_input_memory(z.data, z.size);
+            srs_output d = srs_output_dynamic();
+            srs_decode_options dopt = {0};
+            dopt.format = SRS_FORMAT_SRM;
+            CHECK(srs_decode_ex(ctx, &zi, &dopt, &d, NULL) == SRS_OK);
+            srs_input di = srs_input_memory(d.data, d.size);
+            srs_distance_result r;
+            CHECK(srs_distance(ctx, &in, &di, NULL, &r) == SRS_OK);
+            CHECK_MSG(fabs(r.psnr - p->dist.psnr) < 0.05, "rate %g: %.3f vs %.3f dB", rates[i], r.psnr,
+                      p->dist.psnr);
+            /* one encode per rate at or above the embedded prefix's quality */
+            const srs_rd_sample *c = &s.curves[0].samples[i];
+            CHECK_MSG(!c->decoded || p->dist.psnr >= c->dist.psnr - 0.05, "rate %g: auto %.3f, prefix %.3f dB",
+                      rates[i], p->dist.psnr, c->dist.psnr);
+            srs_output_free(ctx, &d);
+        } else {
+            CHECK(rc == SRS_E_ARG && isnan(p->dist.psnr));
+        }
+        srs_output_free(ctx, &z);
+    }
+    CHECK(s.ncurves == 2 && !s.curves[1].samples[0].decoded && s.curves[1].samples[3].full);
+    srs_rd_summary_free(ctx, &s);
+    srs_output_free(ctx, &srm);
+    srs_ctx_free(ctx);
+}
+
 static void test_rd_errors(void)
 {
     srs_ctx *ctx = srs_ctx_create(NULL);
@@ -373,7 +429,7 @@ static void test_rd_errors(void)
     o.nrates = SRS_RD_RATES_MAX + 1;
     CHECK(srs_rd(ctx, &in, &o, &s) == SRS_E_ARG);
     o.nrates = 1;
-    o.schemes = 4;
+    o.schemes = 8;
     CHECK(srs_rd(ctx, &in, &o, &s) == SRS_E_ARG);
     o.schemes = 0;
     o.use_base_bits = 1;
@@ -534,6 +590,7 @@ int main(void)
     RUN(test_decode_errors);
     RUN(test_distance_fields);
     RUN(test_rd);
+    RUN(test_rd_auto);
     RUN(test_rd_errors);
     RUN(test_plot_svg);
     RUN(test_nomem);

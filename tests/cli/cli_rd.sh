@@ -72,6 +72,26 @@ else
     skip "rd_json_fields: python3 json not available"
 fi
 
+# auto: at each rate the stream of `encode --rate R` (one encode per rate),
+# its bytes and what it kept; a comma list of schemes gives curves in a
+# fixed order
+check rd_auto "$SRS" rd "$T/m.srm" --rates 0.1,3,1000 --scheme auto,classical --csv -
+[ "$(cut -d, -f1 "$T/out" | sed 1d | uniq | tr '\n' ' ')" = "classical auto " ] && ok rd_auto_order ||
+    fail "rd_auto_order: $(cat "$T/out")"
+grep -q '^auto,0.10000000000000001,[^,]*,[0-9]*,,,,0$' "$T/out" && ok rd_auto_below_base ||
+    fail "rd_auto_below_base: $(grep '^auto,0.1' "$T/out")"
+cp "$T/out" "$T/auto.csv"
+for r in 3 1000; do
+    check "rd_auto_encode_$r" "$SRS" -f encode "$T/m.srm" --rate $r -o "$T/a$r.srz"
+    awk -F, -v r=$r -v b="$(wc -c < "$T/a$r.srz")" '$1 == "auto" && $2 == r { f = $4 == b } END { exit !f }' "$T/auto.csv" &&
+        ok "rd_auto_bytes_$r" || fail "rd_auto_bytes_$r: $(wc -c < "$T/a$r.srz") bytes vs $(grep "^auto,$r," "$T/auto.csv")"
+done
+check rd_auto_table "$SRS" rd "$T/m.srm" --rates 3 --scheme all
+grep -c '^classical \|^optimized \|^auto ' "$T/out" | grep -qx 3 &&
+    grep -q '^auto .*  \(classical\|optimized\|per-level [0-9,]*\)$' "$T/out" && ok rd_auto_table_kept ||
+    fail "rd_auto_table_kept: $(cat "$T/out")"
+check_fails rd_bad_scheme_list 'scheme' "$SRS" rd "$T/m.srm" --scheme classical,fancy
+
 # errors
 check_fails rd_no_input 'no input' "$SRS" rd
 check_fails rd_bad_rates 'rates' "$SRS" rd "$T/m.srm" --rates 1,-2
