@@ -131,7 +131,8 @@ bench: all deps-bench
 
 bench-rd: all deps-bench
 	@sh bench/bench_rd.sh
-	@sh bench/bench_rd_shallow.sh
+	@sh bench/bench_rd_equal.sh
+	@sh bench/bench_rd_auto.sh
 	@sh bench/bench_remesh_rd.sh
 
 demo: all

@@ -22,7 +22,7 @@ command -v draco_encoder >/dev/null 2>&1 && command -v draco_decoder >/dev/null 
 D=$(for d in "${SRS_DATA:-}" ../shared/data; do [ -n "$d" ] && [ -f "$d/README.md" ] && { echo "$d"; break; }; done)
 MESHES=""
 if [ -n "$D" ]; then
-    for f in bunny-octa6.off bunny-disk3.obj; do [ -f "$D/$f" ] && MESHES="$MESHES $D/$f"; done
+    for f in bunny-octa6.off bunny-disk3.obj torusknot4.off; do [ -f "$D/$f" ] && MESHES="$MESHES $D/$f"; done
 fi
 if [ -z "$MESHES" ]; then
     echo "  ../shared/data not found: a generated octahedron (6 levels) instead"

@@ -7,7 +7,7 @@
 #    rate of a sweep;
 #  - the smallest rate: 1.5 bits per vertex decodes at 55 dB or more;
 #  - --scheme auto (the default) is within 0.05 dB of the better of
-#    classical and optimized at each rate tried (a deep mesh too).
+#    classical and optimized at each rate tried (the deep meshes too).
 . "$(dirname "$0")/clitest.sh"
 SRS=${SRS:-build/srstream}
 psnr() { "$SRS" dist "$1" "$2" --json 2>/dev/null | sed -n 's/.*"psnr": \([-0-9.e+]*\).*/\1/p'; }
@@ -63,17 +63,22 @@ for f in bunny-disk3.obj torusknot4.off; do
             || fail "${n}_auto_scheme_${r}bpv: $a dB; classical $c, optimized $o"
     done
 done
-# a deep mesh where the schemes cross (docs/notes/RD.md §5.2): classical
-# is ahead at 0.5 bpv
+# the deep meshes, a subset of bench/bench_rd_auto.sh (every rate of
+# bench-rd's list there): bunny-octa6 where the schemes cross (classical
+# ahead at 0.5 bpv, docs/notes/RD.md §5.2) and where kinds per level win
+# (1.5 bpv, §5d), bunny-disk3 and torusknot4 at a low rate
 if [ -n "$san" ]; then
-    skip "bunny-octa6 scheme choice in the sanitizer build (asserted in the plain build)"
+    skip "deep meshes' scheme choice in the sanitizer build (asserted in the plain build)"
     summary
     exit
 fi
-"$SRS" -f -q import "$D/bunny-octa6.off" -o "$T/o6.srm" || fail "import bunny-octa6"
-c=$(coded "$T/o6.srm" --rate 0.5 --scheme classical) o=$(coded "$T/o6.srm" --rate 0.5 --scheme optimized)
-a=$(coded "$T/o6.srm" --rate 0.5)
-awk -v a="$a" -v c="$c" -v o="$o" 'BEGIN { exit !(a + 0 >= c - 0.05 && a + 0 >= o - 0.05) }' \
-    && ok "bunny-octa6_auto_scheme_0.5bpv ($a dB; classical $c, optimized $o)" \
-    || fail "bunny-octa6_auto_scheme_0.5bpv: $a dB; classical $c, optimized $o"
+for c in bunny-octa6.off:0.5 bunny-octa6.off:1.5 bunny-disk3.obj:2 torusknot4.off:0.5; do
+    f=${c%:*} r=${c#*:} n=${f%.*}
+    [ -f "$T/$n.srm" ] || "$SRS" -f -q import "$D/$f" -o "$T/$n.srm" || { fail "import $f"; continue; }
+    c=$(coded "$T/$n.srm" --rate $r --scheme classical) o=$(coded "$T/$n.srm" --rate $r --scheme optimized)
+    a=$(coded "$T/$n.srm" --rate $r)
+    awk -v a="$a" -v c="$c" -v o="$o" 'BEGIN { exit !(a + 0 >= c - 0.05 && a + 0 >= o - 0.05) }' \
+        && ok "${n}_auto_scheme_${r}bpv ($a dB; classical $c, optimized $o)" \
+        || fail "${n}_auto_scheme_${r}bpv: $a dB; classical $c, optimized $o"
+done
 summary
