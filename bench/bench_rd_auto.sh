@@ -6,7 +6,8 @@
 # dist X.srm` (surface PSNR, dB). Prints auto - max(classical, optimized)
 # and what auto kept; target (issue 16): >= -0.05 dB at every rate.
 # Figures are printed, never asserted; tests/cli/cli_shallow.sh asserts a
-# subset. AUTO_MESHES: the shared meshes to run (default all three).
+# subset. AUTO_MESHES: the shared meshes to run (default all three);
+# AUTO_WHICH: deep, shallow or both (default).
 . bench/common.sh
 echo "== encode --scheme auto against classical and optimized, per request"
 machine
@@ -29,7 +30,8 @@ for f in ${AUTO_MESHES:-bunny-octa6.off bunny-disk3.obj torusknot4.off}; do
     n=${f%.*}
     "$SRS" -f -q import "$D/$f" -o "$W/$n.srm" && "$SRS" -f -q export "$W/$n.srm" --level 2 -o "$W/$n-l2.obj" &&
         "$SRS" -f -q import "$W/$n-l2.obj" -o "$W/$n-l2.srm" || { echo "  $n: import/export failed"; continue; }
-    for m in $n $n-l2; do
+    case ${AUTO_WHICH:-both} in deep) ms=$n ;; shallow) ms=$n-l2 ;; *) ms="$n $n-l2" ;; esac
+    for m in $ms; do
         echo
         echo "-- $m"
         printf '  %6s %9s %9s %9s %8s  %s\n' bpv classical optimized auto "auto-max" "auto kept"

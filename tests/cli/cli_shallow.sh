@@ -20,6 +20,15 @@ coded() {
     "$SRS" -f -q decode "$T/c.srz" -o "$T/c.srm" 2>/dev/null || { echo fail; return; }
     psnr "$i" "$T/c.srm"
 }
+# auto_scheme IN.srm NAME R: the default (auto) within 0.05 dB of the
+# better of classical and optimized at R bits per vertex, or above
+auto_scheme() {
+    c=$(coded "$1" --rate $3 --scheme classical) o=$(coded "$1" --rate $3 --scheme optimized)
+    a=$(coded "$1" --rate $3)
+    awk -v a="$a" -v c="$c" -v o="$o" 'BEGIN { exit !(a + 0 >= c - 0.05 && a + 0 >= o - 0.05) }' \
+        && ok "${2}_auto_scheme_${3}bpv ($a dB; classical $c, optimized $o)" \
+        || fail "${2}_auto_scheme_${3}bpv: $a dB; classical $c, optimized $o"
+}
 
 # The sanitizer build runs the same paths on a shorter sweep: the full one
 # is about compression, which the plain build asserts.
@@ -55,13 +64,7 @@ for f in bunny-disk3.obj torusknot4.off; do
             || fail "${n}_auto_grid_${r}bpv: $a dB < best fixed $best dB at $bb bits - 0.05"
     done
     # the scheme: auto at or above both (each with its own grid)
-    for r in $scheme_rates; do
-        c=$(coded "$m" --rate $r --scheme classical) o=$(coded "$m" --rate $r --scheme optimized)
-        a=$(coded "$m" --rate $r)
-        awk -v a="$a" -v c="$c" -v o="$o" 'BEGIN { exit !(a + 0 >= c - 0.05 && a + 0 >= o - 0.05) }' \
-            && ok "${n}_auto_scheme_${r}bpv ($a dB; classical $c, optimized $o)" \
-            || fail "${n}_auto_scheme_${r}bpv: $a dB; classical $c, optimized $o"
-    done
+    for r in $scheme_rates; do auto_scheme "$m" "$n" "$r"; done
 done
 # the deep meshes, a subset of bench/bench_rd_auto.sh (every rate of
 # bench-rd's list there): bunny-octa6 where the schemes cross (classical
@@ -75,10 +78,6 @@ fi
 for c in bunny-octa6.off:0.5 bunny-octa6.off:1.5 bunny-disk3.obj:2 torusknot4.off:0.5; do
     f=${c%:*} r=${c#*:} n=${f%.*}
     [ -f "$T/$n.srm" ] || "$SRS" -f -q import "$D/$f" -o "$T/$n.srm" || { fail "import $f"; continue; }
-    c=$(coded "$T/$n.srm" --rate $r --scheme classical) o=$(coded "$T/$n.srm" --rate $r --scheme optimized)
-    a=$(coded "$T/$n.srm" --rate $r)
-    awk -v a="$a" -v c="$c" -v o="$o" 'BEGIN { exit !(a + 0 >= c - 0.05 && a + 0 >= o - 0.05) }' \
-        && ok "${n}_auto_scheme_${r}bpv ($a dB; classical $c, optimized $o)" \
-        || fail "${n}_auto_scheme_${r}bpv: $a dB; classical $c, optimized $o"
+    auto_scheme "$T/$n.srm" "$n" "$r"
 done
 summary
