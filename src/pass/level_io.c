@@ -183,15 +183,20 @@ void srs_level_copy_span(srs_ctx *ctx, double *dst, const double *src, uint64_t 
 
 typedef struct {
     const srs_level_feed *s;
-    uint64_t base; /* level-l file index of the first face's first record */
+    uint64_t base;  /* level-l file index of the batch's first record */
+    uint32_t b0, b1; /* the batch's faces */
 } order_arg;
 
-/* Records of faces [f0, f1) of level section s->l, in file order, from flat
- * s->X into s->scratch at their positions in the section. */
+/* Records of faces [f0, f1) of level section s->l that lie in the batch, in
+ * file order, from flat s->X into s->scratch at their positions in the
+ * batch. */
 static int order_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 {
     const order_arg *a = arg;
     const srs_level_feed *s = a->s;
+    if (f0 < a->b0) f0 = a->b0;
+    if (f1 > a->b1) f1 = a->b1;
+    if (f0 >= f1) return SRS_OK;
     uint64_t *ids = srs_malloc(ctx, SRS_LEVEL_CHUNK * sizeof *ids);
     srs_gp *gp = srs_malloc(ctx, SRS_LEVEL_CHUNK * sizeof *gp);
     int rc = ids && gp ? SRS_OK : SRS_E_NOMEM;
@@ -210,21 +215,49 @@ static int order_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     return rc;
 }
 
+/* Geometry: the next batch of this process's faces whose records fit the
+ * scratch, ordered into it on the threads. The scratch may hold less than a
+ * level (a working array the run is done with): the section then passes
+ * through it in several batches, the same records in the same order. */
+static int feed_batch(srs_level_feed *s)
+{
+    const srs_basemesh *m = s->m;
+    uint32_t b0 = s->next, b1 = b0;
+    uint64_t base = srs_patch_level_start(m, s->l, b0);
+    while (b1 < s->f1 && srs_patch_level_start(m, s->l, b1 + 1) - base <= s->scratch_cap) b1++;
+    if (b1 == b0)
+        return srs_fail(s->ctx, SRS_E_ARG, "level %u: the feed's scratch is too small", s->l);
+    /* srs_parallel_faces runs over this process's faces, [f0, f1) */
+    order_arg a = {s, base, b0, b1};
+    s->rec = s->scratch;
+    s->avail = srs_patch_level_start(m, s->l, b1) - base;
+    s->next = b1;
+    return srs_parallel_faces(s->ctx, m->nf, order_task, &a);
+}
+
 int srs_level_feed_begin(void *opaque, unsigned l)
 {
     srs_level_feed *s = opaque;
     s->l = l;
     uint64_t base = srs_patch_level_start(s->m, l, s->f0);
+    s->next = s->f0;
+    s->avail = 0;
     if (!s->X) {
         s->rec = (const double *)s->coef[l].data + 3 * base;
+        s->avail = srs_patch_level_start(s->m, l, s->f1) - base;
+        s->next = s->f1;
         return SRS_OK;
     }
-    if (srs_patch_level_start(s->m, l, s->f1) - base > s->scratch_cap)
-        return srs_fail(s->ctx, SRS_E_ARG, "level %u: the feed's scratch is too small", l);
-    /* srs_parallel_faces runs over this process's faces, [f0, f1) */
-    order_arg a = {s, base};
-    s->rec = s->scratch;
-    return srs_parallel_faces(s->ctx, s->m->nf, order_task, &a);
+    return s->f0 < s->f1 ? feed_batch(s) : SRS_OK;
+}
+
+int srs_level_feed_avail(srs_level_feed *s, uint64_t *n)
+{
+    int rc = SRS_OK;
+    /* a batch may be empty (faces without records at this level) */
+    while (s->avail == 0 && s->next < s->f1 && !rc) rc = feed_batch(s);
+    *n = rc ? 0 : s->avail;
+    return rc;
 }
 
 void srs_level_feed_skip(srs_level_feed *s, size_t k)
@@ -232,13 +265,23 @@ void srs_level_feed_skip(srs_level_feed *s, size_t k)
     srs_rss_touch(s->ctx, k * 24);
     srs_rss_done(s->ctx, s->rec, k * 24); /* written out: not read again */
     s->rec += 3 * k;
+    s->avail -= k;
 }
 
 int srs_level_feed_next(void *opaque, double *out, size_t k)
 {
     srs_level_feed *s = opaque;
-    memcpy(out, s->rec, k * 24);
-    srs_level_feed_skip(s, k);
+    while (k) {
+        uint64_t n;
+        int rc = srs_level_feed_avail(s, &n);
+        if (rc) return rc;
+        if (n == 0) return srs_fail(s->ctx, SRS_E_GENERIC, "level %u: the feed ran out of records", s->l);
+        size_t t = n < k ? (size_t)n : k;
+        memcpy(out, s->rec, t * 24);
+        srs_level_feed_skip(s, t);
+        out += 3 * t;
+        k -= t;
+    }
     return SRS_OK;
 }
 
@@ -250,4 +293,14 @@ void srs_level_feed_init(srs_ctx *ctx, srs_level_feed *s, const srs_basemesh *m,
     s->scratch = scratch;
     s->scratch_cap = scratch ? cap : 0;
     srs_ranks_faces(ctx, m->nf, &s->f0, &s->f1);
+}
+
+uint64_t srs_level_face_max(const srs_basemesh *m, unsigned l)
+{
+    uint64_t most = 0;
+    for (uint32_t f = 0; f < m->nf && l >= 1; f++) {
+        uint64_t c = srs_patch_level_count(m, l, f);
+        most = c > most ? c : most;
+    }
+    return most;
 }

@@ -49,20 +49,30 @@ typedef struct {
     double *scratch;       /* geometry: room for this process's records of a level */
     uint64_t scratch_cap;  /* records it holds */
     const double *rec;     /* the next record to feed */
+    uint64_t avail;        /* records from rec on in the current batch */
     uint32_t f0, f1;       /* this process's faces */
+    uint32_t next;         /* geometry: the next batch's first face */
 } srs_level_feed;
 /* A feed of this process's records: coefficients (X NULL, coef per level) or
  * geometry (X = flat M^N, scratch of cap records: e.g. a working array the
- * run is done with, at least the largest level's records). */
+ * run is done with, at least srs_level_face_max of the top level; a level
+ * larger than the scratch passes through it in batches of whole faces). */
 void srs_level_feed_init(srs_ctx *ctx, srs_level_feed *s, const srs_basemesh *m, unsigned N,
                          const double *X, double *scratch, uint64_t cap, const srs_store *coef);
 /* Starts level section l (opaque: the feed; srs_ranks_records' begin);
- * SRS_E_ARG if a geometry level does not fit the scratch, SRS_E_NOMEM. */
+ * SRS_E_ARG if a face's records of a geometry level do not fit the scratch,
+ * SRS_E_NOMEM. */
 int srs_level_feed_begin(void *opaque, unsigned l);
+/* *n = the records readable in place from s->rec on (0 at the section's
+ * end), ordering the next batch of a geometry level when the last one is
+ * used up; errors as srs_level_feed_begin. */
+int srs_level_feed_avail(srs_level_feed *s, uint64_t *n);
+/* The most records one face has in level section l >= 1. */
+uint64_t srs_level_face_max(const srs_basemesh *m, unsigned l);
 /* The next k records of the section into out (srs_ranks_records' next). */
 int srs_level_feed_next(void *opaque, double *out, size_t k);
-/* The same records in place, for a writer in this process: put the next k
- * records from s->rec, then srs_level_feed_skip(s, k) (reports the read and
- * lets the pages go). */
+/* The same records in place, for a writer in this process: put the next
+ * k <= srs_level_feed_avail records from s->rec, then srs_level_feed_skip(s,
+ * k) (reports the read and lets the pages go). */
 void srs_level_feed_skip(srs_level_feed *s, size_t k);
 #endif

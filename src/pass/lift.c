@@ -9,6 +9,7 @@
  */
 #include "pass/lift.h"
 
+#include "pass/level_io.h"
 #include "pass/ranks.h"
 #include "stencil/frame.h"
 #include "mesh/patchorder.h"
@@ -251,6 +252,8 @@ int srs_lift_split(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const double
 static int subdivide_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
 {
     const step_arg *a = arg;
+    if (!a->b->coef) /* merge with d in fine's odd ids already */
+        return srs_butterfly_merge(ctx, a->m, a->j, a->an, a->b->coarse, a->b->fine, f0, f1);
     int rc = srs_butterfly_subdivide(ctx, a->m, a->j, a->an, a->b->coarse, a->b->fine, f0, f1);
     if (!rc) odd_pass(ctx, a->m, a->j, f0, f1, a->b->fine, a->b->coef, a->op);
     return rc;
@@ -410,8 +413,14 @@ static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     const srs_lift_bufs *b = a->b;
     const double *M = b->coarse;
     int plain = srs_lift_plain(a->p), rc = SRS_OK;
+    srs_cursor *cur = NULL; /* c from b->coef_in (inverse without coef) */
+    double cin[PORDER_CHUNK][3];
+    if (!b->coef && (rc = srs_cursor_open(ctx, b->coef_in, &cur))) return rc;
     srs_bfly_ws *ws = srs_bfly_ws_create(ctx, m);
-    if (!ws) return SRS_E_NOMEM;
+    if (!ws) {
+        srs_cursor_free(cur);
+        return SRS_E_NOMEM;
+    }
     srs_odd_rec r[PORDER_CHUNK];
     uint64_t pe[PORDER_CHUNK][4];
     double D[PORDER_CHUNK][3];
@@ -419,7 +428,8 @@ static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     int code[PORDER_CHUNK];
     uint64_t fallback[4] = {0, 0, 0, 0}, odd = 0;
     for (uint32_t f = f0; f < f1 && !rc; f++) {
-        double *coef = b->coef + 3 * srs_patch_level_start(m, a->j, f);
+        uint64_t pos = srs_patch_level_start(m, a->j, f);
+        double *coef = cur ? NULL : b->coef + 3 * pos;
         srs_odd_iter it;
         size_t got;
         srs_odd_iter_init(&it, m, a->j, f, 1);
@@ -434,6 +444,15 @@ static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
                     srs_fail(ctx, rc, "lift: no stencil for odd vertex %llu of level %u",
                              (unsigned long long)r[q].id, a->j);
             }
+            if (!rc && cur) {
+                /* the records of srs_level_read_coef, read here: a chunk of
+                 * the mapped input instead of a whole level's array */
+                rc = srs_cursor_read(cur, a->j, pos, got, cin[0]);
+                if (!rc) rc = srs_level_check_finite(ctx, cin[0], got, a->j, pos);
+                srs_rss_touch(ctx, got * 12 + SRS_RSS_PROBE);
+                coef = cin[0];
+                pos += got;
+            }
             if (rc) break;
             srs_rss_touch(ctx, srs_odd_batch_bytes(r, got)); /* stencil points, details, coefficients */
             srs_frame_batch(M, (const uint64_t(*)[4])pe, got, fr, code);
@@ -442,7 +461,7 @@ static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
                 double *d = b->fine + 3 * r[q].id;
                 if (a->inverse) {
                     from_coef(&fr[q], coef, D[q], d);
-                    copy3(coef, d);
+                    if (!cur) copy3(coef, d);
                 } else {
                     to_coef(&fr[q], d, D[q], coef);
                 }
@@ -451,6 +470,7 @@ static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
         }
     }
     srs_bfly_ws_free(ctx, ws);
+    srs_cursor_free(cur);
     if (a->st) {
         __atomic_fetch_add(&a->st->odd, odd, __ATOMIC_RELAXED);
         for (int k = 0; k < 4; k++)
@@ -481,9 +501,9 @@ int srs_lift_frames(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_l
 
 /* ---- whole levels ------------------------------------------------------- */
 
-static int check_bufs(srs_ctx *ctx, unsigned j, const srs_lift_bufs *b)
+static int check_bufs(srs_ctx *ctx, unsigned j, const srs_lift_bufs *b, int inverse)
 {
-    if (!b->fine || !b->coarse || !b->coef)
+    if (!b->fine || !b->coarse || (!b->coef && !(inverse && b->coef_in)))
         return srs_fail(ctx, SRS_E_ARG, "lift: level %u: missing buffer", j);
     return SRS_OK;
 }
@@ -491,7 +511,7 @@ static int check_bufs(srs_ctx *ctx, unsigned j, const srs_lift_bufs *b)
 int srs_lift_forward(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_lift_params *p,
                      const srs_lift_bufs *b, srs_lift_stats *st)
 {
-    int rc = check_bufs(ctx, j, b);
+    int rc = check_bufs(ctx, j, b, 0);
     if (st) memset(st, 0, sizeof *st);
     if (!rc) rc = srs_lift_predict(ctx, m, j, &p->alpha_n, b->coarse, b->coef, b->fine);
     if (!rc) srs_progress_within(ctx, 10, 20); /* parts of the level's time (9-level octahedron) */
@@ -504,7 +524,7 @@ int srs_lift_forward(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_
 int srs_lift_inverse(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_lift_params *p,
                      const srs_lift_bufs *b, srs_lift_stats *st)
 {
-    int rc = check_bufs(ctx, j, b);
+    int rc = check_bufs(ctx, j, b, 1);
     if (st) memset(st, 0, sizeof *st);
     if (!rc) rc = srs_lift_frames(ctx, m, j, p, 1, b, st);
     if (!rc) srs_progress_within(ctx, 7, 10);

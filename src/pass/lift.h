@@ -28,6 +28,7 @@
 #ifndef SRS_LIFT_H
 #define SRS_LIFT_H
 
+#include "container/container.h"
 #include "stencil/butterfly.h"
 #include "pass/parallel.h"
 
@@ -79,6 +80,11 @@ typedef struct {
  */
 typedef struct {
     double *fine, *coarse, *coef, *pt, *pn;
+    /* Inverse only, with coef NULL: c is read from level j of this file as
+     * the frames need it (a chunk per task, checked finite) and d stays in
+     * the odd ids of fine alone, so the level needs no coefficient array;
+     * coef is then never written. */
+    const srs_file *coef_in;
 } srs_lift_bufs;
 
 /* Forward level j >= 1. On entry coarse = E (the even vertices of M^j on
@@ -89,8 +95,9 @@ typedef struct {
 int srs_lift_forward(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_lift_params *p,
                      const srs_lift_bufs *b, srs_lift_stats *st);
 
-/* Inverse level j >= 1. On entry coarse = M^{j-1}, coef = c. On return
- * fine = M^j, coarse = E, coef = d (the forward's d up to rounding). */
+/* Inverse level j >= 1. On entry coarse = M^{j-1}, coef = c (or coef NULL
+ * and c in coef_in). On return fine = M^j, coarse = E, coef = d (the
+ * forward's d up to rounding; with coef_in nothing). */
 int srs_lift_inverse(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_lift_params *p,
                      const srs_lift_bufs *b, srs_lift_stats *st);
 
@@ -112,11 +119,12 @@ int srs_lift_update(srs_ctx *ctx, const srs_basemesh *m, unsigned j, double gamm
                     const double *fine, double *coarse);
 /* Frames and the correction D from coarse = M^{j-1}. Forward: coef = c from
  * d = the odd ids of fine. Inverse (inverse != 0): d from coef = c, written
- * to the odd ids of fine and to coef. */
+ * to the odd ids of fine and to coef (coef NULL: c from b->coef_in, d to fine
+ * only). */
 int srs_lift_frames(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_lift_params *p,
                     int inverse, const srs_lift_bufs *b, srs_lift_stats *st);
 /* fine = M^j: the evens copied from coarse = E, the odd ids P_an(E) + d with
- * d = coef (file order). */
+ * d = coef (file order), or with coef NULL d = the odd ids of fine. */
 int srs_lift_merge(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *an,
                    const double *coarse, const double *coef, double *fine);
 

@@ -76,6 +76,7 @@ static void work_bufs(work *wk, unsigned N, unsigned j, srs_lift_bufs *b)
     b->coarse = (fine_is_a ? wk->C : wk->A).data;
     b->pt = wk->PT.data;
     b->pn = NULL;
+    b->coef_in = NULL;
 }
 
 /* The coefficient arrays of a forward. Below the top level they live in
@@ -226,10 +227,12 @@ static int inverse_core(srs_ctx *ctx, srs_file *in, work *wk, srs_level_visit fn
     if ((rc = read_params(ctx, in, N, par, &correction))) return rc;
     rc = srs_ranks_plan(ctx, m, N);
     if (!rc) rc = work_levels(ctx, wk, m, N, correction);
-    /* coef[0]: the coefficients of the current level (then its d);
-     * coef[1]: a copy of c for the visitor */
+    /* With a visitor, coef[0]: the coefficients of the current level (then
+     * its d), coef[1]: a copy of c. Without one the frames read c from the
+     * input a chunk at a time and d stays in fine: no level-sized array
+     * beyond fine and coarse, so no fresh pages to fault in for it. */
     uint64_t top = N ? srs_level_new_count(m, N) : 0;
-    if (!rc) rc = srs_store_alloc_xyz(ctx, &wk->bud.pool, top, &wk->coef[0]);
+    if (!rc && fn) rc = srs_store_alloc_xyz(ctx, &wk->bud.pool, top, &wk->coef[0]);
     if (!rc && fn) rc = srs_store_alloc_xyz(ctx, &wk->bud.pool, top, &wk->coef[1]);
     /* M^0 goes where level 1's coarse array lives */
     double *m0 = N == 0 ? wk->A.data : ((N - 1) % 2 == 0 ? wk->C.data : wk->A.data);
@@ -243,7 +246,8 @@ static int inverse_core(srs_ctx *ctx, srs_file *in, work *wk, srs_level_visit fn
         srs_lift_bufs b;
         work_bufs(wk, N, j, &b);
         b.coef = wk->coef[0].data;
-        rc = srs_level_read_coef(ctx, in, m, j, b.coef);
+        b.coef_in = in;
+        if (b.coef) rc = srs_level_read_coef(ctx, in, m, j, b.coef);
         if (!rc && fn) srs_level_copy_span(ctx, wk->coef[1].data, b.coef, srs_level_new_count(m, j));
         uint64_t w = srs_level_new_count(m, j);
         struct srs_progress_span outer = srs_progress_span(ctx, &pm, at, at + w);
@@ -277,11 +281,20 @@ int srs_transform_inverse(srs_ctx *ctx, srs_file *in, srs_sink out, const srs_tr
         base.pos = (double *)mn; /* base vertices have the same ids at every level */
         srs_container_desc d = {SRS_KIND_GEOMETRY, o->scalar, N, o->zstd_level, o->faces_per_block};
         srs_transform_tail t = {ctx, in, N, srs_level_vertex_count(m, N), NULL};
+        /* The scratch that orders the records: the coarse array of the last
+         * level, done with (M^N is in the other one); the top level passes
+         * through it in batches of faces. A mesh whose largest face does not
+         * fit (tiny bases at one level) takes an array of its own. */
+        uint64_t cap = N ? srs_level_vertex_count(m, N - 1) : 0;
+        double *scratch = mn == wk.A.data ? wk.C.data : wk.A.data;
+        if (N && srs_level_face_max(m, N) > cap) {
+            cap = srs_level_new_count(m, N);
+            rc = srs_store_alloc_xyz(ctx, &wk.bud.pool, cap, &wk.coef[0]);
+            scratch = wk.coef[0].data;
+        }
         srs_level_feed feed;
-        /* coef[0] is done with and holds the largest level */
-        srs_level_feed_init(ctx, &feed, m, N, mn, wk.coef[0].data, N ? srs_level_new_count(m, N) : 0,
-                            NULL);
-        rc = srs_transform_write_output(ctx, out, o, &d, &base, &feed, &t, rc);
+        srs_level_feed_init(ctx, &feed, m, N, mn, scratch, cap, NULL);
+        if (!rc) rc = srs_transform_write_output(ctx, out, o, &d, &base, &feed, &t, rc);
     }
     work_free(ctx, &wk);
     srs_ranks_unplan(ctx);

@@ -50,10 +50,14 @@ static int write_levels(srs_ctx *ctx, srs_writer *w, srs_level_feed *lf, unsigne
         if (srs_ranks_multi(ctx)) {
             rc = srs_ranks_funnel(ctx, cnt, 24, feed_src, lf, put_records, &pt, rc);
         } else { /* one process: the writer copies from the feed's records, no funnel buffer */
-            for (uint64_t done = 0; done < cnt && !rc; done += PUT_RECORDS) {
-                size_t k = cnt - done < PUT_RECORDS ? (size_t)(cnt - done) : PUT_RECORDS;
-                rc = put_records(&pt, lf->rec, k);
-                srs_level_feed_skip(lf, k);
+            for (uint64_t done = 0, n; done < cnt && !rc; done += n) {
+                rc = srs_level_feed_avail(lf, &n);
+                if (!rc && n == 0) rc = srs_fail(ctx, SRS_E_GENERIC, "level %u: the feed ran out of records", l);
+                if (rc) break;
+                n = n < cnt - done ? n : cnt - done;
+                n = n < PUT_RECORDS ? n : PUT_RECORDS;
+                rc = put_records(&pt, lf->rec, (size_t)n);
+                srs_level_feed_skip(lf, (size_t)n);
             }
         }
         if (!rc && w) rc = srs_writer_level_end(w);

@@ -372,6 +372,7 @@ typedef struct {
     double *F;
     srs_bfly_ws *ws;
     const srs_ctx *ctx; /* for the resident-set reports of each row */
+    int add;            /* odd points: F += P (srs_butterfly_merge) instead of F = P */
 } bfly_face;
 
 static inline void copy3(double *d, const double *s)
@@ -379,6 +380,21 @@ static inline void copy3(double *d, const double *s)
     d[0] = s[0];
     d[1] = s[1];
     d[2] = s[2];
+}
+
+/* The regular prediction of odd point fid into F: stored, or added to the d
+ * held there (d + P: the same bits as the P + d of a separate merge, as IEEE
+ * addition is commutative). */
+static inline void put_eval8(const bfly_face *c, const uint64_t pt[8], uint64_t fid)
+{
+    double *o = c->F + 3 * fid;
+    if (!c->add) {
+        srs_bfly_eval8(c->C, pt, c->wt, o);
+        return;
+    }
+    double x[3];
+    srs_bfly_eval8(c->C, pt, c->wt, x);
+    o[0] += x[0], o[1] += x[1], o[2] += x[2];
 }
 
 /*
@@ -465,8 +481,15 @@ static int predict_border(bfly_face *c, srs_gp p, uint64_t fid)
     srs_rss_touch(c->ctx, 2 * SRS_RSS_PROBE);
     int r = border_stencil(c, p, pt, &st);
     if (r < 0) return -r;
-    if (r) srs_bfly_eval8(c->C, pt, c->wt, c->F + 3 * fid);
-    else srs_butterfly_eval(&st, c->wt, c->C, c->F + 3 * fid);
+    if (r) {
+        put_eval8(c, pt, fid);
+    } else if (!c->add) {
+        srs_butterfly_eval(&st, c->wt, c->C, c->F + 3 * fid);
+    } else {
+        double x[3], *o = c->F + 3 * fid;
+        srs_butterfly_eval(&st, c->wt, c->C, x);
+        o[0] += x[0], o[1] += x[1], o[2] += x[2];
+    }
     return SRS_OK;
 }
 
@@ -491,7 +514,7 @@ static int unfolded_canonical(const srs_basemesh *m, unsigned j, srs_gp odd, uin
 {
     if (j == 0 || j > BFLY_MAX_J || odd.f >= m->nf) return 0;
     if ((uint64_t)odd.u + odd.v + odd.w != (uint64_t)1 << j) return 0;
-    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, NULL, NULL, NULL, NULL, NULL};
+    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, NULL, NULL, NULL, NULL, NULL, 0};
     face_init(&c, odd.f);
     uint64_t q[8];
     if (!unfolded_stencil(&c, odd, q)) return 0;
@@ -534,7 +557,7 @@ int srs_butterfly_predict2(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bf
                            const srs_bfly_weights *w2, double o1[3], double o2[3])
 {
     if (j == 0 || j > BFLY_MAX_J || odd.f >= m->nf) return SRS_E_ARG;
-    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, w1, coarse, NULL, ws, NULL};
+    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, w1, coarse, NULL, ws, NULL, 0};
     face_init(&c, odd.f);
     uint64_t pt[8];
     srs_stencil st;
@@ -596,7 +619,7 @@ static int odd_row(bfly_face *c, uint64_t v, int type, uint64_t Va, uint64_t Wlo
         if ((int64_t)W >= flo && (int64_t)W <= fhi) {
             uint64_t pt[8];
             for (int k = 0; k < 8; k++) pt[k] = rb[k] + W;
-            srs_bfly_eval8(c->C, pt, c->wt, c->F + 3 * fid);
+            put_eval8(c, pt, fid);
         } else {
             srs_gp p = {c->f, (uint32_t)(c->n - v - w), (uint32_t)v, (uint32_t)w};
             int rc = predict_border(c, p, fid);
@@ -665,9 +688,9 @@ static int face_edges(bfly_face *c)
     return SRS_OK;
 }
 
-int srs_butterfly_subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j,
-                            const srs_bfly_weights *wt, const double *coarse, double *fine,
-                            uint32_t face_begin, uint32_t face_end)
+static int subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *wt,
+                     const double *coarse, double *fine, uint32_t face_begin, uint32_t face_end,
+                     int add)
 {
     if (j == 0 || j > BFLY_MAX_J || j > ctx->limits.max_levels)
         return srs_fail(ctx, SRS_E_ARG, "butterfly: level %u out of range 1..%u", j,
@@ -678,7 +701,7 @@ int srs_butterfly_subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j,
                         face_begin, face_end, m->nf);
     srs_bfly_ws *ws = srs_bfly_ws_create(ctx, m);
     if (!ws) return srs_fail_keep(ctx, SRS_E_NOMEM, "butterfly: out of memory for the workspace");
-    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, wt, coarse, fine, ws, ctx};
+    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, wt, coarse, fine, ws, ctx, add};
     int rc = SRS_OK;
     for (uint32_t f = face_begin; f < face_end && !rc; f++) {
         face_init(&c, f);
@@ -689,6 +712,19 @@ int srs_butterfly_subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j,
     }
     srs_bfly_ws_free(ctx, ws);
     return rc;
+}
+
+int srs_butterfly_subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j,
+                            const srs_bfly_weights *wt, const double *coarse, double *fine,
+                            uint32_t face_begin, uint32_t face_end)
+{
+    return subdivide(ctx, m, j, wt, coarse, fine, face_begin, face_end, 0);
+}
+
+int srs_butterfly_merge(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *wt,
+                        const double *coarse, double *fine, uint32_t face_begin, uint32_t face_end)
+{
+    return subdivide(ctx, m, j, wt, coarse, fine, face_begin, face_end, 1);
 }
 
 /* ---- the odd vertices of one patch in file order ---------------------------- */

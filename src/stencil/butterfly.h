@@ -164,6 +164,12 @@ int srs_butterfly_subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j,
                             const srs_bfly_weights *wt, const double *coarse, double *fine,
                             uint32_t face_begin, uint32_t face_end);
 
+/* srs_butterfly_subdivide, but on entry fine holds the details d at the odd
+ * ids: they become d + P (the inverse's merge in place, bitwise the same as
+ * subdividing and then adding d); the evens are copied from coarse. */
+int srs_butterfly_merge(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *wt,
+                        const double *coarse, double *fine, uint32_t face_begin, uint32_t face_end);
+
 
 /* ---- the odd vertices of one patch in file order -------------------------- */
 

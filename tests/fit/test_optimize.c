@@ -61,7 +61,7 @@ static void lvl_free(lvl *L)
 
 static srs_lift_bufs lvl_bufs(lvl *L)
 {
-    srs_lift_bufs b = {L->fine, L->coarse, L->coef, L->pt, L->pn};
+    srs_lift_bufs b = {.fine = L->fine, .coarse = L->coarse, .coef = L->coef, .pt = L->pt, .pn = L->pn};
     return b;
 }
 

@@ -81,7 +81,7 @@ static void bufs_free(bufs *b)
 
 static srs_lift_bufs lb(const bufs *b)
 {
-    srs_lift_bufs r = {b->fine, b->coarse, b->coef, b->pt, b->pn};
+    srs_lift_bufs r = {.fine = b->fine, .coarse = b->coarse, .coef = b->coef, .pt = b->pt, .pn = b->pn};
     return r;
 }
 

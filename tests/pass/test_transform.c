@@ -6,6 +6,7 @@
 #include "convert/gen.h"
 #include "io/meshio.h"
 #include "pass/transform.h"
+#include "mesh/patchorder.h"
 #include "core/testing.h"
 
 #include <unistd.h>
@@ -375,6 +376,79 @@ static void test_walk(void)
     srs_ctx_free(ctx);
 }
 
+/* The inverse reads the coefficients chunk by chunk, keeps d in the fine
+ * array and writes the top level through the last coarse array in batches
+ * of faces (or an array of its own when one face's records do not fit: a
+ * one-triangle base). Its output must equal, bitwise, M^N of the walk,
+ * which still keeps each level's coefficients and d in an array of their
+ * own, put in file order here. */
+typedef struct {
+    unsigned N;
+    double *mn; /* flat M^N, copied at the last level */
+    uint64_t n;
+} top_acc;
+
+static int top_visit(void *opaque, const srs_basemesh *m, unsigned j, const double *coef,
+                     const double *detail, const double *fine)
+{
+    top_acc *a = opaque;
+    (void)coef, (void)detail;
+    if (j != a->N) return 0;
+    a->n = srs_level_vertex_count(m, j);
+    a->mn = malloc(a->n * 24);
+    if (a->mn) memcpy(a->mn, fine, a->n * 24);
+    return a->mn ? 0 : SRS_E_NOMEM;
+}
+
+static void test_inverse_in_place(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    const double tri_pos[] = {0, 0, 0, 1, 0, 0.1, 0.2, 1, 0};
+    const uint32_t tri[] = {0, 1, 2};
+    const char *names[] = {"one triangle", "tetrahedron", "torus", "disk", "bipyramid:11", NULL};
+    for (int i = 0; names[i]; i++)
+        for (unsigned N = 1; N <= 4; N++)
+            for (unsigned T = 1; T <= 3; T += 2) {
+                srs_ctx_set_threads(ctx, T);
+                tu_membuf a = {0}, w = {0}, b = {0};
+                srs_gen_params p;
+                tu_gen_displaced(&p, i ? names[i] : NULL, N, SRS_REFINE_BUTTERFLY, 3);
+                if (!i) p.base = NULL, p.base_nv = 3, p.base_nf = 1, p.base_pos = tri_pos, p.base_tri = tri;
+                int rc = srs_gen_write(ctx, &p, tu_membuf_sink(&a));
+                if (!rc) rc = forward_mem(ctx, &a, NULL, &w);
+                if (!rc) rc = inverse_mem(ctx, &w, NULL, &b);
+                CHECK_MSG(rc == SRS_OK, "%s, %u levels: %s", names[i], N, srs_ctx_message(ctx));
+                srs_file *fw = rc ? NULL : tu_open_membuf(ctx, &w), *fb = rc ? NULL : tu_open_membuf(ctx, &b);
+                top_acc acc = {N, NULL, 0};
+                CHECK(fw && srs_transform_walk(ctx, fw, NULL, top_visit, &acc, NULL) == SRS_OK);
+                long bad = acc.mn ? 0 : 1;
+                const srs_basemesh *m = fw ? srs_file_mesh(fw) : NULL;
+                for (unsigned l = 0; m && fb && acc.mn && l <= N; l++) {
+                    uint64_t c = l ? srs_level_new_count(m, l) : m->nv, k = 0;
+                    double *r = malloc(c * 24);
+                    CHECK(r && srs_file_read(fb, l, 0, c, r) == SRS_OK);
+                    for (uint32_t f = 0; l && f < m->nf; f++) {
+                        srs_porder it;
+                        srs_gp gp;
+                        srs_porder_init(&it, m, l, f);
+                        while (srs_porder_next(&it, &gp, 1) == 1) {
+                            unsigned sh = N - l;
+                            srs_gp q = {gp.f, gp.u << sh, gp.v << sh, gp.w << sh};
+                            bad += memcmp(r + 3 * k++, acc.mn + 3 * srs_gp_id(m, N, q), 24) != 0;
+                        }
+                    }
+                    for (uint64_t v = 0; !l && v < c; v++) bad += memcmp(r + 3 * v, acc.mn + 3 * v, 24) != 0;
+                    CHECK(!l || k == c);
+                    free(r);
+                }
+                CHECK_MSG(bad == 0, "%s, %u levels, %u threads: %ld records differ", names[i], N, T, bad);
+                free(acc.mn);
+                srs_file_close(fw), srs_file_close(fb);
+                tu_membuf_free(&a), tu_membuf_free(&w), tu_membuf_free(&b);
+            }
+    srs_ctx_free(ctx);
+}
+
 /* real semi-regular meshes made outside the project (importer + transform) */
 static void test_shared_data(void)
 {
@@ -480,6 +554,7 @@ int main(int argc, char **argv)
     (void)argc;
     argv0 = argv[0];
     RUN(test_roundtrip);
+    RUN(test_inverse_in_place);
     RUN(test_srw_layout);
     RUN(test_butterfly_zero);
     RUN(test_identical_outputs);

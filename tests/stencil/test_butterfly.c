@@ -543,6 +543,50 @@ static void test_linear_reproduction(void)
     srs_ctx_free(ctx);
 }
 
+/* srs_butterfly_merge (the inverse's merge in place) == subdividing into a
+ * separate array and adding d at the odd ids, bitwise, on every mesh and
+ * level, also over split face ranges; it fails (and this test with it) if
+ * the merge rounds P and d in another order or skips a vertex. */
+static void test_merge_in_place(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    tmesh *t = malloc(sizeof *t);
+    const srs_bfly_weights wt = {0.55, 0.1, -0.075};
+    long odd = 0;
+    const int meshes[] = {1, 2, 3, 7, 8, 9, 5};
+    for (size_t mi = 0; mi < sizeof meshes / sizeof *meshes; mi++) {
+        mesh_by_index(meshes[mi], t);
+        srs_basemesh m;
+        if (build(ctx, t, &m)) { CHECK(0); continue; }
+        for (unsigned j = 1; j <= 5; j++) {
+            uint64_t nf = srs_level_vertex_count(&m, j);
+            double *C = random_level(ctx, &m, j - 1), *D = random_level(ctx, &m, j);
+            double *F = nan_array(ctx, nf), *G = malloc(nf * 24);
+            memcpy(G, D, nf * 24);
+            CHECK(srs_butterfly_subdivide(ctx, &m, j, &wt, C, F, 0, m.nf) == SRS_OK);
+            uint32_t half = m.nf / 3;
+            CHECK(srs_butterfly_merge(ctx, &m, j, &wt, C, G, 0, half) == SRS_OK);
+            CHECK(srs_butterfly_merge(ctx, &m, j, &wt, C, G, half, m.nf) == SRS_OK);
+            long bad = 0;
+            for (uint64_t id = 0; id < nf; id++) {
+                srs_gp p;
+                int o = is_odd(&m, j, id, &p);
+                odd += o;
+                for (int k = 0; k < 3; k++) {
+                    double ref = o ? F[3 * id + k] + D[3 * id + k] : F[3 * id + k];
+                    if (memcmp(&ref, &G[3 * id + k], sizeof ref)) bad++;
+                }
+            }
+            CHECK_MSG(bad == 0, "%s level %u: %ld coordinates differ", t->name, j, bad);
+            srs_free(ctx, C), srs_free(ctx, D), srs_free(ctx, F), free(G);
+        }
+        srs_basemesh_free(ctx, &m);
+    }
+    CHECK(odd > 10000);
+    free(t);
+    srs_ctx_free(ctx);
+}
+
 /* srs_butterfly_subdivide (fast path inside patches) == the generic stencil
  * of every odd vertex, bitwise; evens are copies; every vertex is written by
  * exactly one face, so split face ranges give the same array. */
@@ -822,6 +866,7 @@ int main(int argc, char **argv)
     RUN(test_affine_invariance);
     RUN(test_linear_reproduction);
     RUN(test_fast_equals_generic);
+    RUN(test_merge_in_place);
     RUN(test_threads_and_speed);
     RUN(test_errors);
     RUN(test_openmesh_oracle);
