@@ -5,6 +5,7 @@
  * strictly inside one patch by row arithmetic on the flat layout instead.
  */
 #include "stencil/butterfly.h"
+#include "stencil/frame.h"
 
 #include "core/residency.h"
 
@@ -373,6 +374,7 @@ typedef struct {
     srs_bfly_ws *ws;
     const srs_ctx *ctx; /* for the resident-set reports of each row */
     int add;            /* odd points: F += P (srs_butterfly_merge) instead of F = P */
+    int path;           /* SRS_FRAME_PATH_*: the rows' code path (available here) */
 } bfly_face;
 
 static inline void copy3(double *d, const double *s)
@@ -514,7 +516,7 @@ static int unfolded_canonical(const srs_basemesh *m, unsigned j, srs_gp odd, uin
 {
     if (j == 0 || j > BFLY_MAX_J || odd.f >= m->nf) return 0;
     if ((uint64_t)odd.u + odd.v + odd.w != (uint64_t)1 << j) return 0;
-    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, NULL, NULL, NULL, NULL, NULL, 0};
+    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, NULL, NULL, NULL, NULL, NULL, 0, 0};
     face_init(&c, odd.f);
     uint64_t q[8];
     if (!unfolded_stencil(&c, odd, q)) return 0;
@@ -557,7 +559,7 @@ int srs_butterfly_predict2(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bf
                            const srs_bfly_weights *w2, double o1[3], double o2[3])
 {
     if (j == 0 || j > BFLY_MAX_J || odd.f >= m->nf) return SRS_E_ARG;
-    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, w1, coarse, NULL, ws, NULL, 0};
+    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, w1, coarse, NULL, ws, NULL, 0, 0};
     face_init(&c, odd.f);
     uint64_t pt[8];
     srs_stencil st;
@@ -597,6 +599,99 @@ static int fast_columns(const bfly_offsets *o, uint64_t Va, uint64_t hm, int64_t
     return ok;
 }
 
+/* ---- the rows' regular stretch: srs_bfly_eval8 on consecutive columns ---- */
+
+/* Point k of column W is row rb[k] + W of the coarse level, so the eight
+ * points of consecutive columns are consecutive records, and their odd
+ * points every other record of the fine row (F below points at the first).
+ * The vector paths keep x, y and z of one prediction in the lanes of one
+ * register and apply srs_bfly_eval8's operations in its order to each lane,
+ * (a sa + b sb) + c sc with no contraction (-ffp-contract=off), so every
+ * lane is the scalar result bitwise; the merge adds d + P as put_eval8. */
+static void row_scalar(const bfly_face *c, const uint64_t rb[8], uint64_t W0, uint64_t W1, double *F)
+{
+    for (uint64_t W = W0; W <= W1; W++, F += 6) {
+        uint64_t pt[8];
+        for (int k = 0; k < 8; k++) pt[k] = rb[k] + W;
+        if (!c->add) {
+            srs_bfly_eval8(c->C, pt, c->wt, F);
+        } else {
+            double x[3];
+            srs_bfly_eval8(c->C, pt, c->wt, x);
+            F[0] += x[0], F[1] += x[1], F[2] += x[2];
+        }
+    }
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define BFLY_HAVE_SIMD 1
+#include <immintrin.h>
+
+/* x and y in one SSE2 register, z alone */
+static void row_sse2(const bfly_face *c, const uint64_t rb[8], uint64_t W0, uint64_t W1, double *F)
+{
+    const double wa = c->wt->a, wb = c->wt->b, wc = c->wt->c;
+    const __m128d a = _mm_set1_pd(wa), b = _mm_set1_pd(wb), cc = _mm_set1_pd(wc);
+    const double *p[8];
+    for (int k = 0; k < 8; k++) p[k] = c->C + 3 * (rb[k] + W0);
+    for (uint64_t W = W0; W <= W1; W++, F += 6) {
+        __m128d sa = _mm_add_pd(_mm_loadu_pd(p[0]), _mm_loadu_pd(p[1]));
+        __m128d sb = _mm_add_pd(_mm_loadu_pd(p[2]), _mm_loadu_pd(p[3]));
+        __m128d sc = _mm_add_pd(_mm_add_pd(_mm_loadu_pd(p[4]), _mm_loadu_pd(p[5])),
+                                _mm_add_pd(_mm_loadu_pd(p[6]), _mm_loadu_pd(p[7])));
+        __m128d r = _mm_add_pd(_mm_add_pd(_mm_mul_pd(a, sa), _mm_mul_pd(b, sb)), _mm_mul_pd(cc, sc));
+        double za = p[0][2] + p[1][2], zb = p[2][2] + p[3][2];
+        double zc = (p[4][2] + p[5][2]) + (p[6][2] + p[7][2]);
+        double z = wa * za + wb * zb + wc * zc;
+        if (c->add) {
+            r = _mm_add_pd(_mm_loadu_pd(F), r);
+            z = F[2] + z;
+        }
+        _mm_storeu_pd(F, r);
+        F[2] = z;
+        for (int k = 0; k < 8; k++) p[k] += 3;
+    }
+}
+
+/* x, y, z in three lanes of one AVX2 register (masked: the fourth lane reads
+ * and writes nothing) */
+__attribute__((target("avx2"))) static void row_avx2(const bfly_face *c, const uint64_t rb[8],
+                                                     uint64_t W0, uint64_t W1, double *F)
+{
+    const __m256i m = _mm256_set_epi64x(0, -1, -1, -1);
+    const __m256d a = _mm256_set1_pd(c->wt->a), b = _mm256_set1_pd(c->wt->b),
+                  cc = _mm256_set1_pd(c->wt->c);
+    const double *p[8];
+    for (int k = 0; k < 8; k++) p[k] = c->C + 3 * (rb[k] + W0);
+    for (uint64_t W = W0; W <= W1; W++, F += 6) {
+        __m256d sa = _mm256_add_pd(_mm256_maskload_pd(p[0], m), _mm256_maskload_pd(p[1], m));
+        __m256d sb = _mm256_add_pd(_mm256_maskload_pd(p[2], m), _mm256_maskload_pd(p[3], m));
+        __m256d sc = _mm256_add_pd(_mm256_add_pd(_mm256_maskload_pd(p[4], m), _mm256_maskload_pd(p[5], m)),
+                                   _mm256_add_pd(_mm256_maskload_pd(p[6], m), _mm256_maskload_pd(p[7], m)));
+        __m256d r = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a, sa), _mm256_mul_pd(b, sb)),
+                                  _mm256_mul_pd(cc, sc));
+        if (c->add) r = _mm256_add_pd(_mm256_maskload_pd(F, m), r);
+        _mm256_maskstore_pd(F, m, r);
+        for (int k = 0; k < 8; k++) p[k] += 3;
+    }
+}
+#endif
+
+static void row_fast(const bfly_face *c, const uint64_t rb[8], uint64_t W0, uint64_t W1, double *F)
+{
+#ifdef BFLY_HAVE_SIMD
+    if (c->path == SRS_FRAME_PATH_AVX2) {
+        row_avx2(c, rb, W0, W1, F);
+        return;
+    }
+    if (c->path == SRS_FRAME_PATH_SSE2) {
+        row_sse2(c, rb, W0, W1, F);
+        return;
+    }
+#endif
+    row_scalar(c, rb, W0, W1, F);
+}
+
 static int odd_row(bfly_face *c, uint64_t v, int type, uint64_t Va, uint64_t Wlo, uint64_t Whi,
                    unsigned wodd)
 {
@@ -617,9 +712,9 @@ static int odd_row(bfly_face *c, uint64_t v, int type, uint64_t Va, uint64_t Wlo
         uint64_t w = 2 * W + wodd;
         uint64_t fid = frow + w;
         if ((int64_t)W >= flo && (int64_t)W <= fhi) {
-            uint64_t pt[8];
-            for (int k = 0; k < 8; k++) pt[k] = rb[k] + W;
-            put_eval8(c, pt, fid);
+            /* the whole regular stretch at once */
+            row_fast(c, rb, W, (uint64_t)fhi, c->F + 3 * fid);
+            W = (uint64_t)fhi;
         } else {
             srs_gp p = {c->f, (uint32_t)(c->n - v - w), (uint32_t)v, (uint32_t)w};
             int rc = predict_border(c, p, fid);
@@ -690,8 +785,10 @@ static int face_edges(bfly_face *c)
 
 static int subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *wt,
                      const double *coarse, double *fine, uint32_t face_begin, uint32_t face_end,
-                     int add)
+                     int add, int path)
 {
+    int paths = srs_frame_batch_paths();
+    while (path > SRS_FRAME_PATH_SCALAR && !(paths & (1 << path))) path--;
     if (j == 0 || j > BFLY_MAX_J || j > ctx->limits.max_levels)
         return srs_fail(ctx, SRS_E_ARG, "butterfly: level %u out of range 1..%u", j,
                         ctx->limits.max_levels < BFLY_MAX_J ? ctx->limits.max_levels
@@ -701,7 +798,7 @@ static int subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_
                         face_begin, face_end, m->nf);
     srs_bfly_ws *ws = srs_bfly_ws_create(ctx, m);
     if (!ws) return srs_fail_keep(ctx, SRS_E_NOMEM, "butterfly: out of memory for the workspace");
-    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, wt, coarse, fine, ws, ctx, add};
+    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, wt, coarse, fine, ws, ctx, add, path};
     int rc = SRS_OK;
     for (uint32_t f = face_begin; f < face_end && !rc; f++) {
         face_init(&c, f);
@@ -718,13 +815,20 @@ int srs_butterfly_subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j,
                             const srs_bfly_weights *wt, const double *coarse, double *fine,
                             uint32_t face_begin, uint32_t face_end)
 {
-    return subdivide(ctx, m, j, wt, coarse, fine, face_begin, face_end, 0);
+    return subdivide(ctx, m, j, wt, coarse, fine, face_begin, face_end, 0, SRS_FRAME_PATH_AVX2);
+}
+
+int srs_butterfly_subdivide_on(srs_ctx *ctx, int path, int merge, const srs_basemesh *m,
+                               unsigned j, const srs_bfly_weights *wt, const double *coarse,
+                               double *fine, uint32_t face_begin, uint32_t face_end)
+{
+    return subdivide(ctx, m, j, wt, coarse, fine, face_begin, face_end, merge != 0, path);
 }
 
 int srs_butterfly_merge(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *wt,
                         const double *coarse, double *fine, uint32_t face_begin, uint32_t face_end)
 {
-    return subdivide(ctx, m, j, wt, coarse, fine, face_begin, face_end, 1);
+    return subdivide(ctx, m, j, wt, coarse, fine, face_begin, face_end, 1, SRS_FRAME_PATH_AVX2);
 }
 
 /* ---- the odd vertices of one patch in file order ---------------------------- */

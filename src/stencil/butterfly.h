@@ -170,6 +170,14 @@ int srs_butterfly_subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j,
 int srs_butterfly_merge(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bfly_weights *wt,
                         const double *coarse, double *fine, uint32_t face_begin, uint32_t face_end);
 
+/* srs_butterfly_subdivide (merge 0) or srs_butterfly_merge (merge != 0) with
+ * the regular stretches of the patch rows on code path `path` (frame.h's
+ * SRS_FRAME_PATH_*: scalar, SSE2, AVX2; the widest available below it):
+ * both functions take the widest; every path gives the same bits (tests). */
+int srs_butterfly_subdivide_on(srs_ctx *ctx, int path, int merge, const srs_basemesh *m,
+                               unsigned j, const srs_bfly_weights *wt, const double *coarse,
+                               double *fine, uint32_t face_begin, uint32_t face_end);
+
 
 /* ---- the odd vertices of one patch in file order -------------------------- */
 

@@ -5,6 +5,7 @@
  * with OpenMesh's ModifiedButterflyT through tests/oracle_openmesh.
  */
 #include "stencil/butterfly.h"
+#include "stencil/frame.h"
 #include "core/pool.h"
 #include "testutil.h"
 
@@ -587,6 +588,61 @@ static void test_merge_in_place(void)
     srs_ctx_free(ctx);
 }
 
+/* Every code path of the rows (scalar, SSE2, AVX2 where this CPU has them)
+ * gives the scalar path's bits, subdividing and merging, over whole and
+ * split face ranges, on coordinates spread over many magnitudes; the paths
+ * not available here are reported (they fall back to the next one). */
+static void test_row_paths(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    tmesh *t = malloc(sizeof *t);
+    const srs_bfly_weights wt = {0.55, 0.1, -0.075};
+    int paths = srs_frame_batch_paths();
+    printf("  row paths on this CPU: scalar%s%s\n", paths & (1 << SRS_FRAME_PATH_SSE2) ? ", SSE2" : "",
+           paths & (1 << SRS_FRAME_PATH_AVX2) ? ", AVX2" : "");
+    long compared = 0;
+    const int meshes[] = {1, 2, 3, 7, 8, 9, 5};
+    for (size_t mi = 0; mi < sizeof meshes / sizeof *meshes; mi++) {
+        mesh_by_index(meshes[mi], t);
+        srs_basemesh m;
+        if (build(ctx, t, &m)) { CHECK(0); continue; }
+        for (unsigned j = 1; j <= 6; j++) {
+            uint64_t nc = srs_level_vertex_count(&m, j - 1), nf = srs_level_vertex_count(&m, j);
+            double *C = random_level(ctx, &m, j - 1), *D = random_level(ctx, &m, j);
+            for (uint64_t i = 0; i < 3 * nc; i++) C[i] = ldexp(C[i], (int)(i % 61) - 30);
+            double *R[2], *X = malloc(nf * 24);
+            for (int merge = 0; merge < 2; merge++) {
+                R[merge] = malloc(nf * 24);
+                memcpy(R[merge], D, nf * 24);
+                CHECK(srs_butterfly_subdivide_on(ctx, SRS_FRAME_PATH_SCALAR, merge, &m, j, &wt, C,
+                                                 R[merge], 0, m.nf) == SRS_OK);
+                for (int path = SRS_FRAME_PATH_SSE2; path <= SRS_FRAME_PATH_AVX2; path++) {
+                    memcpy(X, D, nf * 24);
+                    uint32_t cut = m.nf / 2;
+                    CHECK(srs_butterfly_subdivide_on(ctx, path, merge, &m, j, &wt, C, X, 0, cut) == SRS_OK);
+                    CHECK(srs_butterfly_subdivide_on(ctx, path, merge, &m, j, &wt, C, X, cut, m.nf) == SRS_OK);
+                    long bad = memcmp(X, R[merge], nf * 24) != 0;
+                    CHECK_MSG(bad == 0, "%s level %u, path %d, merge %d: differs from the scalar path",
+                              t->name, j, path, merge);
+                    compared += (long)nf;
+                }
+            }
+            /* the public entry points take the widest path */
+            memcpy(X, D, nf * 24);
+            CHECK(srs_butterfly_subdivide(ctx, &m, j, &wt, C, X, 0, m.nf) == SRS_OK);
+            CHECK(memcmp(X, R[0], nf * 24) == 0);
+            memcpy(X, D, nf * 24);
+            CHECK(srs_butterfly_merge(ctx, &m, j, &wt, C, X, 0, m.nf) == SRS_OK);
+            CHECK(memcmp(X, R[1], nf * 24) == 0);
+            srs_free(ctx, C), srs_free(ctx, D), free(R[0]), free(R[1]), free(X);
+        }
+        srs_basemesh_free(ctx, &m);
+    }
+    CHECK(compared > 100000);
+    free(t);
+    srs_ctx_free(ctx);
+}
+
 /* srs_butterfly_subdivide (fast path inside patches) == the generic stencil
  * of every odd vertex, bitwise; evens are copies; every vertex is written by
  * exactly one face, so split face ranges give the same array. */
@@ -867,6 +923,7 @@ int main(int argc, char **argv)
     RUN(test_linear_reproduction);
     RUN(test_fast_equals_generic);
     RUN(test_merge_in_place);
+    RUN(test_row_paths);
     RUN(test_threads_and_speed);
     RUN(test_errors);
     RUN(test_openmesh_oracle);
