@@ -40,15 +40,17 @@ best() {
         r=$(awk -v a="$c1" -v b="$c2" 'BEGIN { printf "%.2f", 2 * a / b }')
         ctl_lo=$(awk -v a="$ctl_lo" -v b="$r" 'BEGIN { print (b < a) ? b : a }')
         ctl_hi=$(awk -v a="$ctl_hi" -v b="$r" 'BEGIN { print (b > a) ? b : a }')
-        /usr/bin/time -f '%e %U %S' -o "$W/time" "$@" > /dev/null 2> "$W/stderr" ||
+        /usr/bin/time -f '%e %U %S %R %M' -o "$W/time" "$@" > /dev/null 2> "$W/stderr" ||
             { echo "  $what: FAILED: $(tail -n 3 "$W/stderr")"; return 1; }
-        read -r e u s < "$W/time"
+        read -r e u s flt rss < "$W/time"
         bw=$(awk -v a="$bw" -v b="$e" 'BEGIN { print (b < a) ? b : a }')
         [ "$bw" = "$e" ] && bc=$(awk -v u="$u" -v s="$s" 'BEGIN { print u + s }')
     done
     eval "T_$what=$bw"
-    printf '  %-12s best of %s: %6.3f s wall, %6.3f s cpu, %6.2f M vertices/s\n' "$what" "$REPS" "$bw" "$bc" \
-        "$(rate "$V" "$bw")"
+    # minor faults and peak RSS of the last run: fresh pages (first touches of
+    # anonymous memory) are what the working arrays cost beyond the arithmetic
+    printf '  %-12s best of %s: %6.3f s wall, %6.3f s cpu, %6.2f M vertices/s; %s minor faults, peak RSS %s MiB\n' \
+        "$what" "$REPS" "$bw" "$bc" "$(rate "$V" "$bw")" "$flt" "$((rss / 1024))"
 }
 for T in 1 2; do
     best "forward_T$T" "$SRS" -f forward -T $T --mem "$MEM" "$W/m.srm" -o "$W/m.srw"
