@@ -1,11 +1,9 @@
 /* base.c -- input cleaning (weld, degenerate faces, unreferenced vertices,
- * manifold check) and the base mesh: quadric simplification
- * (meshoptimizer), topology check against the input, needle removal by
- * edge flips. */
+ * manifold check) and the base mesh: simplification (simplify.c),
+ * topology check against the input, needle removal by edge flips. */
 #include "remesh/remesh.h"
 
 #include <math.h>
-#include <meshoptimizer.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -313,68 +311,16 @@ done:
 
 /* ---- the base mesh ----------------------------------------------------- */
 
-typedef struct {
-    uint32_t key[3];
-    uint32_t f;
-} face_key;
-
-static int cmp_face_key(const void *pa, const void *pb)
-{
-    const face_key *a = pa, *b = pb;
-    for (int k = 0; k < 3; k++)
-        if (a->key[k] != b->key[k]) return a->key[k] < b->key[k] ? -1 : 1;
-    return a->f < b->f ? -1 : a->f > b->f;
-}
-
-/* meshoptimizer can collapse a thin part into two faces on the same three
- * vertices, back to back (their edges are then used by four faces): such
- * pairs enclose no area and are removed. Returns the faces kept. */
-static size_t drop_coincident_faces(srs_ctx *ctx, uint32_t *fv, size_t nf)
-{
-    face_key *k = srs_malloc(ctx, nf * sizeof *k);
-    uint8_t *drop = srs_calloc(ctx, nf, 1);
-    if (!k || !drop) {
-        srs_free(ctx, k);
-        srs_free(ctx, drop);
-        return nf; /* the manifold check then fails as before */
-    }
-    for (size_t f = 0; f < nf; f++) {
-        uint32_t a = fv[3 * f], b = fv[3 * f + 1], c = fv[3 * f + 2], t;
-        if (a > b) t = a, a = b, b = t;
-        if (b > c) t = b, b = c, c = t;
-        if (a > b) t = a, a = b, b = t;
-        k[f].key[0] = a, k[f].key[1] = b, k[f].key[2] = c, k[f].f = (uint32_t)f;
-    }
-    qsort(k, nf, sizeof *k, cmp_face_key);
-    for (size_t i = 0; i < nf;) {
-        size_t j = i + 1;
-        while (j < nf && !memcmp(k[j].key, k[i].key, sizeof k[i].key)) j++;
-        if (j - i > 1)
-            for (size_t q = i; q < j; q++) drop[k[q].f] = 1;
-        i = j;
-    }
-    size_t out = 0;
-    for (size_t f = 0; f < nf; f++)
-        if (!drop[f]) {
-            memmove(fv + 3 * out, fv + 3 * f, 3 * sizeof *fv);
-            out++;
-        }
-    srs_free(ctx, k);
-    srs_free(ctx, drop);
-    return out;
-}
-
 /* One simplification to about target faces (or error); fv/nf get the
  * compacted result, vmap its vertices. */
-static int simplify_once(srs_ctx *ctx, const srs_flatmesh *in, const float *fpos, uint64_t target,
+static int simplify_once(srs_ctx *ctx, const srs_flatmesh *in, const srs_bvh *bvh, srs_collapse_log *log, uint64_t target,
                          double error, uint32_t *dst, uint32_t *newid, uint32_t **vmap_out,
                          uint32_t *nv_out, uint32_t *nf_out)
 {
-    size_t n = meshopt_simplify(dst, in->tri, (size_t)in->nf * 3, fpos, (size_t)in->nv,
-                                3 * sizeof(float), (size_t)target * 3, error > 0 ? (float)error : 1.0f,
-                                0, NULL);
-    n = 3 * drop_coincident_faces(ctx, dst, n / 3);
-    uint32_t nf = (uint32_t)(n / 3);
+    uint32_t nf = 0;
+    int rc = srs_remesh_simplify(ctx, in, bvh, target, error, log, dst, &nf);
+    if (rc) return rc;
+    size_t n = (size_t)nf * 3;
     if (nf == 0) return SRS_E_TOPOLOGY;
     memset(newid, 0xff, in->nv * sizeof *newid);
     uint32_t nv = 0;
@@ -392,20 +338,18 @@ static int simplify_once(srs_ctx *ctx, const srs_flatmesh *in, const float *fpos
 }
 
 int srs_remesh_base(srs_ctx *ctx, const srs_flatmesh *in, const srs_basemesh *topo, const srs_surface_ref *sref,
-                    uint64_t target_faces, double target_error, srs_basemesh *base,
+                    srs_collapse_log *log, uint64_t target_faces, double target_error, srs_basemesh *base,
                     uint32_t **vmap_out, srs_remesh_info *rep)
 {
     memset(base, 0, sizeof *base);
     *vmap_out = NULL;
-    float *fpos = srs_malloc(ctx, (size_t)in->nv * 3 * sizeof *fpos);
     uint32_t *dst = srs_malloc(ctx, (size_t)in->nf * 3 * sizeof *dst);
     uint32_t *newid = srs_malloc(ctx, (size_t)in->nv * sizeof *newid);
     uint8_t *is_base = srs_calloc(ctx, in->nv, 1);
     double *bpos = NULL, *bvn = NULL;
     uint32_t *vmap = NULL;
     int rc = SRS_OK;
-    if (!fpos || !dst || !newid || !is_base) { rc = SRS_E_NOMEM; goto done; }
-    for (uint64_t i = 0; i < in->nv * 3; i++) fpos[i] = (float)in->pos[i];
+    if (!dst || !newid || !is_base) { rc = SRS_E_NOMEM; goto done; }
     if (target_faces < 4) target_faces = 4;
     if (target_faces > in->nf) target_faces = in->nf;
     int found = 0;
@@ -413,7 +357,7 @@ int srs_remesh_base(srs_ctx *ctx, const srs_flatmesh *in, const srs_basemesh *to
         uint32_t nv = 0, nf = 0;
         srs_free(ctx, vmap);
         vmap = NULL;
-        rc = simplify_once(ctx, in, fpos, target_error > 0 ? 0 : target_faces, target_error, dst, newid,
+        rc = simplify_once(ctx, in, sref->bvh, log, target_error > 0 ? 0 : target_faces, target_error, dst, newid,
                            &vmap, &nv, &nf);
         if (rc == SRS_E_NOMEM) goto done;
         if (rc == SRS_OK) {
@@ -473,7 +417,6 @@ int srs_remesh_base(srs_ctx *ctx, const srs_flatmesh *in, const srs_basemesh *to
     *vmap_out = vmap;
     vmap = NULL;
 done:
-    srs_free(ctx, fpos);
     srs_free(ctx, dst);
     srs_free(ctx, newid);
     srs_free(ctx, is_base);

@@ -95,6 +95,7 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
     double *fn = NULL, *vn = NULL, *xyz = NULL;
     uint32_t *vmap = NULL, *tri = NULL;
     srs_writer *w = NULL;
+    srs_collapse_log clog = {0};
     int rc = srs_remesh_clean(ctx, in, opts->weld_eps, &cm, &topo, &r.welded, &r.dropped_faces);
     if (rc) return rc;
     r.in_vertices = cm.nv;
@@ -125,7 +126,7 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
         srs_free(ctx, tri);
         vmap = NULL, tri = NULL, xyz = NULL;
         r.ray_hits = r.ray_fallbacks = 0;
-        if ((rc = srs_remesh_base(ctx, &cm, &topo, &sref, target, opts->base_error, &base, &vmap, &r))) goto done;
+        if ((rc = srs_remesh_base(ctx, &cm, &topo, &sref, &clog, target, opts->base_error, &base, &vmap, &r))) goto done;
         if (base.nf > ctx->limits.max_base_faces) {
             rc = srs_fail(ctx, SRS_E_LIMIT, "base mesh of %u faces exceeds the limit of %u", base.nf,
                           (unsigned)ctx->limits.max_base_faces);
@@ -224,6 +225,7 @@ done:
     srs_raybvh_free(ctx, ray);
     srs_basemesh_free(ctx, &base);
     srs_basemesh_free(ctx, &topo);
+    srs_collapse_log_free(ctx, &clog);
     srs_flatmesh_free(ctx, &cm);
     return rc;
 }

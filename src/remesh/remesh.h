@@ -71,6 +71,35 @@ typedef struct {
 int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_opts *opts,
                         srs_sink sink, srs_remesh_info *rep);
 
+/* ---- simplify.c: the base's simplification ----------------------------- */
+
+/* Half-edge collapses of the cleaned input (a manifold) down to
+ * target_faces, or, when max_error > 0, while the cost stays under
+ * max_error (a fraction of the bounding-box diagonal); the cost of a
+ * collapse is the squared distance of the input vertices it stands for to
+ * its new faces (and of the new faces' centroids and edge midpoints to
+ * the input, by bvh) plus the quadric error. Keeps the topology (link
+ * condition, boundaries, components of at least 4 vertices), never turns a
+ * face by more than about 75 degrees or makes a new one with an angle
+ * under 12 degrees (unless the one it replaces had a smaller one). dst
+ * (in->nf * 3) gets the faces, *nf_out their count, in input vertex ids. */
+typedef struct srs_collapse_log srs_collapse_log;
+int srs_remesh_simplify(srs_ctx *ctx, const srs_flatmesh *in, const srs_bvh *bvh, uint64_t target_faces,
+                        double max_error, srs_collapse_log *log, uint32_t *dst, uint32_t *nf_out);
+
+/* The collapses of a run to a face count, in order: the greedy order does
+ * not depend on the target, so a base with more faces is the first
+ * collapses of this run, replayed without costs (the adaptive base grows
+ * by 1.5 x per try). Passed to srs_remesh_simplify (NULL: none); a run to
+ * a smaller count, or to an error bound, is made anew and not recorded. */
+struct srs_collapse_log {
+    uint32_t *step;     /* 3 per collapse: removed vertex, kept vertex, faces left */
+    uint32_t n, cap;
+    uint64_t target;    /* the face count it was run to */
+    int valid;
+};
+void srs_collapse_log_free(srs_ctx *ctx, srs_collapse_log *log);
+
 /* ---- base.c: input cleaning and the base mesh ------------------------- */
 
 /* The input as the base mesh sees it: closest faces, their unit normals,
@@ -92,7 +121,7 @@ int srs_remesh_clean(srs_ctx *ctx, const srs_flatmesh *in, double eps, srs_flatm
  * gives the input index of each) with the genus, boundary loops and
  * components of the input; edge flips remove needles. *vmap is allocated. */
 int srs_remesh_base(srs_ctx *ctx, const srs_flatmesh *in, const srs_basemesh *topo, const srs_surface_ref *sref,
-                    uint64_t target_faces, double target_error, srs_basemesh *base,
+                    srs_collapse_log *log, uint64_t target_faces, double target_error, srs_basemesh *base,
                     uint32_t **vmap, srs_remesh_info *rep);
 
 /* ---- raycast.c: nearest ray hit on the input --------------------------- */

@@ -13,13 +13,13 @@
 #include <math.h>
 
 /* measured PSNR at 4 and 5 levels less about 0.5 dB (docs/spec/REMESH.md:
- * 89.02, 76.14, 84.13 dB at 4 levels, 92.48 and 84.69 at 5) */
-#define PSNR_BUNNY4 88.5
-#define PSNR_DRAGON4 87.3
-#define PSNR_ROCKER4 75.6
-#define PSNR_OPEN4 83.6
-#define PSNR_BUNNY5 92.0
-#define PSNR_ROCKER5 84.2
+ * 80.12, 89.37, 77.78, 84.26 dB at 4 levels, 88.96 and 90.15 at 5) */
+#define PSNR_BUNNY4 79.6
+#define PSNR_DRAGON4 88.8
+#define PSNR_ROCKER4 77.2
+#define PSNR_OPEN4 83.7
+#define PSNR_BUNNY5 88.4
+#define PSNR_ROCKER5 89.6
 
 typedef struct {
     const char *name;
@@ -27,7 +27,6 @@ typedef struct {
     uint32_t loops;
     double psnr4;       /* reached at 4 levels (the issue asks 75 dB) */
     int twice;          /* check determinism on this one */
-    int may_refuse;     /* folds may be left: then refused, nothing written */
     uint64_t base_faces; /* 0: the adaptive base */
 } mesh_case;
 
@@ -36,12 +35,13 @@ typedef struct {
  * on all four. docs/spec/REMESH.md lists the measured values and which
  * targets of the issue are missed (a base of about 1 %). */
 static const mesh_case cases[] = {
-    {"irregular/bunny-7k.obj", 0, 0, PSNR_BUNNY4, 0, 0, 0},
-    /* the base the adaptive rule ends at (sixth try), which alone takes
-     * minutes: only that one here */
-    {"irregular/fat-dragon-16k.obj", 0, 0, PSNR_DRAGON4, 0, 1, 3366},
-    {"irregular/rocker-arm-10k.obj", 1, 0, PSNR_ROCKER4, 1, 0, 0},
-    {"irregular/bunny-open-9k.obj", 0, 1, PSNR_OPEN4, 0, 0, 0},
+    {"irregular/bunny-7k.obj", 0, 0, PSNR_BUNNY4, 0, 0},
+    /* the base the adaptive rule ends at (sixth try: the remeshes from the
+     * five smaller ones are over 0.45 % of the diagonal from the input),
+     * which alone takes half a minute: only that one here */
+    {"irregular/fat-dragon-16k.obj", 0, 0, PSNR_DRAGON4, 0, 2376},
+    {"irregular/rocker-arm-10k.obj", 1, 0, PSNR_ROCKER4, 1, 0},
+    {"irregular/bunny-open-9k.obj", 0, 1, PSNR_OPEN4, 0, 0},
 };
 
 static srs_remesh_opts default_opts(unsigned levels)
@@ -103,13 +103,6 @@ static void check_levels(const mesh_case *c, unsigned levels, double psnr_min)
     srs_remesh_info r;
     tu_membuf a = {0}, b = {0};
     int rc = srs_remesh_flatmesh(ctx, &in, &o, tu_membuf_sink(&a), &r);
-    if (rc && c->may_refuse) {
-        /* not met on this mesh (docs/spec/REMESH.md): the folds are refused, not shipped */
-        printf("  %s: %u levels refused: %s\n", c->name, levels, srs_ctx_message(ctx));
-        CHECK(rc == SRS_E_TOPOLOGY && strstr(srs_ctx_message(ctx), "fold") != NULL);
-        CHECK(a.len == 0);
-        goto out;
-    }
     CHECK_MSG(rc == SRS_OK, "%s", srs_ctx_message(ctx));
     if (rc) goto out;
     if (c->twice && levels == 4) { /* the same bytes twice */
@@ -178,6 +171,85 @@ static void test_bunny_open(void) { PLAIN_BUILD_ONLY(); check_mesh(&cases[3]); }
 /* 5 levels on the two meshes fast enough for the suite */
 static void test_bunny7k_5(void) { PLAIN_BUILD_ONLY(); check_levels(&cases[0], 5, PSNR_BUNNY5); }
 static void test_rocker_arm_5(void) { PLAIN_BUILD_ONLY(); check_levels(&cases[2], 5, PSNR_ROCKER5); }
+
+static double tri_min_angle(const double *pos, const uint32_t *t)
+{
+    double m = 180;
+    for (int k = 0; k < 3; k++) {
+        const double *o = pos + 3 * (size_t)t[k], *x = pos + 3 * (size_t)t[(k + 1) % 3], *y = pos + 3 * (size_t)t[(k + 2) % 3];
+        double u[3], w[3];
+        for (int c = 0; c < 3; c++) u[c] = x[c] - o[c], w[c] = y[c] - o[c];
+        double cs = (u[0] * w[0] + u[1] * w[1] + u[2] * w[2]) /
+                    sqrt((u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]));
+        double ang = acos(fmax(-1, fmin(1, cs))) * 180 / M_PI;
+        if (ang < m) m = ang;
+    }
+    return m;
+}
+
+/* The simplifier: a run to 3 % of the faces is the first collapses of a
+ * run to 1 % (the log the adaptive base replays gives the same faces as a
+ * run of its own), keeps the input's topology, and makes no new face with
+ * an angle under 12 degrees unless the face it replaced had a smaller one:
+ * its smallest angle is at least the smaller of 12 and the input's. */
+static void test_simplify_replay(void)
+{
+    char path[512];
+    if (!test_data_path(path, sizeof path, "irregular/rocker-arm-10k.obj"))
+        SKIP("shared data folder absent (../shared/data)");
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_flatmesh in;
+    int prc = tu_parse_file(ctx, path, &in);
+    if (prc == -1) { srs_ctx_free(ctx); SKIP("%s not readable", path); }
+    CHECK(prc == SRS_OK);
+    srs_bvh *bvh = NULL;
+    CHECK(srs_bvh_build(ctx, in.pos, in.nv, in.tri, in.nf, &bvh) == SRS_OK);
+    uint32_t *a = malloc(in.nf * 3 * sizeof *a), *b = malloc(in.nf * 3 * sizeof *b);
+    uint32_t na = 0, nb = 0, nc = 0;
+    srs_collapse_log log = {0};
+    CHECK(srs_remesh_simplify(ctx, &in, bvh, in.nf / 100, 0, &log, a, &na) == SRS_OK);
+    CHECK(log.valid && log.n > 0);
+    CHECK_MSG(na <= in.nf / 100 + 2, "%u faces for a target of %llu", na, (unsigned long long)(in.nf / 100));
+    CHECK(srs_remesh_simplify(ctx, &in, bvh, 3 * in.nf / 100, 0, &log, a, &na) == SRS_OK); /* replayed */
+    CHECK(srs_remesh_simplify(ctx, &in, bvh, 3 * in.nf / 100, 0, NULL, b, &nb) == SRS_OK); /* run anew */
+    CHECK(na == nb && !memcmp(a, b, (size_t)na * 3 * sizeof *a));
+    srs_basemesh t, s;
+    CHECK(srs_basemesh_build(ctx, (uint32_t)in.nv, (uint32_t)in.nf, in.tri, NULL, &t) == SRS_OK);
+    /* compact to the used vertices, as the base is */
+    uint32_t *id = malloc(in.nv * sizeof *id);
+    double *p = malloc(in.nv * 3 * sizeof *p);
+    memset(id, 0xff, in.nv * sizeof *id);
+    for (uint32_t i = 0; i < 3 * na; i++) {
+        if (id[a[i]] == UINT32_MAX) {
+            memcpy(p + 3 * (size_t)nc, in.pos + 3 * (size_t)a[i], 3 * sizeof *p);
+            id[a[i]] = nc++;
+        }
+        b[i] = id[a[i]];
+    }
+    CHECK(srs_basemesh_build(ctx, nc, na, b, p, &s) == SRS_OK);
+    double amin_in = 180, amin = 180;
+    for (uint64_t f = 0; f < in.nf; f++) {
+        double x = tri_min_angle(in.pos, in.tri + 3 * f);
+        if (x < amin_in) amin_in = x;
+    }
+    for (uint32_t f = 0; f < na; f++) {
+        double x = tri_min_angle(in.pos, a + 3 * (size_t)f);
+        if (x < amin) amin = x;
+    }
+    printf("  rocker-arm-10k: %u faces, smallest angle %.2f degrees (input %.2f)\n", na, amin, amin_in);
+    CHECK(amin >= fmin(12, amin_in) - 1e-9);
+    CHECK(s.genus == t.genus && s.components == t.components && s.boundary_loops == t.boundary_loops);
+    srs_basemesh_free(ctx, &s);
+    srs_basemesh_free(ctx, &t);
+    free(id);
+    free(p);
+    srs_collapse_log_free(ctx, &log);
+    free(a);
+    free(b);
+    srs_bvh_free(ctx, bvh);
+    srs_flatmesh_free(ctx, &in);
+    srs_ctx_free(ctx);
+}
 
 /* ---- bad input ---------------------------------------------------------- */
 
@@ -341,6 +413,7 @@ int main(void)
     RUN(test_degenerate_and_empty);
     RUN(test_small_closed);
     RUN(test_count_flipped);
+    RUN(test_simplify_replay);
     RUN(test_bunny7k);
     RUN(test_fat_dragon);
     RUN(test_rocker_arm);
