@@ -1027,8 +1027,9 @@ typedef struct {
     unsigned levels;        /* subdivision levels N, 1..10 (0: SRS_E_ARG) */
     uint64_t base_faces;    /* target faces of the base mesh; 0 = 1 % of the
                                input's (at least 8) */
-    double base_error;      /* > 0: simplify down to this quadric error
-                               (relative to the input's extent) instead */
+    double base_error;      /* > 0: simplify while a collapse stays within
+                               this distance to the input (relative to the
+                               input's bounding-box diagonal) instead */
     double weld;            /* merge vertices in the same cell of this size
                                first (0: exact duplicates only) */
     unsigned relax_iters;   /* tangential relaxation sweeps per level; 0 = 4 */

@@ -21,7 +21,7 @@ static const char remesh_help[] =
     "bounding-box diagonal). Method: docs/spec/REMESH.md.\n"
     "  --levels N       subdivision levels, 1..10 (required)\n"
     "  --base-faces F   target base faces [1 % of the input's, at least 8]\n"
-    "  --base-error E   simplify to quadric error E (fraction of the extent) instead\n"
+    "  --base-error E   simplify while within E (fraction of the diagonal) instead\n"
     "  --weld EPS       merge vertices in the same cell of size EPS first\n"
     "                   [exact duplicates only]\n"
     "  --predict P      where a new vertex starts before it is moved onto the input:\n"
