@@ -137,8 +137,7 @@ static void cross3(const double *a, const double *b, double *o)
 }
 static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
-/* Smallest angle of triangle (a, b, c), degrees (0 when degenerate). */
-static double min_angle(const double *a, const double *b, const double *c)
+double srs_remesh_min_angle(const double *a, const double *b, const double *c)
 {
     const double *p[3] = {a, b, c};
     double m = 180;
@@ -243,7 +242,7 @@ static int flip_pass(srs_ctx *ctx, const srs_surface_ref *s, uint32_t nv, uint32
     uint32_t nmade = 0;
     *worst = 180;
     for (uint32_t f = 0; f < nf; f++) {
-        double a = min_angle(pos + 3 * (size_t)fv[3 * f], pos + 3 * (size_t)fv[3 * f + 1], pos + 3 * (size_t)fv[3 * f + 2]);
+        double a = srs_remesh_min_angle(pos + 3 * (size_t)fv[3 * f], pos + 3 * (size_t)fv[3 * f + 1], pos + 3 * (size_t)fv[3 * f + 2]);
         if (a < *worst) *worst = a;
     }
     for (uint32_t e = 0; e < m.ne; e++) {
@@ -262,9 +261,9 @@ static int flip_pass(srs_ctx *ctx, const srs_surface_ref *s, uint32_t nv, uint32
         int bad_new = off_surface(s, pos, vn, c, d, b) + off_surface(s, pos, vn, d, c, a);
         if (bad_new > bad_old) continue;
         if (bad_new == bad_old) {
-            double old = fmin(min_angle(pa, pb, pc), min_angle(pb, pa, pd));
+            double old = fmin(srs_remesh_min_angle(pa, pb, pc), srs_remesh_min_angle(pb, pa, pd));
             if (old >= 25) continue;
-            double nw = fmin(min_angle(pc, pd, pb), min_angle(pd, pc, pa));
+            double nw = fmin(srs_remesh_min_angle(pc, pd, pb), srs_remesh_min_angle(pd, pc, pa));
             if (nw <= old + 1e-6) continue;
             double n1[3], n2[3], n3[3], n4[3];
             tri_normal(pa, pb, pc, n1);
@@ -390,7 +389,7 @@ int srs_remesh_base(srs_ctx *ctx, const srs_flatmesh *in, const srs_basemesh *to
                     rep->base_flips = flips;
                     double m = 180;
                     for (uint32_t f = 0; f < nf; f++) {
-                        double a = min_angle(bpos + 3 * (size_t)dst[3 * f], bpos + 3 * (size_t)dst[3 * f + 1], bpos + 3 * (size_t)dst[3 * f + 2]);
+                        double a = srs_remesh_min_angle(bpos + 3 * (size_t)dst[3 * f], bpos + 3 * (size_t)dst[3 * f + 1], bpos + 3 * (size_t)dst[3 * f + 2]);
                         if (a < m) m = a;
                     }
                     rep->base_min_angle = m;

@@ -117,6 +117,9 @@ typedef struct {
 int srs_remesh_clean(srs_ctx *ctx, const srs_flatmesh *in, double eps, srs_flatmesh *out,
                      srs_basemesh *topo, uint64_t *welded, uint64_t *dropped);
 
+/* Smallest angle of triangle (a, b, c), degrees (0 when degenerate). */
+double srs_remesh_min_angle(const double *a, const double *b, const double *c);
+
 /* A base mesh of the cleaned input (its vertices are input vertices: vmap
  * gives the input index of each) with the genus, boundary loops and
  * components of the input; edge flips remove needles. *vmap is allocated. */

@@ -126,22 +126,6 @@ static void face_n(const double *a, const double *b, const double *c, double n[3
     n[2] = e1[0] * e2[1] - e1[1] * e2[0];
 }
 
-static double min_angle_deg(const double *a, const double *b, const double *c)
-{
-    const double *p[3] = {a, b, c};
-    double m = 180;
-    for (int k = 0; k < 3; k++) {
-        const double *o = p[k], *x = p[(k + 1) % 3], *y = p[(k + 2) % 3];
-        double u[3] = {x[0] - o[0], x[1] - o[1], x[2] - o[2]}, w[3] = {y[0] - o[0], y[1] - o[1], y[2] - o[2]};
-        double lu = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]), lw = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-        if (lu <= 0 || lw <= 0) return 0;
-        double cs = (u[0] * w[0] + u[1] * w[1] + u[2] * w[2]) / (lu * lw);
-        double ang = acos(cs > 1 ? 1 : cs < -1 ? -1 : cs) * (180 / M_PI);
-        if (ang < m) m = ang;
-    }
-    return m;
-}
-
 static int face_has(const simp *s, uint32_t f, uint32_t v)
 {
     const uint32_t *t = s->fv + 3 * (size_t)f;
@@ -260,8 +244,8 @@ static double collapse_cost(simp *s, uint32_t u, uint32_t v, int full)
         double l1 = sqrt(n1[0] * n1[0] + n1[1] * n1[1] + n1[2] * n1[2]);
         if (l1 <= 0 || l0 <= 0) return -1;
         if ((n0[0] * n1[0] + n0[1] * n1[1] + n0[2] * n1[2]) < MAX_TURN_COS * l0 * l1) return -1;
-        double a1 = min_angle_deg(p[0], p[1], p[2]);
-        if (a1 < MIN_ANGLE_DEG && a1 < min_angle_deg(o[0], o[1], o[2])) return -1;
+        double a1 = srs_remesh_min_angle(p[0], p[1], p[2]);
+        if (a1 < MIN_ANGLE_DEG && a1 < srs_remesh_min_angle(o[0], o[1], o[2])) return -1;
     }
     double qe = quad_err(s->q + 11 * (size_t)u, s->q + 11 * (size_t)v, pv);
     if (!full) return qe;
