@@ -18,7 +18,7 @@ OPT     ?= -O2
 WARN    := -std=c11 -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes
 CPPFLAGS_ALL := -Iinclude -Isrc -D_GNU_SOURCE -DSRS_BUILDING
 CFLAGS_ALL   := $(WARN) $(OPT) -g -fPIC -fvisibility=hidden -pthread -ffp-contract=off $(CFLAGS)
-LDLIBS_ALL   := -lzstd -lxxhash -lmeshoptimizer -lm -pthread $(LDLIBS)
+LDLIBS_ALL   := -lzstd -lxxhash -lm -pthread $(LDLIBS)
 
 # `make mpi` (MPI=1): the same CLI built with mpicc, the MPI transport of
 # src/pass/ranks_mpi.c compiled in (docs/guide/MPI.md).
@@ -45,7 +45,6 @@ SONAME := libsrstream.so.$(VERSION_MAJOR)
 
 # Debian packages the build and the tests need (header file -> package).
 DEPS_BUILD := /usr/include/zstd.h:libzstd-dev /usr/include/xxhash.h:libxxhash-dev \
-              /usr/include/meshoptimizer.h:libmeshoptimizer-dev \
               /usr/bin/pkg-config:pkg-config
 DEPS_MPI   := /usr/bin/mpicc:libopenmpi-dev /usr/bin/mpirun:openmpi-bin
 # the benchmarks: GNU time, callgrind's instruction counts, Draco for bench-rd

@@ -25,7 +25,7 @@ LV=${SPEED_LEVELS:-7}; CGLV=${SPEED_CG_LEVELS:-6}; MEM=${SPEED_MEM:-2G}; REPS=${
 V=$("$SRS" info --json "$W/m.srm" | sed 's/.*"vertices":\([0-9]*\).*/\1/')
 cat "$W/m.srm" > /dev/null
 cc -O2 -pthread -o "$W/spin" bench/spin.c || exit 0
-cc -O2 -Iinclude -o "$W/kernel" bench/kernel.c "$B/libsrstream.a" -lzstd -lxxhash -lmeshoptimizer -lm -pthread || exit 0
+cc -O2 -Iinclude -o "$W/kernel" bench/kernel.c "$B/libsrstream.a" -lzstd -lxxhash -lm -pthread || exit 0
 echo "  mesh: gen --base (level 0 of bunny-disk3) --levels $LV --refine butterfly: $V vertices, --mem $MEM"
 
 # best WHAT T CMD...: best of REPS wall times of CMD (and its user+sys), with

@@ -9,7 +9,7 @@
 top=$(cd "$(dirname "$0")/../.." && pwd)
 lib="$SRS_BUILD/libsrstream.a"
 CC=${CC:-cc}
-LIBS="-lzstd -lxxhash -lmeshoptimizer -lm -pthread"
+LIBS="-lzstd -lxxhash -lm -pthread"
 
 if [ ! -f "$lib" ]; then
     fail "no $lib"
