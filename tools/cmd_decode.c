@@ -29,12 +29,16 @@ static const char decode_help[] =
     "                       shortest that reads back to the decoded value\n"
     "  --json               a JSON summary on stdout (needs -o FILE)\n"
     CLI_THREADS_HELP
+    "  --mem SIZE           working memory, e.g. 64M (default 256M); beyond it the\n"
+    "                       decoded coefficients go to unlinked temporary files in\n"
+    "                       $TMPDIR, and so does a stream read from a pipe\n"
     "A prefix is reported on stderr (unless -q); a whole stream only with -v.\n";
 
 typedef struct {
     const char *in, *out;
     srs_decode_options dopts;
     int srm, binary, scalar, json, threads;
+    uint64_t mem;
     srs_format fmt;
 } decode_args;
 
@@ -99,6 +103,10 @@ static int parse(int argc, char **argv, decode_args *a)
         else if (!strcmp(argv[i], "--f32")) a->scalar = 4;
         else if (!strcmp(argv[i], "--f64")) a->scalar = 8;
         else if ((m = cli_threads_opt("decode", argc, argv, &i, &a->threads))) { if (m < 0) return -m; }
+        else if ((m = cli_opt(argc, argv, &i, "--mem", &val))) {
+            if (m < 0 || cli_parse_u64(val, 1, &a->mem) || a->mem == 0)
+                return cli_usage("decode", "--mem needs a size such as 512M or 2G");
+        }
         else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("decode", "unknown option '%s'", argv[i]);
         else if (!a->in) a->in = argv[i];
         else if (!a->out) return cli_guard_second_input("decode", argv[i]);
@@ -148,6 +156,11 @@ int cmd_decode(int argc, char **argv)
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("decode", "out of memory");
     srs_ctx_set_threads(ctx, cli_threads(a.threads));
+    if (a.mem) {
+        srs_limits l = srs_ctx_limits(ctx);
+        l.mem_budget = a.mem;
+        srs_ctx_set_limits(ctx, &l);
+    }
     cli_out o = CLI_OUT_CLOSED;
     srs_input in = cli_input(a.in);
     if ((rc = check_input(ctx, &in))) goto done;

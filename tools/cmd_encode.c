@@ -29,13 +29,16 @@ static const char encode_help[] =
     "  --format srz         the output is a .srz whatever its name\n"
     "  --json               a JSON summary on stdout (needs -o FILE)\n"
     CLI_THREADS_HELP
+    "  --mem SIZE           working memory, e.g. 64M (default 256M); beyond it the\n"
+    "                       coefficients, trees and block streams go to unlinked\n"
+    "                       temporary files in $TMPDIR (the stream is the same)\n"
     "Blocks of whole coding trees are coded independently (on -T threads, the\n"
-    "stream the same for any count); a budget is met by rate allocation.\n"
-    "Memory: all coefficients in RAM, about 90 bytes per vertex of M^N.\n";
+    "stream the same for any count); a budget is met by rate allocation.\n";
 
 typedef struct {
     const char *in, *out;
     int json, threads;
+    uint64_t mem;
     srs_encode_options eo;
     int out_fmt; /* --format srz */
 } encode_args;
@@ -77,6 +80,9 @@ static int parse(int argc, char **argv, encode_args *a)
             a->eo.tangent_lag = (unsigned)u;
         } else if ((m = cli_threads_opt("encode", argc, argv, &i, &a->threads))) {
             if (m < 0) return -m;
+        } else if ((m = cli_opt(argc, argv, &i, "--mem", &val))) {
+            if (m < 0 || cli_parse_u64(val, 1, &a->mem) || a->mem == 0)
+                return cli_usage("encode", "--mem needs a size such as 512M or 2G");
         } else if (argv[i][0] == '-' && argv[i][1]) return cli_usage("encode", "unknown option '%s'", argv[i]);
         else if (!a->in) a->in = argv[i];
         else if (!a->out) return cli_guard_second_input("encode", argv[i]);
@@ -148,6 +154,11 @@ int cmd_encode(int argc, char **argv)
     srs_ctx *ctx = cli_ctx();
     if (!ctx) return cli_errorf("encode", "out of memory");
     srs_ctx_set_threads(ctx, cli_threads(a.threads));
+    if (a.mem) {
+        srs_limits l = srs_ctx_limits(ctx);
+        l.mem_budget = a.mem;
+        srs_ctx_set_limits(ctx, &l);
+    }
     cli_out o = CLI_OUT_CLOSED;
     srs_input in = cli_input(a.in);
     if ((rc = check_input(ctx, &in, &a))) goto done;

@@ -105,18 +105,7 @@ int srs_import(srs_ctx *ctx, const srs_input *in, srs_format format, const srs_i
     srs_budget bud;
     srs_budget_begin(ctx, &bud);
     srs_in_bytes b;
-    memset(&b, 0, sizeof b);
-    struct stat fst;
-    if (in->type == SRS_INPUT_FD && fstat(in->fd, &fst) == 0 && !S_ISREG(fst.st_mode)) {
-        const void *map;
-        char nb[32];
-        rc = srs_mesh_spool_fd(ctx, in->fd, srs_input_name(in, nb), ctx->limits.max_input_bytes, &map,
-                               &b.len);
-        b.data = map;
-        b.map = b.len ? (void *)map : NULL;
-    } else {
-        rc = srs_in_bytes_load(ctx, in, &b);
-    }
+    rc = srs_in_bytes_map(ctx, in, &b);
     srs_flatmesh mesh;
     srs_store pos, tri;
     memset(&mesh, 0, sizeof mesh);

@@ -152,7 +152,10 @@ int srs_decode_ex(srs_ctx *ctx, const srs_input *in, const srs_decode_options *o
     srs_export_opts mo = {.format = fmt, .binary = o.binary, .ply_float64 = o.ply_float64};
     unsigned level = o.use_level ? o.level : SRS_CODEC_FINEST;
     srs_in_bytes b;
-    if ((rc = srs_in_bytes_load(ctx, in, &b))) return rc;
+    /* a pipe is spooled, as containers are: the decoder stays within the
+     * budget whatever the stream's size */
+    if ((rc = srs_in_bytes_map(ctx, in, &b))) return rc;
+    dopts.mapped = b.map != NULL;
     srs_out_state st;
     srs_sink sink;
     srs_decode_report rep;

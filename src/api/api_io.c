@@ -321,6 +321,20 @@ int srs_in_bytes_load(srs_ctx *ctx, const srs_input *in, srs_in_bytes *b)
     }
 }
 
+int srs_in_bytes_map(srs_ctx *ctx, const srs_input *in, srs_in_bytes *b)
+{
+    struct stat st;
+    if (in->type != SRS_INPUT_FD || fstat(in->fd, &st) != 0 || S_ISREG(st.st_mode))
+        return srs_in_bytes_load(ctx, in, b);
+    memset(b, 0, sizeof *b);
+    const void *map;
+    char nb[32];
+    int rc = srs_mesh_spool_fd(ctx, in->fd, srs_input_name(in, nb), ctx->limits.max_input_bytes, &map, &b->len);
+    b->data = map;
+    b->map = b->len ? (void *)map : NULL;
+    return rc;
+}
+
 void srs_in_bytes_release(srs_ctx *ctx, srs_in_bytes *b)
 {
     if (b->map) munmap(b->map, b->len);

@@ -26,6 +26,11 @@ typedef struct {
     void *heap;     /* srs_free on release */
 } srs_in_bytes;
 int srs_in_bytes_load(srs_ctx *ctx, const srs_input *in, srs_in_bytes *b);
+/* The same, but a descriptor that is not a regular file (a pipe) is first
+ * spooled to an unlinked temporary file and mapped (srs_mesh_spool_fd), so
+ * that a reader within a memory budget can let the input's pages go: b->map
+ * is then set, as for a mapped regular file. */
+int srs_in_bytes_map(srs_ctx *ctx, const srs_input *in, srs_in_bytes *b);
 void srs_in_bytes_release(srs_ctx *ctx, srs_in_bytes *b);
 
 /* Opens a container from any input (see srstream.h for what each kind

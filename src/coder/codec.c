@@ -8,10 +8,12 @@
 #include "coder/zerotree.h"
 #include "core/pool.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #define SRZ_MAGIC "\x89SRZ\r\n\x1a\n"
 #define SRZ_VERSION_MAJOR 4
@@ -104,6 +106,7 @@ int srs_coefset_read(srs_ctx *ctx, srs_file *srw, srs_coefset *out)
         for (uint64_t at = 0; !rc && at < n; at += RECORDS_PER_STEP) {
             uint64_t k = n - at < RECORDS_PER_STEP ? n - at : RECORDS_PER_STEP;
             rc = srs_file_read(srw, l, at, k, out->coef[l] + 3 * at);
+            srs_rss_touch(ctx, 2 * 3 * sizeof(double) * k); /* the input's records and the set's */
             srs_meter_add(&pm, k);
         }
     }
@@ -130,6 +133,7 @@ int srs_coefset_write(srs_ctx *ctx, const srs_coefset *cs, unsigned levels, srs_
         for (uint64_t at = 0; !rc && at < n; at += RECORDS_PER_STEP) {
             uint64_t k = n - at < RECORDS_PER_STEP ? n - at : RECORDS_PER_STEP;
             rc = srs_writer_put(w, cs->coef[l] + 3 * at, k);
+            srs_rss_touch(ctx, 3 * sizeof(double) * k);
             srs_meter_add(&pm, k);
         }
         if (!rc) rc = srs_writer_level_end(w);
@@ -431,15 +435,32 @@ void srs_encode_defaults(srs_encode_opts *o)
 
 /* A coded block: its stream and the hull of its truncation points. */
 typedef struct {
-    uint8_t *buf;
+    uint8_t *buf;        /* NULL once spilled: the stream is at `at` in the file */
     size_t len;
+    uint64_t at;
     unsigned planes;
     srs_zt_point *pt;    /* the hull of the truncation points */
     double *slope;
     size_t npt;
-    srs_zt_point *raw;   /* every recorded point (filling a budget) */
+    srs_zt_point *raw;   /* with a budget, every recorded point (filling it);
+                            NULL once spilled, at raw_at */
     size_t nraw;
+    uint64_t raw_at;
 } blk_coded;
+
+/*
+ * The blocks' streams (and, with a budget, their raw truncation tables)
+ * add up to the stream and more: past ram_max bytes they go, a batch at a
+ * time and in block order, to one unlinked temporary file, read back with
+ * pread when the layers are written. So the encoder's memory is the
+ * coefficient set's (a spilled store beyond the budget), the hulls and
+ * the blocks in flight, not O(stream).
+ */
+typedef struct {
+    int fd;              /* -1 until the first spill */
+    uint64_t end;        /* bytes in the file */
+    uint64_t ram, ram_max;
+} blk_spill;
 
 typedef struct {
     const srs_coefset *cs;
@@ -448,8 +469,78 @@ typedef struct {
     const uint32_t *first;
     double q;
     unsigned lag;
+    int keep_raw;        /* a budget: fill_budget needs every point */
     blk_coded *out;
+    blk_spill *spill;
 } enc_arg;
+
+static int spill_write(srs_ctx *ctx, blk_spill *sp, const void *p, size_t n, uint64_t *at)
+{
+    if (sp->fd < 0 && (sp->fd = srs_temp_fd(ctx)) < 0) return SRS_E_IO;
+    *at = sp->end;
+    const uint8_t *c = p;
+    while (n) {
+        ssize_t k = pwrite(sp->fd, c, n, (off_t)sp->end);
+        if (k < 0 && errno == EINTR) continue;
+        if (k <= 0)
+            return srs_fail(ctx, SRS_E_IO, "cannot write a temporary file of block streams: %s",
+                            k < 0 ? strerror(errno) : "no progress");
+        c += k;
+        n -= (size_t)k;
+        sp->end += (uint64_t)k;
+    }
+    return SRS_OK;
+}
+
+static int spill_read(srs_ctx *ctx, const blk_spill *sp, uint64_t at, void *p, size_t n)
+{
+    uint8_t *c = p;
+    while (n) {
+        ssize_t k = pread(sp->fd, c, n, (off_t)at);
+        if (k < 0 && errno == EINTR) continue;
+        if (k <= 0)
+            return srs_fail(ctx, SRS_E_IO, "cannot read back a temporary file of block streams: %s",
+                            k < 0 ? strerror(errno) : "it is shorter than written");
+        c += k;
+        n -= (size_t)k;
+        at += (uint64_t)k;
+    }
+    return SRS_OK;
+}
+
+/* After a batch: its blocks' streams and raw tables beyond the RAM share
+ * go to the file, in block order (so the file does not depend on -T). */
+static int spill_batch(srs_ctx *ctx, const void *arg, uint32_t from, uint32_t n)
+{
+    const enc_arg *a = arg;
+    blk_spill *sp = a->spill;
+    for (uint32_t b = from; b < from + n; b++) {
+        blk_coded *k = &a->out[b];
+        uint64_t bytes = k->len + k->nraw * sizeof *k->raw;
+        if (sp->ram + bytes <= sp->ram_max) {
+            sp->ram += bytes;
+            continue;
+        }
+        int rc = k->len ? spill_write(ctx, sp, k->buf, k->len, &k->at) : SRS_OK;
+        if (!rc && k->nraw) rc = spill_write(ctx, sp, k->raw, k->nraw * sizeof *k->raw, &k->raw_at);
+        if (rc) return rc;
+        srs_free(ctx, k->buf);
+        srs_free(ctx, k->raw);
+        k->buf = NULL;
+        k->raw = NULL;
+    }
+    return SRS_OK;
+}
+
+/* Bytes [from, from + n) of block k's stream. */
+static int blk_bytes(srs_ctx *ctx, const blk_spill *sp, const blk_coded *k, uint64_t from, void *p, size_t n)
+{
+    if (k->buf) {
+        memcpy(p, k->buf + from, n);
+        return SRS_OK;
+    }
+    return spill_read(ctx, sp, k->at + from, p, n);
+}
 
 /* A block's coefficients in its tree order and units of q; *planes from
  * the largest. */
@@ -470,7 +561,10 @@ static int gather_cq(srs_ctx *ctx, const srs_coefset *cs, const srs_zt_tree *t, 
             uint64_t s = srs_zt_symbol(x);
             if (s > top) top = s;
         }
+        /* a block's records are a few runs per level of a spilled set */
+        if ((i & (SRS_RSS_STRIDE - 1)) == 0) srs_rss_touch(ctx, SRS_RSS_STRIDE * 3 * sizeof(double));
     }
+    srs_rss_touch(ctx, (uint64_t)t->levels * SRS_RSS_PROBE);
     *planes = srs_zt_planes_for(top);
     return SRS_OK;
 }
@@ -493,24 +587,35 @@ static int encode_block(srs_ctx *ctx, const void *arg, uint32_t b)
     if (!rc) rc = gather_cq(ctx, a->cs, &t, a->q, cq, &o->planes);
     if (!rc && o->planes) rc = srs_zt_encode(ctx, &t, cq, o->planes, a->lag, &e, &tr, NULL);
     if (!rc && o->planes) rc = srs_rc_enc_finish(&e);
+    double *slope = NULL;
     if (!rc && o->planes) {
         for (size_t i = 0; i < tr.len; i++)
             if (tr.a[i].bytes > e.len) tr.a[i].bytes = e.len;
         tr.a[tr.len - 1].bytes = e.len;
-        if (!(o->slope = srs_malloc(ctx, tr.len * sizeof *o->slope)) ||
-            !(o->raw = srs_malloc(ctx, tr.len * sizeof *o->raw)))
+        if (!(slope = srs_malloc(ctx, tr.len * sizeof *slope)) ||
+            (a->keep_raw && !(o->raw = srs_malloc(ctx, tr.len * sizeof *o->raw))))
             rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for a truncation table");
     }
     if (!rc && o->planes) {
-        memcpy(o->raw, tr.a, tr.len * sizeof *o->raw);
-        o->nraw = tr.len;
-        o->npt = srs_pcrd_hull(tr.a, tr.len, o->slope);
-        o->pt = tr.a;
-        tr.a = NULL;
+        if (o->raw) {
+            memcpy(o->raw, tr.a, tr.len * sizeof *o->raw);
+            o->nraw = tr.len;
+        }
+        o->npt = srs_pcrd_hull(tr.a, tr.len, slope);
+        /* the hull is kept for the whole encode, the trace only until here:
+         * one point every SRS_ZT_TRACE_EVERY decisions is bytes per vertex */
+        if (!(o->pt = srs_malloc(ctx, o->npt * sizeof *o->pt)) ||
+            !(o->slope = srs_malloc(ctx, o->npt * sizeof *o->slope)))
+            rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for a truncation table");
+    }
+    if (!rc && o->planes) {
+        memcpy(o->pt, tr.a, o->npt * sizeof *o->pt);
+        memcpy(o->slope, slope, o->npt * sizeof *o->slope);
         o->buf = e.buf;
         o->len = e.len;
         e.buf = NULL;
     }
+    srs_free(ctx, slope);
     srs_free(ctx, tr.a);
     srs_rc_enc_free(&e);
     srs_free(ctx, cq);
@@ -521,33 +626,50 @@ static int encode_block(srs_ctx *ctx, const void *arg, uint32_t b)
 /* The work on one block; blocks are independent. */
 typedef int (*blk_fn)(srs_ctx *ctx, const void *arg, uint32_t b);
 
+/* Called on the calling thread after each batch [from, from + n). */
+typedef int (*blk_after_fn)(srs_ctx *ctx, const void *arg, uint32_t from, uint32_t n);
+
 typedef struct {
     blk_fn fn;
     const void *arg;
+    const srs_allocator *scratch;
     uint32_t from;
 } blk_batch;
 
 static int batch_range(srs_ctx *ctx, void *arg, uint64_t begin, uint64_t end)
 {
     const blk_batch *r = arg;
-    for (uint64_t b = begin; b < end; b++) {
-        int rc = r->fn(ctx, r->arg, r->from + (uint32_t)b);
-        if (rc) return rc;
+    /* a block's memory from the scratch allocator: within a budget the
+     * heap, never a spilled store that the guard could drop while in use */
+    srs_ctx hc, *bc = ctx;
+    if (r->scratch) {
+        hc = *ctx;
+        hc.alloc = *r->scratch;
+        bc = &hc;
     }
-    return SRS_OK;
+    int rc = SRS_OK;
+    for (uint64_t b = begin; b < end && !rc; b++) rc = r->fn(bc, r->arg, r->from + (uint32_t)b);
+    if (bc != ctx) {
+        ctx->err = hc.err;
+        memcpy(ctx->msg, hc.msg, sizeof ctx->msg);
+    }
+    return rc;
 }
 
 /* Runs fn on blocks [0, nb) on the context's threads, a batch at a time so
- * that progress is reported from the calling thread. */
-static int run_blocks(srs_ctx *ctx, const char *stage, uint32_t nb, blk_fn fn, const void *arg)
+ * that progress is reported (and after, or NULL, run) from the calling
+ * thread. */
+static int run_blocks(srs_ctx *ctx, const char *stage, uint32_t nb, blk_fn fn, blk_after_fn after,
+                      const void *arg, const srs_allocator *scratch)
 {
     uint32_t batch = 16 * (uint32_t)(ctx->threads > 1 ? ctx->threads : 1);
-    blk_batch r = {fn, arg, 0};
+    blk_batch r = {fn, arg, scratch, 0};
     srs_progress(ctx, stage, 0, nb);
     for (uint32_t b = 0; b < nb; b += batch) {
         r.from = b;
         uint32_t n = nb - b < batch ? nb - b : batch;
         int rc = srs_pool_run(ctx, 0, n, 1, batch_range, &r);
+        if (!rc && after) rc = after(ctx, arg, b, n);
         if (rc) return rc;
         srs_progress(ctx, stage, b + n, nb);
     }
@@ -563,8 +685,9 @@ typedef struct {
     size_t nslopes;
     unsigned nlayers;
     size_t *cut;    /* [layer * nb + block]: hull point ending the block's data in that layer */
-    const srs_zt_point **fin; /* with a budget: the last layer's end of each block
-                                 when it goes past the hull (NULL: the cut) */
+    srs_zt_point *fin; /* with a budget: the last layer's end of each block
+                          when it goes past the hull (bytes 0: the cut) */
+    const blk_spill *spill; /* where spilled raw tables are */
 } blk_alloc;
 
 /* Where block b's data ends after layer l (NULL: the block has no stream). */
@@ -572,7 +695,7 @@ static const srs_zt_point *layer_point(const blk_alloc *al, unsigned l, uint32_t
 {
     const blk_coded *k = &al->blk[b];
     if (!k->npt) return NULL;
-    if (al->fin && l + 1 == al->nlayers && al->fin[b]) return al->fin[b];
+    if (al->fin && l + 1 == al->nlayers && al->fin[b].bytes) return &al->fin[b];
     return &k->pt[al->cut[(size_t)l * al->nb + b]];
 }
 
@@ -698,11 +821,14 @@ static uint64_t final_data(const blk_alloc *al)
  * its recorded points that fits what is left, its table entry's growth
  * counted at its largest. Returns the tables' bytes.
  */
-static uint64_t fill_budget(blk_alloc *al, uint64_t fixed, uint64_t budget, uint64_t tables)
+static int fill_budget(srs_ctx *ctx, blk_alloc *al, uint64_t fixed, uint64_t budget, uint64_t *tables)
 {
-    uint64_t used = fixed + tables + final_data(al);
-    if (used >= budget || !al->fin) return tables;
+    uint64_t used = fixed + *tables + final_data(al);
+    if (used >= budget || !al->fin) return SRS_OK;
     uint64_t left = budget - used;
+    srs_zt_point *tmp = NULL; /* a spilled block's raw table, read back */
+    size_t tmp_n = 0;
+    int rc = SRS_OK;
     int added = 0;
     if (!al->nlayers) { /* nothing fitted the hull: one layer from the start */
         al->nlayers = 1;
@@ -714,25 +840,40 @@ static uint64_t fill_budget(blk_alloc *al, uint64_t fixed, uint64_t budget, uint
         const blk_coded *k = &al->blk[b];
         if (!k->npt) continue;
         uint64_t from = layer_from(al, l, b), cur = layer_to(al, l, b);
+        const srs_zt_point *raw = k->raw;
+        if (!raw && k->nraw) {
+            if (k->nraw > tmp_n) {
+                srs_free(ctx, tmp);
+                if (!(tmp = srs_malloc(ctx, k->nraw * sizeof *tmp))) {
+                    rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for a truncation table");
+                    break;
+                }
+                tmp_n = k->nraw;
+            }
+            if ((rc = spill_read(ctx, al->spill, k->raw_at, tmp, k->nraw * sizeof *tmp))) break;
+            raw = tmp;
+        }
         /* the furthest raw point within cur + left, its entry's cost aside */
         size_t lo = 0, hi = k->nraw;
         while (hi - lo > 1) {
             size_t mid = lo + (hi - lo) / 2;
-            if (k->raw[mid].bytes <= cur + left) lo = mid;
+            if (raw[mid].bytes <= cur + left) lo = mid;
             else hi = mid;
         }
         for (size_t j = lo + 1; j-- > 0;) {
-            const srs_zt_point *p = &k->raw[j];
+            const srs_zt_point *p = &raw[j];
             if (p->bytes <= cur) break;
             uint64_t grow = p->bytes - cur, entry = cur > from ? varint_len(p->bytes - from) - varint_len(cur - from)
                                                               : 1 + varint_len(al->nb) + varint_len(p->bytes - from);
             if (grow + entry > left) continue;
-            al->fin[b] = p;
+            al->fin[b] = *p;
             left -= grow + entry;
             added = 1;
             break;
         }
     }
+    srs_free(ctx, tmp);
+    if (rc) return rc;
     if (!added && al->nlayers == 1 && final_data(al) == 0) al->nlayers = 0;
     uint64_t t = 0;
     for (unsigned i = 0; i < al->nlayers; i++) t += layer_table(al, i);
@@ -741,34 +882,75 @@ static uint64_t fill_budget(blk_alloc *al, uint64_t fixed, uint64_t budget, uint
         t = 0;
         for (unsigned i = 0; i < al->nlayers; i++) t += layer_table(al, i);
     }
-    return t;
+    *tables = t;
+    return SRS_OK;
 }
 
-/* The layer tables and chunks (CODER.md §8.2) into p (exactly the size
- * planned: tables plus data). */
-static uint8_t *layers_write(const blk_alloc *al, uint8_t *p)
+/* The payload on its way out: through a buffer to the hasher (the
+ * checksum the header needs first) or to the sink. */
+typedef struct {
+    srs_ctx *ctx;
+    srs_hasher *hash;    /* NULL: to sink */
+    srs_sink sink;
+    uint8_t *buf;
+    size_t len, cap;
+    uint64_t total;
+    int rc;
+} pay_out;
+
+static void pay_flush(pay_out *w)
 {
-    for (unsigned l = 0; l < al->nlayers; l++) {
+    if (!w->rc && w->len) {
+        if (w->hash) srs_hasher_update(w->hash, w->buf, w->len);
+        else w->rc = w->sink.write(w->sink.opaque, w->buf, w->len);
+    }
+    w->total += w->len;
+    w->len = 0;
+}
+
+static void pay_put(pay_out *w, const uint8_t *p, size_t n)
+{
+    while (n && !w->rc) {
+        size_t k = w->cap - w->len < n ? w->cap - w->len : n;
+        memcpy(w->buf + w->len, p, k);
+        w->len += k;
+        p += k;
+        n -= k;
+        if (w->len == w->cap) pay_flush(w);
+    }
+}
+
+/* The layer tables and chunks (CODER.md §8.2), exactly the size planned
+ * (tables plus data), chunks read from the blocks' buffers or their file. */
+static void layers_emit(const blk_alloc *al, pay_out *w)
+{
+    uint8_t v[2 * 10];
+    for (unsigned l = 0; l < al->nlayers && !w->rc; l++) {
         uint64_t m = 0;
         for (uint32_t b = 0; b < al->nb; b++) m += layer_to(al, l, b) > layer_from(al, l, b);
-        p = varint_put(p, m);
+        pay_put(w, v, (size_t)(varint_put(v, m) - v));
         long prev = -1;
         for (uint32_t b = 0; b < al->nb; b++) {
             uint64_t from = layer_from(al, l, b), to = layer_to(al, l, b);
             if (to <= from) continue;
+            uint8_t *p = v;
             if (m != al->nb) p = varint_put(p, (uint64_t)((long)b - prev - 1));
             p = varint_put(p, to - from);
+            pay_put(w, v, (size_t)(p - v));
             prev = b;
         }
-        for (uint32_t b = 0; b < al->nb; b++) {
+        for (uint32_t b = 0; b < al->nb && !w->rc; b++) {
             uint64_t from = layer_from(al, l, b), to = layer_to(al, l, b);
-            if (to > from) {
-                memcpy(p, al->blk[b].buf + from, (size_t)(to - from));
-                p += to - from;
+            while (from < to && !w->rc) {
+                size_t k = w->cap - w->len < to - from ? w->cap - w->len : (size_t)(to - from);
+                if ((w->rc = blk_bytes(w->ctx, al->spill, &al->blk[b], from, w->buf + w->len, k))) break;
+                w->len += k;
+                from += k;
+                if (w->len == w->cap) pay_flush(w);
             }
         }
     }
-    return p;
+    pay_flush(w);
 }
 
 static int step_of(srs_ctx *ctx, const srs_encode_opts *o, double *q)
@@ -816,10 +998,12 @@ typedef struct {
     blk_part bp;
     blk_coded *blk;
     blk_alloc al;
+    blk_spill spill;
 } enc_state;
 
 static void enc_state_free(srs_ctx *ctx, enc_state *s)
 {
+    if (s->spill.fd >= 0) close(s->spill.fd);
     srs_free(ctx, s->base);
     srs_free(ctx, s->index);
     blocks_free(ctx, s->blk, s->bp.count);
@@ -844,8 +1028,8 @@ static int code_blocks(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opt
         rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u blocks", s->bp.count);
     if (!rc) {
         part_firsts(&s->bp, first);
-        enc_arg a = {cs, &t, &s->bp, first, s->h.q, s->h.lag, s->blk};
-        rc = run_blocks(ctx, "encode block", s->bp.count, encode_block, &a);
+        enc_arg a = {cs, &t, &s->bp, first, s->h.q, s->h.lag, o->max_bytes != 0, s->blk, &s->spill};
+        rc = run_blocks(ctx, "encode block", s->bp.count, encode_block, spill_batch, &a, o->scratch);
     }
     srs_free(ctx, first);
     srs_zt_tree_free(ctx, &t);
@@ -857,6 +1041,7 @@ static int code_blocks(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opt
     s->index_len = index_write(&s->bp, s->blk, s->index);
     s->al.blk = s->blk;
     s->al.nb = s->bp.count;
+    s->al.spill = &s->spill;
     if ((rc = slopes_collect(ctx, &s->al))) return rc;
     if (o->max_bytes && !(s->al.fin = srs_calloc(ctx, s->bp.count + 1, sizeof *s->al.fin)))
         return srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u blocks", s->bp.count);
@@ -866,9 +1051,9 @@ static int code_blocks(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opt
 }
 
 /* The final threshold: everything without a budget, else the smallest
- * slope whose stream, layer tables included, fits. Returns the payload
- * bytes, the plan left in s->al. */
-static uint64_t allocate(enc_state *s, uint64_t fixed, uint64_t budget)
+ * slope whose stream, layer tables included, fits. *payload gets the
+ * payload bytes, the plan is left in s->al. */
+static int allocate(srs_ctx *ctx, enc_state *s, uint64_t fixed, uint64_t budget, uint64_t *payload)
 {
     blk_alloc *al = &s->al;
     long kf = (long)al->nslopes;
@@ -883,20 +1068,17 @@ static uint64_t allocate(enc_state *s, uint64_t fixed, uint64_t budget)
             else hi = mid;
         }
         kf = lo;
-        tables = fill_budget(al, fixed, budget, layers_plan(al, kf));
+        tables = layers_plan(al, kf);
+        int rc = fill_budget(ctx, al, fixed, budget, &tables);
+        if (rc) return rc;
         data = final_data(al);
     }
-    return tables + data;
+    *payload = tables + data;
+    return SRS_OK;
 }
 
-static int write_stream(srs_sink sink, const uint8_t *hdr, size_t hl, const uint8_t *base, size_t bl,
-                        const uint8_t *pay, size_t pl)
-{
-    int rc = sink.write(sink.opaque, hdr, hl);
-    if (!rc) rc = sink.write(sink.opaque, base, bl);
-    if (!rc && pl) rc = sink.write(sink.opaque, pay, pl);
-    return rc;
-}
+/* Payload bytes buffered between writes to the sink. */
+#define PAY_BUFFER ((size_t)1 << 20)
 
 static void report_of(const enc_state *s, const srs_coefset *cs, unsigned base_bits, srs_encode_report *rep)
 {
@@ -945,6 +1127,9 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
     if (!o) { srs_encode_defaults(&def); o = &def; }
     enc_state s;
     memset(&s, 0, sizeof s);
+    s.spill.fd = -1;
+    /* streams in RAM up to an eighth of the budget (tests: none) */
+    s.spill.ram_max = ctx->testing.force_spill ? 0 : ctx->limits.mem_budget / 8;
     int rc = step_of(ctx, o, &s.h.q);
     if (rc) return rc;
     if (o->tangent_lag > SRS_ZT_MAX_LAG)
@@ -952,7 +1137,8 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
     s.h.lag = o->tangent_lag;
     unsigned base_bits = o->base_bits;
     if ((rc = srs_srz_base_encode(ctx, cs, &base_bits, s.h.q, &s.base, &s.base_len))) return rc;
-    uint8_t *hdr = NULL, *pay = NULL;
+    uint8_t *hdr = NULL;
+    pay_out w = {.ctx = ctx, .sink = sink, .cap = PAY_BUFFER};
     rc = code_blocks(ctx, cs, o, &s);
     srz_header *h = &s.h;
     h->levels = cs->levels;
@@ -982,31 +1168,44 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
         fixed = h->header_bytes + s.base_len;
     }
     uint64_t pay_len = 0;
-    if (!rc) pay_len = s.bp.count ? allocate(&s, fixed, o->max_bytes) : 0;
+    if (!rc && s.bp.count) rc = allocate(ctx, &s, fixed, o->max_bytes, &pay_len);
     if (!rc) {
         h->layers = s.al.nlayers;
         h->payload_bytes = pay_len;
         header_size(h);
     }
-    if (!rc && (!(hdr = srs_malloc(ctx, h->header_bytes)) || !(pay = srs_malloc(ctx, (size_t)pay_len + 1))))
+    if (!rc && (!(hdr = srs_malloc(ctx, h->header_bytes)) || !(w.buf = srs_malloc(ctx, w.cap)) ||
+                !(w.hash = srs_hasher_create(ctx))))
         rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for a stream of %llu bytes", (unsigned long long)pay_len);
+    /* the header holds the payload's checksum: the payload goes out twice,
+     * to the hasher, then after the header to the sink */
     if (!rc) {
-        size_t w = (size_t)(layers_write(&s.al, pay) - pay);
-        if (w != pay_len) rc = srs_fail(ctx, SRS_E_GENERIC, "internal: %zu layer bytes, %llu planned", w,
-                                        (unsigned long long)pay_len);
+        layers_emit(&s.al, &w);
+        if (!(rc = w.rc) && w.total != pay_len)
+            rc = srs_fail(ctx, SRS_E_GENERIC, "internal: %llu layer bytes, %llu planned",
+                          (unsigned long long)w.total, (unsigned long long)pay_len);
     }
     if (!rc) {
         h->base_sum = sum32(s.base, s.base_len);
-        h->payload_sum = sum32(pay, (size_t)pay_len);
+        h->payload_sum = (uint32_t)srs_hasher_digest(w.hash);
         srs_encode_report r;
         report_of(&s, cs, base_bits, &r);
         h->flags = r.truncated ? SRZ_FLAG_CUT : 0;
         header_write(hdr, h, s.index);
-        rc = write_stream(sink, hdr, h->header_bytes, s.base, s.base_len, pay, (size_t)pay_len);
+        rc = sink.write(sink.opaque, hdr, h->header_bytes);
+        if (!rc) rc = sink.write(sink.opaque, s.base, s.base_len);
+        if (!rc) {
+            srs_hasher_free(ctx, w.hash);
+            w.hash = NULL;
+            w.total = 0;
+            layers_emit(&s.al, &w);
+            rc = w.rc;
+        }
         if (!rc && rep) *rep = r;
     }
+    srs_hasher_free(ctx, w.hash);
+    srs_free(ctx, w.buf);
     srs_free(ctx, hdr);
-    srs_free(ctx, pay);
     enc_state_free(ctx, &s);
     return rc;
 }
@@ -1119,6 +1318,7 @@ static int layers_read(srs_ctx *ctx, const uint8_t *p, size_t n, dec_state *s)
                 if (s->need && !s->need[eb[i]]) have = 0; /* skipped, never read */
                 if (pass) memcpy(s->data + s->at[eb[i]] + s->got[eb[i]], p + dat, (size_t)have);
                 if (pass) s->read += have;
+                if (pass) srs_rss_touch(ctx, 2 * have); /* the mapped input and a spilled copy */
                 s->got[eb[i]] += have;
                 dat += el[i];
             }
@@ -1168,7 +1368,9 @@ static int decode_block(srs_ctx *ctx, const void *arg, uint32_t b)
     for (uint32_t i = 0; !rc && i < t.count; i++) {
         double *c = a->cs->coef[t.level[i]] + 3 * (size_t)t.record[i];
         for (int k = 0; k < 3; k++) c[k] = out[3 * (size_t)i + k] * s->h.q;
+        if ((i & (SRS_RSS_STRIDE - 1)) == 0) srs_rss_touch(ctx, SRS_RSS_STRIDE * 3 * sizeof(double));
     }
+    srs_rss_touch(ctx, (uint64_t)t.levels * SRS_RSS_PROBE + (uint64_t)s->got[b]);
     srs_free(ctx, out);
     srs_zt_tree_free(ctx, &t);
     return rc;
@@ -1208,7 +1410,7 @@ done:
 }
 
 static int decode_blocks(srs_ctx *ctx, const uint8_t *table, const uint8_t *p, size_t avail, const double *box,
-                         dec_state *s, srs_coefset *out, srs_decode_report *rep)
+                         const srs_allocator *scratch, dec_state *s, srs_coefset *out, srs_decode_report *rep)
 {
     srs_zt_tree t;
     int rc = srs_zt_tree_build(ctx, &out->base, out->levels, &t);
@@ -1221,7 +1423,7 @@ static int decode_blocks(srs_ctx *ctx, const uint8_t *table, const uint8_t *p, s
         rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u blocks", s->h.blocks);
     if (!rc) {
         dec_arg a = {&t, s, out, st};
-        rc = run_blocks(ctx, "decode block", s->h.blocks, decode_block, &a);
+        rc = run_blocks(ctx, "decode block", s->h.blocks, decode_block, NULL, &a, scratch);
     }
     if (!rc) {
         rep->planes_done = s->h.planes;
@@ -1239,8 +1441,8 @@ static int decode_blocks(srs_ctx *ctx, const uint8_t *table, const uint8_t *p, s
     return rc;
 }
 
-static int decode_body(srs_ctx *ctx, const uint8_t *d, size_t len, const double *box, srz_header *h,
-                       srs_coefset *out, srs_decode_report *rep)
+static int decode_body(srs_ctx *ctx, const uint8_t *d, size_t len, const double *box,
+                       const srs_allocator *scratch, srz_header *h, srs_coefset *out, srs_decode_report *rep)
 {
     int rc = header_read(ctx, d, len, h);
     if (rc) return rc;
@@ -1275,7 +1477,7 @@ static int decode_body(srs_ctx *ctx, const uint8_t *d, size_t len, const double 
     dec_state s;
     memset(&s, 0, sizeof s);
     s.h = *h;
-    if (h->blocks) rc = decode_blocks(ctx, d + h->index_at, d + at, avail, box, &s, out, rep);
+    if (h->blocks) rc = decode_blocks(ctx, d + h->index_at, d + at, avail, box, scratch, &s, out, rep);
     rep->bytes_read = at + (box ? s.read : avail);
     dec_state_free(ctx, &s);
     rep->q = h->q;
@@ -1301,7 +1503,7 @@ int srs_codec_decode(srs_ctx *ctx, const void *data, size_t len, const srs_decod
     memset(&r, 0, sizeof r);
     if (o && o->max_bytes && o->max_bytes < len) len = (size_t)o->max_bytes;
     srz_header h;
-    int rc = decode_body(ctx, data, len, o ? o->box : NULL, &h, out, &r);
+    int rc = decode_body(ctx, data, len, o ? o->box : NULL, o ? o->scratch : NULL, &h, out, &r);
     if (rc) srs_coefset_free(ctx, out);
     if (rep) *rep = r;
     return rc;

@@ -9,10 +9,15 @@
  * truncation point per block from their recorded (bytes, distortion)
  * tables, and the stream holds the blocks' chunks in quality layers.
  *
- * Memory: encoder and decoder hold every coefficient of the mesh in RAM
- * (a coefficient set, 24 bytes per vertex of M^N, and the trees) plus, per
- * block being coded, its coder state: O(V), not bounded by the memory
- * budget.
+ * Memory: srs_codec_encode and srs_codec_decode hold the coefficient set
+ * (24 bytes per vertex of M^N) and the trees (13) through ctx's allocator,
+ * plus per thread a block's coder state (SRS_CODEC_BLOCK_SCRATCH) and the
+ * blocks' hulls. The encoder keeps the block streams in RAM up to an
+ * eighth of ctx's budget, beyond it in an unlinked temporary file, and
+ * writes the payload in pieces. The file-level functions (encode_file,
+ * decode_geometry, decode_mesh) run them in a spill context on the
+ * operation's budget (codec_mesh.c), so that the set and trees are
+ * spilled stores beyond it: peak RSS about the budget.
  */
 #ifndef SRS_CODEC_H
 #define SRS_CODEC_H
@@ -51,6 +56,11 @@ int srs_coefset_write(srs_ctx *ctx, const srs_coefset *cs, unsigned levels, srs_
 #define SRS_CODEC_BASE_BITS_MAX 31
 #define SRS_CODEC_BASE_AUTO 255u   /* base_bits from q (srs_srz_base_encode) */
 #define SRS_CODEC_BLOCK_COEFS 65536 /* coefficients a block aims at */
+/* Working memory of one thread coding or decoding a block, per coefficient
+ * of the block, at most (measured: about 140 B at the full rate: the
+ * coder's lists and magnitudes, the block's coefficients, its subtree and
+ * truncation trace). Within a budget this is heap outside the pool. */
+#define SRS_CODEC_BLOCK_SCRATCH 160
 
 typedef struct {
     double q;            /* quantisation step; 0 = diag * 2^-quant_bits */
@@ -62,6 +72,8 @@ typedef struct {
                             SRS_CODEC_BASE_AUTO: from q (docs/spec/CODER.md) */
     unsigned tangent_lag; /* planes the tangential components lag, 0..2 */
     uint32_t block_coefs; /* coefficients a block aims at; 0 = SRS_CODEC_BLOCK_COEFS */
+    const srs_allocator *scratch; /* a block's working memory (NULL: the
+                                     context's allocator); see SRS_CODEC_BLOCK_SCRATCH */
 } srs_encode_opts;
 
 /* q = 0, diag = 0, quant_bits = 16, no budget, base_bits = auto,
@@ -147,6 +159,9 @@ typedef struct {
                                 ymax, zmax: only the blocks the base faces
                                 this box selects need (region.h, CODER.md
                                 §8.5); the others decode as zero */
+    int mapped;              /* data is a read-only file mapping (or NULL):
+                                its pages may leave the resident set */
+    const srs_allocator *scratch; /* as srs_encode_opts' */
 } srs_decode_opts;
 
 typedef struct {

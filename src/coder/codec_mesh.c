@@ -1,11 +1,19 @@
 /* codec_mesh.c -- the codec between meshes and .srz streams: a geometry
  * file goes through the forward transform before coding, a decoded stream
  * through the inverse (transform.h). Temporary containers live in unlinked
- * files in $TMPDIR. See codec.h and docs/spec/CODER.md. */
+ * files in $TMPDIR. See codec.h and docs/spec/CODER.md.
+ *
+ * Memory: the transforms are bounded by themselves; the coefficient set
+ * between them and the coder (encode: read from the .srw; decode: decoded,
+ * then written as a .srw) lives in a spill context (core/spillctx.h) on
+ * the operation's budget (core/budget.h), so that its big arrays are
+ * spilled stores beyond the budget. */
 #include "coder/basecode.h"
 #include "coder/codec.h"
 #include "coder/region.h"
 #include "convert/export.h"
+#include "core/budget.h"
+#include "core/spillctx.h"
 #include "fit/optimize.h"
 #include "pass/transform.h"
 
@@ -16,6 +24,11 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+
+/* Blocks of at least this size are spilled stores within a budget: the
+ * coefficient set, the trees, a decoded payload; a block's working arrays
+ * and the base mesh stay on the heap. */
+#define SPILL_THRESHOLD ((size_t)1 << 20)
 
 /* ---- containers in and out --------------------------------------------------- */
 
@@ -102,11 +115,16 @@ static int forward_fn(srs_ctx *ctx, void *arg, srs_sink sink)
 
 static int relabel_fn(srs_ctx *ctx, void *arg, srs_sink sink) { return srs_geometry_relabel(ctx, arg, sink); }
 
-int srs_codec_prepare(srs_ctx *ctx, srs_file *in, int scheme, srs_encode_opts *eo, srs_coefset *cs)
+/* The wavelet file `in` is coded from: *srw, `in` itself or a temporary
+ * one (*tmp, its descriptor *fd, to close after *tmp) made by the forward
+ * transform; with eo->q == 0, eo->diag measured. */
+static int prepare_srw(srs_ctx *ctx, srs_file *in, int scheme, srs_encode_opts *eo, srs_file **srw_out,
+                       srs_file **tmp_out, int *fd_out)
 {
-    memset(cs, 0, sizeof *cs);
     int kind = srs_file_desc(in)->kind, rc = SRS_OK, fd = -1;
     srs_file *srw = in, *tmp = NULL;
+    *srw_out = *tmp_out = NULL;
+    *fd_out = -1;
     if (kind == SRS_KIND_GEOMETRY) {
         if (scheme != SRS_SCHEME_CLASSICAL && scheme != SRS_SCHEME_OPTIMIZED)
             return srs_fail(ctx, SRS_E_ARG, "unknown transform scheme %d", scheme);
@@ -128,9 +146,54 @@ int srs_codec_prepare(srs_ctx *ctx, srs_file *in, int scheme, srs_encode_opts *e
     } else {
         return srs_file_require_kind(in, SRS_KIND_GEOMETRY);
     }
-    rc = srs_coefset_read(ctx, srw, cs);
+    *srw_out = srw;
+    *tmp_out = tmp;
+    *fd_out = fd;
+    return rc;
+}
+
+static void close_tmp(srs_file *tmp, int fd)
+{
     srs_file_close(tmp);
     if (fd >= 0) close(fd);
+}
+
+int srs_codec_prepare(srs_ctx *ctx, srs_file *in, int scheme, srs_encode_opts *eo, srs_coefset *cs)
+{
+    memset(cs, 0, sizeof *cs);
+    srs_file *srw, *tmp;
+    int fd, rc = prepare_srw(ctx, in, scheme, eo, &srw, &tmp, &fd);
+    if (rc) return rc;
+    rc = srs_coefset_read(ctx, srw, cs);
+    close_tmp(tmp, fd);
+    return rc;
+}
+
+/* A bounded part of an operation: its budget, and a spill context on it
+ * (ops.sp.ctx) for code written for memory. */
+typedef struct {
+    srs_budget bud;
+    srs_spill_ctx sp;
+} bounded;
+
+static srs_ctx *bounded_begin(srs_ctx *ctx, const void *map, size_t len, bounded *b)
+{
+    srs_budget_begin(ctx, &b->bud);
+    /* the pool's RAM share less what lives on the heap beside it: each
+     * thread's block (SRS_CODEC_BLOCK_SCRATCH) and the block streams kept
+     * in RAM (an eighth of the budget, codec.c) */
+    uint64_t heap = (uint64_t)(ctx->threads > 1 ? ctx->threads : 1) * SRS_CODEC_BLOCK_SCRATCH *
+                        SRS_CODEC_BLOCK_COEFS + ctx->limits.mem_budget / 8;
+    b->bud.pool.budget = b->bud.pool.budget > heap ? b->bud.pool.budget - heap : 0;
+    srs_budget_add_map(&b->bud, map, len);
+    srs_spill_ctx_begin(ctx, &b->bud.pool, SPILL_THRESHOLD, &b->sp);
+    return &b->sp.ctx;
+}
+
+static int bounded_end(srs_ctx *ctx, bounded *b, int rc)
+{
+    rc = srs_spill_ctx_end(&b->sp, rc);
+    srs_budget_end(ctx, &b->bud);
     return rc;
 }
 
@@ -140,23 +203,21 @@ int srs_codec_encode_file(srs_ctx *ctx, srs_file *in, int scheme, const srs_enco
     srs_encode_opts eo;
     if (o) eo = *o;
     else srs_encode_defaults(&eo);
-    srs_coefset cs;
-    int rc = srs_codec_prepare(ctx, in, scheme, &eo, &cs);
+    srs_file *srw, *tmp;
+    int fd, rc = prepare_srw(ctx, in, scheme, &eo, &srw, &tmp, &fd);
     if (rc) return rc;
-    rc = srs_codec_encode(ctx, &cs, &eo, sink, rep);
-    srs_coefset_free(ctx, &cs);
+    const void *map;
+    size_t len;
+    srs_file_mapping(srw, &map, &len);
+    bounded b;
+    srs_ctx *bc = bounded_begin(ctx, map, len, &b);
+    srs_coefset cs;
+    eo.scratch = &ctx->alloc;
+    if (!(rc = srs_coefset_read(bc, srw, &cs))) rc = srs_codec_encode(bc, &cs, &eo, sink, rep);
+    srs_coefset_free(bc, &cs);
+    rc = bounded_end(ctx, &b, rc);
+    close_tmp(tmp, fd);
     return rc;
-}
-
-typedef struct {
-    const srs_coefset *cs;
-    unsigned levels;
-} srw_arg;
-
-static int srw_fn(srs_ctx *ctx, void *arg, srs_sink sink)
-{
-    srw_arg *a = arg;
-    return srs_coefset_write(ctx, a->cs, a->levels, sink);
 }
 
 /* Each forward level doubles the coarse positions (M^{j-1} = 2 E'), so the
@@ -164,55 +225,82 @@ static int srw_fn(srs_ctx *ctx, void *arg, srs_sink sink)
  * linear and its frames depend on directions only, so scaling M^0 and the
  * coefficients of levels 1..J by 2^-(N-J) (exact in binary floating point)
  * scales M^J down to the size of M^N. */
-static void undo_gain(srs_coefset *cs, unsigned level)
+static void undo_gain(srs_ctx *ctx, srs_coefset *cs, unsigned level)
 {
     int e = -(int)(cs->levels - level);
     if (e == 0) return;
     for (uint64_t r = 0; r < 3 * (uint64_t)cs->base.nv; r++) cs->base.pos[r] = ldexp(cs->base.pos[r], e);
     for (unsigned l = 1; l <= level; l++) {
         uint64_t n = 3 * srs_level_new_count(&cs->base, l);
-        for (uint64_t r = 0; r < n; r++) cs->coef[l][r] = ldexp(cs->coef[l][r], e);
+        for (uint64_t r = 0; r < n; r++) {
+            cs->coef[l][r] = ldexp(cs->coef[l][r], e);
+            if (r % (3 * SRS_RSS_STRIDE) == 0) srs_rss_touch(ctx, 3 * SRS_RSS_STRIDE * sizeof(double));
+        }
     }
 }
 
+/* Levels 0..level of a decoded set, scaled to the size of M^N, as a .srw
+ * in a new temporary file *fd; frees cs. */
+static int srw_of(srs_ctx *ctx, srs_coefset *cs, unsigned level, int *fd)
+{
+    *fd = -1;
+    int rc = SRS_OK;
+    if (level == SRS_CODEC_FINEST) level = cs->levels;
+    else if (level > cs->levels)
+        rc = srs_fail(ctx, SRS_E_ARG, "level %u requested but the stream has %u levels", level, cs->levels);
+    if (!rc && (*fd = srs_temp_fd(ctx)) < 0) rc = SRS_E_IO;
+    if (!rc) {
+        undo_gain(ctx, cs, level);
+        srs_fd_sink fs = {ctx, *fd, 0};
+        rc = srs_coefset_write(ctx, cs, level, srs_sink_fd(&fs));
+    }
+    srs_coefset_free(ctx, cs);
+    if (rc && *fd >= 0) {
+        close(*fd);
+        *fd = -1;
+    }
+    return rc;
+}
+
+/* The inverse of the .srw in fd to sink; closes fd. */
+static int inverse_fd(srs_ctx *ctx, int fd, int scalar, srs_sink sink)
+{
+    srs_file *srw = NULL;
+    int rc = srs_file_open_fd(ctx, fd, &srw);
+    if (!rc) {
+        srs_transform_opts to = srs_transform_defaults();
+        to.scalar = scalar;
+        rc = srs_transform_inverse(ctx, srw, sink, &to, NULL);
+    }
+    srs_file_close(srw);
+    close(fd);
+    return rc;
+}
+
 /* M^level of a decoded set through the inverse to sink; frees cs. */
-static int inverse_of(srs_ctx *ctx, srs_coefset *cs, unsigned level, int scalar, srs_sink sink);
+static int inverse_of(srs_ctx *ctx, srs_coefset *cs, unsigned level, int scalar, srs_sink sink)
+{
+    int fd, rc = srw_of(ctx, cs, level, &fd);
+    return rc ? rc : inverse_fd(ctx, fd, scalar, sink);
+}
 
 int srs_codec_decode_geometry(srs_ctx *ctx, const void *data, size_t len,
                               const srs_decode_opts *o, unsigned level, int scalar, srs_sink sink,
                               srs_decode_report *rep)
 {
     if (scalar != 4 && scalar != 8) return srs_fail(ctx, SRS_E_ARG, "records of %d bytes (4 or 8)", scalar);
+    /* the decoded set and its .srw within the budget, then the inverse
+     * (bounded by itself) outside the spill context */
+    srs_decode_opts dopts = {.box = NULL};
+    if (o) dopts = *o;
+    dopts.scratch = &ctx->alloc;
+    bounded b;
+    srs_ctx *bc = bounded_begin(ctx, dopts.mapped ? data : NULL, len, &b);
     srs_coefset cs;
-    int rc = srs_codec_decode(ctx, data, len, o, &cs, rep);
-    return rc ? rc : inverse_of(ctx, &cs, level, scalar, sink);
-}
-
-static int inverse_of(srs_ctx *ctx, srs_coefset *cs_in, unsigned level, int scalar, srs_sink sink)
-{
-    srs_coefset cs = *cs_in;
-    int rc;
-    memset(cs_in, 0, sizeof *cs_in);
-    if (level == SRS_CODEC_FINEST) {
-        level = cs.levels;
-    } else if (level > cs.levels) {
-        unsigned n = cs.levels;
-        srs_coefset_free(ctx, &cs);
-        return srs_fail(ctx, SRS_E_ARG, "level %u requested but the stream has %u levels", level, n);
-    }
-    undo_gain(&cs, level);
-    srw_arg a = {&cs, level};
-    int fd = -1;
-    srs_file *srw = NULL;
-    rc = temp_container(ctx, srw_fn, &a, &fd, &srw);
-    srs_coefset_free(ctx, &cs);
-    if (rc) return rc;
-    srs_transform_opts to = srs_transform_defaults();
-    to.scalar = scalar;
-    rc = srs_transform_inverse(ctx, srw, sink, &to, NULL);
-    srs_file_close(srw);
-    close(fd);
-    return rc;
+    int fd = -1, rc = srs_codec_decode(bc, data, len, &dopts, &cs, rep);
+    if (!rc) rc = srw_of(bc, &cs, level, &fd);
+    rc = bounded_end(ctx, &b, rc);
+    return rc ? rc : inverse_fd(ctx, fd, scalar, sink);
 }
 
 typedef struct {
