@@ -1128,8 +1128,8 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
     enc_state s;
     memset(&s, 0, sizeof s);
     s.spill.fd = -1;
-    /* streams in RAM up to an eighth of the budget (tests: none) */
-    s.spill.ram_max = ctx->testing.force_spill ? 0 : ctx->limits.mem_budget / 8;
+    /* streams in RAM up to a sixteenth of the budget (tests: none) */
+    s.spill.ram_max = ctx->testing.force_spill ? 0 : ctx->limits.mem_budget / 16;
     int rc = step_of(ctx, o, &s.h.q);
     if (rc) return rc;
     if (o->tangent_lag > SRS_ZT_MAX_LAG)

@@ -12,8 +12,8 @@
  * Memory: srs_codec_encode and srs_codec_decode hold the coefficient set
  * (24 bytes per vertex of M^N) and the trees (13) through ctx's allocator,
  * plus per thread a block's coder state (SRS_CODEC_BLOCK_SCRATCH) and the
- * blocks' hulls. The encoder keeps the block streams in RAM up to an
- * eighth of ctx's budget, beyond it in an unlinked temporary file, and
+ * blocks' hulls. The encoder keeps the block streams in RAM up to a
+ * sixteenth of ctx's budget, beyond it in an unlinked temporary file, and
  * writes the payload in pieces. The file-level functions (encode_file,
  * decode_geometry, decode_mesh) run them in a spill context on the
  * operation's budget (codec_mesh.c), so that the set and trees are

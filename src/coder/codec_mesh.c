@@ -181,9 +181,9 @@ static srs_ctx *bounded_begin(srs_ctx *ctx, const void *map, size_t len, bounded
     srs_budget_begin(ctx, &b->bud);
     /* the pool's RAM share less what lives on the heap beside it: each
      * thread's block (SRS_CODEC_BLOCK_SCRATCH) and the block streams kept
-     * in RAM (an eighth of the budget, codec.c) */
+     * in RAM (a sixteenth of the budget, codec.c) */
     uint64_t heap = (uint64_t)(ctx->threads > 1 ? ctx->threads : 1) * SRS_CODEC_BLOCK_SCRATCH *
-                        SRS_CODEC_BLOCK_COEFS + ctx->limits.mem_budget / 8;
+                        SRS_CODEC_BLOCK_COEFS + ctx->limits.mem_budget / 16;
     b->bud.pool.budget = b->bud.pool.budget > heap ? b->bud.pool.budget - heap : 0;
     srs_budget_add_map(&b->bud, map, len);
     srs_spill_ctx_begin(ctx, &b->bud.pool, SPILL_THRESHOLD, &b->sp);
