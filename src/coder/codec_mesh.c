@@ -192,6 +192,11 @@ static srs_ctx *bounded_begin(srs_ctx *ctx, const void *map, size_t len, bounded
 
 static int bounded_end(srs_ctx *ctx, bounded *b, int rc)
 {
+    /* a mapped input opened on ctx reports its errors there: keep them */
+    if (rc && !b->sp.ctx.msg[0] && ctx->msg[0]) {
+        b->sp.ctx.err = ctx->err;
+        memcpy(b->sp.ctx.msg, ctx->msg, sizeof ctx->msg);
+    }
     rc = srs_spill_ctx_end(&b->sp, rc);
     srs_budget_end(ctx, &b->bud);
     return rc;
