@@ -22,9 +22,11 @@ static const char dist_help[] =
     "  --json        one JSON object on stdout (psnr is null when RMS is 0)\n"
     "  -T N, --threads N  worker threads, 1..1024 [all online CPUs]; results do\n"
     "                   not depend on it\n"
-    "  --mem SIZE    working memory, e.g. 64M [256M]: beyond it a .srm input's\n"
+    "  --mem SIZE    working memory, e.g. 64M [256M]: beyond it the inputs'\n"
     "                arrays and the spatial index go to temporary files (the\n"
-    "                results do not change); text meshes are held in memory\n";
+    "                results do not change; a text mesh of more than SIZE/256\n"
+    "                vertices is renumbered for locality, its sums taken in\n"
+    "                that order: the same to about 1e-15 relative)\n";
 
 /* A container by its extension; the library sniffs every other input
  * (a container's magic, else a text mesh by extension or content). */

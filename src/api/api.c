@@ -10,7 +10,6 @@
 
 #include <stdio.h>
 #include <string.h>
-#include <sys/stat.h>
 
 _Static_assert((int)SRS_FILE_GEOMETRY == (int)SRS_KIND_GEOMETRY &&
                (int)SRS_FILE_WAVELET == (int)SRS_KIND_WAVELET,
@@ -72,17 +71,34 @@ const char *srs_api_input_path(const srs_input *in)
     return in->type == SRS_INPUT_PATH ? in->path : NULL;
 }
 
-/* Parses a text mesh input; the message gets the input's name. */
-int srs_api_parse_mesh(srs_ctx *ctx, const srs_input *in, const srs_in_bytes *b, srs_mesh_format fmt,
-                       srs_flatmesh *mesh)
+static int name_parse_failure(srs_ctx *ctx, const srs_input *in, int rc)
 {
-    int rc = srs_mesh_parse(ctx, b->data, b->len, fmt, mesh);
     if (rc && in->type == SRS_INPUT_PATH) {
         char why[sizeof ctx->msg];
         memcpy(why, ctx->msg, sizeof why);
         srs_fail(ctx, rc, "%s: %s", in->path, why);
     }
     return rc;
+}
+
+/* Parses a text mesh input; the message gets the input's name. */
+int srs_api_parse_mesh(srs_ctx *ctx, const srs_input *in, const srs_in_bytes *b, srs_mesh_format fmt,
+                       srs_flatmesh *mesh)
+{
+    return name_parse_failure(ctx, in, srs_mesh_parse(ctx, b->data, b->len, fmt, mesh));
+}
+
+int srs_api_parse_mesh_pool(srs_ctx *ctx, const srs_input *in, const srs_in_bytes *b, srs_mesh_format fmt,
+                            srs_budget *bud, srs_store *pos, srs_store *tri, srs_flatmesh *mesh)
+{
+    int slot = !bud->maps[0] ? 0 : !bud->maps[1] ? 1 : -1;
+    srs_budget_add_map(bud, b->map, b->len);
+    int rc = srs_mesh_parse_pool(ctx, b->data, b->len, fmt, &bud->pool, pos, tri, mesh);
+    if (slot >= 0 && bud->maps[slot]) { /* the caller releases the text next */
+        srs_rss_guard_remove(bud->pool.guard, bud->maps[slot]);
+        bud->maps[slot] = NULL;
+    }
+    return name_parse_failure(ctx, in, rc);
 }
 
 /* ---- import ----------------------------------------------------------------- */
@@ -105,33 +121,14 @@ int srs_import(srs_ctx *ctx, const srs_input *in, srs_format format, const srs_i
     srs_budget bud;
     srs_budget_begin(ctx, &bud);
     srs_in_bytes b;
-    memset(&b, 0, sizeof b);
-    struct stat fst;
-    if (in->type == SRS_INPUT_FD && fstat(in->fd, &fst) == 0 && !S_ISREG(fst.st_mode)) {
-        const void *map;
-        char nb[32];
-        rc = srs_mesh_spool_fd(ctx, in->fd, srs_input_name(in, nb), ctx->limits.max_input_bytes, &map,
-                               &b.len);
-        b.data = map;
-        b.map = b.len ? (void *)map : NULL;
-    } else {
-        rc = srs_in_bytes_load(ctx, in, &b);
-    }
+    rc = srs_in_bytes_load_spooled(ctx, in, &b);
     srs_flatmesh mesh;
     srs_store pos, tri;
     memset(&mesh, 0, sizeof mesh);
     srs_store_alloc(ctx, &bud.pool, 0, &pos);
     tri = pos;
     if (!rc) {
-        srs_budget_add_map(&bud, b.map, b.len);
-        rc = srs_mesh_parse_pool(ctx, b.data, b.len, fmt, &bud.pool, &pos, &tri, &mesh);
-        if (rc && in->type == SRS_INPUT_PATH) {
-            char why[sizeof ctx->msg];
-            memcpy(why, ctx->msg, sizeof why);
-            srs_fail(ctx, rc, "%s: %s", in->path, why);
-        }
-        srs_rss_guard_remove(bud.pool.guard, b.map);
-        bud.maps[0] = NULL;
+        rc = srs_api_parse_mesh_pool(ctx, in, &b, fmt, &bud, &pos, &tri, &mesh);
         srs_in_bytes_release(ctx, &b); /* the parsed mesh no longer needs the text */
     }
     srs_import_stage stage;

@@ -5,6 +5,8 @@
 #include "container/container_fmt.h"
 #include "measure/surfdist.h"
 #include "convert/export.h"
+#include "convert/import_ooc.h"
+#include "convert/locality.h"
 #include "core/budget.h"
 
 #include <string.h>
@@ -41,33 +43,31 @@ void srs_api_distance_result(const srs_surfdist_result *r, srs_distance_result *
     out->area_b = r->area_b;
 }
 
-/* One input's surface: a .srm's arrays in stores of the operation's pool
- * (spilled beyond the budget), a text mesh's as the parser made them. */
+/* One input's surface, its arrays in stores of the operation's pool
+ * (spilled beyond the budget), whether read from a .srm or parsed from a
+ * text mesh. */
 typedef struct {
     srs_flatmesh m;
-    srs_store pos, tri; /* a .srm: m points into them */
+    srs_store pos, tri; /* m points into them */
 } surface;
 
 static void surface_free(srs_ctx *ctx, surface *s)
 {
-    if (s->pos.pool) {
-        srs_store_free(ctx, &s->pos);
-        srs_store_free(ctx, &s->tri);
-        memset(&s->m, 0, sizeof s->m);
-    } else {
-        srs_flatmesh_free(ctx, &s->m);
-    }
+    srs_store_free(ctx, &s->pos);
+    srs_store_free(ctx, &s->tri);
+    memset(&s->m, 0, sizeof s->m);
 }
 
 /* The surface of one input: the finest level of a .srm (*level set, *srm
  * = 1), or a text mesh. */
-static int load_surface(srs_ctx *ctx, const srs_input *in, srs_format format, srs_store_pool *pool, surface *s,
+static int load_surface(srs_ctx *ctx, const srs_input *in, srs_format format, srs_budget *bud, surface *s,
                         int *srm, unsigned *level)
 {
     memset(s, 0, sizeof *s);
     srs_flatmesh *out = &s->m;
+    srs_store_pool *pool = &bud->pool;
     srs_in_bytes b;
-    int rc = srs_in_bytes_load(ctx, in, &b);
+    int rc = srs_in_bytes_load_spooled(ctx, in, &b); /* a pipe goes to a temporary file, not RAM */
     if (rc) return rc;
     if (format == SRS_FORMAT_SRM || (format == SRS_FORMAT_AUTO && looks_like_container(&b))) {
         srs_file *f;
@@ -82,10 +82,36 @@ static int load_surface(srs_ctx *ctx, const srs_input *in, srs_format format, sr
     } else {
         srs_mesh_format fmt = SRS_FMT_AUTO;
         rc = srs_api_mesh_format(ctx, format, srs_api_input_path(in), &fmt);
-        if (!rc) rc = srs_api_parse_mesh(ctx, in, &b, fmt, out);
+        if (!rc) rc = srs_api_parse_mesh_pool(ctx, in, &b, fmt, bud, &s->pos, &s->tri, out);
     }
     srs_in_bytes_release(ctx, &b);
     return srs_api_name_failure(ctx, in, rc);
+}
+
+/* A text mesh is renumbered for locality (convert/locality.h) when the
+ * operation may not fit the budget: about 256 bytes per vertex for both
+ * meshes' arrays, BVHs and vertex tables (the bound import uses). The
+ * sampling walks the faces in order and queries the other mesh's BVH near
+ * the previous query, where a shuffled mesh would fault a page of the
+ * spilled arrays and BVH for nearly every read. The same triangles, sampled
+ * and measured the same way, give the same samples and distances; only the
+ * order of the sums changes, so the results agree to rounding (about 1e-15
+ * relative; docs/spec/DISTANCE.md). */
+static int localize_large(srs_ctx *ctx, srs_budget *bud, surface *s)
+{
+    if (!ctx->testing.force_spill && s->m.nv <= ctx->limits.mem_budget / SRS_IMPORT_BYTES_PER_VERTEX)
+        return SRS_OK;
+    srs_local_mesh lm;
+    /* two sorts at a time, an eighth of the budget each (as import does) */
+    int rc = srs_mesh_localize(ctx, &bud->pool, (size_t)(ctx->limits.mem_budget / 8), &s->m, &lm);
+    if (rc) return rc;
+    surface_free(ctx, s);
+    srs_store_free(ctx, &lm.vin);
+    srs_store_free(ctx, &lm.fin);
+    s->pos = lm.pos;
+    s->tri = lm.tri;
+    s->m = lm.m;
+    return SRS_OK;
 }
 
 int srs_distance(srs_ctx *ctx, const srs_input *a, const srs_input *b, const srs_distance_options *opts,
@@ -105,8 +131,10 @@ int srs_distance(srs_ctx *ctx, const srs_input *a, const srs_input *b, const srs
     unsigned level_a = 0, level_b = 0;
     srs_budget wk; /* the results do not depend on where the arrays live */
     srs_budget_begin(ctx, &wk);
-    rc = load_surface(ctx, a, o.format_a, &wk.pool, &sa, &srm_a, &level_a);
-    if (!rc) rc = load_surface(ctx, b, o.format_b, &wk.pool, &sb, &srm_b, &level_b);
+    rc = load_surface(ctx, a, o.format_a, &wk, &sa, &srm_a, &level_a);
+    if (!rc && !srm_a) rc = localize_large(ctx, &wk, &sa);
+    if (!rc) rc = load_surface(ctx, b, o.format_b, &wk, &sb, &srm_b, &level_b);
+    if (!rc && !srm_b) rc = localize_large(ctx, &wk, &sb);
     srs_flatmesh ma = sa.m, mb = sb.m;
     srs_surfdist_opts dopts = {o.samples, 0};
     srs_surfdist_result r;

@@ -321,6 +321,21 @@ int srs_in_bytes_load(srs_ctx *ctx, const srs_input *in, srs_in_bytes *b)
     }
 }
 
+int srs_in_bytes_load_spooled(srs_ctx *ctx, const srs_input *in, srs_in_bytes *b)
+{
+    struct stat st;
+    if (in->type != SRS_INPUT_FD || fstat(in->fd, &st) != 0 || S_ISREG(st.st_mode)) return srs_in_bytes_load(ctx, in, b);
+    memset(b, 0, sizeof *b);
+    const void *map;
+    char nb[32];
+    int rc = srs_mesh_spool_fd(ctx, in->fd, srs_input_name(in, nb), ctx->limits.max_input_bytes, &map, &b->len);
+    if (rc) return rc;
+    b->data = map;
+    b->map = b->len ? (void *)map : NULL;
+    b->spooled = 1;
+    return SRS_OK;
+}
+
 void srs_in_bytes_release(srs_ctx *ctx, srs_in_bytes *b)
 {
     if (b->map) munmap(b->map, b->len);
@@ -404,7 +419,7 @@ int srs_in_open_file(srs_ctx *ctx, const srs_input *in, const srs_in_bytes *have
     *out = NULL;
     /* bytes already read (a drained pipe or callback, a copied file) cannot
      * or need not be read again; they passed max_input_bytes then */
-    if (have && have->heap) return open_spooled(ctx, in, have->data, have->len, NULL, out);
+    if (have && (have->heap || have->spooled)) return open_spooled(ctx, in, have->data, have->len, NULL, out);
     switch ((int)in->type) {
     case SRS_INPUT_PATH:
         return no_map(in) ? open_path_copied(ctx, in, out) : srs_file_open_path(ctx, in->path, out);

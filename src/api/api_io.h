@@ -8,6 +8,7 @@
 #define SRS_API_IO_H
 
 #include "container/container.h"
+#include "core/budget.h"
 #include "io/meshio.h"
 
 /* SRS_OK, or SRS_E_ARG naming what is wrong with the descriptor. */
@@ -24,8 +25,13 @@ typedef struct {
     size_t len;
     void *map;      /* munmap(map, len) on release */
     void *heap;     /* srs_free on release */
+    int spooled;    /* map is a temporary copy of a pipe (srs_in_bytes_load_spooled) */
 } srs_in_bytes;
 int srs_in_bytes_load(srs_ctx *ctx, const srs_input *in, srs_in_bytes *b);
+/* The same, but a descriptor that cannot be mapped (a pipe) is copied to an
+ * unlinked temporary file and mapped (srs_mesh_spool_fd) rather than read
+ * into RAM: what a bounded operation takes its text input through. */
+int srs_in_bytes_load_spooled(srs_ctx *ctx, const srs_input *in, srs_in_bytes *b);
 void srs_in_bytes_release(srs_ctx *ctx, srs_in_bytes *b);
 
 /* Opens a container from any input (see srstream.h for what each kind
@@ -83,5 +89,10 @@ const char *srs_api_input_path(const srs_input *in);
 /* srs_mesh_parse of loaded bytes; a PATH input's name prefixes the message. */
 int srs_api_parse_mesh(srs_ctx *ctx, const srs_input *in, const srs_in_bytes *b, srs_mesh_format fmt,
                        srs_flatmesh *mesh);
+/* The same within a bounded operation: the arrays in stores of bud's pool
+ * (srs_mesh_parse_pool: *mesh points into *pos and *tri, which the caller
+ * frees), the mapped text registered with bud's guard while it is read. */
+int srs_api_parse_mesh_pool(srs_ctx *ctx, const srs_input *in, const srs_in_bytes *b, srs_mesh_format fmt,
+                            srs_budget *bud, srs_store *pos, srs_store *tri, srs_flatmesh *mesh);
 
 #endif
