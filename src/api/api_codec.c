@@ -157,7 +157,7 @@ int srs_decode_ex(srs_ctx *ctx, const srs_input *in, const srs_decode_options *o
     srs_in_bytes b;
     /* a pipe is spooled, as containers are: the decoder stays within the
      * budget whatever the stream's size */
-    if ((rc = srs_in_bytes_map(ctx, in, &b))) return rc;
+    if ((rc = srs_in_bytes_load_spooled(ctx, in, &b))) return rc;
     dopts.mapped = b.map != NULL;
     srs_out_state st;
     srs_sink sink;
