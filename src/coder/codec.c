@@ -478,33 +478,20 @@ static int spill_write(srs_ctx *ctx, blk_spill *sp, const void *p, size_t n, uin
 {
     if (sp->fd < 0 && (sp->fd = srs_temp_fd(ctx)) < 0) return SRS_E_IO;
     *at = sp->end;
-    const uint8_t *c = p;
-    while (n) {
-        ssize_t k = pwrite(sp->fd, c, n, (off_t)sp->end);
-        if (k < 0 && errno == EINTR) continue;
-        if (k <= 0)
-            return srs_fail(ctx, SRS_E_IO, "cannot write a temporary file of block streams: %s",
-                            k < 0 ? strerror(errno) : "no progress");
-        c += k;
-        n -= (size_t)k;
-        sp->end += (uint64_t)k;
-    }
+    int e = srs_io_write_full(sp->fd, p, n, sp->end);
+    if (e)
+        return srs_fail(ctx, SRS_E_IO, "cannot write a temporary file of block streams: %s",
+                        e > 0 ? strerror(e) : "no progress");
+    sp->end += n;
     return SRS_OK;
 }
 
 static int spill_read(srs_ctx *ctx, const blk_spill *sp, uint64_t at, void *p, size_t n)
 {
-    uint8_t *c = p;
-    while (n) {
-        ssize_t k = pread(sp->fd, c, n, (off_t)at);
-        if (k < 0 && errno == EINTR) continue;
-        if (k <= 0)
-            return srs_fail(ctx, SRS_E_IO, "cannot read back a temporary file of block streams: %s",
-                            k < 0 ? strerror(errno) : "it is shorter than written");
-        c += k;
-        n -= (size_t)k;
-        at += (uint64_t)k;
-    }
+    int e = srs_io_read_full(sp->fd, p, n, at);
+    if (e)
+        return srs_fail(ctx, SRS_E_IO, "cannot read back a temporary file of block streams: %s",
+                        e > 0 ? strerror(e) : "it is shorter than written");
     return SRS_OK;
 }
 

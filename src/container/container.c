@@ -191,16 +191,9 @@ static int parse_header(srs_ctx *ctx, const uint8_t *b, uint64_t size, r_header 
 
 static int pread_all(srs_ctx *ctx, int fd, void *buf, size_t n, uint64_t off)
 {
-    uint8_t *p = buf;
-    while (n > 0) {
-        ssize_t k = pread(fd, p, n, (off_t)off);
-        if (k < 0 && errno == EINTR) continue;
-        if (k < 0) return srs_fail(ctx, SRS_E_IO, "read failed: %s", strerror(errno));
-        if (k == 0) return srs_fail(ctx, SRS_E_TRUNCATED, "file shrank while being read");
-        p += k;
-        n -= (size_t)k;
-        off += (uint64_t)k;
-    }
+    int e = srs_io_read_full(fd, buf, n, off);
+    if (e > 0) return srs_fail(ctx, SRS_E_IO, "read failed: %s", strerror(e));
+    if (e) return srs_fail(ctx, SRS_E_TRUNCATED, "file shrank while being read");
     return SRS_OK;
 }
 
@@ -229,14 +222,9 @@ static uint64_t size_bound(const r_header *h)
 
 static int write_all(srs_ctx *ctx, int fd, const uint8_t *p, size_t n)
 {
-    while (n > 0) {
-        ssize_t k = write(fd, p, n);
-        if (k < 0 && errno == EINTR) continue;
-        if (k < 0) return srs_fail(ctx, SRS_E_IO, "spool file write failed: %s", strerror(errno));
-        p += k;
-        n -= (size_t)k;
-    }
-    return SRS_OK;
+    int e = srs_io_write_full(fd, p, n, SRS_IO_SEQUENTIAL);
+    return e ? srs_fail(ctx, SRS_E_IO, "spool file write failed: %s", e > 0 ? strerror(e) : "no progress")
+             : SRS_OK;
 }
 
 /* Copies fd to EOF into an unlinked temporary file; stops early when the

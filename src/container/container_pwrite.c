@@ -31,17 +31,10 @@ struct srs_pwplan {
 int srs_fd_psink_write(void *opaque, const void *buf, size_t len, uint64_t offset)
 {
     srs_fd_psink *s = opaque;
-    const char *p = buf;
-    while (len > 0) {
-        ssize_t k = pwrite(s->fd, p, len, (off_t)offset);
-        if (k < 0 && errno == EINTR) continue;
-        if (k <= 0)
-            return srs_fail(s->ctx, SRS_E_IO, "write at offset %llu failed: %s",
-                            (unsigned long long)offset, k < 0 ? strerror(errno) : "no progress");
-        p += k;
-        len -= (size_t)k;
-        offset += (uint64_t)k;
-    }
+    int e = srs_io_write_full(s->fd, buf, len, offset);
+    if (e)
+        return srs_fail(s->ctx, SRS_E_IO, "write at offset %llu failed: %s", (unsigned long long)offset,
+                        e > 0 ? strerror(e) : "no progress");
     return SRS_OK;
 }
 

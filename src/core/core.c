@@ -206,19 +206,33 @@ void srs_clear_error(srs_ctx *ctx)
 int srs_fd_sink_write(void *opaque, const void *buf, size_t len)
 {
     srs_fd_sink *s = opaque;
-    const char *p = buf;
-    while (len > 0) {
-        ssize_t k = write(s->fd, p, len);
-        if (k < 0) {
-            if (errno == EINTR) continue;
-            return srs_fail(s->ctx, SRS_E_IO, "write failed: %s", strerror(errno));
-        }
-        p += k;
-        len -= (size_t)k;
-        s->written += (uint64_t)k;
-    }
+    int e = srs_io_write_full(s->fd, buf, len, SRS_IO_SEQUENTIAL);
+    if (e) return srs_fail(s->ctx, SRS_E_IO, "write failed: %s", e > 0 ? strerror(e) : "no progress");
+    s->written += len;
     return SRS_OK;
 }
+
+/* The one transfer loop of srs_io_write_full / srs_io_read_full. */
+static int io_full(int fd, char *p, size_t n, uint64_t at, int writing)
+{
+    while (n > 0) {
+        int seq = at == SRS_IO_SEQUENTIAL;
+        ssize_t k = writing ? (seq ? write(fd, p, n) : pwrite(fd, p, n, (off_t)at))
+                            : (seq ? read(fd, p, n) : pread(fd, p, n, (off_t)at));
+        if (k < 0 && errno == EINTR) continue;
+        if (k < 0) return errno;
+        if (k == 0) return -1;
+        p += k;
+        n -= (size_t)k;
+        if (!seq) at += (uint64_t)k;
+    }
+    return 0;
+}
+
+/* the loop does not write through p when writing */
+int srs_io_write_full(int fd, const void *buf, size_t n, uint64_t at) { return io_full(fd, (char *)buf, n, at, 1); }
+
+int srs_io_read_full(int fd, void *buf, size_t n, uint64_t at) { return io_full(fd, buf, n, at, 0); }
 
 int srs_temp_fd(srs_ctx *ctx)
 {

@@ -114,6 +114,15 @@ typedef struct {
  * on ctx. */
 int srs_temp_fd(srs_ctx *ctx);
 
+/* Moves all n bytes between buf and fd, retrying on EINTR and short
+ * transfers: at offset `at` (pwrite/pread), or at the file position when
+ * at == SRS_IO_SEQUENTIAL (write/read: pipes). Returns 0 when every byte
+ * moved, the errno of a failed call, or -1 when a write made no progress or
+ * a read met the end of the file; the caller words the message. */
+#define SRS_IO_SEQUENTIAL UINT64_MAX
+int srs_io_write_full(int fd, const void *buf, size_t n, uint64_t at);
+int srs_io_read_full(int fd, void *buf, size_t n, uint64_t at);
+
 /* A sink writing to a file descriptor; opaque must point to an srs_fd_sink. */
 typedef struct {
     srs_ctx *ctx;

@@ -83,29 +83,16 @@ static int io_fail(srs_extsort *s, const char *what, int e)
 
 static int write_at(srs_extsort *s, const char *p, size_t len, uint64_t at)
 {
-    while (len) {
-        ssize_t k = pwrite(s->fd, p, len, (off_t)at);
-        if (k < 0 && errno == EINTR) continue;
-        if (k <= 0) return io_fail(s, "write", k < 0 ? errno : 0);
-        p += k;
-        len -= (size_t)k;
-        at += (uint64_t)k;
-        s->disk += (uint64_t)k;
-    }
+    int e = srs_io_write_full(s->fd, p, len, at);
+    if (e) return io_fail(s, "write", e > 0 ? e : 0);
+    s->disk += len;
     return SRS_OK;
 }
 
 static int read_at(srs_extsort *s, char *p, size_t len, uint64_t at)
 {
-    while (len) {
-        ssize_t k = pread(s->fd, p, len, (off_t)at);
-        if (k < 0 && errno == EINTR) continue;
-        if (k <= 0) return io_fail(s, "read", k < 0 ? errno : 0);
-        p += k;
-        len -= (size_t)k;
-        at += (uint64_t)k;
-    }
-    return SRS_OK;
+    int e = srs_io_read_full(s->fd, p, len, at);
+    return e ? io_fail(s, "read", e > 0 ? e : 0) : SRS_OK;
 }
 
 static int add_run_end(srs_extsort *s, uint64_t end)

@@ -14,16 +14,9 @@
 
 static int write_all(srs_ctx *ctx, int fd, const char *p, size_t n)
 {
-    while (n) {
-        ssize_t k = write(fd, p, n);
-        if (k < 0 && errno == EINTR) continue;
-        if (k <= 0)
-            return srs_fail(ctx, SRS_E_IO, "cannot write a temporary file: %s",
-                            k < 0 ? strerror(errno) : "no progress");
-        p += k;
-        n -= (size_t)k;
-    }
-    return SRS_OK;
+    int e = srs_io_write_full(fd, p, n, SRS_IO_SEQUENTIAL);
+    return e ? srs_fail(ctx, SRS_E_IO, "cannot write a temporary file: %s", e > 0 ? strerror(e) : "no progress")
+             : SRS_OK;
 }
 
 static int copy_in(srs_ctx *ctx, int in, const char *name, int out, uint64_t max_bytes, char *buf,
