@@ -25,11 +25,6 @@
 #include <string.h>
 #include <unistd.h>
 
-/* Blocks of at least this size are spilled stores within a budget: the
- * coefficient set, the trees, a decoded payload; a block's working arrays
- * and the base mesh stay on the heap. */
-#define SPILL_THRESHOLD ((size_t)1 << 20)
-
 /* ---- containers in and out --------------------------------------------------- */
 
 /* A temporary container written by fn, then opened. */
@@ -213,7 +208,7 @@ static srs_ctx *bounded_begin(srs_ctx *ctx, const void *map, size_t len, bounded
                         SRS_CODEC_BLOCK_COEFS + ctx->limits.mem_budget / 16;
     b->bud.pool.budget = b->bud.pool.budget > heap ? b->bud.pool.budget - heap : 0;
     srs_budget_add_map(&b->bud, map, len);
-    srs_spill_ctx_begin(ctx, &b->bud.pool, SPILL_THRESHOLD, &b->sp);
+    srs_spill_ctx_begin(ctx, &b->bud.pool, SRS_SPILL_THRESHOLD, &b->sp);
     return &b->sp.ctx;
 }
 

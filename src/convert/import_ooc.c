@@ -5,11 +5,6 @@
 
 #include <string.h>
 
-/* Blocks of at least this size are spilled stores out of core: the
- * adjacency, recovery and grid arrays; small ones (rings, the base mesh of
- * a deep hierarchy, buffers) stay on the heap. */
-#define SPILL_THRESHOLD ((size_t)1 << 20)
-
 int srs_import_stage_begin(srs_ctx *ctx, srs_store_pool *pool, const srs_flatmesh *in, srs_store *pos,
                            srs_store *tri, srs_import_stage *st)
 {
@@ -33,7 +28,7 @@ int srs_import_stage_write(srs_ctx *ctx, srs_import_stage *st, srs_mesh_format f
 {
     if (!st->local) return srs_import_flatmesh_as(ctx, st->in, fmt, opts, sink, rep);
     srs_spill_ctx sp;
-    srs_spill_ctx_begin(ctx, st->pool, SPILL_THRESHOLD, &sp);
+    srs_spill_ctx_begin(ctx, st->pool, SRS_SPILL_THRESHOLD, &sp);
     int rc = srs_import_local(&sp.ctx, &st->lm, fmt, opts, sink, rep);
     rc = srs_spill_ctx_end(&sp, rc);
     if (st->pool->peak_file > st->temp_peak) st->temp_peak = st->pool->peak_file;

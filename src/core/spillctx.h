@@ -15,6 +15,11 @@
 #include <pthread.h>
 
 #define SRS_SPILL_BLOCKS 256 /* big blocks alive at once; more go to the heap */
+/* The threshold every bounded operation uses: blocks of 1 MiB and more (a
+ * level's arrays, a coefficient set, an adjacency) become spilled stores;
+ * smaller ones (rings, a base mesh, buffers) stay on the heap, where a
+ * store's page-granular bookkeeping would cost more than it saves. */
+#define SRS_SPILL_THRESHOLD ((size_t)1 << 20)
 
 typedef struct {
     srs_ctx ctx;            /* the context to pass down */
