@@ -93,6 +93,29 @@ void srs_rss_done(const srs_ctx *ctx, const void *addr, size_t len);
  * much per access. */
 #define SRS_RSS_PROBE ((uint64_t)2 << 20)
 
+/* How near a window's edge a probe also reports the next window: a stencil
+ * or ring around the probed point reaches a few rows of its patch either
+ * side (a row of level 13 is 192 KiB). */
+#define SRS_RSS_PROBE_NEAR ((uint64_t)256 << 10)
+
+/*
+ * Scattered accesses, reported by where they land rather than by count: the
+ * region of ctx's guard that holds addr (NULL for memory the guard does not
+ * know, RAM stores and heap, and without a guard), looked up once per task,
+ * then one srs_rss_probe per scattered access. A probe reports
+ * SRS_RSS_PROBE only the first time it meets a folio window (and a window
+ * within SRS_RSS_PROBE_NEAR of it) since the guard last dropped that
+ * window: a window already mapped cannot map again. So a pass across base
+ * edges costs one check per new window, not one per stencil. The region
+ * stays valid until it is removed from the guard (its store freed).
+ */
+typedef struct srs_rss_region srs_rss_region;
+const srs_rss_region *srs_rss_region_of(const srs_ctx *ctx, const void *addr);
+void srs_rss_probe(const srs_rss_region *r, const void *addr);
+/* Someone dropped [addr, addr + len) of a registered region directly
+ * (srs_store_drop): its windows are probed afresh. NULL guard: no-op. */
+void srs_rss_guard_dropped(srs_rss_guard *g, const void *addr, size_t len);
+
 /* memset in steps of 1 MiB, each reported: a big fill of a spilled array
  * faults pages in faster than anything else. */
 void srs_rss_memset(const srs_ctx *ctx, void *p, int c, size_t bytes);

@@ -174,5 +174,6 @@ void srs_store_drop(srs_store *s, size_t offset, size_t len)
     if (hi <= lo) return;
     /* On a shared file mapping MADV_DONTNEED only unmaps: the data stays in
      * the page cache or the file, and the next access faults it back in. */
+    if (s->pool) srs_rss_guard_dropped(s->pool->guard, (char *)s->data + lo, hi - lo);
     madvise((char *)s->data + lo, hi - lo, MADV_DONTNEED);
 }

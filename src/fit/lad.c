@@ -119,10 +119,23 @@ static inline void lad_block_done(const lad *L, size_t k1)
     if (k1 % LAD_DROP == 0) lad_behind(L, k1 - LAD_DROP, k1);
 }
 
-/* One read of x1[k] and x2[k] at a scattered row k (residency.h). */
-static inline void lad_probe(const lad *L)
+/* The rows' regions of the resident-set guard (NULL where they are not
+ * mapped), looked up once per sweep over scattered rows. */
+typedef struct {
+    const srs_rss_region *x1, *x2, *y;
+} lad_regions;
+
+static lad_regions lad_regions_of(const lad *L)
 {
-    srs_rss_touch(L->ctx, 2 * SRS_RSS_PROBE);
+    return (lad_regions){srs_rss_region_of(L->ctx, L->x1), srs_rss_region_of(L->ctx, L->x2),
+                         srs_rss_region_of(L->ctx, L->y)};
+}
+
+/* One read of x1[k] and x2[k] at a scattered row k (residency.h). */
+static inline void lad_probe(const lad *L, const lad_regions *r, size_t k)
+{
+    srs_rss_probe(r->x1, L->x1 + k);
+    srs_rss_probe(r->x2, L->x2 + k);
 }
 
 /* Grows store s, holding *p of *cap items of `size` bytes, to cap items. */
@@ -582,11 +595,13 @@ static int lad_classify(lad *L, const double b[2], const double d[2], const lad_
 static void lad_sample_line(lad *L, const double b[2], const double d[2])
 {
     L->smp_n = 0;
+    lad_regions r = lad_regions_of(L);
     for (int s = 0; s < LAD_SAMPLE; s++) {
         lad_item it;
         it.k = (size_t)(lad_rand(L) % L->n);
+        lad_probe(L, &r, it.k);
+        srs_rss_probe(r.y, L->y + it.k);
         if (lad_brk(L, it.k, b, d, &it.t, &it.w)) L->smp[L->smp_n++] = it;
-        srs_rss_touch(L->ctx, 3 * SRS_RSS_PROBE);
     }
 }
 
@@ -742,11 +757,12 @@ static int lad_sweep(lad *L, const double b[2], const size_t basis[2], const dou
         if (rc) return rc;
     }
     size_t m = 2 * L->z_len;
+    lad_regions rg = lad_regions_of(L);
     lad_ray stack[LAD_STACK_RAYS], *ray = stack;
     if (m > LAD_STACK_RAYS && !(ray = srs_calloc(L->ctx, m, sizeof *ray))) return SRS_E_NOMEM;
     for (size_t i = 0; i < L->z_len; i++) {
         size_t k = L->z[i];
-        lad_probe(L);
+        lad_probe(L, &rg, k);
         double a = atan2(L->x1[k], -L->x2[k]);
         ray[2 * i] = (lad_ray){a, k, 1};
         ray[2 * i + 1] = (lad_ray){a <= 0 ? a + LAD_PI : a - LAD_PI, k, -1};
@@ -757,7 +773,7 @@ static int lad_sweep(lad *L, const double b[2], const size_t basis[2], const dou
     double V[2] = {0, 0};
     for (size_t i = 0; i < L->z_len; i++) {
         size_t k = L->z[i];
-        lad_probe(L);
+        lad_probe(L, &rg, k);
         double s = L->x1[k] * dm[0] + L->x2[k] * dm[1];
         if (s > 0) { V[0] += L->x1[k]; V[1] += L->x2[k]; }
         else if (s < 0) { V[0] -= L->x1[k]; V[1] -= L->x2[k]; }
@@ -766,7 +782,7 @@ static int lad_sweep(lad *L, const double b[2], const size_t basis[2], const dou
         lad_edge_offer(best, (V[0] - S[0]) * dm[0] + (V[1] - S[1]) * dm[1], SIZE_MAX, 1);
     for (size_t j = 0; j < m; j++) {
         size_t k = ray[j].k;
-        lad_probe(L);
+        lad_probe(L, &rg, k);
         double xa = L->x1[k], xb = L->x2[k], nx = hypot(xa, xb);
         double e[2] = {-ray[j].sg * xb / nx, ray[j].sg * xa / nx};
         lad_edge_offer(best, (V[0] - S[0]) * e[0] + (V[1] - S[1]) * e[1], k, ray[j].sg);

@@ -330,6 +330,9 @@ static int rows_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     int opt[ROWS_CHUNK], code[ROWS_CHUNK];
     srs_frame fr[ROWS_CHUNK];
     const double *P = a->tangential ? a->M : a->E;
+    /* border records read stencils across base edges: probed (residency.h) */
+    const srs_rss_region *rp = srs_rss_region_of(ctx, P);
+    const srs_rss_region *rd = a->tangential ? srs_rss_region_of(ctx, a->d) : NULL;
     int rc = SRS_OK;
     for (uint32_t f = f0; f < f1 && !rc; f++) {
         uint64_t k = srs_patch_level_start(a->m, a->j, f);
@@ -349,6 +352,10 @@ static int rows_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
                     break;
                 }
                 if (opt[q]) memcpy(quad[nq++], pt[q], sizeof quad[0]);
+                if (opt[q] && !rec[q].fast) {
+                    srs_probe_ids(rp, P, pt[q], 8);
+                    srs_probe_ids(rd, a->d, &rec[q].id, 1);
+                }
             }
             if (rc) break;
             srs_frame_batch(P, (const uint64_t(*)[4])quad, nq, fr, code);

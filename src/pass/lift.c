@@ -202,8 +202,13 @@ static void odd_pass(const srs_ctx *ctx, const srs_basemesh *m, unsigned j, uint
 uint64_t srs_odd_batch_bytes(const srs_odd_rec *r, size_t got)
 {
     uint64_t b = 0;
-    for (size_t q = 0; q < got; q++) b += r[q].fast ? 8 * 24 : 2 * SRS_RSS_PROBE;
+    for (size_t q = 0; q < got; q++) b += r[q].fast ? 8 * 24 : 0;
     return b;
+}
+
+void srs_probe_ids(const srs_rss_region *rg, const double *X, const uint64_t *ids, unsigned n)
+{
+    for (unsigned k = 0; rg && k < n; k++) srs_rss_probe(rg, X + 3 * ids[k]);
 }
 
 /* ---- split: E = the even vertices of M^j, O in file order ---------------- */
@@ -296,15 +301,17 @@ static inline void apply_update(double *x, const double *sum, unsigned K, double
 
 /* Gather around an even vertex near a patch border, given as a level-j point
  * of its owner face (a fixed representation: a fixed summation order). */
-static int gather_ring(srs_ctx *ctx, const step_arg *a, srs_gp p, uint64_t id, srs_vref *ring,
-                       unsigned cap)
+static int gather_ring(srs_ctx *ctx, const step_arg *a, const srs_rss_region **rg,
+                       srs_gp p, uint64_t id, srs_vref *ring, unsigned cap)
 {
     int bnd;
-    srs_rss_touch(ctx, 2 * SRS_RSS_PROBE); /* a ring across a base edge: rows of two patches */
     int K = srs_ring(a->m, a->j, p, UINT64_MAX, ring, cap, &bnd);
     if (K <= 0)
         return srs_fail(ctx, SRS_E_ARG, "lift: no ring at vertex %llu of level %u",
                         (unsigned long long)id, a->j - 1);
+    /* a ring across a base edge reads rows of patches far apart */
+    srs_rss_probe(rg[1], a->dst + 3 * id);
+    for (int i = 0; i < K; i++) srs_rss_probe(rg[0], a->src + 3 * ring[i].id);
     double s[3] = {0, 0, 0};
     for (int i = 0; i < K; i++) add3(s, a->src + 3 * ring[i].id);
     apply_update(a->dst + 3 * id, s, (unsigned)K, a->gamma, a->inverse);
@@ -320,6 +327,7 @@ static int update_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
     unsigned cap = m->max_valence > 6 ? m->max_valence : 6;
     srs_vref *ring = srs_malloc(ctx, cap * sizeof *ring);
     if (!ring) return SRS_E_NOMEM;
+    const srs_rss_region *rg[2] = {srs_rss_region_of(ctx, a->src), srs_rss_region_of(ctx, a->dst)};
     int rc = SRS_OK;
     for (uint32_t f = f0; f < f1 && !rc; f++) {
         for (uint32_t k = 0; k < 3 && !rc; k++) {
@@ -328,13 +336,13 @@ static int update_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
                 uint32_t c[3] = {0, 0, 0};
                 c[k] = F.n;
                 srs_gp p = {f, c[0], c[1], c[2]};
-                rc = gather_ring(ctx, a, p, m->fv[h], ring, cap);
+                rc = gather_ring(ctx, a, rg, p, m->fv[h], ring, cap);
             }
             if (!srs_he_is_canonical(m, h)) continue;
             uint32_t e = m->he_edge[h];
             for (uint32_t s = 1; s < C.n && !rc; s++)
-                rc = gather_ring(ctx, a, srs_gp_on_edge(f, F.n, k, 2 * s), lvl_edge_id(&C, e, s),
-                                 ring, cap);
+                rc = gather_ring(ctx, a, rg, srs_gp_on_edge(f, F.n, k, 2 * s),
+                                 lvl_edge_id(&C, e, s), ring, cap);
         }
         /* interior evens: the six odd neighbours are interior points of the
          * level-j patch, summed in patch.c's counter-clockwise step order */
@@ -421,6 +429,9 @@ static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
         srs_cursor_free(cur);
         return SRS_E_NOMEM;
     }
+    /* border records read stencils across base edges: probed (residency.h) */
+    const srs_rss_region *rm = srs_rss_region_of(ctx, M), *rf = srs_rss_region_of(ctx, b->fine);
+    srs_bfly_ws_watch(ws, rm);
     srs_odd_rec r[PORDER_CHUNK];
     uint64_t pe[PORDER_CHUNK][4];
     double D[PORDER_CHUNK][3];
@@ -436,8 +447,13 @@ static int frames_task(srs_ctx *ctx, void *arg, uint32_t f0, uint32_t f1)
         while (!rc && (got = srs_odd_iter_next(&it, r, PORDER_CHUNK)) > 0) {
             /* parent edges and corrections first, then the frames as a batch */
             for (size_t q = 0; q < got && !rc; q++) {
-                if (r[q].fast) memcpy(pe[q], r[q].pt, sizeof pe[q]);
-                else rc = srs_butterfly_parent_edge(m, a->j, r[q].gp, ws, pe[q]);
+                if (r[q].fast) {
+                    memcpy(pe[q], r[q].pt, sizeof pe[q]);
+                } else {
+                    rc = srs_butterfly_parent_edge(m, a->j, r[q].gp, ws, pe[q]);
+                    if (!rc) srs_probe_ids(rm, M, pe[q], 4);
+                    srs_probe_ids(rf, b->fine, &r[q].id, 1);
+                }
                 D[q][0] = D[q][1] = D[q][2] = 0;
                 if (!rc && !plain) rc = correction(m, a->j, M, a->p, &r[q], ws, D[q]);
                 if (rc)

@@ -137,9 +137,13 @@ int srs_lift_merge(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_bf
 unsigned srs_face_owned(const srs_basemesh *m, unsigned l, uint32_t f, uint64_t lo[7],
                         uint64_t hi[7]);
 
-/* What a batch of odd records (srs_odd_iter_next) may bring into the
- * resident set when their stencils are read (residency.h): the fast interior
- * ones read rows in step, the others stencils across base edges, far apart. */
+/* What the fast interior records of a batch (srs_odd_iter_next) bring into
+ * the resident set when their stencils are read (residency.h): rows in
+ * step. The others read stencils across base edges, far apart: their
+ * callers probe those points (srs_probe_ids, srs_bfly_ws_watch). */
 uint64_t srs_odd_batch_bytes(const srs_odd_rec *r, size_t got);
+/* srs_rss_probe of the level points ids[0..n) of array X in region rg
+ * (NULL: nothing). */
+void srs_probe_ids(const srs_rss_region *rg, const double *X, const uint64_t *ids, unsigned n);
 
 #endif

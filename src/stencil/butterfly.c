@@ -23,6 +23,7 @@ struct srs_bfly_ws {
     double *s;      /* K-rule weights */
     uint64_t *id;
     double *w;
+    const srs_rss_region *probe; /* srs_bfly_ws_watch */
 };
 
 srs_bfly_ws *srs_bfly_ws_create(srs_ctx *ctx, const srs_basemesh *m)
@@ -51,6 +52,11 @@ srs_bfly_ws *srs_bfly_ws_create(srs_ctx *ctx, const srs_basemesh *m)
     p += (size_t)wcap * sizeof(uint64_t);
     ws->w = (double *)p;
     return ws;
+}
+
+void srs_bfly_ws_watch(srs_bfly_ws *ws, const srs_rss_region *coarse)
+{
+    ws->probe = coarse;
 }
 
 void srs_bfly_ws_free(srs_ctx *ctx, srs_bfly_ws *ws)
@@ -375,6 +381,7 @@ typedef struct {
     const srs_ctx *ctx; /* for the resident-set reports of each row */
     int add;            /* odd points: F += P (srs_butterfly_merge) instead of F = P */
     int path;           /* SRS_FRAME_PATH_*: the rows' code path (available here) */
+    const srs_rss_region *probe_fine; /* F's region, for the border points' writes */
 } bfly_face;
 
 static inline void copy3(double *d, const double *s)
@@ -470,8 +477,15 @@ static int unfolded_stencil(const bfly_face *c, srs_gp p, uint64_t pt[8])
 /* unfolded_stencil, else the generic ring-based stencil (0) */
 static int border_stencil(bfly_face *c, srs_gp p, uint64_t pt[8], srs_stencil *st)
 {
-    if (unfolded_stencil(c, p, pt)) return 1;
+    const srs_rss_region *rg = c->ws->probe;
+    if (unfolded_stencil(c, p, pt)) {
+        for (int k = 0; rg && k < 8; k++) srs_rss_probe(rg, c->C + 3 * pt[k]);
+        return 1;
+    }
     int rc = srs_butterfly_stencil(c->m, c->j, p, c->ws, st);
+    /* a stencil across a base edge reads rows of patches far apart */
+    if (!rc && rg)
+        for (unsigned k = 0; k < st->n; k++) srs_rss_probe(rg, c->C + 3 * st->id[k]);
     return rc ? -rc : 0;
 }
 
@@ -479,8 +493,7 @@ static int predict_border(bfly_face *c, srs_gp p, uint64_t fid)
 {
     uint64_t pt[8];
     srs_stencil st;
-    /* a stencil across a base edge reads rows of two patches, far apart */
-    srs_rss_touch(c->ctx, 2 * SRS_RSS_PROBE);
+    srs_rss_probe(c->probe_fine, c->F + 3 * fid);
     int r = border_stencil(c, p, pt, &st);
     if (r < 0) return -r;
     if (r) {
@@ -516,7 +529,7 @@ static int unfolded_canonical(const srs_basemesh *m, unsigned j, srs_gp odd, uin
 {
     if (j == 0 || j > BFLY_MAX_J || odd.f >= m->nf) return 0;
     if ((uint64_t)odd.u + odd.v + odd.w != (uint64_t)1 << j) return 0;
-    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, NULL, NULL, NULL, NULL, NULL, 0, 0};
+    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, NULL, NULL, NULL, NULL, NULL, 0, 0, NULL};
     face_init(&c, odd.f);
     uint64_t q[8];
     if (!unfolded_stencil(&c, odd, q)) return 0;
@@ -559,7 +572,7 @@ int srs_butterfly_predict2(const srs_basemesh *m, unsigned j, srs_gp odd, srs_bf
                            const srs_bfly_weights *w2, double o1[3], double o2[3])
 {
     if (j == 0 || j > BFLY_MAX_J || odd.f >= m->nf) return SRS_E_ARG;
-    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, w1, coarse, NULL, ws, NULL, 0, 0};
+    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, w1, coarse, NULL, ws, NULL, 0, 0, NULL};
     face_init(&c, odd.f);
     uint64_t pt[8];
     srs_stencil st;
@@ -798,7 +811,9 @@ static int subdivide(srs_ctx *ctx, const srs_basemesh *m, unsigned j, const srs_
                         face_begin, face_end, m->nf);
     srs_bfly_ws *ws = srs_bfly_ws_create(ctx, m);
     if (!ws) return srs_fail_keep(ctx, SRS_E_NOMEM, "butterfly: out of memory for the workspace");
-    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, wt, coarse, fine, ws, ctx, add, path};
+    srs_bfly_ws_watch(ws, srs_rss_region_of(ctx, coarse));
+    bfly_face c = {m, j, 0, (uint64_t)1 << j, (uint64_t)1 << (j - 1), 0, 0, wt, coarse, fine, ws, ctx, add, path,
+                   srs_rss_region_of(ctx, fine)};
     int rc = SRS_OK;
     for (uint32_t f = face_begin; f < face_end && !rc; f++) {
         face_init(&c, f);

@@ -27,6 +27,7 @@
 #ifndef SRS_BUTTERFLY_H
 #define SRS_BUTTERFLY_H
 
+#include "core/residency.h"
 #include "mesh/patch.h"
 #include "mesh/patchorder.h"
 
@@ -65,6 +66,11 @@ typedef struct srs_bfly_ws srs_bfly_ws;
 /* NULL (with an error on ctx) if out of memory. */
 srs_bfly_ws *srs_bfly_ws_create(srs_ctx *ctx, const srs_basemesh *m);
 void srs_bfly_ws_free(srs_ctx *ctx, srs_bfly_ws *ws);
+/* Stencils evaluated with ws on an array in `coarse` (a region of the
+ * resident-set guard, srs_rss_region_of; NULL: none) probe their points
+ * there (core/residency.h): srs_butterfly_predict2 and the border points of
+ * srs_butterfly_subdivide / merge, which set it themselves. */
+void srs_bfly_ws_watch(srs_bfly_ws *ws, const srs_rss_region *coarse);
 
 /* The K-rule weights s_0..s_{K-1} of an extraordinary vertex of valence K
  * (centre weight 3/4): K = 3, K = 4 tables, K >= 5 the cosine formula (also

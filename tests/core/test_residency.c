@@ -251,6 +251,100 @@ static void test_store_view(void)
     srs_ctx_free(ctx);
 }
 
+/* A probe reports its folio window the first time only, until a drop of
+ * that window (srs_store_drop, srs_rss_done, the guard's own): one check
+ * per new window, none for memory the guard does not know. */
+static void test_probe_reports_each_window_once(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    if (!srs_resident_bytes()) { srs_ctx_free(ctx); SKIP("/proc/self/statm not readable"); }
+    srs_store_pool pool;
+    srs_store_pool_init(&pool, 0);
+    uint64_t quantum = (uint64_t)1 << 20;
+    /* a limit nothing reaches, and a floor above it: every report counts */
+    CHECK(srs_rss_guard_start_q(ctx, (uint64_t)1 << 40, quantum, &pool.guard) == SRS_OK);
+    srs_rss_guard_floor(pool.guard, (uint64_t)1 << 40);
+    srs_rss_guard_no_net(pool.guard);
+    srs_rss_guard *outer = srs_rss_attach(ctx, pool.guard);
+    srs_store s;
+    size_t n = 4 * SRS_RSS_PROBE;
+    CHECK(srs_store_alloc(ctx, &pool, n, &s) == SRS_OK && srs_store_is_file(&s));
+    char *heap = malloc(n);
+    if (s.data && heap) {
+        char *p = s.data;
+        const srs_rss_region *r = srs_rss_region_of(ctx, p + 5);
+        CHECK(r != NULL && srs_rss_region_of(ctx, heap) == NULL);
+        size_t mid = SRS_RSS_PROBE / 2; /* far from both edges of window 0 */
+        for (int i = 0; i < 100; i++) srs_rss_probe(r, p + mid + 8 * i);
+        CHECK(srs_rss_guard_checks(pool.guard) == 1);
+        srs_rss_probe(r, p + SRS_RSS_PROBE + mid); /* window 1 */
+        CHECK(srs_rss_guard_checks(pool.guard) == 2);
+        srs_rss_probe(r, p + mid);
+        CHECK(srs_rss_guard_checks(pool.guard) == 2);
+        srs_store_drop(&s, 0, SRS_RSS_PROBE); /* window 0 again */
+        srs_rss_probe(r, p + mid);
+        srs_rss_probe(r, p + SRS_RSS_PROBE + mid);
+        CHECK(srs_rss_guard_checks(pool.guard) == 3);
+        srs_rss_done(ctx, p + SRS_RSS_PROBE, SRS_RSS_PROBE); /* window 1 */
+        srs_rss_probe(r, p + SRS_RSS_PROBE + mid);
+        CHECK(srs_rss_guard_checks(pool.guard) == 4);
+        /* near a window's edge the next window counts too */
+        srs_rss_probe(r, p + 3 * SRS_RSS_PROBE - 8);
+        CHECK(srs_rss_guard_checks(pool.guard) == 6);
+        srs_rss_probe(NULL, heap);
+        CHECK(srs_rss_guard_checks(pool.guard) == 6);
+    }
+    free(heap);
+    srs_store_free(ctx, &s);
+    srs_rss_attach(ctx, outer);
+    srs_rss_guard_stop(pool.guard);
+    srs_ctx_free(ctx);
+}
+
+/* When what the guard cannot drop already passes the limit, one drop
+ * leaves the process above it; the next reports must not drop again (every
+ * pass would fault its pages back, over and over) until the mapped pages
+ * have grown well beyond what the last drop left. */
+static void test_no_drop_storm_above_the_limit(void)
+{
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    uint64_t before = srs_resident_bytes();
+    if (!before) { srs_ctx_free(ctx); SKIP("/proc/self/statm not readable"); }
+    srs_store_pool pool;
+    srs_store_pool_init(&pool, 0);
+    uint64_t quantum = (uint64_t)1 << 20, limit = (uint64_t)64 << 20;
+    CHECK(srs_rss_guard_start_q(ctx, limit, quantum, &pool.guard) == SRS_OK);
+    srs_rss_guard_floor(pool.guard, before);
+    srs_rss_guard_no_net(pool.guard);
+    /* anonymous memory the guard cannot drop: above the limit on its own */
+    size_t big = (size_t)(limit - (before < limit ? before : limit)) + ((size_t)8 << 20);
+    char *heap = malloc(big);
+    srs_store s;
+    size_t n = (size_t)64 << 20;
+    CHECK(srs_store_alloc(ctx, &pool, n, &s) == SRS_OK && srs_store_is_file(&s));
+    if (heap && s.data) {
+        memset(heap, 1, big);
+        memset(s.data, 2, (size_t)4 << 20);
+        srs_rss_tick(pool.guard, quantum);
+        CHECK(srs_rss_guard_trims(pool.guard) == 1);
+        for (int i = 0; i < 100; i++) {
+            memset(s.data, 3, (size_t)1 << 20); /* the pass's working set, back */
+            srs_rss_tick(pool.guard, quantum);
+        }
+        CHECK_MSG(srs_rss_guard_trims(pool.guard) == 1, "%llu drops",
+                  (unsigned long long)srs_rss_guard_trims(pool.guard));
+        /* grown by more than the slack (limit / 8): worth a drop again */
+        memset(s.data, 4, (size_t)32 << 20);
+        srs_rss_tick(pool.guard, quantum);
+        CHECK(srs_rss_guard_trims(pool.guard) == 2);
+        CHECK(((unsigned char *)s.data)[((size_t)32 << 20) - 1] == 4);
+    }
+    srs_store_free(ctx, &s);
+    free(heap);
+    srs_rss_guard_stop(pool.guard);
+    srs_ctx_free(ctx);
+}
+
 int main(void)
 {
     RUN(test_store_view);
@@ -260,5 +354,7 @@ int main(void)
     RUN(test_done_drops_registered_ranges_only);
     RUN(test_no_samples_when_nothing_can_exceed);
     RUN(test_no_net_leaves_only_the_reports);
+    RUN(test_probe_reports_each_window_once);
+    RUN(test_no_drop_storm_above_the_limit);
     return test_summary();
 }
