@@ -33,6 +33,10 @@ static void install_handlers(void)
     /* a closed reader (| head) ends us as it ends any writer; under mpirun a
      * dead peer's socket must not kill the survivors, so EPIPE is an error */
     signal(SIGPIPE, cli_ranks_size() > 1 ? SIG_IGN : on_signal);
+    /* past a file-size limit (ulimit -f) a write fails with EFBIG, which the
+     * command reports and cleans up after, instead of the signal killing it
+     * with its temporary output left behind */
+    signal(SIGXFSZ, SIG_IGN);
 }
 
 int cli_out_open(const char *cmd, const char *path, int binary, cli_out *o)
