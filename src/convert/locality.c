@@ -90,8 +90,9 @@ static int put_vertices(srs_ctx *ctx, const srs_flatmesh *in, srs_extsort *a, vr
     return srs_extsort_finish(a);
 }
 
-/* Reads sort A into the new positions and vin; puts each vertex's new
- * number into bc under key input << 1, before its corners (input << 1 | 1). */
+/* Reads sort A into the new positions and vin; with a sort-join, puts
+ * each vertex's new number into bc under key input << 1, before its
+ * corners (input << 1 | 1). */
 static int take_vertices(srs_ctx *ctx, const srs_flatmesh *in, srs_extsort *a, srs_extsort *bc,
                          srs_local_mesh *out, vrec *buf, krec *kb)
 {
@@ -107,8 +108,9 @@ static int take_vertices(srs_ctx *ctx, const srs_flatmesh *in, srs_extsort *a, s
             kb[j] = (krec){buf[j].i << 1, n};
         }
         srs_rss_touch(ctx, k * 28);
-        if ((rc = srs_extsort_put(bc, kb, k))) return rc;
+        if (bc && (rc = srs_extsort_put(bc, kb, k))) return rc;
     }
+    if (!bc) return SRS_OK;
     const uint32_t *tri = in->tri;
     for (uint64_t c = 0; c < 3 * in->nf;) {
         size_t k = 0;
@@ -145,33 +147,74 @@ static int join_corners(srs_extsort *bc, srs_extsort *d, krec *kb, krec *ob)
     return srs_extsort_finish(d);
 }
 
-/* Triangles back together in input face order, keyed by their lowest new
- * vertex; then the sorted faces into the output. */
-static int order_faces(srs_ctx *ctx, srs_extsort *d, srs_extsort *e, srs_local_mesh *out, krec *kb,
-                       frec *fb)
+/*
+ * The join without sorts, when the map input vertex -> new vertex fits in
+ * a few slices of map_ram bytes: each slice of input numbers is filled
+ * from vin, then every corner in the slice renumbered in place in out->tri,
+ * in input face order. The sort-join moves about 13 records of 16 bytes
+ * per vertex through two external sorts; this reads vin and the corners
+ * once per slice.
+ */
+static int slice_join(srs_ctx *ctx, srs_store_pool *pool, const srs_flatmesh *in, srs_local_mesh *out,
+                      uint64_t slice)
 {
-    uint32_t t[3];
-    int have = 0;
+    srs_store ms;
+    int rc = srs_store_alloc(ctx, pool, (size_t)slice * sizeof(uint32_t), &ms);
+    if (rc) return rc;
+    uint32_t *map = ms.data, *tri = out->tri.data;
+    const uint32_t *vin = out->vin.data, *itri = in->tri;
+    for (uint64_t lo = 0; lo < in->nv; lo += slice) {
+        uint64_t span = in->nv - lo < slice ? in->nv - lo : slice;
+        for (uint64_t n = 0; n < in->nv; n++) {
+            uint64_t v = vin[n] - lo;
+            if (v < span) map[v] = (uint32_t)n;
+            if (!(n % SRS_RSS_STRIDE)) srs_rss_touch(ctx, SRS_RSS_STRIDE * 8);
+        }
+        for (uint64_t c = 0; c < 3 * in->nf; c++) {
+            uint64_t v = itri[c] - lo;
+            if (v < span) tri[c] = map[v];
+            if (!(c % SRS_RSS_STRIDE)) srs_rss_touch(ctx, SRS_RSS_STRIDE * 12);
+        }
+    }
+    srs_store_free(ctx, &ms);
+    return SRS_OK;
+}
+
+/* One face into sort E, keyed by its lowest new vertex. */
+static int put_face(srs_extsort *e, frec *fb, size_t *m, uint32_t f, const uint32_t t[3])
+{
+    uint32_t lo = t[0] < t[1] ? t[0] : t[1];
+    if (t[2] < lo) lo = t[2];
+    fb[(*m)++] = (frec){lo, f, {t[0], t[1], t[2]}};
+    if (*m < CHUNK) return SRS_OK;
+    *m = 0;
+    return srs_extsort_put(e, fb, CHUNK);
+}
+
+/* Triangles back together in input face order (from sort D after a
+ * sort-join, else from out->tri), keyed by their lowest new vertex; then
+ * the sorted faces into the output. */
+static int order_faces(srs_ctx *ctx, uint64_t nf, srs_extsort *d, srs_extsort *e, srs_local_mesh *out,
+                       krec *kb, frec *fb)
+{
+    uint32_t t[3], *tri = out->tri.data, *fin = out->fin.data;
+    int have = 0, rc = SRS_OK;
     size_t m = 0;
-    for (size_t k = 1; k;) {
-        int rc = srs_extsort_read(d, kb, CHUNK, &k);
-        if (rc) return rc;
+    for (size_t k = 1; d && k;) {
+        if ((rc = srs_extsort_read(d, kb, CHUNK, &k))) return rc;
         for (size_t j = 0; j < k; j++) {
             t[have++] = (uint32_t)kb[j].val;
             if (have < 3) continue;
             have = 0;
-            uint32_t lo = t[0] < t[1] ? t[0] : t[1];
-            if (t[2] < lo) lo = t[2];
-            fb[m++] = (frec){lo, (uint32_t)(kb[j].key >> 2), {t[0], t[1], t[2]}};
-            if (m == CHUNK) {
-                if ((rc = srs_extsort_put(e, fb, m))) return rc;
-                m = 0;
-            }
+            if ((rc = put_face(e, fb, &m, (uint32_t)(kb[j].key >> 2), t))) return rc;
         }
     }
-    int rc = srs_extsort_put(e, fb, m);
+    for (uint64_t f = 0; !d && f < nf; f++) {
+        if ((rc = put_face(e, fb, &m, (uint32_t)f, tri + 3 * f))) return rc;
+        if (!(f % SRS_RSS_STRIDE)) srs_rss_touch(ctx, SRS_RSS_STRIDE * 12);
+    }
+    rc = srs_extsort_put(e, fb, m);
     if (!rc) rc = srs_extsort_finish(e);
-    uint32_t *tri = out->tri.data, *fin = out->fin.data;
     uint64_t g = 0;
     for (size_t k = 1; !rc && k;) {
         if ((rc = srs_extsort_read(e, fb, CHUNK, &k))) break;
@@ -183,6 +226,10 @@ static int order_faces(srs_ctx *ctx, srs_extsort *d, srs_extsort *e, srs_local_m
     }
     return rc;
 }
+
+/* At most this many slices of the vertex map make the sort-free join
+ * cheaper than the sort-join (each slice rereads vin and the corners). */
+#define MAX_SLICES 4
 
 int srs_mesh_localize(srs_ctx *ctx, srs_store_pool *pool, size_t sort_ram, const srs_flatmesh *in,
                       srs_local_mesh *out)
@@ -196,6 +243,10 @@ int srs_mesh_localize(srs_ctx *ctx, srs_store_pool *pool, size_t sort_ram, const
     vrec *vb = buf;
     krec *kb = (krec *)(vb + CHUNK), *ob = (krec *)vb; /* the join reuses A's buffer */
     frec *fb = (frec *)vb;
+    /* the map slices take the place of the two sort buffers */
+    uint64_t slice = 2 * (uint64_t)sort_ram / sizeof(uint32_t);
+    int sliced = slice && in->nv <= MAX_SLICES * slice;
+    if (sliced && slice > in->nv) slice = in->nv;
     srs_meter pm;
     srs_meter_begin(&pm, ctx, "import locality", 4);
     int rc = srs_store_alloc_xyz(ctx, pool, in->nv, &out->pos);
@@ -205,19 +256,20 @@ int srs_mesh_localize(srs_ctx *ctx, srs_store_pool *pool, size_t sort_ram, const
     if (!rc) rc = srs_extsort_begin(ctx, pool, sizeof(vrec), sort_ram, &a);
     if (!rc) rc = put_vertices(ctx, in, a, vb);
     srs_meter_at(&pm, 1);
-    if (!rc) rc = srs_extsort_begin(ctx, pool, sizeof(krec), sort_ram, &bc);
+    if (!rc && !sliced) rc = srs_extsort_begin(ctx, pool, sizeof(krec), sort_ram, &bc);
     if (!rc) rc = take_vertices(ctx, in, a, bc, out, vb, kb);
     srs_extsort_free(a);
     a = NULL;
     srs_meter_at(&pm, 2);
-    if (!rc) rc = srs_extsort_begin(ctx, pool, sizeof(krec), sort_ram, &d);
-    if (!rc) rc = join_corners(bc, d, kb, ob);
+    if (!rc && sliced && in->nv) rc = slice_join(ctx, pool, in, out, slice);
+    if (!rc && !sliced) rc = srs_extsort_begin(ctx, pool, sizeof(krec), sort_ram, &d);
+    if (!rc && !sliced) rc = join_corners(bc, d, kb, ob);
     if (rc == SRS_E_GENERIC) rc = srs_fail(ctx, rc, "internal: a face corner without its vertex");
     srs_extsort_free(bc);
     bc = NULL;
     srs_meter_at(&pm, 3);
     if (!rc) rc = srs_extsort_begin(ctx, pool, sizeof(frec), sort_ram, &e);
-    if (!rc) rc = order_faces(ctx, d, e, out, kb, fb);
+    if (!rc) rc = order_faces(ctx, in->nf, d, e, out, kb, fb);
     srs_extsort_free(d);
     srs_extsort_free(e);
     srs_free(ctx, buf);

@@ -27,7 +27,11 @@ typedef struct {
  * first corner are the input's). The output arrays are stores of pool; the
  * sorts use two buffers of sort_ram bytes each (also from pool) and
  * temporary files beyond them (disk: about 250 bytes per vertex at most,
- * all freed on return). in is read sequentially, once per array.
+ * all freed on return). When the map input vertex -> new vertex (4 bytes a
+ * vertex) fits in at most 4 slices of 2 * sort_ram bytes, the faces are
+ * renumbered through it, slice by slice, instead of by a sort-join: the
+ * same arrays, a fraction of the work. in is read sequentially, once per
+ * array (the corners once per slice).
  * in->tri entries must be < in->nv (what the parsers check). On failure
  * (SRS_E_NOMEM, SRS_E_IO) *out is empty.
  */

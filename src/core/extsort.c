@@ -1,6 +1,6 @@
 /* extsort.c -- stable external sort of fixed-size records by a 64-bit key
  * (extsort.h): radix-sorted runs in an unlinked temporary file, merged
- * through a heap as they are read. */
+ * through a loser tree as they are read. */
 #include "core/extsort.h"
 
 #include <errno.h>
@@ -32,8 +32,10 @@ struct srs_extsort {
     size_t mem_next;  /* in_memory: next record */
     cursor *cur;
     size_t ncur;
-    uint32_t *heap;
-    size_t nheap;
+    uint32_t *tree;   /* the merge's loser tree, ncur entries */
+    uint64_t *head;   /* each cursor's next key */
+    size_t nlive;     /* cursors with records left */
+    uint32_t win;     /* the cursor whose record is next */
 };
 
 static uint64_t key_at(const char *r)
@@ -49,24 +51,37 @@ static int sticky(srs_extsort *s, int rc)
     return rc;
 }
 
+/* rec bytes, a multiple of 8, copied inline: a libc call per record was
+ * most of the sort's time. */
+static inline void copy_rec(char *d, const char *r, size_t rec)
+{
+    for (size_t i = 0; i < rec; i += 8) memcpy(d + i, r + i, 8);
+}
+
 /* LSD radix sort on the key's bytes, skipping bytes every key shares;
- * stable, as every counting pass is. Returns where the records ended up. */
+ * stable, as every counting pass is. The eight histograms come from one
+ * read of the keys. Returns where the records ended up. */
 static char *radix_sort(char *a, char *tmp, size_t n, size_t rec)
 {
-    size_t cnt[256];
-    for (unsigned b = 0; b < 64; b += 8) {
-        memset(cnt, 0, sizeof cnt);
-        for (size_t i = 0; i < n; i++) cnt[(key_at(a + i * rec) >> b) & 255]++;
-        if (cnt[(key_at(a) >> b) & 255] == n) continue;
+    size_t cnt[8][256];
+    memset(cnt, 0, sizeof cnt);
+    for (size_t i = 0; i < n; i++) {
+        uint64_t k = key_at(a + i * rec);
+        for (unsigned d = 0; d < 8; d++) cnt[d][(k >> 8 * d) & 255]++;
+    }
+    uint64_t k0 = n ? key_at(a) : 0;
+    for (unsigned d = 0; d < 8; d++) {
+        size_t *c = cnt[d];
+        if (c[(k0 >> 8 * d) & 255] == n) continue;
         size_t sum = 0;
-        for (int d = 0; d < 256; d++) {
-            size_t c = cnt[d];
-            cnt[d] = sum;
-            sum += c;
+        for (int v = 0; v < 256; v++) {
+            size_t x = c[v];
+            c[v] = sum;
+            sum += x;
         }
         for (size_t i = 0; i < n; i++) {
             const char *r = a + i * rec;
-            memcpy(tmp + cnt[(key_at(r) >> b) & 255]++ * rec, r, rec);
+            copy_rec(tmp + c[(key_at(r) >> 8 * d) & 255]++ * rec, r, rec);
         }
         char *t = a;
         a = tmp;
@@ -178,24 +193,35 @@ static int cursor_fill(srs_extsort *s, cursor *c)
     return rc;
 }
 
-static int less(const srs_extsort *s, uint32_t a, uint32_t b)
+/* A loser tree over the cursors: head[i] is cursor i's next key, tree[j]
+ * (1 <= j < ncur) the loser of the match at node j, leaves at ncur + i.
+ * A pull replays one leaf-to-root path, log2(ncur) comparisons of keys
+ * held inline, where a heap made twice as many through the cursors. */
+static int beats(const srs_extsort *s, uint32_t a, uint32_t b)
 {
-    uint64_t ka = key_at(s->cur[a].buf + s->cur[a].pos), kb = key_at(s->cur[b].buf + s->cur[b].pos);
-    return ka < kb || (ka == kb && a < b); /* earlier runs first: stable */
+    uint64_t ka = s->head[a], kb = s->head[b];
+    if (ka != kb) return ka < kb;
+    int da = !s->cur[a].have, db = !s->cur[b].have; /* an ended run has key UINT64_MAX */
+    if (da != db) return db;
+    return a < b; /* earlier runs first: stable */
 }
 
-static void sift_down(srs_extsort *s, size_t i)
+static uint32_t build(srs_extsort *s, size_t node)
 {
-    for (;;) {
-        size_t l = 2 * i + 1, m = i;
-        if (l < s->nheap && less(s, s->heap[l], s->heap[m])) m = l;
-        if (l + 1 < s->nheap && less(s, s->heap[l + 1], s->heap[m])) m = l + 1;
-        if (m == i) return;
-        uint32_t t = s->heap[i];
-        s->heap[i] = s->heap[m];
-        s->heap[m] = t;
-        i = m;
+    if (node >= s->ncur) return (uint32_t)(node - s->ncur);
+    uint32_t l = build(s, 2 * node), r = build(s, 2 * node + 1);
+    if (beats(s, l, r)) {
+        s->tree[node] = r;
+        return l;
     }
+    s->tree[node] = l;
+    return r;
+}
+
+static void set_head(srs_extsort *s, uint32_t i)
+{
+    const cursor *c = &s->cur[i];
+    s->head[i] = c->have ? key_at(c->buf + c->pos) : UINT64_MAX;
 }
 
 /* Cursors over runs [r0, r1), their buffers sharing the run buffer. */
@@ -203,33 +229,43 @@ static int merge_setup(srs_extsort *s, size_t r0, size_t r1)
 {
     s->ncur = r1 - r0;
     size_t per = s->mem.bytes / s->ncur / s->rec * s->rec;
-    s->nheap = 0;
+    s->nlive = 0;
     for (size_t i = 0; i < s->ncur; i++) {
         cursor *c = &s->cur[i];
         *c = (cursor){.at = s->run_at[r0 + i], .end = s->run_at[r0 + i + 1],
                       .buf = (char *)s->mem.data + i * per, .bytes = per, .have = 0, .pos = 0};
         int rc = cursor_fill(s, c);
         if (rc) return rc;
-        if (c->have) s->heap[s->nheap++] = (uint32_t)i;
+        s->nlive += c->have != 0;
+        set_head(s, (uint32_t)i);
     }
-    for (size_t i = s->nheap / 2; i-- > 0;) sift_down(s, i);
+    s->win = build(s, 1);
     return SRS_OK;
 }
 
 static int merge_pull(srs_extsort *s, char *out, size_t cap, size_t *n)
 {
-    size_t k = 0;
-    while (k < cap && s->nheap) {
-        cursor *c = &s->cur[s->heap[0]];
-        memcpy(out + k * s->rec, c->buf + c->pos, s->rec);
+    size_t k = 0, rec = s->rec;
+    while (k < cap && s->nlive) {
+        uint32_t w = s->win;
+        cursor *c = &s->cur[w];
+        copy_rec(out + k * rec, c->buf + c->pos, rec);
         k++;
-        c->pos += s->rec;
+        c->pos += rec;
         if (c->pos == c->have) {
             int rc = cursor_fill(s, c);
             if (rc) return rc;
-            if (!c->have) s->heap[0] = s->heap[--s->nheap];
+            s->nlive -= !c->have;
         }
-        if (s->nheap) sift_down(s, 0);
+        set_head(s, w);
+        for (size_t node = (s->ncur + w) >> 1; node; node >>= 1) {
+            uint32_t t = s->tree[node];
+            if (beats(s, t, w)) {
+                s->tree[node] = w;
+                w = t;
+            }
+        }
+        s->win = w;
     }
     *n = k;
     return SRS_OK;
@@ -291,8 +327,9 @@ int srs_extsort_finish(srs_extsort *s)
     size_t fanin = s->mem.bytes / MERGE_BUF;
     if (fanin < 2) fanin = 2;
     s->cur = srs_malloc(s->ctx, (fanin < s->nruns ? fanin : s->nruns) * sizeof *s->cur);
-    s->heap = srs_malloc(s->ctx, (fanin < s->nruns ? fanin : s->nruns) * sizeof *s->heap);
-    if (!s->cur || !s->heap) return sticky(s, SRS_E_NOMEM);
+    s->tree = srs_malloc(s->ctx, (fanin < s->nruns ? fanin : s->nruns) * sizeof *s->tree);
+    s->head = srs_malloc(s->ctx, (fanin < s->nruns ? fanin : s->nruns) * sizeof *s->head);
+    if (!s->cur || !s->tree || !s->head) return sticky(s, SRS_E_NOMEM);
     if ((rc = merge_passes(s, fanin))) return rc;
     return sticky(s, merge_setup(s, 0, s->nruns));
 }
@@ -323,6 +360,7 @@ void srs_extsort_free(srs_extsort *s)
     srs_store_free(ctx, &s->mem);
     srs_free(ctx, s->run_at);
     srs_free(ctx, s->cur);
-    srs_free(ctx, s->heap);
+    srs_free(ctx, s->tree);
+    srs_free(ctx, s->head);
     srs_free(ctx, s);
 }

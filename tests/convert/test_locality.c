@@ -1,7 +1,8 @@
 /* test_locality.c -- the locality renumbering (locality.h) is the same mesh
  * in Morton vertex order and lowest-corner face order, with the input
  * numbers kept beside the new ones, and gives the same arrays in memory,
- * through many spilled runs and with every store in a file. */
+ * through many spilled runs and with every store in a file, by the
+ * sort-join and by the sliced vertex map. */
 #include "convert/locality.h"
 #include "testutil.h"
 #include "util.h"
@@ -109,6 +110,12 @@ static void test_localize(void)
     small.force_file = 1;
     CHECK(srs_mesh_localize(ctx, &small, 0, &in, &lm) == SRS_OK);
     CHECK(srs_store_is_file(&lm.pos) && srs_store_is_file(&lm.tri));
+    CHECK(lm.m.pos && !memcmp(lm.m.pos, ref.m.pos, in.nv * 24) && !memcmp(lm.m.tri, ref.m.tri, in.nf * 12));
+    CHECK(lm.vin.data && !memcmp(lm.vin.data, ref.vin.data, in.nv * 4));
+    CHECK(lm.fin.data && !memcmp(lm.fin.data, ref.fin.data, in.nf * 4));
+    srs_local_mesh_free(ctx, &lm);
+    /* the sort-free join in 3 slices of the vertex map, stores in files */
+    CHECK(srs_mesh_localize(ctx, &small, 33334, &in, &lm) == SRS_OK);
     CHECK(lm.m.pos && !memcmp(lm.m.pos, ref.m.pos, in.nv * 24) && !memcmp(lm.m.tri, ref.m.tri, in.nf * 12));
     CHECK(lm.vin.data && !memcmp(lm.vin.data, ref.vin.data, in.nv * 4));
     CHECK(lm.fin.data && !memcmp(lm.fin.data, ref.fin.data, in.nf * 4));
