@@ -2,11 +2,34 @@
  * validation that makes it an oriented 2-manifold (see basemesh.h). */
 #include "mesh/basemesh.h"
 
+#include "core/residency.h"
+
 #include <stdlib.h>
 #include <string.h>
 
 /* Half-edge indices are uint32 and SRS_NONE is reserved. */
 #define MAX_FACES ((UINT32_MAX - 1u) / 3u)
+
+/* The arrays may be spilled stores (an out-of-core import builds the
+ * adjacency of the whole mesh): every loop reports what it touched to the
+ * guard of ctx (residency.h), `per` bytes an element, so that the resident
+ * set is checked in the pass rather than by the sampling thread alone.
+ * Scattered accesses count a cache line each. */
+static inline void touch(const srs_ctx *ctx, uint64_t i, uint64_t per)
+{
+    if (!(i % SRS_RSS_STRIDE)) srs_rss_touch(ctx, SRS_RSS_STRIDE * per);
+}
+
+/* memcpy in steps of 1 MiB, each reported. */
+static void copy_touch(const srs_ctx *ctx, void *dst, const void *src, size_t bytes)
+{
+    const size_t step = (size_t)1 << 20;
+    for (size_t at = 0; at < bytes; at += step) {
+        size_t k = bytes - at < step ? bytes - at : step;
+        srs_rss_touch(ctx, 2 * k);
+        memcpy((char *)dst + at, (const char *)src + at, k);
+    }
+}
 
 static int cmp_u64(const void *a, const void *b)
 {
@@ -35,6 +58,7 @@ static int check_faces(srs_ctx *ctx, uint32_t nv, uint32_t nf, const uint32_t *f
 {
     for (uint32_t f = 0; f < nf; f++) {
         const uint32_t *c = fv + 3 * (size_t)f;
+        touch(ctx, f, 12);
         for (int k = 0; k < 3; k++)
             if (c[k] >= nv)
                 return srs_fail(ctx, SRS_E_TOPOLOGY,
@@ -87,18 +111,30 @@ static int pair_half_edges(srs_ctx *ctx, srs_basemesh *m, uint32_t nb)
     for (uint32_t h = 0; h < nh; h++) {
         uint32_t a = srs_he_from(m, h), b = srs_he_to(m, h);
         start[(a < b ? a : b) + 1]++;
+        touch(ctx, h, 72);
     }
-    for (uint32_t v = 0; v < m->nv; v++) start[v + 1] += start[v];
+    for (uint32_t v = 0; v < m->nv; v++) {
+        start[v + 1] += start[v];
+        touch(ctx, v, 8);
+    }
     for (uint32_t h = 0; h < nh; h++) {
         uint32_t a = srs_he_from(m, h), b = srs_he_to(m, h);
+        touch(ctx, h, 136);
         uint32_t lo = a < b ? a : b, hi = a < b ? b : a;
         /* start[lo] is used as the fill cursor, restored below */
         key[start[lo]++] = (uint64_t)hi << 32 | h;
     }
-    for (uint32_t v = m->nv; v > 0; v--) start[v] = start[v - 1];
+    for (uint32_t v = m->nv; v > 0; v--) {
+        start[v] = start[v - 1];
+        touch(ctx, v, 8);
+    }
     start[0] = 0;
-    for (uint32_t h = 0; h < nh; h++) m->he_opp[h] = SRS_NONE;
+    for (uint32_t h = 0; h < nh; h++) {
+        m->he_opp[h] = SRS_NONE;
+        touch(ctx, h, 4);
+    }
     for (uint32_t v = 0; v < m->nv && rc == SRS_OK; v++) {
+        touch(ctx, v, 8 + 6 * 72); /* a fan's keys, and its pairs' he_opp and fv */
         uint64_t *b = key + start[v];
         size_t cnt = start[v + 1] - start[v];
         sort_u64(b, cnt);
@@ -116,12 +152,13 @@ done:
 }
 
 /* Edges in order of first appearance; the owner face's prefix counts. */
-static void number_edges(srs_basemesh *m)
+static void number_edges(const srs_ctx *ctx, srs_basemesh *m)
 {
     uint32_t e = 0;
     m->owned_prefix[0] = 0;
     for (uint32_t h = 0; h < 3 * m->nf; h++) {
         uint32_t o = m->he_opp[h];
+        touch(ctx, h, 76);
         if (o == SRS_NONE || o > h) {
             m->he_edge[h] = e;
             if (o != SRS_NONE) m->he_edge[o] = e;
@@ -161,15 +198,20 @@ static int build_vertices(srs_ctx *ctx, srs_basemesh *m, uint32_t nb)
 {
     uint32_t nh = 3 * m->nf;
     uint32_t *deg = m->valence; /* out-degree first, valence after */
-    for (uint32_t v = 0; v < m->nv; v++) m->v_he[v] = SRS_NONE;
+    for (uint32_t v = 0; v < m->nv; v++) {
+        m->v_he[v] = SRS_NONE;
+        touch(ctx, v, 4);
+    }
     for (uint32_t h = 0; h < nh; h++) {
         uint32_t v = m->fv[h];
+        touch(ctx, h, 136);
         deg[v]++;
         if (m->v_he[v] == SRS_NONE || m->he_opp[h] == SRS_NONE) m->v_he[v] = h;
     }
     m->max_valence = 0;
     for (uint32_t v = 0; v < m->nv; v++) {
         uint32_t h0 = m->v_he[v];
+        touch(ctx, v, 16 + 6 * 64); /* the fan's he_opp */
         if (h0 == SRS_NONE)
             return srs_fail(ctx, SRS_E_TOPOLOGY, "vertex %u is not used by any face", v + nb);
         uint32_t faces = 0, h = h0;
@@ -201,7 +243,10 @@ static int count_boundary(srs_ctx *ctx, srs_basemesh *m)
     uint32_t nh = 3 * m->nf;
     m->boundary_edges = 0;
     m->boundary_loops = 0;
-    for (uint32_t h = 0; h < nh; h++) m->boundary_edges += m->he_opp[h] == SRS_NONE;
+    for (uint32_t h = 0; h < nh; h++) {
+        m->boundary_edges += m->he_opp[h] == SRS_NONE;
+        touch(ctx, h, 4);
+    }
     if (!m->boundary_edges) return SRS_OK;
     uint8_t *seen = srs_calloc(ctx, nh, 1);
     if (!seen) return srs_fail(ctx, SRS_E_NOMEM, "out of memory walking the boundary");
@@ -227,15 +272,22 @@ static int count_components(srs_ctx *ctx, srs_basemesh *m)
 {
     uint32_t *p = srs_malloc(ctx, (size_t)m->nf * sizeof *p);
     if (!p) return srs_fail(ctx, SRS_E_NOMEM, "out of memory counting components");
-    for (uint32_t f = 0; f < m->nf; f++) p[f] = f;
+    for (uint32_t f = 0; f < m->nf; f++) {
+        p[f] = f;
+        touch(ctx, f, 4);
+    }
     for (uint32_t h = 0; h < 3 * m->nf; h++) {
         uint32_t o = m->he_opp[h];
+        touch(ctx, h, 132);
         if (o == SRS_NONE || o < h) continue;
         uint32_t a = uf_find(p, h / 3), b = uf_find(p, o / 3);
         if (a != b) p[a < b ? b : a] = a < b ? a : b;
     }
     m->components = 0;
-    for (uint32_t f = 0; f < m->nf; f++) m->components += p[f] == f;
+    for (uint32_t f = 0; f < m->nf; f++) {
+        m->components += p[f] == f;
+        touch(ctx, f, 4);
+    }
     srs_free(ctx, p);
     return SRS_OK;
 }
@@ -287,14 +339,17 @@ static int build(srs_ctx *ctx, uint32_t nv, uint32_t nf, const uint32_t *fv, con
     m->nv = nv;
     m->nf = nf;
     if ((rc = alloc_arrays(ctx, m, pos))) return rc;
-    memcpy(m->fv, fv, 3 * (size_t)nf * sizeof *fv);
-    if (pos) memcpy(m->pos, pos, 3 * (size_t)nv * sizeof *pos);
+    copy_touch(ctx, m->fv, fv, 3 * (size_t)nf * sizeof *fv);
+    if (pos) copy_touch(ctx, m->pos, pos, 3 * (size_t)nv * sizeof *pos);
     if ((rc = pair_half_edges(ctx, m, nb))) return rc;
     uint32_t ne = 0;
-    for (uint32_t h = 0; h < 3 * nf; h++) ne += m->he_opp[h] == SRS_NONE || m->he_opp[h] > h;
+    for (uint32_t h = 0; h < 3 * nf; h++) {
+        ne += m->he_opp[h] == SRS_NONE || m->he_opp[h] > h;
+        touch(ctx, h, 4);
+    }
     m->edge_he = srs_malloc(ctx, (size_t)ne * sizeof *m->edge_he);
     if (!m->edge_he) return srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u edges", ne);
-    number_edges(m);
+    number_edges(ctx, m);
     if ((rc = build_vertices(ctx, m, nb))) return rc;
     if ((rc = count_boundary(ctx, m))) return rc;
     if ((rc = count_components(ctx, m))) return rc;

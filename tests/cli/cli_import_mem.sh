@@ -50,8 +50,10 @@ fi
 
 # peak RSS at --mem 16M on a shuffled mesh of 1 M vertices (the in-memory
 # import peaks near 200 MiB): floor + budget + 32 MiB, 12 more than
-# cli_mem.sh allows the transform, because the adjacency build of the
-# recovery does not report its touches and relies on the guard's sampling
+# cli_mem.sh allows the transform. The adjacency build reports its touches
+# (basemesh.c), but at load 10-17 five runs still peaked up to floor +
+# budget + 22 MiB, sampled in the first coarsening step of the recovery,
+# whose per-vertex loops do not all report and rely on the guard's sampling
 # thread, which runs late on a loaded machine (docs/spec/MESHIO.md, Limits)
 "$SRS" gen --base octahedron --levels $big --f32 -o "$T/b.srm" 2>/dev/null || fail "gen big"
 "$SRS" export --order shuffled --seed 5 --binary "$T/b.srm" -o "$T/b.ply" 2>/dev/null || fail "export big"
