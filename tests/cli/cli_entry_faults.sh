@@ -19,18 +19,18 @@ if [ -n "$san" ]; then levels=7; fi
 # as deleted links under /proc)
 temps() { ls -l "/proc/$1/fd" 2>/dev/null | grep -c "$T/tmp/.*(deleted)"; }
 
-# interrupted WHEN NAME CMD...: starts CMD with SIGINT at its default (a
+# interrupt WHEN CMD...: starts CMD with SIGINT at its default (a
 # background job of sh ignores it), waits until it holds a temporary file
 # (WHEN=temp) or also has its output commit's temporary file beside the
-# output (WHEN=commit), sends SIGINT, then checks the exit status and what
-# is left
-interrupted() {
-    when=$1 n=$2; shift 2
+# output (WHEN=commit), sends SIGINT; sets rc and seen (0: the moment never
+# came)
+interrupt() {
+    when=$1; shift
     env --default-signal=INT "$@" >/dev/null 2>"$T/err" &
     pid=$!
     seen=0 i=0
     while [ $i -lt 5000 ] && kill -0 $pid 2>/dev/null; do
-        if [ "$(temps $pid)" -gt 0 ] && { [ $when = temp ] || [ -n "$(ls -A "$T/out")" ]; }; then
+        if [ "$(temps $pid)" -gt 0 ] && { [ $when = temp ] || ls "$T/out" | grep -q '\.tmp-'; }; then
             seen=1
             break
         fi
@@ -38,21 +38,36 @@ interrupted() {
     done
     [ $seen -eq 1 ] && kill -INT $pid
     wait $pid; rc=$?
+}
+
+# interrupted WHEN NAME OUT CMD...: interrupt, then the exit status and what
+# is left. A run that committed OUT between the check and the signal came
+# too late: it is tried again (three times at most).
+interrupted() {
+    when=$1 n=$2 o=$3; shift 3
+    for try in 1 2 3; do
+        interrupt $when "$@"
+        [ -e "$o" ] || break
+        rm -f "$o"
+    done
     if [ $seen -eq 0 ]; then fail "$n: the moment was not seen before the end (exit $rc)"; return; fi
     left=$(ls -A "$T/tmp" "$T/out" | grep -vc ':$\|^$')
     if [ $rc -eq 130 ] && [ "$left" -eq 0 ]; then ok "$n: ended by SIGINT (exit 130), nothing left"
     else fail "$n: exit $rc, left: $(ls -A "$T/tmp" "$T/out" | tr '\n' ' ')"; fi
+    rm -f "$T/out/"* "$T/tmp/"*
 }
 
 [ -d /proc/self/fd ] || { skip "no /proc: cannot see the temporary files"; summary; exit; }
 env --default-signal=INT true 2>/dev/null || { skip "env lacks --default-signal (coreutils < 8.31)"; summary; exit; }
-interrupted temp "Ctrl-C in import --mem 1M, reading" "$SRS" import --mem 1M "$T/s.ply" -o "$T/out/x.srm"
-interrupted commit "Ctrl-C in import --mem 1M, writing" "$SRS" import --mem 1M "$T/s.ply" -o "$T/out/x.srm"
+interrupted temp "Ctrl-C in import --mem 1M, reading" "$T/out/x.srm" "$SRS" import --mem 1M "$T/s.ply" -o "$T/out/x.srm"
+interrupted commit "Ctrl-C in import --mem 1M, writing" "$T/out/x.srm" "$SRS" import --mem 1M "$T/s.ply" -o "$T/out/x.srm"
 # stdin from a pipe is spooled to a temporary file first
-mkfifo "$T/fifo" && { cat "$T/s.ply" >"$T/fifo" 2>/dev/null & }
-interrupted temp "Ctrl-C in import --mem 1M from a pipe" sh -c "exec \"$SRS\" import --mem 1M --format ply - -o \"$T/out/x.srm\" <\"$T/fifo\""
-wait
-interrupted commit "Ctrl-C in export --order original --mem 1M" \
+# (the writer starts with each run, and ends on EPIPE once it is interrupted)
+mkfifo "$T/fifo" || fail "mkfifo"
+interrupted temp "Ctrl-C in import --mem 1M from a pipe" "$T/out/x.srm" sh -c \
+    'cat "$1" >"$2" 2>/dev/null & exec "$3" import --mem 1M --format ply - -o "$4" <"$2"' sh \
+    "$T/s.ply" "$T/fifo" "$SRS" "$T/out/x.srm"
+interrupted commit "Ctrl-C in export --order original --mem 1M" "$T/out/x.ply" \
     "$SRS" export --mem 1M --order original --binary "$T/i.srm" -o "$T/out/x.ply"
 
 # ENOSPC: the temporary files need several MiB, the tmpfs holds 1 MiB; the
