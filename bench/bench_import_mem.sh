@@ -22,7 +22,7 @@ for f in ply obj; do
     awk -v r="$ram" -v o="$ooc" -v v=$V -v w=$want -v f=$f 'BEGIN {
         if (r <= 0 || o <= 0) exit
         printf "  %s: out of core / in memory = %.2fx CPU (target <= 1.5x: %s); out of core %.2f M vertices/s (target >= %d: %s)\n",
-            f, o / r, o <= 1.5 * r ? "met" : "NOT met", v / o / 1e6, w, v / o / 1e6 >= w ? "met" : "NOT met" }'
+            f, o / r, (o <= 1.5 * r) ? "met" : "NOT met", v / o / 1e6, w, (v / o / 1e6 >= w) ? "met" : "NOT met" }'
     rm -f "$W/ram.srm" "$W/ooc.srm"
 done
 echo "  input: binary PLY $(wc -c <"$W/s.ply") bytes, OBJ $(wc -c <"$W/s.obj") bytes"
