@@ -5,7 +5,9 @@
 # system: the machine is shared) and, when valgrind is there, callgrind
 # instructions per sample on the level-1 pair (64 K vertices). With
 # DIST_REF=/path/to/another/srstream the same runs of that build follow in
-# the same run, and the ratios are printed.
+# the same run, and the ratios are printed. The target of issue 14 is
+# printed beside the figures: >= 2 M samples per second per core (CPU
+# seconds of one thread, -T 1), in memory and at --mem 64M.
 . bench/common.sh
 echo "== dist: speed"
 machine
@@ -13,6 +15,7 @@ base=../shared/data/bunny-disk3.obj
 [ -f "$base" ] || { echo "  $base absent: skipped"; exit 0; }
 L=${DIST_LEVELS:-3}
 REF=${DIST_REF:-}
+new_ram=0 new_mem=0
 [ -n "$REF" ] && [ ! -x "$REF" ] && { echo "  DIST_REF=$REF is not executable: ignored"; REF=; }
 
 pair() { # pair LEVELS NAME RATE: NAME.srm and NAME-dec.srm in $W
@@ -31,7 +34,7 @@ run() {
     n=$(sed 's/.*"samples_ab": \([0-9]*\), "samples_ba": \([0-9]*\).*/\1 \2/' "$W/$tag.json" | awk '{print $1 + $2}')
     CPU=$(awk '{printf "%.2f", $3 + $4}' "$W/time")
     SPS=$(rate "$n" "$CPU")
-    echo "  $tag: $n samples, $CPU s CPU ($(awk '{print $1}' "$W/time") s wall), peak RSS $(awk '{printf "%.0f", $2 / 1024}' "$W/time") MiB: $SPS M samples/s"
+    echo "  $tag: $n samples, $CPU s CPU ($(awk '{print $1}' "$W/time") s wall), peak RSS $(awk '{printf "%.0f", $2 / 1024}' "$W/time") MiB: $SPS M samples/s/core"
 }
 
 # instr BIN: callgrind instructions per sample of dist on the small pair
@@ -48,6 +51,9 @@ run "$SRS" "this build, in memory" && new_ram=$SPS
 run "$SRS" "this build, --mem 64M" --mem 64M && new_mem=$SPS
 cmp -s "$W/this build, in memory.json" "$W/this build, --mem 64M.json" && echo "  same JSON in memory and at --mem 64M" ||
     echo "  JSON DIFFERS between in memory and --mem 64M"
+# target: 2 M samples/s per core, both runs
+target() { awk -v s="$2" 'BEGIN { printf "%s", (s >= 2 ? "met" : "NOT met") }'; }
+echo "  target >= 2 M samples/s/core: in memory $new_ram ($(target ram "$new_ram")), --mem 64M $new_mem ($(target mem "$new_mem"))"
 if [ -n "$REF" ]; then
     run "$REF" "reference, in memory" && ref_ram=$SPS
     run "$REF" "reference, --mem 64M" --mem 64M && ref_mem=$SPS
