@@ -153,7 +153,11 @@ static void path_point(const srs_remesh_surface *s, const boundary_paths *bp, ui
 /* Tangential relaxation of the free vertices: each moves half-way to the
  * centroid of its neighbours within its tangent plane, then back onto the
  * input. Jacobi sweeps (all moves from the same positions), so the result
- * does not depend on the vertex order. */
+ * does not depend on the vertex order. A vertex whose way back lands more
+ * than half its step from the tangent point stays: that is the closest
+ * point on another sheet (a thin part, a fold of the surface), and on
+ * bunny-open-9k from a 1 % base such jumps left faces 1.2 % of the
+ * diagonal off the input. */
 static int relax(srs_ctx *ctx, const srs_remesh_surface *s, double *xyz, uint64_t nv, const uint32_t *tri,
                  uint64_t nf, const uint8_t *kind, uint32_t *hint, unsigned iters, srs_remesh_info *rep)
 {
@@ -181,7 +185,11 @@ static int relax(srs_ctx *ctx, const srs_remesh_surface *s, double *xyz, uint64_
             double q[3];
             for (int j = 0; j < 3; j++) q[j] = p[j] + 0.5 * (m[j] - mn * n[j]);
             double step = sqrt(dot3(m, m));
-            project(s, q, n, step, nxt + 3 * v, hint + v, NULL);
+            uint32_t h = hint[v];
+            project(s, q, n, step, nxt + 3 * v, &h, NULL);
+            double e[3] = {nxt[3 * v] - q[0], nxt[3 * v + 1] - q[1], nxt[3 * v + 2] - q[2]};
+            if (dot3(e, e) > 0.25 * step * step) memcpy(nxt + 3 * v, p, 3 * sizeof *p);
+            else hint[v] = h;
         }
         memcpy(xyz, nxt, nv * 3 * sizeof *nxt);
     }
@@ -479,6 +487,66 @@ static void push(const srs_remesh_surface *s, double *xyz, uint64_t nv, const ui
     }
 }
 
+/* The untangling's moves leave vertices off the input (blends of their
+ * position, prediction and ring centroid; the predictions unfold falls
+ * back to): at a 1 % base they were the Hausdorff distance, a few vertices
+ * up to 0.9 % of the diagonal off where the rest are on it. Each movable
+ * vertex off the input walks towards an input point (the whole way, 3/4,
+ * 1/2, ...) as far as no more faces of its one-ring are turned over than
+ * now: towards the hit of the line along its ring's normal first (the
+ * sheet its ring lies on), else its closest point (which on a thin part
+ * can be on the other side). Rounds until nothing moves, since a
+ * neighbour's move can free it. The fold count cannot rise. */
+static void settle(const srs_remesh_surface *s, double *xyz, uint64_t nv, const uint32_t *tri, const uint8_t *kind,
+                   uint32_t *hint, const uint32_t *start, const uint32_t *vf, uint8_t *off, uint64_t *left)
+{
+    for (unsigned round = 0; round < 16; round++) {
+        int moved = 0;
+        for (uint64_t v = 0; v < nv; v++) {
+            if (kind[v] != K_FREE && kind[v] != K_OLD) continue;
+            double *p = xyz + 3 * v, keep[3], g[2][3], len = 0, nrm[3] = {0, 0, 0};
+            unsigned cnt = 0;
+            for (uint32_t i = start[v]; i < start[v + 1]; i++) {
+                const uint32_t *t = tri + 3 * (size_t)vf[i];
+                const double *a = xyz + 3 * (size_t)t[0], *b = xyz + 3 * (size_t)t[1], *c = xyz + 3 * (size_t)t[2];
+                double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+                nrm[0] += u[1] * w[2] - u[2] * w[1];
+                nrm[1] += u[2] * w[0] - u[0] * w[2];
+                nrm[2] += u[0] * w[1] - u[1] * w[0];
+                const double *pw = xyz + 3 * (size_t)(t[0] == v ? t[1] : t[0]);
+                double e[3] = {pw[0] - p[0], pw[1] - p[1], pw[2] - p[2]};
+                len += sqrt(dot3(e, e)), cnt++;
+            }
+            if (!cnt) continue;
+            len /= cnt;
+            uint32_t face[2];
+            double d2 = srs_bvh_nearest(s->bvh, p, hint[v], &face[1]);
+            /* on the input to rounding (placed by a ray or a closest point) */
+            if (d2 <= 1e-12 * len * len) continue;
+            const uint32_t *ft = s->in->tri + 3 * (size_t)face[1];
+            srs_closest_on_triangle(p, s->in->pos + 3 * (size_t)ft[0], s->in->pos + 3 * (size_t)ft[1],
+                                    s->in->pos + 3 * (size_t)ft[2], g[1]);
+            normalize3(nrm);
+            int ng = 1;
+            if (dot3(nrm, nrm) > 0 && srs_raybvh_hit(s->ray, p, nrm, 2 * sqrt(d2) + len, g[0], &face[0])) ng = 2;
+            memcpy(keep, p, sizeof keep);
+            unsigned now = ring_bad(s, xyz, tri, start, vf, v, hint);
+            int took = -1;
+            for (size_t c = 0; c < sizeof walk / sizeof walk[0] && took < 0; c++)
+                for (int k = 2 - ng; k < 2 && took < 0; k++) {
+                    for (int j = 0; j < 3; j++) p[j] = keep[j] + walk[c] * (g[k][j] - keep[j]);
+                    if (ring_bad(s, xyz, tri, start, vf, v, hint) <= now) took = k;
+                    else memcpy(p, keep, sizeof keep);
+                }
+            if (took < 0) continue;
+            if (!memcmp(p, g[took], sizeof keep)) hint[v] = face[took];
+            moved = 1;
+            ring_refresh(s, xyz, tri, start, vf, v, hint, off, left);
+        }
+        if (!moved) break;
+    }
+}
+
 enum { NCAND = 8 };
 /* blend weights towards the prediction and towards the ring's centroid */
 static const double toward[NCAND - 1][2] = {{0.5, 0}, {0, 0.5}, {1, 0}, {0, 1}, {0.5, 0.5}, {0, 0.25}, {0.25, 0}};
@@ -550,6 +618,7 @@ static int untangle(srs_ctx *ctx, const srs_remesh_surface *s, double *xyz, uint
         if (left) push(s, xyz, nv, tri, kind, hint, start, vf, off, &left);
         if (left >= before) break;
     }
+    settle(s, xyz, nv, tri, kind, hint, start, vf, off, &left);
 done:
     srs_free(ctx, start);
     srs_free(ctx, vf);

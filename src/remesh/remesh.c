@@ -92,7 +92,7 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
     memset(&om, 0, sizeof om);
     srs_bvh *bvh = NULL;
     srs_raybvh *ray = NULL;
-    double *fn = NULL, *vn = NULL, *xyz = NULL;
+    double *fn = NULL, *vn = NULL, *xyz = NULL, *keep_xyz = NULL;
     uint32_t *vmap = NULL, *tri = NULL;
     srs_writer *w = NULL;
     srs_collapse_log clog = {0};
@@ -110,7 +110,10 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
     if (target < 8) target = 8;
     if (target > ctx->limits.max_base_faces) target = ctx->limits.max_base_faces;
     int adaptive = !opts->base_faces && !(opts->base_error > 0);
-    srs_surfdist_result dist;
+    srs_surfdist_result dist, kept_dist;
+    srs_remesh_info kept_rep;
+    memset(&kept_rep, 0, sizeof kept_rep);
+    memset(&kept_dist, 0, sizeof kept_dist);
     int have_dist = 0;
     srs_remesh_surface s = {&cm, &topo, bvh, ray, fn, vn};
     srs_surface_ref sref = {bvh, fn, vn};
@@ -149,8 +152,16 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
          * then both without relaxation, on the same base; the first without
          * folds is taken. A base the Hausdorff rule rejects anyway gets no
          * variants; one that only folds is followed by larger ones, up to
-         * SRS_REMESH_MAX_FOLD_TRIES in all. */
+         * SRS_REMESH_MAX_FOLD_TRIES in all. So is the Hausdorff distance
+         * (when it is measured, on the base that is kept): a few vertices
+         * that one variant leaves on the wrong side of a thin part, another
+         * does not (bunny-7k from a 1 % base at 4 levels: 1.19 % of the
+         * diagonal with the first, 0.43 % with the next); so the first
+         * without folds within SRS_REMESH_MAX_GAP is taken, else the one
+         * without folds nearest the input. */
         int last = !adaptive || attempt >= SRS_REMESH_MAX_TRIES || base.nf >= cm.nf / 4, grow = 0;
+        int gauge = adaptive || opts->measure, kept = 0;
+        double kept_gap = 0;
         have_dist = 0;
         for (int variant = 0; variant < (iters >= 2 ? 6 : iters ? 4 : 2); variant++) {
             r.butterfly = variant & 1 ? !opts->butterfly : !!opts->butterfly;
@@ -158,15 +169,33 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
             r.ray_hits = r.ray_fallbacks = 0;
             if ((rc = srs_remesh_place(ctx, &s, &base, vmap, opts->levels, r.relax, r.butterfly, xyz, &r))) goto done;
             r.flipped_faces = srs_remesh_count_flipped(&s, xyz, tri, nf);
-            if (adaptive && (variant == 0 || !r.flipped_faces)) {
+            if (gauge && ((adaptive && variant == 0) || !r.flipped_faces)) {
                 om.nv = nv, om.nf = nf, om.pos = xyz, om.tri = tri;
                 if ((rc = srs_mesh_distance(ctx, &cm, &om, NULL, &dist))) goto done;
                 have_dist = 1;
                 r.gap = dist.hausdorff / dist.diag;
-                if (variant == 0 && r.gap > SRS_REMESH_MAX_GAP && !last) { grow = 1; break; }
+                if (adaptive && variant == 0 && r.gap > SRS_REMESH_MAX_GAP && !last) { grow = 1; break; }
             }
-            if (!r.flipped_faces) break;
+            if (r.flipped_faces) continue;
+            if (!gauge || r.gap <= SRS_REMESH_MAX_GAP) { kept = 0; break; }
+            if (!kept || r.gap < kept_gap) {
+                if (!keep_xyz && !(keep_xyz = srs_malloc(ctx, (size_t)nv * 3 * sizeof *keep_xyz))) {
+                    rc = SRS_E_NOMEM;
+                    goto done;
+                }
+                memcpy(keep_xyz, xyz, (size_t)nv * 3 * sizeof *xyz);
+                kept = 1, kept_gap = r.gap, kept_rep = r, kept_dist = dist;
+            }
         }
+        if (kept && (r.flipped_faces || r.gap > kept_gap)) {
+            /* none within the gap: the nearest without folds */
+            memcpy(xyz, keep_xyz, (size_t)nv * 3 * sizeof *xyz);
+            r.butterfly = kept_rep.butterfly, r.relax = kept_rep.relax;
+            r.ray_hits = kept_rep.ray_hits, r.ray_fallbacks = kept_rep.ray_fallbacks;
+            r.flipped_faces = 0, r.gap = kept_gap, dist = kept_dist;
+        }
+        srs_free(ctx, keep_xyz);
+        keep_xyz = NULL;
         if (adaptive && !last && r.gap > SRS_REMESH_MAX_GAP) grow = 1;
         if (adaptive && r.flipped_faces && attempt < SRS_REMESH_MAX_FOLD_TRIES && base.nf < cm.nf / 4) grow = 1;
         /* the untangling may have moved interior base vertices (on the input) */
@@ -216,6 +245,7 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
     if (rep) *rep = r;
 done:
     srs_writer_free(w);
+    srs_free(ctx, keep_xyz);
     srs_free(ctx, xyz);
     srs_free(ctx, tri);
     srs_free(ctx, vmap);
