@@ -15,7 +15,7 @@ int srs_remesh(srs_ctx *ctx, const srs_input *in, srs_format format, const srs_r
     if ((rc = srs_api_mesh_format(ctx, format, srs_api_input_path(in), &fmt))) return rc;
     srs_remesh_opts ro = {opts->levels, opts->base_faces, opts->base_error, opts->weld, opts->relax_iters,
                           opts->no_relax, opts->float32 ? 4 : 8, opts->zstd_level, !opts->no_measure,
-                          opts->butterfly};
+                          opts->butterfly, 0};
     srs_in_bytes b;
     srs_flatmesh mesh;
     memset(&mesh, 0, sizeof mesh);

@@ -190,7 +190,9 @@ static int boundary_paths_ok(const srs_basemesh *base, const uint32_t *vmap, con
 /* One pass of flips on the base faces fv (nv vertices, positions pos): an
  * interior edge is flipped when it raises the smaller of the two
  * triangles' smallest angles, the two faces are nearly coplanar (the flip
- * must not change the shape much) and the new edge does not exist yet.
+ * must not change the shape much) and the new edge does not exist yet; or
+ * when it turns fewer faces against the input, if its smallest angle is
+ * at least the smaller of SRS_REMESH_MIN_ANGLE and the one it removes.
  * Returns the number of flips, or -1 out of memory. */
 /* Is base triangle (a, b, c) (indices into pos) turned against the input?
  * Its normal must be within 90 degrees of the input normal at the closest
@@ -260,10 +262,13 @@ static int flip_pass(srs_ctx *ctx, const srs_surface_ref *s, uint32_t nv, uint32
         int bad_old = off_surface(s, pos, vn, a, b, c) + off_surface(s, pos, vn, b, a, d);
         int bad_new = off_surface(s, pos, vn, c, d, b) + off_surface(s, pos, vn, d, c, a);
         if (bad_new > bad_old) continue;
+        double old = fmin(srs_remesh_min_angle(pa, pb, pc), srs_remesh_min_angle(pb, pa, pd));
+        double nw = fmin(srs_remesh_min_angle(pc, pd, pb), srs_remesh_min_angle(pd, pc, pa));
+        /* nor a needle the simplifier would not make: a flip that turns a
+         * face back made 3.8 degrees on bunny-7k's 1 % base */
+        if (nw < fmin(old, SRS_REMESH_MIN_ANGLE)) continue;
         if (bad_new == bad_old) {
-            double old = fmin(srs_remesh_min_angle(pa, pb, pc), srs_remesh_min_angle(pb, pa, pd));
             if (old >= 25) continue;
-            double nw = fmin(srs_remesh_min_angle(pc, pd, pb), srs_remesh_min_angle(pd, pc, pa));
             if (nw <= old + 1e-6) continue;
             double n1[3], n2[3], n3[3], n4[3];
             tri_normal(pa, pb, pc, n1);

@@ -627,8 +627,8 @@ done:
 }
 
 int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_basemesh *base,
-                     const uint32_t *vmap, unsigned levels, unsigned relax_iters, int butterfly, double *xyz,
-                     srs_remesh_info *rep)
+                     const uint32_t *vmap, unsigned levels, unsigned relax_iters, int butterfly, int fix_folds,
+                     double *xyz, srs_remesh_info *rep)
 {
     boundary_paths bp;
     double *prev = NULL, *cur = NULL, *pn = NULL;
@@ -707,7 +707,7 @@ int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_baseme
                 }
         srs_remesh_level_tris(base, l, ctri);
         if (relax_iters && (rc = relax(ctx, s, cur, nv, ctri, nf, kind, hint, relax_iters, rep))) goto done;
-        if ((rc = untangle(ctx, s, cur, nv, ctri, nf, kind, pred, hint))) goto done;
+        if (fix_folds && (rc = untangle(ctx, s, cur, nv, ctri, nf, kind, pred, hint))) goto done;
         srs_free(ctx, prev);
         srs_free(ctx, ptri);
         srs_free(ctx, pn);

@@ -167,7 +167,8 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
             r.butterfly = variant & 1 ? !opts->butterfly : !!opts->butterfly;
             r.relax = variant >= 4 ? 0 : variant >= 2 ? (iters >= 2 ? iters / 2 : 0) : iters;
             r.ray_hits = r.ray_fallbacks = 0;
-            if ((rc = srs_remesh_place(ctx, &s, &base, vmap, opts->levels, r.relax, r.butterfly, xyz, &r))) goto done;
+            if ((rc = srs_remesh_place(ctx, &s, &base, vmap, opts->levels, r.relax, r.butterfly, !opts->no_untangle, xyz,
+                                        &r))) goto done;
             r.flipped_faces = srs_remesh_count_flipped(&s, xyz, tri, nf);
             if (gauge && ((adaptive && variant == 0) || !r.flipped_faces)) {
                 om.nv = nv, om.nf = nf, om.pos = xyz, om.tri = tri;

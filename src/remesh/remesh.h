@@ -25,6 +25,10 @@
 #define SRS_REMESH_MAX_TRIES 6
 /* tries in all when the last ones were within the gap but folded (remesh.c) */
 #define SRS_REMESH_MAX_FOLD_TRIES 9
+/* No collapse (simplify.c) or flip (base.c) makes a base face with a
+ * smallest angle under this, degrees, unless the faces it replaces had a
+ * smaller one: needles in the base give needles at every level. */
+#define SRS_REMESH_MIN_ANGLE 12.0
 
 typedef struct {
     unsigned levels;      /* N >= 1 */
@@ -39,6 +43,8 @@ typedef struct {
     int zstd_level;
     int measure;          /* compute the surface distance to the input */
     int butterfly;        /* predict by the Butterfly rule, not at the parent edge's midpoint */
+    int no_untangle;      /* tests only: place without untangling, so that the
+                             refusal of a remesh with folds is reached cheaply */
 } srs_remesh_opts;
 
 typedef struct {
@@ -154,10 +160,10 @@ typedef struct {
  * srs_level_vertex_count(base, N) * 3 doubles; base vertex b is input
  * vertex vmap[b]. New vertices start from their parent edge's midpoint,
  * or from the Butterfly prediction on the previous level when butterfly is
- * set. */
+ * set. Without fix_folds, folds stay (srs_remesh_opts.no_untangle). */
 int srs_remesh_place(srs_ctx *ctx, const srs_remesh_surface *s, const srs_basemesh *base,
-                     const uint32_t *vmap, unsigned levels, unsigned relax_iters, int butterfly, double *xyz,
-                     srs_remesh_info *rep);
+                     const uint32_t *vmap, unsigned levels, unsigned relax_iters, int butterfly, int fix_folds,
+                     double *xyz, srs_remesh_info *rep);
 
 /* Triangles of M^l in flat level-l ids, patch by patch (nf * 4^l * 3). */
 void srs_remesh_level_tris(const srs_basemesh *base, unsigned l, uint32_t *tri);

@@ -12,9 +12,6 @@
 #include <math.h>
 #include <string.h>
 
-/* A new face with a smallest angle under this (and under its old one) is
- * not made: needles in the base give needles at every level. */
-#define MIN_ANGLE_DEG 12.0
 /* A new face turned more than this off the face it replaces is not made. */
 #define MAX_TURN_COS 0.25
 
@@ -245,7 +242,7 @@ static double collapse_cost(simp *s, uint32_t u, uint32_t v, int full)
         if (l1 <= 0 || l0 <= 0) return -1;
         if ((n0[0] * n1[0] + n0[1] * n1[1] + n0[2] * n1[2]) < MAX_TURN_COS * l0 * l1) return -1;
         double a1 = srs_remesh_min_angle(p[0], p[1], p[2]);
-        if (a1 < MIN_ANGLE_DEG && a1 < srs_remesh_min_angle(o[0], o[1], o[2])) return -1;
+        if (a1 < SRS_REMESH_MIN_ANGLE && a1 < srs_remesh_min_angle(o[0], o[1], o[2])) return -1;
     }
     double qe = quad_err(s->q + 11 * (size_t)u, s->q + 11 * (size_t)v, pv);
     if (!full) return qe;

@@ -251,6 +251,133 @@ static void test_simplify_replay(void)
     srs_ctx_free(ctx);
 }
 
+/* The edge flips after the simplification make no needle: the smallest
+ * angle of the base is at least the smaller of 12 degrees
+ * (SRS_REMESH_MIN_ANGLE) and the input's. On bunny-7k (input 28.7
+ * degrees) at 1 % of the faces a flip that turned two faces back onto
+ * the input made 3.8 degrees. Measured here on the base srs_remesh_base
+ * gives (the placement may later move its interior vertices on the input). */
+static void test_base_min_angle(void)
+{
+    static const char *names[] = {"irregular/bunny-7k.obj", "irregular/bunny-open-9k.obj"};
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
+        char path[512];
+        if (!test_data_path(path, sizeof path, names[i])) SKIP("shared data folder absent (../shared/data)");
+        srs_ctx *ctx = srs_ctx_create(NULL);
+        srs_flatmesh in, cm;
+        int prc = tu_parse_file(ctx, path, &in);
+        if (prc == -1) { srs_ctx_free(ctx); SKIP("%s not readable", path); }
+        CHECK(prc == SRS_OK);
+        srs_basemesh topo, base;
+        uint64_t welded, dropped;
+        CHECK(srs_remesh_clean(ctx, &in, 0, &cm, &topo, &welded, &dropped) == SRS_OK);
+        srs_bvh *bvh = NULL;
+        CHECK(srs_bvh_build(ctx, cm.pos, cm.nv, cm.tri, cm.nf, &bvh) == SRS_OK);
+        double *fn = calloc(cm.nf * 3, sizeof *fn), *vn = calloc(cm.nv * 3, sizeof *vn);
+        for (uint64_t t = 0; t < cm.nf; t++) {
+            const double *p0 = cm.pos + 3 * (size_t)cm.tri[3 * t], *p1 = cm.pos + 3 * (size_t)cm.tri[3 * t + 1],
+                         *p2 = cm.pos + 3 * (size_t)cm.tri[3 * t + 2];
+            double u[3], w[3], n[3];
+            for (int k = 0; k < 3; k++) u[k] = p1[k] - p0[k], w[k] = p2[k] - p0[k];
+            n[0] = u[1] * w[2] - u[2] * w[1], n[1] = u[2] * w[0] - u[0] * w[2], n[2] = u[0] * w[1] - u[1] * w[0];
+            for (int k = 0; k < 3; k++)
+                for (int j = 0; j < 3; j++) vn[3 * (size_t)cm.tri[3 * t + k] + j] += n[j];
+            double l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+            for (int j = 0; j < 3; j++) fn[3 * t + j] = l > 0 ? n[j] / l : 0;
+        }
+        for (uint64_t v = 0; v < cm.nv; v++) {
+            double *o = vn + 3 * v, l = sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
+            for (int j = 0; j < 3 && l > 0; j++) o[j] /= l;
+        }
+        srs_surface_ref sref = {bvh, fn, vn};
+        srs_remesh_info r;
+        memset(&r, 0, sizeof r);
+        uint32_t *vmap = NULL;
+        CHECK(srs_remesh_base(ctx, &cm, &topo, &sref, NULL, cm.nf / 100, 0, &base, &vmap, &r) == SRS_OK);
+        double amin_in = 180, amin = 180;
+        for (uint64_t t = 0; t < cm.nf; t++) amin_in = fmin(amin_in, tri_min_angle(cm.pos, cm.tri + 3 * t));
+        for (uint32_t t = 0; t < base.nf; t++) amin = fmin(amin, tri_min_angle(base.pos, base.fv + 3 * (size_t)t));
+        printf("  %s: base %u faces, %u flips, smallest angle %.2f degrees (input %.2f)\n", names[i], base.nf,
+               r.base_flips, amin, amin_in);
+        CHECK(r.base_flips > 0);
+        CHECK_NEAR(amin, r.base_min_angle, 1e-9);
+        CHECK_MSG(amin >= fmin(SRS_REMESH_MIN_ANGLE, amin_in) - 1e-9, "%.2f degrees", amin);
+        for (uint32_t v = 0; v < base.nv; v++) /* base vertices are input vertices */
+            CHECK(!memcmp(base.pos + 3 * (size_t)v, cm.pos + 3 * (size_t)vmap[v], 3 * sizeof(double)));
+        free(vmap);
+        free(fn);
+        free(vn);
+        srs_bvh_free(ctx, bvh);
+        srs_basemesh_free(ctx, &base);
+        srs_basemesh_free(ctx, &topo);
+        srs_flatmesh_free(ctx, &cm);
+        srs_flatmesh_free(ctx, &in);
+        srs_ctx_free(ctx);
+    }
+}
+
+/* The refusal of a remesh that folds: a strip folded twice into a Z (three
+ * sheets 0.05 apart, half-cylinder bends), from 8 base faces at 2 levels,
+ * placed without the untangling (srs_remesh_opts.no_untangle; with it no
+ * small input found folds, and the shared meshes that do take minutes):
+ * the lines of neighbouring vertices cross to other sheets and every
+ * variant leaves faces turned against the input. The remesher says so in
+ * one line (SRS_E_TOPOLOGY) and writes nothing. */
+static void test_fold_refused(void)
+{
+    enum { NU = 12, NB = 8, NW = 12 };
+    const double g = 0.05;
+    double line[3 * (NU + 1) + 2 * (NB - 1)][2];
+    int n = 0;
+    for (int i = 0; i <= NU; i++) line[n][0] = (double)i / NU, line[n++][1] = 0;
+    for (int k = 1; k < NB; k++) {
+        double a = -M_PI / 2 + M_PI * k / NB;
+        line[n][0] = 1 + g / 2 * cos(a), line[n++][1] = g / 2 + g / 2 * sin(a);
+    }
+    for (int i = 0; i <= NU; i++) line[n][0] = 1 - (double)i / NU, line[n++][1] = g;
+    for (int k = 1; k < NB; k++) {
+        double a = -M_PI / 2 - M_PI * k / NB;
+        line[n][0] = g / 2 * cos(a), line[n++][1] = g + g / 2 + g / 2 * sin(a);
+    }
+    for (int i = 0; i <= NU; i++) line[n][0] = (double)i / NU, line[n++][1] = 2 * g;
+    double *pos = malloc((size_t)n * (NW + 1) * 3 * sizeof *pos);
+    uint32_t *tri = malloc((size_t)(n - 1) * NW * 6 * sizeof *tri);
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j <= NW; j++) {
+            double *q = pos + 3 * (size_t)(i * (NW + 1) + j);
+            q[0] = line[i][0], q[1] = (double)j / NW, q[2] = line[i][1];
+        }
+    size_t nt = 0;
+    for (int i = 0; i + 1 < n; i++)
+        for (int j = 0; j < NW; j++) {
+            uint32_t a = (uint32_t)(i * (NW + 1) + j), b = a + NW + 1;
+            uint32_t t[6] = {a, b, b + 1, a, b + 1, a + 1};
+            memcpy(tri + 6 * nt++, t, sizeof t);
+        }
+    srs_ctx *ctx = srs_ctx_create(NULL);
+    srs_flatmesh m = {(uint64_t)n * (NW + 1), 2 * nt, pos, tri, 0};
+    srs_remesh_opts o = default_opts(2);
+    o.base_faces = 8;
+    o.no_untangle = 1;
+    srs_remesh_info r;
+    tu_membuf out = {0};
+    int rc = srs_remesh_flatmesh(ctx, &m, &o, tu_membuf_sink(&out), &r);
+    const char *msg = srs_ctx_message(ctx);
+    printf("  Z-folded strip, %llu faces: %s\n", (unsigned long long)m.nf, rc ? msg : "accepted");
+    CHECK_MSG(rc == SRS_E_TOPOLOGY, "rc %d: %s", rc, msg);
+    CHECK(strstr(msg, "fold over the input") != NULL);
+    CHECK(strstr(msg, "nothing written") != NULL && !strchr(msg, '\n'));
+    CHECK(out.len == 0);
+    tu_membuf_free(&out);
+    o.no_untangle = 0; /* the same input with the untangling: accepted */
+    CHECK_MSG(srs_remesh_flatmesh(ctx, &m, &o, tu_membuf_sink(&out), &r) == SRS_OK, "%s", srs_ctx_message(ctx));
+    CHECK(out.len > 0 && r.flipped_faces == 0);
+    tu_membuf_free(&out);
+    srs_ctx_free(ctx);
+    free(pos);
+    free(tri);
+}
+
 /* ---- bad input ---------------------------------------------------------- */
 
 static const double octa_pos[] = {1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1};
@@ -414,6 +541,8 @@ int main(void)
     RUN(test_small_closed);
     RUN(test_count_flipped);
     RUN(test_simplify_replay);
+    RUN(test_base_min_angle);
+    RUN(test_fold_refused);
     RUN(test_bunny7k);
     RUN(test_fat_dragon);
     RUN(test_rocker_arm);
