@@ -1076,9 +1076,11 @@ typedef struct {
     double rms, hausdorff, diagonal, psnr; /* surface distance to the input,
                                diagonal of the input, 20 log10(diagonal / rms) */
     int butterfly;          /* the prediction used: 1 Butterfly, 0 midpoint (the
-                               other than requested when that one left folds) */
+                               other than requested when that one left folds, or,
+                               measured, was over 0.45 % of the diagonal away) */
     unsigned relax;         /* relaxation sweeps per level used: relax_iters, or
-                               half of them, or 0, when both predictions left folds */
+                               half of them, or 0, when both predictions left folds
+                               (or were that far) */
 } srs_remesh_report;
 
 /*

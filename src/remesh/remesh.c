@@ -197,6 +197,7 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
         }
         srs_free(ctx, keep_xyz);
         keep_xyz = NULL;
+        if (!adaptive) r.gap = 0; /* the report's gap is the adaptive rule's */
         if (adaptive && !last && r.gap > SRS_REMESH_MAX_GAP) grow = 1;
         if (adaptive && r.flipped_faces && attempt < SRS_REMESH_MAX_FOLD_TRIES && base.nf < cm.nf / 4) grow = 1;
         /* the untangling may have moved interior base vertices (on the input) */

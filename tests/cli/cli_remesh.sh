@@ -22,7 +22,9 @@ import json, sys
 r = json.load(open(sys.argv[1]))
 assert r["command"] == "remesh" and r["levels"] == 2 and r["genus"] == 0, r
 assert r["faces"] == 16 * r["base_faces"] and r["psnr"] > 40 and r["hausdorff_per_diagonal"] < 0.05, r
-assert r["flipped_faces"] == 0 and r["predict"] == "midpoint" and r["relax"] == 4, r
+# the variant nearest the input where none is within 0.45 % of the diagonal (this one)
+assert r["flipped_faces"] == 0 and r["predict"] in ("midpoint", "butterfly") and r["relax"] in (0, 2, 4), r
+assert r["gap_per_diagonal"] == 0, r  # adaptive base only
 EOF
 cmp -s "$T/r.srm" "$T/r2.srm" && ok remesh_deterministic || fail remesh_deterministic
 
@@ -31,8 +33,11 @@ check remesh_butterfly "$SRS" remesh "$T/g.obj" -o "$T/r3.srm" --levels 2 --base
 cp "$T/out" "$T/r3.json"
 python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert r["faces"] == 16 * r["base_faces"] and r["psnr"] > 40, r' \
     "$T/r3.json" >"$T/py" 2>&1 && ok remesh_butterfly_values || fail "remesh_butterfly_values: $(cat "$T/py")"
-cmp -s "$T/r.srm" "$T/r3.srm" && fail "remesh_butterfly_differs: same bytes as midpoint" || ok remesh_butterfly_differs
-grep -aq "butterfly prediction" "$T/r3.srm" && grep -aq "midpoint prediction" "$T/r.srm" && ok remesh_prediction_meta || fail remesh_prediction_meta
+# unmeasured, the requested prediction is kept when it leaves no fold
+"$SRS" remesh "$T/g.obj" -o "$T/m4.srm" --levels 2 --base-faces 40 --no-measure 2>/dev/null
+"$SRS" remesh "$T/g.obj" -o "$T/m5.srm" --levels 2 --base-faces 40 --no-measure --predict butterfly 2>/dev/null
+cmp -s "$T/m4.srm" "$T/m5.srm" && fail "remesh_butterfly_differs: same bytes as midpoint" || ok remesh_butterfly_differs
+grep -aq "butterfly prediction" "$T/m5.srm" && grep -aq "midpoint prediction" "$T/m4.srm" && ok remesh_prediction_meta || fail remesh_prediction_meta
 
 # pipes: stdin in, stdout out
 "$SRS" remesh - -o - --levels 1 --base-faces 40 --no-measure <"$T/g.obj" >"$T/p.srm" 2>"$T/err" \
