@@ -155,8 +155,8 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
          * SRS_REMESH_MAX_FOLD_TRIES in all. So is the Hausdorff distance
          * (when it is measured, on the base that is kept): a few vertices
          * that one variant leaves on the wrong side of a thin part, another
-         * does not (bunny-7k from a 1 % base at 4 levels: 1.19 % of the
-         * diagonal with the first, 0.43 % with the next); so the first
+         * does not (at a 1 % base the variants' Hausdorff distances differ
+         * by up to a factor of three, docs/spec/REMESH.md); so the first
          * without folds within SRS_REMESH_MAX_GAP is taken, else the one
          * without folds nearest the input. */
         int last = !adaptive || attempt >= SRS_REMESH_MAX_TRIES || base.nf >= cm.nf / 4, grow = 0;
