@@ -26,6 +26,57 @@ MESHES=${REMESH_MESHES:-"bunny-7k rocker-arm-10k bunny-open-9k fat-dragon-16k"}
 
 psnr_of() { sed 's/.*"psnr": \([^,}]*\).*/\1/' "$1"; }
 
+# targets CURVES: issue 17's end-to-end targets, measured, not asserted:
+# Draco's smallest stream over -qp 6..10 (at -cl 10), the next two -qp
+# settings above it, the best PSNR at <= 2 bits per input vertex, and where
+# each remesh curve crosses Draco's (linear in bpv between Draco's points).
+targets() {
+    awk -v levels="$LEVELS" '
+        { c[NR] = $1; p[NR] = $2; x[NR] = $4; y[NR] = $5 }
+        function at(K, R,   i, px, py, have) {
+            have = 0
+            for (i = 1; i <= NR; i++) if (c[i] == K) {
+                if (have && px <= R && R <= x[i]) return py + (y[i] - py) * (R - px) / (x[i] - px)
+                px = x[i]; py = y[i]; have = 1
+            }
+            return "nan"
+        }
+        function vs(K, i,   v) { v = at(K, x[i]); return v == "nan" ? "no point" : sprintf("%.2f (%+.2f)", v, v - y[i]) }
+        END {
+            n = split(levels, lv, " "); small = 0
+            for (i = 1; i <= NR; i++)
+                if (c[i] == "draco") {
+                    q = substr(p[i], 3) + 0; row[q] = i
+                    if (q >= 6 && q <= 10 && (!small || x[i] < x[small])) small = i
+                }
+            if (!small) { print "  targets: no Draco stream at -qp 6..10"; exit }
+            q0 = substr(p[small], 3) + 0
+            print "  targets (measured, not asserted):"
+            for (k = 1; k <= n; k++) {
+                K = "L" lv[k]
+                printf "    %s: Draco smallest (-qp %d, %.2f bpv, %.2f dB): %s, target +12\n", K, q0, x[small], y[small], vs(K, small)
+                for (d = 1; d <= 2; d++) if ((q0 + d) in row)
+                    printf "    %s: Draco -qp %d (%.2f bpv, %.2f dB): %s, target +3\n", K, q0 + d, x[row[q0 + d]], y[row[q0 + d]], vs(K, row[q0 + d])
+                best = ""
+                for (i = 1; i <= NR; i++) if (c[i] == K && x[i] <= 2 && (best == "" || y[i] > best)) best = y[i]
+                printf "    %s: best at <= 2 bpv: %s, target 60 dB\n", K, best == "" ? "no point" : sprintf("%.2f dB", best)
+                # crossing: Draco points by rate, first sign change from ahead to behind
+                cross = ""; pd = ""; px = 0
+                for (r = 1; r <= NR; r++) {
+                    j = 0
+                    for (i = 1; i <= NR; i++) if (c[i] == "draco" && (!j || x[i] < x[j]) && (r == 1 || x[i] > lastx)) j = i
+                    if (!j) break
+                    lastx = x[j]; v = at(K, x[j])
+                    if (v == "nan") continue
+                    dd = v - y[j]
+                    if (pd != "" && pd >= 0 && dd < 0 && cross == "") cross = sprintf("%.1f", px + (x[j] - px) * pd / (pd - dd))
+                    pd = dd; px = x[j]
+                }
+                printf "    %s: crosses Draco at %s bits per input vertex\n", K, cross == "" ? "no crossing measured" : "about " cross
+            }
+        }' "$1"
+}
+
 TABLE="$OUT/remesh-rd.txt"
 : > "$TABLE"
 for m in $MESHES; do
@@ -86,6 +137,7 @@ for m in $MESHES; do
                     print line
                 }
             }' "$W/$m.curves"
+        targets "$W/$m.curves"
     } >> "$TABLE"
     # the plot: one polyline per curve, PSNR against bpv (log2 axis)
     awk -v title="$m: remesh + srstream vs Draco, distance to the original" '
