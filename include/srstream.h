@@ -1090,8 +1090,10 @@ typedef struct {
  * parsers', SRS_E_TOPOLOGY (non-manifold input after welding, naming the
  * element; no base with the input's topology; a remesh whose faces still
  * fold over the input with every variant, nothing written), SRS_E_ARG (options, empty
- * or degenerate input), SRS_E_LIMIT, SRS_E_NOMEM, SRS_E_IO. report may be
- * NULL. Memory: the input, two indexes over it and M^N in RAM.
+ * or degenerate input), SRS_E_LIMIT (also a mem_budget under the remesh's
+ * estimate of its need, refused at the start with the size in the
+ * message), SRS_E_NOMEM, SRS_E_IO. report may be NULL. Memory: the input,
+ * two indexes over it and M^N in RAM.
  */
 SRS_API int srs_remesh(srs_ctx *ctx, const srs_input *in, srs_format format,
                        const srs_remesh_options *opts, srs_output *out, srs_remesh_report *report);

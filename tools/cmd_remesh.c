@@ -12,7 +12,7 @@ static const char remesh_help[] =
     "usage: srstream remesh IN.{obj,ply,off}|- -o OUT.srm|- --levels N\n"
     "                       [--base-faces F | --base-error E] [--weld EPS]\n"
     "                       [--predict midpoint|butterfly] [--relax K | --no-relax]\n"
-    "                       [--f32] [--zstd[=L]] [--no-measure] [--json]\n"
+    "                       [--f32] [--zstd[=L]] [--no-measure] [--mem SIZE] [--json]\n"
     "Remeshes a triangle mesh (polygons are triangulated) into a semi-regular\n"
     "mesh: a base mesh by quadric simplification with the input's genus,\n"
     "boundary loops and components, refined N times by 1-to-4 subdivision with\n"
@@ -32,6 +32,9 @@ static const char remesh_help[] =
     "  --relax K        tangential relaxation sweeps per level [4]; --no-relax: none\n"
     "  --f32            float32 coordinates; --zstd[=L] compressed blocks [L = 3]\n"
     "  --no-measure     skip the surface distance\n"
+    "  --mem SIZE       working memory, e.g. 512M [256M]; the remesh holds the input\n"
+    "                   in memory, and a budget under its need is refused at the\n"
+    "                   start with the size needed\n"
     "  --format srm     the output is a .srm whatever its name\n"
     "  --json           the report as one JSON object on stdout (needs -o FILE)\n";
 
@@ -99,6 +102,7 @@ int cmd_remesh(int argc, char **argv)
 {
     const char *val, *inpath = NULL, *outpath = NULL;
     int json = 0, have_levels = 0, out_fmt = 0;
+    uint64_t mem = 0;
     srs_remesh_options opts;
     memset(&opts, 0, sizeof opts);
     for (int i = 1; i < argc; i++) {
@@ -138,6 +142,8 @@ int cmd_remesh(int argc, char **argv)
             if (m < 0 || (strcmp(val, "butterfly") && strcmp(val, "midpoint")))
                 return cli_usage(CMD, "--predict takes midpoint or butterfly");
             opts.butterfly = !strcmp(val, "butterfly");
+        } else if ((m = cli_opt(argc, argv, &i, "--mem", &val))) {
+            if (m < 0 || cli_parse_u64(val, 1, &mem) || mem == 0) return cli_usage(CMD, "--mem needs a size such as 512M or 2G");
         } else if ((m = cli_opt(argc, argv, &i, "--relax", &val))) {
             if (m < 0 || cli_parse_u64(val, 0, &u) || u < 1 || u > 100) return cli_usage(CMD, "--relax needs a number 1..100");
             opts.relax_iters = (unsigned)u;
@@ -159,6 +165,11 @@ int cmd_remesh(int argc, char **argv)
     if (!ctx) {
         cli_out_abort(&o);
         return cli_errorf(CMD, "out of memory");
+    }
+    if (mem) {
+        srs_limits l = srs_ctx_limits(ctx);
+        l.mem_budget = mem;
+        srs_ctx_set_limits(ctx, &l);
     }
     srs_input in = strcmp(inpath, "-") ? srs_input_path(inpath) : srs_input_fd(0);
     srs_output out = srs_output_fd(o.fd);

@@ -73,6 +73,25 @@ static int face_normals(srs_ctx *ctx, const srs_flatmesh *m, double **out, doubl
     return SRS_OK;
 }
 
+uint64_t srs_remesh_need_bytes(uint64_t in_faces, uint64_t out_faces)
+{
+    return SRS_REMESH_BYTES_FIXED + in_faces * SRS_REMESH_BYTES_PER_IN_FACE + out_faces * SRS_REMESH_BYTES_PER_OUT_FACE;
+}
+
+/* Refuses a remesh whose estimate exceeds the budget, naming both. */
+static int check_budget(srs_ctx *ctx, uint64_t in_faces, uint64_t base_faces, unsigned levels)
+{
+    uint64_t out = base_faces << (2 * levels), need = srs_remesh_need_bytes(in_faces, out);
+    if (need <= ctx->limits.mem_budget) return SRS_OK;
+    return srs_fail(ctx, SRS_E_LIMIT,
+                    "remesh of %llu faces to %llu (base %llu, %u levels) needs about %llu MiB of working memory, "
+                    "over the budget of %llu MiB (--mem %lluM or more)",
+                    (unsigned long long)in_faces, (unsigned long long)out, (unsigned long long)base_faces, levels,
+                    (unsigned long long)((need + (1 << 20) - 1) >> 20),
+                    (unsigned long long)(ctx->limits.mem_budget >> 20),
+                    (unsigned long long)((need + (1 << 20) - 1) >> 20));
+}
+
 int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_opts *opts,
                         srs_sink sink, srs_remesh_info *rep)
 {
@@ -86,6 +105,14 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
     if (opts->scalar != 4 && opts->scalar != 8) return srs_fail(ctx, SRS_E_ARG, "scalar must be 4 or 8 bytes");
     if (!(opts->base_error >= 0) || opts->base_error >= 1)
         return srs_fail(ctx, SRS_E_ARG, "base error must be in [0, 1)");
+    {
+        /* the start target as below, on the faces before cleaning (at least as many) */
+        uint64_t t0 = opts->base_faces ? opts->base_faces : in->nf / 100;
+        if (t0 < 8) t0 = 8;
+        if (t0 > ctx->limits.max_base_faces) t0 = ctx->limits.max_base_faces;
+        int rc0 = check_budget(ctx, in->nf, t0, opts->levels);
+        if (rc0) return rc0;
+    }
     srs_flatmesh cm, om;
     srs_basemesh topo, base;
     memset(&base, 0, sizeof base);
@@ -132,6 +159,8 @@ int srs_remesh_flatmesh(srs_ctx *ctx, const srs_flatmesh *in, const srs_remesh_o
                           (unsigned)ctx->limits.max_base_faces);
             goto done;
         }
+        /* a grown base: its output has to fit too */
+        if ((rc = check_budget(ctx, in->nf, base.nf, opts->levels))) goto done;
         nv = srs_level_vertex_count(&base, opts->levels);
         nf = (uint64_t)base.nf << (2 * opts->levels);
         if (nv > ctx->limits.max_vertices || nv >= UINT32_MAX || nf > UINT32_MAX / 3) {

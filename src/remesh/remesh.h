@@ -26,6 +26,22 @@
 /* tries in all when the last ones were within the gap but folded (remesh.c) */
 #define SRS_REMESH_MAX_FOLD_TRIES 9
 
+/* Working memory of a remesh, held at once (the input and its indexes
+ * through the simplification, the placement and the distance; nothing is
+ * streamed in this version), measured as peak RSS over the shared meshes
+ * refined to 0.06-1 M faces (docs/spec/REMESH.md, "Scale"): per input
+ * face (the parsed and the cleaned copy, normals, both BVHs, the
+ * simplifier's quadrics, face lists and queue), per output face (positions,
+ * triangles, the placement's and the distance's arrays) and a fixed part.
+ * A budget (srs_limits.mem_budget, `--mem`) under the estimate is refused
+ * before anything is allocated, with the size needed. */
+#define SRS_REMESH_BYTES_PER_IN_FACE 640
+#define SRS_REMESH_BYTES_PER_OUT_FACE 320
+#define SRS_REMESH_BYTES_FIXED ((uint64_t)8 << 20)
+
+/* The estimate for in_faces input faces remeshed to out_faces. */
+uint64_t srs_remesh_need_bytes(uint64_t in_faces, uint64_t out_faces);
+
 typedef struct {
     unsigned levels;      /* N >= 1 */
     uint64_t base_faces;  /* target base faces; 0 = 1 % of the input (at least 8) */
