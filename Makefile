@@ -47,8 +47,10 @@ SONAME := libsrstream.so.$(VERSION_MAJOR)
 DEPS_BUILD := /usr/include/zstd.h:libzstd-dev /usr/include/xxhash.h:libxxhash-dev \
               /usr/bin/pkg-config:pkg-config
 DEPS_MPI   := /usr/bin/mpicc:libopenmpi-dev /usr/bin/mpirun:openmpi-bin
-# the benchmarks: GNU time, callgrind's instruction counts, Draco for bench-rd
-DEPS_BENCH := /usr/bin/time:time /usr/bin/valgrind:valgrind /usr/bin/draco_encoder:draco
+# the benchmarks: GNU time, callgrind's instruction counts, Draco for bench-rd,
+# Embree 3 for bench/embree_vs_bvh.c (the library does not link it)
+DEPS_BENCH := /usr/bin/time:time /usr/bin/valgrind:valgrind /usr/bin/draco_encoder:draco \
+              /usr/include/embree3/rtcore.h:libembree-dev
 DEPS_TEST  := /usr/include/OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh:libopenmesh-dev \
               /usr/include/glpk.h:libglpk-dev /usr/bin/g++:g++ /usr/lib/python3.11/json/__init__.py:python3 /usr/lib/x86_64-linux-gnu/libtsan.so.2:libtsan2 /usr/lib/x86_64-linux-gnu/libasan.so.8:libasan8 \
               $(DEPS_MPI) /usr/bin/time:time /usr/bin/draco_encoder:draco
