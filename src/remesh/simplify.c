@@ -195,25 +195,6 @@ static double nearest_new(const simp *s, uint32_t u, uint32_t v, const double *p
     return best;
 }
 
-/* 1 when triangle p is sure to have no angle under MIN_ANGLE_DEG, from its
- * doubled area (the length of its edges' cross product): the smallest
- * angle is opposite the shortest edge, at most 60 degrees, and its sine is
- * the doubled area over the two longer edges. A margin far above rounding
- * leaves every case near the bound to srs_remesh_min_angle, so the rule
- * decides as if the angles had been computed, without their atan2 for
- * most faces. */
-static int angles_clear(const double *const p[3], double twice_area)
-{
-    double e[3];
-    for (int k = 0; k < 3; k++) {
-        const double *a = p[k], *b = p[(k + 1) % 3];
-        e[k] = (b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]) + (b[2] - a[2]) * (b[2] - a[2]);
-    }
-    double longer2 = e[0] <= e[1] && e[0] <= e[2] ? e[1] * e[2] : e[1] <= e[2] ? e[0] * e[2] : e[0] * e[1];
-    double sn = sin(MIN_ANGLE_DEG * M_PI / 180);
-    return twice_area * twice_area >= sn * sn * longer2 * (1 + 1e-9);
-}
-
 /* Cost of collapsing u into v, or -1 when the collapse is not allowed:
  * it would change the topology (link condition, a boundary edge
  * collapsed across, a boundary loop or component too small), turn or
@@ -263,7 +244,6 @@ static double collapse_cost(simp *s, uint32_t u, uint32_t v, int full)
         double l1 = sqrt(n1[0] * n1[0] + n1[1] * n1[1] + n1[2] * n1[2]);
         if (l1 <= 0 || l0 <= 0) return -1;
         if ((n0[0] * n1[0] + n0[1] * n1[1] + n0[2] * n1[2]) < MAX_TURN_COS * l0 * l1) return -1;
-        if (angles_clear(p, l1)) continue;
         double a1 = srs_remesh_min_angle(p[0], p[1], p[2]);
         if (a1 < MIN_ANGLE_DEG && a1 < srs_remesh_min_angle(o[0], o[1], o[2])) return -1;
     }
@@ -293,12 +273,10 @@ static double collapse_cost(simp *s, uint32_t u, uint32_t v, int full)
             smp[2][k] = (c[1][k] + c[2][k]) / 2;
             smp[3][k] = (c[2][k] + c[0][k]) / 2;
         }
-        /* one traversal for the four close samples: the same distances */
-        double d4[4];
-        uint32_t f4[4];
-        srs_bvh_nearest_packet(s->bvh, (const double(*)[3])smp, 4, f, d4, f4);
-        for (int j = 0; j < 4; j++)
-            if (d4[j] > worst) worst = d4[j];
+        for (int j = 0; j < 4; j++) {
+            double d = srs_bvh_nearest(s->bvh, smp[j], f, NULL);
+            if (d > worst) worst = d;
+        }
     }
     return worst + qe;
 }
