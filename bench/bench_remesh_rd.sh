@@ -4,7 +4,8 @@
 # draco_decoder) on the original. Both rates in bits per INPUT vertex, both
 # distances with srstream dist (surface PSNR on the original's diagonal).
 # Writes a table ($RD_OUT/remesh-rd.txt) and one SVG plot per mesh
-# ($RD_OUT/remesh-rd-MESH.svg). Figures are printed, never asserted.
+# ($RD_OUT/remesh-rd-MESH.svg, and .png with rsvg-convert), and after each
+# table issue 17's targets as measured. Figures are printed, never asserted.
 . bench/common.sh
 echo "== rate-distortion end to end: srstream remesh + encode vs Draco, against the original"
 machine
@@ -168,6 +169,8 @@ for m in $MESHES; do
             }
             print "</svg>"
         }' "$W/$m.curves" > "$OUT/remesh-rd-$m.svg"
+    # a PNG beside it where librsvg's converter exists, as bench_rd.sh does
+    if command -v rsvg-convert > /dev/null 2>&1; then rsvg-convert -o "$OUT/remesh-rd-$m.png" "$OUT/remesh-rd-$m.svg"; fi
 done
 cat "$TABLE"
 echo "  table: $TABLE; plots: $OUT/remesh-rd-*.svg"
