@@ -773,7 +773,11 @@ typedef struct {
     unsigned tangent_lag; /* planes the tangential coefficient components lag
                             the normal one, 0..2 (a header field of the
                             stream; 0 for vertex accuracy); beyond: SRS_E_ARG */
+    uint32_t block_coefs; /* coefficients a code-block aims at (random-access
+                            granularity, docs/spec/CODER.md §8.5), 16..2^30;
+                            0 = the default, SRS_BLOCK_COEFS_DEFAULT */
 } srs_encode_options;
+#define SRS_BLOCK_COEFS_DEFAULT 65536u
 
 /*
  * Codes a geometry (.srm: classical forward transform first) or wavelet

@@ -29,6 +29,8 @@ static const char encode_help[] =
     "                       of a search, docs/spec/BASECODE.md; else from q)\n"
     "  --tangent-lag L      planes the tangential components lag the normal one,\n"
     "                       0..2 (default 2; 0 for vertex accuracy)\n"
+    "  --block-coefs N      coefficients per code-block, 16..2^30 (default 65536):\n"
+    "                       smaller blocks let decode --box read less\n"
     "  --format srz         the output is a .srz whatever its name\n"
     "  --json               a JSON summary on stdout (needs -o FILE)\n"
     CLI_THREADS_HELP
@@ -81,6 +83,10 @@ static int parse(int argc, char **argv, encode_args *a)
             if (m < 0 || cli_parse_u64(val, 0, &u) || u > 2) return cli_usage("encode", "--tangent-lag takes 0, 1 or 2");
             a->eo.use_tangent_lag = 1;
             a->eo.tangent_lag = (unsigned)u;
+        } else if ((m = cli_opt(argc, argv, &i, "--block-coefs", &val))) {
+            if (m < 0 || cli_parse_u64(val, 0, &u) || u < 16 || u > (1u << 30))
+                return cli_usage("encode", "--block-coefs takes 16..1073741824");
+            a->eo.block_coefs = (uint32_t)u;
         } else if ((m = cli_threads_opt("encode", argc, argv, &i, &a->threads))) {
             if (m < 0) return -m;
         } else if ((m = cli_opt(argc, argv, &i, "--mem", &val))) {

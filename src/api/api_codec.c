@@ -48,6 +48,11 @@ int srs_api_encode_opts(srs_ctx *ctx, const srs_encode_options *opts, srs_encode
             return srs_fail(ctx, SRS_E_ARG, "tangent_lag %u is beyond 2", opts->tangent_lag);
         eo->tangent_lag = opts->tangent_lag;
     }
+    if (opts->block_coefs) {
+        if (opts->block_coefs < 16 || opts->block_coefs > (1u << 30))
+            return srs_fail(ctx, SRS_E_ARG, "block_coefs %u is outside 16..2^30", opts->block_coefs);
+        eo->block_coefs = opts->block_coefs;
+    }
     if (!(opts->max_bpv >= 0) || !isfinite(opts->max_bpv))
         return srs_fail(ctx, SRS_E_ARG, "max_bpv %g is not a non-negative finite rate", opts->max_bpv);
     return SRS_OK;

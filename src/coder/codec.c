@@ -17,13 +17,17 @@
 
 #define SRZ_MAGIC "\x89SRZ\r\n\x1a\n"
 #define SRZ_VERSION_MAJOR 4
-#define SRZ_VERSION_MINOR 1
+#define SRZ_VERSION_MINOR 2
 #define SRZ_PREFIX 12           /* magic and version, the same in every version */
 #define SRZ_SUM 4               /* a checksum: the low 32 bits of srs_checksum */
 /* the least header: the prefix, one-byte varints and bytes, q, three checksums */
 #define SRZ_HEADER_MIN (SRZ_PREFIX + 11 + 8 + 3 * SRZ_SUM)
 #define SRZ_FLAG_CUT 1u         /* an encode budget cut the coefficient stream */
-#define SRZ_ENTRY_MAX 20        /* bytes of a block table entry: two varints */
+/* the block table: trees per block, then a byte of bit planes per block;
+ * then the priors: a count, then per prior a varint gap and a byte */
+#define SRZ_TABLE_MAX(blocks) (10 + (uint64_t)(blocks) + 2 + 3 * (uint64_t)SRS_ZT_MODELS)
+#define SRZ_PRIOR_SAMPLE 32     /* blocks the encoder learns the priors from */
+#define SRZ_PRIOR_ENTRY_BITS 16 /* what a prior costs in the table, about */
 #define SRZ_MAX_LAYERS 64
 /* Layers: cumulative payload targets a factor SRZ_LAYER_RATIO apart, the
  * smallest at least SRZ_LAYER_MIN bytes per block (a layer's table costs
@@ -295,7 +299,7 @@ static int header_check(srs_ctx *ctx, srz_header *h)
                         h->blocks, h->split, (unsigned long long)h->nodes);
     if (h->layers > SRZ_MAX_LAYERS)
         return srs_fail(ctx, SRS_E_FORMAT, ".srz header: %u quality layers (at most %d)", h->layers, SRZ_MAX_LAYERS);
-    if (h->index_bytes > (uint64_t)h->blocks * SRZ_ENTRY_MAX)
+    if (h->index_bytes > SRZ_TABLE_MAX(h->blocks))
         return srs_fail(ctx, SRS_E_FORMAT, ".srz header: %u bytes for a table of %u blocks", h->header_bytes,
                         h->blocks);
     return SRS_OK;
@@ -328,8 +332,8 @@ static int header_read(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h
     uint64_t hb;
     int r = varint_get(d, len, &at, &hb);
     if (r == 0) return srs_fail(ctx, SRS_E_TRUNCATED, "the stream ends inside its header (%zu bytes)", len);
-    /* a table entry is at most SRZ_ENTRY_MAX bytes: checked against the
-     * block count below, once the checksum holds */
+    /* the table is at most SRZ_TABLE_MAX bytes: checked against the block
+     * count below, once the checksum holds */
     if (r < 0 || hb < SRZ_HEADER_MIN || hb > UINT32_MAX)
         return srs_fail(ctx, SRS_E_FORMAT, ".srz header size is invalid");
     h->header_bytes = (uint32_t)hb;
@@ -371,8 +375,21 @@ static int header_read(srs_ctx *ctx, const uint8_t *d, size_t len, srz_header *h
 typedef struct {
     unsigned split;
     uint32_t count;
+    uint32_t per;    /* trees per block (the last of the split level may hold fewer) */
     uint32_t *roots; /* per block */
 } blk_part;
+
+/* bp->roots from split, per and count against the tree: 0, or -1 when the
+ * count does not match. */
+static int part_fill(blk_part *bp, const srs_zt_tree *t)
+{
+    unsigned k = bp->split;
+    uint32_t n = t->level_start[k + 1] - t->level_start[k], b = 0;
+    if (bp->per < 1 || bp->per > n || bp->count != (n - 1) / bp->per + 1 + (k > 1)) return -1;
+    if (k > 1) bp->roots[b++] = t->level_start[2];
+    for (uint32_t r = 0; r < n; r += bp->per) bp->roots[b++] = n - r < bp->per ? n - r : bp->per;
+    return 0;
+}
 
 static int part_choose(srs_ctx *ctx, const srs_zt_tree *t, uint32_t target, blk_part *bp)
 {
@@ -391,10 +408,8 @@ static int part_choose(srs_ctx *ctx, const srs_zt_tree *t, uint32_t target, blk_
         return srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u blocks", nb);
     bp->split = k;
     bp->count = nb;
-    uint32_t b = 0;
-    if (k > 1) bp->roots[b++] = t->level_start[2];
-    for (uint32_t r = 0; r < n; r += per) bp->roots[b++] = n - r < per ? n - r : per;
-    return SRS_OK;
+    bp->per = per < n ? per : n;
+    return part_fill(bp, t) ? srs_fail(ctx, SRS_E_GENERIC, "internal: %u blocks of %u trees", nb, per) : SRS_OK;
 }
 
 /* Block b as a forest of t: levels, first root (a node number of t). */
@@ -472,6 +487,10 @@ typedef struct {
     int keep_raw;        /* a budget: fill_budget needs every point */
     blk_coded *out;
     blk_spill *spill;
+    const srs_zt_prior *prior; /* NULL: none */
+    const uint32_t *sample;    /* learning the priors: the blocks sampled, */
+    uint32_t ns;
+    srs_zt_record *rec;        /* and their first decisions (NULL: not learning) */
 } enc_arg;
 
 static int spill_write(srs_ctx *ctx, blk_spill *sp, const void *p, size_t n, uint64_t *at)
@@ -556,23 +575,35 @@ static int gather_cq(srs_ctx *ctx, const srs_coefset *cs, const srs_zt_tree *t, 
     return SRS_OK;
 }
 
+/* Block b's forest and its coefficients (*cq, srs_free on ctx). */
+static int block_gather(srs_ctx *ctx, const enc_arg *a, uint32_t b, srs_zt_tree *t, double **cq, unsigned *planes)
+{
+    unsigned j0, jl;
+    uint32_t r0;
+    *cq = NULL;
+    part_block(a->bp, a->t, b, a->first, &j0, &jl, &r0);
+    int rc = srs_zt_subtree(ctx, a->t, j0, r0, r0 + a->bp->roots[b], jl, t);
+    if (rc) return rc;
+    if (!(*cq = srs_malloc(ctx, 3 * (size_t)t->count * sizeof **cq)))
+        return srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u coefficients", t->count);
+    return gather_cq(ctx, a->cs, t, a->q, *cq, planes);
+}
+
 static int encode_block(srs_ctx *ctx, const void *arg, uint32_t b)
 {
     const enc_arg *a = arg;
     blk_coded *o = &a->out[b];
-    unsigned j0, jl;
-    uint32_t r0;
-    part_block(a->bp, a->t, b, a->first, &j0, &jl, &r0);
     srs_zt_tree t;
-    int rc = srs_zt_subtree(ctx, a->t, j0, r0, r0 + a->bp->roots[b], jl, &t);
-    if (rc) return rc;
-    double *cq = srs_malloc(ctx, 3 * (size_t)t.count * sizeof *cq);
+    double *cq;
     srs_rc_enc e;
     srs_rc_enc_init(&e, ctx, SIZE_MAX);
     srs_zt_trace tr = {NULL, 0, 0};
-    if (!cq) rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u coefficients", t.count);
-    if (!rc) rc = gather_cq(ctx, a->cs, &t, a->q, cq, &o->planes);
-    if (!rc && o->planes) rc = srs_zt_encode(ctx, &t, cq, o->planes, a->lag, &e, &tr, NULL);
+    int rc = block_gather(ctx, a, b, &t, &cq, &o->planes);
+    srs_zt_record *rec = NULL;
+    for (uint32_t i = 0; a->rec && i < a->ns; i++)
+        if (a->sample[i] == b) rec = &a->rec[i];
+    if (rec) memset(rec->n, 0, sizeof rec->n);
+    if (!rc && o->planes) rc = srs_zt_encode_with(ctx, &t, cq, o->planes, a->lag, a->prior, rec, &e, &tr, NULL);
     if (!rc && o->planes) rc = srs_rc_enc_finish(&e);
     double *slope = NULL;
     if (!rc && o->planes) {
@@ -966,15 +997,82 @@ static void blocks_free(srs_ctx *ctx, blk_coded *blk, uint32_t nb)
     srs_free(ctx, blk);
 }
 
-/* The block table (CODER.md §8.2): per block its roots and bit planes. */
-static size_t index_write(const blk_part *bp, const blk_coded *blk, uint8_t *p)
+/* The block table and the priors (CODER.md §8.2, §8.3); at most
+ * SRZ_TABLE_MAX bytes. */
+static size_t index_write(const blk_part *bp, const blk_coded *blk, const srs_zt_prior *pr, uint8_t *p)
 {
     uint8_t *s = p;
-    for (uint32_t b = 0; b < bp->count; b++) {
-        p = varint_put(p, bp->roots[b]);
-        p = varint_put(p, blk[b].planes);
-    }
+    p = varint_put(p, bp->per);
+    for (uint32_t b = 0; b < bp->count; b++) *p++ = (uint8_t)blk[b].planes;
+    uint64_t m = 0;
+    for (size_t i = 0; i < SRS_ZT_MODELS; i++) m += pr->has[i];
+    p = varint_put(p, m);
+    size_t prev = 0;
+    for (size_t i = 0; i < SRS_ZT_MODELS; i++)
+        if (pr->has[i]) {
+            p = varint_put(p, i - prev);
+            *p++ = pr->v[i];
+            prev = i + 1;
+        }
     return (size_t)(p - s);
+}
+
+/* What a model's first decisions `bits` (n of them) cost from its fresh
+ * start, less what they cost from prior v. */
+static double prior_gain(uint64_t bits, unsigned n, unsigned v)
+{
+    srs_rc_model f, g;
+    srs_rc_model_init(&f);
+    g.p = (uint16_t)(256u * v + 128u);
+    g.n = SRS_ZT_PRIOR_WEIGHT;
+    double d = 0;
+    for (unsigned k = 0; k < n; k++) {
+        int bit = (int)((bits >> k) & 1);
+        d += srs_rc_model_cost(&f, bit) - srs_rc_model_cost(&g, bit);
+    }
+    return d;
+}
+
+/* The recorded decisions of model i that come before `cut` decisions. */
+static unsigned rec_upto(const srs_zt_record *r, size_t i, uint64_t cut)
+{
+    unsigned k = 0;
+    while (k < r->n[i] && r->at[i][k] < cut) k++;
+    return k;
+}
+
+/*
+ * The priors from the first decisions of ns sampled blocks of nb, those
+ * before cut[s] decisions (what the stream keeps of the block): each
+ * model's probability of a 0 over them, kept where the gain over the nb
+ * blocks (the samples' gain scaled) exceeds its table entry. An encoder's
+ * choice: the decoder reads whatever priors the table holds.
+ */
+static int priors_learn(const srs_zt_record *rec, uint32_t ns, uint32_t nb, const uint64_t *cut, srs_zt_prior *pr)
+{
+    int any = 0;
+    memset(pr, 0, sizeof *pr);
+    for (size_t i = 0; i < SRS_ZT_MODELS; i++) {
+        uint64_t ones = 0, all = 0;
+        unsigned use[SRZ_PRIOR_SAMPLE];
+        for (uint32_t s = 0; s < ns; s++) {
+            use[s] = rec_upto(&rec[s], i, cut[s]);
+            all += use[s];
+            ones += (uint64_t)__builtin_popcountll(use[s] ? rec[s].bits[i] << (64 - use[s]) : 0);
+        }
+        if (!all) continue;
+        double p0 = ((double)(all - ones) + 0.5) / ((double)all + 1);
+        long v = lround(p0 * 256 - 0.5);
+        v = v < 0 ? 0 : v > 255 ? 255 : v;
+        double gain = 0;
+        for (uint32_t s = 0; s < ns; s++) gain += prior_gain(rec[s].bits[i], use[s], (unsigned)v);
+        if (gain * nb / ns > SRZ_PRIOR_ENTRY_BITS) {
+            pr->has[i] = 1;
+            pr->v[i] = (uint8_t)v;
+            any = 1;
+        }
+    }
+    return any;
 }
 
 typedef struct {
@@ -982,10 +1080,13 @@ typedef struct {
     uint64_t min_header; /* the header with no payload: min_bytes */
     uint8_t *base, *index;
     size_t base_len, index_len;
+    srs_zt_prior prior;
     blk_part bp;
     blk_coded *blk;
     blk_alloc al;
     blk_spill spill;
+    uint32_t sample[SRZ_PRIOR_SAMPLE], ns; /* the blocks the priors are learnt from */
+    srs_zt_record *rec;
 } enc_state;
 
 static void enc_state_free(srs_ctx *ctx, enc_state *s)
@@ -998,10 +1099,12 @@ static void enc_state_free(srs_ctx *ctx, enc_state *s)
     srs_free(ctx, s->al.slopes);
     srs_free(ctx, s->al.cut);
     srs_free(ctx, s->al.fin);
+    srs_free(ctx, s->rec);
 }
 
-/* Codes every block and fills the block table. */
-static int code_blocks(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts *o, enc_state *s)
+/* Codes every block, its models started from s->prior, and fills the block
+ * table; learn: record the first decisions of the sampled blocks. */
+static int code_blocks(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts *o, enc_state *s, int learn)
 {
     if (cs->levels == 0) return SRS_OK;
     srs_zt_tree t;
@@ -1013,9 +1116,16 @@ static int code_blocks(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opt
         rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u blocks", s->bp.count);
     if (!rc && !(s->blk = srs_calloc(ctx, s->bp.count + 1, sizeof *s->blk)))
         rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u blocks", s->bp.count);
+    /* one block learns nothing from priors it must pay for */
+    uint32_t nb = s->bp.count;
+    s->ns = learn && nb > 1 ? (nb < SRZ_PRIOR_SAMPLE ? nb : SRZ_PRIOR_SAMPLE) : 0;
+    if (!rc && s->ns && !(s->rec = srs_malloc(ctx, s->ns * sizeof *s->rec)))
+        rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for the priors of %u blocks", s->ns);
     if (!rc) {
         part_firsts(&s->bp, first);
-        enc_arg a = {cs, &t, &s->bp, first, s->h.q, s->h.lag, o->max_bytes != 0, s->blk, &s->spill};
+        for (uint32_t i = 0; i < s->ns; i++) s->sample[i] = (uint32_t)(((uint64_t)2 * i + 1) * nb / (2 * s->ns));
+        enc_arg a = {cs,       &t,        &s->bp,   first, s->h.q, s->h.lag, o->max_bytes != 0, s->blk,
+                     &s->spill, &s->prior, s->sample, s->ns, s->rec};
         rc = run_blocks(ctx, "encode block", s->bp.count, encode_block, spill_batch, &a, o->scratch);
     }
     srs_free(ctx, first);
@@ -1023,9 +1133,9 @@ static int code_blocks(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opt
     if (rc) return rc;
     for (uint32_t b = 0; b < s->bp.count; b++)
         if (s->blk[b].planes > s->h.planes) s->h.planes = s->blk[b].planes;
-    s->index_len = 20 * (size_t)s->bp.count;
-    if (!(s->index = srs_malloc(ctx, s->index_len + 1))) return srs_fail(ctx, SRS_E_NOMEM, "out of memory");
-    s->index_len = index_write(&s->bp, s->blk, s->index);
+    if (!(s->index = srs_malloc(ctx, (size_t)SRZ_TABLE_MAX(s->bp.count))))
+        return srs_fail(ctx, SRS_E_NOMEM, "out of memory");
+    s->index_len = index_write(&s->bp, s->blk, &s->prior, s->index);
     s->al.blk = s->blk;
     s->al.nb = s->bp.count;
     s->al.spill = &s->spill;
@@ -1107,6 +1217,105 @@ static void floor_report(const enc_state *s, const srs_coefset *cs, unsigned bas
     rep->base_bits = base_bits;
 }
 
+/*
+ * Codes the blocks, sizes the header and allocates the budget. *fixed:
+ * header and base; *below: the budget is below them (nothing allocated).
+ */
+static int plan(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts *o, enc_state *s, int learn,
+                uint64_t *pay_len, uint64_t *fixed, int *below)
+{
+    int rc = code_blocks(ctx, cs, o, s, learn);
+    srz_header *h = &s->h;
+    h->levels = cs->levels;
+    h->nv = cs->base.nv;
+    h->nf = cs->base.nf;
+    h->ne = cs->base.ne;
+    h->split = s->bp.split;
+    h->blocks = s->bp.count;
+    h->base_bytes = s->base_len;
+    h->index_bytes = s->index_len;
+    /* the least header: no payload; the allocation reserves the header of
+     * the largest payload the budget leaves (varints grow with it) */
+    header_size(h);
+    s->min_header = h->header_bytes;
+    *fixed = h->header_bytes + s->base_len;
+    *pay_len = 0;
+    *below = !rc && o->max_bytes && o->max_bytes < *fixed;
+    if (rc || *below) return rc;
+    if (o->max_bytes) {
+        h->payload_bytes = o->max_bytes - *fixed;
+        h->layers = SRZ_MAX_LAYERS;
+        header_size(h);
+    }
+    if (s->bp.count && (rc = allocate(ctx, s, h->header_bytes + s->base_len, o->max_bytes, pay_len))) return rc;
+    h->layers = s->al.nlayers;
+    h->payload_bytes = *pay_len;
+    header_size(h);
+    return SRS_OK;
+}
+
+/* Where block b's data ends in the planned stream. */
+static const srs_zt_point *plan_end(const enc_state *s, uint32_t b)
+{
+    const blk_coded *k = &s->blk[b];
+    if (!k->npt) return NULL;
+    return s->al.nlayers ? layer_point(&s->al, s->al.nlayers - 1, b) : &k->pt[0];
+}
+
+/* The planned stream's distortion (units of q^2, as the truncation points). */
+static double plan_dist(const enc_state *s)
+{
+    double d = 0;
+    for (uint32_t b = 0; b < s->bp.count; b++) {
+        const srs_zt_point *p = plan_end(s, b);
+        if (p) d += p->dist;
+    }
+    return d;
+}
+
+/*
+ * Several blocks: the plan without priors tells what of each sampled block
+ * the stream keeps; the priors learnt from those decisions are tried, and
+ * kept when the stream then has less distortion within the budget (or,
+ * without one, fewer bytes). Returns the better plan in *s.
+ */
+static int plan_priors(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts *o, enc_state *s,
+                       uint64_t *pay_len)
+{
+    uint64_t cut[SRZ_PRIOR_SAMPLE];
+    for (uint32_t i = 0; i < s->ns; i++) {
+        const srs_zt_point *p = plan_end(s, s->sample[i]);
+        cut[i] = p ? p->decisions : 0;
+    }
+    enc_state t;
+    memset(&t, 0, sizeof t);
+    if (!s->ns || !priors_learn(s->rec, s->ns, s->bp.count, cut, &t.prior)) return SRS_OK;
+    /* the second coding spills as the first, in what RAM share the first
+     * left: the two together hold no more streams than one */
+    t.spill.fd = -1;
+    t.spill.ram_max = s->spill.ram_max > s->spill.ram ? s->spill.ram_max - s->spill.ram : 0;
+    t.h.q = s->h.q;
+    t.h.lag = s->h.lag;
+    t.base = s->base;
+    t.base_len = s->base_len;
+    uint64_t pl, fixed;
+    int below;
+    int rc = plan(ctx, cs, o, &t, 0, &pl, &fixed, &below);
+    int better = !rc && !below &&
+                 (o->max_bytes ? plan_dist(&t) < plan_dist(s) : t.h.header_bytes + pl < s->h.header_bytes + *pay_len);
+    if (better) {
+        s->base = NULL;
+        enc_state_free(ctx, s);
+        *s = t;
+        s->al.spill = &s->spill;
+        *pay_len = pl;
+    } else {
+        t.base = NULL;
+        enc_state_free(ctx, &t);
+    }
+    return rc;
+}
+
 int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts *o, srs_sink sink,
                      srs_encode_report *rep)
 {
@@ -1126,41 +1335,18 @@ int srs_codec_encode(srs_ctx *ctx, const srs_coefset *cs, const srs_encode_opts 
     if ((rc = srs_srz_base_encode(ctx, cs, &base_bits, s.h.q, &s.base, &s.base_len))) return rc;
     uint8_t *hdr = NULL;
     pay_out w = {.ctx = ctx, .sink = sink, .cap = PAY_BUFFER};
-    rc = code_blocks(ctx, cs, o, &s);
-    srz_header *h = &s.h;
-    h->levels = cs->levels;
-    h->nv = cs->base.nv;
-    h->nf = cs->base.nf;
-    h->ne = cs->base.ne;
-    h->split = s.bp.split;
-    h->blocks = s.bp.count;
-    h->base_bytes = s.base_len;
-    h->index_bytes = s.index_len;
-    /* the least header: no payload; the allocation reserves the header of
-     * the largest payload the budget leaves (varints grow with it) */
-    header_size(h);
-    s.min_header = h->header_bytes;
-    uint64_t fixed = h->header_bytes + s.base_len;
-    if (!rc && o->max_bytes && o->max_bytes < fixed) {
+    uint64_t pay_len, fixed;
+    int below;
+    rc = plan(ctx, cs, o, &s, 1, &pay_len, &fixed, &below);
+    if (below) {
         if (rep) floor_report(&s, cs, base_bits, rep);
         rc = srs_fail(ctx, SRS_E_ARG, "a budget of %llu bytes is below the header and base mesh (%llu bytes)",
                       (unsigned long long)o->max_bytes, (unsigned long long)fixed);
         enc_state_free(ctx, &s);
         return rc;
     }
-    if (o->max_bytes) {
-        h->payload_bytes = o->max_bytes - fixed;
-        h->layers = SRZ_MAX_LAYERS;
-        header_size(h);
-        fixed = h->header_bytes + s.base_len;
-    }
-    uint64_t pay_len = 0;
-    if (!rc && s.bp.count) rc = allocate(ctx, &s, fixed, o->max_bytes, &pay_len);
-    if (!rc) {
-        h->layers = s.al.nlayers;
-        h->payload_bytes = pay_len;
-        header_size(h);
-    }
+    if (!rc) rc = plan_priors(ctx, cs, o, &s, &pay_len);
+    srz_header *h = &s.h;
     if (!rc && (!(hdr = srs_malloc(ctx, h->header_bytes)) || !(w.buf = srs_malloc(ctx, w.cap)) ||
                 !(w.hash = srs_hasher_create(ctx))))
         rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for a stream of %llu bytes", (unsigned long long)pay_len);
@@ -1207,6 +1393,7 @@ typedef struct {
     uint64_t *at, *got; /* per block: its bytes in `data`, how many */
     uint8_t *data;
     uint8_t *need;      /* per block, with a box: read it (NULL: every block) */
+    srs_zt_prior prior;
     uint64_t read;      /* layer stream bytes looked at: tables and chunks read */
 } dec_state;
 
@@ -1221,11 +1408,11 @@ static void dec_state_free(srs_ctx *ctx, dec_state *s)
     srs_free(ctx, s->need);
 }
 
-/* Parses the block table against the header and the tree. */
+/* Parses the block table and the priors against the header and the tree. */
 static int index_read(srs_ctx *ctx, const uint8_t *p, size_t n, const srs_zt_tree *t, dec_state *s)
 {
-    uint32_t nb = s->h.blocks, k = s->h.split;
-    s->bp.split = k;
+    uint32_t nb = s->h.blocks;
+    s->bp.split = s->h.split;
     s->bp.count = nb;
     s->bp.roots = srs_malloc(ctx, (size_t)nb * sizeof *s->bp.roots + 1);
     s->first = srs_malloc(ctx, (size_t)nb * sizeof *s->first + 1);
@@ -1234,23 +1421,36 @@ static int index_read(srs_ctx *ctx, const uint8_t *p, size_t n, const srs_zt_tre
     s->got = srs_calloc(ctx, (size_t)nb + 1, sizeof *s->got);
     if (!s->bp.roots || !s->first || !s->planes || !s->at || !s->got)
         return srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u blocks", nb);
-    uint64_t want = t->level_start[k + 1] - t->level_start[k], sum = 0;
     size_t at = 0;
+    uint64_t per, m;
+    if (varint_get(p, n, &at, &per) != 1 || per > UINT32_MAX)
+        return srs_fail(ctx, SRS_E_FORMAT, ".srz block table: malformed trees per block");
+    s->bp.per = (uint32_t)per;
+    if (part_fill(&s->bp, t))
+        return srs_fail(ctx, SRS_E_FORMAT, ".srz block table: %u blocks of %llu trees do not cover level %u",
+                        nb, (unsigned long long)per, s->h.split);
+    if (n - at < nb) return srs_fail(ctx, SRS_E_FORMAT, ".srz block table: it ends before its bit planes");
     for (uint32_t b = 0; b < nb; b++) {
-        uint64_t r, pl;
-        if (varint_get(p, n, &at, &r) != 1 || varint_get(p, n, &at, &pl) != 1)
-            return srs_fail(ctx, SRS_E_FORMAT, ".srz block table: entry %u is malformed", b);
-        uint64_t need = k > 1 && b == 0 ? t->level_start[2] : 0;
-        if (r == 0 || (need && r != need) || r > want - (need ? 0 : sum) || pl > s->h.planes)
-            return srs_fail(ctx, SRS_E_FORMAT, ".srz block table: block %u has %llu trees and %llu bit planes", b,
-                            (unsigned long long)r, (unsigned long long)pl);
-        if (!need) sum += r;
-        s->bp.roots[b] = (uint32_t)r;
-        s->planes[b] = (uint8_t)pl;
+        s->planes[b] = p[at++];
+        if (s->planes[b] > s->h.planes)
+            return srs_fail(ctx, SRS_E_FORMAT, ".srz block table: block %u has %u bit planes (at most %u)", b,
+                            s->planes[b], s->h.planes);
     }
-    if (sum != want || at != n || (k > 1 && nb < 2))
-        return srs_fail(ctx, SRS_E_FORMAT, ".srz block table: its blocks cover %llu of the %llu trees",
-                        (unsigned long long)sum, (unsigned long long)want);
+    if (varint_get(p, n, &at, &m) != 1 || m > SRS_ZT_MODELS)
+        return srs_fail(ctx, SRS_E_FORMAT, ".srz priors: malformed count");
+    memset(&s->prior, 0, sizeof s->prior);
+    uint64_t next = 0;
+    for (uint64_t i = 0; i < m; i++) {
+        uint64_t gap;
+        if (varint_get(p, n, &at, &gap) != 1 || gap >= SRS_ZT_MODELS - next || at >= n)
+            return srs_fail(ctx, SRS_E_FORMAT, ".srz priors: entry %llu is malformed or out of order",
+                            (unsigned long long)i);
+        next += gap;
+        s->prior.has[next] = 1;
+        s->prior.v[next] = p[at++];
+        next++;
+    }
+    if (at != n) return srs_fail(ctx, SRS_E_FORMAT, ".srz block table: %zu bytes after the priors", n - at);
     part_firsts(&s->bp, s->first);
     return SRS_OK;
 }
@@ -1351,7 +1551,7 @@ static int decode_block(srs_ctx *ctx, const void *arg, uint32_t b)
     if (!out) rc = srs_fail(ctx, SRS_E_NOMEM, "out of memory for %u coefficients", t.count);
     srs_rc_dec d;
     srs_rc_dec_init(&d, s->data + s->at[b], (size_t)s->got[b]);
-    if (!rc) rc = srs_zt_decode(ctx, &t, s->planes[b], s->h.lag, &d, out, st);
+    if (!rc) rc = srs_zt_decode_with(ctx, &t, s->planes[b], s->h.lag, &s->prior, &d, out, st);
     for (uint32_t i = 0; !rc && i < t.count; i++) {
         double *c = a->cs->coef[t.level[i]] + 3 * (size_t)t.record[i];
         for (int k = 0; k < 3; k++) c[k] = out[3 * (size_t)i + k] * s->h.q;

@@ -1,6 +1,7 @@
 /* rangecoder.c -- adaptive binary range coder (see rangecoder.h). */
 #include "coder/rangecoder.h"
 
+#include <math.h>
 #include <string.h>
 
 #define RC_TOP (1u << 24)
@@ -22,6 +23,13 @@ static inline void model_update(srs_rc_model *m, int bit)
     if (p < RC_PMIN) p = RC_PMIN;
     if (p > RC_PMAX) p = RC_PMAX;
     m->p = (uint16_t)p;
+}
+
+double srs_rc_model_cost(srs_rc_model *m, int bit)
+{
+    double p0 = m->p / 65536.0, c = -log2(bit ? 1 - p0 : p0);
+    model_update(m, bit);
+    return c;
 }
 
 void srs_rc_enc_init(srs_rc_enc *e, srs_ctx *ctx, size_t stop_at)

@@ -57,6 +57,10 @@ typedef struct {
  * stop_at: a byte count after which the caller may stop coding (the first
  * stop_at bytes are then final); SIZE_MAX for no budget. */
 void srs_rc_enc_init(srs_rc_enc *e, srs_ctx *ctx, size_t stop_at);
+/* What coding `bit` with model m costs, in bits (-log2 of its
+ * probability), m updated as srs_rc_encode updates it: the encoder's
+ * estimate of a model's start (CODER.md §8.3). */
+double srs_rc_model_cost(srs_rc_model *m, int bit);
 /* Codes one decision with model m (updated). Failures are sticky in e->err. */
 void srs_rc_encode(srs_rc_enc *e, srs_rc_model *m, int bit);
 /* 1 when at least stop_at bytes are final: more decisions cannot change

@@ -250,6 +250,7 @@ typedef struct {
     srs_rc_model ref[3][LV][2];      /* refinement: first refinement bit or later */
     srs_rc_model apply;
 } zt_models;
+_Static_assert(sizeof(zt_models) == SRS_ZT_MODELS * sizeof(srs_rc_model), "SRS_ZT_MODELS counts zt_models");
 
 typedef struct {
     uint32_t *a;
@@ -274,6 +275,7 @@ typedef struct {
     zt_models *mo;
     int planes, lag;
     srs_zt_trace *trace;   /* encoder: truncation points, or NULL */
+    srs_zt_record *rec;    /* encoder: first decisions per model, or NULL */
     double dist;           /* encoder: weighted squared error of the decoder's reconstruction */
     double w[3];           /* its weights per component */
     unsigned steps_done;
@@ -340,6 +342,13 @@ static inline int code(zt *z, srs_rc_model *m, int bit)
     if (z->enc) {
         if (srs_rc_enc_full(z->e)) return -1;
         if (z->trace && (z->e->decisions % SRS_ZT_TRACE_EVERY) == 0 && trace_point(z)) return -1;
+        if (z->rec) {
+            size_t k = (size_t)(m - &z->mo->sig[0][0][0][0]);
+            if (z->rec->n[k] < SRS_ZT_RECORD) {
+                z->rec->at[k][z->rec->n[k]] = z->e->decisions < UINT32_MAX ? (uint32_t)z->e->decisions : UINT32_MAX;
+                z->rec->bits[k] |= (uint64_t)(bit != 0) << z->rec->n[k]++;
+            }
+        }
         srs_rc_encode(z->e, m, bit);
         return bit;
     }
@@ -616,7 +625,8 @@ static void zt_free(zt *z)
     srs_free(z->ctx, z->mo);
 }
 
-static int zt_init(zt *z, srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, unsigned lag, int enc)
+static int zt_init(zt *z, srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, unsigned lag, int enc,
+                   const srs_zt_prior *prior)
 {
     memset(z, 0, sizeof *z);
     z->ctx = ctx;
@@ -642,7 +652,13 @@ static int zt_init(zt *z, srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, u
     if (!z->flags || !z->splane || !z->shown || !z->mo || (enc ? !z->dlog || !z->llog : !z->mag))
         return srs_fail(ctx, SRS_E_NOMEM, "out of memory for the coder state of %u nodes", t->count);
     memset(z->splane, -1, 3 * n);
-    srs_rc_models_init(&z->mo->sig[0][0][0][0], sizeof *z->mo / sizeof(srs_rc_model));
+    srs_rc_model *mo = &z->mo->sig[0][0][0][0];
+    srs_rc_models_init(mo, SRS_ZT_MODELS);
+    for (size_t i = 0; prior && i < SRS_ZT_MODELS; i++)
+        if (prior->has[i]) {
+            mo[i].p = (uint16_t)(256u * prior->v[i] + 128u);
+            mo[i].n = SRS_ZT_PRIOR_WEIGHT;
+        }
     for (int c = 0; c < 3; c++)
         for (uint32_t i = 0; i < t->roots; i++) {
             if (list_push(z, &z->lip[c], i)) return SRS_E_NOMEM;
@@ -687,14 +703,20 @@ static int run(zt *z, unsigned planes, srs_zt_stats *st)
     return rc == ZT_ERR ? srs_ctx_error(z->ctx) : SRS_OK;
 }
 
-int srs_zt_encode(srs_ctx *ctx, const srs_zt_tree *t, const double *cq, unsigned planes, unsigned lag,
-                  srs_rc_enc *rc, srs_zt_trace *trace, srs_zt_stats *st)
+int srs_zt_encode_with(srs_ctx *ctx, const srs_zt_tree *t, const double *cq, unsigned planes, unsigned lag,
+                       const srs_zt_prior *prior, srs_zt_record *rec, srs_rc_enc *rc, srs_zt_trace *trace,
+                       srs_zt_stats *st)
 {
     zt z;
     if (st) memset(st, 0, sizeof *st);
-    int err = zt_init(&z, ctx, t, planes, lag, 1);
+    if (rec) {
+        memset(rec->bits, 0, sizeof rec->bits);
+        memset(rec->n, 0, sizeof rec->n);
+    }
+    int err = zt_init(&z, ctx, t, planes, lag, 1, prior);
     if (!err) {
         z.e = rc;
+        z.rec = rec;
         z.cq = cq;
         z.trace = trace;
         if (trace) trace->len = 0;
@@ -711,12 +733,24 @@ int srs_zt_encode(srs_ctx *ctx, const srs_zt_tree *t, const double *cq, unsigned
     return err;
 }
 
+int srs_zt_encode(srs_ctx *ctx, const srs_zt_tree *t, const double *cq, unsigned planes, unsigned lag,
+                  srs_rc_enc *rc, srs_zt_trace *trace, srs_zt_stats *st)
+{
+    return srs_zt_encode_with(ctx, t, cq, planes, lag, NULL, NULL, rc, trace, st);
+}
+
 int srs_zt_decode(srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, unsigned lag, srs_rc_dec *rc,
                   double *out, srs_zt_stats *st)
 {
+    return srs_zt_decode_with(ctx, t, planes, lag, NULL, rc, out, st);
+}
+
+int srs_zt_decode_with(srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, unsigned lag,
+                       const srs_zt_prior *prior, srs_rc_dec *rc, double *out, srs_zt_stats *st)
+{
     zt z;
     if (st) memset(st, 0, sizeof *st);
-    int err = zt_init(&z, ctx, t, planes, lag, 0);
+    int err = zt_init(&z, ctx, t, planes, lag, 0, prior);
     if (!err) {
         z.d = rc;
         err = run(&z, planes, st);

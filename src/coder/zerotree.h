@@ -124,6 +124,39 @@ typedef struct {
 } srs_zt_trace;
 
 /*
+ * Context priors (CODER.md §8.3). The coder's adaptive models, numbered 0..
+ * SRS_ZT_MODELS-1 in the order of CODER.md §4, start at p = 1/2 with no
+ * history, or, where has[i], at p = (256 v[i] + 128) / 2^16 as if
+ * SRS_ZT_PRIOR_WEIGHT decisions had been seen: a block of a few thousand
+ * coefficients then does not pay for learning every context afresh.
+ */
+#define SRS_ZT_MODELS 937
+#define SRS_ZT_PRIOR_WEIGHT 6
+typedef struct {
+    uint8_t has[SRS_ZT_MODELS];
+    uint8_t v[SRS_ZT_MODELS];
+} srs_zt_prior;
+
+/* The first SRS_ZT_RECORD decisions of every model (bit k of bits[i]: the
+ * k-th decision of model i, at[i][k] the number of decisions coded before
+ * it; n[i] of them), from which an encoder learns priors. */
+#define SRS_ZT_RECORD 64
+typedef struct {
+    uint64_t bits[SRS_ZT_MODELS];
+    uint8_t n[SRS_ZT_MODELS];
+    uint32_t at[SRS_ZT_MODELS][SRS_ZT_RECORD]; /* at most UINT32_MAX */
+} srs_zt_record;
+
+/* As srs_zt_encode, the models started from prior (NULL: none); rec (or
+ * NULL) gets the first decisions of every model. */
+int srs_zt_encode_with(srs_ctx *ctx, const srs_zt_tree *t, const double *cq, unsigned planes, unsigned lag,
+                       const srs_zt_prior *prior, srs_zt_record *rec, srs_rc_enc *rc, srs_zt_trace *trace,
+                       srs_zt_stats *st);
+/* As srs_zt_decode, the models started from prior (NULL: none). */
+int srs_zt_decode_with(srs_ctx *ctx, const srs_zt_tree *t, unsigned planes, unsigned lag,
+                       const srs_zt_prior *prior, srs_rc_dec *rc, double *out, srs_zt_stats *st);
+
+/*
  * Encodes coefficients cq (3 per node, tree order, in units of q: c / q;
  * every |cq| < 2^planes - 0.5, i.e. srs_zt_symbol < 2^planes) with `planes`
  * bit planes. Stops early, leaving st->complete = 0, once the encoder has
