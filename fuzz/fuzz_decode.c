@@ -55,7 +55,7 @@ static void put_sum(uint8_t *p, uint64_t sum)
 }
 
 /* Best effort: base and layer stream checksums (header fields), then the
- * header's own (it covers the block table). The .srz 4.1 header: magic and
+ * header's own (it covers the block table). The .srz 4.2 header: magic and
  * version (12 bytes), varints header_bytes, levels, nv, nf, ne, q (8),
  * planes and flags (1 each), varints split, blocks, layers, base_bytes,
  * payload_bytes, then the base and payload checksums (4 each), the block

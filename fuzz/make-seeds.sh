@@ -52,4 +52,6 @@ $S -f -q encode "$t/ico1z.srm" --base-bits 6 -o decode/ico1_bits6.srz
 # several blocks (a split below level 1) and layers, within a budget; lag 0
 $S -q gen --base octahedron --levels 7 -o "$t/oct7.srm"
 $S -f -q encode "$t/oct7.srm" --bytes 6000 -o decode/oct7_bytes6000.srz
+# small blocks: context priors in the block table
+$S -f -q encode "$t/oct7.srm" --block-coefs 64 --bytes 6000 -o decode/oct7_blocks64.srz
 $S -f -q encode "$t/disk2.srm" --tangent-lag 0 -o decode/disk2_lag0.srz

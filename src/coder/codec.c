@@ -34,6 +34,9 @@
  * one or two bytes per block it touches). */
 #define SRZ_LAYER_RATIO 1.1892071150027210667 /* 2^(1/4) */
 #define SRZ_LAYER_MIN 24
+/* ... and at most one layer per SRZ_LAYER_SPAN bytes per block, the ratio
+ * squared until they fit (the tables stay about 1 % of the stream) */
+#define SRZ_LAYER_SPAN 160
 
 /* ---- coefficient sets ------------------------------------------------------ */
 
@@ -802,15 +805,22 @@ static uint64_t layers_plan(blk_alloc *al, long kf)
     double lam[SRZ_MAX_LAYERS];
     unsigned n = 0;
     if (total > 0) {
-        double floor_bytes = (double)SRZ_LAYER_MIN * al->nb, r = (double)total;
-        unsigned want = 1;
-        /* one block: its chunks follow each other whatever the layers */
-        while (al->nb > 1 && want < SRZ_MAX_LAYERS && r / SRZ_LAYER_RATIO >= floor_bytes) {
-            r /= SRZ_LAYER_RATIO;
-            want++;
+        double floor_bytes = (double)SRZ_LAYER_MIN * al->nb, r, ratio = SRZ_LAYER_RATIO;
+        uint64_t cap = 1 + total / ((uint64_t)SRZ_LAYER_SPAN * al->nb);
+        unsigned want;
+        for (;;) {
+            r = (double)total;
+            want = 1;
+            /* one block: its chunks follow each other whatever the layers */
+            while (al->nb > 1 && want < SRZ_MAX_LAYERS && r / ratio >= floor_bytes) {
+                r /= ratio;
+                want++;
+            }
+            if (want <= cap) break;
+            ratio *= ratio;
         }
         long upto = kf >= (long)al->nslopes ? (long)al->nslopes - 1 : kf;
-        for (unsigned l = 0; l + 1 < want; l++, r *= SRZ_LAYER_RATIO) {
+        for (unsigned l = 0; l + 1 < want; l++, r *= ratio) {
             long k = fit_slope(al, upto, (uint64_t)r);
             if (k >= 0 && (!n || slope_of(al, k) < lam[n - 1])) lam[n++] = slope_of(al, k);
         }

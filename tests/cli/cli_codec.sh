@@ -61,11 +61,13 @@ for lag in 0 1; do
     cmp -s "$T/lag$lag.srz" "$T/c.srz" && fail "lag $lag: the same stream as lag 2" || ok "lag $lag: its own stream"
 done
 check_fails encode_lag3 "--tangent-lag takes 0, 1 or 2" "$SRS" -f encode "$T/c.srm" --tangent-lag 3 -o "$T/x.srz"
-# a .srz 3.0 or 4.0 stream is refused, naming its version (the version precedes the checksum)
+# a .srz 3.0, 4.0 or 4.1 stream is refused, naming its version (the version precedes the checksum)
 cp "$T/c.srz" "$T/v3.srz"; printf '\003\000\000' | dd of="$T/v3.srz" bs=1 seek=8 conv=notrunc 2>/dev/null
 check_fails decode_v3 "srz version 3.0" "$SRS" -f decode "$T/v3.srz" -o "$T/x.srm"
 cp "$T/c.srz" "$T/v40.srz"; printf '\000' | dd of="$T/v40.srz" bs=1 seek=10 conv=notrunc 2>/dev/null
-check_fails decode_v40 "srz version 4.0 stream: this reader reads version 4.1" "$SRS" -f decode "$T/v40.srz" -o "$T/x.srm"
+check_fails decode_v40 "srz version 4.0 stream: this reader reads version 4.2" "$SRS" -f decode "$T/v40.srz" -o "$T/x.srm"
+cp "$T/c.srz" "$T/v41.srz"; printf '\001' | dd of="$T/v41.srz" bs=1 seek=10 conv=notrunc 2>/dev/null
+check_fails decode_v41 "srz version 4.1 stream: this reader reads version 4.2" "$SRS" -f decode "$T/v41.srz" -o "$T/x.srm"
 check encode_rate "$SRS" -f -q encode "$T/c.srm" --rate 1.5 -o "$T/r.srz"
 v=4098 # vertices of M^5 of the octahedron
 [ "$(wc -c < "$T/r.srz")" -le $((v * 3 / 2 / 8)) ] && ok encode_rate_size || fail "encode_rate_size: $(wc -c < "$T/r.srz") bytes for $v vertices at 1.5 bpv"

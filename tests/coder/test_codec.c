@@ -482,6 +482,7 @@ static void test_limits(void)
         {-3, 0, SRS_E_UNSUPPORTED},          /* version 3.0 (the whole-mesh coder) */
         {-2, 0, SRS_E_UNSUPPORTED},          /* version 2.0 */
         {-4, 0, SRS_E_UNSUPPORTED},          /* version 4.0 (the header of fixed fields) */
+        {-41, 0, SRS_E_UNSUPPORTED},         /* version 4.1 (no context priors) */
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
         size_t n = buf.len;
@@ -489,8 +490,8 @@ static void test_limits(void)
         if (cases[k].f < 0) { /* the version, in front of the checksum */
             d = malloc(n);
             memcpy(d, buf.data, n);
-            d[8] = (unsigned char)-cases[k].f;
-            d[10] = 0;
+            d[8] = (unsigned char)(cases[k].f > -10 ? -cases[k].f : -cases[k].f / 10);
+            d[10] = (unsigned char)(cases[k].f > -10 ? 0 : -cases[k].f % 10);
         } else {
             d = rewrite(buf.data, buf.len, cases[k].f, cases[k].v, &n);
         }
@@ -501,7 +502,8 @@ static void test_limits(void)
         CHECK_MSG(rc == cases[k].want, "case %zu: %d (%s)", k, rc, srs_ctx_message(ctx));
         if (cases[k].f < 0) {
             char want[32];
-            snprintf(want, sizeof want, "srz version %d.0", -cases[k].f);
+            int f = -cases[k].f;
+            snprintf(want, sizeof want, "srz version %d.%d", f < 10 ? f : f / 10, f < 10 ? 0 : f % 10);
             CHECK_MSG(strstr(srs_ctx_message(ctx), want) != NULL, "%s", srs_ctx_message(ctx));
         }
         CHECK_MSG(a.peak_bytes - a.live_bytes < 65536, "case %zu allocated %llu bytes", k,
@@ -865,8 +867,13 @@ static void test_blocks(void)
         srs_ctx_set_threads(ctx, 3);
         CHECK(encode_blocks(ctx, &cs, 1e-4, 0, block, 2, &many, &r3) == 0);
         CHECK_MSG(one.len == many.len && !memcmp(one.data, many.data, one.len), "block %u: threads change the stream", block);
-        CHECK(v == 2 ? r1.blocks == 1 && r1.layers == 1 && r1.split == 1 : r1.blocks > 4 && r1.layers > 4);
+        CHECK(v == 2 ? r1.blocks == 1 && r1.layers == 1 && r1.split == 1
+                     : r1.blocks > 4 && r1.layers >= 1 && r1.layers <= 1 + r1.payload_bytes / (160 * r1.blocks));
         CHECK(v != 0 || r1.split == 3); /* a top block of levels 1..2 */
+        /* small blocks carry priors: the table holds more than trees per
+         * block, a byte per block and an empty prior count */
+        CHECK_MSG(v != 0 || r1.index_bytes > 2 + r1.blocks + 1, "block %u: no priors (%llu table bytes)", block,
+                  (unsigned long long)r1.index_bytes);
         CHECK(!r1.truncated && r1.planes_done == r1.planes);
         srs_coefset a, b;
         double mx = 0;
