@@ -781,7 +781,7 @@ typedef struct {
 
 /*
  * Codes a geometry (.srm: classical forward transform first) or wavelet
- * (.srw) file as a progressive .srz 4.1 stream (zerotree bit planes with an
+ * (.srw) file as a progressive .srz 4.2 stream (zerotree bit planes with an
  * adaptive arithmetic coder in independent blocks of whole coding trees,
  * quality layers, docs/spec/CODER.md): the base mesh first, then
  * coefficients; any prefix of the stream decodes. A budget is met by rate

@@ -68,6 +68,13 @@ cp "$T/c.srz" "$T/v40.srz"; printf '\000' | dd of="$T/v40.srz" bs=1 seek=10 conv
 check_fails decode_v40 "srz version 4.0 stream: this reader reads version 4.2" "$SRS" -f decode "$T/v40.srz" -o "$T/x.srm"
 cp "$T/c.srz" "$T/v41.srz"; printf '\001' | dd of="$T/v41.srz" bs=1 seek=10 conv=notrunc 2>/dev/null
 check_fails decode_v41 "srz version 4.1 stream: this reader reads version 4.2" "$SRS" -f decode "$T/v41.srz" -o "$T/x.srm"
+# small code-blocks: their own stream, decoded to the same mesh at the full rate
+check encode_blocks64 "$SRS" -f -q encode "$T/c.srm" --block-coefs 64 -o "$T/b64.srz"
+cmp -s "$T/b64.srz" "$T/c.srz" && fail "--block-coefs 64: the same stream as the default" || ok "block_coefs_own_stream"
+check decode_blocks64 "$SRS" -f -q decode "$T/b64.srz" -o "$T/b64.obj"
+check decode_default "$SRS" -f -q decode "$T/c.srz" -o "$T/c1.obj"
+cmp -s "$T/b64.obj" "$T/c1.obj" && ok block_coefs_same_mesh || fail "--block-coefs 64 decodes to another mesh"
+check_fails encode_blocks15 "--block-coefs takes 16..1073741824" "$SRS" -f encode "$T/c.srm" --block-coefs 15 -o "$T/x.srz"
 check encode_rate "$SRS" -f -q encode "$T/c.srm" --rate 1.5 -o "$T/r.srz"
 v=4098 # vertices of M^5 of the octahedron
 [ "$(wc -c < "$T/r.srz")" -le $((v * 3 / 2 / 8)) ] && ok encode_rate_size || fail "encode_rate_size: $(wc -c < "$T/r.srz") bytes for $v vertices at 1.5 bpv"
