@@ -131,7 +131,7 @@ typedef struct {
  * coefficients then does not pay for learning every context afresh.
  */
 #define SRS_ZT_MODELS 937
-#define SRS_ZT_PRIOR_WEIGHT 6
+#define SRS_ZT_PRIOR_WEIGHT 32
 typedef struct {
     uint8_t has[SRS_ZT_MODELS];
     uint8_t v[SRS_ZT_MODELS];
