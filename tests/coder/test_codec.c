@@ -2,6 +2,7 @@
  * sets (closed and open meshes), every prefix, budgets, damage, limits,
  * allocation failures; then real meshes through the transform (PSNR). */
 #include "core/checksum.h"
+#include "core/testing.h"
 #include "coder/basecode.h"
 #include "coder/codec.h"
 #include "coder/zerotree.h"
@@ -875,6 +876,22 @@ static void test_blocks(void)
         CHECK_MSG(v != 0 || r1.index_bytes > 2 + r1.blocks + 1, "block %u: no priors (%llu table bytes)", block,
                   (unsigned long long)r1.index_bytes);
         CHECK(!r1.truncated && r1.planes_done == r1.planes);
+        /* every block stream and raw table spilled, in both codings of the
+         * priors' search too: the same stream, with a budget and without */
+        for (int cut = 0; cut < 2; cut++) {
+            uint64_t budget = cut ? r1.min_bytes + (one.len - r1.min_bytes) / 3 : 0;
+            tu_membuf ram, file;
+            srs_encode_report rr, fr;
+            CHECK(encode_blocks(ctx, &cs, 1e-4, budget, block, 2, &ram, &rr) == 0);
+            srs_testing_set_force_spill(ctx, 1);
+            CHECK(encode_blocks(ctx, &cs, 1e-4, budget, block, 2, &file, &fr) == 0);
+            srs_testing_set_force_spill(ctx, 0);
+            CHECK_MSG(ram.len == file.len && !memcmp(ram.data, file.data, ram.len) &&
+                          rr.index_bytes == fr.index_bytes,
+                      "block %u, budget %llu: spilling changes the stream", block, (unsigned long long)budget);
+            tu_membuf_free(&ram);
+            tu_membuf_free(&file);
+        }
         srs_coefset a, b;
         double mx = 0;
         CHECK(srs_codec_decode(ctx, one.data, one.len, NULL, &a, NULL) == 0);
