@@ -842,12 +842,51 @@ static uint64_t final_data(const blk_alloc *al)
     return d;
 }
 
+/* What extending block b's last-layer chunk from `cur` to `to` bytes adds
+ * to its layer table, counted at its largest. */
+static uint64_t entry_growth(const blk_alloc *al, uint64_t from, uint64_t cur, uint64_t to)
+{
+    return cur > from ? varint_len(to - from) - varint_len(cur - from) : 1 + varint_len(al->nb) + varint_len(to - from);
+}
+
+/* The next hull slope of a block in the fill (-inf: at its hull's end). */
+static double fill_key(const blk_alloc *al, const size_t *idx, uint32_t b)
+{
+    const blk_coded *k = &al->blk[b];
+    return idx[b] + 1 < k->npt ? k->slope[idx[b] + 1] : -INFINITY;
+}
+
+/* A max-heap of blocks by fill_key (ties: the lower block first). */
+static int fill_above(const blk_alloc *al, const size_t *idx, uint32_t a, uint32_t b)
+{
+    double x = fill_key(al, idx, a), y = fill_key(al, idx, b);
+    return x > y || (x == y && a < b);
+}
+
+static void fill_sift(const blk_alloc *al, const size_t *idx, uint32_t *h, uint32_t n, uint32_t i)
+{
+    for (;;) {
+        uint32_t l = 2 * i + 1, r = l + 1, m = i;
+        if (l < n && fill_above(al, idx, h[l], h[m])) m = l;
+        if (r < n && fill_above(al, idx, h[r], h[m])) m = r;
+        if (m == i) return;
+        uint32_t t = h[i];
+        h[i] = h[m];
+        h[m] = t;
+        i = m;
+    }
+}
+
 /*
- * A budget met by hull points leaves up to a hull step unused (hundreds of
- * bytes on a block of a few thousand coefficients). The rest goes to the
- * blocks in order: each block's last layer is extended to the furthest of
- * its recorded points that fits what is left, its table entry's growth
- * counted at its largest. Returns the tables' bytes.
+ * A budget met by a slope threshold leaves up to a hull step unused (a
+ * step of one block: hundreds of bytes on a block of a few thousand
+ * coefficients, much of a low-rate stream of few blocks). The rest goes,
+ * as a greedy knapsack: first the blocks' next hull steps by decreasing
+ * slope, each that fits (a block whose step does not fit stops there);
+ * then, in the order the blocks stopped (the highest next slope first),
+ * each block's last layer extends to the furthest of its recorded points
+ * that fits what is left. Table entries' growth is counted at its
+ * largest. Returns the tables' bytes.
  */
 static int fill_budget(srs_ctx *ctx, blk_alloc *al, uint64_t fixed, uint64_t budget, uint64_t *tables)
 {
@@ -864,9 +903,47 @@ static int fill_budget(srs_ctx *ctx, blk_alloc *al, uint64_t fixed, uint64_t bud
         left -= left < 1 ? left : 1; /* the layer's block count */
     }
     unsigned l = al->nlayers - 1;
-    for (uint32_t b = 0; b < al->nb && left > 0; b++) {
+    size_t *idx = srs_malloc(ctx, (al->nb + 1) * sizeof *idx);
+    uint32_t *heap = srs_malloc(ctx, (al->nb + 1) * sizeof *heap), nh = 0, nstop = 0;
+    if (!idx || !heap) {
+        srs_free(ctx, idx);
+        srs_free(ctx, heap);
+        return srs_fail(ctx, SRS_E_NOMEM, "out of memory for the rate allocation of %u blocks", al->nb);
+    }
+    for (uint32_t b = 0; b < al->nb; b++) {
+        idx[b] = al->cut[(size_t)l * al->nb + b];
+        if (al->blk[b].npt) heap[nh++] = b;
+    }
+    for (uint32_t i = nh / 2; i-- > 0;) fill_sift(al, idx, heap, nh, i);
+    /* the heap's tail, from the end down, collects the stopped blocks in
+     * the order they stopped */
+    while (nh > 0) {
+        uint32_t b = heap[0];
         const blk_coded *k = &al->blk[b];
-        if (!k->npt) continue;
+        int stop = idx[b] + 1 >= k->npt;
+        if (!stop) {
+            uint64_t from = layer_from(al, l, b), cur = layer_to(al, l, b), to = k->pt[idx[b] + 1].bytes;
+            uint64_t cost = to - cur + entry_growth(al, from, cur, to);
+            if (cost <= left) {
+                idx[b]++;
+                al->fin[b] = k->pt[idx[b]];
+                left -= cost;
+                added = 1;
+            } else {
+                stop = 1;
+            }
+        }
+        if (stop) {
+            heap[0] = heap[--nh];
+            heap[nh] = b;
+            nstop++;
+        }
+        fill_sift(al, idx, heap, nh, 0);
+    }
+    for (uint32_t s = 0; s < nstop && left > 0; s++) {
+        uint32_t b = heap[nstop - 1 - s];
+        const blk_coded *k = &al->blk[b];
+        if (idx[b] + 1 >= k->npt) continue; /* all its decisions are in */
         uint64_t from = layer_from(al, l, b), cur = layer_to(al, l, b);
         const srs_zt_point *raw = k->raw;
         if (!raw && k->nraw) {
@@ -891,8 +968,7 @@ static int fill_budget(srs_ctx *ctx, blk_alloc *al, uint64_t fixed, uint64_t bud
         for (size_t j = lo + 1; j-- > 0;) {
             const srs_zt_point *p = &raw[j];
             if (p->bytes <= cur) break;
-            uint64_t grow = p->bytes - cur, entry = cur > from ? varint_len(p->bytes - from) - varint_len(cur - from)
-                                                              : 1 + varint_len(al->nb) + varint_len(p->bytes - from);
+            uint64_t grow = p->bytes - cur, entry = entry_growth(al, from, cur, p->bytes);
             if (grow + entry > left) continue;
             al->fin[b] = *p;
             left -= grow + entry;
@@ -900,6 +976,8 @@ static int fill_budget(srs_ctx *ctx, blk_alloc *al, uint64_t fixed, uint64_t bud
             break;
         }
     }
+    srs_free(ctx, idx);
+    srs_free(ctx, heap);
     srs_free(ctx, tmp);
     if (rc) return rc;
     if (!added && al->nlayers == 1 && final_data(al) == 0) al->nlayers = 0;
