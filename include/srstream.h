@@ -773,11 +773,15 @@ typedef struct {
     unsigned tangent_lag; /* planes the tangential coefficient components lag
                             the normal one, 0..2 (a header field of the
                             stream; 0 for vertex accuracy); beyond: SRS_E_ARG */
+    uint32_t block_coefs; /* coefficients a code-block aims at (random-access
+                            granularity, docs/spec/CODER.md §8.5), 16..2^30;
+                            0 = the default, SRS_BLOCK_COEFS_DEFAULT */
 } srs_encode_options;
+#define SRS_BLOCK_COEFS_DEFAULT 65536u
 
 /*
  * Codes a geometry (.srm: classical forward transform first) or wavelet
- * (.srw) file as a progressive .srz 4.1 stream (zerotree bit planes with an
+ * (.srw) file as a progressive .srz 4.2 stream (zerotree bit planes with an
  * adaptive arithmetic coder in independent blocks of whole coding trees,
  * quality layers, docs/spec/CODER.md): the base mesh first, then
  * coefficients; any prefix of the stream decodes. A budget is met by rate

@@ -2,6 +2,7 @@
  * sets (closed and open meshes), every prefix, budgets, damage, limits,
  * allocation failures; then real meshes through the transform (PSNR). */
 #include "core/checksum.h"
+#include "core/testing.h"
 #include "coder/basecode.h"
 #include "coder/codec.h"
 #include "coder/zerotree.h"
@@ -482,6 +483,7 @@ static void test_limits(void)
         {-3, 0, SRS_E_UNSUPPORTED},          /* version 3.0 (the whole-mesh coder) */
         {-2, 0, SRS_E_UNSUPPORTED},          /* version 2.0 */
         {-4, 0, SRS_E_UNSUPPORTED},          /* version 4.0 (the header of fixed fields) */
+        {-41, 0, SRS_E_UNSUPPORTED},         /* version 4.1 (no context priors) */
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
         size_t n = buf.len;
@@ -489,8 +491,8 @@ static void test_limits(void)
         if (cases[k].f < 0) { /* the version, in front of the checksum */
             d = malloc(n);
             memcpy(d, buf.data, n);
-            d[8] = (unsigned char)-cases[k].f;
-            d[10] = 0;
+            d[8] = (unsigned char)(cases[k].f > -10 ? -cases[k].f : -cases[k].f / 10);
+            d[10] = (unsigned char)(cases[k].f > -10 ? 0 : -cases[k].f % 10);
         } else {
             d = rewrite(buf.data, buf.len, cases[k].f, cases[k].v, &n);
         }
@@ -501,7 +503,8 @@ static void test_limits(void)
         CHECK_MSG(rc == cases[k].want, "case %zu: %d (%s)", k, rc, srs_ctx_message(ctx));
         if (cases[k].f < 0) {
             char want[32];
-            snprintf(want, sizeof want, "srz version %d.0", -cases[k].f);
+            int f = -cases[k].f;
+            snprintf(want, sizeof want, "srz version %d.%d", f < 10 ? f : f / 10, f < 10 ? 0 : f % 10);
             CHECK_MSG(strstr(srs_ctx_message(ctx), want) != NULL, "%s", srs_ctx_message(ctx));
         }
         CHECK_MSG(a.peak_bytes - a.live_bytes < 65536, "case %zu allocated %llu bytes", k,
@@ -865,9 +868,30 @@ static void test_blocks(void)
         srs_ctx_set_threads(ctx, 3);
         CHECK(encode_blocks(ctx, &cs, 1e-4, 0, block, 2, &many, &r3) == 0);
         CHECK_MSG(one.len == many.len && !memcmp(one.data, many.data, one.len), "block %u: threads change the stream", block);
-        CHECK(v == 2 ? r1.blocks == 1 && r1.layers == 1 && r1.split == 1 : r1.blocks > 4 && r1.layers > 4);
+        CHECK(v == 2 ? r1.blocks == 1 && r1.layers == 1 && r1.split == 1
+                     : r1.blocks > 4 && r1.layers >= 1 && r1.layers <= 1 + r1.payload_bytes / (160 * r1.blocks));
         CHECK(v != 0 || r1.split == 3); /* a top block of levels 1..2 */
+        /* small blocks carry priors: the table holds more than trees per
+         * block, a byte per block and an empty prior count */
+        CHECK_MSG(v != 0 || r1.index_bytes > 2 + r1.blocks + 1, "block %u: no priors (%llu table bytes)", block,
+                  (unsigned long long)r1.index_bytes);
         CHECK(!r1.truncated && r1.planes_done == r1.planes);
+        /* every block stream and raw table spilled, in both codings of the
+         * priors' search too: the same stream, with a budget and without */
+        for (int cut = 0; cut < 2; cut++) {
+            uint64_t budget = cut ? r1.min_bytes + (one.len - r1.min_bytes) / 3 : 0;
+            tu_membuf ram, file;
+            srs_encode_report rr, fr;
+            CHECK(encode_blocks(ctx, &cs, 1e-4, budget, block, 2, &ram, &rr) == 0);
+            srs_testing_set_force_spill(ctx, 1);
+            CHECK(encode_blocks(ctx, &cs, 1e-4, budget, block, 2, &file, &fr) == 0);
+            srs_testing_set_force_spill(ctx, 0);
+            CHECK_MSG(ram.len == file.len && !memcmp(ram.data, file.data, ram.len) &&
+                          rr.index_bytes == fr.index_bytes,
+                      "block %u, budget %llu: spilling changes the stream", block, (unsigned long long)budget);
+            tu_membuf_free(&ram);
+            tu_membuf_free(&file);
+        }
         srs_coefset a, b;
         double mx = 0;
         CHECK(srs_codec_decode(ctx, one.data, one.len, NULL, &a, NULL) == 0);
