@@ -4,13 +4,13 @@
 # with `dist -T 1 --mem 256M`: time (wall and CPU), peak RSS, and the
 # temporary disk used at most (the allocated blocks of the run's unlinked
 # temporary files, read through /proc/PID/fd once a second). Hours at that
-# size, so it runs only when asked: DIST_BIG=1. DIST_BIG_LEVELS (10),
+# size, so it runs only when asked: BIG=1 (as every hours-long benchmark). DIST_BIG_LEVELS (10),
 # DIST_BIG_MEM (256M) and DIST_BIG_SAMPLES (dist's default, 10 per vertex)
 # scale it down; the JSON is printed for comparison between runs.
 . bench/common.sh
 echo "== dist: big meshes within --mem"
-if [ "${DIST_BIG:-0}" != 1 ]; then
-    echo "  skipped: set DIST_BIG=1 (50 M triangles take hours; DIST_BIG_LEVELS scales it)"
+if [ "${BIG:-0}" != 1 ]; then
+    echo "  skipped: set BIG=1 (50 M triangles take hours; DIST_BIG_LEVELS scales it)"
     exit 0
 fi
 machine

@@ -4,7 +4,9 @@
 # SCALE_LEVELS levels, write, measure the distance) on one core: wall and
 # CPU time, peak RSS per input triangle (issue 17's target: <= 200 bytes),
 # input triangles per CPU second (target: >= 1 M/s). The defaults make
-# 10.24 M triangles (bunny-7k, K = 26); SCALE_K="4 8" runs smaller inputs.
+# 10.24 M triangles (bunny-7k, K = 26), an hour or more of CPU, so that size
+# runs only when asked: BIG=1 (as every hours-long benchmark); without it
+# the run is K = 2 and 4. SCALE_K="4 8" chooses the inputs.
 # --mem is the remesh's own estimate of its need (the run is refused below
 # it), read from a refused run. With Embree 3 (Debian's libembree-dev)
 # present, bench/embree_vs_bvh.c compares the placement's two queries on
@@ -15,7 +17,7 @@ machine
 D=$(for d in "${SRS_DATA:-}" ../shared/data; do [ -n "$d" ] && [ -d "$d/irregular" ] && { echo "$d"; break; }; done)
 if [ -z "$D" ]; then echo "  ../shared/data/irregular not found: nothing to measure"; exit 0; fi
 MESH=${SCALE_MESH:-bunny-7k}
-KS=${SCALE_K:-26}
+if [ "${BIG:-0}" = 1 ]; then KS=${SCALE_K:-26}; else KS=${SCALE_K:-"2 4"}; fi
 LEVELS=${SCALE_LEVELS:-3}
 NOISE=${SCALE_NOISE:-1e-5}
 CC=${CC:-cc}
