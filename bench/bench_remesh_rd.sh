@@ -27,21 +27,26 @@ MESHES=${REMESH_MESHES:-"bunny-7k rocker-arm-10k bunny-open-9k fat-dragon-16k"}
 
 psnr_of() { sed 's/.*"psnr": \([^,}]*\).*/\1/' "$1"; }
 
+# PSNR of curve K at rate R (awk; the rows' curve, rate and PSNR in c[],
+# x[], y[]), linear between measured points; "nan" outside them
+AT='
+function at(K, R,   i, px, py, have) {
+    have = 0
+    for (i = 1; i <= NR; i++) if (c[i] == K) {
+        if (have && px <= R && R <= x[i]) return py + (y[i] - py) * (R - px) / (x[i] - px)
+        px = x[i]; py = y[i]; have = 1
+    }
+    return "nan"
+}
+'
+
 # targets CURVES: issue 17's end-to-end targets, measured, not asserted:
 # Draco's smallest stream over -qp 6..10 (at -cl 10), the next two -qp
 # settings above it, the best PSNR at <= 2 bits per input vertex, and where
 # each remesh curve crosses Draco's (linear in bpv between Draco's points).
 targets() {
-    awk -v levels="$LEVELS" '
+    awk -v levels="$LEVELS" "$AT"'
         { c[NR] = $1; p[NR] = $2; x[NR] = $4; y[NR] = $5 }
-        function at(K, R,   i, px, py, have) {
-            have = 0
-            for (i = 1; i <= NR; i++) if (c[i] == K) {
-                if (have && px <= R && R <= x[i]) return py + (y[i] - py) * (R - px) / (x[i] - px)
-                px = x[i]; py = y[i]; have = 1
-            }
-            return "nan"
-        }
         function vs(K, i,   v) { v = at(K, x[i]); return v == "nan" ? "no point" : sprintf("%.2f (%+.2f)", v, v - y[i]) }
         END {
             n = split(levels, lv, " "); small = 0
@@ -73,7 +78,8 @@ targets() {
                     if (pd != "" && pd >= 0 && dd < 0 && cross == "") cross = sprintf("%.1f", px + (x[j] - px) * pd / (pd - dd))
                     pd = dd; px = x[j]
                 }
-                printf "    %s: crosses Draco at %s bits per input vertex\n", K, cross == "" ? "no crossing measured" : "about " cross
+                if (cross == "") printf "    %s: no crossing with Draco measured\n", K
+                else printf "    %s: crosses Draco at about %s bits per input vertex\n", K, cross
             }
         }' "$1"
 }
@@ -115,17 +121,8 @@ for m in $MESHES; do
     {
         echo "$m ($nv input vertices): rate in bits per input vertex, PSNR to the original"
         echo "  curve     point      bytes      bpv   PSNR dB   remesh L4 / L5 at this rate (dB above Draco)"
-        awk -v levels="$LEVELS" '
+        awk -v levels="$LEVELS" "$AT"'
             { c[NR] = $1; p[NR] = $2; by[NR] = $3; x[NR] = $4; y[NR] = $5 }
-            # PSNR of curve K at rate R, linear between measured points; NaN outside
-            function at(K, R,   i, px, py, have) {
-                have = 0
-                for (i = 1; i <= NR; i++) if (c[i] == K) {
-                    if (have && px <= R && R <= x[i]) return py + (y[i] - py) * (R - px) / (x[i] - px)
-                    px = x[i]; py = y[i]; have = 1
-                }
-                return "nan"
-            }
             END {
                 n = split(levels, lv, " ")
                 for (i = 1; i <= NR; i++) {
