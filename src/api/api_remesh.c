@@ -13,9 +13,16 @@ int srs_remesh(srs_ctx *ctx, const srs_input *in, srs_format format, const srs_r
     if (!opts) return srs_api_null(ctx, "options");
     srs_mesh_format fmt = SRS_FMT_AUTO;
     if ((rc = srs_api_mesh_format(ctx, format, srs_api_input_path(in), &fmt))) return rc;
-    srs_remesh_opts ro = {opts->levels, opts->base_faces, opts->base_error, opts->weld, opts->relax_iters,
-                          opts->no_relax, opts->float32 ? 4 : 8, opts->zstd_level, !opts->no_measure,
-                          opts->butterfly, 0};
+    srs_remesh_opts ro = {.levels = opts->levels,
+                          .base_faces = opts->base_faces,
+                          .base_error = opts->base_error,
+                          .weld_eps = opts->weld,
+                          .relax_iters = opts->relax_iters,
+                          .no_relax = opts->no_relax,
+                          .scalar = opts->float32 ? 4 : 8,
+                          .zstd_level = opts->zstd_level,
+                          .measure = !opts->no_measure,
+                          .butterfly = opts->butterfly};
     srs_in_bytes b;
     srs_flatmesh mesh;
     memset(&mesh, 0, sizeof mesh);
