@@ -6,7 +6,7 @@
 # $TMPDIR gives one line, exit 1, no output. Run by tools/run-tests.sh.
 . "$(dirname "$0")/clitest.sh"
 
-[ -x /usr/bin/time ] || { skip "/usr/bin/time missing (Debian package time)"; summary; exit; }
+need_gnu_time
 
 mkdir -p "$T/tmp"
 levels=9

@@ -10,7 +10,7 @@
 # cli_mem.sh measures it.
 . "$(dirname "$0")/clitest.sh"
 
-[ -x /usr/bin/time ] || { skip "/usr/bin/time missing (Debian package time)"; summary; exit; }
+need_gnu_time
 mkdir -p "$T/tmp"
 levels=8
 if [ -n "$san" ]; then levels=6; fi

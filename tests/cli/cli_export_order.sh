@@ -6,7 +6,7 @@
 # RSS as cli_mem.sh measures it (GNU time's %M, mapped pages included).
 . "$(dirname "$0")/clitest.sh"
 
-[ -x /usr/bin/time ] || { skip "/usr/bin/time missing (Debian package time)"; summary; exit; }
+need_gnu_time
 mkdir -p "$T/tmp"
 levels=9
 if [ -n "$san" ]; then levels=7; fi

@@ -6,7 +6,7 @@
 # included (GNU time's %M). Run by tools/run-tests.sh with $SRS = the binary.
 . "$(dirname "$0")/clitest.sh"
 
-[ -x /usr/bin/time ] || { skip "/usr/bin/time missing (Debian package time)"; summary; exit; }
+need_gnu_time
 
 mkdir -p "$T/tmp"
 # Under AddressSanitizer the peak is mostly shadow memory and the allocator's

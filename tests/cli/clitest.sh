@@ -21,6 +21,11 @@ peak() {
     TMPDIR="$T/tmp" /usr/bin/time -f "%M %x" -o "$T/peak" "$@" >"$T/peak.out" 2>/dev/null
     cat "$T/peak"
 }
+# need_gnu_time: ends the test as skipped when GNU time, which peak reads,
+# is missing.
+need_gnu_time() {
+    [ -x /usr/bin/time ] || { skip "/usr/bin/time missing (Debian package time)"; summary; exit; }
+}
 # check_peak NAME BUDGET_MIB MARGIN_MIB CMD...: CMD exits 0 and peaks at most
 # $floor KiB (a run on a tiny mesh) + the budget + the margin; under
 # AddressSanitizer ($san set) the peak is mostly shadow memory: not compared.
